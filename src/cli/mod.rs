@@ -1,0 +1,83 @@
+//! Argument parsing and printing only: each subcommand lives in its own file and calls
+//! the library.
+
+use clap::{Parser, Subcommand};
+use penumbra::Segment;
+
+mod bake;
+mod ff;
+mod info;
+mod scene;
+mod verify;
+
+#[derive(Parser)]
+#[command(
+    name = "penumbra",
+    version,
+    about = "Radiosity visibility in 2D: bake a scene of segments into multi-scale visibility \
+             tables, then answer form factors between any two segments at any error threshold.",
+    long_about = None
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Exact form factor between two segments, with the scene's segments as occluders.
+    Ff(ff::Args),
+    /// Generate a random scene (deterministic from its seed).
+    Scene(scene::Args),
+    /// Bake a scene into a cache of multi-scale visibility tables.
+    Bake(bake::Args),
+    /// Check a cache's full content hash.
+    Verify(verify::Args),
+    /// Print a cache's version, parameters, scene hash, counts and sizes.
+    Info(info::Args),
+}
+
+/// Exit status for a bad input, bad file or failed I/O (clap uses 2 for bad usage).
+pub const EXIT_ERROR: i32 = 1;
+
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Ff(a) => ff::run(a),
+        Command::Scene(a) => scene::run(a),
+        Command::Bake(a) => bake::run(a),
+        Command::Verify(a) => verify::run(a),
+        Command::Info(a) => info::run(a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            // One line, always: a message with a newline would break scripts that read
+            // the first line of stderr.
+            let msg = e.to_string().replace('\n', " ");
+            eprintln!("error: {msg}");
+            EXIT_ERROR
+        }
+    }
+}
+
+/// `X0,Y0,X1,Y1` as a segment: four finite numbers, distinct ends.
+pub fn parse_segment(s: &str) -> Result<Segment, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 4 {
+        return Err(format!("expected X0,Y0,X1,Y1 (4 numbers), got {} field(s) in {s:?}", parts.len()));
+    }
+    let mut v = [0.0f64; 4];
+    for (i, p) in parts.iter().enumerate() {
+        let x: f64 = p.parse().map_err(|_| format!("field {} ({p:?}) is not a number", i + 1))?;
+        if !x.is_finite() {
+            return Err(format!("field {} ({p:?}) is not a finite number", i + 1));
+        }
+        v[i] = x;
+    }
+    let seg = Segment::from_coords(v[0], v[1], v[2], v[3]);
+    if seg.a == seg.b {
+        return Err(format!("segment {s:?} has zero length"));
+    }
+    Ok(seg)
+}

@@ -1,0 +1,33 @@
+//! The library's error type. Each module that reads outside input has its own enum
+//! (so its rules and variants sit next to the code that enforces them); this one
+//! gathers them for callers that do not care which stage failed.
+
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The scene file is malformed; the message carries `FILE:LINE:COLUMN`.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+
+    /// A request cannot be answered as given (bad segment, bad ε, ...).
+    #[error("{0}")]
+    Request(String),
+
+    /// Reading or writing a file failed. Check that the path exists and is readable
+    /// (or that its folder is writable).
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

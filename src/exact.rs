@@ -1,0 +1,1 @@
+//! Exact form factors (DESIGN.md §2).

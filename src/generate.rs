@@ -1,0 +1,1 @@
+//! Deterministic scene generators.

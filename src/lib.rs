@@ -1,0 +1,16 @@
+//! penumbra: multi-scale visibility for radiosity form factors in flatland.
+//!
+//! A scene of 2D segments is baked once into a cache of per-cluster visibility tables;
+//! form factors between any two segments are then answered at any error threshold ε.
+//! The mathematics and conventions are in DESIGN.md; the file formats in `formats/`.
+
+pub mod error;
+pub mod exact;
+pub mod generate;
+pub mod geometry;
+pub mod hierarchy;
+pub mod rng;
+pub mod scene;
+
+pub use error::{Error, Result};
+pub use geometry::{Aabb, DVec2, Segment};
