@@ -1,0 +1,205 @@
+//! The command line's side of `formats/scene.md` S-ERR: a malformed scene given to
+//! `penumbra ff` fails with one line on stderr, `error: FILE:LINE:COLUMN: message`, and a
+//! non-zero exit status; a missing file names its path.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A fresh folder for one test (tests run in parallel threads of one process).
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "penumbra-cli-scene-errors-{}-{test}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn ff(scene: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .arg("ff")
+        .arg(scene)
+        .args(["--s1", "0,0,1,0", "--s2", "0,1,1,1"])
+        .output()
+        .expect("run penumbra")
+}
+
+/// Runs `ff` on `bytes` written to a file and checks the error contract; returns stderr.
+fn refused(dir: &Path, name: &str, bytes: &[u8], line: usize, column: usize, what: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    let out = ff(&path);
+    let stderr = String::from_utf8(out.stderr).expect("stderr is UTF-8");
+    assert!(
+        !out.status.success(),
+        "{name}: exit status {:?}, stderr {stderr:?}",
+        out.status
+    );
+    assert!(
+        out.status.code().is_some(),
+        "{name}: killed by a signal: {:?}",
+        out.status
+    );
+    assert_eq!(
+        stderr.matches('\n').count(),
+        1,
+        "{name}: not exactly one line: {stderr:?}"
+    );
+    assert!(stderr.ends_with('\n'), "{name}: {stderr:?}");
+    let want = format!("error: {}:{line}:{column}: ", path.display());
+    assert!(
+        stderr.starts_with(&want),
+        "{name}: expected {want:?}..., got {stderr:?}"
+    );
+    assert!(
+        stderr.contains(what),
+        "{name}: expected {what:?} in {stderr:?}"
+    );
+    stderr
+}
+
+#[test]
+fn malformed_scenes_give_one_located_error_line() {
+    let dir = temp_dir("malformed");
+    let cases: [(&str, &[u8], usize, usize, &str); 12] = [
+        (
+            "nan.scene",
+            b"0.5 0.2 0.5 0.8\n0 0 nan 1\n",
+            2,
+            5,
+            "field 3 (x1): 'nan' is not a number",
+        ),
+        (
+            "word.scene",
+            b"# header\n0.5 0.2 abc 0.8\n",
+            2,
+            9,
+            "field 3 (x1): 'abc' is not a number",
+        ),
+        (
+            "three.scene",
+            b"0.5 0.2 0.5\n",
+            1,
+            12,
+            "expected 4 or 5 fields",
+        ),
+        (
+            "six.scene",
+            b"0.5 0.2 0.5 0.8 0 9\n",
+            1,
+            19,
+            "expected 4 or 5 fields",
+        ),
+        (
+            "t.scene",
+            b"0.5 0.2 0.5 0.8 1.5\n",
+            1,
+            17,
+            "transmittance 1.5 is outside [0, 1]",
+        ),
+        ("overflow.scene", b"0.5 0.2 0.5 1e999\n", 1, 13, "overflows"),
+        (
+            "zero.scene",
+            b"0.5 0.2 0.5 0.8\n  0.5 0.5 0.5 0.5\n",
+            2,
+            3,
+            "zero-length segment",
+        ),
+        (
+            "utf8.scene",
+            b"0.5 0.2 0.5 0.8 # caf\xe9\n",
+            1,
+            22,
+            "invalid UTF-8 at byte offset 21 (byte 0xe9)",
+        ),
+        (
+            "cr.scene",
+            b"0.5 0.2 0.5 0.8\r0.4 0.2 0.4 0.8\r",
+            1,
+            16,
+            "carriage return",
+        ),
+        ("empty.scene", b"", 1, 1, "no segment"),
+        (
+            "comments.scene",
+            b"# nothing\r\n\r\n   # here\r\n",
+            1,
+            1,
+            "no segment",
+        ),
+        (
+            "binary.scene",
+            b"\x00\x01\x02\x03\xff\xfe",
+            1,
+            5,
+            "invalid UTF-8",
+        ),
+    ];
+    for (name, bytes, line, column, what) in cases {
+        refused(&dir, name, bytes, line, column, what);
+    }
+    let long = format!("0.5 0.2 0.5 0.8 #{}\n", "x".repeat(5000));
+    refused(
+        &dir,
+        "long.scene",
+        long.as_bytes(),
+        1,
+        1,
+        "more than the limit of 4096 bytes",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn error_quotes_stay_on_one_line_whatever_the_field_holds() {
+    let dir = temp_dir("quotes");
+    // A vertical tab and an escape sequence are part of the field (not separators).
+    let stderr = refused(
+        &dir,
+        "ctl.scene",
+        b"0.5\x0b0.2\x1b[2J 0.5 0.8 0.3\n",
+        1,
+        1,
+        "field 1 (x0)",
+    );
+    assert!(
+        !stderr.trim_end().chars().any(|c| c.is_control()),
+        "{stderr:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn missing_scene_file_is_named() {
+    let dir = temp_dir("missing");
+    let path = dir.join("no-such.scene");
+    let out = ff(&path);
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        !out.status.success() && out.status.code().is_some(),
+        "{:?}",
+        out.status
+    );
+    assert_eq!(stderr.matches('\n').count(), 1, "{stderr:?}");
+    assert!(stderr.starts_with("error: "), "{stderr:?}");
+    assert!(stderr.contains(&path.display().to_string()), "{stderr:?}");
+}
+
+#[test]
+fn a_valid_scene_is_accepted() {
+    let dir = temp_dir("valid");
+    let path = dir.join("ok.scene");
+    // BOM, CRLF, comments, a tab and a semi-transparent occluder: all valid.
+    std::fs::write(
+        &path,
+        "\u{feff}# occluder\r\n0.25\t0.5 0.75 0.5 0.5 # half\r\n",
+    )
+    .unwrap();
+    let out = ff(&path);
+    let _ = std::fs::remove_dir_all(&dir);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert!(!out.stdout.is_empty(), "no answer printed");
+}

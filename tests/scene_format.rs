@@ -1,0 +1,929 @@
+//! Every rule of `formats/scene.md`, through `penumbra::scene::parse`. Each test names
+//! the rule (`S-…`) it checks.
+
+use penumbra::scene::{
+    parse, parse_with_limits, to_text, Limits, Scene, SceneError, SceneSegment, MAX_ABS_COORDINATE,
+    MAX_FILE_BYTES, MAX_LINE_BYTES, MAX_SEGMENTS,
+};
+use penumbra::Segment;
+use proptest::prelude::*;
+
+const F: &str = "s.txt";
+
+fn ok(text: &str) -> Scene {
+    match parse(text.as_bytes(), F) {
+        Ok(s) => s,
+        Err(e) => panic!("{text:?} should parse, got: {e}"),
+    }
+}
+
+fn err(bytes: impl AsRef<[u8]>) -> SceneError {
+    match parse(bytes.as_ref(), F) {
+        Ok(s) => panic!(
+            "{:?} should be refused, parsed {} segments",
+            bytes.as_ref(),
+            s.segments.len()
+        ),
+        Err(e) => e,
+    }
+}
+
+/// Error's `(line, column)` and its full message.
+fn err_at(bytes: impl AsRef<[u8]>) -> (usize, usize, String) {
+    let e = err(bytes);
+    let (file, line, column) = e.location();
+    assert_eq!(file, F);
+    (line, column, e.to_string())
+}
+
+fn seg(x0: f64, y0: f64, x1: f64, y1: f64, t: f64) -> SceneSegment {
+    SceneSegment {
+        seg: Segment::from_coords(x0, y0, x1, y1),
+        t,
+    }
+}
+
+/// The single segment of a one-line scene.
+fn one(text: &str) -> SceneSegment {
+    let s = ok(text);
+    assert_eq!(s.segments.len(), 1, "{text:?}");
+    s.segments[0]
+}
+
+/// The value of `field` when written as x0 of an otherwise valid segment.
+fn value(field: &str) -> f64 {
+    one(&format!("{field} 7 8 9")).seg.a.x
+}
+
+// ---- S-COUNT, S-T default -------------------------------------------------------------
+
+#[test]
+fn s_count_four_fields_is_an_opaque_segment() {
+    assert_eq!(one("1 2 3 4\n"), seg(1.0, 2.0, 3.0, 4.0, 0.0));
+}
+
+#[test]
+fn s_count_five_fields_carry_the_transmittance() {
+    assert_eq!(one("1 2 3 4 0.25\n"), seg(1.0, 2.0, 3.0, 4.0, 0.25));
+}
+
+#[test]
+fn s_count_segments_keep_file_order() {
+    let s = ok("0 0 1 0\n5 5 6 6 1\n-1 -1 -2 -2 0.5\n");
+    assert_eq!(
+        s.segments,
+        vec![
+            seg(0.0, 0.0, 1.0, 0.0, 0.0),
+            seg(5.0, 5.0, 6.0, 6.0, 1.0),
+            seg(-1.0, -1.0, -2.0, -2.0, 0.5)
+        ]
+    );
+}
+
+#[test]
+fn s_count_too_few_fields_point_after_the_last_field() {
+    for (text, col, found) in [("7", 2, "1"), ("1 2", 4, "2"), ("  1 2 3   # c", 8, "3")] {
+        let (line, column, msg) = err_at(format!("0 0 1 0\n{text}\n"));
+        assert_eq!((line, column), (2, col), "{text:?}: {msg}");
+        assert!(
+            msg.ends_with(&format!(
+                "expected 4 or 5 fields (x0 y0 x1 y1 [t]), found {found}"
+            )),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn s_count_too_many_fields_point_at_the_sixth() {
+    for text in ["1 2 3 4 0 5", "1 2 3 4 0 5 6 7 8 9 10"] {
+        let (line, column, msg) = err_at(text);
+        assert_eq!((line, column), (1, 11), "{msg}");
+        assert!(msg.ends_with("found 6 or more"), "{msg}");
+    }
+}
+
+#[test]
+fn s_count_is_checked_before_the_fields() {
+    let (_, column, msg) = err_at("abc 1 2");
+    assert_eq!(column, 8);
+    assert!(msg.contains("found 3"), "{msg}");
+}
+
+// ---- S-COMMENT, S-BLANK, S-FIELDS -------------------------------------------------------
+
+#[test]
+fn s_comment_runs_to_the_end_of_the_line() {
+    let s = ok("# heading, with 1 2 3 4 numbers\n0 0 1 0 # wall 9 9 9\n  # indented\n");
+    assert_eq!(s.segments, vec![seg(0.0, 0.0, 1.0, 0.0, 0.0)]);
+}
+
+#[test]
+fn s_comment_starts_anywhere_even_glued_to_a_number() {
+    assert_eq!(one("0 0 1 0#x"), seg(0.0, 0.0, 1.0, 0.0, 0.0));
+    assert_eq!(one("0 0 1 0 0.5#"), seg(0.0, 0.0, 1.0, 0.0, 0.5));
+    // The comment takes away fields too: what is left is what counts.
+    let (_, _, msg) = err_at("0 0 #1 0");
+    assert!(msg.contains("found 2"), "{msg}");
+}
+
+#[test]
+fn s_comment_may_hold_any_character_but_cr_and_lf() {
+    let s = ok("0 0 1 0 # \u{0}\u{7}\t\u{b}\u{c} é 𝄞 \u{feff} ##\n");
+    assert_eq!(s.segments.len(), 1);
+}
+
+#[test]
+fn s_blank_lines_are_ignored() {
+    let s = ok("\n   \n\t\t\n \t \n0 0 1 0\n\n \r\n\n");
+    assert_eq!(s.segments, vec![seg(0.0, 0.0, 1.0, 0.0, 0.0)]);
+}
+
+#[test]
+fn s_fields_split_at_runs_of_spaces_and_tabs() {
+    assert_eq!(
+        one(" \t 1\t\t2   3 \t4\t  0.5 \t "),
+        seg(1.0, 2.0, 3.0, 4.0, 0.5)
+    );
+}
+
+#[test]
+fn s_fields_no_other_separator() {
+    // Each of these glues two numbers into one field that is not a number.
+    for sep in [
+        ",", "\u{b}", "\u{c}", "\u{a0}", "\u{3000}", "\u{feff}", "\u{0}", ";",
+    ] {
+        let (line, column, msg) = err_at(format!("1{sep}2 3 4 5"));
+        assert_eq!((line, column), (1, 1), "{sep:?}: {msg}");
+        assert!(
+            msg.contains("field 1 (x0)") && msg.contains("is not a number"),
+            "{sep:?}: {msg}"
+        );
+    }
+}
+
+// ---- S-EOL, S-CR ------------------------------------------------------------------------
+
+#[test]
+fn s_eol_lf_crlf_mixed_and_no_final_ending() {
+    let want = vec![seg(0.0, 0.0, 1.0, 0.0, 0.0), seg(0.0, 1.0, 1.0, 1.0, 0.5)];
+    for text in [
+        "0 0 1 0\n0 1 1 1 0.5\n",
+        "0 0 1 0\r\n0 1 1 1 0.5\r\n",
+        "0 0 1 0\r\n0 1 1 1 0.5\n",
+        "0 0 1 0\n0 1 1 1 0.5",
+        "0 0 1 0\r\n0 1 1 1 0.5",
+    ] {
+        assert_eq!(ok(text).segments, want, "{text:?}");
+    }
+}
+
+#[test]
+fn s_eol_line_numbers_count_lf_and_crlf_alike() {
+    let (line, column, _) = err_at("0 0 1 0\r\n\n# c\r\n\r\n1 1 1 x\r\n");
+    assert_eq!((line, column), (5, 7));
+}
+
+#[test]
+fn s_cr_not_followed_by_lf_is_refused_everywhere() {
+    for (text, line, col) in [
+        ("0 0 1 0\r0 1 1 1\r", 1, 8), // old Mac line endings
+        ("0 0\r1 0\n", 1, 4),         // inside data
+        ("0 0 1 0\n# é\rx\n", 2, 4),  // inside a comment, after a 2-byte char
+        ("0 0 1 0\n0 1 1 1\r", 2, 8), // last byte of the file
+        ("0 0 1 0\r\r\n", 1, 8),      // CR CR LF: the first CR is alone
+    ] {
+        let (l, c, msg) = err_at(text);
+        assert_eq!((l, c), (line, col), "{text:?}: {msg}");
+        assert!(
+            msg.contains("carriage return not followed by a line feed"),
+            "{msg}"
+        );
+    }
+}
+
+// ---- S-UTF8, S-BOM ----------------------------------------------------------------------
+
+#[test]
+fn s_utf8_is_refused_with_line_column_and_byte_offset() {
+    // Line 3 is "# ab" + 0xFF: column 5, offset 8 + 1 + 4 = 13.
+    let bytes = b"0 0 1 0\n\n# ab\xff\n".to_vec();
+    let (line, column, msg) = err_at(&bytes);
+    assert_eq!((line, column), (3, 5), "{msg}");
+    assert!(
+        msg.ends_with("invalid UTF-8 at byte offset 13 (byte 0xff)"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn s_utf8_column_counts_characters_not_bytes() {
+    // "# é𝄞" is 1 + 1 + 2 + 4 bytes but 4 characters: the bad byte is at column 5.
+    let mut bytes = "# é𝄞".as_bytes().to_vec();
+    bytes.push(0xC0);
+    bytes.extend_from_slice(b"\n0 0 1 0\n");
+    let (line, column, msg) = err_at(&bytes);
+    assert_eq!((line, column), (1, 5), "{msg}");
+    assert!(msg.contains("byte offset 8 (byte 0xc0)"), "{msg}");
+}
+
+#[test]
+fn s_utf8_refuses_every_kind_of_bad_sequence() {
+    let cases: [(&[u8], usize); 6] = [
+        (b"\xc0\x80", 0xc0),         // overlong NUL
+        (b"\xed\xa0\x80", 0xed),     // surrogate U+D800
+        (b"\xf4\x90\x80\x80", 0xf4), // above U+10FFFF
+        (b"\x80", 0x80),             // lone continuation byte
+        (b"\xe2\x82", 0xe2),         // truncated at the end of the file
+        (b"\xfe", 0xfe),             // never valid
+    ];
+    for (bad, first) in cases {
+        let mut bytes = b"0 0 1 0\n1 1 2 2 # ".to_vec();
+        bytes.extend_from_slice(bad);
+        let (line, column, msg) = err_at(&bytes);
+        assert_eq!((line, column), (2, 11), "{bad:x?}: {msg}");
+        assert!(
+            msg.ends_with(&format!("byte offset 18 (byte 0x{first:02x})")),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn s_utf8_is_checked_over_the_whole_file_first() {
+    // A bad number on line 1 and a bad byte on line 2: the bad byte wins.
+    let (line, _, msg) = err_at(b"x 0 1 0\n\xff\n");
+    assert_eq!(line, 2);
+    assert!(msg.contains("invalid UTF-8"), "{msg}");
+}
+
+#[test]
+fn s_bom_at_the_start_is_ignored_and_not_counted() {
+    let s = ok("\u{feff}0 0 1 0\n");
+    assert_eq!(s.segments, vec![seg(0.0, 0.0, 1.0, 0.0, 0.0)]);
+    let (line, column, _) = err_at("\u{feff}0 0 1 x\n");
+    assert_eq!((line, column), (1, 7));
+}
+
+#[test]
+fn s_bom_counts_in_byte_offsets() {
+    let (line, column, msg) = err_at(b"\xef\xbb\xbf\xff");
+    assert_eq!((line, column), (1, 1));
+    assert!(msg.contains("byte offset 3 "), "{msg}");
+}
+
+#[test]
+fn s_bom_elsewhere_is_an_ordinary_character() {
+    let (line, column, msg) = err_at("0 0 1 0\n\u{feff}0 0 1 0\n");
+    assert_eq!((line, column), (2, 1));
+    assert!(
+        msg.contains("field 1 (x0)") && msg.contains("not a number"),
+        "{msg}"
+    );
+    // Two BOMs: the second one is data.
+    assert!(parse("\u{feff}\u{feff}0 0 1 0".as_bytes(), F).is_err());
+}
+
+// ---- S-NUM, S-ROUND, S-OVERFLOW, S-UNDERFLOW ----------------------------------------------
+
+#[test]
+fn s_num_accepts_the_grammar() {
+    for (text, want) in [
+        ("1", 1.0),
+        ("-1", -1.0),
+        ("+1", 1.0),
+        ("007", 7.0),
+        ("1.", 1.0),
+        (".5", 0.5),
+        ("-.5", -0.5),
+        ("+.5e1", 5.0),
+        ("1.5e3", 1500.0),
+        ("1E5", 1e5),
+        ("1e+5", 1e5),
+        ("2e-3", 2e-3),
+        ("2.e-3", 2e-3),
+        ("1e0005", 1e5),
+        ("0.000", 0.0),
+    ] {
+        assert_eq!(value(text), want, "{text}");
+    }
+    let z = value("-0");
+    assert!(
+        z == 0.0 && z.is_sign_negative(),
+        "-0 keeps its sign as a coordinate"
+    );
+}
+
+#[test]
+fn s_num_refuses_everything_else() {
+    for text in [
+        "inf",
+        "-inf",
+        "+inf",
+        "INF",
+        "infinity",
+        "Infinity",
+        "-infinity",
+        "nan",
+        "NaN",
+        "-nan",
+        "NAN",
+        "0x1f",
+        "0X1F",
+        "0b1",
+        "0o7",
+        "1_000",
+        "1,5",
+        ".",
+        "+",
+        "-",
+        "e5",
+        "E5",
+        "1e",
+        "1e+",
+        "1e-",
+        "--1",
+        "+-1",
+        "-+1",
+        "1.2.3",
+        "1e2.5",
+        "1e2e3",
+        "1f",
+        "1d",
+        "1.0f64",
+        "１",
+        "٣",
+        "1..",
+        "..5",
+        ".e5",
+        "abc",
+        "1-",
+        "1+1",
+        "(1)",
+        "'1'",
+    ] {
+        let (line, column, msg) = err_at(format!("{text} 0 1 0"));
+        assert_eq!((line, column), (1, 1), "{text}");
+        assert!(
+            msg.starts_with(&format!("{F}:1:1: field 1 (x0): '{text}' is not a number")),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn s_num_hints_at_the_likely_mistake() {
+    assert!(err_at("0 0 inf 0").2.contains("only finite numbers"));
+    assert!(err_at("0 0 1 NaN").2.contains("only finite numbers"));
+    assert!(err_at("0x10 0 1 0").2.contains("hexadecimal"));
+    assert!(err_at("0 0 1,5 0").2.contains("decimal mark"));
+}
+
+#[test]
+fn s_round_is_correct_rounding() {
+    // Exact halfway cases and long inputs, against literals that the compiler rounds.
+    assert_eq!(value("0.1"), 0.1);
+    assert_eq!(value("0.30000000000000004"), 0.30000000000000004);
+    assert_eq!(value("9007199254740993"), 9007199254740992.0); // half to even
+    assert_eq!(value("9007199254740995"), 9007199254740996.0);
+    let long = format!("0.{}1", "0".repeat(300));
+    assert_eq!(value(&long), 1e-301);
+    assert_eq!(value("1.2345678901234567e100"), 1.2345678901234567e100);
+}
+
+#[test]
+fn s_overflow_is_refused() {
+    for (text, field) in [("1e999", 1), ("-1e999", 2), ("2e308", 3), ("1.8e308", 4)] {
+        let mut fields = vec!["0", "0", "1", "1"];
+        fields[field - 1] = text;
+        let line = fields.join(" ");
+        let (_, column, msg) = err_at(&line);
+        let want_col = 1 + line.find(text).unwrap();
+        assert_eq!(column, want_col, "{msg}");
+        assert!(
+            msg.ends_with(&format!("): {text} overflows a 64-bit float")),
+            "{msg}"
+        );
+        assert!(msg.contains(&format!("field {field} (")), "{msg}");
+    }
+    let digits = format!("1{}", "0".repeat(400));
+    assert!(err_at(format!("{digits} 0 1 0")).2.contains("overflows"));
+    // In the transmittance too (not reported as a range error).
+    let msg = err_at("0 0 1 0 1e999").2;
+    assert!(msg.contains("field 5 (t): 1e999 overflows"), "{msg}");
+}
+
+#[test]
+fn s_underflow_rounds_to_zero_or_a_subnormal() {
+    let z = value("1e-999");
+    assert!(z == 0.0 && z.is_sign_positive());
+    let z = value("-1e-999");
+    assert!(z == 0.0 && z.is_sign_negative());
+    assert_eq!(value("5e-324").to_bits(), 1);
+    assert_eq!(value("2.2250738585072014e-308"), f64::MIN_POSITIVE);
+    assert_eq!(one("0 0 1 0 1e-999").t, 0.0);
+}
+
+// ---- S-COORD, S-T, S-ZERO ---------------------------------------------------------------
+
+#[test]
+fn s_coord_magnitude_is_capped() {
+    assert_eq!(MAX_ABS_COORDINATE, 1e150);
+    assert!(one("-1e150 0 1e150 0").seg.length().is_finite());
+    assert_eq!(value("1e-300"), 1e-300);
+    for text in ["1.01e150", "-2e150", "1e151", "1e300"] {
+        let (_, column, msg) = err_at(format!("0 0 1 {text}"));
+        assert_eq!(column, 7, "{msg}");
+        assert!(
+            msg.contains(&format!(
+                "field 4 (y1): {text} is beyond the coordinate limit"
+            )),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn s_t_accepts_the_closed_unit_interval() {
+    for (text, want) in [
+        ("0", 0.0),
+        ("1", 1.0),
+        ("0.5", 0.5),
+        ("1.0e0", 1.0),
+        (".999", 0.999),
+        ("5e-324", 5e-324),
+    ] {
+        assert_eq!(one(&format!("0 0 1 0 {text}")).t, want, "{text}");
+    }
+    let t = one("0 0 1 0 -0").t;
+    assert!(t == 0.0 && t.is_sign_positive(), "-0 is read as 0");
+    assert_eq!(one("0 0 1 0").t, 0.0);
+}
+
+#[test]
+fn s_t_outside_the_unit_interval_is_refused() {
+    for text in ["1.5", "-0.1", "1.0000000000000002", "2", "-1e-300", "1e300"] {
+        let (line, column, msg) = err_at(format!("0 0 1 0\n0 1 1 1 {text}  # note"));
+        assert_eq!((line, column), (2, 9), "{msg}");
+        assert!(
+            msg.ends_with(&format!(
+                "field 5 (t): transmittance {text} is outside [0, 1]"
+            )),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn s_zero_length_segments_are_refused_at_field_1() {
+    for text in [
+        "1 2 1 2",
+        "0 0 -0 0",
+        "1 2 1.0 2e0",
+        "0 0 1e-999 0",
+        "  \t5 5 5 5 0.5",
+    ] {
+        let (line, column, msg) = err_at(format!("0 0 1 0\n{text}\n"));
+        let want = 1 + text.chars().take_while(|c| *c == ' ' || *c == '\t').count();
+        assert_eq!((line, column), (2, want), "{text}: {msg}");
+        assert!(
+            msg.contains("zero-length segment: both ends are at ("),
+            "{msg}"
+        );
+    }
+    assert!(err_at("3 -4 3 -4")
+        .2
+        .ends_with("both ends are at (3.0, -4.0)"));
+    // Tiny but distinct ends are a segment.
+    assert_eq!(one("0 0 5e-324 0").seg.b.x, 5e-324);
+}
+
+// ---- S-EMPTY, S-MAXSEG, S-LINELEN, S-SIZE -------------------------------------------------
+
+#[test]
+fn s_empty_scene_is_refused_at_1_1() {
+    for text in [
+        "",
+        "\n",
+        "# only a comment\n",
+        "   \n\t\n",
+        "\u{feff}",
+        "\u{feff}# c\r\n\r\n",
+    ] {
+        let (line, column, msg) = err_at(text);
+        assert_eq!((line, column), (1, 1), "{text:?}");
+        assert!(
+            msg.ends_with("no segment: a scene needs at least one line `x0 y0 x1 y1 [t]`"),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn limits_default_are_the_specified_caps() {
+    assert_eq!(MAX_FILE_BYTES, 1u64 << 32);
+    assert_eq!(MAX_LINE_BYTES, 4096);
+    assert_eq!(MAX_SEGMENTS, 1usize << 26);
+    let d = Limits::DEFAULT;
+    assert_eq!(
+        (d.max_file_bytes, d.max_line_bytes, d.max_segments),
+        (MAX_FILE_BYTES, MAX_LINE_BYTES, MAX_SEGMENTS)
+    );
+    assert_eq!(Limits::default(), d);
+}
+
+#[test]
+fn s_maxseg_refuses_the_first_segment_beyond_the_cap() {
+    let limits = Limits {
+        max_segments: 3,
+        ..Limits::DEFAULT
+    };
+    let three = "0 0 1 0\n# c\n0 1 1 1\n\n0 2 1 2\n";
+    assert_eq!(
+        parse_with_limits(three.as_bytes(), F, &limits)
+            .unwrap()
+            .segments
+            .len(),
+        3
+    );
+    let four = format!("{three}# c\n   0 3 1 3\n");
+    let e = parse_with_limits(four.as_bytes(), F, &limits).unwrap_err();
+    assert_eq!(e.location(), (F, 7, 1));
+    assert!(e.to_string().ends_with("more than 3 segments"), "{e}");
+}
+
+#[test]
+fn s_linelen_is_4096_bytes_without_the_line_ending() {
+    let pad = |n: usize| format!("0 0 1 0 #{}", "x".repeat(n - 9));
+    for ending in ["\n", "\r\n", ""] {
+        let exact = format!("{}{ending}", pad(4096));
+        assert_eq!(ok(&exact).segments.len(), 1, "{ending:?}");
+        let over = format!("0 0 1 0\n{}{ending}", pad(4097));
+        let (line, column, msg) = err_at(&over);
+        assert_eq!((line, column), (2, 1));
+        assert!(
+            msg.ends_with("line is 4097 bytes long, more than the limit of 4096 bytes"),
+            "{msg}"
+        );
+    }
+    // Bytes, not characters; and blank lines are lines too.
+    let wide = format!("0 0 1 0 #{}", "é".repeat(2044)); // 9 + 4088 = 4097 bytes
+    assert!(err_at(&wide).2.contains("4097 bytes long"));
+    assert!(err_at(format!("0 0 1 0\n{}\n", " ".repeat(5000)))
+        .2
+        .contains("5000 bytes long"));
+}
+
+#[test]
+fn s_size_refuses_a_file_over_the_cap() {
+    let limits = Limits {
+        max_file_bytes: 8,
+        ..Limits::DEFAULT
+    };
+    assert!(parse_with_limits(b"0 0 1 0\n", F, &limits).is_ok());
+    let e = parse_with_limits(b"0 0 1 0\n\n", F, &limits).unwrap_err();
+    assert_eq!(e.location(), (F, 1, 1));
+    assert_eq!(
+        e.to_string(),
+        format!("{F}:1:1: file is 9 bytes, more than the limit of 8 bytes")
+    );
+    // The size is checked before anything else, even the UTF-8.
+    assert!(
+        parse_with_limits(b"\xff\xff\xff\xff\xff\xff\xff\xff\xff", F, &limits)
+            .unwrap_err()
+            .to_string()
+            .contains("file is 9 bytes")
+    );
+}
+
+#[test]
+fn load_refuses_a_file_over_the_cap_without_reading_it() {
+    let dir = std::env::temp_dir().join(format!("penumbra-scene-format-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("huge.scene");
+    // A sparse file: its size is over the cap, but it takes no disk space.
+    let f = std::fs::File::create(&path).unwrap();
+    f.set_len(MAX_FILE_BYTES + 1).unwrap();
+    drop(f);
+    let e = penumbra::scene::load(&path).unwrap_err().to_string();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(
+        e,
+        format!(
+            "{}:1:1: file is {} bytes, more than the limit of {} bytes",
+            path.display(),
+            MAX_FILE_BYTES + 1,
+            MAX_FILE_BYTES
+        )
+    );
+}
+
+#[test]
+fn load_reads_the_file_and_names_it_in_errors() {
+    let dir = std::env::temp_dir().join(format!("penumbra-scene-load-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("good.scene");
+    std::fs::write(&good, "0 0 1 0 0.5\n").unwrap();
+    let bad = dir.join("bad.scene");
+    std::fs::write(&bad, "0 0 1 0\n0 0 1\n").unwrap();
+    let missing = dir.join("missing.scene");
+    let s = penumbra::scene::load(&good).unwrap();
+    let eb = penumbra::scene::load(&bad).unwrap_err().to_string();
+    let em = penumbra::scene::load(&missing).unwrap_err().to_string();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(s.segments, vec![seg(0.0, 0.0, 1.0, 0.0, 0.5)]);
+    assert!(
+        eb.starts_with(&format!("{}:2:6: expected 4 or 5 fields", bad.display())),
+        "{eb}"
+    );
+    assert!(em.starts_with(&format!("{}: ", missing.display())), "{em}");
+}
+
+// ---- S-ORDER ------------------------------------------------------------------------------
+
+#[test]
+fn s_order_first_line_first_and_fields_left_to_right() {
+    // Line 2 is bad in two ways, line 3 in another: field 2 of line 2 is reported.
+    let (line, column, msg) = err_at("0 0 1 0\n0 abc 1 1e999\n1 2 3\n");
+    assert_eq!((line, column), (2, 3));
+    assert!(msg.contains("field 2 (y0)"), "{msg}");
+    // Fields before zero length: a zero-length segment with a bad t reports the t.
+    assert!(err_at("1 1 1 1 2").2.contains("transmittance 2"));
+    // A lone CR before the line length: CR-only line endings make one huge line.
+    let mac = "0 0 1 0\r".repeat(1000);
+    assert_eq!(err_at(&mac).1, 8);
+    assert!(err_at(format!("0 0 1 0 #{}\r", "x".repeat(5000)))
+        .2
+        .contains("carriage return"));
+    // Lone CR before field count.
+    assert!(err_at("0 0\r").2.contains("carriage return"));
+}
+
+// ---- S-ERR, S-MSG -----------------------------------------------------------------------
+
+#[test]
+fn s_err_is_one_line_file_line_column_message() {
+    let cases: Vec<Vec<u8>> = vec![
+        b"0 0 1\n".to_vec(),
+        b"0 0 1 x\n".to_vec(),
+        b"0 0 1 1e999".to_vec(),
+        b"0 0 1 1 7".to_vec(),
+        b"1 1 1 1".to_vec(),
+        b"0 0 1 1\r".to_vec(),
+        b"\xff".to_vec(),
+        b"".to_vec(),
+        format!("0 0 1 0 {}", "\u{0}\n".repeat(1)).into_bytes(),
+        format!("0 0 1 2e150\n{}", "x".repeat(5000)).into_bytes(),
+    ];
+    for bytes in cases {
+        let e = err(&bytes);
+        let (file, line, column) = e.location();
+        let msg = e.to_string();
+        assert!(!msg.contains('\n') && !msg.contains('\r'), "{msg:?}");
+        let prefix = format!("{file}:{line}:{column}: ");
+        assert!(
+            msg.starts_with(&prefix) && msg.len() > prefix.len(),
+            "{msg}"
+        );
+        assert!(line >= 1 && column >= 1);
+    }
+}
+
+#[test]
+fn s_err_file_name_is_the_callers() {
+    let e = parse(b"0 0 1", "dir/my scene.txt").unwrap_err();
+    assert!(e.to_string().starts_with("dir/my scene.txt:1:6: "), "{e}");
+}
+
+#[test]
+fn s_err_column_counts_characters_and_tabs_as_one() {
+    // 6 fields of 2-byte characters: the sixth starts at character 11, byte 16.
+    let (_, column, _) = err_at("é é é é é é");
+    assert_eq!(column, 11);
+    let (_, column, _) = err_at("\t0\t0\t1\tx");
+    assert_eq!(column, 8);
+}
+
+#[test]
+fn s_msg_names_the_field_and_quotes_it() {
+    let (_, _, msg) = err_at("0.5 1.5 abc 2");
+    assert_eq!(msg, format!("{F}:1:9: field 3 (x1): 'abc' is not a number (expected a decimal number like -1.5, .5 or 2e-3)"));
+    for (k, name) in ["x0", "y0", "x1", "y1", "t"].iter().enumerate() {
+        let mut fields = vec!["0", "0", "1", "1", "0"];
+        fields[k] = "q";
+        let msg = err_at(fields.join(" ")).2;
+        assert!(
+            msg.contains(&format!("field {} ({name}): 'q' is not a number", k + 1)),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn s_msg_quotes_are_short_and_escaped() {
+    let long = "z".repeat(1000);
+    let msg = err_at(format!("{long} 0 1 0")).2;
+    assert!(msg.contains(&format!("'{}…'", "z".repeat(40))), "{msg}");
+    assert!(msg.chars().count() < 200, "{msg}");
+    let msg = err_at("1\u{0}\u{1b}[31m 0 1 0").2;
+    assert!(msg.contains(r"'1\u{0}\u{1b}[31m'"), "{msg}");
+    assert!(!msg.chars().any(|c| c.is_control()), "{msg:?}");
+}
+
+// ---- S-HASH, S-WRITE --------------------------------------------------------------------
+
+#[test]
+fn s_hash_is_blake3_of_the_exact_bytes() {
+    let variants = [
+        "0 0 1 0\n",
+        "0 0 1 0\r\n",
+        "\u{feff}0 0 1 0\n",
+        "0 0 1 0 # c\n",
+        "0 0 1 0",
+        "0.0 0 1 0\n",
+    ];
+    let mut hashes = Vec::new();
+    for text in variants {
+        let s = ok(text);
+        assert_eq!(
+            s.hash,
+            *blake3::hash(text.as_bytes()).as_bytes(),
+            "{text:?}"
+        );
+        assert_eq!(s.segments, vec![seg(0.0, 0.0, 1.0, 0.0, 0.0)]);
+        hashes.push(s.hash);
+    }
+    hashes.sort();
+    hashes.dedup();
+    assert_eq!(
+        hashes.len(),
+        variants.len(),
+        "same segments, different bytes, different scenes"
+    );
+}
+
+#[test]
+fn s_write_canonical_text_and_in_memory_hash() {
+    let segs = vec![
+        seg(0.0, 0.0, 1.0, 0.0, 0.0),
+        seg(-0.5, 1e-7, 3e20, 2.0, 0.25),
+    ];
+    let text = to_text(&segs);
+    assert_eq!(text, "0.0 0.0 1.0 0.0\n-0.5 1e-7 3e20 2.0 0.25\n");
+    let s = Scene::from_segments(segs.clone());
+    assert_eq!(s.hash, *blake3::hash(text.as_bytes()).as_bytes());
+    assert_eq!(ok(&text).hash, s.hash);
+    assert_eq!(ok(&text).segments, segs);
+}
+
+// ---- S-NOPANIC and round trip (proptest) --------------------------------------------------
+
+/// A finite coordinate within the cap, from every part of the f64 range.
+fn coord() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        any::<f64>().prop_filter("within the coordinate cap", |x| x.is_finite()
+            && x.abs() <= MAX_ABS_COORDINATE),
+        (-1000i32..1000).prop_map(f64::from),
+        (-1.0e6f64..1.0e6),
+        Just(-0.0),
+        Just(5e-324),
+        Just(MAX_ABS_COORDINATE),
+        Just(-MAX_ABS_COORDINATE),
+    ]
+}
+
+fn transmittance() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(0.0),
+        Just(1.0),
+        0.0f64..=1.0,
+        any::<f64>().prop_filter("in [0, 1]", |t| (0.0..=1.0).contains(t))
+    ]
+}
+
+fn scene_segment() -> impl Strategy<Value = SceneSegment> {
+    (coord(), coord(), coord(), coord(), transmittance())
+        .prop_filter("non-zero length", |(x0, y0, x1, y1, _)| {
+            !(x0 == x1 && y0 == y1)
+        })
+        .prop_map(|(x0, y0, x1, y1, t)| seg(x0, y0, x1, y1, t))
+}
+
+/// Text made of the characters the parser treats specially, so that random strings
+/// reach deep into the grammar instead of failing on the first byte.
+fn scene_like_text() -> impl Strategy<Value = String> {
+    let piece = prop_oneof![
+        Just("0"),
+        Just("1"),
+        Just("9"),
+        Just("."),
+        Just("e"),
+        Just("E"),
+        Just("-"),
+        Just("+"),
+        Just(" "),
+        Just("\t"),
+        Just("#"),
+        Just("\r"),
+        Just("\n"),
+        Just("\r\n"),
+        Just("inf"),
+        Just("nan"),
+        Just("é"),
+        Just("\u{feff}"),
+        Just("1e999"),
+        Just("1e-999"),
+        Just("2e150"),
+        Just("0.5"),
+        Just("x"),
+    ];
+    prop::collection::vec(piece, 0..80).prop_map(|v| v.concat())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    /// S-ROUND: every number of the grammar gets the correctly rounded value, the one
+    /// `f64::from_str` (correctly rounding, grammar a superset) gives.
+    #[test]
+    fn s_round_matches_correct_rounding(
+        sign in prop_oneof![Just(""), Just("-"), Just("+")],
+        int in "[0-9]{0,25}",
+        frac in prop::option::of("[0-9]{0,25}"),
+        exp in prop::option::of(("[eE]", prop_oneof![Just(""), Just("-"), Just("+")], 0i32..400)),
+    ) {
+        prop_assume!(!int.is_empty() || frac.as_deref().is_some_and(|f| !f.is_empty()));
+        let mut text = format!("{sign}{int}");
+        if let Some(f) = &frac {
+            text.push('.');
+            text.push_str(f);
+        }
+        if let Some((e, s, n)) = &exp {
+            text.push_str(&format!("{e}{s}{n}"));
+        }
+        let want: f64 = text.parse().unwrap();
+        let line = format!("0 0 1 1 {text}");
+        match parse(line.as_bytes(), F) {
+            Ok(s) => {
+                prop_assert!((0.0..=1.0).contains(&want), "{}", text);
+                let t = if want == 0.0 { 0.0 } else { want };
+                prop_assert_eq!(s.segments[0].t.to_bits(), t.to_bits(), "{}", text);
+            }
+            Err(e) => {
+                prop_assert!(!(0.0..=1.0).contains(&want), "{} refused: {}", text, e);
+                let m = e.to_string();
+                prop_assert!(m.contains(if want.is_infinite() { "overflows" } else { "outside [0, 1]" }), "{}", m);
+            }
+        }
+        let line = format!("{text} 0.5 2 2");
+        match parse(line.as_bytes(), F) {
+            Ok(s) => prop_assert_eq!(s.segments[0].seg.a.x.to_bits(), want.to_bits(), "{}", text),
+            Err(e) => prop_assert!(want.abs() > MAX_ABS_COORDINATE, "{} refused: {}", text, e),
+        }
+    }
+
+    #[test]
+    fn s_nopanic_on_arbitrary_bytes(bytes in prop::collection::vec(any::<u8>(), 0..600)) {
+        match parse(&bytes, F) {
+            Ok(s) => prop_assert!(!s.segments.is_empty()),
+            Err(e) => {
+                let msg = e.to_string();
+                prop_assert!(msg.starts_with("s.txt:") && !msg.contains('\n'), "{}", msg);
+            }
+        }
+    }
+
+    #[test]
+    fn s_nopanic_on_scene_like_text(text in scene_like_text()) {
+        match parse(text.as_bytes(), F) {
+            Ok(s) => {
+                prop_assert!(!s.segments.is_empty());
+                for g in &s.segments {
+                    prop_assert!(g.seg.a != g.seg.b);
+                    prop_assert!((0.0..=1.0).contains(&g.t));
+                    for c in [g.seg.a.x, g.seg.a.y, g.seg.b.x, g.seg.b.y] {
+                        prop_assert!(c.is_finite() && c.abs() <= MAX_ABS_COORDINATE);
+                    }
+                }
+            }
+            Err(e) => {
+                let (_, line, column) = e.location();
+                prop_assert!(line >= 1 && column >= 1);
+                prop_assert!(line <= 1 + text.matches('\n').count());
+            }
+        }
+    }
+
+    #[test]
+    fn s_write_round_trips_bit_for_bit(segs in prop::collection::vec(scene_segment(), 1..40)) {
+        let text = to_text(&segs);
+        let back = parse(text.as_bytes(), F).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert_eq!(back.segments.len(), segs.len());
+        for (a, b) in back.segments.iter().zip(&segs) {
+            let bits = |g: &SceneSegment| [g.seg.a.x, g.seg.a.y, g.seg.b.x, g.seg.b.y].map(f64::to_bits);
+            prop_assert_eq!(bits(a), bits(b));
+            prop_assert_eq!(a.t, b.t);
+        }
+        prop_assert_eq!(back.hash, Scene::from_segments(segs).hash);
+    }
+}
