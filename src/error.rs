@@ -10,6 +10,11 @@ pub enum Error {
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
 
+    /// The bake refused its parameters or a scene segment; the message names the field
+    /// or segment and the allowed values.
+    #[error(transparent)]
+    Bake(#[from] crate::bake::BakeError),
+
     /// A request cannot be answered as given (bad segment, bad ε, ...).
     #[error("{0}")]
     Request(String),

@@ -4,6 +4,7 @@
 //! form factors between any two segments are then answered at any error threshold ε.
 //! The mathematics and conventions are in DESIGN.md; the file formats in `formats/`.
 
+pub mod bake;
 pub mod error;
 pub mod exact;
 pub mod generate;

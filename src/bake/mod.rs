@@ -1,7 +1,63 @@
 //! The bake (DESIGN.md §3, §4): hierarchy, directional density propagated bottom-up,
 //! wavelet filtering, and per-cluster θ-tables.
+//!
+//! # What is computed
+//!
+//! θ samples are `θ_i = i π / n_theta`. Everything at one θ is independent of every
+//! other θ, so the first pass runs the θ samples in parallel (rayon), each producing its
+//! own results; nothing is ever summed across threads, so the tables are bit-identical
+//! whatever the thread count.
+//!
+//! At one θ, every node's directional density is built exactly (see [`density`]):
+//! a leaf's from its segments, an internal node's by merging its children's sorted
+//! event lists, each shifted into the parent's frame by `(c_i - c)·u(θ)`. A child's
+//! list is dropped once merged, so a θ pass holds at most two events per segment.
+//! From the exact piecewise-constant `τ = exp(-D)` (0 under an opaque segment):
+//!
+//! - `TAU_BAR`: `τ̄ = (1/w) ∫_{|r|<=w/2} τ dr`, `w = W|cos θ| + H|sin θ|`, exact.
+//! - `R2_EXACT`: `sqrt(∫_{|r|<=w/2} (τ - τ̄)² dr)`, exact.
+//! - A box of zero width at θ (all its segments on one line parallel to the lines of
+//!   θ; it happens at θ = 0 for a cluster of collinear vertical segments): `τ̄` is the
+//!   limit of `τ̄(θ')` as `θ' → θ`, which is the mean of the transmittance along the box
+//!   (along `v(θ)`); `R2_EXACT` and `R2_FILTERED` are their limit, 0.
+//!
+//! The filtered density (DESIGN.md §4) lives on a fixed grid per cluster: `n_r` equal
+//! cells over `[-R, R]`, `R` half the box diagonal (so rows at every θ share one grid,
+//! and the θ + π symmetry `τ(r, θ + π) = τ(-r, θ)` is a reversal of the cells). The
+//! cells hold the averages of the *capped* density: every opaque segment counts for
+//! `density_cap`, every other segment for `min(d, density_cap)`. The averaging Haar
+//! transform of the `n_r` cells is filtered as documented in [`wavelet`]: with
+//! `n_r = 2^J`, the levels `j = 0 .. J-1` (level `j` compares the halves of blocks of
+//! width `2R / 2^j`) are kept for `j < k` and dropped for `j >= k`. The result is
+//! constant on `2^k` blocks of width `2R / 2^k` (the cluster's diagonal over `2^k`),
+//! each holding its cells' mean; `k = 0` keeps only the mean, `k = J` is the identity.
+//! `τ_f = exp(-D_f)` on those blocks gives:
+//!
+//! - `R2_FILTERED`: `sqrt(∫_{|r|<=w/2} (τ_f - mean_w τ_f)² dr)`, the blocks that the
+//!   interval only partly covers weighted by their overlap.
+//! - `R1_FIRST + m`, `m < r1_scales`: the max over `|j - i| <= 2^m` (θ_j wrapping
+//!   around π with the reversal) of `‖τ_f(·, θ_j) - τ_f(·, θ_i)‖_L2([-R, R])`, i.e.
+//!   `R1` for `Δθ_m = 2^m π / n_theta`.
+//!
+//! Only the `2^k` block values of each row are kept per node and θ (that is all that
+//! the inverse transform leaves), which is what the second pass needs to compute R1:
+//! `internal nodes × n_theta × 2^k` `f32` on top of the tables themselves. The bake
+//! obtains them through the real transform ([`tables::RowPath::Wavelet`]: `n_r`
+//! cells, forward, filter, inverse); the direct block integration
+//! ([`tables::RowPath::Direct`]) gives the same values up to rounding and is used by
+//! the tests to check the transform end to end.
+//!
+//! Leaves get no table row (`table_row = u32::MAX`): the query uses their segments.
+//! Internal nodes get rows in node order.
 
-use crate::hierarchy::Hierarchy;
+pub mod density;
+pub mod tables;
+pub mod wavelet;
+
+use crate::hierarchy::{Hierarchy, HierarchyParams};
+use crate::scene::Scene;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Everything that changes the bytes of a bake. Recorded in the cache header.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,5 +104,312 @@ pub struct Baked {
 impl BakeParams {
     pub fn table_kinds(&self) -> usize {
         table::R1_FIRST + self.r1_scales as usize
+    }
+
+    /// The hierarchy parameters these bake parameters stand for.
+    pub fn hierarchy_params(&self) -> HierarchyParams {
+        HierarchyParams {
+            leaf_size: self.leaf_size as usize,
+            max_depth: self.max_depth as usize,
+        }
+    }
+
+    /// Bytes of the θ-tables of one internal node: `kinds × n_theta × 4`.
+    pub fn table_bytes_per_cluster(&self) -> u64 {
+        self.table_kinds() as u64 * self.n_theta as u64 * 4
+    }
+
+    /// Check every parameter against the limits below; the error names the field and
+    /// says what to use instead.
+    pub fn validate(&self) -> Result<(), BakeError> {
+        let bad = |field: &'static str, value: String, rule: String| {
+            Err(BakeError::Param { field, value, rule })
+        };
+        if self.leaf_size < 1 || self.leaf_size > MAX_LEAF_SIZE {
+            return bad(
+                "leaf_size",
+                self.leaf_size.to_string(),
+                format!("must be in 1..={MAX_LEAF_SIZE} (default 8)"),
+            );
+        }
+        if self.max_depth > MAX_DEPTH {
+            return bad(
+                "max_depth",
+                self.max_depth.to_string(),
+                format!("must be at most {MAX_DEPTH} (default 16)"),
+            );
+        }
+        if self.n_theta < 4 || self.n_theta > MAX_N_THETA {
+            return bad(
+                "n_theta",
+                self.n_theta.to_string(),
+                format!("must be in 4..={MAX_N_THETA} (default 128)"),
+            );
+        }
+        if self.n_r < 2 || self.n_r > MAX_N_R || !self.n_r.is_power_of_two() {
+            return bad(
+                "n_r",
+                self.n_r.to_string(),
+                format!("must be a power of two in 2..={MAX_N_R}, e.g. 64 (the Haar transform halves it level by level)"),
+            );
+        }
+        let levels = self.n_r.trailing_zeros();
+        if self.k > levels {
+            return bad(
+                "k",
+                self.k.to_string(),
+                format!("must be at most log2(n_r) = {levels} (k = log2(n_r) keeps every detail)"),
+            );
+        }
+        if !(self.density_cap.is_finite()
+            && self.density_cap > 0.0
+            && self.density_cap <= MAX_DENSITY_CAP)
+        {
+            return bad(
+                "density_cap",
+                self.density_cap.to_string(),
+                format!("must be a number in (0, {MAX_DENSITY_CAP}] (default 8: an opaque segment filters to τ = 3.4e-4)"),
+            );
+        }
+        // 2^(r1_scales - 1) samples either side must fit in one turn of θ.
+        let max_scales = 1 + self.n_theta.ilog2();
+        if self.r1_scales < 1 || self.r1_scales > max_scales {
+            return bad(
+                "r1_scales",
+                self.r1_scales.to_string(),
+                format!(
+                    "must be in 1..={max_scales} for n_theta = {} (scale m covers Δθ = 2^m π / n_theta, at most π)",
+                    self.n_theta
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
+impl BakeParams {
+    /// The defaults (see the project's report for the measurements behind them). The
+    /// hierarchy's are `HierarchyParams::default()`'s (checked by a test); a `const` so
+    /// that the CLI can show them in its help.
+    pub const DEFAULT: BakeParams = BakeParams {
+        leaf_size: 8,
+        max_depth: 16,
+        n_theta: 128,
+        n_r: 64,
+        k: 3,
+        density_cap: 8.0,
+        r1_scales: 6,
+    };
+}
+
+impl Default for BakeParams {
+    fn default() -> Self {
+        BakeParams::DEFAULT
+    }
+}
+
+pub const MAX_LEAF_SIZE: u32 = 1 << 20;
+pub const MAX_DEPTH: u32 = 64;
+pub const MAX_N_THETA: u32 = 1 << 16;
+pub const MAX_N_R: u32 = 1 << 16;
+/// Beyond about 745 `exp(-cap)` is 0 in f64 anyway.
+pub const MAX_DENSITY_CAP: f64 = 700.0;
+/// Upper bound on what a bake may hold in memory for its tables and filtered rows.
+pub const MAX_BAKE_BYTES: u64 = 16 << 30;
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BakeError {
+    /// A bake parameter is out of range: use a value within the rule given.
+    #[error("bake parameter {field} = {value}: {rule}")]
+    Param {
+        field: &'static str,
+        value: String,
+        rule: String,
+    },
+    /// A scene segment cannot be baked (its index is its 0-based position in the scene
+    /// file, comments and blank lines not counted): fix or remove it.
+    #[error("scene segment #{index} (0-based): {what}")]
+    Segment { index: usize, what: String },
+    /// The scene has more segments than the layout's u32 indices allow: split it.
+    #[error("the scene has {0} segments; at most {max} can be baked", max = u32::MAX)]
+    TooManySegments(usize),
+    /// The tables would not fit in memory: lower n_theta or r1_scales, or raise
+    /// leaf_size (fewer clusters).
+    #[error(
+        "the bake would hold {need} bytes of tables ({clusters} clusters x {per} bytes, plus filtered rows), \
+         more than the limit of {limit} bytes: lower --n-theta or --r1-scales, or raise --leaf-size"
+    )]
+    TooLarge {
+        need: u64,
+        clusters: usize,
+        per: u64,
+        limit: u64,
+    },
+}
+
+/// Bake `scene` with `params`: see the module docs.
+pub fn bake(scene: &Scene, params: &BakeParams) -> Result<Baked, BakeError> {
+    bake_with_progress(scene, params, &|_, _| {})
+}
+
+/// [`bake`], calling `progress(done, total)` now and then from worker threads (work
+/// units: one per θ sample of the first pass, then one per table row of the second).
+pub fn bake_with_progress(
+    scene: &Scene,
+    params: &BakeParams,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<Baked, BakeError> {
+    params.validate()?;
+    check_segments(scene)?;
+    let hierarchy = Hierarchy::build(&scene.segments, &params.hierarchy_params());
+    bake_hierarchy(
+        hierarchy,
+        scene.hash,
+        params,
+        tables::RowPath::Wavelet,
+        progress,
+    )
+}
+
+fn check_segments(scene: &Scene) -> Result<(), BakeError> {
+    if u32::try_from(scene.segments.len()).is_err() {
+        return Err(BakeError::TooManySegments(scene.segments.len()));
+    }
+    for (index, s) in scene.segments.iter().enumerate() {
+        let (a, b) = (s.seg.a, s.seg.b);
+        let what = if !(a.is_finite() && b.is_finite()) {
+            Some(format!(
+                "coordinates ({}, {}) - ({}, {}) must be finite numbers",
+                a.x, a.y, b.x, b.y
+            ))
+        } else if a == b {
+            Some(format!(
+                "its two ends are the same point ({}, {}): a segment needs a length",
+                a.x, a.y
+            ))
+        } else if !(s.t >= 0.0 && s.t <= 1.0) {
+            Some(format!(
+                "transmittance {} must be in [0, 1] (0 = opaque)",
+                s.t
+            ))
+        } else {
+            None
+        };
+        if let Some(what) = what {
+            return Err(BakeError::Segment { index, what });
+        }
+    }
+    // Box diagonals must be finite numbers (they set every cluster's grid).
+    let mut bbox = crate::geometry::Aabb::EMPTY;
+    for (index, s) in scene.segments.iter().enumerate() {
+        bbox = bbox.union(&crate::geometry::Aabb::from_segment(&s.seg));
+        if !bbox.size().length().is_finite() {
+            return Err(BakeError::Segment {
+                index,
+                what: "its coordinates make the scene so large that distances overflow: rescale the scene".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The bake of an already built hierarchy, with a chosen row path (the tests compare
+/// both). `scene_hash` is stored as is.
+pub fn bake_hierarchy(
+    hierarchy: Hierarchy,
+    scene_hash: [u8; 32],
+    params: &BakeParams,
+    path: tables::RowPath,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<Baked, BakeError> {
+    params.validate()?;
+    let mut table_row = vec![u32::MAX; hierarchy.nodes.len()];
+    let mut n_rows = 0usize;
+    for (n, nd) in hierarchy.nodes.iter().enumerate() {
+        if !nd.is_leaf() {
+            table_row[n] = n_rows as u32;
+            n_rows += 1;
+        }
+    }
+    let kinds = params.table_kinds();
+    let n_theta = params.n_theta as usize;
+    let cells = 1usize << params.k;
+    let per = params.table_bytes_per_cluster();
+    // Tables, plus the per-θ stats and rows kept for the second pass.
+    let need = (n_rows as u64).saturating_mul(per + n_theta as u64 * (3 + cells as u64) * 4);
+    if need > MAX_BAKE_BYTES {
+        return Err(BakeError::TooLarge {
+            need,
+            clusters: n_rows,
+            per,
+            limit: MAX_BAKE_BYTES,
+        });
+    }
+    let pp = tables::PassParams {
+        n_theta,
+        n_r: params.n_r as usize,
+        k: params.k,
+        qcap: density::quantise_cap(params.density_cap),
+        path,
+    };
+    let total = (n_theta + n_rows) as u64;
+    let done = AtomicU64::new(0);
+    let tick = |by: u64| {
+        let d = done.fetch_add(by, Ordering::Relaxed) + by;
+        progress(d, total);
+    };
+    progress(0, total);
+    let per_theta: Vec<tables::ThetaOut> = (0..n_theta)
+        .into_par_iter()
+        .map(|i| {
+            let out = tables::theta_pass(&hierarchy, &table_row, n_rows, i, &pp);
+            tick(1);
+            out
+        })
+        .collect();
+    let mut tables_out = vec![0.0f32; n_rows * kinds * n_theta];
+    // Rows of internal nodes in node order: `internal[row]` is the node.
+    let internal: Vec<usize> = (0..hierarchy.nodes.len())
+        .filter(|&n| table_row[n] != u32::MAX)
+        .collect();
+    let row_len = kinds * n_theta;
+    // Progress is reported per chunk of rows, not per row, to keep the callback cheap.
+    let chunk_rows = (n_rows / 256).max(1);
+    tables_out
+        .par_chunks_mut(row_len * chunk_rows)
+        .enumerate()
+        .for_each(|(c, chunk)| {
+            for (j, row_chunk) in chunk.chunks_mut(row_len).enumerate() {
+                let row = c * chunk_rows + j;
+                let big_r = 0.5 * hierarchy.nodes[internal[row]].bbox.size().length();
+                tables::assemble_row(
+                    row_chunk,
+                    row,
+                    &per_theta,
+                    big_r,
+                    params.r1_scales as usize,
+                    cells,
+                );
+            }
+            tick((chunk.len() / row_len) as u64);
+        });
+    Ok(Baked {
+        params: *params,
+        scene_hash,
+        hierarchy,
+        table_row,
+        tables: tables_out,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_hierarchy_parameters_are_the_hierarchys() {
+        let h = HierarchyParams::default();
+        assert_eq!(BakeParams::default().hierarchy_params(), h);
+        assert!(BakeParams::default().validate().is_ok());
     }
 }

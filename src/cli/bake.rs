@@ -1,8 +1,158 @@
-//! `penumbra bake` (being written).
+//! `penumbra bake`: scene file in, cache file out.
+
+use penumbra::bake::{self, BakeParams};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const D: BakeParams = BakeParams::DEFAULT;
 
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(
+    about = "Bake a scene into a cache of multi-scale visibility tables",
+    long_about = "Bake a scene file (formats/scene.md) into a cache (formats/cache.md): build the \
+cluster hierarchy, propagate the exact directional density of every cluster bottom-up at each θ \
+sample, filter it with a Haar wavelet transform, and store per-cluster θ-tables of τ̄ (mean \
+transmittance), R2 (homogeneity across ρ) and R1 (homogeneity across θ, at several Δθ scales). \
+Prints the hierarchy's levels and cluster counts, the table bytes per cluster, the file size and \
+the time. The same scene and parameters always give the same bytes."
+)]
+pub struct Args {
+    /// Scene file: one segment a line, `x0 y0 x1 y1 [t]`.
+    pub scene: PathBuf,
+    /// Cache file to write (replaced atomically) [default: cache/<scene file stem>.pbc].
+    #[arg(short = 'o', long = "output", value_name = "CACHE")]
+    pub output: Option<PathBuf>,
+    /// A cluster with at most N segments is a leaf (the query then uses its segments
+    /// exactly). Smaller: more clusters, bigger file, finer approximations.
+    #[arg(long, value_name = "N", default_value_t = D.leaf_size)]
+    pub leaf_size: u32,
+    /// Clusters at depth D (root = 0) are leaves whatever their size.
+    #[arg(long, value_name = "D", default_value_t = D.max_depth)]
+    pub max_depth: u32,
+    /// θ samples over [0, π): θ_i = i π / N; every table stores N values per kind, so
+    /// the file grows linearly with N. At least 4.
+    #[arg(long, value_name = "N", default_value_t = D.n_theta)]
+    pub n_theta: u32,
+    /// ρ cells (a power of two) over each cluster's diagonal on which the density is
+    /// averaged before its Haar transform. Bounds --k: k <= log2(N).
+    #[arg(long, value_name = "N", default_value_t = D.n_r)]
+    pub n_r: u32,
+    /// Detail kept by the wavelet filter: the density keeps its variations down to the
+    /// cluster's diagonal / 2^K (Haar levels 0..K-1) and drops finer ones, which would
+    /// inflate R1 and R2 without changing an energy transfer. 0 keeps only the mean;
+    /// log2(n_r) keeps everything.
+    #[arg(long, value_name = "K", default_value_t = D.k)]
+    pub k: u32,
+    /// Density that an opaque segment counts for in the filtered density (its filtered
+    /// transmittance is exp(-C); denser semi-transparent segments are capped too).
+    /// Affects R1 and R2 only: τ̄ is exact.
+    #[arg(long, value_name = "C", default_value_t = D.density_cap)]
+    pub density_cap: f64,
+    /// R1 is stored for Δθ = 2^m π / n_theta, m = 0..M-1; a query whose angular
+    /// half-width exceeds the largest is never approximated. 2^(M-1) <= n_theta.
+    #[arg(long, value_name = "M", default_value_t = D.r1_scales)]
+    pub r1_scales: u32,
+}
 
-pub fn run(_args: Args) -> penumbra::Result<()> {
-    Err(penumbra::Error::Request("`penumbra bake` is not available yet".into()))
+impl Args {
+    fn params(&self) -> BakeParams {
+        BakeParams {
+            leaf_size: self.leaf_size,
+            max_depth: self.max_depth,
+            n_theta: self.n_theta,
+            n_r: self.n_r,
+            k: self.k,
+            density_cap: self.density_cap,
+            r1_scales: self.r1_scales,
+        }
+    }
+}
+
+fn default_output(scene: &Path) -> penumbra::Result<PathBuf> {
+    let stem = scene.file_stem().filter(|s| !s.is_empty()).ok_or_else(|| {
+        penumbra::Error::Request(format!(
+            "{}: no file name to derive the cache name from; pass -o CACHE",
+            scene.display()
+        ))
+    })?;
+    let mut name = stem.to_os_string();
+    name.push(".pbc");
+    Ok(Path::new("cache").join(name))
+}
+
+pub fn run(args: Args) -> penumbra::Result<()> {
+    let params = args.params();
+    // Parameters first: a typo should not wait for a big scene to load.
+    params.validate()?;
+    let out = match &args.output {
+        Some(p) => p.clone(),
+        None => default_output(&args.scene)?,
+    };
+    let start = Instant::now();
+    let scene = penumbra::scene::load(&args.scene)?;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let pb = indicatif::ProgressBar::new(1);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "baking {bar:40} {percent:>3}% {elapsed} (eta {eta})",
+        ) {
+            pb.set_style(style);
+        }
+        pb
+    });
+    let progress = |done: u64, total: u64| {
+        if let Some(pb) = &bar {
+            pb.set_length(total);
+            pb.set_position(done);
+        }
+    };
+    let baked = bake::bake_with_progress(&scene, &params, &progress);
+    if let Some(pb) = &bar {
+        pb.finish_and_clear();
+    }
+    let baked = baked?;
+    let bake_time = start.elapsed();
+    penumbra::cache::write(&out, &baked)?;
+    let total_time = start.elapsed();
+    let size = std::fs::metadata(&out)
+        .map_err(|e| penumbra::Error::io(&out, e))?
+        .len();
+    let h = &baked.hierarchy;
+    println!(
+        "scene        {} ({} segments)",
+        args.scene.display(),
+        h.segments.len()
+    );
+    println!(
+        "hierarchy    {} levels, {} clusters: {} internal, {} leaves",
+        h.levels(),
+        h.nodes.len(),
+        h.internal_count(),
+        h.leaf_count()
+    );
+    println!(
+        "tables       {} kinds x {} θ samples = {} bytes per internal cluster, {} bytes in all",
+        params.table_kinds(),
+        params.n_theta,
+        params.table_bytes_per_cluster(),
+        baked.tables.len() * 4
+    );
+    println!(
+        "parameters   leaf_size {} max_depth {} n_theta {} n_r {} k {} density_cap {} r1_scales {}",
+        params.leaf_size,
+        params.max_depth,
+        params.n_theta,
+        params.n_r,
+        params.k,
+        params.density_cap,
+        params.r1_scales
+    );
+    println!("cache        {} ({size} bytes)", out.display());
+    println!(
+        "time         {:.3} s (bake {:.3} s, write {:.3} s)",
+        total_time.as_secs_f64(),
+        bake_time.as_secs_f64(),
+        (total_time - bake_time).as_secs_f64()
+    );
+    Ok(())
 }
