@@ -12,7 +12,7 @@
 //!
 //! The task's event is `(r, opaque_delta: i32, log_delta: f64)`. Here it is 16 bytes
 //! instead of 24 (the lists of a 10^6-segment bake are what dominates its memory
-//! traffic): `q` is the density delta in fixed point, `round(d · 2^40)` with its sign,
+//! traffic): `q` is the density delta in fixed point, `round(d · 2^s)` with its sign,
 //! and an opaque segment's delta is `±OPAQUE` (`i64::MAX`), so the opaque count is
 //! recovered exactly from the sign of a sentinel.
 //!
@@ -21,18 +21,21 @@
 //! The running sum of `±d` along a sweep is the density. In floating point a `+d`
 //! followed, thousands of events later, by its `-d` does not cancel exactly, so an
 //! empty stretch after a dense one would show a small residual density, and the sum
-//! would depend on the merge order. Summing the integers `q` in an `i128` is exact: the
-//! density over any piece is *exactly* the sum of the (quantised) densities of the
-//! segments open there, whatever the order and however long the sweep. The
-//! quantisation is at most `2^-41` per segment (about `5e-13`), far below the `f32`
-//! the tables are stored in; `|q| <= 745 · 2^40 < 2^50` (a positive `t` has
-//! `d <= 745`), so an `i128` cannot overflow for any number of segments.
+//! would depend on the merge order. Summing the integers `q` is exact: the density over
+//! any piece is *exactly* the sum of the (quantised) densities of the segments open
+//! there, whatever the order and however long the sweep.
+//!
+//! The sums are `i64` (an `i128` costs a software conversion to `f64` at every piece,
+//! 10% of a bake). [`Fixed::for_scene`] picks the scale `2^s`, `s <= 40`, so that even
+//! the sum of *all* the scene's densities (capped ones included) stays below `2^62`:
+//! no cover can overflow. For ordinary scenes `s = 40` (quantisation at most `2^-41`,
+//! 5e-13, per segment); it only drops for scenes with a huge total density (10^6
+//! segments all of `t = 1e-300`: `s = 32`, 1e-10 per segment), always far below the
+//! `f32` the tables are stored in.
 
 use crate::geometry::DVec2;
 use crate::scene::SceneSegment;
 
-/// Fixed-point scale of densities: `q = round(d · SCALE)`.
-pub const SCALE: f64 = (1u64 << 40) as f64;
 /// The delta of an opaque segment's start (its end is `-OPAQUE`).
 pub const OPAQUE: i64 = i64::MAX;
 
@@ -43,25 +46,63 @@ pub struct Event {
     pub q: i64,
 }
 
-/// Quantised density of a transmittance `t` in `(0, 1)`, or `OPAQUE` for `t == 0`, or
-/// 0 for `t == 1` (and for anything else that is not a valid transmittance: the bake
-/// validates the scene first).
-pub fn quantise(t: f64) -> i64 {
-    if t == 0.0 {
-        return OPAQUE;
-    }
-    if !(t > 0.0 && t < 1.0) {
-        return 0;
-    }
-    let q = (-t.ln() * SCALE).round();
-    // d <= 745 for any positive f64, so this never saturates; `as` saturates anyway.
-    q as i64
+/// The fixed-point representation of densities for one bake (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fixed {
+    /// `2^s`: `q = round(d · scale)`.
+    pub scale: f64,
+    /// `1 / scale` (exact: a power of two).
+    pub inv: f64,
+    /// The density cap in fixed point: what an opaque segment, or a denser one, counts
+    /// for in the filtered density.
+    pub qcap: i64,
 }
 
-/// The quantised density cap: what an opaque segment (or a denser one) counts for in
-/// the filtered density.
-pub fn quantise_cap(cap: f64) -> i64 {
-    (cap * SCALE).round() as i64
+impl Fixed {
+    /// The finest scale `2^s` (`s <= 40`) at which no sum of the segments' densities
+    /// and capped densities can reach `2^62`. `cap` must be positive and at most a few
+    /// thousand (the bake allows 700).
+    pub fn for_scene(segments: &[SceneSegment], cap: f64) -> Fixed {
+        // Per segment, the most it adds to |q| + |q_capped| + its share of opaque·qcap,
+        // plus 1 for rounding.
+        let total: f64 = segments
+            .iter()
+            .map(|g| {
+                let d = if g.t == 0.0 {
+                    cap
+                } else if g.t > 0.0 && g.t < 1.0 {
+                    -g.t.ln() + (-g.t.ln()).min(cap)
+                } else {
+                    0.0
+                };
+                d + 1.0
+            })
+            .sum();
+        let mut s = 40i32;
+        while s > 0 && total * (s as f64).exp2() >= (62f64).exp2() {
+            s -= 1;
+        }
+        let scale = (s as f64).exp2();
+        Fixed {
+            scale,
+            inv: 1.0 / scale,
+            qcap: (cap * scale).round() as i64,
+        }
+    }
+
+    /// Quantised density of a transmittance `t` in `(0, 1)`, or `OPAQUE` for `t == 0`,
+    /// or 0 for `t == 1` (and for anything else that is not a valid transmittance: the
+    /// bake validates the scene first).
+    pub fn quantise(&self, t: f64) -> i64 {
+        if t == 0.0 {
+            return OPAQUE;
+        }
+        if !(t > 0.0 && t < 1.0) {
+            return 0;
+        }
+        // d <= 745 for any positive f64 and scale <= 2^40: no saturation.
+        (-t.ln() * self.scale).round() as i64
+    }
 }
 
 /// The state of a sweep: exact counts of what covers the current piece.
@@ -70,10 +111,10 @@ pub struct Cover {
     /// Opaque segments covering the piece.
     pub opaque: i64,
     /// Sum of the `q` of the semi-transparent segments covering it.
-    pub q: i128,
+    pub q: i64,
     /// Same, each segment's `q` capped at the density cap (opaque ones are counted in
     /// `opaque` and weigh the cap each).
-    pub q_capped: i128,
+    pub q_capped: i64,
 }
 
 impl Cover {
@@ -84,37 +125,43 @@ impl Cover {
         } else if q == -OPAQUE {
             self.opaque -= 1;
         } else {
-            self.q += q as i128;
-            self.q_capped += q.clamp(-qcap, qcap) as i128;
+            self.q += q;
+            self.q_capped += q.clamp(-qcap, qcap);
         }
     }
 
     /// `τ = exp(-D)`, 0 under an opaque segment.
     #[inline]
-    pub fn tau(&self) -> f64 {
+    pub fn tau(&self, fx: &Fixed) -> f64 {
         if self.opaque > 0 {
             0.0
         } else if self.q == 0 {
             1.0
         } else {
-            (-(self.q as f64) / SCALE).exp()
+            (-(self.q as f64) * fx.inv).exp()
         }
     }
 
     /// The capped density `D_cap`: every opaque segment weighs `cap`, every other one
     /// `min(d, cap)`.
     #[inline]
-    pub fn capped_density(&self, qcap: i64) -> f64 {
-        (self.opaque as i128 * qcap as i128 + self.q_capped) as f64 / SCALE
+    pub fn capped_density(&self, fx: &Fixed) -> f64 {
+        (self.opaque * fx.qcap + self.q_capped) as f64 * fx.inv
     }
 }
 
 /// Events of `segments` at the direction `u = u(θ)`, in the frame centred at `centre`,
 /// sorted by `r`. Appends to `out` (cleared first).
-pub fn leaf_events(segments: &[SceneSegment], centre: DVec2, u: DVec2, out: &mut Vec<Event>) {
+pub fn leaf_events(
+    segments: &[SceneSegment],
+    centre: DVec2,
+    u: DVec2,
+    fx: &Fixed,
+    out: &mut Vec<Event>,
+) {
     out.clear();
     for s in segments {
-        let q = quantise(s.t);
+        let q = fx.quantise(s.t);
         if q == 0 {
             continue;
         }
@@ -134,8 +181,14 @@ pub fn leaf_events(segments: &[SceneSegment], centre: DVec2, u: DVec2, out: &mut
 
 /// Merge the sorted lists `parts`, each shifted by its offset (a child's list moved
 /// into its parent's frame: `r + (c_i - c)·u`), into `out` (cleared first). Ties go to
-/// the earlier part, so the result is deterministic.
-pub fn merge_shifted(parts: &[(&[Event], f64)], out: &mut Vec<Event>) {
+/// the earlier part, so the result is deterministic. `scratch` holds the intermediate
+/// lists of more than two parts (merged pairwise: branch-predictable two-way merges
+/// beat scanning four heads per event).
+pub fn merge_shifted(
+    parts: &[(&[Event], f64)],
+    out: &mut Vec<Event>,
+    scratch: &mut [Vec<Event>; 2],
+) {
     out.clear();
     out.reserve(parts.iter().map(|p| p.0.len()).sum());
     match parts {
@@ -145,42 +198,52 @@ pub fn merge_shifted(parts: &[(&[Event], f64)], out: &mut Vec<Event>) {
             q: e.q,
         })),
         [(a, sa), (b, sb)] => merge2(a, *sa, b, *sb, out),
-        _ => {
-            // Up to four children: scanning the heads is cheaper than a heap.
-            let mut pos = vec![0usize; parts.len()];
-            loop {
-                let mut best: Option<(usize, f64)> = None;
-                for (k, (list, shift)) in parts.iter().enumerate() {
-                    if let Some(e) = list.get(pos[k]) {
-                        let r = e.r + shift;
-                        if best.is_none_or(|(_, br)| r < br) {
-                            best = Some((k, r));
-                        }
-                    }
-                }
-                let Some((k, r)) = best else { break };
-                out.push(Event {
-                    r,
-                    q: parts[k].0[pos[k]].q,
-                });
-                pos[k] += 1;
+        [(a, sa), (b, sb), (c, sc)] => {
+            let [t, _] = scratch;
+            t.clear();
+            merge2(a, *sa, b, *sb, t);
+            merge2(t, 0.0, c, *sc, out);
+        }
+        [(a, sa), (b, sb), (c, sc), (d, sd)] => {
+            let [t0, t1] = scratch;
+            t0.clear();
+            t1.clear();
+            merge2(a, *sa, b, *sb, t0);
+            merge2(c, *sc, d, *sd, t1);
+            merge2(t0, 0.0, t1, 0.0, out);
+        }
+        [first, rest @ ..] => {
+            // More than four children (not built by `Hierarchy::build`, but valid):
+            // fold them in one at a time.
+            let [t, _] = scratch;
+            t.clear();
+            t.extend(first.0.iter().map(|e| Event {
+                r: e.r + first.1,
+                q: e.q,
+            }));
+            for (list, shift) in rest {
+                out.clear();
+                merge2(t, 0.0, list, *shift, out);
+                std::mem::swap(t, out);
             }
+            std::mem::swap(t, out);
         }
     }
 }
 
 fn merge2(a: &[Event], sa: f64, b: &[Event], sb: f64, out: &mut Vec<Event>) {
+    out.reserve(a.len() + b.len());
     let (mut i, mut j) = (0, 0);
     while i < a.len() && j < b.len() {
-        let ra = a[i].r + sa;
-        let rb = b[j].r + sb;
-        if rb < ra {
-            out.push(Event { r: rb, q: b[j].q });
-            j += 1;
-        } else {
-            out.push(Event { r: ra, q: a[i].q });
-            i += 1;
-        }
+        let (ea, eb) = (a[i], b[j]);
+        let (ra, rb) = (ea.r + sa, eb.r + sb);
+        // Branch-free selection: which list goes next is a coin flip on random
+        // scenes, so a branch would mispredict half the time.
+        let take_b = rb < ra;
+        let (r, q) = if take_b { (rb, eb.q) } else { (ra, ea.q) };
+        out.push(Event { r, q });
+        j += take_b as usize;
+        i += !take_b as usize;
     }
     out.extend(a[i..].iter().map(|e| Event {
         r: e.r + sa,
@@ -204,31 +267,131 @@ pub fn for_each_piece(
 ) {
     let mut cover = Cover::default();
     let mut x = lo;
-    let mut k = 0;
-    while k < events.len() {
-        let r = events[k].r.clamp(lo, hi);
+    for e in events {
+        let r = e.r.clamp(lo, hi);
+        // Events at one position produce no piece between them: only the cover after
+        // all of them is ever seen over a positive length.
         if r > x {
             piece(x, r, &cover);
             x = r;
         }
-        // Apply every event at this position before the next piece.
-        while k < events.len() && events[k].r.clamp(lo, hi) <= x {
-            cover.apply(events[k].q, qcap);
-            k += 1;
-        }
+        cover.apply(e.q, qcap);
     }
     if hi > x {
         piece(x, hi, &cover);
     }
 }
 
-/// The exact τ̄ and `R2 = sqrt(∫ (τ - τ̄)² dr)` over `|r| <= half` (`half > 0`).
-/// `pieces` is scratch space.
-pub fn tau_bar_and_r2(events: &[Event], half: f64, pieces: &mut Vec<(f64, f64)>) -> (f64, f64) {
+/// The state of [`sweep_node`] between pieces.
+struct Sweep<'a> {
+    half: f64,
+    big_r: f64,
+    inv_n: f64,
+    /// The cell the sweep is in, and its right edge.
+    ci: usize,
+    ci_end: f64,
+    fx: Fixed,
+    cells: &'a mut [f64],
+    pieces: &'a mut Vec<(f64, f64)>,
+}
+
+impl Sweep<'_> {
+    /// `cell_edge`, with the exact power-of-two reciprocal instead of a division.
+    #[inline(always)]
+    fn edge(&self, j: usize) -> f64 {
+        self.big_r * ((2 * j) as f64 * self.inv_n - 1.0)
+    }
+
+    #[inline(always)]
+    fn piece(&mut self, a: f64, b: f64, c: &Cover) {
+        let (ta, tb) = (a.max(-self.half), b.min(self.half));
+        if tb > ta {
+            self.pieces.push((tb - ta, c.tau(&self.fx)));
+        }
+        let n = self.cells.len();
+        if n == 0 {
+            return;
+        }
+        // Pieces come in order, so the cell cursor only moves forward.
+        while self.ci + 1 < n && a >= self.ci_end {
+            self.ci += 1;
+            self.ci_end = self.edge(self.ci + 1);
+        }
+        if c.opaque == 0 && c.q_capped == 0 {
+            return;
+        }
+        let dens = c.capped_density(&self.fx);
+        let mut x = a;
+        loop {
+            let end = if self.ci + 1 < n {
+                self.ci_end.min(b)
+            } else {
+                b
+            };
+            self.cells[self.ci] += dens * (end - x);
+            if end >= b || self.ci + 1 >= n {
+                break;
+            }
+            x = end;
+            self.ci += 1;
+            self.ci_end = self.edge(self.ci + 1);
+        }
+    }
+}
+
+/// One sweep of a node's events giving the exact τ̄ and
+/// `R2 = sqrt(∫ (τ - τ̄)² dr)` over `|r| <= half` (`(1, 0)` if `half` is 0), and the
+/// averages of the capped density over the `cells.len()` equal cells of
+/// `[-big_r, big_r]` (`half <= big_r`), written to `cells`. `pieces` is scratch space.
+pub fn sweep_node(
+    events: &[Event],
+    half: f64,
+    big_r: f64,
+    fx: &Fixed,
+    cells: &mut [f64],
+    pieces: &mut Vec<(f64, f64)>,
+) -> (f64, f64) {
     pieces.clear();
-    for_each_piece(events, -half, half, 0, |a, b, c| {
-        pieces.push((b - a, c.tau()))
-    });
+    cells.fill(0.0);
+    let n = cells.len();
+    let (lo, hi) = if n > 0 {
+        (-big_r, big_r)
+    } else {
+        (-half, half)
+    };
+    let mut st = Sweep {
+        half,
+        big_r,
+        inv_n: 1.0 / n.max(1) as f64,
+        ci: 0,
+        ci_end: 0.0,
+        fx: *fx,
+        cells,
+        pieces,
+    };
+    st.ci_end = st.edge(1);
+    // The loop of `for_each_piece`, written out so that the piece handler is inlined
+    // and its state stays in registers (a third of the bake's time is spent here).
+    let mut cover = Cover::default();
+    let mut x = lo;
+    for e in events {
+        let r = e.r.clamp(lo, hi);
+        if r > x {
+            st.piece(x, r, &cover);
+            x = r;
+        }
+        cover.apply(e.q, fx.qcap);
+    }
+    if hi > x {
+        st.piece(x, hi, &cover);
+    }
+    let Sweep { cells, pieces, .. } = st;
+    if n > 0 {
+        let inv_h = n as f64 / (2.0 * big_r);
+        for v in cells.iter_mut() {
+            *v *= inv_h;
+        }
+    }
     // Two passes (mean, then squared deviations) rather than E[τ²] - τ̄², which loses
     // every digit when the cluster is nearly homogeneous, the case that matters.
     let (mut len, mut sum) = (0.0, 0.0);
@@ -247,6 +410,16 @@ pub fn tau_bar_and_r2(events: &[Event], half: f64, pieces: &mut Vec<(f64, f64)>)
     (mean, var.sqrt())
 }
 
+/// The exact τ̄ and `R2` over `|r| <= half`: [`sweep_node`] without cells.
+pub fn tau_bar_and_r2(
+    events: &[Event],
+    half: f64,
+    fx: &Fixed,
+    pieces: &mut Vec<(f64, f64)>,
+) -> (f64, f64) {
+    sweep_node(events, half, half, fx, &mut [], pieces)
+}
+
 /// Boundary `j` of the `n` equal cells of `[-big_r, big_r]`. Exactly antisymmetric
 /// (`edge(n - j) == -edge(j)`: `2j/n` is exact for a power of two `n`) so that the
 /// θ + π reversal of a row is a plain reversal of its cells.
@@ -256,41 +429,9 @@ pub fn cell_edge(big_r: f64, j: usize, n: usize) -> f64 {
 }
 
 /// Averages of the capped density over the `cells.len()` equal cells of
-/// `[-big_r, big_r]` (`big_r > 0`), written to `cells`.
-pub fn capped_cell_averages(events: &[Event], big_r: f64, qcap: i64, cells: &mut [f64]) {
-    let n = cells.len();
-    cells.fill(0.0);
-    if n == 0 {
-        return;
-    }
-    let mut ci = 0usize;
-    let mut ci_end = cell_edge(big_r, 1, n);
-    for_each_piece(events, -big_r, big_r, qcap, |a, b, c| {
-        let dens = c.capped_density(qcap);
-        // Pieces come in order, so the cell cursor only moves forward.
-        while ci + 1 < n && a >= ci_end {
-            ci += 1;
-            ci_end = cell_edge(big_r, ci + 1, n);
-        }
-        if dens == 0.0 {
-            return;
-        }
-        let mut x = a;
-        loop {
-            let end = if ci + 1 < n { ci_end.min(b) } else { b };
-            cells[ci] += dens * (end - x);
-            if end >= b || ci + 1 >= n {
-                break;
-            }
-            x = end;
-            ci += 1;
-            ci_end = cell_edge(big_r, ci + 1, n);
-        }
-    });
-    let h = 2.0 * big_r / n as f64;
-    for v in cells.iter_mut() {
-        *v /= h;
-    }
+/// `[-big_r, big_r]` (`big_r > 0`): [`sweep_node`] without τ̄.
+pub fn capped_cell_averages(events: &[Event], big_r: f64, fx: &Fixed, cells: &mut [f64]) {
+    sweep_node(events, 0.0, big_r, fx, cells, &mut Vec::new());
 }
 
 /// `R2` of a row that is constant on the equal cells of `[-big_r, big_r]` (values
@@ -366,18 +507,19 @@ mod tests {
     fn sweep_matches_the_direct_product() {
         let mut rng = Rng::new(5);
         let segs = random_segments(&mut rng, 400);
+        let fx = Fixed::for_scene(&segs, 8.0);
         let c = DVec2::new(0.1, -0.05);
         let mut ev = Vec::new();
         for i in 0..16 {
             let th = i as f64 * std::f64::consts::PI / 16.0;
-            leaf_events(&segs, c, u(th), &mut ev);
+            leaf_events(&segs, c, u(th), &fx, &mut ev);
             assert!(ev.windows(2).all(|w| w[0].r <= w[1].r));
             let mut worst: f64 = 0.0;
             let mut pieces = 0;
             for_each_piece(&ev, -2.0, 2.0, 0, |a, b, cov| {
                 pieces += 1;
                 let want = direct_tau(&segs, c, th, 0.5 * (a + b));
-                worst = worst.max((cov.tau() - want).abs() / want.max(1e-300));
+                worst = worst.max((cov.tau(&fx) - want).abs() / want.max(1e-300));
             });
             assert!(pieces > 100);
             assert!(worst < 1e-9, "θ {th}: relative error {worst}");
@@ -396,8 +538,9 @@ mod tests {
             })
             .collect();
         segs.push(seg(1.5, 0.0, 2.0, 0.0, 0.5));
+        let fx = Fixed::for_scene(&segs, 8.0);
         let mut ev = Vec::new();
-        leaf_events(&segs, DVec2::ZERO, u(0.0), &mut ev);
+        leaf_events(&segs, DVec2::ZERO, u(0.0), &fx, &mut ev);
         let mut gap = None;
         for_each_piece(&ev, -2.0, 3.0, 0, |a, b, c| {
             if a <= 1.2 && b >= 1.2 {
@@ -406,13 +549,14 @@ mod tests {
         });
         let gap = gap.expect("a piece inside the gap");
         assert_eq!(gap, Cover::default());
-        assert_eq!(gap.tau(), 1.0);
+        assert_eq!(gap.tau(&fx), 1.0);
     }
 
     #[test]
     fn merging_shifted_children_equals_the_parent_built_directly() {
         let mut rng = Rng::new(21);
         let segs = random_segments(&mut rng, 300);
+        let fx = Fixed::for_scene(&segs, 8.0);
         let th = 0.7;
         let uu = u(th);
         let centres = [
@@ -427,7 +571,7 @@ mod tests {
             .zip(&centres)
             .map(|(s, &c)| {
                 let mut v = Vec::new();
-                leaf_events(s, c, uu, &mut v);
+                leaf_events(s, c, uu, &fx, &mut v);
                 v
             })
             .collect();
@@ -437,20 +581,21 @@ mod tests {
             .map(|(l, &c)| (l.as_slice(), (c - parent_c).dot(uu)))
             .collect();
         let mut merged = Vec::new();
-        merge_shifted(&parts, &mut merged);
+        let mut scratch = [Vec::new(), Vec::new()];
+        merge_shifted(&parts, &mut merged, &mut scratch);
         let mut direct = Vec::new();
-        leaf_events(&segs, parent_c, uu, &mut direct);
+        leaf_events(&segs, parent_c, uu, &fx, &mut direct);
         assert_eq!(merged.len(), direct.len());
         assert!(merged.windows(2).all(|w| w[0].r <= w[1].r));
         let (mut pieces, mut s) = (Vec::new(), Vec::new());
-        let a = tau_bar_and_r2(&merged, 1.6, &mut pieces);
-        let b = tau_bar_and_r2(&direct, 1.6, &mut s);
+        let a = tau_bar_and_r2(&merged, 1.6, &fx, &mut pieces);
+        let b = tau_bar_and_r2(&direct, 1.6, &fx, &mut s);
         assert!(
             (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12,
             "{a:?} vs {b:?}"
         );
         // Two-way merge path.
-        merge_shifted(&parts[..2], &mut merged);
+        merge_shifted(&parts[..2], &mut merged, &mut scratch);
         assert_eq!(merged.len(), lists[0].len() + lists[1].len());
         assert!(merged.windows(2).all(|w| w[0].r <= w[1].r));
     }
@@ -460,9 +605,10 @@ mod tests {
         // One opaque segment covering [0, 1] of a box spanning [-1, 1]: τ̄ = 1/2,
         // R2² = 2 · (1/2)² = 1/2.
         let segs = [seg(0.0, 0.0, 1.0, 0.0, 0.0)];
+        let fx = Fixed::for_scene(&segs, 8.0);
         let mut ev = Vec::new();
-        leaf_events(&segs, DVec2::ZERO, u(0.0), &mut ev);
-        let (tb, r2) = tau_bar_and_r2(&ev, 1.0, &mut Vec::new());
+        leaf_events(&segs, DVec2::ZERO, u(0.0), &fx, &mut ev);
+        let (tb, r2) = tau_bar_and_r2(&ev, 1.0, &fx, &mut Vec::new());
         assert!((tb - 0.5).abs() < 1e-15);
         assert!((r2 - 0.5f64.sqrt()).abs() < 1e-15);
         // A segment parallel to the lines is skipped; t = 1 is skipped.
@@ -470,6 +616,7 @@ mod tests {
             &[seg(0.0, 0.0, 0.0, 1.0, 0.0), seg(0.0, 0.0, 1.0, 0.0, 1.0)],
             DVec2::ZERO,
             u(0.0),
+            &fx,
             &mut ev,
         );
         assert!(ev.is_empty());
@@ -480,10 +627,11 @@ mod tests {
         // t = 0.5 on [-1, 0.5] and opaque on [0, 1], over [-1, 1] in 4 cells, cap 3.
         let d = std::f64::consts::LN_2;
         let segs = [seg(-1.0, 0.0, 0.5, 0.0, 0.5), seg(0.0, 5.0, 1.0, 5.0, 0.0)];
+        let fx = Fixed::for_scene(&segs, 3.0);
         let mut ev = Vec::new();
-        leaf_events(&segs, DVec2::ZERO, u(0.0), &mut ev);
+        leaf_events(&segs, DVec2::ZERO, u(0.0), &fx, &mut ev);
         let mut cells = [0.0; 4];
-        capped_cell_averages(&ev, 1.0, quantise_cap(3.0), &mut cells);
+        capped_cell_averages(&ev, 1.0, &fx, &mut cells);
         let want = [d, d, d + 3.0, 3.0];
         for (a, b) in cells.iter().zip(&want) {
             assert!((a - b).abs() < 1e-11, "{cells:?} vs {want:?}");
@@ -493,9 +641,10 @@ mod tests {
             &[seg(-1.0, 0.0, 1.0, 0.0, 1e-9)],
             DVec2::ZERO,
             u(0.0),
+            &fx,
             &mut ev,
         );
-        capped_cell_averages(&ev, 1.0, quantise_cap(3.0), &mut cells);
+        capped_cell_averages(&ev, 1.0, &fx, &mut cells);
         assert!(cells.iter().all(|&c| (c - 3.0).abs() < 1e-11), "{cells:?}");
     }
 
@@ -506,5 +655,44 @@ mod tests {
         let r2 = row_r2(&[9.0, 0.0, 1.0, 9.0], 2.0, 0.5);
         assert!((r2 - 0.5).abs() < 1e-15, "{r2}");
         assert_eq!(row_r2(&[0.0, 1.0], 1.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn fixed_scale_keeps_every_sum_in_range() {
+        let clear = [seg(0.0, 0.0, 1.0, 0.0, 0.5)];
+        assert_eq!(Fixed::for_scene(&clear, 8.0).scale, (40f64).exp2());
+        // 10^6 nearly black segments: the scale drops so that their total fits.
+        let black = vec![seg(0.0, 0.0, 1.0, 0.0, 1e-300); 1_000_000];
+        let fx = Fixed::for_scene(&black, 700.0);
+        assert!(fx.scale < (40f64).exp2());
+        let q = fx.quantise(1e-300) as i128;
+        assert!(q * 2 * 1_000_000 < 1i128 << 62);
+        assert!(fx.qcap as i128 * 1_000_000 < 1i128 << 62);
+    }
+
+    #[test]
+    fn five_way_merges_stay_sorted_and_complete() {
+        let mut rng = Rng::new(4);
+        let segs = random_segments(&mut rng, 250);
+        let fx = Fixed::for_scene(&segs, 8.0);
+        let uu = u(2.1);
+        let lists: Vec<Vec<Event>> = segs
+            .chunks(50)
+            .map(|s| {
+                let mut v = Vec::new();
+                leaf_events(s, DVec2::ZERO, uu, &fx, &mut v);
+                v
+            })
+            .collect();
+        let parts: Vec<(&[Event], f64)> = lists
+            .iter()
+            .enumerate()
+            .map(|(k, l)| (l.as_slice(), 0.01 * k as f64))
+            .collect();
+        let mut out = Vec::new();
+        merge_shifted(&parts, &mut out, &mut [Vec::new(), Vec::new()]);
+        assert_eq!(out.len(), lists.iter().map(Vec::len).sum::<usize>());
+        assert!(out.windows(2).all(|w| w[0].r <= w[1].r));
+        assert_eq!(out.iter().map(|e| e.q as i128).sum::<i128>(), 0);
     }
 }

@@ -349,7 +349,7 @@ pub fn bake_hierarchy(
         n_theta,
         n_r: params.n_r as usize,
         k: params.k,
-        qcap: density::quantise_cap(params.density_cap),
+        fixed: density::Fixed::for_scene(&hierarchy.segments, params.density_cap),
         path,
     };
     let total = (n_theta + n_rows) as u64;

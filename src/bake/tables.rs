@@ -24,7 +24,7 @@ pub struct PassParams {
     pub n_theta: usize,
     pub n_r: usize,
     pub k: u32,
-    pub qcap: i64,
+    pub fixed: density::Fixed,
     pub path: RowPath,
 }
 
@@ -55,6 +55,7 @@ struct Scratch {
     cells: Vec<f64>,
     wave: Vec<f64>,
     tmp: Vec<Event>,
+    merge: [Vec<Event>; 2],
 }
 
 /// Everything at θ sample `i` (see the module docs of `crate::bake`).
@@ -84,7 +85,7 @@ pub fn theta_pass(
         let mut ev = Vec::new();
         if node.is_leaf() {
             let segs = h.segments.get(node.seg_range()).unwrap_or(&[]);
-            density::leaf_events(segs, centre, uu, &mut ev);
+            density::leaf_events(segs, centre, uu, &p.fixed, &mut ev);
         } else {
             let children: Vec<Vec<Event>> = node
                 .children()
@@ -95,7 +96,7 @@ pub fn theta_pass(
                 .zip(&children)
                 .map(|(c, l)| (l.as_slice(), (h.nodes[c].bbox.center() - centre).dot(uu)))
                 .collect();
-            density::merge_shifted(&parts, &mut ev);
+            density::merge_shifted(&parts, &mut ev, &mut sc.merge);
         }
         if let Some(&row) = table_row.get(n) {
             if row != u32::MAX {
@@ -124,54 +125,44 @@ fn node_row(
     let node = &h.nodes[n];
     let half = 0.5 * node.bbox.width_at(theta);
     let big_r = 0.5 * node.bbox.size().length();
-    let (tau_bar, r2_exact) = if half > 0.0 {
-        density::tau_bar_and_r2(ev, half, &mut sc.pieces)
-    } else {
+    let cells = p.cells();
+    let grid = match p.path {
+        RowPath::Direct => cells,
+        RowPath::Wavelet => p.n_r,
+    };
+    sc.cells.resize(grid, 0.0);
+    let (mut tau_bar, r2_exact) =
+        density::sweep_node(ev, half, big_r, &p.fixed, &mut sc.cells, &mut sc.pieces);
+    if !(half > 0.0) {
         // A box of zero width at θ (all its segments on one line parallel to the lines,
         // e.g. collinear vertical segments seen at θ = 0): τ̄ is defined by continuity.
         // As θ' → θ the lines crossing the box are spread along the box's length in
         // proportion to the distance along v(θ), so the limit of τ̄ is the mean, along
         // v(θ), of the transmittance of the segments covering each point. R2 ~ sqrt(w)
-        // tends to 0.
+        // tends to 0 (`sweep_node` gives 0 for an empty interval).
         let vv = v(theta);
         let s = node.bbox.size();
         let half_v = 0.5 * (s.x * theta.sin().abs() + s.y * theta.cos().abs());
         let segs = h.segments.get(node.seg_range()).unwrap_or(&[]);
-        density::leaf_events(segs, node.bbox.center(), vv, &mut sc.tmp);
-        let tb = if half_v > 0.0 {
-            density::tau_bar_and_r2(&sc.tmp, half_v, &mut sc.pieces).0
+        density::leaf_events(segs, node.bbox.center(), vv, &p.fixed, &mut sc.tmp);
+        tau_bar = if half_v > 0.0 {
+            density::tau_bar_and_r2(&sc.tmp, half_v, &p.fixed, &mut sc.pieces).0
         } else {
             1.0
         };
-        (tb, 0.0)
-    };
-    let tau_f = filtered_row(ev, big_r, p, sc);
+    }
+    if p.path == RowPath::Wavelet {
+        // n_r is a power of two and k <= log2 n_r: checked by the caller.
+        wavelet::smooth(&mut sc.cells, p.k, &mut sc.wave).expect("checked n_r and k");
+    }
+    // After the filter the row is constant on blocks of n_r / 2^k cells.
+    let block = grid / cells;
+    let tau_f: Vec<f64> = (0..cells).map(|b| (-sc.cells[b * block]).exp()).collect();
     let r2_filtered = density::row_r2(&tau_f, big_r, half);
     (
         [tau_bar as f32, r2_filtered as f32, r2_exact as f32],
         tau_f.iter().map(|&t| t as f32).collect(),
     )
-}
-
-/// `τ_f = exp(-D_f)` on the `2^k` blocks of `[-big_r, big_r]`, `D_f` the capped density
-/// with its Haar levels `>= k` dropped.
-fn filtered_row(ev: &[Event], big_r: f64, p: &PassParams, sc: &mut Scratch) -> Vec<f64> {
-    let cells = p.cells();
-    match p.path {
-        RowPath::Direct => {
-            sc.cells.resize(cells, 0.0);
-            density::capped_cell_averages(ev, big_r, p.qcap, &mut sc.cells);
-            sc.cells.iter().map(|&d| (-d).exp()).collect()
-        }
-        RowPath::Wavelet => {
-            sc.cells.resize(p.n_r, 0.0);
-            density::capped_cell_averages(ev, big_r, p.qcap, &mut sc.cells);
-            // n_r is a power of two and k <= log2 n_r: checked by the caller.
-            wavelet::smooth(&mut sc.cells, p.k, &mut sc.wave).expect("checked n_r and k");
-            let block = p.n_r / cells;
-            (0..cells).map(|b| (-sc.cells[b * block]).exp()).collect()
-        }
-    }
 }
 
 /// Fill one table row (`kinds × n_theta` values, layout of `Baked::tables`) of table
