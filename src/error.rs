@@ -10,6 +10,11 @@ pub enum Error {
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
 
+    /// A cache file is unreadable, damaged or stale; the message says where and how to
+    /// fix it (usually: bake the scene again).
+    #[error(transparent)]
+    Cache(#[from] crate::cache::CacheError),
+
     /// The bake refused its parameters or a scene segment; the message names the field
     /// or segment and the allowed values.
     #[error(transparent)]

@@ -5,6 +5,7 @@
 //! The mathematics and conventions are in DESIGN.md; the file formats in `formats/`.
 
 pub mod bake;
+pub mod cache;
 pub mod error;
 pub mod exact;
 pub mod generate;

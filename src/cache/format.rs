@@ -1,0 +1,371 @@
+//! The bytes of a cache file, version 1 (`formats/cache.md` is normative; this module
+//! is its code). Everything here is little-endian and fixed-size except the header,
+//! which is bincode with fixed-width integers and therefore has a length that depends
+//! only on the number of section entries.
+
+use bytemuck::{Pod, Zeroable};
+use serde::{Deserialize, Serialize};
+
+use super::error::CacheError;
+use crate::bake::BakeParams;
+use crate::geometry::{Aabb, DVec2};
+
+/// `\x89 P B C \r \n \x1a \n`: non-ASCII first byte and the CR/LF/EOF bytes catch text
+/// mode transfers, as in PNG.
+pub const MAGIC: [u8; 8] = [0x89, b'P', b'B', b'C', b'\r', b'\n', 0x1a, b'\n'];
+pub const FORMAT_MAJOR: u16 = 1;
+pub const FORMAT_MINOR: u16 = 0;
+
+/// Byte ranges of the fixed prefix.
+pub const MAGIC_RANGE: std::ops::Range<usize> = 0..8;
+pub const MAJOR_OFFSET: usize = 8;
+pub const MINOR_OFFSET: usize = 10;
+pub const HEADER_LEN_OFFSET: usize = 12;
+pub const FILE_LEN_OFFSET: usize = 16;
+pub const HASH_RANGE: std::ops::Range<usize> = 24..56;
+pub const PREFIX_LEN: usize = 56;
+
+/// Readers refuse a header longer than this before decoding it: a v1.0 header is about
+/// 170 bytes, so this leaves room for many minor versions and bounds what a hostile
+/// length can make a reader allocate or parse.
+pub const MAX_HEADER_LEN: u32 = 64 * 1024;
+/// Readers refuse more section entries than this (v1.0 has 3).
+pub const MAX_SECTIONS: usize = 64;
+/// Every section starts at a multiple of this, relative to the start of the file; a
+/// buffer handed to the reader must be aligned to it too, so that sections are
+/// cache-line aligned in memory.
+pub const SECTION_ALIGN: u64 = 64;
+
+pub const SECTION_NODES: u32 = 1;
+pub const SECTION_SEGMENTS: u32 = 2;
+pub const SECTION_TABLES: u32 = 3;
+/// The sections of v1.0, in their required order.
+pub const REQUIRED_SECTIONS: [(u32, &str); 3] = [
+    (SECTION_NODES, "nodes"),
+    (SECTION_SEGMENTS, "segments"),
+    (SECTION_TABLES, "tables"),
+];
+
+/// `table_row` of a leaf.
+pub const NO_ROW: u32 = u32::MAX;
+
+/// One node of the hierarchy, breadth-first (`src/hierarchy.rs`), with its table row.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct NodeRecord {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+    /// 0 for a leaf.
+    pub first_child: u32,
+    /// 0 for a leaf.
+    pub child_count: u32,
+    pub seg_start: u32,
+    pub seg_count: u32,
+    /// Root = 0.
+    pub depth: u32,
+    /// Row in the tables section; [`NO_ROW`] for a leaf.
+    pub table_row: u32,
+}
+
+/// One scene segment, in hierarchy order, with its index in the scene.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct SegmentRecord {
+    pub a: [f64; 2],
+    pub b: [f64; 2],
+    /// Transmittance in [0, 1].
+    pub t: f64,
+    pub scene_index: u32,
+    /// Always 0.
+    pub pad: u32,
+}
+
+pub const NODE_RECORD_LEN: u64 = 56;
+pub const SEGMENT_RECORD_LEN: u64 = 48;
+pub const TABLE_VALUE_LEN: u64 = 4;
+const _: () = assert!(std::mem::size_of::<NodeRecord>() == NODE_RECORD_LEN as usize);
+const _: () = assert!(std::mem::size_of::<SegmentRecord>() == SEGMENT_RECORD_LEN as usize);
+// The records are read in place from a buffer aligned to SECTION_ALIGN.
+const _: () = assert!(std::mem::align_of::<NodeRecord>() <= SECTION_ALIGN as usize);
+const _: () = assert!(std::mem::align_of::<SegmentRecord>() <= SECTION_ALIGN as usize);
+
+impl NodeRecord {
+    pub fn is_leaf(&self) -> bool {
+        self.child_count == 0
+    }
+    /// Widened before adding, so that this never overflows, even on an unchecked record.
+    pub fn children(&self) -> std::ops::Range<u64> {
+        self.first_child as u64..self.first_child as u64 + self.child_count as u64
+    }
+    pub fn seg_range(&self) -> std::ops::Range<u64> {
+        self.seg_start as u64..self.seg_start as u64 + self.seg_count as u64
+    }
+    pub fn bbox(&self) -> Aabb {
+        Aabb {
+            min: DVec2::from_array(self.min),
+            max: DVec2::from_array(self.max),
+        }
+    }
+
+    /// The little-endian bytes of the record, whatever the host.
+    pub fn to_le_bytes(&self) -> [u8; NODE_RECORD_LEN as usize] {
+        let mut out = [0u8; NODE_RECORD_LEN as usize];
+        let mut w = Put::new(&mut out);
+        w.f64s(&self.min);
+        w.f64s(&self.max);
+        for v in [
+            self.first_child,
+            self.child_count,
+            self.seg_start,
+            self.seg_count,
+            self.depth,
+            self.table_row,
+        ] {
+            w.u32(v);
+        }
+        out
+    }
+}
+
+impl SegmentRecord {
+    pub fn to_le_bytes(&self) -> [u8; SEGMENT_RECORD_LEN as usize] {
+        let mut out = [0u8; SEGMENT_RECORD_LEN as usize];
+        let mut w = Put::new(&mut out);
+        w.f64s(&self.a);
+        w.f64s(&self.b);
+        w.f64s(&[self.t]);
+        w.u32(self.scene_index);
+        w.u32(self.pad);
+        out
+    }
+}
+
+/// Sequential little-endian writes into a fixed buffer whose size the caller sized
+/// exactly (the record length asserts above guarantee it).
+struct Put<'a> {
+    buf: &'a mut [u8],
+    at: usize,
+}
+
+impl<'a> Put<'a> {
+    fn new(buf: &'a mut [u8]) -> Self {
+        Put { buf, at: 0 }
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        self.buf[self.at..self.at + b.len()].copy_from_slice(b);
+        self.at += b.len();
+    }
+    fn f64s(&mut self, v: &[f64]) {
+        for x in v {
+            self.bytes(&x.to_le_bytes());
+        }
+    }
+    fn u32(&mut self, v: u32) {
+        self.bytes(&v.to_le_bytes());
+    }
+}
+
+/// The bake parameters as stored (all fields of [`BakeParams`]). A separate type so
+/// that the file format changes only when this one does: adding a field to
+/// `BakeParams` breaks the conversions below, which is the reminder to bump the format.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ParamsRecord {
+    pub leaf_size: u32,
+    pub max_depth: u32,
+    pub n_theta: u32,
+    pub n_r: u32,
+    pub k: u32,
+    pub density_cap: f64,
+    pub r1_scales: u32,
+}
+
+impl From<BakeParams> for ParamsRecord {
+    fn from(p: BakeParams) -> Self {
+        let BakeParams {
+            leaf_size,
+            max_depth,
+            n_theta,
+            n_r,
+            k,
+            density_cap,
+            r1_scales,
+        } = p;
+        ParamsRecord {
+            leaf_size,
+            max_depth,
+            n_theta,
+            n_r,
+            k,
+            density_cap,
+            r1_scales,
+        }
+    }
+}
+
+impl From<ParamsRecord> for BakeParams {
+    fn from(p: ParamsRecord) -> Self {
+        let ParamsRecord {
+            leaf_size,
+            max_depth,
+            n_theta,
+            n_r,
+            k,
+            density_cap,
+            r1_scales,
+        } = p;
+        BakeParams {
+            leaf_size,
+            max_depth,
+            n_theta,
+            n_r,
+            k,
+            density_cap,
+            r1_scales,
+        }
+    }
+}
+
+/// One entry of the section table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SectionEntry {
+    pub kind: u32,
+    /// From the start of the file.
+    pub offset: u64,
+    pub length: u64,
+}
+
+/// The header, bincode-encoded right after the prefix.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    pub params: ParamsRecord,
+    /// blake3 of the scene file's bytes.
+    pub scene_hash: [u8; 32],
+    pub node_count: u64,
+    pub segment_count: u64,
+    /// Rows of the tables section: one per internal node.
+    pub table_rows: u64,
+    pub sections: Vec<SectionEntry>,
+}
+
+fn config() -> impl bincode::config::Config {
+    bincode::config::standard()
+        .with_little_endian()
+        .with_fixed_int_encoding()
+        .with_limit::<{ MAX_HEADER_LEN as usize }>()
+}
+
+pub fn encode_header(h: &Header) -> Vec<u8> {
+    // Cannot fail: every field is a plain number or array, and the only way to exceed
+    // the limit is more than ~3000 section entries, which the writer never makes.
+    bincode::serde::encode_to_vec(h, config()).unwrap_or_default()
+}
+
+/// Decode a header; returns it and the number of bytes used.
+pub fn decode_header(bytes: &[u8]) -> Result<(Header, usize), bincode::error::DecodeError> {
+    bincode::serde::decode_from_slice(bytes, config())
+}
+
+/// The decoded fixed prefix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Prefix {
+    pub major: u16,
+    pub minor: u16,
+    pub header_len: u32,
+    pub file_len: u64,
+    pub content_hash: [u8; 32],
+}
+
+impl Prefix {
+    pub fn to_bytes(&self) -> [u8; PREFIX_LEN] {
+        let mut out = [0u8; PREFIX_LEN];
+        let mut w = Put::new(&mut out);
+        w.bytes(&MAGIC);
+        w.bytes(&self.major.to_le_bytes());
+        w.bytes(&self.minor.to_le_bytes());
+        w.bytes(&self.header_len.to_le_bytes());
+        w.bytes(&self.file_len.to_le_bytes());
+        w.bytes(&self.content_hash);
+        out
+    }
+
+    /// Magic, length and version checks only; the caller checks the rest.
+    pub fn parse(data: &[u8]) -> Result<Prefix, CacheError> {
+        let len = data.len() as u64;
+        let head = data.get(..MAGIC.len().min(data.len())).unwrap_or(&[]);
+        if head != &MAGIC[..head.len()] {
+            return Err(CacheError::BadMagic {
+                found: head.to_vec(),
+            });
+        }
+        let p = match data.get(..PREFIX_LEN) {
+            Some(p) => p,
+            None => {
+                return Err(CacheError::Truncated {
+                    what: "the 56-byte prefix",
+                    needed: PREFIX_LEN as u64,
+                    len,
+                })
+            }
+        };
+        let u16_at = |o: usize| {
+            p.get(o..o + 2)
+                .and_then(|s| s.try_into().ok())
+                .map(u16::from_le_bytes)
+                .unwrap_or(0)
+        };
+        let u32_at = |o: usize| {
+            p.get(o..o + 4)
+                .and_then(|s| s.try_into().ok())
+                .map(u32::from_le_bytes)
+                .unwrap_or(0)
+        };
+        let u64_at = |o: usize| {
+            p.get(o..o + 8)
+                .and_then(|s| s.try_into().ok())
+                .map(u64::from_le_bytes)
+                .unwrap_or(0)
+        };
+        let mut content_hash = [0u8; 32];
+        content_hash.copy_from_slice(p.get(HASH_RANGE).unwrap_or(&[0; 32]));
+        Ok(Prefix {
+            major: u16_at(MAJOR_OFFSET),
+            minor: u16_at(MINOR_OFFSET),
+            header_len: u32_at(HEADER_LEN_OFFSET),
+            file_len: u64_at(FILE_LEN_OFFSET),
+            content_hash,
+        })
+    }
+}
+
+/// The first multiple of [`SECTION_ALIGN`] at or after `x`, `None` on overflow.
+pub fn align_up(x: u64) -> Option<u64> {
+    x.checked_add(SECTION_ALIGN - 1)
+        .map(|v| v / SECTION_ALIGN * SECTION_ALIGN)
+}
+
+/// The blake3 content hash: every byte of the file except the hash field itself
+/// (bytes 0..24, then 56..end). `None` if the file is shorter than the prefix.
+pub fn content_hash(file: &[u8]) -> Option<[u8; 32]> {
+    let head = file.get(..HASH_RANGE.start)?;
+    let tail = file.get(HASH_RANGE.end..)?;
+    let mut h = blake3::Hasher::new();
+    h.update(head);
+    h.update(tail);
+    Some(*h.finalize().as_bytes())
+}
+
+/// Recompute the content hash of a complete file in memory and store it in the prefix.
+/// For tools (and tests) that edit a cache; returns `false` if the file is shorter than
+/// the prefix.
+pub fn rehash(file: &mut [u8]) -> bool {
+    match content_hash(file) {
+        Some(h) => match file.get_mut(HASH_RANGE) {
+            Some(dst) => {
+                dst.copy_from_slice(&h);
+                true
+            }
+            None => false,
+        },
+        None => false,
+    }
+}

@@ -1,0 +1,26 @@
+//! The cache file (DESIGN.md §7; `formats/cache.md` is the normative specification).
+//!
+//! A cache holds everything a query needs (hierarchy, boxes, leaf segments, θ-tables)
+//! in fixed-size little-endian records that are used in place from a memory map:
+//!
+//! - [`write`] / [`to_bytes`]: deterministic bytes, atomic replace on disk;
+//! - [`Cache::open`] / [`Cache::open_file`]: checks the structure in time independent
+//!   of the file's size; the accessors ([`Cache::node`], [`Cache::segments`],
+//!   [`Cache::table`]) check every index they follow, so a hostile file gives an
+//!   error, never a panic;
+//! - [`Cache::verify`]: the blake3 content hash and a full structural walk;
+//! - [`Cache::check_scene`]: detects a scene that changed since the bake.
+
+mod error;
+pub mod format;
+mod reader;
+pub mod synthetic;
+mod writer;
+
+pub use error::{hex, CacheError};
+pub use format::{
+    Header, NodeRecord, ParamsRecord, Prefix, SectionEntry, SegmentRecord, FORMAT_MAJOR,
+    FORMAT_MINOR, NO_ROW,
+};
+pub use reader::{AlignedBytes, Cache, SectionInfo, BUFFER_ALIGN};
+pub use writer::{check_baked, to_aligned_bytes, to_bytes, write, write_bytes_atomic};

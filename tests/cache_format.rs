@@ -1,0 +1,644 @@
+//! The cache format on well-formed input: round trips, determinism, the golden file,
+//! the positive rules of `formats/cache.md` (layout, alignment, hash domain, version
+//! compatibility), the atomic write and the commands. Hostile input is in
+//! `cache_hostile.rs`.
+
+use penumbra::bake::{BakeParams, Baked};
+use penumbra::cache::format::{self, *};
+use penumbra::cache::synthetic::{synthetic, SyntheticSpec};
+use penumbra::cache::{self, AlignedBytes, Cache, CacheError};
+use penumbra::geometry::{Aabb, DVec2, Segment};
+use penumbra::hierarchy::{Hierarchy, Node};
+use penumbra::scene::SceneSegment;
+use std::path::{Path, PathBuf};
+
+/// The golden bake: five nodes (an internal root, a leaf, an internal node with two
+/// leaves), four segments with a non-trivial scene order, two table rows of four kinds
+/// of four samples. Every number is a small dyadic rational: the bytes cannot depend on
+/// the platform's float formatting or maths library.
+fn small() -> Baked {
+    let bx = |x0: f64, y0: f64, x1: f64, y1: f64| Aabb {
+        min: DVec2::new(x0, y0),
+        max: DVec2::new(x1, y1),
+    };
+    let node = |bbox, first_child, child_count, seg_start, seg_count, depth| Node {
+        bbox,
+        first_child,
+        child_count,
+        seg_start,
+        seg_count,
+        depth,
+    };
+    let nodes = vec![
+        node(bx(0.0, 0.0, 4.0, 2.0), 1, 2, 0, 4, 0),
+        node(bx(0.0, 0.0, 2.0, 2.0), 0, 0, 0, 2, 1),
+        node(bx(2.0, 0.0, 4.0, 2.0), 3, 2, 2, 2, 1),
+        node(bx(2.0, 0.0, 3.0, 2.0), 0, 0, 2, 1, 2),
+        node(bx(3.0, 0.0, 4.0, 2.0), 0, 0, 3, 1, 2),
+    ];
+    let seg = |x0, y0, x1, y1, t| SceneSegment {
+        seg: Segment::from_coords(x0, y0, x1, y1),
+        t,
+    };
+    let segments = vec![
+        seg(0.0, 0.0, 2.0, 2.0, 0.0),
+        seg(0.5, 1.5, 1.5, 0.25, 0.5),
+        seg(2.0, 1.0, 3.0, 1.0, 0.25),
+        seg(3.5, 0.0, 3.5, 2.0, 1.0),
+    ];
+    let params = BakeParams {
+        leaf_size: 2,
+        max_depth: 2,
+        n_theta: 4,
+        n_r: 8,
+        k: 1,
+        density_cap: 8.0,
+        r1_scales: 1,
+    };
+    let rows = 2;
+    let n = rows * params.table_kinds() * params.n_theta as usize;
+    Baked {
+        params,
+        scene_hash: *blake3::hash(b"golden scene").as_bytes(),
+        hierarchy: Hierarchy {
+            nodes,
+            segments,
+            order: vec![2, 0, 3, 1],
+        },
+        table_row: vec![0, u32::MAX, 1, u32::MAX, u32::MAX],
+        tables: (0..n).map(|i| i as f32 / 32.0).collect(),
+    }
+}
+
+/// `Baked` has no `PartialEq` (it is not this module's type): compare field by field,
+/// floats by their bits so that -0.0 and NaN payloads count.
+fn assert_same(a: &Baked, b: &Baked) {
+    assert_eq!(a.params, b.params);
+    assert_eq!(a.scene_hash, b.scene_hash);
+    assert_eq!(a.hierarchy.nodes, b.hierarchy.nodes);
+    assert_eq!(a.hierarchy.order, b.hierarchy.order);
+    assert_eq!(a.hierarchy.segments.len(), b.hierarchy.segments.len());
+    for (x, y) in a.hierarchy.segments.iter().zip(&b.hierarchy.segments) {
+        let bits =
+            |s: &SceneSegment| [s.seg.a.x, s.seg.a.y, s.seg.b.x, s.seg.b.y, s.t].map(f64::to_bits);
+        assert_eq!(bits(x), bits(y));
+    }
+    assert_eq!(a.table_row, b.table_row);
+    let bits = |t: &[f32]| t.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a.tables), bits(&b.tables));
+}
+
+fn round_trip(baked: &Baked) {
+    let bytes = cache::to_aligned_bytes(baked);
+    let c = Cache::open(&bytes).expect("open");
+    c.verify().expect("verify");
+    assert_same(&c.to_baked().expect("to_baked"), baked);
+    assert_eq!(
+        cache::to_bytes(&c.to_baked().unwrap()),
+        bytes.as_ref(),
+        "re-encoding changed the bytes"
+    );
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "penumbra-cache-format-{}-{name}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn round_trip_small() {
+    round_trip(&small());
+}
+
+#[test]
+fn round_trip_synthetic_sizes() {
+    for levels in 1..=5 {
+        for (segs, r1) in [(1, 0), (3, 2)] {
+            let spec = SyntheticSpec {
+                levels,
+                segs_per_leaf: segs,
+                n_theta: 7,
+                r1_scales: r1,
+                seed: levels as u64,
+            };
+            round_trip(&synthetic(&spec));
+        }
+    }
+}
+
+/// A real bake (hierarchy builder and tables by `penumbra::bake`), so that whatever
+/// shapes the builder makes (3-child splits, degenerate boxes, deep leaves) are
+/// covered by the format's rules.
+#[test]
+fn round_trip_real_bake() {
+    for (n, seed) in [(1, 1), (40, 2), (300, 3)] {
+        let scene =
+            penumbra::scene::Scene::from_segments(penumbra::generate::random_cloud(n, seed));
+        let params = BakeParams {
+            n_theta: 16,
+            r1_scales: 2,
+            leaf_size: 4,
+            ..BakeParams::default()
+        };
+        let baked = penumbra::bake::bake(&scene, &params).expect("bake");
+        round_trip(&baked);
+        let c = Cache::open(cache::to_aligned_bytes(&baked)).unwrap();
+        c.check_scene(&scene.hash)
+            .expect("fresh cache is not stale");
+    }
+}
+
+#[test]
+fn determinism_same_baked_same_bytes() {
+    let a = cache::to_bytes(&small());
+    let b = cache::to_bytes(&small());
+    assert_eq!(a, b);
+    let spec = SyntheticSpec {
+        levels: 4,
+        segs_per_leaf: 2,
+        n_theta: 5,
+        r1_scales: 1,
+        seed: 9,
+    };
+    assert_eq!(
+        cache::to_bytes(&synthetic(&spec)),
+        cache::to_bytes(&synthetic(&spec))
+    );
+    // Through the file, too: the written bytes are to_bytes exactly.
+    let d = temp_dir("determinism");
+    let p = d.join("x.pbc");
+    cache::write(&p, &small()).unwrap();
+    assert_eq!(std::fs::read(&p).unwrap(), a);
+    cache::write(&p, &small()).unwrap();
+    assert_eq!(std::fs::read(&p).unwrap(), a);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+fn golden_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("formats/golden/small-v1.pbc")
+}
+
+/// Any change to the bytes of a cache is a format change.
+#[test]
+fn golden_file_small_v1() {
+    let bytes = cache::to_bytes(&small());
+    let path = golden_path();
+    if std::env::var_os("PENUMBRA_BLESS_GOLDEN").is_some() {
+        cache::write_bytes_atomic(&path, &bytes).unwrap();
+    }
+    let golden = std::fs::read(&path).expect("formats/golden/small-v1.pbc is missing");
+    if golden != bytes {
+        let first = golden
+            .iter()
+            .zip(&bytes)
+            .position(|(a, b)| a != b)
+            .unwrap_or(golden.len().min(bytes.len()));
+        panic!(
+            "the cache bytes of the golden bake changed (first difference at byte {first}; golden {} bytes, now {}): \
+             bump the version and add a change-log line in formats/cache.md, then regenerate with \
+             PENUMBRA_BLESS_GOLDEN=1 cargo test --release --test cache_format golden",
+            golden.len(),
+            bytes.len()
+        );
+    }
+    // The committed file is read by this reader and holds the golden bake.
+    let c = Cache::open_file(&path).unwrap();
+    c.verify().unwrap();
+    assert_eq!(c.version(), (1, 0));
+    assert_same(&c.to_baked().unwrap(), &small());
+}
+
+/// C-MAGIC, C-VERSION, C-FILE-LEN, C-HASH, C-HEADER-DECODE: the prefix: magic, version, header length, file length, hash, little-endian.
+#[test]
+fn prefix_layout() {
+    let b = cache::to_bytes(&small());
+    assert_eq!(&b[0..8], b"\x89PBC\r\n\x1a\n");
+    assert_eq!(u16::from_le_bytes([b[8], b[9]]), 1);
+    assert_eq!(u16::from_le_bytes([b[10], b[11]]), 0);
+    let header_len = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
+    assert_eq!(
+        u64::from_le_bytes(b[16..24].try_into().unwrap()),
+        b.len() as u64
+    );
+    let mut h = blake3::Hasher::new();
+    h.update(&b[..24]);
+    h.update(&b[56..]);
+    assert_eq!(
+        &b[24..56],
+        h.finalize().as_bytes(),
+        "the hash covers every byte but its own field"
+    );
+    // bincode, fixed-width little-endian integers, decoded from exactly header_len bytes.
+    let (header, used) = format::decode_header(&b[56..56 + header_len]).unwrap();
+    assert_eq!(used, header_len);
+    assert_eq!(header.params, ParamsRecord::from(small().params));
+    assert_eq!(header.node_count, 5);
+    assert_eq!(header.segment_count, 4);
+    assert_eq!(header.table_rows, 2);
+    // Fixed-width: node_count is the 8 bytes after params (5 × u32, f64, u32 = 32 bytes)
+    // and the scene hash (32 bytes).
+    assert_eq!(&b[56 + 64..56 + 72], &5u64.to_le_bytes());
+}
+
+/// C-SECTION-ORDER, C-SECTION-ALIGN, C-COVER, C-PADDING, C-LENGTHS: sections: fixed order, 64-byte aligned, minimal zero padding, exact cover,
+/// lengths equal to counts × record size; records little-endian as documented.
+#[test]
+fn section_layout() {
+    let baked = synthetic(&SyntheticSpec {
+        levels: 3,
+        segs_per_leaf: 2,
+        n_theta: 3,
+        r1_scales: 1,
+        seed: 4,
+    });
+    let bytes = cache::to_aligned_bytes(&baked);
+    let c = Cache::open(&bytes).unwrap();
+    let s = c.sections();
+    assert_eq!(s.iter().map(|s| s.kind).collect::<Vec<_>>(), vec![1, 2, 3]);
+    let mut end = (56 + c.prefix().header_len) as u64;
+    for sec in &s {
+        assert_eq!(sec.offset % 64, 0);
+        assert_eq!(
+            sec.offset,
+            end.div_ceil(64) * 64,
+            "no gap beyond alignment padding"
+        );
+        assert!(bytes[end as usize..sec.offset as usize]
+            .iter()
+            .all(|&b| b == 0));
+        end = sec.offset + sec.length;
+    }
+    assert_eq!(end, bytes.len() as u64);
+    assert_eq!(s[0].length, 21 * 56);
+    assert_eq!(s[1].length, 16 * 2 * 48);
+    assert_eq!(s[2].length, 5 * 4 * 3 * 4);
+    // Node 1's record, field by field, little-endian.
+    let at = s[0].offset as usize + 56;
+    let n = &baked.hierarchy.nodes[1];
+    let f64_at = |o: usize| f64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
+    let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
+    assert_eq!(
+        [f64_at(at), f64_at(at + 8), f64_at(at + 16), f64_at(at + 24)],
+        [n.bbox.min.x, n.bbox.min.y, n.bbox.max.x, n.bbox.max.y]
+    );
+    assert_eq!(
+        [
+            u32_at(at + 32),
+            u32_at(at + 36),
+            u32_at(at + 40),
+            u32_at(at + 44),
+            u32_at(at + 48),
+            u32_at(at + 52)
+        ],
+        [
+            n.first_child,
+            n.child_count,
+            n.seg_start,
+            n.seg_count,
+            n.depth,
+            baked.table_row[1]
+        ]
+    );
+    // Segment 3's record.
+    let at = s[1].offset as usize + 3 * 48;
+    let g = &baked.hierarchy.segments[3];
+    assert_eq!(
+        [
+            f64_at(at),
+            f64_at(at + 8),
+            f64_at(at + 16),
+            f64_at(at + 24),
+            f64_at(at + 32)
+        ],
+        [g.seg.a.x, g.seg.a.y, g.seg.b.x, g.seg.b.y, g.t]
+    );
+    assert_eq!(
+        [u32_at(at + 40), u32_at(at + 44)],
+        [baked.hierarchy.order[3], 0]
+    );
+    // Table value (row 2, kind 3, sample 1) at ((r * kinds + k) * n_theta + i) * 4.
+    let at = s[2].offset as usize + ((2 * 4 + 3) * 3 + 1) * 4;
+    assert_eq!(
+        f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()),
+        baked.tables[(2 * 4 + 3) * 3 + 1]
+    );
+}
+
+#[test]
+fn accessors_agree_with_baked() {
+    let baked = synthetic(&SyntheticSpec {
+        levels: 4,
+        segs_per_leaf: 3,
+        n_theta: 6,
+        r1_scales: 2,
+        seed: 5,
+    });
+    let bytes = cache::to_aligned_bytes(&baked);
+    let c = Cache::open(&bytes).unwrap();
+    assert_eq!(c.params(), baked.params);
+    assert_eq!(c.scene_hash(), &baked.scene_hash);
+    assert_eq!(c.node_count(), baked.hierarchy.nodes.len() as u64);
+    assert_eq!(c.segment_count(), baked.hierarchy.segments.len() as u64);
+    assert_eq!(c.table_kinds(), baked.params.table_kinds() as u64);
+    let kinds = baked.params.table_kinds();
+    let nt = baked.params.n_theta as usize;
+    for (i, n) in baked.hierarchy.nodes.iter().enumerate() {
+        let r = c.node(i).unwrap();
+        assert_eq!(r.bbox(), n.bbox);
+        assert_eq!(
+            r.children(),
+            n.children().start as u64..n.children().end as u64
+        );
+        let segs = c.segments(r).unwrap();
+        for (s, want) in segs.iter().zip(&baked.hierarchy.segments[n.seg_range()]) {
+            assert_eq!([s.a, s.b], [want.seg.a.to_array(), want.seg.b.to_array()]);
+        }
+        if !n.is_leaf() {
+            let row = baked.table_row[i] as usize;
+            for k in 0..kinds {
+                let start = (row * kinds + k) * nt;
+                assert_eq!(
+                    c.node_table(r, k).unwrap(),
+                    &baked.tables[start..start + nt]
+                );
+            }
+        }
+    }
+}
+
+/// C-MINOR, C-SECTION-UNKNOWN, C-HEADER-EXACT: a newer minor of the same major is readable: a trailing header field and an
+/// extra section of an unknown kind are skipped.
+#[test]
+fn newer_minor_is_readable() {
+    let base = cache::to_bytes(&small());
+    let header_len = u32::from_le_bytes(base[12..16].try_into().unwrap()) as usize;
+    let (mut header, _) = format::decode_header(&base[56..56 + header_len]).unwrap();
+    let extra = vec![7u8; 10];
+    header.sections.push(SectionEntry {
+        kind: 99,
+        offset: 0,
+        length: extra.len() as u64,
+    });
+    // A 1.1 header: the 1.0 fields, then 5 bytes of a field 1.0 does not know.
+    let new_len = format::encode_header(&header).len() + 5;
+    let mut at = (56 + new_len) as u64;
+    for s in &mut header.sections {
+        at = at.div_ceil(64) * 64;
+        s.offset = at;
+        at += s.length;
+    }
+    let mut hb = format::encode_header(&header);
+    hb.extend_from_slice(&[1, 2, 3, 4, 5]);
+    let mut file = vec![0u8; at as usize];
+    let prefix = Prefix {
+        major: 1,
+        minor: 1,
+        header_len: hb.len() as u32,
+        file_len: at,
+        content_hash: [0; 32],
+    };
+    file[..56].copy_from_slice(&prefix.to_bytes());
+    file[56..56 + hb.len()].copy_from_slice(&hb);
+    let (old, _) = format::decode_header(&base[56..56 + header_len]).unwrap();
+    for (i, s) in header.sections.iter().enumerate() {
+        let body: &[u8] = match old.sections.get(i) {
+            Some(o) => &base[o.offset as usize..(o.offset + o.length) as usize],
+            None => &extra,
+        };
+        file[s.offset as usize..(s.offset + s.length) as usize].copy_from_slice(body);
+    }
+    format::rehash(&mut file);
+    let c = Cache::open(AlignedBytes::from_slice(&file)).expect("a 1.1 file opens");
+    c.verify().expect("and verifies");
+    assert_eq!(c.version(), (1, 1));
+    assert_same(&c.to_baked().unwrap(), &small());
+
+    // The same file claiming 1.0 is refused: 1.0 has no such field nor section.
+    let mut as10 = file.clone();
+    as10[10] = 0;
+    format::rehash(&mut as10);
+    let e = Cache::open(AlignedBytes::from_slice(&as10)).unwrap_err();
+    assert!(matches!(e, CacheError::HeaderTrailing { .. }), "{e}");
+}
+
+#[test]
+fn check_scene_detects_stale() {
+    let c = Cache::open(cache::to_aligned_bytes(&small())).unwrap();
+    c.check_scene(blake3::hash(b"golden scene").as_bytes())
+        .unwrap();
+    let e = c
+        .check_scene(blake3::hash(b"golden scene, edited").as_bytes())
+        .unwrap_err();
+    assert!(matches!(e, CacheError::Stale { .. }));
+    let msg = e.to_string();
+    assert!(
+        msg.contains("the scene changed since this cache was baked"),
+        "{msg}"
+    );
+    assert!(msg.contains("penumbra bake SCENE"), "{msg}");
+}
+
+/// C-WRITE-ATOMIC: the atomic write: parent created, no temp file left, old content replaced
+/// whole, inconsistent bakes refused before anything is written.
+#[test]
+fn atomic_write() {
+    let d = temp_dir("atomic");
+    let p = d.join("deeper/folder/scene.pbc");
+    cache::write(&p, &small()).unwrap();
+    let spec = SyntheticSpec {
+        levels: 3,
+        segs_per_leaf: 1,
+        n_theta: 2,
+        r1_scales: 0,
+        seed: 1,
+    };
+    cache::write(&p, &synthetic(&spec)).unwrap();
+    assert_eq!(
+        std::fs::read(&p).unwrap(),
+        cache::to_bytes(&synthetic(&spec))
+    );
+    let names: Vec<_> = std::fs::read_dir(p.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        names,
+        vec![std::ffi::OsString::from("scene.pbc")],
+        "a temp file was left behind"
+    );
+
+    let mut bad = small();
+    bad.table_row.pop();
+    let e = cache::write(&p, &bad).unwrap_err();
+    assert!(
+        matches!(
+            e.root(),
+            CacheError::BakedShape {
+                field: "table_row",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let mut bad = small();
+    bad.hierarchy.nodes[2].first_child = 1;
+    let e = cache::write(&p, &bad).unwrap_err();
+    assert!(matches!(e, CacheError::InvalidBaked(_)), "{e}");
+    assert!(
+        matches!(e.root(), CacheError::ChildRange { node: 2, .. }),
+        "{e}"
+    );
+    // Refused bakes leave the previous file untouched.
+    assert_eq!(
+        std::fs::read(&p).unwrap(),
+        cache::to_bytes(&synthetic(&spec))
+    );
+
+    // A folder where the file should be: an I/O error naming the path, no temp file.
+    let e = cache::write(&d.join("deeper"), &small()).unwrap_err();
+    assert!(matches!(e, CacheError::Io { .. }), "{e}");
+    assert!(e.to_string().contains("deeper"), "{e}");
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// C-OPEN-COST: open's work does not depend on the file size: it reads the prefix, the header,
+/// the padding and the root record only. Checked by counting: a cache whose body is
+/// entirely garbage (but whose hash is not checked) opens as long as those are intact.
+#[test]
+fn open_reads_only_header_padding_and_root() {
+    let baked = synthetic(&SyntheticSpec {
+        levels: 5,
+        segs_per_leaf: 2,
+        n_theta: 8,
+        r1_scales: 1,
+        seed: 3,
+    });
+    let mut bytes = cache::to_aligned_bytes(&baked);
+    let c = Cache::open(&bytes).unwrap();
+    // Every record byte after the root record becomes 0xff (NaN boxes, indices far out
+    // of range); the padding between sections stays zero.
+    let mut ranges: Vec<(usize, usize)> = c
+        .sections()
+        .iter()
+        .map(|s| (s.offset as usize, (s.offset + s.length) as usize))
+        .collect();
+    ranges[0].0 += 56;
+    drop(c);
+    let b = bytes.as_mut_slice();
+    for (from, to) in ranges {
+        for x in &mut b[from..to] {
+            *x = 0xff;
+        }
+    }
+    let c = Cache::open(&bytes).expect("open does not look past the root record");
+    assert!(c.verify().is_err());
+    assert!(c.node(1).is_err());
+}
+
+#[test]
+fn aligned_bytes_alignment() {
+    for len in [0, 1, 63, 64, 65, 1000] {
+        let a = AlignedBytes::zeroed(len);
+        assert_eq!(a.len(), len);
+        assert_eq!(a.as_ptr() as usize % cache::BUFFER_ALIGN, 0);
+        let b = AlignedBytes::from_slice(&vec![3u8; len]);
+        assert!(b.iter().all(|&x| x == 3));
+        assert_eq!(b.as_ptr() as usize % 64, 0);
+    }
+}
+
+fn penumbra(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn cli_verify_and_info() {
+    let d = temp_dir("cli");
+    let p = d.join("small.pbc");
+    cache::write(&p, &small()).unwrap();
+    let ps = p.to_str().unwrap();
+    let bytes = std::fs::read(&p).unwrap();
+
+    let (code, out, err) = penumbra(&["verify", ps]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        out.trim(),
+        format!(
+            "ok: {ps}: {} bytes, hash {}",
+            bytes.len(),
+            cache::hex(&bytes[24..56])
+        )
+    );
+
+    let (code, out, err) = penumbra(&["info", ps, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["format_version"], "1.0");
+    assert_eq!(v["nodes"], 5);
+    assert_eq!(v["leaves"], 3);
+    assert_eq!(v["internal"], 2);
+    assert_eq!(v["levels"], 3);
+    assert_eq!(v["segments"], 4);
+    assert_eq!(v["file_size"], bytes.len() as u64);
+    assert_eq!(v["params"]["n_theta"], 4);
+    assert_eq!(v["params"]["density_cap"], 8.0);
+    assert_eq!(v["table_bytes_per_internal_cluster"], 4 * 4 * 4);
+    assert_eq!(
+        v["scene_hash"],
+        cache::hex(blake3::hash(b"golden scene").as_bytes())
+    );
+    assert_eq!(v["sections"][2]["name"], "tables");
+    assert_eq!(v["sections"][2]["length"], 2 * 4 * 4 * 4);
+    let (code, out, _) = penumbra(&["info", ps]);
+    assert_eq!(code, 0);
+    assert!(out.contains("5 (3 leaves, 2 internal)"), "{out}");
+    assert!(out.contains("format version:   1.0"), "{out}");
+
+    // A damaged cache: one `error:` line naming the file and the byte range, status 1.
+    let mut bad = bytes.clone();
+    let last = bad.len() - 1;
+    bad[last] ^= 1;
+    std::fs::write(&p, &bad).unwrap();
+    let (code, out, err) = penumbra(&["verify", ps]);
+    assert_eq!(code, 1);
+    assert!(out.is_empty());
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains(ps) && err.contains("24..56"),
+        "{err}"
+    );
+    // A missing file.
+    let (code, _, err) = penumbra(&["info", d.join("nope.pbc").to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(
+        err.starts_with("error: ") && err.contains("nope.pbc"),
+        "{err}"
+    );
+    // Not a cache at all.
+    std::fs::write(&p, b"0 0 1 1\n").unwrap();
+    let (code, _, err) = penumbra(&["info", ps]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("not a penumbra cache") && err.contains(ps),
+        "{err}"
+    );
+    // An empty file.
+    std::fs::write(&p, b"").unwrap();
+    let (code, _, err) = penumbra(&["verify", ps]);
+    assert_eq!(code, 1);
+    assert!(err.contains("truncated"), "{err}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
