@@ -11,6 +11,7 @@ pub mod exact;
 pub mod generate;
 pub mod geometry;
 pub mod hierarchy;
+pub mod render;
 pub mod rng;
 pub mod scene;
 

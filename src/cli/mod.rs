@@ -7,6 +7,7 @@ use penumbra::Segment;
 mod bake;
 mod ff;
 mod info;
+mod render;
 mod scene;
 mod verify;
 
@@ -29,6 +30,8 @@ enum Command {
     Ff(ff::Args),
     /// Generate a random scene (deterministic from its seed).
     Scene(scene::Args),
+    /// Draw a scene and its cluster hierarchy as SVG (the paper's Fig. 5).
+    Render(render::Args),
     /// Bake a scene into a cache of multi-scale visibility tables.
     Bake(bake::Args),
     /// Check a cache's full content hash.
@@ -45,6 +48,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Command::Ff(a) => ff::run(a),
         Command::Scene(a) => scene::run(a),
+        Command::Render(a) => render::run(a),
         Command::Bake(a) => bake::run(a),
         Command::Verify(a) => verify::run(a),
         Command::Info(a) => info::run(a),

@@ -1,0 +1,75 @@
+//! `penumbra render`: argument parsing only; the drawing is `penumbra::render`.
+
+use penumbra::hierarchy::{Hierarchy, HierarchyParams};
+use penumbra::render::{self, RenderOptions};
+use penumbra::{Aabb, Segment};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+#[command(
+    after_help = "Legend (no text is drawn): cluster boxes coloured by depth (root grey, then blue, \
+green, red, purple, brown, pink, olive, cycling); opaque segments black, semi-transparent ones \
+lighter grey as t grows; S1 thick orange and S2 thick blue, each with a tick on its front side.
+
+Examples:
+  penumbra render scenes/validation.scene --s1 0.0,0.5,0.0,-0.5 --s2 3.0,-0.5,3.0,0.5
+  penumbra render scenes/validation.scene --view 0.9,-0.6,2.1,0.6 -o zoom.svg"
+)]
+pub struct Args {
+    /// The scene file to draw.
+    scene: PathBuf,
+    /// Where to write the SVG [default: the scene's path with the extension .svg].
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Hierarchy: a node with at most this many segments is a leaf.
+    #[arg(long, value_name = "N", default_value_t = HierarchyParams::default().leaf_size)]
+    leaf_size: usize,
+    /// Hierarchy: nodes at this depth (root = 0) are leaves whatever their size.
+    #[arg(long, value_name = "D", default_value_t = HierarchyParams::default().max_depth)]
+    max_depth: usize,
+    /// Highlight S1 (X0,Y0,X1,Y1).
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = super::parse_segment, allow_hyphen_values = true)]
+    s1: Option<Segment>,
+    /// Highlight S2 (X0,Y0,X1,Y1).
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = super::parse_segment, allow_hyphen_values = true)]
+    s2: Option<Segment>,
+    /// Show only this box of the plane (two opposite corners), to zoom in [default: everything].
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = super::parse_segment, allow_hyphen_values = true)]
+    view: Option<Segment>,
+    /// Width of the picture in pixels (the height follows the view).
+    #[arg(long, value_name = "PX", default_value_t = RenderOptions::default().width)]
+    width: u32,
+    /// Draw the boxes of nodes down to this depth only [default: all].
+    #[arg(long, value_name = "D")]
+    box_depth: Option<usize>,
+}
+
+pub fn run(args: Args) -> penumbra::Result<()> {
+    let scene = penumbra::scene::load(&args.scene)?;
+    let params = HierarchyParams {
+        leaf_size: args.leaf_size,
+        max_depth: args.max_depth,
+    };
+    let h = Hierarchy::build(&scene.segments, &params);
+    let opts = RenderOptions {
+        width: args.width,
+        s1: args.s1,
+        s2: args.s2,
+        view: args.view.map(|v| Aabb::from_segment(&v)),
+        max_box_depth: args.box_depth,
+    };
+    let svg =
+        render::svg(&h, &opts).map_err(|e| penumbra::Error::Request(format!("render: {e}")))?;
+    let out = args
+        .output
+        .unwrap_or_else(|| args.scene.with_extension("svg"));
+    std::fs::write(&out, svg).map_err(|e| penumbra::Error::io(&out, e))?;
+    eprintln!(
+        "wrote {} ({} segments, {} levels, {} nodes)",
+        out.display(),
+        h.segments.len(),
+        h.levels(),
+        h.nodes.len()
+    );
+    Ok(())
+}

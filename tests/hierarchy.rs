@@ -1,0 +1,476 @@
+//! The cluster hierarchy: layout invariants on random and degenerate scenes,
+//! determinism, and the figures of the validation scene; generator determinism.
+
+use penumbra::generate::{self, random_cloud, validation_scene};
+use penumbra::hierarchy::{Hierarchy, HierarchyParams};
+use penumbra::scene::SceneSegment;
+use penumbra::Segment;
+use proptest::prelude::*;
+
+fn s(x0: f64, y0: f64, x1: f64, y1: f64) -> SceneSegment {
+    SceneSegment::opaque(Segment::from_coords(x0, y0, x1, y1))
+}
+
+/// Build, check every invariant, check that the reordered segments are the scene's.
+fn build_checked(scene: &[SceneSegment], p: &HierarchyParams) -> Hierarchy {
+    let h = Hierarchy::build(scene, p);
+    h.assert_built_with(p);
+    assert_eq!(h.segments.len(), scene.len());
+    for (i, &o) in h.order.iter().enumerate() {
+        assert_eq!(
+            h.segments[i], scene[o as usize],
+            "segments[{i}] is not scene[{o}]"
+        );
+    }
+    h
+}
+
+fn same(a: &Hierarchy, b: &Hierarchy) {
+    assert_eq!(a.nodes, b.nodes);
+    assert_eq!(a.order, b.order);
+    assert_eq!(a.segments, b.segments);
+}
+
+/// For each scene index, the number of leaves that hold it.
+fn leaf_multiplicity(h: &Hierarchy) -> Vec<usize> {
+    let mut m = vec![0; h.segments.len()];
+    for nd in h.nodes.iter().filter(|n| n.is_leaf()) {
+        for &o in &h.order[nd.seg_range()] {
+            m[o as usize] += 1;
+        }
+    }
+    m
+}
+
+fn params() -> impl Strategy<Value = HierarchyParams> {
+    (0usize..12, 0usize..12).prop_map(|(leaf_size, max_depth)| HierarchyParams {
+        leaf_size,
+        max_depth,
+    })
+}
+
+fn scene_strategy() -> impl Strategy<Value = Vec<SceneSegment>> {
+    (1usize..2000, any::<u64>(), 0u32..3).prop_map(|(n, seed, kind)| match kind {
+        0 => random_cloud(n, seed),
+        // Snapped to a coarse grid: many equal coordinates and midpoints, so ties in
+        // the median selection are common.
+        1 => random_cloud(n, seed)
+            .into_iter()
+            .map(|g| {
+                let q = |x: f64| (x * 8.0).round() / 8.0;
+                let (a, b) = (g.seg.a, g.seg.b);
+                let b = if q(a.x) == q(b.x) && q(a.y) == q(b.y) {
+                    a + 0.125
+                } else {
+                    b
+                };
+                s(q(a.x), q(a.y), q(b.x), q(b.y))
+            })
+            .collect(),
+        // Spread over many scales: clusters of tiny segments far apart.
+        _ => random_cloud(n, seed)
+            .into_iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let k = (i % 7) as i32;
+                let sc = 10f64.powi(3 * k - 9);
+                let off = 10f64.powi(k);
+                s(
+                    g.seg.a.x * sc + off,
+                    g.seg.a.y * sc,
+                    g.seg.b.x * sc + off,
+                    g.seg.b.y * sc,
+                )
+            })
+            .collect(),
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    #[test]
+    fn random_scenes_are_well_formed(scene in scene_strategy(), p in params()) {
+        let h = build_checked(&scene, &p);
+        prop_assert!(leaf_multiplicity(&h).iter().all(|&m| m == 1));
+        prop_assert_eq!(h.subtree_size(0), h.nodes.len());
+        prop_assert_eq!(h.leaf_count() + h.internal_count(), h.nodes.len());
+        prop_assert!(h.levels() <= p.max_depth + 1);
+        let again = Hierarchy::build(&scene, &p);
+        same(&h, &again);
+    }
+}
+
+#[test]
+fn degenerate_inputs_do_not_panic_and_are_well_formed() {
+    let n = 300;
+    let identical: Vec<_> = (0..n).map(|_| s(0.25, 0.5, 0.75, 0.5)).collect();
+    let collinear: Vec<_> = (0..n)
+        .map(|i| {
+            s(
+                i as f64,
+                2.0 * i as f64,
+                i as f64 + 0.5,
+                2.0 * i as f64 + 1.0,
+            )
+        })
+        .collect();
+    let on_one_line: Vec<_> = (0..n)
+        .map(|i| s(i as f64, 0.0, i as f64 + 3.0, 0.0))
+        .collect();
+    // Same box, same midpoint: the two diagonals of a square, both ways round.
+    let same_box: Vec<_> = (0..n)
+        .map(|i| match i % 4 {
+            0 => s(0.0, 0.0, 1.0, 1.0),
+            1 => s(1.0, 1.0, 0.0, 0.0),
+            2 => s(0.0, 1.0, 1.0, 0.0),
+            _ => s(1.0, 0.0, 0.0, 1.0),
+        })
+        .collect();
+    let vertical: Vec<_> = (0..n)
+        .map(|i| s(0.0, i as f64 * 0.01, 0.0, i as f64 * 0.01 + 0.1))
+        .collect();
+    let horizontal: Vec<_> = (0..n)
+        .map(|i| s((i % 17) as f64, 1.0, (i % 17) as f64 + 2.0, 1.0))
+        .collect();
+    let huge: Vec<_> = (0..n)
+        .map(|i| {
+            let x = (i as f64 - 150.0) * 1e300;
+            s(x, -1e300, x + 1e300, 1.7e308 - 1e300 * (i % 3) as f64)
+        })
+        .collect();
+    let extreme: Vec<_> = vec![
+        s(-1.7e308, -1.7e308, 1.7e308, 1.7e308),
+        s(1.7e308, -1.7e308, -1.7e308, 1.7e308),
+        s(0.0, 0.0, 1.0, 0.0),
+    ];
+    let tiny: Vec<_> = (0..n)
+        .map(|i| s(i as f64 * 1e-300, 0.0, i as f64 * 1e-300 + 1e-300, 3e-300))
+        .collect();
+    let subnormal: Vec<_> = (0..n)
+        .map(|i| s(i as f64 * 5e-324, 0.0, 0.0, 5e-324))
+        .filter(|g| g.seg.a != g.seg.b)
+        .collect();
+    let one = vec![s(0.0, 0.0, 1.0, 0.0)];
+    let two_identical_and_one = vec![
+        s(0.0, 0.0, 1.0, 0.0),
+        s(0.0, 0.0, 1.0, 0.0),
+        s(5.0, 5.0, 6.0, 5.0),
+    ];
+    let mixed: Vec<_> = identical
+        .iter()
+        .chain(&one)
+        .chain(&same_box)
+        .copied()
+        .collect();
+
+    let cases: Vec<(&str, &[SceneSegment])> = vec![
+        ("identical", &identical),
+        ("collinear", &collinear),
+        ("on one line", &on_one_line),
+        ("same box", &same_box),
+        ("zero-width boxes", &vertical),
+        ("zero-height boxes", &horizontal),
+        ("huge 1e300", &huge),
+        ("extreme 1.7e308", &extreme),
+        ("tiny 1e-300", &tiny),
+        ("subnormal", &subnormal),
+        ("one segment", &one),
+        ("two identical and one", &two_identical_and_one),
+        ("mixed", &mixed),
+        ("empty", &[]),
+    ];
+    for p in [
+        HierarchyParams::default(),
+        HierarchyParams {
+            leaf_size: 0,
+            max_depth: 40,
+        },
+        HierarchyParams {
+            leaf_size: 3,
+            max_depth: 2,
+        },
+        HierarchyParams {
+            leaf_size: 1,
+            max_depth: 0,
+        },
+    ] {
+        for (name, scene) in &cases {
+            let h = std::panic::catch_unwind(|| build_checked(scene, &p))
+                .unwrap_or_else(|_| panic!("case {name:?} with {p:?} failed"));
+            assert!(
+                leaf_multiplicity(&h).iter().all(|&m| m == 1),
+                "case {name:?}"
+            );
+            same(&h, &Hierarchy::build(scene, &p));
+        }
+    }
+}
+
+#[test]
+fn unseparable_segments_make_one_oversized_leaf() {
+    let scene: Vec<_> = (0..50).map(|_| s(0.0, 0.0, 2.0, 2.0)).collect();
+    let p = HierarchyParams {
+        leaf_size: 4,
+        max_depth: 16,
+    };
+    let h = build_checked(&scene, &p);
+    assert_eq!(h.nodes.len(), 1);
+    assert_eq!(h.nodes[0].seg_count, 50);
+    assert_eq!(
+        h.order,
+        (0..50).collect::<Vec<u32>>(),
+        "a leaf is in scene order"
+    );
+    // One separable segment among them: a split, then the identical ones stay together.
+    let mut scene = scene;
+    scene.push(s(10.0, 0.0, 11.0, 0.0));
+    let h = build_checked(&scene, &p);
+    assert!(h.nodes.len() > 1);
+    assert!(h.nodes.iter().any(|n| n.is_leaf() && n.seg_count > 4));
+}
+
+#[test]
+fn boxes_are_tight() {
+    let scene = random_cloud(500, 3);
+    let h = build_checked(
+        &scene,
+        &HierarchyParams {
+            leaf_size: 4,
+            max_depth: 16,
+        },
+    );
+    for nd in &h.nodes {
+        let mut b = penumbra::Aabb::EMPTY;
+        for g in &h.segments[nd.seg_range()] {
+            b = b.union(&penumbra::Aabb::from_segment(&g.seg));
+        }
+        assert_eq!(nd.bbox, b);
+    }
+}
+
+#[test]
+fn ties_are_broken_by_scene_index() {
+    // Eight segments with the same x midpoint and two y values: the median cut in y
+    // must put the lower scene indices of equal keys first.
+    let scene: Vec<_> = (0..8)
+        .map(|i| s(0.0, (i % 2) as f64, 1.0, (i % 2) as f64))
+        .collect();
+    let p = HierarchyParams {
+        leaf_size: 1,
+        max_depth: 16,
+    };
+    let h = build_checked(&scene, &p);
+    let leaves: Vec<Vec<u32>> = h
+        .nodes
+        .iter()
+        .filter(|n| n.is_leaf())
+        .map(|n| h.order[n.seg_range()].to_vec())
+        .collect();
+    // y = 0 holds 0, 2, 4, 6 and y = 1 holds 1, 3, 5, 7: the first half is y = 0.
+    let first_half: Vec<u32> = leaves
+        .iter()
+        .take(leaves.len() / 2)
+        .flatten()
+        .copied()
+        .collect();
+    let mut sorted = first_half.clone();
+    sorted.sort();
+    assert_eq!(sorted, vec![0, 2, 4, 6], "leaves {leaves:?}");
+}
+
+#[test]
+fn two_builds_are_equal_even_on_another_thread() {
+    let scene = random_cloud(20_000, 11);
+    let p = HierarchyParams::default();
+    let a = build_checked(&scene, &p);
+    let b = std::thread::spawn(move || Hierarchy::build(&scene, &p))
+        .join()
+        .unwrap();
+    same(&a, &b);
+}
+
+#[test]
+fn depth_grows_like_a_quadtree() {
+    // Median splits four ways: about log4(n / leaf_size) + 1 levels.
+    for (n, leaf) in [(1000usize, 1usize), (4096, 1), (5000, 4), (100_000, 8)] {
+        let h = build_checked(
+            &random_cloud(n, 5),
+            &HierarchyParams {
+                leaf_size: leaf,
+                max_depth: 30,
+            },
+        );
+        let expect = ((n as f64 / leaf as f64).log(4.0)).ceil() as usize + 1;
+        assert!(
+            (expect.saturating_sub(1)..=expect + 1).contains(&h.levels()),
+            "n {n} leaf {leaf}: {} levels, expected about {expect}",
+            h.levels()
+        );
+    }
+}
+
+#[test]
+fn subtree_sizes_add_up() {
+    let h = build_checked(
+        &random_cloud(3000, 9),
+        &HierarchyParams {
+            leaf_size: 3,
+            max_depth: 16,
+        },
+    );
+    for (k, nd) in h.nodes.iter().enumerate() {
+        let below: usize = nd.children().map(|c| h.subtree_size(c)).sum();
+        assert_eq!(h.subtree_size(k), 1 + below, "node {k}");
+    }
+    assert_eq!(h.subtree_size(h.nodes.len()), 0);
+}
+
+#[test]
+#[should_panic(expected = "not a permutation")]
+fn a_broken_order_is_caught() {
+    let mut h = Hierarchy::build(
+        &random_cloud(100, 1),
+        &HierarchyParams {
+            leaf_size: 4,
+            max_depth: 16,
+        },
+    );
+    h.order[1] = h.order[0];
+    h.assert_well_formed();
+}
+
+#[test]
+#[should_panic(expected = "does not continue its siblings")]
+fn overlapping_ranges_are_caught() {
+    let mut h = Hierarchy::build(
+        &random_cloud(100, 1),
+        &HierarchyParams {
+            leaf_size: 4,
+            max_depth: 16,
+        },
+    );
+    // Make the last leaf overlap its left neighbour's range.
+    let last = h.nodes.len() - 1;
+    h.nodes[last].seg_start -= 1;
+    h.nodes[last].seg_count += 1;
+    h.assert_well_formed();
+}
+
+#[test]
+#[should_panic(expected = "does not bound")]
+fn a_loose_box_is_caught() {
+    let mut h = Hierarchy::build(
+        &random_cloud(100, 1),
+        &HierarchyParams {
+            leaf_size: 4,
+            max_depth: 16,
+        },
+    );
+    let last = h.nodes.len() - 1;
+    h.nodes[last].bbox.max.x -= 1e-3;
+    h.assert_well_formed();
+}
+
+#[test]
+fn validation_scene_has_seven_levels() {
+    let scene = validation_scene();
+    let p = HierarchyParams::default();
+    let h = build_checked(&scene, &p);
+    assert_eq!(h.levels(), 7, "the paper's hierarchy has 7 levels");
+    let central = h.count_nodes_within(|i| i >= 2);
+    // Only the nodes on the paths to S1's and S2's leaves hold a query segment.
+    assert!(central + 2 * h.levels() >= h.nodes.len() && central < h.nodes.len());
+    println!(
+        "validation scene: {} segments, {} levels, {} nodes ({} internal, {} leaves), {} central-cluster sub-clusters",
+        scene.len(),
+        h.levels(),
+        h.nodes.len(),
+        h.internal_count(),
+        h.leaf_count(),
+        central
+    );
+}
+
+#[test]
+fn validation_scene_query_faces_itself() {
+    let scene = validation_scene();
+    let (s1, s2) = (scene[0].seg, scene[1].seg);
+    assert_eq!((s1, s2), (generate::VALIDATION_S1, generate::VALIDATION_S2));
+    for b in [
+        generate::validation_bundled(),
+        generate::room_bundled(),
+        generate::blinds_bundled(),
+    ] {
+        let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
+        assert_eq!(
+            (b.segments[0].seg, b.segments[1].seg),
+            (s1, s2),
+            "{}",
+            b.name
+        );
+        for p in [s2.a, s2.b] {
+            assert!(s1.side(p) > 0.0, "{}: S2 is not in front of S1", b.name);
+        }
+        for p in [s1.a, s1.b] {
+            assert!(s2.side(p) > 0.0, "{}: S1 is not in front of S2", b.name);
+        }
+        for g in &b.segments {
+            assert!(
+                g.seg.a != g.seg.b && (0.0..=1.0).contains(&g.t),
+                "{}: bad segment {g:?}",
+                b.name
+            );
+        }
+    }
+}
+
+#[test]
+fn generators_are_deterministic() {
+    assert_eq!(random_cloud(1000, 42), random_cloud(1000, 42));
+    assert_ne!(random_cloud(1000, 42), random_cloud(1000, 43));
+    assert_eq!(validation_scene(), validation_scene());
+    assert_eq!(generate::room(), generate::room());
+    assert_eq!(generate::blinds(), generate::blinds());
+    let a = generate::validation_bundled().to_file_text("cmd");
+    assert_eq!(a, generate::validation_bundled().to_file_text("cmd"));
+    // A prefix of a cloud does not depend on how many segments follow only through the
+    // length scale: same midpoints and directions, lengths scaled.
+    let (small, big) = (random_cloud(100, 7), random_cloud(200, 7));
+    for (a, b) in small.iter().zip(&big) {
+        assert_eq!(a.seg.midpoint(), b.seg.midpoint());
+    }
+}
+
+#[test]
+fn cloud_density_is_about_two_crossings_per_line() {
+    // Crofton: mean crossings of a line through the unit square = n * mean length / 2.
+    for n in [100usize, 10_000] {
+        let c = random_cloud(n, 1);
+        let mean: f64 = c.iter().map(|g| g.seg.length()).sum::<f64>() / n as f64;
+        let crossings = n as f64 * mean / 2.0;
+        assert!((crossings - 2.0).abs() < 0.1, "n {n}: {crossings}");
+        assert!(c.iter().all(|g| {
+            let m = g.seg.midpoint();
+            (0.0..1.0).contains(&m.x) && (0.0..1.0).contains(&m.y)
+        }));
+    }
+}
+
+#[test]
+fn the_bundled_scene_files_match_their_generators() {
+    // The files in scenes/ are the output of `penumbra scene NAME`: regenerate them
+    // with the command in their header if this fails.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for b in [
+        generate::validation_bundled(),
+        generate::room_bundled(),
+        generate::blinds_bundled(),
+    ] {
+        let path = dir.join(format!("{}.scene", b.name));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let cmd = format!("penumbra scene {} -o scenes/{}.scene", b.name, b.name);
+        assert_eq!(text, b.to_file_text(&cmd), "{} is stale", path.display());
+    }
+}
