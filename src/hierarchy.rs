@@ -125,7 +125,7 @@ fn split_axis(idx: &[u32], mid: &[DVec2]) -> Option<Axis> {
         lo = lo.min(m);
         hi = hi.max(m);
     }
-    // `!(a > b)` rather than `a <= b` so that a NaN coordinate (never produced by the
+    // `w > 0.0` is false for NaN, so a NaN coordinate (never produced by the
     // scene parser, but build must not panic on it) counts as "cannot split".
     let (wx, wy) = (hi.x - lo.x, hi.y - lo.y);
     let can_x = wx > 0.0;
@@ -405,8 +405,7 @@ impl Hierarchy {
                 self.nodes.len()
             );
             let mut cursor = nd.seg_start;
-            for c in first..last {
-                let ch = &self.nodes[c];
+            for (c, ch) in self.nodes.iter().enumerate().take(last).skip(first) {
                 parents[c] += 1;
                 assert_eq!(
                     ch.depth,

@@ -61,7 +61,7 @@ pub const MAX_PIXELS: u32 = 16384;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum RenderError {
-    /// The width is 0 or above [`MAX_PIXELS`]: give a width between 16 and 16384.
+    /// The width is below 16 or above [`MAX_PIXELS`]: give a width between 16 and 16384.
     #[error("width {0} is out of range: give a width between 16 and {MAX_PIXELS} pixels")]
     Width(u32),
     /// The view box is empty, inverted or not finite: give X0,Y0,X1,Y1 with X0 < X1 and
@@ -113,7 +113,8 @@ impl Frame {
                 } else {
                     t1 = t1.min(r);
                 }
-                if !(t0 <= t1) {
+                // NaN (from a NaN coordinate) counts as a miss.
+                if t0 > t1 || t0.is_nan() || t1.is_nan() {
                     return None;
                 }
             }

@@ -474,3 +474,24 @@ fn the_bundled_scene_files_match_their_generators() {
         assert_eq!(text, b.to_file_text(&cmd), "{} is stale", path.display());
     }
 }
+
+#[test]
+fn non_finite_coordinates_do_not_panic() {
+    // The scene parser rejects them; the build must still not crash on them.
+    let nan = f64::NAN;
+    let inf = f64::INFINITY;
+    let mut scene = random_cloud(200, 2);
+    scene.push(s(nan, 0.0, 1.0, nan));
+    scene.push(s(-inf, 0.0, inf, 1.0));
+    scene.push(s(inf, inf, inf, -inf));
+    let p = HierarchyParams {
+        leaf_size: 2,
+        max_depth: 16,
+    };
+    let h = Hierarchy::build(&scene, &p);
+    assert_eq!(h.segments.len(), scene.len());
+    assert!(leaf_multiplicity(&h).iter().all(|&m| m == 1));
+    let mut order = h.order.clone();
+    order.sort();
+    assert_eq!(order, (0..scene.len() as u32).collect::<Vec<_>>());
+}
