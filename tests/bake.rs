@@ -112,7 +112,7 @@ fn brute(segs: &[SceneSegment], c: DVec2, w: f64, th: f64) -> (f64, f64) {
     (mean, (var * w).sqrt())
 }
 
-/// Max |τ̄ - brute| and max |R2_EXACT - brute| / sqrt(w) over every internal node and
+/// Max |τ̄ - brute| and max |R2_EXACT² - brute²| / w over every internal node and
 /// every θ sample.
 fn max_errors(b: &Baked) -> (f64, f64) {
     let h = &b.hierarchy;
@@ -135,7 +135,9 @@ fn max_errors(b: &Baked) -> (f64, f64) {
                 }
                 let (tb, r2) = brute(segs, nd.bbox.center(), w, th);
                 let e_tb = (value(b, row, table::TAU_BAR, i) - tb).abs();
-                let e_r2 = (value(b, row, table::R2_EXACT, i) - r2).abs() / w.sqrt();
+                // Compared as variances (R2² / w): the square root amplifies the
+                // reference's sampling noise without bound near R2 = 0.
+                let e_r2 = (value(b, row, table::R2_EXACT, i).powi(2) - r2 * r2).abs() / w;
                 worst = (worst.0.max(e_tb), worst.1.max(e_r2));
             }
             worst
@@ -149,12 +151,12 @@ fn check_against_brute(name: &str, segs: Vec<SceneSegment>) {
     let (e_tb, e_r2) = max_errors(&b);
     println!(
         "{name}: {} segments, {} clusters with tables: max |τ̄ - brute| = {e_tb:.2e}, \
-         max |R2 - brute| / sqrt(w) = {e_r2:.2e}",
+         max |R2² - brute²| / w = {e_r2:.2e}",
         b.hierarchy.segments.len(),
         b.hierarchy.internal_count()
     );
     assert!(e_tb < 0.01, "{name}: τ̄ off by {e_tb}");
-    assert!(e_r2 < 0.01, "{name}: R2 off by {e_r2} sqrt(w)");
+    assert!(e_r2 < 0.01, "{name}: R2² off by {e_r2} w");
 }
 
 /// A cloud with semi-transparent segments: t uniform in (0, 1), some opaque, some
@@ -489,12 +491,27 @@ fn clear_segments_change_nothing() {
 
 #[test]
 fn small_scenes_have_no_tables() {
-    for segs in [vec![], random_cloud(1, 1), random_cloud(8, 1)] {
+    let p8 = BakeParams {
+        leaf_size: 8,
+        ..BakeParams::default()
+    };
+    for (segs, p) in [
+        (vec![], BakeParams::default()),
+        (random_cloud(1, 1), BakeParams::default()),
+        (random_cloud(8, 1), p8),
+    ] {
         let n = segs.len();
-        let b = bake::bake(&scene(segs), &BakeParams::default()).unwrap();
+        let b = bake::bake(&scene(segs), &p).unwrap();
         assert!(b.tables.is_empty(), "{n} segments");
         assert!(b.table_row.iter().all(|&r| r == u32::MAX));
     }
+    // One more segment than a leaf holds: a root with a table row.
+    let b = bake::bake(&scene(random_cloud(9, 1)), &p8).unwrap();
+    assert_eq!(b.table_row[0], 0);
+    assert_eq!(
+        b.tables.len(),
+        b.params.table_kinds() * b.params.n_theta as usize
+    );
 }
 
 #[test]

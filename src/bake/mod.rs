@@ -25,7 +25,8 @@
 //! cells over `[-R, R]`, `R` half the box diagonal (so rows at every θ share one grid,
 //! and the θ + π symmetry `τ(r, θ + π) = τ(-r, θ)` is a reversal of the cells). The
 //! cells hold the averages of the *capped* density: every opaque segment counts for
-//! `density_cap`, every other segment for `min(d, density_cap)`. The averaging Haar
+//! `density_cap`, every other segment for `min(d, density_cap)` (the default cap, 1, is
+//! measured below). The averaging Haar
 //! transform of the `n_r` cells is filtered as documented in [`wavelet`]: with
 //! `n_r = 2^J`, the levels `j = 0 .. J-1` (level `j` compares the halves of blocks of
 //! width `2R / 2^j`) are kept for `j < k` and dropped for `j >= k`. The result is
@@ -46,6 +47,21 @@
 //! cells, forward, filter, inverse); the direct block integration
 //! ([`tables::RowPath::Direct`]) gives the same values up to rounding and is used by
 //! the tests to check the transform end to end.
+//!
+//! # The density cap
+//!
+//! `τ_f = exp(-mean of D)` over a cell is not the mean of `τ` over it (Jensen: it is
+//! darker), and the cap decides by how much. For opaque segments placed at random,
+//! the number of them that a line crosses is Poisson, and the mean transmittance over
+//! a cell is exactly `exp(-mean count)`: an opaque crossing should weigh 1. Measured
+//! (`cargo run --release --example bake_params`, validation scene and a 10^4 cloud,
+//! means over clusters and θ): with cap 1, `|mean τ_f - τ̄|` is 0.026 / 0.006 and
+//! R2_FILTERED is within 0.018 / 0.005 (per sqrt(w)) of the R2 of the cell means of
+//! the exact τ; with cap 8 (τ = 3.4e-4 per opaque segment) those are 0.38 / 0.34 and
+//! 0.16 / 0.19, R2_FILTERED is 2 to 4 times the R2 of the cell means and R1 at the
+//! largest scale 2.7 times larger, so the criterion would refine for nothing. Hence a
+//! default cap of 1 (semi-transparent segments of `t < e^-1` then count like opaque
+//! ones in the filtered density only; τ̄ and R2_EXACT are always exact).
 //!
 //! Leaves get no table row (`table_row = u32::MAX`): the query uses their segments.
 //! Internal nodes get rows in node order.
@@ -129,14 +145,14 @@ impl BakeParams {
             return bad(
                 "leaf_size",
                 self.leaf_size.to_string(),
-                format!("must be in 1..={MAX_LEAF_SIZE} (default 8)"),
+                format!("must be in 1..={MAX_LEAF_SIZE}"),
             );
         }
         if self.max_depth > MAX_DEPTH {
             return bad(
                 "max_depth",
                 self.max_depth.to_string(),
-                format!("must be at most {MAX_DEPTH} (default 16)"),
+                format!("must be at most {MAX_DEPTH}"),
             );
         }
         if self.n_theta < 4 || self.n_theta > MAX_N_THETA {
@@ -168,7 +184,7 @@ impl BakeParams {
             return bad(
                 "density_cap",
                 self.density_cap.to_string(),
-                format!("must be a number in (0, {MAX_DENSITY_CAP}] (default 8: an opaque segment filters to τ = 3.4e-4)"),
+                format!("must be a number in (0, {MAX_DENSITY_CAP}] (default 1: an opaque crossing filters like a Poisson medium)"),
             );
         }
         // 2^(r1_scales - 1) samples either side must fit in one turn of θ.
@@ -187,24 +203,20 @@ impl BakeParams {
     }
 }
 
-impl BakeParams {
-    /// The defaults (see the project's report for the measurements behind them). The
-    /// hierarchy's are `HierarchyParams::default()`'s (checked by a test); a `const` so
-    /// that the CLI can show them in its help.
-    pub const DEFAULT: BakeParams = BakeParams {
-        leaf_size: 8,
-        max_depth: 16,
-        n_theta: 128,
-        n_r: 64,
-        k: 3,
-        density_cap: 8.0,
-        r1_scales: 6,
-    };
-}
-
 impl Default for BakeParams {
+    /// `leaf_size` and `max_depth` are `HierarchyParams::default()`'s; the others are
+    /// measured in the module docs (density cap, k) and the project's report.
     fn default() -> Self {
-        BakeParams::DEFAULT
+        let h = HierarchyParams::default();
+        BakeParams {
+            leaf_size: u32::try_from(h.leaf_size).unwrap_or(u32::MAX),
+            max_depth: u32::try_from(h.max_depth).unwrap_or(u32::MAX),
+            n_theta: 128,
+            n_r: 64,
+            k: 3,
+            density_cap: 1.0,
+            r1_scales: 6,
+        }
     }
 }
 

@@ -5,8 +5,6 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-const D: BakeParams = BakeParams::DEFAULT;
-
 #[derive(clap::Args)]
 #[command(
     about = "Bake a scene into a cache of multi-scale visibility tables",
@@ -25,33 +23,35 @@ pub struct Args {
     pub output: Option<PathBuf>,
     /// A cluster with at most N segments is a leaf (the query then uses its segments
     /// exactly). Smaller: more clusters, bigger file, finer approximations.
-    #[arg(long, value_name = "N", default_value_t = D.leaf_size)]
+    #[arg(long, value_name = "N", default_value_t = BakeParams::default().leaf_size)]
     pub leaf_size: u32,
     /// Clusters at depth D (root = 0) are leaves whatever their size.
-    #[arg(long, value_name = "D", default_value_t = D.max_depth)]
+    #[arg(long, value_name = "D", default_value_t = BakeParams::default().max_depth)]
     pub max_depth: u32,
     /// θ samples over [0, π): θ_i = i π / N; every table stores N values per kind, so
     /// the file grows linearly with N. At least 4.
-    #[arg(long, value_name = "N", default_value_t = D.n_theta)]
+    #[arg(long, value_name = "N", default_value_t = BakeParams::default().n_theta)]
     pub n_theta: u32,
     /// ρ cells (a power of two) over each cluster's diagonal on which the density is
     /// averaged before its Haar transform. Bounds --k: k <= log2(N).
-    #[arg(long, value_name = "N", default_value_t = D.n_r)]
+    #[arg(long, value_name = "N", default_value_t = BakeParams::default().n_r)]
     pub n_r: u32,
     /// Detail kept by the wavelet filter: the density keeps its variations down to the
     /// cluster's diagonal / 2^K (Haar levels 0..K-1) and drops finer ones, which would
     /// inflate R1 and R2 without changing an energy transfer. 0 keeps only the mean;
     /// log2(n_r) keeps everything.
-    #[arg(long, value_name = "K", default_value_t = D.k)]
+    #[arg(long, value_name = "K", default_value_t = BakeParams::default().k)]
     pub k: u32,
-    /// Density that an opaque segment counts for in the filtered density (its filtered
-    /// transmittance is exp(-C); denser semi-transparent segments are capped too).
+    /// Density that an opaque segment counts for in the filtered density (denser
+    /// semi-transparent segments are capped too). 1 makes exp(-mean density) over a
+    /// cell the mean transmittance of a random (Poisson) medium; larger values make
+    /// the filtered transmittance darker than the real one and inflate R1 and R2.
     /// Affects R1 and R2 only: τ̄ is exact.
-    #[arg(long, value_name = "C", default_value_t = D.density_cap)]
+    #[arg(long, value_name = "C", default_value_t = BakeParams::default().density_cap)]
     pub density_cap: f64,
     /// R1 is stored for Δθ = 2^m π / n_theta, m = 0..M-1; a query whose angular
     /// half-width exceeds the largest is never approximated. 2^(M-1) <= n_theta.
-    #[arg(long, value_name = "M", default_value_t = D.r1_scales)]
+    #[arg(long, value_name = "M", default_value_t = BakeParams::default().r1_scales)]
     pub r1_scales: u32,
 }
 

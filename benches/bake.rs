@@ -1,0 +1,52 @@
+//! Bake time against scene size (random opaque clouds of `penumbra::generate`), with
+//! the default parameters, and the cost of the Haar path against direct block
+//! averages. Few samples: a 10^5 bake takes seconds.
+//!
+//!     cargo bench --bench bake
+//!
+//! The 10^6 figure is measured by hand (time and peak memory):
+//!
+//!     cargo run --release --example bake_big -- 1000000
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use penumbra::bake::{self, tables::RowPath, BakeParams};
+use penumbra::hierarchy::Hierarchy;
+use penumbra::scene::Scene;
+use std::time::Duration;
+
+fn bake_sizes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("bake");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(5));
+    for n in [1_000usize, 10_000, 100_000] {
+        let scene = Scene::from_segments(penumbra::generate::random_cloud(n, 1));
+        let params = BakeParams::default();
+        g.bench_with_input(BenchmarkId::new("random_cloud", n), &scene, |b, s| {
+            b.iter(|| bake::bake(s, &params).expect("valid scene"))
+        });
+    }
+    g.finish();
+}
+
+fn row_paths(c: &mut Criterion) {
+    let mut g = c.benchmark_group("bake_row_path");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(5));
+    let scene = Scene::from_segments(penumbra::generate::random_cloud(10_000, 1));
+    let params = BakeParams::default();
+    let h = Hierarchy::build(&scene.segments, &params.hierarchy_params());
+    for (name, path) in [("wavelet", RowPath::Wavelet), ("direct", RowPath::Direct)] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                bake::bake_hierarchy(h.clone(), scene.hash, &params, path, &|_, _| {})
+                    .expect("valid")
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bake_sizes, row_paths);
+criterion_main!(benches);
