@@ -169,9 +169,10 @@ pub const VALIDATION_S2: Segment = Segment::new(DVec2::new(3.0, -0.5), DVec2::ne
 /// depth near 1, so the exact form factor (about 0.06 of the unoccluded 0.162) is a
 /// partial occlusion like the paper's 0.059.
 ///
-/// The count is set by the hierarchy: with the default `leaf_size` 1, 7 levels need
-/// between 1025 and 4096 segments, and the exact form factor costs about the square of
-/// the number of occluders, so the scene sits just above the lower end.
+/// With the default hierarchy parameters (spatial splits, `leaf_size` 8) this gives
+/// the paper's 7 levels, with 318 central sub-clusters (the paper has 383); the count
+/// stays near 1100 because the exact form factor costs about the square of the number
+/// of occluders.
 ///
 /// Segments 0 and 1 are S1 and S2; the occluders are segments 2 onwards.
 pub fn validation_scene() -> Vec<SceneSegment> {

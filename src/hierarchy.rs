@@ -10,31 +10,59 @@
 //!
 //! # Split rule
 //!
-//! A node with more than `leaf_size` segments, above `max_depth`, is cut into up to four
-//! children: at the median of its segments' midpoints along the longer axis of the
-//! midpoints' box, then each half that still has more than `leaf_size` segments again at
-//! the median of its own midpoints along its own longer axis. Children are ordered
-//! lower-lower, lower-upper, upper-lower, upper-upper. Medians are taken in a total
-//! order (coordinate by `f64::total_cmp`, then scene index), so ties are broken by scene
-//! index and the result depends on nothing else.
+//! A spatial k-d split, two cuts per level. A node with more than `leaf_size` segments,
+//! above `max_depth`, whose segments' midpoints are not all equal, is cut into up to
+//! four children:
+//!
+//! 1. Its *cutting box* is its tight box (the box of its segments; grown to hold their
+//!    midpoints, which only differs when subnormal rounding puts a midpoint outside).
+//!    The box is cut at the centre of its longer side (ties: x). Each segment goes to
+//!    the side of its midpoint; a midpoint exactly on the cut goes to the upper side.
+//! 2. Each half that still has more than `leaf_size` segments and unequal midpoints is
+//!    cut the same way at the centre of the longer side of its own box: the half of the
+//!    cutting box on its side of the first cut (not its tight box, so cuts stay at the
+//!    dyadic positions of the node's box).
+//!
+//! If all midpoints fall on one side of a cut, that cut is not used: the half-box that
+//! holds them becomes the box to cut, at the centre of its own longer side, and so on
+//! until a cut separates the midpoints. This always ends: every step halves one side of
+//! a box that still contains every midpoint, so after at most about 2 × 2100 halvings
+//! (the f64 exponent range, per axis) a cut lands between two midpoints, or the box is
+//! degenerate (its centre rounds onto one of its ends); then, and after
+//! [`MAX_HALVINGS`] steps in any case, the cut is put at the largest midpoint along the
+//! axis where the midpoints spread most, which separates them too (that largest value
+//! goes up, everything smaller down). A run of cuts that separate nothing creates no
+//! node, so depth grows only with splits that make progress.
+//!
+//! Children are ordered lower-lower, lower-upper, upper-lower, upper-upper; a half that
+//! is not cut again is one child. No child is empty: a cut is only used when both sides
+//! get a midpoint. So every internal node has 2 to 4 children and a node whose
+//! midpoints are all equal (identical segments, the two diagonals of a square) is a leaf
+//! even if it holds more than `leaf_size` segments. Inside a node the segments are
+//! partitioned by a deterministic in-place pass and each leaf is sorted by scene index
+//! at the end, so the result depends only on the coordinates (ties by scene index).
+//! Each node costs time linear in its segments (boxes, partitions, the halving loop is
+//! O(1) a step on the midpoints' box), so the build is O(n · depth), depth capped by
+//! `max_depth`.
 //!
 //! Why this rule:
-//! - Median (count) splits keep the tree balanced whatever the geometry: depth grows
-//!   like log₄(n / leaf_size), and a dense clump of tiny occluders next to a few large
-//!   walls does not produce a long chain of nearly empty nodes as a spatial
-//!   (box-centre) split would. Each level costs one linear-time selection
-//!   (`select_nth_unstable_by`), so the build is O(n log n) with no repeated sorting.
+//! - A spatial (box-centre) split adapts to the density, as the paper's hierarchy does:
+//!   a dense clump of tiny occluders goes deep, empty or sparse space stays shallow. A
+//!   median (count) split keeps the tree balanced whatever the geometry, so a given
+//!   depth forces a given node count (7 levels: at least 1365 nodes), and the 1100
+//!   occluders of the validation scene needed `leaf_size` 1 to reach the paper's
+//!   7 levels, with 1509 central sub-clusters (the paper has 383) and θ-tables for every
+//!   internal node.
 //! - Two k-d cuts per level give up to four children, so the depth stays like a
-//!   quadtree's (the paper's 7-level hierarchy) while each cut still adapts to the
-//!   aspect ratio of its own part, which keeps boxes compact (small `w(θ)` in every
-//!   direction is what makes the error bound of DESIGN.md §5 small).
+//!   quadtree's while each cut follows the aspect ratio of its own box, which keeps
+//!   boxes compact (small `w(θ)` in every direction is what makes the error bound of
+//!   DESIGN.md §5 small).
 //! - Splitting by midpoints and bounding by whole segments means each segment goes to
-//!   exactly one leaf; sibling boxes may overlap, which the query allows.
-//!
-//! A node whose segments all have the same midpoint (for instance identical segments, or
-//! the two diagonals of a square) cannot be separated by any cut: it becomes a leaf even
-//! if it has more than `leaf_size` segments. The same holds for a half of a split, which
-//! then becomes a single child.
+//!   exactly one leaf; sibling boxes may overlap, which the query allows. Every node's
+//!   stored box is the tight box of its segments, whatever box was cut.
+//! - The cost of the spatial rule is that depth follows the geometry, not the count:
+//!   where density nests (clumps inside clumps) levels add up, and input built against
+//!   the rule goes deep. `max_depth` is the hard cap on that.
 
 use crate::geometry::{Aabb, DVec2};
 use crate::scene::SceneSegment;
@@ -47,19 +75,29 @@ pub struct HierarchyParams {
     pub max_depth: usize,
 }
 
-/// `leaf_size` 1: every leaf is one segment unless it cannot be split, so the finest
-/// clusters are the segments themselves, and the validation scene
-/// ([`crate::generate::validation_scene`], about 1100 occluders) gets the paper's
-/// 7 levels. With median splits the depth is about log₄(n / leaf_size) + 1 whatever the
-/// geometry, so 7 levels at leaf_size 4 or 8 would need over 4096 or 8192 occluders, and
-/// the exact reference (cost about the square of the occluder count) would be 16 to 64
-/// times slower on the paper's experiment. `max_depth` 16 only caps pathological input:
-/// median splits reach it at about 4¹⁵ segments.
+/// `leaf_size` 8 and `max_depth` 24.
+///
+/// `leaf_size` 8 gives the validation scene ([`crate::generate::validation_scene`],
+/// 1100 occluders) the paper's shape: 7 levels, 321 nodes (106 internal, 215 leaves),
+/// 318 of them sub-clusters of the central cluster (the paper has 383). Measured with
+/// `leaf_size` 1 to 16 and no depth cap: 1 and 2 give 9 levels (1649 and 1034 nodes),
+/// 3 to 7 give 8 levels, 8 to 16 give 7 levels with 321 down to 168 nodes. 8 is the
+/// smallest that gives 7 levels, so it keeps the most structure (a leaf's segments are
+/// what the query integrates exactly when it goes down to it).
+///
+/// With spatial splits the depth follows the geometry, not the count. Every node is cut
+/// in its own tight box and cuts that separate nothing cost no level, so a clump costs
+/// no level for being small, only the levels that cut it off from its neighbours and
+/// about log₄(m / leaf_size) more for its own m segments; depth adds up where density
+/// nests (clumps inside clumps). Input built against the rule (points in geometric
+/// progression, which lose one or two segments per level) would go n / 2 deep:
+/// `max_depth` 24 caps that, bounding the build at O(24 n), far above what the bundled
+/// scenes (at most 7 levels) or random clouds (10^6 segments: 11 levels) reach.
 impl Default for HierarchyParams {
     fn default() -> Self {
         HierarchyParams {
-            leaf_size: 1,
-            max_depth: 16,
+            leaf_size: 8,
+            max_depth: 24,
         }
     }
 }
@@ -98,11 +136,25 @@ pub struct Hierarchy {
 }
 
 /// Which coordinate a split compares.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 enum Axis {
     X,
     Y,
 }
+
+impl Axis {
+    fn of(self, p: DVec2) -> f64 {
+        match self {
+            Axis::X => p.x,
+            Axis::Y => p.y,
+        }
+    }
+}
+
+/// Upper bound on the halvings of one search for a cut (see the module docs): about
+/// twice what the f64 exponent range allows per axis, so the fallback cut only ever
+/// takes over on boxes that are degenerate anyway.
+pub const MAX_HALVINGS: usize = 4400;
 
 /// Midpoint of a segment, computed without overflow for coordinates near `f64::MAX`
 /// (`(a + b) / 2` would overflow to infinity at 1e308).
@@ -114,46 +166,119 @@ fn segment_box(s: &SceneSegment) -> Aabb {
     Aabb::from_segment(&s.seg)
 }
 
-/// The longer axis of the box of the midpoints of `idx`, or `None` when all midpoints
-/// are equal (nothing can separate them). Ties between the two axes go to x so that
-/// the choice never depends on anything but the coordinates.
-fn split_axis(idx: &[u32], mid: &[DVec2]) -> Option<Axis> {
-    let mut lo = DVec2::splat(f64::INFINITY);
-    let mut hi = DVec2::splat(f64::NEG_INFINITY);
-    for &i in idx {
-        let m = mid[i as usize];
-        lo = lo.min(m);
-        hi = hi.max(m);
+/// Half the extent of `[lo, hi]`, without the overflow of `hi - lo` at ±1.7e308.
+/// NaN (from infinite or NaN ends) compares false everywhere, so it never wins.
+fn half_extent(lo: f64, hi: f64) -> f64 {
+    hi * 0.5 - lo * 0.5
+}
+
+/// A cut of a box at `at` along `axis`: midpoints `>= at` go up, the others down.
+/// `lower` and `upper` are the two halves of the box that was cut.
+#[derive(Clone, Copy, Debug)]
+struct Cut {
+    axis: Axis,
+    at: f64,
+    lower: Aabb,
+    upper: Aabb,
+}
+
+impl Cut {
+    fn across(b: Aabb, axis: Axis, at: f64) -> Cut {
+        let (mut lower, mut upper) = (b, b);
+        match axis {
+            Axis::X => {
+                lower.max.x = at;
+                upper.min.x = at;
+            }
+            Axis::Y => {
+                lower.max.y = at;
+                upper.min.y = at;
+            }
+        }
+        Cut {
+            axis,
+            at,
+            lower,
+            upper,
+        }
     }
-    // `w > 0.0` is false for NaN, so a NaN coordinate (never produced by the
-    // scene parser, but build must not panic on it) counts as "cannot split".
-    let (wx, wy) = (hi.x - lo.x, hi.y - lo.y);
-    let can_x = wx > 0.0;
-    let can_y = wy > 0.0;
+
+    fn goes_up(&self, m: DVec2) -> bool {
+        self.axis.of(m) >= self.at
+    }
+}
+
+/// What the build moves around: the segment's midpoint, box and scene index, side by
+/// side so that the passes over a node read memory in order.
+#[derive(Clone, Copy)]
+struct Item {
+    mid: DVec2,
+    bbox: Aabb,
+    index: u32,
+}
+
+/// The box of the midpoints of `items`. NaN coordinates are skipped (`f64::min`/`max`
+/// ignore NaN), so a midpoint that counts for the box compares normally with a cut.
+fn midpoint_box(items: &[Item]) -> Aabb {
+    items.iter().fold(Aabb::EMPTY, |b, it| b.grow_point(it.mid))
+}
+
+/// The axis along which the midpoints `mb` spread most, or `None` when they do not
+/// spread at all (all equal, or only NaN / infinite extents): then nothing separates
+/// them. Ties go to x.
+fn spread_axis(mb: &Aabb) -> Option<Axis> {
+    // `max > min`, not `half_extent > 0`: halving rounds a subnormal spread to 0.
+    let (can_x, can_y) = (mb.max.x > mb.min.x, mb.max.y > mb.min.y);
+    let ex = half_extent(mb.min.x, mb.max.x);
+    let ey = half_extent(mb.min.y, mb.max.y);
     match (can_x, can_y) {
         (false, false) => None,
         (true, false) => Some(Axis::X),
         (false, true) => Some(Axis::Y),
-        // Both extents may be +inf (coordinates of opposite sign near f64::MAX): x wins.
-        (true, true) => Some(if wy > wx { Axis::Y } else { Axis::X }),
+        (true, true) => Some(if ey > ex { Axis::Y } else { Axis::X }),
     }
 }
 
-/// Put the lower half (by midpoint coordinate along `axis`, then scene index) of `idx`
-/// first and return the size of that half. The order is total (`total_cmp`, then the
-/// index, which is unique) so the two halves as sets never depend on the selection
-/// algorithm; only their internal order does, and leaves are sorted at the end.
-fn median_split(idx: &mut [u32], mid: &[DVec2], axis: Axis) -> usize {
-    let k = idx.len() / 2;
-    let key = |i: &u32| {
-        let m = mid[*i as usize];
-        match axis {
-            Axis::X => m.x,
-            Axis::Y => m.y,
+/// The spatial cut of the module docs: halve `b` at the centre of its longer side until
+/// the cut separates the midpoints whose box is `mb` (`b` must contain `mb`). `None`
+/// only when the midpoints cannot be separated at all.
+fn find_cut(mut b: Aabb, mb: &Aabb) -> Option<Cut> {
+    let spread = spread_axis(mb)?;
+    for _ in 0..MAX_HALVINGS {
+        let hx = half_extent(b.min.x, b.max.x);
+        let hy = half_extent(b.min.y, b.max.y);
+        let axis = if hy > hx { Axis::Y } else { Axis::X };
+        let (lo, hi) = (axis.of(b.min), axis.of(b.max));
+        let c = lo * 0.5 + hi * 0.5;
+        // Degenerate along its longer side (the centre rounds onto an end, or the box
+        // is infinite): halving cannot make progress.
+        if !(lo < c && c < hi) {
+            break;
         }
-    };
-    idx.select_nth_unstable_by(k, |p, q| key(p).total_cmp(&key(q)).then(p.cmp(q)));
-    k
+        let (mlo, mhi) = (axis.of(mb.min), axis.of(mb.max));
+        let cut = Cut::across(b, axis, c);
+        match (mlo < c, mhi >= c) {
+            (true, true) => return Some(cut),
+            // Everything below: keep cutting the lower half, and vice versa.
+            (true, false) => b = cut.lower,
+            _ => b = cut.upper,
+        }
+    }
+    // The largest midpoint goes up, every smaller one down: both sides non-empty.
+    Some(Cut::across(b.union(mb), spread, spread.of(mb.max)))
+}
+
+/// Put the items that stay below `cut` first (a deterministic in-place pass: the result
+/// depends only on the order of `items`) and return how many there are.
+fn partition(items: &mut [Item], cut: &Cut) -> usize {
+    let mut lower = 0;
+    for j in 0..items.len() {
+        if !cut.goes_up(items[j].mid) {
+            items.swap(lower, j);
+            lower += 1;
+        }
+    }
+    lower
 }
 
 /// A pending node of the breadth-first build: its range in the working order.
@@ -167,8 +292,7 @@ impl Hierarchy {
     /// Build the hierarchy of `segments` (see the module docs for the split rule).
     ///
     /// Deterministic: the result depends only on the segments and `params`, never on
-    /// the thread count, the allocator or the order in which the standard library's
-    /// selection visits elements. O(n log n).
+    /// the thread count or the allocator. O(n · depth), depth at most `max_depth`.
     ///
     /// Never panics on degenerate geometry. An empty slice gives a single empty root
     /// whose box is [`Aabb::EMPTY`]. Panics only if there are more than `u32::MAX`
@@ -179,8 +303,15 @@ impl Hierarchy {
             u32::try_from(n).is_ok(),
             "Hierarchy::build: {n} segments exceed the u32 indices of the layout"
         );
-        let mid: Vec<DVec2> = segments.iter().map(midpoint).collect();
-        let mut idx: Vec<u32> = (0..n as u32).collect();
+        let mut items: Vec<Item> = segments
+            .iter()
+            .zip(0u32..)
+            .map(|(s, index)| Item {
+                mid: midpoint(s),
+                bbox: segment_box(s),
+                index,
+            })
+            .collect();
         let mut nodes: Vec<Node> = Vec::new();
         // `queue[k]` describes `nodes[k]`: nodes are created in breadth-first order, so
         // processing them in creation order visits them breadth-first.
@@ -200,38 +331,39 @@ impl Hierarchy {
         let mut k = 0;
         while k < queue.len() {
             let Pending { start, end, depth } = queue[k];
-            let range = &mut idx[start..end];
-            let bbox = range.iter().fold(Aabb::EMPTY, |b, &i| {
-                b.union(&segment_box(&segments[i as usize]))
-            });
+            let range = &mut items[start..end];
+            let bbox = range.iter().fold(Aabb::EMPTY, |b, it| b.union(&it.bbox));
             nodes[k].bbox = bbox;
-            let splittable = range.len() > params.leaf_size && depth < params.max_depth;
-            let axis = if splittable {
-                split_axis(range, &mid)
+            let cut = if range.len() > params.leaf_size && depth < params.max_depth {
+                let mb = midpoint_box(range);
+                find_cut(bbox.union(&mb), &mb)
             } else {
                 None
             };
-            match axis {
+            match cut {
                 None => {
                     // A leaf: canonical order inside it, so the bytes do not depend on
-                    // how the selections above happened to arrange it.
-                    range.sort_unstable();
+                    // how the partitions above happened to arrange it.
+                    range.sort_unstable_by_key(|it| it.index);
                 }
-                Some(axis) => {
-                    let half = median_split(range, &mid, axis);
+                Some(cut) => {
+                    let half = start + partition(range, &cut);
                     let mut bounds = vec![start];
-                    for (lo, hi) in [(start, start + half), (start + half, end)] {
-                        let part = &mut idx[lo..hi];
-                        // The second level of the split: only halves that are still too
+                    for (lo, hi, b) in [(start, half, cut.lower), (half, end, cut.upper)] {
+                        let part = &mut items[lo..hi];
+                        // The second cut of the level: only halves that are still too
                         // big and can be separated are cut again.
                         if part.len() > params.leaf_size {
-                            if let Some(ax) = split_axis(part, &mid) {
-                                let q = median_split(part, &mid, ax);
-                                bounds.push(lo + q);
+                            let mb = midpoint_box(part);
+                            if let Some(c2) = find_cut(b.union(&mb), &mb) {
+                                bounds.push(lo + partition(part, &c2));
                             }
                         }
                         bounds.push(hi);
                     }
+                    // Both cuts put a midpoint on each side, so no child is empty; the
+                    // dedup is a guard that keeps the layout valid whatever happens.
+                    bounds.dedup();
                     let first = nodes.len();
                     for w in bounds.windows(2) {
                         queue.push(Pending {
@@ -254,11 +386,12 @@ impl Hierarchy {
             }
             k += 1;
         }
-        let segments_out = idx.iter().map(|&i| segments[i as usize]).collect();
+        let order: Vec<u32> = items.iter().map(|it| it.index).collect();
+        let segments_out = order.iter().map(|&i| segments[i as usize]).collect();
         Hierarchy {
             nodes,
             segments: segments_out,
-            order: idx,
+            order,
         }
     }
 
@@ -313,9 +446,10 @@ impl Hierarchy {
 
     /// Number of nodes whose segments all satisfy `keep` (given the segment's index in
     /// the scene). For the validation scene with `keep` = "belongs to the central
-    /// cluster" this counts the central cluster's sub-clusters: the median split never
-    /// isolates the central cluster as one node (S1 and S2 are grouped with its outer
-    /// parts), so "its subtree" is the set of nodes made of its segments only.
+    /// cluster" this counts the central cluster's sub-clusters. The split need not
+    /// isolate the central cluster as one node (with the defaults the root's first cut
+    /// goes through its middle, and S1 and S2 end in leaves of their own), so "its
+    /// subtree" is the set of nodes made of its segments only.
     pub fn count_nodes_within(&self, keep: impl Fn(u32) -> bool) -> usize {
         // Leaf-to-root: a node is pure iff all its children are (internal ranges are the
         // union of the children's); leaves are checked segment by segment.

@@ -249,34 +249,193 @@ fn boxes_are_tight() {
     }
 }
 
+/// Scene indices of each leaf, leaves in node order.
+fn leaves(h: &Hierarchy) -> Vec<Vec<u32>> {
+    h.nodes
+        .iter()
+        .filter(|n| n.is_leaf())
+        .map(|n| h.order[n.seg_range()].to_vec())
+        .collect()
+}
+
 #[test]
-fn ties_are_broken_by_scene_index() {
-    // Eight segments with the same x midpoint and two y values: the median cut in y
-    // must put the lower scene indices of equal keys first.
-    let scene: Vec<_> = (0..8)
-        .map(|i| s(0.0, (i % 2) as f64, 1.0, (i % 2) as f64))
-        .collect();
+fn a_midpoint_on_the_cut_goes_up_and_leaves_are_in_scene_order() {
+    // Short vertical segments with midpoints at x = 0, 0.5, 1 (twice each, scene
+    // order shuffled): the box is [0, 1] x [0, 0.1], so the first cut is x = 0.5 and
+    // the midpoints on it go up; the upper half [0.5, 1] is cut at 0.75.
+    let xs = [1.0, 0.5, 0.0, 0.5, 1.0, 0.0];
+    let scene: Vec<_> = xs.iter().map(|&x| s(x, 0.0, x, 0.1)).collect();
     let p = HierarchyParams {
         leaf_size: 1,
         max_depth: 16,
     };
     let h = build_checked(&scene, &p);
-    let leaves: Vec<Vec<u32>> = h
-        .nodes
+    assert_eq!(leaves(&h), vec![vec![2, 5], vec![1, 3], vec![0, 4]]);
+    assert_eq!(h.nodes.len(), 4, "one level of three children");
+    assert_eq!(h.nodes[0].child_count, 3);
+}
+
+#[test]
+fn the_root_is_cut_at_the_centre_of_its_longer_side() {
+    for seed in 0..8u64 {
+        // A wide cloud: x in [0, 4], y in [0, 1]; the root's first cut is x = 2-ish
+        // (the centre of its tight box) and the halves' cuts are at their centres too.
+        let scene: Vec<_> = random_cloud(3000, seed)
+            .into_iter()
+            .map(|g| s(4.0 * g.seg.a.x, g.seg.a.y, 4.0 * g.seg.b.x, g.seg.b.y))
+            .collect();
+        let h = build_checked(&scene, &HierarchyParams::default());
+        let root = h.nodes[0];
+        let c = root.bbox.min.x * 0.5 + root.bbox.max.x * 0.5;
+        let mid_x = |i: usize| {
+            let g = &h.segments[i];
+            g.seg.a.x * 0.5 + g.seg.b.x * 0.5
+        };
+        assert_eq!(root.child_count, 4, "seed {seed}");
+        // Children are lower-lower, lower-upper, upper-lower, upper-upper: the first
+        // two lie below x = c, the last two on or above it.
+        for (k, ch) in h.nodes[root.children()].iter().enumerate() {
+            for i in ch.seg_range() {
+                assert_eq!(mid_x(i) >= c, k >= 2, "seed {seed}: child {k}, segment {i}");
+            }
+        }
+        // The lower half [min.x, c] x [min.y, max.y] is 2 wide and 1 high (about):
+        // cut at its x centre.
+        let c2 = root.bbox.min.x * 0.5 + c * 0.5;
+        for (k, ch) in h.nodes[root.children()].iter().take(2).enumerate() {
+            for i in ch.seg_range() {
+                assert_eq!(mid_x(i) >= c2, k == 1, "seed {seed}: child {k}");
+            }
+        }
+    }
+}
+
+#[test]
+fn cuts_that_separate_nothing_are_cut_again() {
+    // A long segment spans the box [0, 10]: its midpoint is on the first cut x = 5, and
+    // so are none of the others, which lie above it (x 6 to 9): every midpoint goes up.
+    // The build must cut the upper half again, at 7.5, without making a level of it.
+    let mut scene = vec![s(0.0, 0.0, 10.0, 0.0)];
+    scene.extend((0..6).map(|i| s(6.0 + 0.5 * i as f64, 0.1, 6.1 + 0.5 * i as f64, 0.2)));
+    let p = HierarchyParams {
+        leaf_size: 1,
+        max_depth: 16,
+    };
+    let h = build_checked(&scene, &p);
+    // Midpoints 5, 6.05, 6.55, 7.05 go below 7.5, 7.55, 8.05, 8.55 above. The lower
+    // half [5, 7.5] is cut at 6.25; the upper half [7.5, 10] at 8.75 separates nothing
+    // and is cut again at 8.125.
+    let root_children: Vec<Vec<u32>> = h.nodes[h.nodes[0].children()]
         .iter()
-        .filter(|n| n.is_leaf())
         .map(|n| h.order[n.seg_range()].to_vec())
         .collect();
-    // y = 0 holds 0, 2, 4, 6 and y = 1 holds 1, 3, 5, 7: the first half is y = 0.
-    let first_half: Vec<u32> = leaves
-        .iter()
-        .take(leaves.len() / 2)
-        .flatten()
-        .copied()
+    assert_eq!(
+        root_children,
+        vec![vec![0, 1], vec![2, 3], vec![4, 5], vec![6]]
+    );
+    assert_eq!(h.levels(), 3);
+}
+
+#[test]
+fn midpoints_one_ulp_apart_are_still_separated() {
+    // Two vertical lines one ulp apart: halving the box's long side (y) never
+    // separates them, and the x side is too narrow to have a centre between its ends.
+    // The fallback cut at the largest midpoint must separate them.
+    let x1 = 1.0f64;
+    let x2 = f64::from_bits(x1.to_bits() + 1);
+    let scene: Vec<_> = (0..20)
+        .map(|i| {
+            let x = if i % 2 == 0 { x1 } else { x2 };
+            s(x, 0.0, x, 1.0)
+        })
         .collect();
-    let mut sorted = first_half.clone();
-    sorted.sort();
-    assert_eq!(sorted, vec![0, 2, 4, 6], "leaves {leaves:?}");
+    let p = HierarchyParams {
+        leaf_size: 4,
+        max_depth: 16,
+    };
+    let h = build_checked(&scene, &p);
+    let l = leaves(&h);
+    assert_eq!(l.len(), 2, "{l:?}");
+    assert_eq!(l[0], (0..20).step_by(2).collect::<Vec<u32>>());
+    assert_eq!(l[1], (1..20).step_by(2).collect::<Vec<u32>>());
+}
+
+#[test]
+fn dense_clumps_go_deep_and_sparse_space_stays_shallow() {
+    // 2000 tiny segments in a 0.01 square in one corner, 20 spread over the opposite
+    // quarter. A median split would give both the same depth; the spatial one isolates
+    // the sparse part near the top and subdivides the clump.
+    let mut scene: Vec<_> = random_cloud(2000, 4)
+        .into_iter()
+        .map(|g| {
+            let f = |p: penumbra::DVec2| p * 0.01;
+            SceneSegment::opaque(Segment::new(f(g.seg.a), f(g.seg.b)))
+        })
+        .collect();
+    let sparse = random_cloud(20, 5);
+    scene.extend(sparse.iter().map(|g| {
+        let f = |p: penumbra::DVec2| p * 0.4 + penumbra::DVec2::splat(0.55);
+        SceneSegment::opaque(Segment::new(f(g.seg.a), f(g.seg.b)))
+    }));
+    let p = HierarchyParams::default();
+    let h = build_checked(&scene, &p);
+    let leaf_depth = |pred: &dyn Fn(u32) -> bool| {
+        h.nodes
+            .iter()
+            .filter(|n| n.is_leaf() && h.order[n.seg_range()].iter().all(|&i| pred(i)))
+            .map(|n| n.depth)
+            .collect::<Vec<_>>()
+    };
+    let sparse_depths = leaf_depth(&|i| i >= 2000);
+    let clump_depths = leaf_depth(&|i| i < 2000);
+    let sparse_max = *sparse_depths.iter().max().unwrap();
+    let clump_max = *clump_depths.iter().max().unwrap();
+    assert!(
+        sparse_max <= 3 && clump_max >= sparse_max + 3,
+        "sparse leaves at depths {sparse_depths:?}, clump leaves down to {clump_max}"
+    );
+    // No leaf mixes the two: the first cuts already separate them.
+    assert_eq!(
+        sparse_depths.len() + clump_depths.len(),
+        h.leaf_count(),
+        "a leaf mixes clump and sparse segments"
+    );
+}
+
+#[test]
+fn max_depth_caps_input_built_against_the_rule() {
+    // Midpoints in geometric progression: each cut at a box centre peels off only the
+    // largest one or two, so without a cap the tree would be about n / 2 deep.
+    let n = 400;
+    let scene: Vec<_> = (0..n)
+        .map(|i| {
+            let x = 0.5f64.powi(i);
+            s(x, 0.0, x, 1e-3 * x)
+        })
+        .collect();
+    let deep = HierarchyParams {
+        leaf_size: 1,
+        max_depth: 1000,
+    };
+    let h = build_checked(&scene, &deep);
+    assert!(h.levels() > 100, "{} levels", h.levels());
+    for p in [
+        HierarchyParams::default(),
+        HierarchyParams {
+            leaf_size: 1,
+            max_depth: 5,
+        },
+    ] {
+        let h = build_checked(&scene, &p);
+        assert_eq!(h.levels(), p.max_depth + 1, "{p:?}");
+        let at_cap: usize = h
+            .nodes
+            .iter()
+            .filter(|n| n.is_leaf() && n.depth as usize == p.max_depth)
+            .map(|n| n.seg_count as usize)
+            .sum();
+        assert!(at_cap > p.leaf_size, "{p:?}: the cap holds the rest");
+    }
 }
 
 #[test]
@@ -291,8 +450,9 @@ fn two_builds_are_equal_even_on_another_thread() {
 }
 
 #[test]
-fn depth_grows_like_a_quadtree() {
-    // Median splits four ways: about log4(n / leaf_size) + 1 levels.
+fn depth_grows_like_a_quadtree_on_even_density() {
+    // On a uniform cloud two centre cuts a level make a near-regular quadtree: about
+    // log4(n / leaf_size) + 1 levels, a level more where a cell happens to be crowded.
     for (n, leaf) in [(1000usize, 1usize), (4096, 1), (5000, 4), (100_000, 8)] {
         let h = build_checked(
             &random_cloud(n, 5),
@@ -303,7 +463,7 @@ fn depth_grows_like_a_quadtree() {
         );
         let expect = ((n as f64 / leaf as f64).log(4.0)).ceil() as usize + 1;
         assert!(
-            (expect.saturating_sub(1)..=expect + 1).contains(&h.levels()),
+            (expect..=expect + 2).contains(&h.levels()),
             "n {n} leaf {leaf}: {} levels, expected about {expect}",
             h.levels()
         );
@@ -373,22 +533,42 @@ fn a_loose_box_is_caught() {
 }
 
 #[test]
-fn validation_scene_has_seven_levels() {
+fn validation_scene_has_the_papers_shape() {
     let scene = validation_scene();
     let p = HierarchyParams::default();
+    assert!(
+        p.leaf_size >= 2,
+        "leaves of one segment make every node a cluster"
+    );
     let h = build_checked(&scene, &p);
     assert_eq!(h.levels(), 7, "the paper's hierarchy has 7 levels");
     let central = h.count_nodes_within(|i| i >= 2);
     // Only the nodes on the paths to S1's and S2's leaves hold a query segment.
     assert!(central + 2 * h.levels() >= h.nodes.len() && central < h.nodes.len());
+    // The paper: 383 sub-clusters. A balanced 4-way tree of 7 levels has at least
+    // 1365 nodes; the spatial split should stay at a few hundred.
+    assert!(
+        (200..=600).contains(&central),
+        "{central} central sub-clusters"
+    );
+    // S1 and S2 are far from the occluders: the first level isolates each.
+    for q in [0u32, 1] {
+        let leaf = h
+            .nodes
+            .iter()
+            .find(|n| n.is_leaf() && h.order[n.seg_range()].contains(&q))
+            .unwrap();
+        assert_eq!((leaf.depth, leaf.seg_count), (1, 1), "segment {q}");
+    }
     println!(
-        "validation scene: {} segments, {} levels, {} nodes ({} internal, {} leaves), {} central-cluster sub-clusters",
+        "validation scene: {} segments, {} levels, {} nodes ({} internal, {} leaves), {} central-cluster sub-clusters, largest leaf {}",
         scene.len(),
         h.levels(),
         h.nodes.len(),
         h.internal_count(),
         h.leaf_count(),
-        central
+        central,
+        h.nodes.iter().filter(|n| n.is_leaf()).map(|n| n.seg_count).max().unwrap()
     );
 }
 
@@ -471,7 +651,25 @@ fn the_bundled_scene_files_match_their_generators() {
         let text =
             std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let cmd = format!("penumbra scene {} -o scenes/{}.scene", b.name, b.name);
-        assert_eq!(text, b.to_file_text(&cmd), "{} is stale", path.display());
+        let want = b.to_file_text(&cmd);
+        // Name the first differing line rather than dumping both files.
+        let diff = text
+            .lines()
+            .zip(want.lines())
+            .enumerate()
+            .find(|(_, (a, b))| a != b);
+        assert!(
+            diff.is_none() && text.len() == want.len(),
+            "{} is stale (regenerate it with `cargo run --release -- scene {} -o scenes/{}.scene`): {}",
+            path.display(),
+            b.name,
+            b.name,
+            match diff {
+                Some((i, (a, b))) => format!("line {}: has {a:?}, expected {b:?}", i + 1),
+                None => format!("{} bytes, expected {}", text.len(), want.len()),
+            }
+        );
+        assert_eq!(text, want);
     }
 }
 
