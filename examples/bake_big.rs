@@ -1,10 +1,11 @@
 //! The bake of a big random cloud, for the figures of the report: time, peak memory
 //! (VmHWM from /proc/self/status) and table bytes.
 //!
-//!     cargo run --release --example bake_big -- 1000000 [SEED] [--write CACHE]
+//!     cargo run --release --example bake_big -- 1000000 [SEED] [--leaf-size N] [--write CACHE]
 //!
 //! The scene is `penumbra::generate::random_cloud(n, seed)` (opaque segments in the
-//! unit square, about two crossings per line), baked with `BakeParams::default()`.
+//! unit square, about two crossings per line), baked with `BakeParams::default()`
+//! (or another leaf size).
 
 use penumbra::bake::{self, BakeParams};
 use penumbra::scene::Scene;
@@ -41,7 +42,10 @@ fn main() {
         t_gen.as_secs_f64(),
         vm_hwm()
     );
-    let params = BakeParams::default();
+    let mut params = BakeParams::default();
+    if let Some(l) = args.iter().position(|a| a == "--leaf-size").and_then(|i| args.get(i + 1)) {
+        params.leaf_size = l.parse().unwrap_or(params.leaf_size);
+    }
     let t1 = Instant::now();
     let baked = match bake::bake(&scene, &params) {
         Ok(b) => b,

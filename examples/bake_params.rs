@@ -39,6 +39,8 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
         path: tables::RowPath::Wavelet,
     };
     let rows = h.internal_count();
+    let levels = tables::levels(h).expect("built by Hierarchy::build");
+    let mut scratch = tables::Scratch::default();
     let cells = 1usize << p.k;
     let mut acc = Row {
         r2e: 0.0,
@@ -52,7 +54,7 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
     let mut ev: Vec<bake::density::Event> = Vec::new();
     let mut count = 0.0;
     for i in 0..n {
-        let out = tables::theta_pass(h, &b.table_row, rows, i, &pp);
+        let out = tables::theta_pass(h, &levels, &b.table_row, rows, i, &pp, &mut scratch);
         let th = tables::theta_of(i, n);
         for (k, nd) in h.nodes.iter().enumerate() {
             let row = b.table_row[k];
@@ -86,6 +88,7 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
             // The ideal filtered row: cell means of the exact τ (not exp of the mean
             // capped density), and its R2.
             let segs = &h.segments[nd.seg_range()];
+            ev.clear();
             bake::density::leaf_events(
                 segs,
                 nd.bbox.center(),

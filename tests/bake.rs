@@ -648,3 +648,31 @@ fn progress_reaches_its_total() {
         b.params.n_theta as u64 + b.hierarchy.internal_count() as u64
     );
 }
+
+#[test]
+fn a_hierarchy_out_of_breadth_first_order_is_refused() {
+    let sc = scene(random_cloud(200, 6));
+    let p = BakeParams::default();
+    let good = Hierarchy::build(&sc.segments, &p.hierarchy_params());
+    assert!(bake::bake_hierarchy(good.clone(), sc.hash, &p, RowPath::Wavelet, &|_, _| {}).is_ok());
+    let mut bad = good.clone();
+    let k = bad
+        .nodes
+        .iter()
+        .position(|nd| !nd.is_leaf() && nd.first_child > 1)
+        .unwrap();
+    bad.nodes[k].first_child -= 1;
+    match bake::bake_hierarchy(bad, sc.hash, &p, RowPath::Wavelet, &|_, _| {}) {
+        Err(e @ BakeError::Hierarchy(_)) => {
+            assert!(e.to_string().contains(&format!("node {k}")), "{e}")
+        }
+        other => panic!("expected a hierarchy error, got {other:?}"),
+    }
+    let mut shallow = good;
+    let last = shallow.nodes.len() - 1;
+    shallow.nodes[last].depth = 0;
+    assert!(matches!(
+        bake::bake_hierarchy(shallow, sc.hash, &p, RowPath::Wavelet, &|_, _| {}),
+        Err(BakeError::Hierarchy(_))
+    ));
+}

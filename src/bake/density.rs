@@ -151,7 +151,7 @@ impl Cover {
 }
 
 /// Events of `segments` at the direction `u = u(θ)`, in the frame centred at `centre`,
-/// sorted by `r`. Appends to `out` (cleared first).
+/// sorted by `r`, appended to `out` (what `out` already holds is left alone).
 pub fn leaf_events(
     segments: &[SceneSegment],
     centre: DVec2,
@@ -159,7 +159,7 @@ pub fn leaf_events(
     fx: &Fixed,
     out: &mut Vec<Event>,
 ) {
-    out.clear();
+    let start = out.len();
     for s in segments {
         let q = fx.quantise(s.t);
         if q == 0 {
@@ -176,21 +176,23 @@ pub fn leaf_events(
     }
     // Stable, so equal positions keep the segments' order: the list, hence every later
     // merge and sum, depends on nothing but the input.
-    out.sort_by(|a, b| a.r.total_cmp(&b.r));
+    out[start..].sort_by(|a, b| a.r.total_cmp(&b.r));
 }
 
 /// Merge the sorted lists `parts`, each shifted by its offset (a child's list moved
-/// into its parent's frame: `r + (c_i - c)·u`), into `out` (cleared first). Ties go to
-/// the earlier part, so the result is deterministic. `scratch` holds the intermediate
-/// lists of more than two parts (merged pairwise: branch-predictable two-way merges
-/// beat scanning four heads per event).
+/// into its parent's frame: `r + (c_i - c)·u`), appending the result to `out` (what it
+/// already holds is left alone). Ties go to the earlier part, so the result is
+/// deterministic. `scratch` holds the intermediate lists of more than two parts (merged
+/// pairwise: branch-free two-way merges beat scanning four heads per event).
 pub fn merge_shifted(
     parts: &[(&[Event], f64)],
     out: &mut Vec<Event>,
     scratch: &mut [Vec<Event>; 2],
 ) {
-    out.clear();
     out.reserve(parts.iter().map(|p| p.0.len()).sum());
+    let [t0, t1] = scratch;
+    t0.clear();
+    t1.clear();
     match parts {
         [] => {}
         [(a, sa)] => out.extend(a.iter().map(|e| Event {
@@ -199,15 +201,10 @@ pub fn merge_shifted(
         })),
         [(a, sa), (b, sb)] => merge2(a, *sa, b, *sb, out),
         [(a, sa), (b, sb), (c, sc)] => {
-            let [t, _] = scratch;
-            t.clear();
-            merge2(a, *sa, b, *sb, t);
-            merge2(t, 0.0, c, *sc, out);
+            merge2(a, *sa, b, *sb, t0);
+            merge2(t0, 0.0, c, *sc, out);
         }
         [(a, sa), (b, sb), (c, sc), (d, sd)] => {
-            let [t0, t1] = scratch;
-            t0.clear();
-            t1.clear();
             merge2(a, *sa, b, *sb, t0);
             merge2(c, *sc, d, *sd, t1);
             merge2(t0, 0.0, t1, 0.0, out);
@@ -215,18 +212,16 @@ pub fn merge_shifted(
         [first, rest @ ..] => {
             // More than four children (not built by `Hierarchy::build`, but valid):
             // fold them in one at a time.
-            let [t, _] = scratch;
-            t.clear();
-            t.extend(first.0.iter().map(|e| Event {
+            t0.extend(first.0.iter().map(|e| Event {
                 r: e.r + first.1,
                 q: e.q,
             }));
             for (list, shift) in rest {
-                out.clear();
-                merge2(t, 0.0, list, *shift, out);
-                std::mem::swap(t, out);
+                t1.clear();
+                merge2(t0, 0.0, list, *shift, t1);
+                std::mem::swap(t0, t1);
             }
-            std::mem::swap(t, out);
+            out.extend_from_slice(t0);
         }
     }
 }
@@ -512,6 +507,7 @@ mod tests {
         let mut ev = Vec::new();
         for i in 0..16 {
             let th = i as f64 * std::f64::consts::PI / 16.0;
+            ev.clear();
             leaf_events(&segs, c, u(th), &fx, &mut ev);
             assert!(ev.windows(2).all(|w| w[0].r <= w[1].r));
             let mut worst: f64 = 0.0;
@@ -595,6 +591,7 @@ mod tests {
             "{a:?} vs {b:?}"
         );
         // Two-way merge path.
+        merged.clear();
         merge_shifted(&parts[..2], &mut merged, &mut scratch);
         assert_eq!(merged.len(), lists[0].len() + lists[1].len());
         assert!(merged.windows(2).all(|w| w[0].r <= w[1].r));
@@ -612,6 +609,7 @@ mod tests {
         assert!((tb - 0.5).abs() < 1e-15);
         assert!((r2 - 0.5f64.sqrt()).abs() < 1e-15);
         // A segment parallel to the lines is skipped; t = 1 is skipped.
+        ev.clear();
         leaf_events(
             &[seg(0.0, 0.0, 0.0, 1.0, 0.0), seg(0.0, 0.0, 1.0, 0.0, 1.0)],
             DVec2::ZERO,
@@ -637,6 +635,7 @@ mod tests {
             assert!((a - b).abs() < 1e-11, "{cells:?} vs {want:?}");
         }
         // A denser-than-cap transparent segment counts as the cap.
+        ev.clear();
         leaf_events(
             &[seg(-1.0, 0.0, 1.0, 0.0, 1e-9)],
             DVec2::ZERO,

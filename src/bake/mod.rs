@@ -245,6 +245,10 @@ pub enum BakeError {
     /// The scene has more segments than the layout's u32 indices allow: split it.
     #[error("the scene has {0} segments; at most {max} can be baked", max = u32::MAX)]
     TooManySegments(usize),
+    /// The hierarchy given to [`bake_hierarchy`] is not in the breadth-first layout of
+    /// `Hierarchy::build`: build it with `Hierarchy::build`.
+    #[error("the hierarchy is not breadth-first: {0}")]
+    Hierarchy(String),
     /// The tables would not fit in memory: lower n_theta or r1_scales, or raise
     /// leaf_size (fewer clusters).
     #[error(
@@ -335,6 +339,7 @@ pub fn bake_hierarchy(
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Baked, BakeError> {
     params.validate()?;
+    let levels = tables::levels(&hierarchy).map_err(BakeError::Hierarchy)?;
     let mut table_row = vec![u32::MAX; hierarchy.nodes.len()];
     let mut n_rows = 0usize;
     for (n, nd) in hierarchy.nodes.iter().enumerate() {
@@ -373,8 +378,10 @@ pub fn bake_hierarchy(
     progress(0, total);
     let per_theta: Vec<tables::ThetaOut> = (0..n_theta)
         .into_par_iter()
-        .map(|i| {
-            let out = tables::theta_pass(&hierarchy, &table_row, n_rows, i, &pp);
+        // One scratch per rayon split, reused across its θ samples: results never
+        // depend on which scratch a θ gets (each pass clears what it uses).
+        .map_init(tables::Scratch::default, |sc, i| {
+            let out = tables::theta_pass(&hierarchy, &levels, &table_row, n_rows, i, &pp, sc);
             tick(1);
             out
         })

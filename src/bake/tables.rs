@@ -48,23 +48,96 @@ pub fn theta_of(i: usize, n_theta: usize) -> f64 {
     i as f64 * std::f64::consts::PI / n_theta as f64
 }
 
-/// Scratch buffers of one θ pass, reused from node to node.
+/// Scratch buffers of θ passes, reused from node to node and from one θ to the next
+/// (a fresh pair of level buffers per θ cost a page fault per 4 KiB and the copies of
+/// their growth).
 #[derive(Default)]
-struct Scratch {
+pub struct Scratch {
     pieces: Vec<(f64, f64)>,
     cells: Vec<f64>,
     wave: Vec<f64>,
     tmp: Vec<Event>,
     merge: [Vec<Event>; 2],
+    below: Vec<Event>,
+    here: Vec<Event>,
+    below_r: Vec<(usize, usize, usize)>,
+    here_r: Vec<(usize, usize, usize)>,
+    tau_f: Vec<f64>,
 }
 
-/// Everything at θ sample `i` (see the module docs of `crate::bake`).
+/// The node index ranges of the levels of a breadth-first hierarchy (root level
+/// first), or a message naming the first node that breaks the layout that
+/// [`theta_pass`] relies on: depths non-decreasing, and the nodes of each level the
+/// concatenation of the children blocks of the previous level's internal nodes, in
+/// node order (what `Hierarchy::build` produces).
+pub fn levels(h: &Hierarchy) -> Result<Vec<std::ops::Range<usize>>, String> {
+    let nodes = &h.nodes;
+    if nodes.is_empty() {
+        return Err("the hierarchy has no root node".into());
+    }
+    if nodes[0].depth != 0 {
+        return Err(format!("the root has depth {}, not 0", nodes[0].depth));
+    }
+    let mut next_child = 1usize;
+    for (n, nd) in nodes.iter().enumerate() {
+        if n > 0 && nd.depth < nodes[n - 1].depth {
+            return Err(format!(
+                "node {n} has depth {} after a node of depth {}",
+                nd.depth,
+                nodes[n - 1].depth
+            ));
+        }
+        if nd.is_leaf() {
+            continue;
+        }
+        let (first, count) = (nd.first_child as usize, nd.child_count as usize);
+        if first != next_child || first.checked_add(count).is_none_or(|e| e > nodes.len()) {
+            return Err(format!(
+                "node {n}: children {first}..{} are not the next block after {next_child}",
+                first + count
+            ));
+        }
+        for c in first..first + count {
+            if nodes[c].depth != nd.depth + 1 {
+                return Err(format!(
+                    "node {c} has depth {} but its parent {n} has depth {}",
+                    nodes[c].depth, nd.depth
+                ));
+            }
+        }
+        next_child += count;
+    }
+    if next_child != nodes.len() {
+        return Err(format!("nodes {next_child}.. are nobody's children"));
+    }
+    let mut out = Vec::new();
+    let mut start = 0;
+    for n in 1..=nodes.len() {
+        if n == nodes.len() || nodes[n].depth != nodes[start].depth {
+            out.push(start..n);
+            start = n;
+        }
+    }
+    Ok(out)
+}
+
+/// Everything at θ sample `i` (see the module docs of `crate::bake`). `levels` comes
+/// from [`levels`].
+///
+/// The levels are processed deepest first, each node of a level in reverse node order,
+/// its events appended to one buffer for the whole level. In that order the children
+/// blocks of a level's internal nodes were produced, one level down, in exactly the
+/// order in which the parents now consume them, so each parent takes the next ranges
+/// of the previous level's buffer. Two buffers alternate (at most 2 events per segment
+/// each) and no node allocates anything.
 pub fn theta_pass(
     h: &Hierarchy,
+    levels: &[std::ops::Range<usize>],
     table_row: &[u32],
     n_rows: usize,
     i: usize,
     p: &PassParams,
+    scratch: &mut Scratch,
 ) -> ThetaOut {
     let theta = theta_of(i, p.n_theta);
     let uu = u(theta);
@@ -73,43 +146,67 @@ pub fn theta_pass(
         stats: vec![[0.0; 3]; n_rows],
         rows: vec![0.0; n_rows * cells],
     };
-    // `lists[n]` holds node n's events from when it is computed until its parent has
-    // merged it. Nodes are visited last to first; children come after their parent, so
-    // they are ready when it is visited, and the lists alive at any time belong to
-    // disjoint subtrees: at most 2 events per segment (plus the one being built).
-    let mut lists: Vec<Vec<Event>> = vec![Vec::new(); h.nodes.len()];
-    let mut sc = Scratch::default();
-    for n in (0..h.nodes.len()).rev() {
-        let node = &h.nodes[n];
-        let centre = node.bbox.center();
-        let mut ev = Vec::new();
-        if node.is_leaf() {
-            let segs = h.segments.get(node.seg_range()).unwrap_or(&[]);
-            density::leaf_events(segs, centre, uu, &p.fixed, &mut ev);
-        } else {
-            let children: Vec<Vec<Event>> = node
-                .children()
-                .map(|c| std::mem::take(&mut lists[c]))
-                .collect();
-            let parts: Vec<(&[Event], f64)> = node
-                .children()
-                .zip(&children)
-                .map(|(c, l)| (l.as_slice(), (h.nodes[c].bbox.center() - centre).dot(uu)))
-                .collect();
-            density::merge_shifted(&parts, &mut ev, &mut sc.merge);
-        }
-        if let Some(&row) = table_row.get(n) {
-            if row != u32::MAX {
-                let row = row as usize;
-                let (st, tau_f) = node_row(h, n, &ev, theta, p, &mut sc);
-                out.stats[row] = st;
-                out.rows[row * cells..(row + 1) * cells].copy_from_slice(&tau_f);
+    // Taken out of the scratch so that they can be borrowed apart from the rest.
+    let mut below = std::mem::take(&mut scratch.below);
+    let mut here = std::mem::take(&mut scratch.here);
+    // (node, start, end) of each list of the level below / of this level.
+    let mut below_r = std::mem::take(&mut scratch.below_r);
+    let mut here_r = std::mem::take(&mut scratch.here_r);
+    let mut tau_f = std::mem::take(&mut scratch.tau_f);
+    tau_f.resize(cells, 0.0);
+    let sc = scratch;
+    for level in levels.iter().rev() {
+        here.clear();
+        here_r.clear();
+        let mut cursor = 0usize;
+        for n in level.clone().rev() {
+            let node = &h.nodes[n];
+            let centre = node.bbox.center();
+            let start = here.len();
+            if node.is_leaf() {
+                let segs = h.segments.get(node.seg_range()).unwrap_or(&[]);
+                density::leaf_events(segs, centre, uu, &p.fixed, &mut here);
+            } else {
+                let count = node.child_count as usize;
+                let taken = below_r.get(cursor..cursor + count).unwrap_or(&[]);
+                cursor += count;
+                let part = |&(c, s, e): &(usize, usize, usize)| -> (&[Event], f64) {
+                    (&below[s..e], (h.nodes[c].bbox.center() - centre).dot(uu))
+                };
+                // Taken in reverse node order: reversed back so that ties go to the
+                // first child.
+                if count <= 4 {
+                    let mut parts: [(&[Event], f64); 4] = [(&[], 0.0); 4];
+                    for (slot, r) in parts.iter_mut().zip(taken.iter().rev()) {
+                        *slot = part(r);
+                    }
+                    density::merge_shifted(&parts[..taken.len()], &mut here, &mut sc.merge)
+                } else {
+                    let parts: Vec<(&[Event], f64)> = taken.iter().rev().map(part).collect();
+                    density::merge_shifted(&parts, &mut here, &mut sc.merge)
+                }
             }
+            let end = here.len();
+            if let Some(&row) = table_row.get(n) {
+                if row != u32::MAX {
+                    let row = row as usize;
+                    out.stats[row] = node_row(h, n, &here[start..end], theta, p, sc, &mut tau_f);
+                    for (dst, &t) in out.rows[row * cells..(row + 1) * cells]
+                        .iter_mut()
+                        .zip(&tau_f)
+                    {
+                        *dst = t as f32;
+                    }
+                }
+            }
+            here_r.push((n, start, end));
         }
-        if n > 0 {
-            lists[n] = ev;
-        }
+        std::mem::swap(&mut below, &mut here);
+        std::mem::swap(&mut below_r, &mut here_r);
     }
+    below.clear();
+    below_r.clear();
+    (sc.below, sc.here, sc.below_r, sc.here_r, sc.tau_f) = (below, here, below_r, here_r, tau_f);
     out
 }
 
@@ -121,7 +218,8 @@ fn node_row(
     theta: f64,
     p: &PassParams,
     sc: &mut Scratch,
-) -> ([f32; 3], Vec<f32>) {
+    tau_f: &mut [f64],
+) -> [f32; 3] {
     let node = &h.nodes[n];
     let half = 0.5 * node.bbox.width_at(theta);
     let big_r = 0.5 * node.bbox.size().length();
@@ -144,6 +242,7 @@ fn node_row(
         let s = node.bbox.size();
         let half_v = 0.5 * (s.x * theta.sin().abs() + s.y * theta.cos().abs());
         let segs = h.segments.get(node.seg_range()).unwrap_or(&[]);
+        sc.tmp.clear();
         density::leaf_events(segs, node.bbox.center(), vv, &p.fixed, &mut sc.tmp);
         tau_bar = if half_v > 0.0 {
             density::tau_bar_and_r2(&sc.tmp, half_v, &p.fixed, &mut sc.pieces).0
@@ -157,12 +256,11 @@ fn node_row(
     }
     // After the filter the row is constant on blocks of n_r / 2^k cells.
     let block = grid / cells;
-    let tau_f: Vec<f64> = (0..cells).map(|b| (-sc.cells[b * block]).exp()).collect();
-    let r2_filtered = density::row_r2(&tau_f, big_r, half);
-    (
-        [tau_bar as f32, r2_filtered as f32, r2_exact as f32],
-        tau_f.iter().map(|&t| t as f32).collect(),
-    )
+    for (b, t) in tau_f.iter_mut().enumerate() {
+        *t = (-sc.cells[b * block]).exp();
+    }
+    let r2_filtered = density::row_r2(tau_f, big_r, half);
+    [tau_bar as f32, r2_filtered as f32, r2_exact as f32]
 }
 
 /// Fill one table row (`kinds × n_theta` values, layout of `Baked::tables`) of table
@@ -183,26 +281,32 @@ pub fn assemble_row(
         chunk[table::R2_FILTERED * n + i] = r2f;
         chunk[table::R2_EXACT * n + i] = r2e;
     }
-    let rows: Vec<&[f32]> = per_theta
-        .iter()
-        .map(|t| &t.rows[row * cells..(row + 1) * cells])
-        .collect();
+    // The rows of θ_0 .. θ_{2n-1} in one contiguous buffer: past π the row of θ_j is
+    // the reversed row of θ_{j-n} (τ(r, θ + π) = τ(-r, θ)). Then the distance of
+    // θ_i to θ_{i+s} for every i is one pass over two slices `s` rows apart, which
+    // vectorises (this pass was a quarter of a bake when done row pair by row pair).
+    let mut ext = vec![0.0f64; 2 * n * cells];
+    for (i, t) in per_theta.iter().enumerate() {
+        let src = &t.rows[row * cells..(row + 1) * cells];
+        for (c, &x) in src.iter().enumerate() {
+            ext[i * cells + c] = x as f64;
+            ext[(n + i) * cells + (cells - 1 - c)] = x as f64;
+        }
+    }
     let h = 2.0 * big_r / cells as f64;
-    // dist[s-1][i] = ‖τ_f(θ_i) - τ_f(θ_{i+s})‖ over [-R, R]; past π the row of
-    // θ_{j} is the reversed row of θ_{j-n} (τ(r, θ + π) = τ(-r, θ)).
+    // dist[s-1][i] = ‖τ_f(θ_i) - τ_f(θ_{i+s})‖² / h over [-R, R].
     let max_s = 1usize << (r1_scales - 1);
     let mut dist = vec![0.0f64; max_s * n];
+    let mut sq = vec![0.0f64; n * cells];
     for s in 1..=max_s {
-        for i in 0..n {
-            let j = i + s;
-            let a = rows[i];
-            let d2: f64 = if j < n {
-                a.iter().zip(rows[j]).map(|(&x, &y)| sq(x, y)).sum()
-            } else {
-                let b = rows[(j - n) % n];
-                a.iter().zip(b.iter().rev()).map(|(&x, &y)| sq(x, y)).sum()
-            };
-            dist[(s - 1) * n + i] = (h * d2).sqrt();
+        let a = &ext[..n * cells];
+        let b = &ext[s * cells..(s + n) * cells];
+        for ((d, &x), &y) in sq.iter_mut().zip(a).zip(b) {
+            *d = (x - y) * (x - y);
+        }
+        for (i, d) in dist[(s - 1) * n..s * n].iter_mut().enumerate() {
+            // Squared: the max is taken before the one square root per table value.
+            *d = sq[i * cells..(i + 1) * cells].iter().sum::<f64>();
         }
     }
     // R1 at scale m: the max over the partners j = i ± s, s <= 2^m; the pair
@@ -215,16 +319,12 @@ pub fn assemble_row(
             for s in s_done + 1..=s_max {
                 let fwd = dist[(s - 1) * n + i];
                 let back = dist[(s - 1) * n + (i + n * s - s) % n];
-                best = best.max(fwd).max(back);
+                // Plain comparisons: the values are sums of squares, never NaN.
+                best = if fwd > best { fwd } else { best };
+                best = if back > best { back } else { best };
             }
             s_done = s_max;
-            chunk[(table::R1_FIRST + m) * n + i] = best as f32;
+            chunk[(table::R1_FIRST + m) * n + i] = (h * best).sqrt() as f32;
         }
     }
-}
-
-#[inline]
-fn sq(x: f32, y: f32) -> f64 {
-    let d = x as f64 - y as f64;
-    d * d
 }
