@@ -676,3 +676,76 @@ fn a_hierarchy_out_of_breadth_first_order_is_refused() {
         Err(BakeError::Hierarchy(_))
     ));
 }
+
+fn penumbra_cli(dir: &std::path::Path, args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run penumbra");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn cli_bake_writes_the_cache_and_reports() {
+    let dir = std::env::temp_dir().join(format!("penumbra-bake-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let segs = translucent_cloud(500, 31);
+    std::fs::write(dir.join("cloud.txt"), penumbra::scene::to_text(&segs)).unwrap();
+
+    // Default output: cache/<stem>.pbc under the working folder; the same bytes as the
+    // library's bake of the parsed file.
+    let (code, out, err) = penumbra_cli(
+        &dir,
+        &["bake", "cloud.txt", "--n-theta", "16", "--r1-scales", "3"],
+    );
+    assert_eq!(code, 0, "{err}");
+    let written = dir.join("cache").join("cloud.pbc");
+    let bytes = std::fs::read(&written).expect("cache/cloud.pbc written");
+    for want in [
+        "levels",
+        "internal",
+        "leaves",
+        "bytes per internal cluster",
+        "cache/cloud.pbc",
+        "time",
+    ] {
+        assert!(out.contains(want), "missing {want:?} in:\n{out}");
+    }
+    assert!(out.contains(&format!("({} bytes)", bytes.len())), "{out}");
+    // stderr is not a terminal here: no progress bar.
+    assert!(err.is_empty(), "{err}");
+    let sc = penumbra::scene::load(&dir.join("cloud.txt")).unwrap();
+    let p = BakeParams {
+        n_theta: 16,
+        r1_scales: 3,
+        ..BakeParams::default()
+    };
+    let b = bake::bake(&sc, &p).unwrap();
+    assert_eq!(penumbra::cache::to_bytes(&b).as_slice(), bytes.as_slice());
+
+    // -o, and a parameter error: one `error:` line naming the field, status 1.
+    let (code, _, err) = penumbra_cli(&dir, &["bake", "cloud.txt", "-o", "x/y.pbc", "--k", "2"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(dir.join("x/y.pbc").exists());
+    let (code, out, err) = penumbra_cli(&dir, &["bake", "cloud.txt", "--n-r", "48"]);
+    assert_eq!(code, 1);
+    assert!(out.is_empty());
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains("n_r") && err.contains("power of two"),
+        "{err}"
+    );
+    let (code, _, err) = penumbra_cli(&dir, &["bake", "missing.txt"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.starts_with("error: ") && err.contains("missing.txt"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
