@@ -1,1 +1,918 @@
-//! Exact form factors (DESIGN.md §2).
+//! Exact form factors with occlusion (DESIGN.md §2).
+//!
+//! `F(S1 → S2) = 1 / (2 |S1|) ∫∫ χ V dρ dθ`. At a fixed θ every point where a line meets
+//! a segment moves linearly with ρ, so each occluder blocks at most two ρ-intervals whose
+//! ends are the ρ of *fixed points*: an endpoint of a segment, or the intersection of an
+//! occluder's supporting line with the line of S1 or S2. The visible measure
+//! `m(θ) = ∫ χ V dρ` is a sweep over those sorted ends, and because every end is
+//! `ρ = q·u(θ)` for a fixed point `q`,
+//!
+//! ```text
+//! m(θ) = Σ_k V_k (ρ_{k+1} - ρ_k) = A cos θ + B sin θ,   (A, B) = Σ_k V_k (q_{k+1} - q_k)
+//! ```
+//!
+//! holds exactly for every θ with the same order of events. The θ-integral is then
+//! computed in closed form piece by piece: on a panel whose two ends have the same
+//! `(A, B)` the integral is `A (sin b - sin a) - B (cos b - cos a)`; where they differ,
+//! the kink is where the two sinusoids cross (m is continuous), and the panel is split
+//! there; where that fails (several kinks), it is bisected. The result is exact up to
+//! rounding, with no quadrature error to tune.
+
+use crate::geometry::{u, v, DVec2, Segment};
+use crate::scene::SceneSegment;
+use std::f64::consts::PI;
+
+/// S1 and S2 clipped to each other's front (DESIGN.md §2), translated so that the
+/// midpoint of S1' is the origin: the sweep then works on small numbers even when the
+/// scene sits at huge coordinates.
+#[derive(Clone, Copy, Debug)]
+pub struct Prepared {
+    /// S1' in local coordinates.
+    pub s1: Segment,
+    /// S2' in local coordinates.
+    pub s2: Segment,
+    /// Translation from world to local coordinates (local = world - origin).
+    pub origin: DVec2,
+    /// |S1| of the unclipped S1: the normalisation of the form factor.
+    pub len1: f64,
+    /// Full (unclipped) S1 and S2, in world coordinates, to recognise them in a scene.
+    pub world_s1: Segment,
+    pub world_s2: Segment,
+}
+
+impl Prepared {
+    /// `None` when nothing of S1 faces anything of S2: the form factor is 0.
+    pub fn new(s1: &Segment, s2: &Segment) -> Option<Prepared> {
+        let c1 = s1.clip_front(s2)?;
+        let c2 = s2.clip_front(s1)?;
+        let origin = c1.midpoint();
+        let local = |s: Segment| Segment::new(s.a - origin, s.b - origin);
+        Some(Prepared {
+            s1: local(c1),
+            s2: local(c2),
+            origin,
+            len1: s1.length(),
+            world_s1: *s1,
+            world_s2: *s2,
+        })
+    }
+
+    /// The quadrilateral hull of S1' and S2' in local coordinates: every point that lies
+    /// between the two hit points of some line meeting both is inside it.
+    pub fn hull(&self) -> [DVec2; 4] {
+        // S1' and S2' face each other, so a → b of one runs opposite to the other along
+        // the hull boundary; (s1.a, s1.b, s2.a, s2.b) is a simple quadrilateral.
+        [self.s1.a, self.s1.b, self.s2.a, self.s2.b]
+    }
+
+    /// Does the world-space segment `s` touch the convex hull of S1' and S2'? Segments
+    /// that do not can never block a line between the two.
+    pub fn hull_touches(&self, s: &Segment) -> bool {
+        let a = s.a - self.origin;
+        let b = s.b - self.origin;
+        segment_touches_convex(&self.hull(), a, b)
+    }
+
+    /// Does the box (local coordinates) touch the hull of S1' and S2'? Separating axes:
+    /// the box's two and the normals of the six pairs of hull points.
+    pub fn hull_touches_box(&self, min: DVec2, max: DVec2) -> bool {
+        let pts = self.hull();
+        if pts.iter().map(|p| p.x).fold(f64::INFINITY, f64::min) > max.x
+            || pts.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max) < min.x
+            || pts.iter().map(|p| p.y).fold(f64::INFINITY, f64::min) > max.y
+            || pts.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max) < min.y
+        {
+            return false;
+        }
+        let corners = [min, DVec2::new(max.x, min.y), max, DVec2::new(min.x, max.y)];
+        for i in 0..4 {
+            for j in i + 1..4 {
+                let e = pts[j] - pts[i];
+                if e == DVec2::ZERO {
+                    continue;
+                }
+                let ax = DVec2::new(-e.y, e.x);
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for p in &pts {
+                    lo = lo.min(p.dot(ax));
+                    hi = hi.max(p.dot(ax));
+                }
+                let (mut blo, mut bhi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for c in &corners {
+                    blo = blo.min(c.dot(ax));
+                    bhi = bhi.max(c.dot(ax));
+                }
+                let slack = 1e-12 * hi.abs().max(lo.abs()).max(blo.abs()).max(bhi.abs());
+                if bhi < lo - slack || blo > hi + slack {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Is `s` (world space) S1 or S2 itself, either way round? Such a scene segment is
+    /// not an occluder of this request.
+    pub fn is_query_segment(&self, s: &Segment) -> bool {
+        same_segment(s, &self.world_s1) || same_segment(s, &self.world_s2)
+    }
+}
+
+fn same_segment(x: &Segment, y: &Segment) -> bool {
+    (x.a == y.a && x.b == y.b) || (x.a == y.b && x.b == y.a)
+}
+
+/// Closed test of a segment against the convex hull of four points (in any order;
+/// points may repeat when S1' and S2' share an end). A separating axis, if any, is
+/// normal to an edge of the hull or to the segment; the hull's edges are among the six
+/// pairs of points, so testing all six (and the segment) is exact.
+fn segment_touches_convex(pts: &[DVec2; 4], a: DVec2, b: DVec2) -> bool {
+    let mut axes: [DVec2; 7] = [DVec2::ZERO; 7];
+    let mut n = 0;
+    for i in 0..4 {
+        for j in i + 1..4 {
+            let e = pts[j] - pts[i];
+            if e != DVec2::ZERO {
+                axes[n] = DVec2::new(-e.y, e.x);
+                n += 1;
+            }
+        }
+    }
+    let d = b - a;
+    if d != DVec2::ZERO {
+        axes[n] = DVec2::new(-d.y, d.x);
+        n += 1;
+    }
+    for ax in &axes[..n] {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in pts {
+            let x = p.dot(*ax);
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+        let (sa, sb) = (a.dot(*ax), b.dot(*ax));
+        // A little slack: culling must never drop a segment that touches the hull.
+        let slack = 1e-12 * (hi.abs().max(lo.abs()).max(sa.abs()).max(sb.abs()));
+        if sa.max(sb) < lo - slack || sa.min(sb) > hi + slack {
+            return false;
+        }
+    }
+    true
+}
+
+/// An occluder ready for the sweep, in local coordinates.
+#[derive(Clone, Copy, Debug)]
+pub struct Blocker {
+    pub p: DVec2,
+    pub q: DVec2,
+    /// Density `-ln t`; `f64::INFINITY` for an opaque segment.
+    pub density: f64,
+    /// Where the occluder's line meets the line of S1 (resp. S2): the ρ of the lines
+    /// through these points are where the occluder's hit point crosses S1's (S2's).
+    pub x1: Option<DVec2>,
+    pub x2: Option<DVec2>,
+}
+
+impl Blocker {
+    /// `None` when the segment can never block this request: it is S1 or S2, it is
+    /// fully transparent, it lies on the line of S1 or S2 (a line meets that line once,
+    /// at its hit point, which is not strictly between), or it misses the hull.
+    pub fn new(prep: &Prepared, s: &SceneSegment) -> Option<Blocker> {
+        if s.t >= 1.0 || prep.is_query_segment(&s.seg) || !prep.hull_touches(&s.seg) {
+            return None;
+        }
+        let p = s.seg.a - prep.origin;
+        let q = s.seg.b - prep.origin;
+        let seg = Segment::new(p, q);
+        let on_line = |l: &Segment| {
+            let scale = l
+                .length()
+                .max(seg.length())
+                .max(p.abs().max_element())
+                .max(q.abs().max_element());
+            l.side(p).abs() <= 1e-13 * scale && l.side(q).abs() <= 1e-13 * scale
+        };
+        if on_line(&prep.s1) || on_line(&prep.s2) {
+            return None;
+        }
+        let density = if s.t <= 0.0 { f64::INFINITY } else { -s.t.ln() };
+        Some(Blocker {
+            p,
+            q,
+            density,
+            x1: seg.line_intersection(&prep.s1),
+            x2: seg.line_intersection(&prep.s2),
+        })
+    }
+}
+
+/// One end of a ρ-interval during the sweep: `rho = point·u(θ)`.
+#[derive(Clone, Copy, Debug)]
+pub struct Event {
+    pub rho: f64,
+    pub point: DVec2,
+    /// +1 where an opaque interval starts, -1 where it ends.
+    pub opaque: i32,
+    /// Density added (start) or removed (end) for semi-transparent intervals.
+    pub density: f64,
+}
+
+impl Event {
+    /// Events for an interval `[a, b]` of factor `exp(-density)` (∞ = opaque).
+    pub fn push_interval(out: &mut Vec<Event>, a: (f64, DVec2), b: (f64, DVec2), density: f64) {
+        if density == f64::INFINITY {
+            out.push(Event {
+                rho: a.0,
+                point: a.1,
+                opaque: 1,
+                density: 0.0,
+            });
+            out.push(Event {
+                rho: b.0,
+                point: b.1,
+                opaque: -1,
+                density: 0.0,
+            });
+        } else if density > 0.0 {
+            out.push(Event {
+                rho: a.0,
+                point: a.1,
+                opaque: 0,
+                density,
+            });
+            out.push(Event {
+                rho: b.0,
+                point: b.1,
+                opaque: 0,
+                density: -density,
+            });
+        }
+    }
+}
+
+/// `m(θ)` and the coefficients of its local closed form `A cos θ + B sin θ`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Measure {
+    pub m: f64,
+    pub a: f64,
+    pub b: f64,
+    /// How many events the sweep sorted (a size for rounding tolerances).
+    pub events: usize,
+}
+
+/// The lines of angle θ meeting both S1' and S2': their ρ-range as (ρ, point) ends,
+/// and the hit points on S1' and S2' as functions of ρ.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame {
+    pub theta: f64,
+    pub u: DVec2,
+    pub v: DVec2,
+    pub lo: (f64, DVec2),
+    pub hi: (f64, DVec2),
+    s1: (DVec2, DVec2, f64, f64),
+    s2: (DVec2, DVec2, f64, f64),
+}
+
+impl Frame {
+    /// `None` when no line of angle θ meets both segments with positive measure.
+    pub fn new(prep: &Prepared, theta: f64) -> Option<Frame> {
+        let uu = u(theta);
+        let ends = |s: &Segment| {
+            let (ra, rb) = (s.a.dot(uu), s.b.dot(uu));
+            if ra <= rb {
+                ((ra, s.a), (rb, s.b))
+            } else {
+                ((rb, s.b), (ra, s.a))
+            }
+        };
+        let (l1, h1) = ends(&prep.s1);
+        let (l2, h2) = ends(&prep.s2);
+        let lo = if l1.0 >= l2.0 { l1 } else { l2 };
+        let hi = if h1.0 <= h2.0 { h1 } else { h2 };
+        if !(hi.0 > lo.0) {
+            return None;
+        }
+        Some(Frame {
+            theta,
+            u: uu,
+            v: v(theta),
+            lo,
+            hi,
+            s1: (l1.1, h1.1, l1.0, h1.0),
+            s2: (l2.1, h2.1, l2.0, h2.0),
+        })
+    }
+
+    fn hit(s: &(DVec2, DVec2, f64, f64), rho: f64) -> DVec2 {
+        let t = (rho - s.2) / (s.3 - s.2);
+        s.0 + (s.1 - s.0) * t
+    }
+
+    /// The hit points of the line ρ on S1' and S2'.
+    pub fn hits(&self, rho: f64) -> (DVec2, DVec2) {
+        (Frame::hit(&self.s1, rho), Frame::hit(&self.s2, rho))
+    }
+
+    /// Push the ρ-intervals on which `b` lies strictly between the two hit points.
+    pub fn push_blocker(&self, b: &Blocker, out: &mut Vec<Event>) {
+        let (rp, rq) = (b.p.dot(self.u), b.q.dot(self.u));
+        if rp == rq {
+            return; // the occluder is parallel to the lines: it meets a null set of them
+        }
+        let (op, oq) = if rp < rq {
+            ((rp, b.p), (rq, b.q))
+        } else {
+            ((rq, b.q), (rp, b.p))
+        };
+        let start = if op.0 > self.lo.0 { op } else { self.lo };
+        let end = if oq.0 < self.hi.0 { oq } else { self.hi };
+        if !(end.0 > start.0) {
+            return;
+        }
+        // Split where the occluder's hit point crosses S1's or S2's: at most two roots.
+        let mut cuts: [(f64, DVec2); 4] = [start, start, start, end];
+        let mut n = 1;
+        for x in [b.x1, b.x2].into_iter().flatten() {
+            let r = x.dot(self.u);
+            if r > start.0 && r < end.0 {
+                cuts[n] = (r, x);
+                n += 1;
+            }
+        }
+        cuts[n] = end;
+        let cuts = &mut cuts[..=n];
+        cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut open: Option<(f64, DVec2)> = None;
+        for w in 0..n {
+            let (a, z) = (cuts[w], cuts[w + 1]);
+            let mid = 0.5 * (a.0 + z.0);
+            let blocked = if z.0 > a.0 {
+                let po = b.p + (b.q - b.p) * ((mid - rp) / (rq - rp));
+                let (h1, h2) = self.hits(mid);
+                let f = (po - h1).dot(self.v);
+                let g = (po - h2).dot(self.v);
+                f * g < 0.0
+            } else {
+                false
+            };
+            match (blocked, open) {
+                (true, None) => open = Some(a),
+                (false, Some(s)) => {
+                    Event::push_interval(out, s, a, b.density);
+                    open = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = open {
+            Event::push_interval(out, s, cuts[n], b.density);
+        }
+    }
+
+    /// Sweep sorted events between `lo` and `hi`; `factor(ρ-piece)` multiplies V.
+    pub fn sweep(&self, events: &mut [Event]) -> Measure {
+        events.sort_by(|x, y| x.rho.total_cmp(&y.rho));
+        let mut acc = Measure {
+            events: events.len(),
+            ..Measure::default()
+        };
+        let mut prev = self.lo;
+        let mut opaque = 0i32;
+        let mut density = 0.0f64;
+        let add =
+            |from: (f64, DVec2), to: (f64, DVec2), opaque: i32, density: f64, acc: &mut Measure| {
+                if opaque > 0 {
+                    return;
+                }
+                let vis = if density > 0.0 { (-density).exp() } else { 1.0 };
+                acc.m += vis * (to.0 - from.0);
+                let d = to.1 - from.1;
+                acc.a += vis * d.x;
+                acc.b += vis * d.y;
+            };
+        for e in events.iter() {
+            add(prev, (e.rho, e.point), opaque, density, &mut acc);
+            prev = (e.rho, e.point);
+            opaque += e.opaque;
+            density += e.density;
+            // Accumulated rounding can leave a tiny negative density once every
+            // interval has closed; it would wrongly give V slightly above 1.
+            if density < 1e-12 {
+                density = density.max(0.0);
+            }
+        }
+        add(prev, self.hi, opaque, density, &mut acc);
+        acc
+    }
+}
+
+/// Statistics of one exact evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExactStats {
+    /// Panels between critical directions (one ρ-sweep each).
+    pub panels: usize,
+    /// Swaps of adjacent interval ends followed by the kinetic sweep.
+    pub swaps: usize,
+    /// Occluders left after culling to the hull of S1' and S2'.
+    pub occluders: usize,
+}
+
+/// The exact form factor from S1 to S2 with the given scene segments as occluders.
+/// Scene segments equal to S1 or S2 (either way round) are ignored.
+pub fn form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> f64 {
+    form_factor_with_stats(s1, s2, scene).0
+}
+
+pub fn form_factor_with_stats(
+    s1: &Segment,
+    s2: &Segment,
+    scene: &[SceneSegment],
+) -> (f64, ExactStats) {
+    let Some(prep) = Prepared::new(s1, s2) else {
+        return (0.0, ExactStats::default());
+    };
+    let blockers: Vec<Blocker> = scene
+        .iter()
+        .filter_map(|s| Blocker::new(&prep, s))
+        .collect();
+    let (total, mut stats) = integrate_exact(&prep, &blockers);
+    stats.occluders = blockers.len();
+    ((total / (2.0 * prep.len1)).clamp(0.0, 1.0), stats)
+}
+
+/// `∫ m(θ) dθ` over [0, π), exactly.
+///
+/// The set of interval ends, and which of the ≤ 3 pieces of each occluder's range are
+/// blocked, change only at *critical directions*: lines through two of the fixed points
+/// S1'/S2' endpoints, occluder endpoints, and the points X1, X2 where an occluder's
+/// line meets S1's and S2's. Between consecutive critical directions the ends form a
+/// fixed set of points moving as `ρ = q·u(θ)`; their order changes only when two
+/// adjacent ends swap, which for a pair happens at most once in an interval shorter
+/// than π. A kinetic sorted list follows those swaps; between two swaps `m` is one
+/// closed-form sinusoid, integrated exactly.
+pub fn integrate_exact(prep: &Prepared, blockers: &[Blocker]) -> (f64, ExactStats) {
+    integrate(prep, blockers, &[])
+}
+
+/// A cluster replaced by its mean transmittance (the query's approximation, DESIGN.md
+/// §5): on the lines of angle θ that cross its box while the box lies between S1' and
+/// S2', the factor `τ̄(θ_i)` of the θ-sample `θ_i = iπ/n` nearest to θ. The factor is
+/// constant on each θ-cell and the span's ends are box corners, so the integrand stays a
+/// piecewise sinusoid and the same exact integration applies.
+#[derive(Clone, Copy, Debug)]
+pub struct BoxBlocker<'a> {
+    /// Box corners in local coordinates.
+    pub min: DVec2,
+    pub max: DVec2,
+    /// τ̄ at θ_i = iπ/n, i in 0..n.
+    pub tau_bar: &'a [f32],
+}
+
+impl BoxBlocker<'_> {
+    fn cell_width(&self) -> f64 {
+        PI / self.tau_bar.len() as f64
+    }
+
+    /// Density of the θ-cell holding θ (∞ when τ̄ = 0, 0 when τ̄ ≥ 1).
+    fn density_at(&self, theta: f64) -> f64 {
+        let n = self.tau_bar.len();
+        let i = ((theta / self.cell_width()).round() as usize) % n;
+        let t = self.tau_bar[i] as f64;
+        if !(t > 0.0) {
+            f64::INFINITY
+        } else if t >= 1.0 {
+            0.0
+        } else {
+            -t.ln()
+        }
+    }
+}
+
+pub fn integrate(prep: &Prepared, blockers: &[Blocker], boxes: &[BoxBlocker]) -> (f64, ExactStats) {
+    let mut stats = ExactStats::default();
+    let mut bounds = critical_directions(prep, blockers);
+    if !boxes.is_empty() {
+        let ends = [prep.s1.a, prep.s1.b, prep.s2.a, prep.s2.b];
+        bounds.push(0.5 * PI); // which corners are extreme in ρ changes there
+        for bx in boxes {
+            let corners = [
+                bx.min,
+                DVec2::new(bx.max.x, bx.min.y),
+                bx.max,
+                DVec2::new(bx.min.x, bx.max.y),
+            ];
+            for c in corners {
+                for e in ends {
+                    if let Some(t) = normal_angle_of_line(c, e) {
+                        bounds.push(t);
+                    }
+                }
+            }
+        }
+        let mut cells: Vec<usize> = boxes.iter().map(|b| b.tau_bar.len()).collect();
+        cells.sort_unstable();
+        cells.dedup();
+        for n in cells {
+            for i in 0..n {
+                bounds.push((i as f64 + 0.5) * PI / n as f64);
+            }
+        }
+        bounds.retain(|t| (0.0..=PI).contains(t));
+        bounds.sort_by(|a, b| a.total_cmp(b));
+        bounds.dedup();
+    }
+    let mut kin = Kinetic::default();
+    let mut events = Vec::new();
+    let mut total = 0.0;
+    for w in bounds.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if !(b > a) {
+            continue;
+        }
+        let mid = 0.5 * (a + b);
+        let Some(frame) = Frame::new(prep, mid) else {
+            continue; // no line of these directions meets both: m = 0 on the panel
+        };
+        events.clear();
+        for bl in blockers {
+            frame.push_blocker(bl, &mut events);
+        }
+        for bx in boxes {
+            frame.push_box(bx, &mut events);
+        }
+        stats.panels += 1;
+        total += kin.integrate(&frame, &events, a, b, &mut stats);
+    }
+    (total, stats)
+}
+
+impl Frame {
+    /// Push the span of an approximated cluster's box, if the box lies between S1' and
+    /// S2' on these lines. The box must not meet S1' or S2': then on each line it lies
+    /// wholly between the two hit points or wholly outside, and which of the two cannot
+    /// change inside a panel.
+    pub fn push_box(&self, bx: &BoxBlocker, out: &mut Vec<Event>) {
+        let density = bx.density_at(self.theta);
+        if density == 0.0 {
+            return;
+        }
+        let (lo_c, hi_c) = if self.u.x >= 0.0 {
+            (bx.min, bx.max)
+        } else {
+            (
+                DVec2::new(bx.max.x, bx.min.y),
+                DVec2::new(bx.min.x, bx.max.y),
+            )
+        };
+        let (rl, rh) = (lo_c.dot(self.u), hi_c.dot(self.u));
+        let start = if rl > self.lo.0 { (rl, lo_c) } else { self.lo };
+        let end = if rh < self.hi.0 { (rh, hi_c) } else { self.hi };
+        if !(end.0 > start.0) {
+            return;
+        }
+        // The chord of the middle line through the box, by slab clipping along v.
+        let rho = 0.5 * (start.0 + end.0);
+        let p0 = self.u * rho;
+        let (mut s0, mut s1) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (o, d, lo, hi) in [
+            (p0.x, self.v.x, bx.min.x, bx.max.x),
+            (p0.y, self.v.y, bx.min.y, bx.max.y),
+        ] {
+            if d == 0.0 {
+                continue;
+            }
+            let (a, b) = ((lo - o) / d, (hi - o) / d);
+            s0 = s0.max(a.min(b));
+            s1 = s1.min(a.max(b));
+        }
+        if !(s1 >= s0) {
+            return;
+        }
+        let sc = 0.5 * (s0 + s1);
+        let (h1, h2) = self.hits(rho);
+        let (t1, t2) = (
+            h1.dot(self.v) - p0.dot(self.v),
+            h2.dot(self.v) - p0.dot(self.v),
+        );
+        if (sc - t1) * (sc - t2) < 0.0 {
+            Event::push_interval(out, start, end, density);
+        }
+    }
+}
+
+/// Panel bounds in [0, π]: 0, π and every critical direction (see `integrate_exact`).
+pub fn critical_directions(prep: &Prepared, blockers: &[Blocker]) -> Vec<f64> {
+    let ends = [prep.s1.a, prep.s1.b, prep.s2.a, prep.s2.b];
+    let mut th = Vec::with_capacity(8 + blockers.len() * 17);
+    th.push(0.0);
+    th.push(PI);
+    let mut add = |p: DVec2, q: DVec2| {
+        if let Some(t) = normal_angle_of_line(p, q) {
+            th.push(t);
+        }
+    };
+    for i in 0..4 {
+        for j in i + 1..4 {
+            add(ends[i], ends[j]);
+        }
+    }
+    for bl in blockers {
+        add(bl.p, bl.q);
+        for e in ends {
+            add(bl.p, e);
+            add(bl.q, e);
+            if let Some(x) = bl.x1 {
+                add(x, e);
+            }
+            if let Some(x) = bl.x2 {
+                add(x, e);
+            }
+        }
+    }
+    th.retain(|t| (0.0..=PI).contains(t));
+    th.sort_by(|a, b| a.total_cmp(b));
+    th.dedup();
+    th
+}
+
+/// θ in [0, π) of the normal of the line through p and q.
+pub fn normal_angle_of_line(p: DVec2, q: DVec2) -> Option<f64> {
+    let d = q - p;
+    if d == DVec2::ZERO {
+        return None;
+    }
+    let mut t = d.y.atan2(d.x) + 0.5 * PI;
+    while t >= PI {
+        t -= PI;
+    }
+    while t < 0.0 {
+        t += PI;
+    }
+    Some(t)
+}
+
+/// `∫_a^b (A cos θ + B sin θ) dθ`.
+fn closed_form(a_: f64, b_: f64, a: f64, b: f64) -> f64 {
+    a_ * (b.sin() - a.sin()) - b_ * (b.cos() - a.cos())
+}
+
+/// One interval end in the kinetic list.
+#[derive(Clone, Copy, Debug)]
+struct KEvent {
+    point: DVec2,
+    chi: i32,
+    opaque: i32,
+    density: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct KState {
+    chi: i32,
+    opaque: i32,
+    density: f64,
+}
+
+impl KState {
+    fn after(self, e: &KEvent) -> KState {
+        let mut density = self.density + e.density;
+        if density < 1e-12 {
+            density = density.max(0.0); // rounding once every interval has closed
+        }
+        KState {
+            chi: self.chi + e.chi,
+            opaque: self.opaque + e.opaque,
+            density,
+        }
+    }
+    fn visibility(&self) -> f64 {
+        if self.chi <= 0 || self.opaque > 0 {
+            0.0
+        } else if self.density > 0.0 {
+            (-self.density).exp()
+        } else {
+            1.0
+        }
+    }
+}
+
+/// Reused buffers of the kinetic sweep.
+#[derive(Default)]
+struct Kinetic {
+    ev: Vec<KEvent>,
+    keyed: Vec<(f64, KEvent)>,
+    state: Vec<KState>,
+    stamp: Vec<u32>,
+    heap: std::collections::BinaryHeap<Swap>,
+}
+
+/// A pending swap of the ends at positions k and k+1 at angle `theta`.
+#[derive(Clone, Copy, Debug)]
+struct Swap {
+    theta: f64,
+    k: usize,
+    stamp: u32,
+}
+impl PartialEq for Swap {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Swap {}
+impl PartialOrd for Swap {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Swap {
+    // Min-heap on θ, then position: deterministic whatever the insertion order.
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        o.theta.total_cmp(&self.theta).then(o.k.cmp(&self.k))
+    }
+}
+
+impl Kinetic {
+    /// Piece k runs from end k to end k+1 with the state after end k.
+    fn piece(&self, k: usize) -> DVec2 {
+        let v = self.state[k].visibility();
+        if v == 0.0 {
+            DVec2::ZERO
+        } else {
+            (self.ev[k + 1].point - self.ev[k].point) * v
+        }
+    }
+
+    fn recompute(&mut self) -> DVec2 {
+        let mut st = KState::default();
+        let mut ab = DVec2::ZERO;
+        for k in 0..self.ev.len() {
+            st = st.after(&self.ev[k]);
+            self.state[k] = st;
+        }
+        for k in 0..self.ev.len().saturating_sub(1) {
+            ab += self.piece(k);
+        }
+        ab
+    }
+
+    /// The next θ ≥ `now` (before `end`) at which end k+1 passes below end k.
+    fn schedule(&mut self, k: usize, now: f64, end: f64) {
+        let d = self.ev[k + 1].point - self.ev[k].point;
+        if d == DVec2::ZERO {
+            return; // the same point: never apart, never swapped
+        }
+        // d·u(θ) = |d| cos(θ − φ) falls through zero at θ = φ + π/2 (mod 2π).
+        let phi = d.y.atan2(d.x);
+        let mut t = phi + 0.5 * PI;
+        let two_pi = 2.0 * PI;
+        // Rounding can leave a pair just out of order: its swap is then "now".
+        let slack = 1e-12;
+        while t < now - slack {
+            t += two_pi;
+        }
+        while t - two_pi >= now - slack {
+            t -= two_pi;
+        }
+        if t < end {
+            self.stamp[k] = self.stamp[k].wrapping_add(1);
+            self.heap.push(Swap {
+                theta: t.max(now),
+                k,
+                stamp: self.stamp[k],
+            });
+        }
+    }
+
+    fn integrate(
+        &mut self,
+        frame: &Frame,
+        events: &[Event],
+        a: f64,
+        b: f64,
+        stats: &mut ExactStats,
+    ) -> f64 {
+        self.ev.clear();
+        self.ev.push(KEvent {
+            point: frame.lo.1,
+            chi: 1,
+            opaque: 0,
+            density: 0.0,
+        });
+        for e in events {
+            self.ev.push(KEvent {
+                point: e.point,
+                chi: 0,
+                opaque: e.opaque,
+                density: e.density,
+            });
+        }
+        self.ev.push(KEvent {
+            point: frame.hi.1,
+            chi: -1,
+            opaque: 0,
+            density: 0.0,
+        });
+        // Order just after the panel's start (ties at a critical direction are broken
+        // the way they open up inside the panel).
+        let t0 = a + 1e-9 * (b - a);
+        let u0 = u(t0);
+        self.keyed.clear();
+        self.keyed
+            .extend(self.ev.iter().map(|e| (e.point.dot(u0), *e)));
+        self.keyed.sort_unstable_by(|x, y| {
+            x.0.total_cmp(&y.0)
+                .then(x.1.point.x.total_cmp(&y.1.point.x))
+                .then(x.1.point.y.total_cmp(&y.1.point.y))
+                .then(x.1.chi.cmp(&y.1.chi))
+                .then(x.1.opaque.cmp(&y.1.opaque))
+                .then(x.1.density.total_cmp(&y.1.density))
+        });
+        self.ev.clear();
+        self.ev.extend(self.keyed.iter().map(|k| k.1));
+        let n = self.ev.len();
+        self.state.clear();
+        self.state.resize(n, KState::default());
+        self.stamp.clear();
+        self.stamp.resize(n, 0);
+        self.heap.clear();
+        let mut ab = self.recompute();
+        for k in 0..n - 1 {
+            self.schedule(k, a, b);
+        }
+        let mut total = 0.0;
+        let mut now = a;
+        let mut since = 0u32;
+        while let Some(sw) = self.heap.pop() {
+            if sw.stamp != self.stamp[sw.k] {
+                continue;
+            }
+            let k = sw.k;
+            total += closed_form(ab.x, ab.y, now, sw.theta);
+            now = sw.theta;
+            // Pieces k-1, k, k+1 change; everything else stays.
+            let lo = k.saturating_sub(1);
+            let hi = (k + 1).min(n - 2);
+            for j in lo..=hi {
+                ab -= self.piece(j);
+            }
+            self.ev.swap(k, k + 1);
+            let before = if k == 0 {
+                KState::default()
+            } else {
+                self.state[k - 1]
+            };
+            self.state[k] = before.after(&self.ev[k]);
+            for j in lo..=hi {
+                ab += self.piece(j);
+            }
+            stats.swaps += 1;
+            since += 1;
+            if since == 512 {
+                // Bound the drift of the running sums.
+                ab = self.recompute();
+                since = 0;
+            }
+            // The swapped pair is now in order; its neighbours have new partners.
+            self.stamp[k] = self.stamp[k].wrapping_add(1);
+            if k > 0 {
+                self.schedule(k - 1, now, b);
+            }
+            if k + 2 < n {
+                self.schedule(k + 1, now, b);
+            }
+        }
+        total + closed_form(ab.x, ab.y, now, b)
+    }
+}
+
+/// The unoccluded form factor by Hottel's crossed strings on S1' and S2'.
+pub fn crossed_strings(s1: &Segment, s2: &Segment) -> f64 {
+    let Some(p) = Prepared::new(s1, s2) else {
+        return 0.0;
+    };
+    // S1' = (a1, b1), S2' = (a2, b2) face each other, so a1→b2 and b1→a2 are the
+    // uncrossed strings and a1→a2, b1→b2 the crossed ones.
+    let (a1, b1, a2, b2) = (p.s1.a, p.s1.b, p.s2.a, p.s2.b);
+    let crossed = (a1 - a2).length() + (b1 - b2).length();
+    let uncrossed = (a1 - b2).length() + (b1 - a2).length();
+    ((crossed - uncrossed) / (2.0 * p.len1)).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn facing_unit_segments() {
+        let s1 = Segment::from_coords(1.0, 0.0, 0.0, 0.0); // front is -y... flip below
+        let s1 = s1.reversed(); // (0,0)->(1,0): front +y
+        let s2 = Segment::from_coords(1.0, 1.0, 0.0, 1.0); // front -y
+        let f = form_factor(&s1, &s2, &[]);
+        assert!((f - (2f64.sqrt() - 1.0)).abs() < 1e-13, "{f}");
+        assert!((crossed_strings(&s1, &s2) - f).abs() < 1e-13);
+    }
+
+    #[test]
+    fn cross_is_antisymmetric_helper() {
+        assert_eq!(crate::geometry::cross(DVec2::X, DVec2::Y), 1.0);
+    }
+}

@@ -247,7 +247,10 @@ impl Aabb {
     }
 
     pub fn intersects_box(&self, o: &Aabb) -> bool {
-        self.min.x <= o.max.x && o.min.x <= self.max.x && self.min.y <= o.max.y && o.min.y <= self.max.y
+        self.min.x <= o.max.x
+            && o.min.x <= self.max.x
+            && self.min.y <= o.max.y
+            && o.min.y <= self.max.y
     }
 
     pub fn corners(&self) -> [DVec2; 4] {
@@ -310,7 +313,10 @@ mod tests {
 
     #[test]
     fn box_width_matches_corner_projection() {
-        let b = Aabb { min: DVec2::new(-1.0, 2.0), max: DVec2::new(3.0, 2.5) };
+        let b = Aabb {
+            min: DVec2::new(-1.0, 2.0),
+            max: DVec2::new(3.0, 2.5),
+        };
         for i in 0..64 {
             let th = i as f64 * std::f64::consts::PI / 64.0;
             let ps: Vec<f64> = b.corners().iter().map(|c| c.dot(u(th))).collect();
