@@ -20,6 +20,11 @@ pub enum Error {
     #[error(transparent)]
     Bake(#[from] crate::bake::BakeError),
 
+    /// A query could not be answered (bad request, or the cache is damaged where the
+    /// query followed it).
+    #[error(transparent)]
+    Query(#[from] crate::query::QueryError),
+
     /// A request cannot be answered as given (bad segment, bad ε, ...).
     #[error("{0}")]
     Request(String),
@@ -36,7 +41,10 @@ pub enum Error {
 
 impl Error {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io { path: path.into(), source }
+        Error::Io {
+            path: path.into(),
+            source,
+        }
     }
 }
 

@@ -12,6 +12,7 @@ pub mod generate;
 pub mod geometry;
 pub mod hierarchy;
 pub mod render;
+pub mod query;
 pub mod rng;
 pub mod scene;
 

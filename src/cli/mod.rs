@@ -7,6 +7,7 @@ use penumbra::Segment;
 mod bake;
 mod ff;
 mod info;
+mod query;
 mod render;
 mod scene;
 mod verify;
@@ -34,6 +35,8 @@ enum Command {
     Render(render::Args),
     /// Bake a scene into a cache of multi-scale visibility tables.
     Bake(bake::Args),
+    /// Form factor from a baked cache at error threshold ε (or a batch of them).
+    Query(query::Args),
     /// Check a cache's full content hash.
     Verify(verify::Args),
     /// Print a cache's version, parameters, scene hash, counts and sizes.
@@ -50,6 +53,7 @@ pub fn main() -> i32 {
         Command::Scene(a) => scene::run(a),
         Command::Render(a) => render::run(a),
         Command::Bake(a) => bake::run(a),
+        Command::Query(a) => query::run(a),
         Command::Verify(a) => verify::run(a),
         Command::Info(a) => info::run(a),
     };

@@ -1,0 +1,475 @@
+//! Form factors from a baked cache at any ε (DESIGN.md §5).
+//!
+//! A request first finds its *cut* through the hierarchy: clusters whose box misses the
+//! hull of S1' and S2' are culled, a cluster whose box meets S1' or S2' is never
+//! approximated, a leaf contributes its exact segments, and any other cluster is
+//! replaced by its mean transmittance τ̄ when its criterion Γ is below ε. The integral
+//! is then computed exactly for that cut (`exact::integrate`): at ε = 0 nothing is
+//! approximated and the answer is the exact form factor of DESIGN.md §2.
+
+use crate::bake::table;
+use crate::cache::{Cache, CacheError, NodeRecord};
+use crate::exact::{self, normal_angle_of_line, Blocker, BoxBlocker, Frame, Prepared};
+use crate::geometry::{DVec2, Segment};
+use crate::scene::SceneSegment;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+use std::time::Instant;
+
+/// Which refinement criterion decides that a cluster may be approximated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Criterion {
+    /// The paper's Γ = 2 δθ √δρ / rmin · T(α, β, θ12) · (R1 + R2).
+    #[default]
+    Paper,
+    /// The line-space bound δθ √δρ (R1 + R2) / |S1| (DESIGN.md §5).
+    Bound,
+}
+
+impl Criterion {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Criterion::Paper => "paper",
+            Criterion::Bound => "bound",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QueryOptions {
+    pub eps: f64,
+    pub criterion: Criterion,
+}
+
+impl Default for QueryOptions {
+    fn default() -> Self {
+        QueryOptions {
+            eps: 0.0,
+            criterion: Criterion::Paper,
+        }
+    }
+}
+
+/// One answer. `error_estimate` is the sum over the approximated clusters of the
+/// line-space bound `δθ √δρ (R1 + R2) / |S1|` (with the exact R2): 0 when nothing was
+/// approximated.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Answer {
+    pub form_factor: f64,
+    pub error_estimate: f64,
+    /// Clusters whose criterion was evaluated or that were refined because their box
+    /// meets S1' or S2' (culled clusters are not counted).
+    pub clusters_visited: usize,
+    /// Clusters replaced by their mean transmittance.
+    pub clusters_approximated: usize,
+    /// Leaves whose exact segments entered the integral.
+    pub leaves_opened: usize,
+    /// Exact segments that entered the integral.
+    pub segments: usize,
+    pub eps: f64,
+    pub exact: bool,
+    pub criterion: &'static str,
+    pub time_s: f64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum QueryError {
+    /// The cache is damaged where the query followed it; run `penumbra verify CACHE`
+    /// and bake the scene again.
+    #[error(transparent)]
+    Cache(#[from] CacheError),
+    /// ε must be a finite number ≥ 0 (0 means exact).
+    #[error("eps {0} is not a finite number >= 0")]
+    BadEps(f64),
+    /// S1 and S2 must have finite coordinates and distinct ends.
+    #[error("{0} is not a valid segment (ends must be finite and distinct)")]
+    BadSegment(&'static str),
+}
+
+fn check_segment(s: &Segment, name: &'static str) -> Result<(), QueryError> {
+    let ok = [s.a.x, s.a.y, s.b.x, s.b.y].iter().all(|v| v.is_finite()) && s.a != s.b;
+    if ok {
+        Ok(())
+    } else {
+        Err(QueryError::BadSegment(name))
+    }
+}
+
+/// What Γ needs of a request, computed once.
+struct RequestGeometry {
+    prep: Prepared,
+    theta12: f64,
+    /// Half-width of the θ-range of the lines meeting both, around θ12.
+    delta_theta: f64,
+    /// [θ12 − δθ, θ12 + δθ], unwrapped (may leave [0, π)).
+    range: (f64, f64),
+    rmin: f64,
+    t_factor: f64,
+}
+
+/// Signed angular difference of two line directions, in (−π/2, π/2].
+fn angle_diff(a: f64, b: f64) -> f64 {
+    let mut d = (a - b) % PI;
+    if d > 0.5 * PI {
+        d -= PI;
+    }
+    if d <= -0.5 * PI {
+        d += PI;
+    }
+    d
+}
+
+impl RequestGeometry {
+    fn new(prep: Prepared) -> RequestGeometry {
+        let m1 = prep.s1.midpoint();
+        let m2 = prep.s2.midpoint();
+        let theta12 = normal_angle_of_line(m1, m2).unwrap_or(0.0);
+        // The θ-set of the lines meeting both is bounded by critical directions of the
+        // four ends; its farthest point from θ12 gives δθ.
+        let bounds = exact::critical_directions(&prep, &[]);
+        let mut delta = 0.0f64;
+        for w in bounds.windows(2) {
+            if w[1] > w[0] && Frame::new(&prep, 0.5 * (w[0] + w[1])).is_some() {
+                delta = delta
+                    .max(angle_diff(w[0], theta12).abs())
+                    .max(angle_diff(w[1], theta12).abs());
+            }
+        }
+        let rmin = prep.s1.distance(&prep.s2);
+        let (alpha, beta) = (prep.world_s1.angle(), prep.world_s2.angle());
+        let t_factor =
+            (0.5 * (alpha - beta).cos() - 0.5 * (alpha + beta - 2.0 * theta12).cos()).abs();
+        RequestGeometry {
+            prep,
+            theta12,
+            delta_theta: delta,
+            range: (theta12 - delta, theta12 + delta),
+            rmin,
+            t_factor,
+        }
+    }
+
+    /// max of w(θ) = W|cos θ| + H|sin θ| over the request's θ-range.
+    fn max_width(&self, size: DVec2) -> f64 {
+        let w = |t: f64| size.x * t.cos().abs() + size.y * t.sin().abs();
+        let (a, b) = self.range;
+        let mut best = w(a).max(w(b)).max(w(self.theta12));
+        // Interior maxima of W|cos| + H|sin| sit at ±atan(H/W) (mod π).
+        let c = size.y.atan2(size.x);
+        for base in [c, PI - c] {
+            for k in -2..=2 {
+                let t = base + k as f64 * PI;
+                if t > a && t < b {
+                    best = best.max(w(t));
+                }
+            }
+        }
+        best
+    }
+}
+
+/// Linear interpolation of a θ-table (samples at iπ/n, period π).
+fn table_at(values: &[f32], theta: f64) -> f64 {
+    let n = values.len();
+    let x = theta.rem_euclid(PI) / PI * n as f64;
+    let i = (x.floor() as usize) % n;
+    let f = x - x.floor();
+    let j = (i + 1) % n;
+    (1.0 - f) * values[i] as f64 + f * values[j] as f64
+}
+
+fn box_local(node: &NodeRecord, origin: DVec2) -> (DVec2, DVec2) {
+    (
+        DVec2::from_array(node.min) - origin,
+        DVec2::from_array(node.max) - origin,
+    )
+}
+
+fn box_meets_segment(min: DVec2, max: DVec2, s: &Segment) -> bool {
+    crate::geometry::Aabb { min, max }.intersects_segment(s)
+}
+
+fn record_segment(r: &crate::cache::SegmentRecord) -> SceneSegment {
+    SceneSegment {
+        seg: Segment::new(DVec2::from_array(r.a), DVec2::from_array(r.b)),
+        t: r.t,
+    }
+}
+
+/// The form factor from S1 to S2 at threshold `opts.eps`, from the cache alone.
+pub fn query<D: AsRef<[u8]>>(
+    cache: &Cache<D>,
+    s1: &Segment,
+    s2: &Segment,
+    opts: &QueryOptions,
+) -> Result<Answer, QueryError> {
+    let start = Instant::now();
+    check_segment(s1, "S1")?;
+    check_segment(s2, "S2")?;
+    if !(opts.eps.is_finite() && opts.eps >= 0.0) {
+        return Err(QueryError::BadEps(opts.eps));
+    }
+    let mut ans = Answer {
+        form_factor: 0.0,
+        error_estimate: 0.0,
+        clusters_visited: 0,
+        clusters_approximated: 0,
+        leaves_opened: 0,
+        segments: 0,
+        eps: opts.eps,
+        exact: false,
+        criterion: opts.criterion.name(),
+        time_s: 0.0,
+    };
+    let Some(prep) = Prepared::new(s1, s2) else {
+        ans.time_s = start.elapsed().as_secs_f64();
+        return Ok(ans);
+    };
+    let geo = RequestGeometry::new(prep);
+    let params = cache.params();
+    let n_theta = params.n_theta as f64;
+    let scales = params.r1_scales as usize;
+    let scale = (0..scales).find(|&m| (1u64 << m) as f64 * PI / n_theta >= geo.delta_theta);
+
+    let mut blockers: Vec<Blocker> = Vec::new();
+    let mut approximated: Vec<(u32, DVec2, DVec2)> = Vec::new();
+    let mut stack: Vec<usize> = vec![0];
+    while let Some(i) = stack.pop() {
+        let node = cache.node(i)?;
+        let (bmin, bmax) = box_local(node, geo.prep.origin);
+        if !geo.prep.hull_touches_box(bmin, bmax) {
+            continue;
+        }
+        ans.clusters_visited += 1;
+        if node.is_leaf() {
+            ans.leaves_opened += 1;
+            for r in cache.segments(node)? {
+                if let Some(b) = Blocker::new(&geo.prep, &record_segment(r)) {
+                    blockers.push(b);
+                }
+            }
+            continue;
+        }
+        let meets_ends = box_meets_segment(bmin, bmax, &geo.prep.s1)
+            || box_meets_segment(bmin, bmax, &geo.prep.s2);
+        if !meets_ends && opts.eps > 0.0 {
+            if let Some(m) = scale {
+                let size = bmax - bmin;
+                let root_dr = geo.max_width(size).sqrt();
+                let r1 = table_at(cache.node_table(node, table::R1_FIRST + m)?, geo.theta12);
+                let r2f = table_at(cache.node_table(node, table::R2_FILTERED)?, geo.theta12);
+                let gamma = match opts.criterion {
+                    Criterion::Paper if geo.rmin > 0.0 => {
+                        2.0 * geo.delta_theta * root_dr / geo.rmin * geo.t_factor * (r1 + r2f)
+                    }
+                    Criterion::Paper => f64::INFINITY,
+                    Criterion::Bound => geo.delta_theta * root_dr * (r1 + r2f) / geo.prep.len1,
+                };
+                if gamma < opts.eps {
+                    let r2 = table_at(cache.node_table(node, table::R2_EXACT)?, geo.theta12);
+                    ans.error_estimate += geo.delta_theta * root_dr * (r1 + r2) / geo.prep.len1;
+                    ans.clusters_approximated += 1;
+                    approximated.push((node.table_row, bmin, bmax));
+                    continue;
+                }
+            }
+        }
+        // Children in reverse so that they are visited in stored order.
+        for c in node.children().rev() {
+            stack.push(c as usize);
+        }
+    }
+    let mut boxes = Vec::with_capacity(approximated.len());
+    for (row, min, max) in approximated {
+        boxes.push(BoxBlocker {
+            min,
+            max,
+            tau_bar: cache.table(row, table::TAU_BAR)?,
+        });
+    }
+    ans.segments = blockers.len();
+    let (total, _) = exact::integrate(&geo.prep, &blockers, &boxes);
+    ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
+    ans.time_s = start.elapsed().as_secs_f64();
+    Ok(ans)
+}
+
+/// The exact form factor (DESIGN.md §2) with every segment stored in the cache as an
+/// occluder, ignoring the tables.
+pub fn query_exact<D: AsRef<[u8]>>(
+    cache: &Cache<D>,
+    s1: &Segment,
+    s2: &Segment,
+) -> Result<Answer, QueryError> {
+    let start = Instant::now();
+    check_segment(s1, "S1")?;
+    check_segment(s2, "S2")?;
+    let n = cache.segment_count() as usize;
+    let mut segs = Vec::with_capacity(n);
+    for i in 0..n {
+        segs.push(record_segment(cache.segment(i)?));
+    }
+    let (f, stats) = exact::form_factor_with_stats(s1, s2, &segs);
+    Ok(Answer {
+        form_factor: f,
+        error_estimate: 0.0,
+        clusters_visited: 0,
+        clusters_approximated: 0,
+        leaves_opened: 0,
+        segments: stats.occluders,
+        eps: 0.0,
+        exact: true,
+        criterion: "exact",
+        time_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// One line of a batch: S1, S2 and ε.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Request {
+    pub s1: Segment,
+    pub s2: Segment,
+    pub eps: f64,
+}
+
+/// Answer requests in parallel; answers come in the order of the requests, and each is
+/// the same whatever the number of threads (every request is computed on its own).
+pub fn query_batch<D: AsRef<[u8]> + Sync>(
+    cache: &Cache<D>,
+    requests: &[Request],
+    criterion: Criterion,
+    exact: bool,
+) -> Vec<Result<Answer, QueryError>> {
+    requests
+        .par_iter()
+        .map(|r| {
+            if exact {
+                query_exact(cache, &r.s1, &r.s2)
+            } else {
+                query(
+                    cache,
+                    &r.s1,
+                    &r.s2,
+                    &QueryOptions {
+                        eps: r.eps,
+                        criterion,
+                    },
+                )
+            }
+        })
+        .collect()
+}
+
+/// A malformed line of a batch file.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("{file}:{line}:{column}: {what}")]
+pub struct BatchError {
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+    pub what: String,
+}
+
+/// Most requests one batch file may hold (a guard against a runaway input).
+pub const MAX_BATCH: usize = 1 << 24;
+
+const BATCH_FIELDS: [&str; 9] = [
+    "s1.x0", "s1.y0", "s1.x1", "s1.y1", "s2.x0", "s2.y0", "s2.x1", "s2.y1", "eps",
+];
+
+/// Parse a batch file: one request a line, `x0 y0 x1 y1 x0 y0 x1 y1 eps` (S1, S2, ε),
+/// numbers as in the scene format, `#` comments and blank lines ignored. The whole
+/// file is checked before anything is answered: the first bad line refuses the batch.
+pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError> {
+    let err = |line: usize, column: usize, what: String| BatchError {
+        file: file.to_string(),
+        line,
+        column,
+        what,
+    };
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let off = e.valid_up_to();
+        let line = bytes[..off].iter().filter(|&&b| b == b'\n').count() + 1;
+        err(line, 1, format!("invalid UTF-8 at byte offset {off}"))
+    })?;
+    let mut out = Vec::new();
+    for (i, raw) in text.split('\n').enumerate() {
+        let lineno = i + 1;
+        let line = raw.strip_suffix('\r').unwrap_or(raw);
+        let body = match line.find('#') {
+            Some(k) => &line[..k],
+            None => line,
+        };
+        let mut fields: Vec<(usize, &str)> = Vec::new();
+        let mut start = None;
+        for (k, ch) in body
+            .char_indices()
+            .chain(std::iter::once((body.len(), ' ')))
+        {
+            let ws = ch == ' ' || ch == '\t';
+            match (start, ws) {
+                (None, false) => start = Some(k),
+                (Some(s), true) => {
+                    fields.push((s, &body[s..k]));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if fields.is_empty() {
+            continue;
+        }
+        let col = |byte: usize| line[..byte].chars().count() + 1;
+        if fields.len() != 9 {
+            return Err(err(
+                lineno,
+                1,
+                format!(
+                    "expected 9 fields (S1 x0 y0 x1 y1, S2 x0 y0 x1 y1, eps), found {}",
+                    fields.len()
+                ),
+            ));
+        }
+        let mut v = [0.0f64; 9];
+        for (j, (at, f)) in fields.iter().enumerate() {
+            match crate::scene::parse_number(f) {
+                Some(x) if x.is_finite() => v[j] = x,
+                _ => {
+                    return Err(err(
+                        lineno,
+                        col(*at),
+                        format!(
+                            "field {} ({}): {f:?} is not a finite number",
+                            j + 1,
+                            BATCH_FIELDS[j]
+                        ),
+                    ))
+                }
+            }
+        }
+        let s1 = Segment::from_coords(v[0], v[1], v[2], v[3]);
+        let s2 = Segment::from_coords(v[4], v[5], v[6], v[7]);
+        if s1.a == s1.b {
+            return Err(err(lineno, col(fields[0].0), "S1 has zero length".into()));
+        }
+        if s2.a == s2.b {
+            return Err(err(lineno, col(fields[4].0), "S2 has zero length".into()));
+        }
+        if v[8] < 0.0 {
+            return Err(err(
+                lineno,
+                col(fields[8].0),
+                format!("field 9 (eps): {} is negative", v[8]),
+            ));
+        }
+        if out.len() == MAX_BATCH {
+            return Err(err(
+                lineno,
+                1,
+                format!("more than {MAX_BATCH} requests in one batch"),
+            ));
+        }
+        out.push(Request { s1, s2, eps: v[8] });
+    }
+    Ok(out)
+}
