@@ -36,7 +36,7 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
         n_r: p.n_r as usize,
         k: p.k,
         fixed: bake::density::Fixed::for_scene(&h.segments, p.density_cap),
-        path: tables::RowPath::Wavelet,
+        path: tables::RowPath::Direct,
     };
     let rows = h.internal_count();
     let levels = tables::levels(h).expect("built by Hierarchy::build");

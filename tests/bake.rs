@@ -333,6 +333,7 @@ fn wavelet_filter_agrees_with_block_averages_at_every_k() {
     let sc = scene(segs);
     let h = Hierarchy::build(&sc.segments, &BakeParams::default().hierarchy_params());
     let mut worst: f64 = 0.0;
+    let (mut differ, mut total) = (0usize, 0usize);
     for k in 0..=6 {
         let p = BakeParams {
             k,
@@ -344,9 +345,14 @@ fn wavelet_filter_agrees_with_block_averages_at_every_k() {
             bake::bake_hierarchy(h.clone(), sc.hash, &p, RowPath::Direct, &|_, _| {}).unwrap();
         for (a, b) in wave.tables.iter().zip(&direct.tables) {
             worst = worst.max((a - b).abs() as f64 / (1.0 + b.abs() as f64));
+            differ += (a.to_bits() != b.to_bits()) as usize;
+            total += 1;
         }
     }
-    println!("wavelet vs direct block averages, k = 0..6: max relative difference {worst:.2e}");
+    println!(
+        "wavelet vs direct block averages, k = 0..6: max relative difference {worst:.2e}, \
+         {differ} of {total} table values not bit-identical"
+    );
     assert!(worst < 1e-5, "{worst}");
 }
 

@@ -42,11 +42,16 @@
 //!
 //! Only the `2^k` block values of each row are kept per node and θ (that is all that
 //! the inverse transform leaves), which is what the second pass needs to compute R1:
-//! `internal nodes × n_theta × 2^k` `f32` on top of the tables themselves. The bake
-//! obtains them through the real transform ([`tables::RowPath::Wavelet`]: `n_r`
-//! cells, forward, filter, inverse); the direct block integration
-//! ([`tables::RowPath::Direct`]) gives the same values up to rounding and is used by
-//! the tests to check the transform end to end.
+//! `internal nodes × n_theta × 2^k` `f32` on top of the tables themselves.
+//!
+//! Since the averaging Haar filter leaves exactly the block means, the bake
+//! integrates the `2^k` block means of the capped density straight from the events
+//! ([`tables::RowPath::Direct`]). The literal path, `n_r` cell averages, forward
+//! transform, filter, inverse ([`tables::RowPath::Wavelet`]), gives the same tables
+//! (tests/bake.rs checks it at every k: 711 of 967680 values differ, in the last
+//! bit) and costs 21% more bake time (criterion, 10^4 segments: 699 ms against
+//! 578 ms), so it serves as the check. Either way the tables do not depend on `n_r`
+//! beyond its bound `k <= log2 n_r`.
 //!
 //! # The density cap
 //!
@@ -282,7 +287,7 @@ pub fn bake_with_progress(
         hierarchy,
         scene.hash,
         params,
-        tables::RowPath::Wavelet,
+        tables::RowPath::Direct,
         progress,
     )
 }

@@ -32,8 +32,9 @@ pub struct Args {
     /// the file grows linearly with N. At least 4.
     #[arg(long, value_name = "N", default_value_t = BakeParams::default().n_theta)]
     pub n_theta: u32,
-    /// ρ cells (a power of two) over each cluster's diagonal on which the density is
-    /// averaged before its Haar transform. Bounds --k: k <= log2(N).
+    /// ρ resolution (a power of two) of the Haar transform of each cluster's density
+    /// over its diagonal. The averaging Haar filter leaves the 2^k block means whatever
+    /// N, so N only bounds --k (k <= log2 N) and is recorded in the cache.
     #[arg(long, value_name = "N", default_value_t = BakeParams::default().n_r)]
     pub n_r: u32,
     /// Detail kept by the wavelet filter: the density keeps its variations down to the
