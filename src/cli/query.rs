@@ -36,7 +36,12 @@ pub struct Args {
     #[arg(long, value_parser = super::parse_segment, allow_hyphen_values = true, required_unless_present = "batch", conflicts_with = "batch")]
     pub s2: Option<Segment>,
     /// Error threshold ε >= 0 (0: exact).
-    #[arg(long, default_value_t = 0.0, conflicts_with = "batch")]
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        conflicts_with = "batch",
+        allow_hyphen_values = true
+    )]
     pub eps: f64,
     /// Ignore the tables: exact form factor with every segment in the cache.
     #[arg(long)]
