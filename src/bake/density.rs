@@ -394,7 +394,7 @@ pub fn sweep_node(
         len += l;
         sum += l * t;
     }
-    if !(len > 0.0) {
+    if len <= 0.0 {
         return (1.0, 0.0);
     }
     let mean = (sum / len).clamp(0.0, 1.0);
@@ -433,7 +433,7 @@ pub fn capped_cell_averages(events: &[Event], big_r: f64, fx: &Fixed, cells: &mu
 /// `tau[j]`), over `|r| <= half`, partial cells weighted by their overlap.
 pub fn row_r2(tau: &[f64], big_r: f64, half: f64) -> f64 {
     let n = tau.len();
-    if !(half > 0.0) || n == 0 {
+    if half <= 0.0 || n == 0 {
         return 0.0;
     }
     let overlap = |j: usize| {
@@ -447,7 +447,7 @@ pub fn row_r2(tau: &[f64], big_r: f64, half: f64) -> f64 {
         len += l;
         sum += l * t;
     }
-    if !(len > 0.0) {
+    if len <= 0.0 {
         return 0.0;
     }
     let mean = sum / len;

@@ -97,11 +97,11 @@ pub fn levels(h: &Hierarchy) -> Result<Vec<std::ops::Range<usize>>, String> {
                 first + count
             ));
         }
-        for c in first..first + count {
-            if nodes[c].depth != nd.depth + 1 {
+        for (c, child) in nodes.iter().enumerate().skip(first).take(count) {
+            if child.depth != nd.depth + 1 {
                 return Err(format!(
                     "node {c} has depth {} but its parent {n} has depth {}",
-                    nodes[c].depth, nd.depth
+                    child.depth, nd.depth
                 ));
             }
         }
@@ -231,7 +231,7 @@ fn node_row(
     sc.cells.resize(grid, 0.0);
     let (mut tau_bar, r2_exact) =
         density::sweep_node(ev, half, big_r, &p.fixed, &mut sc.cells, &mut sc.pieces);
-    if !(half > 0.0) {
+    if half <= 0.0 {
         // A box of zero width at θ (all its segments on one line parallel to the lines,
         // e.g. collinear vertical segments seen at θ = 0): τ̄ is defined by continuity.
         // As θ' → θ the lines crossing the box are spread along the box's length in
