@@ -137,8 +137,13 @@ impl RequestGeometry {
         }
         let rmin = prep.s1.distance(&prep.s2);
         let (alpha, beta) = (prep.world_s1.angle(), prep.world_s2.angle());
+        // The paper's T = ½cos(α − β) − ½cos(α + β − 2θ) = sin(θ − α) sin(θ − β) takes θ
+        // as the direction of the line (the angles it makes with S1 and S2), while our θ
+        // is the angle of its normal: with the normal angle, T would vanish for the
+        // paper's own set-up of two facing parallel segments.
+        let dir12 = theta12 + 0.5 * PI;
         let t_factor =
-            (0.5 * (alpha - beta).cos() - 0.5 * (alpha + beta - 2.0 * theta12).cos()).abs();
+            (0.5 * (alpha - beta).cos() - 0.5 * (alpha + beta - 2.0 * dir12).cos()).abs();
         RequestGeometry {
             prep,
             theta12,

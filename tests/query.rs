@@ -283,3 +283,50 @@ fn batch_files_are_checked_whole() {
         assert!(e.to_string().starts_with(&format!("b.txt:{line}:{col}: ")));
     }
 }
+
+/// Regression: T(α, β, θ12) was evaluated with θ12 as the normal angle of the line,
+/// which makes T = 0 for two facing parallel segments (the paper's own set-up), so the
+/// paper's Γ was 0 and every cluster was approximated at any ε > 0.
+#[test]
+fn paper_criterion_t_uses_the_line_direction_not_its_normal() {
+    let (segs, cache) = baked(support::random_occluders(300, 31, false));
+    let (s1, s2) = (seg(0.0, 0.0, 1.0, 0.0), seg(1.0, 2.0, 0.0, 2.0));
+    let tiny = query(
+        &cache,
+        &s1,
+        &s2,
+        &QueryOptions {
+            eps: 1e-6,
+            criterion: Criterion::Paper,
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        tiny.clusters_approximated, 0,
+        "Γ vanished: T was evaluated at the normal angle"
+    );
+    let f = form_factor(&s1, &s2, &segs);
+    assert!((tiny.form_factor - f).abs() < 1e-9);
+    // Rotating the whole set-up must not change Γ's decisions much either: the same
+    // scene turned by 90° approximates nothing at tiny ε too.
+    let rot = |s: &Segment| Segment::new(DVec2::new(-s.a.y, s.a.x), DVec2::new(-s.b.y, s.b.x));
+    let rsegs: Vec<SceneSegment> = segs
+        .iter()
+        .map(|o| SceneSegment {
+            seg: rot(&o.seg),
+            t: o.t,
+        })
+        .collect();
+    let (_, rcache) = baked(rsegs);
+    let r = query(
+        &rcache,
+        &rot(&s1),
+        &rot(&s2),
+        &QueryOptions {
+            eps: 1e-6,
+            criterion: Criterion::Paper,
+        },
+    )
+    .unwrap();
+    assert_eq!(r.clusters_approximated, 0);
+}
