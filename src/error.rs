@@ -25,6 +25,11 @@ pub enum Error {
     #[error(transparent)]
     Query(#[from] crate::query::QueryError),
 
+    /// An ε sweep refused its parameters, a query of it failed, or an output file could
+    /// not be written; the message names the parameter or the file.
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
+
     /// A request cannot be answered as given (bad segment, bad ε, ...).
     #[error("{0}")]
     Request(String),

@@ -15,6 +15,7 @@ pub mod render;
 pub mod query;
 pub mod rng;
 pub mod scene;
+pub mod sweep;
 
 pub use error::{Error, Result};
 pub use geometry::{Aabb, DVec2, Segment};

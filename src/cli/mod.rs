@@ -10,6 +10,7 @@ mod info;
 mod query;
 mod render;
 mod scene;
+mod sweep;
 mod verify;
 
 #[derive(Parser)]
@@ -37,6 +38,8 @@ enum Command {
     Bake(bake::Args),
     /// Form factor from a baked cache at error threshold ε (or a batch of them).
     Query(query::Args),
+    /// The paper's experiment: one request over a grid of ε, as a CSV and two SVG plots.
+    Sweep(sweep::Args),
     /// Check a cache's full content hash.
     Verify(verify::Args),
     /// Print a cache's version, parameters, scene hash, counts and sizes.
@@ -47,13 +50,29 @@ enum Command {
 pub const EXIT_ERROR: i32 = 1;
 
 pub fn main() -> i32 {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) {
+                let _ = e.print();
+                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand { 2 } else { 0 };
+            }
+            // clap's usage errors span several lines (tip, usage); scripts read one.
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("bad arguments").trim();
+            let first = first.strip_prefix("error: ").unwrap_or(first);
+            eprintln!("error: {first} (see `penumbra --help`)");
+            return 2;
+        }
+    };
     let result = match cli.command {
         Command::Ff(a) => ff::run(a),
         Command::Scene(a) => scene::run(a),
         Command::Render(a) => render::run(a),
         Command::Bake(a) => bake::run(a),
         Command::Query(a) => query::run(a),
+        Command::Sweep(a) => sweep::run(a),
         Command::Verify(a) => verify::run(a),
         Command::Info(a) => info::run(a),
     };

@@ -1,0 +1,176 @@
+//! `penumbra sweep`: argument parsing and printing only; the sweep, the CSV and the
+//! figures are `penumbra::sweep`.
+
+use penumbra::cache::Cache;
+use penumbra::query::Criterion;
+use penumbra::sweep::{self, SweepParams};
+use penumbra::Segment;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CriterionArg {
+    /// The paper's Γ = 2 δθ √δρ / rmin · T(α, β, θ12) · (R1 + R2).
+    Paper,
+    /// The line-space bound δθ √δρ (R1 + R2) / |S1|.
+    Bound,
+}
+
+impl From<CriterionArg> for Criterion {
+    fn from(c: CriterionArg) -> Self {
+        match c {
+            CriterionArg::Paper => Criterion::Paper,
+            CriterionArg::Bound => Criterion::Bound,
+        }
+    }
+}
+
+#[derive(clap::Args)]
+#[command(
+    about = "The paper's experiment: one request at every ε of a grid, as a CSV and two SVG plots",
+    long_about = "Answer one request S1 -> S2 at ε_i = eps_max · i / (samples - 1), i = 0 .. samples - 1, \
+one query after another, each timed --repeat times (the fastest is kept), and compute the exact \
+form factor once from every segment of the cache. Writes into --out-dir: sweep.csv (one row per ε: \
+eps, form_factor, error_estimate, abs_error = |F - exact|, clusters_visited, clusters_approximated, \
+leaves_opened, segments, time_s), fig6_time_clusters.svg (time and clusters visited against ε, the \
+paper's Fig. 6) and fig7_form_factor.svg (form factor against ε with the exact value, the paper's \
+Fig. 7). Prints a summary. Times vary from run to run; everything else is deterministic.",
+    after_help = "Example:
+  penumbra bake scenes/validation.scene -o cache/validation.pbc
+  penumbra sweep cache/validation.pbc --s1 0.0,0.5,0.0,-0.5 --s2 3.0,-0.5,3.0,0.5 \\
+      --scene scenes/validation.scene --out-dir out"
+)]
+pub struct Args {
+    /// Cache file (written by `penumbra bake`).
+    pub cache: PathBuf,
+    /// The emitter S1 (X0,Y0,X1,Y1; its front is the left of a -> b).
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = super::parse_segment, allow_hyphen_values = true)]
+    pub s1: Segment,
+    /// The receiver S2 (X0,Y0,X1,Y1).
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = super::parse_segment, allow_hyphen_values = true)]
+    pub s2: Segment,
+    /// Largest ε of the grid (the paper: 0.04).
+    #[arg(long, value_name = "E", default_value_t = SweepParams::default().eps_max, allow_hyphen_values = true)]
+    pub eps_max: f64,
+    /// Number of ε samples, both ends included (the paper: 800). At least 2.
+    #[arg(long, value_name = "N", default_value_t = SweepParams::default().samples)]
+    pub samples: usize,
+    /// Refinement criterion compared with ε.
+    #[arg(long, value_enum, default_value_t = CriterionArg::Paper)]
+    pub criterion: CriterionArg,
+    /// Folder for sweep.csv and the two SVGs (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out_dir: PathBuf,
+    /// Timing repeats per ε; the fastest is kept.
+    #[arg(long, value_name = "N", default_value_t = SweepParams::default().repeat)]
+    pub repeat: usize,
+    /// The scene file the cache was baked from: refuse the cache if the scene changed
+    /// since (its blake3 differs from the one in the cache header).
+    #[arg(long, value_name = "SCENE")]
+    pub scene: Option<PathBuf>,
+}
+
+pub fn run(args: Args) -> penumbra::Result<()> {
+    let params = SweepParams {
+        s1: args.s1,
+        s2: args.s2,
+        eps_max: args.eps_max,
+        samples: args.samples,
+        criterion: args.criterion.into(),
+        repeat: args.repeat,
+    };
+    // Parameters first: a typo should not wait for the cache and the exact reference.
+    params.validate()?;
+    let cache = Cache::open_file(&args.cache)?;
+    if let Some(scene_path) = &args.scene {
+        let scene = penumbra::scene::load(scene_path)?;
+        cache
+            .check_scene(&scene.hash)
+            .map_err(|e| e.in_file(&args.cache))?;
+    }
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let pb = indicatif::ProgressBar::new(params.samples as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "sweeping ε {bar:40} {pos}/{len} {elapsed} (eta {eta})",
+        ) {
+            pb.set_style(style);
+        }
+        pb
+    });
+    let progress = |done: u64, _total: u64| {
+        if let Some(pb) = &bar {
+            pb.set_position(done);
+        }
+    };
+    let result = sweep::run(&cache, &params, &progress);
+    if let Some(pb) = &bar {
+        pb.finish_and_clear();
+    }
+    let s = result?;
+    let written = sweep::write_all(&s, &args.out_dir)?;
+
+    let (first, last) = match (s.rows.first(), s.rows.last()) {
+        (Some(f), Some(l)) => (f, l),
+        // `validate` guarantees at least two rows.
+        _ => {
+            return Err(penumbra::Error::Request(
+                "the sweep produced no rows".into(),
+            ))
+        }
+    };
+    let exact = s.exact.form_factor;
+    println!(
+        "exact F      {exact:.10} (query_exact, {:.3} s); eps = 0 gives {:.10} (|diff| {:.1e})",
+        s.exact.time_s,
+        first.form_factor,
+        s.exact_gap()
+    );
+    let rel = if exact != 0.0 {
+        (last.form_factor - exact).abs() / exact.abs()
+    } else {
+        f64::NAN
+    };
+    println!(
+        "eps = {:<7} F {:.10} (true error {:.2}%, estimate {:.3e}), {} clusters visited, {} approximated",
+        last.eps,
+        last.form_factor,
+        100.0 * rel,
+        last.error_estimate,
+        last.clusters_visited,
+        last.clusters_approximated
+    );
+    println!(
+        "time         {:.3} ms at eps = 0, {:.3} ms at eps = {} ({:.1}x faster); {} clusters visited at eps = 0",
+        first.time_s * 1e3,
+        last.time_s * 1e3,
+        last.eps,
+        first.time_s / last.time_s,
+        first.clusters_visited
+    );
+    match s.eps_within(0.01) {
+        Some(e) => {
+            let at = s
+                .rows
+                .iter()
+                .take_while(|r| r.eps <= e)
+                .last()
+                .unwrap_or(first);
+            println!(
+                "1% error     true error stays under 1% up to eps = {e}: {:.3} ms there ({:.1}x faster than eps = 0)",
+                at.time_s * 1e3,
+                first.time_s / at.time_s
+            );
+        }
+        None => println!("1% error     no eps of the grid keeps the true error under 1%"),
+    }
+    println!(
+        "criterion    {}, {} samples, fastest of {} runs each",
+        params.criterion.name(),
+        params.samples,
+        params.repeat
+    );
+    println!("wrote        {}", written.csv.display());
+    println!("             {}", written.fig6.display());
+    println!("             {}", written.fig7.display());
+    Ok(())
+}
