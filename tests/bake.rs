@@ -539,6 +539,15 @@ fn bad_parameters_are_rejected_with_the_field_named() {
         (BakeParams { k: 7, ..d }, "k"),
         (
             BakeParams {
+                n_r: 1 << 16,
+                k: 16,
+                n_theta: 1 << 16,
+                ..d
+            },
+            "k",
+        ),
+        (
+            BakeParams {
                 density_cap: 0.0,
                 ..d
             },

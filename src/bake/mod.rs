@@ -192,6 +192,17 @@ impl BakeParams {
                 format!("must be a number in (0, {MAX_DENSITY_CAP}] (default 1: an opaque crossing filters like a Poisson medium)"),
             );
         }
+        // The R1 pass holds one cluster's rows at every θ, twice, in f64.
+        if (self.n_theta as u64) << self.k > MAX_ROW_CELLS {
+            return bad(
+                "k",
+                self.k.to_string(),
+                format!(
+                    "n_theta x 2^k must be at most {MAX_ROW_CELLS} (the filtered rows of one cluster): \
+                     lower --k or --n-theta"
+                ),
+            );
+        }
         // 2^(r1_scales - 1) samples either side must fit in one turn of θ.
         let max_scales = 1 + self.n_theta.ilog2();
         if self.r1_scales < 1 || self.r1_scales > max_scales {
@@ -231,6 +242,8 @@ pub const MAX_N_THETA: u32 = 1 << 16;
 pub const MAX_N_R: u32 = 1 << 16;
 /// Beyond about 745 `exp(-cap)` is 0 in f64 anyway.
 pub const MAX_DENSITY_CAP: f64 = 700.0;
+/// Upper bound on `n_theta × 2^k`, the filtered row values of one cluster over all θ.
+pub const MAX_ROW_CELLS: u64 = 1 << 22;
 /// Upper bound on what a bake may hold in memory for its tables and filtered rows.
 pub const MAX_BAKE_BYTES: u64 = 16 << 30;
 

@@ -295,36 +295,36 @@ pub fn assemble_row(
     }
     let h = 2.0 * big_r / cells as f64;
     // dist[s-1][i] = ‖τ_f(θ_i) - τ_f(θ_{i+s})‖² / h over [-R, R].
-    let max_s = 1usize << (r1_scales - 1);
-    let mut dist = vec![0.0f64; max_s * n];
+    // For s = 1, 2, ..: dist[i] = ‖τ_f(θ_i) - τ_f(θ_{i+s})‖² / h over [-R, R]; R1 at
+    // scale m is the max over the partners j = i ± s, s <= 2^m, and the pair (i - s, i)
+    // is dist[(i - s) mod n] (the reversal is an isometry). Kept squared: the max is
+    // taken before the one square root per table value. O(n) memory whatever the
+    // number of scales.
+    let mut best = vec![0.0f64; n];
+    let mut dist = vec![0.0f64; n];
     let mut sq = vec![0.0f64; n * cells];
-    for s in 1..=max_s {
+    let mut next_scale = 0usize;
+    for s in 1..=1usize << (r1_scales - 1) {
         let a = &ext[..n * cells];
         let b = &ext[s * cells..(s + n) * cells];
         for ((d, &x), &y) in sq.iter_mut().zip(a).zip(b) {
             *d = (x - y) * (x - y);
         }
-        for (i, d) in dist[(s - 1) * n..s * n].iter_mut().enumerate() {
-            // Squared: the max is taken before the one square root per table value.
+        for (i, d) in dist.iter_mut().enumerate() {
             *d = sq[i * cells..(i + 1) * cells].iter().sum::<f64>();
         }
-    }
-    // R1 at scale m: the max over the partners j = i ± s, s <= 2^m; the pair
-    // (i - s, i) is dist_s at (i - s) mod n (the reversal is an isometry).
-    for i in 0..n {
-        let mut best = 0.0f64;
-        let mut s_done = 0usize;
-        for m in 0..r1_scales {
-            let s_max = 1usize << m;
-            for s in s_done + 1..=s_max {
-                let fwd = dist[(s - 1) * n + i];
-                let back = dist[(s - 1) * n + (i + n * s - s) % n];
-                // Plain comparisons: the values are sums of squares, never NaN.
-                best = if fwd > best { fwd } else { best };
-                best = if back > best { back } else { best };
+        for (i, bst) in best.iter_mut().enumerate() {
+            let fwd = dist[i];
+            let back = dist[(i + n - s % n) % n];
+            // Plain comparisons: the values are sums of squares, never NaN.
+            *bst = if fwd > *bst { fwd } else { *bst };
+            *bst = if back > *bst { back } else { *bst };
+        }
+        if s == 1usize << next_scale {
+            for (i, &bst) in best.iter().enumerate() {
+                chunk[(table::R1_FIRST + next_scale) * n + i] = (h * bst).sqrt() as f32;
             }
-            s_done = s_max;
-            chunk[(table::R1_FIRST + m) * n + i] = (h * best).sqrt() as f32;
+            next_scale += 1;
         }
     }
 }
