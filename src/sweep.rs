@@ -5,8 +5,10 @@
 //!
 //! The queries run one after the other on the calling thread: the figures are about the
 //! time of one query, and running them side by side on a shared machine would blur it.
-//! Each ε is timed `repeat` times and the fastest is kept, since a slower repeat only
-//! measures interference. Everything but the times is deterministic: the same cache and
+//! Each ε is timed up to `repeat` times and the fastest is kept, since a slower repeat
+//! only measures interference; repeats stop early once one ε has taken
+//! [`REPEAT_BUDGET_S`] in all, where that interference is small against the time
+//! measured and more repeats would only make the sweep long. Everything but the times is deterministic: the same cache and
 //! parameters give the same rows, and the same rows give the same CSV and SVG bytes.
 //!
 //! The SVGs carry their text as SVG `<text>` (the viewer's own sans-serif font draws
@@ -24,6 +26,8 @@ use std::path::{Path, PathBuf};
 pub const MAX_SAMPLES: usize = 1_000_000;
 /// Largest accepted number of timing repeats per ε.
 pub const MAX_REPEAT: usize = 1000;
+/// Seconds of queries after which an ε gets no further timing repeats.
+pub const REPEAT_BUDGET_S: f64 = 0.25;
 
 /// File names written by [`write_all`] in the output folder.
 pub const CSV_NAME: &str = "sweep.csv";
@@ -32,7 +36,7 @@ pub const FIG7_NAME: &str = "fig7_form_factor.svg";
 
 /// The CSV columns, in order. `abs_error` is `|form_factor − exact|` against
 /// [`query::query_exact`].
-pub const CSV_HEADER: &str = "eps,form_factor,error_estimate,abs_error,clusters_visited,clusters_approximated,leaves_opened,segments,time_s";
+pub const CSV_HEADER: &str = "eps,form_factor,error_estimate,abs_error,clusters_visited,clusters_approximated,leaves_opened,segments,time_s,runs";
 
 /// What to sweep: one request and the ε grid `ε_i = eps_max · i / (samples − 1)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,7 +46,7 @@ pub struct SweepParams {
     pub eps_max: f64,
     pub samples: usize,
     pub criterion: Criterion,
-    /// Timing repeats per ε; the fastest is kept.
+    /// Timing repeats per ε (at most; see [`REPEAT_BUDGET_S`]); the fastest is kept.
     pub repeat: usize,
 }
 
@@ -131,8 +135,10 @@ pub struct Row {
     pub clusters_approximated: usize,
     pub leaves_opened: usize,
     pub segments: usize,
-    /// The fastest of the `repeat` runs, in seconds.
+    /// The fastest of the runs, in seconds.
     pub time_s: f64,
+    /// How many times the query was run for this ε (≤ `repeat`).
+    pub runs: usize,
 }
 
 /// The sweep's results.
@@ -182,7 +188,7 @@ fn answer(
 }
 
 /// Run the sweep: the exact reference once, then every ε of the grid in order, each
-/// timed `repeat` times. `progress(done, total)` is called after each ε.
+/// timed up to `repeat` times. `progress(done, total)` is called after each ε.
 pub fn run<D: AsRef<[u8]>>(
     cache: &Cache<D>,
     params: &SweepParams,
@@ -196,9 +202,12 @@ pub fn run<D: AsRef<[u8]>>(
     for i in 0..params.samples {
         let eps = params.eps(i);
         let first = answer(cache, params, eps)?;
-        let mut time_s = first.time_s;
-        for _ in 1..params.repeat {
-            time_s = time_s.min(answer(cache, params, eps)?.time_s);
+        let (mut time_s, mut spent, mut runs) = (first.time_s, first.time_s, 1);
+        while runs < params.repeat && spent < REPEAT_BUDGET_S {
+            let t = answer(cache, params, eps)?.time_s;
+            time_s = time_s.min(t);
+            spent += t;
+            runs += 1;
         }
         rows.push(Row {
             eps,
@@ -210,6 +219,7 @@ pub fn run<D: AsRef<[u8]>>(
             leaves_opened: first.leaves_opened,
             segments: first.segments,
             time_s,
+            runs,
         });
         progress(i as u64 + 1, total);
     }
@@ -230,7 +240,7 @@ pub fn csv(sweep: &Sweep) -> String {
         // Writing to a String cannot fail.
         let _ = writeln!(
             s,
-            "{:?},{:?},{:?},{:?},{},{},{},{},{:?}",
+            "{:?},{:?},{:?},{:?},{},{},{},{},{:?},{}",
             r.eps,
             r.form_factor,
             r.error_estimate,
@@ -239,7 +249,8 @@ pub fn csv(sweep: &Sweep) -> String {
             r.clusters_approximated,
             r.leaves_opened,
             r.segments,
-            r.time_s
+            r.time_s,
+            r.runs
         );
     }
     s
@@ -327,7 +338,7 @@ fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
 
 fn request_text(p: &SweepParams) -> String {
     format!(
-        "S1 = ({:?}, {:?})-({:?}, {:?}), S2 = ({:?}, {:?})-({:?}, {:?}), criterion {}, {} samples of eps in [0, {:?}], time = fastest of {} runs",
+        "S1 = ({:?}, {:?})-({:?}, {:?}), S2 = ({:?}, {:?})-({:?}, {:?}), criterion {}, {} samples of eps in [0, {:?}], time = fastest of up to {} runs",
         p.s1.a.x, p.s1.a.y, p.s1.b.x, p.s1.b.y, p.s2.a.x, p.s2.a.y, p.s2.b.x, p.s2.b.y,
         p.criterion.name(), p.samples, p.eps_max, p.repeat
     )

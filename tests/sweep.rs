@@ -106,6 +106,7 @@ fn sweep_rows_follow_eps_and_start_exact() {
         for (i, r) in s.rows.iter().enumerate() {
             assert!((r.eps - eps_max * i as f64 / 8.0).abs() <= 1e-15);
             assert!(r.time_s >= 0.0 && r.time_s.is_finite());
+            assert_eq!(r.runs, 1);
             assert!((r.abs_error - (r.form_factor - s.exact.form_factor).abs()).abs() == 0.0);
         }
         let exact = query::query_exact(&cache, &S1, &S2).expect("exact");
@@ -175,6 +176,8 @@ fn csv_reads_back_and_svgs_are_written() {
         assert_eq!(int(6), r.leaves_opened);
         assert_eq!(int(7), r.segments);
         assert_eq!(num(8), r.time_s);
+        assert_eq!(int(9), r.runs);
+        assert_eq!(r.runs, 1, "repeat 1 runs each ε once");
     }
     assert_svg(&w.fig6);
     assert_svg(&w.fig7);
@@ -345,13 +348,36 @@ fn cli_sweep_end_to_end() {
         assert!(err.contains(flag), "{flag} {value}: {err}");
     }
 
-    // A scene that changed since the bake: refused, with the fix.
+    // --check-only: the cache is the scene's bake, nothing is swept.
+    let none = d.join("none");
+    let mut a = base.to_vec();
+    a.extend([
+        "--scene",
+        scene_s,
+        "--check-only",
+        "--out-dir",
+        none.to_str().unwrap(),
+    ]);
+    let out = penumbra(&a);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("ok: "));
+    assert!(!none.exists(), "--check-only writes nothing");
+
+    // A scene that changed since the bake: refused, with the fix, with or without
+    // --check-only.
     let changed = d.join("changed.scene");
     std::fs::write(&changed, to_text(&random_cloud(300, 8))).unwrap();
-    let mut a = base.to_vec();
-    a.extend(["--scene", changed.to_str().unwrap(), "--samples", "2"]);
-    let err = one_error_line(&penumbra(&a));
-    assert!(err.contains("bake it again"), "{err}");
+    for extra in [&["--samples", "2"][..], &["--check-only"][..]] {
+        let mut a = base.to_vec();
+        a.extend(["--scene", changed.to_str().unwrap()]);
+        a.extend(extra);
+        let err = one_error_line(&penumbra(&a));
+        assert!(err.contains("bake it again"), "{err}");
+    }
 
     // A missing cache: named.
     let missing = d.join("missing.pbc");
@@ -359,4 +385,25 @@ fn cli_sweep_end_to_end() {
     a[1] = missing.to_str().unwrap();
     let err = one_error_line(&penumbra(&a));
     assert!(err.contains("missing.pbc"), "{err}");
+}
+
+#[test]
+fn repeats_are_bounded_and_do_not_change_the_answers() {
+    let cache = cloud_cache();
+    let once = sweep::run(&cache, &params(Criterion::Bound, 4, 0.05), &|_, _| {}).unwrap();
+    let p = SweepParams {
+        repeat: 3,
+        ..params(Criterion::Bound, 4, 0.05)
+    };
+    let thrice = sweep::run(&cache, &p, &|_, _| {}).unwrap();
+    for (a, b) in once.rows.iter().zip(&thrice.rows) {
+        assert!((1..=3).contains(&b.runs), "{b:?}");
+        // Only the time may differ between runs.
+        let strip = |r: &sweep::Row| sweep::Row {
+            time_s: 0.0,
+            runs: 0,
+            ..*r
+        };
+        assert_eq!(strip(a), strip(b));
+    }
 }

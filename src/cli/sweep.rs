@@ -29,10 +29,11 @@ impl From<CriterionArg> for Criterion {
 #[command(
     about = "The paper's experiment: one request at every ε of a grid, as a CSV and two SVG plots",
     long_about = "Answer one request S1 -> S2 at ε_i = eps_max · i / (samples - 1), i = 0 .. samples - 1, \
-one query after another, each timed --repeat times (the fastest is kept), and compute the exact \
+one query after another, each timed up to --repeat times (the fastest is kept; an ε whose \
+queries have taken 0.25 s in all gets no more repeats), and compute the exact \
 form factor once from every segment of the cache. Writes into --out-dir: sweep.csv (one row per ε: \
 eps, form_factor, error_estimate, abs_error = |F - exact|, clusters_visited, clusters_approximated, \
-leaves_opened, segments, time_s), fig6_time_clusters.svg (time and clusters visited against ε, the \
+leaves_opened, segments, time_s, runs), fig6_time_clusters.svg (time and clusters visited against ε, the \
 paper's Fig. 6) and fig7_form_factor.svg (form factor against ε with the exact value, the paper's \
 Fig. 7). Prints a summary. Times vary from run to run; everything else is deterministic.",
     after_help = "Example:
@@ -61,13 +62,17 @@ pub struct Args {
     /// Folder for sweep.csv and the two SVGs (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out_dir: PathBuf,
-    /// Timing repeats per ε; the fastest is kept.
+    /// Timing repeats per ε (fewer once an ε has taken 0.25 s); the fastest is kept.
     #[arg(long, value_name = "N", default_value_t = SweepParams::default().repeat)]
     pub repeat: usize,
     /// The scene file the cache was baked from: refuse the cache if the scene changed
     /// since (its blake3 differs from the one in the cache header).
     #[arg(long, value_name = "SCENE")]
     pub scene: Option<PathBuf>,
+    /// Only open the cache (and compare it with --scene), print `ok: ...` and exit 0,
+    /// or exit 1 with an `error:` line: lets a script bake again only when needed.
+    #[arg(long)]
+    pub check_only: bool,
 }
 
 pub fn run(args: Args) -> penumbra::Result<()> {
@@ -87,6 +92,20 @@ pub fn run(args: Args) -> penumbra::Result<()> {
         cache
             .check_scene(&scene.hash)
             .map_err(|e| e.in_file(&args.cache))?;
+    }
+    if args.check_only {
+        match &args.scene {
+            Some(scene) => println!(
+                "ok: {} is a bake of {}",
+                args.cache.display(),
+                scene.display()
+            ),
+            None => println!(
+                "ok: {} opens (no --scene to compare with)",
+                args.cache.display()
+            ),
+        }
+        return Ok(());
     }
     let bar = std::io::stderr().is_terminal().then(|| {
         let pb = indicatif::ProgressBar::new(params.samples as u64);
@@ -164,7 +183,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
         None => println!("1% error     no eps of the grid keeps the true error under 1%"),
     }
     println!(
-        "criterion    {}, {} samples, fastest of {} runs each",
+        "criterion    {}, {} samples, fastest of up to {} runs each",
         params.criterion.name(),
         params.samples,
         params.repeat
