@@ -57,14 +57,16 @@
 //!
 //! `τ_f = exp(-mean of D)` over a cell is not the mean of `τ` over it (Jensen: it is
 //! darker), and the cap decides by how much. For opaque segments placed at random,
-//! the number of them that a line crosses is Poisson, and the mean transmittance over
-//! a cell is exactly `exp(-mean count)`: an opaque crossing should weigh 1. Measured
+//! the number of them that a line crosses is Poisson, and the expected mean
+//! transmittance over a cell is `exp(-mean count)`: an opaque crossing should weigh 1.
+//! Measured
 //! (`cargo run --release --example bake_params`, validation scene and a 10^4 cloud,
-//! means over clusters and θ): with cap 1, `|mean τ_f - τ̄|` is 0.026 / 0.006 and
-//! R2_FILTERED is within 0.018 / 0.005 (per sqrt(w)) of the R2 of the cell means of
-//! the exact τ; with cap 8 (τ = 3.4e-4 per opaque segment) those are 0.38 / 0.34 and
-//! 0.16 / 0.19, R2_FILTERED is 2 to 4 times the R2 of the cell means and R1 at the
-//! largest scale 2.7 times larger, so the criterion would refine for nothing. Hence a
+//! means over clusters and θ): with cap 1, `|mean τ_f - τ̄|` is 0.016 / 0.006 and
+//! R2_FILTERED is within 0.012 / 0.005 (per sqrt(w)) of the R2 of the cell means of
+//! the exact τ; with cap 8 (τ = 3.4e-4 per opaque segment) those are 0.41 / 0.37 and
+//! 0.17 / 0.19: R2_FILTERED is 2.3 / 3.6 times the R2 of the cell means and R1 at the
+//! largest scale 2.7 / 3.9 times larger, so the criterion would refine for nothing.
+//! k = 3 is where `|mean τ_f - τ̄|` is smallest on both scenes. Hence a
 //! default cap of 1 (semi-transparent segments of `t < e^-1` then count like opaque
 //! ones in the filtered density only; τ̄ and R2_EXACT are always exact).
 //!
