@@ -81,13 +81,26 @@ pub enum QueryError {
     /// ε must be a finite number ≥ 0 (0 means exact).
     #[error("eps {0} is not a finite number >= 0")]
     BadEps(f64),
-    /// S1 and S2 must have finite coordinates and distinct ends.
-    #[error("{0} is not a valid segment (ends must be finite and distinct)")]
+    /// S1 and S2 must have finite coordinates of magnitude at most 1e150 (the scene
+    /// format's cap, so that lengths and products stay finite) and distinct ends.
+    #[error("{0} is not a valid segment (ends must be distinct, coordinates finite and at most 1e150 in magnitude)")]
     BadSegment(&'static str),
+    /// A stored segment has non-finite or out-of-range coordinates, or a transmittance
+    /// outside [0, 1]: the cache is damaged. Run `penumbra verify CACHE` and bake again.
+    #[error("cache segment {index} is damaged (coordinates or transmittance out of range); bake the scene again")]
+    DamagedSegment { index: u64 },
+    /// A node is reached twice from the root: the stored tree is not a tree. Run
+    /// `penumbra verify CACHE` and bake again.
+    #[error("cache node {index} is reached twice from the root: the hierarchy is damaged; bake the scene again")]
+    DamagedTree { index: usize },
 }
 
 fn check_segment(s: &Segment, name: &'static str) -> Result<(), QueryError> {
-    let ok = [s.a.x, s.a.y, s.b.x, s.b.y].iter().all(|v| v.is_finite()) && s.a != s.b;
+    let cap = crate::scene::MAX_ABS_COORDINATE;
+    let ok = [s.a.x, s.a.y, s.b.x, s.b.y]
+        .iter()
+        .all(|v| v.is_finite() && v.abs() <= cap)
+        && s.a != s.b;
     if ok {
         Ok(())
     } else {
@@ -154,6 +167,24 @@ impl RequestGeometry {
         }
     }
 
+    /// The largest table value over the samples whose θ-cell meets the request's
+    /// θ-range (period π).
+    fn max_over_range(&self, values: &[f32]) -> f64 {
+        let n = values.len();
+        let h = PI / n as f64;
+        let (a, b) = self.range;
+        let first = ((a / h).floor() as i64) - 1;
+        let last = (((b / h).ceil() as i64) + 1).min(first + n as i64);
+        let mut best = 0.0f64;
+        for k in first..=last {
+            let v = values[k.rem_euclid(n as i64) as usize] as f64;
+            if v > best {
+                best = v;
+            }
+        }
+        best
+    }
+
     /// max of w(θ) = W|cos θ| + H|sin θ| over the request's θ-range.
     fn max_width(&self, size: DVec2) -> f64 {
         let w = |t: f64| size.x * t.cos().abs() + size.y * t.sin().abs();
@@ -194,11 +225,22 @@ fn box_meets_segment(min: DVec2, max: DVec2, s: &Segment) -> bool {
     crate::geometry::Aabb { min, max }.intersects_segment(s)
 }
 
-fn record_segment(r: &crate::cache::SegmentRecord) -> SceneSegment {
-    SceneSegment {
+/// A stored segment, checked: `open` does not look at every record, so a damaged one
+/// must be refused here rather than silently misread (a NaN transmittance would
+/// otherwise vanish from the integral).
+fn record_segment(r: &crate::cache::SegmentRecord, index: u64) -> Result<SceneSegment, QueryError> {
+    let cap = crate::scene::MAX_ABS_COORDINATE;
+    let coords_ok =
+        r.a.iter()
+            .chain(r.b.iter())
+            .all(|v| v.is_finite() && v.abs() <= cap);
+    if !coords_ok || !(0.0..=1.0).contains(&r.t) || r.a == r.b {
+        return Err(QueryError::DamagedSegment { index });
+    }
+    Ok(SceneSegment {
         seg: Segment::new(DVec2::from_array(r.a), DVec2::from_array(r.b)),
         t: r.t,
-    }
+    })
 }
 
 /// The form factor from S1 to S2 at threshold `opts.eps`, from the cache alone.
@@ -239,8 +281,16 @@ pub fn query<D: AsRef<[u8]>>(
     let mut blockers: Vec<Blocker> = Vec::new();
     let mut approximated: Vec<(u32, DVec2, DVec2)> = Vec::new();
     let mut stack: Vec<usize> = vec![0];
+    // `open` checks each record only as it is followed; a damaged child range could
+    // reach a node twice (or exponentially often), so remember where we have been.
+    let mut seen = vec![0u64; (cache.node_count() as usize).div_ceil(64)];
     while let Some(i) = stack.pop() {
         let node = cache.node(i)?;
+        let (w, bit) = (i / 64, 1u64 << (i % 64));
+        match seen.get_mut(w) {
+            Some(word) if *word & bit == 0 => *word |= bit,
+            _ => return Err(QueryError::DamagedTree { index: i }),
+        }
         let (bmin, bmax) = box_local(node, geo.prep.origin);
         if !geo.prep.hull_touches_box(bmin, bmax) {
             continue;
@@ -248,15 +298,24 @@ pub fn query<D: AsRef<[u8]>>(
         ans.clusters_visited += 1;
         if node.is_leaf() {
             ans.leaves_opened += 1;
-            for r in cache.segments(node)? {
-                if let Some(b) = Blocker::new(&geo.prep, &record_segment(r)) {
+            for (k, r) in cache.segments(node)?.iter().enumerate() {
+                let rec = record_segment(r, node.seg_start as u64 + k as u64)?;
+                if let Some(b) = Blocker::new(&geo.prep, &rec) {
                     blockers.push(b);
                 }
             }
             continue;
         }
-        let meets_ends = box_meets_segment(bmin, bmax, &geo.prep.s1)
-            || box_meets_segment(bmin, bmax, &geo.prep.s2);
+        // Grown a little: the clipped ends are rounded, and refining is always safe.
+        let extent = (bmax - bmin)
+            .abs()
+            .max_element()
+            .max(bmin.abs().max_element())
+            .max(bmax.abs().max_element());
+        let grow = DVec2::splat(1e-12 * extent);
+        let (gmin, gmax) = (bmin - grow, bmax + grow);
+        let meets_ends = box_meets_segment(gmin, gmax, &geo.prep.s1)
+            || box_meets_segment(gmin, gmax, &geo.prep.s2);
         if !meets_ends && opts.eps > 0.0 {
             if let Some(m) = scale {
                 let size = bmax - bmin;
@@ -271,8 +330,11 @@ pub fn query<D: AsRef<[u8]>>(
                     Criterion::Bound => geo.delta_theta * root_dr * (r1 + r2f) / geo.prep.len1,
                 };
                 if gamma < opts.eps {
-                    let r2 = table_at(cache.node_table(node, table::R2_EXACT)?, geo.theta12);
-                    ans.error_estimate += geo.delta_theta * root_dr * (r1 + r2) / geo.prep.len1;
+                    // The estimate takes the largest R1 and R2 over the request's θ-range
+                    // (Γ, as the paper has it, reads them at θ12 only).
+                    let r1m = geo.max_over_range(cache.node_table(node, table::R1_FIRST + m)?);
+                    let r2m = geo.max_over_range(cache.node_table(node, table::R2_EXACT)?);
+                    ans.error_estimate += geo.delta_theta * root_dr * (r1m + r2m) / geo.prep.len1;
                     ans.clusters_approximated += 1;
                     approximated.push((node.table_row, bmin, bmax));
                     continue;
@@ -312,7 +374,7 @@ pub fn query_exact<D: AsRef<[u8]>>(
     let n = cache.segment_count() as usize;
     let mut segs = Vec::with_capacity(n);
     for i in 0..n {
-        segs.push(record_segment(cache.segment(i)?));
+        segs.push(record_segment(cache.segment(i)?, i as u64)?);
     }
     let (f, stats) = exact::form_factor_with_stats(s1, s2, &segs);
     Ok(Answer {

@@ -432,22 +432,19 @@ fn bad_counts() {
         ),
         "{e}"
     );
-    // rows × kinds × n_theta × 4 overflows 64 bits.
+    // rows × kinds × n_theta × 4 would overflow 64 bits, but n_theta and r1_scales are
+    // capped first (a huge n_theta would also make every query slice its θ-range that
+    // finely), so this header is refused by the caps before any product is formed.
     let e = open_err(&edit_header(&small(), |h| {
         h.table_rows = 1 << 30;
         h.params.n_theta = u32::MAX;
         h.params.r1_scales = u32::MAX;
     }));
-    assert!(
-        matches!(
-            e,
-            CacheError::CountOverflow {
-                field: "table_rows",
-                ..
-            }
-        ),
-        "{e}"
-    );
+    assert!(matches!(e, CacheError::BadParam { field: "n_theta", .. }), "{e}");
+    let e = open_err(&edit_header(&small(), |h| {
+        h.params.r1_scales = 40;
+    }));
+    assert!(matches!(e, CacheError::BadParam { field: "r1_scales", .. }), "{e}");
 }
 
 // ---- the sections ----

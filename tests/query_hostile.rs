@@ -46,3 +46,82 @@ proptest! {
         }
     }
 }
+
+fn open_bytes(b: &[u8]) -> Cache<AlignedBytes> {
+    Cache::open(AlignedBytes::from_slice(b)).expect("open checks structure only")
+}
+
+/// A request whose hull covers every occluder of `bytes()`.
+fn covering() -> (Segment, Segment) {
+    (
+        Segment::from_coords(-1.0, 0.0, 2.0, 0.0),
+        Segment::from_coords(2.0, 2.0, -1.0, 2.0),
+    )
+}
+
+/// Regression (review): child ranges that overlap made the walk follow every path of a
+/// DAG (exponentially many on a chain) and count shared segments twice.
+#[test]
+fn a_node_reached_twice_is_a_damaged_tree_not_a_hang() {
+    let mut b = bytes();
+    let cache = open_bytes(&b);
+    // Two internal nodes at the same depth: give the second the first one's children.
+    let internal: Vec<usize> = (0..cache.node_count() as usize)
+        .filter(|&i| !cache.node(i).unwrap().is_leaf())
+        .collect();
+    let (a, z) = internal
+        .iter()
+        .flat_map(|&a| internal.iter().map(move |&z| (a, z)))
+        .find(|&(a, z)| a < z && cache.node(a).unwrap().depth == cache.node(z).unwrap().depth)
+        .expect("two internal nodes at one depth");
+    let (fa, ca) = (
+        cache.node(a).unwrap().first_child,
+        cache.node(a).unwrap().child_count,
+    );
+    let at = cache.node_offset(z as u64) as usize + 32;
+    drop(cache);
+    b[at..at + 4].copy_from_slice(&fa.to_le_bytes());
+    b[at + 4..at + 8].copy_from_slice(&ca.to_le_bytes());
+    let cache = open_bytes(&b);
+    let (s1, s2) = covering();
+    let e = query(&cache, &s1, &s2, &QueryOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("reached twice"), "{e}");
+}
+
+/// Regression (review): a NaN transmittance in a stored segment silently made it
+/// transparent; it must be refused as damage.
+#[test]
+fn a_damaged_segment_record_is_refused() {
+    let mut b = bytes();
+    let cache = open_bytes(&b);
+    let at = cache.segment_offset(3) as usize + 32; // t follows a and b (4 × f64)
+    drop(cache);
+    b[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+    let cache = open_bytes(&b);
+    let (s1, s2) = covering();
+    assert!(query_exact(&cache, &s1, &s2)
+        .unwrap_err()
+        .to_string()
+        .contains("segment 3"));
+    assert!(query(&cache, &s1, &s2, &QueryOptions::default()).is_err());
+}
+
+/// Regression (review): request coordinates near f64::MAX overflowed the midpoint to
+/// inf and gave F = 0 with success; they are refused like scene coordinates over 1e150.
+#[test]
+fn huge_request_coordinates_are_refused() {
+    let cache = open_bytes(&bytes());
+    let (x, l) = (1e308, 1e300);
+    let s1 = Segment::from_coords(x, 0.0, x, l);
+    let s2 = Segment::from_coords(x - l, l, x - l, 0.0);
+    assert!(query(&cache, &s1, &s2, &QueryOptions::default()).is_err());
+    assert!(query_exact(&cache, &s1, &s2).is_err());
+    // At the cap itself the request is still answered (translation keeps it exact).
+    let (x, l) = (1e150, 1.0);
+    let s1 = Segment::from_coords(x, 0.0, x, -l);
+    let s2 = Segment::from_coords(x - l, -l, x - l, 0.0);
+    let f = query(&cache, &s1, &s2, &QueryOptions::default())
+        .unwrap()
+        .form_factor;
+    assert!(f.is_finite() && (0.0..=1.0).contains(&f));
+}

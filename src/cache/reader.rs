@@ -245,11 +245,20 @@ impl<D: AsRef<[u8]>> Cache<D> {
         }
 
         let p = &header.params;
-        if p.n_theta == 0 {
+        if p.n_theta == 0 || p.n_theta > crate::bake::MAX_N_THETA {
+            // A huge n_theta would make every query cut its θ-range into that many
+            // cells: capped like the bake caps it.
             return Err(CacheError::BadParam {
                 field: "n_theta",
-                value: "0".into(),
-                rule: "at least 1 θ sample",
+                value: p.n_theta.to_string(),
+                rule: "between 1 and 65536 θ samples",
+            });
+        }
+        if p.r1_scales > 32 || (p.r1_scales > 0 && (1u64 << (p.r1_scales - 1)) > p.n_theta as u64) {
+            return Err(CacheError::BadParam {
+                field: "r1_scales",
+                value: p.r1_scales.to_string(),
+                rule: "2^(r1_scales - 1) must not exceed n_theta",
             });
         }
         if !(p.density_cap.is_finite() && p.density_cap > 0.0) {

@@ -100,6 +100,9 @@ pub fn parse_segment(s: &str) -> Result<Segment, String> {
         if !x.is_finite() {
             return Err(format!("field {} ({p:?}) is not a finite number", i + 1));
         }
+        if x.abs() > penumbra::scene::MAX_ABS_COORDINATE {
+            return Err(format!("field {} ({p:?}) exceeds 1e150 in magnitude (the scene format's cap)", i + 1));
+        }
         v[i] = x;
     }
     let seg = Segment::from_coords(v[0], v[1], v[2], v[3]);
