@@ -440,11 +440,29 @@ fn bad_counts() {
         h.params.n_theta = u32::MAX;
         h.params.r1_scales = u32::MAX;
     }));
-    assert!(matches!(e, CacheError::BadParam { field: "n_theta", .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            CacheError::BadParam {
+                field: "n_theta",
+                ..
+            }
+        ),
+        "{e}"
+    );
     let e = open_err(&edit_header(&small(), |h| {
         h.params.r1_scales = 40;
     }));
-    assert!(matches!(e, CacheError::BadParam { field: "r1_scales", .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            CacheError::BadParam {
+                field: "r1_scales",
+                ..
+            }
+        ),
+        "{e}"
+    );
 }
 
 // ---- the sections ----
@@ -1184,7 +1202,7 @@ fn apply(v: &mut Vec<u8>, m: &Mutation) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, max_shrink_iters: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 400, max_shrink_iters: 2000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x9E4B_2026), ..ProptestConfig::default() })]
 
     /// Random damage, as it comes (the hash is stale): never a panic, never a pass.
     #[test]

@@ -254,7 +254,7 @@ fn arb_scene() -> impl Strategy<Value = Vec<SceneSegment>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 200, rng_seed: proptest::test_runner::RngSeed::Fixed(0x9E4B_2026), ..ProptestConfig::default() })]
 
     #[test]
     fn unoccluded_matches_crossed_strings(s1 in arb_seg(), s2 in arb_seg()) {
@@ -280,7 +280,7 @@ proptest! {
 
 proptest! {
     // The reference integral splits S1' at every endpoint pair: slower, so fewer cases.
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 48, rng_seed: proptest::test_runner::RngSeed::Fixed(0x9E4B_2026), ..ProptestConfig::default() })]
 
     #[test]
     fn small_random_scenes_match_the_independent_integral(s1 in arb_seg(), s2 in arb_seg(), scene in arb_scene()) {

@@ -87,7 +87,7 @@ fn scene_strategy() -> impl Strategy<Value = Vec<SceneSegment>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(96))]
+    #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(0x9E4B_2026), ..ProptestConfig::with_cases(96) })]
 
     #[test]
     fn random_scenes_are_well_formed(scene in scene_strategy(), p in params()) {

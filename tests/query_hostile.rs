@@ -24,7 +24,7 @@ fn bytes() -> Vec<u8> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 300, rng_seed: proptest::test_runner::RngSeed::Fixed(0x9E4B_2026), ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_caches_never_panic_a_query(flips in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..12)) {

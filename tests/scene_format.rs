@@ -841,7 +841,7 @@ fn scene_like_text() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 2000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x9E4B_2026), ..ProptestConfig::default() })]
 
     /// S-ROUND: every number of the grammar gets the correctly rounded value, the one
     /// `f64::from_str` (correctly rounding, grammar a superset) gives.

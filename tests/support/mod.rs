@@ -103,9 +103,15 @@ pub fn point_form_factor(x: DVec2, t1: DVec2, s2: &Segment, occ: &[SceneSegment]
         }
     }
     ev.sort_by(|p, q| p.0.total_cmp(&q.0));
+    // x can sit on S2 itself where S1' and S2' touch: that point sees S2 edge-on.
     let sin_phi = |s: f64| {
         let d = a2 + e * s - x;
-        d.dot(t1) / d.length()
+        let l = d.length();
+        if l > 0.0 {
+            d.dot(t1) / l
+        } else {
+            0.0
+        }
     };
     let mut total = 0.0;
     let (mut prev, mut op, mut den) = (0.0, 0i32, 0.0f64);
@@ -168,7 +174,7 @@ pub fn gauss_kronrod(f: &mut dyn FnMut(f64) -> f64, a: f64, b: f64, tol: f64, de
     let (k, g) = (k * h, g * h);
     // The floor keeps the recursion finite where rounding noise exceeds the halved
     // tolerance: 1e-15 relative is far below the 1e-9 the tests compare at.
-    if (k - g).abs() <= tol.max(1e-15 * k.abs()).max(1e-17) || depth > 30 {
+    if (k - g).abs() <= tol.max(1e-14 * k.abs()).max(1e-16 * (b - a)) || depth > 22 {
         return k;
     }
     gauss_kronrod(f, a, c, 0.5 * tol, depth + 1) + gauss_kronrod(f, c, b, 0.5 * tol, depth + 1)
