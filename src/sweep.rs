@@ -336,6 +336,18 @@ fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo / 1.6)..(hi * 1.6)
 }
 
+/// A tick label of a log axis in plain decimals, without the binary noise of the
+/// powers of ten (0.1 prints as 0.1, not 0.09999999999999999).
+fn decimal_label(v: f64) -> String {
+    let digits = (3.0 - v.abs().log10().floor()).clamp(0.0, 12.0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 fn request_text(p: &SweepParams) -> String {
     format!(
         "S1 = ({:?}, {:?})-({:?}, {:?}), S2 = ({:?}, {:?})-({:?}, {:?}), criterion {}, {} samples of eps in [0, {:?}], time = fastest of up to {} runs",
@@ -372,6 +384,7 @@ pub fn fig6_svg(sweep: &Sweep) -> Result<String, SweepError> {
         c.configure_mesh()
             .x_desc("eps")
             .y_desc("time (ms, log scale)")
+            .y_label_formatter(&|v| decimal_label(*v))
             .label_style((FONT, 13))
             .draw()
             .map_err(plot_err(WHAT))?;
@@ -407,6 +420,7 @@ pub fn fig6_svg(sweep: &Sweep) -> Result<String, SweepError> {
         c.configure_mesh()
             .x_desc("eps")
             .y_desc("clusters")
+            .y_label_formatter(&|v| format!("{v:.0}"))
             .label_style((FONT, 13))
             .draw()
             .map_err(plot_err(WHAT))?;
@@ -507,6 +521,7 @@ pub fn fig7_svg(sweep: &Sweep) -> Result<String, SweepError> {
         c.configure_mesh()
             .x_desc("eps")
             .y_desc("error (log scale)")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
             .label_style((FONT, 13))
             .draw()
             .map_err(plot_err(WHAT))?;

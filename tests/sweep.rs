@@ -192,11 +192,14 @@ fn csv_reads_back_and_svgs_are_written() {
     assert_eq!(sweep::csv(&s), text);
 }
 
+/// Says whether an error is the one a case expects.
+type IsExpected = fn(&SweepError) -> bool;
+
 #[test]
 fn bad_parameters_are_refused_before_any_query() {
     let cache = cloud_cache();
     let ok = params(Criterion::Paper, 5, 0.04);
-    let cases: Vec<(SweepParams, fn(&SweepError) -> bool)> = vec![
+    let cases: Vec<(SweepParams, IsExpected)> = vec![
         (SweepParams { eps_max: 0.0, ..ok }, |e| {
             matches!(e, SweepError::EpsMax(_))
         }),
