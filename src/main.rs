@@ -3,5 +3,12 @@
 mod cli;
 
 fn main() {
+    // Rust ignores SIGPIPE, so a closed pipe (`penumbra ... | head`) turns every later
+    // println! into a panic. The default action ends the process quietly instead.
+    #[cfg(unix)]
+    // SAFETY: called first thing, before any thread exists; SIG_DFL is always valid.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     std::process::exit(cli::main());
 }
