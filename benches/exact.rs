@@ -13,7 +13,10 @@ use std::time::Instant;
 
 /// S1 under the unit square facing up, S2 above it facing down.
 fn cloud_request() -> (Segment, Segment) {
-    (Segment::from_coords(0.0, -0.5, 1.0, -0.5), Segment::from_coords(1.0, 1.5, 0.0, 1.5))
+    (
+        Segment::from_coords(0.0, -0.5, 1.0, -0.5),
+        Segment::from_coords(1.0, 1.5, 0.0, 1.5),
+    )
 }
 
 fn bench(c: &mut Criterion) {
@@ -21,19 +24,30 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     let scene = validation_scene();
     g.bench_function("validation", |b| {
-        b.iter(|| form_factor_with_stats(black_box(&VALIDATION_S1), black_box(&VALIDATION_S2), black_box(&scene)))
+        b.iter(|| {
+            form_factor_with_stats(
+                black_box(&VALIDATION_S1),
+                black_box(&VALIDATION_S2),
+                black_box(&scene),
+            )
+        })
     });
     let (s1, s2) = cloud_request();
     for n in [100usize, 1000] {
         let cloud = random_cloud(n, 1);
-        g.bench_function(format!("cloud_{n}"), |b| b.iter(|| form_factor_with_stats(&s1, &s2, black_box(&cloud))));
+        g.bench_function(format!("cloud_{n}"), |b| {
+            b.iter(|| form_factor_with_stats(&s1, &s2, black_box(&cloud)))
+        });
     }
     g.finish();
     if std::env::var_os("PENUMBRA_BENCH_SKIP_10K").is_none() {
         let cloud = random_cloud(10_000, 1);
         let t = Instant::now();
         let (f, st) = form_factor_with_stats(&s1, &s2, &cloud);
-        println!("exact_form_factor/cloud_10000 (one run): {:.2} s, F = {f:.12}, {st:?}", t.elapsed().as_secs_f64());
+        println!(
+            "exact_form_factor/cloud_10000 (one run): {:.2} s, F = {f:.12}, {st:?}",
+            t.elapsed().as_secs_f64()
+        );
     }
 }
 

@@ -262,8 +262,15 @@ impl Aabb {
         ]
     }
 
-    /// Closed test: does the segment touch the box? (Liang–Barsky clipping.)
+    /// Closed test: does the segment touch the box?
     pub fn intersects_segment(&self, s: &Segment) -> bool {
+        self.clip_segment(s).is_some()
+    }
+
+    /// The parameter range `[t0, t1]` of `s.a + t (s.b − s.a)` inside the closed box
+    /// (Liang–Barsky), `None` if the segment misses it. A NaN coordinate counts as a
+    /// miss.
+    pub fn clip_segment(&self, s: &Segment) -> Option<(f64, f64)> {
         let d = s.b - s.a;
         let mut t0 = 0.0f64;
         let mut t1 = 1.0f64;
@@ -275,7 +282,7 @@ impl Aabb {
         ] {
             if p == 0.0 {
                 if q < 0.0 {
-                    return false;
+                    return None;
                 }
             } else {
                 let r = q / p;
@@ -284,12 +291,12 @@ impl Aabb {
                 } else {
                     t1 = t1.min(r);
                 }
-                if t0 > t1 {
-                    return false;
+                if t0 > t1 || t0.is_nan() || t1.is_nan() {
+                    return None;
                 }
             }
         }
-        true
+        Some((t0, t1))
     }
 }
 

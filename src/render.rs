@@ -91,35 +91,11 @@ impl Frame {
         (x.round() as i32, self.height as i32 - y.round() as i32)
     }
 
-    /// The part of `s` inside the view (Liang–Barsky), `None` if it misses it.
+    /// The part of `s` inside the view, `None` if it misses it.
     fn clip(&self, s: &Segment) -> Option<Segment> {
-        let v = &self.view;
-        let (a, d) = (s.a, s.b - s.a);
-        let (mut t0, mut t1) = (0.0f64, 1.0f64);
-        for (p, q) in [
-            (-d.x, a.x - v.min.x),
-            (d.x, v.max.x - a.x),
-            (-d.y, a.y - v.min.y),
-            (d.y, v.max.y - a.y),
-        ] {
-            if p == 0.0 {
-                if q < 0.0 {
-                    return None;
-                }
-            } else {
-                let r = q / p;
-                if p < 0.0 {
-                    t0 = t0.max(r);
-                } else {
-                    t1 = t1.min(r);
-                }
-                // NaN (from a NaN coordinate) counts as a miss.
-                if t0 > t1 || t0.is_nan() || t1.is_nan() {
-                    return None;
-                }
-            }
-        }
-        Some(Segment::new(a + d * t0, a + d * t1))
+        let (t0, t1) = self.view.clip_segment(s)?;
+        let d = s.b - s.a;
+        Some(Segment::new(s.a + d * t0, s.a + d * t1))
     }
 }
 

@@ -54,9 +54,18 @@ pub fn main() -> i32 {
         Ok(c) => c,
         Err(e) => {
             use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) {
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
                 let _ = e.print();
-                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand { 2 } else { 0 };
+                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                    2
+                } else {
+                    0
+                };
             }
             // clap's usage errors span several lines (tip, usage); scripts read one.
             let text = e.render().to_string();
@@ -92,16 +101,24 @@ pub fn main() -> i32 {
 pub fn parse_segment(s: &str) -> Result<Segment, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 4 {
-        return Err(format!("expected X0,Y0,X1,Y1 (4 numbers), got {} field(s) in {s:?}", parts.len()));
+        return Err(format!(
+            "expected X0,Y0,X1,Y1 (4 numbers), got {} field(s) in {s:?}",
+            parts.len()
+        ));
     }
     let mut v = [0.0f64; 4];
     for (i, p) in parts.iter().enumerate() {
-        let x: f64 = p.parse().map_err(|_| format!("field {} ({p:?}) is not a number", i + 1))?;
+        let x: f64 = p
+            .parse()
+            .map_err(|_| format!("field {} ({p:?}) is not a number", i + 1))?;
         if !x.is_finite() {
             return Err(format!("field {} ({p:?}) is not a finite number", i + 1));
         }
         if x.abs() > penumbra::scene::MAX_ABS_COORDINATE {
-            return Err(format!("field {} ({p:?}) exceeds 1e150 in magnitude (the scene format's cap)", i + 1));
+            return Err(format!(
+                "field {} ({p:?}) exceeds 1e150 in magnitude (the scene format's cap)",
+                i + 1
+            ));
         }
         v[i] = x;
     }
