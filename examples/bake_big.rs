@@ -43,7 +43,11 @@ fn main() {
         vm_hwm()
     );
     let mut params = BakeParams::default();
-    if let Some(l) = args.iter().position(|a| a == "--leaf-size").and_then(|i| args.get(i + 1)) {
+    if let Some(l) = args
+        .iter()
+        .position(|a| a == "--leaf-size")
+        .and_then(|i| args.get(i + 1))
+    {
         params.leaf_size = l.parse().unwrap_or(params.leaf_size);
     }
     let t1 = Instant::now();
