@@ -12,11 +12,12 @@
 //! ```
 //!
 //! holds exactly for every θ with the same order of events. The θ-integral is then
-//! computed in closed form piece by piece: on a panel whose two ends have the same
-//! `(A, B)` the integral is `A (sin b - sin a) - B (cos b - cos a)`; where they differ,
-//! the kink is where the two sinusoids cross (m is continuous), and the panel is split
-//! there; where that fails (several kinks), it is bisected. The result is exact up to
-//! rounding, with no quadrature error to tune.
+//! computed in closed form piece by piece, `A (sin b - sin a) - B (cos b - cos a)`:
+//! panels are cut at the critical directions where the set of ends changes, and inside
+//! a panel a kinetic sorted list follows every swap of two adjacent ends (see
+//! [`integrate_exact`]). The result is exact up to rounding, with no quadrature error
+//! to tune. (A first version probed panel ends for changes of `(A, B)` instead; it
+//! missed shadow overlaps that open and close inside one panel.)
 
 use crate::geometry::{u, v, DVec2, Segment};
 use crate::scene::SceneSegment;
@@ -68,47 +69,13 @@ impl Prepared {
     /// Does the world-space segment `s` touch the convex hull of S1' and S2'? Segments
     /// that do not can never block a line between the two.
     pub fn hull_touches(&self, s: &Segment) -> bool {
-        let a = s.a - self.origin;
-        let b = s.b - self.origin;
-        segment_touches_convex(&self.hull(), a, b)
+        convex_hulls_touch(&self.hull(), &[s.a - self.origin, s.b - self.origin])
     }
 
-    /// Does the box (local coordinates) touch the hull of S1' and S2'? Separating axes:
-    /// the box's two and the normals of the six pairs of hull points.
+    /// Does the box (local coordinates) touch the hull of S1' and S2'?
     pub fn hull_touches_box(&self, min: DVec2, max: DVec2) -> bool {
-        let pts = self.hull();
-        if pts.iter().map(|p| p.x).fold(f64::INFINITY, f64::min) > max.x
-            || pts.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max) < min.x
-            || pts.iter().map(|p| p.y).fold(f64::INFINITY, f64::min) > max.y
-            || pts.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max) < min.y
-        {
-            return false;
-        }
         let corners = [min, DVec2::new(max.x, min.y), max, DVec2::new(min.x, max.y)];
-        for i in 0..4 {
-            for j in i + 1..4 {
-                let e = pts[j] - pts[i];
-                if e == DVec2::ZERO {
-                    continue;
-                }
-                let ax = DVec2::new(-e.y, e.x);
-                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                for p in &pts {
-                    lo = lo.min(p.dot(ax));
-                    hi = hi.max(p.dot(ax));
-                }
-                let (mut blo, mut bhi) = (f64::INFINITY, f64::NEG_INFINITY);
-                for c in &corners {
-                    blo = blo.min(c.dot(ax));
-                    bhi = bhi.max(c.dot(ax));
-                }
-                let slack = 1e-12 * hi.abs().max(lo.abs()).max(blo.abs()).max(bhi.abs());
-                if bhi < lo - slack || blo > hi + slack {
-                    return false;
-                }
-            }
-        }
-        true
+        convex_hulls_touch(&self.hull(), &corners)
     }
 
     /// Is `s` (world space) S1 or S2 itself, either way round? Such a scene segment is
@@ -122,39 +89,33 @@ fn same_segment(x: &Segment, y: &Segment) -> bool {
     (x.a == y.a && x.b == y.b) || (x.a == y.b && x.b == y.a)
 }
 
-/// Closed test of a segment against the convex hull of four points (in any order;
-/// points may repeat when S1' and S2' share an end). A separating axis, if any, is
-/// normal to an edge of the hull or to the segment; the hull's edges are among the six
-/// pairs of points, so testing all six (and the segment) is exact.
-fn segment_touches_convex(pts: &[DVec2; 4], a: DVec2, b: DVec2) -> bool {
-    let mut axes: [DVec2; 7] = [DVec2::ZERO; 7];
-    let mut n = 0;
-    for i in 0..4 {
-        for j in i + 1..4 {
-            let e = pts[j] - pts[i];
-            if e != DVec2::ZERO {
-                axes[n] = DVec2::new(-e.y, e.x);
-                n += 1;
+/// Closed test: do the convex hulls of two small point sets touch? Points may repeat
+/// (S1' and S2' sharing an end, a zero-length box side). A separating axis, if any, is
+/// normal to an edge of one hull, and every edge is among the pairs of its points, so
+/// testing the normals of all pairs of both sets is exact.
+fn convex_hulls_touch(a: &[DVec2], b: &[DVec2]) -> bool {
+    let span = |pts: &[DVec2], ax: DVec2| {
+        pts.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                let x = p.dot(ax);
+                (lo.min(x), hi.max(x))
+            })
+    };
+    for set in [a, b] {
+        for i in 0..set.len() {
+            for j in i + 1..set.len() {
+                let e = set[j] - set[i];
+                if e == DVec2::ZERO {
+                    continue;
+                }
+                let ax = DVec2::new(-e.y, e.x);
+                let ((alo, ahi), (blo, bhi)) = (span(a, ax), span(b, ax));
+                // A little slack: culling must never drop what touches the hull.
+                let slack = 1e-12 * ahi.abs().max(alo.abs()).max(blo.abs()).max(bhi.abs());
+                if bhi < alo - slack || blo > ahi + slack {
+                    return false;
+                }
             }
-        }
-    }
-    let d = b - a;
-    if d != DVec2::ZERO {
-        axes[n] = DVec2::new(-d.y, d.x);
-        n += 1;
-    }
-    for ax in &axes[..n] {
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for p in pts {
-            let x = p.dot(*ax);
-            lo = lo.min(x);
-            hi = hi.max(x);
-        }
-        let (sa, sb) = (a.dot(*ax), b.dot(*ax));
-        // A little slack: culling must never drop a segment that touches the hull.
-        let slack = 1e-12 * (hi.abs().max(lo.abs()).max(sa.abs()).max(sb.abs()));
-        if sa.max(sb) < lo - slack || sa.min(sb) > hi + slack {
-            return false;
         }
     }
     true
@@ -206,10 +167,10 @@ impl Blocker {
     }
 }
 
-/// One end of a ρ-interval during the sweep: `rho = point·u(θ)`.
+/// One end of a ρ-interval: the fixed point whose `ρ = point·u(θ)` the end follows as
+/// θ turns (the kinetic sweep orders ends by it).
 #[derive(Clone, Copy, Debug)]
 pub struct Event {
-    pub rho: f64,
     pub point: DVec2,
     /// +1 where an opaque interval starts, -1 where it ends.
     pub opaque: i32,
@@ -218,46 +179,33 @@ pub struct Event {
 }
 
 impl Event {
-    /// Events for an interval `[a, b]` of factor `exp(-density)` (∞ = opaque).
-    pub fn push_interval(out: &mut Vec<Event>, a: (f64, DVec2), b: (f64, DVec2), density: f64) {
+    /// Events for an interval between the ends `a` and `b` of factor `exp(-density)`
+    /// (∞ = opaque).
+    pub fn push_interval(out: &mut Vec<Event>, a: DVec2, b: DVec2, density: f64) {
         if density == f64::INFINITY {
             out.push(Event {
-                rho: a.0,
-                point: a.1,
+                point: a,
                 opaque: 1,
                 density: 0.0,
             });
             out.push(Event {
-                rho: b.0,
-                point: b.1,
+                point: b,
                 opaque: -1,
                 density: 0.0,
             });
         } else if density > 0.0 {
             out.push(Event {
-                rho: a.0,
-                point: a.1,
+                point: a,
                 opaque: 0,
                 density,
             });
             out.push(Event {
-                rho: b.0,
-                point: b.1,
+                point: b,
                 opaque: 0,
                 density: -density,
             });
         }
     }
-}
-
-/// `m(θ)` and the coefficients of its local closed form `A cos θ + B sin θ`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Measure {
-    pub m: f64,
-    pub a: f64,
-    pub b: f64,
-    /// How many events the sweep sorted (a size for rounding tolerances).
-    pub events: usize,
 }
 
 /// The lines of angle θ meeting both S1' and S2': their ρ-range as (ρ, point) ends,
@@ -358,51 +306,15 @@ impl Frame {
             match (blocked, open) {
                 (true, None) => open = Some(a),
                 (false, Some(s)) => {
-                    Event::push_interval(out, s, a, b.density);
+                    Event::push_interval(out, s.1, a.1, b.density);
                     open = None;
                 }
                 _ => {}
             }
         }
         if let Some(s) = open {
-            Event::push_interval(out, s, cuts[n], b.density);
+            Event::push_interval(out, s.1, cuts[n].1, b.density);
         }
-    }
-
-    /// Sweep sorted events between `lo` and `hi`; `factor(ρ-piece)` multiplies V.
-    pub fn sweep(&self, events: &mut [Event]) -> Measure {
-        events.sort_by(|x, y| x.rho.total_cmp(&y.rho));
-        let mut acc = Measure {
-            events: events.len(),
-            ..Measure::default()
-        };
-        let mut prev = self.lo;
-        let mut opaque = 0i32;
-        let mut density = 0.0f64;
-        let add =
-            |from: (f64, DVec2), to: (f64, DVec2), opaque: i32, density: f64, acc: &mut Measure| {
-                if opaque > 0 {
-                    return;
-                }
-                let vis = if density > 0.0 { (-density).exp() } else { 1.0 };
-                acc.m += vis * (to.0 - from.0);
-                let d = to.1 - from.1;
-                acc.a += vis * d.x;
-                acc.b += vis * d.y;
-            };
-        for e in events.iter() {
-            add(prev, (e.rho, e.point), opaque, density, &mut acc);
-            prev = (e.rho, e.point);
-            opaque += e.opaque;
-            density += e.density;
-            // Accumulated rounding can leave a tiny negative density once every
-            // interval has closed; it would wrongly give V slightly above 1.
-            if density < 1e-12 {
-                density = density.max(0.0);
-            }
-        }
-        add(prev, self.hi, opaque, density, &mut acc);
-        acc
     }
 }
 
@@ -595,7 +507,7 @@ impl Frame {
             h2.dot(self.v) - p0.dot(self.v),
         );
         if (sc - t1) * (sc - t2) < 0.0 {
-            Event::push_interval(out, start, end, density);
+            Event::push_interval(out, start.1, end.1, density);
         }
     }
 }
