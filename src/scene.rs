@@ -21,9 +21,30 @@ impl SceneSegment {
     }
 }
 
+/// A named surface of an enclosure: a scene segment whose front side emits and
+/// receives. Every surface also occludes the others (it stays in `Scene::segments`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    /// Index of the surface's segment in `Scene::segments`.
+    pub segment: usize,
+    /// The surface's name (unique in a scene; surfaces without `name=` get one).
+    pub name: String,
+    /// Emitted flux per unit length, `E >= 0`.
+    pub emission: f64,
+    /// Diffuse reflectance, `0 <= R < 1`.
+    pub reflectance: f64,
+    /// Index (into `Scene::surfaces`) of an earlier surface into which this one is
+    /// combined: the two are reported as one surface.
+    pub combine: Option<usize>,
+}
+
 #[derive(Clone, Debug)]
 pub struct Scene {
     pub segments: Vec<SceneSegment>,
+    /// The segments that are surfaces, in file order (empty for a plain occluder scene).
+    pub surfaces: Vec<Surface>,
+    /// The surfaces form a closed enclosure (row sums of F are 1 in exact arithmetic).
+    pub enclosure: bool,
     /// blake3 of the scene file's bytes, exactly as read.
     pub hash: [u8; 32],
 }
@@ -34,6 +55,8 @@ impl Scene {
         let text = to_text(&segments);
         Scene {
             segments,
+            surfaces: Vec::new(),
+            enclosure: false,
             hash: *blake3::hash(text.as_bytes()).as_bytes(),
         }
     }
@@ -308,6 +331,8 @@ pub fn parse_with_limits(bytes: &[u8], file: &str, limits: &Limits) -> Result<Sc
     }
     Ok(Scene {
         segments,
+        surfaces: Vec::new(),
+        enclosure: false,
         hash: *blake3::hash(bytes).as_bytes(),
     })
 }
