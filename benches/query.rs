@@ -62,7 +62,17 @@ fn setup(name: &str, segments: Vec<SceneSegment>, s1: Segment, s2: Segment, batc
 }
 
 fn ff(s: &Setup, eps: f64, criterion: Criterion) -> Answer {
-    query::query(&s.cache, &s.s1, &s.s2, &QueryOptions { eps, criterion }).expect("query")
+    query::query(
+        &s.cache,
+        &s.s1,
+        &s.s2,
+        &QueryOptions {
+            eps,
+            criterion,
+            target: None,
+        },
+    )
+    .expect("query")
 }
 
 /// Fastest of up to 3 runs, stopping once a second has been spent, and the last
@@ -185,6 +195,8 @@ fn random_requests(s: &Setup, n: usize, eps: f64) -> Vec<Request> {
                 s1: Segment::new(a, b),
                 s2: Segment::new(c, d),
                 eps,
+                target: None,
+                line: 0,
             });
         }
     }

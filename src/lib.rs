@@ -7,10 +7,12 @@
 pub mod bake;
 pub mod cache;
 pub mod error;
+pub mod estimate;
 pub mod exact;
 pub mod generate;
 pub mod geometry;
 pub mod hierarchy;
+pub mod perdir;
 pub mod query;
 pub mod render;
 pub mod rng;

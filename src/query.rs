@@ -9,8 +9,10 @@
 
 use crate::bake::table;
 use crate::cache::{Cache, CacheError, NodeRecord};
+use crate::estimate::{self, ExactSamples, Sampling};
 use crate::exact::{self, normal_angle_of_line, Blocker, BoxBlocker, Frame, Prepared};
 use crate::geometry::{DVec2, Segment};
+use crate::perdir::{self, CutBox};
 use crate::scene::SceneSegment;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -35,10 +37,14 @@ impl Criterion {
     }
 }
 
+/// What a query is asked for: the paper's threshold ε, or an error target.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QueryOptions {
+    /// The paper's threshold on Γ (0: exact). Ignored when `target` is set.
     pub eps: f64,
     pub criterion: Criterion,
+    /// Refine until the estimated error is below this target (docs/design.md §5.1).
+    pub target: Option<Target>,
 }
 
 impl Default for QueryOptions {
@@ -46,17 +52,67 @@ impl Default for QueryOptions {
         QueryOptions {
             eps: 0.0,
             criterion: Criterion::Paper,
+            target: None,
         }
     }
 }
 
-/// One answer. `error_estimate` is the sum over the approximated clusters of the
-/// line-space bound `δθ √δρ (R1 + R2) / |S1|` (with the exact R2): 0 when nothing was
-/// approximated.
+/// An error target: absolute (`|F − F_exact| ≤ E`) or relative (`≤ R·F`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Target {
+    Abs(f64),
+    Rel(f64),
+}
+
+impl Target {
+    /// `"max_error"` or `"max_rel_error"`, as in the CLI and the JSON.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Target::Abs(_) => "max_error",
+            Target::Rel(_) => "max_rel_error",
+        }
+    }
+    pub fn value(&self) -> f64 {
+        match self {
+            Target::Abs(x) | Target::Rel(x) => *x,
+        }
+    }
+    /// The absolute error allowed for an answer of about `f`.
+    fn allowed(&self, f: f64) -> f64 {
+        match self {
+            Target::Abs(e) => *e,
+            Target::Rel(r) => r * f.abs(),
+        }
+    }
+}
+
+/// Why a query stopped refining.
+pub mod stop {
+    /// Nothing was approximated: the answer is exact.
+    pub const EXACT: &str = "exact";
+    /// The paper's criterion decided the cut (an ε query).
+    pub const EPS: &str = "eps";
+    /// The estimated error reached the target.
+    pub const TARGET: &str = "target";
+}
+
+/// One answer.
+///
+/// `error_estimate` estimates `|form_factor − F_exact|` from a stratified sample of the
+/// exact integrand (docs/design.md §5.1): `|Ĉ| + 2·SE` of the sampled correction Ĉ,
+/// plus the θ-integration's own error. `error_bound` is the worst-case line-space bound
+/// summed over the approximated clusters (`δθ √δρ (R1 + R2) / |S1|`, docs/design.md §5;
+/// infinite when the tables have no angular scale wide enough). Both are 0 when nothing
+/// was approximated.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Answer {
     pub form_factor: f64,
     pub error_estimate: f64,
+    pub error_bound: f64,
+    /// Ĉ: the sampled estimate of `F_exact − form_factor` (0 if nothing approximated).
+    /// `form_factor + correction` is usually closer to the truth; its own error is
+    /// about `2·SE`, not reported separately.
+    pub correction: f64,
     /// Clusters whose criterion was evaluated or that were refined because their box
     /// meets S1' or S2' (culled clusters are not counted).
     pub clusters_visited: usize,
@@ -67,6 +123,12 @@ pub struct Answer {
     /// Exact segments that entered the integral.
     pub segments: usize,
     pub eps: f64,
+    /// The target, if one was asked (`max_error` or `max_rel_error`, and its value).
+    pub target: Option<(&'static str, f64)>,
+    /// Why refining stopped: `exact`, `eps` or `target` (see [`stop`]).
+    pub stopped_by: &'static str,
+    /// Directions sampled for the estimate.
+    pub samples: usize,
     pub exact: bool,
     pub criterion: &'static str,
     pub time_s: f64,
@@ -81,6 +143,10 @@ pub enum QueryError {
     /// ε must be a finite number ≥ 0 (0 means exact).
     #[error("eps {0} is not a finite number >= 0")]
     BadEps(f64),
+    /// An error target must be a finite number > 0 (`--max-error 1e-4`,
+    /// `--max-rel-error 1e-3`); for an exact answer use `--exact`.
+    #[error("{name} {value} is not a finite number > 0")]
+    BadTarget { name: &'static str, value: f64 },
     /// S1 and S2 must have finite coordinates of magnitude at most 1e150 (the scene
     /// format's cap, so that lengths and products stay finite) and distinct ends.
     #[error("{0} is not a valid segment (ends must be distinct, coordinates finite and at most 1e150 in magnitude)")]
@@ -243,7 +309,152 @@ fn record_segment(r: &crate::cache::SegmentRecord, index: u64) -> Result<SceneSe
     })
 }
 
-/// The form factor from S1 to S2 at threshold `opts.eps`, from the cache alone.
+/// What the query found under the hull of S1' and S2': every cluster whose box
+/// touches it, and the exact occluders of its leaves.
+struct Walk {
+    nodes: Vec<WNode>,
+    blockers: Vec<Blocker>,
+}
+
+struct WNode {
+    table_row: u32,
+    min: DVec2,
+    max: DVec2,
+    /// Leaf: its blockers. Internal: the walk indices of its children in the hull.
+    leaf: Option<std::ops::Range<usize>>,
+    children: Vec<usize>,
+    /// The box meets S1' or S2': never approximated.
+    meets_ends: bool,
+}
+
+impl Walk {
+    fn new<D: AsRef<[u8]>>(cache: &Cache<D>, prep: &Prepared) -> Result<Walk, QueryError> {
+        let mut nodes: Vec<WNode> = Vec::new();
+        let mut blockers = Vec::new();
+        // (cache node, parent's walk index)
+        let mut stack: Vec<(usize, Option<usize>)> = vec![(0, None)];
+        // `open` checks each record only as it is followed; a damaged child range could
+        // reach a node twice (or exponentially often), so remember where we have been.
+        let mut seen = vec![0u64; (cache.node_count() as usize).div_ceil(64)];
+        while let Some((i, parent)) = stack.pop() {
+            let node = cache.node(i)?;
+            let (w, bit) = (i / 64, 1u64 << (i % 64));
+            match seen.get_mut(w) {
+                Some(word) if *word & bit == 0 => *word |= bit,
+                _ => return Err(QueryError::DamagedTree { index: i }),
+            }
+            let (bmin, bmax) = box_local(node, prep.origin);
+            if !prep.hull_touches_box(bmin, bmax) {
+                continue;
+            }
+            let me = nodes.len();
+            if let Some(p) = parent {
+                nodes[p].children.push(me);
+            }
+            if node.is_leaf() {
+                let first = blockers.len();
+                for (k, r) in cache.segments(node)?.iter().enumerate() {
+                    let rec = record_segment(r, node.seg_start as u64 + k as u64)?;
+                    if let Some(b) = Blocker::new(prep, &rec) {
+                        blockers.push(b);
+                    }
+                }
+                nodes.push(WNode {
+                    table_row: node.table_row,
+                    min: bmin,
+                    max: bmax,
+                    leaf: Some(first..blockers.len()),
+                    children: Vec::new(),
+                    meets_ends: true,
+                });
+                continue;
+            }
+            // Grown a little: the clipped ends are rounded, and refining is always safe.
+            let extent = (bmax - bmin)
+                .abs()
+                .max_element()
+                .max(bmin.abs().max_element())
+                .max(bmax.abs().max_element());
+            let grow = DVec2::splat(1e-12 * extent);
+            let (gmin, gmax) = (bmin - grow, bmax + grow);
+            let meets_ends =
+                box_meets_segment(gmin, gmax, &prep.s1) || box_meets_segment(gmin, gmax, &prep.s2);
+            nodes.push(WNode {
+                table_row: node.table_row,
+                min: bmin,
+                max: bmax,
+                leaf: None,
+                children: Vec::new(),
+                meets_ends,
+            });
+            // Children in reverse so that they are visited in stored order.
+            for c in node.children().rev() {
+                stack.push((c as usize, Some(me)));
+            }
+        }
+        Ok(Walk { nodes, blockers })
+    }
+}
+
+/// A cut through the walk: leaves kept exact and clusters approximated.
+#[derive(Default)]
+struct Cut {
+    leaves: Vec<usize>,
+    boxes: Vec<usize>,
+    visited: usize,
+}
+
+impl Cut {
+    /// Classify walk node `i` (and, if it must be opened, its subtree): a leaf stays
+    /// exact, a cluster meeting S1'/S2' is opened, any other is approximated when
+    /// `approx` says so.
+    fn add(
+        &mut self,
+        walk: &Walk,
+        i: usize,
+        approx: &mut dyn FnMut(usize) -> Result<bool, QueryError>,
+    ) -> Result<(), QueryError> {
+        let mut stack = vec![i];
+        while let Some(i) = stack.pop() {
+            self.visited += 1;
+            let n = &walk.nodes[i];
+            if n.leaf.is_some() {
+                self.leaves.push(i);
+            } else if !n.meets_ends && approx(i)? {
+                self.boxes.push(i);
+            } else {
+                stack.extend(n.children.iter().rev());
+            }
+        }
+        Ok(())
+    }
+
+    fn blocker_count(&self, walk: &Walk) -> usize {
+        self.leaves
+            .iter()
+            .map(|&i| walk.nodes[i].leaf.clone().map_or(0, |r| r.len()))
+            .sum()
+    }
+}
+
+/// The worst-case line-space bound of approximating walk node `i` (docs/design.md §5).
+fn node_bound<D: AsRef<[u8]>>(
+    cache: &Cache<D>,
+    geo: &RequestGeometry,
+    scale: Option<usize>,
+    n: &WNode,
+) -> Result<f64, QueryError> {
+    let Some(m) = scale else {
+        return Ok(f64::INFINITY);
+    };
+    let root_dr = geo.max_width(n.max - n.min).sqrt();
+    let r1m = geo.max_over_range(cache.table(n.table_row, table::R1_FIRST + m)?);
+    let r2m = geo.max_over_range(cache.table(n.table_row, table::R2_EXACT)?);
+    Ok(geo.delta_theta * root_dr * (r1m + r2m) / geo.prep.len1)
+}
+
+/// The form factor from S1 to S2, from the cache alone: at threshold `opts.eps` (the
+/// paper's criterion), or refined until the estimated error meets `opts.target`.
 pub fn query<D: AsRef<[u8]>>(
     cache: &Cache<D>,
     s1: &Segment,
@@ -256,16 +467,33 @@ pub fn query<D: AsRef<[u8]>>(
     if !(opts.eps.is_finite() && opts.eps >= 0.0) {
         return Err(QueryError::BadEps(opts.eps));
     }
+    if let Some(t) = opts.target {
+        if !(t.value().is_finite() && t.value() > 0.0) {
+            return Err(QueryError::BadTarget {
+                name: t.name(),
+                value: t.value(),
+            });
+        }
+    }
     let mut ans = Answer {
         form_factor: 0.0,
         error_estimate: 0.0,
+        error_bound: 0.0,
+        correction: 0.0,
         clusters_visited: 0,
         clusters_approximated: 0,
         leaves_opened: 0,
         segments: 0,
-        eps: opts.eps,
+        eps: if opts.target.is_some() { 0.0 } else { opts.eps },
+        target: opts.target.map(|t| (t.name(), t.value())),
+        stopped_by: stop::EXACT,
+        samples: 0,
         exact: false,
-        criterion: opts.criterion.name(),
+        criterion: if opts.target.is_some() {
+            "target"
+        } else {
+            opts.criterion.name()
+        },
         time_s: 0.0,
     };
     let Some(prep) = Prepared::new(s1, s2) else {
@@ -277,88 +505,235 @@ pub fn query<D: AsRef<[u8]>>(
     let n_theta = params.n_theta as f64;
     let scales = params.r1_scales as usize;
     let scale = (0..scales).find(|&m| (1u64 << m) as f64 * PI / n_theta >= geo.delta_theta);
+    let walk = Walk::new(cache, &geo.prep)?;
+    if walk.nodes.is_empty() {
+        // Nothing of the scene is in the way: the unoccluded (crossed strings) value.
+        let (total, _) = exact::integrate(&geo.prep, &[], &[]);
+        ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
+        ans.time_s = start.elapsed().as_secs_f64();
+        return Ok(ans);
+    }
+    let seed = estimate::request_seed(&[
+        s1.a.x, s1.a.y, s1.b.x, s1.b.y, s2.a.x, s2.a.y, s2.b.x, s2.b.y,
+    ]);
+    let sampling = Sampling::default();
+    match opts.target {
+        None => query_eps(cache, &geo, scale, &walk, opts, &sampling, seed, &mut ans)?,
+        Some(t) => query_target(cache, &geo, scale, &walk, t, &sampling, seed, &mut ans)?,
+    }
+    ans.time_s = start.elapsed().as_secs_f64();
+    Ok(ans)
+}
 
-    let mut blockers: Vec<Blocker> = Vec::new();
-    let mut approximated: Vec<(u32, DVec2, DVec2)> = Vec::new();
-    let mut stack: Vec<usize> = vec![0];
-    // `open` checks each record only as it is followed; a damaged child range could
-    // reach a node twice (or exponentially often), so remember where we have been.
-    let mut seen = vec![0u64; (cache.node_count() as usize).div_ceil(64)];
-    while let Some(i) = stack.pop() {
-        let node = cache.node(i)?;
-        let (w, bit) = (i / 64, 1u64 << (i % 64));
-        match seen.get_mut(w) {
-            Some(word) if *word & bit == 0 => *word |= bit,
-            _ => return Err(QueryError::DamagedTree { index: i }),
-        }
-        let (bmin, bmax) = box_local(node, geo.prep.origin);
-        if !geo.prep.hull_touches_box(bmin, bmax) {
-            continue;
-        }
-        ans.clusters_visited += 1;
-        if node.is_leaf() {
-            ans.leaves_opened += 1;
-            for (k, r) in cache.segments(node)?.iter().enumerate() {
-                let rec = record_segment(r, node.seg_start as u64 + k as u64)?;
-                if let Some(b) = Blocker::new(&geo.prep, &rec) {
-                    blockers.push(b);
-                }
-            }
-            continue;
-        }
-        // Grown a little: the clipped ends are rounded, and refining is always safe.
-        let extent = (bmax - bmin)
-            .abs()
-            .max_element()
-            .max(bmin.abs().max_element())
-            .max(bmax.abs().max_element());
-        let grow = DVec2::splat(1e-12 * extent);
-        let (gmin, gmax) = (bmin - grow, bmax + grow);
-        let meets_ends = box_meets_segment(gmin, gmax, &geo.prep.s1)
-            || box_meets_segment(gmin, gmax, &geo.prep.s2);
-        if !meets_ends && opts.eps > 0.0 {
-            if let Some(m) = scale {
-                let size = bmax - bmin;
-                let root_dr = geo.max_width(size).sqrt();
-                let r1 = table_at(cache.node_table(node, table::R1_FIRST + m)?, geo.theta12);
-                let r2f = table_at(cache.node_table(node, table::R2_FILTERED)?, geo.theta12);
-                let gamma = match opts.criterion {
-                    Criterion::Paper if geo.rmin > 0.0 => {
-                        2.0 * geo.delta_theta * root_dr / geo.rmin * geo.t_factor * (r1 + r2f)
-                    }
-                    Criterion::Paper => f64::INFINITY,
-                    Criterion::Bound => geo.delta_theta * root_dr * (r1 + r2f) / geo.prep.len1,
-                };
-                if gamma < opts.eps {
-                    // The estimate takes the largest R1 and R2 over the request's θ-range
-                    // (Γ, as the paper has it, reads them at θ12 only).
-                    let r1m = geo.max_over_range(cache.node_table(node, table::R1_FIRST + m)?);
-                    let r2m = geo.max_over_range(cache.node_table(node, table::R2_EXACT)?);
-                    ans.error_estimate += geo.delta_theta * root_dr * (r1m + r2m) / geo.prep.len1;
-                    ans.clusters_approximated += 1;
-                    approximated.push((node.table_row, bmin, bmax));
-                    continue;
-                }
-            }
-        }
-        // Children in reverse so that they are visited in stored order.
-        for c in node.children().rev() {
-            stack.push(c as usize);
+fn cut_boxes<'a, D: AsRef<[u8]>>(
+    cache: &'a Cache<D>,
+    walk: &Walk,
+    cut: &Cut,
+    nearest: bool,
+) -> Result<Vec<CutBox<'a>>, QueryError> {
+    let mut out = Vec::with_capacity(cut.boxes.len());
+    for &i in &cut.boxes {
+        let n = &walk.nodes[i];
+        out.push(CutBox {
+            min: n.min,
+            max: n.max,
+            tau_bar: cache.table(n.table_row, table::TAU_BAR)?,
+            nearest,
+        });
+    }
+    Ok(out)
+}
+
+fn cut_pieces(scene: &perdir::Scene, walk: &Walk, cut: &Cut) -> Vec<u32> {
+    let mut out = Vec::new();
+    for &i in &cut.leaves {
+        if let Some(r) = walk.nodes[i].leaf.clone() {
+            out.extend(scene.pieces_of(r));
         }
     }
-    let mut boxes = Vec::with_capacity(approximated.len());
-    for (row, min, max) in approximated {
+    out
+}
+
+/// The paper's query: the cut by Γ < ε, integrated exactly (kinetic sweep), with the
+/// sampled error estimate when something was approximated.
+#[allow(clippy::too_many_arguments)]
+fn query_eps<D: AsRef<[u8]>>(
+    cache: &Cache<D>,
+    geo: &RequestGeometry,
+    scale: Option<usize>,
+    walk: &Walk,
+    opts: &QueryOptions,
+    sampling: &Sampling,
+    seed: u64,
+    ans: &mut Answer,
+) -> Result<(), QueryError> {
+    let mut cut = Cut::default();
+    let mut gamma_ok = |i: usize| -> Result<bool, QueryError> {
+        let (Some(m), true) = (scale, opts.eps > 0.0) else {
+            return Ok(false);
+        };
+        let n = &walk.nodes[i];
+        let root_dr = geo.max_width(n.max - n.min).sqrt();
+        let r1 = table_at(cache.table(n.table_row, table::R1_FIRST + m)?, geo.theta12);
+        let r2f = table_at(cache.table(n.table_row, table::R2_FILTERED)?, geo.theta12);
+        let gamma = match opts.criterion {
+            Criterion::Paper if geo.rmin > 0.0 => {
+                2.0 * geo.delta_theta * root_dr / geo.rmin * geo.t_factor * (r1 + r2f)
+            }
+            Criterion::Paper => f64::INFINITY,
+            Criterion::Bound => geo.delta_theta * root_dr * (r1 + r2f) / geo.prep.len1,
+        };
+        Ok(gamma < opts.eps)
+    };
+    cut.add(walk, 0, &mut gamma_ok)?;
+    ans.clusters_visited = cut.visited;
+    ans.leaves_opened = cut.leaves.len();
+    ans.clusters_approximated = cut.boxes.len();
+    let mut blockers: Vec<Blocker> = Vec::with_capacity(cut.blocker_count(walk));
+    for &i in &cut.leaves {
+        if let Some(r) = walk.nodes[i].leaf.clone() {
+            blockers.extend_from_slice(&walk.blockers[r]);
+        }
+    }
+    let mut boxes = Vec::with_capacity(cut.boxes.len());
+    for &i in &cut.boxes {
+        let n = &walk.nodes[i];
         boxes.push(BoxBlocker {
-            min,
-            max,
-            tau_bar: cache.table(row, table::TAU_BAR)?,
+            min: n.min,
+            max: n.max,
+            tau_bar: cache.table(n.table_row, table::TAU_BAR)?,
         });
+        ans.error_bound += node_bound(cache, geo, scale, n)?;
     }
     ans.segments = blockers.len();
     let (total, _) = exact::integrate(&geo.prep, &blockers, &boxes);
     ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
-    ans.time_s = start.elapsed().as_secs_f64();
-    Ok(ans)
+    if cut.boxes.is_empty() {
+        ans.stopped_by = stop::EXACT;
+        return Ok(());
+    }
+    ans.stopped_by = stop::EPS;
+    let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
+    let ex = ExactSamples::new(&scene, sampling, seed, false);
+    let pieces = cut_pieces(&scene, walk, &cut);
+    let cboxes = cut_boxes(cache, walk, &cut, true)?;
+    let est = estimate::estimate(
+        &scene,
+        &ex,
+        &pieces,
+        &cboxes,
+        geo.prep.len1,
+        sampling.z,
+        false,
+    );
+    ans.samples = ex.points.len();
+    ans.correction = est.correction;
+    ans.error_estimate = est.error;
+    Ok(())
+}
+
+/// Most refinement rounds of a target query (each opens at least one cluster).
+const MAX_ROUNDS: usize = 64;
+
+/// A target query: start from the coarsest cut, measure its error, open the clusters
+/// that carry most of it, until the estimate is below the target.
+#[allow(clippy::too_many_arguments)]
+fn query_target<D: AsRef<[u8]>>(
+    cache: &Cache<D>,
+    geo: &RequestGeometry,
+    scale: Option<usize>,
+    walk: &Walk,
+    target: Target,
+    sampling: &Sampling,
+    seed: u64,
+    ans: &mut Answer,
+) -> Result<(), QueryError> {
+    let len1 = geo.prep.len1;
+    let norm = 1.0 / (2.0 * len1);
+    let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
+    let mut cut = Cut::default();
+    cut.add(walk, 0, &mut |_| Ok(true))?;
+    let ex = ExactSamples::new(&scene, sampling, seed, true);
+    ans.samples = ex.points.len();
+    let f_rough = ex.integral * norm;
+    let mut rounds = 0;
+    let mut est;
+    loop {
+        let boxes = cut_boxes(cache, walk, &cut, true)?;
+        let pieces = cut_pieces(&scene, walk, &cut);
+        est = estimate::estimate(&scene, &ex, &pieces, &boxes, len1, sampling.z, true);
+        if cut.boxes.is_empty() || est.error <= target.allowed(f_rough) || rounds == MAX_ROUNDS {
+            break;
+        }
+        rounds += 1;
+        // Open the clusters that carry half of the attributed error (at least one).
+        let mut order: Vec<usize> = (0..cut.boxes.len()).collect();
+        order.sort_by(|&a, &b| est.per_box[b].total_cmp(&est.per_box[a]).then(a.cmp(&b)));
+        let total: f64 = est.per_box.iter().sum();
+        let mut acc = 0.0;
+        let mut open = Vec::new();
+        for &k in &order {
+            if !open.is_empty() && acc >= 0.5 * total {
+                break;
+            }
+            acc += est.per_box[k];
+            open.push(k);
+        }
+        open.sort_unstable();
+        let opened: Vec<usize> = open.iter().map(|&k| cut.boxes[k]).collect();
+        for k in open.into_iter().rev() {
+            cut.boxes.remove(k);
+        }
+        for i in opened {
+            let children = walk.nodes[i].children.clone();
+            for c in children {
+                cut.add(walk, c, &mut |_| Ok(true))?;
+            }
+        }
+    }
+    ans.clusters_visited = cut.visited;
+    ans.leaves_opened = cut.leaves.len();
+    ans.clusters_approximated = cut.boxes.len();
+    ans.segments = cut.blocker_count(walk);
+    if cut.boxes.is_empty() {
+        // Nothing approximated: the exact integral of what the hull holds.
+        let (total, _) = exact::integrate(&geo.prep, &walk.blockers, &[]);
+        ans.form_factor = (total / (2.0 * len1)).clamp(0.0, 1.0);
+        ans.stopped_by = stop::EXACT;
+        return Ok(());
+    }
+    // The cut is integrated exactly by the kinetic sweep (measured faster than the
+    // certified per-direction integration on cuts with many boxes, whose corners
+    // multiply the kinks to certify); the estimate sampled the same cut (τ̄ of the
+    // nearest table sample, as the sweep uses it).
+    let mut blockers: Vec<Blocker> = Vec::with_capacity(cut.blocker_count(walk));
+    for &i in &cut.leaves {
+        if let Some(r) = walk.nodes[i].leaf.clone() {
+            blockers.extend_from_slice(&walk.blockers[r]);
+        }
+    }
+    let mut kboxes = Vec::with_capacity(cut.boxes.len());
+    for &i in &cut.boxes {
+        let n = &walk.nodes[i];
+        kboxes.push(BoxBlocker {
+            min: n.min,
+            max: n.max,
+            tau_bar: cache.table(n.table_row, table::TAU_BAR)?,
+        });
+    }
+    let (total, _) = exact::integrate(&geo.prep, &blockers, &kboxes);
+    ans.form_factor = (total * norm).clamp(0.0, 1.0);
+    ans.correction = est.correction;
+    ans.error_estimate = est.error;
+    for &i in &cut.boxes {
+        ans.error_bound += node_bound(cache, geo, scale, &walk.nodes[i])?;
+    }
+    ans.stopped_by = if ans.error_estimate <= target.allowed(ans.form_factor) {
+        stop::TARGET
+    } else {
+        "rounds"
+    };
+    Ok(())
 }
 
 /// The exact form factor (DESIGN.md §2) with every segment stored in the cache as an
@@ -380,6 +755,11 @@ pub fn query_exact<D: AsRef<[u8]>>(
     Ok(Answer {
         form_factor: f,
         error_estimate: 0.0,
+        error_bound: 0.0,
+        correction: 0.0,
+        target: None,
+        stopped_by: stop::EXACT,
+        samples: 0,
         clusters_visited: 0,
         clusters_approximated: 0,
         leaves_opened: 0,
@@ -391,12 +771,15 @@ pub fn query_exact<D: AsRef<[u8]>>(
     })
 }
 
-/// One line of a batch: S1, S2 and ε.
+/// One line of a batch: S1, S2, and ε or an error target.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Request {
     pub s1: Segment,
     pub s2: Segment,
     pub eps: f64,
+    pub target: Option<Target>,
+    /// Line of the batch file it came from (0 when built in memory).
+    pub line: usize,
 }
 
 /// Answer requests in parallel; answers come in the order of the requests, and each is
@@ -420,6 +803,7 @@ pub fn query_batch<D: AsRef<[u8]> + Sync>(
                     &QueryOptions {
                         eps: r.eps,
                         criterion,
+                        target: r.target,
                     },
                 )
             }
@@ -444,8 +828,10 @@ const BATCH_FIELDS: [&str; 9] = [
     "s1.x0", "s1.y0", "s1.x1", "s1.y1", "s2.x0", "s2.y0", "s2.x1", "s2.y1", "eps",
 ];
 
-/// Parse a batch file: one request a line, `x0 y0 x1 y1 x0 y0 x1 y1 eps` (S1, S2, ε),
-/// numbers as in the scene format, `#` comments and blank lines ignored. The whole
+/// Parse a batch file (formats/batch.md): one request a line,
+/// `x0 y0 x1 y1 x0 y0 x1 y1 F9` (S1, S2, then ε or `max-error=E` or
+/// `max-rel-error=R`), numbers as in the scene format, `#` comments and blank lines
+/// ignored. The whole
 /// file is checked before anything is answered: the first bad line refuses the batch.
 pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError> {
     let err = |line: usize, column: usize, what: String| BatchError {
@@ -463,6 +849,15 @@ pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError>
     for (i, raw) in text.split('\n').enumerate() {
         let lineno = i + 1;
         let line = raw.strip_suffix('\r').unwrap_or(raw);
+        // One rule with the scene format (formats/scene.md, S-CR): a CR is only part
+        // of a CRLF line ending.
+        if let Some(k) = line.find('\r') {
+            return Err(err(
+                lineno,
+                line[..k].chars().count() + 1,
+                "carriage return not followed by a line feed (use LF or CRLF line endings)".into(),
+            ));
+        }
         let body = match line.find('#') {
             Some(k) => &line[..k],
             None => line,
@@ -492,15 +887,24 @@ pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError>
                 lineno,
                 1,
                 format!(
-                    "expected 9 fields (S1 x0 y0 x1 y1, S2 x0 y0 x1 y1, eps), found {}",
+                    "expected 9 fields (S1 x0 y0 x1 y1, S2 x0 y0 x1 y1, eps or max-error=E or max-rel-error=R), found {}",
                     fields.len()
                 ),
             ));
         }
-        let mut v = [0.0f64; 9];
-        for (j, (at, f)) in fields.iter().enumerate() {
+        let mut v = [0.0f64; 8];
+        for (j, (at, f)) in fields[..8].iter().enumerate() {
             match crate::scene::parse_number(f) {
-                Some(x) if x.is_finite() => v[j] = x,
+                Some(x) if x.is_finite() && x.abs() <= crate::scene::MAX_ABS_COORDINATE => v[j] = x,
+                Some(x) if x.is_finite() => return Err(err(
+                    lineno,
+                    col(*at),
+                    format!(
+                        "field {} ({}): {f:?} exceeds 1e150 in magnitude (the scene format's cap)",
+                        j + 1,
+                        BATCH_FIELDS[j]
+                    ),
+                )),
                 _ => {
                     return Err(err(
                         lineno,
@@ -522,13 +926,55 @@ pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError>
         if s2.a == s2.b {
             return Err(err(lineno, col(fields[4].0), "S2 has zero length".into()));
         }
-        if v[8] < 0.0 {
-            return Err(err(
-                lineno,
-                col(fields[8].0),
-                format!("field 9 (eps): {} is negative", v[8]),
-            ));
-        }
+        // Field 9: ε, or `max-error=E`, or `max-rel-error=R`.
+        let (at9, f9) = fields[8];
+        let (key, num) = match f9.split_once('=') {
+            Some((k, x)) => (Some(k), x),
+            None => (None, f9),
+        };
+        let what = match key {
+            None => "eps",
+            Some("max-error") => "max-error",
+            Some("max-rel-error") => "max-rel-error",
+            Some(k) => {
+                return Err(err(
+                    lineno,
+                    col(at9),
+                    format!(
+                        "field 9: unknown key {k:?} (expected eps, max-error=E or max-rel-error=R)"
+                    ),
+                ))
+            }
+        };
+        let x = match crate::scene::parse_number(num) {
+            Some(x) if x.is_finite() => x,
+            _ => {
+                return Err(err(
+                    lineno,
+                    col(at9),
+                    format!("field 9 ({what}): {num:?} is not a finite number"),
+                ))
+            }
+        };
+        let (eps, target) = match key {
+            None if x < 0.0 => {
+                return Err(err(
+                    lineno,
+                    col(at9),
+                    format!("field 9 (eps): {x} is negative"),
+                ))
+            }
+            None => (x, None),
+            Some(_) if !(x > 0.0) => {
+                return Err(err(
+                    lineno,
+                    col(at9),
+                    format!("field 9 ({what}): {x} is not > 0"),
+                ))
+            }
+            Some("max-error") => (0.0, Some(Target::Abs(x))),
+            Some(_) => (0.0, Some(Target::Rel(x))),
+        };
         if out.len() == MAX_BATCH {
             return Err(err(
                 lineno,
@@ -536,7 +982,13 @@ pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError>
                 format!("more than {MAX_BATCH} requests in one batch"),
             ));
         }
-        out.push(Request { s1, s2, eps: v[8] });
+        out.push(Request {
+            s1,
+            s2,
+            eps,
+            target,
+            line: lineno,
+        });
     }
     Ok(out)
 }

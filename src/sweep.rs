@@ -36,7 +36,7 @@ pub const FIG7_NAME: &str = "fig7_form_factor.svg";
 
 /// The CSV columns, in order. `abs_error` is `|form_factor − exact|` against
 /// [`query::query_exact`].
-pub const CSV_HEADER: &str = "eps,form_factor,error_estimate,abs_error,clusters_visited,clusters_approximated,leaves_opened,segments,time_s,runs";
+pub const CSV_HEADER: &str = "eps,form_factor,error_estimate,error_bound,abs_error,clusters_visited,clusters_approximated,leaves_opened,segments,time_s,runs";
 
 /// What to sweep: one request and the ε grid `ε_i = eps_max · i / (samples − 1)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -128,7 +128,10 @@ pub enum SweepError {
 pub struct Row {
     pub eps: f64,
     pub form_factor: f64,
+    /// The sampled estimate of the error (docs/design.md §5.1).
     pub error_estimate: f64,
+    /// The worst-case line-space bound summed over the approximated clusters.
+    pub error_bound: f64,
     /// `|form_factor − exact|`, the true error against [`query::query_exact`].
     pub abs_error: f64,
     pub clusters_visited: usize,
@@ -183,6 +186,7 @@ fn answer(
     let opts = QueryOptions {
         eps,
         criterion: p.criterion,
+        target: None,
     };
     query::query(cache, &p.s1, &p.s2, &opts).map_err(|source| SweepError::Query { eps, source })
 }
@@ -213,6 +217,7 @@ pub fn run<D: AsRef<[u8]>>(
             eps,
             form_factor: first.form_factor,
             error_estimate: first.error_estimate,
+            error_bound: first.error_bound,
             abs_error: (first.form_factor - exact.form_factor).abs(),
             clusters_visited: first.clusters_visited,
             clusters_approximated: first.clusters_approximated,
@@ -240,10 +245,11 @@ pub fn csv(sweep: &Sweep) -> String {
         // Writing to a String cannot fail.
         let _ = writeln!(
             s,
-            "{:?},{:?},{:?},{:?},{},{},{},{},{:?},{}",
+            "{:?},{:?},{:?},{:?},{:?},{},{},{},{},{:?},{}",
             r.eps,
             r.form_factor,
             r.error_estimate,
+            r.error_bound,
             r.abs_error,
             r.clusters_visited,
             r.clusters_approximated,
@@ -266,6 +272,7 @@ const FF_COLOUR: RGBColor = RGBColor(31, 119, 180);
 const EXACT_COLOUR: RGBColor = RGBColor(0, 0, 0);
 const TRUE_ERR_COLOUR: RGBColor = RGBColor(214, 39, 40);
 const ESTIMATE_COLOUR: RGBColor = RGBColor(148, 103, 189);
+const BOUND_COLOUR: RGBColor = RGBColor(140, 140, 140);
 
 fn plot_err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> SweepError {
     move |e| SweepError::Plot {
@@ -510,7 +517,10 @@ pub fn fig7_svg(sweep: &Sweep) -> Result<String, SweepError> {
             .draw()
             .map_err(plot_err(WHAT))?;
 
-        let e = log_range(rows.iter().flat_map(|r| [r.abs_error, r.error_estimate]));
+        let e = log_range(
+            rows.iter()
+                .flat_map(|r| [r.abs_error, r.error_estimate, r.error_bound]),
+        );
         let mut c = ChartBuilder::on(&bottom)
             .caption("Error against eps", (FONT, 20))
             .margin(12)
@@ -533,8 +543,17 @@ pub fn fig7_svg(sweep: &Sweep) -> Result<String, SweepError> {
             ESTIMATE_COLOUR.stroke_width(2),
         ))
         .map_err(plot_err(WHAT))?
-        .label("error estimate (sum of the line-space bounds)")
+        .label("error estimate (sampled)")
         .legend(legend_line(ESTIMATE_COLOUR));
+        c.draw_series(LineSeries::new(
+            rows.iter()
+                .filter(|r| positive(r.error_bound))
+                .map(|r| (r.eps, r.error_bound)),
+            BOUND_COLOUR.stroke_width(1),
+        ))
+        .map_err(plot_err(WHAT))?
+        .label("worst-case bound (sum of line-space bounds)")
+        .legend(legend_line(BOUND_COLOUR));
         c.draw_series(LineSeries::new(
             rows.iter()
                 .filter(|r| positive(r.abs_error))
@@ -556,8 +575,8 @@ pub fn fig7_svg(sweep: &Sweep) -> Result<String, SweepError> {
     let desc = format!(
         "Top: the form factor from S1 to S2 (blue) against the threshold eps, and the exact form \
          factor {exact:?} (black horizontal line). Bottom, log scale: the true error |F - exact| \
-         (red) and the error estimate reported with each answer (purple); zero values are not \
-         drawn. {}.",
+         (red), the sampled error estimate reported with each answer (purple) and the \
+         worst-case bound (grey); zero values are not drawn. {}.",
         request_text(&sweep.params)
     );
     Ok(with_title(

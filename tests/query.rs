@@ -58,6 +58,7 @@ fn eps_zero_and_exact_equal_the_exact_form_factor() {
                 &QueryOptions {
                     eps: 0.0,
                     criterion: crit,
+                    target: None,
                 },
             )
             .unwrap();
@@ -86,6 +87,7 @@ fn clusters_visited_never_increase_with_eps_and_answers_stay_in_range() {
                     &QueryOptions {
                         eps,
                         criterion: crit,
+                        target: None,
                     },
                 )
                 .unwrap();
@@ -113,6 +115,8 @@ fn answers_do_not_depend_on_the_thread_count() {
                 s1,
                 s2,
                 eps: EPS[i % EPS.len()],
+                target: None,
+                line: 0,
             }
         })
         .collect();
@@ -139,6 +143,7 @@ fn answers_do_not_depend_on_the_thread_count() {
             &QueryOptions {
                 eps: r.eps,
                 criterion: Criterion::Bound,
+                target: None,
             },
         )
         .unwrap();
@@ -169,6 +174,7 @@ fn the_error_estimate_holds_on_random_requests() {
                         &QueryOptions {
                             eps,
                             criterion: crit,
+                            target: None,
                         },
                     )
                     .unwrap();
@@ -202,6 +208,7 @@ fn degenerate_requests() {
     let o = QueryOptions {
         eps: 0.01,
         criterion: Criterion::Bound,
+        target: None,
     };
     // S2 behind S1, collinear, facing away: 0 with nothing visited.
     let s1 = seg(0.0, 0.0, 1.0, 0.0);
@@ -222,6 +229,7 @@ fn degenerate_requests() {
         &QueryOptions {
             eps: 1.0,
             criterion: Criterion::Paper,
+            target: None,
         },
     )
     .unwrap();
@@ -298,6 +306,7 @@ fn paper_criterion_t_uses_the_line_direction_not_its_normal() {
         &QueryOptions {
             eps: 1e-6,
             criterion: Criterion::Paper,
+            target: None,
         },
     )
     .unwrap();
@@ -325,6 +334,7 @@ fn paper_criterion_t_uses_the_line_direction_not_its_normal() {
         &QueryOptions {
             eps: 1e-6,
             criterion: Criterion::Paper,
+            target: None,
         },
     )
     .unwrap();

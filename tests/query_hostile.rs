@@ -37,7 +37,7 @@ proptest! {
             let (s1, s2) = (Segment::from_coords(0.0, 0.0, 1.0, 0.0), Segment::from_coords(1.3, 2.0, -0.2, 2.2));
             for eps in [0.0, 0.01, 1.0] {
                 for criterion in [Criterion::Paper, Criterion::Bound] {
-                    if let Ok(a) = query(&cache, &s1, &s2, &QueryOptions { eps, criterion }) {
+                    if let Ok(a) = query(&cache, &s1, &s2, &QueryOptions { eps, criterion, target: None }) {
                         prop_assert!((0.0..=1.0).contains(&a.form_factor));
                     }
                 }

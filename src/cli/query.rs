@@ -1,6 +1,6 @@
 //! `penumbra query`: form factors from a baked cache.
 
-use penumbra::query::{self, Answer, Criterion, QueryOptions};
+use penumbra::query::{self, Answer, Criterion, QueryError, QueryOptions, Target};
 use penumbra::Segment;
 use std::io::Write;
 use std::path::PathBuf;
@@ -15,13 +15,22 @@ pub enum CriterionArg {
 
 #[derive(clap::Args)]
 #[command(
-    about = "Form factor between two segments from a baked cache, at error threshold ε",
+    about = "Form factor between two segments from a baked cache, to an error target or at threshold ε",
     long_about = "Form factor F(S1 → S2) from a cache made by `penumbra bake` (the scene file is \
-not needed). Clusters whose refinement criterion is below ε are replaced by their mean \
-transmittance; ε = 0 (the default) approximates nothing and gives the exact value. Every \
-answer reports an error estimate (the line-space bound summed over the approximated \
-clusters), the clusters visited and the time.\n\n\
-Batch mode (--batch FILE): one request a line, `x0 y0 x1 y1 x0 y0 x1 y1 eps` (S1, S2, ε; \
+not needed).\n\n\
+Ask for an error: --max-error E (absolute) or --max-rel-error R (relative to F). The query \
+starts from the coarsest cut through the cluster hierarchy, measures its error by sampling \
+the exact integrand at 512 stratified directions, opens the clusters that carry most of it, \
+and stops when the estimate is below the target (`stopped_by target`), or when nothing is \
+left to open (`stopped_by exact`).\n\n\
+Or give the paper's threshold: --eps E replaces clusters whose criterion Γ is below ε by \
+their mean transmittance (ε = 0, the default, approximates nothing and is exact). --exact \
+ignores the tables and integrates every segment of the cache.\n\n\
+Every answer reports error_estimate (the sampled estimate of |F − F_exact|, which tracks \
+the true error), error_bound (the worst-case line-space bound of the approximated \
+clusters), the clusters visited and approximated, and the time.\n\n\
+Batch mode (--batch FILE, formats/batch.md): one request a line, \
+`x0 y0 x1 y1 x0 y0 x1 y1 F9` (S1, S2, then F9 = ε, or `max-error=E`, or `max-rel-error=R`; \
 `#` comments and blank lines allowed). The whole file is checked first: a bad line \
 refuses the whole batch with `error: FILE:LINE:COLUMN: ...` and nothing is answered. \
 Requests are answered in parallel; answers are printed in input order, one a line."
@@ -35,18 +44,19 @@ pub struct Args {
     /// The receiver S2 as X0,Y0,X1,Y1.
     #[arg(long, value_parser = super::parse_segment, allow_hyphen_values = true, required_unless_present = "batch", conflicts_with = "batch")]
     pub s2: Option<Segment>,
-    /// Error threshold ε >= 0 (0: exact).
-    #[arg(
-        long,
-        default_value_t = 0.0,
-        conflicts_with = "batch",
-        allow_hyphen_values = true
-    )]
-    pub eps: f64,
+    /// The paper's threshold ε >= 0 on its criterion Γ (0: exact).
+    #[arg(long, conflicts_with = "batch", allow_hyphen_values = true)]
+    pub eps: Option<f64>,
+    /// Absolute error target E > 0: refine until the estimated |F − F_exact| <= E.
+    #[arg(long, value_name = "E", conflicts_with_all = ["batch", "eps", "max_rel_error"], allow_hyphen_values = true)]
+    pub max_error: Option<f64>,
+    /// Relative error target R > 0: refine until the estimated error <= R·F.
+    #[arg(long, value_name = "R", conflicts_with_all = ["batch", "eps"], allow_hyphen_values = true)]
+    pub max_rel_error: Option<f64>,
     /// Ignore the tables: exact form factor with every segment in the cache.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["eps", "max_error", "max_rel_error"])]
     pub exact: bool,
-    /// Refinement criterion.
+    /// Refinement criterion of --eps.
     #[arg(long, value_enum, default_value = "paper")]
     pub criterion: CriterionArg,
     /// File of requests, one a line (see above).
@@ -61,26 +71,44 @@ fn print(out: &mut impl Write, a: &Answer, json: bool) -> std::io::Result<()> {
     if json {
         writeln!(out, "{}", serde_json::to_string(a).unwrap_or_default())
     } else {
+        let target = match a.target {
+            Some((name, v)) => format!(" {name} {v:?}"),
+            None => format!(" eps {:?}", a.eps),
+        };
         writeln!(
             out,
-            "form_factor {:.15} error_estimate {:.3e} clusters_visited {} approximated {} eps {} time_ms {:.3}",
+            "form_factor {:.15} error_estimate {:.3e} error_bound {:.3e} clusters_visited {} approximated {}{} stopped_by {} time_ms {:.3}",
             a.form_factor,
             a.error_estimate,
+            a.error_bound,
             a.clusters_visited,
             a.clusters_approximated,
-            a.eps,
+            target,
+            a.stopped_by,
             a.time_s * 1e3
         )
     }
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
-    if !(args.eps.is_finite() && args.eps >= 0.0) {
-        return Err(penumbra::Error::Request(format!(
-            "--eps {} is not a finite number >= 0",
-            args.eps
-        )));
+fn check_positive(name: &str, v: Option<f64>) -> penumbra::Result<()> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(penumbra::Error::Request(format!(
+            "--{name} {x:?} is not a finite number > 0"
+        ))),
+        _ => Ok(()),
     }
+}
+
+pub fn run(args: Args) -> penumbra::Result<()> {
+    if let Some(e) = args.eps {
+        if !(e.is_finite() && e >= 0.0) {
+            return Err(penumbra::Error::Request(format!(
+                "--eps {e:?} is not a finite number >= 0"
+            )));
+        }
+    }
+    check_positive("max-error", args.max_error)?;
+    check_positive("max-rel-error", args.max_rel_error)?;
     let cache = penumbra::cache::Cache::open_file(&args.cache)?;
     let criterion = match args.criterion {
         CriterionArg::Paper => Criterion::Paper,
@@ -89,22 +117,35 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let io_err = |e: std::io::Error| penumbra::Error::io("<stdout>", e);
+    let cache_name = args.cache.display().to_string();
+    // A damaged cache is the cache's fault, not the request's: name the cache.
+    let blame = |e: QueryError, at: Option<(&str, usize)>| -> penumbra::Error {
+        let place = at.map_or(String::new(), |(f, l)| format!(" (request at {f}:{l})"));
+        match e {
+            QueryError::Cache(_)
+            | QueryError::DamagedSegment { .. }
+            | QueryError::DamagedTree { .. } => {
+                penumbra::Error::Request(format!("{cache_name}: {e}{place}"))
+            }
+            _ => penumbra::Error::Request(format!(
+                "{}{e}",
+                at.map_or(String::new(), |(f, l)| format!("{f}:{l}: "))
+            )),
+        }
+    };
     if let Some(path) = &args.batch {
         let bytes = std::fs::read(path).map_err(|e| penumbra::Error::io(path, e))?;
-        let requests = query::parse_batch(&bytes, &path.display().to_string())
+        let name = path.display().to_string();
+        let requests = query::parse_batch(&bytes, &name)
             .map_err(|e| penumbra::Error::Request(e.to_string()))?;
         let answers = query::query_batch(&cache, &requests, criterion, args.exact);
-        for (i, a) in answers.into_iter().enumerate() {
-            match a {
-                Ok(a) => print(&mut out, &a, args.json).map_err(io_err)?,
-                Err(e) => {
-                    return Err(penumbra::Error::Request(format!(
-                        "{}: request {}: {e}",
-                        path.display(),
-                        i + 1
-                    )));
-                }
-            }
+        // Answer everything before printing anything: a failure prints nothing.
+        let mut done = Vec::with_capacity(answers.len());
+        for (r, a) in requests.iter().zip(answers) {
+            done.push(a.map_err(|e| blame(e, Some((&name, r.line))))?);
+        }
+        for a in &done {
+            print(&mut out, a, args.json).map_err(io_err)?;
         }
     } else {
         let (Some(s1), Some(s2)) = (args.s1, args.s2) else {
@@ -112,18 +153,25 @@ pub fn run(args: Args) -> penumbra::Result<()> {
                 "give --s1 and --s2, or --batch FILE".into(),
             ));
         };
+        let target = match (args.max_error, args.max_rel_error) {
+            (Some(e), _) => Some(Target::Abs(e)),
+            (None, Some(r)) => Some(Target::Rel(r)),
+            (None, None) => None,
+        };
         let a = if args.exact {
-            query::query_exact(&cache, &s1, &s2)?
+            query::query_exact(&cache, &s1, &s2).map_err(|e| blame(e, None))?
         } else {
             query::query(
                 &cache,
                 &s1,
                 &s2,
                 &QueryOptions {
-                    eps: args.eps,
+                    eps: args.eps.unwrap_or(0.0),
                     criterion,
+                    target,
                 },
-            )?
+            )
+            .map_err(|e| blame(e, None))?
         };
         print(&mut out, &a, args.json).map_err(io_err)?;
     }

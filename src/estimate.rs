@@ -1,0 +1,256 @@
+//! The error of a cut, measured (docs/design.md §5.1).
+//!
+//! Replacing a cluster's transmittance by its mean τ̄ errs, along one direction θ, by
+//! `∫ (τ_C − τ̄_C)(W − W̄) dρ` over its span (W is the rest of the integrand): a
+//! covariance that changes sign with θ and with the cluster, so worst-case bounds on
+//! `|τ − τ̄|` are 10³–10⁵ times the true error. Instead the error
+//! `C = F_exact − F_cut = 1/(2|S1|) ∫ (m_exact(θ) − m_cut(θ)) dθ` is estimated by
+//! sampling the difference of the two integrands at stratified random directions: the
+//! beam's θ-range is cut into `strata` equal strata with `per_stratum` uniform samples
+//! each. Per direction both integrands are one exact sort-and-sweep
+//! ([`perdir::Scene::eval`]), so the estimate
+//!
+//! ```text
+//! Ĉ = 1/(2|S1|) Σ_j h_j · mean_j(m_exact − m_cut),   SE² = 1/(2|S1|)² Σ_j h_j² s_j² / n_j
+//! ```
+//!
+//! is unbiased, with a standard error from the spread inside each stratum. The reported
+//! estimate of the cut's error is `|Ĉ| + z·SE`: it holds when the sample does not
+//! underestimate `|C|` by more than z standard errors, and it tracks `|C|` when the
+//! cut's error is larger than its noise (the usual case for the cuts a target query
+//! stops at). The samples are drawn from a generator seeded by the request, so the
+//! answer is deterministic.
+//!
+//! The same samples attribute the error to clusters: at each direction the difference
+//! of the two running integrals over a cluster's ρ-span is its share, and a target
+//! query opens the clusters with the largest shares first.
+
+use crate::perdir::{self, CutBox, Scratch};
+use crate::rng::Rng;
+
+/// How many directions to sample and how far to trust them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sampling {
+    pub strata: usize,
+    pub per_stratum: usize,
+    /// Standard errors added to `|Ĉ|` in the estimate.
+    pub z: f64,
+}
+
+impl Default for Sampling {
+    fn default() -> Self {
+        Sampling {
+            strata: 128,
+            per_stratum: 4,
+            z: 2.5,
+        }
+    }
+}
+
+/// The exact integrand at the sample directions, computed once per request and reused
+/// by every cut that is compared with it.
+pub struct ExactSamples {
+    /// (θ, stratum, weight h_j / n_j)
+    pub points: Vec<(f64, usize, f64)>,
+    pub strata: usize,
+    pub per_stratum: usize,
+    pub m: Vec<f64>,
+    /// Running integral over ρ of the exact integrand, per sample.
+    pub profiles: Vec<Vec<(f64, f64)>>,
+    /// The stratified estimate of `∫ m_exact dθ` (a rough F, for relative targets).
+    pub integral: f64,
+}
+
+/// The directions of the sample: `strata` equal strata over the θ-panels where the
+/// beam is not empty, `per_stratum` uniform draws in each.
+pub fn sample_directions(
+    panels: &[(f64, f64)],
+    sampling: &Sampling,
+    seed: u64,
+) -> Vec<(f64, usize, f64)> {
+    let total: f64 = panels.iter().map(|p| p.1 - p.0).sum();
+    if !(total > 0.0) || sampling.strata == 0 || sampling.per_stratum == 0 {
+        return Vec::new();
+    }
+    let mut rng = Rng::new(seed);
+    let h = total / sampling.strata as f64;
+    let w = h / sampling.per_stratum as f64;
+    let mut out = Vec::with_capacity(sampling.strata * sampling.per_stratum);
+    for j in 0..sampling.strata {
+        for _ in 0..sampling.per_stratum {
+            let x = (j as f64 + rng.f64()) * h;
+            // Map the position along the concatenated panels to θ.
+            let mut left = x;
+            let mut theta = panels.last().map(|p| p.1).unwrap_or(0.0);
+            for p in panels {
+                let len = p.1 - p.0;
+                if left < len {
+                    theta = p.0 + left;
+                    break;
+                }
+                left -= len;
+            }
+            out.push((theta, j, w));
+        }
+    }
+    out
+}
+
+impl ExactSamples {
+    pub fn new(scene: &perdir::Scene, sampling: &Sampling, seed: u64, profiles: bool) -> Self {
+        let points = sample_directions(&scene.beam_panels(), sampling, seed);
+        let mut sc = Scratch::default();
+        let mut m = Vec::with_capacity(points.len());
+        let mut profs = Vec::new();
+        let mut integral = 0.0;
+        for &(theta, _, w) in &points {
+            let mut prof = Vec::new();
+            let (v, _) = scene.eval_profile(
+                theta,
+                None,
+                &[],
+                &mut sc,
+                if profiles { Some(&mut prof) } else { None },
+            );
+            integral += w * v;
+            m.push(v);
+            if profiles {
+                profs.push(prof);
+            }
+        }
+        ExactSamples {
+            points,
+            strata: sampling.strata,
+            per_stratum: sampling.per_stratum,
+            m,
+            profiles: profs,
+            integral,
+        }
+    }
+}
+
+/// The measured error of one cut, in form-factor units.
+#[derive(Clone, Debug, Default)]
+pub struct Estimate {
+    /// Ĉ: the estimated `F_exact − F_cut`.
+    pub correction: f64,
+    /// Its standard error.
+    pub se: f64,
+    /// `|Ĉ| + z·SE`.
+    pub error: f64,
+    /// Per box of the cut: `|Ĉ_b| + z·SE_b`, its share of the error (for refining).
+    pub per_box: Vec<f64>,
+}
+
+/// Value of a running integral (piecewise linear in ρ) at ρ.
+fn running_at(profile: &[(f64, f64)], rho: f64) -> f64 {
+    if profile.is_empty() {
+        return 0.0;
+    }
+    let j = profile.partition_point(|p| p.0 <= rho);
+    if j == 0 {
+        return profile[0].1;
+    }
+    if j == profile.len() {
+        return profile[j - 1].1;
+    }
+    let (a, b) = (profile[j - 1], profile[j]);
+    if b.0 > a.0 {
+        a.1 + (b.1 - a.1) * (rho - a.0) / (b.0 - a.0)
+    } else {
+        b.1
+    }
+}
+
+/// Stratified mean and standard error of per-sample values `x` (weights `w`).
+fn stratified(ex: &ExactSamples, x: &[f64]) -> (f64, f64) {
+    let n = ex.per_stratum;
+    let mut total = 0.0;
+    let mut var = 0.0;
+    for j in 0..ex.strata {
+        let vals = &x[j * n..(j + 1) * n];
+        let w = ex.points[j * n].2; // h_j / n_j
+        let mean = vals.iter().sum::<f64>() / n as f64;
+        total += w * n as f64 * mean;
+        if n > 1 {
+            let s2 = vals.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64;
+            // Var(h_j · mean_j) = h_j² s_j² / n_j, and h_j = w n.
+            var += (w * n as f64) * (w * n as f64) * s2 / n as f64;
+        }
+    }
+    (total, var.sqrt())
+}
+
+/// The error of the cut made of `pieces` (exact) and `boxes` (approximated), against
+/// the exact samples. `len1` is |S1|; `attribute` asks for the per-box shares.
+pub fn estimate(
+    scene: &perdir::Scene,
+    ex: &ExactSamples,
+    pieces: &[u32],
+    boxes: &[CutBox],
+    len1: f64,
+    z: f64,
+    attribute: bool,
+) -> Estimate {
+    let norm = 1.0 / (2.0 * len1);
+    if boxes.is_empty() || ex.points.is_empty() {
+        return Estimate {
+            per_box: vec![0.0; boxes.len()],
+            ..Estimate::default()
+        };
+    }
+    let mut sc = Scratch::default();
+    let mut diff = Vec::with_capacity(ex.points.len());
+    let mut share = if attribute {
+        vec![0.0; boxes.len() * ex.points.len()]
+    } else {
+        Vec::new()
+    };
+    let mut prof = Vec::new();
+    for (s, &(theta, _, _)) in ex.points.iter().enumerate() {
+        let want = attribute && !ex.profiles.is_empty();
+        let (mc, _) = scene.eval_profile(
+            theta,
+            Some(pieces),
+            boxes,
+            &mut sc,
+            if want { Some(&mut prof) } else { None },
+        );
+        diff.push(ex.m[s] - mc);
+        if want {
+            let pe = &ex.profiles[s];
+            for (b, bx) in boxes.iter().enumerate() {
+                if let Some((lo, hi)) = scene.box_span(bx, theta) {
+                    let de = running_at(pe, hi) - running_at(pe, lo);
+                    let dc = running_at(&prof, hi) - running_at(&prof, lo);
+                    share[b * ex.points.len() + s] = de - dc;
+                }
+            }
+        }
+    }
+    let (c, se) = stratified(ex, &diff);
+    let mut per_box = vec![0.0; boxes.len()];
+    if attribute && !ex.profiles.is_empty() {
+        let np = ex.points.len();
+        for (b, out) in per_box.iter_mut().enumerate() {
+            let (cb, seb) = stratified(ex, &share[b * np..(b + 1) * np]);
+            *out = (cb.abs() + z * seb) * norm;
+        }
+    }
+    Estimate {
+        correction: c * norm,
+        se: se * norm,
+        error: (c.abs() + z * se) * norm,
+        per_box,
+    }
+}
+
+/// A seed for the sample of one request: the same request, the same directions.
+pub fn request_seed(values: &[f64]) -> u64 {
+    let mut h = blake3::Hasher::new();
+    for v in values {
+        h.update(&v.to_bits().to_le_bytes());
+    }
+    let b = h.finalize();
+    u64::from_le_bytes(b.as_bytes()[..8].try_into().expect("8 bytes"))
+}
