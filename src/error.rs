@@ -30,6 +30,11 @@ pub enum Error {
     #[error(transparent)]
     Sweep(#[from] crate::sweep::SweepError),
 
+    /// A scene generator refused its arguments; the message names the option and the
+    /// range it takes.
+    #[error(transparent)]
+    Generate(#[from] crate::generate::GenerateError),
+
     /// A request cannot be answered as given (bad segment, bad ε, ...).
     #[error("{0}")]
     Request(String),

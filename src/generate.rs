@@ -8,7 +8,7 @@
 //!
 //! The bundled scenes ([`validation_scene`], [`room`], [`blinds`]) put their query
 //! segments S1 and S2 first, as scene segments 0 and 1, with S1's front facing S2 and
-//! S2's front facing S1 (front = left normal of `b - a`, DESIGN.md §1). A query segment
+//! S2's front facing S1 (front = left normal of `b - a`, docs/design.md). A query segment
 //! that is also a scene segment is not its own occluder, so they can stay in the scene.
 
 use crate::geometry::{DVec2, Segment};
@@ -112,7 +112,7 @@ pub fn segment_arg(s: &Segment) -> String {
 
 impl Bundled {
     /// The scene file: a `#` comment header saying how it was made (`command`), which
-    /// S1 and S2 go with it and the notes, then one segment a line (DESIGN.md §8).
+    /// S1 and S2 go with it and the notes, then one segment a line (`formats/scene.md`).
     pub fn to_file_text(&self, command: &str) -> String {
         let mut s = String::new();
         s.push_str(&format!("# penumbra scene: {}\n", self.name));
@@ -137,9 +137,100 @@ impl Bundled {
     }
 }
 
-/// A cloud as a [`Bundled`] scene (no query segments).
-pub fn cloud_bundled(n: usize, seed: u64) -> Bundled {
-    Bundled {
+/// Why a generator refused its arguments. The message names the option (`--n`,
+/// `--walls`, `--batch-eps`) and the range it takes.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GenerateError {
+    /// A count below the generator's minimum: an empty cloud would be a scene file the
+    /// reader refuses, and a box needs a wall on each of its four sides. Give at least
+    /// `min`.
+    #[error("--{param} {value}: {why}; give --{param} {min} or more")]
+    TooFew {
+        param: &'static str,
+        value: usize,
+        min: usize,
+        why: &'static str,
+    },
+    /// A count that would make a scene (or a batch) larger than its reader accepts.
+    /// Give at most `max`.
+    #[error("--{param} {value}: {why}; give --{param} {max} or less")]
+    TooMany {
+        param: &'static str,
+        value: usize,
+        max: usize,
+        why: String,
+    },
+    /// The batch file's ε is negative or not a finite number. Give a finite ε >= 0.
+    #[error("--batch-eps {value}: eps must be a finite number >= 0")]
+    BadEps { value: f64 },
+}
+
+/// Longest line [`to_text`] writes for an opaque segment: four numbers of at most 24
+/// characters each (`-2.2250738585072014e-308` is the longest shortest-round-trip
+/// f64), three spaces and the newline.
+pub const MAX_SEGMENT_LINE_BYTES: usize = 4 * 24 + 3 + 1;
+
+/// Room left for a generated file's `#` header (it quotes the command line, whose
+/// `-o FILE` can be long).
+const HEADER_RESERVE_BYTES: u64 = 1 << 20;
+
+/// Most segments a generated scene may have: the scene format's count cap
+/// ([`crate::scene::MAX_SEGMENTS`]), lowered so that even the longest lines keep the
+/// file under its size cap ([`crate::scene::MAX_FILE_BYTES`]). Checked before
+/// anything is allocated, so an absurd count fails at once instead of exhausting
+/// memory or writing a file the reader would refuse.
+pub const MAX_GENERATED_SEGMENTS: usize = {
+    let by_bytes = ((crate::scene::MAX_FILE_BYTES - HEADER_RESERVE_BYTES)
+        / MAX_SEGMENT_LINE_BYTES as u64) as usize;
+    if by_bytes < crate::scene::MAX_SEGMENTS {
+        by_bytes
+    } else {
+        crate::scene::MAX_SEGMENTS
+    }
+};
+
+/// `value` (option `--param`) must be at least `min`, and at most
+/// [`MAX_GENERATED_SEGMENTS`] minus the `others` segments the scene also holds.
+fn check_count(
+    param: &'static str,
+    value: usize,
+    min: usize,
+    why_min: &'static str,
+    others: usize,
+) -> Result<(), GenerateError> {
+    if value < min {
+        return Err(GenerateError::TooFew {
+            param,
+            value,
+            min,
+            why: why_min,
+        });
+    }
+    let max = MAX_GENERATED_SEGMENTS - others;
+    if value > max {
+        return Err(GenerateError::TooMany {
+            param,
+            value,
+            max,
+            why: format!(
+                "the scene would have more than {MAX_GENERATED_SEGMENTS} segments, the most \
+                 a scene file holds within its caps ({} segments, {} bytes)",
+                crate::scene::MAX_SEGMENTS,
+                crate::scene::MAX_FILE_BYTES
+            ),
+        });
+    }
+    Ok(())
+}
+
+const WHY_NO_SEGMENT: &str = "a cloud needs at least one segment (the scene reader refuses an \
+                              empty scene)";
+
+/// A cloud as a [`Bundled`] scene (no query segments), `n` in
+/// `1..=`[`MAX_GENERATED_SEGMENTS`].
+pub fn cloud_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+    check_count("n", n, 1, WHY_NO_SEGMENT, 0)?;
+    Ok(Bundled {
         name: "cloud",
         segments: random_cloud(n, seed),
         s1: None,
@@ -148,7 +239,248 @@ pub fn cloud_bundled(n: usize, seed: u64) -> Bundled {
             "{n} opaque segments, midpoints uniform in [0,1]^2, random directions, mean length {:?}",
             cloud_segment_length(n)
         )],
+    })
+}
+
+/// The band of the benchmark clouds ([`band_cloud`]): `x` in `[BAND_X0, BAND_X1]`, `y`
+/// in `[BAND_Y0, BAND_Y1]`.
+pub const BAND_X0: f64 = -1.0;
+pub const BAND_X1: f64 = 2.0;
+pub const BAND_Y0: f64 = 0.6;
+pub const BAND_Y1: f64 = 1.4;
+
+/// S1 of [`band_bundled`]: a unit plate under the band, facing up.
+pub const BAND_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0));
+/// S2 of [`band_bundled`]: a plate of length 1.4 over the band, facing down.
+pub const BAND_S2: Segment = Segment::new(DVec2::new(1.2, 2.0), DVec2::new(-0.2, 2.0));
+
+/// Mean length of the segments of [`band_cloud`] for `n` segments: `4.8 / n`.
+///
+/// A fixed line meets on average `n · 2ℓL / (πA)` of `n` segments of length `ℓ`
+/// spread over a region of area `A` that it crosses along a chord of length `L`
+/// (Cauchy–Crofton). The band has `A = 3 × 0.8 = 2.4` and the lines from S1 to S2 cross
+/// it along `L >= 0.8`, so `nℓ = 4.8` puts them at an optical depth of about 1 (1.02
+/// for a vertical line, more for slanted ones), whatever `n`. Below `n = 96` the length
+/// is capped at 0.05, so that a few segments stay small: no segment then reaches more
+/// than 0.0375 out of the band, far from S1, S2 and the walls of [`enclosure_bundled`].
+pub fn band_segment_length(n: usize) -> f64 {
+    (4.8 / n.max(1) as f64).min(0.05)
+}
+
+/// `n` opaque segments with centres uniform in the band `[-1, 2] × [0.6, 1.4]`,
+/// directions uniform, lengths uniform in `[0.5, 1.5] ·` [`band_segment_length`]`(n)`.
+/// Deterministic in `(n, seed)`; the occluders only (see [`band_bundled`]).
+pub fn band_cloud(n: usize, seed: u64) -> Vec<SceneSegment> {
+    let mut rng = Rng::new(seed);
+    let l0 = band_segment_length(n);
+    (0..n)
+        .map(|_| {
+            let c = DVec2::new(rng.range(BAND_X0, BAND_X1), rng.range(BAND_Y0, BAND_Y1));
+            let dir = unit_vector(&mut rng);
+            let len = l0 * rng.range(0.5, 1.5);
+            centred(c, dir, len)
+        })
+        .collect()
+}
+
+/// The benchmark cloud: [`BAND_S1`] and [`BAND_S2`] as segments 0 and 1, then the `n`
+/// occluders of [`band_cloud`]`(n, seed)`, `n` in `1..=`[`MAX_GENERATED_SEGMENTS`]` - 2`.
+pub fn band_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+    check_count("n", n, 1, "a band cloud needs at least one occluder", 2)?;
+    let mut segments = vec![SceneSegment::opaque(BAND_S1), SceneSegment::opaque(BAND_S2)];
+    segments.extend(band_cloud(n, seed));
+    Ok(Bundled {
+        name: "band",
+        segments,
+        s1: Some(BAND_S1),
+        s2: Some(BAND_S2),
+        notes: vec![
+            format!(
+                "{n} opaque occluders (segments 2..), centres uniform in the band [-1, 2] x [0.6, 1.4],"
+            ),
+            format!(
+                "random directions, lengths uniform in [0.5, 1.5] x {:?} (optical depth about 1).",
+                band_segment_length(n)
+            ),
+        ],
+    })
+}
+
+/// The box of [`enclosure_bundled`]: `[ENCLOSURE_X0, ENCLOSURE_X1] × [ENCLOSURE_Y0,
+/// ENCLOSURE_Y1]`, around the band of [`band_cloud`].
+pub const ENCLOSURE_X0: f64 = -1.2;
+pub const ENCLOSURE_X1: f64 = 2.2;
+pub const ENCLOSURE_Y0: f64 = 0.0;
+pub const ENCLOSURE_Y1: f64 = 2.0;
+
+/// The corners of the box counter-clockwise from the bottom left: side `i` runs from
+/// corner `i` to corner `i + 1`, so its front (left normal) points into the box.
+pub const ENCLOSURE_CORNERS: [DVec2; 4] = [
+    DVec2::new(ENCLOSURE_X0, ENCLOSURE_Y0),
+    DVec2::new(ENCLOSURE_X1, ENCLOSURE_Y0),
+    DVec2::new(ENCLOSURE_X1, ENCLOSURE_Y1),
+    DVec2::new(ENCLOSURE_X0, ENCLOSURE_Y1),
+];
+
+/// Side lengths of the box in tenths (bottom, right, top, left), so that the share of
+/// the walls is integer arithmetic: exact, the same everywhere.
+const SIDE_TENTHS: [usize; 4] = [34, 20, 34, 20];
+
+/// Most walls: all `K(K - 1)` ordered pairs must fit in one batch file
+/// ([`crate::query::MAX_BATCH`]).
+pub const MAX_WALLS: usize = {
+    let mut k = 4;
+    while (k + 1) * k <= crate::query::MAX_BATCH {
+        k += 1;
     }
+    k
+};
+
+/// How many of `k >= 4` walls each side of the box gets (bottom, right, top, left): in
+/// proportion to the side lengths by largest remainders, at least one per side, ties to
+/// the earlier side.
+pub fn wall_counts(k: usize) -> [usize; 4] {
+    let total: usize = SIDE_TENTHS.iter().sum();
+    let quota = SIDE_TENTHS.map(|l| k * l);
+    let mut counts = quota.map(|q| (q / total).max(1));
+    // The remainder of each quota over what its side already has (negative for a
+    // side raised to its one wall): the largest get the walls still to give.
+    let mut order = [0usize, 1, 2, 3];
+    order.sort_by_key(|&i| std::cmp::Reverse(quota[i] as i64 - (counts[i] * total) as i64));
+    let given: usize = counts.iter().sum();
+    for &i in order.iter().take(k.saturating_sub(given)) {
+        counts[i] += 1;
+    }
+    counts
+}
+
+/// Point `j` of `c` on the side from `a` to `b`: the ends exactly, and the coordinate
+/// the side keeps constant copied, so that consecutive pieces share their ends and the
+/// pieces tile the side exactly.
+fn along(a: DVec2, b: DVec2, j: usize, c: usize) -> DVec2 {
+    if j == 0 {
+        return a;
+    }
+    if j == c {
+        return b;
+    }
+    let t = j as f64 / c as f64;
+    let lerp = |p: f64, q: f64| if p == q { p } else { p + (q - p) * t };
+    DVec2::new(lerp(a.x, b.x), lerp(a.y, b.y))
+}
+
+/// The `k >= 4` walls of the box, counter-clockwise from its bottom left corner (fronts
+/// inward), split over the sides by [`wall_counts`].
+pub fn enclosure_walls(k: usize) -> Vec<Segment> {
+    let counts = wall_counts(k);
+    let mut out = Vec::with_capacity(k);
+    for (i, &c) in counts.iter().enumerate() {
+        let (a, b) = (ENCLOSURE_CORNERS[i], ENCLOSURE_CORNERS[(i + 1) % 4]);
+        for j in 0..c {
+            out.push(Segment::new(along(a, b, j, c), along(a, b, j + 1, c)));
+        }
+    }
+    out
+}
+
+/// A closed box of `walls` wall pieces ([`enclosure_walls`], segments `0..walls`)
+/// around `n` occluders ([`band_cloud`]`(n, seed)`, segments `walls..`), with no S1
+/// and S2: the requests are the wall pairs ([`wall_pair_batch`]). `walls` in
+/// `4..=`[`MAX_WALLS`], `n >= 1`, and the total within [`MAX_GENERATED_SEGMENTS`].
+pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+    if walls < 4 {
+        return Err(GenerateError::TooFew {
+            param: "walls",
+            value: walls,
+            min: 4,
+            why: "the box needs at least one wall on each of its four sides",
+        });
+    }
+    // MAX_WALLS is far below MAX_GENERATED_SEGMENTS: the batch is the tighter cap.
+    if walls > MAX_WALLS {
+        return Err(GenerateError::TooMany {
+            param: "walls",
+            value: walls,
+            max: MAX_WALLS,
+            why: format!(
+                "the {} ordered wall pairs would not fit in one batch file (at most {} requests)",
+                walls as u128 * (walls as u128 - 1),
+                crate::query::MAX_BATCH
+            ),
+        });
+    }
+    check_count(
+        "n",
+        n,
+        1,
+        "the enclosure's cloud needs at least one occluder",
+        walls,
+    )?;
+    let counts = wall_counts(walls);
+    let mut segments: Vec<SceneSegment> = enclosure_walls(walls)
+        .into_iter()
+        .map(SceneSegment::opaque)
+        .collect();
+    segments.extend(band_cloud(n, seed));
+    Ok(Bundled {
+        name: "enclosure",
+        segments,
+        s1: None,
+        s2: None,
+        notes: vec![
+            format!(
+                "Segments 0 to {}: the {walls} walls of the box [-1.2, 2.2] x [0, 2], counter-clockwise",
+                walls - 1
+            ),
+            format!(
+                "from (-1.2, 0), fronts inward: {} bottom, {} right, {} top, {} left.",
+                counts[0], counts[1], counts[2], counts[3]
+            ),
+            format!(
+                "Segments {walls} to {}: {n} opaque occluders, centres uniform in the band [-1, 2] x [0.6, 1.4],",
+                walls + n - 1
+            ),
+            format!(
+                "random directions, lengths uniform in [0.5, 1.5] x {:?}.",
+                band_segment_length(n)
+            ),
+        ],
+    })
+}
+
+/// A batch file of every ordered pair of distinct walls, `S1 = walls[i]`, `S2 =
+/// walls[j]`, `i`-major, at ε = `eps`: one request a line in the syntax of
+/// [`crate::query::parse_batch`], after a `#` header quoting `command`.
+pub fn wall_pair_batch(
+    walls: &[Segment],
+    eps: f64,
+    command: &str,
+) -> Result<String, GenerateError> {
+    if !(eps.is_finite() && eps >= 0.0) {
+        return Err(GenerateError::BadEps { value: eps });
+    }
+    let k = walls.len();
+    let mut s = String::new();
+    s.push_str(&format!("# made by: {command}\n"));
+    s.push_str(&format!(
+        "# {} requests: S1 = wall i, S2 = wall j (scene segments), every i != j, i-major\n",
+        k * k.saturating_sub(1)
+    ));
+    s.push_str("# s1.x0 s1.y0 s1.x1 s1.y1 s2.x0 s2.y0 s2.x1 s2.y1 eps\n");
+    let eps = format!("{eps:?}");
+    for (i, a) in walls.iter().enumerate() {
+        for (j, b) in walls.iter().enumerate() {
+            if i != j {
+                s.push_str(&format!("{} {} {eps}\n", to_fields(a), to_fields(b)));
+            }
+        }
+    }
+    Ok(s)
+}
+
+/// `x0 y0 x1 y1` with shortest round-trip decimals, as the scene and batch formats read.
+fn to_fields(s: &Segment) -> String {
+    format!("{:?} {:?} {:?} {:?}", s.a.x, s.a.y, s.b.x, s.b.y)
 }
 
 /// Number of small occluders in the central cluster of [`validation_scene`].

@@ -5,13 +5,15 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 #[command(
-    after_help = "Writes scene text (x0 y0 x1 y1 [t] a line, DESIGN.md §8) after a # comment \
+    after_help = "Writes scene text (x0 y0 x1 y1 [t] a line, formats/scene.md) after a # comment \
 header that says how it was made and, for the bundled scenes, which S1 and S2 go with them \
 (as --s1/--s2 arguments to paste); those scenes put S1 and S2 first, as segments 0 and 1. \
 Same arguments, same bytes, on every platform.
 
 Examples:
   penumbra scene cloud --n 10000 --seed 7 -o cloud.scene
+  penumbra scene band --n 1000 --seed 1 -o band1000.scene
+  penumbra scene enclosure --walls 40 --n 1000 -o box.scene --batch box.batch
   penumbra scene validation -o scenes/validation.scene"
 )]
 pub struct Args {
@@ -34,6 +36,45 @@ enum Kind {
         #[arg(long, value_name = "S", default_value_t = 1)]
         seed: u64,
     },
+    /// The benchmark cloud: S1 = (0,0)-(1,0) facing up and S2 = (1.2,2)-(-0.2,2) facing
+    /// down (segments 0 and 1) and between them N opaque occluders, centres uniform in
+    /// the band [-1, 2] x [0.6, 1.4], random directions, lengths uniform in
+    /// [0.5, 1.5] x 4.8/N (optical depth about 1; capped at 0.05 below N = 96).
+    Band {
+        /// Number of occluders, at least 1.
+        #[arg(long, value_name = "N")]
+        n: usize,
+        /// Seed of the generator: the same seed gives the same scene on every platform.
+        #[arg(long, value_name = "S", default_value_t = 1)]
+        seed: u64,
+    },
+    /// A closed box [-1.2, 2.2] x [0, 2] cut into K walls (segments 0 to K-1,
+    /// counter-clockwise, fronts inward) around the band cloud of N occluders, and
+    /// optionally a batch file of all K(K-1) ordered wall pairs for `penumbra query`.
+    Enclosure {
+        /// Number of wall pieces (4 to 4096), shared over the four sides in proportion
+        /// to their lengths, at least one each.
+        #[arg(long, value_name = "K")]
+        walls: usize,
+        /// Number of occluders, at least 1.
+        #[arg(long, value_name = "N")]
+        n: usize,
+        /// Seed of the generator: the same seed gives the same scene on every platform.
+        #[arg(long, value_name = "S", default_value_t = 1)]
+        seed: u64,
+        /// Also write the batch of every ordered wall pair (S1 = wall i, S2 = wall j,
+        /// i != j, i-major) to FILE.
+        #[arg(long, value_name = "FILE")]
+        batch: Option<PathBuf>,
+        /// The ε of every request of the batch file (0: exact).
+        #[arg(
+            long,
+            value_name = "EPS",
+            default_value_t = 0.0,
+            allow_hyphen_values = true
+        )]
+        batch_eps: f64,
+    },
     /// The paper's experiment (its Fig. 5): a light S1 and a screen S2 facing each other
     /// with a central cluster of 1100 small occluders between them (7 levels with the
     /// default hierarchy).
@@ -46,11 +87,47 @@ enum Kind {
 }
 
 pub fn run(args: Args) -> penumbra::Result<()> {
+    // The batch file of `enclosure`, written after the scene: (path, text).
+    let mut batch: Option<(PathBuf, String)> = None;
     let (bundled, mut command): (Bundled, String) = match args.kind {
         Kind::Cloud { n, seed } => (
-            generate::cloud_bundled(n, seed),
+            generate::cloud_bundled(n, seed)?,
             format!("penumbra scene cloud --n {n} --seed {seed}"),
         ),
+        Kind::Band { n, seed } => (
+            generate::band_bundled(n, seed)?,
+            format!("penumbra scene band --n {n} --seed {seed}"),
+        ),
+        Kind::Enclosure {
+            walls,
+            n,
+            seed,
+            batch: batch_path,
+            batch_eps,
+        } => {
+            let bundled = generate::enclosure_bundled(walls, n, seed)?;
+            let mut command =
+                format!("penumbra scene enclosure --walls {walls} --n {n} --seed {seed}");
+            if let Some(path) = batch_path {
+                if args.output.as_ref() == Some(&path) {
+                    return Err(penumbra::Error::Request(format!(
+                        "--batch {} is also the scene's -o FILE: give two different files",
+                        path.display()
+                    )));
+                }
+                command.push_str(&format!(
+                    " --batch {} --batch-eps {batch_eps:?}",
+                    path.display()
+                ));
+                let text = generate::wall_pair_batch(
+                    &generate::enclosure_walls(walls),
+                    batch_eps,
+                    &command,
+                )?;
+                batch = Some((path, text));
+            }
+            (bundled, command)
+        }
         Kind::Validation => (
             generate::validation_bundled(),
             "penumbra scene validation".into(),
@@ -63,17 +140,21 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     }
     let text = bundled.to_file_text(&command);
     match &args.output {
-        Some(path) => std::fs::write(path, text).map_err(|e| penumbra::Error::io(path, e)),
+        Some(path) => std::fs::write(path, text).map_err(|e| penumbra::Error::io(path, e))?,
         None => {
             use std::io::Write;
             let mut out = std::io::stdout().lock();
             // A closed pipe (`| head`) is not an error of ours worth a message.
             match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
                 Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-                    Err(penumbra::Error::io("<stdout>", e))
+                    return Err(penumbra::Error::io("<stdout>", e));
                 }
-                _ => Ok(()),
+                _ => {}
             }
         }
     }
+    if let Some((path, text)) = batch {
+        std::fs::write(&path, text).map_err(|e| penumbra::Error::io(&path, e))?;
+    }
+    Ok(())
 }

@@ -1,0 +1,520 @@
+//! The benchmark generators (`band`, `enclosure`) and the count checks of every
+//! generator: geometry against the definitions, determinism, the batch file read back
+//! by the batch parser, and the binary's refusals (one `error:` line, exit 1, nothing
+//! written).
+
+use penumbra::generate::{
+    self, band_bundled, band_cloud, band_segment_length, enclosure_bundled, enclosure_walls,
+    wall_counts, wall_pair_batch, GenerateError, BAND_S1, BAND_S2, ENCLOSURE_CORNERS,
+    MAX_GENERATED_SEGMENTS, MAX_SEGMENT_LINE_BYTES, MAX_WALLS,
+};
+use penumbra::geometry::{DVec2, Segment};
+use penumbra::scene::{to_text, SceneSegment};
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("penumbra-generate-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn penumbra(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .args(args)
+        .output()
+        .expect("run penumbra")
+}
+
+const PERIMETER: f64 = 2.0 * (3.4 + 2.0);
+
+fn in_band(p: DVec2, margin: f64) -> bool {
+    p.x >= -1.0 - margin && p.x <= 2.0 + margin && p.y >= 0.6 - margin && p.y <= 1.4 + margin
+}
+
+#[test]
+fn band_has_s1_s2_first_then_n_occluders() {
+    for n in [1, 95, 96, 250, 1000] {
+        let b = band_bundled(n, 3).unwrap();
+        assert_eq!(b.segments.len(), n + 2, "n = {n}");
+        assert_eq!(b.segments[0], SceneSegment::opaque(BAND_S1));
+        assert_eq!(b.segments[1], SceneSegment::opaque(BAND_S2));
+        assert_eq!((b.s1, b.s2), (Some(BAND_S1), Some(BAND_S2)));
+        assert_eq!(&b.segments[2..], &band_cloud(n, 3)[..]);
+        assert!(b.segments.iter().all(|s| s.t == 0.0));
+    }
+    // Fronts facing each other: each one's midpoint is on the other's front side.
+    assert!(BAND_S1.side(BAND_S2.midpoint()) > 0.0);
+    assert!(BAND_S2.side(BAND_S1.midpoint()) > 0.0);
+    assert_eq!(BAND_S1, Segment::from_coords(0.0, 0.0, 1.0, 0.0));
+    assert_eq!(BAND_S2, Segment::from_coords(1.2, 2.0, -0.2, 2.0));
+}
+
+#[test]
+fn band_segments_are_centred_in_the_band_with_lengths_in_range() {
+    for (n, seed) in [(1, 1), (50, 2), (250, 1), (4000, 1)] {
+        let l0 = band_segment_length(n);
+        assert_eq!(l0, (4.8 / n as f64).min(0.05));
+        let cloud = band_cloud(n, seed);
+        assert_eq!(cloud.len(), n);
+        for s in &cloud {
+            let len = s.seg.length();
+            assert!(
+                in_band(s.seg.midpoint(), 1e-12),
+                "{s:?} not centred in band"
+            );
+            assert!(
+                len >= 0.5 * l0 * (1.0 - 1e-12) && len <= 1.5 * l0 * (1.0 + 1e-12),
+                "{s:?}: length {len} outside [0.5, 1.5] x {l0}"
+            );
+            // No end further out of the band than half the longest length.
+            let reach = 0.75 * l0 * (1.0 + 1e-12);
+            assert!(in_band(s.seg.a, reach) && in_band(s.seg.b, reach), "{s:?}");
+        }
+    }
+}
+
+#[test]
+fn band_centres_and_directions_are_uniform() {
+    let n = 20_000;
+    let cloud = band_cloud(n, 5);
+    // Directions: an isotropic distribution of undirected angles has E[cos 2θ] =
+    // E[sin 2θ] = 0; the standard error of each mean is 1/sqrt(2n) = 0.005.
+    let (mut c2, mut s2) = (0.0, 0.0);
+    // Centres: each half of the band (in x, in y) holds half of them, sd 0.0035.
+    let (mut left, mut low) = (0usize, 0usize);
+    for s in &cloud {
+        let d = (s.seg.b - s.seg.a).normalize();
+        c2 += d.x * d.x - d.y * d.y;
+        s2 += 2.0 * d.x * d.y;
+        let m = s.seg.midpoint();
+        left += (m.x < 0.5) as usize;
+        low += (m.y < 1.0) as usize;
+    }
+    let nf = n as f64;
+    assert!((c2 / nf).abs() < 0.025, "mean cos 2θ = {}", c2 / nf);
+    assert!((s2 / nf).abs() < 0.025, "mean sin 2θ = {}", s2 / nf);
+    assert!((left as f64 / nf - 0.5).abs() < 0.02, "left half: {left}");
+    assert!((low as f64 / nf - 0.5).abs() < 0.02, "low half: {low}");
+}
+
+#[test]
+fn band_optical_depth_is_about_one_whatever_n() {
+    // Averaged over the vertical lines x = x0, x0 uniform in the band's [-1, 2], the
+    // number of segments a line crosses is the sum of the segments' |Δx| over 3 (each
+    // segment is crossed by the lines of an x-interval of length |Δx|). Cauchy–Crofton
+    // predicts n E[ℓ] E|cos θ| / 3 = 4.8 (2/π) / 3 = 1.0186 whatever n.
+    for n in [250, 1000, 4000, 16000] {
+        let cloud = band_cloud(n, 1);
+        let mean: f64 = cloud
+            .iter()
+            .map(|s| (s.seg.b.x - s.seg.a.x).abs())
+            .sum::<f64>()
+            / 3.0;
+        // About 5 standard errors: |Δx| = ℓ |cos θ| has a relative spread near 0.6.
+        let tol = 3.0 / (n as f64).sqrt();
+        assert!(
+            (mean - 9.6 / (3.0 * std::f64::consts::PI)).abs() < tol,
+            "n = {n}: mean crossings {mean}"
+        );
+    }
+}
+
+#[test]
+fn wall_counts_share_the_walls_in_proportion_and_cover_every_side() {
+    let lengths = [3.4, 2.0, 3.4, 2.0];
+    for k in 4..=MAX_WALLS {
+        let c = wall_counts(k);
+        assert_eq!(c.iter().sum::<usize>(), k, "k = {k}: {c:?}");
+        assert!(c.iter().all(|&x| x >= 1), "k = {k}: {c:?}");
+        for i in 0..4 {
+            let quota = k as f64 * lengths[i] / PERIMETER;
+            // Largest remainders stay within one of the quota (the minimum of one wall
+            // only matters for k = 4, 5, where a short side's quota is below 1).
+            assert!(
+                (c[i] as f64 - quota).abs() < 1.0,
+                "k = {k}: side {i} has {} for quota {quota}",
+                c[i]
+            );
+        }
+        // The box is symmetric: opposite sides get the same share, up to the tie
+        // that goes to the earlier side.
+        assert!(c[0] >= c[2] && c[0] - c[2] <= 1, "k = {k}: {c:?}");
+        assert!(c[1] >= c[3] && c[1] - c[3] <= 1, "k = {k}: {c:?}");
+    }
+    // By hand: quotas 12.59 and 7.41, remainders .59 > .41.
+    assert_eq!(wall_counts(40), [13, 7, 13, 7]);
+    assert_eq!(wall_counts(4), [1, 1, 1, 1]);
+}
+
+#[test]
+fn walls_tile_the_box_exactly_with_fronts_inward() {
+    let centre = DVec2::new(0.5, 1.0);
+    for k in [4, 5, 6, 7, 40, 41, 333, MAX_WALLS] {
+        let walls = enclosure_walls(k);
+        assert_eq!(walls.len(), k);
+        let counts = wall_counts(k);
+        let mut w = 0;
+        let mut total = 0.0;
+        for (side, &c) in counts.iter().enumerate() {
+            let (a, b) = (ENCLOSURE_CORNERS[side], ENCLOSURE_CORNERS[(side + 1) % 4]);
+            // The side's pieces start at its first corner and end at its second.
+            assert_eq!(walls[w].a, a, "k = {k}, side {side}");
+            assert_eq!(walls[w + c - 1].b, b, "k = {k}, side {side}");
+            for piece in &walls[w..w + c] {
+                // On the side's line, exactly, and advancing along it.
+                let d = piece.b - piece.a;
+                if a.y == b.y {
+                    assert!(piece.a.y == a.y && piece.b.y == a.y, "{piece:?}");
+                    assert!(d.x * (b.x - a.x) > 0.0, "{piece:?}");
+                } else {
+                    assert!(piece.a.x == a.x && piece.b.x == a.x, "{piece:?}");
+                    assert!(d.y * (b.y - a.y) > 0.0, "{piece:?}");
+                }
+                assert!(piece.side(centre) > 0.0, "{piece:?} faces out of the box");
+                total += piece.length();
+            }
+            w += c;
+        }
+        // Each piece starts exactly where the previous one ends, round the box.
+        for i in 0..k {
+            assert_eq!(walls[i].b, walls[(i + 1) % k].a, "k = {k}, wall {i}");
+        }
+        assert!(
+            (total - PERIMETER).abs() < 1e-12,
+            "k = {k}: perimeter {total}"
+        );
+    }
+    assert_eq!(
+        ENCLOSURE_CORNERS,
+        [
+            DVec2::new(-1.2, 0.0),
+            DVec2::new(2.2, 0.0),
+            DVec2::new(2.2, 2.0),
+            DVec2::new(-1.2, 2.0)
+        ]
+    );
+}
+
+#[test]
+fn enclosure_is_walls_then_the_band_cloud_inside_the_box() {
+    for (k, n) in [(4, 1), (40, 1000), (7, 20)] {
+        let b = enclosure_bundled(k, n, 9).unwrap();
+        assert_eq!(b.segments.len(), k + n);
+        assert_eq!((b.s1, b.s2), (None, None));
+        let walls: Vec<Segment> = b.segments[..k].iter().map(|s| s.seg).collect();
+        assert_eq!(walls, enclosure_walls(k));
+        assert_eq!(&b.segments[k..], &band_cloud(n, 9)[..]);
+        for s in &b.segments[k..] {
+            for p in [s.seg.a, s.seg.b] {
+                assert!(
+                    p.x > -1.2 && p.x < 2.2 && p.y > 0.0 && p.y < 2.0,
+                    "{s:?} reaches out of the box"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn wall_pair_batch_parses_to_every_ordered_pair() {
+    for (k, eps) in [(4, 0.0), (40, 0.001), (41, 1e-7)] {
+        let walls = enclosure_walls(k);
+        let text = wall_pair_batch(&walls, eps, "test").unwrap();
+        let reqs = penumbra::query::parse_batch(text.as_bytes(), "b").unwrap();
+        assert_eq!(reqs.len(), k * (k - 1));
+        let lines = text.lines().filter(|l| !l.starts_with('#')).count();
+        assert_eq!(lines, k * (k - 1));
+        let mut r = reqs.iter();
+        for i in 0..k {
+            for j in 0..k {
+                if i != j {
+                    let q = r.next().unwrap();
+                    assert_eq!((q.s1, q.s2, q.eps), (walls[i], walls[j], eps));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn wall_pair_batch_refuses_a_bad_eps() {
+    let walls = enclosure_walls(4);
+    for eps in [-1.0, -1e-300, f64::NAN, f64::INFINITY] {
+        let e = wall_pair_batch(&walls, eps, "test").unwrap_err();
+        assert!(matches!(e, GenerateError::BadEps { .. }), "{eps}: {e:?}");
+    }
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_bytes() {
+    let text = |b: generate::Bundled| b.to_file_text("cmd");
+    assert_eq!(
+        text(band_bundled(300, 4).unwrap()),
+        text(band_bundled(300, 4).unwrap())
+    );
+    assert_ne!(to_text(&band_cloud(300, 4)), to_text(&band_cloud(300, 5)));
+    assert_eq!(
+        text(enclosure_bundled(40, 300, 4).unwrap()),
+        text(enclosure_bundled(40, 300, 4).unwrap())
+    );
+    assert_ne!(
+        text(enclosure_bundled(40, 300, 4).unwrap()),
+        text(enclosure_bundled(40, 300, 5).unwrap())
+    );
+}
+
+#[test]
+fn band_and_enclosure_bytes_are_pinned() {
+    // The generators promise the same bytes on every platform: a change of these
+    // hashes means every scene made from a seed has changed (the benchmark scenes with
+    // them), which must be deliberate.
+    let hash = |s: &[SceneSegment]| blake3::hash(to_text(s).as_bytes()).to_hex().to_string();
+    assert_eq!(
+        hash(&band_bundled(1000, 1).unwrap().segments),
+        "efa930e297541f3473d88a0f386c0afdb959ccdbcdf1e98be5de333007211080"
+    );
+    assert_eq!(
+        hash(&enclosure_bundled(40, 1000, 1).unwrap().segments),
+        "1fa34936427e5287a102c4ce761e42537f89644d0e061d71f75a7136295cb5c2"
+    );
+}
+
+#[test]
+fn count_caps_keep_every_generated_file_readable() {
+    use penumbra::scene::{MAX_FILE_BYTES, MAX_SEGMENTS};
+    const { assert!(MAX_GENERATED_SEGMENTS <= MAX_SEGMENTS) };
+    assert!((MAX_GENERATED_SEGMENTS * MAX_SEGMENT_LINE_BYTES) as u64 + (1 << 20) <= MAX_FILE_BYTES);
+    // The line bound holds for the longest numbers f64 prints.
+    let x = -2.2250738585072014e-308;
+    let line = to_text(&[SceneSegment::opaque(Segment::from_coords(x, x, -x, x))]);
+    assert!(line.len() <= MAX_SEGMENT_LINE_BYTES, "{line:?}");
+    assert_eq!(line.len(), MAX_SEGMENT_LINE_BYTES - 1, "{line:?}");
+    // Ordered wall pairs fit a batch, one more wall would not.
+    let max_batch = penumbra::query::MAX_BATCH;
+    assert!(MAX_WALLS * (MAX_WALLS - 1) <= max_batch);
+    assert!((MAX_WALLS + 1) * MAX_WALLS > max_batch);
+}
+
+#[test]
+fn library_refuses_counts_out_of_range() {
+    let m = MAX_GENERATED_SEGMENTS;
+    let too_few = |r: Result<generate::Bundled, GenerateError>, p: &str| match r {
+        Err(GenerateError::TooFew { param, .. }) => assert_eq!(param, p),
+        other => panic!("expected TooFew for {p}, got {other:?}"),
+    };
+    let too_many = |r: Result<generate::Bundled, GenerateError>, p: &str, max: usize| match r {
+        Err(GenerateError::TooMany { param, max: m, .. }) => assert_eq!((param, m), (p, max)),
+        other => panic!("expected TooMany for {p}, got {other:?}"),
+    };
+    too_few(generate::cloud_bundled(0, 1), "n");
+    too_few(band_bundled(0, 1), "n");
+    too_few(enclosure_bundled(40, 0, 1), "n");
+    too_few(enclosure_bundled(3, 10, 1), "walls");
+    too_few(enclosure_bundled(0, 10, 1), "walls");
+    too_many(generate::cloud_bundled(m + 1, 1), "n", m);
+    too_many(generate::cloud_bundled(usize::MAX, 1), "n", m);
+    too_many(band_bundled(m - 1, 1), "n", m - 2);
+    too_many(enclosure_bundled(MAX_WALLS + 1, 10, 1), "walls", MAX_WALLS);
+    too_many(enclosure_bundled(usize::MAX, 10, 1), "walls", MAX_WALLS);
+    too_many(enclosure_bundled(40, m - 39, 1), "n", m - 40);
+}
+
+// --- The binary ---
+
+/// `penumbra scene ARGS -o FILE` must fail with exit 1, one `error:` line starting
+/// with `want`, and no file written.
+fn refused(test: &str, args: &[&str], want: &str) {
+    let dir = temp_dir(test);
+    let out_file = dir.join("out.scene");
+    let batch_file = dir.join("out.batch");
+    let mut all = vec!["scene"];
+    all.extend_from_slice(args);
+    let (o, b) = (out_file.to_str().unwrap(), batch_file.to_str().unwrap());
+    all.extend_from_slice(&["-o", o]);
+    if args[0] == "enclosure" && !args.contains(&"--batch") {
+        all.extend_from_slice(&["--batch", b]);
+    }
+    let out = penumbra(&all);
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr:?}");
+    assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr:?}");
+    assert!(
+        stderr.starts_with(&format!("error: {want}")),
+        "{args:?}: expected {want:?}..., got {stderr:?}"
+    );
+    assert!(out.stdout.is_empty(), "{args:?}");
+    assert!(!out_file.exists(), "{args:?} wrote the scene");
+    assert!(!batch_file.exists(), "{args:?} wrote the batch");
+}
+
+#[test]
+fn cloud_n_zero_is_refused_not_written_as_an_empty_scene() {
+    refused("cloud0", &["cloud", "--n", "0"], "--n 0: ");
+    refused("band0", &["band", "--n", "0"], "--n 0: ");
+    refused(
+        "encl_n0",
+        &["enclosure", "--walls", "40", "--n", "0"],
+        "--n 0: ",
+    );
+}
+
+#[test]
+fn cloud_n_huge_is_refused_before_allocating() {
+    let over = (MAX_GENERATED_SEGMENTS + 1).to_string();
+    let huge = u64::MAX.to_string();
+    for n in [
+        over.as_str(),
+        "100000000000000000",
+        "1000000000000000000",
+        &huge,
+    ] {
+        refused("cloud_huge", &["cloud", "--n", n], &format!("--n {n}: "));
+        refused("band_huge", &["band", "--n", n], &format!("--n {n}: "));
+        refused(
+            "encl_huge",
+            &["enclosure", "--walls", "4", "--n", n],
+            &format!("--n {n}: "),
+        );
+    }
+    let max = MAX_GENERATED_SEGMENTS.to_string();
+    let stderr = {
+        let out = penumbra(&["scene", "band", "--n", &max]);
+        assert_eq!(out.status.code(), Some(1));
+        String::from_utf8(out.stderr).unwrap()
+    };
+    assert!(
+        stderr.contains(&format!("give --n {} or less", MAX_GENERATED_SEGMENTS - 2)),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn enclosure_walls_out_of_range_are_refused() {
+    for k in ["0", "3"] {
+        refused(
+            "walls_few",
+            &["enclosure", "--walls", k, "--n", "10"],
+            &format!("--walls {k}: "),
+        );
+    }
+    let over = (MAX_WALLS + 1).to_string();
+    for k in [over.as_str(), "18446744073709551615"] {
+        refused(
+            "walls_many",
+            &["enclosure", "--walls", k, "--n", "10"],
+            &format!("--walls {k}: "),
+        );
+    }
+}
+
+#[test]
+fn enclosure_bad_batch_eps_or_clashing_files_are_refused() {
+    for eps in ["-1", "nan", "inf", "-0.5"] {
+        let arg = format!("--batch-eps={eps}");
+        refused(
+            "eps",
+            &["enclosure", "--walls", "4", "--n", "10", &arg],
+            "--batch-eps ",
+        );
+    }
+    let dir = temp_dir("clash");
+    let f = dir.join("same");
+    let f = f.to_str().unwrap();
+    let out = penumbra(&[
+        "scene",
+        "enclosure",
+        "--walls",
+        "4",
+        "--n",
+        "10",
+        "-o",
+        f,
+        "--batch",
+        f,
+    ]);
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.starts_with("error: --batch "), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(!std::path::Path::new(f).exists());
+}
+
+#[test]
+fn binary_writes_what_the_library_makes_and_the_readers_accept_it() {
+    let dir = temp_dir("roundtrip");
+    let scene = dir.join("band.scene");
+    let out = penumbra(&[
+        "scene",
+        "band",
+        "--n",
+        "250",
+        "--seed",
+        "1",
+        "-o",
+        scene.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&scene).unwrap();
+    let text = String::from_utf8(bytes.clone()).unwrap();
+    assert!(
+        text.contains("#   --s1 0.0,0.0,1.0,0.0 --s2 1.2,2.0,-0.2,2.0\n"),
+        "{text}"
+    );
+    let parsed = penumbra::scene::parse(&bytes, "band.scene").unwrap();
+    assert_eq!(parsed.segments, band_bundled(250, 1).unwrap().segments);
+    // Standard output gets the same segments.
+    let out = penumbra(&["scene", "band", "--n", "250", "--seed", "1"]);
+    assert!(out.status.success());
+    let parsed = penumbra::scene::parse(&out.stdout, "-").unwrap();
+    assert_eq!(parsed.segments, band_bundled(250, 1).unwrap().segments);
+
+    let (es, eb) = (dir.join("box.scene"), dir.join("box.batch"));
+    let out = penumbra(&[
+        "scene",
+        "enclosure",
+        "--walls",
+        "40",
+        "--n",
+        "1000",
+        "--seed",
+        "2",
+        "-o",
+        es.to_str().unwrap(),
+        "--batch",
+        eb.to_str().unwrap(),
+        "--batch-eps",
+        "0.01",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let parsed = penumbra::scene::parse(&std::fs::read(&es).unwrap(), "box.scene").unwrap();
+    assert_eq!(
+        parsed.segments,
+        enclosure_bundled(40, 1000, 2).unwrap().segments
+    );
+    let reqs = penumbra::query::parse_batch(&std::fs::read(&eb).unwrap(), "box.batch").unwrap();
+    assert_eq!(reqs.len(), 40 * 39);
+    assert!(reqs.iter().all(|r| r.eps == 0.01));
+    let walls = enclosure_walls(40);
+    assert_eq!((reqs[0].s1, reqs[0].s2), (walls[0], walls[1]));
+    assert_eq!(
+        (reqs[40 * 39 - 1].s1, reqs[40 * 39 - 1].s2),
+        (walls[39], walls[38])
+    );
+}
+
+#[test]
+fn cloud_is_unchanged_by_the_checks() {
+    let b = generate::cloud_bundled(500, 7).unwrap();
+    assert_eq!(b.segments, generate::random_cloud(500, 7));
+    assert_eq!(b.name, "cloud");
+}
