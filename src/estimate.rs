@@ -42,7 +42,7 @@ impl Default for Sampling {
         Sampling {
             strata: 128,
             per_stratum: 4,
-            z: 2.5,
+            z: 3.0,
         }
     }
 }

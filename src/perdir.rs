@@ -911,7 +911,7 @@ mod box_tests {
     use crate::scene::SceneSegment;
 
     #[test]
-    fn boxes_certified_match_dense_quadrature() {
+    fn boxes_certified_match_dense_quadrature_even_with_unsorted_pieces() {
         let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
         let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
         let prep = Prepared::new(&s1, &s2).unwrap();
@@ -942,7 +942,11 @@ mod box_tests {
                     }
                 })
                 .collect();
-            for pieces in [Some(&[][..]), None] {
+            // Pieces given out of order (a cut lists them leaf by leaf): the cover
+            // pieces must still be recognised.
+            let mut shuffled: Vec<u32> = (0..sc.piece_count() as u32).rev().collect();
+            shuffled.rotate_left(7);
+            for pieces in [Some(&[][..]), None, Some(&shuffled[..])] {
                 let c = sc.integrate(pieces, &boxes);
                 let p = sc.integrate_plain(pieces, &boxes, 40000);
                 assert!(

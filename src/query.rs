@@ -896,15 +896,17 @@ pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError>
         for (j, (at, f)) in fields[..8].iter().enumerate() {
             match crate::scene::parse_number(f) {
                 Some(x) if x.is_finite() && x.abs() <= crate::scene::MAX_ABS_COORDINATE => v[j] = x,
-                Some(x) if x.is_finite() => return Err(err(
-                    lineno,
-                    col(*at),
-                    format!(
+                Some(x) if x.is_finite() => {
+                    return Err(err(
+                        lineno,
+                        col(*at),
+                        format!(
                         "field {} ({}): {f:?} exceeds 1e150 in magnitude (the scene format's cap)",
                         j + 1,
                         BATCH_FIELDS[j]
                     ),
-                )),
+                    ))
+                }
                 _ => {
                     return Err(err(
                         lineno,

@@ -170,13 +170,14 @@ fn csv_reads_back_and_svgs_are_written() {
         assert_eq!(num(0), r.eps);
         assert_eq!(num(1), r.form_factor);
         assert_eq!(num(2), r.error_estimate);
-        assert_eq!(num(3), r.abs_error);
-        assert_eq!(int(4), r.clusters_visited);
-        assert_eq!(int(5), r.clusters_approximated);
-        assert_eq!(int(6), r.leaves_opened);
-        assert_eq!(int(7), r.segments);
-        assert_eq!(num(8), r.time_s);
-        assert_eq!(int(9), r.runs);
+        assert_eq!(num(3), r.error_bound);
+        assert_eq!(num(4), r.abs_error);
+        assert_eq!(int(5), r.clusters_visited);
+        assert_eq!(int(6), r.clusters_approximated);
+        assert_eq!(int(7), r.leaves_opened);
+        assert_eq!(int(8), r.segments);
+        assert_eq!(num(9), r.time_s);
+        assert_eq!(int(10), r.runs);
         assert_eq!(r.runs, 1, "repeat 1 runs each ε once");
     }
     assert_svg(&w.fig6);

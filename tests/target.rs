@@ -1,0 +1,322 @@
+//! Target-error queries (`--max-error`, `--max-rel-error`) and the sampled error
+//! estimate (docs/design.md §5.1): the target is met, the estimate stays below it when
+//! the query stops by it, and every bad target is refused.
+
+mod support;
+
+use penumbra::bake::{bake, BakeParams};
+use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
+use penumbra::exact::form_factor;
+use penumbra::generate;
+use penumbra::geometry::{DVec2, Segment};
+use penumbra::query::{self, parse_batch, query, stop, QueryError, QueryOptions, Target};
+use penumbra::rng::Rng;
+use penumbra::scene::{Scene, SceneSegment};
+use std::process::Command;
+
+fn baked(segments: &[SceneSegment]) -> Cache<AlignedBytes> {
+    let scene = Scene::from_segments(segments.to_vec());
+    let b = bake(&scene, &BakeParams::default()).expect("bake");
+    Cache::open(to_aligned_bytes(&b)).expect("open")
+}
+
+fn jitter(rng: &mut Rng, s: Segment, a: f64) -> Segment {
+    let mut d = || DVec2::new(rng.range(-a, a), rng.range(-a, a));
+    Segment::new(s.a + d(), s.b + d())
+}
+
+fn target(e: f64) -> QueryOptions {
+    QueryOptions {
+        target: Some(Target::Abs(e)),
+        ..QueryOptions::default()
+    }
+}
+
+#[test]
+fn max_error_is_met_and_the_estimate_is_below_it_when_the_target_stops_the_query() {
+    let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+    let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+    let mut rng = Rng::new(5);
+    let (mut total, mut met, mut by_target) = (0usize, 0usize, 0usize);
+    for seed in 0..3u64 {
+        let mut segs = generate::band_cloud(250, 40 + seed);
+        if seed == 2 {
+            for (k, s) in segs.iter_mut().enumerate() {
+                if k % 2 == 0 {
+                    s.t = 0.5;
+                }
+            }
+        }
+        let cache = baked(&segs);
+        for _ in 0..6 {
+            let (a, b) = (jitter(&mut rng, s1, 0.2), jitter(&mut rng, s2, 0.2));
+            let f = form_factor(&a, &b, &segs);
+            for e in [3e-3, 1e-3, 3e-4] {
+                let ans = query(&cache, &a, &b, &target(e)).expect("query");
+                total += 1;
+                if (ans.form_factor - f).abs() <= e {
+                    met += 1;
+                }
+                if ans.stopped_by == stop::TARGET {
+                    by_target += 1;
+                    assert!(ans.error_estimate <= e, "{ans:?}");
+                    assert!(ans.clusters_approximated > 0);
+                } else {
+                    assert_eq!(ans.stopped_by, stop::EXACT, "{ans:?}");
+                    assert!((ans.form_factor - f).abs() < 1e-9, "{ans:?} vs {f}");
+                }
+                assert!(ans.error_bound >= 0.0 && (0.0..=1.0).contains(&ans.form_factor));
+                assert_eq!(ans.target, Some(("max_error", e)));
+            }
+        }
+    }
+    println!("target met on {met}/{total}; stopped by the target on {by_target}");
+    assert!(
+        by_target >= total / 4,
+        "too few approximated answers to judge: {by_target}"
+    );
+    assert!(met as f64 >= 0.95 * total as f64, "met on {met}/{total}");
+}
+
+#[test]
+fn relative_targets_scale_with_the_answer() {
+    let segs = generate::band_cloud(300, 9);
+    let cache = baked(&segs);
+    let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+    let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+    let f = form_factor(&s1, &s2, &segs);
+    let coarse = query(
+        &cache,
+        &s1,
+        &s2,
+        &QueryOptions {
+            target: Some(Target::Rel(1e-2)),
+            ..QueryOptions::default()
+        },
+    )
+    .unwrap();
+    let fine = query(
+        &cache,
+        &s1,
+        &s2,
+        &QueryOptions {
+            target: Some(Target::Rel(1e-4)),
+            ..QueryOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        (coarse.form_factor - f).abs() <= 1e-2 * f,
+        "{coarse:?} vs {f}"
+    );
+    assert!((fine.form_factor - f).abs() <= 1e-4 * f, "{fine:?} vs {f}");
+    assert!(fine.clusters_visited >= coarse.clusters_visited);
+    assert_eq!(coarse.target, Some(("max_rel_error", 1e-2)));
+}
+
+#[test]
+fn target_answers_do_not_depend_on_the_thread_count() {
+    let segs = generate::band_cloud(250, 3);
+    let cache = baked(&segs);
+    let mut rng = Rng::new(8);
+    let reqs: Vec<query::Request> = (0..8)
+        .map(|i| query::Request {
+            s1: jitter(&mut rng, Segment::from_coords(0.0, 0.0, 1.0, 0.0), 0.2),
+            s2: jitter(&mut rng, Segment::from_coords(1.2, 2.0, -0.2, 2.0), 0.2),
+            eps: 0.0,
+            target: Some(if i % 2 == 0 {
+                Target::Abs(1e-3)
+            } else {
+                Target::Rel(1e-2)
+            }),
+            line: 0,
+        })
+        .collect();
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| query::query_batch(&cache, &reqs, query::Criterion::Paper, false))
+    };
+    let (one, two) = (run(1), run(2));
+    for (a, b) in one.iter().zip(&two) {
+        let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
+        assert_eq!(a.form_factor.to_bits(), b.form_factor.to_bits());
+        assert_eq!(a.error_estimate.to_bits(), b.error_estimate.to_bits());
+        assert_eq!(a.clusters_visited, b.clusters_visited);
+    }
+}
+
+#[test]
+fn bad_targets_are_refused() {
+    let cache = baked(&generate::band_cloud(50, 1));
+    let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+    let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+    for t in [
+        Target::Abs(-1e-3),
+        Target::Abs(0.0),
+        Target::Abs(f64::NAN),
+        Target::Rel(f64::INFINITY),
+        Target::Rel(-1.0),
+    ] {
+        let o = QueryOptions {
+            target: Some(t),
+            ..QueryOptions::default()
+        };
+        assert!(
+            matches!(
+                query(&cache, &s1, &s2, &o),
+                Err(QueryError::BadTarget { .. })
+            ),
+            "{t:?}"
+        );
+    }
+}
+
+#[test]
+fn batch_lines_take_a_target_instead_of_eps() {
+    let r = parse_batch(b"0 0 1 0 1 1 0 1 max-error=1e-4\n0 0 1 0 1 1 0 1 max-rel-error=0.001\n0 0 1 0 1 1 0 1 0.01\n", "b").unwrap();
+    assert_eq!(r[0].target, Some(Target::Abs(1e-4)));
+    assert_eq!(r[1].target, Some(Target::Rel(1e-3)));
+    assert_eq!((r[2].target, r[2].eps), (None, 0.01));
+    assert_eq!((r[0].line, r[2].line), (1, 3));
+    for (text, col, what) in [
+        ("0 0 1 0 1 1 0 1 max-error=-1\n", 17, "not > 0"),
+        ("0 0 1 0 1 1 0 1 max-error=0\n", 17, "not > 0"),
+        ("0 0 1 0 1 1 0 1 max-error=nan\n", 17, "not a finite number"),
+        ("0 0 1 0 1 1 0 1 tolerance=1\n", 17, "unknown key"),
+        (
+            "0 0 1 0 1 1 0 1 max-rel-error=\n",
+            17,
+            "not a finite number",
+        ),
+    ] {
+        let e = parse_batch(text.as_bytes(), "b").unwrap_err();
+        assert_eq!((e.line, e.column), (1, col), "{text}");
+        assert!(e.what.contains(what), "{text}: {}", e.what);
+    }
+}
+
+#[test]
+fn batch_coordinate_above_1e150_is_refused_with_its_place() {
+    let e = parse_batch(b"0 0 1 0\t1 1 2e150 1 0\n", "b").unwrap_err();
+    assert_eq!((e.line, e.column), (1, 13));
+    assert!(e.what.contains("1e150"), "{}", e.what);
+}
+
+#[test]
+fn batch_lone_cr_is_refused_as_in_scene_files() {
+    let e = parse_batch(b"0 0 1 0 1 1 0 1 0\n0 0 1 0\r1 1 0 1 0\n", "b").unwrap_err();
+    assert_eq!((e.line, e.column), (2, 8));
+    assert!(e.what.contains("carriage return"), "{}", e.what);
+    // CRLF stays a line ending.
+    assert_eq!(parse_batch(b"0 0 1 0 1 1 0 1 0\r\n", "b").unwrap().len(), 1);
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_penumbra"))
+}
+
+fn cli_cache(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("penumbra-target-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let cache = d.join("c.pbc");
+    let b = bake(
+        &Scene::from_segments(generate::band_cloud(80, 2)),
+        &BakeParams::default(),
+    )
+    .unwrap();
+    penumbra::cache::write(&cache, &b).unwrap();
+    cache
+}
+
+#[test]
+fn cli_target_errors_are_one_line_and_located() {
+    let cache = cli_cache("errors");
+    let base = ["--s1", "0,0,1,0", "--s2", "1.2,2,-0.2,2"];
+    for (extra, what) in [
+        (&["--max-error", "-1e-3"][..], "max-error"),
+        (&["--max-error", "NaN"][..], "max-error"),
+        (&["--max-rel-error", "0"][..], "max-rel-error"),
+        (
+            &["--max-error", "1e-3", "--max-rel-error", "1e-3"][..],
+            "cannot be used with",
+        ),
+        (
+            &["--max-error", "1e-3", "--exact"][..],
+            "cannot be used with",
+        ),
+        (&["--exact", "--eps", "0.1"][..], "cannot be used with"),
+        (
+            &["--eps", "0.1", "--max-error", "1e-3"][..],
+            "cannot be used with",
+        ),
+    ] {
+        let out = bin()
+            .arg("query")
+            .arg(&cache)
+            .args(base)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{extra:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.lines().count(), 1, "{extra:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(what),
+            "{extra:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn cli_target_query_reports_target_estimate_bound_and_stop() {
+    let cache = cli_cache("ok");
+    let out = bin()
+        .arg("query")
+        .arg(&cache)
+        .args([
+            "--s1",
+            "0,0,1,0",
+            "--s2",
+            "1.2,2,-0.2,2",
+            "--max-rel-error",
+            "1e-2",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for k in [
+        "form_factor",
+        "error_estimate",
+        "error_bound",
+        "clusters_visited",
+        "stopped_by",
+        "target",
+        "time_s",
+    ] {
+        assert!(v.get(k).is_some(), "{k} missing: {v}");
+    }
+    assert_eq!(v["target"][0], "max_rel_error");
+}
+
+#[test]
+fn cli_huge_eps_prints_short() {
+    let cache = cli_cache("eps");
+    let out = bin()
+        .arg("query")
+        .arg(&cache)
+        .args(["--s1", "0,0,1,0", "--s2", "1.2,2,-0.2,2", "--eps", "1e308"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("eps 1e308") && text.len() < 300, "{text}");
+}
