@@ -8,7 +8,8 @@
 //! the cache is queried at three ε (paper's criterion) and two relative targets. Over
 //! the answers where something was approximated it prints the coverage (estimate ≥
 //! true error) and the distribution of estimate / true; over the target queries, how
-//! often the true error met the target.
+//! often the true error met the target. An answer within 1e-12·F of the exact value
+//! counts as held (rounding), and is left out of the ratios.
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, Cache};
 use penumbra::exact::form_factor;
@@ -136,6 +137,7 @@ struct Obs {
     bound: f64,
     approximated: bool,
     time_s: f64,
+    samples: usize,
 }
 
 fn main() {
@@ -178,7 +180,14 @@ fn main() {
                         bound: a.error_bound,
                         approximated: a.clusters_approximated > 0,
                         time_s: a.time_s,
+                        samples: a.samples,
                     });
+                    if std::env::var_os("STUDY_MISSES").is_some()
+                        && a.clusters_approximated > 0
+                        && (a.form_factor - f).abs() > a.error_estimate
+                    {
+                        eprintln!("miss {} {:?} {:?} {:?}: f {f} {a:?}", case.kind, s1, s2, o);
+                    }
                 }
                 v
             })
@@ -217,15 +226,20 @@ fn report(all: &[Obs]) {
         if sel.is_empty() {
             continue;
         }
-        let held = sel.iter().filter(|o| o.err <= o.est).count();
+        // Rounding: an answer within 1e-12·F of the truth is exact for every purpose
+        // (a cluster that the rest hides completely errs by 1e-18, its estimate is 0).
+        let tiny = |o: &Obs| o.err <= 1e-12 * o.truth;
+        let held = sel.iter().filter(|o| o.err <= o.est || tiny(o)).count();
+        let rounding = sel.iter().filter(|o| tiny(o)).count();
         let mut ratio: Vec<f64> = sel
             .iter()
-            .map(|o| o.est / o.err.max(1e-15 * o.truth.max(1e-300)))
+            .filter(|o| !tiny(o))
+            .map(|o| o.est / o.err)
             .collect();
         let mut bratio: Vec<f64> = sel.iter().map(|o| o.bound / o.err.max(1e-16)).collect();
         let t = sel.iter().map(|o| o.time_s).sum::<f64>() / sel.len() as f64;
         println!(
-            "| {k} | {} | {:.1}% | {:.2} | {:.2} | {:.2} | {:.3e} | {:.2} |",
+            "| {k} | {} ({rounding} at rounding level) | {:.1}% | {:.2} | {:.2} | {:.2} | {:.3e} | {:.2} |",
             sel.len(),
             100.0 * held as f64 / sel.len() as f64,
             quantile(&mut ratio, 0.1),

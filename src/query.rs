@@ -377,8 +377,22 @@ impl Walk {
                 .max(bmax.abs().max_element());
             let grow = DVec2::splat(1e-12 * extent);
             let (gmin, gmax) = (bmin - grow, bmax + grow);
-            let meets_ends =
-                box_meets_segment(gmin, gmax, &prep.s1) || box_meets_segment(gmin, gmax, &prep.s2);
+            // A box that reaches behind the line of S1 or S2 lies between the two hits
+            // on some lines of a direction and not on others, so one τ̄ for the
+            // direction would be wrong: such boxes are opened, like those meeting S1'
+            // or S2' (measured: approximating them made the estimate miss on rooms).
+            let corners = [
+                gmin,
+                DVec2::new(gmax.x, gmin.y),
+                gmax,
+                DVec2::new(gmin.x, gmax.y),
+            ];
+            let in_front = corners
+                .iter()
+                .all(|&c| prep.s1.side(c) > 0.0 && prep.s2.side(c) > 0.0);
+            let meets_ends = !in_front
+                || box_meets_segment(gmin, gmax, &prep.s1)
+                || box_meets_segment(gmin, gmax, &prep.s2);
             nodes.push(WNode {
                 table_row: node.table_row,
                 min: bmin,
