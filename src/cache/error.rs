@@ -17,6 +17,11 @@ pub fn hex(bytes: &[u8]) -> String {
     s
 }
 
+/// The first 8 bytes of a hash in hex: enough to tell two hashes apart in a message.
+fn hash_prefix(h: &[u8; 32]) -> String {
+    hex(&h[..8])
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum CacheError {
     /// The file does not start with the 8 magic bytes of a penumbra cache: it is another
@@ -311,9 +316,11 @@ pub enum CacheError {
     #[error("content hash mismatch: prefix bytes 24..56 say {}, the content hashes to {}: the file is damaged; bake the scene again", hex(expected), hex(found))]
     HashMismatch { expected: [u8; 32], found: [u8; 32] },
 
-    /// The scene file changed since the cache was baked (its blake3 differs from the
-    /// header's `scene_hash`).
-    #[error("the scene changed since this cache was baked (header field scene_hash is {}, the scene hashes to {}); bake it again with `penumbra bake SCENE`", hex(cached), hex(scene))]
+    /// The scene file is not the one the cache was baked from (its blake3 differs from
+    /// the header's `scene_hash`): another scene, or this one edited since. The two
+    /// cannot be told apart from hashes, so the message names both. Bake the scene
+    /// again.
+    #[error("this cache was baked from a different scene (or the scene changed since this cache was baked): header field scene_hash begins {}..., the scene file hashes to {}...; bake it again with `penumbra bake SCENE`", hash_prefix(cached), hash_prefix(scene))]
     Stale { cached: [u8; 32], scene: [u8; 32] },
 
     /// The in-memory bake handed to the writer breaks an invariant of the format (the

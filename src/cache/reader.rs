@@ -151,7 +151,17 @@ impl Cache<memmap2::Mmap> {
     pub fn open_file(path: impl AsRef<Path>) -> Result<Self, CacheError> {
         let path = path.as_ref();
         let file = std::fs::File::open(path).map_err(|e| CacheError::io(path, e))?;
-        let len = file.metadata().map_err(|e| CacheError::io(path, e))?.len();
+        let meta = file.metadata().map_err(|e| CacheError::io(path, e))?;
+        if meta.is_dir() {
+            // Opening a folder succeeds on Unix and mapping it fails with "No such
+            // device", which does not say what is wrong.
+            let e = std::io::Error::new(
+                std::io::ErrorKind::IsADirectory,
+                "is a directory, not a cache file (give the path of a file from `penumbra bake`)",
+            );
+            return Err(CacheError::io(path, e));
+        }
+        let len = meta.len();
         if len == 0 {
             // Mapping an empty file fails on some systems; the prefix parser gives the
             // same error as for empty bytes in memory.
