@@ -594,10 +594,14 @@ pub struct Written {
     pub fig7: PathBuf,
 }
 
+/// Atomic (temp file + rename): a full disk leaves the previous file whole.
 fn write_file(path: &Path, text: &str) -> Result<(), SweepError> {
-    std::fs::write(path, text).map_err(|source| SweepError::Io {
-        path: path.to_path_buf(),
-        source,
+    crate::cache::write_bytes_atomic(path, text.as_bytes()).map_err(|e| match e {
+        crate::cache::CacheError::Io { path, source } => SweepError::Io { path, source },
+        e => SweepError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(e.to_string()),
+        },
     })
 }
 

@@ -1,5 +1,6 @@
 //! `penumbra ff`: the exact form factor, computed from the scene file directly.
 
+use super::paths::outln;
 use penumbra::Segment;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -45,10 +46,10 @@ pub fn run(args: Args) -> penumbra::Result<()> {
             "swaps": stats.swaps,
             "time_s": secs,
         });
-        println!("{v}");
+        outln!("{v}");
     } else {
-        println!("form_factor {f:.15}");
-        println!(
+        outln!("form_factor {f:.15}");
+        outln!(
             "exact; {} of {} scene segments in the way; {} panels, {} swaps; {:.3} ms",
             stats.occluders,
             scene.segments.len(),

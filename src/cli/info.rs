@@ -1,5 +1,6 @@
 //! `penumbra info`: what a cache holds, from its header and node table.
 
+use super::paths::outln;
 use penumbra::bake::table;
 use penumbra::cache::{hex, Cache};
 use std::path::PathBuf;
@@ -64,38 +65,40 @@ pub fn run(args: Args) -> penumbra::Result<()> {
                 .map(|s| serde_json::json!({"name": s.name, "kind": s.kind, "offset": s.offset, "length": s.length}))
                 .collect::<Vec<_>>(),
         });
-        println!("{v}");
+        outln!("{v}");
         return Ok(());
     }
-    println!("cache:            {}", args.cache.display());
-    println!("format version:   {major}.{minor}");
-    println!("file size:        {} bytes", cache.len());
-    println!(
+    outln!("cache:            {}", args.cache.display());
+    outln!("format version:   {major}.{minor}");
+    outln!("file size:        {} bytes", cache.len());
+    outln!(
         "content hash:     {} (checked by `penumbra verify`)",
         hex(cache.content_hash())
     );
-    println!("scene hash:       {}", hex(cache.scene_hash()));
-    println!(
+    outln!("scene hash:       {}", hex(cache.scene_hash()));
+    outln!(
         "bake parameters:  leaf_size={} max_depth={} n_theta={} n_r={} k={} density_cap={} r1_scales={} wavelet=haar",
         p.leaf_size, p.max_depth, p.n_theta, p.n_r, p.k, p.density_cap, p.r1_scales
     );
-    println!(
+    outln!(
         "nodes:            {} ({leaves} leaves, {internal} internal)",
         cache.node_count()
     );
-    println!("levels:           {}", max_depth as u64 + 1);
-    println!("segments:         {}", cache.segment_count());
-    println!(
+    outln!("levels:           {}", max_depth as u64 + 1);
+    outln!("segments:         {}", cache.segment_count());
+    outln!(
         "tables:           {} kinds (tau_bar, r2_filtered, r2_exact, r1 at {} scale(s)) x {} samples = {row_bytes} bytes per internal cluster",
         cache.table_kinds(),
         cache.table_kinds().saturating_sub(table::R1_FIRST as u64),
         cache.n_theta()
     );
-    println!("sections:");
+    outln!("sections:");
     for s in &sections {
-        println!(
+        outln!(
             "  {:<9} offset {:>12}  length {:>12} bytes",
-            s.name, s.offset, s.length
+            s.name,
+            s.offset,
+            s.length
         );
     }
     Ok(())

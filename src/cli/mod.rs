@@ -1,12 +1,13 @@
 //! Argument parsing and printing only: each subcommand lives in its own file and calls
 //! the library.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use penumbra::Segment;
 
 mod bake;
 mod ff;
 mod info;
+mod paths;
 mod query;
 mod render;
 mod scene;
@@ -26,23 +27,19 @@ struct Cli {
     command: Command,
 }
 
+// Subcommands whose Args carry `about` and `long_about` have no doc comment here: a
+// variant's doc comment replaces them and hides the long help from `--help`.
 #[derive(Subcommand)]
 enum Command {
-    /// Exact form factor between two segments, with the scene's segments as occluders.
     Ff(ff::Args),
     /// Generate a random scene (deterministic from its seed).
     Scene(scene::Args),
     /// Draw a scene and its cluster hierarchy as SVG (the paper's Fig. 5).
     Render(render::Args),
-    /// Bake a scene into a cache of multi-scale visibility tables.
     Bake(bake::Args),
-    /// Form factor from a baked cache at error threshold ε (or a batch of them).
     Query(query::Args),
-    /// The paper's experiment: one request over a grid of ε, as a CSV and two SVG plots.
     Sweep(sweep::Args),
-    /// Check a cache's full content hash.
     Verify(verify::Args),
-    /// Print a cache's version, parameters, scene hash, counts and sizes.
     Info(info::Args),
 }
 
@@ -67,11 +64,7 @@ pub fn main() -> i32 {
                     0
                 };
             }
-            // clap's usage errors span several lines (tip, usage); scripts read one.
-            let text = e.render().to_string();
-            let first = text.lines().next().unwrap_or("bad arguments").trim();
-            let first = first.strip_prefix("error: ").unwrap_or(first);
-            eprintln!("error: {first} (see `penumbra --help`)");
+            eprintln!("{}", one_line_usage_error(&e.render().to_string()));
             return 2;
         }
     };
@@ -94,6 +87,43 @@ pub fn main() -> i32 {
             eprintln!("error: {msg}");
             EXIT_ERROR
         }
+    }
+}
+
+/// clap's usage error on one line (scripts read the first line of stderr) that keeps
+/// what clap says: the missing arguments, the valid values, its tip. The usage and
+/// "for more information" lines that follow are replaced by a pointer to `--help`.
+fn one_line_usage_error(rendered: &str) -> String {
+    let mut parts: Vec<&str> = Vec::new();
+    for line in rendered.lines() {
+        let line = line.trim();
+        if line.starts_with("Usage:") || line.starts_with("For more information") {
+            break;
+        }
+        if !line.is_empty() {
+            parts.push(line);
+        }
+    }
+    let mut text = String::new();
+    for p in parts {
+        if !text.is_empty() {
+            text.push_str(if text.ends_with(':') { " " } else { "; " });
+        }
+        text.push_str(p);
+    }
+    let text = text.strip_prefix("error: ").unwrap_or(&text);
+    let text = if text.is_empty() {
+        "bad arguments"
+    } else {
+        text
+    };
+    // Point at the subcommand's own help when the command line names one.
+    let sub = std::env::args()
+        .nth(1)
+        .filter(|a| Cli::command().find_subcommand(a).is_some());
+    match sub {
+        Some(sub) => format!("error: {text} (see `penumbra {sub} --help`)"),
+        None => format!("error: {text} (see `penumbra --help`)"),
     }
 }
 

@@ -116,7 +116,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     };
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
-    let io_err = |e: std::io::Error| penumbra::Error::io("<stdout>", e);
+    let io_err = super::paths::stdout_error;
     let cache_name = args.cache.display().to_string();
     // A damaged cache is the cache's fault, not the request's: name the cache.
     let blame = |e: QueryError, at: Option<(&str, usize)>| -> penumbra::Error {

@@ -1,5 +1,7 @@
 //! `penumbra render`: argument parsing only; the drawing is `penumbra::render`.
 
+use super::paths::{refuse_same_file, write_atomic};
+use penumbra::bake::BakeParams;
 use penumbra::hierarchy::{Hierarchy, HierarchyParams};
 use penumbra::render::{self, RenderOptions};
 use penumbra::{Aabb, Segment};
@@ -7,6 +9,9 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 #[command(
+    // A negative --leaf-size is a bad value (refused with the allowed range), not an
+    // unknown option.
+    allow_negative_numbers = true,
     after_help = "Legend (no text is drawn): cluster boxes coloured by depth (root grey, then blue, \
 green, red, purple, brown, pink, olive, cycling); opaque segments black, semi-transparent ones \
 lighter grey as t grows; S1 thick orange and S2 thick blue, each with a tick on its front side.
@@ -22,11 +27,11 @@ pub struct Args {
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     output: Option<PathBuf>,
     /// Hierarchy: a node with at most this many segments is a leaf.
-    #[arg(long, value_name = "N", default_value_t = HierarchyParams::default().leaf_size)]
-    leaf_size: usize,
+    #[arg(long, value_name = "N", default_value_t = HierarchyParams::default().leaf_size as i64)]
+    leaf_size: i64,
     /// Hierarchy: nodes at this depth (root = 0) are leaves whatever their size.
-    #[arg(long, value_name = "D", default_value_t = HierarchyParams::default().max_depth)]
-    max_depth: usize,
+    #[arg(long, value_name = "D", default_value_t = HierarchyParams::default().max_depth as i64)]
+    max_depth: i64,
     /// Highlight S1 (X0,Y0,X1,Y1).
     #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = super::parse_segment, allow_hyphen_values = true)]
     s1: Option<Segment>,
@@ -45,11 +50,28 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> penumbra::Result<()> {
+    // The same hierarchy rules as `bake`: a picture of a hierarchy that cannot be
+    // baked would mislead.
+    let d = BakeParams::default();
+    let params = super::bake::validated(
+        [
+            args.leaf_size,
+            args.max_depth,
+            d.n_theta.into(),
+            d.n_r.into(),
+            d.k.into(),
+            d.r1_scales.into(),
+        ],
+        d.density_cap,
+    )?
+    .hierarchy_params();
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| args.scene.with_extension("svg"));
+    // `render x.svg` would otherwise draw over its own input.
+    refuse_same_file(&out, &[&args.scene])?;
     let scene = penumbra::scene::load(&args.scene)?;
-    let params = HierarchyParams {
-        leaf_size: args.leaf_size,
-        max_depth: args.max_depth,
-    };
     let h = Hierarchy::build(&scene.segments, &params);
     let opts = RenderOptions {
         width: args.width,
@@ -60,10 +82,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     };
     let svg =
         render::svg(&h, &opts).map_err(|e| penumbra::Error::Request(format!("render: {e}")))?;
-    let out = args
-        .output
-        .unwrap_or_else(|| args.scene.with_extension("svg"));
-    std::fs::write(&out, svg).map_err(|e| penumbra::Error::io(&out, e))?;
+    write_atomic(&out, svg.as_bytes())?;
     eprintln!(
         "wrote {} ({} segments, {} levels, {} nodes)",
         out.display(),

@@ -109,7 +109,13 @@ pub fn run(args: Args) -> penumbra::Result<()> {
             let mut command =
                 format!("penumbra scene enclosure --walls {walls} --n {n} --seed {seed}");
             if let Some(path) = batch_path {
-                if args.output.as_ref() == Some(&path) {
+                // The same rule as every output (symlinks, `./` spellings): the shared
+                // check, plus plain equality for paths whose folder does not exist yet.
+                if args
+                    .output
+                    .as_deref()
+                    .is_some_and(|o| o == path || super::paths::same_file(o, &path))
+                {
                     return Err(penumbra::Error::Request(format!(
                         "--batch {} is also the scene's -o FILE: give two different files",
                         path.display()
@@ -140,21 +146,23 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     }
     let text = bundled.to_file_text(&command);
     match &args.output {
-        Some(path) => std::fs::write(path, text).map_err(|e| penumbra::Error::io(path, e))?,
+        // Atomic: a full disk must not leave half a scene in place of the old file.
+        // (The generators read no file, so there is no input to refuse as the output.)
+        Some(path) => super::paths::write_atomic(path, text.as_bytes())?,
         None => {
             use std::io::Write;
             let mut out = std::io::stdout().lock();
             // A closed pipe (`| head`) is not an error of ours worth a message.
             match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
                 Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-                    return Err(penumbra::Error::io("<stdout>", e));
+                    return Err(super::paths::stdout_error(e));
                 }
                 _ => {}
             }
         }
     }
     if let Some((path, text)) = batch {
-        std::fs::write(&path, text).map_err(|e| penumbra::Error::io(&path, e))?;
+        super::paths::write_atomic(&path, text.as_bytes())?;
     }
     Ok(())
 }

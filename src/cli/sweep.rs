@@ -1,6 +1,8 @@
 //! `penumbra sweep`: argument parsing and printing only; the sweep, the CSV and the
 //! figures are `penumbra::sweep`.
 
+use super::paths::{outln, refuse_same_file};
+use penumbra::bake::BakeParams;
 use penumbra::cache::Cache;
 use penumbra::query::Criterion;
 use penumbra::sweep::{self, SweepParams};
@@ -69,8 +71,9 @@ pub struct Args {
     /// since (its blake3 differs from the one in the cache header).
     #[arg(long, value_name = "SCENE")]
     pub scene: Option<PathBuf>,
-    /// Only open the cache (and compare it with --scene), print `ok: ...` and exit 0,
-    /// or exit 1 with an `error:` line: lets a script bake again only when needed.
+    /// Only open the cache (and compare it with --scene and with the parameters of a
+    /// plain `penumbra bake`), print `ok: ...` and exit 0, or exit 1 with an `error:`
+    /// line: lets a script bake again only when needed.
     #[arg(long)]
     pub check_only: bool,
 }
@@ -86,6 +89,16 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     };
     // Parameters first: a typo should not wait for the cache and the exact reference.
     params.validate()?;
+    let outputs = [
+        args.out_dir.join(sweep::CSV_NAME),
+        args.out_dir.join(sweep::FIG6_NAME),
+        args.out_dir.join(sweep::FIG7_NAME),
+    ];
+    let mut inputs = vec![args.cache.as_path()];
+    inputs.extend(args.scene.as_deref());
+    for out in &outputs {
+        refuse_same_file(out, &inputs)?;
+    }
     let cache = Cache::open_file(&args.cache)?;
     if let Some(scene_path) = &args.scene {
         let scene = penumbra::scene::load(scene_path)?;
@@ -94,13 +107,16 @@ pub fn run(args: Args) -> penumbra::Result<()> {
             .map_err(|e| e.in_file(&args.cache))?;
     }
     if args.check_only {
+        // The script that asks bakes with the defaults: a cache baked otherwise is not
+        // the one it would make, whatever its scene.
+        check_default_params(&args.cache, &cache.params())?;
         match &args.scene {
-            Some(scene) => println!(
+            Some(scene) => outln!(
                 "ok: {} is a bake of {}",
                 args.cache.display(),
                 scene.display()
             ),
-            None => println!(
+            None => outln!(
                 "ok: {} opens (no --scene to compare with)",
                 args.cache.display()
             ),
@@ -138,7 +154,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
         }
     };
     let exact = s.exact.form_factor;
-    println!(
+    outln!(
         "exact F      {exact:.10} (query_exact, {:.3} s); eps = 0 gives {:.10} (|diff| {:.1e})",
         s.exact.time_s,
         first.form_factor,
@@ -149,7 +165,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     } else {
         f64::NAN
     };
-    println!(
+    outln!(
         "eps = {:<7} F {:.10} (true error {:.2}%, estimate {:.3e}), {} clusters visited, {} approximated",
         last.eps,
         last.form_factor,
@@ -158,7 +174,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
         last.clusters_visited,
         last.clusters_approximated
     );
-    println!(
+    outln!(
         "time         {:.3} ms at eps = 0, {:.3} ms at eps = {} ({:.1}x faster); {} clusters visited at eps = 0",
         first.time_s * 1e3,
         last.time_s * 1e3,
@@ -174,22 +190,67 @@ pub fn run(args: Args) -> penumbra::Result<()> {
                 .take_while(|r| r.eps <= e)
                 .last()
                 .unwrap_or(first);
-            println!(
+            outln!(
                 "1% error     true error stays under 1% up to eps = {e}: {:.3} ms there ({:.1}x faster than eps = 0)",
                 at.time_s * 1e3,
                 first.time_s / at.time_s
             );
         }
-        None => println!("1% error     no eps of the grid keeps the true error under 1%"),
+        None => outln!("1% error     no eps of the grid keeps the true error under 1%"),
     }
-    println!(
+    outln!(
         "criterion    {}, {} samples, fastest of up to {} runs each",
         params.criterion.name(),
         params.samples,
         params.repeat
     );
-    println!("wrote        {}", written.csv.display());
-    println!("             {}", written.fig6.display());
-    println!("             {}", written.fig7.display());
+    outln!("wrote        {}", written.csv.display());
+    outln!("             {}", written.fig6.display());
+    outln!("             {}", written.fig7.display());
     Ok(())
+}
+
+/// Refuse a cache whose bake parameters are not [`BakeParams::default`], naming every
+/// field that differs.
+fn check_default_params(path: &std::path::Path, p: &BakeParams) -> penumbra::Result<()> {
+    let d = BakeParams::default();
+    let pairs = [
+        (
+            "leaf_size",
+            p.leaf_size.to_string(),
+            d.leaf_size.to_string(),
+        ),
+        (
+            "max_depth",
+            p.max_depth.to_string(),
+            d.max_depth.to_string(),
+        ),
+        ("n_theta", p.n_theta.to_string(), d.n_theta.to_string()),
+        ("n_r", p.n_r.to_string(), d.n_r.to_string()),
+        ("k", p.k.to_string(), d.k.to_string()),
+        (
+            "density_cap",
+            p.density_cap.to_string(),
+            d.density_cap.to_string(),
+        ),
+        (
+            "r1_scales",
+            p.r1_scales.to_string(),
+            d.r1_scales.to_string(),
+        ),
+    ];
+    let diff: Vec<String> = pairs
+        .iter()
+        .filter(|(_, got, want)| got != want)
+        .map(|(name, got, want)| format!("{name} {got} (default {want})"))
+        .collect();
+    if diff.is_empty() {
+        return Ok(());
+    }
+    Err(penumbra::Error::Request(format!(
+        "{}: baked with non-default parameters ({}), not what `penumbra bake SCENE` makes; \
+         bake it again",
+        path.display(),
+        diff.join(", ")
+    )))
 }

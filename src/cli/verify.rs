@@ -1,5 +1,6 @@
 //! `penumbra verify`: the full content hash and structural walk of a cache.
 
+use super::paths::outln;
 use penumbra::cache::{hex, Cache};
 use std::path::PathBuf;
 
@@ -19,7 +20,7 @@ pub struct Args {
 pub fn run(args: Args) -> penumbra::Result<()> {
     let cache = Cache::open_file(&args.cache)?;
     cache.verify().map_err(|e| e.in_file(&args.cache))?;
-    println!(
+    outln!(
         "ok: {}: {} bytes, hash {}",
         args.cache.display(),
         cache.len(),

@@ -1,0 +1,94 @@
+//! Rules every subcommand that writes a file shares: never write over one of its own
+//! inputs, always replace atomically, and report a failed standard output as an error.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Refuse `output` when it is the same file as one of `inputs`: writing it would
+/// destroy the input before (or while) it is read, and an atomic rename over a symlink
+/// would silently replace the link. Existing files are compared by device and inode,
+/// which sees through symlinks, hard links and `./` spellings; a missing output is
+/// compared by canonical folder and file name.
+pub fn refuse_same_file(output: &Path, inputs: &[&Path]) -> penumbra::Result<()> {
+    for input in inputs {
+        if same_file(output, input) {
+            return Err(penumbra::Error::Request(format!(
+                "{}: the output is the input file {}; writing it would destroy the input: \
+                 give another output path",
+                output.display(),
+                input.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Whether `a` and `b` name the same file (see [`refuse_same_file`]).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    let meta = |p: &Path| std::fs::metadata(p).ok();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let id = |m: std::fs::Metadata| (m.dev(), m.ino());
+        if let (Some(x), Some(y)) = (meta(a), meta(b)) {
+            return id(x) == id(y);
+        }
+    }
+    match (canonical(a), canonical(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// The canonical path of `p`, or of its folder joined with its name when `p` does not
+/// exist yet.
+fn canonical(p: &Path) -> Option<PathBuf> {
+    if let Ok(c) = p.canonicalize() {
+        return Some(c);
+    }
+    let name = p.file_name()?;
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    Some(dir.canonicalize().ok()?.join(name))
+}
+
+/// Replace `path` with `bytes` atomically (temp file + rename, as the cache writer
+/// does): a full disk or a crash leaves the old file whole, never a truncated one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> penumbra::Result<()> {
+    penumbra::cache::write_bytes_atomic(path, bytes).map_err(|e| match e {
+        penumbra::cache::CacheError::Io { path, source } => penumbra::Error::io(path, source),
+        e => e.into(),
+    })
+}
+
+/// Write `args` and a newline to standard output. `println!` panics when stdout
+/// fails (`> /dev/full`); this returns the error instead. A closed pipe stays quiet:
+/// the binary restores SIGPIPE's default action, and a caller that ignores SIGPIPE
+/// gets `Ok` so that `| head` is never an error.
+pub fn out_line(args: std::fmt::Arguments) -> penumbra::Result<()> {
+    let mut out = std::io::stdout().lock();
+    let r = out
+        .write_fmt(args)
+        .and_then(|_| out.write_all(b"\n"))
+        .and_then(|_| out.flush());
+    match r {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(stdout_error(e)),
+        _ => Ok(()),
+    }
+}
+
+/// The error of a failed write to standard output.
+pub fn stdout_error(e: std::io::Error) -> penumbra::Error {
+    penumbra::Error::Request(format!("writing to standard output: {e}"))
+}
+
+/// `println!` that returns the error of a failed standard output from the enclosing
+/// function (see [`out_line`]).
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::cli::paths::out_line(format_args!($($arg)*))?
+    };
+}
+pub(crate) use outln;

@@ -1,0 +1,498 @@
+//! The binary against a hostile user: outputs that are inputs, failing standard output,
+//! bad usage and wrong kinds of files. Each test pins one defect that was reproduced.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_penumbra"))
+}
+
+/// A fresh folder for one test (tests run in parallel threads of one process).
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "penumbra-cli-hostile-{}-{test}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const SCENE: &str = "# S1, S2 and one occluder\n0 0 1 0\n1 2 0 2\n0.3 1 0.6 1.1\n";
+const S1: &str = "0,0,1,0";
+const S2: &str = "1,2,0,2";
+
+fn scene_in(dir: &Path) -> PathBuf {
+    let p = dir.join("r.scene");
+    std::fs::write(&p, SCENE).unwrap();
+    p
+}
+
+fn bake(scene: &Path, cache: &Path, extra: &[&str]) {
+    let out = bin()
+        .arg("bake")
+        .arg(scene)
+        .arg("-o")
+        .arg(cache)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The failure contract: exit status `code`, exactly one stderr line starting with
+/// `error: `, no panic. Returns that line.
+fn one_error_line(out: &Output, code: i32) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(code), "stderr {err:?}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.starts_with("error: "), "{err:?}");
+    assert_eq!(err.matches('\n').count(), 1, "not one line: {err:?}");
+    err
+}
+
+#[test]
+fn bake_refuses_to_write_the_cache_over_its_own_scene() {
+    let d = temp_dir("bake-self");
+    let scene = scene_in(&d);
+    let out = bin()
+        .arg("bake")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&scene)
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.contains("is the input file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), SCENE);
+}
+
+#[cfg(unix)]
+#[test]
+fn bake_refuses_an_output_that_is_a_symlink_to_its_scene() {
+    let d = temp_dir("bake-link");
+    let scene = scene_in(&d);
+    let link = d.join("link.pbc");
+    std::os::unix::fs::symlink(&scene, &link).unwrap();
+    let out = bin()
+        .arg("bake")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&link)
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.contains("is the input file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), SCENE);
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+}
+
+#[test]
+fn render_refuses_to_write_the_svg_over_its_own_scene() {
+    let d = temp_dir("render-self");
+    let scene = scene_in(&d);
+    // Another spelling of the same path must not slip through.
+    let other = d.join(".").join("r.scene");
+    let out = bin()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&other)
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.contains("is the input file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), SCENE);
+}
+
+#[test]
+fn render_refuses_a_default_output_that_is_its_scene_named_svg() {
+    let d = temp_dir("render-default");
+    let scene = d.join("x.svg");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = bin().arg("render").arg(&scene).output().unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.contains("is the input file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), SCENE);
+}
+
+#[test]
+fn sweep_refuses_an_output_file_that_is_its_cache() {
+    let d = temp_dir("sweep-self");
+    let scene = scene_in(&d);
+    let cache = d.join("sweep.csv");
+    bake(&scene, &cache, &[]);
+    let before = std::fs::read(&cache).unwrap();
+    let out = bin()
+        .arg("sweep")
+        .arg(&cache)
+        .args([
+            "--s1",
+            S1,
+            "--s2",
+            S2,
+            "--samples",
+            "2",
+            "--repeat",
+            "1",
+            "--out-dir",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.contains("is the input file"), "{err}");
+    assert_eq!(std::fs::read(&cache).unwrap(), before);
+}
+
+/// A hard link keeps the old inode: an atomic replace (new file, rename) leaves it with
+/// the old bytes, a write in place would change them too.
+#[cfg(unix)]
+fn assert_replaced_not_rewritten(path: &Path, keep: &Path, old: &[u8]) {
+    assert_eq!(
+        std::fs::read(keep).unwrap(),
+        old,
+        "{} was written in place",
+        path.display()
+    );
+    assert_ne!(
+        std::fs::read(path).unwrap(),
+        old,
+        "{} not written",
+        path.display()
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn scene_render_and_sweep_outputs_are_replaced_atomically_not_written_in_place() {
+    let d = temp_dir("atomic");
+    let scene = scene_in(&d);
+    let cache = d.join("c.pbc");
+    bake(&scene, &cache, &[]);
+    let old = b"old bytes".to_vec();
+    let targets = [
+        d.join("gen.scene"),
+        d.join("pic.svg"),
+        d.join("out").join("sweep.csv"),
+        d.join("out").join("fig6_time_clusters.svg"),
+        d.join("out").join("fig7_form_factor.svg"),
+    ];
+    std::fs::create_dir_all(d.join("out")).unwrap();
+    let mut keeps = Vec::new();
+    for (i, t) in targets.iter().enumerate() {
+        std::fs::write(t, &old).unwrap();
+        let keep = d.join(format!("keep{i}"));
+        std::fs::hard_link(t, &keep).unwrap();
+        keeps.push(keep);
+    }
+    let runs: [Vec<&std::ffi::OsStr>; 3] = [
+        vec![
+            "scene".as_ref(),
+            "validation".as_ref(),
+            "-o".as_ref(),
+            targets[0].as_os_str(),
+        ],
+        vec![
+            "render".as_ref(),
+            scene.as_os_str(),
+            "-o".as_ref(),
+            targets[1].as_os_str(),
+        ],
+        vec![
+            "sweep".as_ref(),
+            cache.as_os_str(),
+            "--s1".as_ref(),
+            S1.as_ref(),
+            "--s2".as_ref(),
+            S2.as_ref(),
+            "--samples".as_ref(),
+            "2".as_ref(),
+            "--repeat".as_ref(),
+            "1".as_ref(),
+            "--out-dir".as_ref(),
+            d.join("out").into_os_string().leak(),
+        ],
+    ];
+    for args in &runs {
+        let out = bin().args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for (t, k) in targets.iter().zip(&keeps) {
+        assert_replaced_not_rewritten(t, k, &old);
+    }
+}
+
+/// Every subcommand that prints, with stdout on a full device.
+#[cfg(target_os = "linux")]
+#[test]
+fn every_subcommand_reports_a_failed_stdout_instead_of_panicking() {
+    let d = temp_dir("dev-full");
+    let scene = scene_in(&d);
+    let cache = d.join("c.pbc");
+    bake(&scene, &cache, &[]);
+    let s = scene.to_str().unwrap();
+    let c = cache.to_str().unwrap();
+    let c2 = d.join("c2.pbc");
+    let out_dir = d.join("out");
+    let runs: Vec<Vec<&str>> = vec![
+        vec!["ff", s, "--s1", S1, "--s2", S2],
+        vec!["ff", s, "--s1", S1, "--s2", S2, "--json"],
+        vec!["info", c],
+        vec!["info", c, "--json"],
+        vec!["verify", c],
+        vec!["bake", s, "-o", c2.to_str().unwrap()],
+        vec![
+            "sweep",
+            c,
+            "--s1",
+            S1,
+            "--s2",
+            S2,
+            "--samples",
+            "2",
+            "--repeat",
+            "1",
+            "--out-dir",
+            out_dir.to_str().unwrap(),
+        ],
+        vec!["sweep", c, "--s1", S1, "--s2", S2, "--check-only"],
+        vec!["query", c, "--s1", S1, "--s2", S2],
+        vec!["scene", "validation"],
+    ];
+    for args in runs {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = bin()
+            .args(&args)
+            .stdout(Stdio::from(full))
+            .output()
+            .unwrap();
+        let err = one_error_line(&out, 1);
+        assert!(
+            err.starts_with("error: writing to standard output: "),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn a_missing_argument_error_names_the_missing_arguments() {
+    let out = bin().args(["query", "v.pbc"]).output().unwrap();
+    let err = one_error_line(&out, 2);
+    assert!(err.contains("--s1") && err.contains("--s2"), "{err}");
+    assert!(err.contains("penumbra query --help"), "{err}");
+}
+
+#[test]
+fn a_bad_enum_value_error_lists_the_valid_values() {
+    let out = bin()
+        .args([
+            "query",
+            "v.pbc",
+            "--s1",
+            S1,
+            "--s2",
+            S2,
+            "--criterion",
+            "foo",
+        ])
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 2);
+    assert!(
+        err.contains("'foo'") && err.contains("paper") && err.contains("bound"),
+        "{err}"
+    );
+}
+
+#[test]
+fn long_help_shows_the_subcommands_long_description() {
+    let out = bin().args(["query", "--help"]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("Batch mode (--batch FILE)"), "{text}");
+    for sub in ["ff", "bake", "sweep", "verify", "info"] {
+        let out = bin().args([sub, "--help"]).output().unwrap();
+        let long = String::from_utf8_lossy(&out.stdout).into_owned();
+        let out = bin().args([sub, "-h"]).output().unwrap();
+        let short = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            long.len() > short.len(),
+            "{sub}: --help is no longer than -h"
+        );
+    }
+}
+
+#[test]
+fn a_directory_given_as_a_cache_is_called_a_directory() {
+    let d = temp_dir("dir-cache");
+    for sub in [
+        &["info"][..],
+        &["verify"],
+        &["query", "--s1", S1, "--s2", S2],
+    ] {
+        let out = bin().arg(sub[0]).arg(&d).args(&sub[1..]).output().unwrap();
+        let err = one_error_line(&out, 1);
+        assert!(err.contains("is a directory"), "{sub:?}: {err}");
+        assert!(!err.contains("No such device"), "{err}");
+    }
+}
+
+#[test]
+fn a_directory_given_as_a_scene_is_called_a_directory() {
+    let d = temp_dir("dir-scene");
+    let out = bin()
+        .arg("ff")
+        .arg(&d)
+        .args(["--s1", S1, "--s2", S2])
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.to_lowercase().contains("is a directory"), "{err}");
+}
+
+#[test]
+fn a_cache_of_another_scene_is_reported_as_baked_from_a_different_scene() {
+    let d = temp_dir("other-scene");
+    let scene = scene_in(&d);
+    let cache = d.join("c.pbc");
+    bake(&scene, &cache, &[]);
+    let other = d.join("other.scene");
+    std::fs::write(&other, "0 0 1 0\n1 2 0 2\n").unwrap();
+    let out = bin()
+        .arg("sweep")
+        .arg(&cache)
+        .args(["--s1", S1, "--s2", S2, "--check-only", "--scene"])
+        .arg(&other)
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.contains("baked from a different scene"), "{err}");
+    let prefix = |bytes: &[u8]| blake3::hash(bytes).to_hex()[..16].to_string();
+    assert!(err.contains(&prefix(SCENE.as_bytes())), "{err}");
+    assert!(err.contains(&prefix(b"0 0 1 0\n1 2 0 2\n")), "{err}");
+}
+
+#[test]
+fn bake_parses_a_negative_density_cap_and_refuses_it_with_the_range() {
+    let d = temp_dir("neg-cap");
+    let scene = scene_in(&d);
+    let out = bin()
+        .arg("bake")
+        .arg(&scene)
+        .args([
+            "-o",
+            d.join("c.pbc").to_str().unwrap(),
+            "--density-cap",
+            "-1",
+        ])
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(
+        err.contains("density_cap = -1") && err.contains("(0, 700]"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bake_refuses_negative_and_huge_integers_by_value_with_the_range() {
+    let d = temp_dir("neg-int");
+    let scene = scene_in(&d);
+    for (flag, value, field) in [
+        ("--leaf-size", "-1", "leaf_size = -1"),
+        ("--max-depth", "-3", "max_depth = -3"),
+        ("--n-theta", "-128", "n_theta = -128"),
+        ("--k", "99999999999", "k = 99999999999"),
+    ] {
+        let out = bin()
+            .arg("bake")
+            .arg(&scene)
+            .args(["-o", d.join("c.pbc").to_str().unwrap(), flag, value])
+            .output()
+            .unwrap();
+        let err = one_error_line(&out, 1);
+        assert!(err.contains(field), "{flag} {value}: {err}");
+        assert!(!err.contains("unexpected argument"), "{err}");
+    }
+    assert!(!d.join("c.pbc").exists());
+}
+
+#[test]
+fn render_refuses_leaf_size_zero_with_the_same_rule_as_bake() {
+    let d = temp_dir("render-leaf0");
+    let scene = scene_in(&d);
+    let svg = d.join("p.svg");
+    let render = bin()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&svg)
+        .args(["--leaf-size", "0"])
+        .output()
+        .unwrap();
+    let render_err = one_error_line(&render, 1);
+    assert!(!svg.exists());
+    let bake = bin()
+        .arg("bake")
+        .arg(&scene)
+        .args(["-o", d.join("c.pbc").to_str().unwrap(), "--leaf-size", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(render_err, one_error_line(&bake, 1));
+    let neg = bin()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&svg)
+        .args(["--max-depth", "-1"])
+        .output()
+        .unwrap();
+    assert!(one_error_line(&neg, 1).contains("max_depth = -1"));
+}
+
+#[test]
+fn sweep_check_only_reports_a_cache_baked_with_non_default_parameters() {
+    let d = temp_dir("check-params");
+    let scene = scene_in(&d);
+    let default = d.join("default.pbc");
+    let custom = d.join("custom.pbc");
+    bake(&scene, &default, &[]);
+    bake(&scene, &custom, &["--leaf-size", "2", "--n-theta", "64"]);
+    let check = |cache: &Path| {
+        bin()
+            .arg("sweep")
+            .arg(cache)
+            .args(["--s1", S1, "--s2", S2, "--check-only", "--scene"])
+            .arg(&scene)
+            .output()
+            .unwrap()
+    };
+    let ok = check(&default);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let err = one_error_line(&check(&custom), 1);
+    assert!(err.contains("non-default parameters"), "{err}");
+    assert!(
+        err.contains("leaf_size 2 (default 8)") && err.contains("n_theta 64 (default 128)"),
+        "{err}"
+    );
+}
