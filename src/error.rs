@@ -35,6 +35,11 @@ pub enum Error {
     #[error(transparent)]
     Generate(#[from] crate::generate::GenerateError),
 
+    /// The exact form factor cannot compute the request in f64 (the message says why
+    /// and what to change).
+    #[error(transparent)]
+    Exact(#[from] crate::exact::ExactError),
+
     /// A request cannot be answered as given (bad segment, bad ε, ...).
     #[error("{0}")]
     Request(String),

@@ -299,7 +299,7 @@ impl Frame {
                 let (h1, h2) = self.hits(mid);
                 let f = (po - h1).dot(self.v);
                 let g = (po - h2).dot(self.v);
-                f * g < 0.0
+                opposite_signs(f, g)
             } else {
                 false
             };
@@ -316,6 +316,12 @@ impl Frame {
             Event::push_interval(out, s.1, cuts[n].1, b.density);
         }
     }
+}
+
+/// `f g < 0` without the product, which underflows to 0 when both are tiny (a short
+/// emitter's hit points are that close).
+fn opposite_signs(f: f64, g: f64) -> bool {
+    (f < 0.0 && g > 0.0) || (f > 0.0 && g < 0.0)
 }
 
 /// Statistics of one exact evaluation.
@@ -335,11 +341,154 @@ pub fn form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> f64 {
     form_factor_with_stats(s1, s2, scene).0
 }
 
+///
+/// Every length in the form factor scales with the request, so a request whose S1 is
+/// too short for f64 (products of its coordinates fall into subnormals below about
+/// 2^-800) is first moved to S1's midpoint and scaled by a power of two, which is
+/// exact. The result is `NaN` only when |S1| is below about 2^-1297 of the request's
+/// extent (for example |S1| = 5e-324 with S2 farther than 1e67): no f64 frame holds
+/// both then; [`check_request`] says so with an error.
 pub fn form_factor_with_stats(
     s1: &Segment,
     s2: &Segment,
     scene: &[SceneSegment],
 ) -> (f64, ExactStats) {
+    match Rescale::of(s1, s2) {
+        Rescale::None => sweep_request(s1, s2, scene),
+        Rescale::OutOfRange => (f64::NAN, ExactStats::default()),
+        Rescale::By(r) => {
+            let occluders: Vec<SceneSegment> = scene
+                .iter()
+                .filter(|o| !same_segment(&o.seg, s1) && !same_segment(&o.seg, s2))
+                .filter_map(|o| r.occluder(o))
+                .collect();
+            sweep_request(&r.segment(s1), &r.segment(s2), &occluders)
+        }
+    }
+}
+
+/// A request the exact form factor cannot compute in f64.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ExactError {
+    /// S1 is shorter than about 2^-1297 (1e-390) of the request's extent: no f64 frame
+    /// holds S1's ends apart and S2 in range at once. Lengthen S1 or bring S2 closer
+    /// (the form factor depends only on their ratio).
+    #[error("S1 is {len1:e} long and S2 lies {extent:e} away: below 2^-1297 of the distance, no f64 frame holds both; lengthen S1 or bring S2 closer (only the ratio matters)")]
+    OutOfRange { len1: f64, extent: f64 },
+}
+
+/// `Err` when [`form_factor`] cannot compute the request in f64 (it returns `NaN`
+/// then): only when |S1| is below about 2^-1297 of the distance to S2.
+pub fn check_request(s1: &Segment, s2: &Segment) -> Result<(), ExactError> {
+    match Rescale::of(s1, s2) {
+        Rescale::OutOfRange => Err(ExactError::OutOfRange {
+            len1: s1.length(),
+            extent: [s2.a, s2.b]
+                .iter()
+                .map(|p| crate::geometry::length(*p - s1.midpoint()))
+                .fold(0.0, f64::max),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Below this |S1| the sweep's products of S1-sized numbers (its coordinates times a
+/// small sine, two of its sides in a sign test) can fall into subnormals and lose
+/// digits; above it the request is swept as given, bit for bit as before.
+const MIN_SWEPT_S1: f64 = 6.668014432879854e-241; // 2^-800
+
+/// A scaled request keeps its extent below 2^500, so that products of two coordinates
+/// (crossings, hull axes) stay below 2^1000.
+const MAX_EXTENT_LOG2: i32 = 500;
+
+/// The change of frame `p -> (p - centre) 2^k` of a request whose S1 is too short.
+#[derive(Clone, Copy, Debug)]
+struct Frame2k {
+    centre: DVec2,
+    k: i32,
+    /// Occluders are clipped to this half-width around the centre (4× the request's
+    /// extent) before scaling: only their part near S1 and S2 can block, and far ends
+    /// would overflow.
+    reach: f64,
+}
+
+enum Rescale {
+    None,
+    By(Frame2k),
+    OutOfRange,
+}
+
+impl Rescale {
+    fn of(s1: &Segment, s2: &Segment) -> Rescale {
+        let sigma = s1.length();
+        if sigma.is_nan() || sigma >= MIN_SWEPT_S1 || sigma <= 0.0 {
+            return Rescale::None;
+        }
+        let centre = s1.midpoint();
+        let extent = [s1.a, s1.b, s2.a, s2.b]
+            .iter()
+            .map(|p| (*p - centre).abs().max_element())
+            .fold(0.0f64, f64::max);
+        // log2 rounded out: ⌊log2 σ⌋ and ⌈log2 extent⌉ (σ ≤ extent·2, both > 0).
+        let k_unit = -sigma.log2().floor() as i32;
+        let k_cap = MAX_EXTENT_LOG2 - 3 - extent.log2().ceil() as i32;
+        let k = k_unit.min(k_cap);
+        // Twice the floor: the scaled request must not need scaling again.
+        if k <= 0 || scale_2k(sigma, k) < 2.0 * MIN_SWEPT_S1 {
+            return Rescale::OutOfRange;
+        }
+        Rescale::By(Frame2k {
+            centre,
+            k,
+            reach: 4.0 * extent,
+        })
+    }
+}
+
+/// `x 2^k` in two exact steps (2^k alone overflows for k > 1023).
+fn scale_2k(x: f64, k: i32) -> f64 {
+    let h = k / 2;
+    x * 2f64.powi(h) * 2f64.powi(k - h)
+}
+
+impl Frame2k {
+    fn point(&self, p: DVec2) -> DVec2 {
+        let d = p - self.centre;
+        DVec2::new(scale_2k(d.x, self.k), scale_2k(d.y, self.k))
+    }
+
+    fn segment(&self, s: &Segment) -> Segment {
+        Segment::new(self.point(s.a), self.point(s.b))
+    }
+
+    /// The occluder in the scaled frame, clipped to `reach` around the centre; `None`
+    /// when nothing of it is that close (it cannot touch the hull of S1 and S2).
+    fn occluder(&self, o: &SceneSegment) -> Option<SceneSegment> {
+        let (a, b) = (o.seg.a - self.centre, o.seg.b - self.centre);
+        let r = self.reach;
+        let seg = if a.abs().max_element() <= r && b.abs().max_element() <= r {
+            Segment::new(a, b)
+        } else {
+            let bx = crate::geometry::Aabb {
+                min: DVec2::splat(-r),
+                max: DVec2::splat(r),
+            };
+            let (t0, t1) = bx.clip_segment(&Segment::new(a, b))?;
+            let (p, q) = (a + (b - a) * t0, a + (b - a) * t1);
+            if p == q {
+                return None; // touches the box at one point: blocks no line
+            }
+            Segment::new(p, q)
+        };
+        let sc = |p: DVec2| DVec2::new(scale_2k(p.x, self.k), scale_2k(p.y, self.k));
+        Some(SceneSegment {
+            seg: Segment::new(sc(seg.a), sc(seg.b)),
+            t: o.t,
+        })
+    }
+}
+
+fn sweep_request(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f64, ExactStats) {
     let Some(prep) = Prepared::new(s1, s2) else {
         return (0.0, ExactStats::default());
     };
@@ -506,7 +655,7 @@ impl Frame {
             h1.dot(self.v) - p0.dot(self.v),
             h2.dot(self.v) - p0.dot(self.v),
         );
-        if (sc - t1) * (sc - t2) < 0.0 {
+        if opposite_signs(sc - t1, sc - t2) {
             Event::push_interval(out, start.1, end.1, density);
         }
     }
@@ -563,9 +712,18 @@ pub fn normal_angle_of_line(p: DVec2, q: DVec2) -> Option<f64> {
     Some(t)
 }
 
-/// `∫_a^b (A cos θ + B sin θ) dθ`.
+/// `∫_a^b (A cos θ + B sin θ) dθ = 2 sin(h) (A cos c + B sin c)`, `c = (a + b) / 2`,
+/// `h = (b - a) / 2`.
+///
+/// The product form has no cancellation. `A (sin b - sin a) - B (cos b - cos a)` loses
+/// `ε |(A, B)|` to the differences of sines, and on a short emitter the pieces from an
+/// S1 end to a far end (S2's, an occluder's) have `|(A, B)|` of the distance while the
+/// whole integral is of `|S1|`: at `|S1|` = 2e-11 that lost five digits. Here the error
+/// is relative to `h |(A, B)|`, and such pieces only live on panels of width `|S1|` over
+/// the distance.
 fn closed_form(a_: f64, b_: f64, a: f64, b: f64) -> f64 {
-    a_ * (b.sin() - a.sin()) - b_ * (b.cos() - a.cos())
+    let (sc, cc) = (0.5 * (a + b)).sin_cos();
+    2.0 * (0.5 * (b - a)).sin() * (a_ * cc + b_ * sc)
 }
 
 /// One interval end in the kinetic list.
@@ -797,16 +955,43 @@ impl Kinetic {
 }
 
 /// The unoccluded form factor by Hottel's crossed strings on S1' and S2'.
+///
+/// The strings are summed in pairs that share an end of the shorter segment, each
+/// difference `|x - p| - |y - p|` written as `(x - y)·(x + y - 2p) / (|x - p| + |y - p|)`:
+/// the plain sum of four lengths of the distance cancels down to a result of the short
+/// segment's length and loses `ε distance / length` of it.
+///
+/// Scaled like [`form_factor_with_stats`] when S1 is very short (`NaN` out of range).
 pub fn crossed_strings(s1: &Segment, s2: &Segment) -> f64 {
+    match Rescale::of(s1, s2) {
+        Rescale::None => {}
+        Rescale::OutOfRange => return f64::NAN,
+        Rescale::By(r) => return crossed_strings(&r.segment(s1), &r.segment(s2)),
+    }
     let Some(p) = Prepared::new(s1, s2) else {
         return 0.0;
     };
     // S1' = (a1, b1), S2' = (a2, b2) face each other, so a1→b2 and b1→a2 are the
     // uncrossed strings and a1→a2, b1→b2 the crossed ones.
     let (a1, b1, a2, b2) = (p.s1.a, p.s1.b, p.s2.a, p.s2.b);
-    let crossed = (a1 - a2).length() + (b1 - b2).length();
-    let uncrossed = (a1 - b2).length() + (b1 - a2).length();
-    ((crossed - uncrossed) / (2.0 * p.len1)).clamp(0.0, 1.0)
+    let len = crate::geometry::length;
+    // |x - p| - |y - p| without cancellation.
+    let diff = |x: DVec2, y: DVec2, q: DVec2| {
+        let den = len(x - q) + len(y - q);
+        if den > 0.0 {
+            (x - y).dot(x + y - q * 2.0) / den
+        } else {
+            0.0
+        }
+    };
+    let sum = if p.s1.length() <= p.s2.length() {
+        // (|a1 - a2| - |b1 - a2|) + (|b1 - b2| - |a1 - b2|)
+        diff(a1, b1, a2) + diff(b1, a1, b2)
+    } else {
+        // (|a1 - a2| - |a1 - b2|) + (|b1 - b2| - |b1 - a2|)
+        diff(a2, b2, a1) + diff(b2, a2, b1)
+    };
+    (sum / (2.0 * p.len1)).clamp(0.0, 1.0)
 }
 
 #[cfg(test)]

@@ -32,6 +32,20 @@ pub fn cross(a: DVec2, b: DVec2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
+/// `|d|` without underflow or overflow. `sqrt(x² + y²)` (glam's `length`) is 0 for
+/// |d| below about 1e-162 and ∞ above 1e154, and a zero length turned a short emitter's
+/// form factor into 0/0. The plain formula is kept where its square is a normal number,
+/// so results there keep their bits.
+#[inline]
+pub fn length(d: DVec2) -> f64 {
+    let l2 = d.length_squared();
+    if l2.is_normal() {
+        l2.sqrt()
+    } else {
+        d.x.hypot(d.y)
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
     pub a: DVec2,
@@ -48,7 +62,7 @@ impl Segment {
     }
 
     pub fn length(&self) -> f64 {
-        (self.b - self.a).length()
+        length(self.b - self.a)
     }
 
     pub fn midpoint(&self) -> DVec2 {
@@ -57,7 +71,12 @@ impl Segment {
 
     /// Unit left normal: the front side.
     pub fn normal(&self) -> DVec2 {
-        perp(self.b - self.a).normalize()
+        let d = self.b - self.a;
+        if d.length_squared().is_normal() {
+            perp(d).normalize()
+        } else {
+            perp(d) / length(d)
+        }
     }
 
     /// Orientation angle of `b - a`, in (-π, π].
@@ -69,7 +88,14 @@ impl Segment {
     /// Signed distance of `p` from the supporting line, positive on the front side.
     pub fn side(&self, p: DVec2) -> f64 {
         let d = self.b - self.a;
-        cross(d, p - self.a) / d.length()
+        let l2 = d.length_squared();
+        if l2.is_normal() {
+            cross(d, p - self.a) / l2.sqrt()
+        } else {
+            // Unit direction first: for a very short segment `cross(d, p - a)` would
+            // underflow before the division restored its scale.
+            cross(d / length(d), p - self.a)
+        }
     }
 
     /// The same segment with its ends swapped (its front flips).

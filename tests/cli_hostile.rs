@@ -496,3 +496,32 @@ fn sweep_check_only_reports_a_cache_baked_with_non_default_parameters() {
         "{err}"
     );
 }
+
+#[test]
+fn ff_refuses_a_short_emitter_beyond_f64_instead_of_printing_nan() {
+    let d = temp_dir("ff-range");
+    let scene = scene_in(&d);
+    let out = bin()
+        .arg("ff")
+        .arg(&scene)
+        .args(["--s1", "0,0,5e-324,0", "--s2", "1e90,1e90,0,1e90"])
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.contains("S1 is 5e-324 long"), "{err}");
+    // The same emitter with S2 at unit distance is computed (it printed 1.0 once).
+    let out = bin()
+        .arg("ff")
+        .arg(&scene)
+        .args(["--s1", "0,0,5e-324,0", "--s2", "1,1,0,1", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f = v["form_factor"].as_f64().unwrap();
+    assert!((f - 0.5 * 0.5f64.sqrt()).abs() < 1e-14, "{f}");
+}

@@ -2,7 +2,7 @@
 
 mod support;
 
-use penumbra::exact::{crossed_strings, form_factor, form_factor_with_stats};
+use penumbra::exact::{check_request, crossed_strings, form_factor, form_factor_with_stats};
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::scene::SceneSegment;
 use proptest::prelude::*;
@@ -288,4 +288,139 @@ proptest! {
         let r = reference_form_factor(&s1, &s2, &scene, 1e-12);
         prop_assert!((f - r).abs() < 1e-9, "{} vs {}", f, r);
     }
+}
+
+/// The point-to-segment limit of a differential emitter at `x` with unit tangent `t`:
+/// `(sin φ2 − sin φ1) / 2`, φ measured from the normal, sin φ = (p − x)·t / |p − x|.
+fn point_limit(x: DVec2, t: DVec2, s2: &Segment) -> f64 {
+    let sin = |p: DVec2| {
+        let d = p - x;
+        d.dot(t) / d.x.hypot(d.y)
+    };
+    0.5 * (sin(s2.b) - sin(s2.a)).abs()
+}
+
+/// Crossed strings with each difference of lengths `|x−p| − |y−p|` written as
+/// `(x−y)·(x+y−2p) / (|x−p| + |y−p|)`, paired at S2's ends: no cancellation when S1
+/// is short. Written here from the formula, not from the library.
+fn stable_crossed_strings(a1: DVec2, b1: DVec2, a2: DVec2, b2: DVec2) -> f64 {
+    let len = |d: DVec2| d.x.hypot(d.y);
+    let diff =
+        |x: DVec2, y: DVec2, p: DVec2| (x - y).dot(x + y - p * 2.0) / (len(x - p) + len(y - p));
+    (diff(a1, b1, a2) + diff(b1, a1, b2)) / (2.0 * len(b1 - a1))
+}
+
+/// Regression: |S1| = 1e-200 ... 5e-324 gave 1.0 (its length squared underflowed to 0)
+/// and |S1| = 1e-10 ... 2e-11 lost five digits (0.353550615 for 0.353553391) to the
+/// cancellation of sin b − sin a. At every scale the format admits the result must be
+/// the limit point-to-segment form factor up to the O(|S1|) a finite emitter differs by.
+#[test]
+fn short_emitters_match_the_point_to_segment_limit_at_every_scale() {
+    let lengths = [
+        1e-3, 1e-5, 1e-8, 1e-10, 2e-11, 1e-13, 1e-20, 1e-50, 1e-100, 1e-150, 1e-200, 1e-250,
+        1e-300, 1e-308, 1e-310, 1e-320, 5e-324,
+    ];
+    // Axis-aligned (the reproducer) and tilted, with S2 off to one side.
+    let cases = [
+        (DVec2::X, seg(1.0, 1.0, 0.0, 1.0)),
+        (
+            DVec2::new(0.4f64.cos(), 0.4f64.sin()),
+            seg(2.0, 1.5, -0.5, 2.0),
+        ),
+    ];
+    for (t, s2) in cases {
+        for l in lengths {
+            let d = t * l;
+            if d.x == 0.0 && d.y == 0.0 {
+                continue; // a tilted 5e-324 rounds to a point
+            }
+            let s1 = Segment::new(DVec2::ZERO, d);
+            // A subnormal `t l` keeps few bits: the limit is that of the segment as
+            // stored, whose tangent is read after an exact scaling to unit size (in two
+            // steps: 2^1074 overflows).
+            let e = -d.abs().max_element().log2().floor() as i32;
+            let t = (d * 2f64.powi(e / 2) * 2f64.powi(e - e / 2)).normalize();
+            let limit = point_limit(DVec2::ZERO, t, &s2);
+            let f = form_factor(&s1, &s2, &[]);
+            // The point form factor is 1-Lipschitz along S1 at distance >= 1.
+            let tol = 2.0 * s1.length() + 1e-14;
+            assert!(
+                (f - limit).abs() <= tol,
+                "|S1| = {l:e}, tangent {t}: F = {f:.17}, limit {limit:.17}"
+            );
+            if l >= 1e-300 {
+                let cs = stable_crossed_strings(s1.a, s1.b, s2.a, s2.b);
+                assert!(
+                    (f - cs).abs() <= 1e-13 * cs,
+                    "|S1| = {l:e}: F = {f:.17}, strings {cs:.17}"
+                );
+            }
+            let lib = crossed_strings(&s1, &s2);
+            assert!(
+                (lib - f).abs() <= 1e-13 * f,
+                "|S1| = {l:e}: crossed_strings {lib:.17}, F {f:.17}"
+            );
+        }
+    }
+}
+
+/// The reproducer of the short-emitter bug, occluded: `penumbra ff scenes/validation.scene
+/// --s1 0,1e-300,0,0 --s2 3,-0.5,3,0.5` gave 1.0. Against the independent point form
+/// factor at S1's midpoint for short S1, and the independent integral over S1 for longer.
+#[test]
+fn short_emitters_in_the_validation_scene_match_the_independent_point_form_factor() {
+    let scene = penumbra::generate::validation_scene();
+    let s2 = seg(3.0, -0.5, 3.0, 0.5);
+    // The scene's own S1 lies on the line of these emitters, S2 is the receiver: neither
+    // is an occluder (the library drops them the same way).
+    let occ: Vec<SceneSegment> = scene
+        .iter()
+        .copied()
+        .filter(|o| !(o.seg.a.x == 0.0 && o.seg.b.x == 0.0) && o.seg != s2)
+        .collect();
+    for l in [
+        1e-6, 1e-8, 1e-10, 1e-12, 1e-15, 1e-30, 1e-100, 1e-200, 1e-300, 1e-310, 5e-324,
+    ] {
+        let s1 = seg(0.0, l, 0.0, 0.0);
+        let f = form_factor(&s1, &s2, &scene);
+        let p = point_form_factor(DVec2::new(0.0, 0.5 * l), DVec2::new(0.0, -1.0), &s2, &occ);
+        assert!(p > 0.06 && p < 0.07, "{p}");
+        // 4 |S1|: the point form factor's slope is below 4 here unless a shadow edge
+        // crosses S1, which the independent integral below covers for longer S1.
+        assert!(
+            (f - p).abs() <= 4.0 * l + 1e-12 * p,
+            "|S1| = {l:e}: F = {f:.17}, point {p:.17}"
+        );
+    }
+    // The independent integral is slow on 1100 occluders: one length, where shadow
+    // edges do cross S1 (F differs from the midpoint's value by 1e-3 relative).
+    let l = 1e-3;
+    let s1 = seg(0.0, l, 0.0, 0.0);
+    let f = form_factor(&s1, &s2, &scene);
+    let r = reference_form_factor(&s1, &s2, &scene, 1e-12);
+    assert!(
+        (f - r).abs() <= 1e-9 * r,
+        "|S1| = {l:e}: F = {f:.17}, reference {r:.17}"
+    );
+}
+
+/// A ratio of lengths no f64 frame can hold is refused (and the value is NaN, never a
+/// number that looks right).
+#[test]
+fn a_request_beyond_f64_is_refused_not_answered_wrong() {
+    let s1 = seg(0.0, 0.0, 5e-324, 0.0);
+    let far = seg(1e90, 1e90, 0.0, 1e90);
+    assert!(check_request(&s1, &far).is_err());
+    assert!(form_factor(&s1, &far, &[]).is_nan());
+    assert!(crossed_strings(&s1, &far).is_nan());
+    let msg = check_request(&s1, &far).unwrap_err().to_string();
+    assert!(msg.contains("lengthen S1"), "{msg}");
+    // Within range at the same |S1|: S2 at 1e60 is right.
+    let near = seg(1e60, 1e60, 0.0, 1e60);
+    assert!(check_request(&s1, &near).is_ok());
+    let f = form_factor(&s1, &near, &[]);
+    assert!(
+        (f - point_limit(DVec2::ZERO, DVec2::X, &near)).abs() < 1e-14,
+        "{f}"
+    );
 }
