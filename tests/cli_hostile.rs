@@ -525,3 +525,71 @@ fn ff_refuses_a_short_emitter_beyond_f64_instead_of_printing_nan() {
     let f = v["form_factor"].as_f64().unwrap();
     assert!((f - 0.5 * 0.5f64.sqrt()).abs() < 1e-14, "{f}");
 }
+
+/// Regression: `cp other.pbc c.pbc` under a running query killed it with SIGBUS and no
+/// message. Deterministic: `query --batch FIFO` maps the cache before it opens the
+/// batch file, so once our write end of the FIFO opens, the cache is mapped; we then
+/// truncate it and only then send the request that makes the query read it.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_cache_truncated_while_mapped_reports_sigbus_in_one_line() {
+    use std::io::Write;
+    use std::os::unix::fs::OpenOptionsExt;
+    let d = temp_dir("sigbus");
+    let scene = scene_in(&d);
+    let cache = d.join("c.pbc");
+    bake(&scene, &cache, &[]);
+    let fifo = d.join("requests.fifo");
+    let c_path = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a valid NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(c_path.as_ptr(), 0o600) }, 0);
+    let mut child = bin()
+        .arg("query")
+        .arg(&cache)
+        .arg("--batch")
+        .arg(&fifo)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // A non-blocking open for writing fails (ENXIO) until the reader has opened the
+    // FIFO; polling it keeps the test from hanging if the query failed before that.
+    let mut writer = loop {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(&fifo)
+        {
+            Ok(f) => break f,
+            Err(e) if e.raw_os_error() == Some(libc::ENXIO) => {
+                if let Some(status) = child.try_wait().unwrap() {
+                    let out = child.wait_with_output().unwrap();
+                    panic!(
+                        "query ended first: {status:?} {}",
+                        String::from_utf8_lossy(&out.stderr)
+                    );
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            Err(e) => panic!("{e}"),
+        }
+    };
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&cache)
+        .unwrap()
+        .set_len(0)
+        .unwrap();
+    writer
+        .write_all(format!("{} {} 0\n", S1.replace(',', " "), S2.replace(',', " ")).as_bytes())
+        .unwrap();
+    drop(writer);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{:?} {err}", out.status);
+    assert_eq!(
+        err,
+        "error: the cache file was truncated or replaced while in use (SIGBUS); bake writes \
+         atomically, do not copy over a cache in use\n"
+    );
+}

@@ -148,6 +148,16 @@ fn valid_box(min: [f64; 2], max: [f64; 2], seg_count: u32) -> bool {
 
 impl Cache<memmap2::Mmap> {
     /// Map the file and [`open`](Cache::open) it. Errors name the file.
+    ///
+    /// A memory map assumes that the file is not changed in place while it is mapped:
+    /// then the bytes a query reads could change under it, and a read past a new, shorter
+    /// end raises SIGBUS (the process dies without an error, unless it handles the
+    /// signal as the `penumbra` binary does). [`write`](crate::cache::write) never does
+    /// this: it renames a new file over the old one, and maps of the old one keep
+    /// reading the old inode. Replace a cache in use the same way (`mv`, not `cp` over
+    /// it), or read it with [`AlignedBytes::read_file`] and [`Cache::open`] to take a
+    /// copy instead of a map. The map is kept because a query reads a few pages of a
+    /// file that can be gigabytes.
     pub fn open_file(path: impl AsRef<Path>) -> Result<Self, CacheError> {
         let path = path.as_ref();
         let file = std::fs::File::open(path).map_err(|e| CacheError::io(path, e))?;
