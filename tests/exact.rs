@@ -424,3 +424,33 @@ fn a_request_beyond_f64_is_refused_not_answered_wrong() {
         "{f}"
     );
 }
+
+/// A short emitter's request is scaled up before the sweep and its occluders clipped to
+/// the neighbourhood of S1 and S2 (their far ends would overflow): a long occluder must
+/// still block exactly what it blocks seen from S1.
+#[test]
+fn a_short_emitter_behind_long_occluders_matches_the_point_form_factor() {
+    let s2 = seg(1.0, 1.0, -1.0, 1.0);
+    let t = DVec2::X;
+    let wall = |x0: f64, x1: f64| opaque(seg(x0, 0.5, x1, 0.5));
+    let scenes = [
+        vec![wall(-1e100, 1e100)],
+        vec![wall(0.25, 1e100)],
+        vec![wall(-1e100, -0.1), wall(0.2, 0.3)],
+        vec![SceneSegment {
+            seg: seg(-1e120, -1e119, 1e120, 1e119 + 1.0),
+            t: 0.4,
+        }],
+    ];
+    for l in [1e-300, 1e-320] {
+        let s1 = seg(0.0, 0.0, l, 0.0);
+        for scene in &scenes {
+            let f = form_factor(&s1, &s2, scene);
+            let p = point_form_factor(DVec2::ZERO, t, &s2, scene);
+            assert!(
+                (f - p).abs() <= 1e-12 * p.max(1e-3),
+                "|S1| = {l:e}, {scene:?}: F = {f:.17}, point {p:.17}"
+            );
+        }
+    }
+}
