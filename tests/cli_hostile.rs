@@ -593,3 +593,47 @@ fn a_cache_truncated_while_mapped_reports_sigbus_in_one_line() {
          atomically, do not copy over a cache in use\n"
     );
 }
+
+#[test]
+fn an_output_that_cannot_be_written_is_one_error_line_naming_it() {
+    let d = temp_dir("unwritable");
+    let scene = scene_in(&d);
+    let cache = d.join("c.pbc");
+    bake(&scene, &cache, &[]);
+    // A regular file where a folder is needed: no folder can be created under it.
+    let under_file = scene.join("x.out");
+    let runs: Vec<Vec<&std::ffi::OsStr>> = vec![
+        vec![
+            "scene".as_ref(),
+            "room".as_ref(),
+            "-o".as_ref(),
+            under_file.as_os_str(),
+        ],
+        vec![
+            "render".as_ref(),
+            scene.as_os_str(),
+            "-o".as_ref(),
+            under_file.as_os_str(),
+        ],
+        vec![
+            "sweep".as_ref(),
+            cache.as_os_str(),
+            "--s1".as_ref(),
+            S1.as_ref(),
+            "--s2".as_ref(),
+            S2.as_ref(),
+            "--samples".as_ref(),
+            "2".as_ref(),
+            "--repeat".as_ref(),
+            "1".as_ref(),
+            "--out-dir".as_ref(),
+            under_file.as_os_str(),
+        ],
+    ];
+    for args in runs {
+        let out = bin().args(&args).output().unwrap();
+        let err = one_error_line(&out, 1);
+        assert!(err.contains(scene.to_str().unwrap()), "{args:?}: {err}");
+    }
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), SCENE);
+}
