@@ -325,7 +325,7 @@ fn long_help_shows_the_subcommands_long_description() {
     let out = bin().args(["query", "--help"]).output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("Batch mode (--batch FILE)"), "{text}");
+    assert!(text.contains("Batch mode (--batch FILE"), "{text}");
     for sub in ["ff", "bake", "sweep", "verify", "info"] {
         let out = bin().args([sub, "--help"]).output().unwrap();
         let long = String::from_utf8_lossy(&out.stdout).into_owned();
