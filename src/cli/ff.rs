@@ -1,5 +1,6 @@
 //! `penumbra ff`: the exact form factor, computed from the scene file directly.
 
+use super::paths::outln;
 use penumbra::Segment;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -29,6 +30,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> penumbra::Result<()> {
+    penumbra::exact::check_request(&args.s1, &args.s2)?;
     let scene = penumbra::scene::load(&args.scene)?;
     let start = Instant::now();
     let (f, stats) = penumbra::exact::form_factor_with_stats(&args.s1, &args.s2, &scene.segments);
@@ -45,10 +47,10 @@ pub fn run(args: Args) -> penumbra::Result<()> {
             "swaps": stats.swaps,
             "time_s": secs,
         });
-        println!("{v}");
+        outln!("{v}");
     } else {
-        println!("form_factor {f:.15}");
-        println!(
+        outln!("form_factor {f:.15}");
+        outln!(
             "exact; {} of {} scene segments in the way; {} panels, {} swaps; {:.3} ms",
             stats.occluders,
             scene.segments.len(),
