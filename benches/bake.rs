@@ -1,15 +1,17 @@
 //! Bake time against scene size (random opaque clouds of `penumbra::generate`), with
-//! the default parameters, and the cost of the Haar path against direct block
-//! averages. Few samples: a 10^5 bake takes seconds.
+//! the default parameters, in memory and streamed to a cache file (what `penumbra
+//! bake` does), and the cost of the Haar path against direct block averages. Few
+//! samples: a 10^5 bake takes seconds.
 //!
 //!     cargo bench --bench bake
 //!
-//! The 10^6 figure is measured by hand (time and peak memory):
+//! The 10^6 figure is measured by hand (time and peak memory, streamed by default,
+//! `--in-memory` for the in-memory bake and write):
 //!
-//!     cargo run --release --example bake_big -- 1000000
+//!     /usr/bin/time -v cargo run --release --example bake_big -- 1000000
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use penumbra::bake::{self, tables::RowPath, BakeParams};
+use penumbra::bake::{self, tables::RowPath, BakeParams, BakePlan};
 use penumbra::hierarchy::Hierarchy;
 use penumbra::scene::Scene;
 use std::time::Duration;
@@ -27,6 +29,27 @@ fn bake_sizes(c: &mut Criterion) {
         });
     }
     g.finish();
+}
+
+fn streamed(c: &mut Criterion) {
+    let mut g = c.benchmark_group("bake_streamed");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(5));
+    let dir = std::env::temp_dir().join(format!("penumbra-bench-bake-{}", std::process::id()));
+    let path = dir.join("bench.pbc");
+    for n in [1_000usize, 10_000] {
+        let scene = Scene::from_segments(penumbra::generate::random_cloud(n, 1));
+        let params = BakeParams::default();
+        g.bench_with_input(BenchmarkId::new("random_cloud", n), &scene, |b, s| {
+            b.iter(|| {
+                let plan = BakePlan::new(s, &params).expect("valid scene");
+                penumbra::cache::write_plan(&path, &plan, &|_, _| {}).expect("write")
+            })
+        });
+    }
+    g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn row_paths(c: &mut Criterion) {
@@ -48,5 +71,5 @@ fn row_paths(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bake_sizes, row_paths);
+criterion_group!(benches, bake_sizes, streamed, row_paths);
 criterion_main!(benches);

@@ -498,9 +498,10 @@ fn atomic_write() {
         cache::to_bytes(&synthetic(&spec))
     );
 
-    // A folder where the file should be: an I/O error naming the path, no temp file.
+    // A folder where the file should be: refused by name (it is not a regular file,
+    // tests/bake_stream.rs has the other kinds), no temp file.
     let e = cache::write(&d.join("deeper"), &small()).unwrap_err();
-    assert!(matches!(e, CacheError::Io { .. }), "{e}");
+    assert!(matches!(e, CacheError::NotRegularFile { .. }), "{e}");
     assert!(e.to_string().contains("deeper"), "{e}");
     assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
     std::fs::remove_dir_all(&d).unwrap();

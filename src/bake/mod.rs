@@ -72,6 +72,19 @@
 //!
 //! Leaves get no table row (`table_row = u32::MAX`): the query uses their segments.
 //! Internal nodes get rows in node order.
+//!
+//! # Memory
+//!
+//! The first pass leaves `n_theta × rows × (3 + 2^k)` `f32` (τ̄, the two R2 and the
+//! filtered row per cluster and θ), more than the tables themselves, and the second
+//! pass cannot finish a row before every θ of it is known. [`bake`] keeps both in
+//! memory (a 10^6-segment cloud: 500 MB of per-θ results and 410 MB of tables, 1.1 GB
+//! peak). [`BakePlan::run`] instead takes a [`ThetaStore`] for the per-θ results and
+//! hands the finished rows to a sink a block at a time, in row order:
+//! `penumbra::cache::write_plan` puts the results in the cache's own temporary file,
+//! past its end, and streams the rows into the tables section, so that the bake holds
+//! the scene, the hierarchy, one θ pass per thread and one block of rows (the same
+//! cloud: 380 MB peak, the same bytes).
 
 pub mod density;
 pub mod tables;
@@ -295,16 +308,7 @@ pub fn bake_with_progress(
     params: &BakeParams,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Baked, BakeError> {
-    params.validate()?;
-    check_segments(scene)?;
-    let hierarchy = Hierarchy::build(&scene.segments, &params.hierarchy_params());
-    bake_hierarchy(
-        hierarchy,
-        scene.hash,
-        params,
-        tables::RowPath::Direct,
-        progress,
-    )
+    BakePlan::new(scene, params)?.bake_in_memory(progress)
 }
 
 fn check_segments(scene: &Scene) -> Result<(), BakeError> {
@@ -358,87 +362,348 @@ pub fn bake_hierarchy(
     path: tables::RowPath,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Baked, BakeError> {
-    params.validate()?;
-    let levels = tables::levels(&hierarchy).map_err(BakeError::Hierarchy)?;
-    let mut table_row = vec![u32::MAX; hierarchy.nodes.len()];
-    let mut n_rows = 0usize;
-    for (n, nd) in hierarchy.nodes.iter().enumerate() {
-        if !nd.is_leaf() {
-            table_row[n] = n_rows as u32;
-            n_rows += 1;
+    BakePlan::from_hierarchy(hierarchy, scene_hash, params, path)?.bake_in_memory(progress)
+}
+
+/// Where the first pass leaves its per-θ results until the second pass reads them back,
+/// a block of table rows at a time. Those results are larger than the tables (a 10^6
+/// segment cloud: 500 MB against 410 MB), and the second pass needs every θ of a row
+/// before it can finish that row, so a bake that must not hold them in memory puts them
+/// in a file ([`FileStore`]).
+pub trait ThetaStore: Sync {
+    type Error: Send;
+    /// Keep the results of θ sample `theta` (called once per sample, from any thread).
+    fn put(&self, theta: usize, out: tables::ThetaOut) -> Result<(), Self::Error>;
+    /// The results of every θ sample, in θ order, for the table rows `rows` only.
+    fn get(&self, rows: std::ops::Range<usize>) -> Result<Vec<tables::ThetaOut>, Self::Error>;
+}
+
+/// [`ThetaStore`] in memory.
+pub struct MemoryStore {
+    slots: std::sync::Mutex<Vec<Option<tables::ThetaOut>>>,
+    cells: usize,
+}
+
+impl MemoryStore {
+    pub fn new(n_theta: usize, cells: usize) -> Self {
+        MemoryStore {
+            slots: std::sync::Mutex::new((0..n_theta).map(|_| None).collect()),
+            cells,
         }
     }
-    let kinds = params.table_kinds();
-    let n_theta = params.n_theta as usize;
-    let cells = 1usize << params.k;
-    let per = params.table_bytes_per_cluster();
-    // Tables, plus the per-θ stats and rows kept for the second pass.
-    let need = (n_rows as u64).saturating_mul(per + n_theta as u64 * (3 + cells as u64) * 4);
-    if need > MAX_BAKE_BYTES {
-        return Err(BakeError::TooLarge {
-            need,
-            clusters: n_rows,
-            per,
-            limit: MAX_BAKE_BYTES,
-        });
+}
+
+impl ThetaStore for MemoryStore {
+    type Error = std::convert::Infallible;
+    fn put(&self, theta: usize, out: tables::ThetaOut) -> Result<(), Self::Error> {
+        // A poisoned lock only means another θ pass panicked; the data is still whole.
+        let mut slots = self.slots.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(slot) = slots.get_mut(theta) {
+            *slot = Some(out);
+        }
+        Ok(())
     }
-    let pp = tables::PassParams {
-        n_theta,
-        n_r: params.n_r as usize,
-        k: params.k,
-        fixed: density::Fixed::for_scene(&hierarchy.segments, params.density_cap),
-        path,
-    };
-    let total = (n_theta + n_rows) as u64;
-    let done = AtomicU64::new(0);
-    let tick = |by: u64| {
-        let d = done.fetch_add(by, Ordering::Relaxed) + by;
-        progress(d, total);
-    };
-    progress(0, total);
-    let per_theta: Vec<tables::ThetaOut> = (0..n_theta)
-        .into_par_iter()
-        // One scratch per rayon split, reused across its θ samples: results never
-        // depend on which scratch a θ gets (each pass clears what it uses).
-        .map_init(tables::Scratch::default, |sc, i| {
-            let out = tables::theta_pass(&hierarchy, &levels, &table_row, n_rows, i, &pp, sc);
-            tick(1);
-            out
-        })
-        .collect();
-    let mut tables_out = vec![0.0f32; n_rows * kinds * n_theta];
-    // Rows of internal nodes in node order: `internal[row]` is the node.
-    let internal: Vec<usize> = (0..hierarchy.nodes.len())
-        .filter(|&n| table_row[n] != u32::MAX)
-        .collect();
-    let row_len = kinds * n_theta;
-    // Progress is reported per chunk of rows, not per row, to keep the callback cheap.
-    let chunk_rows = (n_rows / 256).max(1);
-    tables_out
-        .par_chunks_mut(row_len * chunk_rows)
-        .enumerate()
-        .for_each(|(c, chunk)| {
-            for (j, row_chunk) in chunk.chunks_mut(row_len).enumerate() {
-                let row = c * chunk_rows + j;
-                let big_r = 0.5 * hierarchy.nodes[internal[row]].bbox.size().length();
-                tables::assemble_row(
-                    row_chunk,
-                    row,
-                    &per_theta,
-                    big_r,
-                    params.r1_scales as usize,
-                    cells,
-                );
+    fn get(&self, rows: std::ops::Range<usize>) -> Result<Vec<tables::ThetaOut>, Self::Error> {
+        let slots = self.slots.lock().unwrap_or_else(|e| e.into_inner());
+        let c = self.cells;
+        Ok(slots
+            .iter()
+            .map(|s| match s {
+                Some(t) => tables::ThetaOut {
+                    stats: t.stats[rows.clone()].to_vec(),
+                    rows: t.rows[rows.start * c..rows.end * c].to_vec(),
+                },
+                // Unreachable after a complete first pass; zeros keep this total.
+                None => tables::ThetaOut {
+                    stats: vec![[0.0; 3]; rows.len()],
+                    rows: vec![0.0; rows.len() * c],
+                },
+            })
+            .collect())
+    }
+}
+
+/// [`ThetaStore`] in a file, from byte `base` on: θ sample `i` is one block of
+/// `n_rows × (3 + cells)` little-endian `f32` (the stats of every row, then the
+/// filtered rows), at `base + i × block`. Positional reads and writes, so the θ passes
+/// write in any order without a lock and the bytes do not depend on that order.
+#[cfg(unix)]
+pub struct FileStore<'a> {
+    file: &'a std::fs::File,
+    base: u64,
+    n_theta: usize,
+    n_rows: usize,
+    cells: usize,
+}
+
+#[cfg(unix)]
+impl<'a> FileStore<'a> {
+    pub fn new(file: &'a std::fs::File, base: u64, plan: &BakePlan) -> Self {
+        FileStore {
+            file,
+            base,
+            n_theta: plan.params.n_theta as usize,
+            n_rows: plan.n_rows,
+            cells: plan.cells(),
+        }
+    }
+    fn block(&self) -> u64 {
+        (self.n_rows * (3 + self.cells) * 4) as u64
+    }
+}
+
+#[cfg(unix)]
+impl ThetaStore for FileStore<'_> {
+    type Error = std::io::Error;
+    fn put(&self, theta: usize, out: tables::ThetaOut) -> Result<(), Self::Error> {
+        use std::os::unix::fs::FileExt;
+        let mut bytes = Vec::with_capacity(self.block() as usize);
+        for v in out.stats.iter().flatten().chain(&out.rows) {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        self.file
+            .write_all_at(&bytes, self.base + theta as u64 * self.block())
+    }
+    fn get(&self, rows: std::ops::Range<usize>) -> Result<Vec<tables::ThetaOut>, Self::Error> {
+        use std::os::unix::fs::FileExt;
+        let (c, m) = (self.cells, rows.len());
+        let mut buf = vec![0u8; m * c.max(3) * 4];
+        let f32s = |b: &[u8]| -> Vec<f32> {
+            b.chunks_exact(4)
+                .map(|q| f32::from_le_bytes([q[0], q[1], q[2], q[3]]))
+                .collect()
+        };
+        (0..self.n_theta)
+            .map(|i| {
+                let at = self.base + i as u64 * self.block();
+                let stats_buf = &mut buf[..m * 12];
+                self.file
+                    .read_exact_at(stats_buf, at + rows.start as u64 * 12)?;
+                let flat = f32s(stats_buf);
+                let stats = flat.chunks_exact(3).map(|s| [s[0], s[1], s[2]]).collect();
+                let rows_buf = &mut buf[..m * c * 4];
+                self.file.read_exact_at(
+                    rows_buf,
+                    at + self.n_rows as u64 * 12 + (rows.start * c * 4) as u64,
+                )?;
+                Ok(tables::ThetaOut {
+                    stats,
+                    rows: f32s(rows_buf),
+                })
+            })
+            .collect()
+    }
+}
+
+/// Where [`BakePlan::run`] hands the finished table rows, a block at a time.
+pub type TableSink<'a, E> = dyn FnMut(&[f32]) -> Result<(), E> + 'a;
+
+/// A bake ready to run: parameters and scene checked, hierarchy built, table rows
+/// numbered. [`BakePlan::run`] then computes the tables and hands them out a block of
+/// rows at a time, in row order, so that a writer can stream them to a file
+/// (`penumbra::cache::write_plan`) instead of holding them.
+pub struct BakePlan {
+    pub params: BakeParams,
+    pub scene_hash: [u8; 32],
+    pub hierarchy: Hierarchy,
+    /// `table_row[node]`: row of the node in the tables, `u32::MAX` for leaves.
+    pub table_row: Vec<u32>,
+    levels: Vec<std::ops::Range<usize>>,
+    n_rows: usize,
+    path: tables::RowPath,
+    block_bytes: usize,
+}
+
+/// Input and output bytes of the second pass held at once (per block of rows), before
+/// the block goes to the sink: large enough that the serial read and write between
+/// blocks is a small part of the pass, small against the bake.
+const BLOCK_BYTES: usize = 32 << 20;
+
+impl BakePlan {
+    /// Check `params` and `scene`, and build the hierarchy.
+    pub fn new(scene: &Scene, params: &BakeParams) -> Result<BakePlan, BakeError> {
+        params.validate()?;
+        check_segments(scene)?;
+        let hierarchy = Hierarchy::build(&scene.segments, &params.hierarchy_params());
+        BakePlan::from_hierarchy(hierarchy, scene.hash, params, tables::RowPath::Direct)
+    }
+
+    /// A plan for an already built hierarchy (see [`bake_hierarchy`]).
+    pub fn from_hierarchy(
+        hierarchy: Hierarchy,
+        scene_hash: [u8; 32],
+        params: &BakeParams,
+        path: tables::RowPath,
+    ) -> Result<BakePlan, BakeError> {
+        params.validate()?;
+        let levels = tables::levels(&hierarchy).map_err(BakeError::Hierarchy)?;
+        let mut table_row = vec![u32::MAX; hierarchy.nodes.len()];
+        let mut n_rows = 0usize;
+        for (n, nd) in hierarchy.nodes.iter().enumerate() {
+            if !nd.is_leaf() {
+                table_row[n] = n_rows as u32;
+                n_rows += 1;
             }
-            tick((chunk.len() / row_len) as u64);
+        }
+        let n_theta = params.n_theta as u64;
+        let cells = 1u64 << params.k;
+        let per = params.table_bytes_per_cluster();
+        // Tables, plus the per-θ stats and rows kept for the second pass (in memory
+        // or in a file: the bound is the same either way).
+        let need = (n_rows as u64).saturating_mul(per + n_theta * (3 + cells) * 4);
+        if need > MAX_BAKE_BYTES {
+            return Err(BakeError::TooLarge {
+                need,
+                clusters: n_rows,
+                per,
+                limit: MAX_BAKE_BYTES,
+            });
+        }
+        Ok(BakePlan {
+            params: *params,
+            scene_hash,
+            hierarchy,
+            table_row,
+            levels,
+            n_rows,
+            path,
+            block_bytes: BLOCK_BYTES,
+        })
+    }
+
+    /// Hold about `bytes` of second-pass input and output at once instead of the
+    /// default 32 MiB (at least one row is always held). For tests: the tables do not
+    /// depend on it, which small blocks check at every block boundary.
+    pub fn with_block_bytes(mut self, bytes: usize) -> BakePlan {
+        self.block_bytes = bytes;
+        self
+    }
+
+    /// Table rows: one per internal node.
+    pub fn table_rows(&self) -> usize {
+        self.n_rows
+    }
+
+    /// `f32` values of one table row: `kinds × n_theta`.
+    pub fn row_len(&self) -> usize {
+        self.params.table_kinds() * self.params.n_theta as usize
+    }
+
+    fn cells(&self) -> usize {
+        1usize << self.params.k
+    }
+
+    /// Bytes a [`FileStore`] of this plan uses.
+    pub fn store_bytes(&self) -> u64 {
+        self.params.n_theta as u64 * (self.n_rows * (3 + self.cells()) * 4) as u64
+    }
+
+    /// Run both passes: the first leaves its results in `store`, the second reads them
+    /// back a block of rows at a time and calls `sink` with the finished table rows of
+    /// each block, in row order (layout of [`Baked::tables`]). The values are the same
+    /// whatever the store, the block size and the thread count.
+    pub fn run<S: ThetaStore>(
+        &self,
+        store: &S,
+        progress: &(dyn Fn(u64, u64) + Sync),
+        sink: &mut TableSink<'_, S::Error>,
+    ) -> Result<(), S::Error> {
+        let hierarchy = &self.hierarchy;
+        let params = &self.params;
+        let n_rows = self.n_rows;
+        let n_theta = params.n_theta as usize;
+        let cells = self.cells();
+        let pp = tables::PassParams {
+            n_theta,
+            n_r: params.n_r as usize,
+            k: params.k,
+            fixed: density::Fixed::for_scene(&hierarchy.segments, params.density_cap),
+            path: self.path,
+        };
+        let total = (n_theta + n_rows) as u64;
+        let done = AtomicU64::new(0);
+        let tick = |by: u64| {
+            let d = done.fetch_add(by, Ordering::Relaxed) + by;
+            progress(d, total);
+        };
+        progress(0, total);
+        (0..n_theta)
+            .into_par_iter()
+            // One scratch per rayon split, reused across its θ samples: results never
+            // depend on which scratch a θ gets (each pass clears what it uses).
+            .try_for_each_init(tables::Scratch::default, |sc, i| {
+                let out = tables::theta_pass(
+                    hierarchy,
+                    &self.levels,
+                    &self.table_row,
+                    n_rows,
+                    i,
+                    &pp,
+                    sc,
+                );
+                store.put(i, out)?;
+                tick(1);
+                Ok(())
+            })?;
+        // Rows of internal nodes in node order: `internal[row]` is the node.
+        let internal: Vec<usize> = (0..hierarchy.nodes.len())
+            .filter(|&n| self.table_row[n] != u32::MAX)
+            .collect();
+        let row_len = self.row_len();
+        let per_row = (row_len + n_theta * (3 + cells)) * 4;
+        let block_rows = (self.block_bytes / per_row.max(1)).clamp(1, n_rows.max(1));
+        // Progress is reported per chunk of rows, not per row, to keep the callback cheap.
+        let chunk_rows = (n_rows / 256).clamp(1, block_rows);
+        let mut out = Vec::new();
+        for r0 in (0..n_rows).step_by(block_rows) {
+            let r1 = (r0 + block_rows).min(n_rows);
+            let inputs = store.get(r0..r1)?;
+            out.clear();
+            out.resize((r1 - r0) * row_len, 0.0f32);
+            out.par_chunks_mut(row_len * chunk_rows)
+                .enumerate()
+                .for_each(|(c, chunk)| {
+                    for (j, row_chunk) in chunk.chunks_mut(row_len).enumerate() {
+                        let local = c * chunk_rows + j;
+                        let node = internal[r0 + local];
+                        let big_r = 0.5 * hierarchy.nodes[node].bbox.size().length();
+                        tables::assemble_row(
+                            row_chunk,
+                            local,
+                            &inputs,
+                            big_r,
+                            params.r1_scales as usize,
+                            cells,
+                        );
+                    }
+                    tick((chunk.len() / row_len) as u64);
+                });
+            drop(inputs);
+            sink(&out)?;
+        }
+        Ok(())
+    }
+
+    /// Both passes in memory: the [`Baked`] value with all its tables.
+    pub fn bake_in_memory(self, progress: &(dyn Fn(u64, u64) + Sync)) -> Result<Baked, BakeError> {
+        let store = MemoryStore::new(self.params.n_theta as usize, self.cells());
+        let mut tables_out = Vec::with_capacity(self.n_rows * self.row_len());
+        let result = self.run(&store, progress, &mut |block| {
+            tables_out.extend_from_slice(block);
+            Ok(())
         });
-    Ok(Baked {
-        params: *params,
-        scene_hash,
-        hierarchy,
-        table_row,
-        tables: tables_out,
-    })
+        match result {
+            Ok(()) => {}
+            Err(never) => match never {},
+        }
+        Ok(Baked {
+            params: self.params,
+            scene_hash: self.scene_hash,
+            hierarchy: self.hierarchy,
+            table_row: self.table_row,
+            tables: tables_out,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -331,6 +331,14 @@ pub enum CacheError {
         rule: &'static str,
     },
 
+    /// The output path names something other than a regular file: a device (such as
+    /// `/dev/null`), a FIFO, a socket, a directory, or a symbolic link to one of them or
+    /// to nothing. An atomic write replaces its target by a rename, which would replace
+    /// that node itself, so it is refused before anything is written. Pass the path of a
+    /// regular file, or of one that does not exist yet.
+    #[error("{}: is {what}, not a regular file; refusing to replace it (write to a regular file's path instead)", path.display())]
+    NotRegularFile { path: PathBuf, what: String },
+
     /// An error found in a file, with the file's path.
     #[error("{}: {source}", path.display())]
     InFile {

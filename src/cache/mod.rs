@@ -15,6 +15,7 @@ mod error;
 pub mod format;
 mod reader;
 pub mod synthetic;
+pub mod temp;
 mod writer;
 
 pub use error::{hex, CacheError};
@@ -23,4 +24,7 @@ pub use format::{
     FORMAT_MINOR, NO_ROW,
 };
 pub use reader::{AlignedBytes, Cache, SectionInfo, BUFFER_ALIGN};
-pub use writer::{check_baked, to_aligned_bytes, to_bytes, write, write_bytes_atomic};
+pub use writer::{
+    check_baked, remove_stale_temps, to_aligned_bytes, to_bytes, write, write_bytes_atomic,
+    write_plan,
+};

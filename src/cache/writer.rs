@@ -1,5 +1,6 @@
 //! Writing a cache: deterministic bytes (`formats/cache.md` §Determinism) and an atomic
-//! replace of the file on disk (§Writing).
+//! replace of the file on disk (§Writing), either from a [`Baked`] value in memory or
+//! streamed from a running bake ([`write_plan`]).
 
 use std::fs;
 use std::io::Write;
@@ -9,7 +10,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use super::error::CacheError;
 use super::format::*;
 use super::reader::{AlignedBytes, Cache};
-use crate::bake::Baked;
+use crate::bake::{BakeParams, BakePlan, Baked};
+use crate::hierarchy::Hierarchy;
 
 fn row_len(baked: &Baked) -> u64 {
     (baked.params.table_kinds() as u64).saturating_mul(baked.params.n_theta as u64)
@@ -20,27 +22,44 @@ fn layout(baked: &Baked) -> (Header, Vec<u8>, u64) {
     let h = &baked.hierarchy;
     let rl = row_len(baked);
     let table_rows = (baked.tables.len() as u64).checked_div(rl).unwrap_or(0);
+    layout_of(
+        baked.params,
+        baked.scene_hash,
+        h.nodes.len() as u64,
+        h.segments.len() as u64,
+        table_rows,
+        rl,
+    )
+}
+
+/// The header and section layout of a cache with these counts (`row_len`: table values
+/// per row, `kinds × n_theta`).
+fn layout_of(
+    params: BakeParams,
+    scene_hash: [u8; 32],
+    node_count: u64,
+    segment_count: u64,
+    table_rows: u64,
+    row_len: u64,
+) -> (Header, Vec<u8>, u64) {
     let lengths = [
-        (
-            SECTION_NODES,
-            (h.nodes.len() as u64).saturating_mul(NODE_RECORD_LEN),
-        ),
+        (SECTION_NODES, node_count.saturating_mul(NODE_RECORD_LEN)),
         (
             SECTION_SEGMENTS,
-            (h.segments.len() as u64).saturating_mul(SEGMENT_RECORD_LEN),
+            segment_count.saturating_mul(SEGMENT_RECORD_LEN),
         ),
         (
             SECTION_TABLES,
             table_rows
-                .saturating_mul(rl)
+                .saturating_mul(row_len)
                 .saturating_mul(TABLE_VALUE_LEN),
         ),
     ];
     let mut header = Header {
-        params: baked.params.into(),
-        scene_hash: baked.scene_hash,
-        node_count: h.nodes.len() as u64,
-        segment_count: h.segments.len() as u64,
+        params: params.into(),
+        scene_hash,
+        node_count,
+        segment_count,
         table_rows,
         sections: lengths
             .iter()
@@ -179,8 +198,6 @@ fn check_bytes(bytes: &AlignedBytes) -> Result<(), CacheError> {
     cache.verify_structure().map_err(wrap)
 }
 
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
 /// Write the cache of `baked` to `path`, atomically: readers see the old file or the
 /// new one, never a part. Creates the parent folder if missing. Refuses a `Baked` that
 /// [`check_baked`] rejects, so a file written here always passes `verify`.
@@ -191,46 +208,466 @@ pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
     write_bytes_atomic(path, bytes.as_ref())
 }
 
+/// Run `plan` and stream its cache to `path`, atomically (same rules as [`write`]),
+/// without ever holding the file or the tables in memory: the prefix (with a zero
+/// hash), the header, the nodes and the segments are written first, then the table
+/// rows as the bake finishes them, each block hashed as it goes out; the hash is
+/// patched into the prefix last. The per-θ results of the bake's first pass are kept in
+/// the same temporary file past the cache's end (see [`crate::bake::ThetaStore`]) and
+/// cut off before the rename, so the folder needs free space for about twice the cache
+/// while the bake runs ([`BakePlan::store_bytes`] past the cache's size). The bytes are
+/// those of [`to_bytes`] of the in-memory bake of the same plan.
+///
+/// The nodes and segments come from the plan's hierarchy, which the plan built and
+/// checked; every table value is checked finite on its way out (C-TABLES), and a
+/// non-finite one aborts the write with the previous file untouched.
+pub fn write_plan(
+    path: &Path,
+    plan: &BakePlan,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<(), CacheError> {
+    let rl = plan.row_len() as u64;
+    let table_rows = plan.table_rows() as u64;
+    let (header, header_bytes, file_len) = layout_of(
+        plan.params,
+        plan.scene_hash,
+        plan.hierarchy.nodes.len() as u64,
+        plan.hierarchy.segments.len() as u64,
+        table_rows,
+        rl,
+    );
+    let temp = AtomicFile::create(path)?;
+    let tmp = temp.temp_path().to_path_buf();
+    let io = |e: std::io::Error| CacheError::io(&tmp, e);
+    let file = temp.file();
+    let mut out = Hashing::new(std::io::BufWriter::with_capacity(1 << 20, file));
+    emit_head(
+        &mut out,
+        &header,
+        &header_bytes,
+        file_len,
+        &plan.hierarchy,
+        &plan.table_row,
+    )
+    .map_err(io)?;
+    let tables = TablesAt {
+        offset: header.sections[2].offset,
+        kinds: plan.params.table_kinds() as u64,
+        n_theta: plan.params.n_theta as u64,
+    };
+    #[cfg(unix)]
+    let store = crate::bake::FileStore::new(file, file_len, plan);
+    #[cfg(not(unix))]
+    let store = IoStore(crate::bake::MemoryStore::new(
+        plan.params.n_theta as usize,
+        1usize << plan.params.k,
+    ));
+    // The sink's error type is the store's (I/O); a table check failure is kept here
+    // and stops the bake through a placeholder I/O error.
+    let mut refused: Option<CacheError> = None;
+    let mut index = 0u64;
+    let run = plan.run(&store, progress, &mut |block| {
+        if let Err(e) = tables.check(block, index) {
+            refused = Some(e);
+            return Err(std::io::Error::other("a table value is not finite"));
+        }
+        index += block.len() as u64;
+        out.put_f32s(block)
+    });
+    if let Some(e) = refused {
+        return Err(CacheError::InvalidBaked(Box::new(e)));
+    }
+    run.map_err(io)?;
+    if out.at != file_len || index != table_rows * rl {
+        return Err(io(std::io::Error::other(format!(
+            "wrote {} bytes and {index} table values, the layout says {file_len} and {}",
+            out.at,
+            table_rows * rl
+        ))));
+    }
+    let hash = out.finish().map_err(io)?;
+    file.set_len(file_len).map_err(io)?;
+    write_hash(file, &hash).map_err(io)?;
+    temp.commit()
+}
+
+/// A [`crate::bake::MemoryStore`] with the file store's error type, where positional
+/// file I/O is not available.
+#[cfg(not(unix))]
+struct IoStore(crate::bake::MemoryStore);
+
+#[cfg(not(unix))]
+impl crate::bake::ThetaStore for IoStore {
+    type Error = std::io::Error;
+    fn put(&self, theta: usize, out: crate::bake::tables::ThetaOut) -> std::io::Result<()> {
+        self.0.put(theta, out).map_err(|e| match e {})
+    }
+    fn get(
+        &self,
+        rows: std::ops::Range<usize>,
+    ) -> std::io::Result<Vec<crate::bake::tables::ThetaOut>> {
+        self.0.get(rows).map_err(|e| match e {})
+    }
+}
+
+#[cfg(unix)]
+fn write_hash(file: &fs::File, hash: &[u8; 32]) -> std::io::Result<()> {
+    use std::os::unix::fs::FileExt;
+    file.write_all_at(hash, HASH_RANGE.start as u64)
+}
+
+#[cfg(not(unix))]
+fn write_hash(mut file: &fs::File, hash: &[u8; 32]) -> std::io::Result<()> {
+    use std::io::{Seek, SeekFrom};
+    file.seek(SeekFrom::Start(HASH_RANGE.start as u64))?;
+    file.write_all(hash)
+}
+
+/// Where the tables section is, to name a bad value's place.
+struct TablesAt {
+    offset: u64,
+    kinds: u64,
+    n_theta: u64,
+}
+
+impl TablesAt {
+    /// C-TABLES on the values `first ..` of the section.
+    fn check(&self, block: &[f32], first: u64) -> Result<(), CacheError> {
+        match block.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(p) => {
+                let pos = first + p as u64;
+                let per_row = (self.kinds * self.n_theta).max(1);
+                Err(CacheError::NonFiniteTable {
+                    row: pos / per_row,
+                    kind: pos % per_row / self.n_theta.max(1),
+                    sample: pos % self.n_theta.max(1),
+                    offset: self.offset + pos * TABLE_VALUE_LEN,
+                    value: block[p],
+                })
+            }
+        }
+    }
+}
+
+/// Bytes written in file order, hashed as they go except the hash field itself
+/// (C-HASH), so that the hash is known when the last byte is out.
+struct Hashing<W: Write> {
+    w: W,
+    hasher: blake3::Hasher,
+    at: u64,
+}
+
+impl<W: Write> Hashing<W> {
+    fn new(w: W) -> Self {
+        Hashing {
+            w,
+            hasher: blake3::Hasher::new(),
+            at: 0,
+        }
+    }
+
+    fn put(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        let (start, end) = (self.at, self.at + bytes.len() as u64);
+        let (h0, h1) = (HASH_RANGE.start as u64, HASH_RANGE.end as u64);
+        // The part of `bytes` before the hash field, then the part after it.
+        let before = (h0.clamp(start, end) - start) as usize;
+        let after = (h1.clamp(start, end) - start) as usize;
+        self.hasher.update(&bytes[..before]);
+        self.hasher.update(&bytes[after..]);
+        self.w.write_all(bytes)?;
+        self.at = end;
+        Ok(())
+    }
+
+    fn pad_to(&mut self, offset: u64) -> std::io::Result<()> {
+        const ZEROS: [u8; SECTION_ALIGN as usize] = [0; SECTION_ALIGN as usize];
+        while self.at < offset {
+            let n = (offset - self.at).min(ZEROS.len() as u64) as usize;
+            self.put(&ZEROS[..n])?;
+        }
+        Ok(())
+    }
+
+    fn put_f32s(&mut self, values: &[f32]) -> std::io::Result<()> {
+        let mut buf = [0u8; 4096];
+        for chunk in values.chunks(buf.len() / 4) {
+            for (dst, v) in buf.chunks_exact_mut(4).zip(chunk) {
+                dst.copy_from_slice(&v.to_le_bytes());
+            }
+            self.put(&buf[..chunk.len() * 4])?;
+        }
+        Ok(())
+    }
+
+    fn finish(mut self) -> std::io::Result<[u8; 32]> {
+        self.w.flush()?;
+        Ok(*self.hasher.finalize().as_bytes())
+    }
+}
+
+/// The prefix (zero hash), the header, the nodes and segments sections and the padding
+/// up to the tables section.
+fn emit_head<W: Write>(
+    out: &mut Hashing<W>,
+    header: &Header,
+    header_bytes: &[u8],
+    file_len: u64,
+    h: &Hierarchy,
+    table_row: &[u32],
+) -> std::io::Result<()> {
+    let prefix = Prefix {
+        major: FORMAT_MAJOR,
+        minor: FORMAT_MINOR,
+        header_len: header_bytes.len() as u32,
+        file_len,
+        content_hash: [0; 32],
+    };
+    out.put(&prefix.to_bytes())?;
+    out.put(header_bytes)?;
+    out.pad_to(header.sections[0].offset)?;
+    let mut buf = Vec::with_capacity(1 << 16);
+    for (i, n) in h.nodes.iter().enumerate() {
+        let rec = NodeRecord {
+            min: n.bbox.min.to_array(),
+            max: n.bbox.max.to_array(),
+            first_child: n.first_child,
+            child_count: n.child_count,
+            seg_start: n.seg_start,
+            seg_count: n.seg_count,
+            depth: n.depth,
+            table_row: table_row.get(i).copied().unwrap_or(NO_ROW),
+        };
+        buf.extend_from_slice(&rec.to_le_bytes());
+        if buf.len() >= 1 << 16 {
+            out.put(&buf)?;
+            buf.clear();
+        }
+    }
+    out.put(&buf)?;
+    buf.clear();
+    out.pad_to(header.sections[1].offset)?;
+    for (i, s) in h.segments.iter().enumerate() {
+        let rec = SegmentRecord {
+            a: s.seg.a.to_array(),
+            b: s.seg.b.to_array(),
+            t: s.t,
+            scene_index: h.order.get(i).copied().unwrap_or(u32::MAX),
+            pad: 0,
+        };
+        buf.extend_from_slice(&rec.to_le_bytes());
+        if buf.len() >= 1 << 16 {
+            out.put(&buf)?;
+            buf.clear();
+        }
+    }
+    out.put(&buf)?;
+    out.pad_to(header.sections[2].offset)
+}
+
 /// Temp file in the target's folder (a rename is atomic only within one file system),
 /// write, fsync, rename over the target, fsync the folder (so the rename itself
 /// survives a crash).
+///
+/// The target must be a regular file or not exist: a device (`/dev/null`), FIFO,
+/// socket or directory is refused with [`CacheError::NotRegularFile`] before anything
+/// is written, since the rename would replace the node itself. A symbolic link to a
+/// regular file is followed: the file it points to is replaced (its temporary file sits
+/// next to it) and the link is kept; a link to anything else, or to nothing, is
+/// refused. Stale temporary files of this target left by dead processes are removed
+/// first ([`remove_stale_temps`]), and the temporary file is registered for removal on
+/// SIGINT and SIGTERM ([`super::temp::install_signal_cleanup`]).
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), CacheError> {
-    let dir: PathBuf = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path.file_name().ok_or_else(|| {
-        CacheError::io(
-            path,
-            std::io::Error::new(
-                std::io::ErrorKind::InvalidInput,
-                "the cache path has no file name",
-            ),
-        )
-    })?;
-    fs::create_dir_all(&dir).map_err(|e| CacheError::io(&dir, e))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}-{}",
-        name.to_string_lossy(),
-        std::process::id(),
-        TEMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = (|| {
-        let mut f = fs::OpenOptions::new()
+    let temp = AtomicFile::create(path)?;
+    let tmp = temp.temp_path().to_path_buf();
+    let mut f = temp.file();
+    f.write_all(bytes).map_err(|e| CacheError::io(&tmp, e))?;
+    temp.commit()
+}
+
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A temporary file next to a target, renamed over it by [`AtomicFile::commit`] and
+/// removed if dropped before.
+struct AtomicFile {
+    target: PathBuf,
+    dir: PathBuf,
+    tmp: PathBuf,
+    file: Option<fs::File>,
+    // Dropped after the file is removed (field order), so a signal in between finds
+    // the path still registered at worst, and unlinking it twice is harmless.
+    _registered: super::temp::Registered,
+}
+
+impl AtomicFile {
+    fn create(path: &Path) -> Result<AtomicFile, CacheError> {
+        let target = resolve_target(path)?;
+        let dir: PathBuf = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let name = target.file_name().ok_or_else(|| {
+            CacheError::io(
+                path,
+                std::io::Error::new(
+                    std::io::ErrorKind::InvalidInput,
+                    "the output path has no file name",
+                ),
+            )
+        })?;
+        fs::create_dir_all(&dir).map_err(|e| CacheError::io(&dir, e))?;
+        // Best effort: a stale file that cannot be removed must not stop this write.
+        let _ = remove_stale_temps(&target);
+        let tmp = dir.join(temp_name(
+            name,
+            std::process::id(),
+            TEMP_COUNTER.fetch_add(1, Ordering::Relaxed),
+        ));
+        // Registered before it exists: a signal between the two finds nothing to unlink.
+        let registered = super::temp::register(&tmp);
+        let file = fs::OpenOptions::new()
+            .read(true)
             .write(true)
             .create_new(true)
             .open(&tmp)
             .map_err(|e| CacheError::io(&tmp, e))?;
-        f.write_all(bytes).map_err(|e| CacheError::io(&tmp, e))?;
-        f.sync_all().map_err(|e| CacheError::io(&tmp, e))?;
-        drop(f);
-        fs::rename(&tmp, path).map_err(|e| CacheError::io(path, e))
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
+        Ok(AtomicFile {
+            target,
+            dir,
+            tmp,
+            file: Some(file),
+            _registered: registered,
+        })
     }
-    result?;
-    sync_dir(&dir)
+
+    fn temp_path(&self) -> &Path {
+        &self.tmp
+    }
+
+    fn file(&self) -> &fs::File {
+        // Some until commit or drop, which consume the value.
+        self.file.as_ref().expect("the temporary file is open")
+    }
+
+    fn commit(mut self) -> Result<(), CacheError> {
+        if let Some(f) = self.file.take() {
+            f.sync_all().map_err(|e| CacheError::io(&self.tmp, e))?;
+        }
+        fs::rename(&self.tmp, &self.target).map_err(|e| CacheError::io(&self.target, e))?;
+        // Renamed: nothing left to remove on drop.
+        self.tmp = PathBuf::new();
+        sync_dir(&self.dir)
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        self.file = None;
+        if !self.tmp.as_os_str().is_empty() {
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// `.NAME.tmp-PID-N`: hidden, next to the target, and naming the process that owns it
+/// so that a later write can tell a stale one from a live one.
+fn temp_name(name: &std::ffi::OsStr, pid: u32, n: u64) -> String {
+    format!(".{}.tmp-{pid}-{n}", name.to_string_lossy())
+}
+
+/// The file that replacing `path` must replace: `path` itself if it is a regular file
+/// or does not exist, the file a symbolic link points to if it is a regular file; any
+/// other kind of node is refused.
+fn resolve_target(path: &Path) -> Result<PathBuf, CacheError> {
+    let refuse = |what: String| CacheError::NotRegularFile {
+        path: path.to_path_buf(),
+        what,
+    };
+    match fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(path.to_path_buf()),
+        Err(e) => Err(CacheError::io(path, e)),
+        Ok(m) if m.file_type().is_symlink() => match fs::metadata(path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                Err(refuse("a symbolic link to a missing file".into()))
+            }
+            Err(e) => Err(CacheError::io(path, e)),
+            Ok(m) if m.is_file() => fs::canonicalize(path).map_err(|e| CacheError::io(path, e)),
+            Ok(m) => Err(refuse(format!(
+                "a symbolic link to {}",
+                kind_name(&m.file_type())
+            ))),
+        },
+        Ok(m) if m.is_file() => Ok(path.to_path_buf()),
+        Ok(m) => Err(refuse(kind_name(&m.file_type()).into())),
+    }
+}
+
+fn kind_name(t: &fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Remove the temporary files `.NAME.tmp-PID-N` of `target` (NAME its file name) that
+/// processes which no longer exist left next to it (killed, or crashed, during a
+/// write); returns the paths removed. Files of live processes (this one included) are
+/// kept, as is anything that is not a regular file. A PID reused by an unrelated live
+/// process keeps its file until that process is gone too: the safe side.
+pub fn remove_stale_temps(target: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let dir = match target.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let Some(name) = target.file_name() else {
+        return Ok(Vec::new());
+    };
+    let prefix = format!(".{}.tmp-", name.to_string_lossy());
+    let mut removed = Vec::new();
+    for entry in fs::read_dir(dir)? {
+        let entry = entry?;
+        let file_name = entry.file_name();
+        let Some(rest) = file_name.to_str().and_then(|s| s.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let Some((pid, n)) = rest.split_once('-') else {
+            continue;
+        };
+        let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+        if !(digits(pid) && digits(n)) {
+            continue;
+        }
+        let Ok(pid) = pid.parse::<u32>() else {
+            continue;
+        };
+        if pid == std::process::id() || super::temp::process_alive(pid) {
+            continue;
+        }
+        if entry.file_type().map(|t| t.is_file()).unwrap_or(false) {
+            let p = entry.path();
+            if fs::remove_file(&p).is_ok() {
+                removed.push(p);
+            }
+        }
+    }
+    Ok(removed)
 }
 
 #[cfg(unix)]

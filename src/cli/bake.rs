@@ -92,33 +92,17 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     };
     let start = Instant::now();
     let scene = penumbra::scene::load(&args.scene)?;
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let pb = indicatif::ProgressBar::new(1);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "baking {bar:40} {percent:>3}% {elapsed} (eta {eta})",
-        ) {
-            pb.set_style(style);
-        }
-        pb
-    });
-    let progress = |done: u64, total: u64| {
-        if let Some(pb) = &bar {
-            pb.set_length(total);
-            pb.set_position(done);
-        }
-    };
-    let baked = bake::bake_with_progress(&scene, &params, &progress);
-    if let Some(pb) = &bar {
-        pb.finish_and_clear();
-    }
-    let baked = baked?;
-    let bake_time = start.elapsed();
-    penumbra::cache::write(&out, &baked)?;
+    let plan = bake::BakePlan::new(&scene, &params)?;
+    drop(scene);
+    let bar = Bar::new();
+    let written = penumbra::cache::write_plan(&out, &plan, &|done, total| bar.set(done, total));
+    bar.finish();
+    written?;
     let total_time = start.elapsed();
     let size = std::fs::metadata(&out)
         .map_err(|e| penumbra::Error::io(&out, e))?
         .len();
-    let h = &baked.hierarchy;
+    let h = &plan.hierarchy;
     println!(
         "scene        {} ({} segments)",
         args.scene.display(),
@@ -136,7 +120,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
         params.table_kinds(),
         params.n_theta,
         params.table_bytes_per_cluster(),
-        baked.tables.len() * 4
+        plan.table_rows() as u64 * params.table_bytes_per_cluster()
     );
     println!(
         "parameters   leaf_size {} max_depth {} n_theta {} n_r {} k {} density_cap {} r1_scales {}",
@@ -149,11 +133,53 @@ pub fn run(args: Args) -> penumbra::Result<()> {
         params.r1_scales
     );
     println!("cache        {} ({size} bytes)", out.display());
-    println!(
-        "time         {:.3} s (bake {:.3} s, write {:.3} s)",
-        total_time.as_secs_f64(),
-        bake_time.as_secs_f64(),
-        (total_time - bake_time).as_secs_f64()
-    );
+    println!("time         {:.3} s", total_time.as_secs_f64());
     Ok(())
+}
+
+/// The progress bar: on stderr when it is a terminal, and only once the bake has run
+/// for a second (a short bake would only flash it).
+struct Bar {
+    pb: Option<indicatif::ProgressBar>,
+    start: Instant,
+    shown: std::sync::atomic::AtomicBool,
+}
+
+impl Bar {
+    fn new() -> Bar {
+        let pb = std::io::stderr().is_terminal().then(|| {
+            let pb = indicatif::ProgressBar::with_draw_target(
+                Some(1),
+                indicatif::ProgressDrawTarget::hidden(),
+            );
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "baking {bar:40} {percent:>3}% {elapsed} (eta {eta})",
+            ) {
+                pb.set_style(style);
+            }
+            pb
+        });
+        Bar {
+            pb,
+            start: Instant::now(),
+            shown: std::sync::atomic::AtomicBool::new(false),
+        }
+    }
+
+    fn set(&self, done: u64, total: u64) {
+        let Some(pb) = &self.pb else { return };
+        pb.set_length(total);
+        pb.set_position(done);
+        if self.start.elapsed().as_secs_f64() >= 1.0
+            && !self.shown.swap(true, std::sync::atomic::Ordering::Relaxed)
+        {
+            pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(pb) = &self.pb {
+            pb.finish_and_clear();
+        }
+    }
 }
