@@ -7,6 +7,7 @@ use penumbra::cache::{self, Cache, CacheError};
 use penumbra::generate::{random_cloud, validation_scene};
 use penumbra::rng::Rng;
 use penumbra::scene::{Scene, SceneSegment};
+use penumbra::Segment;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -345,5 +346,42 @@ fn a_bake_killed_during_writing_leaves_no_temp_file() {
         assert!(temps_in(&out).is_empty(), "{:?}", temps_in(&out));
         assert!(!target.exists());
     }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// C-TABLES on the way out: a plan whose tables are not finite (a hierarchy of
+/// segments so far apart that box diagonals overflow; `BakePlan::new` refuses such a
+/// scene, `from_hierarchy` takes the hierarchy as given) is refused mid-stream, naming
+/// the first bad value's row, kind, sample and byte, and the previous file and folder
+/// are left as they were.
+#[test]
+fn a_non_finite_table_value_aborts_the_streamed_write() {
+    use penumbra::bake::tables::RowPath;
+    use penumbra::hierarchy::Hierarchy;
+    let d = temp_dir("nonfinite");
+    let target = d.join("c.pbc");
+    std::fs::write(&target, b"previous").unwrap();
+    let mut segs = random_cloud(60, 5);
+    for (i, s) in segs.iter_mut().enumerate().take(4) {
+        let x = if i % 2 == 0 { -1e308 } else { 1e308 };
+        s.seg = Segment::from_coords(x, 0.0, x, 1.0);
+    }
+    let params = BakeParams::default();
+    let h = Hierarchy::build(&segs, &params.hierarchy_params());
+    let plan = BakePlan::from_hierarchy(h, [0; 32], &params, RowPath::Direct).unwrap();
+    let e = cache::write_plan(&target, &plan, &|_, _| {}).unwrap_err();
+    match e.root() {
+        CacheError::NonFiniteTable {
+            row, offset, value, ..
+        } => {
+            assert!(!value.is_finite());
+            assert_eq!(*row, 0, "the root's box is the one that overflows");
+            assert!(*offset > 56);
+        }
+        other => panic!("expected NonFiniteTable, got {other}"),
+    }
+    assert!(matches!(e, CacheError::InvalidBaked(_)), "{e}");
+    assert_eq!(std::fs::read(&target).unwrap(), b"previous");
+    assert!(temps_in(&d).is_empty(), "{:?}", temps_in(&d));
     std::fs::remove_dir_all(&d).unwrap();
 }
