@@ -385,3 +385,32 @@ fn a_non_finite_table_value_aborts_the_streamed_write() {
     assert!(temps_in(&d).is_empty(), "{:?}", temps_in(&d));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The streamed writer refuses, before creating anything, a plan whose hierarchy the
+/// format forbids (a segment outside its leaf's box, taken as given by
+/// `from_hierarchy`): the error names the segment, as `cache::write` would.
+#[test]
+fn a_plan_with_a_bad_hierarchy_is_refused_before_writing() {
+    use penumbra::bake::tables::RowPath;
+    use penumbra::hierarchy::Hierarchy;
+    let d = temp_dir("badplan");
+    let target = d.join("c.pbc");
+    let params = BakeParams::default();
+    let mut h = Hierarchy::build(&random_cloud(300, 8), &params.hierarchy_params());
+    let moved = h.segments.len() / 2;
+    h.segments[moved].seg = Segment::from_coords(5.0, 5.0, 6.0, 6.0);
+    let plan = BakePlan::from_hierarchy(h.clone(), [0; 32], &params, RowPath::Direct).unwrap();
+    let e = cache::write_plan(&target, &plan, &|_, _| {}).unwrap_err();
+    assert!(matches!(e, CacheError::InvalidBaked(_)), "{e}");
+    assert!(
+        matches!(e.root(), CacheError::BadSegment { .. }),
+        "expected BadSegment, got {e}"
+    );
+    assert!(e.to_string().contains(&moved.to_string()), "{e}");
+    // The same refusal as the in-memory writer's, word for word.
+    let baked = plan.bake_in_memory(&|_, _| {}).unwrap();
+    let e2 = cache::write(&target, &baked).unwrap_err();
+    assert_eq!(e.to_string(), e2.to_string());
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -218,9 +218,9 @@ pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
 /// while the bake runs ([`BakePlan::store_bytes`] past the cache's size). The bytes are
 /// those of [`to_bytes`] of the in-memory bake of the same plan.
 ///
-/// The nodes and segments come from the plan's hierarchy, which the plan built and
-/// checked; every table value is checked finite on its way out (C-TABLES), and a
-/// non-finite one aborts the write with the previous file untouched.
+/// Refuses, like [`write`], a bake that would not pass `verify`: the nodes and segments
+/// are checked before the temporary file is created, every table value on its way out
+/// (C-TABLES); a non-finite one aborts the write with the previous file untouched.
 pub fn write_plan(
     path: &Path,
     plan: &BakePlan,
@@ -236,6 +236,7 @@ pub fn write_plan(
         table_rows,
         rl,
     );
+    check_plan(plan)?;
     let temp = AtomicFile::create(path)?;
     let tmp = temp.temp_path().to_path_buf();
     let io = |e: std::io::Error| CacheError::io(&tmp, e);
@@ -289,6 +290,47 @@ pub fn write_plan(
     file.set_len(file_len).map_err(io)?;
     write_hash(file, &hash).map_err(io)?;
     temp.commit()
+}
+
+/// The structural checks of [`Cache::verify`] on everything of `plan`'s cache but its
+/// tables, before anything is written: a plan built from a hierarchy given as is
+/// ([`BakePlan::from_hierarchy`]) may hold boxes, segments or a scene order that the
+/// format forbids. They run on a skeleton file of the same nodes and segments with one
+/// θ sample and one R1 scale of zero tables: the header has the same length (fixed-width
+/// fields), so every node and segment sits at the offset it has in the real file and
+/// the errors name the real bytes. (The tables are checked as they stream out.) The
+/// skeleton is the size of the nodes and segments sections, a fraction of the bake's
+/// own memory, and is freed before the bake starts.
+fn check_plan(plan: &BakePlan) -> Result<(), CacheError> {
+    let params = BakeParams {
+        n_theta: 1,
+        r1_scales: 1,
+        ..plan.params
+    };
+    let (header, header_bytes, file_len) = layout_of(
+        params,
+        plan.scene_hash,
+        plan.hierarchy.nodes.len() as u64,
+        plan.hierarchy.segments.len() as u64,
+        plan.table_rows() as u64,
+        params.table_kinds() as u64,
+    );
+    let mut bytes = AlignedBytes::zeroed(file_len as usize);
+    {
+        let mut buf: &mut [u8] = bytes.as_mut_slice();
+        let mut out = Hashing::new(&mut buf);
+        // Cannot fail: the buffer has the layout's length and the head is shorter.
+        emit_head(
+            &mut out,
+            &header,
+            &header_bytes,
+            file_len,
+            &plan.hierarchy,
+            &plan.table_row,
+        )
+        .map_err(|e| CacheError::io("<memory>", e))?;
+    }
+    check_bytes(&bytes)
 }
 
 /// A [`crate::bake::MemoryStore`] with the file store's error type, where positional

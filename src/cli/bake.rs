@@ -19,6 +19,8 @@ pub struct Args {
     /// Scene file: one segment a line, `x0 y0 x1 y1 [t]`.
     pub scene: PathBuf,
     /// Cache file to write (replaced atomically) [default: cache/<scene file stem>.pbc].
+    /// Must be a regular file or not exist (a device, FIFO, socket or folder is refused);
+    /// a symbolic link to a regular file writes that file.
     #[arg(short = 'o', long = "output", value_name = "CACHE")]
     pub output: Option<PathBuf>,
     /// A cluster with at most N segments is a leaf (the query then uses its segments
