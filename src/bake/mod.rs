@@ -406,18 +406,18 @@ impl ThetaStore for MemoryStore {
     fn get(&self, rows: std::ops::Range<usize>) -> Result<Vec<tables::ThetaOut>, Self::Error> {
         let slots = self.slots.lock().unwrap_or_else(|e| e.into_inner());
         let c = self.cells;
+        let cell_range = rows.start.saturating_mul(c)..rows.end.saturating_mul(c);
+        // A sample not yet stored, or rows beyond those stored, read as zeros: `run`
+        // never asks for either, and a caller's mistake must not panic.
         Ok(slots
             .iter()
-            .map(|s| match s {
-                Some(t) => tables::ThetaOut {
-                    stats: t.stats[rows.clone()].to_vec(),
-                    rows: t.rows[rows.start * c..rows.end * c].to_vec(),
-                },
-                // Unreachable after a complete first pass; zeros keep this total.
-                None => tables::ThetaOut {
-                    stats: vec![[0.0; 3]; rows.len()],
-                    rows: vec![0.0; rows.len() * c],
-                },
+            .map(|s| {
+                let stats = s.as_ref().and_then(|t| t.stats.get(rows.clone()));
+                let cells = s.as_ref().and_then(|t| t.rows.get(cell_range.clone()));
+                tables::ThetaOut {
+                    stats: stats.map_or_else(|| vec![[0.0; 3]; rows.len()], <[_]>::to_vec),
+                    rows: cells.map_or_else(|| vec![0.0; cell_range.len()], <[_]>::to_vec),
+                }
             })
             .collect())
     }
