@@ -137,7 +137,6 @@ struct Obs {
     bound: f64,
     approximated: bool,
     time_s: f64,
-    samples: usize,
 }
 
 fn main() {
@@ -180,7 +179,6 @@ fn main() {
                         bound: a.error_bound,
                         approximated: a.clusters_approximated > 0,
                         time_s: a.time_s,
-                        samples: a.samples,
                     });
                     if std::env::var_os("STUDY_MISSES").is_some()
                         && a.clusters_approximated > 0
