@@ -203,3 +203,86 @@ fn a_valid_scene_is_accepted() {
     assert!(out.status.success(), "{:?}: {stderr}", out.status);
     assert!(!out.stdout.is_empty(), "no answer printed");
 }
+
+#[test]
+fn malformed_surfaces_give_one_located_error_line() {
+    let dir = temp_dir("surfaces");
+    let cases: [(&str, &[u8], usize, usize, &str); 6] = [
+        (
+            "no-version.scene",
+            b"0 0 1 0 name=floor\n",
+            1,
+            9,
+            "need format version 2",
+        ),
+        (
+            "version.scene",
+            b"#penumbra-scene 9\n0 0 1 0\n",
+            1,
+            17,
+            "'9' is not a scene format version",
+        ),
+        (
+            "key.scene",
+            b"#penumbra-scene 2\n0 0 1 0 name=a colour=red\n",
+            2,
+            16,
+            "unknown key 'colour'",
+        ),
+        (
+            "reflectance.scene",
+            b"#penumbra-scene 2\n0 0 1 0 reflectance=1\n",
+            2,
+            9,
+            "field 5 (reflectance): 1 is outside [0, 1)",
+        ),
+        (
+            "dup.scene",
+            b"#penumbra-scene 2\n0 0 1 0 name=a\n1 0 2 0 name=a\n",
+            3,
+            9,
+            "surface name 'a' is already the name of the surface on line 2",
+        ),
+        (
+            "chain.scene",
+            b"#penumbra-scene 2\n0 0 1 0 name=a\n1 0 2 0 name=b combine=a\n2 0 3 0 combine=b\n",
+            4,
+            9,
+            "no chains",
+        ),
+    ];
+    for (name, bytes, line, column, what) in cases {
+        refused(&dir, name, bytes, line, column, what);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_scene_with_surfaces_is_accepted_by_ff() {
+    let dir = temp_dir("surfaces-ok");
+    let path = dir.join("box.scene");
+    std::fs::write(
+        &path,
+        "#penumbra-scene 2\nenclosure=1\n0 0 1 0 name=floor\n1 0 1 1 name=right\n\
+         1 1 0 1 name=ceiling emission=1\n0 1 0 0 name=left reflectance=0.5\n",
+    )
+    .unwrap();
+    // The floor and the ceiling as S1 and S2, fronts facing.
+    let out = Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .arg("ff")
+        .arg(&path)
+        .args(["--s1", "0,0,1,0", "--s2", "1,1,0,1"])
+        .output()
+        .expect("run penumbra");
+    let _ = std::fs::remove_dir_all(&dir);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{:?}: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Floor to ceiling of the unit square: crossed strings give √2 − 1.
+    let f: f64 = stdout.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!((f - (2f64.sqrt() - 1.0)).abs() < 1e-12, "{stdout}");
+}

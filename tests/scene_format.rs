@@ -927,3 +927,620 @@ proptest! {
         prop_assert_eq!(back.hash, Scene::from_segments(segs).hash);
     }
 }
+
+// ---- Version 2: surfaces and the enclosure directive (S-VERSION … S-ENCLOSURE) -----------
+
+const V2: &str = "#penumbra-scene 2\n";
+
+fn v2(body: &str) -> String {
+    format!("{V2}{body}")
+}
+
+fn surface(
+    segment: usize,
+    name: &str,
+    emission: f64,
+    reflectance: f64,
+    combine: Option<usize>,
+) -> penumbra::scene::Surface {
+    penumbra::scene::Surface {
+        segment,
+        name: name.into(),
+        emission,
+        reflectance,
+        combine,
+    }
+}
+
+#[test]
+fn s_version_v1_files_keep_their_meaning() {
+    // No marker, or an explicit `1`: the same segments, no surfaces.
+    for text in [
+        "0 0 1 0\n",
+        "#penumbra-scene 1\n0 0 1 0\n",
+        "#penumbra-scene\t1 \n0 0 1 0\n",
+    ] {
+        let s = ok(text);
+        assert_eq!(s.segments, vec![seg(0.0, 0.0, 1.0, 0.0, 0.0)], "{text:?}");
+        assert!(s.surfaces.is_empty() && !s.enclosure, "{text:?}");
+    }
+    // A version 2 file without surfaces means what the same v1 lines mean.
+    let s = ok(&v2("0 0 1 0 0.5\n"));
+    assert_eq!(s.segments, vec![seg(0.0, 0.0, 1.0, 0.0, 0.5)]);
+    assert!(s.surfaces.is_empty());
+    // Only line 1 is a version line, and only the exact prefix followed by a blank:
+    // elsewhere, or glued to other text, it is a comment as in version 1.
+    assert!(ok("0 0 1 0\n#penumbra-scene 7\n").surfaces.is_empty());
+    assert!(ok("#penumbra-scenery 7\n0 0 1 0\n").surfaces.is_empty());
+    assert!(ok(" #penumbra-scene 7\n0 0 1 0\n").surfaces.is_empty());
+    // After a BOM, line 1 is still line 1.
+    assert_eq!(
+        ok(&format!("\u{feff}{V2}0 0 1 0 name=a\n")).surfaces.len(),
+        1
+    );
+}
+
+#[test]
+fn s_version_unknown_versions_are_refused() {
+    for (text, column, quoted) in [
+        ("#penumbra-scene 3\n0 0 1 0\n", 17, "'3'"),
+        ("#penumbra-scene\n0 0 1 0\n", 16, "''"),
+        ("#penumbra-scene 2.0\n0 0 1 0\n", 17, "'2.0'"),
+        ("#penumbra-scene  2 x\n0 0 1 0\n", 18, "'2 x'"),
+    ] {
+        let (line, col, msg) = err_at(text);
+        assert_eq!((line, col), (1, column), "{text:?}: {msg}");
+        assert!(msg.contains(quoted) && msg.contains("(1 or 2)"), "{msg}");
+        assert!(matches!(err(text), SceneError::Version { .. }));
+    }
+}
+
+#[test]
+fn s_version_keys_need_the_version_2_line() {
+    // What a version 1 reader would misread must fail loudly, at the first key field.
+    let (line, col, msg) = err_at("0 0 1 0\n0 0 1 1 name=floor\n");
+    assert_eq!((line, col), (2, 9));
+    assert!(
+        msg.contains("field 5 'name=floor'") && msg.contains("#penumbra-scene 2"),
+        "{msg}"
+    );
+    let (line, col, msg) = err_at("#penumbra-scene 1\n0 0 1 1 0.5 name=floor\n");
+    assert_eq!((line, col), (2, 13));
+    assert!(
+        msg.contains("field 6") && msg.contains("line 1 says version 1"),
+        "{msg}"
+    );
+    let (line, col, msg) = err_at("enclosure=1\n0 0 1 0\n");
+    assert_eq!((line, col), (1, 1));
+    assert!(
+        matches!(
+            err("enclosure=1\n0 0 1 0\n"),
+            SceneError::NeedsVersion2 { .. }
+        ),
+        "{msg}"
+    );
+}
+
+#[test]
+fn s_keys_a_segment_with_keys_is_a_surface() {
+    let s = ok(&v2("# an enclosure's floor and a lamp, and an occluder\n\
+         0 0 4 0 name=floor reflectance=0.5\n\
+         3 2 1 2 0 emission=10 name=lamp   # t = 0 given: still opaque\n\
+         1 1 2 1 0.25\n\
+         4 0 4 2 emissivity=0.75\n"));
+    assert_eq!(s.segments.len(), 4);
+    assert_eq!(
+        s.surfaces,
+        vec![
+            surface(0, "floor", 0.0, 0.5, None),
+            surface(1, "lamp", 10.0, 0.0, None),
+            // The third surface has no name: `surface` and its number among surfaces.
+            surface(3, "surface3", 0.0, 0.25, None),
+        ]
+    );
+    assert_eq!(s.segments[2].t, 0.25);
+    assert!(!s.enclosure);
+}
+
+#[test]
+fn s_keys_fields_after_the_numbers_only() {
+    let (line, col, msg) = err_at(v2("0 0 1 0 name=a 0.5\n"));
+    assert_eq!((line, col), (2, 16));
+    assert!(
+        msg.contains("field 6 '0.5'") && msg.contains("numbers come first"),
+        "{msg}"
+    );
+    let (_, col, msg) = err_at(v2("0 0 1 0 =a\n"));
+    assert_eq!(col, 9);
+    assert!(msg.contains("no key before '='"), "{msg}");
+    let (_, col, msg) = err_at(v2("0 0 1 0 name=a emission=\n"));
+    assert_eq!(col, 16);
+    assert!(
+        msg.contains("field 6 'emission='") && msg.contains("no value"),
+        "{msg}"
+    );
+    // Too few or too many numbers before the keys: S-COUNT, with the keys mentioned.
+    let (_, col, msg) = err_at(v2("0 0 1 name=a\n"));
+    assert_eq!(col, 6);
+    assert!(
+        msg.contains("before the key=value fields, found 3"),
+        "{msg}"
+    );
+    let (_, col, msg) = err_at(v2("0 0 1 0 1 1 name=a\n"));
+    assert_eq!(col, 11);
+    assert!(msg.contains("found 6 or more"), "{msg}");
+    // A comment ends the keys as it ends numbers, even glued to a value.
+    assert_eq!(ok(&v2("0 0 1 0 name=a#b c=d\n")).surfaces[0].name, "a");
+}
+
+#[test]
+fn s_keys_unknown_key() {
+    let e = err(v2("0 0 1 0 name=a colour=red\n"));
+    assert!(
+        matches!(e, SceneError::UnknownKey { field: 6, .. }),
+        "{e:?}"
+    );
+    assert_eq!(e.location().2, 16);
+    let m = e.to_string();
+    assert!(
+        m.contains("unknown key 'colour'") && m.contains("reflectance"),
+        "{m}"
+    );
+    // Keys are case-sensitive.
+    assert!(matches!(
+        err(v2("0 0 1 0 Name=a\n")),
+        SceneError::UnknownKey { .. }
+    ));
+}
+
+#[test]
+fn s_keys_duplicate_key() {
+    let e = err(v2("0 0 1 0 name=a reflectance=0.1 name=b\n"));
+    assert!(
+        matches!(
+            e,
+            SceneError::DuplicateKey {
+                key: "name",
+                first_column: 9,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(e.location().1..=e.location().2, 2..=32);
+    let e = err(v2("enclosure=1 enclosure=1\n0 0 1 0 name=a\n"));
+    assert!(
+        matches!(
+            e,
+            SceneError::DuplicateKey {
+                key: "enclosure",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn s_surface_numbers_bad_negative_nan_and_out_of_range() {
+    let cases: [(&str, usize, &str); 14] = [
+        (
+            "emission=nan",
+            9,
+            "field 5 (emission): 'nan' is not a number (only finite",
+        ),
+        ("emission=1,5", 9, "decimal mark"),
+        ("emission=-1", 9, "(emission): -1 is outside [0, ∞)"),
+        ("emission=1e999", 9, "(emission): 1e999 overflows"),
+        ("reflectance=1", 9, "(reflectance): 1 is outside [0, 1)"),
+        ("reflectance=1.5", 9, "outside [0, 1)"),
+        ("reflectance=-0.1", 9, "outside [0, 1)"),
+        ("reflectance=inf", 9, "is not a number"),
+        ("emissivity=0", 9, "(emissivity): 0 is outside (0, 1]"),
+        ("emissivity=1.01", 9, "outside (0, 1]"),
+        ("emissivity=-0.5", 9, "outside (0, 1]"),
+        ("emissivity=NaN", 9, "is not a number"),
+        ("name=a emission=0x10", 16, "hexadecimal"),
+        (
+            "name=a reflectance=.5.",
+            16,
+            "(reflectance): '.5.' is not a number",
+        ),
+    ];
+    for (keys, column, what) in cases {
+        let text = v2(&format!("0 0 1 0 {keys}\n"));
+        let (line, col, msg) = err_at(&text);
+        assert_eq!((line, col), (2, column), "{keys}: {msg}");
+        assert!(msg.contains(what), "{keys}: expected {what:?} in {msg}");
+    }
+    // The ends of the ranges that are in them, and -0 read as 0.
+    let s = ok(&v2("0 0 1 0 emission=0 reflectance=0\n\
+         0 1 1 1 emission=-0 reflectance=-0\n\
+         0 2 1 2 emissivity=1 emission=1e300\n\
+         0 3 1 3 reflectance=0.9999999999999999\n"));
+    for f in &s.surfaces[..2] {
+        assert_eq!((f.emission.to_bits(), f.reflectance.to_bits()), (0, 0));
+    }
+    assert_eq!(
+        (s.surfaces[2].reflectance, s.surfaces[2].emission),
+        (0.0, 1e300)
+    );
+    assert_eq!(s.surfaces[3].reflectance, 0.9999999999999999);
+}
+
+#[test]
+fn s_surface_emissivity_is_one_minus_reflectance() {
+    let s = ok(&v2("0 0 1 0 emissivity=0.9\n0 1 1 1 emissivity=0.25\n"));
+    assert_eq!(s.surfaces[0].reflectance, 1.0 - 0.9);
+    assert_eq!(s.surfaces[1].reflectance, 0.75);
+    for (keys, column) in [
+        ("emissivity=0.9 reflectance=0.1", 24),
+        ("reflectance=0.1 emissivity=0.9", 25),
+    ] {
+        let e = err(v2(&format!("0 0 1 0 {keys}\n")));
+        assert!(
+            matches!(e, SceneError::ConflictingKeys { field: 6, .. }),
+            "{e:?}"
+        );
+        assert_eq!(e.location().2, column, "{e}");
+    }
+}
+
+#[test]
+fn s_surface_opaque_only() {
+    let (line, col, msg) = err_at(v2("0 0 1 0 0.5 name=glass\n"));
+    assert_eq!((line, col), (2, 9));
+    assert!(msg.contains("transmittance 0.5 on a surface"), "{msg}");
+    assert!(matches!(
+        err(v2("0 0 1 0 1 name=glass\n")),
+        SceneError::TransmittingSurface { .. }
+    ));
+}
+
+#[test]
+fn s_name_duplicate_and_bad_names() {
+    let e = err(v2(
+        "0 0 1 0 name=wall\n0 1 1 1\n0 2 1 2 reflectance=0.5 name=wall\n",
+    ));
+    assert!(
+        matches!(e, SceneError::DuplicateName { first_line: 2, .. }),
+        "{e:?}"
+    );
+    assert_eq!(e.location(), (F, 4, 25));
+    // A given name that is a later surface's default name collides with it: the later
+    // one is reported, where its keys start.
+    let e = err(v2("0 0 1 0 name=surface2\n0 1 1 1 emission=1\n"));
+    assert!(
+        matches!(e, SceneError::DuplicateName { first_line: 2, .. }),
+        "{e:?}"
+    );
+    assert_eq!(e.location(), (F, 3, 9));
+    assert!(e.to_string().contains("'surface2'"), "{e}");
+    // Names are compared byte for byte: case and Unicode matter.
+    assert_eq!(
+        ok(&v2(
+            "0 0 1 0 name=Wall\n0 1 1 1 name=wall\n0 2 1 2 name=wäll\n"
+        ))
+        .surfaces
+        .len(),
+        3
+    );
+    let long = "n".repeat(257);
+    for (value, why) in [
+        (long.as_str(), "longer than 256 bytes"),
+        ("a=b", "'=' is not allowed"),
+        ("a\u{7}b", "control characters"),
+    ] {
+        let e = err(v2(&format!("0 0 1 0 name={value}\n")));
+        assert!(matches!(e, SceneError::BadName { field: 5, .. }), "{e:?}");
+        assert_eq!(e.location(), (F, 2, 9));
+        let m = e.to_string();
+        assert!(m.contains(why) && !m.contains('\u{7}'), "{m}");
+    }
+    assert_eq!(
+        ok(&v2(&format!("0 0 1 0 name={}\n", "n".repeat(256)))).surfaces[0]
+            .name
+            .len(),
+        256
+    );
+}
+
+#[test]
+fn s_combine_earlier_surfaces_no_chains() {
+    let s = ok(&v2("0 0 1 0 name=floor\n\
+         1 0 2 0 name=floor-b combine=floor\n\
+         2 0 2 1 reflectance=0.1\n\
+         2 1 0 1 name=ceiling combine=surface3 reflectance=0.2\n\
+         0 1 0 0 combine=floor\n"));
+    let combines: Vec<Option<usize>> = s.surfaces.iter().map(|f| f.combine).collect();
+    assert_eq!(combines, vec![None, Some(0), None, Some(2), Some(0)]);
+    assert_eq!(s.surfaces[2].name, "surface3");
+    // Unknown, later, itself, chain: each at its `combine=` field.
+    let e = err(v2("0 0 1 0 name=a\n1 0 2 0 name=b combine=c\n"));
+    assert!(matches!(e, SceneError::CombineUnknown { .. }), "{e:?}");
+    assert_eq!(e.location(), (F, 3, 16));
+    let e = err(v2("0 0 1 0 name=a combine=b\n1 0 2 0 name=b\n"));
+    assert!(
+        matches!(e, SceneError::CombineNotEarlier { line: 3, .. }),
+        "{e:?}"
+    );
+    assert_eq!(e.location(), (F, 2, 16));
+    let e = err(v2("0 0 1 0 name=a\n1 0 2 0 name=b combine=b\n"));
+    assert!(
+        matches!(e, SceneError::CombineNotEarlier { line: 3, .. }),
+        "{e:?}"
+    );
+    let e = err(v2(
+        "0 0 1 0 name=a\n1 0 2 0 name=b combine=a\n2 0 3 0 combine=b name=c\n",
+    ));
+    assert!(matches!(e, SceneError::CombineChain { .. }), "{e:?}");
+    assert_eq!(e.location(), (F, 4, 9));
+    assert!(e.to_string().contains("write combine=a"), "{e}");
+    // A bad name in combine= is refused like one in name=.
+    assert!(matches!(
+        err(v2("0 0 1 0 combine=a\u{1}\n")),
+        SceneError::BadName { key: "combine", .. }
+    ));
+}
+
+#[test]
+fn s_enclosure_directive() {
+    let s = ok(&v2(
+        "enclosure=1\n0 0 1 0 name=a\n1 0 0 1 name=b\n0 1 0 0 name=c\n",
+    ));
+    assert!(s.enclosure);
+    assert_eq!(s.segments.len(), 3);
+    // Anywhere in the file, after a comment too; `0` says "not an enclosure".
+    assert!(ok(&v2("0 0 1 0 name=a\nenclosure=1 # closed\n")).enclosure);
+    assert!(!ok(&v2("enclosure=0\n0 0 1 0 name=a\n")).enclosure);
+    assert!(!ok(&v2("enclosure=0\n0 0 1 0\n")).enclosure);
+    let e = err(v2("enclosure=1\n0 0 1 0 name=a\n  enclosure=1\n"));
+    assert!(
+        matches!(e, SceneError::DuplicateEnclosure { first_line: 2, .. }),
+        "{e:?}"
+    );
+    assert_eq!(e.location(), (F, 4, 3));
+    let e = err(v2("enclosure=1\n0 0 1 0\n"));
+    assert!(
+        matches!(e, SceneError::EnclosureWithoutSurfaces { .. }),
+        "{e:?}"
+    );
+    assert_eq!(e.location(), (F, 2, 1));
+    let e = err(v2("enclosure=yes\n0 0 1 0 name=a\n"));
+    assert!(
+        matches!(
+            e,
+            SceneError::KeyOutOfRange {
+                key: "enclosure",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    // Misplaced keys: a surface key alone, the directive on a segment line.
+    let e = err(v2("name=a\n0 0 1 0\n"));
+    assert!(
+        matches!(e, SceneError::MisplacedKey { key: "name", .. }),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("after x0 y0 x1 y1"), "{e}");
+    let e = err(v2("0 0 1 0 name=a enclosure=1\n"));
+    assert!(
+        matches!(
+            e,
+            SceneError::MisplacedKey {
+                key: "enclosure",
+                field: 6,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(e.location(), (F, 2, 16));
+    // A directive is not a segment: a file of only directives is empty (S-EMPTY).
+    assert!(matches!(err(v2("enclosure=0\n")), SceneError::Empty { .. }));
+}
+
+#[test]
+fn s_write_round_trips_surfaces() {
+    let segs = vec![
+        seg(0.0, 0.0, 1.0, 0.0, 0.0),
+        seg(1.0, 0.0, 1.0, 1.0, 0.0),
+        seg(0.2, 0.2, 0.4, 0.4, 0.5),
+        seg(1.0, 1.0, 0.0, 1.0, 0.0),
+    ];
+    let surfaces = vec![
+        surface(0, "floor", 0.0, 1.0 - 0.9, None),
+        surface(1, "lamp", 2.5, 0.0, None),
+        surface(3, "ceiling", 1e-300, 0.75, Some(0)),
+    ];
+    let s = Scene::from_parts(segs.clone(), surfaces.clone(), true).unwrap();
+    let text = s.to_text();
+    assert_eq!(
+        text,
+        "#penumbra-scene 2\nenclosure=1\n\
+         0.0 0.0 1.0 0.0 name=floor reflectance=0.09999999999999998\n\
+         1.0 0.0 1.0 1.0 name=lamp emission=2.5\n\
+         0.2 0.2 0.4 0.4 0.5\n\
+         1.0 1.0 0.0 1.0 name=ceiling emission=1e-300 reflectance=0.75 combine=floor\n"
+    );
+    assert_eq!(s.hash, *blake3::hash(text.as_bytes()).as_bytes());
+    let back = ok(&text);
+    assert_eq!(
+        (back.segments, back.surfaces, back.enclosure),
+        (segs.clone(), surfaces, true)
+    );
+    // Without surfaces the writer keeps version 1 text (and so the old in-memory hash).
+    let plain = Scene::from_parts(segs.clone(), Vec::new(), false).unwrap();
+    assert_eq!(plain.to_text(), to_text(&segs));
+    assert_eq!(plain.hash, Scene::from_segments(segs.clone()).hash);
+    // What the text cannot carry is refused, not silently changed.
+    let out_of_order = vec![
+        surface(1, "b", 0.0, 0.0, None),
+        surface(0, "a", 0.0, 0.0, None),
+    ];
+    assert!(Scene::from_parts(segs.clone(), out_of_order, false).is_err());
+    let bad_name = vec![surface(0, "two words", 0.0, 0.0, None)];
+    assert!(Scene::from_parts(segs.clone(), bad_name, false).is_err());
+    let bad_r = vec![surface(0, "a", 0.0, 1.0, None)];
+    let e = Scene::from_parts(segs, bad_r, false).unwrap_err();
+    assert!(e.to_string().starts_with("<in-memory scene>:2:"), "{e}");
+}
+
+fn surface_name() -> impl Strategy<Value = String> {
+    prop_oneof!["[a-z][a-z0-9_.-]{0,12}", "[^ \t#=\\p{Cc}]{1,8}",]
+}
+
+/// Segments with some surfaces (opaque ones), unique names, combines into earlier
+/// uncombined surfaces.
+fn scene_with_surfaces(
+) -> impl Strategy<Value = (Vec<SceneSegment>, Vec<penumbra::scene::Surface>, bool)> {
+    prop::collection::vec(
+        (
+            scene_segment(),
+            prop::option::of((
+                surface_name(),
+                prop_oneof![Just(0.0), 0.0f64..1e3],
+                prop_oneof![Just(0.0), 0.0f64..1.0],
+                any::<prop::sample::Index>(),
+                any::<bool>(),
+            )),
+        ),
+        1..24,
+    )
+    .prop_flat_map(|items| (Just(items), any::<bool>()))
+    .prop_map(|(items, enclosure)| {
+        let mut segs = Vec::new();
+        let mut surfaces: Vec<penumbra::scene::Surface> = Vec::new();
+        for (i, (mut g, keys)) in items.into_iter().enumerate() {
+            if let Some((name, e, r, pick, combine)) = keys {
+                g.t = 0.0;
+                let name = if surfaces.iter().any(|f| f.name == name) {
+                    format!("{name}-{i}")
+                } else {
+                    name
+                };
+                let roots: Vec<usize> = (0..surfaces.len())
+                    .filter(|&k| surfaces[k].combine.is_none())
+                    .collect();
+                let combine = if combine && !roots.is_empty() {
+                    Some(roots[pick.index(roots.len())])
+                } else {
+                    None
+                };
+                surfaces.push(penumbra::scene::Surface {
+                    segment: i,
+                    name,
+                    emission: e,
+                    reflectance: r,
+                    combine,
+                });
+            }
+            segs.push(g);
+        }
+        let enclosure = enclosure && !surfaces.is_empty();
+        (segs, surfaces, enclosure)
+    })
+}
+
+/// Scene-like text with version 2's special characters and keys.
+fn scene_v2_like_text() -> impl Strategy<Value = String> {
+    let piece = prop_oneof![
+        Just("0"),
+        Just("1"),
+        Just("."),
+        Just("-"),
+        Just("e"),
+        Just(" "),
+        Just("\t"),
+        Just("#"),
+        Just("\n"),
+        Just("\r"),
+        Just("="),
+        Just("name"),
+        Just("name=a"),
+        Just("name=b"),
+        Just("emission="),
+        Just("reflectance="),
+        Just("emissivity="),
+        Just("combine="),
+        Just("combine=a"),
+        Just("enclosure=1"),
+        Just("0.5"),
+        Just("nan"),
+        Just("surface1"),
+        Just("é"),
+    ];
+    prop::collection::vec(piece, 0..60).prop_map(|v| format!("{V2}{}", v.concat()))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x5E2F_2026), ..ProptestConfig::default() })]
+
+    #[test]
+    fn s_write_round_trips_random_surfaces((segs, surfaces, enclosure) in scene_with_surfaces()) {
+        let s = Scene::from_parts(segs.clone(), surfaces.clone(), enclosure)
+            .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let back = parse(s.to_text().as_bytes(), F).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert_eq!(&back.segments, &segs);
+        prop_assert_eq!(&back.surfaces, &surfaces);
+        prop_assert_eq!(back.enclosure, enclosure);
+        prop_assert_eq!(back.hash, s.hash);
+    }
+
+    #[test]
+    fn s_nopanic_on_v2_like_text(text in scene_v2_like_text()) {
+        match parse(text.as_bytes(), F) {
+            Ok(s) => {
+                let mut names: Vec<&str> = s.surfaces.iter().map(|f| f.name.as_str()).collect();
+                names.sort_unstable();
+                names.dedup();
+                prop_assert_eq!(names.len(), s.surfaces.len());
+                for (k, f) in s.surfaces.iter().enumerate() {
+                    prop_assert!(f.segment < s.segments.len() && s.segments[f.segment].t == 0.0);
+                    prop_assert!(f.emission >= 0.0 && (0.0..1.0).contains(&f.reflectance));
+                    if let Some(c) = f.combine {
+                        prop_assert!(c < k && s.surfaces[c].combine.is_none());
+                    }
+                }
+                prop_assert!(!s.enclosure || !s.surfaces.is_empty());
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                prop_assert!(msg.starts_with("s.txt:") && !msg.contains('\n'), "{}", msg);
+            }
+        }
+    }
+}
+
+#[test]
+fn s_cr_comes_first_after_key_fields_too() {
+    for text in [
+        "0 0 1 0 name=a\r b\n",
+        "#penumbra-scene 2\n0 0 x 0 name=a\r x\n",
+    ] {
+        let e = err(text);
+        assert!(
+            matches!(e, SceneError::LoneCarriageReturn { .. }),
+            "{text:?}: {e:?}"
+        );
+    }
+}
+
+#[test]
+fn the_spec_examples_parse() {
+    let spec =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/formats/scene.md")).unwrap();
+    let start = spec
+        .find("```text\n#penumbra-scene 2")
+        .expect("the version 2 example")
+        + 8;
+    let end = start + spec[start..].find("```").unwrap();
+    let s = ok(&spec[start..end]);
+    assert_eq!(
+        (s.segments.len(), s.surfaces.len(), s.enclosure),
+        (7, 6, true)
+    );
+    assert_eq!(s.surfaces[4].combine, Some(2));
+    assert_eq!(s.surfaces[3].emission, 100.0);
+}
