@@ -14,7 +14,7 @@
 use crate::geometry::{DVec2, Segment};
 use crate::hierarchy::{Hierarchy, HierarchyParams};
 use crate::rng::Rng;
-use crate::scene::{to_text, SceneSegment};
+use crate::scene::{scene_text, SceneSegment, Surface, VERSION_LINE};
 
 /// A unit vector of uniformly random direction (rejection in the unit disc: only
 /// `sqrt`, so bit-exact everywhere). The tiny-radius cut keeps the normalisation exact
@@ -103,6 +103,10 @@ pub struct Bundled {
     pub s2: Option<Segment>,
     /// Comment lines for the file's header (without the leading `# `).
     pub notes: Vec<String>,
+    /// The segments that are surfaces (formats/scene.md §8), in segment order.
+    pub surfaces: Vec<Surface>,
+    /// The surfaces form a closed enclosure.
+    pub enclosure: bool,
 }
 
 /// `X0,Y0,X1,Y1` as `--s1`/`--s2` accept it (shortest round-trip decimals).
@@ -132,8 +136,15 @@ impl Bundled {
             "# {} segments: x0 y0 x1 y1 [t]\n",
             self.segments.len()
         ));
-        s.push_str(&to_text(&self.segments));
-        s
+        let body = scene_text(&self.segments, &self.surfaces, self.enclosure);
+        // A version 2 file's version line must be its line 1, above the header.
+        match body
+            .strip_prefix(VERSION_LINE)
+            .and_then(|r| r.strip_prefix('\n'))
+        {
+            Some(rest) => format!("{VERSION_LINE}\n{s}{rest}"),
+            None => s + &body,
+        }
     }
 }
 
@@ -235,6 +246,8 @@ pub fn cloud_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
         segments: random_cloud(n, seed),
         s1: None,
         s2: None,
+        surfaces: Vec::new(),
+        enclosure: false,
         notes: vec![format!(
             "{n} opaque segments, midpoints uniform in [0,1]^2, random directions, mean length {:?}",
             cloud_segment_length(n)
@@ -557,6 +570,8 @@ pub fn validation_bundled() -> Bundled {
         segments,
         s1: Some(VALIDATION_S1),
         s2: Some(VALIDATION_S2),
+        surfaces: Vec::new(),
+        enclosure: false,
     }
 }
 
@@ -632,6 +647,33 @@ pub fn room() -> Vec<SceneSegment> {
     out
 }
 
+/// Emission of the room's lamp ([`ROOM_S1`]), flux per unit length.
+pub const ROOM_LAMP_EMISSION: f64 = 100.0;
+
+/// The surfaces of [`room`]: the lamp emits, the floor (three pieces, S2 first), the
+/// ceiling and the walls (the right one in two pieces around the window) reflect. The
+/// window pane, the curtain and the furniture are occluders only, so the room is not a
+/// closed enclosure: light leaves through the glass.
+pub fn room_surfaces() -> Vec<Surface> {
+    let s = |segment: usize, name: &str, emission: f64, reflectance: f64, combine| Surface {
+        segment,
+        name: name.into(),
+        emission,
+        reflectance,
+        combine,
+    };
+    vec![
+        s(0, "lamp", ROOM_LAMP_EMISSION, 0.0, None),
+        s(1, "floor", 0.0, 0.3, None),
+        s(2, "floor-left", 0.0, 0.3, Some(1)),
+        s(3, "floor-right", 0.0, 0.3, Some(1)),
+        s(4, "ceiling", 0.0, 0.8, None),
+        s(5, "wall-left", 0.0, 0.6, None),
+        s(6, "wall-right", 0.0, 0.6, None),
+        s(7, "wall-right-top", 0.0, 0.6, Some(6)),
+    ]
+}
+
 pub fn room_bundled() -> Bundled {
     Bundled {
         name: "room",
@@ -643,7 +685,14 @@ pub fn room_bundled() -> Bundled {
                 .into(),
             "table, bookcase, sofa, ceiling lamp. S1: the lamp; S2: the floor around the table."
                 .into(),
+            format!(
+                "Surfaces (format version 2): the lamp emits {ROOM_LAMP_EMISSION:?} per unit length; floor"
+            ),
+            "(reflectance 0.3, three pieces combined), ceiling (0.8) and walls (0.6) reflect;".into(),
+            "the window and the furniture are occluders. Not a closed enclosure (the window).".into(),
         ],
+        surfaces: room_surfaces(),
+        enclosure: false,
     }
 }
 
@@ -691,6 +740,8 @@ pub fn blinds_bundled() -> Bundled {
         segments: blinds(),
         s1: Some(BLINDS_S1),
         s2: Some(BLINDS_S2),
+        surfaces: Vec::new(),
+        enclosure: false,
         notes: vec![
             format!("Venetian blinds: {BLINDS_SLATS} slats tilted 30 degrees behind a window (glass t 0.9)"),
             "in the wall x = 0. S1: the sky outside; S2: the floor of the room.".into(),

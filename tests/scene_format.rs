@@ -1544,3 +1544,34 @@ fn the_spec_examples_parse() {
     assert_eq!(s.surfaces[4].combine, Some(2));
     assert_eq!(s.surfaces[3].emission, 100.0);
 }
+
+#[test]
+fn bundled_room_scene_has_its_surfaces_facing_into_the_room() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/room.scene");
+    let s = penumbra::scene::load(std::path::Path::new(path)).unwrap();
+    assert_eq!(s.surfaces, penumbra::generate::room_surfaces());
+    assert_eq!(s.segments, penumbra::generate::room());
+    assert!(!s.enclosure, "the window lets light out");
+    let lamp = &s.surfaces[0];
+    assert_eq!((lamp.name.as_str(), lamp.segment), ("lamp", 0));
+    assert!(lamp.emission > 0.0);
+    assert!(s.surfaces[1..]
+        .iter()
+        .all(|f| f.emission == 0.0 && f.reflectance > 0.0));
+    // Fronts (left of a → b) face the middle of the room, the lamp's faces the floor.
+    let inside = penumbra::DVec2::new(3.0, 1.2);
+    for f in &s.surfaces {
+        let g = s.segments[f.segment].seg;
+        let d = g.b - g.a;
+        let left = penumbra::DVec2::new(-d.y, d.x);
+        assert!((inside - g.a).dot(left) > 0.0, "{} faces away", f.name);
+    }
+    // The floor pieces tile the floor: lengths add up to the room's width.
+    let floor: f64 = s
+        .surfaces
+        .iter()
+        .filter(|f| f.name == "floor" || f.combine == Some(1))
+        .map(|f| s.segments[f.segment].seg.length())
+        .sum();
+    assert_eq!(floor, 6.0);
+}
