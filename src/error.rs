@@ -10,6 +10,10 @@ pub enum Error {
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
 
+    /// A View2D file cannot be converted; the message carries `FILE:LINE:COLUMN`.
+    #[error(transparent)]
+    Import(#[from] crate::import::ImportError),
+
     /// A cache file is unreadable, damaged or stale; the message says where and how to
     /// fix it (usually: bake the scene again).
     #[error(transparent)]

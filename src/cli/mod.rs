@@ -6,6 +6,7 @@ use penumbra::Segment;
 
 mod bake;
 mod ff;
+mod import;
 mod info;
 mod paths;
 mod query;
@@ -40,6 +41,7 @@ enum Command {
     Query(query::Args),
     Sweep(sweep::Args),
     Verify(verify::Args),
+    Import(import::Args),
     Info(info::Args),
 }
 
@@ -76,6 +78,7 @@ pub fn main() -> i32 {
         Command::Query(a) => query::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::Import(a) => import::run(a),
         Command::Info(a) => info::run(a),
     };
     match result {
