@@ -673,10 +673,14 @@ pub fn parse_vs2(bytes: &[u8], file: &str) -> Result<Vs2, ImportError> {
                     at: at_of(&o),
                     field: "obs",
                     n: o.value,
-                    why: format!(
-                        "must be 0 or the number of an O surface ({} to {n_all})",
-                        n_rad + 1
-                    ),
+                    why: if n_all > n_rad {
+                        format!(
+                            "must be 0 or the number of an O surface ({} to {n_all})",
+                            n_rad + 1
+                        )
+                    } else {
+                        "must be 0 or the number of an O surface (the file has none)".into()
+                    },
                 });
             }
             raws[k].surface.obs = o.value as usize;
@@ -690,8 +694,8 @@ pub fn parse_vs2(bytes: &[u8], file: &str) -> Result<Vs2, ImportError> {
             };
             if b.value < 0 || b.value as usize >= number {
                 return Err(bad(format!(
-                    "a subsurface must come after its base (an earlier S surface, 1 to {})",
-                    number - 1
+                    "a subsurface must come after its base (an earlier S surface{})",
+                    earlier(number)
                 )));
             }
             let bi = b.value as usize;
@@ -716,8 +720,8 @@ pub fn parse_vs2(bytes: &[u8], file: &str) -> Result<Vs2, ImportError> {
             };
             if c.value < 0 || c.value as usize >= number {
                 return Err(bad(format!(
-                    "must combine into an earlier S surface (1 to {})",
-                    number - 1
+                    "must combine into an earlier S surface{}",
+                    earlier(number)
                 )));
             }
             let ci = c.value as usize;
@@ -749,6 +753,15 @@ pub fn parse_vs2(bytes: &[u8], file: &str) -> Result<Vs2, ImportError> {
     // Subsurface geometry is checked here so that every refusal comes from the reader.
     split_bases(&vs2, file)?;
     Ok(vs2)
+}
+
+/// The surfaces before surface `number`, for messages.
+fn earlier(number: usize) -> String {
+    match number {
+        0 | 1 => ": there is none before surface 1".into(),
+        2 => ", 1".into(),
+        n => format!(", 1 to {}", n - 1),
+    }
 }
 
 /// What a penumbra name may not hold (formats/scene.md S-NAME): checked on View2D's

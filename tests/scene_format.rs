@@ -394,7 +394,7 @@ fn s_round_is_correct_rounding() {
 #[test]
 fn s_overflow_is_refused() {
     for (text, field) in [("1e999", 1), ("-1e999", 2), ("2e308", 3), ("1.8e308", 4)] {
-        let mut fields = vec!["0", "0", "1", "1"];
+        let mut fields = ["0", "0", "1", "1"];
         fields[field - 1] = text;
         let line = fields.join(" ");
         let (_, column, msg) = err_at(&line);
@@ -672,7 +672,7 @@ fn s_err_is_one_line_file_line_column_message() {
         b"0 0 1 1\r".to_vec(),
         b"\xff".to_vec(),
         b"".to_vec(),
-        format!("0 0 1 0 {}", "\u{0}\n".repeat(1)).into_bytes(),
+        format!("0 0 1 0 {}", "\u{0}\n").into_bytes(),
         format!("0 0 1 2e150\n{}", "x".repeat(5000)).into_bytes(),
     ];
     for bytes in cases {
@@ -709,7 +709,7 @@ fn s_msg_names_the_field_and_quotes_it() {
     let (_, _, msg) = err_at("0.5 1.5 abc 2");
     assert_eq!(msg, format!("{F}:1:9: field 3 (x1): 'abc' is not a number (expected a decimal number like -1.5, .5 or 2e-3)"));
     for (k, name) in ["x0", "y0", "x1", "y1", "t"].iter().enumerate() {
-        let mut fields = vec!["0", "0", "1", "1", "0"];
+        let mut fields = ["0", "0", "1", "1", "0"];
         fields[k] = "q";
         let msg = err_at(fields.join(" ")).2;
         assert!(
