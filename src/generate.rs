@@ -14,7 +14,7 @@
 use crate::geometry::{DVec2, Segment};
 use crate::hierarchy::{Hierarchy, HierarchyParams};
 use crate::rng::Rng;
-use crate::scene::{scene_text, SceneSegment, Surface, VERSION_LINE};
+use crate::scene::{to_text, SceneSegment, Surface};
 
 /// A unit vector of uniformly random direction (rejection in the unit disc: only
 /// `sqrt`, so bit-exact everywhere). The tiny-radius cut keeps the normalisation exact
@@ -136,13 +136,18 @@ impl Bundled {
             "# {} segments: x0 y0 x1 y1 [t]\n",
             self.segments.len()
         ));
-        let body = scene_text(&self.segments, &self.surfaces, self.enclosure);
+        if self.surfaces.is_empty() && !self.enclosure {
+            s.push_str(&to_text(&self.segments));
+            return s;
+        }
         // A version 2 file's version line must be its line 1, above the header.
+        let body = crate::scene::scene_text(&self.segments, &self.surfaces, self.enclosure);
+        let version = crate::scene::VERSION_LINE;
         match body
-            .strip_prefix(VERSION_LINE)
+            .strip_prefix(version)
             .and_then(|r| r.strip_prefix('\n'))
         {
-            Some(rest) => format!("{VERSION_LINE}\n{s}{rest}"),
+            Some(rest) => format!("{version}\n{s}{rest}"),
             None => s + &body,
         }
     }
