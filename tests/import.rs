@@ -855,3 +855,24 @@ proptest! {
         prop_assert_eq!(&b.surfaces, &s.surfaces);
     }
 }
+
+#[test]
+fn pieces_of_a_combined_base_combine_into_its_target_not_into_it() {
+    // Surface 2 (base, combined into 1) has a subsurface in its middle: its second
+    // piece combines into surface 1 directly, since combining into 2 would be a chain.
+    let text = "C 0 0 1e-4 8 0 0\nV 1 0 0\nV 2 1 0\nV 3 2 0\nV 4 5 0\nV 5 3 0\nV 6 4 0\n\
+                S 1 1 2 0 0 0 0.9 a\nS 2 2 4 0 0 1 0.9 b\nS 3 5 6 0 2 0 0.9 c\n";
+    let (_, s) = convert(text.as_bytes(), F).unwrap();
+    let names: Vec<(&str, Option<usize>)> = s
+        .surfaces
+        .iter()
+        .map(|f| (f.name.as_str(), f.combine))
+        .collect();
+    assert_eq!(
+        names,
+        [("a", None), ("b", Some(0)), ("b~2", Some(0)), ("c", None)]
+    );
+    assert_eq!(seg_of(&s, "b"), Segment::from_coords(1.0, 0.0, 3.0, 0.0));
+    assert_eq!(seg_of(&s, "b~2"), Segment::from_coords(4.0, 0.0, 5.0, 0.0));
+    assert_eq!(seg_of(&s, "c"), Segment::from_coords(3.0, 0.0, 4.0, 0.0));
+}
