@@ -995,7 +995,25 @@ pub fn to_scene_text(vs2: &Vs2, file: &str) -> Result<String, ImportError> {
         // A surface combined into a base whose first piece keeps the base's name: the
         // name stays valid. Pieces combine into the base, or into its own target (no
         // chains).
-        let combine = (r.combine != 0).then(|| names[r.combine - 1].clone());
+        let combine = match r.combine {
+            0 => None,
+            c => match names.get(c - 1) {
+                Some(n) if c < r.number => Some(n.clone()),
+                // Only a hand-made `Vs2` gets here: `parse_vs2` checked the reference.
+                _ => {
+                    return Err(ImportError::BadReference {
+                        at: Location {
+                            file: file.to_string(),
+                            line: r.line,
+                            column: r.column,
+                        },
+                        field: "cmb",
+                        n: c as i64,
+                        why: "not an earlier S surface".into(),
+                    })
+                }
+            },
+        };
         for (j, (a, b)) in pieces[k].iter().enumerate() {
             let name = if j == 0 {
                 &names[k]

@@ -693,6 +693,27 @@ fn cli_errors_missing_directory_same_file_bad_utf8_and_located() {
         "{e}"
     );
 
+    // An output that is a directory is refused by the write, and left alone.
+    let out_dir = dir.join("out");
+    std::fs::create_dir_all(&out_dir).unwrap();
+    let e = cli_refused(
+        &[
+            "import".as_ref(),
+            input.as_os_str(),
+            "-o".as_ref(),
+            out_dir.as_os_str(),
+        ],
+        &out_dir.display().to_string(),
+    );
+    assert!(e.contains("Is a directory"), "{e}");
+    assert_eq!(std::fs::read_dir(&out_dir).unwrap().count(), 0);
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+
     // A refused conversion does not create or change the output.
     let g3 = dir.join("g3.vs2");
     std::fs::write(&g3, "G 3\n").unwrap();
