@@ -897,3 +897,18 @@ fn pieces_of_a_combined_base_combine_into_its_target_not_into_it() {
     assert_eq!(seg_of(&s, "b~2"), Segment::from_coords(4.0, 0.0, 5.0, 0.0));
     assert_eq!(seg_of(&s, "c"), Segment::from_coords(3.0, 0.0, 4.0, 0.0));
 }
+
+#[test]
+fn a_hand_made_vs2_with_a_bad_cmb_is_an_error_not_a_panic() {
+    let text = format!("{HEAD}S 1 1 2 0 0 0 0.9 a\nS 2 2 3 0 0 0 0.9 b\n");
+    let mut vs2 = parse_vs2(text.as_bytes(), F).unwrap();
+    for bad in [2, 7] {
+        vs2.surfaces[1].combine = bad;
+        let e = import::to_scene_text(&vs2, F).unwrap_err();
+        assert!(
+            matches!(e, ImportError::BadReference { field: "cmb", .. }),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("in.vs2:7:5: "), "{e}");
+    }
+}
