@@ -704,9 +704,11 @@ pub fn parse_vs2(bytes: &[u8], file: &str) -> Result<Vs2, ImportError> {
                     "surface {bi} is itself a subsurface (nested subsurfaces are not supported)"
                 )));
             }
-            if let Some(between) = (bi + 1..number).find(|&i| raws[i - 1].surface.base != bi) {
+            // By induction over the file, checking the surface just before is enough.
+            let before = number - 1;
+            if before != bi && raws[before - 1].surface.base != bi {
                 return Err(bad(format!(
-                    "a subsurface must come right after its base or its base's other subsurfaces (surface {between} is between)"
+                    "a subsurface must come right after its base or its base's other subsurfaces (surface {before} is between)"
                 )));
             }
             raws[k].surface.base = bi;
@@ -794,8 +796,16 @@ fn split_bases(
     file: &str,
 ) -> Result<Vec<Vec<(crate::DVec2, crate::DVec2)>>, ImportError> {
     let mut pieces = Vec::new();
+    // Subsurfaces by base, in one pass: scanning all surfaces for each base would be
+    // quadratic (6 minutes for 200 000 surfaces).
+    let mut subs_of: Vec<Vec<&Vs2Surface>> = vec![Vec::new(); vs2.surfaces.len() + 1];
+    for t in vs2.surfaces.iter().filter(|t| t.base != 0) {
+        if let Some(v) = subs_of.get_mut(t.base) {
+            v.push(t);
+        }
+    }
     for s in vs2.surfaces.iter().filter(|s| !s.obstruction) {
-        let subs: Vec<&Vs2Surface> = vs2.surfaces.iter().filter(|t| t.base == s.number).collect();
+        let subs = subs_of.get(s.number).cloned().unwrap_or_default();
         let at = |t: &Vs2Surface| Location {
             file: file.to_string(),
             line: t.line,
