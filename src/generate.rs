@@ -312,6 +312,8 @@ pub fn band_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
         segments,
         s1: Some(BAND_S1),
         s2: Some(BAND_S2),
+        surfaces: Vec::new(),
+        enclosure: false,
         notes: vec![
             format!(
                 "{n} opaque occluders (segments 2..), centres uniform in the band [-1, 2] x [0.6, 1.4],"
@@ -445,6 +447,8 @@ pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, G
         segments,
         s1: None,
         s2: None,
+        surfaces: Vec::new(),
+        enclosure: false,
         notes: vec![
             format!(
                 "Segments 0 to {}: the {walls} walls of the box [-1.2, 2.2] x [0, 2], counter-clockwise",
