@@ -12,6 +12,7 @@ pub mod exact;
 pub mod generate;
 pub mod geometry;
 pub mod hierarchy;
+pub mod matrix;
 pub mod perdir;
 pub mod query;
 pub mod render;

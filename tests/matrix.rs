@@ -1,0 +1,306 @@
+//! The all-pairs view-factor matrix against independent truths: the exact pair
+//! integral (`exact::form_factor`), crossed strings, reciprocity and closure.
+
+use penumbra::exact;
+use penumbra::matrix::{self, band_cloud, box_walls, Enforce, Matrix, MatrixError, MatrixOptions};
+use penumbra::scene::{Scene, SceneSegment, Surface};
+use penumbra::{DVec2, Segment};
+
+fn opts(max_error: f64) -> MatrixOptions {
+    MatrixOptions {
+        max_error: Some(max_error),
+        ..Default::default()
+    }
+}
+
+fn exact_opts() -> MatrixOptions {
+    MatrixOptions {
+        exact: true,
+        ..Default::default()
+    }
+}
+
+/// Every scene segment the exact reference sees: surfaces (opaque) and occluders.
+fn all_segments(surfaces: &[(String, Segment)], occ: &[SceneSegment]) -> Vec<SceneSegment> {
+    let mut all: Vec<SceneSegment> = surfaces
+        .iter()
+        .map(|(_, s)| SceneSegment::opaque(*s))
+        .collect();
+    all.extend_from_slice(occ);
+    all
+}
+
+/// Compare every entry with the exact pair value; returns the worst |error| and the
+/// worst ratio error / (reported estimate + slack).
+fn check_against_exact(
+    m: &Matrix,
+    surfaces: &[(String, Segment)],
+    occ: &[SceneSegment],
+    slack: f64,
+) -> f64 {
+    let all = all_segments(surfaces, occ);
+    let k = surfaces.len();
+    let mut worst = 0.0f64;
+    for i in 0..k {
+        for j in 0..k {
+            let want = if i == j {
+                0.0
+            } else {
+                exact::form_factor(&surfaces[i].1, &surfaces[j].1, &all)
+            };
+            let got = m.get(i, j);
+            let err = (got - want).abs();
+            assert!(
+                err <= m.error_estimate[i * k + j] + slack,
+                "F[{i}][{j}] = {got}, exact {want}, error {err:e} > estimate {:e} + {slack:e}",
+                m.error_estimate[i * k + j]
+            );
+            worst = worst.max(err);
+        }
+    }
+    worst
+}
+
+fn unit_box(pieces: usize) -> Vec<(String, Segment)> {
+    box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), pieces)
+}
+
+#[test]
+fn two_facing_plates_match_crossed_strings() {
+    let s = vec![
+        (
+            "bottom".to_string(),
+            Segment::from_coords(0.0, 0.0, 1.0, 0.0),
+        ),
+        ("top".to_string(), Segment::from_coords(1.0, 1.0, 0.0, 1.0)),
+    ];
+    for o in [opts(1e-9), exact_opts()] {
+        let m = matrix::compute(&s, &[], &o).unwrap();
+        let want = exact::crossed_strings(&s[0].1, &s[1].1);
+        assert!(
+            (m.get(0, 1) - want).abs() < 1e-12,
+            "{} vs {want}",
+            m.get(0, 1)
+        );
+        assert!((m.get(1, 0) - want).abs() < 1e-12);
+        assert_eq!(m.get(0, 0), 0.0);
+    }
+}
+
+#[test]
+fn closed_empty_enclosure_rows_sum_to_one_exact_mode() {
+    // A box and an irregular convex-concave polygon (an L shape).
+    let l_shape = [
+        (0.0, 0.0),
+        (2.0, 0.0),
+        (2.0, 0.7),
+        (0.9, 0.7),
+        (0.9, 1.6),
+        (0.0, 1.6),
+    ];
+    let mut l = Vec::new();
+    for i in 0..l_shape.len() {
+        let (a, b) = (l_shape[i], l_shape[(i + 1) % l_shape.len()]);
+        // Two pieces per side.
+        let (pa, pb) = (DVec2::new(a.0, a.1), DVec2::new(b.0, b.1));
+        let mid = (pa + pb) * 0.5;
+        l.push((format!("l{}", 2 * i), Segment::new(pa, mid)));
+        l.push((format!("l{}", 2 * i + 1), Segment::new(mid, pb)));
+    }
+    for walls in [unit_box(12), l] {
+        let m = matrix::compute(&walls, &[], &exact_opts()).unwrap();
+        for i in 0..m.k() {
+            let r = m.row_sum(i);
+            assert!((r - 1.0).abs() <= 1e-9, "row {i} sums to {r}");
+        }
+        check_against_exact(&m, &walls, &[], 1e-12);
+        let maxa = m.lengths.iter().cloned().fold(0.0, f64::max);
+        assert!(m.reciprocity_defect() <= 1e-9 * maxa);
+    }
+}
+
+#[test]
+fn enclosure_with_clutter_agrees_with_exact_within_estimate() {
+    for (seed, t) in [(1u64, 0.0), (2, 0.4), (3, 0.0)] {
+        let walls = box_walls(DVec2::new(-1.2, 0.0), DVec2::new(2.2, 2.0), 16);
+        let mut occ = band_cloud(60, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), t, seed);
+        // Some longer ones that cross each other and the clutter.
+        occ.push(SceneSegment {
+            seg: Segment::from_coords(-0.5, 0.5, 1.5, 1.5),
+            t: 0.5,
+        });
+        occ.push(SceneSegment::opaque(Segment::from_coords(
+            -0.5, 1.5, 1.5, 0.4,
+        )));
+        let m = matrix::compute(&walls, &occ, &opts(1e-6)).unwrap();
+        let worst = check_against_exact(&m, &walls, &occ, 1e-12);
+        assert!(worst <= 1e-6, "worst error {worst:e}");
+        assert!(m.max_error_estimate() <= 1e-6);
+    }
+}
+
+#[test]
+fn crossing_segments_are_split() {
+    // Surfaces that cross an occluder and each other.
+    let s = vec![
+        ("a".to_string(), Segment::from_coords(0.0, 0.0, 2.0, 0.0)),
+        ("b".to_string(), Segment::from_coords(2.0, 2.0, 0.0, 2.0)),
+        ("c".to_string(), Segment::from_coords(1.5, -0.5, 1.5, 2.5)),
+        ("d".to_string(), Segment::from_coords(0.3, 2.5, 0.3, -0.5)),
+    ];
+    let occ = vec![
+        SceneSegment {
+            seg: Segment::from_coords(0.0, 1.0, 2.0, 1.2),
+            t: 0.3,
+        },
+        SceneSegment::opaque(Segment::from_coords(0.6, 0.5, 1.0, 1.6)),
+    ];
+    let m = matrix::compute(&s, &occ, &opts(1e-8)).unwrap();
+    check_against_exact(&m, &s, &occ, 1e-12);
+    let e = matrix::compute(&s, &occ, &exact_opts()).unwrap();
+    check_against_exact(&e, &s, &occ, 1e-11);
+}
+
+#[test]
+fn reciprocity_and_closure_enforcement() {
+    let walls = unit_box(10);
+    let m = matrix::compute(
+        &walls,
+        &[],
+        &MatrixOptions {
+            max_error: Some(1e-3),
+            enforce: Some(Enforce::Closure),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let maxa = m.lengths.iter().cloned().fold(0.0, f64::max);
+    for i in 0..m.k() {
+        assert!((m.row_sum(i) - 1.0).abs() < 1e-12, "{}", m.row_sum(i));
+    }
+    assert!(m.reciprocity_defect() <= 1e-9 * maxa);
+    let occ = band_cloud(30, DVec2::new(0.2, 0.2), DVec2::new(0.8, 0.8), 0.0, 9);
+    let r = matrix::compute(
+        &walls,
+        &occ,
+        &MatrixOptions {
+            max_error: Some(1e-4),
+            enforce: Some(Enforce::Reciprocity),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(r.reciprocity_defect() <= 1e-9 * maxa);
+    let err = matrix::compute(
+        &walls,
+        &occ,
+        &MatrixOptions {
+            enforce: Some(Enforce::Closure),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(err, MatrixError::ClosureNotApplicable(_)), "{err}");
+}
+
+#[test]
+fn thread_count_does_not_change_the_answer() {
+    let walls = box_walls(DVec2::new(-1.2, 0.0), DVec2::new(2.2, 2.0), 20);
+    let occ = band_cloud(200, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), 0.3, 5);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| matrix::compute(&walls, &occ, &opts(1e-5)).unwrap())
+    };
+    let (a, b, c) = (run(1), run(2), run(3));
+    assert_eq!(a.f, b.f);
+    assert_eq!(a.f, c.f);
+    assert_eq!(a.error_estimate, c.error_estimate);
+}
+
+#[test]
+fn combined_surfaces_are_length_weighted_rows_and_summed_columns() {
+    let walls = unit_box(8);
+    let segments: Vec<SceneSegment> = walls
+        .iter()
+        .map(|(_, s)| SceneSegment::opaque(*s))
+        .collect();
+    let mut scene = Scene::from_segments(segments);
+    scene.enclosure = true;
+    // The two pieces of each side form one surface.
+    for (i, (name, _)) in walls.iter().enumerate() {
+        scene.surfaces.push(Surface {
+            segment: i,
+            name: name.clone(),
+            emission: 0.0,
+            reflectance: 0.5,
+            combine: if i % 2 == 1 { Some(i - 1) } else { None },
+        });
+    }
+    let raw = matrix::compute(&walls, &[], &exact_opts()).unwrap();
+    let m = matrix::compute_scene(&scene, &exact_opts()).unwrap();
+    assert_eq!(m.k(), 4);
+    assert_eq!(m.names, vec!["wall0", "wall2", "wall4", "wall6"]);
+    // Opposite sides of the unit square: crossed strings √2 − 1.
+    assert!((m.get(0, 2) - (2f64.sqrt() - 1.0)).abs() < 1e-12);
+    for g in 0..4 {
+        assert!((m.row_sum(g) - 1.0).abs() < 1e-9);
+        for h in 0..4 {
+            let mut want = 0.0;
+            for i in [2 * g, 2 * g + 1] {
+                for j in [2 * h, 2 * h + 1] {
+                    want += raw.lengths[i] * raw.get(i, j);
+                }
+            }
+            want /= m.lengths[g];
+            assert!((m.get(g, h) - want).abs() < 1e-14);
+        }
+    }
+}
+
+#[test]
+fn bad_inputs_are_refused() {
+    let walls = unit_box(4);
+    assert_eq!(
+        matrix::compute(&[], &[], &opts(1e-3)).unwrap_err(),
+        MatrixError::NoSurfaces
+    );
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            matrix::compute(&walls, &[], &opts(bad)).unwrap_err(),
+            MatrixError::BadMaxError(_)
+        ));
+    }
+    let mut w = walls.clone();
+    w[1].1 = Segment::from_coords(1.0, 0.0, 1.0, 0.0);
+    let e = matrix::compute(&w, &[], &opts(1e-3)).unwrap_err();
+    assert!(
+        e.to_string().contains("surface 1 (wall1): zero length"),
+        "{e}"
+    );
+    w[1].1 = Segment::from_coords(1.0, 0.0, f64::NAN, 0.0);
+    assert!(matches!(
+        matrix::compute(&w, &[], &opts(1e-3)).unwrap_err(),
+        MatrixError::BadSegment { .. }
+    ));
+    let occ = vec![SceneSegment {
+        seg: Segment::from_coords(0.2, 0.2, 0.3, 0.3),
+        t: 1.5,
+    }];
+    assert!(matches!(
+        matrix::compute(&walls, &occ, &opts(1e-3)).unwrap_err(),
+        MatrixError::BadTransmittance { index: 0, .. }
+    ));
+    let big = band_cloud(5000, DVec2::new(0.1, 0.1), DVec2::new(0.9, 0.9), 0.0, 1);
+    assert!(matches!(
+        matrix::compute(&walls, &big, &exact_opts()).unwrap_err(),
+        MatrixError::ExactTooLarge { .. }
+    ));
+    let scene = Scene::from_segments(vec![SceneSegment::opaque(walls[0].1)]);
+    assert_eq!(
+        matrix::compute_scene(&scene, &opts(1e-3)).unwrap_err(),
+        MatrixError::NoSurfaces
+    );
+}
