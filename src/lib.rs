@@ -15,6 +15,7 @@ pub mod hierarchy;
 pub mod matrix;
 pub mod perdir;
 pub mod query;
+pub mod radiosity;
 pub mod render;
 pub mod rng;
 pub mod scene;
