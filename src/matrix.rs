@@ -212,12 +212,9 @@ pub fn compute(
     opts: &MatrixOptions,
 ) -> Result<Matrix, MatrixError> {
     let start = Instant::now();
+    let max_error = checked_max_error(opts)?;
     if surfaces.is_empty() {
         return Err(MatrixError::NoSurfaces);
-    }
-    let max_error = opts.max_error.unwrap_or(DEFAULT_MAX_ERROR);
-    if !(max_error > 0.0 && max_error.is_finite()) {
-        return Err(MatrixError::BadMaxError(max_error));
     }
     for (i, (name, s)) in surfaces.iter().enumerate() {
         check_segment(s, "surface", i, name)?;
@@ -299,6 +296,8 @@ pub fn compute(
 /// once, under the name of the first: F from a union is the length-weighted mean of
 /// its members' rows, F to a union the sum of the columns.
 pub fn compute_scene(scene: &Scene, opts: &MatrixOptions) -> Result<Matrix, MatrixError> {
+    // Parameters first: they are wrong whatever the scene holds.
+    checked_max_error(opts)?;
     if scene.surfaces.is_empty() {
         return Err(MatrixError::NoSurfaces);
     }
@@ -407,6 +406,14 @@ pub fn combine(m: &Matrix, groups: &[usize]) -> Matrix {
         directions: m.directions,
         time_s: m.time_s,
     }
+}
+
+fn checked_max_error(opts: &MatrixOptions) -> Result<f64, MatrixError> {
+    let max_error = opts.max_error.unwrap_or(DEFAULT_MAX_ERROR);
+    if !(max_error > 0.0 && max_error.is_finite()) {
+        return Err(MatrixError::BadMaxError(max_error));
+    }
+    Ok(max_error)
 }
 
 fn check_segment(
@@ -1025,6 +1032,59 @@ fn integrate_exact(
     // practice, bounded here by the plain sum of magnitudes times 8 ε.
     let err = mags.iter().map(|m| 8.0 * f64::EPSILON * m).collect();
     Ok((sums, err, np))
+}
+
+/// The matrix as a NumPy `.npy` file (format version 1.0): `<f8`, C order, shape
+/// (K, K), row i holding F_ij from surface i. The header is padded with spaces to a
+/// multiple of 64 bytes, as NumPy itself writes it.
+pub fn to_npy(k: usize, values: &[f64]) -> Vec<u8> {
+    let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({k}, {k}), }}");
+    // magic (6) + version (2) + header length (2) + header + '\n'
+    let unpadded = 10 + header.len() + 1;
+    header.push_str(&" ".repeat((64 - unpadded % 64) % 64));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + 8 * values.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for x in values {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    out
+}
+
+/// A CSV field, quoted when it holds a comma, quote or line break.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The matrix as CSV: header `surface,length,row_sum,<name_1>,...,<name_K>`, then one
+/// row per surface i with F_i1 .. F_iK. Numbers in Rust's shortest round-trip form.
+pub fn to_csv(m: &Matrix) -> String {
+    let mut o = String::from("surface,length,row_sum");
+    for n in &m.names {
+        o.push(',');
+        o.push_str(&csv_field(n));
+    }
+    o.push('\n');
+    let k = m.k();
+    for i in 0..k {
+        o.push_str(&format!(
+            "{},{},{}",
+            csv_field(&m.names[i]),
+            m.lengths[i],
+            m.row_sum(i)
+        ));
+        for j in 0..k {
+            o.push_str(&format!(",{}", m.f[i * k + j]));
+        }
+        o.push('\n');
+    }
+    o
 }
 
 /// Walls of the box `[min, max]`, each side cut into equal pieces (`pieces` in all,

@@ -304,3 +304,89 @@ fn bad_inputs_are_refused() {
         MatrixError::NoSurfaces
     );
 }
+
+#[test]
+fn npy_header_follows_the_spec() {
+    let m = matrix::compute(&unit_box(4), &[], &exact_opts()).unwrap();
+    let b = matrix::to_npy(m.k(), &m.f);
+    assert_eq!(&b[..6], b"\x93NUMPY");
+    assert_eq!((b[6], b[7]), (1, 0));
+    let hlen = u16::from_le_bytes([b[8], b[9]]) as usize;
+    assert_eq!((10 + hlen) % 64, 0, "data must start 64-byte aligned");
+    let header = std::str::from_utf8(&b[10..10 + hlen]).unwrap();
+    assert!(header.ends_with('\n'));
+    assert_eq!(
+        header.trim_end(),
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (4, 4), }"
+    );
+    let data = &b[10 + hlen..];
+    assert_eq!(data.len(), 8 * 16);
+    for (i, c) in data.chunks(8).enumerate() {
+        assert_eq!(f64::from_le_bytes(c.try_into().unwrap()), m.f[i]);
+    }
+}
+
+#[test]
+fn csv_quotes_names_and_lists_rows() {
+    let s = vec![
+        ("a,1".to_string(), Segment::from_coords(0.0, 0.0, 1.0, 0.0)),
+        ("b".to_string(), Segment::from_coords(1.0, 1.0, 0.0, 1.0)),
+    ];
+    let m = matrix::compute(&s, &[], &exact_opts()).unwrap();
+    let csv = matrix::to_csv(&m);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "surface,length,row_sum,\"a,1\",b");
+    assert_eq!(lines.len(), 3);
+    let f01: f64 = lines[1].rsplit(',').next().unwrap().parse().unwrap();
+    assert_eq!(f01, m.get(0, 1));
+}
+
+mod cli {
+    use std::path::PathBuf;
+    use std::process::Command;
+
+    fn bin() -> Command {
+        Command::new(env!("CARGO_BIN_EXE_penumbra"))
+    }
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("penumbra-matrix-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn fails_with(args: &[&str], want: &str) {
+        let out = bin().args(args).output().unwrap();
+        assert!(!out.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("error: ") && err.contains(want), "{err}");
+    }
+
+    #[test]
+    fn matrix_and_solve_error_paths() {
+        let d = tmp("errors");
+        let plain = d.join("plain.scene");
+        std::fs::write(&plain, "0 0 1 0\n").unwrap();
+        let p = plain.to_str().unwrap();
+        let missing = d.join("missing.scene");
+        let m = missing.to_str().unwrap();
+        fails_with(&["matrix", m], "missing.scene");
+        fails_with(&["solve", m], "missing.scene");
+        fails_with(&["matrix", p], "plain.scene: the scene has no surface");
+        fails_with(&["solve", p], "plain.scene: the scene has no surface");
+        fails_with(
+            &["matrix", p, "--max-error", "0"],
+            "max_error 0 must be a positive",
+        );
+        fails_with(&["matrix", p, "--max-error", "x"], "--max-error");
+        fails_with(&["matrix", p, "--enforce", "both"], "--enforce");
+        fails_with(
+            &["solve", p, "--tol", "-1"],
+            "tolerance -1 must be a positive",
+        );
+        let bad = d.join("bad.scene");
+        std::fs::write(&bad, "0 0 1\n").unwrap();
+        fails_with(&["matrix", bad.to_str().unwrap()], "bad.scene:1:");
+    }
+}

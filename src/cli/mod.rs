@@ -7,9 +7,11 @@ use penumbra::Segment;
 mod bake;
 mod ff;
 mod info;
+mod matrix;
 mod query;
 mod render;
 mod scene;
+mod solve;
 mod sweep;
 mod verify;
 
@@ -44,6 +46,10 @@ enum Command {
     Verify(verify::Args),
     /// Print a cache's version, parameters, scene hash, counts and sizes.
     Info(info::Args),
+    /// Every view factor F_ij between the scene's surfaces.
+    Matrix(matrix::Args),
+    /// Diffuse radiosity on the scene's surfaces.
+    Solve(solve::Args),
 }
 
 /// Exit status for a bad input, bad file or failed I/O (clap uses 2 for bad usage).
@@ -84,6 +90,8 @@ pub fn main() -> i32 {
         Command::Sweep(a) => sweep::run(a),
         Command::Verify(a) => verify::run(a),
         Command::Info(a) => info::run(a),
+        Command::Matrix(a) => matrix::run(a),
+        Command::Solve(a) => solve::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -1,0 +1,110 @@
+//! `penumbra solve`: argument parsing and printing only; the radiosity solve is
+//! `penumbra::radiosity`, the view factors `penumbra::matrix`.
+
+use penumbra::matrix::{self, MatrixOptions};
+use penumbra::radiosity::{self, SolveOptions};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+#[command(
+    about = "Diffuse grey radiosity B = E + ρ F B on the scene's surfaces",
+    long_about = "Solve B = E + ρ F B on the surfaces of the scene (emission E per unit length and \
+reflectance ρ from the scene file; F from `penumbra matrix`) by Gauss–Seidel, and print per \
+surface its radiosity B and irradiance H = Σ_j F_ij B_j as CSV (surface, length, emission, \
+reflectance, radiosity, irradiance) with the final residual max |B − E − ρ H|. Refuses ρ >= 1 and \
+scenes where nothing emits.",
+    after_help = "Example:\n  penumbra solve room.scene --svg room.svg -o room.csv"
+)]
+pub struct Args {
+    /// Scene file with surfaces (formats/scene.md).
+    pub scene: PathBuf,
+    /// Stop when the residual is below T times the largest radiosity.
+    #[arg(long, value_name = "T", default_value_t = radiosity::DEFAULT_TOL, allow_hyphen_values = true)]
+    pub tol: f64,
+    /// Largest error estimate of the view factors (see `penumbra matrix`).
+    #[arg(long, value_name = "E", default_value_t = matrix::DEFAULT_MAX_ERROR, allow_hyphen_values = true)]
+    pub max_error: f64,
+    /// Exact view factors (small scenes only).
+    #[arg(long)]
+    pub exact: bool,
+    /// Print one JSON object (names, radiosity, irradiance, residual, ...) instead of CSV.
+    #[arg(long)]
+    pub json: bool,
+    /// Write an SVG picture: surfaces coloured by radiosity, occluders in grey.
+    #[arg(long, value_name = "OUT.svg")]
+    pub svg: Option<PathBuf>,
+    /// Write the CSV to this file (atomically) instead of standard output.
+    #[arg(short = 'o', long = "output", value_name = "OUT.csv")]
+    pub output: Option<PathBuf>,
+}
+
+pub fn run(args: Args) -> penumbra::Result<()> {
+    let scene = penumbra::scene::load(&args.scene)?;
+    let located = |e: &dyn std::fmt::Display| {
+        penumbra::Error::Request(format!("{}: {e}", args.scene.display()))
+    };
+    // Check the solve's own parameters before the (possibly long) matrix.
+    if !(args.tol > 0.0 && args.tol.is_finite()) {
+        return Err(located(&radiosity::SolveError::BadTolerance(args.tol)));
+    }
+    let mopts = MatrixOptions {
+        max_error: Some(args.max_error),
+        exact: args.exact,
+        enforce: None,
+        progress: true,
+    };
+    let m = matrix::compute_scene(&scene, &mopts).map_err(|e| located(&e))?;
+    let sopts = SolveOptions {
+        tol: args.tol,
+        ..Default::default()
+    };
+    let sol = radiosity::solve_scene(&scene, &m, &sopts).map_err(|e| located(&e))?;
+    let mut csv = String::from("surface,length,emission,reflectance,radiosity,irradiance\n");
+    for i in 0..sol.names.len() {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            matrix::csv_field(&sol.names[i]),
+            sol.lengths[i],
+            sol.emission[i],
+            sol.reflectance[i],
+            sol.radiosity[i],
+            sol.irradiance[i]
+        ));
+    }
+    if let Some(out) = &args.output {
+        penumbra::cache::write_bytes_atomic(out, csv.as_bytes())?;
+    }
+    if let Some(out) = &args.svg {
+        penumbra::cache::write_bytes_atomic(out, radiosity::svg(&scene, &sol).as_bytes())?;
+    }
+    let summary = format!(
+        "{} surfaces; residual {:e} after {} iterations; emitted {}, absorbed by surfaces {}",
+        sol.names.len(),
+        sol.residual,
+        sol.iterations,
+        sol.emitted(),
+        sol.absorbed()
+    );
+    if args.json {
+        let v = serde_json::json!({
+            "names": sol.names,
+            "lengths": sol.lengths,
+            "emission": sol.emission,
+            "reflectance": sol.reflectance,
+            "radiosity": sol.radiosity,
+            "irradiance": sol.irradiance,
+            "residual": sol.residual,
+            "iterations": sol.iterations,
+            "emitted": sol.emitted(),
+            "absorbed": sol.absorbed(),
+            "view_factor_max_error_estimate": m.max_error_estimate(),
+        });
+        println!("{v}");
+    } else if args.output.is_some() {
+        println!("{summary}");
+    } else {
+        print!("{csv}");
+        eprintln!("{summary}");
+    }
+    Ok(())
+}
