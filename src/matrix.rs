@@ -593,24 +593,55 @@ fn proper_crossing(s: &Segment, t: &Segment) -> Option<(f64, f64, DVec2)> {
     Some((ti, tj, p))
 }
 
-/// Per-piece data at one direction.
+/// Per-piece data at one direction, filled when the piece enters the sweep.
 #[derive(Clone, Copy, Debug, Default)]
 struct Act {
-    lo: DVec2,
     rho_lo: f64,
-    rho_hi: f64,
+    /// Position along the line at ρ: `c + slope · (ρ − rho_lo)`.
     s_lo: f64,
-    s_hi: f64,
+    slope: f64,
     /// The front faces +v (towards larger positions along the line).
     up: bool,
 }
 
 impl Act {
+    #[inline]
     fn s_at(&self, rho: f64) -> f64 {
-        self.s_lo + (self.s_hi - self.s_lo) * ((rho - self.rho_lo) / (self.rho_hi - self.rho_lo))
+        self.s_lo + self.slope * (rho - self.rho_lo)
     }
-    fn slope(&self) -> f64 {
-        (self.s_hi - self.s_lo) / (self.rho_hi - self.rho_lo)
+}
+
+/// One endpoint of a piece in the ρ-order.
+#[derive(Clone, Copy, Debug)]
+struct Ev {
+    /// The endpoint itself: the update pass then reads memory in order.
+    p: DVec2,
+    /// The piece's other endpoint (read when the piece enters, without a cache miss).
+    q: DVec2,
+    rho: f64,
+    /// `2 · piece + (0 for a, 1 for b)`.
+    code: u32,
+    /// The piece starts here (its lower-ρ end); ends sort first at equal ρ.
+    start: bool,
+}
+
+impl Ev {
+    /// The order of [`Ev::before`] as one integer: ρ's bits made monotone, then start,
+    /// then code.
+    #[inline]
+    fn key(&self) -> u128 {
+        let b = self.rho.to_bits();
+        let m = if b >> 63 == 1 { !b } else { b | (1 << 63) };
+        ((m as u128) << 33) | ((self.start as u128) << 32) | self.code as u128
+    }
+
+    #[inline]
+    fn before(&self, o: &Ev) -> bool {
+        match self.rho.total_cmp(&o.rho) {
+            std::cmp::Ordering::Less => true,
+            std::cmp::Ordering::Greater => false,
+            std::cmp::Ordering::Equal => (self.start, self.code) < (o.start, o.code),
+        }
     }
 }
 
@@ -623,10 +654,16 @@ struct Sweeper<'a> {
     tol: f64,
 }
 
-/// Reused buffers of one worker.
+/// Reused buffers of one worker. `events` keeps the ρ-order of the previous direction:
+/// consecutive directions of a chunk differ by few swaps, so an insertion sort from it
+/// costs little more than a pass.
 struct Scratch {
     acts: Vec<Act>,
-    events: Vec<(f64, u32)>,
+    events: Vec<Ev>,
+    /// ρ of every endpoint by code, to tell starts from ends.
+    rho: Vec<f64>,
+    /// Swaps of the last insertion sort.
+    last_shifts: usize,
     active: Vec<u32>,
     dense: Vec<DVec2>,
     /// `mark[key] == stamp`: the pair is already in `touched` for this sweep.
@@ -643,6 +680,8 @@ impl Sweeper<'_> {
         Scratch {
             acts: vec![Act::default(); self.pieces.len()],
             events: Vec::with_capacity(2 * self.pieces.len()),
+            rho: vec![0.0; 2 * self.pieces.len()],
+            last_shifts: 0,
             active: Vec::new(),
             dense: vec![DVec2::ZERO; self.k * self.k],
             mark: vec![u32::MAX; self.k * self.k],
@@ -651,34 +690,59 @@ impl Sweeper<'_> {
         }
     }
 
+    /// The ρ-order of every endpoint at θ, from the order left by the last call.
+    fn order_events(&self, uu: DVec2, sc: &mut Scratch) {
+        let fresh = sc.events.len() != 2 * self.pieces.len();
+        if fresh {
+            sc.events.clear();
+            for (i, p) in self.pieces.iter().enumerate() {
+                for (c, pt, q) in [(2 * i as u32, p.a, p.b), (2 * i as u32 + 1, p.b, p.a)] {
+                    sc.events.push(Ev {
+                        p: pt,
+                        q,
+                        rho: 0.0,
+                        code: c,
+                        start: false,
+                    });
+                }
+            }
+        }
+        for e in sc.events.iter_mut() {
+            e.rho = e.p.dot(uu);
+            sc.rho[e.code as usize] = e.rho;
+        }
+        // A piece parallel to the lines (equal ρ at both ends) has two ends and no
+        // start: it meets a null set of lines and never enters.
+        for e in sc.events.iter_mut() {
+            e.start = e.rho < sc.rho[(e.code ^ 1) as usize];
+        }
+        let ev = &mut sc.events;
+        // Insertion sort pays per swap since the last direction; past a few swaps per
+        // element a full sort is cheaper, so the last count picks the method.
+        let budget = 4 * ev.len();
+        if fresh || sc.last_shifts > budget {
+            ev.sort_unstable_by_key(Ev::key);
+            sc.last_shifts = 0;
+            return;
+        }
+        let mut shifts = 0;
+        for i in 1..ev.len() {
+            let x = ev[i];
+            let mut j = i;
+            while j > 0 && x.before(&ev[j - 1]) {
+                ev[j] = ev[j - 1];
+                j -= 1;
+            }
+            shifts += i - j;
+            ev[j] = x;
+        }
+        sc.last_shifts = shifts;
+    }
+
     /// The sinusoid `(A, B)` of `m_ij` at θ for every pair that sees each other there.
     fn sweep(&self, theta: f64, sc: &mut Scratch, out: &mut Sinusoids) {
         let (uu, vv) = (u(theta), v(theta));
-        sc.events.clear();
-        for (i, p) in self.pieces.iter().enumerate() {
-            let (ra, rb) = (p.a.dot(uu), p.b.dot(uu));
-            if ra == rb {
-                continue; // parallel to the lines: meets a null set of them
-            }
-            let (lo, hi, rl, rh) = if ra < rb {
-                (p.a, p.b, ra, rb)
-            } else {
-                (p.b, p.a, rb, ra)
-            };
-            sc.acts[i] = Act {
-                lo,
-                rho_lo: rl,
-                rho_hi: rh,
-                s_lo: lo.dot(vv),
-                s_hi: hi.dot(vv),
-                up: perp(p.b - p.a).dot(vv) > 0.0,
-            };
-            // Code 2i+1 is a start, 2i an end: at equal ρ ends sort first.
-            sc.events.push((rl, 2 * i as u32 + 1));
-            sc.events.push((rh, 2 * i as u32));
-        }
-        sc.events
-            .sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        self.order_events(uu, sc);
         sc.active.clear();
         sc.touched.clear();
         sc.stamp = sc.stamp.wrapping_add(1);
@@ -686,43 +750,45 @@ impl Sweeper<'_> {
         let mut e = 0;
         let n = sc.events.len();
         while e < n {
-            let rho = sc.events[e].0;
-            let piece = (sc.events[e].1 / 2) as usize;
-            let point = if sc.events[e].1 & 1 == 1 {
-                sc.acts[piece].lo
-            } else {
-                let p = &self.pieces[piece];
-                if sc.acts[piece].lo == p.a {
-                    p.b
-                } else {
-                    p.a
-                }
-            };
+            let rho = sc.events[e].rho;
+            let point = sc.events[e].p;
             if let Some(pp) = prev {
                 if sc.active.len() >= 2 {
                     self.emit(sc, point - pp);
                 }
             }
-            while e < n && sc.events[e].0 == rho {
-                let code = sc.events[e].1;
-                let id = code / 2;
-                if code & 1 == 0 {
+            while e < n && sc.events[e].rho == rho {
+                let Ev {
+                    code,
+                    start,
+                    p: lo,
+                    q: hi,
+                    ..
+                } = sc.events[e];
+                let id = code >> 1;
+                if !start {
                     if let Some(pos) = sc.active.iter().position(|&x| x == id) {
                         sc.active.remove(pos);
                     }
                 } else {
-                    let q = sc.acts[id as usize];
-                    let (sq, slope_q) = (q.s_lo, q.slope());
+                    let d = if code & 1 == 0 { hi - lo } else { lo - hi };
+                    let (s_lo, s_hi) = (lo.dot(vv), hi.dot(vv));
+                    let q = Act {
+                        rho_lo: rho,
+                        s_lo,
+                        slope: (s_hi - s_lo) / (hi.dot(uu) - rho),
+                        up: perp(d).dot(vv) > 0.0,
+                    };
+                    sc.acts[id as usize] = q;
                     let acts = &sc.acts;
                     let tol = self.tol;
                     let pos = sc.active.partition_point(|&x| {
                         let a = &acts[x as usize];
                         let sx = a.s_at(rho);
-                        if (sx - sq).abs() > tol {
-                            sx < sq
+                        if (sx - s_lo).abs() > tol {
+                            sx < s_lo
                         } else {
-                            let sl = a.slope();
-                            sl < slope_q || (sl == slope_q && x < id)
+                            a.slope < q.slope || (a.slope == q.slope && x < id)
                         }
                     });
                     sc.active.insert(pos, id);
@@ -968,7 +1034,14 @@ fn integrate_adaptive(
                 directions: n,
             });
         }
-        n *= 2;
+        // Jump to the N the error predicts instead of doubling through every pass:
+        // the estimate falls like h^2 to h^3 (kinks), so assume the slower h^2.
+        let mut next = n * 2;
+        let want = n as f64 * (worst / max_error).sqrt();
+        while (next as f64) < want && next * 2 <= MAX_DIRECTIONS {
+            next *= 2;
+        }
+        n = next;
     }
 }
 
