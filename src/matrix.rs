@@ -40,7 +40,7 @@ use std::f64::consts::PI;
 use std::time::Instant;
 
 /// How to compute the matrix.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct MatrixOptions {
     /// Largest accepted error estimate of any entry (fast path); `None`: [`DEFAULT_MAX_ERROR`].
     pub max_error: Option<f64>,
@@ -51,17 +51,6 @@ pub struct MatrixOptions {
     pub enforce: Option<Enforce>,
     /// Show a progress bar on stderr (only when stderr is a terminal and the run is long).
     pub progress: bool,
-}
-
-impl Default for MatrixOptions {
-    fn default() -> Self {
-        MatrixOptions {
-            max_error: None,
-            exact: false,
-            enforce: None,
-            progress: false,
-        }
-    }
 }
 
 /// Identities imposed on the computed matrix.
@@ -1086,8 +1075,8 @@ fn integrate_exact(
         let mut list = Vec::new();
         for p in bound(c)..bound(c + 1) {
             let (a, b) = (dirs[p], dirs[p + 1]);
-            if !(b > a) {
-                continue;
+            if b <= a {
+                continue; // dirs is sorted and deduplicated: only equal neighbours
             }
             sw.sweep(0.5 * (a + b), &mut sc, &mut list);
             for &(key, ab) in &list {

@@ -390,3 +390,51 @@ mod cli {
         fails_with(&["matrix", bad.to_str().unwrap()], "bad.scene:1:");
     }
 }
+
+/// The goal scene: 40 wall pieces around 1000 opaque occluders. Prints the time and
+/// the p95 / max error against the exact pair values (no timed assertion; the accuracy
+/// is asserted). Slow (the 1560 exact references take seconds), hence ignored:
+/// `cargo test --release --test matrix -- --ignored --nocapture goal_k40`.
+#[test]
+#[ignore]
+fn goal_k40() {
+    use rayon::prelude::*;
+    let walls = box_walls(DVec2::new(-1.2, 0.0), DVec2::new(2.2, 2.0), 40);
+    let occ = band_cloud(1000, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), 0.0, 1);
+    let all = all_segments(&walls, &occ);
+    let k = walls.len();
+    let want: Vec<f64> = (0..k * k)
+        .into_par_iter()
+        .map(|x| {
+            let (i, j) = (x / k, x % k);
+            if i == j {
+                0.0
+            } else {
+                exact::form_factor(&walls[i].1, &walls[j].1, &all)
+            }
+        })
+        .collect();
+    for me in [1e-3, 1e-4, 1e-5] {
+        let m = matrix::compute(&walls, &occ, &opts(me)).unwrap();
+        let mut errs: Vec<f64> = (0..k * k)
+            .filter(|x| x / k != x % k)
+            .map(|x| (m.f[x] - want[x]).abs())
+            .collect();
+        for ((f, w), e) in m.f.iter().zip(&want).zip(&m.error_estimate) {
+            assert!((f - w).abs() <= e + 1e-12);
+        }
+        errs.sort_by(|a, b| a.total_cmp(b));
+        let p95 = errs[errs.len() * 95 / 100];
+        println!(
+            "max_error {me:e}: {} directions, {:.1} ms, p95 error {p95:.3e}, max error {:.3e}, \
+             largest estimate {:.3e}",
+            m.directions,
+            m.time_s * 1e3,
+            errs[errs.len() - 1],
+            m.max_error_estimate()
+        );
+        if me <= 1e-4 {
+            assert!(p95 <= 1e-5, "p95 {p95:e}");
+        }
+    }
+}
