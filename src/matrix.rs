@@ -862,6 +862,19 @@ fn interval_integral(sa: DVec2, sb: DVec2, t0: f64, t1: f64) -> f64 {
     0.5 * (sinusoid_integral(sa, t0, t1) + sinusoid_integral(sb, t0, t1))
 }
 
+/// [`interval_integral`] and the mean of the two sinusoids' integrals (what the
+/// interval gives if the kinks are spread through it rather than single).
+fn interval_integrals(sa: DVec2, sb: DVec2, t0: f64, t1: f64) -> (f64, f64) {
+    let r = interval_integral(sa, sb, t0, t1);
+    if sa == sb {
+        return (r, r);
+    }
+    (
+        r,
+        0.5 * (sinusoid_integral(sa, t0, t1) + sinusoid_integral(sb, t0, t1)),
+    )
+}
+
 /// Visit the pairs present in either sorted list, with a zero sinusoid for the absent.
 fn merge(a: &Sinusoids, b: &Sinusoids, mut f: impl FnMut(u32, DVec2, DVec2)) {
     let (mut i, mut j) = (0, 0);
@@ -894,26 +907,28 @@ fn progress_bar(enabled: bool, total: u64, work: f64) -> Option<indicatif::Progr
     Some(pb)
 }
 
-/// Sum `chunk(c)` over c in 0..chunks in chunk order, `threads` chunks at a time.
+/// Sum `chunk(c)` over c in 0..chunks in chunk order, `threads` chunks at a time;
+/// each chunk returns several arrays of `len` sums, added array by array.
 fn sum_chunks(
     chunks: usize,
     len: usize,
     pb: &Option<indicatif::ProgressBar>,
-    chunk: impl Fn(usize) -> (Vec<f64>, Vec<f64>) + Sync,
-) -> (Vec<f64>, Vec<f64>) {
-    let mut s = vec![0.0; len];
-    let mut e = vec![0.0; len];
+    chunk: impl Fn(usize) -> Vec<Vec<f64>> + Sync,
+) -> Vec<Vec<f64>> {
+    let mut total: Vec<Vec<f64>> = Vec::new();
     let wave = rayon::current_num_threads().max(1);
     let mut c0 = 0;
     while c0 < chunks {
         let c1 = (c0 + wave).min(chunks);
-        let parts: Vec<(Vec<f64>, Vec<f64>)> = (c0..c1).into_par_iter().map(&chunk).collect();
-        for (ps, pe) in parts {
-            for (x, y) in s.iter_mut().zip(&ps) {
-                *x += y;
+        let parts: Vec<Vec<Vec<f64>>> = (c0..c1).into_par_iter().map(&chunk).collect();
+        for part in parts {
+            if total.is_empty() {
+                total = vec![vec![0.0; len]; part.len()];
             }
-            for (x, y) in e.iter_mut().zip(&pe) {
-                *x += y;
+            for (t, p) in total.iter_mut().zip(&part) {
+                for (x, y) in t.iter_mut().zip(p) {
+                    *x += y;
+                }
             }
             if let Some(pb) = pb {
                 pb.inc(1);
@@ -921,7 +936,7 @@ fn sum_chunks(
         }
         c0 = c1;
     }
-    (s, e)
+    total
 }
 
 /// Fast path at N directions: (fine sums, coarse sums) of `∫ m_ij` per pair key.
@@ -929,18 +944,19 @@ fn integrate_n(
     sw: &Sweeper,
     n: usize,
     pb: &Option<indicatif::ProgressBar>,
-) -> (Vec<f64>, Vec<f64>) {
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let k = sw.k;
     let h = PI / n as f64;
     let chunks = CHUNKS.min(n / 2);
     // Chunk bounds on even samples so that every coarse interval is inside one chunk.
     let bound = |c: usize| 2 * ((c * (n / 2)) / chunks);
     let theta = |i: usize| THETA0 + i as f64 * h;
-    sum_chunks(chunks, k * k, pb, |c| {
+    let mut sums = sum_chunks(chunks, k * k, pb, |c| {
         let (k0, k1) = (bound(c), bound(c + 1));
         let mut sc = sw.scratch();
         let mut fine = vec![0.0; k * k];
         let mut coarse = vec![0.0; k * k];
+        let mut spread = vec![0.0; k * k];
         let mut hist: [Sinusoids; 3] = [Vec::new(), Vec::new(), Vec::new()];
         let sample = |i: usize, sc: &mut Scratch, out: &mut Sinusoids| {
             if i == n {
@@ -962,7 +978,9 @@ fn integrate_n(
             if i > k0 {
                 let (t0, t1) = (theta(i - 1), theta(i));
                 merge(&hist[1], &hist[2], |key, a, b| {
-                    fine[key as usize] += interval_integral(a, b, t0, t1);
+                    let (r, mean) = interval_integrals(a, b, t0, t1);
+                    fine[key as usize] += r;
+                    spread[key as usize] += (r - mean).abs();
                 });
             }
             if i >= k0 + 2 && (i - k0) % 2 == 0 {
@@ -972,8 +990,12 @@ fn integrate_n(
                 });
             }
         }
-        (fine, coarse)
-    })
+        vec![fine, coarse, spread]
+    });
+    let spread = sums.pop().unwrap_or_default();
+    let coarse = sums.pop().unwrap_or_default();
+    let fine = sums.pop().unwrap_or_default();
+    (fine, coarse, spread)
 }
 
 fn integrate_adaptive(
@@ -986,14 +1008,21 @@ fn integrate_adaptive(
     let mut n = START_DIRECTIONS;
     loop {
         let pb = progress_bar(progress, CHUNKS as u64, (n * sw.pieces.len()) as f64);
-        let (fine, coarse) = integrate_n(sw, n, &pb);
+        let (fine, coarse, spread) = integrate_n(sw, n, &pb);
         if let Some(pb) = pb {
             pb.finish_and_clear();
         }
+        // Two views of the error, each blind where the other sees: the fine–coarse
+        // difference misses a cluster of kinks inside one fine interval when the
+        // coarse interval around it has the same end sinusoids (both then reconstruct
+        // the same single kink); the spread (single-kink reconstruction against the
+        // mean of the two extensions, summed over intervals) sees every interval with
+        // a kink but understates errors spread over many intervals.
         let mut err: Vec<f64> = fine
             .iter()
             .zip(&coarse)
-            .map(|(a, b)| (a - b).abs())
+            .zip(&spread)
+            .map(|((a, b), s)| (a - b).abs().max(*s))
             .collect();
         let mut worst = 0.0f64;
         for i in 0..k {
@@ -1068,7 +1097,7 @@ fn integrate_exact(
     let chunks = CHUNKS.min(np.max(1));
     let bound = |c: usize| c * np / chunks;
     let pb = progress_bar(progress, chunks as u64, (np * sw.pieces.len()) as f64);
-    let (sums, mags) = sum_chunks(chunks, k * k, &pb, |c| {
+    let parts = sum_chunks(chunks, k * k, &pb, |c| {
         let mut sc = sw.scratch();
         let mut s = vec![0.0; k * k];
         let mut mag = vec![0.0; k * k];
@@ -1085,8 +1114,9 @@ fn integrate_exact(
                 mag[key as usize] += x.abs();
             }
         }
-        (s, mag)
+        vec![s, mag]
     });
+    let (sums, mags) = (parts[0].clone(), parts[1].clone());
     if let Some(pb) = pb {
         pb.finish_and_clear();
     }

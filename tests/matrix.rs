@@ -414,7 +414,7 @@ fn goal_k40() {
             }
         })
         .collect();
-    for me in [1e-3, 1e-4, 1e-5] {
+    for me in [1e-3, 3e-4, 1e-4] {
         let m = matrix::compute(&walls, &occ, &opts(me)).unwrap();
         let mut errs: Vec<f64> = (0..k * k)
             .filter(|x| x / k != x % k)
@@ -433,8 +433,45 @@ fn goal_k40() {
             errs[errs.len() - 1],
             m.max_error_estimate()
         );
-        if me <= 1e-4 {
+        if me <= 3e-4 {
             assert!(p95 <= 1e-5, "p95 {p95:e}");
         }
+    }
+}
+
+#[test]
+fn t_junctions_and_touching_ends_keep_the_order() {
+    // A divider standing on the floor (its end on the floor's interior), a fin hanging
+    // from the ceiling, and a semi-transparent shelf touching the right wall.
+    let walls = unit_box(8);
+    let occ = vec![
+        SceneSegment::opaque(Segment::from_coords(0.3, 0.0, 0.3, 0.45)),
+        SceneSegment::opaque(Segment::from_coords(0.7, 1.0, 0.6, 0.6)),
+        SceneSegment {
+            seg: Segment::from_coords(1.0, 0.5, 0.55, 0.5),
+            t: 0.4,
+        },
+    ];
+    for o in [opts(1e-7), exact_opts()] {
+        let m = matrix::compute(&walls, &occ, &o).unwrap();
+        check_against_exact(&m, &walls, &occ, 1e-11);
+    }
+}
+
+#[test]
+fn semi_transparent_clutter_many_seeds_within_estimate() {
+    for seed in 10..16u64 {
+        let walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(2.0, 1.5), 12);
+        let mut occ = band_cloud(25, DVec2::new(0.2, 0.3), DVec2::new(1.8, 1.2), 0.0, seed);
+        for (i, o) in occ.iter_mut().enumerate() {
+            o.t = [0.0, 0.3, 0.7, 0.95][i % 4];
+            // Lengthen them so that they overlap and cross.
+            let c = o.seg.midpoint();
+            let d = (o.seg.b - o.seg.a) * 40.0;
+            o.seg = Segment::new(c - d, c + d);
+        }
+        let m = matrix::compute(&walls, &occ, &opts(1e-5)).unwrap();
+        let worst = check_against_exact(&m, &walls, &occ, 1e-12);
+        assert!(worst <= 1e-5, "seed {seed}: {worst:e}");
     }
 }
