@@ -1,15 +1,16 @@
-//! The all-pairs view-factor matrix (`penumbra::matrix`): the goal scenes, a box
+//! The all-pairs view-factor matrix (`penumbra::matrix`): the goal scenes
+//! (`generate::enclosure_walls`, `generate::band_cloud`, as `penumbra scene enclosure`), a box
 //! [−1.2, 2.2] × [0, 2] cut into K wall pieces around n random opaque occluders in the
 //! band y ∈ [0.6, 1.4], x ∈ [−1, 2] (lengths uniform in [0.5, 1.5] × 4.8 / n).
 //!
-//! K = 40 is run at the `max_error` whose p95 error against the exact pair values is
-//! at most 1e-5 (1e-4: the estimate bounds the worst entry, the p95 is ~10× lower; see
-//! the `goal_k40` test in tests/matrix.rs). The K = 400 scenes take seconds per run,
+//! K = 40 is run at `max_error` 3e-4, where the p95 error against the exact pair values
+//! is below 1e-5 (the estimate bounds the worst entry; see the `goal_k40` test in
+//! tests/matrix.rs). The K = 400 scenes take seconds per run,
 //! so they are timed once each, outside criterion's sampling, at `max_error` 1e-3.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penumbra::matrix::{band_cloud, box_walls, compute, MatrixOptions};
-use penumbra::DVec2;
+use penumbra::generate::{band_cloud, enclosure_walls};
+use penumbra::matrix::{compute, MatrixOptions};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -20,10 +21,12 @@ fn scene(
     Vec<(String, penumbra::Segment)>,
     Vec<penumbra::scene::SceneSegment>,
 ) {
-    (
-        box_walls(DVec2::new(-1.2, 0.0), DVec2::new(2.2, 2.0), k),
-        band_cloud(n, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), 0.0, 1),
-    )
+    let walls = enclosure_walls(k)
+        .into_iter()
+        .enumerate()
+        .map(|(i, s)| (format!("wall{i}"), s))
+        .collect();
+    (walls, band_cloud(n, 1))
 }
 
 fn opts(max_error: f64) -> MatrixOptions {
@@ -37,8 +40,8 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("matrix");
     g.sample_size(10);
     let (walls, occ) = scene(40, 1000);
-    g.bench_function("k40_n1000_max_error_1e-4", |b| {
-        b.iter(|| compute(black_box(&walls), black_box(&occ), &opts(1e-4)).unwrap())
+    g.bench_function("k40_n1000_max_error_3e-4", |b| {
+        b.iter(|| compute(black_box(&walls), black_box(&occ), &opts(3e-4)).unwrap())
     });
     g.finish();
     if std::env::var_os("PENUMBRA_BENCH_SKIP_400").is_none() {

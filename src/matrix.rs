@@ -1225,10 +1225,10 @@ pub fn box_walls(min: DVec2, max: DVec2, pieces: usize) -> Vec<(String, Segment)
     out
 }
 
-/// The benchmark's clutter: `n` segments with uniform random centres in `[x0, x1] ×
-/// [y0, y1]`, uniform random angles and lengths uniform in `[0.5, 1.5] × 4.8 / n`, all
-/// with transmittance `t`.
-pub fn band_cloud(n: usize, min: DVec2, max: DVec2, t: f64, seed: u64) -> Vec<SceneSegment> {
+/// Test clutter: `n` segments with uniform random centres in the box `[min, max]`,
+/// uniform random angles and lengths uniform in `[0.5, 1.5] × 4.8 / n`, all with
+/// transmittance `t` (the benchmark scenes themselves are `generate::band_cloud`).
+pub fn random_segments(n: usize, min: DVec2, max: DVec2, t: f64, seed: u64) -> Vec<SceneSegment> {
     let mut rng = Rng::new(seed);
     (0..n)
         .map(|_| {

@@ -2,7 +2,9 @@
 //! integral (`exact::form_factor`), crossed strings, reciprocity and closure.
 
 use penumbra::exact;
-use penumbra::matrix::{self, band_cloud, box_walls, Enforce, Matrix, MatrixError, MatrixOptions};
+use penumbra::matrix::{
+    self, box_walls, random_segments, Enforce, Matrix, MatrixError, MatrixOptions,
+};
 use penumbra::scene::{Scene, SceneSegment, Surface};
 use penumbra::{DVec2, Segment};
 
@@ -123,7 +125,7 @@ fn closed_empty_enclosure_rows_sum_to_one_exact_mode() {
 fn enclosure_with_clutter_agrees_with_exact_within_estimate() {
     for (seed, t) in [(1u64, 0.0), (2, 0.4), (3, 0.0)] {
         let walls = box_walls(DVec2::new(-1.2, 0.0), DVec2::new(2.2, 2.0), 16);
-        let mut occ = band_cloud(60, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), t, seed);
+        let mut occ = random_segments(60, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), t, seed);
         // Some longer ones that cross each other and the clutter.
         occ.push(SceneSegment {
             seg: Segment::from_coords(-0.5, 0.5, 1.5, 1.5),
@@ -179,7 +181,7 @@ fn reciprocity_and_closure_enforcement() {
         assert!((m.row_sum(i) - 1.0).abs() < 1e-12, "{}", m.row_sum(i));
     }
     assert!(m.reciprocity_defect() <= 1e-9 * maxa);
-    let occ = band_cloud(30, DVec2::new(0.2, 0.2), DVec2::new(0.8, 0.8), 0.0, 9);
+    let occ = random_segments(30, DVec2::new(0.2, 0.2), DVec2::new(0.8, 0.8), 0.0, 9);
     let r = matrix::compute(
         &walls,
         &occ,
@@ -206,7 +208,7 @@ fn reciprocity_and_closure_enforcement() {
 #[test]
 fn thread_count_does_not_change_the_answer() {
     let walls = box_walls(DVec2::new(-1.2, 0.0), DVec2::new(2.2, 2.0), 20);
-    let occ = band_cloud(200, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), 0.3, 5);
+    let occ = random_segments(200, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), 0.3, 5);
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -293,7 +295,7 @@ fn bad_inputs_are_refused() {
         matrix::compute(&walls, &occ, &opts(1e-3)).unwrap_err(),
         MatrixError::BadTransmittance { index: 0, .. }
     ));
-    let big = band_cloud(5000, DVec2::new(0.1, 0.1), DVec2::new(0.9, 0.9), 0.0, 1);
+    let big = random_segments(5000, DVec2::new(0.1, 0.1), DVec2::new(0.9, 0.9), 0.0, 1);
     assert!(matches!(
         matrix::compute(&walls, &big, &exact_opts()).unwrap_err(),
         MatrixError::ExactTooLarge { .. }
@@ -399,8 +401,12 @@ mod cli {
 #[ignore]
 fn goal_k40() {
     use rayon::prelude::*;
-    let walls = box_walls(DVec2::new(-1.2, 0.0), DVec2::new(2.2, 2.0), 40);
-    let occ = band_cloud(1000, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), 0.0, 1);
+    let walls: Vec<(String, Segment)> = penumbra::generate::enclosure_walls(40)
+        .into_iter()
+        .enumerate()
+        .map(|(i, s)| (format!("wall{i}"), s))
+        .collect();
+    let occ = penumbra::generate::band_cloud(1000, 1);
     let all = all_segments(&walls, &occ);
     let k = walls.len();
     let want: Vec<f64> = (0..k * k)
@@ -462,7 +468,7 @@ fn t_junctions_and_touching_ends_keep_the_order() {
 fn semi_transparent_clutter_many_seeds_within_estimate() {
     for seed in 10..16u64 {
         let walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(2.0, 1.5), 12);
-        let mut occ = band_cloud(25, DVec2::new(0.2, 0.3), DVec2::new(1.8, 1.2), 0.0, seed);
+        let mut occ = random_segments(25, DVec2::new(0.2, 0.3), DVec2::new(1.8, 1.2), 0.0, seed);
         for (i, o) in occ.iter_mut().enumerate() {
             o.t = [0.0, 0.3, 0.7, 0.95][i % 4];
             // Lengthen them so that they overlap and cross.
