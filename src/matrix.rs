@@ -316,6 +316,11 @@ pub fn compute_scene(scene: &Scene, opts: &MatrixOptions) -> Result<Matrix, Matr
         .filter(|(_, &s)| !s)
         .map(|(o, _)| *o)
         .collect();
+    if opts.enforce == Some(Enforce::Closure) && occluders.iter().any(|o| o.t < 1.0) {
+        return Err(MatrixError::ClosureNotApplicable(
+            "the scene has occluders that absorb",
+        ));
+    }
     // Reciprocity and closure are imposed on the reported (combined) matrix.
     let inner = MatrixOptions {
         enforce: None,

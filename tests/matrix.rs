@@ -243,6 +243,31 @@ fn combined_surfaces_are_length_weighted_rows_and_summed_columns() {
     }
     let raw = matrix::compute(&walls, &[], &exact_opts()).unwrap();
     let m = matrix::compute_scene(&scene, &exact_opts()).unwrap();
+    let closure = MatrixOptions {
+        enforce: Some(Enforce::Closure),
+        ..exact_opts()
+    };
+    let closed = matrix::compute_scene(&scene, &closure).unwrap();
+    for g in 0..4 {
+        assert!((closed.row_sum(g) - 1.0).abs() < 1e-12);
+    }
+    // Closure is refused on an open scene and on one with an absorbing occluder.
+    let mut open = scene.clone();
+    open.enclosure = false;
+    assert!(matches!(
+        matrix::compute_scene(&open, &closure).unwrap_err(),
+        MatrixError::ClosureNotApplicable(_)
+    ));
+    let mut cluttered = scene.clone();
+    cluttered
+        .segments
+        .push(SceneSegment::opaque(Segment::from_coords(
+            0.4, 0.4, 0.6, 0.6,
+        )));
+    assert!(matches!(
+        matrix::compute_scene(&cluttered, &closure).unwrap_err(),
+        MatrixError::ClosureNotApplicable(_)
+    ));
     assert_eq!(m.k(), 4);
     assert_eq!(m.names, vec!["wall0", "wall2", "wall4", "wall6"]);
     // Opposite sides of the unit square: crossed strings √2 − 1.
