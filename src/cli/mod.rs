@@ -9,9 +9,11 @@ mod ff;
 mod import;
 mod info;
 mod paths;
+mod matrix;
 mod query;
 mod render;
 mod scene;
+mod solve;
 mod sweep;
 mod verify;
 
@@ -43,6 +45,10 @@ enum Command {
     Verify(verify::Args),
     Import(import::Args),
     Info(info::Args),
+    /// Every view factor F_ij between the scene's surfaces.
+    Matrix(matrix::Args),
+    /// Diffuse radiosity on the scene's surfaces.
+    Solve(solve::Args),
 }
 
 /// Exit status for a bad input, bad file or failed I/O (clap uses 2 for bad usage).
@@ -80,6 +86,8 @@ pub fn main() -> i32 {
         Command::Verify(a) => verify::run(a),
         Command::Import(a) => import::run(a),
         Command::Info(a) => info::run(a),
+        Command::Matrix(a) => matrix::run(a),
+        Command::Solve(a) => solve::run(a),
     };
     match result {
         Ok(()) => 0,
