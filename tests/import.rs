@@ -705,7 +705,7 @@ fn cli_errors_missing_directory_same_file_bad_utf8_and_located() {
         ],
         &out_dir.display().to_string(),
     );
-    assert!(e.contains("Is a directory"), "{e}");
+    assert!(e.contains("is a directory"), "{e}");
     assert_eq!(std::fs::read_dir(&out_dir).unwrap().count(), 0);
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
