@@ -9,7 +9,7 @@
 //! the answers where something was approximated it prints the coverage (estimate ≥
 //! true error) and the distribution of estimate / true; over the target queries, how
 //! often the true error met the target. An answer within 1e-12·F of the exact value
-//! counts as held (rounding), and is left out of the ratios.
+//! (+ 1e-15) counts as held (rounding), and is left out of the ratios.
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, Cache};
 use penumbra::exact::form_factor;
@@ -224,9 +224,10 @@ fn report(all: &[Obs]) {
         if sel.is_empty() {
             continue;
         }
-        // Rounding: an answer within 1e-12·F of the truth is exact for every purpose
-        // (a cluster that the rest hides completely errs by 1e-18, its estimate is 0).
-        let tiny = |o: &Obs| o.err <= 1e-12 * o.truth;
+        // Rounding: an answer within 1e-12·F + 1e-15 of the truth is exact for every
+        // purpose (a cluster that the rest hides completely errs by 1e-18 and its
+        // estimate is 0; a blocked pair's exact value is 4e-31 of rounding residue).
+        let tiny = |o: &Obs| o.err <= 1e-12 * o.truth + 1e-15;
         let held = sel.iter().filter(|o| o.err <= o.est || tiny(o)).count();
         let rounding = sel.iter().filter(|o| tiny(o)).count();
         let mut ratio: Vec<f64> = sel
@@ -248,7 +249,9 @@ fn report(all: &[Obs]) {
         );
     }
     let tq: Vec<&Obs> = all.iter().filter(|o| o.target.is_some()).collect();
-    let met = tq.iter().filter(|o| o.err <= o.target.unwrap()).count();
+    // The same rounding allowance: a relative target on a blocked pair (F = 1e-31 of
+    // rounding residue) asks for nothing meaningful.
+    let met = tq.iter().filter(|o| o.err <= o.target.unwrap() + 1e-15).count();
     let est_ok = tq
         .iter()
         .filter(|o| o.est <= o.target.unwrap() || !o.approximated)
