@@ -5,7 +5,7 @@
 //! Generated scenes of every bundled kind (band clouds, unit-square clouds, the room,
 //! the blinds, enclosure wall pairs, semi-transparent clouds) are baked in memory; for
 //! each request the exact form factor is the kinetic sweep (`exact::form_factor`), and
-//! the cache is queried at three ε (paper's criterion) and two relative targets. Over
+//! the cache is queried at four ε (paper's criterion) and three relative targets. Over
 //! the answers where something was approximated it prints the coverage (estimate ≥
 //! true error) and the distribution of estimate / true; over the target queries, how
 //! often the true error met the target. An answer within 1e-12·F of the exact value
@@ -154,7 +154,7 @@ fn main() {
             .map(|&(s1, s2)| {
                 let f = form_factor(&s1, &s2, &case.segments);
                 let mut v = Vec::new();
-                let mut opts: Vec<QueryOptions> = [0.003, 0.01, 0.03]
+                let mut opts: Vec<QueryOptions> = [0.01, 0.03, 0.1, 0.3]
                     .iter()
                     .map(|&eps| QueryOptions {
                         eps,
@@ -162,7 +162,7 @@ fn main() {
                         target: None,
                     })
                     .collect();
-                for r in [1e-2, 1e-3] {
+                for r in [3e-2, 1e-2, 1e-3] {
                     opts.push(QueryOptions {
                         target: Some(Target::Rel(r)),
                         ..QueryOptions::default()
@@ -251,7 +251,10 @@ fn report(all: &[Obs]) {
     let tq: Vec<&Obs> = all.iter().filter(|o| o.target.is_some()).collect();
     // The same rounding allowance: a relative target on a blocked pair (F = 1e-31 of
     // rounding residue) asks for nothing meaningful.
-    let met = tq.iter().filter(|o| o.err <= o.target.unwrap() + 1e-15).count();
+    let met = tq
+        .iter()
+        .filter(|o| o.err <= o.target.unwrap() + 1e-15)
+        .count();
     let est_ok = tq
         .iter()
         .filter(|o| o.est <= o.target.unwrap() || !o.approximated)

@@ -646,6 +646,10 @@ fn query_eps<D: AsRef<[u8]>>(
     Ok(())
 }
 
+/// A target query on a hull with at most this many exact occluders answers exactly
+/// (measured: at 250 occluders the exact sweep takes 12 ms, a 1e-2 target as long).
+const EXACT_BELOW: usize = 256;
+
 /// Most refinement rounds of a target query (each opens at least one cluster).
 const MAX_ROUNDS: usize = 64;
 
@@ -664,6 +668,19 @@ fn query_target<D: AsRef<[u8]>>(
 ) -> Result<(), QueryError> {
     let len1 = geo.prep.len1;
     let norm = 1.0 / (2.0 * len1);
+    if walk.blockers.len() <= EXACT_BELOW {
+        // Measuring a cut costs 512 sweeps of everything in the hull; below this size
+        // the exact sweep is as cheap, and better.
+        let mut cut = Cut::default();
+        cut.add(walk, 0, &mut |_| Ok(false))?;
+        ans.clusters_visited = cut.visited;
+        ans.leaves_opened = cut.leaves.len();
+        ans.segments = walk.blockers.len();
+        let (total, _) = exact::integrate(&geo.prep, &walk.blockers, &[]);
+        ans.form_factor = (total * norm).clamp(0.0, 1.0);
+        ans.stopped_by = stop::EXACT;
+        return Ok(());
+    }
     let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
     let mut cut = Cut::default();
     cut.add(walk, 0, &mut |_| Ok(true))?;

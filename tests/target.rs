@@ -39,7 +39,7 @@ fn max_error_is_met_and_the_estimate_is_below_it_when_the_target_stops_the_query
     let mut rng = Rng::new(5);
     let (mut total, mut met, mut by_target) = (0usize, 0usize, 0usize);
     for seed in 0..3u64 {
-        let mut segs = generate::band_cloud(250, 40 + seed);
+        let mut segs = generate::band_cloud(800, 40 + seed);
         if seed == 2 {
             for (k, s) in segs.iter_mut().enumerate() {
                 if k % 2 == 0 {
@@ -80,7 +80,7 @@ fn max_error_is_met_and_the_estimate_is_below_it_when_the_target_stops_the_query
 
 #[test]
 fn relative_targets_scale_with_the_answer() {
-    let segs = generate::band_cloud(300, 9);
+    let segs = generate::band_cloud(800, 9);
     let cache = baked(&segs);
     let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
@@ -116,7 +116,7 @@ fn relative_targets_scale_with_the_answer() {
 
 #[test]
 fn target_answers_do_not_depend_on_the_thread_count() {
-    let segs = generate::band_cloud(250, 3);
+    let segs = generate::band_cloud(800, 3);
     let cache = baked(&segs);
     let mut rng = Rng::new(8);
     let reqs: Vec<query::Request> = (0..8)
@@ -319,4 +319,16 @@ fn cli_huge_eps_prints_short() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("eps 1e308") && text.len() < 300, "{text}");
+}
+
+#[test]
+fn small_hulls_answer_a_target_exactly() {
+    let segs = generate::band_cloud(100, 4);
+    let cache = baked(&segs);
+    let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+    let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+    let a = query(&cache, &s1, &s2, &target(1e-2)).unwrap();
+    assert_eq!(a.stopped_by, stop::EXACT);
+    assert_eq!((a.error_estimate, a.clusters_approximated), (0.0, 0));
+    assert!((a.form_factor - form_factor(&s1, &s2, &segs)).abs() < 1e-12);
 }
