@@ -20,6 +20,17 @@ fn temp_dir(test: &str) -> PathBuf {
 }
 
 const SCENE: &str = "# S1, S2 and one occluder\n0 0 1 0\n1 2 0 2\n0.3 1 0.6 1.1\n";
+/// A box of surfaces (scene format version 2) for `matrix` and `solve`.
+const ROOM: &str = "#penumbra-scene 2\nenclosure=1\n0 0 4 0 name=floor reflectance=0.3\n\
+4 0 4 2 name=right reflectance=0.5\n4 2 0 2 name=ceiling emission=10\n\
+0 2 0 0 name=left reflectance=0.5\n1.5 0.7 2.5 0.7\n";
+
+fn room_in(dir: &Path) -> PathBuf {
+    let p = dir.join("room.scene");
+    std::fs::write(&p, ROOM).unwrap();
+    p
+}
+
 const S1: &str = "0,0,1,0";
 const S2: &str = "1,2,0,2";
 
@@ -247,6 +258,9 @@ fn every_subcommand_reports_a_failed_stdout_instead_of_panicking() {
     let c = cache.to_str().unwrap();
     let c2 = d.join("c2.pbc");
     let out_dir = d.join("out");
+    let room = room_in(&d);
+    let m_out = d.join("m.csv");
+    let vs2 = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/vs2/box.vs2");
     let runs: Vec<Vec<&str>> = vec![
         vec!["ff", s, "--s1", S1, "--s2", S2],
         vec!["ff", s, "--s1", S1, "--s2", S2, "--json"],
@@ -271,6 +285,17 @@ fn every_subcommand_reports_a_failed_stdout_instead_of_panicking() {
         vec!["sweep", c, "--s1", S1, "--s2", S2, "--check-only"],
         vec!["query", c, "--s1", S1, "--s2", S2],
         vec!["scene", "validation"],
+        vec!["matrix", room.to_str().unwrap()],
+        vec!["matrix", room.to_str().unwrap(), "--json"],
+        vec![
+            "matrix",
+            room.to_str().unwrap(),
+            "-o",
+            m_out.to_str().unwrap(),
+        ],
+        vec!["solve", room.to_str().unwrap()],
+        vec!["solve", room.to_str().unwrap(), "--json"],
+        vec!["import", vs2],
     ];
     for args in runs {
         let full = std::fs::OpenOptions::new()
@@ -636,4 +661,28 @@ fn an_output_that_cannot_be_written_is_one_error_line_naming_it() {
         assert!(err.contains(scene.to_str().unwrap()), "{args:?}: {err}");
     }
     assert_eq!(std::fs::read_to_string(&scene).unwrap(), SCENE);
+}
+
+#[test]
+fn matrix_and_solve_refuse_outputs_that_are_their_scene() {
+    let d = temp_dir("matrix-self");
+    let room = room_in(&d);
+    let same = d.join(".").join("room.scene");
+    for args in [
+        vec!["matrix", "-o"],
+        vec!["matrix", "--npy"],
+        vec!["solve", "-o"],
+        vec!["solve", "--svg"],
+    ] {
+        let out = bin()
+            .arg(args[0])
+            .arg(&room)
+            .arg(args[1])
+            .arg(&same)
+            .output()
+            .unwrap();
+        let err = one_error_line(&out, 1);
+        assert!(err.contains("is the input file"), "{args:?}: {err}");
+        assert_eq!(std::fs::read_to_string(&room).unwrap(), ROOM);
+    }
 }

@@ -45,7 +45,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
             // A closed pipe (`| head`) is not an error of ours worth a message.
             match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
                 Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-                    Err(penumbra::Error::io("<stdout>", e))
+                    Err(super::paths::stdout_error(e))
                 }
                 _ => Ok(()),
             }

@@ -1,6 +1,7 @@
 //! `penumbra matrix`: argument parsing and printing only; the computation is
 //! `penumbra::matrix`.
 
+use super::paths::{out_text, outln, refuse_same_file};
 use penumbra::matrix::{self, Enforce, MatrixOptions};
 use std::path::PathBuf;
 
@@ -48,6 +49,9 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> penumbra::Result<()> {
+    for out in args.output.iter().chain(&args.npy) {
+        refuse_same_file(out, &[&args.scene])?;
+    }
     let scene = penumbra::scene::load(&args.scene)?;
     let opts = MatrixOptions {
         max_error: Some(args.max_error),
@@ -101,11 +105,11 @@ pub fn run(args: Args) -> penumbra::Result<()> {
             "max_error": args.max_error,
             "time_s": m.time_s,
         });
-        println!("{v}");
+        outln!("{v}");
     } else if args.output.is_some() {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        print!("{csv}");
+        out_text(&csv)?;
         eprintln!("{summary}");
     }
     Ok(())

@@ -63,17 +63,24 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> penumbra::Result<()> {
     })
 }
 
+/// Write `text` as is to standard output, with the error handling of [`out_line`].
+pub fn out_text(text: &str) -> penumbra::Result<()> {
+    write_out(|out| out.write_all(text.as_bytes()))
+}
+
 /// Write `args` and a newline to standard output. `println!` panics when stdout
 /// fails (`> /dev/full`); this returns the error instead. A closed pipe stays quiet:
 /// the binary restores SIGPIPE's default action, and a caller that ignores SIGPIPE
 /// gets `Ok` so that `| head` is never an error.
 pub fn out_line(args: std::fmt::Arguments) -> penumbra::Result<()> {
+    write_out(|out| out.write_fmt(args).and_then(|_| out.write_all(b"\n")))
+}
+
+fn write_out(
+    write: impl FnOnce(&mut std::io::StdoutLock<'static>) -> std::io::Result<()>,
+) -> penumbra::Result<()> {
     let mut out = std::io::stdout().lock();
-    let r = out
-        .write_fmt(args)
-        .and_then(|_| out.write_all(b"\n"))
-        .and_then(|_| out.flush());
-    match r {
+    match write(&mut out).and_then(|_| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(stdout_error(e)),
         _ => Ok(()),
     }

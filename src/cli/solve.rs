@@ -1,6 +1,7 @@
 //! `penumbra solve`: argument parsing and printing only; the radiosity solve is
 //! `penumbra::radiosity`, the view factors `penumbra::matrix`.
 
+use super::paths::{out_text, outln, refuse_same_file};
 use penumbra::matrix::{self, MatrixOptions};
 use penumbra::radiosity::{self, SolveOptions};
 use std::path::PathBuf;
@@ -39,6 +40,9 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> penumbra::Result<()> {
+    for out in args.output.iter().chain(&args.svg) {
+        refuse_same_file(out, &[&args.scene])?;
+    }
     let scene = penumbra::scene::load(&args.scene)?;
     let located = |e: &dyn std::fmt::Display| {
         penumbra::Error::Request(format!("{}: {e}", args.scene.display()))
@@ -99,11 +103,11 @@ pub fn run(args: Args) -> penumbra::Result<()> {
             "absorbed": sol.absorbed(),
             "view_factor_max_error_estimate": m.max_error_estimate(),
         });
-        println!("{v}");
+        outln!("{v}");
     } else if args.output.is_some() {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        print!("{csv}");
+        out_text(&csv)?;
         eprintln!("{summary}");
     }
     Ok(())
