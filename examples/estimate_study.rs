@@ -251,7 +251,10 @@ fn report(all: &[Obs]) {
     let tq: Vec<&Obs> = all.iter().filter(|o| o.target.is_some()).collect();
     // The same rounding allowance: a relative target on a blocked pair (F = 1e-31 of
     // rounding residue) asks for nothing meaningful.
-    let met = tq.iter().filter(|o| o.err <= o.target.unwrap() + 1e-15).count();
+    let met = tq
+        .iter()
+        .filter(|o| o.err <= o.target.unwrap() + 1e-15)
+        .count();
     let est_ok = tq
         .iter()
         .filter(|o| o.est <= o.target.unwrap() || !o.approximated)
