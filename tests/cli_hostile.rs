@@ -351,14 +351,20 @@ fn long_help_shows_the_subcommands_long_description() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("Batch mode (--batch FILE"), "{text}");
-    for sub in ["ff", "bake", "sweep", "verify", "info"] {
+    for sub in [
+        "ff", "bake", "sweep", "verify", "info", "import", "matrix", "solve",
+    ] {
         let out = bin().args([sub, "--help"]).output().unwrap();
         let long = String::from_utf8_lossy(&out.stdout).into_owned();
         let out = bin().args([sub, "-h"]).output().unwrap();
         let short = String::from_utf8_lossy(&out.stdout).into_owned();
-        assert!(
-            long.len() > short.len(),
-            "{sub}: --help is no longer than -h"
+        // The first paragraph is long_about under --help and about under -h; a doc
+        // comment on the Command variant made both the short one.
+        let first = |t: &str| t.lines().next().unwrap_or("").to_string();
+        assert_ne!(
+            first(&long),
+            first(&short),
+            "{sub}: --help shows no long help"
         );
     }
 }

@@ -45,9 +45,7 @@ enum Command {
     Verify(verify::Args),
     Import(import::Args),
     Info(info::Args),
-    /// Every view factor F_ij between the scene's surfaces.
     Matrix(matrix::Args),
-    /// Diffuse radiosity on the scene's surfaces.
     Solve(solve::Args),
 }
 
