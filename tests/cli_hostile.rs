@@ -20,6 +20,17 @@ fn temp_dir(test: &str) -> PathBuf {
 }
 
 const SCENE: &str = "# S1, S2 and one occluder\n0 0 1 0\n1 2 0 2\n0.3 1 0.6 1.1\n";
+/// A box of surfaces (scene format version 2) for `matrix` and `solve`.
+const ROOM: &str = "#penumbra-scene 2\nenclosure=1\n0 0 4 0 name=floor reflectance=0.3\n\
+4 0 4 2 name=right reflectance=0.5\n4 2 0 2 name=ceiling emission=10\n\
+0 2 0 0 name=left reflectance=0.5\n1.5 0.7 2.5 0.7\n";
+
+fn room_in(dir: &Path) -> PathBuf {
+    let p = dir.join("room.scene");
+    std::fs::write(&p, ROOM).unwrap();
+    p
+}
+
 const S1: &str = "0,0,1,0";
 const S2: &str = "1,2,0,2";
 
@@ -247,6 +258,9 @@ fn every_subcommand_reports_a_failed_stdout_instead_of_panicking() {
     let c = cache.to_str().unwrap();
     let c2 = d.join("c2.pbc");
     let out_dir = d.join("out");
+    let room = room_in(&d);
+    let m_out = d.join("m.csv");
+    let vs2 = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/vs2/box.vs2");
     let runs: Vec<Vec<&str>> = vec![
         vec!["ff", s, "--s1", S1, "--s2", S2],
         vec!["ff", s, "--s1", S1, "--s2", S2, "--json"],
@@ -271,6 +285,17 @@ fn every_subcommand_reports_a_failed_stdout_instead_of_panicking() {
         vec!["sweep", c, "--s1", S1, "--s2", S2, "--check-only"],
         vec!["query", c, "--s1", S1, "--s2", S2],
         vec!["scene", "validation"],
+        vec!["matrix", room.to_str().unwrap()],
+        vec!["matrix", room.to_str().unwrap(), "--json"],
+        vec![
+            "matrix",
+            room.to_str().unwrap(),
+            "-o",
+            m_out.to_str().unwrap(),
+        ],
+        vec!["solve", room.to_str().unwrap()],
+        vec!["solve", room.to_str().unwrap(), "--json"],
+        vec!["import", vs2],
     ];
     for args in runs {
         let full = std::fs::OpenOptions::new()
@@ -326,14 +351,20 @@ fn long_help_shows_the_subcommands_long_description() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("Batch mode (--batch FILE"), "{text}");
-    for sub in ["ff", "bake", "sweep", "verify", "info"] {
+    for sub in [
+        "ff", "bake", "sweep", "verify", "info", "import", "matrix", "solve",
+    ] {
         let out = bin().args([sub, "--help"]).output().unwrap();
         let long = String::from_utf8_lossy(&out.stdout).into_owned();
         let out = bin().args([sub, "-h"]).output().unwrap();
         let short = String::from_utf8_lossy(&out.stdout).into_owned();
-        assert!(
-            long.len() > short.len(),
-            "{sub}: --help is no longer than -h"
+        // The first paragraph is long_about under --help and about under -h; a doc
+        // comment on the Command variant made both the short one.
+        let first = |t: &str| t.lines().next().unwrap_or("").to_string();
+        assert_ne!(
+            first(&long),
+            first(&short),
+            "{sub}: --help shows no long help"
         );
     }
 }
@@ -636,4 +667,28 @@ fn an_output_that_cannot_be_written_is_one_error_line_naming_it() {
         assert!(err.contains(scene.to_str().unwrap()), "{args:?}: {err}");
     }
     assert_eq!(std::fs::read_to_string(&scene).unwrap(), SCENE);
+}
+
+#[test]
+fn matrix_and_solve_refuse_outputs_that_are_their_scene() {
+    let d = temp_dir("matrix-self");
+    let room = room_in(&d);
+    let same = d.join(".").join("room.scene");
+    for args in [
+        vec!["matrix", "-o"],
+        vec!["matrix", "--npy"],
+        vec!["solve", "-o"],
+        vec!["solve", "--svg"],
+    ] {
+        let out = bin()
+            .arg(args[0])
+            .arg(&room)
+            .arg(args[1])
+            .arg(&same)
+            .output()
+            .unwrap();
+        let err = one_error_line(&out, 1);
+        assert!(err.contains("is the input file"), "{args:?}: {err}");
+        assert_eq!(std::fs::read_to_string(&room).unwrap(), ROOM);
+    }
 }
