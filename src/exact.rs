@@ -395,7 +395,7 @@ pub fn check_request(s1: &Segment, s2: &Segment) -> Result<(), ExactError> {
 /// Below this |S1| the sweep's products of S1-sized numbers (its coordinates times a
 /// small sine, two of its sides in a sign test) can fall into subnormals and lose
 /// digits; above it the request is swept as given, bit for bit as before.
-const MIN_SWEPT_S1: f64 = 6.668014432879854e-241; // 2^-800
+pub const MIN_SWEPT_S1: f64 = 6.668014432879854e-241; // 2^-800
 
 /// A scaled request keeps its extent below 2^500, so that products of two coordinates
 /// (crossings, hull axes) stay below 2^1000.

@@ -140,6 +140,10 @@ pub enum QueryError {
     /// and bake the scene again.
     #[error(transparent)]
     Cache(#[from] CacheError),
+    /// The request is outside what f64 can compute (S1 far too short for its distance
+    /// to S2); the message says how to fix it.
+    #[error(transparent)]
+    Exact(#[from] exact::ExactError),
     /// ε must be a finite number ≥ 0 (0 means exact).
     #[error("eps {0} is not a finite number >= 0")]
     BadEps(f64),
@@ -489,6 +493,21 @@ pub fn query<D: AsRef<[u8]>>(
             });
         }
     }
+    if s1.length() < exact::MIN_SWEPT_S1 {
+        // So short an S1 needs the exact sweep's rescaled frame (the tables' boxes live
+        // in world coordinates): answer it exactly.
+        let mut a = query_exact(cache, s1, s2)?;
+        a.eps = if opts.target.is_some() { 0.0 } else { opts.eps };
+        a.target = opts.target.map(|t| (t.name(), t.value()));
+        a.exact = false;
+        a.criterion = if opts.target.is_some() {
+            "target"
+        } else {
+            opts.criterion.name()
+        };
+        a.time_s = start.elapsed().as_secs_f64();
+        return Ok(a);
+    }
     let mut ans = Answer {
         form_factor: 0.0,
         error_estimate: 0.0,
@@ -777,6 +796,7 @@ pub fn query_exact<D: AsRef<[u8]>>(
     let start = Instant::now();
     check_segment(s1, "S1")?;
     check_segment(s2, "S2")?;
+    exact::check_request(s1, s2)?;
     let n = cache.segment_count() as usize;
     let mut segs = Vec::with_capacity(n);
     for i in 0..n {

@@ -332,3 +332,41 @@ fn small_hulls_answer_a_target_exactly() {
     assert_eq!((a.error_estimate, a.clusters_approximated), (0.0, 0));
     assert!((a.form_factor - form_factor(&s1, &s2, &segs)).abs() < 1e-12);
 }
+
+#[test]
+fn query_with_a_subnormal_emitter_matches_the_exact_rescaled_sweep() {
+    let segs = generate::band_cloud(300, 5);
+    let cache = baked(&segs);
+    let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+    for len in [5e-324, 1e-310, 1e-250] {
+        let s1 = Segment::from_coords(0.5, 0.0, 0.5 + len, 0.0);
+        let f = form_factor(&s1, &s2, &segs);
+        assert!(f > 0.0 && f.is_finite());
+        for o in [
+            QueryOptions::default(),
+            QueryOptions {
+                eps: 0.1,
+                ..QueryOptions::default()
+            },
+            target(1e-3),
+        ] {
+            let a = query(&cache, &s1, &s2, &o).unwrap();
+            assert!(
+                (a.form_factor - f).abs() <= 1e-12 * f,
+                "{len}: {} vs {f}",
+                a.form_factor
+            );
+        }
+    }
+    // Beyond what f64 holds: refused, not NaN.
+    let s1 = Segment::from_coords(0.0, 0.0, 5e-324, 0.0);
+    let far = Segment::from_coords(1e90, 1.0, 0.0, 1e90);
+    assert!(matches!(
+        query(&cache, &s1, &far, &QueryOptions::default()),
+        Err(QueryError::Exact(_))
+    ));
+    assert!(matches!(
+        query::query_exact(&cache, &s1, &far),
+        Err(QueryError::Exact(_))
+    ));
+}
