@@ -339,7 +339,7 @@ fn query_with_a_subnormal_emitter_matches_the_exact_rescaled_sweep() {
     let cache = baked(&segs);
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
     for len in [5e-324, 1e-310, 1e-250] {
-        let s1 = Segment::from_coords(0.5, 0.0, 0.5 + len, 0.0);
+        let s1 = Segment::from_coords(0.0, 0.0, len, 0.0);
         let f = form_factor(&s1, &s2, &segs);
         assert!(f > 0.0 && f.is_finite());
         for o in [
