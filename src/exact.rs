@@ -327,7 +327,7 @@ fn opposite_signs(f: f64, g: f64) -> bool {
 /// Statistics of one exact evaluation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ExactStats {
-    /// Panels between critical directions (one ρ-sweep each).
+    /// Stretches of θ started with a fresh sort (where the beam exists, cut at π/2).
     pub panels: usize,
     /// Swaps of adjacent interval ends followed by the kinetic sweep.
     pub swaps: usize,
@@ -496,8 +496,16 @@ fn sweep_request(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f64, Ex
         .iter()
         .filter_map(|s| Blocker::new(&prep, s))
         .collect();
-    let (total, mut stats) = integrate_exact(&prep, &blockers);
-    stats.occluders = blockers.len();
+    // The panel-free kinetic sweep over fixed piece ends (measured 4-5x faster than
+    // [`integrate_exact`], which re-sorts at every critical direction; that one stays
+    // as an independent cross-check in the tests).
+    let scene = crate::perdir::Scene::new(&prep, &blockers);
+    let (total, ks) = scene.integrate_kinetic(None, &[]);
+    let stats = ExactStats {
+        panels: ks.panels,
+        swaps: ks.swaps,
+        occluders: blockers.len(),
+    };
     ((total / (2.0 * prep.len1)).clamp(0.0, 1.0), stats)
 }
 

@@ -960,3 +960,398 @@ mod box_tests {
         }
     }
 }
+
+/// What an interval end belongs to, for the kinetic sweep.
+#[derive(Clone, Copy, Debug)]
+enum Obj {
+    /// The ρ-range of S1' (resp. S2'): inside both is the beam.
+    S1,
+    S2,
+    /// An exact piece of density d (∞: opaque).
+    Piece(f64),
+    /// An approximated box (its density is per τ̄ cell).
+    Box(u32),
+}
+
+#[derive(Clone, Copy, Debug)]
+struct KEv {
+    point: DVec2,
+    obj: u32,
+    /// The first of its object's two ends in the current order: it opens the object.
+    opens: bool,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct KState {
+    in1: i32,
+    in2: i32,
+    opaque: i32,
+    density: f64,
+}
+
+#[derive(Clone, Copy)]
+struct KSwap {
+    theta: f64,
+    k: usize,
+    stamp: u32,
+}
+impl PartialEq for KSwap {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for KSwap {}
+impl PartialOrd for KSwap {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for KSwap {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        o.theta.total_cmp(&self.theta).then(o.k.cmp(&self.k))
+    }
+}
+
+/// Counters of one kinetic integration.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct KineticStats {
+    /// Stretches of θ started with a fresh sort (beam panels, τ̄ cells).
+    pub panels: usize,
+    /// Swaps of adjacent ends followed.
+    pub swaps: usize,
+}
+
+struct Kin<'s> {
+    objs: Vec<Obj>,
+    box_density: &'s [f64],
+    ev: Vec<KEv>,
+    state: Vec<KState>,
+    stamp: Vec<u32>,
+    heap: std::collections::BinaryHeap<KSwap>,
+}
+
+impl Kin<'_> {
+    fn apply(&self, mut s: KState, e: &KEv) -> KState {
+        let d = if e.opens { 1 } else { -1 };
+        match self.objs[e.obj as usize] {
+            Obj::S1 => s.in1 += d,
+            Obj::S2 => s.in2 += d,
+            Obj::Piece(x) if x == f64::INFINITY => s.opaque += d,
+            Obj::Piece(x) => s.density += d as f64 * x,
+            Obj::Box(b) => {
+                let x = self.box_density[b as usize];
+                if x == f64::INFINITY {
+                    s.opaque += d
+                } else {
+                    s.density += d as f64 * x
+                }
+            }
+        }
+        s
+    }
+
+    fn vis(s: &KState) -> f64 {
+        if s.in1 <= 0 || s.in2 <= 0 || s.opaque > 0 {
+            0.0
+        } else if s.density > 1e-12 {
+            (-s.density).exp()
+        } else {
+            1.0
+        }
+    }
+
+    fn piece(&self, k: usize) -> DVec2 {
+        let w = Self::vis(&self.state[k]);
+        if w == 0.0 {
+            DVec2::ZERO
+        } else {
+            (self.ev[k + 1].point - self.ev[k].point) * w
+        }
+    }
+
+    fn recompute(&mut self) -> DVec2 {
+        let mut st = KState::default();
+        for k in 0..self.ev.len() {
+            st = self.apply(st, &self.ev[k]);
+            self.state[k] = st;
+        }
+        let mut ab = DVec2::ZERO;
+        for k in 0..self.ev.len().saturating_sub(1) {
+            ab += self.piece(k);
+        }
+        ab
+    }
+
+    /// The next θ ≥ `now` (before `end`) at which end k+1 passes below end k.
+    fn schedule(&mut self, k: usize, now: f64, end: f64) {
+        let d = self.ev[k + 1].point - self.ev[k].point;
+        if d == DVec2::ZERO {
+            return;
+        }
+        let phi = d.y.atan2(d.x);
+        let mut t = phi + 0.5 * PI;
+        let two_pi = 2.0 * PI;
+        let slack = 1e-12;
+        while t < now - slack {
+            t += two_pi;
+        }
+        while t - two_pi >= now - slack {
+            t -= two_pi;
+        }
+        if t < end {
+            self.stamp[k] = self.stamp[k].wrapping_add(1);
+            self.heap.push(KSwap {
+                theta: t.max(now),
+                k,
+                stamp: self.stamp[k],
+            });
+        }
+    }
+
+    /// `∫_a^b m dθ` for the current events, following every swap.
+    fn run(&mut self, a: f64, b: f64, stats: &mut KineticStats) -> f64 {
+        stats.panels += 1;
+        // The order just after a: by ρ at a, ties by how fast ρ grows there. (Sorting
+        // at a point inside the stretch instead would apply, on [a, that point], swaps
+        // that happen only later: measured 2.5e-11 relative at |S1| = 1e-10, where the
+        // first swaps come 5e-11 rad after a.)
+        let (ua, va) = (u(a), v(a));
+        let mut keyed: Vec<((f64, f64), KEv)> = self
+            .ev
+            .iter()
+            .map(|e| ((e.point.dot(ua), e.point.dot(va)), *e))
+            .collect();
+        keyed.sort_unstable_by(|x, y| {
+            x.0 .0
+                .total_cmp(&y.0 .0)
+                .then(x.0 .1.total_cmp(&y.0 .1))
+                .then(x.1.point.x.total_cmp(&y.1.point.x))
+                .then(x.1.point.y.total_cmp(&y.1.point.y))
+                .then(x.1.obj.cmp(&y.1.obj))
+        });
+        self.ev.clear();
+        self.ev.extend(keyed.into_iter().map(|k| k.1));
+        // The first end of each object opens it.
+        let mut seen = vec![false; self.objs.len()];
+        for e in self.ev.iter_mut() {
+            e.opens = !seen[e.obj as usize];
+            seen[e.obj as usize] = true;
+        }
+        let n = self.ev.len();
+        self.state.clear();
+        self.state.resize(n, KState::default());
+        self.stamp.clear();
+        self.stamp.resize(n, 0);
+        self.heap.clear();
+        let mut ab = self.recompute();
+        for k in 0..n - 1 {
+            self.schedule(k, a, b);
+        }
+        let mut total = 0.0;
+        let mut now = a;
+        let mut since = 0u32;
+        while let Some(sw) = self.heap.pop() {
+            if sw.stamp != self.stamp[sw.k] {
+                continue;
+            }
+            let k = sw.k;
+            total += closed(ab, now, sw.theta);
+            now = sw.theta;
+            let lo = k.saturating_sub(1);
+            let hi = (k + 1).min(n - 2);
+            for j in lo..=hi {
+                ab -= self.piece(j);
+            }
+            self.ev.swap(k, k + 1);
+            if self.ev[k].obj == self.ev[k + 1].obj {
+                // An object's own two ends: the first still opens it.
+                self.ev[k].opens = true;
+                self.ev[k + 1].opens = false;
+            } else {
+                let before = if k == 0 {
+                    KState::default()
+                } else {
+                    self.state[k - 1]
+                };
+                self.state[k] = self.apply(before, &self.ev[k]);
+            }
+            for j in lo..=hi {
+                ab += self.piece(j);
+            }
+            stats.swaps += 1;
+            since += 1;
+            if since == 512 {
+                ab = self.recompute();
+                since = 0;
+            }
+            self.stamp[k] = self.stamp[k].wrapping_add(1);
+            if k > 0 {
+                self.schedule(k - 1, now, b);
+            }
+            if k + 2 < n {
+                self.schedule(k + 1, now, b);
+            }
+        }
+        total + closed(ab, now, b)
+    }
+}
+
+/// `∫_a^b (A cos θ + B sin θ) dθ` in the product form `2 sin(h) (A cos c + B sin c)`,
+/// which keeps its digits on short intervals.
+fn closed(ab: DVec2, a: f64, b: f64) -> f64 {
+    let (c, h) = (0.5 * (a + b), 0.5 * (b - a));
+    2.0 * h.sin() * (ab.x * c.cos() + ab.y * c.sin())
+}
+
+impl Scene {
+    /// `∫ m(θ) dθ` over [0, π] exactly, by a kinetic sweep over the fixed ends of the
+    /// pieces (all if `None`) and of the boxes (τ̄ of the nearest table sample, as
+    /// [`CutBox::nearest`] says; boxes must lie in front of both S1's and S2's lines).
+    ///
+    /// Every end is a fixed point and an object's coverage is "between its two ends"
+    /// whatever their order, so no panel is needed where the exact sweep of
+    /// `crate::exact` cuts at every critical direction: the order is sorted once per
+    /// stretch where the beam exists (and per τ̄ cell when there are boxes, whose
+    /// extreme corners change at π/2), and every swap after that is one local update.
+    pub fn integrate_kinetic(
+        &self,
+        pieces: Option<&[u32]>,
+        boxes: &[CutBox],
+    ) -> (f64, KineticStats) {
+        let mut objs = vec![Obj::S1, Obj::S2];
+        let all: Vec<u32> = match pieces {
+            Some(p) => p.to_vec(),
+            None => (0..self.pieces.len() as u32).collect(),
+        };
+        let mut base: Vec<KEv> = Vec::with_capacity(4 + 2 * all.len());
+        let ev = |point: DVec2, obj: usize| KEv {
+            point,
+            obj: obj as u32,
+            opens: false,
+        };
+        for (i, o) in [(0usize, 0usize), (1, 0), (2, 1), (3, 1)] {
+            base.push(ev(self.points[i], o));
+        }
+        for &k in &all {
+            let p = self.pieces[k as usize];
+            let o = objs.len();
+            objs.push(Obj::Piece(p.density));
+            base.push(ev(self.points[p.s as usize], o));
+            base.push(ev(self.points[p.t as usize], o));
+        }
+        let first_box = objs.len();
+        for b in 0..boxes.len() {
+            objs.push(Obj::Box(b as u32));
+        }
+        let mut box_density = vec![0.0; boxes.len()];
+        // Stretches: where the beam exists, cut at π/2 and, with boxes, at the τ̄ cells.
+        let mut cuts: Vec<f64> = vec![0.5 * PI];
+        let mut ns: Vec<usize> = boxes.iter().map(|b| b.tau_bar.len()).collect();
+        ns.sort_unstable();
+        ns.dedup();
+        for n in ns {
+            for i in 0..n {
+                cuts.push((i as f64 + 0.5) * PI / n as f64);
+            }
+        }
+        let mut stats = KineticStats::default();
+        let mut total = 0.0;
+        let mut kin = Kin {
+            objs,
+            box_density: &[],
+            ev: Vec::new(),
+            state: Vec::new(),
+            stamp: Vec::new(),
+            heap: Default::default(),
+        };
+        for (pa, pb) in self.beam_panels() {
+            let mut edges = vec![pa, pb];
+            edges.extend(cuts.iter().copied().filter(|&c| c > pa && c < pb));
+            edges.sort_by(|x, y| x.total_cmp(y));
+            for w in edges.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                if !(b > a) {
+                    continue;
+                }
+                let mid = 0.5 * (a + b);
+                let upos = u(mid).x >= 0.0;
+                let mut evs = base.clone();
+                for (bi, bx) in boxes.iter().enumerate() {
+                    let t = bx.tau_at(mid);
+                    box_density[bi] = if t >= 1.0 {
+                        0.0
+                    } else if t > 0.0 {
+                        -t.ln()
+                    } else {
+                        f64::INFINITY
+                    };
+                    let (lc, hc) = if upos {
+                        (bx.min, bx.max)
+                    } else {
+                        (
+                            DVec2::new(bx.max.x, bx.min.y),
+                            DVec2::new(bx.min.x, bx.max.y),
+                        )
+                    };
+                    evs.push(ev(lc, first_box + bi));
+                    evs.push(ev(hc, first_box + bi));
+                }
+                kin.ev = evs;
+                let densities = box_density.clone();
+                let mut k2 = Kin {
+                    objs: std::mem::take(&mut kin.objs),
+                    box_density: &densities,
+                    ev: std::mem::take(&mut kin.ev),
+                    state: std::mem::take(&mut kin.state),
+                    stamp: std::mem::take(&mut kin.stamp),
+                    heap: std::mem::take(&mut kin.heap),
+                };
+                total += k2.run(a, b, &mut stats);
+                kin.objs = k2.objs;
+                kin.state = k2.state;
+                kin.stamp = k2.stamp;
+                kin.heap = k2.heap;
+            }
+        }
+        (total, stats)
+    }
+}
+
+#[cfg(test)]
+mod kinetic_tests {
+    use super::*;
+    use crate::geometry::Segment;
+    use crate::scene::SceneSegment;
+
+    #[test]
+    fn kinetic_without_panels_matches_the_panel_sweep() {
+        let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+        let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+        for (n, seed, transparent) in [
+            (0usize, 1u64, false),
+            (60, 2, false),
+            (200, 3, false),
+            (150, 4, true),
+        ] {
+            let mut occ = crate::generate::band_cloud(n.max(1), seed);
+            if n == 0 {
+                occ.clear();
+            }
+            if transparent {
+                for (k, o) in occ.iter_mut().enumerate() {
+                    if k % 2 == 0 {
+                        o.t = 0.4;
+                    }
+                }
+            }
+            let prep = Prepared::new(&s1, &s2).unwrap();
+            let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
+            let sc = Scene::new(&prep, &bl);
+            let (v, _) = sc.integrate_kinetic(None, &[]);
+            let want = crate::exact::form_factor(&s1, &s2, &occ);
+            let f = v / (2.0 * prep.len1);
+            assert!((f - want).abs() < 1e-12, "n {n}: {f} vs {want}");
+            let _ = SceneSegment::opaque(s1);
+        }
+    }
+}

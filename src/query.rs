@@ -10,7 +10,7 @@
 use crate::bake::table;
 use crate::cache::{Cache, CacheError, NodeRecord};
 use crate::estimate::{self, ExactSamples, Sampling};
-use crate::exact::{self, normal_angle_of_line, Blocker, BoxBlocker, Frame, Prepared};
+use crate::exact::{self, normal_angle_of_line, Blocker, Frame, Prepared};
 use crate::geometry::{DVec2, Segment};
 use crate::perdir::{self, CutBox};
 use crate::scene::SceneSegment;
@@ -541,7 +541,7 @@ pub fn query<D: AsRef<[u8]>>(
     let walk = Walk::new(cache, &geo.prep)?;
     if walk.nodes.is_empty() {
         // Nothing of the scene is in the way: the unoccluded (crossed strings) value.
-        let (total, _) = exact::integrate(&geo.prep, &[], &[]);
+        let (total, _) = perdir::Scene::new(&geo.prep, &[]).integrate_kinetic(None, &[]);
         ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
         ans.time_s = start.elapsed().as_secs_f64();
         return Ok(ans);
@@ -622,34 +622,21 @@ fn query_eps<D: AsRef<[u8]>>(
     ans.clusters_visited = cut.visited;
     ans.leaves_opened = cut.leaves.len();
     ans.clusters_approximated = cut.boxes.len();
-    let mut blockers: Vec<Blocker> = Vec::with_capacity(cut.blocker_count(walk));
-    for &i in &cut.leaves {
-        if let Some(r) = walk.nodes[i].leaf.clone() {
-            blockers.extend_from_slice(&walk.blockers[r]);
-        }
-    }
-    let mut boxes = Vec::with_capacity(cut.boxes.len());
     for &i in &cut.boxes {
-        let n = &walk.nodes[i];
-        boxes.push(BoxBlocker {
-            min: n.min,
-            max: n.max,
-            tau_bar: cache.table(n.table_row, table::TAU_BAR)?,
-        });
-        ans.error_bound += node_bound(cache, geo, scale, n)?;
+        ans.error_bound += node_bound(cache, geo, scale, &walk.nodes[i])?;
     }
-    ans.segments = blockers.len();
-    let (total, _) = exact::integrate(&geo.prep, &blockers, &boxes);
+    ans.segments = cut.blocker_count(walk);
+    let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
+    let pieces = cut_pieces(&scene, walk, &cut);
+    let cboxes = cut_boxes(cache, walk, &cut, true)?;
+    let (total, _) = scene.integrate_kinetic(Some(&pieces), &cboxes);
     ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
     if cut.boxes.is_empty() {
         ans.stopped_by = stop::EXACT;
         return Ok(());
     }
     ans.stopped_by = stop::EPS;
-    let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
     let ex = ExactSamples::new(&scene, sampling, seed, false);
-    let pieces = cut_pieces(&scene, walk, &cut);
-    let cboxes = cut_boxes(cache, walk, &cut, true)?;
     let est = estimate::estimate(
         &scene,
         &ex,
@@ -695,7 +682,8 @@ fn query_target<D: AsRef<[u8]>>(
         ans.clusters_visited = cut.visited;
         ans.leaves_opened = cut.leaves.len();
         ans.segments = walk.blockers.len();
-        let (total, _) = exact::integrate(&geo.prep, &walk.blockers, &[]);
+        let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
+        let (total, _) = scene.integrate_kinetic(None, &[]);
         ans.form_factor = (total * norm).clamp(0.0, 1.0);
         ans.stopped_by = stop::EXACT;
         return Ok(());
@@ -747,7 +735,7 @@ fn query_target<D: AsRef<[u8]>>(
     ans.segments = cut.blocker_count(walk);
     if cut.boxes.is_empty() {
         // Nothing approximated: the exact integral of what the hull holds.
-        let (total, _) = exact::integrate(&geo.prep, &walk.blockers, &[]);
+        let (total, _) = scene.integrate_kinetic(None, &[]);
         ans.form_factor = (total / (2.0 * len1)).clamp(0.0, 1.0);
         ans.stopped_by = stop::EXACT;
         return Ok(());
@@ -756,22 +744,9 @@ fn query_target<D: AsRef<[u8]>>(
     // certified per-direction integration on cuts with many boxes, whose corners
     // multiply the kinks to certify); the estimate sampled the same cut (τ̄ of the
     // nearest table sample, as the sweep uses it).
-    let mut blockers: Vec<Blocker> = Vec::with_capacity(cut.blocker_count(walk));
-    for &i in &cut.leaves {
-        if let Some(r) = walk.nodes[i].leaf.clone() {
-            blockers.extend_from_slice(&walk.blockers[r]);
-        }
-    }
-    let mut kboxes = Vec::with_capacity(cut.boxes.len());
-    for &i in &cut.boxes {
-        let n = &walk.nodes[i];
-        kboxes.push(BoxBlocker {
-            min: n.min,
-            max: n.max,
-            tau_bar: cache.table(n.table_row, table::TAU_BAR)?,
-        });
-    }
-    let (total, _) = exact::integrate(&geo.prep, &blockers, &kboxes);
+    let boxes = cut_boxes(cache, walk, &cut, true)?;
+    let pieces = cut_pieces(&scene, walk, &cut);
+    let (total, _) = scene.integrate_kinetic(Some(&pieces), &boxes);
     ans.form_factor = (total * norm).clamp(0.0, 1.0);
     ans.correction = est.correction;
     ans.error_estimate = est.error;
