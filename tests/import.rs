@@ -912,3 +912,79 @@ fn a_hand_made_vs2_with_a_bad_cmb_is_an_error_not_a_panic() {
         assert!(e.to_string().starts_with("in.vs2:7:5: "), "{e}");
     }
 }
+
+// ---- what the import is for: the view-factor matrix of a View2D enclosure -----------------
+
+#[test]
+fn penumbra_matrix_on_an_imported_enclosure_matches_pair_form_factors() {
+    let dir = temp_dir("matrix");
+    let out = dir.join("room.scene");
+    run_ok(&[
+        "import".as_ref(),
+        vs2_path("room.vs2").as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    let m = run_ok(&[
+        "matrix".as_ref(),
+        out.as_os_str(),
+        "--exact".as_ref(),
+        "--json".as_ref(),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
+    let names: Vec<&str> = v["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    // Combined surfaces are reported once: the floor with its two pieces, the rug with
+    // the grate, the right wall with its top part.
+    assert_eq!(
+        names,
+        ["floor", "rug", "right", "window", "ceiling", "left"]
+    );
+    let lengths: Vec<f64> = v["lengths"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(lengths, [2.5, 1.5, 1.0, 1.0, 4.0, 2.0]);
+    let f = |i: usize, j: usize| v["F"][i][j].as_f64().unwrap();
+    // The truth, pair by pair from the library's exact form factor on the scene's own
+    // segments: from a union, the length-weighted mean of its parts' rows; to a union,
+    // the sum over its parts.
+    let (_, s) = imported("room.vs2");
+    let parts = |name: &str| -> Vec<Segment> {
+        let k = index_of(&s, name);
+        s.surfaces
+            .iter()
+            .enumerate()
+            .filter(|(i, g)| *i == k || g.combine == Some(k))
+            .map(|(_, g)| s.segments[g.segment].seg)
+            .collect()
+    };
+    for (i, a) in names.iter().enumerate() {
+        for (j, b) in names.iter().enumerate() {
+            let (pa, pb) = (parts(a), parts(b));
+            let total: f64 = pa.iter().map(|p| p.length()).sum();
+            let want: f64 = pa
+                .iter()
+                .map(|p| {
+                    p.length()
+                        * pb.iter()
+                            .map(|q| penumbra::exact::form_factor(p, q, &s.segments))
+                            .sum::<f64>()
+                })
+                .sum::<f64>()
+                / total;
+            assert!(
+                (f(i, j) - want).abs() < 1e-9,
+                "F({a} → {b}) = {} vs {want}",
+                f(i, j)
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
