@@ -663,18 +663,22 @@ fn cli_errors_missing_directory_same_file_bad_utf8_and_located() {
     assert!(e.contains("the output is the input file"), "{e}");
     #[cfg(unix)]
     {
-        let link = dir.join("link.scene");
-        std::fs::hard_link(&input, &link).unwrap();
-        let e = cli_refused(
-            &[
-                "import".as_ref(),
-                input.as_os_str(),
-                "-o".as_ref(),
-                link.as_os_str(),
-            ],
-            &link.display().to_string(),
-        );
-        assert!(e.contains("the output is the input file"), "{e}");
+        let hard = dir.join("link.scene");
+        std::fs::hard_link(&input, &hard).unwrap();
+        let soft = dir.join("symlink.scene");
+        std::os::unix::fs::symlink(&input, &soft).unwrap();
+        for link in [hard, soft] {
+            let e = cli_refused(
+                &[
+                    "import".as_ref(),
+                    input.as_os_str(),
+                    "-o".as_ref(),
+                    link.as_os_str(),
+                ],
+                &link.display().to_string(),
+            );
+            assert!(e.contains("the output is the input file"), "{e}");
+        }
     }
     assert_eq!(
         std::fs::read(&input).unwrap(),
