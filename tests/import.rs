@@ -992,3 +992,27 @@ fn penumbra_matrix_on_an_imported_enclosure_matches_pair_form_factors() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn subsurfaces_follow_their_base_as_one_run() {
+    // Base 1 on (0,0)-(4,0) with three subsurfaces: in a run after it they are fine, in
+    // any order along the base; a surface between them breaks the run (View2D's rule).
+    let head =
+        "C 0 0 1e-4 8 0 0\nV 1 0 0\nV 2 4 0\nV 3 1 0\nV 4 2 0\nV 5 3 0\nV 6 3.5 0\nV 7 0 1\n\
+                S 1 1 2 0 0 0 0.9 base\n";
+    let run = "S 2 5 6 0 1 0 0.5 c\nS 3 1 3 0 1 0 0.5 a\nS 4 3 4 0 1 0 0.5 b\n";
+    let (_, s) = convert(format!("{head}{run}").as_bytes(), F).unwrap();
+    let pieces: Vec<Segment> = ["base", "base~2"].iter().map(|n| seg_of(&s, n)).collect();
+    assert_eq!(
+        pieces,
+        [
+            Segment::from_coords(2.0, 0.0, 3.0, 0.0),
+            Segment::from_coords(3.5, 0.0, 4.0, 0.0)
+        ]
+    );
+    let broken =
+        "S 2 5 6 0 1 0 0.5 c\nS 3 1 3 0 1 0 0.5 a\nS 4 2 7 0 0 0 0.5 other\nS 5 3 4 0 1 0 0.5 b\n";
+    let (line, column, m, _) = refused(format!("{head}{broken}"));
+    assert_eq!((line, column), (13, 11), "{m}");
+    assert!(m.contains("(surface 4 is between)"), "{m}");
+}
