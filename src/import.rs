@@ -18,7 +18,9 @@
 //!   parts, as in View2D, and no two segments of the scene overlap;
 //! - `encl` becomes the `enclosure=1` directive;
 //! - `obs` (an `O` surface that stands for a surface as an obstruction) is checked and
-//!   otherwise not needed: in penumbra every surface occludes;
+//!   otherwise not needed: in penumbra every surface occludes. An `O` record on exactly
+//!   the segment of an `S` record (either direction) is dropped, since a second segment
+//!   there would hide the surface's front;
 //! - emissivities are clamped to [0.001, 0.999] as View2D does; names that repeat get
 //!   `@N` (their View2D surface number) appended, since penumbra's names are unique.
 //!
@@ -993,6 +995,35 @@ pub fn to_scene_text(vs2: &Vs2, file: &str) -> Result<String, ImportError> {
             ));
         }
     }
+    // An O record on exactly the segment of an S record (View2D's way of giving a
+    // surface's obstruction, `obs`) is dropped: the surface already occludes, and a
+    // second segment on it would hide the surface's own front (both are at the same
+    // place on every line through them).
+    let key = |a: crate::DVec2, b: crate::DVec2| {
+        let (p, q) = (
+            (a.x.to_bits(), a.y.to_bits()),
+            (b.x.to_bits(), b.y.to_bits()),
+        );
+        if p <= q {
+            (p, q)
+        } else {
+            (q, p)
+        }
+    };
+    let mut on_surface = std::collections::HashMap::new();
+    for r in &radiating {
+        on_surface.entry(key(r.v1, r.v2)).or_insert(r.number);
+    }
+    let mut dropped = std::collections::HashSet::new();
+    for o in vs2.surfaces.iter().filter(|s| s.obstruction) {
+        if let Some(n) = on_surface.get(&key(o.v1, o.v2)) {
+            notes.push(format!(
+                "O {} dropped: it is the segment of S {n}, which occludes already",
+                o.number
+            ));
+            dropped.insert(o.number);
+        }
+    }
     for n in &notes {
         let _ = writeln!(s, "# note: {n}");
     }
@@ -1060,7 +1091,11 @@ pub fn to_scene_text(vs2: &Vs2, file: &str) -> Result<String, ImportError> {
             }
         }
     }
-    for o in vs2.surfaces.iter().filter(|s| s.obstruction) {
+    for o in vs2
+        .surfaces
+        .iter()
+        .filter(|s| s.obstruction && !dropped.contains(&s.number))
+    {
         let _ = writeln!(
             s,
             "{} {} {} {}  # O {}",

@@ -1016,3 +1016,46 @@ fn subsurfaces_follow_their_base_as_one_run() {
     assert_eq!((line, column), (13, 11), "{m}");
     assert!(m.contains("(surface 4 is between)"), "{m}");
 }
+
+#[test]
+fn an_obstruction_on_a_surface_segment_is_dropped_so_the_face_still_sees() {
+    // View2D gives a two-sided plate as two S faces with `obs` naming an O record on the
+    // same vertices. Kept, that O segment would hide the face that runs its way (the
+    // regression this pins: plate-west's whole row of F was 0, the box's rows summed to
+    // 0.92 instead of 1).
+    let (text, s) = imported("plate.vs2");
+    assert!(
+        text.contains("O 7 dropped: it is the segment of S 5"),
+        "{text}"
+    );
+    assert_eq!((s.segments.len(), s.surfaces.len()), (6, 6));
+    let dir = temp_dir("plate");
+    let out = dir.join("plate.scene");
+    std::fs::write(&out, &text).unwrap();
+    let m = run_ok(&[
+        "matrix".as_ref(),
+        out.as_os_str(),
+        "--exact".as_ref(),
+        "--json".as_ref(),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
+    // A closed box with nothing else inside: every row sums to 1.
+    for (i, r) in v["row_sums"].as_array().unwrap().iter().enumerate() {
+        assert!((r.as_f64().unwrap() - 1.0).abs() < 1e-9, "row {i}: {r}");
+    }
+    // The west face sees the left wall unobstructed: crossed strings.
+    let names: Vec<&str> = v["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    let (w, l) = (
+        names.iter().position(|n| *n == "plate-west").unwrap(),
+        names.iter().position(|n| *n == "left").unwrap(),
+    );
+    let want = crossed_strings(&seg_of(&s, "plate-west"), &seg_of(&s, "left"));
+    let f = v["F"][w][l].as_f64().unwrap();
+    assert!((f - want).abs() < 1e-9, "{f} vs {want}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
