@@ -663,18 +663,22 @@ fn cli_errors_missing_directory_same_file_bad_utf8_and_located() {
     assert!(e.contains("the output is the input file"), "{e}");
     #[cfg(unix)]
     {
-        let link = dir.join("link.scene");
-        std::fs::hard_link(&input, &link).unwrap();
-        let e = cli_refused(
-            &[
-                "import".as_ref(),
-                input.as_os_str(),
-                "-o".as_ref(),
-                link.as_os_str(),
-            ],
-            &link.display().to_string(),
-        );
-        assert!(e.contains("the output is the input file"), "{e}");
+        let hard = dir.join("link.scene");
+        std::fs::hard_link(&input, &hard).unwrap();
+        let soft = dir.join("symlink.scene");
+        std::os::unix::fs::symlink(&input, &soft).unwrap();
+        for link in [hard, soft] {
+            let e = cli_refused(
+                &[
+                    "import".as_ref(),
+                    input.as_os_str(),
+                    "-o".as_ref(),
+                    link.as_os_str(),
+                ],
+                &link.display().to_string(),
+            );
+            assert!(e.contains("the output is the input file"), "{e}");
+        }
     }
     assert_eq!(
         std::fs::read(&input).unwrap(),
@@ -911,4 +915,147 @@ fn a_hand_made_vs2_with_a_bad_cmb_is_an_error_not_a_panic() {
         );
         assert!(e.to_string().starts_with("in.vs2:7:5: "), "{e}");
     }
+}
+
+// ---- what the import is for: the view-factor matrix of a View2D enclosure -----------------
+
+#[test]
+fn penumbra_matrix_on_an_imported_enclosure_matches_pair_form_factors() {
+    let dir = temp_dir("matrix");
+    let out = dir.join("room.scene");
+    run_ok(&[
+        "import".as_ref(),
+        vs2_path("room.vs2").as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    let m = run_ok(&[
+        "matrix".as_ref(),
+        out.as_os_str(),
+        "--exact".as_ref(),
+        "--json".as_ref(),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
+    let names: Vec<&str> = v["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    // Combined surfaces are reported once: the floor with its two pieces, the rug with
+    // the grate, the right wall with its top part.
+    assert_eq!(
+        names,
+        ["floor", "rug", "right", "window", "ceiling", "left"]
+    );
+    let lengths: Vec<f64> = v["lengths"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(lengths, [2.5, 1.5, 1.0, 1.0, 4.0, 2.0]);
+    let f = |i: usize, j: usize| v["F"][i][j].as_f64().unwrap();
+    // The truth, pair by pair from the library's exact form factor on the scene's own
+    // segments: from a union, the length-weighted mean of its parts' rows; to a union,
+    // the sum over its parts.
+    let (_, s) = imported("room.vs2");
+    let parts = |name: &str| -> Vec<Segment> {
+        let k = index_of(&s, name);
+        s.surfaces
+            .iter()
+            .enumerate()
+            .filter(|(i, g)| *i == k || g.combine == Some(k))
+            .map(|(_, g)| s.segments[g.segment].seg)
+            .collect()
+    };
+    for (i, a) in names.iter().enumerate() {
+        for (j, b) in names.iter().enumerate() {
+            let (pa, pb) = (parts(a), parts(b));
+            let total: f64 = pa.iter().map(|p| p.length()).sum();
+            let want: f64 = pa
+                .iter()
+                .map(|p| {
+                    p.length()
+                        * pb.iter()
+                            .map(|q| penumbra::exact::form_factor(p, q, &s.segments))
+                            .sum::<f64>()
+                })
+                .sum::<f64>()
+                / total;
+            assert!(
+                (f(i, j) - want).abs() < 1e-9,
+                "F({a} → {b}) = {} vs {want}",
+                f(i, j)
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn subsurfaces_follow_their_base_as_one_run() {
+    // Base 1 on (0,0)-(4,0) with three subsurfaces: in a run after it they are fine, in
+    // any order along the base; a surface between them breaks the run (View2D's rule).
+    let head =
+        "C 0 0 1e-4 8 0 0\nV 1 0 0\nV 2 4 0\nV 3 1 0\nV 4 2 0\nV 5 3 0\nV 6 3.5 0\nV 7 0 1\n\
+                S 1 1 2 0 0 0 0.9 base\n";
+    let run = "S 2 5 6 0 1 0 0.5 c\nS 3 1 3 0 1 0 0.5 a\nS 4 3 4 0 1 0 0.5 b\n";
+    let (_, s) = convert(format!("{head}{run}").as_bytes(), F).unwrap();
+    let pieces: Vec<Segment> = ["base", "base~2"].iter().map(|n| seg_of(&s, n)).collect();
+    assert_eq!(
+        pieces,
+        [
+            Segment::from_coords(2.0, 0.0, 3.0, 0.0),
+            Segment::from_coords(3.5, 0.0, 4.0, 0.0)
+        ]
+    );
+    let broken =
+        "S 2 5 6 0 1 0 0.5 c\nS 3 1 3 0 1 0 0.5 a\nS 4 2 7 0 0 0 0.5 other\nS 5 3 4 0 1 0 0.5 b\n";
+    let (line, column, m, _) = refused(format!("{head}{broken}"));
+    assert_eq!((line, column), (13, 11), "{m}");
+    assert!(m.contains("(surface 4 is between)"), "{m}");
+}
+
+#[test]
+fn an_obstruction_on_a_surface_segment_is_dropped_so_the_face_still_sees() {
+    // View2D gives a two-sided plate as two S faces with `obs` naming an O record on the
+    // same vertices. Kept, that O segment would hide the face that runs its way (the
+    // regression this pins: plate-west's whole row of F was 0, the box's rows summed to
+    // 0.92 instead of 1).
+    let (text, s) = imported("plate.vs2");
+    assert!(
+        text.contains("O 7 dropped: it is the segment of S 5"),
+        "{text}"
+    );
+    assert_eq!((s.segments.len(), s.surfaces.len()), (6, 6));
+    let dir = temp_dir("plate");
+    let out = dir.join("plate.scene");
+    std::fs::write(&out, &text).unwrap();
+    let m = run_ok(&[
+        "matrix".as_ref(),
+        out.as_os_str(),
+        "--exact".as_ref(),
+        "--json".as_ref(),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
+    // A closed box with nothing else inside: every row sums to 1.
+    for (i, r) in v["row_sums"].as_array().unwrap().iter().enumerate() {
+        assert!((r.as_f64().unwrap() - 1.0).abs() < 1e-9, "row {i}: {r}");
+    }
+    // The west face sees the left wall unobstructed: crossed strings.
+    let names: Vec<&str> = v["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    let (w, l) = (
+        names.iter().position(|n| *n == "plate-west").unwrap(),
+        names.iter().position(|n| *n == "left").unwrap(),
+    );
+    let want = crossed_strings(&seg_of(&s, "plate-west"), &seg_of(&s, "left"));
+    let f = v["F"][w][l].as_f64().unwrap();
+    assert!((f - want).abs() < 1e-9, "{f} vs {want}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
