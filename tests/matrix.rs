@@ -506,3 +506,35 @@ fn semi_transparent_clutter_many_seeds_within_estimate() {
         assert!(worst <= 1e-5, "seed {seed}: {worst:e}");
     }
 }
+
+#[test]
+fn scale_and_translation_invariance_at_extreme_coordinates() {
+    let walls = unit_box(8);
+    let occ = vec![SceneSegment {
+        seg: Segment::from_coords(0.2, 0.3, 0.8, 0.6),
+        t: 0.5,
+    }];
+    let base = matrix::compute(&walls, &occ, &exact_opts()).unwrap();
+    for (scale, shift) in [(1e100, 3e100), (1e-100, -2e-100), (1e140, 1e140)] {
+        let map = |s: &Segment| {
+            Segment::new(
+                s.a * scale + DVec2::splat(shift),
+                s.b * scale + DVec2::splat(shift),
+            )
+        };
+        let w: Vec<(String, Segment)> = walls.iter().map(|(n, s)| (n.clone(), map(s))).collect();
+        let o: Vec<SceneSegment> = occ
+            .iter()
+            .map(|x| SceneSegment {
+                seg: map(&x.seg),
+                t: x.t,
+            })
+            .collect();
+        for (opts, tol) in [(exact_opts(), 1e-9), (opts(1e-6), 2e-6)] {
+            let m = matrix::compute(&w, &o, &opts).unwrap();
+            for (a, b) in m.f.iter().zip(&base.f) {
+                assert!((a - b).abs() < tol, "{a} vs {b} at scale {scale:e}");
+            }
+        }
+    }
+}
