@@ -390,6 +390,110 @@ mod cli {
         assert!(err.starts_with("error: ") && err.contains(want), "{err}");
     }
 
+    /// The unit square, each side in two pieces, as a version 2 enclosure file, with an
+    /// optional occluder line.
+    pub fn square_file(dir: &std::path::Path, extra: &str) -> PathBuf {
+        let mut t = String::from("#penumbra-scene 2\nenclosure=1\n");
+        let c = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+        for i in 0..4 {
+            let (a, b) = (c[i], c[(i + 1) % 4]);
+            let m = ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0);
+            t.push_str(&format!(
+                "{} {} {} {} name=s{i}a emission=1 reflectance=0.5\n",
+                a.0, a.1, m.0, m.1
+            ));
+            t.push_str(&format!(
+                "{} {} {} {} name=s{i}b reflectance=0.5 combine=s{i}a\n",
+                m.0, m.1, b.0, b.1
+            ));
+        }
+        t.push_str(extra);
+        let p = dir.join("square.scene");
+        std::fs::write(&p, t).unwrap();
+        p
+    }
+
+    #[test]
+    fn matrix_on_a_scene_file_csv_json_npy() {
+        let d = tmp("files");
+        let scene = square_file(&d, "");
+        let csv = d.join("F.csv");
+        let npy = d.join("F.npy");
+        let run = |extra: &[&str]| {
+            let out = bin()
+                .arg("matrix")
+                .arg(&scene)
+                .args(["--exact", "-o"])
+                .arg(&csv)
+                .arg("--npy")
+                .arg(&npy)
+                .args(extra)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            out
+        };
+        let out = run(&[]);
+        let summary = String::from_utf8_lossy(&out.stdout);
+        assert!(summary.contains("4 surfaces") && summary.contains("worst reciprocity defect"));
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "surface,length,row_sum,s0a,s1a,s2a,s3a");
+        assert_eq!(lines.len(), 5);
+        for l in &lines[1..] {
+            let f: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            assert_eq!(f[0], 1.0, "combined sides have length 1");
+            assert!((f[1] - 1.0).abs() < 1e-9, "row sum {}", f[1]);
+            let opposite = (2f64.sqrt() - 1.0, f[2..].to_vec());
+            assert!(
+                opposite.1.iter().any(|x| (x - opposite.0).abs() < 1e-12),
+                "{l}"
+            );
+        }
+        // Deterministic bytes, and the .npy holds the same numbers.
+        let first = std::fs::read(&csv).unwrap();
+        run(&[]);
+        assert_eq!(first, std::fs::read(&csv).unwrap());
+        let b = std::fs::read(&npy).unwrap();
+        let hlen = u16::from_le_bytes([b[8], b[9]]) as usize;
+        assert_eq!(b.len(), 10 + hlen + 8 * 16);
+        let f01 = f64::from_le_bytes(b[10 + hlen + 8..10 + hlen + 16].try_into().unwrap());
+        let csv01: f64 = lines[1].split(',').nth(4).unwrap().parse().unwrap();
+        assert_eq!(f01, csv01);
+        // JSON: one object with the matrix and its estimates, rows from surface i.
+        let out = run(&["--json", "--enforce", "closure"]);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["names"].as_array().unwrap().len(), 4);
+        assert_eq!(v["F"].as_array().unwrap().len(), 4);
+        assert_eq!(v["error_estimate"][2].as_array().unwrap().len(), 4);
+        assert!((v["F"][0][2].as_f64().unwrap() - (2f64.sqrt() - 1.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn matrix_closure_refused_with_an_occluder_inside() {
+        let d = tmp("closure");
+        let scene = square_file(&d, "0.3 0.3 0.7 0.6\n");
+        let s = scene.to_str().unwrap();
+        fails_with(
+            &["matrix", s, "--enforce", "closure"],
+            "square.scene: closure needs a closed enclosure with nothing inside",
+        );
+        let out = bin()
+            .args(["matrix", s, "--max-error", "1e-4"])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let csv = String::from_utf8_lossy(&out.stdout);
+        for l in csv.lines().skip(1) {
+            let row_sum: f64 = l.split(',').nth(2).unwrap().parse().unwrap();
+            assert!(row_sum < 1.0 - 1e-3, "the occluder absorbs: {l}");
+        }
+    }
+
     #[test]
     fn matrix_and_solve_error_paths() {
         let d = tmp("errors");

@@ -252,3 +252,130 @@ fn svg_is_deterministic_and_colours_by_radiosity() {
     assert!(a.contains("stroke=\"rgb(155,155,155)\" stroke-width=\"1\""));
     assert_eq!(a.matches("stroke-width=\"5\"").count(), 6);
 }
+
+mod cli {
+    use std::path::PathBuf;
+    use std::process::Command;
+
+    fn bin() -> Command {
+        Command::new(env!("CARGO_BIN_EXE_penumbra"))
+    }
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("penumbra-solve-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    /// The unit square as an enclosure of 8 surfaces, each with `keys`.
+    fn square(dir: &std::path::Path, name: &str, keys: &dyn Fn(usize) -> String) -> PathBuf {
+        let mut t = String::from("#penumbra-scene 2\nenclosure=1\n");
+        let c = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+        for i in 0..4 {
+            let (a, b) = (c[i], c[(i + 1) % 4]);
+            let m = ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0);
+            t.push_str(&format!(
+                "{} {} {} {} {}\n",
+                a.0,
+                a.1,
+                m.0,
+                m.1,
+                keys(2 * i)
+            ));
+            t.push_str(&format!(
+                "{} {} {} {} {}\n",
+                m.0,
+                m.1,
+                b.0,
+                b.1,
+                keys(2 * i + 1)
+            ));
+        }
+        let p = dir.join(name);
+        std::fs::write(&p, t).unwrap();
+        p
+    }
+
+    fn fails_with(args: &[&str], want: &str) {
+        let out = bin().args(args).output().unwrap();
+        assert!(!out.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("error: ") && err.contains(want), "{err}");
+    }
+
+    #[test]
+    fn furnace_file_json_csv_svg() {
+        let d = tmp("furnace");
+        let scene = square(&d, "f.scene", &|i| {
+            format!("name=w{i} emission=2 reflectance=0.6")
+        });
+        let (csv, svg) = (d.join("B.csv"), d.join("B.svg"));
+        let out = bin()
+            .arg("solve")
+            .arg(&scene)
+            .args(["--exact", "--json", "-o"])
+            .arg(&csv)
+            .arg("--svg")
+            .arg(&svg)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["names"].as_array().unwrap().len(), 8);
+        for i in 0..8 {
+            let b = v["radiosity"][i].as_f64().unwrap();
+            assert!((b - 5.0).abs() < 5e-6, "B = {b}, want 2 / (1 - 0.6)");
+            assert!((v["irradiance"][i].as_f64().unwrap() - 5.0).abs() < 5e-6);
+        }
+        assert!(v["residual"].as_f64().unwrap() <= 5e-10);
+        let text = std::fs::read_to_string(&csv).unwrap();
+        assert!(text.starts_with(
+            "surface,length,emission,reflectance,radiosity,irradiance\nw0,0.5,2,0.6,"
+        ));
+        assert_eq!(text.lines().count(), 9);
+        let pic = std::fs::read_to_string(&svg).unwrap();
+        assert!(pic.starts_with("<svg") && pic.matches("stroke-width=\"5\"").count() == 8);
+    }
+
+    #[test]
+    fn solve_errors_name_the_file_and_surface() {
+        let d = tmp("errors");
+        let dark = square(&d, "dark.scene", &|i| format!("name=w{i} reflectance=0.5"));
+        fails_with(
+            &["solve", dark.to_str().unwrap()],
+            "dark.scene: no surface emits",
+        );
+        // Reflectance 1 is refused by the reader, at its line and column.
+        let one = square(&d, "one.scene", &|i| {
+            if i == 3 {
+                "name=w3 emission=1 reflectance=1".to_string()
+            } else {
+                format!("name=w{i} emission=1")
+            }
+        });
+        fails_with(&["solve", one.to_str().unwrap()], "one.scene:6:");
+        fails_with(
+            &["solve", dark.to_str().unwrap(), "--tol", "0"],
+            "tolerance 0 must be",
+        );
+        let out_dir = d.join("no-such-dir-file");
+        std::fs::write(&out_dir, "x").unwrap();
+        let lit = square(&d, "lit.scene", &|i| format!("name=w{i} emission=1"));
+        let bad_out = out_dir.join("B.csv");
+        fails_with(
+            &[
+                "solve",
+                lit.to_str().unwrap(),
+                "--exact",
+                "-o",
+                bad_out.to_str().unwrap(),
+            ],
+            "no-such-dir-file",
+        );
+    }
+}
