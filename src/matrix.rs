@@ -590,6 +590,11 @@ fn proper_crossing(s: &Segment, t: &Segment) -> Option<(f64, f64, DVec2)> {
 /// Per-piece data at one direction, filled when the piece enters the sweep.
 #[derive(Clone, Copy, Debug, Default)]
 struct Act {
+    /// The piece, its surface (or `NONE`) and transmittance, copied here so that the
+    /// sweep reads only the small active list, not the scattered pieces.
+    id: u32,
+    owner: u32,
+    t: f64,
     rho_lo: f64,
     /// Position along the line at ρ: `c + slope · (ρ − rho_lo)`.
     s_lo: f64,
@@ -652,13 +657,14 @@ struct Sweeper<'a> {
 /// consecutive directions of a chunk differ by few swaps, so an insertion sort from it
 /// costs little more than a pass.
 struct Scratch {
-    acts: Vec<Act>,
     events: Vec<Ev>,
     /// ρ of every endpoint by code, to tell starts from ends.
     rho: Vec<f64>,
     /// Swaps of the last insertion sort.
     last_shifts: usize,
-    active: Vec<u32>,
+    /// Sort keys of the full sort.
+    keys: Vec<u128>,
+    active: Vec<Act>,
     dense: Vec<DVec2>,
     /// `mark[key] == stamp`: the pair is already in `touched` for this sweep.
     mark: Vec<u32>,
@@ -672,10 +678,10 @@ type Sinusoids = Vec<(u32, DVec2)>;
 impl Sweeper<'_> {
     fn scratch(&self) -> Scratch {
         Scratch {
-            acts: vec![Act::default(); self.pieces.len()],
             events: Vec::with_capacity(2 * self.pieces.len()),
             rho: vec![0.0; 2 * self.pieces.len()],
             last_shifts: 0,
+            keys: Vec::new(),
             active: Vec::new(),
             dense: vec![DVec2::ZERO; self.k * self.k],
             mark: vec![u32::MAX; self.k * self.k],
@@ -715,7 +721,27 @@ impl Sweeper<'_> {
         // element a full sort is cheaper, so the last count picks the method.
         let budget = 4 * ev.len();
         if fresh || sc.last_shifts > budget {
-            ev.sort_unstable_by_key(Ev::key);
+            // Sorting bare 16-byte keys and rebuilding the events moves far less
+            // memory than sorting the 48-byte events themselves.
+            sc.keys.clear();
+            sc.keys.extend(ev.iter().map(Ev::key));
+            sc.keys.sort_unstable();
+            for (slot, &key) in ev.iter_mut().zip(&sc.keys) {
+                let code = key as u32;
+                let p = &self.pieces[(code >> 1) as usize];
+                let (a, b) = if code & 1 == 0 {
+                    (p.a, p.b)
+                } else {
+                    (p.b, p.a)
+                };
+                *slot = Ev {
+                    p: a,
+                    q: b,
+                    rho: sc.rho[code as usize],
+                    code,
+                    start: (key >> 32) & 1 == 1,
+                };
+            }
             sc.last_shifts = 0;
             return;
         }
@@ -761,31 +787,32 @@ impl Sweeper<'_> {
                 } = sc.events[e];
                 let id = code >> 1;
                 if !start {
-                    if let Some(pos) = sc.active.iter().position(|&x| x == id) {
+                    if let Some(pos) = sc.active.iter().position(|x| x.id == id) {
                         sc.active.remove(pos);
                     }
                 } else {
                     let d = if code & 1 == 0 { hi - lo } else { lo - hi };
                     let (s_lo, s_hi) = (lo.dot(vv), hi.dot(vv));
+                    let piece = &self.pieces[id as usize];
                     let q = Act {
+                        id,
+                        owner: piece.owner,
+                        t: piece.t,
                         rho_lo: rho,
                         s_lo,
                         slope: (s_hi - s_lo) / (hi.dot(uu) - rho),
                         up: perp(d).dot(vv) > 0.0,
                     };
-                    sc.acts[id as usize] = q;
-                    let acts = &sc.acts;
                     let tol = self.tol;
-                    let pos = sc.active.partition_point(|&x| {
-                        let a = &acts[x as usize];
+                    let pos = sc.active.partition_point(|a| {
                         let sx = a.s_at(rho);
                         if (sx - s_lo).abs() > tol {
                             sx < s_lo
                         } else {
-                            a.slope < q.slope || (a.slope == q.slope && x < id)
+                            a.slope < q.slope || (a.slope == q.slope && a.id < id)
                         }
                     });
-                    sc.active.insert(pos, id);
+                    sc.active.insert(pos, q);
                 }
                 e += 1;
             }
@@ -800,16 +827,14 @@ impl Sweeper<'_> {
     fn emit(&self, sc: &mut Scratch, dp: DVec2) {
         let k = self.k as u32;
         let act = &sc.active;
-        for (idx, &x) in act.iter().enumerate() {
-            let px = &self.pieces[x as usize];
-            if px.owner == NONE || !sc.acts[x as usize].up {
+        for (idx, px) in act.iter().enumerate() {
+            if px.owner == NONE || !px.up {
                 continue;
             }
             let mut vis = 1.0;
-            for &y in &act[idx + 1..] {
-                let py = &self.pieces[y as usize];
+            for py in &act[idx + 1..] {
                 if py.owner != NONE {
-                    if !sc.acts[y as usize].up && py.owner != px.owner {
+                    if !py.up && py.owner != px.owner {
                         let (i, j) = if px.owner < py.owner {
                             (px.owner, py.owner)
                         } else {
