@@ -39,7 +39,7 @@ fn cases(per_kind: usize) -> Vec<Case> {
     // Band clouds of optical depth ~1, opaque and semi-transparent.
     for (kind, transparent) in [("band", false), ("semi-transparent", true)] {
         for seed in 0..3u64 {
-            let mut segs = generate::band_cloud(300, 100 + seed);
+            let mut segs = generate::band_cloud(1500, 100 + seed);
             if transparent {
                 let mut r = Rng::new(seed);
                 for s in &mut segs {
@@ -65,7 +65,7 @@ fn cases(per_kind: usize) -> Vec<Case> {
     }
     // Unit-square clouds with S1 below and S2 above.
     for seed in 0..3u64 {
-        let segs = generate::random_cloud(300, 200 + seed);
+        let segs = generate::random_cloud(1500, 200 + seed);
         let pairs = (0..per_kind / 3)
             .map(|_| {
                 let x = rng.range(-0.3, 0.8);

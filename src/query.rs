@@ -652,9 +652,11 @@ fn query_eps<D: AsRef<[u8]>>(
     Ok(())
 }
 
-/// A target query on a hull with at most this many exact occluders answers exactly
-/// (measured: at 250 occluders the exact sweep takes 12 ms, a 1e-2 target as long).
-const EXACT_BELOW: usize = 256;
+/// A target query on a hull with at most this many exact occluders answers exactly:
+/// measuring a cut costs 512 sweeps of the hull, and with the panel-free exact sweep
+/// the two cost the same near 400 (band clouds, one run: 400 occluders in the hull,
+/// exact 21 ms, a 1e-2 target 20 ms; 808: 77 ms against 21 ms).
+const EXACT_BELOW: usize = 400;
 
 /// Most refinement rounds of a target query (each opens at least one cluster).
 const MAX_ROUNDS: usize = 64;

@@ -39,7 +39,7 @@ fn max_error_is_met_and_the_estimate_is_below_it_when_the_target_stops_the_query
     let mut rng = Rng::new(5);
     let (mut total, mut met, mut by_target) = (0usize, 0usize, 0usize);
     for seed in 0..3u64 {
-        let mut segs = generate::band_cloud(800, 40 + seed);
+        let mut segs = generate::band_cloud(1200, 40 + seed);
         if seed == 2 {
             for (k, s) in segs.iter_mut().enumerate() {
                 if k % 2 == 0 {
@@ -80,7 +80,7 @@ fn max_error_is_met_and_the_estimate_is_below_it_when_the_target_stops_the_query
 
 #[test]
 fn relative_targets_scale_with_the_answer() {
-    let segs = generate::band_cloud(800, 9);
+    let segs = generate::band_cloud(1200, 9);
     let cache = baked(&segs);
     let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
@@ -116,7 +116,7 @@ fn relative_targets_scale_with_the_answer() {
 
 #[test]
 fn target_answers_do_not_depend_on_the_thread_count() {
-    let segs = generate::band_cloud(800, 3);
+    let segs = generate::band_cloud(1200, 3);
     let cache = baked(&segs);
     let mut rng = Rng::new(8);
     let reqs: Vec<query::Request> = (0..8)

@@ -31,7 +31,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> penumbra::Result<()> {
     penumbra::exact::check_request(&args.s1, &args.s2)?;
-    let scene = penumbra::scene::load(&args.scene)?;
+    let scene = penumbra::import::load_any(&args.scene)?;
     let start = Instant::now();
     let (f, stats) = penumbra::exact::form_factor_with_stats(&args.s1, &args.s2, &scene.segments);
     let secs = start.elapsed().as_secs_f64();

@@ -52,7 +52,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     for out in args.output.iter().chain(&args.npy) {
         refuse_same_file(out, &[&args.scene])?;
     }
-    let scene = penumbra::scene::load(&args.scene)?;
+    let scene = penumbra::import::load_any(&args.scene)?;
     let opts = MatrixOptions {
         max_error: Some(args.max_error),
         exact: args.exact,

@@ -43,7 +43,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     for out in args.output.iter().chain(&args.svg) {
         refuse_same_file(out, &[&args.scene])?;
     }
-    let scene = penumbra::scene::load(&args.scene)?;
+    let scene = penumbra::import::load_any(&args.scene)?;
     let located = |e: &dyn std::fmt::Display| {
         penumbra::Error::Request(format!("{}: {e}", args.scene.display()))
     };
