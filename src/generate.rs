@@ -442,13 +442,24 @@ pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, G
         .map(SceneSegment::opaque)
         .collect();
     segments.extend(band_cloud(n, seed));
+    // The walls are the enclosure's surfaces (for `penumbra matrix` and `solve`): grey,
+    // half reflecting, the first one a lamp.
+    let surfaces = (0..walls)
+        .map(|i| Surface {
+            segment: i,
+            name: format!("w{i}"),
+            emission: if i == 0 { 1.0 } else { 0.0 },
+            reflectance: 0.5,
+            combine: None,
+        })
+        .collect();
     Ok(Bundled {
         name: "enclosure",
         segments,
         s1: None,
         s2: None,
-        surfaces: Vec::new(),
-        enclosure: false,
+        surfaces,
+        enclosure: true,
         notes: vec![
             format!(
                 "Segments 0 to {}: the {walls} walls of the box [-1.2, 2.2] x [0, 2], counter-clockwise",
@@ -466,6 +477,8 @@ pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, G
                 "random directions, lengths uniform in [0.5, 1.5] x {:?}.",
                 band_segment_length(n)
             ),
+            "The walls are surfaces w0, w1, ... (reflectance 0.5; w0 emits 1 per unit length)."
+                .to_string(),
         ],
     })
 }

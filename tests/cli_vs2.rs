@@ -14,11 +14,33 @@ fn matrix_reads_vs2_files_directly() {
     for name in ["box", "room", "plate"] {
         let vs2 = format!("{}/scenes/vs2/{name}.vs2", env!("CARGO_MANIFEST_DIR"));
         let scene = dir.join(format!("{name}.scene"));
-        let out = bin().arg("import").arg(&vs2).arg("-o").arg(&scene).output().unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let direct = bin().args(["matrix", &vs2, "--exact", "--json"]).output().unwrap();
-        assert!(direct.status.success(), "{name}: {}", String::from_utf8_lossy(&direct.stderr));
-        let via = bin().arg("matrix").arg(&scene).args(["--exact", "--json"]).output().unwrap();
+        let out = bin()
+            .arg("import")
+            .arg(&vs2)
+            .arg("-o")
+            .arg(&scene)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let direct = bin()
+            .args(["matrix", &vs2, "--exact", "--json"])
+            .output()
+            .unwrap();
+        assert!(
+            direct.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&direct.stderr)
+        );
+        let via = bin()
+            .arg("matrix")
+            .arg(&scene)
+            .args(["--exact", "--json"])
+            .output()
+            .unwrap();
         assert!(via.status.success());
         let (a, b): (serde_json::Value, serde_json::Value) = (
             serde_json::from_slice(&direct.stdout).unwrap(),
