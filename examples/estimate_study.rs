@@ -206,7 +206,7 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 
 fn report(all: &[Obs]) {
     println!(
-        "answers: {} (F > 0 and something approximated: the estimate study)\n",
+        "answers: {}; the table counts those with F > 0 where something was approximated\n",
         all.len()
     );
     println!(

@@ -274,7 +274,8 @@ pub fn colour(x: f64) -> (u8, u8, u8) {
 }
 
 /// An SVG picture: occluders in grey (lighter as t grows), surfaces as thick lines
-/// coloured by radiosity on [`colour`]'s ramp from 0 to max B, with a tick on each
+/// coloured by radiosity on [`colour`]'s ramp from 0 to the largest B of a surface that
+/// does not emit (emitters above it take the top colour), with a tick on each
 /// surface's front, and the colour scale with its two end values at the bottom.
 /// Deterministic: same inputs, same bytes.
 pub fn svg(scene: &Scene, sol: &Solution) -> String {
@@ -297,7 +298,18 @@ pub fn svg(scene: &Scene, sol: &Solution) -> String {
             margin + (bb.max.y - p.y) * scale,
         )
     };
-    let bmax = sol.radiosity.iter().cloned().fold(0.0, f64::max);
+    // A lamp is often 100x brighter than what it lights: scale the colours to the
+    // brightest surface that does not emit, and draw emitters above it at the top.
+    let reflected = sol
+        .radiosity
+        .iter()
+        .zip(&sol.emission)
+        .filter(|(_, &e)| e == 0.0)
+        .map(|(&b, _)| b)
+        .fold(0.0, f64::max);
+    let all = sol.radiosity.iter().cloned().fold(0.0, f64::max);
+    let bmax = if reflected > 0.0 { reflected } else { all };
+    let capped = bmax < all;
     let mut o = String::new();
     let _ = writeln!(
         o,
@@ -330,7 +342,7 @@ pub fn svg(scene: &Scene, sol: &Solution) -> String {
     for (i, s) in scene.segments.iter().enumerate() {
         let Some(g) = is_surface[i] else { continue };
         let b = sol.radiosity.get(g).copied().unwrap_or(0.0);
-        let c = colour(if bmax > 0.0 { b / bmax } else { 0.0 });
+        let c = colour(if bmax > 0.0 { (b / bmax).min(1.0) } else { 0.0 });
         line(&mut o, &s.seg, c, 5.0);
         // A short tick on the front side, in pixels (the y axis is flipped).
         let mid = s.seg.midpoint();
@@ -347,6 +359,11 @@ pub fn svg(scene: &Scene, sol: &Solution) -> String {
             c.2
         );
     }
+    let note = if capped {
+        format!(" (emitters, up to {all:.6e}, drawn at the top)")
+    } else {
+        String::new()
+    };
     // The colour scale: 0 on the left, max B on the right.
     let y0 = draw_h + 2.0 * margin;
     let steps = 64;
@@ -371,7 +388,7 @@ pub fn svg(scene: &Scene, sol: &Solution) -> String {
     let _ = writeln!(
         o,
         "<text x=\"{:.0}\" y=\"{:.2}\" font-size=\"12\" font-family=\"sans-serif\" \
-         text-anchor=\"end\">B = {bmax:.6e}</text>",
+         text-anchor=\"end\">B = {bmax:.6e}{note}</text>",
         width - margin,
         y0 + 32.0
     );
