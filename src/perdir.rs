@@ -1196,6 +1196,23 @@ impl Kin<'_> {
     }
 }
 
+/// Stretches each beam panel is cut into for the kinetic sweep.
+const STRETCHES: usize = 16;
+
+/// The range of `q·u(θ)` over [a, b] (b − a < π), from its values and slopes at the ends.
+fn range_over(q: DVec2, ua: DVec2, ub: DVec2, va: DVec2, vb: DVec2) -> (f64, f64) {
+    let (ra, rb) = (q.dot(ua), q.dot(ub));
+    let (da, db) = (q.dot(va), q.dot(vb));
+    let (lo, hi) = (ra.min(rb), ra.max(rb));
+    if da > 0.0 && db < 0.0 {
+        (lo, q.length())
+    } else if da < 0.0 && db > 0.0 {
+        (-q.length(), hi)
+    } else {
+        (lo, hi)
+    }
+}
+
 /// `∫_a^b (A cos θ + B sin θ) dθ` in the product form `2 sin(h) (A cos c + B sin c)`,
 /// which keeps its digits on short intervals.
 fn closed(ab: DVec2, a: f64, b: f64) -> f64 {
@@ -1267,6 +1284,12 @@ impl Scene {
         for (pa, pb) in self.beam_panels() {
             let mut edges = vec![pa, pb];
             edges.extend(cuts.iter().copied().filter(|&c| c > pa && c < pb));
+            // Short stretches, each with only the pieces that can meet the beam in it:
+            // a swap of two ends outside the beam changes nothing but costs as much
+            // (measured: band 4000, 1.24M swaps in one stretch, 16 stretches fewer).
+            for k in 1..STRETCHES {
+                edges.push(pa + (pb - pa) * k as f64 / STRETCHES as f64);
+            }
             edges.sort_by(|x, y| x.total_cmp(y));
             for w in edges.windows(2) {
                 let (a, b) = (w[0], w[1]);
@@ -1275,7 +1298,23 @@ impl Scene {
                 }
                 let mid = 0.5 * (a + b);
                 let upos = u(mid).x >= 0.0;
-                let mut evs = base.clone();
+                let (ua, ub, va, vb) = (u(a), u(b), v(a), v(b));
+                let r = |q: DVec2| range_over(q, ua, ub, va, vb);
+                let (r0, r1, r2, r3) = (
+                    r(base[0].point),
+                    r(base[1].point),
+                    r(base[2].point),
+                    r(base[3].point),
+                );
+                let outer_lo = r0.0.min(r1.0).max(r2.0.min(r3.0));
+                let outer_hi = r0.1.max(r1.1).min(r2.1.max(r3.1));
+                let mut evs: Vec<KEv> = base[..4].to_vec();
+                for pair in base[4..].chunks_exact(2) {
+                    let (x, y) = (r(pair[0].point), r(pair[1].point));
+                    if x.0.min(y.0) <= outer_hi && x.1.max(y.1) >= outer_lo {
+                        evs.extend_from_slice(pair);
+                    }
+                }
                 for (bi, bx) in boxes.iter().enumerate() {
                     let t = bx.tau_at(mid);
                     box_density[bi] = if t >= 1.0 {
