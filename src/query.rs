@@ -706,14 +706,17 @@ fn query_target<D: AsRef<[u8]>>(
             break;
         }
         rounds += 1;
-        // Open the clusters that carry half of the attributed error (at least one).
+        // Open the clusters that carry 80% of the attributed error (at least one):
+        // measured on band 4000 against 50% and 95%, fewest sampling rounds for the
+        // least over-refinement (1e-3: 322 ms against 519 ms and 292 ms; 1e-2: 52 ms
+        // against 104 ms at 95%).
         let mut order: Vec<usize> = (0..cut.boxes.len()).collect();
         order.sort_by(|&a, &b| est.per_box[b].total_cmp(&est.per_box[a]).then(a.cmp(&b)));
         let total: f64 = est.per_box.iter().sum();
         let mut acc = 0.0;
         let mut open = Vec::new();
         for &k in &order {
-            if !open.is_empty() && acc >= 0.5 * total {
+            if !open.is_empty() && acc >= 0.8 * total {
                 break;
             }
             acc += est.per_box[k];
