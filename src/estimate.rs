@@ -31,7 +31,9 @@ use crate::rng::Rng;
 /// How many directions to sample and how far to trust them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sampling {
+    /// Equal strata of the beam's θ-range.
     pub strata: usize,
+    /// Uniform draws in each stratum (≥ 2 for a standard error).
     pub per_stratum: usize,
     /// Standard errors added to `|Ĉ|` in the estimate.
     pub z: f64,
@@ -52,8 +54,11 @@ impl Default for Sampling {
 pub struct ExactSamples {
     /// (θ, stratum, weight h_j / n_j)
     pub points: Vec<(f64, usize, f64)>,
+    /// As in [`Sampling`].
     pub strata: usize,
+    /// As in [`Sampling`].
     pub per_stratum: usize,
+    /// `m_exact(θ)` at each sample.
     pub m: Vec<f64>,
     /// Running integral over ρ of the exact integrand, per sample.
     pub profiles: Vec<Vec<(f64, f64)>>,
@@ -97,6 +102,8 @@ pub fn sample_directions(
 }
 
 impl ExactSamples {
+    /// Sample the exact integrand of `scene` (all its pieces); `profiles` keeps the
+    /// running integrals needed to attribute errors to clusters.
     pub fn new(scene: &perdir::Scene, sampling: &Sampling, seed: u64, profiles: bool) -> Self {
         let points = sample_directions(&scene.beam_panels(), sampling, seed);
         let mut sc = Scratch::default();

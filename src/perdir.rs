@@ -32,7 +32,9 @@ use std::f64::consts::PI;
 /// An approximated cluster: its box (local coordinates) and its τ̄ table.
 #[derive(Clone, Copy, Debug)]
 pub struct CutBox<'a> {
+    /// Lower-left corner, local coordinates.
     pub min: DVec2,
+    /// Upper-right corner, local coordinates.
     pub max: DVec2,
     /// τ̄ at θ_i = iπ/n, i in 0..n (period π).
     pub tau_bar: &'a [f32],
@@ -96,8 +98,11 @@ pub struct PerDirStats {
 /// interval was certified), and counters.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Integral {
+    /// `∫ m dθ`.
     pub value: f64,
+    /// Estimate of its error (0 when every interval was certified exactly).
     pub error: f64,
+    /// Counters.
     pub stats: PerDirStats,
 }
 
@@ -223,10 +228,12 @@ impl Scene {
         out
     }
 
+    /// Number of blocking pieces.
     pub fn piece_count(&self) -> usize {
         self.pieces.len()
     }
 
+    /// Whether every piece is opaque.
     pub fn all_opaque(&self) -> bool {
         self.pieces.iter().all(|p| p.density == f64::INFINITY)
     }

@@ -29,6 +29,7 @@ pub enum Criterion {
 }
 
 impl Criterion {
+    /// `"paper"` or `"bound"`, as in the CLI and the JSON.
     pub fn name(&self) -> &'static str {
         match self {
             Criterion::Paper => "paper",
@@ -42,6 +43,7 @@ impl Criterion {
 pub struct QueryOptions {
     /// The paper's threshold on Γ (0: exact). Ignored when `target` is set.
     pub eps: f64,
+    /// The criterion that `eps` thresholds.
     pub criterion: Criterion,
     /// Refine until the estimated error is below this target (docs/design.md §5.1).
     pub target: Option<Target>,
@@ -60,7 +62,9 @@ impl Default for QueryOptions {
 /// An error target: absolute (`|F − F_exact| ≤ E`) or relative (`≤ R·F`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Target {
+    /// `|F − F_exact| ≤ E`.
     Abs(f64),
+    /// `|F − F_exact| ≤ R·F`.
     Rel(f64),
 }
 
@@ -72,6 +76,7 @@ impl Target {
             Target::Rel(_) => "max_rel_error",
         }
     }
+    /// The target's number (E or R).
     pub fn value(&self) -> f64 {
         match self {
             Target::Abs(x) | Target::Rel(x) => *x,
@@ -106,8 +111,11 @@ pub mod stop {
 /// was approximated.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Answer {
+    /// F(S1 → S2) of the cut (exact when nothing was approximated).
     pub form_factor: f64,
+    /// Estimate of `|form_factor − F_exact|` (see above).
     pub error_estimate: f64,
+    /// Worst-case bound of the same error (see above).
     pub error_bound: f64,
     /// Ĉ: the sampled estimate of `F_exact − form_factor` (0 if nothing approximated).
     /// `form_factor + correction` is usually closer to the truth; its own error is
@@ -122,6 +130,7 @@ pub struct Answer {
     pub leaves_opened: usize,
     /// Exact segments that entered the integral.
     pub segments: usize,
+    /// ε of the request (0 for a target query).
     pub eps: f64,
     /// The target, if one was asked (`max_error` or `max_rel_error`, and its value).
     pub target: Option<(&'static str, f64)>,
@@ -129,11 +138,15 @@ pub struct Answer {
     pub stopped_by: &'static str,
     /// Directions sampled for the estimate.
     pub samples: usize,
+    /// Computed by the exact path (`--exact`), ignoring the tables.
     pub exact: bool,
+    /// `paper`, `bound`, `target` or `exact`.
     pub criterion: &'static str,
+    /// Wall-clock time of the query, in seconds.
     pub time_s: f64,
 }
 
+/// Why a query could not be answered.
 #[derive(Debug, thiserror::Error)]
 pub enum QueryError {
     /// The cache is damaged where the query followed it; run `penumbra verify CACHE`
@@ -150,7 +163,12 @@ pub enum QueryError {
     /// An error target must be a finite number > 0 (`--max-error 1e-4`,
     /// `--max-rel-error 1e-3`); for an exact answer use `--exact`.
     #[error("{name} {value} is not a finite number > 0")]
-    BadTarget { name: &'static str, value: f64 },
+    BadTarget {
+        /// `max_error` or `max_rel_error`.
+        name: &'static str,
+        /// The value refused.
+        value: f64,
+    },
     /// S1 and S2 must have finite coordinates of magnitude at most 1e150 (the scene
     /// format's cap, so that lengths and products stay finite) and distinct ends.
     #[error("{0} is not a valid segment (ends must be distinct, coordinates finite and at most 1e150 in magnitude)")]
@@ -158,11 +176,17 @@ pub enum QueryError {
     /// A stored segment has non-finite or out-of-range coordinates, or a transmittance
     /// outside [0, 1]: the cache is damaged. Run `penumbra verify CACHE` and bake again.
     #[error("cache segment {index} is damaged (coordinates or transmittance out of range); bake the scene again")]
-    DamagedSegment { index: u64 },
+    DamagedSegment {
+        /// The segment's index in the cache.
+        index: u64,
+    },
     /// A node is reached twice from the root: the stored tree is not a tree. Run
     /// `penumbra verify CACHE` and bake again.
     #[error("cache node {index} is reached twice from the root: the hierarchy is damaged; bake the scene again")]
-    DamagedTree { index: usize },
+    DamagedTree {
+        /// The node's index in the cache.
+        index: usize,
+    },
 }
 
 fn check_segment(s: &Segment, name: &'static str) -> Result<(), QueryError> {
@@ -805,9 +829,13 @@ pub fn query_exact<D: AsRef<[u8]>>(
 /// One line of a batch: S1, S2, and ε or an error target.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Request {
+    /// The emitter.
     pub s1: Segment,
+    /// The receiver.
     pub s2: Segment,
+    /// ε (0 when a target is given).
     pub eps: f64,
+    /// The error target, if the line gave one.
     pub target: Option<Target>,
     /// Line of the batch file it came from (0 when built in memory).
     pub line: usize,
@@ -846,9 +874,13 @@ pub fn query_batch<D: AsRef<[u8]> + Sync>(
 #[derive(Debug, thiserror::Error, PartialEq)]
 #[error("{file}:{line}:{column}: {what}")]
 pub struct BatchError {
+    /// The batch file's name as given.
     pub file: String,
+    /// Line, from 1.
     pub line: usize,
+    /// Column (characters), from 1.
     pub column: usize,
+    /// What is wrong.
     pub what: String,
 }
 
