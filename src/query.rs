@@ -1,11 +1,17 @@
-//! Form factors from a baked cache at any ε (DESIGN.md §5).
+//! Form factors from a baked cache, to an error target or at the paper's ε
+//! (docs/design.md §5, §5.1).
 //!
-//! A request first finds its *cut* through the hierarchy: clusters whose box misses the
-//! hull of S1' and S2' are culled, a cluster whose box meets S1' or S2' is never
-//! approximated, a leaf contributes its exact segments, and any other cluster is
-//! replaced by its mean transmittance τ̄ when its criterion Γ is below ε. The integral
-//! is then computed exactly for that cut (`exact::integrate`): at ε = 0 nothing is
-//! approximated and the answer is the exact form factor of DESIGN.md §2.
+//! A request first walks the hierarchy under the hull of S1' and S2' (clusters whose
+//! box misses it are culled) and finds a *cut*: a leaf contributes its exact segments;
+//! a cluster whose box meets S1' or S2', or reaches behind the line of either, is never
+//! approximated; any other may be replaced by its mean transmittance τ̄. Which ones are
+//! is decided by the paper's criterion Γ < ε (an ε query), or by measuring: a target
+//! query starts from the coarsest cut, estimates its error by sampling the exact
+//! integrand against the cut's ([`crate::estimate`]), and opens the clusters that
+//! carry most of it until the estimate meets the target. The cut is then integrated
+//! exactly by the panel-free kinetic sweep ([`crate::perdir::Scene::integrate_kinetic`]):
+//! at ε = 0 nothing is approximated and the answer is the exact form factor of
+//! docs/design.md §2.
 
 use crate::bake::table;
 use crate::cache::{Cache, CacheError, NodeRecord};
@@ -24,7 +30,7 @@ pub enum Criterion {
     /// The paper's Γ = 2 δθ √δρ / rmin · T(α, β, θ12) · (R1 + R2).
     #[default]
     Paper,
-    /// The line-space bound δθ √δρ (R1 + R2) / |S1| (DESIGN.md §5).
+    /// The line-space bound δθ √δρ (R1 + R2) / |S1| (docs/design.md §5).
     Bound,
 }
 
@@ -790,7 +796,7 @@ fn query_target<D: AsRef<[u8]>>(
     Ok(())
 }
 
-/// The exact form factor (DESIGN.md §2) with every segment stored in the cache as an
+/// The exact form factor (docs/design.md §2) with every segment stored in the cache as an
 /// occluder, ignoring the tables.
 pub fn query_exact<D: AsRef<[u8]>>(
     cache: &Cache<D>,

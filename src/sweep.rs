@@ -1,4 +1,4 @@
-//! The paper's experiment (DESIGN.md §6): one request answered at every ε of a grid,
+//! The paper's experiment (docs/design.md §6): one request answered at every ε of a grid,
 //! with the form factor, the error estimate, the clusters visited and the time of each,
 //! written as a CSV and drawn as the paper's Fig. 6 (time and clusters visited against
 //! ε) and Fig. 7 (form factor against ε, with the exact value).
@@ -151,7 +151,7 @@ pub struct Sweep {
     /// One row per ε, in increasing ε; `rows[0]` is ε = 0, which approximates nothing.
     pub rows: Vec<Row>,
     /// The exact form factor from every segment of the cache, ignoring the hierarchy
-    /// (DESIGN.md §2): the reference of `abs_error` and of Fig. 7, and a cross-check
+    /// (docs/design.md §2): the reference of `abs_error` and of Fig. 7, and a cross-check
     /// of the ε = 0 row, which must agree with it to about 1e-9.
     pub exact: Answer,
 }
