@@ -110,8 +110,9 @@ pub mod stop {
 /// One answer.
 ///
 /// `error_estimate` estimates `|form_factor − F_exact|` from a stratified sample of the
-/// exact integrand (docs/design.md §5.1): `|Ĉ| + 2·SE` of the sampled correction Ĉ,
-/// plus the θ-integration's own error. `error_bound` is the worst-case line-space bound
+/// exact integrand (docs/design.md §5.1): `|Ĉ| + 3·SE` of the sampled correction Ĉ (the
+/// cut itself is integrated exactly, so there is no θ-integration error to add).
+/// `error_bound` is the worst-case line-space bound
 /// summed over the approximated clusters (`δθ √δρ (R1 + R2) / |S1|`, docs/design.md §5;
 /// infinite when the tables have no angular scale wide enough). Both are 0 when nothing
 /// was approximated.
@@ -125,7 +126,7 @@ pub struct Answer {
     pub error_bound: f64,
     /// Ĉ: the sampled estimate of `F_exact − form_factor` (0 if nothing approximated).
     /// `form_factor + correction` is usually closer to the truth; its own error is
-    /// about `2·SE`, not reported separately.
+    /// of the order of the standard error, which is not reported separately.
     pub correction: f64,
     /// Clusters whose criterion was evaluated or that were refined because their box
     /// meets S1' or S2' (culled clusters are not counted).
