@@ -1,4 +1,4 @@
-//! Exact form factors with occlusion (DESIGN.md §2).
+//! Exact form factors with occlusion (docs/design.md §2).
 //!
 //! `F(S1 → S2) = 1 / (2 |S1|) ∫∫ χ V dρ dθ`. At a fixed θ every point where a line meets
 //! a segment moves linearly with ρ, so each occluder blocks at most two ρ-intervals whose
@@ -23,7 +23,7 @@ use crate::geometry::{u, v, DVec2, Segment};
 use crate::scene::SceneSegment;
 use std::f64::consts::PI;
 
-/// S1 and S2 clipped to each other's front (DESIGN.md §2), translated so that the
+/// S1 and S2 clipped to each other's front (docs/design.md §2), translated so that the
 /// midpoint of S1' is the origin: the sweep then works on small numbers even when the
 /// scene sits at huge coordinates.
 #[derive(Clone, Copy, Debug)]
@@ -36,8 +36,9 @@ pub struct Prepared {
     pub origin: DVec2,
     /// |S1| of the unclipped S1: the normalisation of the form factor.
     pub len1: f64,
-    /// Full (unclipped) S1 and S2, in world coordinates, to recognise them in a scene.
+    /// Full (unclipped) S1, in world coordinates, to recognise it in a scene.
     pub world_s1: Segment,
+    /// Full S2, in world coordinates.
     pub world_s2: Segment,
 }
 
@@ -124,13 +125,16 @@ fn convex_hulls_touch(a: &[DVec2], b: &[DVec2]) -> bool {
 /// An occluder ready for the sweep, in local coordinates.
 #[derive(Clone, Copy, Debug)]
 pub struct Blocker {
+    /// First end, in local coordinates.
     pub p: DVec2,
+    /// Second end, in local coordinates.
     pub q: DVec2,
     /// Density `-ln t`; `f64::INFINITY` for an opaque segment.
     pub density: f64,
-    /// Where the occluder's line meets the line of S1 (resp. S2): the ρ of the lines
-    /// through these points are where the occluder's hit point crosses S1's (S2's).
+    /// Where the occluder's line meets the line of S1 (`None` if parallel): the ρ of
+    /// the line through it is where the occluder's hit point crosses S1's (`x2`: S2's).
     pub x1: Option<DVec2>,
+    /// Where the occluder's line meets the line of S2 (`None` if parallel).
     pub x2: Option<DVec2>,
 }
 
@@ -171,6 +175,7 @@ impl Blocker {
 /// θ turns (the kinetic sweep orders ends by it).
 #[derive(Clone, Copy, Debug)]
 pub struct Event {
+    /// The fixed point the end follows, in local coordinates.
     pub point: DVec2,
     /// +1 where an opaque interval starts, -1 where it ends.
     pub opaque: i32,
@@ -212,10 +217,15 @@ impl Event {
 /// and the hit points on S1' and S2' as functions of ρ.
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
+    /// The direction θ of the lines, in radians.
     pub theta: f64,
+    /// `u(θ)`, the lines' normal: a point `q` lies on the line `ρ = q·u`.
     pub u: DVec2,
+    /// `v(θ)`, the direction along the lines.
     pub v: DVec2,
+    /// Lower end of the ρ-range, with the endpoint of S1' or S2' it comes from.
     pub lo: (f64, DVec2),
+    /// Upper end of the ρ-range, with the endpoint of S1' or S2' it comes from.
     pub hi: (f64, DVec2),
     s1: (DVec2, DVec2, f64, f64),
     s2: (DVec2, DVec2, f64, f64),
@@ -374,7 +384,12 @@ pub enum ExactError {
     /// holds S1's ends apart and S2 in range at once. Lengthen S1 or bring S2 closer
     /// (the form factor depends only on their ratio).
     #[error("S1 is {len1:e} long and S2 lies {extent:e} away: below 2^-1297 of the distance, no f64 frame holds both; lengthen S1 or bring S2 closer (only the ratio matters)")]
-    OutOfRange { len1: f64, extent: f64 },
+    OutOfRange {
+        /// |S1|, in scene units.
+        len1: f64,
+        /// Distance from S1's midpoint to the farther end of S2, in scene units.
+        extent: f64,
+    },
 }
 
 /// `Err` when [`form_factor`] cannot compute the request in f64 (it returns `NaN`
@@ -523,15 +538,16 @@ pub fn integrate_exact(prep: &Prepared, blockers: &[Blocker]) -> (f64, ExactStat
     integrate(prep, blockers, &[])
 }
 
-/// A cluster replaced by its mean transmittance (the query's approximation, DESIGN.md
+/// A cluster replaced by its mean transmittance (the query's approximation, docs/design.md
 /// §5): on the lines of angle θ that cross its box while the box lies between S1' and
 /// S2', the factor `τ̄(θ_i)` of the θ-sample `θ_i = iπ/n` nearest to θ. The factor is
 /// constant on each θ-cell and the span's ends are box corners, so the integrand stays a
 /// piecewise sinusoid and the same exact integration applies.
 #[derive(Clone, Copy, Debug)]
 pub struct BoxBlocker<'a> {
-    /// Box corners in local coordinates.
+    /// Lower corner of the box, in local coordinates.
     pub min: DVec2,
+    /// Upper corner of the box, in local coordinates.
     pub max: DVec2,
     /// τ̄ at θ_i = iπ/n, i in 0..n.
     pub tau_bar: &'a [f32],
@@ -557,6 +573,8 @@ impl BoxBlocker<'_> {
     }
 }
 
+/// [`integrate_exact`] with approximated clusters as well: `∫ m(θ) dθ` over [0, π),
+/// the occluders `blockers` exact and each of `boxes` at its mean transmittance.
 pub fn integrate(prep: &Prepared, blockers: &[Blocker], boxes: &[BoxBlocker]) -> (f64, ExactStats) {
     let mut stats = ExactStats::default();
     let mut bounds = critical_directions(prep, blockers);

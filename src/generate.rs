@@ -97,9 +97,11 @@ pub fn random_cloud(n: usize, seed: u64) -> Vec<SceneSegment> {
 pub struct Bundled {
     /// The name given to `penumbra scene`.
     pub name: &'static str,
+    /// The scene's segments, S1 and S2 first when it has a query.
     pub segments: Vec<SceneSegment>,
     /// The suggested query, when the scene has one (it is then segments 0 and 1).
     pub s1: Option<Segment>,
+    /// S2 of the suggested query.
     pub s2: Option<Segment>,
     /// Comment lines for the file's header (without the leading `# `).
     pub notes: Vec<String>,
@@ -162,23 +164,34 @@ pub enum GenerateError {
     /// `min`.
     #[error("--{param} {value}: {why}; give --{param} {min} or more")]
     TooFew {
+        /// The option, without its `--`.
         param: &'static str,
+        /// The count given.
         value: usize,
+        /// The smallest count accepted.
         min: usize,
+        /// Why fewer does not work.
         why: &'static str,
     },
     /// A count that would make a scene (or a batch) larger than its reader accepts.
     /// Give at most `max`.
     #[error("--{param} {value}: {why}; give --{param} {max} or less")]
     TooMany {
+        /// The option, without its `--`.
         param: &'static str,
+        /// The count given.
         value: usize,
+        /// The largest count accepted.
         max: usize,
+        /// Which cap a larger count would exceed.
         why: String,
     },
     /// The batch file's ε is negative or not a finite number. Give a finite ε >= 0.
     #[error("--batch-eps {value}: eps must be a finite number >= 0")]
-    BadEps { value: f64 },
+    BadEps {
+        /// The ε given.
+        value: f64,
+    },
 }
 
 /// Longest line [`to_text`] writes for an opaque segment: four numbers of at most 24
@@ -263,8 +276,11 @@ pub fn cloud_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
 /// The band of the benchmark clouds ([`band_cloud`]): `x` in `[BAND_X0, BAND_X1]`, `y`
 /// in `[BAND_Y0, BAND_Y1]`.
 pub const BAND_X0: f64 = -1.0;
+/// Right edge of the band.
 pub const BAND_X1: f64 = 2.0;
+/// Bottom edge of the band.
 pub const BAND_Y0: f64 = 0.6;
+/// Top edge of the band.
 pub const BAND_Y1: f64 = 1.4;
 
 /// S1 of [`band_bundled`]: a unit plate under the band, facing up.
@@ -329,8 +345,11 @@ pub fn band_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
 /// The box of [`enclosure_bundled`]: `[ENCLOSURE_X0, ENCLOSURE_X1] × [ENCLOSURE_Y0,
 /// ENCLOSURE_Y1]`, around the band of [`band_cloud`].
 pub const ENCLOSURE_X0: f64 = -1.2;
+/// Right side of the box.
 pub const ENCLOSURE_X1: f64 = 2.2;
+/// Bottom side of the box.
 pub const ENCLOSURE_Y0: f64 = 0.0;
+/// Top side of the box.
 pub const ENCLOSURE_Y1: f64 = 2.0;
 
 /// The corners of the box counter-clockwise from the bottom left: side `i` runs from
@@ -696,6 +715,8 @@ pub fn room_surfaces() -> Vec<Surface> {
     ]
 }
 
+/// The bundled scene `room`: [`room`] with its query [`ROOM_S1`] → [`ROOM_S2`] and
+/// the surfaces of [`room_surfaces`].
 pub fn room_bundled() -> Bundled {
     Bundled {
         name: "room",
@@ -756,6 +777,8 @@ pub fn blinds() -> Vec<SceneSegment> {
     out
 }
 
+/// The bundled scene `blinds`: [`blinds`] with its query [`BLINDS_S1`] →
+/// [`BLINDS_S2`], occluders only.
 pub fn blinds_bundled() -> Bundled {
     Bundled {
         name: "blinds",

@@ -1,4 +1,4 @@
-//! The cluster hierarchy (DESIGN.md §3).
+//! The cluster hierarchy (docs/design.md §3).
 //!
 //! Nodes are stored breadth-first: the root is node 0, the children of a node are
 //! contiguous (`first_child .. first_child + child_count`) and always come after it.
@@ -56,7 +56,7 @@
 //! - Two k-d cuts per level give up to four children, so the depth stays like a
 //!   quadtree's while each cut follows the aspect ratio of its own box, which keeps
 //!   boxes compact (small `w(θ)` in every direction is what makes the error bound of
-//!   DESIGN.md §5 small).
+//!   docs/design.md §5 small).
 //! - Splitting by midpoints and bounding by whole segments means each segment goes to
 //!   exactly one leaf; sibling boxes may overlap, which the query allows. Every node's
 //!   stored box is the tight box of its segments, whatever box was cut.
@@ -67,6 +67,7 @@
 use crate::geometry::{Aabb, DVec2};
 use crate::scene::SceneSegment;
 
+/// When a node stops being split (see the module docs for the split rule).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HierarchyParams {
     /// A node with at most this many segments is a leaf.
@@ -102,32 +103,42 @@ impl Default for HierarchyParams {
     }
 }
 
+/// One cluster of the hierarchy: its box, its children and its segments.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Node {
+    /// The tight box of the node's segments.
     pub bbox: Aabb,
+    /// Index of the first child in `Hierarchy::nodes` (0 for a leaf).
     pub first_child: u32,
     /// 0 for a leaf.
     pub child_count: u32,
+    /// Index of the node's first segment in `Hierarchy::segments`.
     pub seg_start: u32,
+    /// Number of segments of the node (an internal node: all of its subtree's).
     pub seg_count: u32,
     /// Root = 0.
     pub depth: u32,
 }
 
 impl Node {
+    /// `true` for a leaf (a node without children).
     pub fn is_leaf(&self) -> bool {
         self.child_count == 0
     }
+    /// Indices of the children in `Hierarchy::nodes`.
     pub fn children(&self) -> std::ops::Range<usize> {
         self.first_child as usize..(self.first_child + self.child_count) as usize
     }
+    /// Indices of the node's segments in `Hierarchy::segments`.
     pub fn seg_range(&self) -> std::ops::Range<usize> {
         self.seg_start as usize..(self.seg_start + self.seg_count) as usize
     }
 }
 
+/// The cluster hierarchy of a scene's segments, nodes breadth-first (module docs).
 #[derive(Clone, Debug)]
 pub struct Hierarchy {
+    /// Every node, breadth-first: the root is node 0, children after their parent.
     pub nodes: Vec<Node>,
     /// The scene's segments, reordered (see the module docs).
     pub segments: Vec<SceneSegment>,
@@ -408,10 +419,12 @@ impl Hierarchy {
         seen.iter().filter(|&&s| s).count()
     }
 
+    /// Number of nodes without children.
     pub fn leaf_count(&self) -> usize {
         self.nodes.iter().filter(|nd| nd.is_leaf()).count()
     }
 
+    /// Number of nodes with children.
     pub fn internal_count(&self) -> usize {
         self.nodes.len() - self.leaf_count()
     }

@@ -39,45 +39,72 @@ use std::path::Path;
 pub enum ImportError {
     /// The file is larger than the scene format's cap. Split the model.
     #[error("{at}: file is {size} bytes, more than the limit of {limit} bytes")]
-    FileTooLarge { at: Location, size: u64, limit: u64 },
+    FileTooLarge {
+        /// Where the error is.
+        at: Location,
+        /// The file's size, in bytes.
+        size: u64,
+        /// The cap, in bytes ([`scene::MAX_FILE_BYTES`]).
+        limit: u64,
+    },
 
     /// A line (before `End of data`) is not UTF-8. Re-save the file as UTF-8 (ASCII is).
     #[error("{at}: invalid UTF-8 at byte offset {offset} (byte 0x{byte:02x})")]
     InvalidUtf8 {
+        /// Where the error is.
         at: Location,
+        /// Offset of the bad byte from the start of the file, in bytes.
         offset: usize,
+        /// The first byte that is not valid UTF-8.
         byte: u8,
     },
 
     /// A carriage return not followed by a line feed. Convert to LF or CRLF endings.
     #[error("{at}: carriage return not followed by a line feed (use LF or CRLF line endings)")]
-    LoneCarriageReturn { at: Location },
+    LoneCarriageReturn {
+        /// Where the carriage return is.
+        at: Location,
+    },
 
     /// A line longer than the scene format's line cap. View2D records are short: check
     /// that this is a View2D file.
     #[error("{at}: line is {length} bytes long, more than the limit of {limit} bytes")]
     LineTooLong {
+        /// Where the error is.
         at: Location,
+        /// The line's length in bytes, without its line ending.
         length: usize,
+        /// The cap, in bytes ([`scene::MAX_LINE_BYTES`]).
         limit: usize,
     },
 
     /// A record type View2D's 2D reader does not define. Use T, C, G, V, S, O, E, `!`
     /// or `/` (comments).
     #[error("{at}: unknown record type '{text}' (View2D 2D records: T C G V S O E, comments ! /)")]
-    UnknownRecord { at: Location, text: String },
+    UnknownRecord {
+        /// Where the error is.
+        at: Location,
+        /// The line's first word, as written.
+        text: String,
+    },
 
     /// An `X` record: coordinate transformations are not converted. Apply the
     /// transformation to the vertices and remove the record.
     #[error("{at}: X record (coordinate transformation) is not supported: transform the vertices and remove it")]
-    Transformation { at: Location },
+    Transformation {
+        /// Where the `X` record is.
+        at: Location,
+    },
 
     /// A `G` record other than `G 2`. Only 2D files convert (penumbra is 2D); a 3D file
     /// is View3D's.
     #[error("{at}: G {text}: {why}")]
     Geometry {
+        /// Where the error is.
         at: Location,
+        /// The value after `G`, as written.
         text: String,
+        /// Why it cannot be converted.
         why: &'static str,
     },
 
@@ -86,9 +113,13 @@ pub enum ImportError {
         "{at}: {record} record needs {expected}, found {found} field(s) after the record type"
     )]
     MissingField {
+        /// Where the error is.
         at: Location,
+        /// The record type (`V`, `S`, `O`, ...).
         record: char,
+        /// The fields the record type takes, for the message.
         expected: &'static str,
+        /// How many fields follow the record type.
         found: usize,
     },
 
@@ -96,9 +127,13 @@ pub enum ImportError {
     /// with `!`).
     #[error("{at}: {record} record: unexpected field '{text}' (expected {expected}; a comment starts with !)")]
     ExtraField {
+        /// Where the error is.
         at: Location,
+        /// The record type (`V`, `S`, `O`, ...).
         record: char,
+        /// The first extra field, as written.
         text: String,
+        /// The fields the record type takes, for the message.
         expected: &'static str,
     },
 
@@ -106,10 +141,15 @@ pub enum ImportError {
     /// or `1.0D-3` are). Fix the field.
     #[error("{at}: {record} record, field {field}: '{text}' is not {kind}")]
     NotANumber {
+        /// Where the error is.
         at: Location,
+        /// The record type (`V`, `S`, `O`, ...).
         record: char,
+        /// The field's View2D name (`n`, `v1`, `x`, `emit`, ...).
         field: &'static str,
+        /// The offending text as written (control characters escaped, cut short).
         text: String,
+        /// What the field must be (`an integer`, `a number ...`).
         kind: &'static str,
     },
 
@@ -117,10 +157,15 @@ pub enum ImportError {
     /// finite). Rescale the model.
     #[error("{at}: {record} record, field {field}: {text} is outside {range}")]
     OutOfRange {
+        /// Where the error is.
         at: Location,
+        /// The record type (`V`, `S`, `O`, ...).
         record: char,
+        /// The field's View2D name (`n`, `v1`, `x`, `emit`, ...).
         field: &'static str,
+        /// The number, as written.
         text: String,
+        /// The accepted range, for the message.
         range: &'static str,
     },
 
@@ -128,9 +173,13 @@ pub enum ImportError {
     /// after the `S` ones). Renumber the records.
     #[error("{at}: {record} record number {n} out of sequence (expected {expected})")]
     Sequence {
+        /// Where the error is.
         at: Location,
+        /// The record type (`V`, `S`, `O`, ...).
         record: char,
+        /// The number as written.
         n: i64,
+        /// The number the record should have (1 more than the last).
         expected: usize,
     },
 
@@ -138,9 +187,13 @@ pub enum ImportError {
     /// vertex first, or fix the number.
     #[error("{at}: {field} = {n}: no vertex {n} before this record ({count} defined so far)")]
     UnknownVertex {
+        /// Where the error is.
         at: Location,
+        /// `v1` or `v2`.
         field: &'static str,
+        /// The vertex number, as written.
         n: i64,
+        /// Vertices defined before this record.
         count: usize,
     },
 
@@ -149,14 +202,23 @@ pub enum ImportError {
     #[error(
         "{at}: S record after an O record (line {o_line}): all O records come after all S records"
     )]
-    SurfaceAfterObstruction { at: Location, o_line: usize },
+    SurfaceAfterObstruction {
+        /// Where the error is.
+        at: Location,
+        /// Line of the first `O` record.
+        o_line: usize,
+    },
 
     /// `obs`, `bas` or `cmb` names a surface it may not name. The message says why.
     #[error("{at}: {field} = {n}: {why}")]
     BadReference {
+        /// Where the error is.
         at: Location,
+        /// `obs`, `bas` or `cmb`.
         field: &'static str,
+        /// The surface number, as written.
         n: i64,
+        /// Which surface the field may name instead.
         why: String,
     },
 
@@ -165,18 +227,26 @@ pub enum ImportError {
     /// vertices.
     #[error("{at}: subsurface {n} of base {base}: {why}")]
     Subsurface {
+        /// Where the error is.
         at: Location,
+        /// The subsurface's View2D number.
         n: usize,
+        /// The base's View2D number.
         base: usize,
+        /// What is wrong with the subsurface.
         why: &'static str,
     },
 
     /// A surface whose two vertices are at the same point. Remove it or fix a vertex.
     #[error("{at}: surface {n} has zero length (both vertices at ({x}, {y}))")]
     ZeroLength {
+        /// Where the error is.
         at: Location,
+        /// The surface's View2D number.
         n: usize,
+        /// x of the common vertex (shortest round-trip decimal).
         x: String,
+        /// y of the common vertex (shortest round-trip decimal).
         y: String,
     },
 
@@ -184,27 +254,44 @@ pub enum ImportError {
     /// one that stays taken after renaming a repeat. Rename the surface.
     #[error("{at}: name '{text}': {why}")]
     BadName {
+        /// Where the error is.
         at: Location,
+        /// The name, as written or as renamed.
         text: String,
+        /// Which rule the name breaks.
         why: &'static str,
     },
 
     /// Two `C` records. Keep one.
     #[error("{at}: second C record (the first is on line {first_line})")]
-    DuplicateControl { at: Location, first_line: usize },
+    DuplicateControl {
+        /// Where the second `C` record is.
+        at: Location,
+        /// Line of the first `C` record.
+        first_line: usize,
+    },
 
     /// No `C` (run control) record, which View2D requires. Add one, e.g. `C 1 0 1e-4 8 0 0`.
     #[error("{at}: no C (run control) record before the end of data (View2D needs one, e.g. `C 1 0 1e-4 8 0 0`)")]
-    NoControl { at: Location },
+    NoControl {
+        /// The last line read.
+        at: Location,
+    },
 
     /// `encl` is 1 but there is no `S` surface to enclose anything. Add the surfaces or
     /// set `encl` to 0.
     #[error("{at}: encl = 1 but the file has no S (radiating) surface")]
-    EnclosureWithoutSurfaces { at: Location },
+    EnclosureWithoutSurfaces {
+        /// Where the `encl` field is.
+        at: Location,
+    },
 
     /// No `S` or `O` record before the end of data: the scene would be empty.
     #[error("{at}: no S or O record before the end of data: nothing to convert")]
-    Empty { at: Location },
+    Empty {
+        /// Line 1, column 1: the file as a whole.
+        at: Location,
+    },
 
     /// The converted text was refused by the scene reader (a bug of the converter:
     /// please report it with the input file).
@@ -227,28 +314,35 @@ pub struct Vs2Surface {
     pub number: usize,
     /// The segment, from vertex v1 to vertex v2 (front: its left).
     pub v1: crate::DVec2,
+    /// The segment's end, vertex v2.
     pub v2: crate::DVec2,
     /// `true` for an `O` (obstruction-only) record.
     pub obstruction: bool,
-    /// `obs`, `bas`, `cmb`: 0 or a surface number (0 for `O` records).
+    /// View2D's `obs`: 0, or the number of the `O` surface that stands for this one
+    /// (fields `obs`, `bas`, `cmb` are 0 for `O` records).
     pub obs: usize,
+    /// View2D's `bas`: 0, or the number of the base surface this one is a subsurface of.
     pub base: usize,
+    /// View2D's `cmb`: 0, or the number of the earlier surface this one is combined into.
     pub combine: usize,
     /// Emissivity as written (before View2D's clamp; 0 for `O` records).
     pub emissivity: f64,
     /// The name as written (empty for `O` records).
     pub name: String,
-    /// Line of the record in the file, and column of its v1 field.
+    /// 1-based line of the record in the file.
     pub line: usize,
+    /// 1-based column (in characters) of the v1 field.
     pub column: usize,
 }
 
 /// A View2D 2D input file, as read and checked.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Vs2 {
+    /// The `T` record's text (empty without one).
     pub title: String,
     /// View2D's `encl`: the surfaces form a closed enclosure.
     pub enclosure: bool,
+    /// The `V` records' vertices in file order: vertex n is `vertices[n - 1]`.
     pub vertices: Vec<crate::DVec2>,
     /// Every `S` record then every `O` record, in file order.
     pub surfaces: Vec<Vs2Surface>,
@@ -257,6 +351,7 @@ pub struct Vs2 {
 /// Emissivity bounds of View2D's reader: it replaces values above 0.99901 with 0.999 and
 /// below 0.00099 with 0.001.
 pub const EMISSIVITY_MIN: f64 = 0.001;
+/// Upper bound of the emissivity clamp (see [`EMISSIVITY_MIN`]).
 pub const EMISSIVITY_MAX: f64 = 0.999;
 
 /// Fields of each record after its type, for messages.

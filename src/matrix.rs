@@ -77,7 +77,9 @@ const CHUNKS: usize = 64;
 /// The K × K view-factor matrix of a set of surfaces.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Matrix {
+    /// Surface names, one per row (of combined surfaces: the first member's).
     pub names: Vec<String>,
+    /// Surface lengths `A_i`, in scene units (of combined surfaces: the sum).
     pub lengths: Vec<f64>,
     /// Row-major, `f[i * K + j] = F_ij`, the fraction of what leaves the front of
     /// surface i that reaches the front of surface j.
@@ -92,12 +94,15 @@ pub struct Matrix {
 }
 
 impl Matrix {
+    /// Number of surfaces K.
     pub fn k(&self) -> usize {
         self.names.len()
     }
+    /// `F_ij`: the fraction of what leaves surface i that reaches surface j.
     pub fn get(&self, i: usize, j: usize) -> f64 {
         self.f[i * self.k() + j]
     }
+    /// `Σ_j F_ij`: 1 for a closed enclosure with nothing absorbing inside, in exact arithmetic.
     pub fn row_sum(&self, i: usize) -> f64 {
         let k = self.k();
         self.f[i * k..(i + 1) * k].iter().sum()
@@ -114,6 +119,7 @@ impl Matrix {
         }
         worst
     }
+    /// The largest entry of `error_estimate`.
     pub fn max_error_estimate(&self) -> f64 {
         self.error_estimate.iter().cloned().fold(0.0, f64::max)
     }
@@ -130,15 +136,24 @@ pub enum MatrixError {
     /// A surface or occluder has a non-finite coordinate or zero length. Fix the segment.
     #[error("{what} {index} ({name}): {problem}")]
     BadSegment {
+        /// `surface` or `occluder`.
         what: &'static str,
+        /// 0-based index in the list of surfaces, or of occluders.
         index: usize,
+        /// The surface's name (empty for an occluder).
         name: String,
+        /// What is wrong with the segment.
         problem: &'static str,
     },
 
     /// A transmittance outside [0, 1] (or NaN). Use 0 for opaque, 1 for transparent.
     #[error("occluder {index}: transmittance {t} is outside [0, 1]")]
-    BadTransmittance { index: usize, t: f64 },
+    BadTransmittance {
+        /// 0-based index in the list of occluders.
+        index: usize,
+        /// The transmittance given.
+        t: f64,
+    },
 
     /// `max_error` must be a positive finite number, e.g. 1e-5.
     #[error("max_error {0} must be a positive finite number (e.g. 1e-5)")]
@@ -151,8 +166,11 @@ pub enum MatrixError {
          {reached:e}); ask for a larger --max-error"
     )]
     NotConverged {
+        /// The `max_error` asked for.
         requested: f64,
+        /// The worst error estimate of any entry at the last pass.
         reached: f64,
+        /// θ-samples of the last pass (at most [`MAX_DIRECTIONS`]).
         directions: usize,
     },
 
@@ -163,8 +181,11 @@ pub enum MatrixError {
          {limit}; use --max-error instead"
     )]
     ExactTooLarge {
+        /// Panels the exact option would need (about `E²/2` for `E` endpoints).
         panels: usize,
+        /// Distinct segment endpoints after splitting crossing segments.
         endpoints: usize,
+        /// The cap on panels ([`MAX_EXACT_PANELS`]).
         limit: usize,
     },
 

@@ -36,9 +36,13 @@ impl Default for SolveOptions {
 /// The solution on every (combined) surface.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Solution {
+    /// Surface names, as in the matrix.
     pub names: Vec<String>,
+    /// Surface lengths `A_i`, in scene units.
     pub lengths: Vec<f64>,
+    /// `E_i`: emitted flux per unit length.
     pub emission: Vec<f64>,
+    /// `ρ_i`: diffuse reflectance, in [0, 1).
     pub reflectance: Vec<f64>,
     /// `B_i`.
     pub radiosity: Vec<f64>,
@@ -46,6 +50,7 @@ pub struct Solution {
     pub irradiance: Vec<f64>,
     /// `max_i |B_i − E_i − ρ_i H_i|` at the end.
     pub residual: f64,
+    /// Gauss–Seidel sweeps done.
     pub iterations: usize,
 }
 
@@ -74,16 +79,24 @@ pub enum SolveError {
     /// forever and the system is singular. Lower it (e.g. 0.99).
     #[error("surface {index} ({name}): reflectance {value} must be in [0, 1)")]
     Reflectance {
+        /// 0-based index of the surface: its matrix row ([`solve`]) or in
+        /// `Scene::surfaces` ([`solve_scene`]).
         index: usize,
+        /// The surface's name.
         name: String,
+        /// The reflectance given.
         value: f64,
     },
 
     /// Emission must be a finite number >= 0.
     #[error("surface {index} ({name}): emission {value} must be a finite number >= 0")]
     Emission {
+        /// 0-based index of the surface: its matrix row ([`solve`]) or in
+        /// `Scene::surfaces` ([`solve_scene`]).
         index: usize,
+        /// The surface's name.
         name: String,
+        /// The emission given.
         value: f64,
     },
 
@@ -99,8 +112,11 @@ pub enum SolveError {
     /// The inputs do not fit the matrix (one emission and reflectance per surface).
     #[error("{what}: {got} values for {want} surfaces")]
     Shape {
+        /// What has the wrong count: `emission`, `reflectance` or `surface groups`.
         what: &'static str,
+        /// Number of values given.
         got: usize,
+        /// Number of surfaces of the matrix.
         want: usize,
     },
 
@@ -110,8 +126,11 @@ pub enum SolveError {
         "no convergence after {iterations} iterations (residual {residual:e}, wanted {wanted:e})"
     )]
     NotConverged {
+        /// Sweeps done ([`SolveOptions::max_iterations`]).
         iterations: usize,
+        /// `max_i |B_i − E_i − ρ_i H_i|` at the end.
         residual: f64,
+        /// The residual asked for: `tol · max_i B_i`.
         wanted: f64,
     },
 }

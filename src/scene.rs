@@ -17,11 +17,14 @@ use std::io::Read;
 /// One segment of a scene with its transmittance `t` in [0, 1] (0 = opaque).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SceneSegment {
+    /// The segment, in scene units.
     pub seg: Segment,
+    /// Transmittance in [0, 1]: 0 is opaque, 1 lets all light through.
     pub t: f64,
 }
 
 impl SceneSegment {
+    /// An opaque scene segment (`t = 0`).
     pub fn opaque(seg: Segment) -> Self {
         SceneSegment { seg, t: 0.0 }
     }
@@ -52,8 +55,10 @@ impl Surface {
     }
 }
 
+/// A parsed scene: its segments, the surfaces among them, and the hash of its file.
 #[derive(Clone, Debug)]
 pub struct Scene {
+    /// Every segment in file order, occluders and surfaces alike.
     pub segments: Vec<SceneSegment>,
     /// The segments that are surfaces, in file order (empty for a plain occluder scene).
     pub surfaces: Vec<Surface>,
@@ -178,19 +183,24 @@ pub const FORMAT_VERSION: u32 = 2;
 pub const VERSION_PREFIX: &str = "#penumbra-scene";
 /// The version line the canonical writer puts first in a version 2 file.
 pub const VERSION_LINE: &str = "#penumbra-scene 2";
-/// The keys of a segment line (S-KEYS), in canonical order, and of a directive line.
+/// The keys of a segment line (S-KEYS), in canonical order.
 pub const SURFACE_KEYS: [&str; 5] = ["name", "emission", "reflectance", "emissivity", "combine"];
+/// The keys of a directive line (S-ENCLOSURE): a line of its own, no numbers.
 pub const DIRECTIVE_KEYS: [&str; 1] = ["enclosure"];
 /// The caps that [`parse`] enforces. [`Limits::DEFAULT`] is what the spec prescribes;
 /// other values exist so that the caps can be tested without gigabyte files.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {
+    /// Largest file accepted, in bytes ([`MAX_FILE_BYTES`] by default).
     pub max_file_bytes: u64,
+    /// Longest line accepted, in bytes without its line ending ([`MAX_LINE_BYTES`] by default).
     pub max_line_bytes: usize,
+    /// Most segments in one scene ([`MAX_SEGMENTS`] by default).
     pub max_segments: usize,
 }
 
 impl Limits {
+    /// The caps of the spec: [`MAX_FILE_BYTES`], [`MAX_LINE_BYTES`], [`MAX_SEGMENTS`].
     pub const DEFAULT: Limits = Limits {
         max_file_bytes: MAX_FILE_BYTES,
         max_line_bytes: MAX_LINE_BYTES,
@@ -208,8 +218,11 @@ impl Default for Limits {
 /// 1-based column counted in characters (a byte order mark does not count).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Location {
+    /// The file as named by the caller.
     pub file: String,
+    /// 1-based line.
     pub line: usize,
+    /// 1-based column, in characters (a byte order mark does not count).
     pub column: usize,
 }
 
@@ -227,34 +240,54 @@ pub enum SceneError {
     /// Write `x0 y0 x1 y1` or `x0 y0 x1 y1 t`, separated by spaces or tabs.
     #[error("{file}:{line}:{column}: {what}")]
     Syntax {
+        /// The file as named by the caller.
         file: String,
+        /// 1-based line.
         line: usize,
+        /// 1-based column, in characters.
         column: usize,
+        /// What is wrong, and what was expected.
         what: String,
     },
 
     /// The file is larger than the cap. Split the scene, or simplify it.
     #[error("{at}: file is {size} bytes, more than the limit of {limit} bytes")]
-    FileTooLarge { at: Location, size: u64, limit: u64 },
+    FileTooLarge {
+        /// Where the error is.
+        at: Location,
+        /// The file's size, in bytes.
+        size: u64,
+        /// The cap, in bytes ([`Limits::max_file_bytes`]).
+        limit: u64,
+    },
 
     /// The file is not UTF-8. Re-save it as UTF-8 (an ASCII file is UTF-8).
     #[error("{at}: invalid UTF-8 at byte offset {offset} (byte 0x{byte:02x})")]
     InvalidUtf8 {
+        /// Where the error is.
         at: Location,
+        /// Offset of the bad byte from the start of the file (a byte order mark counts), in bytes.
         offset: usize,
+        /// The first byte that is not valid UTF-8.
         byte: u8,
     },
 
     /// A carriage return that is not part of a CRLF (old Mac line endings?). Convert
     /// the file to LF or CRLF line endings.
     #[error("{at}: carriage return not followed by a line feed (use LF or CRLF line endings)")]
-    LoneCarriageReturn { at: Location },
+    LoneCarriageReturn {
+        /// Where the carriage return is.
+        at: Location,
+    },
 
     /// A line is longer than the cap. Shorten it (long comments can be split).
     #[error("{at}: line is {length} bytes long, more than the limit of {limit} bytes")]
     LineTooLong {
+        /// Where the error is.
         at: Location,
+        /// The line's length in bytes, without its line ending.
         length: usize,
+        /// The cap, in bytes ([`Limits::max_line_bytes`]).
         limit: usize,
     },
 
@@ -262,63 +295,105 @@ pub enum SceneError {
     /// `_`, or decimal comma). Write it like `-1.5`, `.5`, `2e-3`.
     #[error("{at}: field {field} ({name}): '{text}' is not a number{hint}")]
     NotANumber {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// The field's name: `x0`, `y0`, `x1`, `y1`, `t`, or the key it is the value of.
         name: &'static str,
+        /// The offending text as written (control characters escaped, cut to 40 characters).
         text: String,
+        /// A guess at what was meant, with its leading space (appended to the message).
         hint: &'static str,
     },
 
     /// A number is too large for a 64-bit float. Rescale the scene.
     #[error("{at}: field {field} ({name}): {text} overflows a 64-bit float")]
     Overflow {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// The field's name: `x0`, `y0`, `x1`, `y1`, `t`, or the key it is the value of.
         name: &'static str,
+        /// The offending text as written (control characters escaped, cut to 40 characters).
         text: String,
     },
 
     /// A coordinate's magnitude exceeds [`MAX_ABS_COORDINATE`]. Rescale the scene.
     #[error("{at}: field {field} ({name}): {text} is beyond the coordinate limit of ±1e150")]
     CoordinateTooLarge {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// The field's name: `x0`, `y0`, `x1`, `y1`, `t`, or the key it is the value of.
         name: &'static str,
+        /// The offending text as written (control characters escaped, cut to 40 characters).
         text: String,
     },
 
     /// A transmittance outside [0, 1]. Use 0 for opaque, 1 for fully transparent.
     #[error("{at}: field 5 (t): transmittance {text} is outside [0, 1]")]
-    Transmittance { at: Location, text: String },
+    Transmittance {
+        /// Where the error is.
+        at: Location,
+        /// The transmittance as written.
+        text: String,
+    },
 
     /// Both ends of a segment are the same point once parsed. Remove the line or fix
     /// its coordinates.
     #[error("{at}: zero-length segment: both ends are at ({x}, {y})")]
-    ZeroLength { at: Location, x: String, y: String },
+    ZeroLength {
+        /// Where the error is.
+        at: Location,
+        /// x of the common end point, as parsed (shortest round-trip decimal).
+        x: String,
+        /// y of the common end point, as parsed (shortest round-trip decimal).
+        y: String,
+    },
 
     /// More segments than the cap. Split or simplify the scene.
     #[error("{at}: more than {limit} segments")]
-    TooManySegments { at: Location, limit: usize },
+    TooManySegments {
+        /// Where the error is.
+        at: Location,
+        /// The cap on segments ([`Limits::max_segments`]).
+        limit: usize,
+    },
 
     /// No segment line at all (empty file, or only blanks and comments). Add at least
     /// one line `x0 y0 x1 y1 [t]`.
     #[error("{at}: no segment: a scene needs at least one line `x0 y0 x1 y1 [t]`")]
-    Empty { at: Location },
+    Empty {
+        /// Where the error is.
+        at: Location,
+    },
 
     /// Line 1 starts with `#penumbra-scene` but does not name a version this reader
     /// knows. Write `#penumbra-scene 2` (or `1`), or upgrade penumbra for newer files.
     #[error(
         "{at}: version line: '{text}' is not a scene format version this reader knows (1 or 2)"
     )]
-    Version { at: Location, text: String },
+    Version {
+        /// Where the error is.
+        at: Location,
+        /// The version token after `#penumbra-scene`, as written.
+        text: String,
+    },
 
     /// A `key=value` field in a file without the version 2 line. Put the line
     /// `#penumbra-scene 2` first in the file.
     #[error("{at}: field {field} '{text}': key=value fields need format version 2: put the line `#penumbra-scene 2` first in the file{found}")]
     NeedsVersion2 {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// The `key=value` field, as written.
         text: String,
+        /// ` (line 1 says version 1)` when line 1 declares version 1, else empty.
         found: &'static str,
     },
 
@@ -326,18 +401,26 @@ pub enum SceneError {
     /// key or an empty value). Write numbers first, then `key=value` fields.
     #[error("{at}: field {field} '{text}': {what}")]
     KeyField {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// The field, as written.
         text: String,
+        /// What is wrong with the field's shape.
         what: &'static str,
     },
 
     /// A key the format does not define (spelling?). Use one of those the message lists.
     #[error("{at}: field {field}: unknown key '{key}' (known keys: {known})")]
     UnknownKey {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// The unknown key, as written.
         key: String,
+        /// The keys the format defines, for the message.
         known: &'static str,
     },
 
@@ -346,9 +429,13 @@ pub enum SceneError {
         "{at}: field {field}: key '{key}' given twice on the line (first at column {first_column})"
     )]
     DuplicateKey {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// The key given twice.
         key: &'static str,
+        /// 1-based column (in characters) of its first occurrence.
         first_column: usize,
     },
 
@@ -356,19 +443,28 @@ pub enum SceneError {
     /// Surface keys follow a segment's numbers; `enclosure=1` stands on a line of its own.
     #[error("{at}: field {field}: key '{key}' {what}")]
     MisplacedKey {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// The misplaced key.
         key: &'static str,
+        /// Where the key belongs instead.
         what: &'static str,
     },
 
     /// A key's number outside its range (the message gives the range). Fix the value.
     #[error("{at}: field {field} ({key}): {text} is outside {range}")]
     KeyOutOfRange {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// The key, as the format spells it.
         key: &'static str,
+        /// The value, as written.
         text: String,
+        /// The key's range, for the message.
         range: &'static str,
     },
 
@@ -376,40 +472,60 @@ pub enum SceneError {
     /// Keep one of the two.
     #[error("{at}: field {field}: '{key}' and '{other}' on one surface (emissivity is 1 - reflectance): give one")]
     ConflictingKeys {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// This field's key.
         key: &'static str,
+        /// The key given earlier on the line that conflicts with it.
         other: &'static str,
     },
 
     /// A surface name that is too long or holds a character names may not hold.
     #[error("{at}: field {field} ({key}): '{text}' is not a valid surface name ({why})")]
     BadName {
+        /// Where the error is.
         at: Location,
+        /// 1-based number of the field on the line.
         field: usize,
+        /// `name` or `combine`.
         key: &'static str,
+        /// The name, as written (escaped and cut like all quoted text).
         text: String,
+        /// Which rule of S-NAME the name breaks.
         why: &'static str,
     },
 
     /// Two surfaces with the same name (given, or the default `surfaceN`). Rename one.
     #[error("{at}: surface name '{name}' is already the name of the surface on line {first_line}")]
     DuplicateName {
+        /// Where the error is.
         at: Location,
+        /// The name used twice.
         name: String,
+        /// Line of the surface that already has the name.
         first_line: usize,
     },
 
     /// `combine=` names no surface of the scene. Name an earlier surface.
     #[error("{at}: combine={name}: no surface of that name")]
-    CombineUnknown { at: Location, name: String },
+    CombineUnknown {
+        /// Where the error is.
+        at: Location,
+        /// The name after `combine=`.
+        name: String,
+    },
 
     /// `combine=` names the surface itself or a later one. Combine into an earlier
     /// surface (swap the lines if needed).
     #[error("{at}: combine={name}: the surface on line {line} is not earlier than this one (combine into an earlier surface)")]
     CombineNotEarlier {
+        /// Where the error is.
         at: Location,
+        /// The name after `combine=`.
         name: String,
+        /// Line of the surface that the name belongs to.
         line: usize,
     },
 
@@ -417,8 +533,11 @@ pub enum SceneError {
     /// end of the chain directly.
     #[error("{at}: combine={name}: '{name}' is itself combined into '{into}' (no chains: write combine={into})")]
     CombineChain {
+        /// Where the error is.
         at: Location,
+        /// The name after `combine=`.
         name: String,
+        /// The surface that the named one is combined into.
         into: String,
     },
 
@@ -427,16 +546,29 @@ pub enum SceneError {
     #[error(
         "{at}: field 5 (t): transmittance {text} on a surface (surfaces are opaque: t must be 0)"
     )]
-    TransmittingSurface { at: Location, text: String },
+    TransmittingSurface {
+        /// Where the error is.
+        at: Location,
+        /// The transmittance as written.
+        text: String,
+    },
 
     /// Two `enclosure=` directives. Keep one.
     #[error("{at}: enclosure= given twice (first on line {first_line})")]
-    DuplicateEnclosure { at: Location, first_line: usize },
+    DuplicateEnclosure {
+        /// Where the error is.
+        at: Location,
+        /// Line of the first `enclosure=` directive.
+        first_line: usize,
+    },
 
     /// `enclosure=1` in a scene without surfaces. Mark the enclosure's segments as
     /// surfaces (`name=...`), or drop the directive.
     #[error("{at}: enclosure=1 but the scene has no surface (give the enclosure's segments key=value fields such as name=)")]
-    EnclosureWithoutSurfaces { at: Location },
+    EnclosureWithoutSurfaces {
+        /// Where the `enclosure=1` directive is.
+        at: Location,
+    },
 }
 
 impl SceneError {

@@ -29,9 +29,11 @@ pub const MAX_REPEAT: usize = 1000;
 /// Seconds of queries after which an ε gets no further timing repeats.
 pub const REPEAT_BUDGET_S: f64 = 0.25;
 
-/// File names written by [`write_all`] in the output folder.
+/// File name of the CSV that [`write_all`] writes in the output folder.
 pub const CSV_NAME: &str = "sweep.csv";
+/// File name of Fig. 6 (time and clusters visited against ε).
 pub const FIG6_NAME: &str = "fig6_time_clusters.svg";
+/// File name of Fig. 7 (form factor against ε, with the exact value).
 pub const FIG7_NAME: &str = "fig7_form_factor.svg";
 
 /// The CSV columns, in order. `abs_error` is `|form_factor − exact|` against
@@ -41,10 +43,15 @@ pub const CSV_HEADER: &str = "eps,form_factor,error_estimate,error_bound,abs_err
 /// What to sweep: one request and the ε grid `ε_i = eps_max · i / (samples − 1)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SweepParams {
+    /// S1, the segment the form factor F(S1 → S2) is from.
     pub s1: Segment,
+    /// S2, the segment it is to.
     pub s2: Segment,
+    /// The largest ε of the grid (> 0, finite).
     pub eps_max: f64,
+    /// Number of ε samples, in `2..=`[`MAX_SAMPLES`].
     pub samples: usize,
+    /// The refinement criterion the queries use.
     pub criterion: Criterion,
     /// Timing repeats per ε (at most; see [`REPEAT_BUDGET_S`]); the fastest is kept.
     pub repeat: usize,
@@ -91,6 +98,7 @@ impl SweepParams {
     }
 }
 
+/// Why a sweep cannot run or its output cannot be written.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     /// The largest ε must be a finite number above 0 (the paper sweeps up to 0.04).
@@ -106,27 +114,38 @@ pub enum SweepError {
     /// where the query followed it (run `penumbra verify CACHE`, bake again).
     #[error("query at eps {eps}: {source}")]
     Query {
+        /// The ε of the failed query.
         eps: f64,
+        /// Why the query failed.
         #[source]
         source: QueryError,
     },
     /// Writing an output file failed: check that its folder exists and is writable.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file or folder that could not be written.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
     /// The plotting backend failed. It only writes to memory, so this is a bug: report
     /// it with the CSV, which is written first.
     #[error("drawing {what} failed: {msg}")]
-    Plot { what: &'static str, msg: String },
+    Plot {
+        /// Which figure: `fig6` or `fig7`.
+        what: &'static str,
+        /// The backend's error, as debug text.
+        msg: String,
+    },
 }
 
 /// One ε of the sweep.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Row {
+    /// The ε of this row.
     pub eps: f64,
+    /// The form factor answered at this ε.
     pub form_factor: f64,
     /// The sampled estimate of the error (docs/design.md §5.1).
     pub error_estimate: f64,
@@ -134,9 +153,13 @@ pub struct Row {
     pub error_bound: f64,
     /// `|form_factor − exact|`, the true error against [`query::query_exact`].
     pub abs_error: f64,
+    /// Clusters evaluated or refined (culled ones not counted).
     pub clusters_visited: usize,
+    /// Clusters replaced by their mean transmittance.
     pub clusters_approximated: usize,
+    /// Leaves whose exact segments entered the integral.
     pub leaves_opened: usize,
+    /// Exact segments that entered the integral.
     pub segments: usize,
     /// The fastest of the runs, in seconds.
     pub time_s: f64,
@@ -147,6 +170,7 @@ pub struct Row {
 /// The sweep's results.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
+    /// The parameters swept.
     pub params: SweepParams,
     /// One row per ε, in increasing ε; `rows[0]` is ε = 0, which approximates nothing.
     pub rows: Vec<Row>,
@@ -589,8 +613,11 @@ pub fn fig7_svg(sweep: &Sweep) -> Result<String, SweepError> {
 /// The paths that [`write_all`] wrote.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Written {
+    /// The CSV ([`CSV_NAME`]).
     pub csv: PathBuf,
+    /// Fig. 6 ([`FIG6_NAME`]).
     pub fig6: PathBuf,
+    /// Fig. 7 ([`FIG7_NAME`]).
     pub fig7: PathBuf,
 }
 
