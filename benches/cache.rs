@@ -83,7 +83,7 @@ fn bench_open(c: &mut Criterion, files: &Files) {
     for (name, path, _) in &files.caches {
         // File open + map + header checks + unmap: what a query command pays.
         g.bench_with_input(BenchmarkId::from_parameter(name), path, |b, p| {
-            b.iter(|| black_box(Cache::open_file(p).unwrap().node_count()))
+            b.iter(|| black_box(Cache::open(p).unwrap().node_count()))
         });
     }
     g.finish();
@@ -93,9 +93,9 @@ fn bench_open(c: &mut Criterion, files: &Files) {
         .measurement_time(Duration::from_secs(2));
     for (name, path, _) in &files.caches {
         // The structural checks alone, on an existing map.
-        let map = Cache::open_file(path).unwrap().into_inner();
+        let map = Cache::open(path).unwrap().into_inner();
         g.bench_with_input(BenchmarkId::from_parameter(name), &map, |b, m| {
-            b.iter(|| black_box(Cache::open(&m[..]).unwrap().node_count()))
+            b.iter(|| black_box(Cache::from_bytes(&m[..]).unwrap().node_count()))
         });
     }
     g.finish();
@@ -107,7 +107,7 @@ fn bench_verify(c: &mut Criterion, files: &Files) {
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(5));
     for (name, path, len) in &files.caches {
-        let cache = Cache::open_file(path).unwrap();
+        let cache = Cache::open(path).unwrap();
         g.throughput(Throughput::Bytes(*len));
         g.bench_with_input(BenchmarkId::from_parameter(name), &cache, |b, c| {
             b.iter(|| c.verify().unwrap())

@@ -1,4 +1,4 @@
-//! Exact form factor (DESIGN.md §2): the validation scene and random clouds.
+//! Exact form factor (docs/design.md §2): the validation scene and random clouds.
 //!
 //! The 10^4 cloud takes minutes per evaluation (the exact sweep is O(n^2) in the
 //! occluders that see both segments), so it is timed once, outside criterion's

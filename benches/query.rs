@@ -1,4 +1,4 @@
-//! Query time (issue "Query", points 4 and 5; DESIGN.md §5, §9). About 4 minutes on
+//! Query time (issue "Query", points 4 and 5; docs/design.md §5). About 4 minutes on
 //! 2 cores:
 //!
 //!     cargo bench --bench query
@@ -54,7 +54,7 @@ fn setup(name: &str, segments: Vec<SceneSegment>, s1: Segment, s2: Segment, batc
     let baked = bake::bake(&Scene::from_segments(segments), &BakeParams::default()).expect("bake");
     Setup {
         name: name.to_string(),
-        cache: Cache::open(cache::to_aligned_bytes(&baked)).expect("open"),
+        cache: Cache::from_bytes(cache::to_aligned_bytes(&baked)).expect("open"),
         s1,
         s2,
         batch,

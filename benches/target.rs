@@ -17,7 +17,7 @@ fn setup(n: usize) -> (Cache<AlignedBytes>, Segment, Segment) {
     let scene = Scene::from_segments(b.segments.clone());
     let baked = bake(&scene, &BakeParams::default()).expect("bake");
     (
-        Cache::open(to_aligned_bytes(&baked)).expect("open"),
+        Cache::from_bytes(to_aligned_bytes(&baked)).expect("open"),
         b.s1.expect("s1"),
         b.s2.expect("s2"),
     )

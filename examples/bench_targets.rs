@@ -36,7 +36,7 @@ fn main() {
         let b = generate::band_bundled(n, 1).expect("band");
         let (s1, s2) = (b.s1.expect("s1"), b.s2.expect("s2"));
         let scene = Scene::from_segments(b.segments.clone());
-        let cache = Cache::open(to_aligned_bytes(
+        let cache = Cache::from_bytes(to_aligned_bytes(
             &bake(&scene, &BakeParams::default()).expect("bake"),
         ))
         .expect("open");
@@ -64,7 +64,7 @@ fn main() {
     let e = generate::enclosure_bundled(40, 1000, 1).expect("enclosure");
     let walls = generate::enclosure_walls(40);
     let scene = Scene::from_segments(e.segments.clone());
-    let cache = Cache::open(to_aligned_bytes(
+    let cache = Cache::from_bytes(to_aligned_bytes(
         &bake(&scene, &BakeParams::default()).expect("bake"),
     ))
     .expect("open");

@@ -147,7 +147,7 @@ fn main() {
     for case in cases(per_kind) {
         let scene = Scene::from_segments(case.segments.clone());
         let baked = bake(&scene, &BakeParams::default()).expect("bake");
-        let cache = Cache::open(to_aligned_bytes(&baked)).expect("open");
+        let cache = Cache::from_bytes(to_aligned_bytes(&baked)).expect("open");
         let obs: Vec<Vec<Obs>> = case
             .pairs
             .par_iter()

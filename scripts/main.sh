@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The paper's experiment (DESIGN.md §6) from a fresh clone: build, bake the validation
+# The paper's experiment (docs/design.md §6) from a fresh clone: build, bake the validation
 # scene if its cache is missing or stale, sweep ε and draw Fig. 6 and Fig. 7.
 #
 #   bash scripts/main.sh [SWEEP OPTIONS...]

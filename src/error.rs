@@ -4,7 +4,10 @@
 
 use std::path::PathBuf;
 
+/// Non-exhaustive: the `plots` feature adds a variant, and a dependency elsewhere in a
+/// build may turn it on, so a `match` must not rely on the list being complete.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// The scene file is malformed; the message carries `FILE:LINE:COLUMN`.
     #[error(transparent)]
@@ -31,6 +34,7 @@ pub enum Error {
 
     /// An ε sweep refused its parameters, a query of it failed, or an output file could
     /// not be written; the message names the parameter or the file.
+    #[cfg(feature = "plots")]
     #[error(transparent)]
     Sweep(#[from] crate::sweep::SweepError),
 
@@ -44,21 +48,20 @@ pub enum Error {
     #[error(transparent)]
     Exact(#[from] crate::exact::ExactError),
 
-    /// A request cannot be answered as given (bad segment, bad ε, ...).
-    #[error("{0}")]
-    Request(String),
-
     /// Reading or writing a file failed. Check that the path exists and is readable
     /// (or that its folder is writable).
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file that could not be read or written.
         path: PathBuf,
+        /// What the operating system said.
         #[source]
         source: std::io::Error,
     },
 }
 
 impl Error {
+    /// An [`Error::Io`] naming `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
@@ -67,4 +70,5 @@ impl Error {
     }
 }
 
+/// `Result` with the library's [`Error`] by default.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -8,7 +8,7 @@
 //!
 //! The bundled scenes ([`validation_scene`], [`room`], [`blinds`]) put their query
 //! segments S1 and S2 first, as scene segments 0 and 1, with S1's front facing S2 and
-//! S2's front facing S1 (front = left normal of `b - a`, docs/design.md). A query segment
+//! S2's front facing S1 (front = left normal of `b - a`, docs/design.md §1). A query segment
 //! that is also a scene segment is not its own occluder, so they can stay in the scene.
 
 use crate::geometry::{DVec2, Segment};

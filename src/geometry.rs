@@ -1,6 +1,6 @@
 //! Flatland geometry in f64: segments, boxes, front-side clipping and line space.
 //!
-//! Conventions (DESIGN.md §1): a segment's front is the side of its left normal
+//! Conventions (docs/design.md §1): a segment's front is the side of its left normal
 //! `perp(b - a)`, `perp(x, y) = (-y, x)`. A line is `L(ρ, θ) = { x : x·u(θ) = ρ }` with
 //! `u(θ) = (cos θ, sin θ)` and `v(θ) = (-sin θ, cos θ)` running along it.
 
@@ -46,25 +46,33 @@ pub fn length(d: DVec2) -> f64 {
     }
 }
 
+/// The segment from `a` to `b`. Its front is the side of its left normal; scene and
+/// request segments must have `a != b` (the scene reader and the query check it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
+    /// Start: the front is on the left looking from `a` to `b`.
     pub a: DVec2,
+    /// End.
     pub b: DVec2,
 }
 
 impl Segment {
+    /// The segment from `a` to `b` (not checked: see the type's docs).
     pub const fn new(a: DVec2, b: DVec2) -> Self {
         Segment { a, b }
     }
 
+    /// The segment from `(x0, y0)` to `(x1, y1)`, the order of the scene format.
     pub fn from_coords(x0: f64, y0: f64, x1: f64, y1: f64) -> Self {
         Segment::new(DVec2::new(x0, y0), DVec2::new(x1, y1))
     }
 
+    /// `|b − a|` (see [`length`]).
     pub fn length(&self) -> f64 {
         length(self.b - self.a)
     }
 
+    /// `(a + b) / 2`.
     pub fn midpoint(&self) -> DVec2 {
         (self.a + self.b) * 0.5
     }
@@ -104,7 +112,7 @@ impl Segment {
     }
 
     /// The part of `self` on the front side of the supporting line of `other`
-    /// (`S1'` of DESIGN.md §2 is `s1.clip_front(&s2)`). `None` when that part has zero
+    /// (`S1'` of docs/design.md §2 is `s1.clip_front(&s2)`). `None` when that part has zero
     /// length: wholly behind, or lying on the line of `other`.
     pub fn clip_front(&self, other: &Segment) -> Option<Segment> {
         let fa = other.side(self.a);
@@ -195,6 +203,7 @@ fn on_segment(a: DVec2, b: DVec2, p: DVec2) -> bool {
     p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
 }
 
+/// Euclidean distance from `p` to the closest point of `s` (`s` of non-zero length).
 pub fn point_segment_distance(p: DVec2, s: &Segment) -> f64 {
     let d = s.b - s.a;
     let l2 = d.length_squared();
@@ -206,7 +215,9 @@ pub fn point_segment_distance(p: DVec2, s: &Segment) -> f64 {
 /// segment's box): every test here is closed so such boxes still behave.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
+    /// Lower-left corner (smallest x and y).
     pub min: DVec2,
+    /// Upper-right corner (largest x and y).
     pub max: DVec2,
 }
 
@@ -217,6 +228,7 @@ impl Aabb {
         max: DVec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
     };
 
+    /// The tight box of a segment.
     pub fn from_segment(s: &Segment) -> Self {
         Aabb {
             min: s.a.min(s.b),
@@ -224,10 +236,13 @@ impl Aabb {
         }
     }
 
+    /// No point inside: `min > max` on an axis, or a NaN corner. A degenerate box (a
+    /// point or a line) is not empty.
     pub fn is_empty(&self) -> bool {
         !(self.min.x <= self.max.x && self.min.y <= self.max.y)
     }
 
+    /// The smallest box holding both.
     pub fn union(&self, o: &Aabb) -> Aabb {
         Aabb {
             min: self.min.min(o.min),
@@ -235,6 +250,7 @@ impl Aabb {
         }
     }
 
+    /// The smallest box holding this one and `p`.
     pub fn grow_point(&self, p: DVec2) -> Aabb {
         Aabb {
             min: self.min.min(p),
@@ -242,10 +258,12 @@ impl Aabb {
         }
     }
 
+    /// `(min + max) / 2`: the origin of a cluster's frame (docs/design.md §3.2).
     pub fn center(&self) -> DVec2 {
         (self.min + self.max) * 0.5
     }
 
+    /// `(W, H) = max − min`.
     pub fn size(&self) -> DVec2 {
         self.max - self.min
     }
@@ -264,14 +282,17 @@ impl Aabb {
         (c - h, c + h)
     }
 
+    /// Closed test: is `p` inside or on the boundary?
     pub fn contains_point(&self, p: DVec2) -> bool {
         p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
     }
 
+    /// Closed test: is all of `o` inside this box?
     pub fn contains_box(&self, o: &Aabb) -> bool {
         self.contains_point(o.min) && self.contains_point(o.max)
     }
 
+    /// Closed test: do the boxes share a point (touching counts)?
     pub fn intersects_box(&self, o: &Aabb) -> bool {
         self.min.x <= o.max.x
             && o.min.x <= self.max.x
@@ -279,6 +300,7 @@ impl Aabb {
             && o.min.y <= self.max.y
     }
 
+    /// The corners counter-clockwise from `min`.
     pub fn corners(&self) -> [DVec2; 4] {
         [
             self.min,

@@ -297,6 +297,11 @@ pub enum ImportError {
     /// please report it with the input file).
     #[error("converted scene refused by the reader (converter bug): {0}")]
     Scene(#[from] SceneError),
+
+    /// The output path names the input file (directly or through a link): writing it
+    /// would destroy the View2D file. Choose another output.
+    #[error("{}: the output is the input file: refusing to overwrite the View2D file (choose another -o)", .0.display())]
+    OutputIsInput(std::path::PathBuf),
 }
 
 /// One vertex reference or number with where it was written.
@@ -1272,10 +1277,7 @@ fn same_file(a: &Path, b: &Path) -> bool {
 /// `output` that is the input file itself. Returns the scene.
 pub fn import_to(input: &Path, output: &Path) -> crate::Result<Scene> {
     if same_file(input, output) {
-        return Err(crate::Error::Request(format!(
-            "{}: the output is the input file: refusing to overwrite the View2D file (choose another -o)",
-            output.display()
-        )));
+        return Err(ImportError::OutputIsInput(output.to_path_buf()).into());
     }
     let (text, scene) = convert_file(input)?;
     crate::cache::write_bytes_atomic(output, text.as_bytes())?;

@@ -49,7 +49,8 @@ pub struct MatrixOptions {
     pub exact: bool,
     /// Post-process the matrix to satisfy reciprocity or closure exactly.
     pub enforce: Option<Enforce>,
-    /// Show a progress bar on stderr (only when stderr is a terminal and the run is long).
+    /// Show a progress bar on stderr (only when stderr is a terminal and the run is long,
+    /// and only with the `progress` feature, which the default `cli` feature includes).
     pub progress: bool,
 }
 
@@ -948,14 +949,34 @@ fn merge(a: &Sinusoids, b: &Sinusoids, mut f: impl FnMut(u32, DVec2, DVec2)) {
 /// their critical directions, so that no sample sits exactly on a kink.
 const THETA0: f64 = 0.000_318_309_886_183_790_7;
 
-fn progress_bar(enabled: bool, total: u64, work: f64) -> Option<indicatif::ProgressBar> {
+#[cfg(feature = "progress")]
+use indicatif::ProgressBar;
+
+/// Without the `progress` feature (a library built with `default-features = false`)
+/// nothing is drawn: `progress_bar` never makes one of these.
+#[cfg(not(feature = "progress"))]
+struct ProgressBar;
+
+#[cfg(not(feature = "progress"))]
+impl ProgressBar {
+    fn inc(&self, _: u64) {}
+    fn finish_and_clear(&self) {}
+}
+
+#[cfg(feature = "progress")]
+fn progress_bar(enabled: bool, total: u64, work: f64) -> Option<ProgressBar> {
     use std::io::IsTerminal;
     if !enabled || work < 2e7 || !std::io::stderr().is_terminal() {
         return None;
     }
-    let pb = indicatif::ProgressBar::new(total);
+    let pb = ProgressBar::new(total);
     pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
     Some(pb)
+}
+
+#[cfg(not(feature = "progress"))]
+fn progress_bar(_enabled: bool, _total: u64, _work: f64) -> Option<ProgressBar> {
+    None
 }
 
 /// Sum `chunk(c)` over c in 0..chunks in chunk order, `threads` chunks at a time;
@@ -963,7 +984,7 @@ fn progress_bar(enabled: bool, total: u64, work: f64) -> Option<indicatif::Progr
 fn sum_chunks(
     chunks: usize,
     len: usize,
-    pb: &Option<indicatif::ProgressBar>,
+    pb: &Option<ProgressBar>,
     chunk: impl Fn(usize) -> Vec<Vec<f64>> + Sync,
 ) -> Vec<Vec<f64>> {
     let mut total: Vec<Vec<f64>> = Vec::new();
@@ -991,11 +1012,7 @@ fn sum_chunks(
 }
 
 /// Fast path at N directions: (fine sums, coarse sums) of `∫ m_ij` per pair key.
-fn integrate_n(
-    sw: &Sweeper,
-    n: usize,
-    pb: &Option<indicatif::ProgressBar>,
-) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+fn integrate_n(sw: &Sweeper, n: usize, pb: &Option<ProgressBar>) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let k = sw.k;
     let h = PI / n as f64;
     let chunks = CHUNKS.min(n / 2);

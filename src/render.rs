@@ -6,7 +6,7 @@
 //!   deeper boxes are drawn over shallower ones;
 //! - segments: black when opaque, lighter grey as the transmittance `t` grows;
 //! - S1 in thick orange, S2 in thick blue, each with a short tick on its front side
-//!   (DESIGN.md §1), so that one can see that they face each other.
+//!   (docs/design.md §1), so that one can see that they face each other.
 //!
 //! Pixel coordinates are integers (the backend's), so the picture is exact to a pixel;
 //! a segment shorter than a pixel is drawn as a dot. Output is deterministic.
@@ -30,12 +30,14 @@ pub const DEPTH_COLOURS: [(u8, u8, u8); 8] = [
 const S1_COLOUR: RGBColor = RGBColor(230, 85, 13);
 const S2_COLOUR: RGBColor = RGBColor(49, 130, 189);
 
+/// What [`svg`] draws, and how large.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderOptions {
     /// Width of the picture in pixels; the height follows the view's aspect ratio.
     pub width: u32,
-    /// Query segments to highlight.
+    /// The emitter S1, highlighted with its front normal.
     pub s1: Option<Segment>,
+    /// The receiver S2, highlighted with its front normal.
     pub s2: Option<Segment>,
     /// The region of the plane to show; `None`: the whole scene with S1 and S2 and a
     /// small margin. A smaller view zooms in (the right half of the paper's Fig. 5).
@@ -59,6 +61,7 @@ impl Default for RenderOptions {
 /// Largest accepted width (and height): beyond it an SVG viewer struggles anyway.
 pub const MAX_PIXELS: u32 = 16384;
 
+/// Why a picture cannot be drawn; each variant says what to give instead.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum RenderError {
     /// The width is below 16 or above [`MAX_PIXELS`]: give a width between 16 and 16384.

@@ -2,6 +2,7 @@
 //! scenes and Monte Carlo tests give the same numbers on every platform and every
 //! version of every dependency: a scene generated from a seed must stay that scene.
 
+/// The generator's state. Same seed, same sequence, everywhere.
 #[derive(Clone, Debug)]
 pub struct Rng {
     s: [u64; 4],
@@ -16,6 +17,8 @@ fn splitmix(x: &mut u64) -> u64 {
 }
 
 impl Rng {
+    /// A generator whose state is expanded from `seed` by SplitMix64 (so that nearby
+    /// seeds give unrelated sequences).
     pub fn new(seed: u64) -> Self {
         let mut x = seed;
         Rng {
@@ -28,6 +31,7 @@ impl Rng {
         }
     }
 
+    /// The next 64 random bits (xoshiro256**).
     pub fn next_u64(&mut self) -> u64 {
         let r = self.s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
         let t = self.s[1] << 17;

@@ -94,7 +94,7 @@ fn streamed_file_equals_in_memory_bytes() {
                     want.len(),
                     got.iter().zip(&want).position(|(a, b)| a != b)
                 );
-                Cache::open_file(&p).unwrap().verify().unwrap();
+                Cache::open(&p).unwrap().verify().unwrap();
                 std::fs::remove_file(&p).unwrap();
             }
         }
@@ -293,7 +293,7 @@ fn stale_temp_of_a_dead_pid_is_removed_by_the_next_bake() {
     for n in [&live, &other_target, &not_a_pid] {
         assert!(d.join(n).exists(), "{n} was removed");
     }
-    Cache::open_file(d.join("c.pbc")).unwrap().verify().unwrap();
+    Cache::open(d.join("c.pbc")).unwrap().verify().unwrap();
     // The library function, directly: nothing left to remove but the dead one.
     std::fs::write(d.join(&dead), b"partial").unwrap();
     let removed = cache::remove_stale_temps(&d.join("c.pbc")).unwrap();

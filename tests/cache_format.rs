@@ -90,7 +90,7 @@ fn assert_same(a: &Baked, b: &Baked) {
 
 fn round_trip(baked: &Baked) {
     let bytes = cache::to_aligned_bytes(baked);
-    let c = Cache::open(&bytes).expect("open");
+    let c = Cache::from_bytes(&bytes).expect("open");
     c.verify().expect("verify");
     assert_same(&c.to_baked().expect("to_baked"), baked);
     assert_eq!(
@@ -146,7 +146,7 @@ fn round_trip_real_bake() {
         };
         let baked = penumbra::bake::bake(&scene, &params).expect("bake");
         round_trip(&baked);
-        let c = Cache::open(cache::to_aligned_bytes(&baked)).unwrap();
+        let c = Cache::from_bytes(cache::to_aligned_bytes(&baked)).unwrap();
         c.check_scene(&scene.hash)
             .expect("fresh cache is not stale");
     }
@@ -206,7 +206,7 @@ fn golden_file_small_v1() {
         );
     }
     // The committed file is read by this reader and holds the golden bake.
-    let c = Cache::open_file(&path).unwrap();
+    let c = Cache::open(&path).unwrap();
     c.verify().unwrap();
     assert_eq!(c.version(), (1, 0));
     assert_same(&c.to_baked().unwrap(), &small());
@@ -256,7 +256,7 @@ fn section_layout() {
         seed: 4,
     });
     let bytes = cache::to_aligned_bytes(&baked);
-    let c = Cache::open(&bytes).unwrap();
+    let c = Cache::from_bytes(&bytes).unwrap();
     let s = c.sections();
     assert_eq!(s.iter().map(|s| s.kind).collect::<Vec<_>>(), vec![1, 2, 3]);
     let mut end = (56 + c.prefix().header_len) as u64;
@@ -338,7 +338,7 @@ fn accessors_agree_with_baked() {
         seed: 5,
     });
     let bytes = cache::to_aligned_bytes(&baked);
-    let c = Cache::open(&bytes).unwrap();
+    let c = Cache::from_bytes(&bytes).unwrap();
     assert_eq!(c.params(), baked.params);
     assert_eq!(c.scene_hash(), &baked.scene_hash);
     assert_eq!(c.node_count(), baked.hierarchy.nodes.len() as u64);
@@ -412,7 +412,7 @@ fn newer_minor_is_readable() {
         file[s.offset as usize..(s.offset + s.length) as usize].copy_from_slice(body);
     }
     format::rehash(&mut file);
-    let c = Cache::open(AlignedBytes::from_slice(&file)).expect("a 1.1 file opens");
+    let c = Cache::from_bytes(AlignedBytes::from_slice(&file)).expect("a 1.1 file opens");
     c.verify().expect("and verifies");
     assert_eq!(c.version(), (1, 1));
     assert_same(&c.to_baked().unwrap(), &small());
@@ -421,13 +421,13 @@ fn newer_minor_is_readable() {
     let mut as10 = file.clone();
     as10[10] = 0;
     format::rehash(&mut as10);
-    let e = Cache::open(AlignedBytes::from_slice(&as10)).unwrap_err();
+    let e = Cache::from_bytes(AlignedBytes::from_slice(&as10)).unwrap_err();
     assert!(matches!(e, CacheError::HeaderTrailing { .. }), "{e}");
 }
 
 #[test]
 fn check_scene_detects_stale() {
-    let c = Cache::open(cache::to_aligned_bytes(&small())).unwrap();
+    let c = Cache::from_bytes(cache::to_aligned_bytes(&small())).unwrap();
     c.check_scene(blake3::hash(b"golden scene").as_bytes())
         .unwrap();
     let e = c
@@ -520,7 +520,7 @@ fn open_reads_only_header_padding_and_root() {
         seed: 3,
     });
     let mut bytes = cache::to_aligned_bytes(&baked);
-    let c = Cache::open(&bytes).unwrap();
+    let c = Cache::from_bytes(&bytes).unwrap();
     // Every record byte after the root record becomes 0xff (NaN boxes, indices far out
     // of range); the padding between sections stays zero.
     let mut ranges: Vec<(usize, usize)> = c
@@ -536,7 +536,7 @@ fn open_reads_only_header_padding_and_root() {
             *x = 0xff;
         }
     }
-    let c = Cache::open(&bytes).expect("open does not look past the root record");
+    let c = Cache::from_bytes(&bytes).expect("open does not look past the root record");
     assert!(c.verify().is_err());
     assert!(c.node(1).is_err());
 }

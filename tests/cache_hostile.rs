@@ -121,7 +121,7 @@ fn edit_segment(b: &AlignedBytes, i: usize, f: impl FnOnce(&mut SegmentRecord)) 
 }
 
 fn open_err(b: &AlignedBytes) -> CacheError {
-    match Cache::open(b) {
+    match Cache::from_bytes(b) {
         Ok(_) => panic!("open accepted a hostile file"),
         Err(e) => {
             let msg = e.to_string();
@@ -136,7 +136,7 @@ fn open_err(b: &AlignedBytes) -> CacheError {
 
 /// Opens (the edit is per-record), but `verify` and the structural walk refuse it.
 fn verify_err(b: &AlignedBytes) -> CacheError {
-    let c = Cache::open(b).expect("a per-record defect must not stop open");
+    let c = Cache::from_bytes(b).expect("a per-record defect must not stop open");
     let e = c.verify().expect_err("verify accepted a hostile file");
     assert!(!e.to_string().contains('\n'));
     e
@@ -145,7 +145,9 @@ fn verify_err(b: &AlignedBytes) -> CacheError {
 /// Everything a reader can be asked, on any bytes: must never panic. Returns whether
 /// the file verifies.
 fn exercise(b: &AlignedBytes) -> bool {
-    let Ok(c) = Cache::open(b) else { return false };
+    let Ok(c) = Cache::from_bytes(b) else {
+        return false;
+    };
     let _ = (c.params(), c.scene_hash(), c.sections(), c.header());
     let n = c.node_count().min(100_000) as usize;
     for i in 0..n + 1 {
@@ -293,7 +295,7 @@ fn misaligned_buffer() {
         let mut v = vec![0u8; shift];
         v.extend_from_slice(&b);
         let padded = AlignedBytes::from_slice(&v);
-        let e = Cache::open(&padded[shift..]).unwrap_err();
+        let e = Cache::from_bytes(&padded[shift..]).unwrap_err();
         assert!(
             matches!(e, CacheError::BufferMisaligned { misalignment, align: 64 } if misalignment == shift),
             "{e}"
@@ -359,7 +361,7 @@ fn header_trailing_bytes() {
     // The same bytes as version 1.1 are readable (C-MINOR).
     v[10] = 1;
     format::rehash(&mut v);
-    let c = Cache::open(AlignedBytes::from_slice(&v)).unwrap();
+    let c = Cache::from_bytes(AlignedBytes::from_slice(&v)).unwrap();
     c.verify().unwrap();
 }
 
@@ -792,7 +794,7 @@ fn child_range_outside() {
             n.first_child = first;
             n.child_count = count;
         });
-        let c = Cache::open(&bad).unwrap();
+        let c = Cache::from_bytes(&bad).unwrap();
         let e = c.node(node).unwrap_err();
         assert!(
             matches!(e, CacheError::ChildRange { node: n, .. } if n == node as u64),
@@ -826,7 +828,7 @@ fn seg_range_outside() {
             n.seg_start = start;
             n.seg_count = count;
         });
-        let c = Cache::open(&bad).unwrap();
+        let c = Cache::from_bytes(&bad).unwrap();
         let e = c.node(6).unwrap_err();
         assert!(
             matches!(
@@ -852,7 +854,7 @@ fn table_row_outside() {
     let b = medium();
     for (node, row) in [(1, 5), (1, u32::MAX), (2, 1000), (5, 0), (20, 3)] {
         let bad = edit_node(&b, node, |n| n.table_row = row);
-        let c = Cache::open(&bad).unwrap();
+        let c = Cache::from_bytes(&bad).unwrap();
         let e = c.node(node).unwrap_err();
         assert!(
             matches!(e, CacheError::TableRow { node: n, table_row, .. } if n == node as u64 && table_row == row),
@@ -874,7 +876,7 @@ fn bad_boxes() {
     let b = medium();
     for (i, f) in [(0usize, f64::NAN), (3, f64::INFINITY), (7, -1e300)] {
         let bad = edit_node(&b, i, |n| n.max[1] = f);
-        match Cache::open(&bad) {
+        match Cache::from_bytes(&bad) {
             Ok(c) => {
                 assert!(matches!(c.node(i).unwrap_err(), CacheError::BadBox { .. }));
                 assert!(matches!(c.verify().unwrap_err(), CacheError::BadBox { .. }));
@@ -931,7 +933,11 @@ fn bad_segments() {
         );
         assert!(e.to_string().contains(what), "{what}: {e}");
     }
-    let dup = Cache::open(&b).unwrap().segment(3).unwrap().scene_index;
+    let dup = Cache::from_bytes(&b)
+        .unwrap()
+        .segment(3)
+        .unwrap()
+        .scene_index;
     let e = verify_err(&edit_segment(&b, 20, |s| s.scene_index = dup));
     assert!(
         matches!(e, CacheError::BadSegment { .. }) && e.to_string().contains("used twice"),
@@ -966,14 +972,14 @@ fn hash_mismatch() {
     let at = h.sections[2].offset as usize;
     v[at] ^= 1; // a table value, still finite
     let bad = AlignedBytes::from_slice(&v);
-    let c = Cache::open(&bad).unwrap();
+    let c = Cache::from_bytes(&bad).unwrap();
     let e = c.verify().unwrap_err();
     assert!(matches!(e, CacheError::HashMismatch { .. }), "{e}");
     assert!(e.to_string().contains("bytes 24..56"));
     // The stored hash itself damaged.
     let mut v = b.to_vec();
     v[40] ^= 0x10;
-    let c = Cache::open(AlignedBytes::from_slice(&v)).unwrap();
+    let c = Cache::from_bytes(AlignedBytes::from_slice(&v)).unwrap();
     assert!(matches!(
         c.verify().unwrap_err(),
         CacheError::HashMismatch { .. }
@@ -984,7 +990,7 @@ fn hash_mismatch() {
 #[test]
 fn accessor_indices_out_of_range() {
     let b = medium();
-    let c = Cache::open(&b).unwrap();
+    let c = Cache::from_bytes(&b).unwrap();
     assert!(matches!(
         c.node(21).unwrap_err(),
         CacheError::IndexOutOfRange {
@@ -1045,14 +1051,14 @@ fn truncation_at_every_offset() {
         let mut len = 0;
         while len < b.len() {
             let t = AlignedBytes::from_slice(&b[..len]);
-            assert!(Cache::open(&t).is_err(), "truncated at {len} opened");
+            assert!(Cache::from_bytes(&t).is_err(), "truncated at {len} opened");
             if len >= 56 {
                 let mut v = b[..len].to_vec();
                 v[16..24].copy_from_slice(&(len as u64).to_le_bytes());
                 format::rehash(&mut v);
                 let t = AlignedBytes::from_slice(&v);
                 assert!(
-                    Cache::open(&t).is_err(),
+                    Cache::from_bytes(&t).is_err(),
                     "truncated at {len} with a fixed-up length opened"
                 );
             }

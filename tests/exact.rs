@@ -1,4 +1,4 @@
-//! The exact form factor against independent truths (DESIGN.md §2).
+//! The exact form factor against independent truths (docs/design.md §2).
 
 mod support;
 

@@ -1,4 +1,4 @@
-//! The query through the cache (DESIGN.md §5) against the exact form factor.
+//! The query through the cache (docs/design.md §5) against the exact form factor.
 
 mod support;
 
@@ -19,7 +19,10 @@ fn seg(x0: f64, y0: f64, x1: f64, y1: f64) -> Segment {
 fn baked(segments: Vec<SceneSegment>) -> (Vec<SceneSegment>, Cache<AlignedBytes>) {
     let scene = Scene::from_segments(segments.clone());
     let b = bake(&scene, &BakeParams::default()).expect("bake");
-    (segments, Cache::open(to_aligned_bytes(&b)).expect("open"))
+    (
+        segments,
+        Cache::from_bytes(to_aligned_bytes(&b)).expect("open"),
+    )
 }
 
 /// S1 below and S2 above the occluders of `support::random_occluders`, jittered.

@@ -1,4 +1,4 @@
-//! A damaged cache may make a query fail, never panic (DESIGN.md §8): random byte
+//! A damaged cache may make a query fail, never panic (docs/design.md §8): random byte
 //! changes anywhere in a small cache, checked by `open` only (not `verify`), then
 //! queried at several ε.
 
@@ -33,7 +33,7 @@ proptest! {
         for (i, v) in &flips {
             b[i.index(len)] = *v;
         }
-        if let Ok(cache) = Cache::open(AlignedBytes::from_slice(&b)) {
+        if let Ok(cache) = Cache::from_bytes(AlignedBytes::from_slice(&b)) {
             let (s1, s2) = (Segment::from_coords(0.0, 0.0, 1.0, 0.0), Segment::from_coords(1.3, 2.0, -0.2, 2.2));
             for eps in [0.0, 0.01, 1.0] {
                 for criterion in [Criterion::Paper, Criterion::Bound] {
@@ -48,7 +48,7 @@ proptest! {
 }
 
 fn open_bytes(b: &[u8]) -> Cache<AlignedBytes> {
-    Cache::open(AlignedBytes::from_slice(b)).expect("open checks structure only")
+    Cache::from_bytes(AlignedBytes::from_slice(b)).expect("open checks structure only")
 }
 
 /// A request whose hull covers every occluder of `bytes()`.

@@ -1,4 +1,4 @@
-//! The ε sweep (DESIGN.md §6) on a small baked cloud: rows in ε order, ε = 0 equal to
+//! The ε sweep (docs/design.md §6) on a small baked cloud: rows in ε order, ε = 0 equal to
 //! the exact reference, clusters visited falling with ε, a CSV that reads back to the
 //! same numbers, SVGs that are SVG, parameter checks, and `penumbra sweep` end to end.
 
@@ -23,7 +23,7 @@ fn cloud_scene() -> Scene {
 
 fn cloud_cache() -> Cache<cache::AlignedBytes> {
     let baked = bake::bake(&cloud_scene(), &BakeParams::default()).expect("bake");
-    Cache::open(cache::to_aligned_bytes(&baked)).expect("open")
+    Cache::from_bytes(cache::to_aligned_bytes(&baked)).expect("open")
 }
 
 fn params(criterion: Criterion, samples: usize, eps_max: f64) -> SweepParams {

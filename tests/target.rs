@@ -17,7 +17,7 @@ use std::process::Command;
 fn baked(segments: &[SceneSegment]) -> Cache<AlignedBytes> {
     let scene = Scene::from_segments(segments.to_vec());
     let b = bake(&scene, &BakeParams::default()).expect("bake");
-    Cache::open(to_aligned_bytes(&b)).expect("open")
+    Cache::from_bytes(to_aligned_bytes(&b)).expect("open")
 }
 
 fn jitter(rng: &mut Rng, s: Segment, a: f64) -> Segment {

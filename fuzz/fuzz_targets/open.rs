@@ -10,7 +10,7 @@ use penumbra::cache::format::{rehash, NodeRecord};
 use penumbra::cache::{to_bytes, AlignedBytes, Cache, FORMAT_MAJOR, FORMAT_MINOR};
 
 fn exercise(bytes: &AlignedBytes) {
-    let Ok(c) = Cache::open(bytes) else { return };
+    let Ok(c) = Cache::from_bytes(bytes) else { return };
     let _ = (c.params(), c.sections(), c.check_scene(&[0; 32]));
     for i in 0..(c.node_count() as usize).min(1 << 16) + 1 {
         if let Ok(n) = c.node(i) {

@@ -1,8 +1,8 @@
-//! The exact directional density of a cluster at one θ (DESIGN.md §3).
+//! The exact directional density of a cluster at one θ (docs/design.md §3).
 //!
 //! At a fixed θ, `D_C(r) = -ln τ_C(r)` in the cluster's frame `r = ρ - c·u(θ)` is
 //! piecewise constant in `r`: it jumps only where a line passes through a segment's
-//! end. A [`Profile`] stores it exactly as the sorted list of those jumps. Each segment
+//! end. It is stored exactly as the sorted list of those jumps ([`Event`]s). Each segment
 //! whose ρ-range `[r0, r1]` has positive length contributes a `+d` event at `r0` and a
 //! `-d` event at `r1` (`d = -ln t`); a segment whose range has zero length at this θ is
 //! parallel to the lines, meets a set of lines of measure zero, and is skipped; a fully
@@ -42,7 +42,9 @@ pub const OPAQUE: i64 = i64::MAX;
 /// A jump of the density at `r`: see the module docs for the encoding of `q`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Event {
+    /// Where the density jumps, in the cluster's frame.
     pub r: f64,
+    /// The jump in fixed point, or `±OPAQUE` for an opaque segment's start and end.
     pub q: i64,
 }
 
@@ -118,6 +120,7 @@ pub struct Cover {
 }
 
 impl Cover {
+    /// Pass one event of delta `q`; `qcap` is the cap in fixed point ([`Fixed::qcap`]).
     #[inline]
     pub fn apply(&mut self, q: i64, qcap: i64) {
         if q == OPAQUE {

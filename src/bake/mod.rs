@@ -1,4 +1,4 @@
-//! The bake (DESIGN.md §3, §4): hierarchy, directional density propagated bottom-up,
+//! The bake (docs/design.md §3, §4): hierarchy, directional density propagated bottom-up,
 //! wavelet filtering, and per-cluster θ-tables.
 //!
 //! # What is computed
@@ -21,7 +21,7 @@
 //!   limit of `τ̄(θ')` as `θ' → θ`, which is the mean of the transmittance along the box
 //!   (along `v(θ)`); `R2_EXACT` and `R2_FILTERED` are their limit, 0.
 //!
-//! The filtered density (DESIGN.md §4) lives on a fixed grid per cluster: `n_r` equal
+//! The filtered density (docs/design.md §4) lives on a fixed grid per cluster: `n_r` equal
 //! cells over `[-R, R]`, `R` half the box diagonal (so rows at every θ share one grid,
 //! and the θ + π symmetry `τ(r, θ + π) = τ(-r, θ)` is a reversal of the cells). The
 //! cells hold the averages of the *capped* density: every opaque segment counts for
@@ -98,7 +98,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// Everything that changes the bytes of a bake. Recorded in the cache header.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BakeParams {
+    /// A cluster with at most this many segments is a leaf ([`HierarchyParams`]).
     pub leaf_size: u32,
+    /// Clusters at this depth (root = 0) are leaves whatever their size.
     pub max_depth: u32,
     /// θ samples over [0, π): θ_i = i π / n_theta.
     pub n_theta: u32,
@@ -127,8 +129,11 @@ pub mod table {
 /// The result of a bake: what the cache stores.
 #[derive(Clone, Debug)]
 pub struct Baked {
+    /// The parameters of the bake.
     pub params: BakeParams,
+    /// blake3 of the scene's bytes ([`Scene::hash`]): how a stale cache is detected.
     pub scene_hash: [u8; 32],
+    /// The cluster tree, with the scene's segments in leaf order.
     pub hierarchy: Hierarchy,
     /// `table_row[node]`: row of the node in `tables`, `u32::MAX` for leaves.
     pub table_row: Vec<u32>,
@@ -138,6 +143,7 @@ pub struct Baked {
 }
 
 impl BakeParams {
+    /// Tables per internal node: τ̄, the two R2, and one R1 per Δθ scale.
     pub fn table_kinds(&self) -> usize {
         table::R1_FIRST + self.r1_scales as usize
     }
@@ -251,9 +257,13 @@ impl Default for BakeParams {
     }
 }
 
+/// Largest `leaf_size` accepted.
 pub const MAX_LEAF_SIZE: u32 = 1 << 20;
+/// Largest `max_depth` accepted.
 pub const MAX_DEPTH: u32 = 64;
+/// Largest `n_theta` accepted.
 pub const MAX_N_THETA: u32 = 1 << 16;
+/// Largest `n_r` accepted.
 pub const MAX_N_R: u32 = 1 << 16;
 /// Beyond about 745 `exp(-cap)` is 0 in f64 anyway.
 pub const MAX_DENSITY_CAP: f64 = 700.0;
@@ -262,19 +272,28 @@ pub const MAX_ROW_CELLS: u64 = 1 << 22;
 /// Upper bound on what a bake may hold in memory for its tables and filtered rows.
 pub const MAX_BAKE_BYTES: u64 = 16 << 30;
 
+/// Why a bake was refused; each variant says what to change.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BakeError {
     /// A bake parameter is out of range: use a value within the rule given.
     #[error("bake parameter {field} = {value}: {rule}")]
     Param {
+        /// The field of [`BakeParams`] (the CLI flag is the same name with dashes).
         field: &'static str,
+        /// The value given.
         value: String,
+        /// The allowed values.
         rule: String,
     },
     /// A scene segment cannot be baked (its index is its 0-based position in the scene
     /// file, comments and blank lines not counted): fix or remove it.
     #[error("scene segment #{index} (0-based): {what}")]
-    Segment { index: usize, what: String },
+    Segment {
+        /// 0-based position of the segment in the scene.
+        index: usize,
+        /// What is wrong with it.
+        what: String,
+    },
     /// The scene has more segments than the layout's u32 indices allow: split it.
     #[error("the scene has {0} segments; at most {max} can be baked", max = u32::MAX)]
     TooManySegments(usize),
@@ -289,9 +308,13 @@ pub enum BakeError {
          more than the limit of {limit} bytes: lower --n-theta or --r1-scales, or raise --leaf-size"
     )]
     TooLarge {
+        /// Bytes the bake would hold.
         need: u64,
+        /// Internal clusters (each gets tables).
         clusters: usize,
+        /// Table bytes per internal cluster.
         per: u64,
+        /// [`MAX_BAKE_BYTES`].
         limit: u64,
     },
 }
@@ -371,6 +394,7 @@ pub fn bake_hierarchy(
 /// before it can finish that row, so a bake that must not hold them in memory puts them
 /// in a file ([`FileStore`]).
 pub trait ThetaStore: Sync {
+    /// What a failed `put` or `get` reports (I/O for a file).
     type Error: Send;
     /// Keep the results of θ sample `theta` (called once per sample, from any thread).
     fn put(&self, theta: usize, out: tables::ThetaOut) -> Result<(), Self::Error>;
@@ -385,6 +409,7 @@ pub struct MemoryStore {
 }
 
 impl MemoryStore {
+    /// Room for `n_theta` samples of rows of `cells` filtered values.
     pub fn new(n_theta: usize, cells: usize) -> Self {
         MemoryStore {
             slots: std::sync::Mutex::new((0..n_theta).map(|_| None).collect()),
@@ -438,6 +463,7 @@ pub struct FileStore<'a> {
 
 #[cfg(unix)]
 impl<'a> FileStore<'a> {
+    /// The store for `plan`'s rows in `file`, from byte `base` on.
     pub fn new(file: &'a std::fs::File, base: u64, plan: &BakePlan) -> Self {
         FileStore {
             file,
@@ -503,8 +529,11 @@ pub type TableSink<'a, E> = dyn FnMut(&[f32]) -> Result<(), E> + 'a;
 /// rows at a time, in row order, so that a writer can stream them to a file
 /// (`penumbra::cache::write_plan`) instead of holding them.
 pub struct BakePlan {
+    /// The parameters of the bake.
     pub params: BakeParams,
+    /// blake3 of the scene's bytes, as in [`Baked::scene_hash`].
     pub scene_hash: [u8; 32],
+    /// The cluster tree, with the scene's segments in leaf order.
     pub hierarchy: Hierarchy,
     /// `table_row[node]`: row of the node in the tables, `u32::MAX` for leaves.
     pub table_row: Vec<u32>,

@@ -21,10 +21,15 @@ pub enum RowPath {
 /// What the per-θ pass needs, already checked.
 #[derive(Clone, Copy, Debug)]
 pub struct PassParams {
+    /// θ samples over [0, π).
     pub n_theta: usize,
+    /// Cells of the unfiltered row over `[-R, R]` (a power of two).
     pub n_r: usize,
+    /// Haar levels kept: the filtered row has `2^k` blocks.
     pub k: u32,
+    /// The fixed-point scale and density cap of this bake.
     pub fixed: density::Fixed,
+    /// How filtered rows are computed (both give the same tables).
     pub path: RowPath,
 }
 

@@ -1,5 +1,5 @@
 //! The Haar transform of a row of `n = 2^J` cell averages, and the scale filter of
-//! DESIGN.md §4.
+//! docs/design.md §4.
 //!
 //! # Normalisation and layout
 //!
@@ -8,7 +8,7 @@
 //! one, because then every approximation coefficient *is* the mean of the cells it
 //! covers: "drop the fine details" and "average over coarser cells" are the same
 //! operation, which is what lets the bake keep only the coarse rows (see
-//! [`crate::bake`]).
+//! [`crate::bake`](mod@crate::bake)).
 //!
 //! The transformed row `c` of length `n = 2^J` holds:
 //! - `c[0]`: the mean of the whole row;
@@ -37,7 +37,12 @@ pub enum WaveletError {
     NotPowerOfTwo(usize),
     /// `keep` counts levels `0 .. log2(len)`: use at most `log2(len)`.
     #[error("cannot keep {keep} levels of a row of {len} cells (at most log2({len}))")]
-    TooManyLevels { keep: u32, len: usize },
+    TooManyLevels {
+        /// The levels asked for.
+        keep: u32,
+        /// The row's length.
+        len: usize,
+    },
 }
 
 fn levels_of(len: usize) -> Result<u32, WaveletError> {

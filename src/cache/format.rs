@@ -13,16 +13,25 @@ use crate::geometry::{Aabb, DVec2};
 /// `\x89 P B C \r \n \x1a \n`: non-ASCII first byte and the CR/LF/EOF bytes catch text
 /// mode transfers, as in PNG.
 pub const MAGIC: [u8; 8] = [0x89, b'P', b'B', b'C', b'\r', b'\n', 0x1a, b'\n'];
+/// The major version this code writes and reads; another major is refused.
 pub const FORMAT_MAJOR: u16 = 1;
+/// The minor version this code writes; a newer minor of the same major is read (it may
+/// only add what this reader can skip).
 pub const FORMAT_MINOR: u16 = 0;
 
-/// Byte ranges of the fixed prefix.
+/// Bytes of the magic in the fixed prefix.
 pub const MAGIC_RANGE: std::ops::Range<usize> = 0..8;
+/// Offset of the major version (u16).
 pub const MAJOR_OFFSET: usize = 8;
+/// Offset of the minor version (u16).
 pub const MINOR_OFFSET: usize = 10;
+/// Offset of the header's length in bytes (u32).
 pub const HEADER_LEN_OFFSET: usize = 12;
+/// Offset of the file's length in bytes (u64).
 pub const FILE_LEN_OFFSET: usize = 16;
+/// Bytes of the blake3 content hash.
 pub const HASH_RANGE: std::ops::Range<usize> = 24..56;
+/// Length of the fixed prefix; the header follows it.
 pub const PREFIX_LEN: usize = 56;
 
 /// Readers refuse a header longer than this before decoding it: a v1.0 header is about
@@ -36,8 +45,11 @@ pub const MAX_SECTIONS: usize = 64;
 /// cache-line aligned in memory.
 pub const SECTION_ALIGN: u64 = 64;
 
+/// Section kind of the node records.
 pub const SECTION_NODES: u32 = 1;
+/// Section kind of the segment records.
 pub const SECTION_SEGMENTS: u32 = 2;
+/// Section kind of the θ-tables (f32).
 pub const SECTION_TABLES: u32 = 3;
 /// The sections of v1.0, in their required order.
 pub const REQUIRED_SECTIONS: [(u32, &str); 3] = [
@@ -53,13 +65,17 @@ pub const NO_ROW: u32 = u32::MAX;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct NodeRecord {
+    /// Lower-left corner of the node's tight box.
     pub min: [f64; 2],
+    /// Upper-right corner of the node's tight box.
     pub max: [f64; 2],
-    /// 0 for a leaf.
+    /// Index of the first child; 0 for a leaf.
     pub first_child: u32,
     /// 0 for a leaf.
     pub child_count: u32,
+    /// First of the node's segment records.
     pub seg_start: u32,
+    /// Number of the node's segment records.
     pub seg_count: u32,
     /// Root = 0.
     pub depth: u32,
@@ -71,17 +87,23 @@ pub struct NodeRecord {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct SegmentRecord {
+    /// Start of the segment.
     pub a: [f64; 2],
+    /// End of the segment.
     pub b: [f64; 2],
     /// Transmittance in [0, 1].
     pub t: f64,
+    /// 0-based position of the segment in the scene.
     pub scene_index: u32,
     /// Always 0.
     pub pad: u32,
 }
 
+/// Bytes of a [`NodeRecord`].
 pub const NODE_RECORD_LEN: u64 = 56;
+/// Bytes of a [`SegmentRecord`].
 pub const SEGMENT_RECORD_LEN: u64 = 48;
+/// Bytes of a table value (f32).
 pub const TABLE_VALUE_LEN: u64 = 4;
 const _: () = assert!(std::mem::size_of::<NodeRecord>() == NODE_RECORD_LEN as usize);
 const _: () = assert!(std::mem::size_of::<SegmentRecord>() == SEGMENT_RECORD_LEN as usize);
@@ -90,6 +112,7 @@ const _: () = assert!(std::mem::align_of::<NodeRecord>() <= SECTION_ALIGN as usi
 const _: () = assert!(std::mem::align_of::<SegmentRecord>() <= SECTION_ALIGN as usize);
 
 impl NodeRecord {
+    /// No children.
     pub fn is_leaf(&self) -> bool {
         self.child_count == 0
     }
@@ -97,9 +120,11 @@ impl NodeRecord {
     pub fn children(&self) -> std::ops::Range<u64> {
         self.first_child as u64..self.first_child as u64 + self.child_count as u64
     }
+    /// Indices of the node's segment records (widened, like `children`).
     pub fn seg_range(&self) -> std::ops::Range<u64> {
         self.seg_start as u64..self.seg_start as u64 + self.seg_count as u64
     }
+    /// The node's box.
     pub fn bbox(&self) -> Aabb {
         Aabb {
             min: DVec2::from_array(self.min),
@@ -128,6 +153,7 @@ impl NodeRecord {
 }
 
 impl SegmentRecord {
+    /// The little-endian bytes of the record, whatever the host.
     pub fn to_le_bytes(&self) -> [u8; SEGMENT_RECORD_LEN as usize] {
         let mut out = [0u8; SEGMENT_RECORD_LEN as usize];
         let mut w = Put::new(&mut out);
@@ -170,12 +196,19 @@ impl<'a> Put<'a> {
 /// `BakeParams` breaks the conversions below, which is the reminder to bump the format.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ParamsRecord {
+    /// [`BakeParams::leaf_size`].
     pub leaf_size: u32,
+    /// [`BakeParams::max_depth`].
     pub max_depth: u32,
+    /// [`BakeParams::n_theta`].
     pub n_theta: u32,
+    /// [`BakeParams::n_r`].
     pub n_r: u32,
+    /// [`BakeParams::k`].
     pub k: u32,
+    /// [`BakeParams::density_cap`].
     pub density_cap: f64,
+    /// [`BakeParams::r1_scales`].
     pub r1_scales: u32,
 }
 
@@ -228,22 +261,28 @@ impl From<ParamsRecord> for BakeParams {
 /// One entry of the section table.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SectionEntry {
+    /// `SECTION_NODES`, `SECTION_SEGMENTS` or `SECTION_TABLES`.
     pub kind: u32,
     /// From the start of the file.
     pub offset: u64,
+    /// In bytes.
     pub length: u64,
 }
 
 /// The header, bincode-encoded right after the prefix.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Header {
+    /// The bake parameters.
     pub params: ParamsRecord,
     /// blake3 of the scene file's bytes.
     pub scene_hash: [u8; 32],
+    /// Node records.
     pub node_count: u64,
+    /// Segment records.
     pub segment_count: u64,
     /// Rows of the tables section: one per internal node.
     pub table_rows: u64,
+    /// Where each section lies, in file order.
     pub sections: Vec<SectionEntry>,
 }
 
@@ -254,6 +293,7 @@ fn config() -> impl bincode::config::Config {
         .with_limit::<{ MAX_HEADER_LEN as usize }>()
 }
 
+/// The header's bytes (bincode, little-endian, fixed-width integers).
 pub fn encode_header(h: &Header) -> Vec<u8> {
     // Cannot fail: every field is a plain number or array, and the only way to exceed
     // the limit is more than ~3000 section entries, which the writer never makes.
@@ -268,14 +308,20 @@ pub fn decode_header(bytes: &[u8]) -> Result<(Header, usize), bincode::error::De
 /// The decoded fixed prefix.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Prefix {
+    /// Format major version.
     pub major: u16,
+    /// Format minor version.
     pub minor: u16,
+    /// Bytes of the header that follows the prefix.
     pub header_len: u32,
+    /// Length of the whole file.
     pub file_len: u64,
+    /// blake3 of the file's content (`formats/cache.md` says which bytes).
     pub content_hash: [u8; 32],
 }
 
 impl Prefix {
+    /// The prefix's bytes, magic first.
     pub fn to_bytes(&self) -> [u8; PREFIX_LEN] {
         let mut out = [0u8; PREFIX_LEN];
         let mut w = Put::new(&mut out);

@@ -1,10 +1,10 @@
-//! The cache file (DESIGN.md §7; `formats/cache.md` is the normative specification).
+//! The cache file (docs/design.md §7; `formats/cache.md` is the normative specification).
 //!
 //! A cache holds everything a query needs (hierarchy, boxes, leaf segments, θ-tables)
 //! in fixed-size little-endian records that are used in place from a memory map:
 //!
-//! - [`write`] / [`to_bytes`]: deterministic bytes, atomic replace on disk;
-//! - [`Cache::open`] / [`Cache::open_file`]: checks the structure in time independent
+//! - [`write()`] / [`to_bytes`]: deterministic bytes, atomic replace on disk;
+//! - [`Cache::from_bytes`] / [`Cache::open`]: checks the structure in time independent
 //!   of the file's size; the accessors ([`Cache::node`], [`Cache::segments`],
 //!   [`Cache::table`]) check every index they follow, so a hostile file gives an
 //!   error, never a panic;

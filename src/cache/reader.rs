@@ -1,4 +1,5 @@
-//! Reading a cache in place: `open` checks the structure in time independent of the
+//! Reading a cache in place: `from_bytes` (and `open`, which maps a file and calls it)
+//! checks the structure in time independent of the
 //! file's size; the accessors check every index they follow; `verify` checks the hash
 //! and walks everything. Nothing here panics on any input: every read from the file
 //! goes through `.get()`, checked arithmetic and `bytemuck`'s checked casts.
@@ -15,7 +16,7 @@ use crate::geometry::Segment;
 use crate::hierarchy::{Hierarchy, Node};
 use crate::scene::SceneSegment;
 
-/// The alignment [`Cache::open`] requires of the buffer it is given.
+/// The alignment [`Cache::from_bytes`] requires of the buffer it is given.
 pub const BUFFER_ALIGN: usize = SECTION_ALIGN as usize;
 
 #[repr(C, align(64))]
@@ -33,6 +34,7 @@ pub struct AlignedBytes {
 }
 
 impl AlignedBytes {
+    /// `len` zero bytes.
     pub fn zeroed(len: usize) -> Self {
         AlignedBytes {
             blocks: vec![Block::zeroed(); len.div_ceil(BUFFER_ALIGN)],
@@ -40,6 +42,7 @@ impl AlignedBytes {
         }
     }
 
+    /// A 64-byte-aligned copy of `bytes`.
     pub fn from_slice(bytes: &[u8]) -> Self {
         let mut out = AlignedBytes::zeroed(bytes.len());
         out.as_mut_slice().copy_from_slice(bytes);
@@ -53,14 +56,17 @@ impl AlignedBytes {
         Ok(AlignedBytes::from_slice(&bytes))
     }
 
+    /// Length in bytes (the padding of the last block not counted).
     pub fn len(&self) -> usize {
         self.len
     }
 
+    /// No bytes.
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
 
+    /// The bytes, writable (the alignment stays: the buffer cannot grow or move).
     pub fn as_mut_slice(&mut self) -> &mut [u8] {
         let len = self.len;
         let all: &mut [u8] = bytemuck::cast_slice_mut(&mut self.blocks);
@@ -98,14 +104,27 @@ impl fmt::Debug for AlignedBytes {
 /// Where one section lies, after `open` checked it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SectionInfo {
+    /// The section's kind number (`formats/cache.md`).
     pub kind: u32,
+    /// Its name, for `penumbra info`.
     pub name: &'static str,
+    /// Byte offset from the start of the file.
     pub offset: u64,
+    /// Length in bytes.
     pub length: u64,
 }
 
-/// A cache file opened in place. `D` is the storage: a memory map ([`Cache::open_file`]),
-/// an [`AlignedBytes`], or a reference to either.
+/// A cache file opened in place. `D` is the storage: a memory map ([`Cache::open`]),
+/// an [`AlignedBytes`] or a reference to either ([`Cache::from_bytes`]).
+///
+/// Answer requests with [`Cache::query`] (or [`crate::query`] for batches).
+///
+/// # Memory maps
+///
+/// [`Cache::open`] maps the file rather than reading it, so that opening costs the same
+/// whatever the file's size and the tables are read in place. The map assumes that no
+/// other program changes the file in place while the `Cache` lives (its docs say what
+/// happens then, and how to take a copy instead with [`Cache::from_bytes`]).
 pub struct Cache<D: AsRef<[u8]>> {
     data: D,
     prefix: Prefix,
@@ -147,7 +166,8 @@ fn valid_box(min: [f64; 2], max: [f64; 2], seg_count: u32) -> bool {
 }
 
 impl Cache<memmap2::Mmap> {
-    /// Map the file and [`open`](Cache::open) it. Errors name the file.
+    /// Map the cache file at `path` and check it as [`Cache::from_bytes`] does. Errors
+    /// name the file.
     ///
     /// A memory map assumes that the file is not changed in place while it is mapped:
     /// then the bytes a query reads could change under it, and a read past a new, shorter
@@ -155,10 +175,10 @@ impl Cache<memmap2::Mmap> {
     /// signal as the `penumbra` binary does). [`write`](crate::cache::write) never does
     /// this: it renames a new file over the old one, and maps of the old one keep
     /// reading the old inode. Replace a cache in use the same way (`mv`, not `cp` over
-    /// it), or read it with [`AlignedBytes::read_file`] and [`Cache::open`] to take a
-    /// copy instead of a map. The map is kept because a query reads a few pages of a
+    /// it), or read it with [`AlignedBytes::read_file`] and [`Cache::from_bytes`] to take
+    /// a copy instead of a map. The map is kept because a query reads a few pages of a
     /// file that can be gigabytes.
-    pub fn open_file(path: impl AsRef<Path>) -> Result<Self, CacheError> {
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, CacheError> {
         let path = path.as_ref();
         let file = std::fs::File::open(path).map_err(|e| CacheError::io(path, e))?;
         let meta = file.metadata().map_err(|e| CacheError::io(path, e))?;
@@ -185,7 +205,14 @@ impl Cache<memmap2::Mmap> {
         // old one, which leaves existing maps on the old inode); another program
         // truncating the file under us is outside what a reader can defend against.
         let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| CacheError::io(path, e))?;
-        Cache::open(map).map_err(|e| e.in_file(path))
+        Cache::from_bytes(map).map_err(|e| e.in_file(path))
+    }
+
+    /// The former name of [`Cache::open`], kept so that code written against it still
+    /// builds.
+    #[deprecated(note = "renamed to `Cache::open`; `Cache::from_bytes` takes bytes")]
+    pub fn open_file(path: impl AsRef<Path>) -> Result<Self, CacheError> {
+        Cache::open(path)
     }
 }
 
@@ -194,7 +221,10 @@ impl<D: AsRef<[u8]>> Cache<D> {
     /// file's size: prefix, version, header (capped, then decoded), file length, every
     /// section's bounds, alignment, order and padding, section lengths against the
     /// counts, and the root node. Per-record indices are checked by the accessors.
-    pub fn open(data: D) -> Result<Self, CacheError> {
+    ///
+    /// `data` must start at a [`BUFFER_ALIGN`]-byte boundary: a memory map, an
+    /// [`AlignedBytes`], or a slice of either. To open a file, use [`Cache::open`].
+    pub fn from_bytes(data: D) -> Result<Self, CacheError> {
         let bytes = data.as_ref();
         let len = bytes.len() as u64;
         let prefix = Prefix::parse(bytes)?;
@@ -470,10 +500,12 @@ impl<D: AsRef<[u8]>> Cache<D> {
         Ok(())
     }
 
+    /// The whole file.
     pub fn bytes(&self) -> &[u8] {
         self.data.as_ref()
     }
 
+    /// The storage back (the map or the buffer).
     pub fn into_inner(self) -> D {
         self.data
     }
@@ -483,6 +515,7 @@ impl<D: AsRef<[u8]>> Cache<D> {
         self.bytes().len() as u64
     }
 
+    /// Always false for an opened cache (kept for the `len` convention).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -492,18 +525,22 @@ impl<D: AsRef<[u8]>> Cache<D> {
         (self.prefix.major, self.prefix.minor)
     }
 
+    /// The fixed-size prefix: magic, version, header length, content hash.
     pub fn prefix(&self) -> &Prefix {
         &self.prefix
     }
 
+    /// The decoded header: parameters, scene hash, counts and sections.
     pub fn header(&self) -> &Header {
         &self.header
     }
 
+    /// The parameters the cache was baked with.
     pub fn params(&self) -> BakeParams {
         self.header.params.into()
     }
 
+    /// blake3 of the baked scene's bytes (see [`Cache::check_scene`]).
     pub fn scene_hash(&self) -> &[u8; 32] {
         &self.header.scene_hash
     }
@@ -513,10 +550,12 @@ impl<D: AsRef<[u8]>> Cache<D> {
         &self.prefix.content_hash
     }
 
+    /// Clusters in the hierarchy, leaves included.
     pub fn node_count(&self) -> u64 {
         self.header.node_count
     }
 
+    /// Scene segments stored (every one, in leaf order).
     pub fn segment_count(&self) -> u64 {
         self.header.segment_count
     }
@@ -531,6 +570,7 @@ impl<D: AsRef<[u8]>> Cache<D> {
         self.kinds
     }
 
+    /// θ samples per table over [0, π).
     pub fn n_theta(&self) -> u64 {
         self.n_theta
     }

@@ -12,26 +12,35 @@ use crate::hierarchy::{Hierarchy, Node};
 use crate::rng::Rng;
 use crate::scene::SceneSegment;
 
+/// The shape of a synthetic cache: a full quadtree.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SyntheticSpec {
     /// Levels of the full quadtree (1: the root is the only node, a leaf).
     pub levels: u32,
+    /// Segments in every leaf.
     pub segs_per_leaf: u32,
+    /// θ samples per table.
     pub n_theta: u32,
+    /// R1 scales (table kinds = 3 + this).
     pub r1_scales: u32,
+    /// Seed of the arbitrary coordinates and table values.
     pub seed: u64,
 }
 
 impl SyntheticSpec {
+    /// Nodes of the full quadtree: `(4^levels − 1) / 3`.
     pub fn node_count(&self) -> u64 {
         (4u64.pow(self.levels) - 1) / 3
     }
+    /// Leaves: `4^(levels − 1)`.
     pub fn leaf_count(&self) -> u64 {
         4u64.pow(self.levels.saturating_sub(1))
     }
+    /// Internal nodes: the table rows.
     pub fn internal_count(&self) -> u64 {
         self.node_count() - self.leaf_count()
     }
+    /// The bake parameters recorded in the header (valid ones, as a bake would have).
     pub fn params(&self) -> BakeParams {
         BakeParams {
             leaf_size: self.segs_per_leaf,
@@ -50,6 +59,7 @@ fn frac(rng: &mut Rng) -> f64 {
     (rng.next_u64() >> 54) as f64 / 1024.0
 }
 
+/// The `Baked` of `spec`: same spec, same value, on every platform.
 pub fn synthetic(spec: &SyntheticSpec) -> Baked {
     let levels = spec.levels.max(1);
     let params = spec.params();

@@ -84,12 +84,12 @@ fn layout_of(
     (header, bytes, at)
 }
 
-/// The cache file of `baked`, in an aligned buffer that [`Cache::open`] accepts as is.
+/// The cache file of `baked`, in an aligned buffer that [`Cache::from_bytes`] accepts as is.
 ///
 /// Deterministic: the bytes depend only on `baked` (no time, host, path or thread
 /// count). A `Baked` that breaks the format's invariants is encoded as faithfully as
 /// the format allows and then fails [`Cache::verify`]; [`check_baked`] says why, and
-/// [`write`] refuses it.
+/// [`write()`] refuses it.
 pub fn to_aligned_bytes(baked: &Baked) -> AlignedBytes {
     let (header, header_bytes, file_len) = layout(baked);
     let mut out = AlignedBytes::zeroed(file_len as usize);
@@ -194,7 +194,7 @@ fn check_shape(baked: &Baked) -> Result<(), CacheError> {
 
 fn check_bytes(bytes: &AlignedBytes) -> Result<(), CacheError> {
     let wrap = |e| CacheError::InvalidBaked(Box::new(e));
-    let cache = Cache::open(bytes).map_err(wrap)?;
+    let cache = Cache::from_bytes(bytes).map_err(wrap)?;
     cache.verify_structure().map_err(wrap)
 }
 
@@ -208,7 +208,7 @@ pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
     write_bytes_atomic(path, bytes.as_ref())
 }
 
-/// Run `plan` and stream its cache to `path`, atomically (same rules as [`write`]),
+/// Run `plan` and stream its cache to `path`, atomically (same rules as [`write()`]),
 /// without ever holding the file or the tables in memory: the prefix (with a zero
 /// hash), the header, the nodes and the segments are written first, then the table
 /// rows as the bake finishes them, each block hashed as it goes out; the hash is
@@ -218,7 +218,7 @@ pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
 /// while the bake runs ([`BakePlan::store_bytes`] past the cache's size). The bytes are
 /// those of [`to_bytes`] of the in-memory bake of the same plan.
 ///
-/// Refuses, like [`write`], a bake that would not pass `verify`: the nodes and segments
+/// Refuses, like [`write()`], a bake that would not pass `verify`: the nodes and segments
 /// are checked before the temporary file is created, every table value on its way out
 /// (C-TABLES); a non-finite one aborts the write with the previous file untouched.
 pub fn write_plan(

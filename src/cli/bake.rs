@@ -109,9 +109,9 @@ pub fn validated(ints: [i64; 6], density_cap: f64) -> Result<BakeParams, BakeErr
     }
 }
 
-fn default_output(scene: &Path) -> penumbra::Result<PathBuf> {
+fn default_output(scene: &Path) -> super::Result<PathBuf> {
     let stem = scene.file_stem().filter(|s| !s.is_empty()).ok_or_else(|| {
-        penumbra::Error::Request(format!(
+        super::Error::Request(format!(
             "{}: no file name to derive the cache name from; pass -o CACHE",
             scene.display()
         ))
@@ -121,7 +121,7 @@ fn default_output(scene: &Path) -> penumbra::Result<PathBuf> {
     Ok(Path::new("cache").join(name))
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
+pub fn run(args: Args) -> super::Result<()> {
     // Parameters first: a typo should not wait for a big scene to load.
     let params = args.params()?;
     let out = match &args.output {

@@ -8,7 +8,7 @@ use std::time::Instant;
 #[derive(clap::Args)]
 #[command(
     about = "Exact form factor F(S1 → S2), with every scene segment as an occluder",
-    long_about = "Exact form factor F(S1 → S2) in flatland (DESIGN.md §2): the fraction of the \
+    long_about = "Exact form factor F(S1 → S2) in flatland (docs/design.md §2): the fraction of the \
 light leaving the front of S1 that reaches the front of S2, with the scene's segments as \
 occluders (their transmittance t from the scene file; 0 is opaque). The front of a segment \
 X0,Y0 → X1,Y1 is the side of its left normal. Scene segments equal to S1 or S2 are not \
@@ -29,7 +29,7 @@ pub struct Args {
     pub json: bool,
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
+pub fn run(args: Args) -> super::Result<()> {
     penumbra::exact::check_request(&args.s1, &args.s2)?;
     let scene = penumbra::import::load_any(&args.scene)?;
     let start = Instant::now();

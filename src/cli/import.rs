@@ -25,7 +25,7 @@ pub struct Args {
     pub output: Option<PathBuf>,
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
+pub fn run(args: Args) -> super::Result<()> {
     match &args.output {
         Some(out) => {
             let scene = penumbra::import::import_to(&args.input, out)?;

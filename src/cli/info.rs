@@ -22,8 +22,8 @@ pub struct Args {
     pub json: bool,
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
-    let cache = Cache::open_file(&args.cache)?;
+pub fn run(args: Args) -> super::Result<()> {
+    let cache = Cache::open(&args.cache)?;
     let mut leaves = 0u64;
     let mut max_depth = 0u32;
     for i in 0..cache.node_count() as usize {

@@ -48,7 +48,7 @@ pub struct Args {
     pub npy: Option<PathBuf>,
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
+pub fn run(args: Args) -> super::Result<()> {
     for out in args.output.iter().chain(&args.npy) {
         refuse_same_file(out, &[&args.scene])?;
     }
@@ -63,7 +63,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
         progress: true,
     };
     let m = matrix::compute_scene(&scene, &opts)
-        .map_err(|e| penumbra::Error::Request(format!("{}: {e}", args.scene.display())))?;
+        .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
     let csv = matrix::to_csv(&m);
     if let Some(out) = &args.output {
         penumbra::cache::write_bytes_atomic(out, csv.as_bytes())?;

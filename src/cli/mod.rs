@@ -52,6 +52,44 @@ enum Command {
 /// Exit status for a bad input, bad file or failed I/O (clap uses 2 for bad usage).
 pub const EXIT_ERROR: i32 = 1;
 
+/// What a subcommand can fail with. Refusals that only the command line can make live
+/// here, not in the library's error: a library caller never passes flags.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The library refused the input or failed; its message says where and how to fix it.
+    #[error(transparent)]
+    Lib(#[from] penumbra::Error),
+    /// The arguments ask for something that cannot be answered as given (a missing
+    /// flag, a bad ε, a malformed batch file, ...); the message names the flag or the
+    /// place in the file and what to pass instead.
+    #[error("{0}")]
+    Request(String),
+}
+
+/// The library's stage errors convert straight into a subcommand's error, as they do
+/// into `penumbra::Error`, so that `?` works on library calls.
+macro_rules! from_library {
+    ($($t:ty),* $(,)?) => {
+        $(impl From<$t> for Error {
+            fn from(e: $t) -> Self {
+                Error::Lib(e.into())
+            }
+        })*
+    };
+}
+from_library!(
+    penumbra::scene::SceneError,
+    penumbra::cache::CacheError,
+    penumbra::bake::BakeError,
+    penumbra::query::QueryError,
+    penumbra::sweep::SweepError,
+    penumbra::generate::GenerateError,
+    penumbra::import::ImportError,
+    penumbra::exact::ExactError,
+);
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(c) => c,

@@ -9,10 +9,10 @@ use std::path::{Path, PathBuf};
 /// would silently replace the link. Existing files are compared by device and inode,
 /// which sees through symlinks, hard links and `./` spellings; a missing output is
 /// compared by canonical folder and file name.
-pub fn refuse_same_file(output: &Path, inputs: &[&Path]) -> penumbra::Result<()> {
+pub fn refuse_same_file(output: &Path, inputs: &[&Path]) -> super::Result<()> {
     for input in inputs {
         if same_file(output, input) {
-            return Err(penumbra::Error::Request(format!(
+            return Err(super::Error::Request(format!(
                 "{}: the output is the input file {}; writing it would destroy the input: \
                  give another output path",
                 output.display(),
@@ -56,15 +56,17 @@ fn canonical(p: &Path) -> Option<PathBuf> {
 
 /// Replace `path` with `bytes` atomically (temp file + rename, as the cache writer
 /// does): a full disk or a crash leaves the old file whole, never a truncated one.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> penumbra::Result<()> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> super::Result<()> {
     penumbra::cache::write_bytes_atomic(path, bytes).map_err(|e| match e {
-        penumbra::cache::CacheError::Io { path, source } => penumbra::Error::io(path, source),
+        penumbra::cache::CacheError::Io { path, source } => {
+            penumbra::Error::io(path, source).into()
+        }
         e => e.into(),
     })
 }
 
 /// Write `text` as is to standard output, with the error handling of [`out_line`].
-pub fn out_text(text: &str) -> penumbra::Result<()> {
+pub fn out_text(text: &str) -> super::Result<()> {
     write_out(|out| out.write_all(text.as_bytes()))
 }
 
@@ -72,13 +74,13 @@ pub fn out_text(text: &str) -> penumbra::Result<()> {
 /// fails (`> /dev/full`); this returns the error instead. A closed pipe stays quiet:
 /// the binary restores SIGPIPE's default action, and a caller that ignores SIGPIPE
 /// gets `Ok` so that `| head` is never an error.
-pub fn out_line(args: std::fmt::Arguments) -> penumbra::Result<()> {
+pub fn out_line(args: std::fmt::Arguments) -> super::Result<()> {
     write_out(|out| out.write_fmt(args).and_then(|_| out.write_all(b"\n")))
 }
 
 fn write_out(
     write: impl FnOnce(&mut std::io::StdoutLock<'static>) -> std::io::Result<()>,
-) -> penumbra::Result<()> {
+) -> super::Result<()> {
     let mut out = std::io::stdout().lock();
     match write(&mut out).and_then(|_| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(stdout_error(e)),
@@ -87,8 +89,8 @@ fn write_out(
 }
 
 /// The error of a failed write to standard output.
-pub fn stdout_error(e: std::io::Error) -> penumbra::Error {
-    penumbra::Error::Request(format!("writing to standard output: {e}"))
+pub fn stdout_error(e: std::io::Error) -> super::Error {
+    super::Error::Request(format!("writing to standard output: {e}"))
 }
 
 /// `println!` that returns the error of a failed standard output from the enclosing

@@ -90,26 +90,26 @@ fn print(out: &mut impl Write, a: &Answer, json: bool) -> std::io::Result<()> {
     }
 }
 
-fn check_positive(name: &str, v: Option<f64>) -> penumbra::Result<()> {
+fn check_positive(name: &str, v: Option<f64>) -> super::Result<()> {
     match v {
-        Some(x) if !(x.is_finite() && x > 0.0) => Err(penumbra::Error::Request(format!(
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(super::Error::Request(format!(
             "--{name} {x:?} is not a finite number > 0"
         ))),
         _ => Ok(()),
     }
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
+pub fn run(args: Args) -> super::Result<()> {
     if let Some(e) = args.eps {
         if !(e.is_finite() && e >= 0.0) {
-            return Err(penumbra::Error::Request(format!(
+            return Err(super::Error::Request(format!(
                 "--eps {e:?} is not a finite number >= 0"
             )));
         }
     }
     check_positive("max-error", args.max_error)?;
     check_positive("max-rel-error", args.max_rel_error)?;
-    let cache = penumbra::cache::Cache::open_file(&args.cache)?;
+    let cache = penumbra::cache::Cache::open(&args.cache)?;
     let criterion = match args.criterion {
         CriterionArg::Paper => Criterion::Paper,
         CriterionArg::Bound => Criterion::Bound,
@@ -119,15 +119,15 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     let io_err = super::paths::stdout_error;
     let cache_name = args.cache.display().to_string();
     // A damaged cache is the cache's fault, not the request's: name the cache.
-    let blame = |e: QueryError, at: Option<(&str, usize)>| -> penumbra::Error {
+    let blame = |e: QueryError, at: Option<(&str, usize)>| -> super::Error {
         let place = at.map_or(String::new(), |(f, l)| format!(" (request at {f}:{l})"));
         match e {
             QueryError::Cache(_)
             | QueryError::DamagedSegment { .. }
             | QueryError::DamagedTree { .. } => {
-                penumbra::Error::Request(format!("{cache_name}: {e}{place}"))
+                super::Error::Request(format!("{cache_name}: {e}{place}"))
             }
-            _ => penumbra::Error::Request(format!(
+            _ => super::Error::Request(format!(
                 "{}{e}",
                 at.map_or(String::new(), |(f, l)| format!("{f}:{l}: "))
             )),
@@ -136,8 +136,8 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     if let Some(path) = &args.batch {
         let bytes = std::fs::read(path).map_err(|e| penumbra::Error::io(path, e))?;
         let name = path.display().to_string();
-        let requests = query::parse_batch(&bytes, &name)
-            .map_err(|e| penumbra::Error::Request(e.to_string()))?;
+        let requests =
+            query::parse_batch(&bytes, &name).map_err(|e| super::Error::Request(e.to_string()))?;
         let answers = query::query_batch(&cache, &requests, criterion, args.exact);
         // Answer everything before printing anything: a failure prints nothing.
         let mut done = Vec::with_capacity(answers.len());
@@ -149,7 +149,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
         }
     } else {
         let (Some(s1), Some(s2)) = (args.s1, args.s2) else {
-            return Err(penumbra::Error::Request(
+            return Err(super::Error::Request(
                 "give --s1 and --s2, or --batch FILE".into(),
             ));
         };

@@ -49,7 +49,7 @@ pub struct Args {
     box_depth: Option<usize>,
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
+pub fn run(args: Args) -> super::Result<()> {
     // The same hierarchy rules as `bake`: a picture of a hierarchy that cannot be
     // baked would mislead.
     let d = BakeParams::default();
@@ -80,8 +80,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
         view: args.view.map(|v| Aabb::from_segment(&v)),
         max_box_depth: args.box_depth,
     };
-    let svg =
-        render::svg(&h, &opts).map_err(|e| penumbra::Error::Request(format!("render: {e}")))?;
+    let svg = render::svg(&h, &opts).map_err(|e| super::Error::Request(format!("render: {e}")))?;
     write_atomic(&out, svg.as_bytes())?;
     eprintln!(
         "wrote {} ({} segments, {} levels, {} nodes)",

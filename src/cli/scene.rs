@@ -86,7 +86,7 @@ enum Kind {
     Blinds,
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
+pub fn run(args: Args) -> super::Result<()> {
     // The batch file of `enclosure`, written after the scene: (path, text).
     let mut batch: Option<(PathBuf, String)> = None;
     let (bundled, mut command): (Bundled, String) = match args.kind {
@@ -116,7 +116,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
                     .as_deref()
                     .is_some_and(|o| o == path || super::paths::same_file(o, &path))
                 {
-                    return Err(penumbra::Error::Request(format!(
+                    return Err(super::Error::Request(format!(
                         "--batch {} is also the scene's -o FILE: give two different files",
                         path.display()
                     )));

@@ -39,14 +39,13 @@ pub struct Args {
     pub output: Option<PathBuf>,
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
+pub fn run(args: Args) -> super::Result<()> {
     for out in args.output.iter().chain(&args.svg) {
         refuse_same_file(out, &[&args.scene])?;
     }
     let scene = penumbra::import::load_any(&args.scene)?;
-    let located = |e: &dyn std::fmt::Display| {
-        penumbra::Error::Request(format!("{}: {e}", args.scene.display()))
-    };
+    let located =
+        |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));
     // Check the solve's own parameters before the (possibly long) matrix.
     if !(args.tol > 0.0 && args.tol.is_finite()) {
         return Err(located(&radiosity::SolveError::BadTolerance(args.tol)));

@@ -78,7 +78,7 @@ pub struct Args {
     pub check_only: bool,
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
+pub fn run(args: Args) -> super::Result<()> {
     let params = SweepParams {
         s1: args.s1,
         s2: args.s2,
@@ -99,7 +99,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     for out in &outputs {
         refuse_same_file(out, &inputs)?;
     }
-    let cache = Cache::open_file(&args.cache)?;
+    let cache = Cache::open(&args.cache)?;
     if let Some(scene_path) = &args.scene {
         let scene = penumbra::scene::load(scene_path)?;
         cache
@@ -147,11 +147,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
     let (first, last) = match (s.rows.first(), s.rows.last()) {
         (Some(f), Some(l)) => (f, l),
         // `validate` guarantees at least two rows.
-        _ => {
-            return Err(penumbra::Error::Request(
-                "the sweep produced no rows".into(),
-            ))
-        }
+        _ => return Err(super::Error::Request("the sweep produced no rows".into())),
     };
     let exact = s.exact.form_factor;
     outln!(
@@ -212,7 +208,7 @@ pub fn run(args: Args) -> penumbra::Result<()> {
 
 /// Refuse a cache whose bake parameters are not [`BakeParams::default`], naming every
 /// field that differs.
-fn check_default_params(path: &std::path::Path, p: &BakeParams) -> penumbra::Result<()> {
+fn check_default_params(path: &std::path::Path, p: &BakeParams) -> super::Result<()> {
     let d = BakeParams::default();
     let pairs = [
         (
@@ -247,7 +243,7 @@ fn check_default_params(path: &std::path::Path, p: &BakeParams) -> penumbra::Res
     if diff.is_empty() {
         return Ok(());
     }
-    Err(penumbra::Error::Request(format!(
+    Err(super::Error::Request(format!(
         "{}: baked with non-default parameters ({}), not what `penumbra bake SCENE` makes; \
          bake it again",
         path.display(),

@@ -17,8 +17,8 @@ pub struct Args {
     pub cache: PathBuf,
 }
 
-pub fn run(args: Args) -> penumbra::Result<()> {
-    let cache = Cache::open_file(&args.cache)?;
+pub fn run(args: Args) -> super::Result<()> {
+    let cache = Cache::open(&args.cache)?;
     cache.verify().map_err(|e| e.in_file(&args.cache))?;
     outln!(
         "ok: {}: {} bytes, hash {}",

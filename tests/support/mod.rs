@@ -186,7 +186,7 @@ pub fn reference_form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment],
         return 0.0;
     };
     // Occluders lying on the line of S1 or S2 are never strictly between the two hit
-    // points (DESIGN.md §2); the closed triangle below would count them, so drop them.
+    // points (docs/design.md §2); the closed triangle below would count them, so drop them.
     let on_line = |o: &Segment, l: &Segment| {
         let d = (l.b - l.a).normalize();
         cross(d, o.a - l.a).abs() < 1e-12 && cross(d, o.b - l.a).abs() < 1e-12
