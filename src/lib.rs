@@ -95,34 +95,21 @@
 pub mod bake;
 pub mod cache;
 pub mod error;
-// These modules still have undocumented public items (301 when the lint was turned
-// on: scene 100, import 71, query 25, sweep 24, generate 19, matrix 18, radiosity 17,
-// exact 14, perdir 7, estimate 6); each `allow` goes when its module is documented.
-#[allow(missing_docs)]
 pub mod estimate;
-#[allow(missing_docs)]
 pub mod exact;
-#[allow(missing_docs)]
 pub mod generate;
 pub mod geometry;
 pub mod hierarchy;
-#[allow(missing_docs)]
 pub mod import;
-#[allow(missing_docs)]
 pub mod matrix;
-#[allow(missing_docs)]
 pub mod perdir;
-#[allow(missing_docs)]
 pub mod query;
-#[allow(missing_docs)]
 pub mod radiosity;
 #[cfg(feature = "plots")]
 pub mod render;
 pub mod rng;
-#[allow(missing_docs)]
 pub mod scene;
 #[cfg(feature = "plots")]
-#[allow(missing_docs)]
 pub mod sweep;
 
 pub use bake::{bake, BakeParams, Baked};

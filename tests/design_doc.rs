@@ -20,10 +20,6 @@ const SCANNED: [&str; 9] = [
     "Cargo.toml",
 ];
 
-/// Files being rewritten elsewhere that still carry old references; drop an entry once
-/// its file has none.
-const PENDING: [&str; 2] = ["src/query.rs", "src/sweep.rs"];
-
 fn text_files(path: &Path, out: &mut Vec<PathBuf>) {
     if path.is_dir() {
         let mut entries: Vec<_> = std::fs::read_dir(path)
@@ -146,9 +142,6 @@ fn nothing_points_outside_the_repository() {
     let outside = [concat!("DESI", "GN.md"), concat!("../", "shared")];
     let mut found = Vec::new();
     for (path, text) in files() {
-        if PENDING.contains(&path.as_str()) {
-            continue;
-        }
         for (i, line) in text.lines().enumerate() {
             if outside.iter().any(|o| line.contains(o)) {
                 found.push(format!("{path}:{}: {}", i + 1, line.trim()));
