@@ -91,6 +91,9 @@
 //!   long run when stderr is a terminal; without it, nothing is drawn.
 
 #![warn(missing_docs)]
+// `!(x > y)` is deliberate throughout: unlike `x <= y` it is true when either side is
+// NaN, so a damaged or degenerate value takes the safe branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bake;
 pub mod cache;

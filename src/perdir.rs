@@ -669,7 +669,7 @@ impl Scene {
         let mut i = 0;
         while reach < outer_hi {
             while i < sc.inner.len() && sc.inner[i].0 <= reach {
-                if sc.inner[i].1 > reach && best.map_or(true, |(h, _)| sc.inner[i].1 > h) {
+                if sc.inner[i].1 > reach && best.is_none_or(|(h, _)| sc.inner[i].1 > h) {
                     best = Some((sc.inner[i].1, sc.inner[i].2));
                 }
                 i += 1;

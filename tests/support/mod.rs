@@ -131,6 +131,7 @@ pub fn point_form_factor(x: DVec2, t1: DVec2, s2: &Segment, occ: &[SceneSegment]
 }
 
 /// Adaptive Gauss–Kronrod (7, 15) on [a, b] to absolute tolerance `tol`.
+#[allow(clippy::excessive_precision)] // the published nodes and weights, digit for digit
 pub fn gauss_kronrod(f: &mut dyn FnMut(f64) -> f64, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
     const XK: [f64; 8] = [
         0.991455371120812639206854697526329,
