@@ -801,12 +801,34 @@ struct Kinetic {
     heap: std::collections::BinaryHeap<Swap>,
 }
 
-/// A pending swap of the ends at positions k and k+1 at angle `theta`.
+/// A pending swap of the ends at positions k and k+1 at angle `theta` (both kinetic
+/// sweeps use it; `stamp` marks it stale when the pair changed since).
 #[derive(Clone, Copy, Debug)]
-struct Swap {
-    theta: f64,
-    k: usize,
-    stamp: u32,
+pub(crate) struct Swap {
+    pub(crate) theta: f64,
+    pub(crate) k: usize,
+    pub(crate) stamp: u32,
+}
+
+/// The first θ in [now, end) at which an end at `p + d` passes below one at `p`
+/// (moving as `q·u(θ)`), or `None`.
+pub(crate) fn next_swap(d: DVec2, now: f64, end: f64) -> Option<f64> {
+    if d == DVec2::ZERO {
+        return None; // the same point: never apart, never swapped
+    }
+    // d·u(θ) = |d| cos(θ − φ) falls through zero at θ = φ + π/2 (mod 2π).
+    let phi = d.y.atan2(d.x);
+    let mut t = phi + 0.5 * PI;
+    let two_pi = 2.0 * PI;
+    // Rounding can leave a pair just out of order: its swap is then "now".
+    let slack = 1e-12;
+    while t < now - slack {
+        t += two_pi;
+    }
+    while t - two_pi >= now - slack {
+        t -= two_pi;
+    }
+    (t < end).then(|| t.max(now))
 }
 impl PartialEq for Swap {
     fn eq(&self, o: &Self) -> bool {
@@ -853,25 +875,10 @@ impl Kinetic {
     /// The next θ ≥ `now` (before `end`) at which end k+1 passes below end k.
     fn schedule(&mut self, k: usize, now: f64, end: f64) {
         let d = self.ev[k + 1].point - self.ev[k].point;
-        if d == DVec2::ZERO {
-            return; // the same point: never apart, never swapped
-        }
-        // d·u(θ) = |d| cos(θ − φ) falls through zero at θ = φ + π/2 (mod 2π).
-        let phi = d.y.atan2(d.x);
-        let mut t = phi + 0.5 * PI;
-        let two_pi = 2.0 * PI;
-        // Rounding can leave a pair just out of order: its swap is then "now".
-        let slack = 1e-12;
-        while t < now - slack {
-            t += two_pi;
-        }
-        while t - two_pi >= now - slack {
-            t -= two_pi;
-        }
-        if t < end {
+        if let Some(theta) = next_swap(d, now, end) {
             self.stamp[k] = self.stamp[k].wrapping_add(1);
             self.heap.push(Swap {
-                theta: t.max(now),
+                theta,
                 k,
                 stamp: self.stamp[k],
             });

@@ -25,7 +25,7 @@
 //! between table samples: their intervals are cut at the samples and integrated by
 //! 4-point Gauss–Legendre between certified kinks.
 
-use crate::exact::{normal_angle_of_line, Blocker, Prepared};
+use crate::exact::{next_swap, normal_angle_of_line, Blocker, Prepared, Swap};
 use crate::geometry::{u, v, DVec2};
 use std::f64::consts::PI;
 
@@ -599,17 +599,7 @@ impl Scene {
     }
 
     fn point_range(&self, i: u32, ua: DVec2, ub: DVec2, va: DVec2, vb: DVec2) -> (f64, f64) {
-        let q = self.points[i as usize];
-        let (ra, rb) = (q.dot(ua), q.dot(ub));
-        let (da, db) = (q.dot(va), q.dot(vb));
-        let (lo, hi) = (ra.min(rb), ra.max(rb));
-        if da > 0.0 && db < 0.0 {
-            (lo, q.length())
-        } else if da < 0.0 && db > 0.0 {
-            (-q.length(), hi)
-        } else {
-            (lo, hi)
-        }
+        range_over(self.points[i as usize], ua, ub, va, vb)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -756,15 +746,7 @@ impl Scene {
             let mut hi = f64::NEG_INFINITY;
             let mut any = false;
             for c in corners {
-                let (ra, rb) = (c.dot(ua), c.dot(ub));
-                let (da, db) = (c.dot(va), c.dot(vb));
-                let (l, h) = if da > 0.0 && db < 0.0 {
-                    (ra.min(rb), c.length())
-                } else if da < 0.0 && db > 0.0 {
-                    (-c.length(), ra.max(rb))
-                } else {
-                    (ra.min(rb), ra.max(rb))
-                };
+                let (l, h) = range_over(c, ua, ub, va, vb);
                 lo = lo.min(l);
                 hi = hi.max(h);
                 if touches(&sc.gaps, l, h) {
@@ -996,29 +978,6 @@ struct KState {
     density: f64,
 }
 
-#[derive(Clone, Copy)]
-struct KSwap {
-    theta: f64,
-    k: usize,
-    stamp: u32,
-}
-impl PartialEq for KSwap {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == std::cmp::Ordering::Equal
-    }
-}
-impl Eq for KSwap {}
-impl PartialOrd for KSwap {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for KSwap {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        o.theta.total_cmp(&self.theta).then(o.k.cmp(&self.k))
-    }
-}
-
 /// Counters of one kinetic integration.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct KineticStats {
@@ -1034,7 +993,7 @@ struct Kin<'s> {
     ev: Vec<KEv>,
     state: Vec<KState>,
     stamp: Vec<u32>,
-    heap: std::collections::BinaryHeap<KSwap>,
+    heap: std::collections::BinaryHeap<Swap>,
 }
 
 impl Kin<'_> {
@@ -1089,26 +1048,13 @@ impl Kin<'_> {
         ab
     }
 
-    /// The next θ ≥ `now` (before `end`) at which end k+1 passes below end k.
+    /// Schedule the swap of ends k and k+1, if it comes before `end`.
     fn schedule(&mut self, k: usize, now: f64, end: f64) {
         let d = self.ev[k + 1].point - self.ev[k].point;
-        if d == DVec2::ZERO {
-            return;
-        }
-        let phi = d.y.atan2(d.x);
-        let mut t = phi + 0.5 * PI;
-        let two_pi = 2.0 * PI;
-        let slack = 1e-12;
-        while t < now - slack {
-            t += two_pi;
-        }
-        while t - two_pi >= now - slack {
-            t -= two_pi;
-        }
-        if t < end {
+        if let Some(theta) = next_swap(d, now, end) {
             self.stamp[k] = self.stamp[k].wrapping_add(1);
-            self.heap.push(KSwap {
-                theta: t.max(now),
+            self.heap.push(Swap {
+                theta,
                 k,
                 stamp: self.stamp[k],
             });
