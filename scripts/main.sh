@@ -19,7 +19,7 @@ cd "$root"
 scene=scenes/validation.scene
 cache=cache/validation.pbc
 out="${OUT_DIR:-out}"
-bin=target/release/penumbra
+bin="${CARGO_TARGET_DIR:-target}/release/penumbra"  # where cargo build put it
 
 cargo build --release
 [ -x "$bin" ] || { echo "error: $bin was not built" >&2; exit 1; }
