@@ -30,7 +30,7 @@ fn bench(c: &mut Criterion) {
         .expect("pool");
     let mut g = c.benchmark_group("target_query");
     g.sample_size(10);
-    for n in [250usize, 1000] {
+    for n in [1000usize, 4000] {
         let (cache, s1, s2) = setup(n);
         for r in [1e-2, 1e-3] {
             let o = QueryOptions {
