@@ -535,79 +535,13 @@ fn sweep_request(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f64, Ex
 /// than π. A kinetic sorted list follows those swaps; between two swaps `m` is one
 /// closed-form sinusoid, integrated exactly.
 pub fn integrate_exact(prep: &Prepared, blockers: &[Blocker]) -> (f64, ExactStats) {
-    integrate(prep, blockers, &[])
+    integrate(prep, blockers)
 }
 
-/// A cluster replaced by its mean transmittance (the query's approximation, docs/design.md
-/// §5): on the lines of angle θ that cross its box while the box lies between S1' and
-/// S2', the factor `τ̄(θ_i)` of the θ-sample `θ_i = iπ/n` nearest to θ. The factor is
-/// constant on each θ-cell and the span's ends are box corners, so the integrand stays a
-/// piecewise sinusoid and the same exact integration applies.
-#[derive(Clone, Copy, Debug)]
-pub struct BoxBlocker<'a> {
-    /// Lower corner of the box, in local coordinates.
-    pub min: DVec2,
-    /// Upper corner of the box, in local coordinates.
-    pub max: DVec2,
-    /// τ̄ at θ_i = iπ/n, i in 0..n.
-    pub tau_bar: &'a [f32],
-}
-
-impl BoxBlocker<'_> {
-    fn cell_width(&self) -> f64 {
-        PI / self.tau_bar.len() as f64
-    }
-
-    /// Density of the θ-cell holding θ (∞ when τ̄ = 0, 0 when τ̄ ≥ 1).
-    fn density_at(&self, theta: f64) -> f64 {
-        let n = self.tau_bar.len();
-        let i = ((theta / self.cell_width()).round() as usize) % n;
-        let t = self.tau_bar[i] as f64;
-        if !(t > 0.0) {
-            f64::INFINITY
-        } else if t >= 1.0 {
-            0.0
-        } else {
-            -t.ln()
-        }
-    }
-}
-
-/// [`integrate_exact`] with approximated clusters as well: `∫ m(θ) dθ` over [0, π),
-/// the occluders `blockers` exact and each of `boxes` at its mean transmittance.
-pub fn integrate(prep: &Prepared, blockers: &[Blocker], boxes: &[BoxBlocker]) -> (f64, ExactStats) {
+/// The panel sweep itself (see [`integrate_exact`]).
+fn integrate(prep: &Prepared, blockers: &[Blocker]) -> (f64, ExactStats) {
     let mut stats = ExactStats::default();
-    let mut bounds = critical_directions(prep, blockers);
-    if !boxes.is_empty() {
-        let ends = [prep.s1.a, prep.s1.b, prep.s2.a, prep.s2.b];
-        bounds.push(0.5 * PI); // which corners are extreme in ρ changes there
-        for bx in boxes {
-            let corners = [
-                bx.min,
-                DVec2::new(bx.max.x, bx.min.y),
-                bx.max,
-                DVec2::new(bx.min.x, bx.max.y),
-            ];
-            for c in corners {
-                for e in ends {
-                    if let Some(t) = normal_angle_of_line(c, e) {
-                        bounds.push(t);
-                    }
-                }
-            }
-        }
-        let mut cells: Vec<usize> = boxes.iter().map(|b| b.tau_bar.len()).collect();
-        cells.sort_unstable();
-        cells.dedup();
-        for n in cells {
-            for i in 0..n {
-                bounds.push((i as f64 + 0.5) * PI / n as f64);
-            }
-        }
-        bounds.retain(|t| (0.0..=PI).contains(t));
-        bounds.sort_by(|a, b| a.total_cmp(b));
-        bounds.dedup();
-    }
+    let bounds = critical_directions(prep, blockers);
     let mut kin = Kinetic::default();
     let mut events = Vec::new();
     let mut total = 0.0;
@@ -624,67 +558,10 @@ pub fn integrate(prep: &Prepared, blockers: &[Blocker], boxes: &[BoxBlocker]) ->
         for bl in blockers {
             frame.push_blocker(bl, &mut events);
         }
-        for bx in boxes {
-            frame.push_box(bx, &mut events);
-        }
         stats.panels += 1;
         total += kin.integrate(&frame, &events, a, b, &mut stats);
     }
     (total, stats)
-}
-
-impl Frame {
-    /// Push the span of an approximated cluster's box, if the box lies between S1' and
-    /// S2' on these lines. The box must not meet S1' or S2': then on each line it lies
-    /// wholly between the two hit points or wholly outside, and which of the two cannot
-    /// change inside a panel.
-    pub fn push_box(&self, bx: &BoxBlocker, out: &mut Vec<Event>) {
-        let density = bx.density_at(self.theta);
-        if density == 0.0 {
-            return;
-        }
-        let (lo_c, hi_c) = if self.u.x >= 0.0 {
-            (bx.min, bx.max)
-        } else {
-            (
-                DVec2::new(bx.max.x, bx.min.y),
-                DVec2::new(bx.min.x, bx.max.y),
-            )
-        };
-        let (rl, rh) = (lo_c.dot(self.u), hi_c.dot(self.u));
-        let start = if rl > self.lo.0 { (rl, lo_c) } else { self.lo };
-        let end = if rh < self.hi.0 { (rh, hi_c) } else { self.hi };
-        if !(end.0 > start.0) {
-            return;
-        }
-        // The chord of the middle line through the box, by slab clipping along v.
-        let rho = 0.5 * (start.0 + end.0);
-        let p0 = self.u * rho;
-        let (mut s0, mut s1) = (f64::NEG_INFINITY, f64::INFINITY);
-        for (o, d, lo, hi) in [
-            (p0.x, self.v.x, bx.min.x, bx.max.x),
-            (p0.y, self.v.y, bx.min.y, bx.max.y),
-        ] {
-            if d == 0.0 {
-                continue;
-            }
-            let (a, b) = ((lo - o) / d, (hi - o) / d);
-            s0 = s0.max(a.min(b));
-            s1 = s1.min(a.max(b));
-        }
-        if !(s1 >= s0) {
-            return;
-        }
-        let sc = 0.5 * (s0 + s1);
-        let (h1, h2) = self.hits(rho);
-        let (t1, t2) = (
-            h1.dot(self.v) - p0.dot(self.v),
-            h2.dot(self.v) - p0.dot(self.v),
-        );
-        if opposite_signs(sc - t1, sc - t2) {
-            Event::push_interval(out, start.1, end.1, density);
-        }
-    }
 }
 
 /// Panel bounds in [0, π]: 0, π and every critical direction (see `integrate_exact`).

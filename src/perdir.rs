@@ -44,6 +44,19 @@ pub struct CutBox<'a> {
 }
 
 impl CutBox<'_> {
+    /// The corners with the least and the greatest ρ on the lines of normal `uu`
+    /// (θ in [0, π], so `uu.y >= 0`; which ones changes at π/2).
+    pub fn extreme_corners(&self, uu: DVec2) -> (DVec2, DVec2) {
+        if uu.x >= 0.0 {
+            (self.min, self.max)
+        } else {
+            (
+                DVec2::new(self.max.x, self.min.y),
+                DVec2::new(self.min.x, self.max.y),
+            )
+        }
+    }
+
     /// τ̄ at θ, linear between samples so that the integrand stays continuous.
     pub fn tau_at(&self, theta: f64) -> f64 {
         let n = self.tau_bar.len();
@@ -233,11 +246,6 @@ impl Scene {
         self.pieces.len()
     }
 
-    /// Whether every piece is opaque.
-    pub fn all_opaque(&self) -> bool {
-        self.pieces.iter().all(|p| p.density == f64::INFINITY)
-    }
-
     /// The beam at θ: its ends (ρ, point index), or `None` when empty.
     fn beam(&self, uu: DVec2) -> Option<((f64, u32), (f64, u32))> {
         let r = |i: u32| (self.points[i as usize].dot(uu), i);
@@ -329,14 +337,7 @@ impl Scene {
             if tau >= 1.0 {
                 continue;
             }
-            let (lc, hc) = if uu.x >= 0.0 {
-                (bx.min, bx.max)
-            } else {
-                (
-                    DVec2::new(bx.max.x, bx.min.y),
-                    DVec2::new(bx.min.x, bx.max.y),
-                )
-            };
+            let (lc, hc) = bx.extreme_corners(uu);
             let (rl, rh) = (lc.dot(uu), hc.dot(uu));
             let start = rl.max(lo.0);
             let end = rh.min(hi.0);
@@ -404,14 +405,7 @@ impl Scene {
     pub fn box_span(&self, bx: &CutBox, theta: f64) -> Option<(f64, f64)> {
         let uu = u(theta);
         let (lo, hi) = self.beam(uu)?;
-        let (lc, hc) = if uu.x >= 0.0 {
-            (bx.min, bx.max)
-        } else {
-            (
-                DVec2::new(bx.max.x, bx.min.y),
-                DVec2::new(bx.min.x, bx.max.y),
-            )
-        };
+        let (lc, hc) = bx.extreme_corners(uu);
         let start = lc.dot(uu).max(lo.0);
         let end = hc.dot(uu).min(hi.0);
         (end > start && self.box_between(bx, uu, 0.5 * (start + end))).then_some((start, end))
@@ -1250,7 +1244,7 @@ impl Scene {
                     continue;
                 }
                 let mid = 0.5 * (a + b);
-                let upos = u(mid).x >= 0.0;
+                let umid = u(mid);
                 let (ua, ub, va, vb) = (u(a), u(b), v(a), v(b));
                 let r = |q: DVec2| range_over(q, ua, ub, va, vb);
                 let (r0, r1, r2, r3) = (
@@ -1277,14 +1271,7 @@ impl Scene {
                     } else {
                         f64::INFINITY
                     };
-                    let (lc, hc) = if upos {
-                        (bx.min, bx.max)
-                    } else {
-                        (
-                            DVec2::new(bx.max.x, bx.min.y),
-                            DVec2::new(bx.min.x, bx.max.y),
-                        )
-                    };
+                    let (lc, hc) = bx.extreme_corners(umid);
                     evs.push(ev(lc, first_box + bi));
                     evs.push(ev(hc, first_box + bi));
                 }
