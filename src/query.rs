@@ -105,6 +105,9 @@ pub mod stop {
     pub const EPS: &str = "eps";
     /// The estimated error reached the target.
     pub const TARGET: &str = "target";
+    /// A target query used its most refinement rounds, or the estimate met the target
+    /// for the sampled F but not for the final one: the estimate is above the target.
+    pub const ROUNDS: &str = "rounds";
 }
 
 /// One answer.
@@ -141,7 +144,7 @@ pub struct Answer {
     pub eps: f64,
     /// The target, if one was asked (`max_error` or `max_rel_error`, and its value).
     pub target: Option<(&'static str, f64)>,
-    /// Why refining stopped: `exact`, `eps` or `target` (see [`stop`]).
+    /// Why refining stopped: `exact`, `eps`, `target` or `rounds` (see [`stop`]).
     pub stopped_by: &'static str,
     /// Directions sampled for the estimate.
     pub samples: usize,
@@ -707,61 +710,54 @@ fn query_target<D: AsRef<[u8]>>(
 ) -> Result<(), QueryError> {
     let len1 = geo.prep.len1;
     let norm = 1.0 / (2.0 * len1);
-    if walk.blockers.len() <= EXACT_BELOW {
-        // Measuring a cut costs 512 sweeps of everything in the hull; below this size
-        // the exact sweep is as cheap, and better.
-        let mut cut = Cut::default();
-        cut.add(walk, 0, &mut |_| Ok(false))?;
-        ans.clusters_visited = cut.visited;
-        ans.leaves_opened = cut.leaves.len();
-        ans.segments = walk.blockers.len();
-        let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
-        let (total, _) = scene.integrate_kinetic(None, &[]);
-        ans.form_factor = (total * norm).clamp(0.0, 1.0);
-        ans.stopped_by = stop::EXACT;
-        return Ok(());
-    }
     let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
+    // Measuring a cut costs 512 sweeps of everything in the hull; below EXACT_BELOW
+    // the exact sweep is as cheap, and better: the cut is then all leaves.
+    let approximate = walk.blockers.len() > EXACT_BELOW;
     let mut cut = Cut::default();
-    cut.add(walk, 0, &mut |_| Ok(true))?;
-    let ex = ExactSamples::new(&scene, sampling, seed, true);
-    ans.samples = ex.points.len();
-    let f_rough = ex.integral * norm;
-    let mut rounds = 0;
-    let mut est;
-    loop {
-        let boxes = cut_boxes(cache, walk, &cut, true)?;
-        let pieces = cut_pieces(&scene, walk, &cut);
-        est = estimate::estimate(&scene, &ex, &pieces, &boxes, len1, sampling.z, true);
-        if cut.boxes.is_empty() || est.error <= target.allowed(f_rough) || rounds == MAX_ROUNDS {
-            break;
-        }
-        rounds += 1;
-        // Open the clusters that carry 80% of the attributed error (at least one):
-        // measured on band 4000 against 50% and 95%, fewest sampling rounds for the
-        // least over-refinement (1e-3: 322 ms against 519 ms and 292 ms; 1e-2: 52 ms
-        // against 104 ms at 95%).
-        let mut order: Vec<usize> = (0..cut.boxes.len()).collect();
-        order.sort_by(|&a, &b| est.per_box[b].total_cmp(&est.per_box[a]).then(a.cmp(&b)));
-        let total: f64 = est.per_box.iter().sum();
-        let mut acc = 0.0;
-        let mut open = Vec::new();
-        for &k in &order {
-            if !open.is_empty() && acc >= 0.8 * total {
+    cut.add(walk, 0, &mut |_| Ok(approximate))?;
+    let mut est = estimate::Estimate::default();
+    let mut boxes = Vec::new();
+    let mut pieces = Vec::new();
+    if !cut.boxes.is_empty() {
+        let ex = ExactSamples::new(&scene, sampling, seed, true);
+        ans.samples = ex.points.len();
+        let f_rough = ex.integral * norm;
+        let mut rounds = 0;
+        loop {
+            boxes = cut_boxes(cache, walk, &cut, true)?;
+            pieces = cut_pieces(&scene, walk, &cut);
+            est = estimate::estimate(&scene, &ex, &pieces, &boxes, len1, sampling.z, true);
+            if cut.boxes.is_empty() || est.error <= target.allowed(f_rough) || rounds == MAX_ROUNDS
+            {
                 break;
             }
-            acc += est.per_box[k];
-            open.push(k);
-        }
-        open.sort_unstable();
-        let opened: Vec<usize> = open.iter().map(|&k| cut.boxes[k]).collect();
-        for k in open.into_iter().rev() {
-            cut.boxes.remove(k);
-        }
-        for i in opened {
-            let children = walk.nodes[i].children.clone();
-            for c in children {
-                cut.add(walk, c, &mut |_| Ok(true))?;
+            rounds += 1;
+            // Open the clusters that carry 80% of the attributed error (at least one):
+            // measured on band 4000 against 50% and 95%, fewest sampling rounds for the
+            // least over-refinement (1e-3: 322 ms against 519 ms and 292 ms; 1e-2: 52 ms
+            // against 104 ms at 95%).
+            let mut order: Vec<usize> = (0..cut.boxes.len()).collect();
+            order.sort_by(|&a, &b| est.per_box[b].total_cmp(&est.per_box[a]).then(a.cmp(&b)));
+            let total: f64 = est.per_box.iter().sum();
+            let mut acc = 0.0;
+            let mut open = Vec::new();
+            for &k in &order {
+                if !open.is_empty() && acc >= 0.8 * total {
+                    break;
+                }
+                acc += est.per_box[k];
+                open.push(k);
+            }
+            open.sort_unstable();
+            let opened: Vec<usize> = open.iter().map(|&k| cut.boxes[k]).collect();
+            for k in open.into_iter().rev() {
+                cut.boxes.remove(k);
+            }
+            for i in opened {
+                for &c in &walk.nodes[i].children {
+                    cut.add(walk, c, &mut |_| Ok(true))?;
+                }
             }
         }
     }
@@ -772,7 +768,7 @@ fn query_target<D: AsRef<[u8]>>(
     if cut.boxes.is_empty() {
         // Nothing approximated: the exact integral of what the hull holds.
         let (total, _) = scene.integrate_kinetic(None, &[]);
-        ans.form_factor = (total / (2.0 * len1)).clamp(0.0, 1.0);
+        ans.form_factor = (total * norm).clamp(0.0, 1.0);
         ans.stopped_by = stop::EXACT;
         return Ok(());
     }
@@ -780,8 +776,6 @@ fn query_target<D: AsRef<[u8]>>(
     // certified per-direction integration on cuts with many boxes, whose corners
     // multiply the kinks to certify); the estimate sampled the same cut (τ̄ of the
     // nearest table sample, as the sweep uses it).
-    let boxes = cut_boxes(cache, walk, &cut, true)?;
-    let pieces = cut_pieces(&scene, walk, &cut);
     let (total, _) = scene.integrate_kinetic(Some(&pieces), &boxes);
     ans.form_factor = (total * norm).clamp(0.0, 1.0);
     ans.correction = est.correction;
@@ -792,7 +786,7 @@ fn query_target<D: AsRef<[u8]>>(
     ans.stopped_by = if ans.error_estimate <= target.allowed(ans.form_factor) {
         stop::TARGET
     } else {
-        "rounds"
+        stop::ROUNDS
     };
     Ok(())
 }
