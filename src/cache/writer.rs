@@ -13,6 +13,33 @@ use super::reader::{AlignedBytes, Cache};
 use crate::bake::{BakeParams, BakePlan, Baked};
 use crate::hierarchy::Hierarchy;
 
+/// The stored record of hierarchy node `n` (both writers use it, so their bytes agree);
+/// a node without a table row gets [`NO_ROW`].
+fn node_record(n: &crate::hierarchy::Node, table_row: Option<u32>) -> NodeRecord {
+    NodeRecord {
+        min: n.bbox.min.to_array(),
+        max: n.bbox.max.to_array(),
+        first_child: n.first_child,
+        child_count: n.child_count,
+        seg_start: n.seg_start,
+        seg_count: n.seg_count,
+        depth: n.depth,
+        table_row: table_row.unwrap_or(NO_ROW),
+    }
+}
+
+/// The stored record of a leaf segment. A missing scene index becomes an out-of-range
+/// one, which `verify` reports.
+fn segment_record(s: &crate::scene::SceneSegment, scene_index: Option<u32>) -> SegmentRecord {
+    SegmentRecord {
+        a: s.seg.a.to_array(),
+        b: s.seg.b.to_array(),
+        t: s.t,
+        scene_index: scene_index.unwrap_or(u32::MAX),
+        pad: 0,
+    }
+}
+
 fn row_len(baked: &Baked) -> u64 {
     (baked.params.table_kinds() as u64).saturating_mul(baked.params.n_theta as u64)
 }
@@ -107,29 +134,13 @@ pub fn to_aligned_bytes(baked: &Baked) -> AlignedBytes {
     let h = &baked.hierarchy;
     let nodes_at = header.sections[0].offset as usize;
     for (i, n) in h.nodes.iter().enumerate() {
-        let rec = NodeRecord {
-            min: n.bbox.min.to_array(),
-            max: n.bbox.max.to_array(),
-            first_child: n.first_child,
-            child_count: n.child_count,
-            seg_start: n.seg_start,
-            seg_count: n.seg_count,
-            depth: n.depth,
-            table_row: baked.table_row.get(i).copied().unwrap_or(NO_ROW),
-        };
+        let rec = node_record(n, baked.table_row.get(i).copied());
         let at = nodes_at + i * NODE_RECORD_LEN as usize;
         buf[at..at + NODE_RECORD_LEN as usize].copy_from_slice(&rec.to_le_bytes());
     }
     let segs_at = header.sections[1].offset as usize;
     for (i, s) in h.segments.iter().enumerate() {
-        let rec = SegmentRecord {
-            a: s.seg.a.to_array(),
-            b: s.seg.b.to_array(),
-            t: s.t,
-            // A missing entry becomes an out-of-range index, which verify reports.
-            scene_index: h.order.get(i).copied().unwrap_or(u32::MAX),
-            pad: 0,
-        };
+        let rec = segment_record(s, h.order.get(i).copied());
         let at = segs_at + i * SEGMENT_RECORD_LEN as usize;
         buf[at..at + SEGMENT_RECORD_LEN as usize].copy_from_slice(&rec.to_le_bytes());
     }
@@ -470,16 +481,7 @@ fn emit_head<W: Write>(
     out.pad_to(header.sections[0].offset)?;
     let mut buf = Vec::with_capacity(1 << 16);
     for (i, n) in h.nodes.iter().enumerate() {
-        let rec = NodeRecord {
-            min: n.bbox.min.to_array(),
-            max: n.bbox.max.to_array(),
-            first_child: n.first_child,
-            child_count: n.child_count,
-            seg_start: n.seg_start,
-            seg_count: n.seg_count,
-            depth: n.depth,
-            table_row: table_row.get(i).copied().unwrap_or(NO_ROW),
-        };
+        let rec = node_record(n, table_row.get(i).copied());
         buf.extend_from_slice(&rec.to_le_bytes());
         if buf.len() >= 1 << 16 {
             out.put(&buf)?;
@@ -490,13 +492,7 @@ fn emit_head<W: Write>(
     buf.clear();
     out.pad_to(header.sections[1].offset)?;
     for (i, s) in h.segments.iter().enumerate() {
-        let rec = SegmentRecord {
-            a: s.seg.a.to_array(),
-            b: s.seg.b.to_array(),
-            t: s.t,
-            scene_index: h.order.get(i).copied().unwrap_or(u32::MAX),
-            pad: 0,
-        };
+        let rec = segment_record(s, h.order.get(i).copied());
         buf.extend_from_slice(&rec.to_le_bytes());
         if buf.len() >= 1 << 16 {
             out.put(&buf)?;
