@@ -1,4 +1,4 @@
-//! Bake time against scene size (random opaque clouds of `penumbra::generate`), with
+//! Bake time against scene size (random opaque clouds of `penumbra::scene::generate`), with
 //! the default parameters, in memory and streamed to a cache file (what `penumbra
 //! bake` does), and the cost of the Haar path against direct block averages. Few
 //! samples: a 10^5 bake takes seconds.
@@ -12,7 +12,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use penumbra::bake::{self, tables::RowPath, BakeParams, BakePlan};
-use penumbra::hierarchy::Hierarchy;
+use penumbra::bake::hierarchy::Hierarchy;
 use penumbra::scene::Scene;
 use std::time::Duration;
 
@@ -22,7 +22,7 @@ fn bake_sizes(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(5));
     for n in [1_000usize, 10_000, 100_000] {
-        let scene = Scene::from_segments(penumbra::generate::random_cloud(n, 1));
+        let scene = Scene::from_segments(penumbra::scene::generate::random_cloud(n, 1));
         let params = BakeParams::default();
         g.bench_with_input(BenchmarkId::new("random_cloud", n), &scene, |b, s| {
             b.iter(|| bake::bake(s, &params).expect("valid scene"))
@@ -39,7 +39,7 @@ fn streamed(c: &mut Criterion) {
     let dir = std::env::temp_dir().join(format!("penumbra-bench-bake-{}", std::process::id()));
     let path = dir.join("bench.pbc");
     for n in [1_000usize, 10_000] {
-        let scene = Scene::from_segments(penumbra::generate::random_cloud(n, 1));
+        let scene = Scene::from_segments(penumbra::scene::generate::random_cloud(n, 1));
         let params = BakeParams::default();
         g.bench_with_input(BenchmarkId::new("random_cloud", n), &scene, |b, s| {
             b.iter(|| {
@@ -57,7 +57,7 @@ fn row_paths(c: &mut Criterion) {
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(5));
-    let scene = Scene::from_segments(penumbra::generate::random_cloud(10_000, 1));
+    let scene = Scene::from_segments(penumbra::scene::generate::random_cloud(10_000, 1));
     let params = BakeParams::default();
     let h = Hierarchy::build(&scene.segments, &params.hierarchy_params());
     for (name, path) in [("wavelet", RowPath::Wavelet), ("direct", RowPath::Direct)] {

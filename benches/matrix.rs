@@ -1,4 +1,4 @@
-//! The all-pairs view-factor matrix (`penumbra::matrix`): the goal scenes
+//! The all-pairs view-factor matrix (`penumbra::enclosure::matrix`): the goal scenes
 //! (`generate::enclosure_walls`, `generate::band_cloud`, as `penumbra scene enclosure`), a box
 //! [−1.2, 2.2] × [0, 2] cut into K wall pieces around n random opaque occluders in the
 //! band y ∈ [0.6, 1.4], x ∈ [−1, 2] (lengths uniform in [0.5, 1.5] × 4.8 / n).
@@ -9,8 +9,8 @@
 //! so they are timed once each, outside criterion's sampling, at `max_error` 1e-3.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penumbra::generate::{band_cloud, enclosure_walls};
-use penumbra::matrix::{compute, MatrixOptions};
+use penumbra::scene::generate::{band_cloud, enclosure_walls};
+use penumbra::enclosure::matrix::{compute, MatrixOptions};
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
-use penumbra::generate;
+use penumbra::scene::generate;
 use penumbra::query::{query, query_exact, QueryOptions, Target};
 use penumbra::scene::Scene;
 use penumbra::Segment;

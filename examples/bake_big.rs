@@ -4,7 +4,7 @@
 //!     cargo run --release --example bake_big -- 1000000 [SEED] [--leaf-size N]
 //!         [--write CACHE] [--in-memory]
 //!
-//! The scene is `penumbra::generate::random_cloud(n, seed)` (opaque segments in the
+//! The scene is `penumbra::scene::generate::random_cloud(n, seed)` (opaque segments in the
 //! unit square, about two crossings per line), baked with `BakeParams::default()`
 //! (or another leaf size). By default the bake is streamed to its cache
 //! (`penumbra::cache::write_plan`, what `penumbra bake` does): to CACHE, or to a
@@ -51,7 +51,7 @@ fn main() {
         .map(PathBuf::from);
     let in_memory = args.iter().any(|a| a == "--in-memory");
     let t0 = Instant::now();
-    let scene = Scene::from_segments(penumbra::generate::random_cloud(n, seed));
+    let scene = Scene::from_segments(penumbra::scene::generate::random_cloud(n, seed));
     let t_gen = t0.elapsed();
     println!(
         "scene: {n} segments (seed {seed}) in {:.2} s, VmHWM {}",

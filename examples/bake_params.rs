@@ -133,8 +133,8 @@ fn main() {
         .nth(1)
         .unwrap_or_else(|| "validation".into());
     let segs = match which.as_str() {
-        "cloud" => penumbra::generate::random_cloud(10_000, 1),
-        _ => penumbra::generate::validation_scene(),
+        "cloud" => penumbra::scene::generate::random_cloud(10_000, 1),
+        _ => penumbra::scene::generate::validation_scene(),
     };
     let scene = Scene::from_segments(segs);
     let d = BakeParams::default();

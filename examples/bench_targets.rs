@@ -8,8 +8,8 @@
 //! measured in one run, and the absolute figures as a record.
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, Cache};
-use penumbra::exact::form_factor_with_stats;
-use penumbra::generate;
+use penumbra::visibility::exact::form_factor_with_stats;
+use penumbra::scene::generate;
 use penumbra::query::{self, query, query_exact, QueryOptions, Request, Target};
 use penumbra::scene::Scene;
 use std::time::Instant;

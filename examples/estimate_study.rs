@@ -12,11 +12,11 @@
 //! (+ 1e-15) counts as held (rounding), and is left out of the ratios.
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, Cache};
-use penumbra::exact::form_factor;
-use penumbra::generate;
+use penumbra::visibility::exact::form_factor;
+use penumbra::scene::generate;
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::query::{query, Criterion, QueryOptions, Target};
-use penumbra::rng::Rng;
+use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
 use rayon::prelude::*;
 

@@ -15,7 +15,7 @@ pub enum Error {
 
     /// A View2D file cannot be converted; the message carries `FILE:LINE:COLUMN`.
     #[error(transparent)]
-    Import(#[from] crate::import::ImportError),
+    Import(#[from] crate::scene::vs2::ImportError),
 
     /// A cache file is unreadable, damaged or stale; the message says where and how to
     /// fix it (usually: bake the scene again).
@@ -36,17 +36,17 @@ pub enum Error {
     /// not be written; the message names the parameter or the file.
     #[cfg(feature = "plots")]
     #[error(transparent)]
-    Sweep(#[from] crate::sweep::SweepError),
+    Sweep(#[from] crate::figures::experiment::SweepError),
 
     /// A scene generator refused its arguments; the message names the option and the
     /// range it takes.
     #[error(transparent)]
-    Generate(#[from] crate::generate::GenerateError),
+    Generate(#[from] crate::scene::generate::GenerateError),
 
     /// The exact form factor cannot compute the request in f64 (the message says why
     /// and what to change).
     #[error(transparent)]
-    Exact(#[from] crate::exact::ExactError),
+    Exact(#[from] crate::visibility::exact::ExactError),
 
     /// Reading or writing a file failed. Check that the path exists and is readable
     /// (or that its folder is writable).

@@ -52,7 +52,7 @@
 //!
 //! // ε = 0 (the default options): nothing approximated, the exact form factor.
 //! let exact = cache.query(&s1, &s2, &QueryOptions::default())?;
-//! let reference = penumbra::exact::form_factor(&s1, &s2, &scene.segments);
+//! let reference = penumbra::visibility::exact::form_factor(&s1, &s2, &scene.segments);
 //! assert!((exact.form_factor - reference).abs() < 1e-12);
 //! assert_eq!(exact.clusters_approximated, 0);
 //! assert!(exact.form_factor < 10f64.sqrt() - 3.0);
@@ -97,23 +97,15 @@
 
 pub mod bake;
 pub mod cache;
-pub mod error;
-pub mod estimate;
-pub mod exact;
-pub mod generate;
+pub mod enclosure;
+mod error;
+#[cfg(feature = "plots")]
+pub mod figures;
 pub mod geometry;
-pub mod hierarchy;
-pub mod import;
-pub mod matrix;
-pub mod perdir;
 pub mod query;
-pub mod radiosity;
-#[cfg(feature = "plots")]
-pub mod render;
-pub mod rng;
+mod rng;
 pub mod scene;
-#[cfg(feature = "plots")]
-pub mod sweep;
+pub mod visibility;
 
 pub use bake::{bake, BakeParams, Baked};
 pub use cache::{Cache, CacheError};

@@ -6,10 +6,10 @@
 //! `PENUMBRA_BRUTE_FACTOR=3000` the brute-force references use ten times more lines.
 
 use penumbra::bake::{self, table, tables::RowPath, BakeError, BakeParams, Baked};
-use penumbra::generate::{random_cloud, validation_scene};
+use penumbra::scene::generate::{random_cloud, validation_scene};
 use penumbra::geometry::{u, DVec2, Segment};
-use penumbra::hierarchy::Hierarchy;
-use penumbra::rng::Rng;
+use penumbra::bake::hierarchy::Hierarchy;
+use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
 use rayon::prelude::*;
 use std::f64::consts::PI;

@@ -4,8 +4,8 @@
 
 use penumbra::bake::{self, BakeParams, BakePlan};
 use penumbra::cache::{self, Cache, CacheError};
-use penumbra::generate::{random_cloud, validation_scene};
-use penumbra::rng::Rng;
+use penumbra::scene::generate::{random_cloud, validation_scene};
+use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
 use penumbra::Segment;
 use std::path::{Path, PathBuf};
@@ -357,7 +357,7 @@ fn a_bake_killed_during_writing_leaves_no_temp_file() {
 #[test]
 fn a_non_finite_table_value_aborts_the_streamed_write() {
     use penumbra::bake::tables::RowPath;
-    use penumbra::hierarchy::Hierarchy;
+    use penumbra::bake::hierarchy::Hierarchy;
     let d = temp_dir("nonfinite");
     let target = d.join("c.pbc");
     std::fs::write(&target, b"previous").unwrap();
@@ -392,7 +392,7 @@ fn a_non_finite_table_value_aborts_the_streamed_write() {
 #[test]
 fn a_plan_with_a_bad_hierarchy_is_refused_before_writing() {
     use penumbra::bake::tables::RowPath;
-    use penumbra::hierarchy::Hierarchy;
+    use penumbra::bake::hierarchy::Hierarchy;
     let d = temp_dir("badplan");
     let target = d.join("c.pbc");
     let params = BakeParams::default();

@@ -8,7 +8,7 @@ use penumbra::cache::format::{self, *};
 use penumbra::cache::synthetic::{synthetic, SyntheticSpec};
 use penumbra::cache::{self, AlignedBytes, Cache, CacheError};
 use penumbra::geometry::{Aabb, DVec2, Segment};
-use penumbra::hierarchy::{Hierarchy, Node};
+use penumbra::bake::hierarchy::{Hierarchy, Node};
 use penumbra::scene::SceneSegment;
 use std::path::{Path, PathBuf};
 
@@ -137,7 +137,7 @@ fn round_trip_synthetic_sizes() {
 fn round_trip_real_bake() {
     for (n, seed) in [(1, 1), (40, 2), (300, 3)] {
         let scene =
-            penumbra::scene::Scene::from_segments(penumbra::generate::random_cloud(n, seed));
+            penumbra::scene::Scene::from_segments(penumbra::scene::generate::random_cloud(n, seed));
         let params = BakeParams {
             n_theta: 16,
             r1_scales: 2,

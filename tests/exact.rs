@@ -2,7 +2,7 @@
 
 mod support;
 
-use penumbra::exact::{check_request, crossed_strings, form_factor, form_factor_with_stats};
+use penumbra::visibility::exact::{check_request, crossed_strings, form_factor, form_factor_with_stats};
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::scene::SceneSegment;
 use proptest::prelude::*;
@@ -369,7 +369,7 @@ fn short_emitters_match_the_point_to_segment_limit_at_every_scale() {
 /// factor at S1's midpoint for short S1, and the independent integral over S1 for longer.
 #[test]
 fn short_emitters_in_the_validation_scene_match_the_independent_point_form_factor() {
-    let scene = penumbra::generate::validation_scene();
+    let scene = penumbra::scene::generate::validation_scene();
     let s2 = seg(3.0, -0.5, 3.0, 0.5);
     // The scene's own S1 lies on the line of these emitters, S2 is the receiver: neither
     // is an occluder (the library drops them the same way).
@@ -462,8 +462,8 @@ fn a_short_emitter_behind_long_occluders_matches_the_point_form_factor() {
 /// scenes, with shared endpoints and occluders crossing the lines of S1 and S2.
 #[test]
 fn panel_sweep_and_panel_free_sweep_agree() {
-    use penumbra::exact::{integrate_exact, Blocker, Prepared};
-    use penumbra::rng::Rng;
+    use penumbra::visibility::exact::{integrate_exact, Blocker, Prepared};
+    use penumbra::scene::generate::Rng;
     let mut rng = Rng::new(77);
     for case in 0..40 {
         let s1 = Segment::from_coords(

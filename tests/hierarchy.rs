@@ -1,8 +1,8 @@
 //! The cluster hierarchy: layout invariants on random and degenerate scenes,
 //! determinism, and the figures of the validation scene; generator determinism.
 
-use penumbra::generate::{self, random_cloud, validation_scene};
-use penumbra::hierarchy::{Hierarchy, HierarchyParams};
+use penumbra::scene::generate::{self, random_cloud, validation_scene};
+use penumbra::bake::hierarchy::{Hierarchy, HierarchyParams};
 use penumbra::scene::SceneSegment;
 use penumbra::Segment;
 use proptest::prelude::*;

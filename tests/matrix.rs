@@ -1,8 +1,8 @@
 //! The all-pairs view-factor matrix against independent truths: the exact pair
 //! integral (`exact::form_factor`), crossed strings, reciprocity and closure.
 
-use penumbra::exact;
-use penumbra::matrix::{
+use penumbra::visibility::exact;
+use penumbra::enclosure::matrix::{
     self, box_walls, random_segments, Enforce, Matrix, MatrixError, MatrixOptions,
 };
 use penumbra::scene::{Scene, SceneSegment, Surface};
@@ -530,12 +530,12 @@ mod cli {
 #[ignore]
 fn goal_k40() {
     use rayon::prelude::*;
-    let walls: Vec<(String, Segment)> = penumbra::generate::enclosure_walls(40)
+    let walls: Vec<(String, Segment)> = penumbra::scene::generate::enclosure_walls(40)
         .into_iter()
         .enumerate()
         .map(|(i, s)| (format!("wall{i}"), s))
         .collect();
-    let occ = penumbra::generate::band_cloud(1000, 1);
+    let occ = penumbra::scene::generate::band_cloud(1000, 1);
     let all = all_segments(&walls, &occ);
     let k = walls.len();
     let want: Vec<f64> = (0..k * k)

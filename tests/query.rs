@@ -4,12 +4,12 @@ mod support;
 
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
-use penumbra::exact::form_factor;
+use penumbra::visibility::exact::form_factor;
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::query::{
     parse_batch, query, query_batch, query_exact, Criterion, QueryOptions, Request,
 };
-use penumbra::rng::Rng;
+use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
 
 fn seg(x0: f64, y0: f64, x1: f64, y1: f64) -> Segment {

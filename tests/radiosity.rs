@@ -1,9 +1,9 @@
 //! Radiosity against closed forms: the furnace, two facing plates, ρ = 0, and the
 //! energy balance of a closed enclosure.
 
-use penumbra::exact;
-use penumbra::matrix::{self, box_walls, Enforce, MatrixOptions};
-use penumbra::radiosity::{self, SolveError, SolveOptions};
+use penumbra::visibility::exact;
+use penumbra::enclosure::matrix::{self, box_walls, Enforce, MatrixOptions};
+use penumbra::enclosure::radiosity::{self, SolveError, SolveOptions};
 use penumbra::scene::{Scene, SceneSegment, Surface};
 use penumbra::{DVec2, Segment};
 

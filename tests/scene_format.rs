@@ -1549,8 +1549,8 @@ fn the_spec_examples_parse() {
 fn bundled_room_scene_has_its_surfaces_facing_into_the_room() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/room.scene");
     let s = penumbra::scene::load(std::path::Path::new(path)).unwrap();
-    assert_eq!(s.surfaces, penumbra::generate::room_surfaces());
-    assert_eq!(s.segments, penumbra::generate::room());
+    assert_eq!(s.surfaces, penumbra::scene::generate::room_surfaces());
+    assert_eq!(s.segments, penumbra::scene::generate::room());
     assert!(!s.enclosure, "the window lets light out");
     let lamp = &s.surfaces[0];
     assert_eq!((lamp.name.as_str(), lamp.segment), ("lamp", 0));

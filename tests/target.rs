@@ -6,11 +6,11 @@ mod support;
 
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
-use penumbra::exact::form_factor;
-use penumbra::generate;
+use penumbra::visibility::exact::form_factor;
+use penumbra::scene::generate;
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::query::{self, parse_batch, query, stop, QueryError, QueryOptions, Target};
-use penumbra::rng::Rng;
+use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
 use std::process::Command;
 

@@ -87,10 +87,11 @@
 //! cloud: 380 MB peak, the same bytes).
 
 pub mod density;
+pub mod hierarchy;
 pub mod tables;
 pub mod wavelet;
 
-use crate::hierarchy::{Hierarchy, HierarchyParams};
+use crate::bake::hierarchy::{Hierarchy, HierarchyParams};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};

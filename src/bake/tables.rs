@@ -5,7 +5,7 @@
 use super::density::{self, Event};
 use super::wavelet;
 use crate::geometry::{u, v};
-use crate::hierarchy::Hierarchy;
+use crate::bake::hierarchy::Hierarchy;
 
 /// How the filtered row of a cluster is obtained (both give the same values up to
 /// rounding; see `crate::bake` for which one the bake uses and why).

@@ -13,7 +13,7 @@ use super::error::CacheError;
 use super::format::*;
 use crate::bake::{BakeParams, Baked};
 use crate::geometry::Segment;
-use crate::hierarchy::{Hierarchy, Node};
+use crate::bake::hierarchy::{Hierarchy, Node};
 use crate::scene::SceneSegment;
 
 /// The alignment [`Cache::from_bytes`] requires of the buffer it is given.

@@ -8,7 +8,7 @@
 
 use crate::bake::{BakeParams, Baked};
 use crate::geometry::{Aabb, DVec2, Segment};
-use crate::hierarchy::{Hierarchy, Node};
+use crate::bake::hierarchy::{Hierarchy, Node};
 use crate::rng::Rng;
 use crate::scene::SceneSegment;
 

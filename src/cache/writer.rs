@@ -11,11 +11,11 @@ use super::error::CacheError;
 use super::format::*;
 use super::reader::{AlignedBytes, Cache};
 use crate::bake::{BakeParams, BakePlan, Baked};
-use crate::hierarchy::Hierarchy;
+use crate::bake::hierarchy::Hierarchy;
 
 /// The stored record of hierarchy node `n` (both writers use it, so their bytes agree);
 /// a node without a table row gets [`NO_ROW`].
-fn node_record(n: &crate::hierarchy::Node, table_row: Option<u32>) -> NodeRecord {
+fn node_record(n: &crate::bake::hierarchy::Node, table_row: Option<u32>) -> NodeRecord {
     NodeRecord {
         min: n.bbox.min.to_array(),
         max: n.bbox.max.to_array(),

@@ -28,7 +28,7 @@ pub struct Args {
 pub fn run(args: Args) -> super::Result<()> {
     match &args.output {
         Some(out) => {
-            let scene = penumbra::import::import_to(&args.input, out)?;
+            let scene = penumbra::scene::vs2::import_to(&args.input, out)?;
             eprintln!(
                 "wrote {}: {} segments, {} surfaces{}",
                 out.display(),
@@ -39,7 +39,7 @@ pub fn run(args: Args) -> super::Result<()> {
             Ok(())
         }
         None => {
-            let (text, _) = penumbra::import::convert_file(&args.input)?;
+            let (text, _) = penumbra::scene::vs2::convert_file(&args.input)?;
             use std::io::Write;
             let mut out = std::io::stdout().lock();
             // A closed pipe (`| head`) is not an error of ours worth a message.

@@ -1,8 +1,8 @@
 //! `penumbra matrix`: argument parsing and printing only; the computation is
-//! `penumbra::matrix`.
+//! `penumbra::enclosure::matrix`.
 
 use super::paths::{out_text, outln, refuse_same_file};
-use penumbra::matrix::{self, Enforce, MatrixOptions};
+use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions};
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -52,7 +52,7 @@ pub fn run(args: Args) -> super::Result<()> {
     for out in args.output.iter().chain(&args.npy) {
         refuse_same_file(out, &[&args.scene])?;
     }
-    let scene = penumbra::import::load_any(&args.scene)?;
+    let scene = penumbra::scene::vs2::load_any(&args.scene)?;
     let opts = MatrixOptions {
         max_error: Some(args.max_error),
         exact: args.exact,

@@ -82,10 +82,10 @@ from_library!(
     penumbra::cache::CacheError,
     penumbra::bake::BakeError,
     penumbra::query::QueryError,
-    penumbra::sweep::SweepError,
-    penumbra::generate::GenerateError,
-    penumbra::import::ImportError,
-    penumbra::exact::ExactError,
+    penumbra::figures::experiment::SweepError,
+    penumbra::scene::generate::GenerateError,
+    penumbra::scene::vs2::ImportError,
+    penumbra::visibility::exact::ExactError,
 );
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

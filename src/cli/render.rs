@@ -1,9 +1,9 @@
-//! `penumbra render`: argument parsing only; the drawing is `penumbra::render`.
+//! `penumbra render`: argument parsing only; the drawing is `penumbra::figures::render`.
 
 use super::paths::{refuse_same_file, write_atomic};
 use penumbra::bake::BakeParams;
-use penumbra::hierarchy::{Hierarchy, HierarchyParams};
-use penumbra::render::{self, RenderOptions};
+use penumbra::bake::hierarchy::{Hierarchy, HierarchyParams};
+use penumbra::figures::render::{self, RenderOptions};
 use penumbra::{Aabb, Segment};
 use std::path::PathBuf;
 
@@ -71,7 +71,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .unwrap_or_else(|| args.scene.with_extension("svg"));
     // `render x.svg` would otherwise draw over its own input.
     refuse_same_file(&out, &[&args.scene])?;
-    let scene = penumbra::import::load_any(&args.scene)?;
+    let scene = penumbra::scene::vs2::load_any(&args.scene)?;
     let h = Hierarchy::build(&scene.segments, &params);
     let opts = RenderOptions {
         width: args.width,

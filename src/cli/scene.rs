@@ -1,6 +1,6 @@
 //! `penumbra scene`: write a generated scene (deterministic) as scene text.
 
-use penumbra::generate::{self, Bundled};
+use penumbra::scene::generate::{self, Bundled};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]

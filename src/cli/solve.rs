@@ -1,9 +1,9 @@
 //! `penumbra solve`: argument parsing and printing only; the radiosity solve is
-//! `penumbra::radiosity`, the view factors `penumbra::matrix`.
+//! `penumbra::enclosure::radiosity`, the view factors `penumbra::enclosure::matrix`.
 
 use super::paths::{out_text, outln, refuse_same_file};
-use penumbra::matrix::{self, MatrixOptions};
-use penumbra::radiosity::{self, SolveOptions};
+use penumbra::enclosure::matrix::{self, MatrixOptions};
+use penumbra::enclosure::radiosity::{self, SolveOptions};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -43,7 +43,7 @@ pub fn run(args: Args) -> super::Result<()> {
     for out in args.output.iter().chain(&args.svg) {
         refuse_same_file(out, &[&args.scene])?;
     }
-    let scene = penumbra::import::load_any(&args.scene)?;
+    let scene = penumbra::scene::vs2::load_any(&args.scene)?;
     let located =
         |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));
     // Check the solve's own parameters before the (possibly long) matrix.

@@ -1,11 +1,11 @@
 //! `penumbra sweep`: argument parsing and printing only; the sweep, the CSV and the
-//! figures are `penumbra::sweep`.
+//! figures are `penumbra::figures::experiment`.
 
 use super::paths::{outln, refuse_same_file};
 use penumbra::bake::BakeParams;
 use penumbra::cache::Cache;
 use penumbra::query::Criterion;
-use penumbra::sweep::{self, SweepParams};
+use penumbra::figures::experiment::{self as sweep, SweepParams};
 use penumbra::Segment;
 use std::io::IsTerminal;
 use std::path::PathBuf;

@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 use penumbra::geometry::{cross, DVec2, Segment};
-use penumbra::rng::Rng;
+use penumbra::scene::generate::Rng;
 use penumbra::scene::SceneSegment;
 
 /// S1 clipped to the front of S2's line, by hand (not `Segment::clip_front`).

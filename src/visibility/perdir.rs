@@ -25,7 +25,7 @@
 //! between table samples: their intervals are cut at the samples and integrated by
 //! 4-point Gauss–Legendre between certified kinks.
 
-use crate::exact::{next_swap, normal_angle_of_line, Blocker, Prepared, Swap};
+use crate::visibility::exact::{next_swap, normal_angle_of_line, Blocker, Prepared, Swap};
 use crate::geometry::{u, v, DVec2};
 use std::f64::consts::PI;
 
@@ -881,7 +881,7 @@ mod tests {
         ))];
         let (prep, sc) = setup(s1, s2, &occ);
         let i = sc.integrate(None, &[]);
-        let want = crate::exact::form_factor(&s1, &s2, &occ);
+        let want = crate::visibility::exact::form_factor(&s1, &s2, &occ);
         let f = i.value / (2.0 * prep.len1);
         assert!((f - want).abs() < 1e-12, "{f} vs {want}");
     }
@@ -901,7 +901,7 @@ mod box_tests {
         let tau: Vec<f32> = (0..128)
             .map(|i| 0.3 + 0.4 * ((i as f32) * 0.1).sin().abs())
             .collect();
-        let occ = crate::generate::random_cloud(60, 3)
+        let occ = crate::scene::generate::random_cloud(60, 3)
             .into_iter()
             .map(|s| SceneSegment {
                 seg: Segment::new(
@@ -1174,7 +1174,7 @@ impl Scene {
     ///
     /// Every end is a fixed point and an object's coverage is "between its two ends"
     /// whatever their order, so no panel is needed where the exact sweep of
-    /// `crate::exact` cuts at every critical direction: the order is sorted once per
+    /// `crate::visibility::exact` cuts at every critical direction: the order is sorted once per
     /// stretch where the beam exists (and per τ̄ cell when there are boxes, whose
     /// extreme corners change at π/2), and every swap after that is one local update.
     pub fn integrate_kinetic(
@@ -1312,7 +1312,7 @@ mod kinetic_tests {
             (200, 3, false),
             (150, 4, true),
         ] {
-            let mut occ = crate::generate::band_cloud(n.max(1), seed);
+            let mut occ = crate::scene::generate::band_cloud(n.max(1), seed);
             if n == 0 {
                 occ.clear();
             }
@@ -1327,7 +1327,7 @@ mod kinetic_tests {
             let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
             let sc = Scene::new(&prep, &bl);
             let (v, _) = sc.integrate_kinetic(None, &[]);
-            let want = crate::exact::form_factor(&s1, &s2, &occ);
+            let want = crate::visibility::exact::form_factor(&s1, &s2, &occ);
             let f = v / (2.0 * prep.len1);
             assert!((f - want).abs() < 1e-12, "n {n}: {f} vs {want}");
             let _ = SceneSegment::opaque(s1);

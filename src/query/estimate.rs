@@ -25,7 +25,7 @@
 //! of the two running integrals over a cluster's ρ-span is its share, and a target
 //! query opens the clusters with the largest shares first.
 
-use crate::perdir::{self, CutBox, Scratch};
+use crate::visibility::perdir::{self, CutBox, Scratch};
 use crate::rng::Rng;
 
 /// How many directions to sample and how far to trust them.

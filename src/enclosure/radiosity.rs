@@ -2,13 +2,13 @@
 //!
 //! `B_i` is the radiosity (flux leaving the front of surface i per unit length), `E_i`
 //! its emission, `ρ_i` its reflectance, `F` the view-factor matrix of
-//! [`crate::matrix`]. With every `ρ_i < 1` and rows of F summing to at most 1, the
+//! [`crate::enclosure::matrix`]. With every `ρ_i < 1` and rows of F summing to at most 1, the
 //! iteration map is a contraction in the max norm, so Gauss–Seidel converges from any
 //! start; it is used instead of a direct solve because it needs no extra K × K memory
 //! and reaches the tolerance in a few dozen sweeps for ordinary reflectances.
 
 use crate::geometry::{Aabb, Segment};
-use crate::matrix::{surface_groups, Matrix};
+use crate::enclosure::matrix::{surface_groups, Matrix};
 use crate::scene::Scene;
 use std::fmt::Write as _;
 

@@ -12,7 +12,7 @@
 //! a segment shorter than a pixel is drawn as a dot. Output is deterministic.
 
 use crate::geometry::{Aabb, DVec2, Segment};
-use crate::hierarchy::Hierarchy;
+use crate::bake::hierarchy::Hierarchy;
 use plotters::prelude::*;
 
 /// Colours of the boxes by depth (a qualitative palette that stays readable on white).
@@ -241,8 +241,8 @@ pub fn svg(h: &Hierarchy, opts: &RenderOptions) -> Result<String, RenderError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generate;
-    use crate::hierarchy::HierarchyParams;
+    use crate::scene::generate;
+    use crate::bake::hierarchy::HierarchyParams;
 
     fn count(svg: &str, what: &str) -> usize {
         svg.matches(what).count()

@@ -9,6 +9,9 @@
 //! line 1, a comment to a version 1 reader, which then fails loudly on the first
 //! `key=value` field instead of misreading it.
 
+pub mod generate;
+pub mod vs2;
+
 use crate::geometry::Segment;
 use std::collections::HashMap;
 use std::fmt;

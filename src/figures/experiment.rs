@@ -62,8 +62,8 @@ impl Default for SweepParams {
     /// samples, the paper's criterion.
     fn default() -> Self {
         SweepParams {
-            s1: crate::generate::VALIDATION_S1,
-            s2: crate::generate::VALIDATION_S2,
+            s1: crate::scene::generate::VALIDATION_S1,
+            s2: crate::scene::generate::VALIDATION_S2,
             eps_max: 0.04,
             samples: 800,
             criterion: Criterion::Paper,

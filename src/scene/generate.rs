@@ -12,8 +12,9 @@
 //! that is also a scene segment is not its own occluder, so they can stay in the scene.
 
 use crate::geometry::{DVec2, Segment};
-use crate::hierarchy::{Hierarchy, HierarchyParams};
-use crate::rng::Rng;
+use crate::bake::hierarchy::{Hierarchy, HierarchyParams};
+/// The generators' random numbers: the same seed gives the same scene on every platform.
+pub use crate::rng::Rng;
 use crate::scene::{to_text, SceneSegment, Surface};
 
 /// A unit vector of uniformly random direction (rejection in the unit disc: only

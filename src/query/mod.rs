@@ -7,18 +7,20 @@
 //! approximated; any other may be replaced by its mean transmittance τ̄. Which ones are
 //! is decided by the paper's criterion Γ < ε (an ε query), or by measuring: a target
 //! query starts from the coarsest cut, estimates its error by sampling the exact
-//! integrand against the cut's ([`crate::estimate`]), and opens the clusters that
+//! integrand against the cut's ([`crate::query::estimate`]), and opens the clusters that
 //! carry most of it until the estimate meets the target. The cut is then integrated
-//! exactly by the panel-free kinetic sweep ([`crate::perdir::Scene::integrate_kinetic`]):
+//! exactly by the panel-free kinetic sweep ([`crate::visibility::perdir::Scene::integrate_kinetic`]):
 //! at ε = 0 nothing is approximated and the answer is the exact form factor of
 //! docs/design.md §2.
 
+pub mod estimate;
+
 use crate::bake::table;
 use crate::cache::{Cache, CacheError, NodeRecord};
-use crate::estimate::{self, ExactSamples, Sampling};
-use crate::exact::{self, normal_angle_of_line, Blocker, Frame, Prepared};
+use estimate::{ExactSamples, Sampling};
+use crate::visibility::exact::{self, normal_angle_of_line, Blocker, Frame, Prepared};
 use crate::geometry::{DVec2, Segment};
-use crate::perdir::{self, CutBox};
+use crate::visibility::perdir::{self, CutBox};
 use crate::scene::SceneSegment;
 use rayon::prelude::*;
 use std::f64::consts::PI;

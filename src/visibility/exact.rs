@@ -514,7 +514,7 @@ fn sweep_request(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f64, Ex
     // The panel-free kinetic sweep over fixed piece ends (measured 4-5x faster than
     // [`integrate_exact`], which re-sorts at every critical direction; that one stays
     // as an independent cross-check in the tests).
-    let scene = crate::perdir::Scene::new(&prep, &blockers);
+    let scene = crate::visibility::perdir::Scene::new(&prep, &blockers);
     let (total, ks) = scene.integrate_kinetic(None, &[]);
     let stats = ExactStats {
         panels: ks.panels,
