@@ -15,9 +15,9 @@ bin="${2:-${CARGO_TARGET_DIR:-$root/target}/release/penumbra}"
 [ -x "$bin" ] || { echo "error: $bin is not an executable (cargo build --release)" >&2; exit 1; }
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
-# A fixed scratch folder: its path appears in messages, which must not vary between runs.
-work="/tmp/penumbra-record-work"
-rm -rf "$work"; mkdir -p "$work"
+# The scratch folder's path appears in messages; it is written WORK in the recording, so
+# that two recordings compare whatever folder each used.
+work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 cd "$root"
 
@@ -33,6 +33,7 @@ run() {
     echo "exit $?" >>"$f.err"
     set -e
     sed -i -E 's/"time_(ms|s)":[-0-9.e+]+/"time":_/g; s/time_(ms|s) [0-9.e+-]+/time _/g; s/[0-9.]+ (ms|s)\b/_ \1/g; s/\([0-9.]+x (faster|slower)/(_x \1/g' "$f.out" "$f.err"
+    sed -i "s#$work#WORK#g" "$f.out" "$f.err" "$f.cmd"
 }
 
 P() { run "$bin" "$@"; }
@@ -42,12 +43,14 @@ keep() { if [ -f "$work/$1" ]; then cp "$work/$1" "$out/$2"; fi; }
 for g in "cloud --n 300 --seed 3" "band --n 1000 --seed 1" "band --n 4000 --seed 2" \
     "enclosure --walls 12 --n 200" "validation" "room" "blinds"; do
     name="$(echo "$g" | tr ' ' '_' | tr -d -)"
+    # To standard output, so that no path of this run is written into the scene's header
+    # (the scene's hash, and so its cache's bytes, would depend on it).
     # shellcheck disable=SC2086
-    P scene $g -o "$work/$name.scene"
-    cp "$work/$name.scene" "$out/$name.scene"
+    P scene $g
+    cp "$(printf '%s/%03d' "$out" "$n").out" "$work/$name.scene"
 done
-P scene enclosure --walls 8 --n 50 -o "$work/e8.scene" --batch "$work/e8.batch"
-cp "$work/e8.batch" "$out/e8.batch"
+(cd "$work" && "$bin" scene enclosure --walls 8 --n 50 -o e8.scene --batch e8.batch)
+cp "$work/e8.batch" "$work/e8.scene" "$out/"
 
 v="--s1 0,0.5,0,-0.5 --s2 3,-0.5,3,0.5"
 r="--s1 2.6,2.55,2.0,2.55 --s2 0.8,0.0,3.8,0.0"
