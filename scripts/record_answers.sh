@@ -13,6 +13,7 @@ out="${1:?usage: record_answers.sh DIR [BINARY]}"
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="${2:-${CARGO_TARGET_DIR:-$root/target}/release/penumbra}"
 [ -x "$bin" ] || { echo "error: $bin is not an executable (cargo build --release)" >&2; exit 1; }
+bin="$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")"
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 # The scratch folder's path appears in messages; it is written WORK in the recording, so
@@ -27,7 +28,8 @@ run() {
     n=$((n + 1))
     local f
     f="$(printf '%s/%03d' "$out" "$n")"
-    printf '%s\n' "$*" >"$f.cmd"
+    # The binary's path is not part of the answer.
+    printf '%s\n' "$*" | sed "s#$bin#penumbra#g" >"$f.cmd"
     set +e
     "$@" >"$f.out" 2>"$f.err"
     echo "exit $?" >>"$f.err"
