@@ -5,8 +5,8 @@
 //! sampling, and printed with the others for the record.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penumbra::visibility::exact::form_factor_with_stats;
 use penumbra::scene::generate::{random_cloud, validation_scene, VALIDATION_S1, VALIDATION_S2};
+use penumbra::visibility::form_factor_with_stats;
 use penumbra::Segment;
 use std::hint::black_box;
 use std::time::Instant;

@@ -8,10 +8,10 @@
 //! measured in one run, and the absolute figures as a record.
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, Cache};
-use penumbra::visibility::exact::form_factor_with_stats;
-use penumbra::scene::generate;
 use penumbra::query::{self, query, query_exact, QueryOptions, Request, Target};
+use penumbra::scene::generate;
 use penumbra::scene::Scene;
+use penumbra::visibility::form_factor_with_stats;
 use std::time::Instant;
 
 fn main() {

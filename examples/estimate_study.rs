@@ -4,7 +4,7 @@
 //!
 //! Generated scenes of every bundled kind (band clouds, unit-square clouds, the room,
 //! the blinds, enclosure wall pairs, semi-transparent clouds) are baked in memory; for
-//! each request the exact form factor is the kinetic sweep (`exact::form_factor`), and
+//! each request the exact form factor is the kinetic sweep (`visibility::form_factor`), and
 //! the cache is queried at four ε (paper's criterion) and three relative targets. Over
 //! the answers where something was approximated it prints the coverage (estimate ≥
 //! true error) and the distribution of estimate / true; over the target queries, how
@@ -12,12 +12,12 @@
 //! (+ 1e-15) counts as held (rounding), and is left out of the ratios.
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, Cache};
-use penumbra::visibility::exact::form_factor;
-use penumbra::scene::generate;
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::query::{query, Criterion, QueryOptions, Target};
+use penumbra::scene::generate;
 use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
+use penumbra::visibility::form_factor;
 use rayon::prelude::*;
 
 struct Case {

@@ -46,7 +46,7 @@ pub enum Error {
     /// The exact form factor cannot compute the request in f64 (the message says why
     /// and what to change).
     #[error(transparent)]
-    Exact(#[from] crate::visibility::exact::ExactError),
+    Exact(#[from] crate::visibility::ExactError),
 
     /// Reading or writing a file failed. Check that the path exists and is readable
     /// (or that its folder is writable).

@@ -2,9 +2,9 @@
 
 mod support;
 
-use penumbra::visibility::exact::{check_request, crossed_strings, form_factor, form_factor_with_stats};
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::scene::SceneSegment;
+use penumbra::visibility::{check_request, crossed_strings, form_factor, form_factor_with_stats};
 use proptest::prelude::*;
 use support::*;
 
@@ -452,58 +452,5 @@ fn a_short_emitter_behind_long_occluders_matches_the_point_form_factor() {
                 "|S1| = {l:e}, {scene:?}: F = {f:.17}, point {p:.17}"
             );
         }
-    }
-}
-
-/// Two exact integrators that share nothing but `Prepared`/`Blocker`: the panel sweep
-/// (`exact::integrate_exact`, cut at every critical direction, blocked pieces decided
-/// from the hit points) and the panel-free kinetic sweep over fixed piece ends that
-/// `form_factor` uses. They must agree to rounding on opaque and semi-transparent
-/// scenes, with shared endpoints and occluders crossing the lines of S1 and S2.
-#[test]
-fn panel_sweep_and_panel_free_sweep_agree() {
-    use penumbra::visibility::exact::{integrate_exact, Blocker, Prepared};
-    use penumbra::scene::generate::Rng;
-    let mut rng = Rng::new(77);
-    for case in 0..40 {
-        let s1 = Segment::from_coords(
-            rng.range(-0.3, 0.3),
-            rng.range(-0.2, 0.1),
-            rng.range(0.7, 1.3),
-            rng.range(-0.2, 0.1),
-        );
-        let s2 = Segment::from_coords(
-            rng.range(0.7, 1.3),
-            rng.range(0.9, 1.2),
-            rng.range(-0.3, 0.3),
-            rng.range(0.9, 1.2),
-        );
-        let mut occ = Vec::new();
-        for k in 0..(10 + case * 3) {
-            let c = penumbra::DVec2::new(rng.range(-0.5, 1.5), rng.range(-0.3, 1.3));
-            let d = penumbra::DVec2::new(rng.range(-0.1, 0.1), rng.range(-0.1, 0.1));
-            let t = if case % 3 == 0 && k % 2 == 0 {
-                rng.range(0.1, 0.9)
-            } else {
-                0.0
-            };
-            occ.push(SceneSegment {
-                seg: Segment::new(c - d, c + d),
-                t,
-            });
-            if k % 5 == 0 {
-                // A second segment sharing an endpoint.
-                occ.push(SceneSegment::opaque(Segment::new(
-                    c + d,
-                    c + d + penumbra::DVec2::new(0.05, -0.03),
-                )));
-            }
-        }
-        let prep = Prepared::new(&s1, &s2).unwrap();
-        let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
-        let (panel, _) = integrate_exact(&prep, &bl);
-        let f_panel = (panel / (2.0 * prep.len1)).clamp(0.0, 1.0);
-        let f = form_factor(&s1, &s2, &occ);
-        assert!((f - f_panel).abs() < 1e-12, "case {case}: {f} vs {f_panel}");
     }
 }

@@ -1,11 +1,11 @@
 //! The all-pairs view-factor matrix against independent truths: the exact pair
-//! integral (`exact::form_factor`), crossed strings, reciprocity and closure.
+//! integral (`visibility::form_factor`), crossed strings, reciprocity and closure.
 
-use penumbra::visibility::exact;
 use penumbra::enclosure::matrix::{
     self, box_walls, random_segments, Enforce, Matrix, MatrixError, MatrixOptions,
 };
 use penumbra::scene::{Scene, SceneSegment, Surface};
+use penumbra::visibility;
 use penumbra::{DVec2, Segment};
 
 fn opts(max_error: f64) -> MatrixOptions {
@@ -48,7 +48,7 @@ fn check_against_exact(
             let want = if i == j {
                 0.0
             } else {
-                exact::form_factor(&surfaces[i].1, &surfaces[j].1, &all)
+                visibility::form_factor(&surfaces[i].1, &surfaces[j].1, &all)
             };
             let got = m.get(i, j);
             let err = (got - want).abs();
@@ -78,7 +78,7 @@ fn two_facing_plates_match_crossed_strings() {
     ];
     for o in [opts(1e-9), exact_opts()] {
         let m = matrix::compute(&s, &[], &o).unwrap();
-        let want = exact::crossed_strings(&s[0].1, &s[1].1);
+        let want = visibility::crossed_strings(&s[0].1, &s[1].1);
         assert!(
             (m.get(0, 1) - want).abs() < 1e-12,
             "{} vs {want}",
@@ -545,7 +545,7 @@ fn goal_k40() {
             if i == j {
                 0.0
             } else {
-                exact::form_factor(&walls[i].1, &walls[j].1, &all)
+                visibility::form_factor(&walls[i].1, &walls[j].1, &all)
             }
         })
         .collect();

@@ -1,10 +1,10 @@
 //! Radiosity against closed forms: the furnace, two facing plates, ρ = 0, and the
 //! energy balance of a closed enclosure.
 
-use penumbra::visibility::exact;
 use penumbra::enclosure::matrix::{self, box_walls, Enforce, MatrixOptions};
 use penumbra::enclosure::radiosity::{self, SolveError, SolveOptions};
 use penumbra::scene::{Scene, SceneSegment, Surface};
+use penumbra::visibility;
 use penumbra::{DVec2, Segment};
 
 fn exact_opts() -> MatrixOptions {
@@ -116,7 +116,7 @@ fn two_facing_plates_closed_form() {
         ("a".to_string(), Segment::from_coords(0.0, 0.0, 1.0, 0.0)),
         ("b".to_string(), Segment::from_coords(1.0, 0.8, 0.0, 0.8)),
     ];
-    let f = exact::crossed_strings(&walls[0].1, &walls[1].1);
+    let f = visibility::crossed_strings(&walls[0].1, &walls[1].1);
     let (e1, r1, r2) = (3.0, 0.4, 0.9);
     let scene = scene_of(
         &walls,

@@ -85,7 +85,7 @@ from_library!(
     penumbra::figures::experiment::SweepError,
     penumbra::scene::generate::GenerateError,
     penumbra::scene::vs2::ImportError,
-    penumbra::visibility::exact::ExactError,
+    penumbra::visibility::ExactError,
 );
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

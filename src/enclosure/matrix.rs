@@ -1153,7 +1153,7 @@ fn integrate_exact(
     dirs.push(PI);
     for i in 0..e {
         for j in i + 1..e {
-            if let Some(t) = crate::visibility::exact::normal_angle_of_line(pts[i], pts[j]) {
+            if let Some(t) = crate::visibility::normal_angle_of_line(pts[i], pts[j]) {
                 dirs.push(t);
             }
         }

@@ -8,7 +8,7 @@
 //! sampling the difference of the two integrands at stratified random directions: the
 //! beam's θ-range is cut into `strata` equal strata with `per_stratum` uniform samples
 //! each. Per direction both integrands are one exact sort-and-sweep
-//! ([`perdir::Scene::eval`]), so the estimate
+//! (`RequestPieces::eval_profile`), so the estimate
 //!
 //! ```text
 //! Ĉ = 1/(2|S1|) Σ_j h_j · mean_j(m_exact − m_cut),   SE² = 1/(2|S1|)² Σ_j h_j² s_j² / n_j
@@ -25,8 +25,8 @@
 //! of the two running integrals over a cluster's ρ-span is its share, and a target
 //! query opens the clusters with the largest shares first.
 
-use crate::visibility::perdir::{self, CutBox, Scratch};
 use crate::rng::Rng;
+use crate::visibility::{CutBox, RequestPieces, Scratch};
 
 /// How many directions to sample and how far to trust them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,7 +104,12 @@ pub fn sample_directions(
 impl ExactSamples {
     /// Sample the exact integrand of `scene` (all its pieces); `profiles` keeps the
     /// running integrals needed to attribute errors to clusters.
-    pub fn new(scene: &perdir::Scene, sampling: &Sampling, seed: u64, profiles: bool) -> Self {
+    pub(crate) fn new(
+        scene: &RequestPieces,
+        sampling: &Sampling,
+        seed: u64,
+        profiles: bool,
+    ) -> Self {
         let points = sample_directions(&scene.beam_panels(), sampling, seed);
         let mut sc = Scratch::default();
         let mut m = Vec::with_capacity(points.len());
@@ -190,8 +195,8 @@ fn stratified(ex: &ExactSamples, x: &[f64]) -> (f64, f64) {
 
 /// The error of the cut made of `pieces` (exact) and `boxes` (approximated), against
 /// the exact samples. `len1` is |S1|; `attribute` asks for the per-box shares.
-pub fn estimate(
-    scene: &perdir::Scene,
+pub(crate) fn estimate(
+    scene: &RequestPieces,
     ex: &ExactSamples,
     pieces: &[u32],
     boxes: &[CutBox],

@@ -9,7 +9,7 @@
 //! query starts from the coarsest cut, estimates its error by sampling the exact
 //! integrand against the cut's ([`crate::query::estimate`]), and opens the clusters that
 //! carry most of it until the estimate meets the target. The cut is then integrated
-//! exactly by the panel-free kinetic sweep ([`crate::visibility::perdir::Scene::integrate_kinetic`]):
+//! exactly by the panel-free kinetic sweep (`crate::visibility::RequestPieces::integrate_kinetic`):
 //! at ε = 0 nothing is approximated and the answer is the exact form factor of
 //! docs/design.md §2.
 
@@ -17,11 +17,10 @@ pub mod estimate;
 
 use crate::bake::table;
 use crate::cache::{Cache, CacheError, NodeRecord};
-use estimate::{ExactSamples, Sampling};
-use crate::visibility::exact::{self, normal_angle_of_line, Blocker, Frame, Prepared};
 use crate::geometry::{DVec2, Segment};
-use crate::visibility::perdir::{self, CutBox};
 use crate::scene::SceneSegment;
+use crate::visibility::{self, normal_angle_of_line, Blocker, CutBox, Prepared, RequestPieces};
+use estimate::{ExactSamples, Sampling};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -168,7 +167,7 @@ pub enum QueryError {
     /// The request is outside what f64 can compute (S1 far too short for its distance
     /// to S2); the message says how to fix it.
     #[error(transparent)]
-    Exact(#[from] exact::ExactError),
+    Exact(#[from] visibility::ExactError),
     /// ε must be a finite number ≥ 0 (0 means exact).
     #[error("eps {0} is not a finite number >= 0")]
     BadEps(f64),
@@ -245,10 +244,10 @@ impl RequestGeometry {
         let theta12 = normal_angle_of_line(m1, m2).unwrap_or(0.0);
         // The θ-set of the lines meeting both is bounded by critical directions of the
         // four ends; its farthest point from θ12 gives δθ.
-        let bounds = exact::critical_directions(&prep, &[]);
+        let bounds = prep.beam_directions();
         let mut delta = 0.0f64;
         for w in bounds.windows(2) {
-            if w[1] > w[0] && Frame::new(&prep, 0.5 * (w[0] + w[1])).is_some() {
+            if w[1] > w[0] && prep.has_beam(0.5 * (w[0] + w[1])) {
                 delta = delta
                     .max(angle_diff(w[0], theta12).abs())
                     .max(angle_diff(w[1], theta12).abs());
@@ -529,7 +528,7 @@ pub fn query<D: AsRef<[u8]>>(
             });
         }
     }
-    if s1.length() < exact::MIN_SWEPT_S1 {
+    if s1.length() < visibility::MIN_SWEPT_S1 {
         // So short an S1 needs the exact sweep's rescaled frame (the tables' boxes live
         // in world coordinates): answer it exactly.
         let mut a = query_exact(cache, s1, s2)?;
@@ -577,7 +576,7 @@ pub fn query<D: AsRef<[u8]>>(
     let walk = Walk::new(cache, &geo.prep)?;
     if walk.nodes.is_empty() {
         // Nothing of the scene is in the way: the unoccluded (crossed strings) value.
-        let (total, _) = perdir::Scene::new(&geo.prep, &[]).integrate_kinetic(None, &[]);
+        let (total, _) = RequestPieces::new(&geo.prep, &[]).integrate_kinetic(None, &[]);
         ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
         ans.time_s = start.elapsed().as_secs_f64();
         return Ok(ans);
@@ -613,7 +612,7 @@ fn cut_boxes<'a, D: AsRef<[u8]>>(
     Ok(out)
 }
 
-fn cut_pieces(scene: &perdir::Scene, walk: &Walk, cut: &Cut) -> Vec<u32> {
+fn cut_pieces(scene: &RequestPieces, walk: &Walk, cut: &Cut) -> Vec<u32> {
     let mut out = Vec::new();
     for &i in &cut.leaves {
         if let Some(r) = walk.nodes[i].leaf.clone() {
@@ -662,7 +661,7 @@ fn query_eps<D: AsRef<[u8]>>(
         ans.error_bound += node_bound(cache, geo, scale, &walk.nodes[i])?;
     }
     ans.segments = cut.blocker_count(walk);
-    let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
+    let scene = RequestPieces::new(&geo.prep, &walk.blockers);
     let pieces = cut_pieces(&scene, walk, &cut);
     let cboxes = cut_boxes(cache, walk, &cut, true)?;
     let (total, _) = scene.integrate_kinetic(Some(&pieces), &cboxes);
@@ -712,7 +711,7 @@ fn query_target<D: AsRef<[u8]>>(
 ) -> Result<(), QueryError> {
     let len1 = geo.prep.len1;
     let norm = 1.0 / (2.0 * len1);
-    let scene = perdir::Scene::new(&geo.prep, &walk.blockers);
+    let scene = RequestPieces::new(&geo.prep, &walk.blockers);
     // Measuring a cut costs 512 sweeps of everything in the hull; below EXACT_BELOW
     // the exact sweep is as cheap, and better: the cut is then all leaves.
     let approximate = walk.blockers.len() > EXACT_BELOW;
@@ -803,13 +802,13 @@ pub fn query_exact<D: AsRef<[u8]>>(
     let start = Instant::now();
     check_segment(s1, "S1")?;
     check_segment(s2, "S2")?;
-    exact::check_request(s1, s2)?;
+    visibility::check_request(s1, s2)?;
     let n = cache.segment_count() as usize;
     let mut segs = Vec::with_capacity(n);
     for i in 0..n {
         segs.push(record_segment(cache.segment(i)?, i as u64)?);
     }
-    let (f, stats) = exact::form_factor_with_stats(s1, s2, &segs);
+    let (f, stats) = visibility::form_factor_with_stats(s1, s2, &segs);
     Ok(Answer {
         form_factor: f,
         error_estimate: 0.0,

@@ -1,5 +1,149 @@
-//! Exact visibility between two segments: the request's geometry, the occluder pieces,
-//! the kinetic sweep and per-direction evaluation (docs/design.md §5.2).
+//! Exact visibility between two segments (docs/design.md §2.3, §5.2): the exact form
+//! factor with occlusion, and the machinery the query integrates cuts with.
+//!
+//! `F(S1 → S2) = 1 / (2 |S1|) ∫∫ χ V dρ dθ`. At a fixed θ every point where a line meets
+//! a segment moves linearly with ρ, so each occluder blocks at most two ρ-intervals whose
+//! ends are the ρ of *fixed points*: an endpoint of a segment, or the intersection of an
+//! occluder's supporting line with the line of S1 or S2. The visible measure
+//! `m(θ) = ∫ χ V dρ` is one pass in ρ over those sorted ends, and because every end is
+//! `ρ = q·u(θ)` for a fixed point `q`,
+//!
+//! ```text
+//! m(θ) = Σ_k V_k (ρ_{k+1} - ρ_k) = A cos θ + B sin θ,   (A, B) = Σ_k V_k (q_{k+1} - q_k)
+//! ```
+//!
+//! holds exactly for every θ with the same order of ends. The θ-integral is then computed
+//! in closed form between two swaps of adjacent ends, which the kinetic sweep follows.
+//! The result is exact up to rounding, with no quadrature error to tune.
+//!
+//! Where is what:
+//! - `request`: the request's geometry (S1', S2' in a local frame, the hull that culls
+//!   occluders, the beam, the power-of-two frame of a very short S1);
+//! - `pieces`: occluders cut into pieces whose ends are fixed points, and the
+//!   approximated boxes of a cut;
+//! - `kinetic`: the kinetic sweep, `∫ m dθ` exactly;
+//! - `direction`: `m(θ)` at one direction, which the error estimate samples;
+//! - `panel` (tests only): the older panel sweep, an independent cross-check.
 
-pub mod exact;
-pub mod perdir;
+mod direction;
+mod kinetic;
+#[cfg(test)]
+mod panel;
+mod pieces;
+mod request;
+#[cfg(test)]
+mod tests;
+
+pub(crate) use direction::Scratch;
+pub(crate) use pieces::{Blocker, CutBox, RequestPieces};
+pub use request::{check_request, ExactError};
+pub(crate) use request::{normal_angle_of_line, Prepared, MIN_SWEPT_S1};
+
+use crate::geometry::{DVec2, Segment};
+use crate::scene::SceneSegment;
+use request::{same_segment, Rescaling};
+
+/// Statistics of one exact evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExactStats {
+    /// Stretches of θ started with a fresh sort (where the beam exists, cut at π/2).
+    pub panels: usize,
+    /// Swaps of adjacent interval ends followed by the kinetic sweep.
+    pub swaps: usize,
+    /// Occluders left after culling to the hull of S1' and S2'.
+    pub occluders: usize,
+}
+
+/// The exact form factor from S1 to S2 with the given scene segments as occluders.
+/// Scene segments equal to S1 or S2 (either way round) are ignored.
+pub fn form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> f64 {
+    form_factor_with_stats(s1, s2, scene).0
+}
+
+/// [`form_factor`], with the counts of the kinetic sweep.
+///
+/// Every length in the form factor scales with the request, so a request whose S1 is
+/// too short for f64 (products of its coordinates fall into subnormals below about
+/// 2^-800) is first moved to S1's midpoint and scaled by a power of two, which is
+/// exact. The result is `NaN` only when |S1| is below about 2^-1297 of the request's
+/// extent (for example |S1| = 5e-324 with S2 farther than 1e67): no f64 frame holds
+/// both then; [`check_request`] says so with an error.
+pub fn form_factor_with_stats(
+    s1: &Segment,
+    s2: &Segment,
+    scene: &[SceneSegment],
+) -> (f64, ExactStats) {
+    match Rescaling::of(s1, s2) {
+        Rescaling::AsGiven => kinetic_form_factor(s1, s2, scene),
+        Rescaling::OutOfRange => (f64::NAN, ExactStats::default()),
+        Rescaling::Scaled(r) => {
+            let occluders: Vec<SceneSegment> = scene
+                .iter()
+                .filter(|o| !same_segment(&o.seg, s1) && !same_segment(&o.seg, s2))
+                .filter_map(|o| r.occluder(o))
+                .collect();
+            kinetic_form_factor(&r.segment(s1), &r.segment(s2), &occluders)
+        }
+    }
+}
+
+fn kinetic_form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f64, ExactStats) {
+    let Some(prep) = Prepared::new(s1, s2) else {
+        return (0.0, ExactStats::default());
+    };
+    let blockers: Vec<Blocker> = scene
+        .iter()
+        .filter_map(|s| Blocker::new(&prep, s))
+        .collect();
+    // The kinetic sweep over fixed piece ends: measured 4-5x faster than the panel
+    // sweep, which re-sorts at every critical direction (that one stays as an
+    // independent cross-check in the tests).
+    let pieces = RequestPieces::new(&prep, &blockers);
+    let (total, ks) = pieces.integrate_kinetic(None, &[]);
+    let stats = ExactStats {
+        panels: ks.panels,
+        swaps: ks.swaps,
+        occluders: blockers.len(),
+    };
+    ((total / (2.0 * prep.len1)).clamp(0.0, 1.0), stats)
+}
+
+/// The unoccluded form factor by Hottel's crossed strings on S1' and S2'.
+///
+/// The strings are summed in pairs that share an end of the shorter segment, each
+/// difference `|x - p| - |y - p|` written as `(x - y)·(x + y - 2p) / (|x - p| + |y - p|)`:
+/// the plain sum of four lengths of the distance cancels down to a result of the short
+/// segment's length and loses `ε distance / length` of it.
+///
+/// Scaled like [`form_factor_with_stats`] when S1 is very short (`NaN` out of range).
+pub fn crossed_strings(s1: &Segment, s2: &Segment) -> f64 {
+    match Rescaling::of(s1, s2) {
+        Rescaling::AsGiven => {}
+        Rescaling::OutOfRange => return f64::NAN,
+        Rescaling::Scaled(r) => return crossed_strings(&r.segment(s1), &r.segment(s2)),
+    }
+    let Some(p) = Prepared::new(s1, s2) else {
+        return 0.0;
+    };
+    // S1' = (a1, b1), S2' = (a2, b2) face each other, so a1→b2 and b1→a2 are the
+    // uncrossed strings and a1→a2, b1→b2 the crossed ones.
+    let (a1, b1, a2, b2) = (p.s1.a, p.s1.b, p.s2.a, p.s2.b);
+    let len = crate::geometry::length;
+    // |x - p| - |y - p| without cancellation.
+    let diff = |x: DVec2, y: DVec2, q: DVec2| {
+        let den = len(x - q) + len(y - q);
+        if den > 0.0 {
+            (x - y).dot(x + y - q * 2.0) / den
+        } else {
+            0.0
+        }
+    };
+    let sum = if p.s1.length() <= p.s2.length() {
+        // (|a1 - a2| - |b1 - a2|) + (|b1 - b2| - |a1 - b2|)
+        diff(a1, b1, a2) + diff(b1, a1, b2)
+    } else {
+        // (|a1 - a2| - |a1 - b2|) + (|b1 - b2| - |b1 - a2|)
+        diff(a2, b2, a1) + diff(b2, a2, b1)
+    };
+    (sum / (2.0 * p.len1)).clamp(0.0, 1.0)
+}

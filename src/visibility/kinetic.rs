@@ -1,0 +1,445 @@
+//! The kinetic sweep: `∫ m(θ) dθ` over [0, π] exactly (docs/design.md §2.3).
+//!
+//! Every interval end is a fixed point `q` at `ρ = q·u(θ)`, and an object's coverage is
+//! "between its two ends" whatever their order, so the ends are sorted once per stretch
+//! of θ where the beam exists and every later change of order is a swap of two adjacent
+//! ends, found in closed form and applied as a local update of a sorted list. Between two
+//! swaps `m(θ) = A cos θ + B sin θ` with `(A, B) = Σ_k V_k (q_{k+1} - q_k)`, integrated
+//! in closed form: exact up to rounding, with no quadrature error to tune.
+
+use super::pieces::{CutBox, RequestPieces};
+use crate::geometry::tolerance::{MIN_DENSITY, REL_SLACK};
+use crate::geometry::{u, v, DVec2};
+use std::collections::BinaryHeap;
+use std::f64::consts::PI;
+
+/// Swaps applied as local updates of the running `(A, B)` before it is summed afresh:
+/// each update adds and subtracts a few terms, so rounding drifts with their number;
+/// a fresh sum is `O(n)`, so every 512 swaps it costs little next to the swaps.
+pub(super) const RECOMPUTE_EVERY: u32 = 512;
+
+/// Stretches each beam panel is cut into for the kinetic sweep.
+const STRETCHES: usize = 16;
+
+/// A pending swap of the ends at positions k and k+1 at angle `theta` (`stamp` marks
+/// it stale when the pair changed since).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Swap {
+    pub(super) theta: f64,
+    pub(super) k: usize,
+    pub(super) stamp: u32,
+}
+
+impl PartialEq for Swap {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Swap {}
+impl PartialOrd for Swap {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Swap {
+    // Min-heap on θ, then position: deterministic whatever the insertion order.
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        o.theta.total_cmp(&self.theta).then(o.k.cmp(&self.k))
+    }
+}
+
+/// The first θ in [now, end) at which an end at `p + d` passes below one at `p`
+/// (moving as `q·u(θ)`), or `None`.
+pub(super) fn next_swap(d: DVec2, now: f64, end: f64) -> Option<f64> {
+    if d == DVec2::ZERO {
+        return None; // the same point: never apart, never swapped
+    }
+    // d·u(θ) = |d| cos(θ − φ) falls through zero at θ = φ + π/2 (mod 2π).
+    let phi = d.y.atan2(d.x);
+    let mut t = phi + 0.5 * PI;
+    let two_pi = 2.0 * PI;
+    // Rounding can leave a pair just out of order: its swap is then "now".
+    let slack = REL_SLACK;
+    while t < now - slack {
+        t += two_pi;
+    }
+    while t - two_pi >= now - slack {
+        t -= two_pi;
+    }
+    (t < end).then(|| t.max(now))
+}
+
+/// `∫_a^b (A cos θ + B sin θ) dθ = 2 sin(h) (A cos c + B sin c)`, `c = (a + b) / 2`,
+/// `h = (b - a) / 2`, for `ab = (A, B)`.
+///
+/// The product form has no cancellation. `A (sin b - sin a) - B (cos b - cos a)` loses
+/// `ε |(A, B)|` to the differences of sines, and on a short emitter the pieces from an
+/// S1 end to a far end (S2's, an occluder's) have `|(A, B)|` of the distance while the
+/// whole integral is of `|S1|`: at `|S1|` = 2e-11 that lost five digits. Here the error
+/// is relative to `h |(A, B)|`, and such pieces only live on stretches of width `|S1|`
+/// over the distance.
+pub(super) fn sinusoid_integral(ab: DVec2, a: f64, b: f64) -> f64 {
+    let (c, h) = (0.5 * (a + b), 0.5 * (b - a));
+    2.0 * h.sin() * (ab.x * c.cos() + ab.y * c.sin())
+}
+
+/// The range of `q·u(θ)` over [a, b] (b − a < π), from its values and slopes at the ends.
+fn range_over(q: DVec2, ua: DVec2, ub: DVec2, va: DVec2, vb: DVec2) -> (f64, f64) {
+    let (ra, rb) = (q.dot(ua), q.dot(ub));
+    let (da, db) = (q.dot(va), q.dot(vb));
+    let (lo, hi) = (ra.min(rb), ra.max(rb));
+    if da > 0.0 && db < 0.0 {
+        (lo, q.length())
+    } else if da < 0.0 && db > 0.0 {
+        (-q.length(), hi)
+    } else {
+        (lo, hi)
+    }
+}
+
+/// What an interval end belongs to.
+#[derive(Clone, Copy, Debug)]
+enum EndOwner {
+    /// The ρ-range of S1' (resp. S2'): inside both is the beam.
+    S1,
+    S2,
+    /// An exact piece of density d (∞: opaque).
+    Piece(f64),
+    /// An approximated box (its density is per τ̄ cell).
+    Box(u32),
+}
+
+/// One end in the kinetic sorted list.
+#[derive(Clone, Copy, Debug)]
+struct KineticEnd {
+    point: DVec2,
+    /// Index of its owner.
+    owner: u32,
+    /// The first of its owner's two ends in the current order: it opens the owner.
+    opens: bool,
+}
+
+impl KineticEnd {
+    fn new(point: DVec2, owner: usize) -> KineticEnd {
+        KineticEnd {
+            point,
+            owner: owner as u32,
+            opens: false,
+        }
+    }
+}
+
+/// What covers the stretch of line just after an end.
+#[derive(Clone, Copy, Debug, Default)]
+struct Coverage {
+    in1: i32,
+    in2: i32,
+    opaque: i32,
+    density: f64,
+}
+
+impl Coverage {
+    /// The transmittance there: 0 outside the beam or under an opaque interval.
+    fn visibility(&self) -> f64 {
+        if self.in1 <= 0 || self.in2 <= 0 || self.opaque > 0 {
+            0.0
+        } else if self.density > MIN_DENSITY {
+            (-self.density).exp()
+        } else {
+            1.0
+        }
+    }
+}
+
+/// Counters of one kinetic sweep.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct KineticStats {
+    /// Stretches of θ started with a fresh sort (beam panels, τ̄ cells).
+    pub(crate) panels: usize,
+    /// Swaps of adjacent ends followed.
+    pub(crate) swaps: usize,
+}
+
+/// The kinetic sorted list of ends, with the coverage after each and the pending swaps.
+#[derive(Default)]
+struct KineticList {
+    owners: Vec<EndOwner>,
+    /// Density of each box on the current stretch (its τ̄ cell).
+    box_density: Vec<f64>,
+    ends: Vec<KineticEnd>,
+    coverage: Vec<Coverage>,
+    stamp: Vec<u32>,
+    heap: BinaryHeap<Swap>,
+}
+
+impl KineticList {
+    fn apply(&self, mut s: Coverage, e: &KineticEnd) -> Coverage {
+        let d = if e.opens { 1 } else { -1 };
+        match self.owners[e.owner as usize] {
+            EndOwner::S1 => s.in1 += d,
+            EndOwner::S2 => s.in2 += d,
+            EndOwner::Piece(x) if x == f64::INFINITY => s.opaque += d,
+            EndOwner::Piece(x) => s.density += d as f64 * x,
+            EndOwner::Box(b) => {
+                let x = self.box_density[b as usize];
+                if x == f64::INFINITY {
+                    s.opaque += d
+                } else {
+                    s.density += d as f64 * x
+                }
+            }
+        }
+        s
+    }
+
+    /// `(q_{k+1} - q_k) V_k`: the share of the stretch from end k to end k+1 in (A, B).
+    fn piece(&self, k: usize) -> DVec2 {
+        let w = self.coverage[k].visibility();
+        if w == 0.0 {
+            DVec2::ZERO
+        } else {
+            (self.ends[k + 1].point - self.ends[k].point) * w
+        }
+    }
+
+    fn recompute(&mut self) -> DVec2 {
+        let mut st = Coverage::default();
+        for k in 0..self.ends.len() {
+            st = self.apply(st, &self.ends[k]);
+            self.coverage[k] = st;
+        }
+        let mut ab = DVec2::ZERO;
+        for k in 0..self.ends.len().saturating_sub(1) {
+            ab += self.piece(k);
+        }
+        ab
+    }
+
+    /// Schedule the swap of ends k and k+1, if it comes before `end`.
+    fn schedule(&mut self, k: usize, now: f64, end: f64) {
+        let d = self.ends[k + 1].point - self.ends[k].point;
+        if let Some(theta) = next_swap(d, now, end) {
+            self.stamp[k] = self.stamp[k].wrapping_add(1);
+            self.heap.push(Swap {
+                theta,
+                k,
+                stamp: self.stamp[k],
+            });
+        }
+    }
+
+    /// Sort the ends into their order just after `a` and mark which end opens its
+    /// owner.
+    fn sort_at(&mut self, a: f64) {
+        // By ρ at a, ties by how fast ρ grows there. (Sorting at a point inside the
+        // stretch instead would apply, on [a, that point], swaps that happen only
+        // later: measured 2.5e-11 relative at |S1| = 1e-10, where the first swaps come
+        // 5e-11 rad after a.)
+        let (ua, va) = (u(a), v(a));
+        let mut keyed: Vec<((f64, f64), KineticEnd)> = self
+            .ends
+            .iter()
+            .map(|e| ((e.point.dot(ua), e.point.dot(va)), *e))
+            .collect();
+        keyed.sort_unstable_by(|x, y| {
+            x.0 .0
+                .total_cmp(&y.0 .0)
+                .then(x.0 .1.total_cmp(&y.0 .1))
+                .then(x.1.point.x.total_cmp(&y.1.point.x))
+                .then(x.1.point.y.total_cmp(&y.1.point.y))
+                .then(x.1.owner.cmp(&y.1.owner))
+        });
+        self.ends.clear();
+        self.ends.extend(keyed.into_iter().map(|k| k.1));
+        let mut seen = vec![false; self.owners.len()];
+        for e in self.ends.iter_mut() {
+            e.opens = !seen[e.owner as usize];
+            seen[e.owner as usize] = true;
+        }
+    }
+
+    /// Swap ends k and k+1 and update `ab` for the three stretches that change.
+    fn swap(&mut self, k: usize, ab: &mut DVec2) {
+        let n = self.ends.len();
+        let lo = k.saturating_sub(1);
+        let hi = (k + 1).min(n - 2);
+        for j in lo..=hi {
+            *ab -= self.piece(j);
+        }
+        self.ends.swap(k, k + 1);
+        if self.ends[k].owner == self.ends[k + 1].owner {
+            // An owner's own two ends: the first still opens it.
+            self.ends[k].opens = true;
+            self.ends[k + 1].opens = false;
+        } else {
+            let before = if k == 0 {
+                Coverage::default()
+            } else {
+                self.coverage[k - 1]
+            };
+            self.coverage[k] = self.apply(before, &self.ends[k]);
+        }
+        for j in lo..=hi {
+            *ab += self.piece(j);
+        }
+    }
+
+    /// `∫_a^b m dθ` for the current ends, following every swap.
+    fn integrate_stretch(&mut self, a: f64, b: f64, stats: &mut KineticStats) -> f64 {
+        stats.panels += 1;
+        self.sort_at(a);
+        let n = self.ends.len();
+        self.coverage.clear();
+        self.coverage.resize(n, Coverage::default());
+        self.stamp.clear();
+        self.stamp.resize(n, 0);
+        self.heap.clear();
+        let mut ab = self.recompute();
+        for k in 0..n - 1 {
+            self.schedule(k, a, b);
+        }
+        let mut total = 0.0;
+        let mut now = a;
+        let mut since = 0u32;
+        while let Some(sw) = self.heap.pop() {
+            if sw.stamp != self.stamp[sw.k] {
+                continue;
+            }
+            let k = sw.k;
+            total += sinusoid_integral(ab, now, sw.theta);
+            now = sw.theta;
+            self.swap(k, &mut ab);
+            stats.swaps += 1;
+            since += 1;
+            if since == RECOMPUTE_EVERY {
+                ab = self.recompute();
+                since = 0;
+            }
+            // The swapped pair is now in order; its neighbours have new partners.
+            self.stamp[k] = self.stamp[k].wrapping_add(1);
+            if k > 0 {
+                self.schedule(k - 1, now, b);
+            }
+            if k + 2 < n {
+                self.schedule(k + 1, now, b);
+            }
+        }
+        total + sinusoid_integral(ab, now, b)
+    }
+}
+
+/// Where stretches are cut besides the beam panels: π/2 (where a box's extreme corners
+/// change) and, with boxes, the edges of the τ̄ cells of the nearest-sample convention.
+fn box_cuts(boxes: &[CutBox]) -> Vec<f64> {
+    let mut cuts: Vec<f64> = vec![0.5 * PI];
+    let mut ns: Vec<usize> = boxes.iter().map(|b| b.tau_bar.len()).collect();
+    ns.sort_unstable();
+    ns.dedup();
+    for n in ns {
+        for i in 0..n {
+            cuts.push((i as f64 + 0.5) * PI / n as f64);
+        }
+    }
+    cuts
+}
+
+impl RequestPieces {
+    /// `∫ m(θ) dθ` over [0, π] exactly, by the kinetic sweep over the fixed ends of the
+    /// pieces (all if `None`) and of the boxes (τ̄ of the nearest table sample, as
+    /// [`CutBox::nearest`] says; boxes must lie in front of both S1's and S2's lines).
+    ///
+    /// The order is sorted once per stretch where the beam exists (and per τ̄ cell when
+    /// there are boxes, whose extreme corners change at π/2), and every swap after that
+    /// is one local update.
+    pub(crate) fn integrate_kinetic(
+        &self,
+        pieces: Option<&[u32]>,
+        boxes: &[CutBox],
+    ) -> (f64, KineticStats) {
+        let mut list = KineticList {
+            owners: vec![EndOwner::S1, EndOwner::S2],
+            box_density: vec![0.0; boxes.len()],
+            ..KineticList::default()
+        };
+        let all: Vec<u32> = match pieces {
+            Some(p) => p.to_vec(),
+            None => (0..self.pieces.len() as u32).collect(),
+        };
+        let mut base: Vec<KineticEnd> = Vec::with_capacity(4 + 2 * all.len());
+        for (i, o) in [(0usize, 0usize), (1, 0), (2, 1), (3, 1)] {
+            base.push(KineticEnd::new(self.points[i], o));
+        }
+        for &k in &all {
+            let p = self.pieces[k as usize];
+            let o = list.owners.len();
+            list.owners.push(EndOwner::Piece(p.density));
+            base.push(KineticEnd::new(self.points[p.start as usize], o));
+            base.push(KineticEnd::new(self.points[p.end as usize], o));
+        }
+        let first_box = list.owners.len();
+        for b in 0..boxes.len() {
+            list.owners.push(EndOwner::Box(b as u32));
+        }
+        let cuts = box_cuts(boxes);
+        let mut stats = KineticStats::default();
+        let mut total = 0.0;
+        for (pa, pb) in self.beam_panels() {
+            let mut edges = vec![pa, pb];
+            edges.extend(cuts.iter().copied().filter(|&c| c > pa && c < pb));
+            // Short stretches, each with only the pieces that can meet the beam in it:
+            // a swap of two ends outside the beam changes nothing but costs as much
+            // (measured: band 4000, 1.24M swaps in one stretch, 16 stretches fewer).
+            for k in 1..STRETCHES {
+                edges.push(pa + (pb - pa) * k as f64 / STRETCHES as f64);
+            }
+            edges.sort_by(|x, y| x.total_cmp(y));
+            for w in edges.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                if !(b > a) {
+                    continue;
+                }
+                list.ends = ends_in_stretch(&base, a, b);
+                let mid = 0.5 * (a + b);
+                let umid = u(mid);
+                for (bi, bx) in boxes.iter().enumerate() {
+                    let t = bx.tau_at(mid);
+                    list.box_density[bi] = if t >= 1.0 {
+                        0.0
+                    } else if t > 0.0 {
+                        -t.ln()
+                    } else {
+                        f64::INFINITY
+                    };
+                    let (lc, hc) = bx.extreme_corners(umid);
+                    list.ends.push(KineticEnd::new(lc, first_box + bi));
+                    list.ends.push(KineticEnd::new(hc, first_box + bi));
+                }
+                total += list.integrate_stretch(a, b, &mut stats);
+            }
+        }
+        (total, stats)
+    }
+}
+
+/// The ends of S1' and S2' (the first four of `base`) and of the pieces (pairs after
+/// them) whose ρ-range over [a, b] can meet the beam's widest extent there.
+fn ends_in_stretch(base: &[KineticEnd], a: f64, b: f64) -> Vec<KineticEnd> {
+    let (ua, ub, va, vb) = (u(a), u(b), v(a), v(b));
+    let r = |q: DVec2| range_over(q, ua, ub, va, vb);
+    let (r0, r1, r2, r3) = (
+        r(base[0].point),
+        r(base[1].point),
+        r(base[2].point),
+        r(base[3].point),
+    );
+    let outer_lo = r0.0.min(r1.0).max(r2.0.min(r3.0));
+    let outer_hi = r0.1.max(r1.1).min(r2.1.max(r3.1));
+    let mut ends: Vec<KineticEnd> = base[..4].to_vec();
+    for pair in base[4..].chunks_exact(2) {
+        let (x, y) = (r(pair[0].point), r(pair[1].point));
+        if x.0.min(y.0) <= outer_hi && x.1.max(y.1) >= outer_lo {
+            ends.extend_from_slice(pair);
+        }
+    }
+    ends
+}
