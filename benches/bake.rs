@@ -1,7 +1,8 @@
 //! Bake time against scene size (random opaque clouds of `penumbra::scene::generate`), with
 //! the default parameters, in memory and streamed to a cache file (what `penumbra
-//! bake` does), and the cost of the Haar path against direct block averages. Few
-//! samples: a 10^5 bake takes seconds.
+//! bake` does). Few samples: a 10^5 bake takes seconds. (The Haar path against direct
+//! block averages, `RowPath` in src/bake/tables.rs, is internal and compiled for the
+//! unit tests only; the figure in the bake's documentation was measured here before.)
 //!
 //!     cargo bench --bench bake
 //!
@@ -11,8 +12,7 @@
 //!     /usr/bin/time -v cargo run --release --example bake_big -- 1000000
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use penumbra::bake::{self, tables::RowPath, BakeParams, BakePlan};
-use penumbra::bake::hierarchy::Hierarchy;
+use penumbra::bake::{self, BakeParams, BakePlan};
 use penumbra::scene::Scene;
 use std::time::Duration;
 
@@ -52,24 +52,5 @@ fn streamed(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn row_paths(c: &mut Criterion) {
-    let mut g = c.benchmark_group("bake_row_path");
-    g.sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(5));
-    let scene = Scene::from_segments(penumbra::scene::generate::random_cloud(10_000, 1));
-    let params = BakeParams::default();
-    let h = Hierarchy::build(&scene.segments, &params.hierarchy_params());
-    for (name, path) in [("wavelet", RowPath::Wavelet), ("direct", RowPath::Direct)] {
-        g.bench_function(name, |b| {
-            b.iter(|| {
-                bake::bake_hierarchy(h.clone(), scene.hash, &params, path, &|_, _| {})
-                    .expect("valid")
-            })
-        });
-    }
-    g.finish();
-}
-
-criterion_group!(benches, bake_sizes, streamed, row_paths);
+criterion_group!(benches, bake_sizes, streamed);
 criterion_main!(benches);

@@ -5,11 +5,10 @@
 //! `cargo test --release --test bake -- --nocapture` prints the max errors; with
 //! `PENUMBRA_BRUTE_FACTOR=3000` the brute-force references use ten times more lines.
 
-use penumbra::bake::{self, table, tables::RowPath, BakeError, BakeParams, Baked};
-use penumbra::scene::generate::{random_cloud, validation_scene};
+use penumbra::bake::{self, table, BakeError, BakeParams, Baked};
 use penumbra::geometry::{u, DVec2, Segment};
-use penumbra::bake::hierarchy::Hierarchy;
 use penumbra::scene::generate::Rng;
+use penumbra::scene::generate::{random_cloud, validation_scene};
 use penumbra::scene::{Scene, SceneSegment};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -325,37 +324,6 @@ fn bakes_are_bit_identical_across_thread_counts() {
     assert_eq!(a.hierarchy.order, b.hierarchy.order);
 }
 
-/// The wavelet path (n_r cells, Haar forward, filter, inverse) and the direct block
-/// integration agree at every k: the transform drops exactly the levels >= k.
-#[test]
-fn wavelet_filter_agrees_with_block_averages_at_every_k() {
-    let segs = translucent_cloud(1500, 9);
-    let sc = scene(segs);
-    let h = Hierarchy::build(&sc.segments, &BakeParams::default().hierarchy_params());
-    let mut worst: f64 = 0.0;
-    let (mut differ, mut total) = (0usize, 0usize);
-    for k in 0..=6 {
-        let p = BakeParams {
-            k,
-            ..BakeParams::default()
-        };
-        let wave =
-            bake::bake_hierarchy(h.clone(), sc.hash, &p, RowPath::Wavelet, &|_, _| {}).unwrap();
-        let direct =
-            bake::bake_hierarchy(h.clone(), sc.hash, &p, RowPath::Direct, &|_, _| {}).unwrap();
-        for (a, b) in wave.tables.iter().zip(&direct.tables) {
-            worst = worst.max((a - b).abs() as f64 / (1.0 + b.abs() as f64));
-            differ += (a.to_bits() != b.to_bits()) as usize;
-            total += 1;
-        }
-    }
-    println!(
-        "wavelet vs direct block averages, k = 0..6: max relative difference {worst:.2e}, \
-         {differ} of {total} table values not bit-identical"
-    );
-    assert!(worst < 1e-5, "{worst}");
-}
-
 /// k = log2 n_r keeps every detail: R2_FILTERED is then the R2 of `exp(-cell averages
 /// of the capped density)` on the n_r cells, estimated here by line sampling.
 #[test]
@@ -662,34 +630,6 @@ fn progress_reaches_its_total() {
         t,
         b.params.n_theta as u64 + b.hierarchy.internal_count() as u64
     );
-}
-
-#[test]
-fn a_hierarchy_out_of_breadth_first_order_is_refused() {
-    let sc = scene(random_cloud(200, 6));
-    let p = BakeParams::default();
-    let good = Hierarchy::build(&sc.segments, &p.hierarchy_params());
-    assert!(bake::bake_hierarchy(good.clone(), sc.hash, &p, RowPath::Wavelet, &|_, _| {}).is_ok());
-    let mut bad = good.clone();
-    let k = bad
-        .nodes
-        .iter()
-        .position(|nd| !nd.is_leaf() && nd.first_child > 1)
-        .unwrap();
-    bad.nodes[k].first_child -= 1;
-    match bake::bake_hierarchy(bad, sc.hash, &p, RowPath::Wavelet, &|_, _| {}) {
-        Err(e @ BakeError::Hierarchy(_)) => {
-            assert!(e.to_string().contains(&format!("node {k}")), "{e}")
-        }
-        other => panic!("expected a hierarchy error, got {other:?}"),
-    }
-    let mut shallow = good;
-    let last = shallow.nodes.len() - 1;
-    shallow.nodes[last].depth = 0;
-    assert!(matches!(
-        bake::bake_hierarchy(shallow, sc.hash, &p, RowPath::Wavelet, &|_, _| {}),
-        Err(BakeError::Hierarchy(_))
-    ));
 }
 
 fn penumbra_cli(dir: &std::path::Path, args: &[&str]) -> (i32, String, String) {

@@ -8,7 +8,7 @@ use penumbra::cache::format::{self, *};
 use penumbra::cache::synthetic::{synthetic, SyntheticSpec};
 use penumbra::cache::{self, AlignedBytes, Cache, CacheError};
 use penumbra::geometry::{Aabb, DVec2, Segment};
-use penumbra::bake::hierarchy::{Hierarchy, Node};
+use penumbra::bake::{Hierarchy, Node};
 use penumbra::scene::SceneSegment;
 use std::path::{Path, PathBuf};
 

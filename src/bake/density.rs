@@ -37,34 +37,34 @@ use crate::geometry::DVec2;
 use crate::scene::SceneSegment;
 
 /// The delta of an opaque segment's start (its end is `-OPAQUE`).
-pub const OPAQUE: i64 = i64::MAX;
+pub(crate) const OPAQUE: i64 = i64::MAX;
 
 /// A jump of the density at `r`: see the module docs for the encoding of `q`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Event {
+pub(crate) struct Event {
     /// Where the density jumps, in the cluster's frame.
-    pub r: f64,
+    pub(crate) r: f64,
     /// The jump in fixed point, or `±OPAQUE` for an opaque segment's start and end.
-    pub q: i64,
+    pub(crate) q: i64,
 }
 
 /// The fixed-point representation of densities for one bake (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Fixed {
+pub(crate) struct Fixed {
     /// `2^s`: `q = round(d · scale)`.
-    pub scale: f64,
+    pub(crate) scale: f64,
     /// `1 / scale` (exact: a power of two).
-    pub inv: f64,
+    pub(crate) inv: f64,
     /// The density cap in fixed point: what an opaque segment, or a denser one, counts
     /// for in the filtered density.
-    pub qcap: i64,
+    pub(crate) qcap: i64,
 }
 
 impl Fixed {
     /// The finest scale `2^s` (`s <= 40`) at which no sum of the segments' densities
     /// and capped densities can reach `2^62`. `cap` must be positive and at most a few
     /// thousand (the bake allows 700).
-    pub fn for_scene(segments: &[SceneSegment], cap: f64) -> Fixed {
+    pub(crate) fn for_scene(segments: &[SceneSegment], cap: f64) -> Fixed {
         // Per segment, the most it adds to |q| + |q_capped| + its share of opaque·qcap,
         // plus 1 for rounding.
         let total: f64 = segments
@@ -95,7 +95,7 @@ impl Fixed {
     /// Quantised density of a transmittance `t` in `(0, 1)`, or `OPAQUE` for `t == 0`,
     /// or 0 for `t == 1` (and for anything else that is not a valid transmittance: the
     /// bake validates the scene first).
-    pub fn quantise(&self, t: f64) -> i64 {
+    pub(crate) fn quantise(&self, t: f64) -> i64 {
         if t == 0.0 {
             return OPAQUE;
         }
@@ -109,20 +109,20 @@ impl Fixed {
 
 /// The state of a sweep: exact counts of what covers the current piece.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Cover {
+pub(crate) struct Cover {
     /// Opaque segments covering the piece.
-    pub opaque: i64,
+    pub(crate) opaque: i64,
     /// Sum of the `q` of the semi-transparent segments covering it.
-    pub q: i64,
+    pub(crate) q: i64,
     /// Same, each segment's `q` capped at the density cap (opaque ones are counted in
     /// `opaque` and weigh the cap each).
-    pub q_capped: i64,
+    pub(crate) q_capped: i64,
 }
 
 impl Cover {
     /// Pass one event of delta `q`; `qcap` is the cap in fixed point ([`Fixed::qcap`]).
     #[inline]
-    pub fn apply(&mut self, q: i64, qcap: i64) {
+    pub(crate) fn apply(&mut self, q: i64, qcap: i64) {
         if q == OPAQUE {
             self.opaque += 1;
         } else if q == -OPAQUE {
@@ -135,7 +135,7 @@ impl Cover {
 
     /// `τ = exp(-D)`, 0 under an opaque segment.
     #[inline]
-    pub fn tau(&self, fx: &Fixed) -> f64 {
+    pub(crate) fn tau(&self, fx: &Fixed) -> f64 {
         if self.opaque > 0 {
             0.0
         } else if self.q == 0 {
@@ -148,14 +148,14 @@ impl Cover {
     /// The capped density `D_cap`: every opaque segment weighs `cap`, every other one
     /// `min(d, cap)`.
     #[inline]
-    pub fn capped_density(&self, fx: &Fixed) -> f64 {
+    pub(crate) fn capped_density(&self, fx: &Fixed) -> f64 {
         (self.opaque * fx.qcap + self.q_capped) as f64 * fx.inv
     }
 }
 
 /// Events of `segments` at the direction `u = u(θ)`, in the frame centred at `centre`,
 /// sorted by `r`, appended to `out` (what `out` already holds is left alone).
-pub fn leaf_events(
+pub(crate) fn leaf_events(
     segments: &[SceneSegment],
     centre: DVec2,
     u: DVec2,
@@ -187,7 +187,7 @@ pub fn leaf_events(
 /// already holds is left alone). Ties go to the earlier part, so the result is
 /// deterministic. `scratch` holds the intermediate lists of more than two parts (merged
 /// pairwise: branch-free two-way merges beat scanning four heads per event).
-pub fn merge_shifted(
+pub(crate) fn merge_shifted(
     parts: &[(&[Event], f64)],
     out: &mut Vec<Event>,
     scratch: &mut [Vec<Event>; 2],
@@ -256,7 +256,8 @@ fn merge2(a: &[Event], sa: f64, b: &[Event], sb: f64, out: &mut Vec<Event>) {
 /// Call `piece(r0, r1, cover)` for every maximal piece `[r0, r1]` of `[lo, hi]` (with
 /// `r0 < r1`) on which the density is constant. Events outside `[lo, hi]` are clamped
 /// to it (rounding may move a shifted event a hair outside its box).
-pub fn for_each_piece(
+#[cfg(test)]
+pub(crate) fn for_each_piece(
     events: &[Event],
     lo: f64,
     hi: f64,
@@ -341,7 +342,7 @@ impl Sweep<'_> {
 /// `R2 = sqrt(∫ (τ - τ̄)² dr)` over `|r| <= half` (`(1, 0)` if `half` is 0), and the
 /// averages of the capped density over the `cells.len()` equal cells of
 /// `[-big_r, big_r]` (`half <= big_r`), written to `cells`. `pieces` is scratch space.
-pub fn sweep_node(
+pub(crate) fn sweep_node(
     events: &[Event],
     half: f64,
     big_r: f64,
@@ -409,7 +410,7 @@ pub fn sweep_node(
 }
 
 /// The exact τ̄ and `R2` over `|r| <= half`: [`sweep_node`] without cells.
-pub fn tau_bar_and_r2(
+pub(crate) fn tau_bar_and_r2(
     events: &[Event],
     half: f64,
     fx: &Fixed,
@@ -422,19 +423,20 @@ pub fn tau_bar_and_r2(
 /// (`edge(n - j) == -edge(j)`: `2j/n` is exact for a power of two `n`) so that the
 /// θ + π reversal of a row is a plain reversal of its cells.
 #[inline]
-pub fn cell_edge(big_r: f64, j: usize, n: usize) -> f64 {
+pub(crate) fn cell_edge(big_r: f64, j: usize, n: usize) -> f64 {
     big_r * ((2 * j) as f64 / n as f64 - 1.0)
 }
 
 /// Averages of the capped density over the `cells.len()` equal cells of
 /// `[-big_r, big_r]` (`big_r > 0`): [`sweep_node`] without τ̄.
-pub fn capped_cell_averages(events: &[Event], big_r: f64, fx: &Fixed, cells: &mut [f64]) {
+#[cfg(test)]
+pub(crate) fn capped_cell_averages(events: &[Event], big_r: f64, fx: &Fixed, cells: &mut [f64]) {
     sweep_node(events, 0.0, big_r, fx, cells, &mut Vec::new());
 }
 
 /// `R2` of a row that is constant on the equal cells of `[-big_r, big_r]` (values
 /// `tau[j]`), over `|r| <= half`, partial cells weighted by their overlap.
-pub fn row_r2(tau: &[f64], big_r: f64, half: f64) -> f64 {
+pub(crate) fn row_r2(tau: &[f64], big_r: f64, half: f64) -> f64 {
     let n = tau.len();
     if half <= 0.0 || n == 0 {
         return 0.0;
@@ -460,241 +462,4 @@ pub fn row_r2(tau: &[f64], big_r: f64, half: f64) -> f64 {
         .map(|(j, &t)| overlap(j) * (t - mean) * (t - mean))
         .sum();
     var.sqrt()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::geometry::{u, Segment};
-    use crate::rng::Rng;
-
-    fn seg(x0: f64, y0: f64, x1: f64, y1: f64, t: f64) -> SceneSegment {
-        SceneSegment {
-            seg: Segment::from_coords(x0, y0, x1, y1),
-            t,
-        }
-    }
-
-    fn random_segments(rng: &mut Rng, n: usize) -> Vec<SceneSegment> {
-        (0..n)
-            .map(|i| {
-                let (x, y) = (rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
-                let a = rng.range(0.0, 6.3);
-                let l = rng.range(0.01, 0.4);
-                let t = if i % 3 == 0 { 0.0 } else { rng.range(0.0, 1.0) };
-                seg(x, y, x + l * a.cos(), y + l * a.sin(), t)
-            })
-            .collect()
-    }
-
-    /// Density at `r` straight from the segments, in f64 (the reference the sweep's
-    /// exact sums must agree with).
-    fn direct_tau(segs: &[SceneSegment], c: DVec2, th: f64, r: f64) -> f64 {
-        let uu = u(th);
-        let mut tau = 1.0;
-        for s in segs {
-            let (ra, rb) = ((s.seg.a - c).dot(uu), (s.seg.b - c).dot(uu));
-            if r > ra.min(rb) && r < ra.max(rb) {
-                tau *= s.t;
-            }
-        }
-        tau
-    }
-
-    #[test]
-    fn sweep_matches_the_direct_product() {
-        let mut rng = Rng::new(5);
-        let segs = random_segments(&mut rng, 400);
-        let fx = Fixed::for_scene(&segs, 8.0);
-        let c = DVec2::new(0.1, -0.05);
-        let mut ev = Vec::new();
-        for i in 0..16 {
-            let th = i as f64 * std::f64::consts::PI / 16.0;
-            ev.clear();
-            leaf_events(&segs, c, u(th), &fx, &mut ev);
-            assert!(ev.windows(2).all(|w| w[0].r <= w[1].r));
-            let mut worst: f64 = 0.0;
-            let mut pieces = 0;
-            for_each_piece(&ev, -2.0, 2.0, 0, |a, b, cov| {
-                pieces += 1;
-                let want = direct_tau(&segs, c, th, 0.5 * (a + b));
-                worst = worst.max((cov.tau(&fx) - want).abs() / want.max(1e-300));
-            });
-            assert!(pieces > 100);
-            assert!(worst < 1e-9, "θ {th}: relative error {worst}");
-        }
-    }
-
-    #[test]
-    fn density_returns_exactly_to_zero() {
-        // Thousands of overlapping semi-transparent segments, then a gap: the gap's
-        // density must be exactly 0, not a rounding residue.
-        let mut rng = Rng::new(9);
-        let mut segs: Vec<SceneSegment> = (0..3000)
-            .map(|_| {
-                let x = rng.range(-1.0, 0.0);
-                seg(x, 0.0, x + rng.range(0.0, 0.9), 1.0, rng.range(1e-6, 1.0))
-            })
-            .collect();
-        segs.push(seg(1.5, 0.0, 2.0, 0.0, 0.5));
-        let fx = Fixed::for_scene(&segs, 8.0);
-        let mut ev = Vec::new();
-        leaf_events(&segs, DVec2::ZERO, u(0.0), &fx, &mut ev);
-        let mut gap = None;
-        for_each_piece(&ev, -2.0, 3.0, 0, |a, b, c| {
-            if a <= 1.2 && b >= 1.2 {
-                gap = Some(*c);
-            }
-        });
-        let gap = gap.expect("a piece inside the gap");
-        assert_eq!(gap, Cover::default());
-        assert_eq!(gap.tau(&fx), 1.0);
-    }
-
-    #[test]
-    fn merging_shifted_children_equals_the_parent_built_directly() {
-        let mut rng = Rng::new(21);
-        let segs = random_segments(&mut rng, 300);
-        let fx = Fixed::for_scene(&segs, 8.0);
-        let th = 0.7;
-        let uu = u(th);
-        let centres = [
-            DVec2::new(0.3, 0.1),
-            DVec2::new(-0.4, 0.2),
-            DVec2::new(0.0, -0.6),
-        ];
-        let parent_c = DVec2::new(0.05, -0.02);
-        let chunks: Vec<&[SceneSegment]> = segs.chunks(100).collect();
-        let lists: Vec<Vec<Event>> = chunks
-            .iter()
-            .zip(&centres)
-            .map(|(s, &c)| {
-                let mut v = Vec::new();
-                leaf_events(s, c, uu, &fx, &mut v);
-                v
-            })
-            .collect();
-        let parts: Vec<(&[Event], f64)> = lists
-            .iter()
-            .zip(&centres)
-            .map(|(l, &c)| (l.as_slice(), (c - parent_c).dot(uu)))
-            .collect();
-        let mut merged = Vec::new();
-        let mut scratch = [Vec::new(), Vec::new()];
-        merge_shifted(&parts, &mut merged, &mut scratch);
-        let mut direct = Vec::new();
-        leaf_events(&segs, parent_c, uu, &fx, &mut direct);
-        assert_eq!(merged.len(), direct.len());
-        assert!(merged.windows(2).all(|w| w[0].r <= w[1].r));
-        let (mut pieces, mut s) = (Vec::new(), Vec::new());
-        let a = tau_bar_and_r2(&merged, 1.6, &fx, &mut pieces);
-        let b = tau_bar_and_r2(&direct, 1.6, &fx, &mut s);
-        assert!(
-            (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12,
-            "{a:?} vs {b:?}"
-        );
-        // Two-way merge path.
-        merged.clear();
-        merge_shifted(&parts[..2], &mut merged, &mut scratch);
-        assert_eq!(merged.len(), lists[0].len() + lists[1].len());
-        assert!(merged.windows(2).all(|w| w[0].r <= w[1].r));
-    }
-
-    #[test]
-    fn tau_bar_and_r2_by_hand() {
-        // One opaque segment covering [0, 1] of a box spanning [-1, 1]: τ̄ = 1/2,
-        // R2² = 2 · (1/2)² = 1/2.
-        let segs = [seg(0.0, 0.0, 1.0, 0.0, 0.0)];
-        let fx = Fixed::for_scene(&segs, 8.0);
-        let mut ev = Vec::new();
-        leaf_events(&segs, DVec2::ZERO, u(0.0), &fx, &mut ev);
-        let (tb, r2) = tau_bar_and_r2(&ev, 1.0, &fx, &mut Vec::new());
-        assert!((tb - 0.5).abs() < 1e-15);
-        assert!((r2 - 0.5f64.sqrt()).abs() < 1e-15);
-        // A segment parallel to the lines is skipped; t = 1 is skipped.
-        ev.clear();
-        leaf_events(
-            &[seg(0.0, 0.0, 0.0, 1.0, 0.0), seg(0.0, 0.0, 1.0, 0.0, 1.0)],
-            DVec2::ZERO,
-            u(0.0),
-            &fx,
-            &mut ev,
-        );
-        assert!(ev.is_empty());
-    }
-
-    #[test]
-    fn capped_cell_averages_by_hand() {
-        // t = 0.5 on [-1, 0.5] and opaque on [0, 1], over [-1, 1] in 4 cells, cap 3.
-        let d = std::f64::consts::LN_2;
-        let segs = [seg(-1.0, 0.0, 0.5, 0.0, 0.5), seg(0.0, 5.0, 1.0, 5.0, 0.0)];
-        let fx = Fixed::for_scene(&segs, 3.0);
-        let mut ev = Vec::new();
-        leaf_events(&segs, DVec2::ZERO, u(0.0), &fx, &mut ev);
-        let mut cells = [0.0; 4];
-        capped_cell_averages(&ev, 1.0, &fx, &mut cells);
-        let want = [d, d, d + 3.0, 3.0];
-        for (a, b) in cells.iter().zip(&want) {
-            assert!((a - b).abs() < 1e-11, "{cells:?} vs {want:?}");
-        }
-        // A denser-than-cap transparent segment counts as the cap.
-        ev.clear();
-        leaf_events(
-            &[seg(-1.0, 0.0, 1.0, 0.0, 1e-9)],
-            DVec2::ZERO,
-            u(0.0),
-            &fx,
-            &mut ev,
-        );
-        capped_cell_averages(&ev, 1.0, &fx, &mut cells);
-        assert!(cells.iter().all(|&c| (c - 3.0).abs() < 1e-11), "{cells:?}");
-    }
-
-    #[test]
-    fn row_r2_weights_partial_cells() {
-        // Cells of [-2, 2]: [-2,-1] [-1,0] [0,1] [1,2] with τ 9, 0, 1, 9; over |r| <= 0.5
-        // only halves of the middle cells count: mean 1/2, R2² = 1 · (1/2)² = 1/4.
-        let r2 = row_r2(&[9.0, 0.0, 1.0, 9.0], 2.0, 0.5);
-        assert!((r2 - 0.5).abs() < 1e-15, "{r2}");
-        assert_eq!(row_r2(&[0.0, 1.0], 1.0, 0.0), 0.0);
-    }
-
-    #[test]
-    fn fixed_scale_keeps_every_sum_in_range() {
-        let clear = [seg(0.0, 0.0, 1.0, 0.0, 0.5)];
-        assert_eq!(Fixed::for_scene(&clear, 8.0).scale, (40f64).exp2());
-        // 10^6 nearly black segments: the scale drops so that their total fits.
-        let black = vec![seg(0.0, 0.0, 1.0, 0.0, 1e-300); 1_000_000];
-        let fx = Fixed::for_scene(&black, 700.0);
-        assert!(fx.scale < (40f64).exp2());
-        let q = fx.quantise(1e-300) as i128;
-        assert!(q * 2 * 1_000_000 < 1i128 << 62);
-        assert!(fx.qcap as i128 * 1_000_000 < 1i128 << 62);
-    }
-
-    #[test]
-    fn five_way_merges_stay_sorted_and_complete() {
-        let mut rng = Rng::new(4);
-        let segs = random_segments(&mut rng, 250);
-        let fx = Fixed::for_scene(&segs, 8.0);
-        let uu = u(2.1);
-        let lists: Vec<Vec<Event>> = segs
-            .chunks(50)
-            .map(|s| {
-                let mut v = Vec::new();
-                leaf_events(s, DVec2::ZERO, uu, &fx, &mut v);
-                v
-            })
-            .collect();
-        let parts: Vec<(&[Event], f64)> = lists
-            .iter()
-            .enumerate()
-            .map(|(k, l)| (l.as_slice(), 0.01 * k as f64))
-            .collect();
-        let mut out = Vec::new();
-        merge_shifted(&parts, &mut out, &mut [Vec::new(), Vec::new()]);
-        assert_eq!(out.len(), lists.iter().map(Vec::len).sum::<usize>());
-        assert!(out.windows(2).all(|w| w[0].r <= w[1].r));
-        assert_eq!(out.iter().map(|e| e.q as i128).sum::<i128>(), 0);
-    }
 }

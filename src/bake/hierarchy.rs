@@ -165,7 +165,7 @@ impl Axis {
 /// Upper bound on the halvings of one search for a cut (see the module docs): about
 /// twice what the f64 exponent range allows per axis, so the fallback cut only ever
 /// takes over on boxes that are degenerate anyway.
-pub const MAX_HALVINGS: usize = 4400;
+pub(crate) const MAX_HALVINGS: usize = 4400;
 
 /// Midpoint of a segment, computed without overflow for coordinates near `f64::MAX`
 /// (`(a + b) / 2` would overflow to infinity at 1e308).
@@ -431,7 +431,8 @@ impl Hierarchy {
 
     /// Number of nodes in the subtree rooted at `node`, itself included (0 if `node`
     /// is out of range).
-    pub fn subtree_size(&self, node: usize) -> usize {
+    #[cfg(test)]
+    pub(crate) fn subtree_size(&self, node: usize) -> usize {
         if node >= self.nodes.len() {
             return 0;
         }
@@ -463,7 +464,7 @@ impl Hierarchy {
     /// isolate the central cluster as one node (with the defaults the root's first cut
     /// goes through its middle, and S1 and S2 end in leaves of their own), so "its
     /// subtree" is the set of nodes made of its segments only.
-    pub fn count_nodes_within(&self, keep: impl Fn(u32) -> bool) -> usize {
+    pub(crate) fn count_nodes_within(&self, keep: impl Fn(u32) -> bool) -> usize {
         // Leaf-to-root: a node is pure iff all its children are (internal ranges are the
         // union of the children's); leaves are checked segment by segment.
         let mut pure = vec![false; self.nodes.len()];
@@ -483,8 +484,8 @@ impl Hierarchy {
     }
 
     /// Panic with a message naming the node unless the hierarchy has the documented
-    /// layout: see the checks below. Parameter-independent; [`Self::assert_built_with`]
-    /// adds the leaf-size rules.
+    /// layout: see the checks below. Parameter-independent (the tests add the rules of
+    /// the split for given parameters).
     pub fn assert_well_formed(&self) {
         let n = self.segments.len();
         assert_eq!(
@@ -595,7 +596,8 @@ impl Hierarchy {
     /// node deeper than `max_depth`; an internal node has more than `leaf_size`
     /// segments and 2 to 4 children; a leaf has at most `leaf_size` segments unless it
     /// is at `max_depth` or all its segments' midpoints are equal.
-    pub fn assert_built_with(&self, params: &HierarchyParams) {
+    #[cfg(test)]
+    pub(crate) fn assert_built_with(&self, params: &HierarchyParams) {
         self.assert_well_formed();
         for (k, nd) in self.nodes.iter().enumerate() {
             let d = nd.depth as usize;

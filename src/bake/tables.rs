@@ -3,16 +3,20 @@
 //! all θ samples, and the final table layout).
 
 use super::density::{self, Event};
+use super::hierarchy::Hierarchy;
+#[cfg(test)]
 use super::wavelet;
+use crate::cache::format::NO_ROW;
 use crate::geometry::{u, v};
-use crate::bake::hierarchy::Hierarchy;
 
 /// How the filtered row of a cluster is obtained (both give the same values up to
 /// rounding; see `crate::bake` for which one the bake uses and why).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RowPath {
+pub(crate) enum RowPath {
     /// `n_r` cell averages, Haar forward transform, levels `>= k` dropped, inverse
-    /// transform, then one value per block of `n_r / 2^k` cells.
+    /// transform, then one value per block of `n_r / 2^k` cells. The literal reading of
+    /// docs/design.md §4, kept as the tests' cross-check of `Direct`.
+    #[cfg(test)]
     Wavelet,
     /// The `2^k` block averages integrated directly from the events.
     Direct,
@@ -20,36 +24,38 @@ pub enum RowPath {
 
 /// What the per-θ pass needs, already checked.
 #[derive(Clone, Copy, Debug)]
-pub struct PassParams {
+pub(crate) struct PassParams {
     /// θ samples over [0, π).
-    pub n_theta: usize,
-    /// Cells of the unfiltered row over `[-R, R]` (a power of two).
-    pub n_r: usize,
+    pub(crate) n_theta: usize,
+    /// Cells of the unfiltered row over `[-R, R]` (a power of two), for the wavelet
+    /// path.
+    #[cfg(test)]
+    pub(crate) n_r: usize,
     /// Haar levels kept: the filtered row has `2^k` blocks.
-    pub k: u32,
+    pub(crate) k: u32,
     /// The fixed-point scale and density cap of this bake.
-    pub fixed: density::Fixed,
+    pub(crate) fixed: density::Fixed,
     /// How filtered rows are computed (both give the same tables).
-    pub path: RowPath,
+    pub(crate) path: RowPath,
 }
 
 impl PassParams {
     /// Cells of a filtered row: `2^k`.
-    pub fn cells(&self) -> usize {
+    pub(crate) fn cells(&self) -> usize {
         1usize << self.k
     }
 }
 
 /// The per-θ results for every table row (internal node, in row order).
-pub struct ThetaOut {
+pub(crate) struct ThetaOut {
     /// `[τ̄, R2_FILTERED, R2_EXACT]` per row.
-    pub stats: Vec<[f32; 3]>,
+    pub(crate) stats: Vec<[f32; 3]>,
     /// `τ_f` per row, `2^k` values each, over the cells of `[-R, R]`.
-    pub rows: Vec<f32>,
+    pub(crate) rows: Vec<f32>,
 }
 
 /// θ sample `i`: `i π / n_theta`.
-pub fn theta_of(i: usize, n_theta: usize) -> f64 {
+pub(crate) fn theta_of(i: usize, n_theta: usize) -> f64 {
     i as f64 * std::f64::consts::PI / n_theta as f64
 }
 
@@ -57,16 +63,17 @@ pub fn theta_of(i: usize, n_theta: usize) -> f64 {
 /// (a fresh pair of level buffers per θ cost a page fault per 4 KiB and the copies of
 /// their growth).
 #[derive(Default)]
-pub struct Scratch {
+pub(crate) struct Scratch {
     pieces: Vec<(f64, f64)>,
     cells: Vec<f64>,
+    #[cfg(test)]
     wave: Vec<f64>,
     tmp: Vec<Event>,
     merge: [Vec<Event>; 2],
     below: Vec<Event>,
     here: Vec<Event>,
-    below_r: Vec<(usize, usize, usize)>,
-    here_r: Vec<(usize, usize, usize)>,
+    below_lists: Vec<(usize, usize, usize)>,
+    here_lists: Vec<(usize, usize, usize)>,
     tau_f: Vec<f64>,
 }
 
@@ -75,7 +82,7 @@ pub struct Scratch {
 /// [`theta_pass`] relies on: depths non-decreasing, and the nodes of each level the
 /// concatenation of the children blocks of the previous level's internal nodes, in
 /// node order (what `Hierarchy::build` produces).
-pub fn levels(h: &Hierarchy) -> Result<Vec<std::ops::Range<usize>>, String> {
+pub(crate) fn levels(h: &Hierarchy) -> Result<Vec<std::ops::Range<usize>>, String> {
     let nodes = &h.nodes;
     if nodes.is_empty() {
         return Err("the hierarchy has no root node".into());
@@ -135,7 +142,7 @@ pub fn levels(h: &Hierarchy) -> Result<Vec<std::ops::Range<usize>>, String> {
 /// order in which the parents now consume them, so each parent takes the next ranges
 /// of the previous level's buffer. Two buffers alternate (at most 2 events per segment
 /// each) and no node allocates anything.
-pub fn theta_pass(
+pub(crate) fn theta_pass(
     h: &Hierarchy,
     levels: &[std::ops::Range<usize>],
     table_row: &[u32],
@@ -145,7 +152,7 @@ pub fn theta_pass(
     scratch: &mut Scratch,
 ) -> ThetaOut {
     let theta = theta_of(i, p.n_theta);
-    let uu = u(theta);
+    let normal = u(theta);
     let cells = p.cells();
     let mut out = ThetaOut {
         stats: vec![[0.0; 3]; n_rows],
@@ -155,47 +162,33 @@ pub fn theta_pass(
     let mut below = std::mem::take(&mut scratch.below);
     let mut here = std::mem::take(&mut scratch.here);
     // (node, start, end) of each list of the level below / of this level.
-    let mut below_r = std::mem::take(&mut scratch.below_r);
-    let mut here_r = std::mem::take(&mut scratch.here_r);
+    let mut below_lists = std::mem::take(&mut scratch.below_lists);
+    let mut here_lists = std::mem::take(&mut scratch.here_lists);
     let mut tau_f = std::mem::take(&mut scratch.tau_f);
     tau_f.resize(cells, 0.0);
-    let sc = scratch;
     for level in levels.iter().rev() {
         here.clear();
-        here_r.clear();
+        here_lists.clear();
         let mut cursor = 0usize;
         for n in level.clone().rev() {
-            let node = &h.nodes[n];
-            let centre = node.bbox.center();
             let start = here.len();
-            if node.is_leaf() {
-                let segs = h.segments.get(node.seg_range()).unwrap_or(&[]);
-                density::leaf_events(segs, centre, uu, &p.fixed, &mut here);
-            } else {
-                let count = node.child_count as usize;
-                let taken = below_r.get(cursor..cursor + count).unwrap_or(&[]);
-                cursor += count;
-                let part = |&(c, s, e): &(usize, usize, usize)| -> (&[Event], f64) {
-                    (&below[s..e], (h.nodes[c].bbox.center() - centre).dot(uu))
-                };
-                // Taken in reverse node order: reversed back so that ties go to the
-                // first child.
-                if count <= 4 {
-                    let mut parts: [(&[Event], f64); 4] = [(&[], 0.0); 4];
-                    for (slot, r) in parts.iter_mut().zip(taken.iter().rev()) {
-                        *slot = part(r);
-                    }
-                    density::merge_shifted(&parts[..taken.len()], &mut here, &mut sc.merge)
-                } else {
-                    let parts: Vec<(&[Event], f64)> = taken.iter().rev().map(part).collect();
-                    density::merge_shifted(&parts, &mut here, &mut sc.merge)
-                }
-            }
+            node_events(
+                h,
+                n,
+                normal,
+                p,
+                &below,
+                &below_lists,
+                &mut cursor,
+                &mut here,
+                scratch,
+            );
             let end = here.len();
             if let Some(&row) = table_row.get(n) {
-                if row != u32::MAX {
+                if row != NO_ROW {
                     let row = row as usize;
-                    out.stats[row] = node_row(h, n, &here[start..end], theta, p, sc, &mut tau_f);
+                    out.stats[row] =
+                        node_row(h, n, &here[start..end], theta, p, scratch, &mut tau_f);
                     for (dst, &t) in out.rows[row * cells..(row + 1) * cells]
                         .iter_mut()
                         .zip(&tau_f)
@@ -204,15 +197,65 @@ pub fn theta_pass(
                     }
                 }
             }
-            here_r.push((n, start, end));
+            here_lists.push((n, start, end));
         }
         std::mem::swap(&mut below, &mut here);
-        std::mem::swap(&mut below_r, &mut here_r);
+        std::mem::swap(&mut below_lists, &mut here_lists);
     }
     below.clear();
-    below_r.clear();
-    (sc.below, sc.here, sc.below_r, sc.here_r, sc.tau_f) = (below, here, below_r, here_r, tau_f);
+    below_lists.clear();
+    (
+        scratch.below,
+        scratch.here,
+        scratch.below_lists,
+        scratch.here_lists,
+        scratch.tau_f,
+    ) = (below, here, below_lists, here_lists, tau_f);
     out
+}
+
+/// Append node `n`'s sorted event list at `normal` to `here`: a leaf's from its
+/// segments, an internal node's by merging its children's lists, the next ranges of
+/// `below_lists` from `cursor` on, each shifted into the node's frame.
+#[allow(clippy::too_many_arguments)]
+fn node_events(
+    h: &Hierarchy,
+    n: usize,
+    normal: crate::geometry::DVec2,
+    p: &PassParams,
+    below: &[Event],
+    below_lists: &[(usize, usize, usize)],
+    cursor: &mut usize,
+    here: &mut Vec<Event>,
+    scratch: &mut Scratch,
+) {
+    let node = &h.nodes[n];
+    let centre = node.bbox.center();
+    if node.is_leaf() {
+        let segs = h.segments.get(node.seg_range()).unwrap_or(&[]);
+        density::leaf_events(segs, centre, normal, &p.fixed, here);
+        return;
+    }
+    let count = node.child_count as usize;
+    let taken = below_lists.get(*cursor..*cursor + count).unwrap_or(&[]);
+    *cursor += count;
+    let part = |&(c, s, e): &(usize, usize, usize)| -> (&[Event], f64) {
+        (
+            &below[s..e],
+            (h.nodes[c].bbox.center() - centre).dot(normal),
+        )
+    };
+    // Taken in reverse node order: reversed back so that ties go to the first child.
+    if count <= 4 {
+        let mut parts: [(&[Event], f64); 4] = [(&[], 0.0); 4];
+        for (slot, r) in parts.iter_mut().zip(taken.iter().rev()) {
+            *slot = part(r);
+        }
+        density::merge_shifted(&parts[..taken.len()], here, &mut scratch.merge)
+    } else {
+        let parts: Vec<(&[Event], f64)> = taken.iter().rev().map(part).collect();
+        density::merge_shifted(&parts, here, &mut scratch.merge)
+    }
 }
 
 /// τ̄, R2_FILTERED, R2_EXACT and the filtered row of internal node `n` at `theta`.
@@ -222,7 +265,7 @@ fn node_row(
     ev: &[Event],
     theta: f64,
     p: &PassParams,
-    sc: &mut Scratch,
+    scratch: &mut Scratch,
     tau_f: &mut [f64],
 ) -> [f32; 3] {
     let node = &h.nodes[n];
@@ -231,11 +274,18 @@ fn node_row(
     let cells = p.cells();
     let grid = match p.path {
         RowPath::Direct => cells,
+        #[cfg(test)]
         RowPath::Wavelet => p.n_r,
     };
-    sc.cells.resize(grid, 0.0);
-    let (mut tau_bar, r2_exact) =
-        density::sweep_node(ev, half, big_r, &p.fixed, &mut sc.cells, &mut sc.pieces);
+    scratch.cells.resize(grid, 0.0);
+    let (mut tau_bar, r2_exact) = density::sweep_node(
+        ev,
+        half,
+        big_r,
+        &p.fixed,
+        &mut scratch.cells,
+        &mut scratch.pieces,
+    );
     if half <= 0.0 {
         // A box of zero width at θ (all its segments on one line parallel to the lines,
         // e.g. collinear vertical segments seen at θ = 0): τ̄ is defined by continuity.
@@ -243,26 +293,27 @@ fn node_row(
         // proportion to the distance along v(θ), so the limit of τ̄ is the mean, along
         // v(θ), of the transmittance of the segments covering each point. R2 ~ sqrt(w)
         // tends to 0 (`sweep_node` gives 0 for an empty interval).
-        let vv = v(theta);
+        let along = v(theta);
         let s = node.bbox.size();
         let half_v = 0.5 * (s.x * theta.sin().abs() + s.y * theta.cos().abs());
         let segs = h.segments.get(node.seg_range()).unwrap_or(&[]);
-        sc.tmp.clear();
-        density::leaf_events(segs, node.bbox.center(), vv, &p.fixed, &mut sc.tmp);
+        scratch.tmp.clear();
+        density::leaf_events(segs, node.bbox.center(), along, &p.fixed, &mut scratch.tmp);
         tau_bar = if half_v > 0.0 {
-            density::tau_bar_and_r2(&sc.tmp, half_v, &p.fixed, &mut sc.pieces).0
+            density::tau_bar_and_r2(&scratch.tmp, half_v, &p.fixed, &mut scratch.pieces).0
         } else {
             1.0
         };
     }
+    #[cfg(test)]
     if p.path == RowPath::Wavelet {
         // n_r is a power of two and k <= log2 n_r: checked by the caller.
-        wavelet::smooth(&mut sc.cells, p.k, &mut sc.wave).expect("checked n_r and k");
+        wavelet::smooth(&mut scratch.cells, p.k, &mut scratch.wave).expect("checked n_r and k");
     }
     // After the filter the row is constant on blocks of n_r / 2^k cells.
     let block = grid / cells;
     for (b, t) in tau_f.iter_mut().enumerate() {
-        *t = (-sc.cells[b * block]).exp();
+        *t = (-scratch.cells[b * block]).exp();
     }
     let r2_filtered = density::row_r2(tau_f, big_r, half);
     [tau_bar as f32, r2_filtered as f32, r2_exact as f32]
@@ -270,7 +321,7 @@ fn node_row(
 
 /// Fill one table row (`kinds × n_theta` values, layout of `Baked::tables`) of table
 /// row `row` from the per-θ results.
-pub fn assemble_row(
+pub(crate) fn assemble_row(
     chunk: &mut [f32],
     row: usize,
     per_theta: &[ThetaOut],

@@ -30,7 +30,7 @@
 
 /// Why a row cannot be transformed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum WaveletError {
+pub(crate) enum WaveletError {
     /// The Haar transform needs a power-of-two length: pad or resample the row to
     /// `2^J` cells.
     #[error("row length {0} is not a power of two >= 1")]
@@ -54,7 +54,7 @@ fn levels_of(len: usize) -> Result<u32, WaveletError> {
 
 /// In-place forward transform (layout in the module docs). `scratch` is resized to
 /// `row.len()`; pass the same buffer again to avoid allocating.
-pub fn forward(row: &mut [f64], scratch: &mut Vec<f64>) -> Result<(), WaveletError> {
+pub(crate) fn forward(row: &mut [f64], scratch: &mut Vec<f64>) -> Result<(), WaveletError> {
     levels_of(row.len())?;
     scratch.clear();
     scratch.resize(row.len(), 0.0);
@@ -75,7 +75,7 @@ pub fn forward(row: &mut [f64], scratch: &mut Vec<f64>) -> Result<(), WaveletErr
 }
 
 /// In-place inverse of [`forward`].
-pub fn inverse(coef: &mut [f64], scratch: &mut Vec<f64>) -> Result<(), WaveletError> {
+pub(crate) fn inverse(coef: &mut [f64], scratch: &mut Vec<f64>) -> Result<(), WaveletError> {
     levels_of(coef.len())?;
     scratch.clear();
     scratch.resize(coef.len(), 0.0);
@@ -94,7 +94,7 @@ pub fn inverse(coef: &mut [f64], scratch: &mut Vec<f64>) -> Result<(), WaveletEr
 
 /// Zero the detail levels `j >= keep` of a transformed row (see the module docs):
 /// keeps `coef[0 .. 2^keep]`.
-pub fn filter(coef: &mut [f64], keep: u32) -> Result<(), WaveletError> {
+pub(crate) fn filter(coef: &mut [f64], keep: u32) -> Result<(), WaveletError> {
     let levels = levels_of(coef.len())?;
     if keep > levels {
         return Err(WaveletError::TooManyLevels {
@@ -107,7 +107,11 @@ pub fn filter(coef: &mut [f64], keep: u32) -> Result<(), WaveletError> {
 }
 
 /// Forward transform, [`filter`], inverse: the row with its levels `j >= keep` dropped.
-pub fn smooth(row: &mut [f64], keep: u32, scratch: &mut Vec<f64>) -> Result<(), WaveletError> {
+pub(crate) fn smooth(
+    row: &mut [f64],
+    keep: u32,
+    scratch: &mut Vec<f64>,
+) -> Result<(), WaveletError> {
     forward(row, scratch)?;
     filter(row, keep)?;
     inverse(row, scratch)

@@ -2,7 +2,7 @@
 
 use super::paths::{refuse_same_file, write_atomic};
 use penumbra::bake::BakeParams;
-use penumbra::bake::hierarchy::{Hierarchy, HierarchyParams};
+use penumbra::bake::{Hierarchy, HierarchyParams};
 use penumbra::figures::render::{self, RenderOptions};
 use penumbra::{Aabb, Segment};
 use std::path::PathBuf;

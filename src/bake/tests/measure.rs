@@ -1,6 +1,7 @@
-//! What the bake parameters do, measured (the figures behind `BakeParams::default()`).
+//! What the bake parameters do, measured (the figures behind `BakeParams::default()`;
+//! was examples/bake_params.rs, which needs the bake's internals):
 //!
-//!     cargo run --release --example bake_params -- [validation|cloud]
+//!     cargo test --release --lib bake::tests::measure -- --ignored --nocapture
 //!
 //! For each setting, over every internal cluster and θ sample: the mean of R2_EXACT,
 //! R2_FILTERED, R1 at scales 0 and 5 (each divided by sqrt(w), so clusters of all
@@ -10,8 +11,9 @@
 //! cells) with the mean |R2_FILTERED - ideal|: how well exp(-mean capped density)
 //! stands for the mean transmittance at the cluster's scale.
 
-use penumbra::bake::{self, table, tables, BakeParams, Baked};
-use penumbra::scene::Scene;
+use crate::bake::{density, table, tables, BakeParams, Baked};
+use crate::cache::format::NO_ROW;
+use crate::scene::Scene;
 use std::time::Instant;
 
 struct Row {
@@ -26,16 +28,16 @@ struct Row {
 
 fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
     let t = Instant::now();
-    let b: Baked = bake::bake(scene, p).expect("valid");
+    let b: Baked = crate::bake::bake(scene, p).expect("valid");
     let secs = t.elapsed().as_secs_f64();
     let h = &b.hierarchy;
     let n = p.n_theta as usize;
     let kinds = p.table_kinds();
-    let pp = tables::PassParams {
+    let pass = tables::PassParams {
         n_theta: n,
         n_r: p.n_r as usize,
         k: p.k,
-        fixed: bake::density::Fixed::for_scene(&h.segments, p.density_cap),
+        fixed: density::Fixed::for_scene(&h.segments, p.density_cap),
         path: tables::RowPath::Direct,
     };
     let rows = h.internal_count();
@@ -51,14 +53,14 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
         r2_ideal: 0.0,
         dr2: 0.0,
     };
-    let mut ev: Vec<bake::density::Event> = Vec::new();
+    let mut ev: Vec<density::Event> = Vec::new();
     let mut count = 0.0;
     for i in 0..n {
-        let out = tables::theta_pass(h, &levels, &b.table_row, rows, i, &pp, &mut scratch);
+        let out = tables::theta_pass(h, &levels, &b.table_row, rows, i, &pass, &mut scratch);
         let th = tables::theta_of(i, n);
         for (k, nd) in h.nodes.iter().enumerate() {
             let row = b.table_row[k];
-            if row == u32::MAX {
+            if row == NO_ROW {
                 continue;
             }
             let row = row as usize;
@@ -76,8 +78,8 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
             let tau_f = &out.rows[row * cells..(row + 1) * cells];
             let (mut len, mut sum) = (0.0, 0.0);
             for (j, &t) in tau_f.iter().enumerate() {
-                let a = bake::density::cell_edge(big_r, j, cells).max(-0.5 * w);
-                let z = bake::density::cell_edge(big_r, j + 1, cells).min(0.5 * w);
+                let a = density::cell_edge(big_r, j, cells).max(-0.5 * w);
+                let z = density::cell_edge(big_r, j + 1, cells).min(0.5 * w);
                 if z > a {
                     len += z - a;
                     sum += (z - a) * t as f64;
@@ -89,26 +91,26 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
             // capped density), and its R2.
             let segs = &h.segments[nd.seg_range()];
             ev.clear();
-            bake::density::leaf_events(
+            density::leaf_events(
                 segs,
                 nd.bbox.center(),
-                penumbra::geometry::u(th),
-                &pp.fixed,
+                crate::geometry::u(th),
+                &pass.fixed,
                 &mut ev,
             );
             let mut cell_tau = vec![0.0f64; cells];
             let hcell = 2.0 * big_r / cells as f64;
-            bake::density::for_each_piece(&ev, -big_r, big_r, pp.fixed.qcap, |a, z, c| {
-                let t = c.tau(&pp.fixed);
+            density::for_each_piece(&ev, -big_r, big_r, pass.fixed.qcap, |a, z, c| {
+                let t = c.tau(&pass.fixed);
                 for (j, ct) in cell_tau.iter_mut().enumerate() {
-                    let lo = bake::density::cell_edge(big_r, j, cells).max(a);
-                    let hi = bake::density::cell_edge(big_r, j + 1, cells).min(z);
+                    let lo = density::cell_edge(big_r, j, cells).max(a);
+                    let hi = density::cell_edge(big_r, j + 1, cells).min(z);
                     if hi > lo {
                         *ct += t * (hi - lo) / hcell;
                     }
                 }
             });
-            let ideal = bake::density::row_r2(&cell_tau, big_r, 0.5 * w) / w.sqrt();
+            let ideal = density::row_r2(&cell_tau, big_r, 0.5 * w) / w.sqrt();
             acc.r2_ideal += ideal;
             acc.dr2 += (v(table::R2_FILTERED) - ideal).abs();
             count += 1.0;
@@ -128,13 +130,10 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
     (acc, secs)
 }
 
-fn main() {
-    let which = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "validation".into());
-    let segs = match which.as_str() {
-        "cloud" => penumbra::scene::generate::random_cloud(10_000, 1),
-        _ => penumbra::scene::generate::validation_scene(),
+fn report(which: &str) {
+    let segs = match which {
+        "cloud" => crate::scene::generate::random_cloud(10_000, 1),
+        _ => crate::scene::generate::validation_scene(),
     };
     let scene = Scene::from_segments(segs);
     let d = BakeParams::default();
@@ -172,4 +171,16 @@ fn main() {
             r.r2e, r.r2_ideal, r.r2f, r.dr2, r.r1_0, r.r1_5, r.dmean, secs
         );
     }
+}
+
+#[test]
+#[ignore = "a measurement (a minute in release), not a check: run with --ignored --nocapture"]
+fn measure_bake_parameters_on_the_validation_scene() {
+    report("validation");
+}
+
+#[test]
+#[ignore = "a measurement (minutes in release), not a check: run with --ignored --nocapture"]
+fn measure_bake_parameters_on_a_cloud() {
+    report("cloud");
 }
