@@ -292,6 +292,36 @@ fn partition(items: &mut [Item], cut: &Cut) -> usize {
     lower
 }
 
+/// Partition `items[start..end]` by `cut` and cut each half again where it is still
+/// too big and separable (the two cuts of one level): the bounds of the 2 to 4
+/// children, from `start` to `end`.
+fn split_bounds(
+    items: &mut [Item],
+    start: usize,
+    end: usize,
+    cut: &Cut,
+    params: &HierarchyParams,
+) -> Vec<usize> {
+    let half = start + partition(&mut items[start..end], cut);
+    let mut bounds = vec![start];
+    for (lo, hi, b) in [(start, half, cut.lower), (half, end, cut.upper)] {
+        let part = &mut items[lo..hi];
+        // The second cut of the level: only halves that are still too big and can be
+        // separated are cut again.
+        if part.len() > params.leaf_size {
+            let mb = midpoint_box(part);
+            if let Some(c2) = find_cut(b.union(&mb), &mb) {
+                bounds.push(lo + partition(part, &c2));
+            }
+        }
+        bounds.push(hi);
+    }
+    // Both cuts put a midpoint on each side, so no child is empty; the dedup is a guard
+    // that keeps the layout valid whatever happens.
+    bounds.dedup();
+    bounds
+}
+
 /// A pending node of the breadth-first build: its range in the working order.
 struct Pending {
     start: usize,
@@ -358,23 +388,7 @@ impl Hierarchy {
                     range.sort_unstable_by_key(|it| it.index);
                 }
                 Some(cut) => {
-                    let half = start + partition(range, &cut);
-                    let mut bounds = vec![start];
-                    for (lo, hi, b) in [(start, half, cut.lower), (half, end, cut.upper)] {
-                        let part = &mut items[lo..hi];
-                        // The second cut of the level: only halves that are still too
-                        // big and can be separated are cut again.
-                        if part.len() > params.leaf_size {
-                            let mb = midpoint_box(part);
-                            if let Some(c2) = find_cut(b.union(&mb), &mb) {
-                                bounds.push(lo + partition(part, &c2));
-                            }
-                        }
-                        bounds.push(hi);
-                    }
-                    // Both cuts put a midpoint on each side, so no child is empty; the
-                    // dedup is a guard that keeps the layout valid whatever happens.
-                    bounds.dedup();
+                    let bounds = split_bounds(&mut items, start, end, &cut, params);
                     let first = nodes.len();
                     for w in bounds.windows(2) {
                         queue.push(Pending {
@@ -488,22 +502,7 @@ impl Hierarchy {
     /// the split for given parameters).
     pub fn assert_well_formed(&self) {
         let n = self.segments.len();
-        assert_eq!(
-            self.order.len(),
-            n,
-            "order has {} entries for {n} segments",
-            self.order.len()
-        );
-        let mut seen = vec![false; n];
-        for (i, &o) in self.order.iter().enumerate() {
-            let o = o as usize;
-            assert!(o < n, "order[{i}] = {o} is out of range (n = {n})");
-            assert!(
-                !seen[o],
-                "order is not a permutation: scene index {o} appears twice"
-            );
-            seen[o] = true;
-        }
+        self.assert_order_is_a_permutation();
         assert!(!self.nodes.is_empty(), "no root node");
         let root = &self.nodes[0];
         assert_eq!(root.depth, 0, "root depth is {}", root.depth);
@@ -552,29 +551,7 @@ impl Hierarchy {
                 "node {k}: children {first}..{last} are not after it and within {} nodes",
                 self.nodes.len()
             );
-            let mut cursor = nd.seg_start;
-            for (c, ch) in self.nodes.iter().enumerate().take(last).skip(first) {
-                parents[c] += 1;
-                assert_eq!(
-                    ch.depth,
-                    nd.depth + 1,
-                    "node {c}: depth {} under a parent of depth {}",
-                    ch.depth,
-                    nd.depth
-                );
-                assert_eq!(
-                    ch.seg_start, cursor,
-                    "node {c}: segment range {:?} does not continue its siblings' (expected start {cursor})",
-                    ch.seg_range()
-                );
-                cursor = ch.seg_start + ch.seg_count;
-                assert!(
-                    ch.bbox.is_empty() || nd.bbox.contains_box(&ch.bbox),
-                    "node {k}: box {:?} does not bound child {c}'s box {:?}",
-                    nd.bbox,
-                    ch.bbox
-                );
-            }
+            let cursor = self.assert_children_continue(k, &mut parents);
             assert_eq!(
                 cursor as usize, end,
                 "node {k}: children cover segments up to {cursor}, the node up to {end}"
@@ -590,6 +567,60 @@ impl Hierarchy {
                 self.order[i]
             );
         }
+    }
+
+    /// `order` has one entry per segment and is a permutation of the scene indices.
+    fn assert_order_is_a_permutation(&self) {
+        let n = self.segments.len();
+        assert_eq!(
+            self.order.len(),
+            n,
+            "order has {} entries for {n} segments",
+            self.order.len()
+        );
+        let mut seen = vec![false; n];
+        for (i, &o) in self.order.iter().enumerate() {
+            let o = o as usize;
+            assert!(o < n, "order[{i}] = {o} is out of range (n = {n})");
+            assert!(
+                !seen[o],
+                "order is not a permutation: scene index {o} appears twice"
+            );
+            seen[o] = true;
+        }
+    }
+
+    /// The children of internal node `k` (already checked to lie after it): one level
+    /// down, segment ranges that continue each other, boxes inside the node's. Counts
+    /// each child's parent in `parents`; returns the end of the children's segments.
+    fn assert_children_continue(&self, k: usize, parents: &mut [u32]) -> u32 {
+        let nd = &self.nodes[k];
+        let first = nd.first_child as usize;
+        let last = first + nd.child_count as usize;
+        let mut cursor = nd.seg_start;
+        for (c, ch) in self.nodes.iter().enumerate().take(last).skip(first) {
+            parents[c] += 1;
+            assert_eq!(
+                ch.depth,
+                nd.depth + 1,
+                "node {c}: depth {} under a parent of depth {}",
+                ch.depth,
+                nd.depth
+            );
+            assert_eq!(
+                ch.seg_start, cursor,
+                "node {c}: segment range {:?} does not continue its siblings' (expected start {cursor})",
+                ch.seg_range()
+            );
+            cursor = ch.seg_start + ch.seg_count;
+            assert!(
+                ch.bbox.is_empty() || nd.bbox.contains_box(&ch.bbox),
+                "node {k}: box {:?} does not bound child {c}'s box {:?}",
+                nd.bbox,
+                ch.bbox
+            );
+        }
+        cursor
     }
 
     /// [`Self::assert_well_formed`], plus the rules of [`Self::build`] with `params`: no
