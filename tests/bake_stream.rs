@@ -5,8 +5,7 @@
 use penumbra::bake::{BakeParams, BakePlan};
 use penumbra::cache::{self, Cache, CacheError};
 use penumbra::scene::generate::random_cloud;
-use penumbra::scene::generate::Rng;
-use penumbra::scene::{Scene, SceneSegment};
+use penumbra::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
