@@ -95,6 +95,7 @@
 // NaN, so a damaged or degenerate value takes the safe branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+mod atomic;
 pub mod bake;
 pub mod cache;
 pub mod enclosure;
@@ -107,6 +108,7 @@ mod rng;
 pub mod scene;
 pub mod visibility;
 
+pub use atomic::{install_signal_cleanup, write_atomic};
 pub use bake::{bake, BakeParams, Baked};
 pub use cache::{Cache, CacheError};
 pub use error::{Error, Result};

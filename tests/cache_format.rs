@@ -3,12 +3,12 @@
 //! compatibility), the atomic write and the commands. Hostile input is in
 //! `cache_hostile.rs`.
 
+use penumbra::bake::hierarchy::{Hierarchy, Node};
 use penumbra::bake::{BakeParams, Baked};
 use penumbra::cache::format::{self, *};
 use penumbra::cache::synthetic::{synthetic, SyntheticSpec};
 use penumbra::cache::{self, AlignedBytes, Cache, CacheError};
 use penumbra::geometry::{Aabb, DVec2, Segment};
-use penumbra::bake::hierarchy::{Hierarchy, Node};
 use penumbra::scene::SceneSegment;
 use std::path::{Path, PathBuf};
 

@@ -4,13 +4,13 @@ mod support;
 
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
-use penumbra::visibility::exact::form_factor;
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::query::{
     parse_batch, query, query_batch, query_exact, Criterion, QueryOptions, Request,
 };
 use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
+use penumbra::visibility::exact::form_factor;
 
 fn seg(x0: f64, y0: f64, x1: f64, y1: f64) -> Segment {
     Segment::from_coords(x0, y0, x1, y1)

@@ -6,12 +6,12 @@ mod support;
 
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
-use penumbra::visibility::exact::form_factor;
-use penumbra::scene::generate;
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::query::{self, parse_batch, query, stop, QueryError, QueryOptions, Target};
+use penumbra::scene::generate;
 use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
+use penumbra::visibility::exact::form_factor;
 use std::process::Command;
 
 fn baked(segments: &[SceneSegment]) -> Cache<AlignedBytes> {

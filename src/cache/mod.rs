@@ -15,16 +15,13 @@ mod error;
 pub mod format;
 mod reader;
 pub mod synthetic;
-pub mod temp;
 mod writer;
 
+pub use crate::atomic::remove_stale_temps;
 pub use error::{hex, CacheError};
 pub use format::{
     Header, NodeRecord, ParamsRecord, Prefix, SectionEntry, SegmentRecord, FORMAT_MAJOR,
     FORMAT_MINOR, NO_ROW,
 };
 pub use reader::{AlignedBytes, Cache, SectionInfo, BUFFER_ALIGN};
-pub use writer::{
-    check_baked, remove_stale_temps, to_aligned_bytes, to_bytes, write, write_bytes_atomic,
-    write_plan,
-};
+pub use writer::{check_baked, to_aligned_bytes, to_bytes, write, write_bytes_atomic, write_plan};

@@ -11,9 +11,9 @@ use bytemuck::{Pod, Zeroable};
 
 use super::error::CacheError;
 use super::format::*;
+use crate::bake::hierarchy::{Hierarchy, Node};
 use crate::bake::{BakeParams, Baked};
 use crate::geometry::Segment;
-use crate::bake::hierarchy::{Hierarchy, Node};
 use crate::scene::SceneSegment;
 
 /// The alignment [`Cache::from_bytes`] requires of the buffer it is given.

@@ -6,9 +6,9 @@
 //! Every coordinate and table value is a dyadic rational built from integers, so the
 //! bytes are the same on every platform.
 
+use crate::bake::hierarchy::{Hierarchy, Node};
 use crate::bake::{BakeParams, Baked};
 use crate::geometry::{Aabb, DVec2, Segment};
-use crate::bake::hierarchy::{Hierarchy, Node};
 use crate::rng::Rng;
 use crate::scene::SceneSegment;
 

@@ -25,8 +25,8 @@
 //! of the two running integrals over a cluster's ρ-span is its share, and a target
 //! query opens the clusters with the largest shares first.
 
-use crate::visibility::perdir::{self, CutBox, Scratch};
 use crate::rng::Rng;
+use crate::visibility::perdir::{self, CutBox, Scratch};
 
 /// How many directions to sample and how far to trust them.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -17,11 +17,11 @@ pub mod estimate;
 
 use crate::bake::table;
 use crate::cache::{Cache, CacheError, NodeRecord};
-use estimate::{ExactSamples, Sampling};
-use crate::visibility::exact::{self, normal_angle_of_line, Blocker, Frame, Prepared};
 use crate::geometry::{DVec2, Segment};
-use crate::visibility::perdir::{self, CutBox};
 use crate::scene::SceneSegment;
+use crate::visibility::exact::{self, normal_angle_of_line, Blocker, Frame, Prepared};
+use crate::visibility::perdir::{self, CutBox};
+use estimate::{ExactSamples, Sampling};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::time::Instant;
