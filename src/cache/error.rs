@@ -115,7 +115,7 @@ pub enum CacheError {
         /// The value found.
         value: String,
         /// The values a bake produces.
-        rule: &'static str,
+        rule: String,
     },
 
     /// A count in the header is too large to be addressed (its byte size overflows, or

@@ -11,17 +11,21 @@
 //! - [`Cache::verify`]: the blake3 content hash and a full structural walk;
 //! - [`Cache::check_scene`]: detects a scene that changed since the bake.
 
+mod aligned;
 mod error;
 pub mod format;
+mod open;
 mod reader;
 pub mod synthetic;
+mod verify;
 mod writer;
 
 pub use crate::atomic::remove_stale_temps;
+pub use aligned::{AlignedBytes, BUFFER_ALIGN};
 pub use error::{hex, CacheError};
 pub use format::{
     Header, NodeRecord, ParamsRecord, Prefix, SectionEntry, SegmentRecord, FORMAT_MAJOR,
     FORMAT_MINOR, NO_ROW,
 };
-pub use reader::{AlignedBytes, Cache, SectionInfo, BUFFER_ALIGN};
+pub use reader::{Cache, SectionInfo};
 pub use writer::{check_baked, to_aligned_bytes, to_bytes, write, write_bytes_atomic, write_plan};

@@ -6,9 +6,10 @@ use std::fs;
 use std::io::Write;
 use std::path::Path;
 
+use super::aligned::AlignedBytes;
 use super::error::CacheError;
 use super::format::*;
-use super::reader::{AlignedBytes, Cache};
+use super::reader::Cache;
 use crate::atomic::AtomicFile;
 use crate::bake::hierarchy::Hierarchy;
 use crate::bake::{BakeParams, BakePlan, Baked};

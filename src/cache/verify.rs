@@ -1,0 +1,250 @@
+//! Verification (formats/cache.md C-VERIFY): the content hash, then a walk of every node
+//! and segment checking the rules on the whole (C-TREE, C-ROWS, C-SEGMENT, C-TABLES);
+//! and reading a verified file back into a [`Baked`]. Time linear in the file size.
+
+use super::error::CacheError;
+use super::format::*;
+use super::reader::Cache;
+use crate::bake::hierarchy::{Hierarchy, Node};
+use crate::bake::Baked;
+use crate::geometry::Segment;
+use crate::scene::SceneSegment;
+
+impl<D: AsRef<[u8]>> Cache<D> {
+    /// Everything: the content hash, then [`verify_structure`](Cache::verify_structure).
+    /// Time and memory linear in the file size.
+    pub fn verify(&self) -> Result<(), CacheError> {
+        let found = content_hash(self.bytes()).ok_or(CacheError::Truncated {
+            what: "the prefix",
+            needed: PREFIX_LEN as u64,
+            len: self.len(),
+        })?;
+        if found != self.prefix.content_hash {
+            return Err(CacheError::HashMismatch {
+                expected: self.prefix.content_hash,
+                found,
+            });
+        }
+        self.verify_structure()
+    }
+
+    /// The full structural walk, without the hash: every node through [`Cache::node`],
+    /// the tree shape (each node reached exactly once from the root, depths, children
+    /// tiling their parent's segments inside its box), every segment (finite, non
+    /// degenerate, `t` in [0, 1], inside its leaf's box, zero padding, scene indices a
+    /// permutation), every table row used by exactly one internal node, every table
+    /// value finite.
+    pub fn verify_structure(&self) -> Result<(), CacheError> {
+        let n = self.header.node_count as usize;
+        let segment_count = self.header.segment_count;
+        let mut reached = vec![false; n];
+        let mut row_used = vec![false; self.header.table_rows as usize];
+        let mut scene_seen = vec![false; segment_count as usize];
+        if let Some(r) = reached.first_mut() {
+            *r = true;
+        }
+        let mut internal = 0u64;
+        for i in 0..n {
+            let node = self.node(i)?;
+            let offset = self.node_offset(i as u64);
+            let shape = |node: u64, rule: String| CacheError::TreeShape {
+                node,
+                offset: self.node_offset(node),
+                rule,
+            };
+            // Parents come before their children, so by now every parent of `i` has
+            // been walked and marked it.
+            if !reached.get(i).copied().unwrap_or(false) {
+                return Err(shape(
+                    i as u64,
+                    "is the child of no node (unreachable from the root)".into(),
+                ));
+            }
+            if node.is_leaf() {
+                self.check_leaf_segments(node, &mut scene_seen)?;
+                continue;
+            }
+            internal += 1;
+            match row_used.get_mut(node.table_row as usize) {
+                Some(used) if !*used => *used = true,
+                _ => {
+                    return Err(CacheError::TableRowUse {
+                        row: node.table_row as u64,
+                        rule: "is used by two nodes",
+                    })
+                }
+            }
+            let mut next_seg = node.seg_start as u64;
+            for c in node.children() {
+                match reached.get_mut(c as usize) {
+                    Some(r) if !*r => *r = true,
+                    _ => {
+                        return Err(shape(
+                            c,
+                            format!("is a child of node {i} and of an earlier node"),
+                        ))
+                    }
+                }
+                let child = self.node(c as usize)?;
+                if child.depth as u64 != node.depth as u64 + 1 {
+                    return Err(shape(
+                        c,
+                        format!(
+                            "has depth {} but its parent {i} has depth {}",
+                            child.depth, node.depth
+                        ),
+                    ));
+                }
+                if child.seg_start as u64 != next_seg {
+                    return Err(shape(
+                        c,
+                        format!("segments start at {}, but the children of node {i} must tile its segments: expected {next_seg}", child.seg_start),
+                    ));
+                }
+                next_seg += child.seg_count as u64;
+                let inside = child.min[0] >= node.min[0]
+                    && child.min[1] >= node.min[1]
+                    && child.max[0] <= node.max[0]
+                    && child.max[1] <= node.max[1];
+                if child.seg_count > 0 && !inside {
+                    return Err(shape(
+                        c,
+                        format!("box is not inside the box of its parent {i}"),
+                    ));
+                }
+            }
+            if next_seg != node.seg_range().end {
+                return Err(CacheError::TreeShape {
+                    node: i as u64,
+                    offset,
+                    rule: format!(
+                        "children's segments end at {next_seg}, but the node's end at {}",
+                        node.seg_range().end
+                    ),
+                });
+            }
+        }
+        if let Some(row) = row_used.iter().position(|u| !u) {
+            return Err(CacheError::TableRowUse {
+                row: row as u64,
+                rule: "is used by no node",
+            });
+        }
+        debug_assert_eq!(internal, self.header.table_rows);
+        let tables = self.all_tables()?;
+        if let Some(pos) = tables.iter().position(|v| !v.is_finite()) {
+            let pos = pos as u64;
+            let per_row = self.kinds * self.n_theta;
+            return Err(CacheError::NonFiniteTable {
+                row: pos / per_row,
+                kind: pos % per_row / self.n_theta,
+                sample: pos % self.n_theta,
+                offset: self.tables_at + pos * TABLE_VALUE_LEN,
+                value: tables.get(pos as usize).copied().unwrap_or(f32::NAN),
+            });
+        }
+        Ok(())
+    }
+
+    fn check_leaf_segments(
+        &self,
+        leaf: &NodeRecord,
+        scene_seen: &mut [bool],
+    ) -> Result<(), CacheError> {
+        let segs = self.segments(leaf)?;
+        for (j, s) in segs.iter().enumerate() {
+            let index = leaf.seg_start as u64 + j as u64;
+            let offset = self.segment_offset(index);
+            let bad = |rule: String| CacheError::BadSegment {
+                index,
+                offset,
+                rule,
+            };
+            if s.pad != 0 {
+                // The pad field is the record's last 4 bytes; report the first non-zero one.
+                let pos = s
+                    .pad
+                    .to_le_bytes()
+                    .iter()
+                    .position(|b| *b != 0)
+                    .unwrap_or(0);
+                return Err(CacheError::NonZeroPadding {
+                    offset: offset + SEGMENT_RECORD_LEN - 4 + pos as u64,
+                    value: s.pad.to_le_bytes().get(pos).copied().unwrap_or(0),
+                });
+            }
+            if !s.a.iter().chain(s.b.iter()).all(|v| v.is_finite()) {
+                return Err(bad(format!("endpoints {:?} {:?} are not finite", s.a, s.b)));
+            }
+            if s.a == s.b {
+                return Err(bad(format!("has zero length (both ends at {:?})", s.a)));
+            }
+            if !(0.0..=1.0).contains(&s.t) {
+                return Err(bad(format!("transmittance {} is outside [0, 1]", s.t)));
+            }
+            let inside = |p: [f64; 2]| {
+                p[0] >= leaf.min[0]
+                    && p[0] <= leaf.max[0]
+                    && p[1] >= leaf.min[1]
+                    && p[1] <= leaf.max[1]
+            };
+            if !(inside(s.a) && inside(s.b)) {
+                return Err(bad("has an endpoint outside its leaf's box".into()));
+            }
+            match scene_seen.get_mut(s.scene_index as usize) {
+                Some(seen) if !*seen => *seen = true,
+                Some(_) => return Err(bad(format!("scene_index {} is used twice", s.scene_index))),
+                None => {
+                    return Err(bad(format!(
+                        "scene_index {} is out of range (segment_count {})",
+                        s.scene_index,
+                        scene_seen.len()
+                    )))
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Read everything back into a [`Baked`], through the checked accessors (not the
+    /// hash: call [`verify`](Cache::verify) first for that).
+    pub fn to_baked(&self) -> Result<Baked, CacheError> {
+        let n = self.header.node_count as usize;
+        let mut nodes = Vec::with_capacity(n);
+        let mut table_row = Vec::with_capacity(n);
+        for i in 0..n {
+            let r = self.node(i)?;
+            nodes.push(Node {
+                bbox: r.bbox(),
+                first_child: r.first_child,
+                child_count: r.child_count,
+                seg_start: r.seg_start,
+                seg_count: r.seg_count,
+                depth: r.depth,
+            });
+            table_row.push(r.table_row);
+        }
+        let m = self.header.segment_count as usize;
+        let mut segments = Vec::with_capacity(m);
+        let mut order = Vec::with_capacity(m);
+        for i in 0..m {
+            let s = self.segment(i)?;
+            segments.push(SceneSegment {
+                seg: Segment::from_coords(s.a[0], s.a[1], s.b[0], s.b[1]),
+                t: s.t,
+            });
+            order.push(s.scene_index);
+        }
+        Ok(Baked {
+            params: self.params(),
+            scene_hash: self.header.scene_hash,
+            hierarchy: Hierarchy {
+                nodes,
+                segments,
+                order,
+            },
+            table_row,
+            tables: self.all_tables()?.to_vec(),
+        })
+    }
+}
