@@ -7,7 +7,7 @@ mod support;
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
 use penumbra::geometry::{DVec2, Segment};
-use penumbra::query::{self, parse_batch, query, stop, QueryError, QueryOptions, Target};
+use penumbra::query::{self, parse_batch, query, QueryError, QueryOptions, StopReason, Target};
 use penumbra::scene::generate;
 use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
@@ -57,16 +57,16 @@ fn max_error_is_met_and_the_estimate_is_below_it_when_the_target_stops_the_query
                 if (ans.form_factor - f).abs() <= e {
                     met += 1;
                 }
-                if ans.stopped_by == stop::TARGET {
+                if ans.stopped_by == StopReason::Target {
                     by_target += 1;
                     assert!(ans.error_estimate <= e, "{ans:?}");
                     assert!(ans.clusters_approximated > 0);
                 } else {
-                    assert_eq!(ans.stopped_by, stop::EXACT, "{ans:?}");
+                    assert_eq!(ans.stopped_by, StopReason::Exact, "{ans:?}");
                     assert!((ans.form_factor - f).abs() < 1e-9, "{ans:?} vs {f}");
                 }
                 assert!(ans.error_bound >= 0.0 && (0.0..=1.0).contains(&ans.form_factor));
-                assert_eq!(ans.target, Some(("max_error", e)));
+                assert_eq!(ans.target, Some(Target::Abs(e)));
             }
         }
     }
@@ -111,7 +111,7 @@ fn relative_targets_scale_with_the_answer() {
     );
     assert!((fine.form_factor - f).abs() <= 1e-4 * f, "{fine:?} vs {f}");
     assert!(fine.clusters_visited >= coarse.clusters_visited);
-    assert_eq!(coarse.target, Some(("max_rel_error", 1e-2)));
+    assert_eq!(coarse.target, Some(Target::Rel(1e-2)));
 }
 
 #[test]
@@ -328,7 +328,7 @@ fn small_hulls_answer_a_target_exactly() {
     let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
     let a = query(&cache, &s1, &s2, &target(1e-2)).unwrap();
-    assert_eq!(a.stopped_by, stop::EXACT);
+    assert_eq!(a.stopped_by, StopReason::Exact);
     assert_eq!((a.error_estimate, a.clusters_approximated), (0.0, 0));
     assert!((a.form_factor - form_factor(&s1, &s2, &segs)).abs() < 1e-12);
 }

@@ -12,6 +12,7 @@
 //! - [`Cache::check_scene`]: detects a scene that changed since the bake.
 
 mod aligned;
+mod cluster;
 mod error;
 pub mod format;
 mod open;
@@ -22,6 +23,7 @@ mod writer;
 
 pub use crate::atomic::remove_stale_temps;
 pub use aligned::{AlignedBytes, BUFFER_ALIGN};
+pub use cluster::Cluster;
 pub use error::{hex, CacheError};
 pub use format::{
     Header, NodeRecord, ParamsRecord, Prefix, SectionEntry, SegmentRecord, FORMAT_MAJOR,

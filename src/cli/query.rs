@@ -5,22 +5,14 @@ use penumbra::Segment;
 use std::io::Write;
 use std::path::PathBuf;
 
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum CriterionArg {
-    /// The paper's Γ = 2 δθ √δρ / rmin · T(α, β, θ12) · (R1 + R2).
-    Paper,
-    /// The line-space bound δθ √δρ (R1 + R2) / |S1|.
-    Bound,
-}
-
 #[derive(clap::Args)]
 #[command(
     about = "Form factor between two segments from a baked cache, to an error target or at threshold ε",
-    long_about = "Form factor F(S1 → S2) from a cache made by `penumbra bake` (the scene file is \
+    long_about = format!("Form factor F(S1 → S2) from a cache made by `penumbra bake` (the scene file is \
 not needed).\n\n\
 Ask for an error: --max-error E (absolute) or --max-rel-error R (relative to F). The query \
 starts from the coarsest cut through the cluster hierarchy, measures its error by sampling \
-the exact integrand at 512 stratified directions, opens the clusters that carry most of it, \
+the exact integrand at {directions} stratified directions, opens the clusters that carry most of it, \
 and stops when the estimate is below the target (`stopped_by target`), or when nothing is \
 left to open (`stopped_by exact`).\n\n\
 Or give the paper's threshold: --eps E replaces clusters whose criterion Γ is below ε by \
@@ -33,7 +25,9 @@ Batch mode (--batch FILE, formats/batch.md): one request a line, \
 `x0 y0 x1 y1 x0 y0 x1 y1 F9` (S1, S2, then F9 = ε, or `max-error=E`, or `max-rel-error=R`; \
 `#` comments and blank lines allowed). The whole file is checked first: a bad line \
 refuses the whole batch with `error: FILE:LINE:COLUMN: ...` and nothing is answered. \
-Requests are answered in parallel; answers are printed in input order, one a line."
+Requests are answered in parallel; answers are printed in input order, one a line.",
+        directions = query::SAMPLE_DIRECTIONS
+    )
 )]
 pub struct Args {
     /// Cache file (formats/cache.md), from `penumbra bake`.
@@ -58,7 +52,7 @@ pub struct Args {
     pub exact: bool,
     /// Refinement criterion of --eps.
     #[arg(long, value_enum, default_value = "paper")]
-    pub criterion: CriterionArg,
+    pub criterion: Criterion,
     /// File of requests, one a line (see above).
     #[arg(long, value_name = "FILE")]
     pub batch: Option<PathBuf>,
@@ -72,7 +66,7 @@ fn print(out: &mut impl Write, a: &Answer, json: bool) -> std::io::Result<()> {
         writeln!(out, "{}", serde_json::to_string(a).unwrap_or_default())
     } else {
         let target = match a.target {
-            Some((name, v)) => format!(" {name} {v:?}"),
+            Some(t) => format!(" {} {:?}", t.name(), t.value()),
             None => format!(" eps {:?}", a.eps),
         };
         writeln!(
@@ -110,10 +104,7 @@ pub fn run(args: Args) -> super::Result<()> {
     check_positive("max-error", args.max_error)?;
     check_positive("max-rel-error", args.max_rel_error)?;
     let cache = penumbra::cache::Cache::open(&args.cache)?;
-    let criterion = match args.criterion {
-        CriterionArg::Paper => Criterion::Paper,
-        CriterionArg::Bound => Criterion::Bound,
-    };
+    let criterion = args.criterion;
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let io_err = super::paths::stdout_error;

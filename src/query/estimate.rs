@@ -39,11 +39,18 @@ pub struct Sampling {
     pub z: f64,
 }
 
+/// Strata of the default sampling: fine enough that the integrand is nearly linear in
+/// each, so that stratifying removes most of the variance.
+pub const STRATA: usize = 128;
+/// Draws per stratum of the default sampling: the fewest that give each stratum its
+/// own spread (≥ 2), with some margin.
+pub const PER_STRATUM: usize = 4;
+
 impl Default for Sampling {
     fn default() -> Self {
         Sampling {
-            strata: 128,
-            per_stratum: 4,
+            strata: STRATA,
+            per_stratum: PER_STRATUM,
             z: 3.0,
         }
     }
@@ -141,8 +148,6 @@ impl ExactSamples {
 pub struct Estimate {
     /// Ĉ: the estimated `F_exact − F_cut`.
     pub correction: f64,
-    /// Its standard error.
-    pub se: f64,
     /// `|Ĉ| + z·SE`.
     pub error: f64,
     /// Per box of the cut: `|Ĉ_b| + z·SE_b`, its share of the error (for refining).
@@ -246,7 +251,6 @@ pub fn estimate(
     }
     Estimate {
         correction: c * norm,
-        se: se * norm,
         error: (c.abs() + z * se) * norm,
         per_box,
     }

@@ -1,0 +1,90 @@
+//! A cluster of the stored hierarchy as a query sees it: its box, its children, its
+//! segments and its θ-tables, each through the checked accessors, so that the query
+//! never reads a record field, a table row or a table kind itself.
+
+use std::ops::Range;
+
+use super::error::CacheError;
+use super::format::{NodeRecord, SegmentRecord};
+use super::reader::Cache;
+use crate::bake::table;
+use crate::geometry::DVec2;
+
+/// Cluster (node) `index` of a cache, its record checked by [`Cache::node`].
+pub struct Cluster<'a, D: AsRef<[u8]>> {
+    cache: &'a Cache<D>,
+    record: &'a NodeRecord,
+}
+
+// Derived impls would require `D: Copy`; the view only holds references.
+impl<D: AsRef<[u8]>> Clone for Cluster<'_, D> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<D: AsRef<[u8]>> Copy for Cluster<'_, D> {}
+
+impl<D: AsRef<[u8]>> Cache<D> {
+    /// Cluster `i` (node `i`, root 0), with every index its record holds checked.
+    pub fn cluster(&self, i: usize) -> Result<Cluster<'_, D>, CacheError> {
+        Ok(Cluster {
+            cache: self,
+            record: self.node(i)?,
+        })
+    }
+}
+
+impl<'a, D: AsRef<[u8]>> Cluster<'a, D> {
+    /// A leaf: its segments enter a query exactly, and it has no tables.
+    pub fn is_leaf(&self) -> bool {
+        self.record.is_leaf()
+    }
+
+    /// The node indices of its children (none for a leaf), in stored order.
+    pub fn children(&self) -> Range<usize> {
+        let c = self.record.children();
+        c.start as usize..c.end as usize
+    }
+
+    /// The corners of its box, world coordinates (the empty box when it holds no
+    /// segments).
+    pub fn bounds(&self) -> (DVec2, DVec2) {
+        (
+            DVec2::from_array(self.record.min),
+            DVec2::from_array(self.record.max),
+        )
+    }
+
+    /// The index of its first segment; its segments are the next
+    /// [`segments`](Cluster::segments)`().len()`.
+    pub fn first_segment(&self) -> u64 {
+        self.record.seg_start as u64
+    }
+
+    /// Its segments (for an internal node, those of its whole subtree).
+    pub fn segments(&self) -> Result<&'a [SegmentRecord], CacheError> {
+        self.cache.segments(self.record)
+    }
+
+    /// τ̄(θ), the mean transmittance over the box's lines: what stands in for the
+    /// cluster when it is approximated. An error for a leaf.
+    pub fn tau_bar(&self) -> Result<&'a [f32], CacheError> {
+        self.cache.node_table(self.record, table::TAU_BAR)
+    }
+
+    /// R1(θ) of the filtered density at Δθ scale `scale` (Δθ = 2^scale π / n_theta).
+    pub fn r1(&self, scale: usize) -> Result<&'a [f32], CacheError> {
+        self.cache
+            .node_table(self.record, table::R1_FIRST.saturating_add(scale))
+    }
+
+    /// R2(θ) of the filtered density (the paper's criterion Γ).
+    pub fn r2_filtered(&self) -> Result<&'a [f32], CacheError> {
+        self.cache.node_table(self.record, table::R2_FILTERED)
+    }
+
+    /// R2(θ) of the unfiltered density (the worst-case error bound).
+    pub fn r2_exact(&self) -> Result<&'a [f32], CacheError> {
+        self.cache.node_table(self.record, table::R2_EXACT)
+    }
+}
