@@ -4,14 +4,15 @@
 
 use std::fs;
 use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::path::Path;
 
+use super::aligned::AlignedBytes;
 use super::error::CacheError;
 use super::format::*;
-use super::reader::{AlignedBytes, Cache};
-use crate::bake::{BakeParams, BakePlan, Baked};
+use super::reader::Cache;
+use crate::atomic::AtomicFile;
 use crate::bake::hierarchy::Hierarchy;
+use crate::bake::{BakeParams, BakePlan, Baked};
 
 /// The stored record of hierarchy node `n` (both writers use it, so their bytes agree);
 /// a node without a table row gets [`NO_ROW`].
@@ -503,220 +504,8 @@ fn emit_head<W: Write>(
     out.pad_to(header.sections[2].offset)
 }
 
-/// Temp file in the target's folder (a rename is atomic only within one file system),
-/// write, fsync, rename over the target, fsync the folder (so the rename itself
-/// survives a crash).
-///
-/// The target must be a regular file or not exist: a device (`/dev/null`), FIFO,
-/// socket or directory is refused with [`CacheError::NotRegularFile`] before anything
-/// is written, since the rename would replace the node itself. A symbolic link to a
-/// regular file is followed: the file it points to is replaced (its temporary file sits
-/// next to it) and the link is kept; a link to anything else, or to nothing, is
-/// refused. Stale temporary files of this target left by dead processes are removed
-/// first ([`remove_stale_temps`]), and the temporary file is registered for removal on
-/// SIGINT and SIGTERM ([`super::temp::install_signal_cleanup`]).
+/// Replace `path` with `bytes` atomically: [`crate::write_atomic`], under the name the
+/// other rooms still call (kept until they switch to the crate-root name).
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), CacheError> {
-    let temp = AtomicFile::create(path)?;
-    let tmp = temp.temp_path().to_path_buf();
-    let mut f = temp.file();
-    f.write_all(bytes).map_err(|e| CacheError::io(&tmp, e))?;
-    temp.commit()
-}
-
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// A temporary file next to a target, renamed over it by [`AtomicFile::commit`] and
-/// removed if dropped before.
-struct AtomicFile {
-    target: PathBuf,
-    dir: PathBuf,
-    tmp: PathBuf,
-    file: Option<fs::File>,
-    // Dropped after the file is removed (field order), so a signal in between finds
-    // the path still registered at worst, and unlinking it twice is harmless.
-    _registered: super::temp::Registered,
-}
-
-impl AtomicFile {
-    fn create(path: &Path) -> Result<AtomicFile, CacheError> {
-        let target = resolve_target(path)?;
-        let dir: PathBuf = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let name = target.file_name().ok_or_else(|| {
-            CacheError::io(
-                path,
-                std::io::Error::new(
-                    std::io::ErrorKind::InvalidInput,
-                    "the output path has no file name",
-                ),
-            )
-        })?;
-        fs::create_dir_all(&dir).map_err(|e| CacheError::io(&dir, e))?;
-        // Best effort: a stale file that cannot be removed must not stop this write.
-        let _ = remove_stale_temps(&target);
-        let tmp = dir.join(temp_name(
-            name,
-            std::process::id(),
-            TEMP_COUNTER.fetch_add(1, Ordering::Relaxed),
-        ));
-        // Registered before it exists: a signal between the two finds nothing to unlink.
-        let registered = super::temp::register(&tmp);
-        let file = fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create_new(true)
-            .open(&tmp)
-            .map_err(|e| CacheError::io(&tmp, e))?;
-        Ok(AtomicFile {
-            target,
-            dir,
-            tmp,
-            file: Some(file),
-            _registered: registered,
-        })
-    }
-
-    fn temp_path(&self) -> &Path {
-        &self.tmp
-    }
-
-    fn file(&self) -> &fs::File {
-        // Some until commit or drop, which consume the value.
-        self.file.as_ref().expect("the temporary file is open")
-    }
-
-    fn commit(mut self) -> Result<(), CacheError> {
-        if let Some(f) = self.file.take() {
-            f.sync_all().map_err(|e| CacheError::io(&self.tmp, e))?;
-        }
-        fs::rename(&self.tmp, &self.target).map_err(|e| CacheError::io(&self.target, e))?;
-        // Renamed: nothing left to remove on drop.
-        self.tmp = PathBuf::new();
-        sync_dir(&self.dir)
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        self.file = None;
-        if !self.tmp.as_os_str().is_empty() {
-            let _ = fs::remove_file(&self.tmp);
-        }
-    }
-}
-
-/// `.NAME.tmp-PID-N`: hidden, next to the target, and naming the process that owns it
-/// so that a later write can tell a stale one from a live one.
-fn temp_name(name: &std::ffi::OsStr, pid: u32, n: u64) -> String {
-    format!(".{}.tmp-{pid}-{n}", name.to_string_lossy())
-}
-
-/// The file that replacing `path` must replace: `path` itself if it is a regular file
-/// or does not exist, the file a symbolic link points to if it is a regular file; any
-/// other kind of node is refused.
-fn resolve_target(path: &Path) -> Result<PathBuf, CacheError> {
-    let refuse = |what: String| CacheError::NotRegularFile {
-        path: path.to_path_buf(),
-        what,
-    };
-    match fs::symlink_metadata(path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(path.to_path_buf()),
-        Err(e) => Err(CacheError::io(path, e)),
-        Ok(m) if m.file_type().is_symlink() => match fs::metadata(path) {
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                Err(refuse("a symbolic link to a missing file".into()))
-            }
-            Err(e) => Err(CacheError::io(path, e)),
-            Ok(m) if m.is_file() => fs::canonicalize(path).map_err(|e| CacheError::io(path, e)),
-            Ok(m) => Err(refuse(format!(
-                "a symbolic link to {}",
-                kind_name(&m.file_type())
-            ))),
-        },
-        Ok(m) if m.is_file() => Ok(path.to_path_buf()),
-        Ok(m) => Err(refuse(kind_name(&m.file_type()).into())),
-    }
-}
-
-fn kind_name(t: &fs::FileType) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_char_device() {
-            return "a character device";
-        }
-        if t.is_block_device() {
-            return "a block device";
-        }
-        if t.is_fifo() {
-            return "a FIFO (named pipe)";
-        }
-        if t.is_socket() {
-            return "a socket";
-        }
-    }
-    if t.is_dir() {
-        "a directory"
-    } else {
-        "not a regular file"
-    }
-}
-
-/// Remove the temporary files `.NAME.tmp-PID-N` of `target` (NAME its file name) that
-/// processes which no longer exist left next to it (killed, or crashed, during a
-/// write); returns the paths removed. Files of live processes (this one included) are
-/// kept, as is anything that is not a regular file. A PID reused by an unrelated live
-/// process keeps its file until that process is gone too: the safe side.
-pub fn remove_stale_temps(target: &Path) -> std::io::Result<Vec<PathBuf>> {
-    let dir = match target.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let Some(name) = target.file_name() else {
-        return Ok(Vec::new());
-    };
-    let prefix = format!(".{}.tmp-", name.to_string_lossy());
-    let mut removed = Vec::new();
-    for entry in fs::read_dir(dir)? {
-        let entry = entry?;
-        let file_name = entry.file_name();
-        let Some(rest) = file_name.to_str().and_then(|s| s.strip_prefix(&prefix)) else {
-            continue;
-        };
-        let Some((pid, n)) = rest.split_once('-') else {
-            continue;
-        };
-        let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-        if !(digits(pid) && digits(n)) {
-            continue;
-        }
-        let Ok(pid) = pid.parse::<u32>() else {
-            continue;
-        };
-        if pid == std::process::id() || super::temp::process_alive(pid) {
-            continue;
-        }
-        if entry.file_type().map(|t| t.is_file()).unwrap_or(false) {
-            let p = entry.path();
-            if fs::remove_file(&p).is_ok() {
-                removed.push(p);
-            }
-        }
-    }
-    Ok(removed)
-}
-
-#[cfg(unix)]
-fn sync_dir(dir: &Path) -> Result<(), CacheError> {
-    fs::File::open(dir)
-        .and_then(|d| d.sync_all())
-        .map_err(|e| CacheError::io(dir, e))
-}
-
-#[cfg(not(unix))]
-fn sync_dir(_dir: &Path) -> Result<(), CacheError> {
-    // Folders cannot be opened as files here; the rename is as durable as the OS makes it.
-    Ok(())
+    crate::atomic::write_atomic(path, bytes)
 }

@@ -8,7 +8,7 @@
 //! sampling the difference of the two integrands at stratified random directions: the
 //! beam's θ-range is cut into `strata` equal strata with `per_stratum` uniform samples
 //! each. Per direction both integrands are one exact sort-and-sweep
-//! (`RequestPieces::eval_profile`), so the estimate
+//! (`RequestPieces::eval`), so the estimate
 //!
 //! ```text
 //! Ĉ = 1/(2|S1|) Σ_j h_j · mean_j(m_exact − m_cut),   SE² = 1/(2|S1|)² Σ_j h_j² s_j² / n_j
@@ -39,11 +39,18 @@ pub struct Sampling {
     pub z: f64,
 }
 
+/// Strata of the default sampling: fine enough that the integrand is nearly linear in
+/// each, so that stratifying removes most of the variance.
+pub const STRATA: usize = 128;
+/// Draws per stratum of the default sampling: the fewest that give each stratum its
+/// own spread (≥ 2), with some margin.
+pub const PER_STRATUM: usize = 4;
+
 impl Default for Sampling {
     fn default() -> Self {
         Sampling {
-            strata: 128,
-            per_stratum: 4,
+            strata: STRATA,
+            per_stratum: PER_STRATUM,
             z: 3.0,
         }
     }
@@ -104,12 +111,7 @@ pub fn sample_directions(
 impl ExactSamples {
     /// Sample the exact integrand of `scene` (all its pieces); `profiles` keeps the
     /// running integrals needed to attribute errors to clusters.
-    pub(crate) fn new(
-        scene: &RequestPieces,
-        sampling: &Sampling,
-        seed: u64,
-        profiles: bool,
-    ) -> Self {
+    pub fn new(scene: &RequestPieces, sampling: &Sampling, seed: u64, profiles: bool) -> Self {
         let points = sample_directions(&scene.beam_panels(), sampling, seed);
         let mut sc = Scratch::default();
         let mut m = Vec::with_capacity(points.len());
@@ -146,8 +148,6 @@ impl ExactSamples {
 pub struct Estimate {
     /// Ĉ: the estimated `F_exact − F_cut`.
     pub correction: f64,
-    /// Its standard error.
-    pub se: f64,
     /// `|Ĉ| + z·SE`.
     pub error: f64,
     /// Per box of the cut: `|Ĉ_b| + z·SE_b`, its share of the error (for refining).
@@ -195,7 +195,7 @@ fn stratified(ex: &ExactSamples, x: &[f64]) -> (f64, f64) {
 
 /// The error of the cut made of `pieces` (exact) and `boxes` (approximated), against
 /// the exact samples. `len1` is |S1|; `attribute` asks for the per-box shares.
-pub(crate) fn estimate(
+pub fn estimate(
     scene: &RequestPieces,
     ex: &ExactSamples,
     pieces: &[u32],
@@ -251,7 +251,6 @@ pub(crate) fn estimate(
     }
     Estimate {
         correction: c * norm,
-        se: se * norm,
         error: (c.abs() + z * se) * norm,
         per_box,
     }
