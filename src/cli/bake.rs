@@ -1,8 +1,8 @@
 //! `penumbra bake`: scene file in, cache file out.
 
 use super::paths::{outln, refuse_same_file};
+use super::progress::Bar;
 use penumbra::bake::{self, BakeError, BakeParams};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -133,7 +133,7 @@ pub fn run(args: Args) -> super::Result<()> {
     let scene = penumbra::scene::vs2::load_any(&args.scene)?;
     let plan = bake::BakePlan::new(&scene, &params)?;
     drop(scene);
-    let bar = Bar::new();
+    let bar = Bar::new("baking {bar:40} {percent:>3}% {elapsed} (eta {eta})");
     let written = penumbra::cache::write_plan(&out, &plan, &|done, total| bar.set(done, total));
     bar.finish();
     written?;
@@ -174,51 +174,4 @@ pub fn run(args: Args) -> super::Result<()> {
     outln!("cache        {} ({size} bytes)", out.display());
     outln!("time         {:.3} s", total_time.as_secs_f64());
     Ok(())
-}
-
-/// The progress bar: on stderr when it is a terminal, and only once the bake has run
-/// for a second (a short bake would only flash it).
-struct Bar {
-    pb: Option<indicatif::ProgressBar>,
-    start: Instant,
-    shown: std::sync::atomic::AtomicBool,
-}
-
-impl Bar {
-    fn new() -> Bar {
-        let pb = std::io::stderr().is_terminal().then(|| {
-            let pb = indicatif::ProgressBar::with_draw_target(
-                Some(1),
-                indicatif::ProgressDrawTarget::hidden(),
-            );
-            if let Ok(style) = indicatif::ProgressStyle::with_template(
-                "baking {bar:40} {percent:>3}% {elapsed} (eta {eta})",
-            ) {
-                pb.set_style(style);
-            }
-            pb
-        });
-        Bar {
-            pb,
-            start: Instant::now(),
-            shown: std::sync::atomic::AtomicBool::new(false),
-        }
-    }
-
-    fn set(&self, done: u64, total: u64) {
-        let Some(pb) = &self.pb else { return };
-        pb.set_length(total);
-        pb.set_position(done);
-        if self.start.elapsed().as_secs_f64() >= 1.0
-            && !self.shown.swap(true, std::sync::atomic::Ordering::Relaxed)
-        {
-            pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-        }
-    }
-
-    fn finish(&self) {
-        if let Some(pb) = &self.pb {
-            pb.finish_and_clear();
-        }
-    }
 }

@@ -10,6 +10,7 @@ mod import;
 mod info;
 mod matrix;
 mod paths;
+mod progress;
 mod query;
 mod render;
 mod scene;

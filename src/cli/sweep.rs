@@ -2,12 +2,12 @@
 //! figures are `penumbra::figures::experiment`.
 
 use super::paths::{outln, refuse_same_file};
+use super::progress::Bar;
 use penumbra::bake::BakeParams;
 use penumbra::cache::Cache;
-use penumbra::query::Criterion;
 use penumbra::figures::experiment::{self as sweep, SweepParams};
+use penumbra::query::Criterion;
 use penumbra::Segment;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -123,24 +123,9 @@ pub fn run(args: Args) -> super::Result<()> {
         }
         return Ok(());
     }
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let pb = indicatif::ProgressBar::new(params.samples as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "sweeping ε {bar:40} {pos}/{len} {elapsed} (eta {eta})",
-        ) {
-            pb.set_style(style);
-        }
-        pb
-    });
-    let progress = |done: u64, _total: u64| {
-        if let Some(pb) = &bar {
-            pb.set_position(done);
-        }
-    };
-    let result = sweep::run(&cache, &params, &progress);
-    if let Some(pb) = &bar {
-        pb.finish_and_clear();
-    }
+    let bar = Bar::new("sweeping ε {bar:40} {pos}/{len} {elapsed} (eta {eta})");
+    let result = sweep::run(&cache, &params, &|done, total| bar.set(done, total));
+    bar.finish();
     let s = result?;
     let written = sweep::write_all(&s, &args.out_dir)?;
 
