@@ -9,8 +9,8 @@
 //! so they are timed once each, outside criterion's sampling, at `max_error` 1e-3.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penumbra::scene::generate::{band_cloud, enclosure_walls};
 use penumbra::enclosure::matrix::{compute, MatrixOptions};
+use penumbra::scene::generate::{band_cloud, enclosure_walls};
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -82,13 +82,15 @@
 //!
 //! # Features
 //!
-//! - `cli` (default): the `penumbra` binary and the crates only it needs (clap,
-//!   serde_json), plus `plots` and `progress`. Depend on penumbra with
-//!   `default-features = false` to leave them out.
-//! - `plots` (part of `cli`): the modules `sweep` (the paper's ε experiment) and
-//!   `render`, whose SVG figures are drawn with plotters.
-//! - `progress` (part of `cli`): [`matrix`] may draw an indicatif progress bar on a
-//!   long run when stderr is a terminal; without it, nothing is drawn.
+//! - `cli` (default): the `penumbra` binary and the crates only it needs (clap, and
+//!   indicatif for its progress bars), plus `plots` and `json`. Depend on penumbra with
+//!   `default-features = false` to leave them out; the library reports progress through
+//!   callbacks ([`bake::bake_with_progress`], [`enclosure::matrix::compute_with_progress`])
+//!   and draws nothing itself.
+//! - `plots` (part of `cli`): the module `figures` (the paper's ε experiment and
+//!   `render`), whose SVG figures are drawn with plotters.
+//! - `json` (part of `cli`): [`enclosure::output`]'s JSON format, written with
+//!   serde_json.
 
 #![warn(missing_docs)]
 // `!(x > y)` is deliberate throughout: unlike `x <= y` it is true when either side is

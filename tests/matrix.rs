@@ -1,11 +1,14 @@
 //! The all-pairs view-factor matrix against independent truths: the exact pair
 //! integral (`exact::form_factor`), crossed strings, reciprocity and closure.
 
-use penumbra::visibility::exact;
-use penumbra::enclosure::matrix::{
-    self, box_walls, random_segments, Enforce, Matrix, MatrixError, MatrixOptions,
-};
+#[path = "support/enclosure.rs"]
+mod enclosure;
+
+use enclosure::{box_walls, random_segments};
+use penumbra::enclosure::matrix::{self, Enforce, Matrix, MatrixError, MatrixOptions};
+use penumbra::enclosure::output::{Csv, Format, Npy};
 use penumbra::scene::{Scene, SceneSegment, Surface};
+use penumbra::visibility::exact;
 use penumbra::{DVec2, Segment};
 
 fn opts(max_error: f64) -> MatrixOptions {
@@ -65,6 +68,16 @@ fn check_against_exact(
 
 fn unit_box(pieces: usize) -> Vec<(String, Segment)> {
     box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), pieces)
+}
+
+#[test]
+fn box_walls_close_and_face_inward() {
+    let w = box_walls(DVec2::new(-1.2, 0.0), DVec2::new(2.2, 2.0), 40);
+    assert_eq!(w.len(), 40);
+    for i in 0..w.len() {
+        assert_eq!(w[i].1.b, w[(i + 1) % w.len()].1.a);
+        assert!(w[i].1.side(DVec2::new(0.5, 1.0)) > 0.0);
+    }
 }
 
 #[test]
@@ -335,7 +348,7 @@ fn bad_inputs_are_refused() {
 #[test]
 fn npy_header_follows_the_spec() {
     let m = matrix::compute(&unit_box(4), &[], &exact_opts()).unwrap();
-    let b = matrix::to_npy(m.k(), &m.f);
+    let b = Npy.render(&m);
     assert_eq!(&b[..6], b"\x93NUMPY");
     assert_eq!((b[6], b[7]), (1, 0));
     let hlen = u16::from_le_bytes([b[8], b[9]]) as usize;
@@ -360,7 +373,7 @@ fn csv_quotes_names_and_lists_rows() {
         ("b".to_string(), Segment::from_coords(1.0, 1.0, 0.0, 1.0)),
     ];
     let m = matrix::compute(&s, &[], &exact_opts()).unwrap();
-    let csv = matrix::to_csv(&m);
+    let csv = String::from_utf8(Csv.render(&m)).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], "surface,length,row_sum,\"a,1\",b");
     assert_eq!(lines.len(), 3);

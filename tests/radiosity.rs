@@ -1,10 +1,15 @@
 //! Radiosity against closed forms: the furnace, two facing plates, ρ = 0, and the
 //! energy balance of a closed enclosure.
 
-use penumbra::visibility::exact;
-use penumbra::enclosure::matrix::{self, box_walls, Enforce, MatrixOptions};
+#[path = "support/enclosure.rs"]
+mod enclosure;
+
+use enclosure::box_walls;
+use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions};
+use penumbra::enclosure::output::{Format, SolutionReport, Svg};
 use penumbra::enclosure::radiosity::{self, SolveError, SolveOptions};
 use penumbra::scene::{Scene, SceneSegment, Surface};
+use penumbra::visibility::exact;
 use penumbra::{DVec2, Segment};
 
 fn exact_opts() -> MatrixOptions {
@@ -242,11 +247,17 @@ fn svg_is_deterministic_and_colours_by_radiosity() {
     );
     let m = matrix::compute_scene(&scene, &exact_opts()).unwrap();
     let sol = radiosity::solve_scene(&scene, &m, &SolveOptions::default()).unwrap();
-    let a = radiosity::svg(&scene, &sol);
-    assert_eq!(a, radiosity::svg(&scene, &sol));
+    let report = SolutionReport {
+        scene: &scene,
+        matrix: &m,
+        solution: &sol,
+    };
+    let a = String::from_utf8(Svg.render(&report)).unwrap();
+    assert_eq!(a.as_bytes(), Svg.render(&report));
     assert!(a.starts_with("<svg") && a.ends_with("</svg>\n"));
-    // The brightest surface (the emitter) carries the top of the ramp.
-    let (r, g, b) = radiosity::colour(1.0);
+    // The brightest surface (the emitter) carries the top of the ramp (its last stop,
+    // rgb(250,230,120); the ramp's ends are checked next to it, in output/svg.rs).
+    let (r, g, b) = (250, 230, 120);
     assert!(a.contains(&format!("stroke=\"rgb({r},{g},{b})\" stroke-width=\"5\"")));
     // The occluder, drawn thin in grey.
     assert!(a.contains("stroke=\"rgb(155,155,155)\" stroke-width=\"1\""));

@@ -4,10 +4,10 @@
 
 use penumbra::bake::{self, BakeParams};
 use penumbra::cache::{self, Cache};
-use penumbra::scene::generate::random_cloud;
-use penumbra::query::{self, Criterion};
-use penumbra::scene::{to_text, Scene};
 use penumbra::figures::experiment::{self as sweep, SweepError, SweepParams, CSV_HEADER};
+use penumbra::query::{self, Criterion};
+use penumbra::scene::generate::random_cloud;
+use penumbra::scene::{to_text, Scene};
 use penumbra::{DVec2, Segment};
 use std::path::{Path, PathBuf};
 use std::process::Command;

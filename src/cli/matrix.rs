@@ -1,8 +1,10 @@
 //! `penumbra matrix`: argument parsing and printing only; the computation is
 //! `penumbra::enclosure::matrix`.
 
-use super::paths::{out_text, outln, refuse_same_file};
+use super::paths::{out_bytes, outln, refuse_same_file};
+use super::progress::Bar;
 use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions};
+use penumbra::enclosure::output::{Csv, Format, Json, MatrixReport, Npy};
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -60,16 +62,15 @@ pub fn run(args: Args) -> super::Result<()> {
             EnforceArg::Reciprocity => Enforce::Reciprocity,
             EnforceArg::Closure => Enforce::Closure,
         }),
-        progress: true,
     };
-    let m = matrix::compute_scene(&scene, &opts)
+    let m = with_bar(|progress| matrix::compute_scene_with_progress(&scene, &opts, progress))
         .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
-    let csv = matrix::to_csv(&m);
+    let csv = Csv.render(&m);
     if let Some(out) = &args.output {
-        penumbra::cache::write_bytes_atomic(out, csv.as_bytes())?;
+        penumbra::cache::write_bytes_atomic(out, &csv)?;
     }
     if let Some(out) = &args.npy {
-        penumbra::cache::write_bytes_atomic(out, &matrix::to_npy(m.k(), &m.f))?;
+        penumbra::cache::write_bytes_atomic(out, &Npy.render(&m))?;
     }
     let k = m.k();
     let summary = format!(
@@ -91,26 +92,25 @@ pub fn run(args: Args) -> super::Result<()> {
         m.time_s * 1e3
     );
     if args.json {
-        let rows =
-            |v: &[f64]| -> Vec<Vec<f64>> { v.chunks(k.max(1)).map(<[f64]>::to_vec).collect() };
-        let v = serde_json::json!({
-            "names": m.names,
-            "lengths": m.lengths,
-            "F": rows(&m.f),
-            "error_estimate": rows(&m.error_estimate),
-            "row_sums": (0..k).map(|i| m.row_sum(i)).collect::<Vec<_>>(),
-            "reciprocity_defect": m.reciprocity_defect(),
-            "directions": m.directions,
-            "exact": args.exact,
-            "max_error": args.max_error,
-            "time_s": m.time_s,
-        });
-        outln!("{v}");
+        let report = MatrixReport {
+            matrix: &m,
+            options: &opts,
+        };
+        out_bytes(&Json.render(&report))?;
     } else if args.output.is_some() {
         outln!("{summary}");
     } else {
-        out_text(&csv)?;
+        out_bytes(&csv)?;
         eprintln!("{summary}");
     }
     Ok(())
+}
+
+/// Run a matrix computation with the progress bar drawn from its callback (`solve`
+/// computes its matrix with the same bar).
+pub fn with_bar<T>(compute: impl FnOnce(matrix::Progress) -> T) -> T {
+    let bar = Bar::new("view factors {bar:40} {percent:>3}% {elapsed} (eta {eta})");
+    let result = compute(&|done, total| bar.set(done, total));
+    bar.finish();
+    result
 }

@@ -65,9 +65,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> super::Result<()> {
     })
 }
 
-/// Write `text` as is to standard output, with the error handling of [`out_line`].
-pub fn out_text(text: &str) -> super::Result<()> {
-    write_out(|out| out.write_all(text.as_bytes()))
+/// Write `bytes` as they are to standard output, with the error handling of [`out_line`].
+pub fn out_bytes(bytes: &[u8]) -> super::Result<()> {
+    write_out(|out| out.write_all(bytes))
 }
 
 /// Write `args` and a newline to standard output. `println!` panics when stdout

@@ -1,8 +1,9 @@
 //! `penumbra solve`: argument parsing and printing only; the radiosity solve is
 //! `penumbra::enclosure::radiosity`, the view factors `penumbra::enclosure::matrix`.
 
-use super::paths::{out_text, outln, refuse_same_file};
+use super::paths::{out_bytes, outln, refuse_same_file};
 use penumbra::enclosure::matrix::{self, MatrixOptions};
+use penumbra::enclosure::output::{Csv, Format, Json, SolutionReport, Svg};
 use penumbra::enclosure::radiosity::{self, SolveOptions};
 use std::path::PathBuf;
 
@@ -54,31 +55,27 @@ pub fn run(args: Args) -> super::Result<()> {
         max_error: Some(args.max_error),
         exact: args.exact,
         enforce: None,
-        progress: true,
     };
-    let m = matrix::compute_scene(&scene, &mopts).map_err(|e| located(&e))?;
+    let m = super::matrix::with_bar(|progress| {
+        matrix::compute_scene_with_progress(&scene, &mopts, progress)
+    })
+    .map_err(|e| located(&e))?;
     let sopts = SolveOptions {
         tol: args.tol,
         ..Default::default()
     };
     let sol = radiosity::solve_scene(&scene, &m, &sopts).map_err(|e| located(&e))?;
-    let mut csv = String::from("surface,length,emission,reflectance,radiosity,irradiance\n");
-    for i in 0..sol.names.len() {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{}\n",
-            matrix::csv_field(&sol.names[i]),
-            sol.lengths[i],
-            sol.emission[i],
-            sol.reflectance[i],
-            sol.radiosity[i],
-            sol.irradiance[i]
-        ));
-    }
+    let report = SolutionReport {
+        scene: &scene,
+        matrix: &m,
+        solution: &sol,
+    };
+    let csv = Csv.render(&sol);
     if let Some(out) = &args.output {
-        penumbra::cache::write_bytes_atomic(out, csv.as_bytes())?;
+        penumbra::cache::write_bytes_atomic(out, &csv)?;
     }
     if let Some(out) = &args.svg {
-        penumbra::cache::write_bytes_atomic(out, radiosity::svg(&scene, &sol).as_bytes())?;
+        penumbra::cache::write_bytes_atomic(out, &Svg.render(&report))?;
     }
     let summary = format!(
         "{} surfaces; residual {:e} after {} iterations; emitted {}, absorbed by surfaces {}",
@@ -89,24 +86,11 @@ pub fn run(args: Args) -> super::Result<()> {
         sol.absorbed()
     );
     if args.json {
-        let v = serde_json::json!({
-            "names": sol.names,
-            "lengths": sol.lengths,
-            "emission": sol.emission,
-            "reflectance": sol.reflectance,
-            "radiosity": sol.radiosity,
-            "irradiance": sol.irradiance,
-            "residual": sol.residual,
-            "iterations": sol.iterations,
-            "emitted": sol.emitted(),
-            "absorbed": sol.absorbed(),
-            "view_factor_max_error_estimate": m.max_error_estimate(),
-        });
-        outln!("{v}");
+        out_bytes(&Json.render(&report))?;
     } else if args.output.is_some() {
         outln!("{summary}");
     } else {
-        out_text(&csv)?;
+        out_bytes(&csv)?;
         eprintln!("{summary}");
     }
     Ok(())

@@ -1,4 +1,6 @@
-//! Enclosures: every view factor between a scene's surfaces, and the radiosity on them.
+//! Enclosures: every view factor between a scene's surfaces ([`matrix`]), the radiosity
+//! on them ([`radiosity`]), and the formats both are written in ([`output`]).
 
 pub mod matrix;
+pub mod output;
 pub mod radiosity;

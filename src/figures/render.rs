@@ -11,8 +11,8 @@
 //! Pixel coordinates are integers (the backend's), so the picture is exact to a pixel;
 //! a segment shorter than a pixel is drawn as a dot. Output is deterministic.
 
-use crate::geometry::{Aabb, DVec2, Segment};
 use crate::bake::hierarchy::Hierarchy;
+use crate::geometry::{Aabb, DVec2, Segment};
 use plotters::prelude::*;
 
 /// Colours of the boxes by depth (a qualitative palette that stays readable on white).
@@ -241,8 +241,8 @@ pub fn svg(h: &Hierarchy, opts: &RenderOptions) -> Result<String, RenderError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::generate;
     use crate::bake::hierarchy::HierarchyParams;
+    use crate::scene::generate;
 
     fn count(svg: &str, what: &str) -> usize {
         svg.matches(what).count()

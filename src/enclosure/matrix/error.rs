@@ -1,0 +1,75 @@
+//! Why a matrix cannot be computed.
+
+/// Why a matrix cannot be computed; each message says how to fix the input.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum MatrixError {
+    /// The scene has no surface. Mark segments as surfaces in the scene file (`name=`,
+    /// `reflectance=`, ...; see formats/scene.md).
+    #[error("the scene has no surface: mark at least one segment as a surface")]
+    NoSurfaces,
+
+    /// A surface or occluder has a non-finite coordinate or zero length. Fix the segment.
+    #[error("{what} {index} ({name}): {problem}")]
+    BadSegment {
+        /// `surface` or `occluder`.
+        what: &'static str,
+        /// 0-based index in the list of surfaces, or of occluders.
+        index: usize,
+        /// The surface's name (empty for an occluder).
+        name: String,
+        /// What is wrong with the segment.
+        problem: &'static str,
+    },
+
+    /// A transmittance outside [0, 1] (or NaN). Use 0 for opaque, 1 for transparent.
+    #[error("occluder {index}: transmittance {t} is outside [0, 1]")]
+    BadTransmittance {
+        /// 0-based index in the list of occluders.
+        index: usize,
+        /// The transmittance given.
+        t: f64,
+    },
+
+    /// `max_error` must be a positive finite number, e.g. 1e-5.
+    #[error("max_error {0} must be a positive finite number (e.g. 1e-5)")]
+    BadMaxError(f64),
+
+    /// The fast path did not reach `max_error` within [`MAX_DIRECTIONS`](super::MAX_DIRECTIONS). Ask for a
+    /// larger error, or use the exact option on a small scene.
+    #[error(
+        "max_error {requested:e} not reached with {directions} directions (worst estimate \
+         {reached:e}); ask for a larger --max-error"
+    )]
+    NotConverged {
+        /// The `max_error` asked for.
+        requested: f64,
+        /// The worst error estimate of any entry at the last pass.
+        reached: f64,
+        /// θ-samples of the last pass (at most [`MAX_DIRECTIONS`](super::MAX_DIRECTIONS)).
+        directions: usize,
+    },
+
+    /// The exact option would cut θ into too many panels. Use the fast path with a small
+    /// `max_error` instead.
+    #[error(
+        "exact mode needs {panels} panels ({endpoints} endpoints), more than the limit of \
+         {limit}; use --max-error instead"
+    )]
+    ExactTooLarge {
+        /// Panels the exact option would need (about `E²/2` for `E` endpoints).
+        panels: usize,
+        /// Distinct segment endpoints after splitting crossing segments.
+        endpoints: usize,
+        /// The cap on panels ([`MAX_EXACT_PANELS`](super::MAX_EXACT_PANELS)).
+        limit: usize,
+    },
+
+    /// Closure was requested on a scene that is not a closed enclosure, or that has
+    /// absorbing occluders inside (rows then do not sum to 1). Use reciprocity instead.
+    #[error("closure needs a closed enclosure with nothing inside: {0}; use reciprocity instead")]
+    ClosureNotApplicable(&'static str),
+
+    /// Closure cannot scale a row that is 0: the surface sees nothing.
+    #[error("closure: surface {0} sees no other surface (its row is 0); check its front side")]
+    ClosureZeroRow(String),
+}

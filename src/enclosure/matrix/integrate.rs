@@ -1,0 +1,318 @@
+//! The θ-integral of every pair's measure `m_ij(θ)` from the sweep's sinusoids: the
+//! fast path at N directions (doubled until the estimate meets `max_error`) and the
+//! exact path over panels between critical directions, both summed over a fixed number
+//! of chunks of directions in chunk order.
+
+use super::sweeper::{Scratch, Sinusoids, Sweeper};
+use super::{MatrixError, Progress, MAX_DIRECTIONS, MAX_EXACT_PANELS, START_DIRECTIONS};
+use crate::geometry::{u, DVec2};
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Number of chunks of directions: fixed so that the sums do not depend on threads.
+const CHUNKS: usize = 64;
+
+/// Rounding of one closed-form panel integral, in units of its magnitude: each term
+/// carries a few ulps.
+const ROUNDING_PER_TERM: f64 = 8.0 * f64::EPSILON;
+
+/// `∫_a^b (A cos θ + B sin θ) dθ`, written with half-angle products so that short
+/// intervals do not lose digits to cancellation.
+pub(super) fn sinusoid_integral(s: DVec2, a: f64, b: f64) -> f64 {
+    let h = 0.5 * (b - a);
+    let m = 0.5 * (a + b);
+    let sh = h.sin();
+    2.0 * sh * (s.x * m.cos() + s.y * m.sin())
+}
+
+/// `∫ m` over [t0, t1] from the sinusoids at its ends: exact when the interval holds
+/// at most one kink (the two sinusoids then cross at the kink).
+pub(super) fn interval_integral(sa: DVec2, sb: DVec2, t0: f64, t1: f64) -> f64 {
+    if sa == sb {
+        return sinusoid_integral(sa, t0, t1);
+    }
+    let d = sa - sb;
+    let (d0, d1) = (d.dot(u(t0)), d.dot(u(t1)));
+    if (d0 <= 0.0 && d1 >= 0.0) || (d0 >= 0.0 && d1 <= 0.0) {
+        // d·u(θ) = |d| cos(θ − φ): roots at φ ± π/2, one of them in [t0, t1].
+        let phi = d.y.atan2(d.x);
+        let mut r = phi + 0.5 * PI;
+        while r > t1 {
+            r -= PI;
+        }
+        while r < t0 {
+            r += PI;
+        }
+        let r = r.clamp(t0, t1);
+        return sinusoid_integral(sa, t0, r) + sinusoid_integral(sb, r, t1);
+    }
+    0.5 * (sinusoid_integral(sa, t0, t1) + sinusoid_integral(sb, t0, t1))
+}
+
+/// [`interval_integral`] and the mean of the two sinusoids' integrals (what the
+/// interval gives if the kinks are spread through it rather than single).
+fn interval_integrals(sa: DVec2, sb: DVec2, t0: f64, t1: f64) -> (f64, f64) {
+    let r = interval_integral(sa, sb, t0, t1);
+    if sa == sb {
+        return (r, r);
+    }
+    (
+        r,
+        0.5 * (sinusoid_integral(sa, t0, t1) + sinusoid_integral(sb, t0, t1)),
+    )
+}
+
+/// Visit the pairs present in either sorted list, with a zero sinusoid for the absent.
+fn merge(a: &Sinusoids, b: &Sinusoids, mut f: impl FnMut(u32, DVec2, DVec2)) {
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        if j == b.len() || (i < a.len() && a[i].0 < b[j].0) {
+            f(a[i].0, a[i].1, DVec2::ZERO);
+            i += 1;
+        } else if i == a.len() || b[j].0 < a[i].0 {
+            f(b[j].0, DVec2::ZERO, b[j].1);
+            j += 1;
+        } else {
+            f(a[i].0, a[i].1, b[j].1);
+            i += 1;
+            j += 1;
+        }
+    }
+}
+
+/// First sample direction: off every axis and simple fraction of π, where scenes put
+/// their critical directions, so that no sample sits exactly on a kink.
+const FIRST_DIRECTION: f64 = 0.000_318_309_886_183_790_7;
+
+/// Sum `chunk(c)` over c in 0..chunks in chunk order, `threads` chunks at a time;
+/// each chunk returns several arrays of `len` sums, added array by array.
+fn sum_chunks(
+    chunks: usize,
+    len: usize,
+    progress: Progress,
+    chunk: impl Fn(usize) -> Vec<Vec<f64>> + Sync,
+) -> Vec<Vec<f64>> {
+    let mut total: Vec<Vec<f64>> = Vec::new();
+    let mut done = 0;
+    progress(0, chunks as u64);
+    let wave = rayon::current_num_threads().max(1);
+    let mut c0 = 0;
+    while c0 < chunks {
+        let c1 = (c0 + wave).min(chunks);
+        let parts: Vec<Vec<Vec<f64>>> = (c0..c1).into_par_iter().map(&chunk).collect();
+        for part in parts {
+            if total.is_empty() {
+                total = vec![vec![0.0; len]; part.len()];
+            }
+            for (t, p) in total.iter_mut().zip(&part) {
+                for (x, y) in t.iter_mut().zip(p) {
+                    *x += y;
+                }
+            }
+            done += 1;
+            progress(done, chunks as u64);
+        }
+        c0 = c1;
+    }
+    total
+}
+
+/// The fast path at N directions: per pair key, the sums of `∫ m_ij` at N (fine) and
+/// at N/2 (coarse) directions, and the spread (see [`adaptive`]).
+fn at_directions(sw: &Sweeper, n: usize, progress: Progress) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let k = sw.k;
+    let h = PI / n as f64;
+    let chunks = CHUNKS.min(n / 2);
+    // Chunk bounds on even samples so that every coarse interval is inside one chunk.
+    let bound = |c: usize| 2 * ((c * (n / 2)) / chunks);
+    let theta = |i: usize| FIRST_DIRECTION + i as f64 * h;
+    let mut sums = sum_chunks(chunks, k * k, progress, |c| {
+        let (k0, k1) = (bound(c), bound(c + 1));
+        let mut sc = sw.scratch();
+        let mut fine = vec![0.0; k * k];
+        let mut coarse = vec![0.0; k * k];
+        let mut spread = vec![0.0; k * k];
+        let mut hist: [Sinusoids; 3] = [Vec::new(), Vec::new(), Vec::new()];
+        let sample = |i: usize, sc: &mut Scratch, out: &mut Sinusoids| {
+            if i == n {
+                // θ0 + π holds the lines of θ0 reversed: m is the same, so the
+                // sinusoid in (cos, sin) of θ changes sign.
+                sw.sweep(theta(0), sc, out);
+                for x in out.iter_mut() {
+                    x.1 = -x.1;
+                }
+            } else {
+                sw.sweep(theta(i), sc, out);
+            }
+        };
+        for i in k0..=k1 {
+            hist.rotate_left(1);
+            let mut cur = std::mem::take(&mut hist[2]);
+            sample(i, &mut sc, &mut cur);
+            hist[2] = cur;
+            if i > k0 {
+                let (t0, t1) = (theta(i - 1), theta(i));
+                merge(&hist[1], &hist[2], |key, a, b| {
+                    let (r, mean) = interval_integrals(a, b, t0, t1);
+                    fine[key as usize] += r;
+                    spread[key as usize] += (r - mean).abs();
+                });
+            }
+            if i >= k0 + 2 && (i - k0) % 2 == 0 {
+                let (t0, t1) = (theta(i - 2), theta(i));
+                merge(&hist[0], &hist[2], |key, a, b| {
+                    coarse[key as usize] += interval_integral(a, b, t0, t1);
+                });
+            }
+        }
+        vec![fine, coarse, spread]
+    });
+    let spread = sums.pop().unwrap_or_default();
+    let coarse = sums.pop().unwrap_or_default();
+    let fine = sums.pop().unwrap_or_default();
+    (fine, coarse, spread)
+}
+
+/// The fast path: the fine sums and their error estimates per pair key, and N, at the
+/// first N whose worst estimate meets `max_error`.
+pub(super) fn adaptive(
+    sw: &Sweeper,
+    lengths: &[f64],
+    max_error: f64,
+    progress: Progress,
+) -> Result<(Vec<f64>, Vec<f64>, usize), MatrixError> {
+    let mut n = START_DIRECTIONS;
+    loop {
+        let (fine, coarse, spread) = at_directions(sw, n, progress);
+        let (mut err, worst) = estimates(sw.k, lengths, &fine, &coarse, &spread);
+        if worst <= max_error {
+            raise_to_floor(sw.k, lengths, &mut err, worst);
+            return Ok((fine, err, n));
+        }
+        if n * 2 > MAX_DIRECTIONS {
+            return Err(MatrixError::NotConverged {
+                requested: max_error,
+                reached: worst,
+                directions: n,
+            });
+        }
+        // Jump to the N the error predicts instead of doubling through every pass:
+        // the estimate falls like h^2 to h^3 (kinks), so assume the slower h^2.
+        let mut next = n * 2;
+        let want = n as f64 * (worst / max_error).sqrt();
+        while (next as f64) < want && next * 2 <= MAX_DIRECTIONS {
+            next *= 2;
+        }
+        n = next;
+    }
+}
+
+/// The error estimate per pair key, and the worst one in F units.
+fn estimates(
+    k: usize,
+    lengths: &[f64],
+    fine: &[f64],
+    coarse: &[f64],
+    spread: &[f64],
+) -> (Vec<f64>, f64) {
+    // Two views of the error, each blind where the other sees: the fine–coarse
+    // difference misses a cluster of kinks inside one fine interval when the
+    // coarse interval around it has the same end sinusoids (both then reconstruct
+    // the same single kink); the spread (single-kink reconstruction against the
+    // mean of the two extensions, summed over intervals) sees every interval with
+    // a kink but understates errors spread over many intervals.
+    let err: Vec<f64> = fine
+        .iter()
+        .zip(coarse)
+        .zip(spread)
+        .map(|((a, b), s)| (a - b).abs().max(*s))
+        .collect();
+    let mut worst = 0.0f64;
+    for i in 0..k {
+        for j in i + 1..k {
+            let e = err[i * k + j] / (2.0 * lengths[i].min(lengths[j]));
+            worst = worst.max(e);
+        }
+    }
+    (err, worst)
+}
+
+/// Give every entry at least the `worst` estimate (in F units). A pair can see through
+/// a gap over a θ-window narrower than the sample spacing and miss it at both
+/// resolutions, so its own difference can be 0 while its error is not. Such misses are
+/// no larger than the features that the finest resolution does resolve.
+fn raise_to_floor(k: usize, lengths: &[f64], err: &mut [f64], worst: f64) {
+    for i in 0..k {
+        for j in i + 1..k {
+            let floor = worst * 2.0 * lengths[i].min(lengths[j]);
+            err[i * k + j] = err[i * k + j].max(floor);
+        }
+    }
+}
+
+/// Every direction through two distinct endpoints, with 0 and π, sorted and without
+/// repeats: between two consecutive ones the order of every end is fixed.
+fn critical_directions(sw: &Sweeper) -> Result<Vec<f64>, MatrixError> {
+    let mut pts: Vec<DVec2> = sw.pieces.iter().flat_map(|p| [p.a, p.b]).collect();
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    let e = pts.len();
+    let panels = e * e.saturating_sub(1) / 2 + 1;
+    if panels > MAX_EXACT_PANELS {
+        return Err(MatrixError::ExactTooLarge {
+            panels,
+            endpoints: e,
+            limit: MAX_EXACT_PANELS,
+        });
+    }
+    let mut dirs = Vec::with_capacity(panels + 1);
+    dirs.push(0.0);
+    dirs.push(PI);
+    for i in 0..e {
+        for j in i + 1..e {
+            if let Some(t) = crate::visibility::exact::normal_angle_of_line(pts[i], pts[j]) {
+                dirs.push(t);
+            }
+        }
+    }
+    dirs.sort_by(|a, b| a.total_cmp(b));
+    dirs.dedup();
+    Ok(dirs)
+}
+
+/// The exact path: one sweep per panel between consecutive critical directions; the
+/// sums per pair key, a bound on their rounding, and the number of panels.
+pub(super) fn exact(
+    sw: &Sweeper,
+    progress: Progress,
+) -> Result<(Vec<f64>, Vec<f64>, usize), MatrixError> {
+    let dirs = critical_directions(sw)?;
+    let np = dirs.len() - 1;
+    let k = sw.k;
+    let chunks = CHUNKS.min(np.max(1));
+    let bound = |c: usize| c * np / chunks;
+    let parts = sum_chunks(chunks, k * k, progress, |c| {
+        let mut sc = sw.scratch();
+        let mut s = vec![0.0; k * k];
+        let mut mag = vec![0.0; k * k];
+        let mut list = Vec::new();
+        for p in bound(c)..bound(c + 1) {
+            let (a, b) = (dirs[p], dirs[p + 1]);
+            if b <= a {
+                continue; // dirs is sorted and deduplicated: only equal neighbours
+            }
+            sw.sweep(0.5 * (a + b), &mut sc, &mut list);
+            for &(key, ab) in &list {
+                let x = sinusoid_integral(ab, a, b);
+                s[key as usize] += x;
+                mag[key as usize] += x.abs();
+            }
+        }
+        vec![s, mag]
+    });
+    let (sums, mags) = (parts[0].clone(), parts[1].clone());
+    // The sum's rounding is at most √(terms) ulps of its terms in practice, bounded
+    // here by the plain sum of magnitudes.
+    let err = mags.iter().map(|m| ROUNDING_PER_TERM * m).collect();
+    Ok((sums, err, np))
+}

@@ -1,0 +1,84 @@
+//! What the matrix is and how to ask for it: the options, the result and its identities.
+
+/// How to compute the matrix.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MatrixOptions {
+    /// Largest accepted error estimate of any entry (fast path); `None`: [`DEFAULT_MAX_ERROR`].
+    pub max_error: Option<f64>,
+    /// Cut θ at every critical direction and integrate in closed form (exact up to
+    /// rounding; `max_error` is then ignored).
+    pub exact: bool,
+    /// Post-process the matrix to satisfy reciprocity or closure exactly.
+    pub enforce: Option<Enforce>,
+}
+
+/// Identities imposed on the computed matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Enforce {
+    /// `A_i F_ij = A_j F_ji`: replace both by their mean.
+    Reciprocity,
+    /// Rows sum to 1 (closed enclosure with nothing absorbing inside) while keeping
+    /// reciprocity: symmetric scaling `x_i G_ij x_j` of `G_ij = A_i F_ij`.
+    Closure,
+}
+
+/// Default `max_error` of the fast path.
+pub const DEFAULT_MAX_ERROR: f64 = 1e-5;
+/// Directions of the first pass of the fast path.
+pub const START_DIRECTIONS: usize = 256;
+/// The fast path gives up (with
+/// [`MatrixError::NotConverged`](super::MatrixError::NotConverged)) beyond this many.
+pub const MAX_DIRECTIONS: usize = 1 << 18;
+/// Largest number of panels (critical directions) the exact option accepts.
+pub const MAX_EXACT_PANELS: usize = 1 << 23;
+
+/// The K × K view-factor matrix of a set of surfaces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Matrix {
+    /// Surface names, one per row (of combined surfaces: the first member's).
+    pub names: Vec<String>,
+    /// Surface lengths `A_i`, in scene units (of combined surfaces: the sum).
+    pub lengths: Vec<f64>,
+    /// Row-major, `f[i * K + j] = F_ij`, the fraction of what leaves the front of
+    /// surface i that reaches the front of surface j.
+    pub f: Vec<f64>,
+    /// Same shape: an estimate of `|F_ij - exact|` (fine minus coarse quadrature; in
+    /// exact mode a bound on the rounding of the sums).
+    pub error_estimate: Vec<f64>,
+    /// θ-samples of the last pass (exact mode: panels).
+    pub directions: usize,
+    /// Wall-clock time of the computation in seconds.
+    pub time_s: f64,
+}
+
+impl Matrix {
+    /// Number of surfaces K.
+    pub fn k(&self) -> usize {
+        self.names.len()
+    }
+    /// `F_ij`: the fraction of what leaves surface i that reaches surface j.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.f[i * self.k() + j]
+    }
+    /// `Σ_j F_ij`: 1 for a closed enclosure with nothing absorbing inside, in exact arithmetic.
+    pub fn row_sum(&self, i: usize) -> f64 {
+        let k = self.k();
+        self.f[i * k..(i + 1) * k].iter().sum()
+    }
+    /// `max |A_i F_ij - A_j F_ji|` over all pairs.
+    pub fn reciprocity_defect(&self) -> f64 {
+        let k = self.k();
+        let mut worst = 0.0f64;
+        for i in 0..k {
+            for j in i + 1..k {
+                let d = (self.lengths[i] * self.get(i, j) - self.lengths[j] * self.get(j, i)).abs();
+                worst = worst.max(d);
+            }
+        }
+        worst
+    }
+    /// The largest entry of `error_estimate`.
+    pub fn max_error_estimate(&self) -> f64 {
+        self.error_estimate.iter().cloned().fold(0.0, f64::max)
+    }
+}

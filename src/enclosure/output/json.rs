@@ -1,0 +1,58 @@
+//! JSON: one object per result, on one line (serde_json writes floats so that they
+//! read back to the same value, and escapes names).
+
+use super::{Format, MatrixReport, SolutionReport};
+use crate::enclosure::matrix::DEFAULT_MAX_ERROR;
+
+/// One JSON object followed by a line break.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Json;
+
+fn line(v: serde_json::Value) -> Vec<u8> {
+    format!("{v}\n").into_bytes()
+}
+
+impl Format<MatrixReport<'_>> for Json {
+    /// `names`, `lengths`, `F` and `error_estimate` (rows from surface i), `row_sums`,
+    /// `reciprocity_defect`, `directions`, `exact`, `max_error`, `time_s`.
+    fn render(&self, r: &MatrixReport) -> Vec<u8> {
+        let m = r.matrix;
+        let k = m.k();
+        let rows =
+            |v: &[f64]| -> Vec<Vec<f64>> { v.chunks(k.max(1)).map(<[f64]>::to_vec).collect() };
+        line(serde_json::json!({
+            "names": m.names,
+            "lengths": m.lengths,
+            "F": rows(&m.f),
+            "error_estimate": rows(&m.error_estimate),
+            "row_sums": (0..k).map(|i| m.row_sum(i)).collect::<Vec<_>>(),
+            "reciprocity_defect": m.reciprocity_defect(),
+            "directions": m.directions,
+            "exact": r.options.exact,
+            "max_error": r.options.max_error.unwrap_or(DEFAULT_MAX_ERROR),
+            "time_s": m.time_s,
+        }))
+    }
+}
+
+impl Format<SolutionReport<'_>> for Json {
+    /// `names`, `lengths`, `emission`, `reflectance`, `radiosity`, `irradiance`,
+    /// `residual`, `iterations`, `emitted`, `absorbed` and the view factors' largest
+    /// error estimate.
+    fn render(&self, r: &SolutionReport) -> Vec<u8> {
+        let sol = r.solution;
+        line(serde_json::json!({
+            "names": sol.names,
+            "lengths": sol.lengths,
+            "emission": sol.emission,
+            "reflectance": sol.reflectance,
+            "radiosity": sol.radiosity,
+            "irradiance": sol.irradiance,
+            "residual": sol.residual,
+            "iterations": sol.iterations,
+            "emitted": sol.emitted(),
+            "absorbed": sol.absorbed(),
+            "view_factor_max_error_estimate": r.matrix.max_error_estimate(),
+        }))
+    }
+}
