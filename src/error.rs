@@ -36,7 +36,7 @@ pub enum Error {
     /// not be written; the message names the parameter or the file.
     #[cfg(feature = "plots")]
     #[error(transparent)]
-    Sweep(#[from] crate::figures::experiment::SweepError),
+    Sweep(#[from] crate::figures::experiment::ExperimentError),
 
     /// A scene generator refused its arguments; the message names the option and the
     /// range it takes.

@@ -4,7 +4,7 @@
 
 use penumbra::bake::{self, BakeParams};
 use penumbra::cache::{self, Cache};
-use penumbra::figures::experiment::{self as sweep, SweepError, SweepParams, CSV_HEADER};
+use penumbra::figures::experiment::{self as sweep, ExperimentError, ExperimentParams, CSV_HEADER};
 use penumbra::query::{self, Criterion};
 use penumbra::scene::generate::random_cloud;
 use penumbra::scene::{to_text, Scene};
@@ -26,8 +26,8 @@ fn cloud_cache() -> Cache<cache::AlignedBytes> {
     Cache::from_bytes(cache::to_aligned_bytes(&baked)).expect("open")
 }
 
-fn params(criterion: Criterion, samples: usize, eps_max: f64) -> SweepParams {
-    SweepParams {
+fn params(criterion: Criterion, samples: usize, eps_max: f64) -> ExperimentParams {
+    ExperimentParams {
         s1: S1,
         s2: S2,
         eps_max,
@@ -194,52 +194,52 @@ fn csv_reads_back_and_svgs_are_written() {
 }
 
 /// Says whether an error is the one a case expects.
-type IsExpected = fn(&SweepError) -> bool;
+type IsExpected = fn(&ExperimentError) -> bool;
 
 #[test]
 fn bad_parameters_are_refused_before_any_query() {
     let cache = cloud_cache();
     let ok = params(Criterion::Paper, 5, 0.04);
-    let cases: Vec<(SweepParams, IsExpected)> = vec![
-        (SweepParams { eps_max: 0.0, ..ok }, |e| {
-            matches!(e, SweepError::EpsMax(_))
+    let cases: Vec<(ExperimentParams, IsExpected)> = vec![
+        (ExperimentParams { eps_max: 0.0, ..ok }, |e| {
+            matches!(e, ExperimentError::EpsMax(_))
         }),
         (
-            SweepParams {
+            ExperimentParams {
                 eps_max: -1.0,
                 ..ok
             },
-            |e| matches!(e, SweepError::EpsMax(_)),
+            |e| matches!(e, ExperimentError::EpsMax(_)),
         ),
         (
-            SweepParams {
+            ExperimentParams {
                 eps_max: f64::NAN,
                 ..ok
             },
-            |e| matches!(e, SweepError::EpsMax(_)),
+            |e| matches!(e, ExperimentError::EpsMax(_)),
         ),
         (
-            SweepParams {
+            ExperimentParams {
                 eps_max: f64::INFINITY,
                 ..ok
             },
-            |e| matches!(e, SweepError::EpsMax(_)),
+            |e| matches!(e, ExperimentError::EpsMax(_)),
         ),
-        (SweepParams { samples: 0, ..ok }, |e| {
-            matches!(e, SweepError::Samples(0))
+        (ExperimentParams { samples: 0, ..ok }, |e| {
+            matches!(e, ExperimentError::Samples(0))
         }),
-        (SweepParams { samples: 1, ..ok }, |e| {
-            matches!(e, SweepError::Samples(1))
+        (ExperimentParams { samples: 1, ..ok }, |e| {
+            matches!(e, ExperimentError::Samples(1))
         }),
         (
-            SweepParams {
+            ExperimentParams {
                 samples: sweep::MAX_SAMPLES + 1,
                 ..ok
             },
-            |e| matches!(e, SweepError::Samples(_)),
+            |e| matches!(e, ExperimentError::Samples(_)),
         ),
-        (SweepParams { repeat: 0, ..ok }, |e| {
-            matches!(e, SweepError::Repeat(0))
+        (ExperimentParams { repeat: 0, ..ok }, |e| {
+            matches!(e, ExperimentError::Repeat(0))
         }),
     ];
     for (p, want) in cases {
@@ -251,12 +251,12 @@ fn bad_parameters_are_refused_before_any_query() {
         assert!(!msg.contains('\n') && msg.contains("--"), "{msg}");
     }
     // A degenerate segment is the query's to refuse; the sweep passes its error on.
-    let bad = SweepParams {
+    let bad = ExperimentParams {
         s1: Segment::from_coords(0.0, 0.0, 0.0, 0.0),
         ..ok
     };
     let err = sweep::run(&cache, &bad, &|_, _| {}).unwrap_err();
-    assert!(matches!(err, SweepError::Query { .. }), "{err:?}");
+    assert!(matches!(err, ExperimentError::Query { .. }), "{err:?}");
 }
 
 #[test]
@@ -268,7 +268,7 @@ fn unwritable_output_names_the_path() {
     let blocker = dir.0.join("file");
     std::fs::write(&blocker, "x").unwrap();
     let err = sweep::write_all(&s, &blocker.join("out")).unwrap_err();
-    assert!(matches!(err, SweepError::Io { .. }), "{err:?}");
+    assert!(matches!(err, ExperimentError::Io { .. }), "{err:?}");
     assert!(err.to_string().contains("file"), "{err}");
 }
 
@@ -395,7 +395,7 @@ fn cli_sweep_end_to_end() {
 fn repeats_are_bounded_and_do_not_change_the_answers() {
     let cache = cloud_cache();
     let once = sweep::run(&cache, &params(Criterion::Bound, 4, 0.05), &|_, _| {}).unwrap();
-    let p = SweepParams {
+    let p = ExperimentParams {
         repeat: 3,
         ..params(Criterion::Bound, 4, 0.05)
     };

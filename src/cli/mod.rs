@@ -83,7 +83,7 @@ from_library!(
     penumbra::cache::CacheError,
     penumbra::bake::BakeError,
     penumbra::query::QueryError,
-    penumbra::figures::experiment::SweepError,
+    penumbra::figures::experiment::ExperimentError,
     penumbra::scene::generate::GenerateError,
     penumbra::scene::vs2::ImportError,
     penumbra::visibility::exact::ExactError,

@@ -5,7 +5,7 @@ use super::paths::{outln, refuse_same_file};
 use super::progress::Bar;
 use penumbra::bake::BakeParams;
 use penumbra::cache::Cache;
-use penumbra::figures::experiment::{self as sweep, SweepParams};
+use penumbra::figures::experiment::{self, ExperimentParams};
 use penumbra::query::Criterion;
 use penumbra::Segment;
 use std::path::PathBuf;
@@ -53,10 +53,10 @@ pub struct Args {
     #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = super::parse_segment, allow_hyphen_values = true)]
     pub s2: Segment,
     /// Largest ε of the grid (the paper: 0.04).
-    #[arg(long, value_name = "E", default_value_t = SweepParams::default().eps_max, allow_hyphen_values = true)]
+    #[arg(long, value_name = "E", default_value_t = ExperimentParams::default().eps_max, allow_hyphen_values = true)]
     pub eps_max: f64,
     /// Number of ε samples, both ends included (the paper: 800). At least 2.
-    #[arg(long, value_name = "N", default_value_t = SweepParams::default().samples)]
+    #[arg(long, value_name = "N", default_value_t = ExperimentParams::default().samples)]
     pub samples: usize,
     /// Refinement criterion compared with ε.
     #[arg(long, value_enum, default_value_t = CriterionArg::Paper)]
@@ -65,7 +65,7 @@ pub struct Args {
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out_dir: PathBuf,
     /// Timing repeats per ε (fewer once an ε has taken 0.25 s); the fastest is kept.
-    #[arg(long, value_name = "N", default_value_t = SweepParams::default().repeat)]
+    #[arg(long, value_name = "N", default_value_t = ExperimentParams::default().repeat)]
     pub repeat: usize,
     /// The scene file the cache was baked from: refuse the cache if the scene changed
     /// since (its blake3 differs from the one in the cache header).
@@ -79,7 +79,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> super::Result<()> {
-    let params = SweepParams {
+    let params = ExperimentParams {
         s1: args.s1,
         s2: args.s2,
         eps_max: args.eps_max,
@@ -90,9 +90,9 @@ pub fn run(args: Args) -> super::Result<()> {
     // Parameters first: a typo should not wait for the cache and the exact reference.
     params.validate()?;
     let outputs = [
-        args.out_dir.join(sweep::CSV_NAME),
-        args.out_dir.join(sweep::FIG6_NAME),
-        args.out_dir.join(sweep::FIG7_NAME),
+        args.out_dir.join(experiment::CSV_NAME),
+        args.out_dir.join(experiment::FIG6_NAME),
+        args.out_dir.join(experiment::FIG7_NAME),
     ];
     let mut inputs = vec![args.cache.as_path()];
     inputs.extend(args.scene.as_deref());
@@ -124,10 +124,10 @@ pub fn run(args: Args) -> super::Result<()> {
         return Ok(());
     }
     let bar = Bar::new("sweeping ε {bar:40} {pos}/{len} {elapsed} (eta {eta})");
-    let result = sweep::run(&cache, &params, &|done, total| bar.set(done, total));
+    let result = experiment::run(&cache, &params, &|done, total| bar.set(done, total));
     bar.finish();
     let s = result?;
-    let written = sweep::write_all(&s, &args.out_dir)?;
+    let written = experiment::write_all(&s, &args.out_dir)?;
 
     let (first, last) = match (s.rows.first(), s.rows.last()) {
         (Some(f), Some(l)) => (f, l),

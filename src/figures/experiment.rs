@@ -8,7 +8,8 @@
 //! Each ε is timed up to `repeat` times and the fastest is kept, since a slower repeat
 //! only measures interference; repeats stop early once one ε has taken
 //! [`REPEAT_BUDGET_S`] in all, where that interference is small against the time
-//! measured and more repeats would only make the sweep long. Everything but the times is deterministic: the same cache and
+//! measured and more repeats would only make the experiment long.
+//! Everything but the times is deterministic: the same cache and
 //! parameters give the same rows, and the same rows give the same CSV and SVG bytes.
 //!
 //! The SVGs carry their text as SVG `<text>` (the viewer's own sans-serif font draws
@@ -40,9 +41,9 @@ pub const FIG7_NAME: &str = "fig7_form_factor.svg";
 /// [`query::query_exact`].
 pub const CSV_HEADER: &str = "eps,form_factor,error_estimate,error_bound,abs_error,clusters_visited,clusters_approximated,leaves_opened,segments,time_s,runs";
 
-/// What to sweep: one request and the ε grid `ε_i = eps_max · i / (samples − 1)`.
+/// What the ε experiment runs: one request and the ε grid `ε_i = eps_max · i / (samples − 1)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SweepParams {
+pub struct ExperimentParams {
     /// S1, the segment the form factor F(S1 → S2) is from.
     pub s1: Segment,
     /// S2, the segment it is to.
@@ -57,11 +58,11 @@ pub struct SweepParams {
     pub repeat: usize,
 }
 
-impl Default for SweepParams {
+impl Default for ExperimentParams {
     /// The paper's experiment on the bundled validation scene: ε in [0, 0.04], 800
     /// samples, the paper's criterion.
     fn default() -> Self {
-        SweepParams {
+        ExperimentParams {
             s1: crate::scene::generate::VALIDATION_S1,
             s2: crate::scene::generate::VALIDATION_S2,
             eps_max: 0.04,
@@ -72,17 +73,17 @@ impl Default for SweepParams {
     }
 }
 
-impl SweepParams {
+impl ExperimentParams {
     /// Check the grid and the repeat count (the segments are checked by the query).
-    pub fn validate(&self) -> Result<(), SweepError> {
+    pub fn validate(&self) -> Result<(), ExperimentError> {
         if !(self.eps_max.is_finite() && self.eps_max > 0.0) {
-            return Err(SweepError::EpsMax(self.eps_max));
+            return Err(ExperimentError::EpsMax(self.eps_max));
         }
         if !(2..=MAX_SAMPLES).contains(&self.samples) {
-            return Err(SweepError::Samples(self.samples));
+            return Err(ExperimentError::Samples(self.samples));
         }
         if !(1..=MAX_REPEAT).contains(&self.repeat) {
-            return Err(SweepError::Repeat(self.repeat));
+            return Err(ExperimentError::Repeat(self.repeat));
         }
         Ok(())
     }
@@ -98,13 +99,13 @@ impl SweepParams {
     }
 }
 
-/// Why a sweep cannot run or its output cannot be written.
+/// Why the ε experiment cannot run or its output cannot be written.
 #[derive(Debug, thiserror::Error)]
-pub enum SweepError {
+pub enum ExperimentError {
     /// The largest ε must be a finite number above 0 (the paper sweeps up to 0.04).
     #[error("eps_max (--eps-max) is {0}: give a finite number > 0, e.g. 0.04")]
     EpsMax(f64),
-    /// The sweep needs at least the two ends of the ε range.
+    /// The experiment needs at least the two ends of the ε range.
     #[error("samples (--samples) is {0}: give between 2 and {MAX_SAMPLES} samples")]
     Samples(usize),
     /// Each ε is timed at least once.
@@ -140,7 +141,7 @@ pub enum SweepError {
     },
 }
 
-/// One ε of the sweep.
+/// One ε of the experiment.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Row {
     /// The ε of this row.
@@ -167,11 +168,11 @@ pub struct Row {
     pub runs: usize,
 }
 
-/// The sweep's results.
+/// The results of the ε experiment.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Sweep {
+pub struct Experiment {
     /// The parameters swept.
-    pub params: SweepParams,
+    pub params: ExperimentParams,
     /// One row per ε, in increasing ε; `rows[0]` is ε = 0, which approximates nothing.
     pub rows: Vec<Row>,
     /// The exact form factor from every segment of the cache, ignoring the hierarchy
@@ -180,7 +181,7 @@ pub struct Sweep {
     pub exact: Answer,
 }
 
-impl Sweep {
+impl Experiment {
     /// `|F(ε = 0) − F_exact|`: how far the hierarchical path at ε = 0 is from the
     /// reference (should be ~1e-9 or less).
     pub fn exact_gap(&self) -> f64 {
@@ -204,27 +205,28 @@ impl Sweep {
 
 fn answer(
     cache: &Cache<impl AsRef<[u8]>>,
-    p: &SweepParams,
+    p: &ExperimentParams,
     eps: f64,
-) -> Result<Answer, SweepError> {
+) -> Result<Answer, ExperimentError> {
     let opts = QueryOptions {
         eps,
         criterion: p.criterion,
         target: None,
     };
-    query::query(cache, &p.s1, &p.s2, &opts).map_err(|source| SweepError::Query { eps, source })
+    query::query(cache, &p.s1, &p.s2, &opts)
+        .map_err(|source| ExperimentError::Query { eps, source })
 }
 
-/// Run the sweep: the exact reference once, then every ε of the grid in order, each
+/// Run the ε experiment: the exact reference once, then every ε of the grid in order, each
 /// timed up to `repeat` times. `progress(done, total)` is called after each ε.
 pub fn run<D: AsRef<[u8]>>(
     cache: &Cache<D>,
-    params: &SweepParams,
+    params: &ExperimentParams,
     progress: &dyn Fn(u64, u64),
-) -> Result<Sweep, SweepError> {
+) -> Result<Experiment, ExperimentError> {
     params.validate()?;
     let exact = query::query_exact(cache, &params.s1, &params.s2)
-        .map_err(|source| SweepError::Query { eps: 0.0, source })?;
+        .map_err(|source| ExperimentError::Query { eps: 0.0, source })?;
     let total = params.samples as u64;
     let mut rows = Vec::with_capacity(params.samples);
     for i in 0..params.samples {
@@ -252,7 +254,7 @@ pub fn run<D: AsRef<[u8]>>(
         });
         progress(i as u64 + 1, total);
     }
-    Ok(Sweep {
+    Ok(Experiment {
         params: *params,
         rows,
         exact,
@@ -261,11 +263,11 @@ pub fn run<D: AsRef<[u8]>>(
 
 /// The CSV text: [`CSV_HEADER`], then one row per ε. Floats are printed with the
 /// shortest decimal that reads back to the same value.
-pub fn csv(sweep: &Sweep) -> String {
-    let mut s = String::with_capacity(64 * (sweep.rows.len() + 1));
+pub fn csv(experiment: &Experiment) -> String {
+    let mut s = String::with_capacity(64 * (experiment.rows.len() + 1));
     s.push_str(CSV_HEADER);
     s.push('\n');
-    for r in &sweep.rows {
+    for r in &experiment.rows {
         // Writing to a String cannot fail.
         let _ = writeln!(
             s,
@@ -298,8 +300,8 @@ const TRUE_ERR_COLOUR: RGBColor = RGBColor(214, 39, 40);
 const ESTIMATE_COLOUR: RGBColor = RGBColor(148, 103, 189);
 const BOUND_COLOUR: RGBColor = RGBColor(140, 140, 140);
 
-fn plot_err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> SweepError {
-    move |e| SweepError::Plot {
+fn plot_err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> ExperimentError {
+    move |e| ExperimentError::Plot {
         what,
         msg: format!("{e:?}"),
     }
@@ -379,7 +381,7 @@ fn decimal_label(v: f64) -> String {
     }
 }
 
-fn request_text(p: &SweepParams) -> String {
+fn request_text(p: &ExperimentParams) -> String {
     format!(
         "S1 = ({:?}, {:?})-({:?}, {:?}), S2 = ({:?}, {:?})-({:?}, {:?}), criterion {}, {} samples of eps in [0, {:?}], time = fastest of up to {} runs",
         p.s1.a.x, p.s1.a.y, p.s1.b.x, p.s1.b.y, p.s2.a.x, p.s2.a.y, p.s2.b.x, p.s2.b.y,
@@ -394,10 +396,10 @@ fn legend_line(colour: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32
 /// Fig. 6: query time (ms, log scale, top panel) and clusters visited and approximated
 /// (bottom panel) against ε. The time spans orders of magnitude between ε = 0 and a
 /// coarse cut, which a linear axis would flatten to zero.
-pub fn fig6_svg(sweep: &Sweep) -> Result<String, SweepError> {
+pub fn fig6_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
     const WHAT: &str = "fig6";
-    let rows = &sweep.rows;
-    let x = 0.0..sweep.params.eps_max;
+    let rows = &experiment.rows;
+    let x = 0.0..experiment.params.eps_max;
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (WIDTH, 2 * PANEL_HEIGHT)).into_drawing_area();
@@ -482,7 +484,7 @@ pub fn fig6_svg(sweep: &Sweep) -> Result<String, SweepError> {
         "Top: time of one query in milliseconds (red, log scale) against the threshold eps. \
          Bottom: clusters visited (blue) and clusters approximated by their mean transmittance \
          (green) against eps. {}.",
-        request_text(&sweep.params)
+        request_text(&experiment.params)
     );
     Ok(with_title(
         out,
@@ -494,13 +496,13 @@ pub fn fig6_svg(sweep: &Sweep) -> Result<String, SweepError> {
 /// Fig. 7: the form factor against ε with a horizontal line at the exact value (top),
 /// and the true error |F − exact| with the reported error estimate (bottom, log scale;
 /// zeros cannot be drawn on it and are left out).
-pub fn fig7_svg(sweep: &Sweep) -> Result<String, SweepError> {
+pub fn fig7_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
     const WHAT: &str = "fig7";
-    let rows = &sweep.rows;
-    let exact = sweep.exact.form_factor;
+    let rows = &experiment.rows;
+    let exact = experiment.exact.form_factor;
     let lo = rows.iter().map(|r| r.form_factor).fold(exact, f64::min);
     let hi = rows.iter().map(|r| r.form_factor).fold(exact, f64::max);
-    let x = 0.0..sweep.params.eps_max;
+    let x = 0.0..experiment.params.eps_max;
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (WIDTH, 2 * PANEL_HEIGHT)).into_drawing_area();
@@ -601,7 +603,7 @@ pub fn fig7_svg(sweep: &Sweep) -> Result<String, SweepError> {
          factor {exact:?} (black horizontal line). Bottom, log scale: the true error |F - exact| \
          (red), the sampled error estimate reported with each answer (purple) and the \
          worst-case bound (grey); zero values are not drawn. {}.",
-        request_text(&sweep.params)
+        request_text(&experiment.params)
     );
     Ok(with_title(
         out,
@@ -622,10 +624,10 @@ pub struct Written {
 }
 
 /// Atomic (temp file + rename): a full disk leaves the previous file whole.
-fn write_file(path: &Path, text: &str) -> Result<(), SweepError> {
+fn write_file(path: &Path, text: &str) -> Result<(), ExperimentError> {
     crate::cache::write_bytes_atomic(path, text.as_bytes()).map_err(|e| match e {
-        crate::cache::CacheError::Io { path, source } => SweepError::Io { path, source },
-        e => SweepError::Io {
+        crate::cache::CacheError::Io { path, source } => ExperimentError::Io { path, source },
+        e => ExperimentError::Io {
             path: path.to_path_buf(),
             source: std::io::Error::other(e.to_string()),
         },
@@ -634,8 +636,8 @@ fn write_file(path: &Path, text: &str) -> Result<(), SweepError> {
 
 /// Write [`CSV_NAME`], [`FIG6_NAME`] and [`FIG7_NAME`] into `dir` (created if missing),
 /// the CSV first so that the numbers survive a plotting failure.
-pub fn write_all(sweep: &Sweep, dir: &Path) -> Result<Written, SweepError> {
-    std::fs::create_dir_all(dir).map_err(|source| SweepError::Io {
+pub fn write_all(experiment: &Experiment, dir: &Path) -> Result<Written, ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
         path: dir.to_path_buf(),
         source,
     })?;
@@ -644,8 +646,8 @@ pub fn write_all(sweep: &Sweep, dir: &Path) -> Result<Written, SweepError> {
         fig6: dir.join(FIG6_NAME),
         fig7: dir.join(FIG7_NAME),
     };
-    write_file(&w.csv, &csv(sweep))?;
-    write_file(&w.fig6, &fig6_svg(sweep)?)?;
-    write_file(&w.fig7, &fig7_svg(sweep)?)?;
+    write_file(&w.csv, &csv(experiment))?;
+    write_file(&w.fig6, &fig6_svg(experiment)?)?;
+    write_file(&w.fig7, &fig7_svg(experiment)?)?;
     Ok(w)
 }
