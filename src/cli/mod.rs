@@ -10,6 +10,7 @@ mod import;
 mod info;
 mod matrix;
 mod paths;
+mod progress;
 mod query;
 mod render;
 mod scene;
@@ -82,7 +83,7 @@ from_library!(
     penumbra::cache::CacheError,
     penumbra::bake::BakeError,
     penumbra::query::QueryError,
-    penumbra::figures::experiment::SweepError,
+    penumbra::figures::experiment::ExperimentError,
     penumbra::scene::generate::GenerateError,
     penumbra::scene::vs2::ImportError,
     penumbra::visibility::ExactError,
