@@ -2,8 +2,8 @@
 //! `scenes/vs2/` were written for these tests; the truths are View2D's record rules (from
 //! its manual and reader), the file's own vertices, and closed forms (crossed strings).
 
-use penumbra::scene::vs2::{self as import, convert, load_any, parse_vs2, ImportError};
-use penumbra::scene::{parse, Scene};
+use penumbra::scene::vs2::{self as import, convert, parse_vs2, ImportError};
+use penumbra::scene::{load_any, parse, LineError, Scene};
 use penumbra::{DVec2, Segment};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -208,36 +208,6 @@ fn penumbra_ff_on_an_imported_scene_equals_crossed_strings() {
     );
     assert!((f - want).abs() < 1e-12, "{f} vs {want}");
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
-fn fortran_reals() {
-    for (text, want) in [
-        (".25", 0.25),
-        ("1.e-4", 1e-4),
-        ("2.00", 2.0),
-        ("1.0D-3", 1e-3),
-        ("1.0d3", 1e3),
-        ("-5.", -5.0),
-        ("+.5E+1", 5.0),
-    ] {
-        assert_eq!(import::fortran_real(text), Some(want), "{text}");
-    }
-    for text in [
-        "", ".", "d3", "1.0Dd3", "1e5d", "nan", "inf", "1,5", "0x10", "1.0Q3",
-    ] {
-        assert_eq!(import::fortran_real(text), None, "{text}");
-    }
-}
-
-#[test]
-fn view2d_emissivity_clamp() {
-    assert_eq!(import::clamp_emissivity(1.0), 0.999);
-    assert_eq!(import::clamp_emissivity(0.9990), 0.999);
-    assert_eq!(import::clamp_emissivity(0.9995), 0.999);
-    assert_eq!(import::clamp_emissivity(0.0), 0.001);
-    assert_eq!(import::clamp_emissivity(-3.0), 0.001);
-    assert_eq!(import::clamp_emissivity(0.5), 0.5);
 }
 
 // ---- refusals ---------------------------------------------------------------------------
@@ -486,11 +456,11 @@ fn utf8_cr_and_line_length() {
     assert!(
         matches!(
             e,
-            ImportError::InvalidUtf8 {
+            ImportError::Line(LineError::InvalidUtf8 {
                 offset: 20,
                 byte: 0xe9,
                 ..
-            }
+            })
         ),
         "{m}"
     );

@@ -2,8 +2,8 @@
 //! the rule (`S-…`) it checks.
 
 use penumbra::scene::{
-    parse, parse_with_limits, to_text, Limits, Scene, SceneError, SceneSegment, MAX_ABS_COORDINATE,
-    MAX_FILE_BYTES, MAX_LINE_BYTES, MAX_SEGMENTS,
+    parse, parse_with_limits, to_text, Limits, LineError, Scene, SceneError, SceneSegment,
+    MAX_ABS_COORDINATE, MAX_FILE_BYTES, MAX_LINE_BYTES, MAX_SEGMENTS,
 };
 use penumbra::Segment;
 use proptest::prelude::*;
@@ -1521,7 +1521,7 @@ fn s_cr_comes_first_after_key_fields_too() {
     ] {
         let e = err(text);
         assert!(
-            matches!(e, SceneError::LoneCarriageReturn { .. }),
+            matches!(e, SceneError::Line(LineError::LoneCarriageReturn { .. })),
             "{text:?}: {e:?}"
         );
     }

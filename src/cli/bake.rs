@@ -130,7 +130,7 @@ pub fn run(args: Args) -> super::Result<()> {
     };
     refuse_same_file(&out, &[&args.scene])?;
     let start = Instant::now();
-    let scene = penumbra::scene::vs2::load_any(&args.scene)?;
+    let scene = penumbra::scene::load_any(&args.scene)?;
     let plan = bake::BakePlan::new(&scene, &params)?;
     drop(scene);
     let bar = Bar::new();

@@ -52,7 +52,7 @@ pub fn run(args: Args) -> super::Result<()> {
     for out in args.output.iter().chain(&args.npy) {
         refuse_same_file(out, &[&args.scene])?;
     }
-    let scene = penumbra::scene::vs2::load_any(&args.scene)?;
+    let scene = penumbra::scene::load_any(&args.scene)?;
     let opts = MatrixOptions {
         max_error: Some(args.max_error),
         exact: args.exact,

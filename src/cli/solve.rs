@@ -43,7 +43,7 @@ pub fn run(args: Args) -> super::Result<()> {
     for out in args.output.iter().chain(&args.svg) {
         refuse_same_file(out, &[&args.scene])?;
     }
-    let scene = penumbra::scene::vs2::load_any(&args.scene)?;
+    let scene = penumbra::scene::load_any(&args.scene)?;
     let located =
         |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));
     // Check the solve's own parameters before the (possibly long) matrix.

@@ -11,8 +11,8 @@
 //! S2's front facing S1 (front = left normal of `b - a`, docs/design.md §1). A query segment
 //! that is also a scene segment is not its own occluder, so they can stay in the scene.
 
-use crate::geometry::{DVec2, Segment};
 use crate::bake::hierarchy::{Hierarchy, HierarchyParams};
+use crate::geometry::{DVec2, Segment};
 /// The generators' random numbers: the same seed gives the same scene on every platform.
 pub use crate::rng::Rng;
 use crate::scene::{to_text, SceneSegment, Surface};
@@ -144,8 +144,8 @@ impl Bundled {
             return s;
         }
         // A version 2 file's version line must be its line 1, above the header.
-        let body = crate::scene::scene_text(&self.segments, &self.surfaces, self.enclosure);
-        let version = crate::scene::VERSION_LINE;
+        let body = crate::scene::write::scene_text(&self.segments, &self.surfaces, self.enclosure);
+        let version = crate::scene::write::VERSION_LINE;
         match body
             .strip_prefix(version)
             .and_then(|r| r.strip_prefix('\n'))

@@ -1,0 +1,130 @@
+//! The scene model: segments with their transmittance, the surfaces among them, and
+//! the bounds every scene segment keeps.
+
+use crate::geometry::Segment;
+use std::fmt;
+
+/// Most segments in one scene (2^26; the hierarchy indexes segments with u32).
+pub const MAX_SEGMENTS: usize = 1 << 26;
+/// Largest coordinate magnitude accepted: differences, squared lengths and cross
+/// products of coordinates then stay finite in f64 (2e150 squared is 4e300).
+pub const MAX_ABS_COORDINATE: f64 = 1e150;
+/// Longest surface name, in bytes (S-NAME).
+pub const MAX_NAME_BYTES: usize = 256;
+/// The file name that errors of [`Scene::from_parts`] carry.
+pub const IN_MEMORY: &str = "<in-memory scene>";
+
+/// One segment of a scene with its transmittance `t` in [0, 1] (0 = opaque).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneSegment {
+    /// The segment, in scene units.
+    pub seg: Segment,
+    /// Transmittance in [0, 1]: 0 is opaque, 1 lets all light through.
+    pub t: f64,
+}
+
+impl SceneSegment {
+    /// An opaque scene segment (`t = 0`).
+    pub fn opaque(seg: Segment) -> Self {
+        SceneSegment { seg, t: 0.0 }
+    }
+}
+
+/// Why a segment cannot be a scene segment: the one rule of validity that the scene
+/// reader, the View2D reader and every other door for segments share.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SegmentFault {
+    /// A coordinate is infinite or NaN.
+    NotFinite,
+    /// A coordinate's magnitude exceeds [`MAX_ABS_COORDINATE`].
+    CoordinateTooLarge,
+    /// The transmittance is outside [0, 1] (or NaN).
+    Transmittance,
+    /// Both ends are the same point.
+    ZeroLength,
+}
+
+impl fmt::Display for SegmentFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SegmentFault::NotFinite => write!(f, "a coordinate is not finite"),
+            SegmentFault::CoordinateTooLarge => write!(
+                f,
+                "a coordinate is beyond the coordinate limit of ±{MAX_ABS_COORDINATE:e}"
+            ),
+            SegmentFault::Transmittance => write!(f, "the transmittance is outside [0, 1]"),
+            SegmentFault::ZeroLength => write!(f, "zero-length segment"),
+        }
+    }
+}
+
+/// The geometric part of [`SceneSegment::check`]: finite coordinates within
+/// [`MAX_ABS_COORDINATE`], then a non-zero length.
+pub fn check_segment(seg: &Segment) -> Result<(), SegmentFault> {
+    let coordinates = [seg.a.x, seg.a.y, seg.b.x, seg.b.y];
+    if !coordinates.iter().all(|v| v.is_finite()) {
+        return Err(SegmentFault::NotFinite);
+    }
+    if coordinates.iter().any(|v| v.abs() > MAX_ABS_COORDINATE) {
+        return Err(SegmentFault::CoordinateTooLarge);
+    }
+    if seg.a == seg.b {
+        return Err(SegmentFault::ZeroLength);
+    }
+    Ok(())
+}
+
+impl SceneSegment {
+    /// Whether the segment can be in a scene, and if not the first rule it breaks, in
+    /// the order a scene line is checked: its coordinates, its transmittance, its length.
+    pub fn check(&self) -> Result<(), SegmentFault> {
+        let geometry = check_segment(&self.seg);
+        if let Err(fault) = geometry {
+            if fault != SegmentFault::ZeroLength {
+                return Err(fault);
+            }
+        }
+        if !(0.0..=1.0).contains(&self.t) {
+            return Err(SegmentFault::Transmittance);
+        }
+        geometry
+    }
+}
+
+/// A named surface of an enclosure: a scene segment whose front side emits and
+/// receives. Every surface also occludes the others (it stays in `Scene::segments`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    /// Index of the surface's segment in `Scene::segments`.
+    pub segment: usize,
+    /// The surface's name (unique in a scene; surfaces without `name=` get one).
+    pub name: String,
+    /// Emitted flux per unit length, `E >= 0`.
+    pub emission: f64,
+    /// Diffuse reflectance, `0 <= R < 1`.
+    pub reflectance: f64,
+    /// Index (into `Scene::surfaces`) of an earlier surface into which this one is
+    /// combined: the two are reported as one surface.
+    pub combine: Option<usize>,
+}
+
+impl Surface {
+    /// The name a surface without `name=` gets: `surface` and its 1-based number among
+    /// the scene's surfaces (S-NAME).
+    pub fn default_name(number: usize) -> String {
+        format!("surface{number}")
+    }
+}
+
+/// A parsed scene: its segments, the surfaces among them, and the hash of its file.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Every segment in file order, occluders and surfaces alike.
+    pub segments: Vec<SceneSegment>,
+    /// The segments that are surfaces, in file order (empty for a plain occluder scene).
+    pub surfaces: Vec<Surface>,
+    /// The surfaces form a closed enclosure (row sums of F are 1 in exact arithmetic).
+    pub enclosure: bool,
+    /// blake3 of the scene file's bytes, exactly as read.
+    pub hash: [u8; 32],
+}

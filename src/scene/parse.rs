@@ -1,0 +1,494 @@
+//! The scene reader (formats/scene.md): the lines of a file, each a segment, a
+//! directive, a comment or blank, checked in the spec's order (S-ORDER).
+
+use super::error::{quote, SceneError};
+use super::keys::{directive, surface_keys, SurfaceKeys};
+use super::lines::{self, Lines, Location, TextLine, MAX_FILE_BYTES, MAX_LINE_BYTES};
+use super::model::{
+    Scene, SceneSegment, SegmentFault, Surface, IN_MEMORY, MAX_ABS_COORDINATE, MAX_SEGMENTS,
+};
+use super::number::{ends_field, hint_for, scan_number};
+use super::write::scene_text;
+use crate::geometry::Segment;
+use std::collections::HashMap;
+
+/// The newest format version this reader knows.
+pub const FORMAT_VERSION: u32 = 2;
+/// What line 1 starts with when it marks the format version (S-VERSION).
+pub(crate) const VERSION_PREFIX: &str = "#penumbra-scene";
+
+/// The caps that [`parse`] enforces. [`Limits::DEFAULT`] is what the spec prescribes;
+/// other values exist so that the caps can be tested without gigabyte files.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Largest file accepted, in bytes ([`MAX_FILE_BYTES`] by default).
+    pub max_file_bytes: u64,
+    /// Longest line accepted, in bytes without its line ending ([`MAX_LINE_BYTES`] by default).
+    pub max_line_bytes: usize,
+    /// Most segments in one scene ([`MAX_SEGMENTS`] by default).
+    pub max_segments: usize,
+}
+
+impl Limits {
+    /// The caps of the spec: [`MAX_FILE_BYTES`], [`MAX_LINE_BYTES`], [`MAX_SEGMENTS`].
+    pub const DEFAULT: Limits = Limits {
+        max_file_bytes: MAX_FILE_BYTES,
+        max_line_bytes: MAX_LINE_BYTES,
+        max_segments: MAX_SEGMENTS,
+    };
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits::DEFAULT
+    }
+}
+
+const FIELD_NAMES: [&str; 5] = ["x0", "y0", "x1", "y1", "t"];
+
+/// Parse scene bytes; `file` names the source in error messages.
+pub fn parse(bytes: &[u8], file: &str) -> Result<Scene, SceneError> {
+    parse_with_limits(bytes, file, &Limits::DEFAULT)
+}
+
+impl Scene {
+    /// A scene with surfaces built in memory. Its canonical text ([`Scene::to_text`]) is
+    /// parsed back, so the result is exactly what a reader of that text gets (hash
+    /// included); surfaces that break a rule of the spec, or are not listed in segment
+    /// order, are refused with the error a reader would give, located in
+    /// `<in-memory scene>`.
+    pub fn from_parts(
+        segments: Vec<SceneSegment>,
+        surfaces: Vec<Surface>,
+        enclosure: bool,
+    ) -> Result<Self, SceneError> {
+        let text = scene_text(&segments, &surfaces, enclosure);
+        let scene = parse(text.as_bytes(), IN_MEMORY)?;
+        if scene.segments != segments || scene.surfaces != surfaces || scene.enclosure != enclosure
+        {
+            return Err(SceneError::Syntax {
+                file: IN_MEMORY.into(),
+                line: 1,
+                column: 1,
+                what: "the surfaces do not survive their canonical text: list them in segment \
+                       order, each segment at most once, combined into earlier surfaces"
+                    .into(),
+            });
+        }
+        Ok(scene)
+    }
+}
+
+/// A surface line as read, before names and `combine=` are resolved.
+struct PendingSurface {
+    line: usize,
+    combine: Option<(String, usize)>,
+}
+
+/// What the lines read so far hold.
+#[derive(Default)]
+struct Reader {
+    segments: Vec<SceneSegment>,
+    surfaces: Vec<Surface>,
+    pending: Vec<PendingSurface>,
+    /// Name -> (index in `surfaces`, line), for S-NAME and `combine=`.
+    names: HashMap<String, (usize, usize)>,
+    /// The `enclosure=` value and its line.
+    enclosure: Option<(bool, usize)>,
+}
+
+impl Reader {
+    fn enclosure(&mut self, at: Location, value: bool) -> Result<(), SceneError> {
+        if let Some((_, first_line)) = self.enclosure {
+            return Err(SceneError::DuplicateEnclosure { at, first_line });
+        }
+        self.enclosure = Some((value, at.line));
+        Ok(())
+    }
+
+    fn segment(
+        &mut self,
+        line: &TextLine,
+        segment: SceneSegment,
+        keys: Option<SurfaceKeys>,
+        limits: &Limits,
+    ) -> Result<(), SceneError> {
+        if self.segments.len() >= limits.max_segments {
+            return Err(SceneError::TooManySegments {
+                at: line.at(0),
+                limit: limits.max_segments,
+            });
+        }
+        if let Some(k) = keys {
+            let index = self.surfaces.len();
+            let name = k.name.unwrap_or_else(|| Surface::default_name(index + 1));
+            if let Some(&(_, first_line)) = self.names.get(&name) {
+                return Err(SceneError::DuplicateName {
+                    at: Location::new(line.file, line.number, k.name_column),
+                    name,
+                    first_line,
+                });
+            }
+            self.names.insert(name.clone(), (index, line.number));
+            self.surfaces.push(Surface {
+                segment: self.segments.len(),
+                name,
+                emission: k.emission,
+                reflectance: k.reflectance,
+                combine: None,
+            });
+            self.pending.push(PendingSurface {
+                line: line.number,
+                combine: k.combine,
+            });
+        }
+        self.segments.push(segment);
+        Ok(())
+    }
+
+    /// `combine=` is resolved once every name is known, so that a reference to a later
+    /// surface is told apart from a misspelt one.
+    fn resolve_combines(&mut self, file: &str) -> Result<(), SceneError> {
+        for (index, p) in self.pending.iter().enumerate() {
+            let Some((target, column)) = &p.combine else {
+                continue;
+            };
+            let here = || Location::new(file, p.line, *column);
+            let Some(&(k, line)) = self.names.get(target) else {
+                return Err(SceneError::CombineUnknown {
+                    at: here(),
+                    name: target.clone(),
+                });
+            };
+            if k >= index {
+                return Err(SceneError::CombineNotEarlier {
+                    at: here(),
+                    name: target.clone(),
+                    line,
+                });
+            }
+            if let Some(into) = self.surfaces.get(k).and_then(|s| s.combine) {
+                return Err(SceneError::CombineChain {
+                    at: here(),
+                    name: target.clone(),
+                    into: self
+                        .surfaces
+                        .get(into)
+                        .map(|s| s.name.clone())
+                        .unwrap_or_default(),
+                });
+            }
+            if let Some(s) = self.surfaces.get_mut(index) {
+                s.combine = Some(k);
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(mut self, bytes: &[u8], file: &str) -> Result<Scene, SceneError> {
+        if self.segments.is_empty() {
+            return Err(SceneError::Empty {
+                at: Location::new(file, 1, 1),
+            });
+        }
+        self.resolve_combines(file)?;
+        let enclosure = match self.enclosure {
+            Some((true, line)) if self.surfaces.is_empty() => {
+                return Err(SceneError::EnclosureWithoutSurfaces {
+                    at: Location::new(file, line, 1),
+                });
+            }
+            Some((value, _)) => value,
+            None => false,
+        };
+        Ok(Scene {
+            segments: self.segments,
+            surfaces: self.surfaces,
+            enclosure,
+            hash: *blake3::hash(bytes).as_bytes(),
+        })
+    }
+}
+
+/// [`parse`] with caps other than the spec's (for tests of the caps).
+pub fn parse_with_limits(bytes: &[u8], file: &str, limits: &Limits) -> Result<Scene, SceneError> {
+    lines::check_size(bytes.len() as u64, limits.max_file_bytes, file)?;
+    let start = lines::text_start(bytes);
+    // S-UTF8 comes before any rule of a line, wherever the bad byte is.
+    lines::check_utf8(bytes, start, file)?;
+    let mut reader = Reader::default();
+    let mut version = 1u32;
+    let mut explicit_version = false;
+    for line in Lines::new(bytes, start, file) {
+        let line = line?;
+        // A file with CR-only line endings is one huge line: say why.
+        line.check_length(limits.max_line_bytes)
+            .map_err(|too_long| line.check_carriage_return().err().unwrap_or(too_long))?;
+        if line.number == 1 {
+            if let Some(v) = version_of(&line)? {
+                version = v;
+                explicit_version = true;
+            }
+        }
+        line.check_carriage_return()?;
+        let ctx = LineContext {
+            line,
+            version,
+            explicit_version,
+        };
+        match parse_line(&ctx)? {
+            Line::Blank => {}
+            Line::Enclosure { value, column } => {
+                reader.enclosure(Location::new(file, line.number, column), value)?
+            }
+            Line::Segment(segment, keys) => reader.segment(&line, segment, keys, limits)?,
+        }
+    }
+    reader.finish(bytes, file)
+}
+
+/// S-VERSION: the version that line 1 declares, if it is a version line.
+fn version_of(line: &TextLine) -> Result<Option<u32>, SceneError> {
+    let text = line.text;
+    let Some(after) = text.strip_prefix(VERSION_PREFIX) else {
+        return Ok(None);
+    };
+    // `#penumbra-scenery` is a comment like any other; only the prefix followed by a
+    // blank (or nothing) is a version line.
+    if !(after.is_empty() || after.starts_with([' ', '\t'])) {
+        return Ok(None);
+    }
+    let token_start = text.len() - after.trim_start_matches([' ', '\t']).len();
+    let token = text
+        .get(token_start..)
+        .unwrap_or_default()
+        .trim_end_matches([' ', '\t']);
+    match token {
+        "1" => Ok(Some(1)),
+        "2" => Ok(Some(2)),
+        _ => Err(SceneError::Version {
+            at: line.at(token_start),
+            text: quote(token),
+        }),
+    }
+}
+
+/// One field as the line scan left it.
+#[derive(Clone, Copy, Default)]
+struct Field {
+    start: usize,
+    end: usize,
+    /// `None` if the field is not a number of the grammar.
+    value: Option<f64>,
+}
+
+/// What one line holds.
+pub(super) enum Line {
+    Blank,
+    /// A segment, with its surface keys if it is a surface.
+    Segment(SceneSegment, Option<SurfaceKeys>),
+    /// An `enclosure=` directive and the column of its field.
+    Enclosure {
+        value: bool,
+        column: usize,
+    },
+}
+
+/// A line with what the lines before it said about the file.
+pub(super) struct LineContext<'a> {
+    pub(super) line: TextLine<'a>,
+    /// The format version (1 unless line 1 says otherwise).
+    version: u32,
+    /// Line 1 is a version line.
+    explicit_version: bool,
+}
+
+impl LineContext<'_> {
+    pub(super) fn at(&self, byte: usize) -> Location {
+        self.line.at(byte)
+    }
+}
+
+/// One line without its ending.
+pub(super) fn parse_line(ctx: &LineContext) -> Result<Line, SceneError> {
+    let line = ctx.line.text;
+    let at = |byte: usize| ctx.at(byte);
+    // One pass splits the fields, reads their numbers and stops at a comment (lone CRs
+    // were refused for the whole line before). Field errors wait until the whole line
+    // is split, because a wrong field count is reported first. The first six fields are
+    // kept: a sixth is enough to know that the count is wrong. The scan of numbers stops
+    // at the first field holding `=`: the rest of the line is key=value fields.
+    let mut fields = [Field::default(); 6];
+    let mut count = 0usize;
+    let mut keys_start = None;
+    let bytes = line.as_bytes();
+    let mut i = 0usize;
+    loop {
+        match bytes.get(i) {
+            None => break,
+            Some(b' ' | b'\t') => i += 1,
+            Some(b'#') => break,
+            Some(_) => {
+                let start = i;
+                let value = match scan_number(line, start) {
+                    Some((end, x)) => {
+                        i = end;
+                        Some(x)
+                    }
+                    None => {
+                        while !ends_field(bytes.get(i)) {
+                            i += 1;
+                        }
+                        if bytes.get(start..i).is_some_and(|f| f.contains(&b'=')) {
+                            keys_start = Some(start);
+                            break;
+                        }
+                        None
+                    }
+                };
+                if let Some(f) = fields.get_mut(count) {
+                    *f = Field {
+                        start,
+                        end: i,
+                        value,
+                    };
+                }
+                count += 1;
+            }
+        }
+    }
+    if let Some(k) = keys_start {
+        if ctx.version < 2 {
+            let end = k + bytes
+                .get(k..)
+                .unwrap_or_default()
+                .iter()
+                .position(|&b| ends_field(Some(&b)))
+                .unwrap_or(bytes.len() - k);
+            return Err(SceneError::NeedsVersion2 {
+                at: at(k),
+                field: count + 1,
+                text: quote(line.get(k..end).unwrap_or_default()),
+                found: if ctx.explicit_version {
+                    " (line 1 says version 1)"
+                } else {
+                    ""
+                },
+            });
+        }
+        if count == 0 {
+            let (value, column) = directive(&ctx.line, k)?;
+            return Ok(Line::Enclosure { value, column });
+        }
+    }
+    match count {
+        0 => return Ok(Line::Blank),
+        4 | 5 => {}
+        _ => {
+            let (column_byte, found) = if count < 4 {
+                (
+                    fields.get(count - 1).map_or(0, |f| f.end),
+                    count.to_string(),
+                )
+            } else {
+                (
+                    fields.get(5).map_or(0, |f| f.start),
+                    "6 or more".to_string(),
+                )
+            };
+            let loc = at(column_byte);
+            let what = if keys_start.is_some() {
+                format!("expected 4 or 5 numbers (x0 y0 x1 y1 [t]) before the key=value fields, found {found}")
+            } else {
+                format!("expected 4 or 5 fields (x0 y0 x1 y1 [t]), found {found}")
+            };
+            return Err(SceneError::Syntax {
+                file: loc.file,
+                line: loc.line,
+                column: loc.column,
+                what,
+            });
+        }
+    }
+    let mut v = [0.0f64; 5];
+    for (k, (f, slot)) in fields.iter().zip(v.iter_mut()).take(count).enumerate() {
+        let text = || quote(line.get(f.start..f.end).unwrap_or_default());
+        let name = FIELD_NAMES.get(k).copied().unwrap_or("?");
+        let field = k + 1;
+        let x = match f.value {
+            Some(x) => x,
+            None => {
+                let raw = line.get(f.start..f.end).unwrap_or_default();
+                return Err(SceneError::NotANumber {
+                    at: at(f.start),
+                    field,
+                    name,
+                    text: text(),
+                    hint: hint_for(raw),
+                });
+            }
+        };
+        if x.is_infinite() {
+            return Err(SceneError::Overflow {
+                at: at(f.start),
+                field,
+                name,
+                text: text(),
+            });
+        }
+        if k < 4 {
+            if x.abs() > MAX_ABS_COORDINATE {
+                return Err(SceneError::CoordinateTooLarge {
+                    at: at(f.start),
+                    field,
+                    name,
+                    text: text(),
+                });
+            }
+        } else if !(0.0..=1.0).contains(&x) {
+            return Err(SceneError::Transmittance {
+                at: at(f.start),
+                text: text(),
+            });
+        }
+        *slot = x;
+    }
+    let [x0, y0, x1, y1, t] = v;
+    let seg = Segment::from_coords(x0, y0, x1, y1);
+    // -0 and +0 mean the same opacity; one value keeps comparisons and output simple.
+    let t = if t == 0.0 { 0.0 } else { t };
+    let segment = SceneSegment { seg, t };
+    // The fields' checks above name the field at fault, so of the segment's own rule
+    // only the length can still fail here.
+    if let Err(fault) = segment.check() {
+        let at = at(fields[0].start);
+        return Err(match fault {
+            SegmentFault::ZeroLength => SceneError::ZeroLength {
+                at,
+                x: format!("{x0:?}"),
+                y: format!("{y0:?}"),
+            },
+            other => SceneError::Syntax {
+                file: at.file,
+                line: at.line,
+                column: at.column,
+                what: other.to_string(),
+            },
+        });
+    }
+    let keys = match keys_start {
+        None => None,
+        Some(k) => {
+            let keys = surface_keys(&ctx.line, k, count)?;
+            if t != 0.0 {
+                let f = fields[4];
+                return Err(SceneError::TransmittingSurface {
+                    at: at(f.start),
+                    text: quote(line.get(f.start..f.end).unwrap_or_default()),
+                });
+            }
+            Some(keys)
+        }
+    };
+    Ok(Line::Segment(segment, keys))
+}
