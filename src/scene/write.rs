@@ -29,7 +29,7 @@ impl Scene {
 
 /// The canonical text of a list of segments (round-trips exactly: `{:?}` of an f64
 /// prints the shortest decimal that parses back to the same value). Version 1 text: no
-/// surfaces; see [`scene_text`] for scenes with surfaces.
+/// surfaces; see [`Scene::to_text`] for scenes with surfaces.
 pub fn to_text(segments: &[SceneSegment]) -> String {
     scene_text(segments, &[], false)
 }
