@@ -27,9 +27,9 @@
 use criterion::{BenchmarkId, Criterion as Bench};
 use penumbra::bake::{self, BakeParams};
 use penumbra::cache::{self, AlignedBytes, Cache};
-use penumbra::scene::generate::{random_cloud, validation_scene, VALIDATION_S1, VALIDATION_S2};
 use penumbra::query::{self, Answer, Criterion, QueryOptions, Request};
 use penumbra::scene::generate::Rng;
+use penumbra::scene::generate::{random_cloud, validation_scene, VALIDATION_S1, VALIDATION_S2};
 use penumbra::scene::{Scene, SceneSegment};
 use penumbra::{DVec2, Segment};
 use std::hint::black_box;

@@ -6,8 +6,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
-use penumbra::scene::generate;
 use penumbra::query::{query, query_exact, QueryOptions, Target};
+use penumbra::scene::generate;
 use penumbra::scene::Scene;
 use penumbra::Segment;
 use std::hint::black_box;

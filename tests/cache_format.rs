@@ -3,8 +3,8 @@
 //! compatibility), the atomic write and the commands. Hostile input is in
 //! `cache_hostile.rs`.
 
-use penumbra::bake::{Hierarchy, Node};
 use penumbra::bake::{BakeParams, Baked};
+use penumbra::bake::{Hierarchy, Node};
 use penumbra::cache::format::{self, *};
 use penumbra::cache::synthetic::{synthetic, SyntheticSpec};
 use penumbra::cache::{self, AlignedBytes, Cache, CacheError};

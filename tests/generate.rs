@@ -3,12 +3,12 @@
 //! by the batch parser, and the binary's refusals (one `error:` line, exit 1, nothing
 //! written).
 
+use penumbra::geometry::{DVec2, Segment};
 use penumbra::scene::generate::{
     self, band_bundled, band_cloud, band_segment_length, enclosure_bundled, enclosure_walls,
     wall_counts, wall_pair_batch, GenerateError, BAND_S1, BAND_S2, ENCLOSURE_CORNERS,
     MAX_GENERATED_SEGMENTS, MAX_SEGMENT_LINE_BYTES, MAX_WALLS,
 };
-use penumbra::geometry::{DVec2, Segment};
 use penumbra::scene::{to_text, SceneSegment};
 use std::path::PathBuf;
 use std::process::{Command, Output};

@@ -1,8 +1,8 @@
 //! `penumbra render`: argument parsing only; the drawing is `penumbra::figures::render`.
 
 use super::paths::{refuse_same_file, write_atomic};
-use penumbra::bake::{Hierarchy, HierarchyParams};
 use penumbra::bake::BakeParams;
+use penumbra::bake::{Hierarchy, HierarchyParams};
 use penumbra::figures::render::{self, RenderOptions};
 use penumbra::{Aabb, Segment};
 use std::path::PathBuf;
