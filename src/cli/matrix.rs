@@ -67,10 +67,10 @@ pub fn run(args: Args) -> super::Result<()> {
         .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
     let csv = Csv.render(&m);
     if let Some(out) = &args.output {
-        penumbra::cache::write_bytes_atomic(out, &csv)?;
+        penumbra::write_atomic(out, &csv)?;
     }
     if let Some(out) = &args.npy {
-        penumbra::cache::write_bytes_atomic(out, &Npy.render(&m))?;
+        penumbra::write_atomic(out, &Npy.render(&m))?;
     }
     let k = m.k();
     let summary = format!(

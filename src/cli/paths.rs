@@ -2,7 +2,7 @@
 //! inputs, always replace atomically, and report a failed standard output as an error.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Refuse `output` when it is the same file as one of `inputs`: writing it would
 /// destroy the input before (or while) it is read, and an atomic rename over a symlink
@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 /// compared by canonical folder and file name.
 pub fn refuse_same_file(output: &Path, inputs: &[&Path]) -> super::Result<()> {
     for input in inputs {
-        if same_file(output, input) {
+        if penumbra::scene::same_file(output, input) {
             return Err(super::Error::Request(format!(
                 "{}: the output is the input file {}; writing it would destroy the input: \
                  give another output path",
@@ -23,41 +23,10 @@ pub fn refuse_same_file(output: &Path, inputs: &[&Path]) -> super::Result<()> {
     Ok(())
 }
 
-/// Whether `a` and `b` name the same file (see [`refuse_same_file`]).
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    let meta = |p: &Path| std::fs::metadata(p).ok();
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        let id = |m: std::fs::Metadata| (m.dev(), m.ino());
-        if let (Some(x), Some(y)) = (meta(a), meta(b)) {
-            return id(x) == id(y);
-        }
-    }
-    match (canonical(a), canonical(b)) {
-        (Some(x), Some(y)) => x == y,
-        _ => false,
-    }
-}
-
-/// The canonical path of `p`, or of its folder joined with its name when `p` does not
-/// exist yet.
-fn canonical(p: &Path) -> Option<PathBuf> {
-    if let Ok(c) = p.canonicalize() {
-        return Some(c);
-    }
-    let name = p.file_name()?;
-    let dir = match p.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    Some(dir.canonicalize().ok()?.join(name))
-}
-
 /// Replace `path` with `bytes` atomically (temp file + rename, as the cache writer
 /// does): a full disk or a crash leaves the old file whole, never a truncated one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> super::Result<()> {
-    penumbra::cache::write_bytes_atomic(path, bytes).map_err(|e| match e {
+    penumbra::write_atomic(path, bytes).map_err(|e| match e {
         penumbra::cache::CacheError::Io { path, source } => {
             penumbra::Error::io(path, source).into()
         }

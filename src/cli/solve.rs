@@ -72,10 +72,10 @@ pub fn run(args: Args) -> super::Result<()> {
     };
     let csv = Csv.render(&sol);
     if let Some(out) = &args.output {
-        penumbra::cache::write_bytes_atomic(out, &csv)?;
+        penumbra::write_atomic(out, &csv)?;
     }
     if let Some(out) = &args.svg {
-        penumbra::cache::write_bytes_atomic(out, &Svg.render(&report))?;
+        penumbra::write_atomic(out, &Svg.render(&report))?;
     }
     let summary = format!(
         "{} surfaces; residual {:e} after {} iterations; emitted {}, absorbed by surfaces {}",

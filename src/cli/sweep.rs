@@ -10,23 +10,6 @@ use penumbra::query::Criterion;
 use penumbra::Segment;
 use std::path::PathBuf;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum CriterionArg {
-    /// The paper's Γ = 2 δθ √δρ / rmin · T(α, β, θ12) · (R1 + R2).
-    Paper,
-    /// The line-space bound δθ √δρ (R1 + R2) / |S1|.
-    Bound,
-}
-
-impl From<CriterionArg> for Criterion {
-    fn from(c: CriterionArg) -> Self {
-        match c {
-            CriterionArg::Paper => Criterion::Paper,
-            CriterionArg::Bound => Criterion::Bound,
-        }
-    }
-}
-
 #[derive(clap::Args)]
 #[command(
     about = "The paper's experiment: one request at every ε of a grid, as a CSV and two SVG plots",
@@ -59,8 +42,8 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = ExperimentParams::default().samples)]
     pub samples: usize,
     /// Refinement criterion compared with ε.
-    #[arg(long, value_enum, default_value_t = CriterionArg::Paper)]
-    pub criterion: CriterionArg,
+    #[arg(long, value_enum, default_value = "paper")]
+    pub criterion: Criterion,
     /// Folder for sweep.csv and the two SVGs (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out_dir: PathBuf,
@@ -84,7 +67,7 @@ pub fn run(args: Args) -> super::Result<()> {
         s2: args.s2,
         eps_max: args.eps_max,
         samples: args.samples,
-        criterion: args.criterion.into(),
+        criterion: args.criterion,
         repeat: args.repeat,
     };
     // Parameters first: a typo should not wait for the cache and the exact reference.

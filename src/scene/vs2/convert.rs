@@ -301,7 +301,7 @@ pub fn import_to(input: &Path, output: &Path) -> crate::Result<Scene> {
         return Err(ImportError::OutputIsInput(output.to_path_buf()).into());
     }
     let (text, scene) = convert_file(input)?;
-    crate::cache::write_bytes_atomic(output, text.as_bytes())?;
+    crate::write_atomic(output, text.as_bytes())?;
     Ok(scene)
 }
 
