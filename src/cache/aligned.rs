@@ -9,7 +9,7 @@ use bytemuck::{Pod, Zeroable};
 use super::error::CacheError;
 use super::format::SECTION_ALIGN;
 
-/// The alignment [`Cache::from_bytes`] requires of the buffer it is given.
+/// The alignment [`Cache::from_bytes`](crate::Cache::from_bytes) requires of the buffer it is given.
 pub const BUFFER_ALIGN: usize = SECTION_ALIGN as usize;
 
 #[repr(C, align(64))]

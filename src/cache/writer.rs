@@ -225,7 +225,7 @@ pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
 /// hash), the header, the nodes and the segments are written first, then the table
 /// rows as the bake finishes them, each block hashed as it goes out; the hash is
 /// patched into the prefix last. The per-θ results of the bake's first pass are kept in
-/// the same temporary file past the cache's end (see [`crate::bake::ThetaStore`]) and
+/// the same temporary file past the cache's end (see the bake's table store) and
 /// cut off before the rename, so the folder needs free space for about twice the cache
 /// while the bake runs ([`BakePlan::store_bytes`] past the cache's size). The bytes are
 /// those of [`to_bytes`] of the in-memory bake of the same plan.
