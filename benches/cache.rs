@@ -1,14 +1,19 @@
 //! Cache file: `open` time against file size (it must be flat: C-OPEN-COST in
 //! formats/cache.md) and `verify` throughput.
 //!
-//! Synthetic caches of about 1 MB, 100 MB and 1 GB are written once per run to a temp
-//! folder (removed at the end). `PENUMBRA_CACHE_BENCH_MB=1,100` picks other sizes.
+//! Caches of about 1 MB, 100 MB and 1 GB are baked once per run from generated scenes
+//! (`penumbra::scene::generate::random_cloud`, streamed to a temp folder with
+//! `penumbra::cache::write_plan` as `penumbra bake` does; the folder is removed at the
+//! end). `n_theta` is chosen so that the tables bring the file to about the size asked.
+//! `PENUMBRA_CACHE_BENCH_MB=1,100` picks other sizes.
 //!
 //!     cargo bench --bench cache
 
 use criterion::{BenchmarkId, Criterion, Throughput};
-use penumbra::cache::synthetic::{synthetic, SyntheticSpec};
+use penumbra::bake::{BakeParams, BakePlan, MAX_N_THETA};
 use penumbra::cache::{self, Cache};
+use penumbra::scene::generate::random_cloud;
+use penumbra::scene::Scene;
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -24,26 +29,27 @@ impl Drop for Files {
     }
 }
 
-/// A quadtree deep enough that the node and segment sections are not trivial, and
-/// n_theta chosen so that the tables bring the file to about `mb` MB.
-fn spec_for(mb: u64) -> SyntheticSpec {
+/// The scene and parameters of a cache of about `mb` MB: a cloud of `1000 √mb`
+/// segments (so that the node and segment sections are not trivial), cheap bake
+/// parameters, and n_theta chosen so that the tables make up the rest of the size.
+fn plan_for(mb: u64) -> BakePlan {
     let target = mb * 1_000_000;
-    let levels = match mb {
-        0..=4 => 5,
-        5..=300 => 8,
-        _ => 9,
+    let n = (1000.0 * (mb as f64).sqrt()).round() as usize;
+    let scene = Scene::from_segments(random_cloud(n.max(8), mb));
+    let mut params = BakeParams {
+        leaf_size: 4,
+        n_theta: 4,
+        n_r: 16,
+        k: 1,
+        r1_scales: 1,
+        ..BakeParams::default()
     };
-    let mut s = SyntheticSpec {
-        levels,
-        segs_per_leaf: 4,
-        n_theta: 1,
-        r1_scales: 5,
-        seed: mb,
-    };
-    let fixed = s.node_count() * 56 + s.leaf_count() * s.segs_per_leaf as u64 * 48;
-    let row = s.internal_count() * s.params().table_kinds() as u64 * 4;
-    s.n_theta = (target.saturating_sub(fixed) / row).max(1) as u32;
-    s
+    // The hierarchy does not depend on n_theta: the first plan counts the table rows.
+    let rows = BakePlan::new(&scene, &params).expect("plan").table_rows() as u64;
+    let fixed = (4 * n as u64) * 56 + n as u64 * 48;
+    let row = (rows * params.table_kinds() as u64 * 4).max(1);
+    params.n_theta = (target.saturating_sub(fixed) / row).clamp(4, MAX_N_THETA as u64) as u32;
+    BakePlan::new(&scene, &params).expect("plan")
 }
 
 fn make_files() -> Files {
@@ -57,18 +63,18 @@ fn make_files() -> Files {
         caches: Vec::new(),
     };
     for mb in sizes {
-        let spec = spec_for(mb);
         let t = Instant::now();
-        let baked = synthetic(&spec);
-        let path = files.dir.join(format!("synthetic-{mb}MB.pbc"));
-        cache::write(&path, &baked).expect("write the bench cache");
+        let plan = plan_for(mb);
+        let path = files.dir.join(format!("cloud-{mb}MB.pbc"));
+        cache::write_plan(&path, &plan, &|_, _| {}).expect("bake the bench cache");
         let len = std::fs::metadata(&path).unwrap().len();
+        let c = Cache::open(&path).unwrap();
         eprintln!(
-            "wrote {} ({} bytes, {} nodes, n_theta {}) in {:.1} s",
+            "baked {} ({} bytes, {} nodes, n_theta {}) in {:.1} s",
             path.display(),
             len,
-            spec.node_count(),
-            spec.n_theta,
+            c.node_count(),
+            c.params().n_theta,
             t.elapsed().as_secs_f64()
         );
         files.caches.push((format!("{mb}MB"), path, len));

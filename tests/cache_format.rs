@@ -1,12 +1,12 @@
-//! The cache format on well-formed input: round trips, determinism, the golden file,
-//! the positive rules of `formats/cache.md` (layout, alignment, hash domain, version
-//! compatibility), the atomic write and the commands. Hostile input is in
-//! `cache_hostile.rs`.
+//! The cache format on well-formed input, through the public API: round trips, the
+//! golden file, the positive rules of `formats/cache.md` (prefix layout, alignment, hash
+//! domain, version compatibility, stale scenes) and the commands. The tests built on
+//! synthetic caches (test-only) are in `src/cache/tests/format.rs`, hostile input in
+//! `src/cache/tests/hostile/`.
 
 use penumbra::bake::{BakeParams, Baked};
 use penumbra::bake::{Hierarchy, Node};
 use penumbra::cache::format::{self, *};
-use penumbra::cache::synthetic::{synthetic, SyntheticSpec};
 use penumbra::cache::{self, AlignedBytes, Cache, CacheError};
 use penumbra::geometry::{Aabb, DVec2, Segment};
 use penumbra::scene::SceneSegment;
@@ -114,22 +114,6 @@ fn round_trip_small() {
     round_trip(&small());
 }
 
-#[test]
-fn round_trip_synthetic_sizes() {
-    for levels in 1..=5 {
-        for (segs, r1) in [(1, 0), (3, 2)] {
-            let spec = SyntheticSpec {
-                levels,
-                segs_per_leaf: segs,
-                n_theta: 7,
-                r1_scales: r1,
-                seed: levels as u64,
-            };
-            round_trip(&synthetic(&spec));
-        }
-    }
-}
-
 /// A real bake (hierarchy builder and tables by `penumbra::bake`), so that whatever
 /// shapes the builder makes (3-child splits, degenerate boxes, deep leaves) are
 /// covered by the format's rules.
@@ -152,32 +136,6 @@ fn round_trip_real_bake() {
     }
 }
 
-#[test]
-fn determinism_same_baked_same_bytes() {
-    let a = cache::to_bytes(&small());
-    let b = cache::to_bytes(&small());
-    assert_eq!(a, b);
-    let spec = SyntheticSpec {
-        levels: 4,
-        segs_per_leaf: 2,
-        n_theta: 5,
-        r1_scales: 1,
-        seed: 9,
-    };
-    assert_eq!(
-        cache::to_bytes(&synthetic(&spec)),
-        cache::to_bytes(&synthetic(&spec))
-    );
-    // Through the file, too: the written bytes are to_bytes exactly.
-    let d = temp_dir("determinism");
-    let p = d.join("x.pbc");
-    cache::write(&p, &small()).unwrap();
-    assert_eq!(std::fs::read(&p).unwrap(), a);
-    cache::write(&p, &small()).unwrap();
-    assert_eq!(std::fs::read(&p).unwrap(), a);
-    std::fs::remove_dir_all(&d).unwrap();
-}
-
 fn golden_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("formats/golden/small-v1.pbc")
 }
@@ -188,7 +146,7 @@ fn golden_file_small_v1() {
     let bytes = cache::to_bytes(&small());
     let path = golden_path();
     if std::env::var_os("PENUMBRA_BLESS_GOLDEN").is_some() {
-        cache::write_bytes_atomic(&path, &bytes).unwrap();
+        penumbra::write_atomic(&path, &bytes).unwrap();
     }
     let golden = std::fs::read(&path).expect("formats/golden/small-v1.pbc is missing");
     if golden != bytes {
@@ -242,132 +200,6 @@ fn prefix_layout() {
     // Fixed-width: node_count is the 8 bytes after params (5 × u32, f64, u32 = 32 bytes)
     // and the scene hash (32 bytes).
     assert_eq!(&b[56 + 64..56 + 72], &5u64.to_le_bytes());
-}
-
-/// C-SECTION-ORDER, C-SECTION-ALIGN, C-COVER, C-PADDING, C-LENGTHS: sections: fixed order, 64-byte aligned, minimal zero padding, exact cover,
-/// lengths equal to counts × record size; records little-endian as documented.
-#[test]
-fn section_layout() {
-    let baked = synthetic(&SyntheticSpec {
-        levels: 3,
-        segs_per_leaf: 2,
-        n_theta: 3,
-        r1_scales: 1,
-        seed: 4,
-    });
-    let bytes = cache::to_aligned_bytes(&baked);
-    let c = Cache::from_bytes(&bytes).unwrap();
-    let s = c.sections();
-    assert_eq!(s.iter().map(|s| s.kind).collect::<Vec<_>>(), vec![1, 2, 3]);
-    let mut end = (56 + c.prefix().header_len) as u64;
-    for sec in &s {
-        assert_eq!(sec.offset % 64, 0);
-        assert_eq!(
-            sec.offset,
-            end.div_ceil(64) * 64,
-            "no gap beyond alignment padding"
-        );
-        assert!(bytes[end as usize..sec.offset as usize]
-            .iter()
-            .all(|&b| b == 0));
-        end = sec.offset + sec.length;
-    }
-    assert_eq!(end, bytes.len() as u64);
-    assert_eq!(s[0].length, 21 * 56);
-    assert_eq!(s[1].length, 16 * 2 * 48);
-    assert_eq!(s[2].length, 5 * 4 * 3 * 4);
-    // Node 1's record, field by field, little-endian.
-    let at = s[0].offset as usize + 56;
-    let n = &baked.hierarchy.nodes[1];
-    let f64_at = |o: usize| f64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
-    let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
-    assert_eq!(
-        [f64_at(at), f64_at(at + 8), f64_at(at + 16), f64_at(at + 24)],
-        [n.bbox.min.x, n.bbox.min.y, n.bbox.max.x, n.bbox.max.y]
-    );
-    assert_eq!(
-        [
-            u32_at(at + 32),
-            u32_at(at + 36),
-            u32_at(at + 40),
-            u32_at(at + 44),
-            u32_at(at + 48),
-            u32_at(at + 52)
-        ],
-        [
-            n.first_child,
-            n.child_count,
-            n.seg_start,
-            n.seg_count,
-            n.depth,
-            baked.table_row[1]
-        ]
-    );
-    // Segment 3's record.
-    let at = s[1].offset as usize + 3 * 48;
-    let g = &baked.hierarchy.segments[3];
-    assert_eq!(
-        [
-            f64_at(at),
-            f64_at(at + 8),
-            f64_at(at + 16),
-            f64_at(at + 24),
-            f64_at(at + 32)
-        ],
-        [g.seg.a.x, g.seg.a.y, g.seg.b.x, g.seg.b.y, g.t]
-    );
-    assert_eq!(
-        [u32_at(at + 40), u32_at(at + 44)],
-        [baked.hierarchy.order[3], 0]
-    );
-    // Table value (row 2, kind 3, sample 1) at ((r * kinds + k) * n_theta + i) * 4.
-    let at = s[2].offset as usize + ((2 * 4 + 3) * 3 + 1) * 4;
-    assert_eq!(
-        f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()),
-        baked.tables[(2 * 4 + 3) * 3 + 1]
-    );
-}
-
-#[test]
-fn accessors_agree_with_baked() {
-    let baked = synthetic(&SyntheticSpec {
-        levels: 4,
-        segs_per_leaf: 3,
-        n_theta: 6,
-        r1_scales: 2,
-        seed: 5,
-    });
-    let bytes = cache::to_aligned_bytes(&baked);
-    let c = Cache::from_bytes(&bytes).unwrap();
-    assert_eq!(c.params(), baked.params);
-    assert_eq!(c.scene_hash(), &baked.scene_hash);
-    assert_eq!(c.node_count(), baked.hierarchy.nodes.len() as u64);
-    assert_eq!(c.segment_count(), baked.hierarchy.segments.len() as u64);
-    assert_eq!(c.table_kinds(), baked.params.table_kinds() as u64);
-    let kinds = baked.params.table_kinds();
-    let nt = baked.params.n_theta as usize;
-    for (i, n) in baked.hierarchy.nodes.iter().enumerate() {
-        let r = c.node(i).unwrap();
-        assert_eq!(r.bbox(), n.bbox);
-        assert_eq!(
-            r.children(),
-            n.children().start as u64..n.children().end as u64
-        );
-        let segs = c.segments(r).unwrap();
-        for (s, want) in segs.iter().zip(&baked.hierarchy.segments[n.seg_range()]) {
-            assert_eq!([s.a, s.b], [want.seg.a.to_array(), want.seg.b.to_array()]);
-        }
-        if !n.is_leaf() {
-            let row = baked.table_row[i] as usize;
-            for k in 0..kinds {
-                let start = (row * kinds + k) * nt;
-                assert_eq!(
-                    c.node_table(r, k).unwrap(),
-                    &baked.tables[start..start + nt]
-                );
-            }
-        }
-    }
 }
 
 /// C-MINOR, C-SECTION-UNKNOWN, C-HEADER-EXACT: a newer minor of the same major is readable: a trailing header field and an
@@ -440,105 +272,6 @@ fn check_scene_detects_stale() {
         "{msg}"
     );
     assert!(msg.contains("penumbra bake SCENE"), "{msg}");
-}
-
-/// C-WRITE-ATOMIC: the atomic write: parent created, no temp file left, old content replaced
-/// whole, inconsistent bakes refused before anything is written.
-#[test]
-fn atomic_write() {
-    let d = temp_dir("atomic");
-    let p = d.join("deeper/folder/scene.pbc");
-    cache::write(&p, &small()).unwrap();
-    let spec = SyntheticSpec {
-        levels: 3,
-        segs_per_leaf: 1,
-        n_theta: 2,
-        r1_scales: 0,
-        seed: 1,
-    };
-    cache::write(&p, &synthetic(&spec)).unwrap();
-    assert_eq!(
-        std::fs::read(&p).unwrap(),
-        cache::to_bytes(&synthetic(&spec))
-    );
-    let names: Vec<_> = std::fs::read_dir(p.parent().unwrap())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    assert_eq!(
-        names,
-        vec![std::ffi::OsString::from("scene.pbc")],
-        "a temp file was left behind"
-    );
-
-    let mut bad = small();
-    bad.table_row.pop();
-    let e = cache::write(&p, &bad).unwrap_err();
-    assert!(
-        matches!(
-            e.root(),
-            CacheError::BakedShape {
-                field: "table_row",
-                ..
-            }
-        ),
-        "{e}"
-    );
-    let mut bad = small();
-    bad.hierarchy.nodes[2].first_child = 1;
-    let e = cache::write(&p, &bad).unwrap_err();
-    assert!(matches!(e, CacheError::InvalidBaked(_)), "{e}");
-    assert!(
-        matches!(e.root(), CacheError::ChildRange { node: 2, .. }),
-        "{e}"
-    );
-    // Refused bakes leave the previous file untouched.
-    assert_eq!(
-        std::fs::read(&p).unwrap(),
-        cache::to_bytes(&synthetic(&spec))
-    );
-
-    // A folder where the file should be: refused by name (it is not a regular file,
-    // tests/bake_stream.rs has the other kinds), no temp file.
-    let e = cache::write(&d.join("deeper"), &small()).unwrap_err();
-    assert!(matches!(e, CacheError::NotRegularFile { .. }), "{e}");
-    assert!(e.to_string().contains("deeper"), "{e}");
-    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
-    std::fs::remove_dir_all(&d).unwrap();
-}
-
-/// C-OPEN-COST: open's work does not depend on the file size: it reads the prefix, the header,
-/// the padding and the root record only. Checked by counting: a cache whose body is
-/// entirely garbage (but whose hash is not checked) opens as long as those are intact.
-#[test]
-fn open_reads_only_header_padding_and_root() {
-    let baked = synthetic(&SyntheticSpec {
-        levels: 5,
-        segs_per_leaf: 2,
-        n_theta: 8,
-        r1_scales: 1,
-        seed: 3,
-    });
-    let mut bytes = cache::to_aligned_bytes(&baked);
-    let c = Cache::from_bytes(&bytes).unwrap();
-    // Every record byte after the root record becomes 0xff (NaN boxes, indices far out
-    // of range); the padding between sections stays zero.
-    let mut ranges: Vec<(usize, usize)> = c
-        .sections()
-        .iter()
-        .map(|s| (s.offset as usize, (s.offset + s.length) as usize))
-        .collect();
-    ranges[0].0 += 56;
-    drop(c);
-    let b = bytes.as_mut_slice();
-    for (from, to) in ranges {
-        for x in &mut b[from..to] {
-            *x = 0xff;
-        }
-    }
-    let c = Cache::from_bytes(&bytes).expect("open does not look past the root record");
-    assert!(c.verify().is_err());
-    assert!(c.node(1).is_err());
 }
 
 #[test]

@@ -17,11 +17,13 @@ mod error;
 pub mod format;
 mod open;
 mod reader;
-pub mod synthetic;
+#[cfg(test)]
+pub(crate) mod synthetic;
+#[cfg(test)]
+mod tests;
 mod verify;
 mod writer;
 
-pub use crate::atomic::remove_stale_temps;
 pub use aligned::{AlignedBytes, BUFFER_ALIGN};
 pub use cluster::Cluster;
 pub use error::{hex, CacheError};

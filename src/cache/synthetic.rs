@@ -1,5 +1,5 @@
-//! Deterministic synthetic [`Baked`] values of any size, for the cache's tests, benches
-//! and fuzz seeds. Not a bake: the tables are arbitrary numbers in [0, 1], but the
+//! Deterministic synthetic [`Baked`] values of any size, for the cache's tests
+//! (test-only: the bench `cache` bakes generated scenes instead). Not a bake: the tables are arbitrary numbers in [0, 1], but the
 //! structure (breadth-first quadtree, tiling segment ranges, rows in node order) is
 //! exactly what the format requires, so the result passes `Cache::verify`.
 //!
@@ -8,40 +8,29 @@
 
 use crate::bake::hierarchy::{Hierarchy, Node};
 use crate::bake::{BakeParams, Baked};
+use crate::cache::NO_ROW;
 use crate::geometry::{Aabb, DVec2, Segment};
 use crate::rng::Rng;
 use crate::scene::SceneSegment;
 
 /// The shape of a synthetic cache: a full quadtree.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SyntheticSpec {
+pub(crate) struct SyntheticSpec {
     /// Levels of the full quadtree (1: the root is the only node, a leaf).
-    pub levels: u32,
+    pub(crate) levels: u32,
     /// Segments in every leaf.
-    pub segs_per_leaf: u32,
+    pub(crate) segs_per_leaf: u32,
     /// θ samples per table.
-    pub n_theta: u32,
+    pub(crate) n_theta: u32,
     /// R1 scales (table kinds = 3 + this).
-    pub r1_scales: u32,
+    pub(crate) r1_scales: u32,
     /// Seed of the arbitrary coordinates and table values.
-    pub seed: u64,
+    pub(crate) seed: u64,
 }
 
 impl SyntheticSpec {
-    /// Nodes of the full quadtree: `(4^levels − 1) / 3`.
-    pub fn node_count(&self) -> u64 {
-        (4u64.pow(self.levels) - 1) / 3
-    }
-    /// Leaves: `4^(levels − 1)`.
-    pub fn leaf_count(&self) -> u64 {
-        4u64.pow(self.levels.saturating_sub(1))
-    }
-    /// Internal nodes: the table rows.
-    pub fn internal_count(&self) -> u64 {
-        self.node_count() - self.leaf_count()
-    }
     /// The bake parameters recorded in the header (valid ones, as a bake would have).
-    pub fn params(&self) -> BakeParams {
+    pub(crate) fn params(&self) -> BakeParams {
         BakeParams {
             leaf_size: self.segs_per_leaf,
             max_depth: self.levels.saturating_sub(1),
@@ -60,7 +49,7 @@ fn frac(rng: &mut Rng) -> f64 {
 }
 
 /// The `Baked` of `spec`: same spec, same value, on every platform.
-pub fn synthetic(spec: &SyntheticSpec) -> Baked {
+pub(crate) fn synthetic(spec: &SyntheticSpec) -> Baked {
     let levels = spec.levels.max(1);
     let params = spec.params();
     let mut rng = Rng::new(spec.seed);
@@ -135,7 +124,7 @@ pub fn synthetic(spec: &SyntheticSpec) -> Baked {
         .iter()
         .map(|n| {
             if n.is_leaf() {
-                u32::MAX
+                NO_ROW
             } else {
                 row += 1;
                 row - 1

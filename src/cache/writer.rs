@@ -217,7 +217,7 @@ pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
     check_shape(baked).map_err(|e| CacheError::InvalidBaked(Box::new(e)))?;
     let bytes = to_aligned_bytes(baked);
     check_bytes(&bytes)?;
-    write_bytes_atomic(path, bytes.as_ref())
+    crate::atomic::write_atomic(path, bytes.as_ref())
 }
 
 /// Run `plan` and stream its cache to `path`, atomically (same rules as [`write()`]),
