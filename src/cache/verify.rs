@@ -35,102 +35,107 @@ impl<D: AsRef<[u8]>> Cache<D> {
     /// permutation), every table row used by exactly one internal node, every table
     /// value finite.
     pub fn verify_structure(&self) -> Result<(), CacheError> {
-        let n = self.header.node_count as usize;
-        let segment_count = self.header.segment_count;
-        let mut reached = vec![false; n];
-        let mut row_used = vec![false; self.header.table_rows as usize];
-        let mut scene_seen = vec![false; segment_count as usize];
-        if let Some(r) = reached.first_mut() {
+        let mut walk = Walk {
+            reached: vec![false; self.header.node_count as usize],
+            row_used: vec![false; self.header.table_rows as usize],
+            scene_seen: vec![false; self.header.segment_count as usize],
+        };
+        if let Some(r) = walk.reached.first_mut() {
             *r = true;
         }
         let mut internal = 0u64;
-        for i in 0..n {
+        for i in 0..walk.reached.len() {
             let node = self.node(i)?;
-            let offset = self.node_offset(i as u64);
-            let shape = |node: u64, rule: String| CacheError::TreeShape {
-                node,
-                offset: self.node_offset(node),
-                rule,
-            };
-            // Parents come before their children, so by now every parent of `i` has
-            // been walked and marked it.
-            if !reached.get(i).copied().unwrap_or(false) {
-                return Err(shape(
-                    i as u64,
-                    "is the child of no node (unreachable from the root)".into(),
-                ));
-            }
+            self.check_reached(i, &walk.reached)?;
             if node.is_leaf() {
-                self.check_leaf_segments(node, &mut scene_seen)?;
+                self.check_leaf_segments(node, &mut walk.scene_seen)?;
                 continue;
             }
             internal += 1;
-            match row_used.get_mut(node.table_row as usize) {
-                Some(used) if !*used => *used = true,
-                _ => {
-                    return Err(CacheError::TableRowUse {
-                        row: node.table_row as u64,
-                        rule: "is used by two nodes",
-                    })
-                }
-            }
-            let mut next_seg = node.seg_start as u64;
-            for c in node.children() {
-                match reached.get_mut(c as usize) {
-                    Some(r) if !*r => *r = true,
-                    _ => {
-                        return Err(shape(
-                            c,
-                            format!("is a child of node {i} and of an earlier node"),
-                        ))
-                    }
-                }
-                let child = self.node(c as usize)?;
-                if child.depth as u64 != node.depth as u64 + 1 {
-                    return Err(shape(
-                        c,
-                        format!(
-                            "has depth {} but its parent {i} has depth {}",
-                            child.depth, node.depth
-                        ),
-                    ));
-                }
-                if child.seg_start as u64 != next_seg {
-                    return Err(shape(
-                        c,
-                        format!("segments start at {}, but the children of node {i} must tile its segments: expected {next_seg}", child.seg_start),
-                    ));
-                }
-                next_seg += child.seg_count as u64;
-                let inside = child.min[0] >= node.min[0]
-                    && child.min[1] >= node.min[1]
-                    && child.max[0] <= node.max[0]
-                    && child.max[1] <= node.max[1];
-                if child.seg_count > 0 && !inside {
-                    return Err(shape(
-                        c,
-                        format!("box is not inside the box of its parent {i}"),
-                    ));
-                }
-            }
-            if next_seg != node.seg_range().end {
-                return Err(CacheError::TreeShape {
-                    node: i as u64,
-                    offset,
-                    rule: format!(
-                        "children's segments end at {next_seg}, but the node's end at {}",
-                        node.seg_range().end
-                    ),
-                });
-            }
+            claim_row(node, &mut walk.row_used)?;
+            self.check_children(i, node, &mut walk.reached)?;
         }
-        if let Some(row) = row_used.iter().position(|u| !u) {
-            return Err(CacheError::TableRowUse {
-                row: row as u64,
-                rule: "is used by no node",
-            });
-        }
+        check_every_row_used(&walk.row_used)?;
         debug_assert_eq!(internal, self.header.table_rows);
+        self.check_tables_finite()
+    }
+
+    /// C-TREE: the error for `node` breaking `rule`.
+    fn tree_shape(&self, node: u64, rule: String) -> CacheError {
+        CacheError::TreeShape {
+            node,
+            offset: self.node_offset(node),
+            rule,
+        }
+    }
+
+    /// C-TREE: node `i` was reached from the root. Parents come before their children,
+    /// so by now every parent of `i` has been walked and marked it.
+    fn check_reached(&self, i: usize, reached: &[bool]) -> Result<(), CacheError> {
+        if reached.get(i).copied().unwrap_or(false) {
+            Ok(())
+        } else {
+            Err(self.tree_shape(
+                i as u64,
+                "is the child of no node (unreachable from the root)".into(),
+            ))
+        }
+    }
+
+    /// C-TREE: the children of internal node `i` are reached from it alone, one level
+    /// deeper, tile its segments in order and lie inside its box.
+    fn check_children(
+        &self,
+        i: usize,
+        node: &NodeRecord,
+        reached: &mut [bool],
+    ) -> Result<(), CacheError> {
+        let mut next_seg = node.seg_start as u64;
+        for c in node.children() {
+            match reached.get_mut(c as usize) {
+                Some(r) if !*r => *r = true,
+                _ => {
+                    return Err(self
+                        .tree_shape(c, format!("is a child of node {i} and of an earlier node")))
+                }
+            }
+            let child = self.node(c as usize)?;
+            if child.depth as u64 != node.depth as u64 + 1 {
+                return Err(self.tree_shape(
+                    c,
+                    format!(
+                        "has depth {} but its parent {i} has depth {}",
+                        child.depth, node.depth
+                    ),
+                ));
+            }
+            if child.seg_start as u64 != next_seg {
+                return Err(self.tree_shape(
+                    c,
+                    format!("segments start at {}, but the children of node {i} must tile its segments: expected {next_seg}", child.seg_start),
+                ));
+            }
+            next_seg += child.seg_count as u64;
+            if child.seg_count > 0 && !box_inside(child, node) {
+                return Err(
+                    self.tree_shape(c, format!("box is not inside the box of its parent {i}"))
+                );
+            }
+        }
+        if next_seg != node.seg_range().end {
+            return Err(self.tree_shape(
+                i as u64,
+                format!(
+                    "children's segments end at {next_seg}, but the node's end at {}",
+                    node.seg_range().end
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// C-TABLES: every table value is finite.
+    fn check_tables_finite(&self) -> Result<(), CacheError> {
         let tables = self.all_tables()?;
         if let Some(pos) = tables.iter().position(|v| !v.is_finite()) {
             let pos = pos as u64;
@@ -146,6 +151,8 @@ impl<D: AsRef<[u8]>> Cache<D> {
         Ok(())
     }
 
+    /// C-SEGMENT for the segments of `leaf`, marking their scene indices in
+    /// `scene_seen` (a permutation: each seen once).
     fn check_leaf_segments(
         &self,
         leaf: &NodeRecord,
@@ -160,37 +167,7 @@ impl<D: AsRef<[u8]>> Cache<D> {
                 offset,
                 rule,
             };
-            if s.pad != 0 {
-                // The pad field is the record's last 4 bytes; report the first non-zero one.
-                let pos = s
-                    .pad
-                    .to_le_bytes()
-                    .iter()
-                    .position(|b| *b != 0)
-                    .unwrap_or(0);
-                return Err(CacheError::NonZeroPadding {
-                    offset: offset + SEGMENT_RECORD_LEN - 4 + pos as u64,
-                    value: s.pad.to_le_bytes().get(pos).copied().unwrap_or(0),
-                });
-            }
-            if !s.a.iter().chain(s.b.iter()).all(|v| v.is_finite()) {
-                return Err(bad(format!("endpoints {:?} {:?} are not finite", s.a, s.b)));
-            }
-            if s.a == s.b {
-                return Err(bad(format!("has zero length (both ends at {:?})", s.a)));
-            }
-            if !(0.0..=1.0).contains(&s.t) {
-                return Err(bad(format!("transmittance {} is outside [0, 1]", s.t)));
-            }
-            let inside = |p: [f64; 2]| {
-                p[0] >= leaf.min[0]
-                    && p[0] <= leaf.max[0]
-                    && p[1] >= leaf.min[1]
-                    && p[1] <= leaf.max[1]
-            };
-            if !(inside(s.a) && inside(s.b)) {
-                return Err(bad("has an endpoint outside its leaf's box".into()));
-            }
+            check_segment_record(leaf, s, index, offset)?;
             match scene_seen.get_mut(s.scene_index as usize) {
                 Some(seen) if !*seen => *seen = true,
                 Some(_) => return Err(bad(format!("scene_index {} is used twice", s.scene_index))),
@@ -247,4 +224,91 @@ impl<D: AsRef<[u8]>> Cache<D> {
             tables: self.all_tables()?.to_vec(),
         })
     }
+}
+
+/// What the structural walk has seen so far.
+struct Walk {
+    /// Nodes reached from the root (C-TREE).
+    reached: Vec<bool>,
+    /// Table rows claimed by an internal node (C-ROWS).
+    row_used: Vec<bool>,
+    /// Scene indices of the segments walked (C-SEGMENT).
+    scene_seen: Vec<bool>,
+}
+
+/// C-ROWS: internal `node` claims its table row, which no other node has.
+fn claim_row(node: &NodeRecord, row_used: &mut [bool]) -> Result<(), CacheError> {
+    match row_used.get_mut(node.table_row as usize) {
+        Some(used) if !*used => {
+            *used = true;
+            Ok(())
+        }
+        _ => Err(CacheError::TableRowUse {
+            row: node.table_row as u64,
+            rule: "is used by two nodes",
+        }),
+    }
+}
+
+/// C-ROWS: after the walk, every table row was claimed.
+fn check_every_row_used(row_used: &[bool]) -> Result<(), CacheError> {
+    match row_used.iter().position(|u| !u) {
+        Some(row) => Err(CacheError::TableRowUse {
+            row: row as u64,
+            rule: "is used by no node",
+        }),
+        None => Ok(()),
+    }
+}
+
+/// C-TREE: `child`'s box is inside `parent`'s.
+fn box_inside(child: &NodeRecord, parent: &NodeRecord) -> bool {
+    child.min[0] >= parent.min[0]
+        && child.min[1] >= parent.min[1]
+        && child.max[0] <= parent.max[0]
+        && child.max[1] <= parent.max[1]
+}
+
+/// C-SEGMENT for record `s` (segment `index`, at byte `offset`) of `leaf`: zero
+/// padding, finite endpoints, non-zero length, `t` in [0, 1], inside the leaf's box.
+fn check_segment_record(
+    leaf: &NodeRecord,
+    s: &SegmentRecord,
+    index: u64,
+    offset: u64,
+) -> Result<(), CacheError> {
+    if s.pad != 0 {
+        // The pad field is the record's last 4 bytes; report the first non-zero one.
+        let pos = s
+            .pad
+            .to_le_bytes()
+            .iter()
+            .position(|b| *b != 0)
+            .unwrap_or(0);
+        return Err(CacheError::NonZeroPadding {
+            offset: offset + SEGMENT_RECORD_LEN - 4 + pos as u64,
+            value: s.pad.to_le_bytes().get(pos).copied().unwrap_or(0),
+        });
+    }
+    let rule = if !s.a.iter().chain(s.b.iter()).all(|v| v.is_finite()) {
+        format!("endpoints {:?} {:?} are not finite", s.a, s.b)
+    } else if s.a == s.b {
+        format!("has zero length (both ends at {:?})", s.a)
+    } else if !(0.0..=1.0).contains(&s.t) {
+        format!("transmittance {} is outside [0, 1]", s.t)
+    } else if !(point_inside(s.a, leaf) && point_inside(s.b, leaf)) {
+        "has an endpoint outside its leaf's box".into()
+    } else {
+        return Ok(());
+    };
+    Err(CacheError::BadSegment {
+        index,
+        offset,
+        rule,
+    })
+}
+
+/// `p` is inside `leaf`'s box (boundary included).
+fn point_inside(p: [f64; 2], leaf: &NodeRecord) -> bool {
+    p[0] >= leaf.min[0] && p[0] <= leaf.max[0] && p[1] >= leaf.min[1] && p[1] <= leaf.max[1]
 }
