@@ -114,6 +114,22 @@ impl BakePlan {
         1usize << self.params.k
     }
 
+    /// The store for this plan's per-θ results in `file`, from byte `base` on.
+    #[cfg(unix)]
+    pub(crate) fn file_store<'a>(
+        &self,
+        file: &'a std::fs::File,
+        base: u64,
+    ) -> super::FileStore<'a> {
+        super::FileStore::new(
+            file,
+            base,
+            self.params.n_theta as usize,
+            self.table_rows(),
+            self.cells(),
+        )
+    }
+
     /// Bytes the per-θ results of this plan take while it runs (past the end of the
     /// cache's temporary file when streamed by [`crate::cache::write_plan`]).
     pub fn store_bytes(&self) -> u64 {

@@ -1,6 +1,5 @@
 //! Where the first pass of a bake leaves its per-θ results for the second.
 
-use super::plan::BakePlan;
 use super::tables::ThetaOut;
 
 /// Where the first pass leaves its per-θ results until the second pass reads them back,
@@ -78,14 +77,21 @@ pub(crate) struct FileStore<'a> {
 
 #[cfg(unix)]
 impl<'a> FileStore<'a> {
-    /// The store for `plan`'s rows in `file`, from byte `base` on.
-    pub(crate) fn new(file: &'a std::fs::File, base: u64, plan: &BakePlan) -> Self {
+    /// The store for `n_rows` table rows of `n_theta` values, with `cells` density
+    /// cells a row, in `file` from byte `base` on ([`super::BakePlan::file_store`]).
+    pub(crate) fn new(
+        file: &'a std::fs::File,
+        base: u64,
+        n_theta: usize,
+        n_rows: usize,
+        cells: usize,
+    ) -> Self {
         FileStore {
             file,
             base,
-            n_theta: plan.params.n_theta as usize,
-            n_rows: plan.table_rows(),
-            cells: plan.cells(),
+            n_theta,
+            n_rows,
+            cells,
         }
     }
     fn block(&self) -> u64 {

@@ -6,8 +6,7 @@
 use bytemuck::{Pod, Zeroable};
 use serde::{Deserialize, Serialize};
 
-use super::error::CacheError;
-use crate::bake::BakeParams;
+use crate::bake::params::BakeParams;
 use crate::geometry::{Aabb, DVec2};
 
 /// `\x89 P B C \r \n \x1a \n`: non-ASCII first byte and the CR/LF/EOF bytes catch text
@@ -332,54 +331,6 @@ impl Prefix {
         w.bytes(&self.file_len.to_le_bytes());
         w.bytes(&self.content_hash);
         out
-    }
-
-    /// Magic, length and version checks only; the caller checks the rest.
-    pub fn parse(data: &[u8]) -> Result<Prefix, CacheError> {
-        let len = data.len() as u64;
-        let head = data.get(..MAGIC.len().min(data.len())).unwrap_or(&[]);
-        if head != &MAGIC[..head.len()] {
-            return Err(CacheError::BadMagic {
-                found: head.to_vec(),
-            });
-        }
-        let p = match data.get(..PREFIX_LEN) {
-            Some(p) => p,
-            None => {
-                return Err(CacheError::Truncated {
-                    what: "the 56-byte prefix",
-                    needed: PREFIX_LEN as u64,
-                    len,
-                })
-            }
-        };
-        let u16_at = |o: usize| {
-            p.get(o..o + 2)
-                .and_then(|s| s.try_into().ok())
-                .map(u16::from_le_bytes)
-                .unwrap_or(0)
-        };
-        let u32_at = |o: usize| {
-            p.get(o..o + 4)
-                .and_then(|s| s.try_into().ok())
-                .map(u32::from_le_bytes)
-                .unwrap_or(0)
-        };
-        let u64_at = |o: usize| {
-            p.get(o..o + 8)
-                .and_then(|s| s.try_into().ok())
-                .map(u64::from_le_bytes)
-                .unwrap_or(0)
-        };
-        let mut content_hash = [0u8; 32];
-        content_hash.copy_from_slice(p.get(HASH_RANGE).unwrap_or(&[0; 32]));
-        Ok(Prefix {
-            major: u16_at(MAJOR_OFFSET),
-            minor: u16_at(MINOR_OFFSET),
-            header_len: u32_at(HEADER_LEN_OFFSET),
-            file_len: u64_at(FILE_LEN_OFFSET),
-            content_hash,
-        })
     }
 }
 

@@ -32,4 +32,4 @@ pub use format::{
     FORMAT_MINOR, NO_ROW,
 };
 pub use reader::{Cache, SectionInfo};
-pub use writer::{check_baked, to_aligned_bytes, to_bytes, write, write_bytes_atomic, write_plan};
+pub use writer::{check_baked, to_aligned_bytes, to_bytes, write, write_plan};

@@ -489,3 +489,54 @@ fn section_name(index: usize, kind: u32) -> String {
         None => format!("of kind {kind} (sections[{index}])"),
     }
 }
+
+// Reading the prefix is the first check of `open`; the layout itself is in `format.rs`.
+impl Prefix {
+    /// Magic, length and version checks only; the caller checks the rest.
+    pub fn parse(data: &[u8]) -> Result<Prefix, CacheError> {
+        let len = data.len() as u64;
+        let head = data.get(..MAGIC.len().min(data.len())).unwrap_or(&[]);
+        if head != &MAGIC[..head.len()] {
+            return Err(CacheError::BadMagic {
+                found: head.to_vec(),
+            });
+        }
+        let p = match data.get(..PREFIX_LEN) {
+            Some(p) => p,
+            None => {
+                return Err(CacheError::Truncated {
+                    what: "the 56-byte prefix",
+                    needed: PREFIX_LEN as u64,
+                    len,
+                })
+            }
+        };
+        let u16_at = |o: usize| {
+            p.get(o..o + 2)
+                .and_then(|s| s.try_into().ok())
+                .map(u16::from_le_bytes)
+                .unwrap_or(0)
+        };
+        let u32_at = |o: usize| {
+            p.get(o..o + 4)
+                .and_then(|s| s.try_into().ok())
+                .map(u32::from_le_bytes)
+                .unwrap_or(0)
+        };
+        let u64_at = |o: usize| {
+            p.get(o..o + 8)
+                .and_then(|s| s.try_into().ok())
+                .map(u64::from_le_bytes)
+                .unwrap_or(0)
+        };
+        let mut content_hash = [0u8; 32];
+        content_hash.copy_from_slice(p.get(HASH_RANGE).unwrap_or(&[0; 32]));
+        Ok(Prefix {
+            major: u16_at(MAJOR_OFFSET),
+            minor: u16_at(MINOR_OFFSET),
+            header_len: u32_at(HEADER_LEN_OFFSET),
+            file_len: u64_at(FILE_LEN_OFFSET),
+            content_hash,
+        })
+    }
+}

@@ -269,7 +269,7 @@ pub fn write_plan(
         n_theta: plan.params.n_theta as u64,
     };
     #[cfg(unix)]
-    let store = crate::bake::FileStore::new(file, file_len, plan);
+    let store = plan.file_store(file, file_len);
     #[cfg(not(unix))]
     let store = IoStore(crate::bake::MemoryStore::new(
         plan.params.n_theta as usize,
@@ -502,10 +502,4 @@ fn emit_head<W: Write>(
     }
     out.put(&buf)?;
     out.pad_to(header.sections[2].offset)
-}
-
-/// Replace `path` with `bytes` atomically: [`crate::write_atomic`], under the name the
-/// other rooms still call (kept until they switch to the crate-root name).
-pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), CacheError> {
-    crate::atomic::write_atomic(path, bytes)
 }
