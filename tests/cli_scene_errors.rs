@@ -286,3 +286,32 @@ fn a_scene_with_surfaces_is_accepted_by_ff() {
     let f: f64 = stdout.split_whitespace().nth(1).unwrap().parse().unwrap();
     assert!((f - (2f64.sqrt() - 1.0)).abs() < 1e-12, "{stdout}");
 }
+
+#[test]
+fn endless_inputs_ff_and_import_of_dev_zero_fail_at_once_with_a_located_error() {
+    // They used to read 4 GiB of zeros before refusing the file as too large.
+    let zero = Path::new("/dev/zero");
+    if !zero.exists() {
+        return;
+    }
+    let dir = temp_dir("dev-zero");
+    let out = dir.join("out.scene");
+    let import = Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .arg("import")
+        .arg(zero)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .expect("run penumbra");
+    for o in [ff(zero), import] {
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.starts_with("error: /dev/zero:1:1: line is longer than the limit of 4096 bytes"),
+            "{err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -347,12 +347,6 @@ fn refusals_are_located() {
             "(surface 2 is between)",
         ),
         (
-            format!("{HEAD}S 1 1 2 0 0 0 0.9 a\nS 2 1 2 0 1 0 0.9 b\nS 3 1 2 0 2 0 0.9 c\n"),
-            8,
-            11,
-            "nested subsurfaces",
-        ),
-        (
             format!("{HEAD}S 1 1 2 0 0 2 0.9 a\nS 2 2 3 0 0 0 0.9 b\n"),
             6,
             13,
@@ -1028,4 +1022,233 @@ fn an_obstruction_on_a_surface_segment_is_dropped_so_the_face_still_sees() {
     let f = v["F"][w][l].as_f64().unwrap();
     assert!((f - want).abs() < 1e-9, "{f} vs {want}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---- issue 16: truncated files, endless inputs, nested subsurfaces --------------------------
+
+#[test]
+fn truncated_vs2_cut_mid_record_is_refused_where_it_ends() {
+    // A complete file, then the same file cut in the middle of a record at every byte of
+    // its last two records: each cut is refused at the point where the file ends (View2D
+    // itself runs such a file with made-up values for what is missing).
+    let full = format!("{HEAD}S 1 1 2 0 0 0 0.90 floor\nS 2 2 3 0 0 0 0.90 right\nEnd of data\n");
+    assert!(convert(full.as_bytes(), F).is_ok());
+    let records_end = full.find("End of data").unwrap();
+    let last_two = full[..records_end - 1].rfind("\nS 1").unwrap() + 1;
+    for cut in last_two + 1..records_end - 1 {
+        let text = &full[..cut];
+        if text.ends_with('\n') {
+            continue;
+        }
+        let (line, column, m, e) = refused(text);
+        let last = text.rsplit('\n').next().unwrap();
+        assert!(matches!(e, ImportError::Truncated { .. }), "{m}");
+        assert_eq!(
+            (line, column),
+            (text.matches('\n').count() + 1, last.chars().count() + 1),
+            "{m}"
+        );
+        assert!(m.contains("no `End of data` record"), "{m}");
+        assert!(m.contains("truncated"), "{m}");
+    }
+    // Cut inside `End of data` itself: `E`, `En`, ... is the end record (View2D reads
+    // only its first letter), so that file is whole.
+    assert!(convert(full[..records_end + 1].as_bytes(), F).is_ok());
+}
+
+#[test]
+fn vs2_without_end_of_data_is_read_to_its_end_as_view2d_does_and_says_so() {
+    // View2D reads a file without `End of data` to its end (its reader stops at EOF);
+    // so does the import, when the file ends at a line ending, and the scene text notes it.
+    let text = format!("{HEAD}S 1 1 2 0 0 0 0.9 floor\n");
+    let (out, s) = convert(text.as_bytes(), F).unwrap();
+    assert_eq!(s.surfaces.len(), 1);
+    assert!(out.contains("# note: no `End of data` record"), "{out}");
+    let (out, _) = convert(format!("{text}End of data\n").as_bytes(), F).unwrap();
+    assert!(!out.contains("End of data` record"), "{out}");
+}
+
+#[test]
+fn endless_input_dev_zero_is_refused_at_once_not_read_to_4_gib() {
+    let zero = Path::new("/dev/zero");
+    if !zero.exists() {
+        return;
+    }
+    for e in [
+        penumbra::scene::load(zero).unwrap_err(),
+        load_any(zero).unwrap_err(),
+        import::convert_file(zero).unwrap_err(),
+    ] {
+        let m = e.to_string();
+        assert!(
+            m.starts_with("/dev/zero:1:1: line is longer than the limit of 4096 bytes"),
+            "{m}"
+        );
+        assert!(m.contains("not a regular file"), "{m}");
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_small_scene_through_a_fifo_still_loads() {
+    let dir = temp_dir("fifo");
+    for (name, text) in [
+        (
+            "in.fifo",
+            format!("{HEAD}S 1 1 2 0 0 0 0.9 floor\nEnd of data\n"),
+        ),
+        ("scene.fifo", "0 0 1 0\n".to_string()),
+    ] {
+        let fifo = dir.join(name);
+        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let (path, bytes) = (fifo.clone(), text.clone().into_bytes());
+        let writer = std::thread::spawn(move || std::fs::write(path, bytes).unwrap());
+        let s = load_any(&fifo).unwrap();
+        writer.join().unwrap();
+        assert_eq!(s.segments.len(), 1, "{name}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// View2D 3.5's printed view factors for its test files (`view2d IN.vs2 OUT.txt`, the
+/// rows of OUT.txt), with the surface lengths of its second line.
+const VIEW2D_TEST9_LENGTHS: [f64; 10] = [2., 2., 1., 2., 1., 2., 2., 1., 2., 1.];
+const VIEW2D_TEST9: &str = "\
+0.000000 0.000000 0.000000 0.191435 0.060258 0.199074 0.200633 0.096908 0.191435 0.060258
+0.000000 0.000000 0.000000 0.118907 0.080935 0.200633 0.259186 0.140498 0.118907 0.080935
+0.000000 0.000000 0.000000 0.106913 0.074543 0.193816 0.280996 0.162278 0.106913 0.074543
+0.191435 0.118907 0.053456 0.000000 0.000000 0.191435 0.118907 0.053456 0.178840 0.093563
+0.120515 0.161869 0.074543 0.000000 0.000000 0.120515 0.161869 0.074543 0.187126 0.099020
+0.199074 0.200633 0.096908 0.191435 0.060258 0.000000 0.000000 0.000000 0.191435 0.060258
+0.200633 0.259186 0.140498 0.118907 0.080935 0.000000 0.000000 0.000000 0.118907 0.080935
+0.193816 0.280996 0.162278 0.106913 0.074543 0.000000 0.000000 0.000000 0.106913 0.074543
+0.191435 0.118907 0.053456 0.178840 0.093563 0.191435 0.118907 0.053456 0.000000 0.000000
+0.120515 0.161869 0.074543 0.187126 0.099020 0.120515 0.161869 0.074543 0.000000 0.000000";
+const VIEW2D_TEST11_LENGTHS: [f64; 13] = [3., 2., 1., 2., 2., 3., 2., 4., 1., 1., 3., 1., 1.];
+const VIEW2D_TEST11: &str = "\
+0.000000 0.000000 0.000000 0.000000 0.132149 0.117376 0.116233 0.265924 0.069668 0.065087 0.160865 0.028345 0.044353
+0.000000 0.000000 0.000000 0.000000 0.043297 0.091698 0.115544 0.306624 0.063853 0.093563 0.155799 0.048687 0.080935
+0.000000 0.000000 0.000000 0.000000 0.042527 0.087882 0.115440 0.314832 0.063193 0.099020 0.147951 0.054613 0.074543
+0.000000 0.000000 0.000000 0.000000 0.099224 0.217792 0.117725 0.296242 0.096291 0.055539 0.066488 0.031422 0.019276
+0.198224 0.043297 0.021263 0.099224 0.000000 0.000000 0.167260 0.134518 0.038967 0.021263 0.163898 0.056043 0.056043
+0.117376 0.061132 0.029294 0.145195 0.000000 0.000000 0.066714 0.190599 0.066391 0.029294 0.173988 0.060008 0.060008
+0.174349 0.115544 0.057720 0.117725 0.167260 0.100071 0.000000 0.000000 0.000000 0.000000 0.195175 0.050809 0.021347
+0.199443 0.153312 0.078708 0.148121 0.067259 0.142949 0.000000 0.000000 0.000000 0.000000 0.115806 0.052422 0.041981
+0.209003 0.127707 0.063193 0.192582 0.077934 0.199173 0.000000 0.000000 0.000000 0.000000 0.073596 0.022176 0.034637
+0.195261 0.187126 0.099020 0.111078 0.042527 0.087882 0.000000 0.000000 0.000000 0.000000 0.147951 0.074543 0.054613
+0.160865 0.103866 0.049317 0.044325 0.109265 0.173988 0.130117 0.154407 0.024532 0.049317 0.000000 0.000000 0.000000
+0.085035 0.097374 0.054613 0.062844 0.112086 0.180025 0.101617 0.209687 0.022176 0.074543 0.000000 0.000000 0.000000
+0.133060 0.161869 0.074543 0.038552 0.112086 0.180025 0.042694 0.167922 0.034637 0.054613 0.000000 0.000000 0.000000";
+
+/// `penumbra matrix --exact --json` of the import of `name`: names, lengths, F.
+fn exact_matrix_of_import(name: &str) -> (Vec<String>, Vec<f64>, Vec<Vec<f64>>) {
+    let dir = temp_dir(name);
+    let out = dir.join("imported.scene");
+    run_ok(&[
+        "import".as_ref(),
+        vs2_path(name).as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    let m = run_ok(&[
+        "matrix".as_ref(),
+        out.as_os_str(),
+        "--exact".as_ref(),
+        "--json".as_ref(),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let floats = |x: &serde_json::Value| -> Vec<f64> {
+        x.as_array()
+            .unwrap()
+            .iter()
+            .map(|y| y.as_f64().unwrap())
+            .collect()
+    };
+    let names = v["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap().to_string())
+        .collect();
+    let f = v["F"].as_array().unwrap().iter().map(floats).collect();
+    (names, floats(&v["lengths"]), f)
+}
+
+/// Penumbra's exact F of an imported View2D test file against View2D's printed rows.
+/// Both files have integer vertices (exact in View2D's 32-bit floats) and no
+/// obstruction, so View2D's values are its closed-form (unobstructed) view factors and
+/// its adaptive error does not enter; what is left is its 6-decimal print (5e-7) and
+/// its single-precision lengths and subtractions in `Separate` (about 1e-7 relative).
+/// Tolerance: 1.5e-6.
+fn matches_view2d(name: &str, lengths: &[f64], rows: &str) {
+    let (names, got_lengths, f) = exact_matrix_of_import(name);
+    let want: Vec<String> = (1..=lengths.len())
+        .map(|k| format!("surface_{k}"))
+        .collect();
+    assert_eq!(names, want, "{name}");
+    assert_eq!(got_lengths, lengths, "{name}");
+    let mut worst = 0.0f64;
+    for (i, row) in rows.lines().enumerate() {
+        for (j, x) in row.split_whitespace().enumerate() {
+            let v2d: f64 = x.parse().unwrap();
+            let d = (f[i][j] - v2d).abs();
+            worst = worst.max(d);
+            assert!(
+                d < 1.5e-6,
+                "{name}: F({}, {}) = {} vs View2D {v2d}",
+                i + 1,
+                j + 1,
+                f[i][j]
+            );
+        }
+    }
+    eprintln!("{name}: largest |penumbra - View2D| = {worst:.1e}");
+}
+
+#[test]
+fn nested_subsurfaces_of_view2d_test9_are_supported_and_match_view2d() {
+    // Surface 1 holds 2 which holds 3 (and so on around the box): each surface is its
+    // segment without its direct subsurfaces, as View2D's Separate makes it.
+    let (_, s) = imported("test9.vs2");
+    let pieces: Vec<Segment> = [
+        "surface_1",
+        "surface_1~2",
+        "surface_2",
+        "surface_2~2",
+        "surface_3",
+    ]
+    .iter()
+    .map(|n| seg_of(&s, n))
+    .collect();
+    assert_eq!(
+        pieces,
+        [
+            Segment::from_coords(0., 0., 1., 0.),
+            Segment::from_coords(4., 0., 5., 0.),
+            Segment::from_coords(1., 0., 2., 0.),
+            Segment::from_coords(3., 0., 4., 0.),
+            Segment::from_coords(2., 0., 3., 0.),
+        ]
+    );
+    matches_view2d("test9.vs2", &VIEW2D_TEST9_LENGTHS, VIEW2D_TEST9);
+}
+
+#[test]
+fn nested_subsurfaces_of_view2d_test11_are_supported_and_match_view2d() {
+    // Test 11 puts a second subsurface (4) of base 1 after a nested one (3, of 2): View2D
+    // allows any subsurfaces between a subsurface and its base.
+    matches_view2d("test11.vs2", &VIEW2D_TEST11_LENGTHS, VIEW2D_TEST11);
+}
+
+#[test]
+fn a_plain_surface_between_a_subsurface_and_its_base_is_still_refused_with_nesting() {
+    let text = format!(
+        "{HEAD}V 5 .25 0\nV 6 .75 0\nV 7 .4 0\nV 8 .6 0\n\
+         S 1 1 2 0 0 0 0.9 a\nS 2 5 6 0 1 0 0.9 b\nS 3 7 8 0 2 0 0.9 c\nS 4 2 3 0 0 0 0.9 d\nS 5 7 8 0 2 0 0.9 e\n"
+    );
+    let (line, column, m, _) = refused(text);
+    assert_eq!((line, column), (14, 11), "{m}");
+    assert!(m.contains("(surface 4 is between)"), "{m}");
 }

@@ -1575,3 +1575,118 @@ fn bundled_room_scene_has_its_surfaces_facing_into_the_room() {
         .sum();
     assert_eq!(floor, 6.0);
 }
+
+// ---- issue 16 item 6: an emissivity whose reflectance rounds to 1 ---------------------------
+
+#[test]
+fn s_surface_emissivity_whose_reflectance_rounds_to_1_is_refused_at_its_field() {
+    // 1 - e rounds to 1 for e <= 2^-54: the reader used to accept it (reflectance 1), the
+    // solver then failed without a location, and to_text wrote `reflectance=1.0`, which the
+    // reader refuses. Now the field itself is refused, as written.
+    for value in ["1e-17", "1e-300", "5.551115123125783e-17", "5e-324"] {
+        let text = v2(&format!("0 0 1 0\n1 0 1 1 name=w emissivity={value}\n"));
+        let (line, col, msg) = err_at(&text);
+        assert_eq!((line, col), (3, 16), "{msg}");
+        assert!(
+            msg.contains(&format!(
+                "field 6 (emissivity): {value} is outside (2^-54, 1]"
+            )),
+            "{msg}"
+        );
+        assert!(msg.contains("rounds to 1"), "{msg}");
+        assert!(!msg.contains("reflectance 1 must"), "{msg}");
+    }
+    // Just above 2^-54 the reflectance is the float below 1, and it survives its text.
+    let s = ok(&v2("0 0 1 0 emissivity=5.551115123125784e-17\n"));
+    assert_eq!(s.surfaces[0].reflectance, 1.0 - f64::EPSILON / 2.0);
+    let back = parse(s.to_text().as_bytes(), F).unwrap();
+    assert_eq!(back.surfaces, s.surfaces);
+}
+
+/// Version 2 segment lines with surface keys drawn from values at the edges of their
+/// ranges (tiny emissivities, subnormals, -0, 1 - ulp), so that whatever the reader
+/// accepts can be written back.
+fn v2_lines_at_the_edges() -> impl Strategy<Value = String> {
+    let number = prop_oneof![
+        Just("0"),
+        Just("-0"),
+        Just("1"),
+        Just("0.5"),
+        Just("1e-17"),
+        Just("5.551115123125783e-17"),
+        Just("5.551115123125784e-17"),
+        Just("1.1102230246251565e-16"),
+        Just("5e-324"),
+        Just("0.9999999999999999"),
+        Just("1e300"),
+        Just("2"),
+    ];
+    let key = prop_oneof![
+        Just("name=a".to_string()),
+        Just("name=b".to_string()),
+        Just("name=surface1".to_string()),
+        Just("combine=a".to_string()),
+        Just("combine=surface1".to_string()),
+        number.clone().prop_map(|v| format!("emission={v}")),
+        number.clone().prop_map(|v| format!("reflectance={v}")),
+        number.clone().prop_map(|v| format!("emissivity={v}")),
+    ];
+    let coord = prop_oneof![
+        Just("0"),
+        Just("1"),
+        Just("-0"),
+        Just("5e-324"),
+        Just("1e150")
+    ];
+    let line = (
+        prop::collection::vec(coord, 4),
+        prop::option::of(number),
+        prop::collection::vec(key, 0..4),
+    )
+        .prop_map(|(c, t, keys)| {
+            let mut l = c.join(" ");
+            if let Some(t) = t {
+                l.push(' ');
+                l.push_str(t);
+            }
+            for k in keys {
+                l.push(' ');
+                l.push_str(&k);
+            }
+            l
+        });
+    (
+        prop::collection::vec(line, 1..6),
+        prop::option::of(prop_oneof![Just("enclosure=0"), Just("enclosure=1")]),
+    )
+        .prop_map(|(lines, directive)| {
+            let mut t = String::from(V2);
+            if let Some(d) = directive {
+                t.push_str(d);
+                t.push('\n');
+            }
+            for l in lines {
+                t.push_str(&l);
+                t.push('\n');
+            }
+            t
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1616_2026), ..ProptestConfig::default() })]
+
+    /// S-WRITE: whatever the reader accepts, its canonical text reads back to the same
+    /// segments, surfaces and enclosure flag, bit for bit.
+    #[test]
+    fn s_write_to_text_round_trips_whatever_the_reader_accepts(text in v2_lines_at_the_edges()) {
+        if let Ok(s) = parse(text.as_bytes(), F) {
+            let written = s.to_text();
+            let back = parse(written.as_bytes(), F)
+                .map_err(|e| TestCaseError::fail(format!("{e}\nread:\n{text}\nwritten:\n{written}")))?;
+            prop_assert_eq!(&back.segments, &s.segments);
+            prop_assert_eq!(&back.surfaces, &s.surfaces);
+            prop_assert_eq!(back.enclosure, s.enclosure);
+        }
+    }
+}

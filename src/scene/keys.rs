@@ -225,7 +225,16 @@ pub(super) fn surface_keys(
                     return Err(out_of_range("(0, 1]"));
                 }
                 // Kirchhoff for an opaque grey surface; 1 - e is exact for e >= 0.5.
-                keys.reflectance = 1.0 - e;
+                // Below 2^-54, 1 - e rounds to 1: a reflectance the reader refuses, so
+                // the emissivity that gives it is refused here, as written.
+                let r = 1.0 - e;
+                if r >= 1.0 {
+                    return Err(out_of_range(
+                        "(2^-54, 1] (at or below 2^-54 ≈ 5.55e-17 the reflectance 1 - e \
+                         rounds to 1: a surface must absorb some light)",
+                    ));
+                }
+                keys.reflectance = r;
             }
             "combine" => {
                 keys.combine = Some((key_name(ctx, kv, key)?, ctx.column(kv.start)));

@@ -90,6 +90,17 @@ pub enum LineError {
         /// The cap, in bytes ([`MAX_LINE_BYTES`] unless a caller set another).
         limit: usize,
     },
+
+    /// A line of an input that is not a regular file (a pipe, a FIFO, a device such as
+    /// `/dev/zero`) ran past the line cap: reading stopped there instead of reading an
+    /// input that may never end. Check that the input is a file of the expected kind.
+    #[error("{at}: line is longer than the limit of {limit} bytes (the input is not a regular file: reading stopped there)")]
+    StreamLineTooLong {
+        /// Column 1 of the line.
+        at: Location,
+        /// The cap, in bytes ([`MAX_LINE_BYTES`] unless a caller set another).
+        limit: usize,
+    },
 }
 
 impl LineError {
@@ -99,7 +110,8 @@ impl LineError {
             LineError::FileTooLarge { at, .. }
             | LineError::InvalidUtf8 { at, .. }
             | LineError::LoneCarriageReturn { at }
-            | LineError::LineTooLong { at, .. } => at,
+            | LineError::LineTooLong { at, .. }
+            | LineError::StreamLineTooLong { at, .. } => at,
         }
     }
 }
@@ -283,9 +295,16 @@ impl<'a> Iterator for Lines<'a> {
 /// and at most one byte past the cap read, in case the file grows meanwhile. A size
 /// beyond the cap is reported as the reader's error `E`; `refuse_directory` names a
 /// directory as such instead of leaving it to the operating system's read error.
+///
+/// An input that is not a regular file (a pipe, a FIFO, a device) has no size to check
+/// first and may never end (`/dev/zero`): it is read in chunks, and reading stops with
+/// [`LineError::StreamLineTooLong`] as soon as a line runs past `max_line` bytes (the
+/// formats that read through here refuse such a line anyway), so that an endless input
+/// without line feeds fails at once. One of endless short lines still stops at `limit`.
 pub(crate) fn read_capped<E>(
     path: &Path,
     limit: u64,
+    max_line: usize,
     refuse_directory: bool,
 ) -> crate::Result<Vec<u8>>
 where
@@ -301,10 +320,40 @@ where
             "is a directory, not an input file",
         )));
     }
-    check_size(meta.len(), limit, &path.display().to_string()).map_err(E::from)?;
+    let name = path.display().to_string();
+    check_size(meta.len(), limit, &name).map_err(E::from)?;
     let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
-    file.take(limit.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(io)?;
+    let mut capped = file.take(limit.saturating_add(1));
+    if meta.is_file() {
+        capped.read_to_end(&mut bytes).map_err(io)?;
+        return Ok(bytes);
+    }
+    // Slack for a CR before the LF and a byte order mark on line 1: a line the format
+    // accepts never stops the read; a longer one that slips through is refused by the
+    // format's reader.
+    let run_cap = max_line.saturating_add(BOM.len() + 1);
+    let mut chunk = vec![0u8; 1 << 16];
+    let (mut line, mut line_start) = (1usize, 0usize);
+    loop {
+        let n = match capped.read(&mut chunk) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(io(e)),
+        };
+        let new = chunk.get(..n).unwrap_or_default();
+        for (i, _) in new.iter().enumerate().filter(|(_, &b)| b == b'\n') {
+            line += 1;
+            line_start = bytes.len() + i + 1;
+        }
+        bytes.extend_from_slice(new);
+        if bytes.len() - line_start > run_cap {
+            return Err(E::from(LineError::StreamLineTooLong {
+                at: Location::new(&name, line, 1),
+                limit: max_line,
+            })
+            .into());
+        }
+    }
     Ok(bytes)
 }

@@ -10,7 +10,12 @@ use std::path::Path;
 
 /// Read and parse a scene file.
 pub fn load(path: &Path) -> crate::Result<Scene> {
-    let bytes = lines::read_capped::<SceneError>(path, Limits::DEFAULT.max_file_bytes, false)?;
+    let bytes = lines::read_capped::<SceneError>(
+        path,
+        Limits::DEFAULT.max_file_bytes,
+        Limits::DEFAULT.max_line_bytes,
+        false,
+    )?;
     Ok(parse(&bytes, &path.display().to_string())?)
 }
 

@@ -309,18 +309,24 @@ impl LineContext<'_> {
     }
 }
 
-/// One line without its ending.
-pub(super) fn parse_line(ctx: &LineContext) -> Result<Line, SceneError> {
-    let line = ctx.line.text;
-    let at = |byte: usize| ctx.at(byte);
-    // One pass splits the fields, reads their numbers and stops at a comment (lone CRs
-    // were refused for the whole line before). Field errors wait until the whole line
-    // is split, because a wrong field count is reported first. The first six fields are
-    // kept: a sixth is enough to know that the count is wrong. The scan of numbers stops
-    // at the first field holding `=`: the rest of the line is key=value fields.
-    let mut fields = [Field::default(); 6];
-    let mut count = 0usize;
-    let mut keys_start = None;
+/// The fields of a line as one scan splits them: the first six (a sixth is enough to
+/// know that the count is wrong), how many there are before any `key=value` field, and
+/// the byte where the `key=value` fields start.
+struct SplitLine {
+    fields: [Field; 6],
+    count: usize,
+    keys_start: Option<usize>,
+}
+
+/// One pass splits the fields, reads their numbers and stops at a comment (lone CRs
+/// were refused for the whole line before). The scan of numbers stops at the first
+/// field holding `=`: the rest of the line is key=value fields.
+fn split_line(line: &str) -> SplitLine {
+    let mut split = SplitLine {
+        fields: [Field::default(); 6],
+        count: 0,
+        keys_start: None,
+    };
     let bytes = line.as_bytes();
     let mut i = 0usize;
     loop {
@@ -340,128 +346,141 @@ pub(super) fn parse_line(ctx: &LineContext) -> Result<Line, SceneError> {
                             i += 1;
                         }
                         if bytes.get(start..i).is_some_and(|f| f.contains(&b'=')) {
-                            keys_start = Some(start);
+                            split.keys_start = Some(start);
                             break;
                         }
                         None
                     }
                 };
-                if let Some(f) = fields.get_mut(count) {
+                if let Some(f) = split.fields.get_mut(split.count) {
                     *f = Field {
                         start,
                         end: i,
                         value,
                     };
                 }
-                count += 1;
+                split.count += 1;
             }
         }
     }
-    if let Some(k) = keys_start {
-        if ctx.version < 2 {
-            let end = k + bytes
-                .get(k..)
-                .unwrap_or_default()
-                .iter()
-                .position(|&b| ends_field(Some(&b)))
-                .unwrap_or(bytes.len() - k);
-            return Err(SceneError::NeedsVersion2 {
-                at: at(k),
-                field: count + 1,
-                text: quote(line.get(k..end).unwrap_or_default()),
-                found: if ctx.explicit_version {
-                    " (line 1 says version 1)"
-                } else {
-                    ""
-                },
-            });
-        }
-        if count == 0 {
-            let (value, column) = directive(&ctx.line, k)?;
-            return Ok(Line::Enclosure { value, column });
-        }
+    split
+}
+
+/// S-VERSION: a `key=value` field (at byte `k`, after `count` fields) in a version 1
+/// file.
+fn needs_version_2(ctx: &LineContext, k: usize, count: usize) -> SceneError {
+    let line = ctx.line.text;
+    let bytes = line.as_bytes();
+    let end = k + bytes
+        .get(k..)
+        .unwrap_or_default()
+        .iter()
+        .position(|&b| ends_field(Some(&b)))
+        .unwrap_or(bytes.len() - k);
+    SceneError::NeedsVersion2 {
+        at: ctx.at(k),
+        field: count + 1,
+        text: quote(line.get(k..end).unwrap_or_default()),
+        found: if ctx.explicit_version {
+            " (line 1 says version 1)"
+        } else {
+            ""
+        },
     }
-    match count {
-        0 => return Ok(Line::Blank),
-        4 | 5 => {}
-        _ => {
-            let (column_byte, found) = if count < 4 {
-                (
-                    fields.get(count - 1).map_or(0, |f| f.end),
-                    count.to_string(),
-                )
-            } else {
-                (
-                    fields.get(5).map_or(0, |f| f.start),
-                    "6 or more".to_string(),
-                )
-            };
-            let loc = at(column_byte);
-            let what = if keys_start.is_some() {
-                format!("expected 4 or 5 numbers (x0 y0 x1 y1 [t]) before the key=value fields, found {found}")
-            } else {
-                format!("expected 4 or 5 fields (x0 y0 x1 y1 [t]), found {found}")
-            };
-            return Err(SceneError::Syntax {
-                file: loc.file,
-                line: loc.line,
-                column: loc.column,
-                what,
-            });
-        }
+}
+
+/// S-COUNT: a segment line with a number count other than 4 or 5.
+fn wrong_count(ctx: &LineContext, split: &SplitLine) -> SceneError {
+    let count = split.count;
+    let (column_byte, found) = if count < 4 {
+        (
+            split.fields.get(count.wrapping_sub(1)).map_or(0, |f| f.end),
+            count.to_string(),
+        )
+    } else {
+        (
+            split.fields.get(5).map_or(0, |f| f.start),
+            "6 or more".to_string(),
+        )
+    };
+    let loc = ctx.at(column_byte);
+    let what = if split.keys_start.is_some() {
+        format!(
+            "expected 4 or 5 numbers (x0 y0 x1 y1 [t]) before the key=value fields, found {found}"
+        )
+    } else {
+        format!("expected 4 or 5 fields (x0 y0 x1 y1 [t]), found {found}")
+    };
+    SceneError::Syntax {
+        file: loc.file,
+        line: loc.line,
+        column: loc.column,
+        what,
     }
-    let mut v = [0.0f64; 5];
-    for (k, (f, slot)) in fields.iter().zip(v.iter_mut()).take(count).enumerate() {
-        let text = || quote(line.get(f.start..f.end).unwrap_or_default());
-        let name = FIELD_NAMES.get(k).copied().unwrap_or("?");
-        let field = k + 1;
-        let x = match f.value {
-            Some(x) => x,
-            None => {
-                let raw = line.get(f.start..f.end).unwrap_or_default();
-                return Err(SceneError::NotANumber {
-                    at: at(f.start),
-                    field,
-                    name,
-                    text: text(),
-                    hint: hint_for(raw),
-                });
-            }
-        };
-        if x.is_infinite() {
-            return Err(SceneError::Overflow {
-                at: at(f.start),
+}
+
+/// Field `k` (0-based) of a segment line as a value: a number of the grammar, finite,
+/// within its range (S-NUM, S-OVERFLOW, S-COORD, S-T).
+fn field_value(ctx: &LineContext, k: usize, f: &Field) -> Result<f64, SceneError> {
+    let raw = ctx.line.text.get(f.start..f.end).unwrap_or_default();
+    let at = ctx.at(f.start);
+    let name = FIELD_NAMES.get(k).copied().unwrap_or("?");
+    let field = k + 1;
+    let Some(x) = f.value else {
+        return Err(SceneError::NotANumber {
+            at,
+            field,
+            name,
+            text: quote(raw),
+            hint: hint_for(raw),
+        });
+    };
+    if x.is_infinite() {
+        return Err(SceneError::Overflow {
+            at,
+            field,
+            name,
+            text: quote(raw),
+        });
+    }
+    if k < 4 {
+        if x.abs() > MAX_ABS_COORDINATE {
+            return Err(SceneError::CoordinateTooLarge {
+                at,
                 field,
                 name,
-                text: text(),
+                text: quote(raw),
             });
         }
-        if k < 4 {
-            if x.abs() > MAX_ABS_COORDINATE {
-                return Err(SceneError::CoordinateTooLarge {
-                    at: at(f.start),
-                    field,
-                    name,
-                    text: text(),
-                });
-            }
-        } else if !(0.0..=1.0).contains(&x) {
-            return Err(SceneError::Transmittance {
-                at: at(f.start),
-                text: text(),
-            });
-        }
-        *slot = x;
+    } else if !(0.0..=1.0).contains(&x) {
+        return Err(SceneError::Transmittance {
+            at,
+            text: quote(raw),
+        });
+    }
+    Ok(x)
+}
+
+/// The segment of a line whose 4 or 5 number fields were checked one by one: of the
+/// segment's own rule only the length can still fail (S-ZERO).
+fn segment_of(ctx: &LineContext, split: &SplitLine) -> Result<SceneSegment, SceneError> {
+    let mut v = [0.0f64; 5];
+    for (k, (f, slot)) in split
+        .fields
+        .iter()
+        .zip(v.iter_mut())
+        .take(split.count)
+        .enumerate()
+    {
+        *slot = field_value(ctx, k, f)?;
     }
     let [x0, y0, x1, y1, t] = v;
     let seg = Segment::from_coords(x0, y0, x1, y1);
     // -0 and +0 mean the same opacity; one value keeps comparisons and output simple.
     let t = if t == 0.0 { 0.0 } else { t };
     let segment = SceneSegment { seg, t };
-    // The fields' checks above name the field at fault, so of the segment's own rule
-    // only the length can still fail here.
     if let Err(fault) = segment.check() {
-        let at = at(fields[0].start);
+        let at = ctx.at(split.fields[0].start);
         return Err(match fault {
             SegmentFault::ZeroLength => SceneError::ZeroLength {
                 at,
@@ -476,15 +495,37 @@ pub(super) fn parse_line(ctx: &LineContext) -> Result<Line, SceneError> {
             },
         });
     }
-    let keys = match keys_start {
+    Ok(segment)
+}
+
+/// One line without its ending. Field errors wait until the whole line is split,
+/// because a wrong field count is reported first (S-ORDER).
+pub(super) fn parse_line(ctx: &LineContext) -> Result<Line, SceneError> {
+    let split = split_line(ctx.line.text);
+    if let Some(k) = split.keys_start {
+        if ctx.version < 2 {
+            return Err(needs_version_2(ctx, k, split.count));
+        }
+        if split.count == 0 {
+            let (value, column) = directive(&ctx.line, k)?;
+            return Ok(Line::Enclosure { value, column });
+        }
+    }
+    match split.count {
+        0 => return Ok(Line::Blank),
+        4 | 5 => {}
+        _ => return Err(wrong_count(ctx, &split)),
+    }
+    let segment = segment_of(ctx, &split)?;
+    let keys = match split.keys_start {
         None => None,
         Some(k) => {
-            let keys = surface_keys(&ctx.line, k, count)?;
-            if t != 0.0 {
-                let f = fields[4];
+            let keys = surface_keys(&ctx.line, k, split.count)?;
+            if segment.t != 0.0 {
+                let f = split.fields[4];
                 return Err(SceneError::TransmittingSurface {
-                    at: at(f.start),
-                    text: quote(line.get(f.start..f.end).unwrap_or_default()),
+                    at: ctx.at(f.start),
+                    text: quote(ctx.line.text.get(f.start..f.end).unwrap_or_default()),
                 });
             }
             Some(keys)

@@ -5,7 +5,7 @@ use super::bases::{split_bases, Pieces};
 use super::error::ImportError;
 use super::parse::{parse_vs2, Vs2, Vs2Surface};
 use super::record::clamp_emissivity;
-use crate::scene::{self, quote, Location, Scene, MAX_FILE_BYTES};
+use crate::scene::{self, quote, Location, Scene, MAX_FILE_BYTES, MAX_LINE_BYTES};
 use crate::DVec2;
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
@@ -245,6 +245,9 @@ pub fn to_scene_text(vs2: &Vs2, file: &str) -> Result<String, ImportError> {
             ));
         }
     }
+    if !vs2.end_of_data {
+        notes.push("no `End of data` record: the file was read to its end, as View2D does".into());
+    }
     let dropped = dropped_obstructions(vs2, &radiating, &mut notes);
     for n in &notes {
         let _ = writeln!(s, "# note: {n}");
@@ -283,7 +286,7 @@ pub fn convert(bytes: &[u8], file: &str) -> Result<(String, Scene), ImportError>
 
 /// Read a whole input file (refusing directories and files beyond the scene cap).
 pub(crate) fn read_input(path: &Path) -> crate::Result<Vec<u8>> {
-    scene::lines::read_capped::<ImportError>(path, MAX_FILE_BYTES, true)
+    scene::lines::read_capped::<ImportError>(path, MAX_FILE_BYTES, MAX_LINE_BYTES, true)
 }
 
 /// Read a View2D file and convert it: the scene text and the scene it parses to.

@@ -212,6 +212,17 @@ pub enum ImportError {
         at: Location,
     },
 
+    /// The file ends in the middle of a line and has no end record (`End of data` or
+    /// `*`): it was cut short. Restore the rest of the file (a complete file may end
+    /// without `End of data`, but at a line ending).
+    #[error("{at}: the file ends here, in the middle of line {line}, with no `End of data` record: it looks truncated (restore the rest of the file)")]
+    Truncated {
+        /// The end of the file: just after the last character of its last line.
+        at: Location,
+        /// The line the file ends in.
+        line: usize,
+    },
+
     /// `encl` is 1 but there is no `S` surface to enclose anything. Add the surfaces or
     /// set `encl` to 0.
     #[error("{at}: encl = 1 but the file has no S (radiating) surface")]

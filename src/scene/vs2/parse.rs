@@ -5,7 +5,7 @@ use super::bases::split_bases;
 use super::error::ImportError;
 use super::record::{At, Record, C_FIELDS, G_FIELDS, O_FIELDS, S_FIELDS, V_FIELDS};
 use crate::scene::{
-    self, quote, Lines, Location, MAX_ABS_COORDINATE, MAX_FILE_BYTES, MAX_LINE_BYTES,
+    self, quote, Lines, Location, TextLine, MAX_ABS_COORDINATE, MAX_FILE_BYTES, MAX_LINE_BYTES,
 };
 use crate::DVec2;
 
@@ -48,6 +48,9 @@ pub struct Vs2 {
     pub vertices: Vec<DVec2>,
     /// Every `S` record then every `O` record, in file order.
     pub surfaces: Vec<Vs2Surface>,
+    /// The file has an end record (`End of data` or `*`); without one it was read to
+    /// its end, as View2D does.
+    pub end_of_data: bool,
 }
 
 /// An `S`/`O` record before its references are resolved.
@@ -71,6 +74,11 @@ struct Records {
 }
 
 /// Read and check a View2D 2D input file; `file` names it in error messages.
+///
+/// A file may end without `End of data` (View2D reads to the end of the file then), but
+/// only at a line ending: a file that stops in the middle of a line with no end record
+/// was cut short (View2D itself drops the word the file ends in), and is refused at the
+/// point where it ends, whatever its last record would have been read as.
 pub fn parse_vs2(bytes: &[u8], file: &str) -> Result<Vs2, ImportError> {
     scene::lines::check_size(bytes.len() as u64, MAX_FILE_BYTES, file)?;
     let mut records = Records::default();
@@ -78,19 +86,41 @@ pub fn parse_vs2(bytes: &[u8], file: &str) -> Result<Vs2, ImportError> {
     // Line by line, so that whatever follows `End of data` is never looked at (View2D
     // ignores it), not even for UTF-8.
     let start = scene::lines::text_start(bytes);
+    let body = bytes.get(start..).unwrap_or_default();
+    // The line the file ends in, if it ends in the middle of one.
+    let cut_line = (!body.is_empty() && !body.ends_with(b"\n") && !body.ends_with(b"\r"))
+        .then(|| 1 + body.iter().filter(|&&b| b == b'\n').count());
+    let truncated = |line: &TextLine| ImportError::Truncated {
+        at: line.at(line.text.len()),
+        line: line.number,
+    };
+    let mut end_of_data = false;
     for line in Lines::new(bytes, start, file).final_carriage_return_ends_line() {
         let line = line?;
         last_line = line.number;
+        let is_cut = cut_line == Some(line.number);
         line.check_length(MAX_LINE_BYTES)?;
         line.check_carriage_return()?;
         let Some(record) = Record::new(line) else {
+            if is_cut {
+                return Err(truncated(&line));
+            }
             continue;
         };
-        if records.read(&record)? == Flow::EndOfData {
-            break;
+        match records.read(&record) {
+            Ok(Flow::EndOfData) => {
+                end_of_data = true;
+                break;
+            }
+            Ok(Flow::Next) if is_cut => return Err(truncated(&line)),
+            Ok(Flow::Next) => {}
+            Err(_) if is_cut => return Err(truncated(&line)),
+            Err(e) => return Err(e),
         }
     }
-    records.finish(file, last_line)
+    let mut vs2 = records.finish(file, last_line)?;
+    vs2.end_of_data = end_of_data;
+    Ok(vs2)
 }
 
 /// Whether reading goes on after a record.
@@ -271,9 +301,14 @@ impl Records {
         }
         let radiating = self.raws.iter().filter(|r| !r.surface.obstruction).count();
         // References, as View2D's reader checks them.
+        // The last surface before the current one that is no subsurface.
+        let mut last_plain = 0usize;
         for k in 0..self.raws.len() {
             resolve_obs(&mut self.raws, k, radiating, file)?;
-            resolve_base(&mut self.raws, k, file)?;
+            resolve_base(&mut self.raws, k, last_plain, file)?;
+            if self.raws[k].surface.base == 0 {
+                last_plain = k + 1;
+            }
             resolve_combine(&mut self.raws, k, file)?;
         }
         for r in &self.raws {
@@ -293,6 +328,7 @@ impl Records {
             enclosure,
             vertices: self.vertices,
             surfaces: self.raws.into_iter().map(|r| r.surface).collect(),
+            end_of_data: true,
         };
         // Subsurface geometry is checked here so that every refusal comes from the reader.
         split_bases(&vs2, file)?;
@@ -349,9 +385,14 @@ fn resolve_obs(
     Ok(())
 }
 
-/// `bas` of surface `k`: 0 or an earlier surface that is no subsurface, with only its
-/// other subsurfaces between.
-fn resolve_base(raws: &mut [Raw], k: usize, file: &str) -> Result<(), ImportError> {
+/// `bas` of surface `k`: 0 or an earlier surface, with only subsurfaces between
+/// (`last_plain` is the last surface before `k` that is no subsurface).
+fn resolve_base(
+    raws: &mut [Raw],
+    k: usize,
+    last_plain: usize,
+    file: &str,
+) -> Result<(), ImportError> {
     let number = k + 1;
     let Some(b) = raws[k].base.clone().filter(|b| b.value != 0) else {
         return Ok(());
@@ -369,16 +410,12 @@ fn resolve_base(raws: &mut [Raw], k: usize, file: &str) -> Result<(), ImportErro
         )));
     }
     let bi = b.value as usize;
-    if raws[bi - 1].surface.base != 0 {
+    // View2D's rule: only subsurfaces (of any base, so nested ones too) stand between
+    // a subsurface and its base. A subsurface may have subsurfaces of its own: each
+    // surface then excludes its direct subsurfaces, as View2D's `Separate` does.
+    if last_plain > bi {
         return Err(bad(format!(
-            "surface {bi} is itself a subsurface (nested subsurfaces are not supported)"
-        )));
-    }
-    // By induction over the file, checking the surface just before is enough.
-    let before = number - 1;
-    if before != bi && raws[before - 1].surface.base != bi {
-        return Err(bad(format!(
-            "a subsurface must come right after its base or its base's other subsurfaces (surface {before} is between)"
+            "a subsurface must come right after its base or after other subsurfaces (surface {last_plain} is between)"
         )));
     }
     raws[k].surface.base = bi;
