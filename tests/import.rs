@@ -1053,7 +1053,7 @@ fn truncated_vs2_cut_mid_record_is_refused_where_it_ends() {
     }
     // Cut inside `End of data` itself: `E`, `En`, ... is the end record (View2D reads
     // only its first letter), so that file is whole.
-    assert!(convert(full[..records_end + 1].as_bytes(), F).is_ok());
+    assert!(convert(&full.as_bytes()[..records_end + 1], F).is_ok());
 }
 
 #[test]
