@@ -41,6 +41,50 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CacheError> {
     temp.commit()
 }
 
+/// A file to be replaced atomically whose temporary file is created now, before the
+/// work that produces its bytes: a target that cannot be written (a directory, a
+/// device, a folder that cannot hold it) fails at once instead of after the work, and
+/// several outputs are committed together by [`commit_all`]. Dropped without being
+/// committed, it leaves nothing behind (nor on SIGINT, SIGTERM or SIGHUP once
+/// [`install_signal_cleanup`] is installed).
+pub struct PendingWrite {
+    file: AtomicFile,
+}
+
+impl PendingWrite {
+    /// Check `path` and create its temporary file (the rules of [`write_atomic`]).
+    pub fn create(path: &Path) -> Result<PendingWrite, CacheError> {
+        Ok(PendingWrite {
+            file: AtomicFile::create(path)?,
+        })
+    }
+
+    /// The file that committing replaces (a symbolic link resolved).
+    pub fn target(&self) -> &Path {
+        &self.file.target
+    }
+}
+
+/// Write every pending file's bytes and flush them to disk, and only once all of them
+/// are written rename each over its target: a write that fails (a full disk) leaves
+/// every target as it was. Only a failing rename, after every byte is on disk, could
+/// leave some targets replaced and others not.
+pub fn commit_all(writes: Vec<(PendingWrite, &[u8])>) -> Result<(), CacheError> {
+    let mut ready = Vec::with_capacity(writes.len());
+    for (w, bytes) in writes {
+        let tmp = w.file.temp_path().to_path_buf();
+        let mut f = w.file.file();
+        f.write_all(bytes)
+            .and_then(|_| f.sync_all())
+            .map_err(|e| CacheError::io(&tmp, e))?;
+        ready.push(w.file);
+    }
+    for file in ready {
+        file.commit()?;
+    }
+    Ok(())
+}
+
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// A temporary file next to a target, renamed over it by [`AtomicFile::commit`] and
@@ -71,7 +115,9 @@ impl AtomicFile {
                 ),
             )
         })?;
-        fs::create_dir_all(&dir).map_err(|e| CacheError::io(&dir, e))?;
+        // Errors name the caller's path, never the temporary file they have not heard
+        // of (issue 16: `-o` into a folder where it cannot be created).
+        fs::create_dir_all(&dir).map_err(|e| CacheError::io(path, e))?;
         // Best effort: a stale file that cannot be removed must not stop this write.
         let _ = remove_stale_temps(&target);
         let tmp = dir.join(temp_name(
@@ -86,7 +132,15 @@ impl AtomicFile {
             .write(true)
             .create_new(true)
             .open(&tmp)
-            .map_err(|e| CacheError::io(&tmp, e))?;
+            .map_err(|e| {
+                CacheError::io(
+                    path,
+                    std::io::Error::new(
+                        e.kind(),
+                        format!("cannot create a temporary file next to it to write it: {e}"),
+                    ),
+                )
+            })?;
         Ok(AtomicFile {
             target,
             dir,
@@ -312,12 +366,12 @@ extern "C" fn on_signal(sig: libc::c_int) {
     unsafe { libc::_exit(128 + sig) }
 }
 
-/// Install handlers for SIGINT and SIGTERM that remove the live temporary files and
-/// exit with status 128 + the signal (130, 143). For binaries: a library must not take
+/// Install handlers for SIGINT, SIGTERM and SIGHUP (a closed terminal) that remove the
+/// live temporary files and exit with status 128 + the signal (130, 143, 129). For binaries: a library must not take
 /// over a process's signals, so nothing calls this implicitly.
 #[cfg(unix)]
 pub fn install_signal_cleanup() -> std::io::Result<()> {
-    for sig in [libc::SIGINT, libc::SIGTERM] {
+    for sig in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
         // SAFETY: a zeroed sigaction is valid (no flags, empty mask once set below);
         // the handler is an `extern "C" fn(c_int)` that only does async-signal-safe work.
         unsafe {

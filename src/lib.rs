@@ -110,7 +110,7 @@ mod rng;
 pub mod scene;
 pub mod visibility;
 
-pub use atomic::{install_signal_cleanup, write_atomic};
+pub use atomic::{commit_all, install_signal_cleanup, write_atomic, PendingWrite};
 pub use bake::{bake, BakeParams, Baked};
 pub use cache::{Cache, CacheError};
 pub use error::{Error, Result};

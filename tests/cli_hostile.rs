@@ -692,3 +692,276 @@ fn matrix_and_solve_refuse_outputs_that_are_their_scene() {
         assert_eq!(std::fs::read_to_string(&room).unwrap(), ROOM);
     }
 }
+
+/// Issue 16 item 4: `matrix -o X --npy X` and `solve -o X --svg X` silently lost the
+/// CSV (the second output replaced the first). Both are refused before any work.
+#[test]
+fn two_outputs_on_one_path_silently_lose_the_csv() {
+    let d = temp_dir("two-outputs");
+    let room = room_in(&d);
+    let x = d.join("x.out");
+    for (cmd, second) in [("matrix", "--npy"), ("solve", "--svg")] {
+        let out = bin()
+            .arg(cmd)
+            .arg(&room)
+            .arg("-o")
+            .arg(&x)
+            .arg(second)
+            .arg(&x)
+            .output()
+            .unwrap();
+        let err = one_error_line(&out, 1);
+        assert!(err.contains("same file"), "{err}");
+        assert!(!x.exists(), "{cmd} wrote {}", x.display());
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Issue 16 item 5: a directory as `-o` failed only after the work, and one output
+/// could be written while the other failed. Every output is checked first, and a
+/// failing one leaves every other unwritten.
+#[test]
+fn outputs_checked_only_after_the_work_half_written() {
+    let d = temp_dir("outputs-first");
+    let room = room_in(&d);
+    let dir = d.join("a-directory");
+    std::fs::create_dir(&dir).unwrap();
+    let npy = d.join("F.npy");
+    let svg = d.join("B.svg");
+    for (cmd, flag, other) in [("matrix", "--npy", &npy), ("solve", "--svg", &svg)] {
+        // The good output first, the directory second, and the other way round.
+        for (o, second) in [
+            (other.as_path(), dir.as_path()),
+            (dir.as_path(), other.as_path()),
+        ] {
+            let out = bin()
+                .arg(cmd)
+                .arg(&room)
+                .arg("-o")
+                .arg(o)
+                .arg(flag)
+                .arg(second)
+                .output()
+                .unwrap();
+            let err = one_error_line(&out, 1);
+            assert!(err.contains("directory"), "{err}");
+            assert!(!other.exists(), "{cmd} wrote {}", other.display());
+        }
+    }
+    // Nothing was computed: the summary line is never printed.
+    let out = bin()
+        .arg("matrix")
+        .arg(&room)
+        .arg("-o")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    one_error_line(&out, 1);
+    assert!(out.stdout.is_empty());
+    // No temporary file is left next to the good output.
+    let left: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Issue 16 item 13: `matrix --exact --max-error` ignored --max-error, and
+/// `query --max-error --criterion bound` ignored --criterion. Both are usage errors.
+#[test]
+fn exact_silently_ignores_max_error_and_target_ignores_criterion() {
+    let d = temp_dir("ignored-flags");
+    let room = room_in(&d);
+    for cmd in ["matrix", "solve"] {
+        let out = bin()
+            .arg(cmd)
+            .arg(&room)
+            .args(["--exact", "--max-error", "1e-3"])
+            .output()
+            .unwrap();
+        let err = one_error_line(&out, 2);
+        assert!(err.contains("--max-error"), "{err}");
+    }
+    let scene = scene_in(&d);
+    let cache = d.join("c.pbc");
+    bake(&scene, &cache, &[]);
+    for target in [["--max-error", "1e-3"], ["--max-rel-error", "1e-3"]] {
+        let out = bin()
+            .arg("query")
+            .arg(&cache)
+            .args(["--s1", S1, "--s2", S2])
+            .args(target)
+            .args(["--criterion", "bound"])
+            .output()
+            .unwrap();
+        let err = one_error_line(&out, 2);
+        assert!(err.contains("--criterion"), "{err}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Issue 16 item 13: with standard output closed (`>&-`) the answer was lost and the
+/// exit status was 0.
+#[test]
+fn closed_stdout_exits_0_and_the_output_is_lost() {
+    let d = temp_dir("closed-stdout");
+    let room = room_in(&d);
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg("exec \"$0\" matrix \"$1\" >&-")
+        .arg(env!("CARGO_BIN_EXE_penumbra"))
+        .arg(&room)
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.contains("standard output is closed"), "{err}");
+    // A redirection to /dev/null is not a closed output.
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg("exec \"$0\" matrix \"$1\" >/dev/null")
+        .arg(env!("CARGO_BIN_EXE_penumbra"))
+        .arg(&room)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Issue 16 item 13: an output whose temporary file cannot be created was reported
+/// under the temporary file's name, which the user never gave.
+#[test]
+fn output_error_names_the_temporary_file_not_the_users_path() {
+    let d = temp_dir("temp-name");
+    let room = room_in(&d);
+    // The target's name fits the file system's 255 bytes, its `.NAME.tmp-PID-N` does not.
+    let name = "x".repeat(250);
+    let out = bin()
+        .arg("matrix")
+        .arg(&room)
+        .arg("-o")
+        .arg(d.join(&name))
+        .output()
+        .unwrap();
+    let err = one_error_line(&out, 1);
+    assert!(err.contains(&format!("/{name}: ")), "{err}");
+    assert!(!err.contains(".tmp-"), "{err}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Issue 16 item 13: SIGHUP (a closed terminal) during a bake left its temporary file,
+/// as large as the cache; it is handled like SIGTERM (exit 128 + 1).
+#[test]
+fn sighup_during_bake_leaves_a_temporary_file() {
+    let d = temp_dir("sighup");
+    let out = bin()
+        .current_dir(&d)
+        .args(["scene", "cloud", "--n", "200000", "-o", "cloud.txt"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let target = d.join("out").join("c.pbc");
+    let temps = || -> Vec<String> {
+        std::fs::read_dir(d.join("out"))
+            .map(|r| {
+                r.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                    .filter(|n| n.contains(".tmp-"))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let mut child = bin()
+        .current_dir(&d)
+        .args(["bake", "cloud.txt", "-o"])
+        .arg(&target)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Poll with a generous bound (no timing is asserted) for the cache's temporary
+    // file: the bake's own, after the output check's one is gone.
+    let mut seen = false;
+    for _ in 0..60_000 {
+        if !temps().is_empty() && child.try_wait().unwrap().is_none() {
+            seen = true;
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            if !temps().is_empty() {
+                break;
+            }
+        }
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(seen, "the bake ended before its temporary file was seen");
+    assert_eq!(
+        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGHUP) },
+        0
+    );
+    let result = child.wait_with_output().unwrap();
+    assert_eq!(
+        result.status.code(),
+        Some(129),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    assert!(temps().is_empty(), "{:?}", temps());
+    assert!(!target.exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Issue 16 item 12: a batch was all or nothing. `--json-lines` streams one object per
+/// answer with its request's line, in input order; the default output is unchanged.
+#[test]
+fn long_batch_is_all_or_nothing_and_silent() {
+    let d = temp_dir("json-lines");
+    let scene = scene_in(&d);
+    let cache = d.join("c.pbc");
+    bake(&scene, &cache, &[]);
+    let batch = d.join("b.txt");
+    let mut text = String::from("# requests\n");
+    for i in 0..600 {
+        text.push_str(&format!(
+            "0 0 1 0 1 2 0 2 {}\n",
+            if i % 2 == 0 { "0" } else { "max-error=1e-3" }
+        ));
+    }
+    std::fs::write(&batch, &text).unwrap();
+    let run = |extra: &[&str]| {
+        let out = bin()
+            .arg("query")
+            .arg(&cache)
+            .arg("--batch")
+            .arg(&batch)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let streamed = run(&["--json-lines"]);
+    let all = run(&["--json"]);
+    let lines: Vec<&str> = streamed.lines().collect();
+    assert_eq!(lines.len(), 600);
+    for ((k, l), whole) in lines.iter().enumerate().zip(all.lines()) {
+        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        assert_eq!(v["line"], serde_json::json!(k + 2));
+        let w: serde_json::Value = serde_json::from_str(whole).unwrap();
+        assert_eq!(v["form_factor"], w["form_factor"]);
+    }
+    // --json-lines needs a batch.
+    let out = bin()
+        .arg("query")
+        .arg(&cache)
+        .args(["--s1", S1, "--s2", S2, "--json-lines"])
+        .output()
+        .unwrap();
+    one_error_line(&out, 1);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -655,3 +655,32 @@ fn scale_and_translation_invariance_at_extreme_coordinates() {
         }
     }
 }
+
+/// Issue 16 item 11: on combined surfaces the reported estimate exceeded --max-error
+/// (the bundled room at 1e-3: lamp → floor 1.6e-3): a union's estimate is the sum of
+/// its members', and the refinement checked only the members. Now the reported
+/// (combined) estimates meet the target, and the entries stay within them of the exact
+/// matrix.
+#[test]
+fn combined_surfaces_report_estimates_above_max_error() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/room.scene");
+    let scene = penumbra::scene::load_any(&path).unwrap();
+    assert!(scene.surfaces.iter().any(|s| s.combine.is_some()));
+    let fast = matrix::compute_scene(&scene, &opts(1e-3)).unwrap();
+    let exact = matrix::compute_scene(&scene, &exact_opts()).unwrap();
+    let k = fast.k();
+    for i in 0..k * k {
+        assert!(
+            fast.error_estimate[i] <= 1e-3,
+            "entry {i}: {}",
+            fast.error_estimate[i]
+        );
+        assert!(
+            (fast.f[i] - exact.f[i]).abs() <= fast.error_estimate[i].max(1e-12),
+            "entry {i}: {} vs exact {} (estimate {})",
+            fast.f[i],
+            exact.f[i],
+            fast.error_estimate[i]
+        );
+    }
+}

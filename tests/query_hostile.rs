@@ -125,3 +125,84 @@ fn huge_request_coordinates_are_refused() {
         .form_factor;
     assert!(f.is_finite() && (0.0..=1.0).contains(&f));
 }
+
+/// Issue 16 item 13: a 10th field was reported at column 1, not at that field.
+#[test]
+fn batch_tenth_field_is_reported_at_column_1() {
+    let e = penumbra::query::parse_batch(b"0 0 1 0 1 1 0 1 0 extra\n", "b").unwrap_err();
+    assert_eq!((e.line, e.column), (1, 19), "{e}");
+    assert!(
+        e.to_string().starts_with("b:1:19: expected 9 fields"),
+        "{e}"
+    );
+    // Too few fields: the line's start.
+    let e = penumbra::query::parse_batch(b"  0 0 1 0\n", "b").unwrap_err();
+    assert_eq!((e.line, e.column), (1, 1), "{e}");
+}
+
+/// Issue 16 item 13: `eps=0.1` was refused with a message that listed `eps` among the
+/// expected keys.
+#[test]
+fn batch_eps_key_refused_with_a_message_that_lists_eps_as_expected() {
+    let e = penumbra::query::parse_batch(b"0 0 1 0 1 1 0 1 eps=0.1\n", "b").unwrap_err();
+    assert_eq!((e.line, e.column), (1, 17));
+    let msg = e.to_string();
+    assert!(msg.contains("bare number (0.1), not eps=0.1"), "{msg}");
+    let e = penumbra::query::parse_batch(b"0 0 1 0 1 1 0 1 tol=0.1\n", "b").unwrap_err();
+    assert!(!e.to_string().contains("expected eps"), "{e}");
+}
+
+/// The batch reads its lines through the scene format's line layer: a bad byte is
+/// reported at its own line and column, with its value; a lone CR keeps its message.
+#[test]
+fn batch_lines_through_the_shared_line_layer() {
+    let e = penumbra::query::parse_batch(b"0 0 1 0 1 1 0 1 0\n0 0 \xff\n", "b").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "b:2:5: invalid UTF-8 at byte offset 22 (byte 0xff)"
+    );
+    let e = penumbra::query::parse_batch(b"0 0 1\r0 1 1 0 1 0\n", "b").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "b:1:6: carriage return not followed by a line feed (use LF or CRLF line endings)"
+    );
+    // A last line ending in a bare CR is a line.
+    assert_eq!(
+        penumbra::query::parse_batch(b"0 0 1 0 1 1 0 1 0\r", "b")
+            .unwrap()
+            .len(),
+        1
+    );
+}
+
+/// Issue 16 item 12: the batch's progress callback counts every answer once.
+#[test]
+fn batch_progress_callback_counts_every_answer() {
+    let cache = open_bytes(&bytes());
+    let (s1, s2) = covering();
+    let reqs: Vec<penumbra::query::Request> = (0..50)
+        .map(|i| penumbra::query::Request {
+            s1,
+            s2,
+            eps: 0.0,
+            target: None,
+            line: i + 1,
+        })
+        .collect();
+    let seen = std::sync::Mutex::new(Vec::new());
+    let answers = penumbra::query::query_batch_with_progress(
+        &cache,
+        &reqs,
+        Criterion::Paper,
+        false,
+        &|d, t| seen.lock().unwrap().push((d, t)),
+    );
+    assert_eq!(answers.len(), 50);
+    let mut seen = seen.into_inner().unwrap();
+    seen.sort();
+    assert_eq!(seen.len(), 51);
+    assert!(seen
+        .iter()
+        .enumerate()
+        .all(|(i, &(d, t))| d == i as u64 && t == 50));
+}

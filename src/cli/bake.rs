@@ -1,6 +1,6 @@
 //! `penumbra bake`: scene file in, cache file out.
 
-use super::paths::{outln, refuse_same_file};
+use super::paths::{check_output, outln};
 use super::progress::Bar;
 use penumbra::bake::{self, BakeError, BakeParams};
 use std::path::{Path, PathBuf};
@@ -128,7 +128,8 @@ pub fn run(args: Args) -> super::Result<()> {
         Some(p) => p.clone(),
         None => default_output(&args.scene)?,
     };
-    refuse_same_file(&out, &[&args.scene])?;
+    // A directory or an unwritable folder as -o fails now, not after the bake.
+    check_output(&out, &[&args.scene])?;
     let start = Instant::now();
     let scene = penumbra::scene::load_any(&args.scene)?;
     let plan = bake::BakePlan::new(&scene, &params)?;

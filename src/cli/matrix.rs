@@ -1,10 +1,11 @@
 //! `penumbra matrix`: argument parsing and printing only; the computation is
 //! `penumbra::enclosure::matrix`.
 
-use super::paths::{out_bytes, outln, refuse_same_file};
+use super::paths::{commit_all, open_outputs, out_bytes, outln};
 use super::progress::Bar;
 use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions};
 use penumbra::enclosure::output::{Csv, Format, Json, MatrixReport, Npy};
+use std::path::Path;
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -30,8 +31,8 @@ direction instead (exact up to rounding, for small scenes).",
 pub struct Args {
     /// Scene file with surfaces (formats/scene.md).
     pub scene: PathBuf,
-    /// Largest error estimate accepted for any entry (fast path).
-    #[arg(long, value_name = "E", default_value_t = matrix::DEFAULT_MAX_ERROR, allow_hyphen_values = true)]
+    /// Largest error estimate accepted for any entry (fast path; refused with --exact).
+    #[arg(long, value_name = "E", default_value_t = matrix::DEFAULT_MAX_ERROR, allow_hyphen_values = true, conflicts_with = "exact")]
     pub max_error: f64,
     /// Integrate exactly between critical directions (slow: E²/2 sweeps for E endpoints).
     #[arg(long)]
@@ -51,9 +52,14 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> super::Result<()> {
-    for out in args.output.iter().chain(&args.npy) {
-        refuse_same_file(out, &[&args.scene])?;
-    }
+    let outputs: Vec<&Path> = args
+        .output
+        .iter()
+        .chain(&args.npy)
+        .map(|p| p.as_path())
+        .collect();
+    // Every output checked and opened before the (possibly long) computation.
+    let mut pending = open_outputs(&outputs, &[&args.scene])?.into_iter();
     let scene = penumbra::scene::load_any(&args.scene)?;
     let opts = MatrixOptions {
         max_error: Some(args.max_error),
@@ -66,12 +72,15 @@ pub fn run(args: Args) -> super::Result<()> {
     let m = with_bar(|progress| matrix::compute_scene_with_progress(&scene, &opts, progress))
         .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
     let csv = Csv.render(&m);
-    if let Some(out) = &args.output {
-        penumbra::write_atomic(out, &csv)?;
+    let npy = args.npy.as_ref().map(|_| Npy.render(&m));
+    let mut writes = Vec::new();
+    if args.output.is_some() {
+        writes.extend(pending.next().map(|p| (p, csv.as_slice())));
     }
-    if let Some(out) = &args.npy {
-        penumbra::write_atomic(out, &Npy.render(&m))?;
+    if let Some(npy) = &npy {
+        writes.extend(pending.next().map(|p| (p, npy.as_slice())));
     }
+    commit_all(writes)?;
     let k = m.k();
     let summary = format!(
         "{k} surfaces, {} segments; {} {}; worst reciprocity defect {:e}; largest error \

@@ -91,7 +91,45 @@ from_library!(
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// Whether the process started with its standard output closed (`>&-`): Rust's runtime
+/// then puts /dev/null on it before `main`, and everything printed would be lost with
+/// exit status 0. Only a function run before the runtime can tell, so it is recorded
+/// by [`note_closed_stdout`] from `.init_array`.
+#[cfg(target_os = "linux")]
+static STDOUT_CLOSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+#[cfg(target_os = "linux")]
+extern "C" fn note_closed_stdout() {
+    // SAFETY: F_GETFD on a descriptor number only queries its flags.
+    if unsafe { libc::fcntl(1, libc::F_GETFD) } == -1 {
+        STDOUT_CLOSED.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[used]
+#[link_section = ".init_array"]
+static NOTE_CLOSED_STDOUT: extern "C" fn() = note_closed_stdout;
+
+fn stdout_closed() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        STDOUT_CLOSED.load(std::sync::atomic::Ordering::Relaxed)
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
+    }
+}
+
 pub fn main() -> i32 {
+    if stdout_closed() {
+        eprintln!(
+            "error: standard output is closed (>&-): what penumbra prints would be lost; \
+             redirect it to /dev/null to discard it"
+        );
+        return EXIT_ERROR;
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

@@ -23,15 +23,61 @@ pub fn refuse_same_file(output: &Path, inputs: &[&Path]) -> super::Result<()> {
     Ok(())
 }
 
-/// Replace `path` with `bytes` atomically (temp file + rename, as the cache writer
-/// does): a full disk or a crash leaves the old file whole, never a truncated one.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> super::Result<()> {
-    penumbra::write_atomic(path, bytes).map_err(|e| match e {
+/// Check every output of one command before its work, and open their temporary files:
+/// an output that is one of `inputs`, two outputs on one path (`-o X --npy X`, where
+/// the second would silently replace the first), or a path that cannot be written (a
+/// directory) fails now, not after the computation. The results are written with
+/// [`commit_all`]: every byte of every output on disk before any is renamed over its
+/// target, so that a failure leaves all of them as they were.
+pub fn open_outputs(
+    outputs: &[&Path],
+    inputs: &[&Path],
+) -> super::Result<Vec<penumbra::PendingWrite>> {
+    let mut pending: Vec<penumbra::PendingWrite> = Vec::with_capacity(outputs.len());
+    for (i, out) in outputs.iter().enumerate() {
+        refuse_same_file(out, inputs)?;
+        // After the earlier outputs are opened: their folders exist, so a missing
+        // file in a new folder compares by canonical folder too.
+        if let Some(other) = outputs[..i]
+            .iter()
+            .find(|o| penumbra::scene::same_file(out, o))
+        {
+            return Err(super::Error::Request(format!(
+                "{} and {} are the same file: two outputs on one path would lose one; \
+                 give each output its own path",
+                other.display(),
+                out.display()
+            )));
+        }
+        pending.push(penumbra::PendingWrite::create(out).map_err(lib_error)?);
+    }
+    Ok(pending)
+}
+
+/// Write the outputs opened by [`open_outputs`], each with its bytes (see there).
+pub fn commit_all(writes: Vec<(penumbra::PendingWrite, &[u8])>) -> super::Result<()> {
+    penumbra::commit_all(writes).map_err(lib_error)
+}
+
+/// Check that `path` can be written, before the work that produces it, leaving nothing
+/// behind (for writers that stream, such as the cache writer, which opens its own).
+pub fn check_output(path: &Path, inputs: &[&Path]) -> super::Result<()> {
+    open_outputs(&[path], inputs).map(drop)
+}
+
+fn lib_error(e: penumbra::cache::CacheError) -> super::Error {
+    match e {
         penumbra::cache::CacheError::Io { path, source } => {
             penumbra::Error::io(path, source).into()
         }
         e => e.into(),
-    })
+    }
+}
+
+/// Replace `path` with `bytes` atomically (temp file + rename, as the cache writer
+/// does): a full disk or a crash leaves the old file whole, never a truncated one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> super::Result<()> {
+    penumbra::write_atomic(path, bytes).map_err(lib_error)
 }
 
 /// Write `bytes` as they are to standard output, with the error handling of [`out_line`].

@@ -1,5 +1,6 @@
 //! `penumbra query`: form factors from a baked cache.
 
+use super::progress::Bar;
 use penumbra::query::{self, Answer, Criterion, QueryError, QueryOptions, Target};
 use penumbra::Segment;
 use std::io::Write;
@@ -25,8 +26,15 @@ Batch mode (--batch FILE, formats/batch.md): one request a line, \
 `x0 y0 x1 y1 x0 y0 x1 y1 F9` (S1, S2, then F9 = ε, or `max-error=E`, or `max-rel-error=R`; \
 `#` comments and blank lines allowed). The whole file is checked first: a bad line \
 refuses the whole batch with `error: FILE:LINE:COLUMN: ...` and nothing is answered. \
-Requests are answered in parallel; answers are printed in input order, one a line.",
-        directions = query::SAMPLE_DIRECTIONS
+Requests are answered in parallel; answers are printed in input order, one a line. \
+On a terminal a progress bar is drawn on stderr once the batch has run for a second.\n\n\
+By default a batch is all or nothing: nothing is printed until every request is answered, \
+and an interrupted batch (SIGINT, SIGTERM) prints nothing. --json-lines streams instead: \
+answers are printed as JSON objects, one a line in input order, each with the `line` of its \
+request, and flushed every {chunk} requests, so that an interrupted batch keeps every line \
+printed before the signal (a request that fails stops the batch after the answers before it).",
+        directions = query::SAMPLE_DIRECTIONS,
+        chunk = STREAM_CHUNK
     )
 )]
 pub struct Args {
@@ -50,8 +58,8 @@ pub struct Args {
     /// Ignore the tables: exact form factor with every segment in the cache.
     #[arg(long, conflicts_with_all = ["eps", "max_error", "max_rel_error"])]
     pub exact: bool,
-    /// Refinement criterion of --eps.
-    #[arg(long, value_enum, default_value = "paper")]
+    /// Refinement criterion of --eps (refused with --max-error, --max-rel-error, --exact).
+    #[arg(long, value_enum, default_value = "paper", conflicts_with_all = ["max_error", "max_rel_error", "exact"])]
     pub criterion: Criterion,
     /// File of requests, one a line (see above).
     #[arg(long, value_name = "FILE")]
@@ -59,7 +67,14 @@ pub struct Args {
     /// One JSON object per answer.
     #[arg(long)]
     pub json: bool,
+    /// With --batch: stream answers as JSON lines (with the request's `line`), flushed
+    /// as they come, so that an interrupted batch keeps what was answered.
+    #[arg(long)]
+    pub json_lines: bool,
 }
+
+/// Requests answered between two flushes of --json-lines.
+const STREAM_CHUNK: usize = 256;
 
 fn print(out: &mut impl Write, a: &Answer, json: bool) -> std::io::Result<()> {
     if json {
@@ -84,6 +99,16 @@ fn print(out: &mut impl Write, a: &Answer, json: bool) -> std::io::Result<()> {
     }
 }
 
+/// One answer of --json-lines: the answer's JSON object with the request's `line` added.
+fn print_json_line(out: &mut impl Write, line: usize, a: &Answer) -> std::io::Result<()> {
+    let mut obj = serde_json::Map::new();
+    obj.insert("line".into(), line.into());
+    if let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(a) {
+        obj.extend(fields);
+    }
+    writeln!(out, "{}", serde_json::Value::Object(obj))
+}
+
 fn check_positive(name: &str, v: Option<f64>) -> super::Result<()> {
     match v {
         Some(x) if !(x.is_finite() && x > 0.0) => Err(super::Error::Request(format!(
@@ -100,6 +125,11 @@ pub fn run(args: Args) -> super::Result<()> {
                 "--eps {e:?} is not a finite number >= 0"
             )));
         }
+    }
+    if args.json_lines && args.batch.is_none() {
+        return Err(super::Error::Request(
+            "--json-lines streams a batch: give --batch FILE (or use --json)".into(),
+        ));
     }
     check_positive("max-error", args.max_error)?;
     check_positive("max-rel-error", args.max_rel_error)?;
@@ -129,14 +159,53 @@ pub fn run(args: Args) -> super::Result<()> {
         let name = path.display().to_string();
         let requests =
             query::parse_batch(&bytes, &name).map_err(|e| super::Error::Request(e.to_string()))?;
-        let answers = query::query_batch(&cache, &requests, criterion, args.exact);
-        // Answer everything before printing anything: a failure prints nothing.
-        let mut done = Vec::with_capacity(answers.len());
-        for (r, a) in requests.iter().zip(answers) {
-            done.push(a.map_err(|e| blame(e, Some((&name, r.line))))?);
-        }
-        for a in &done {
-            print(&mut out, a, args.json).map_err(io_err)?;
+        let bar = Bar::new("queries {bar:40} {pos}/{len} {elapsed} (eta {eta})");
+        let total = requests.len() as u64;
+        if args.json_lines {
+            // Streaming: each chunk printed and flushed once answered, in input order.
+            let mut result = Ok(());
+            for (c, chunk) in requests.chunks(STREAM_CHUNK).enumerate() {
+                let before = (c * STREAM_CHUNK) as u64;
+                let answers = query::query_batch_with_progress(
+                    &cache,
+                    chunk,
+                    criterion,
+                    args.exact,
+                    &|d, _| bar.set(before + d, total),
+                );
+                for (r, a) in chunk.iter().zip(answers) {
+                    match a {
+                        Ok(a) => print_json_line(&mut out, r.line, &a).map_err(io_err)?,
+                        Err(e) => {
+                            result = Err(blame(e, Some((&name, r.line))));
+                            break;
+                        }
+                    }
+                }
+                out.flush().map_err(io_err)?;
+                if result.is_err() {
+                    break;
+                }
+            }
+            bar.finish();
+            result?;
+        } else {
+            let answers = query::query_batch_with_progress(
+                &cache,
+                &requests,
+                criterion,
+                args.exact,
+                &|d, t| bar.set(d, t),
+            );
+            bar.finish();
+            // Answer everything before printing anything: a failure prints nothing.
+            let mut done = Vec::with_capacity(answers.len());
+            for (r, a) in requests.iter().zip(answers) {
+                done.push(a.map_err(|e| blame(e, Some((&name, r.line))))?);
+            }
+            for a in &done {
+                print(&mut out, a, args.json).map_err(io_err)?;
+            }
         }
     } else {
         let (Some(s1), Some(s2)) = (args.s1, args.s2) else {

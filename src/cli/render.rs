@@ -1,6 +1,6 @@
 //! `penumbra render`: argument parsing only; the drawing is `penumbra::figures::render`.
 
-use super::paths::{refuse_same_file, write_atomic};
+use super::paths::{commit_all, open_outputs};
 use penumbra::bake::BakeParams;
 use penumbra::bake::{Hierarchy, HierarchyParams};
 use penumbra::figures::render::{self, RenderOptions};
@@ -70,7 +70,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .clone()
         .unwrap_or_else(|| args.scene.with_extension("svg"));
     // `render x.svg` would otherwise draw over its own input.
-    refuse_same_file(&out, &[&args.scene])?;
+    let pending = open_outputs(&[&out], &[&args.scene])?;
     let scene = penumbra::scene::load_any(&args.scene)?;
     let h = Hierarchy::build(&scene.segments, &params);
     let opts = RenderOptions {
@@ -81,7 +81,7 @@ pub fn run(args: Args) -> super::Result<()> {
         max_box_depth: args.box_depth,
     };
     let svg = render::svg(&h, &opts).map_err(|e| super::Error::Request(format!("render: {e}")))?;
-    write_atomic(&out, svg.as_bytes())?;
+    commit_all(pending.into_iter().map(|p| (p, svg.as_bytes())).collect())?;
     eprintln!(
         "wrote {} ({} segments, {} levels, {} nodes)",
         out.display(),

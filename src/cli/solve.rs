@@ -1,10 +1,11 @@
 //! `penumbra solve`: argument parsing and printing only; the radiosity solve is
 //! `penumbra::enclosure::radiosity`, the view factors `penumbra::enclosure::matrix`.
 
-use super::paths::{out_bytes, outln, refuse_same_file};
+use super::paths::{commit_all, open_outputs, out_bytes, outln};
 use penumbra::enclosure::matrix::{self, MatrixOptions};
 use penumbra::enclosure::output::{Csv, Format, Json, SolutionReport, Svg};
 use penumbra::enclosure::radiosity::{self, SolveOptions};
+use std::path::Path;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -23,8 +24,8 @@ pub struct Args {
     /// Stop when the residual is below T times the largest radiosity.
     #[arg(long, value_name = "T", default_value_t = radiosity::DEFAULT_TOL, allow_hyphen_values = true)]
     pub tol: f64,
-    /// Largest error estimate of the view factors (see `penumbra matrix`).
-    #[arg(long, value_name = "E", default_value_t = matrix::DEFAULT_MAX_ERROR, allow_hyphen_values = true)]
+    /// Largest error estimate of the view factors (see `penumbra matrix`; refused with --exact).
+    #[arg(long, value_name = "E", default_value_t = matrix::DEFAULT_MAX_ERROR, allow_hyphen_values = true, conflicts_with = "exact")]
     pub max_error: f64,
     /// Exact view factors (small scenes only).
     #[arg(long)]
@@ -41,9 +42,14 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> super::Result<()> {
-    for out in args.output.iter().chain(&args.svg) {
-        refuse_same_file(out, &[&args.scene])?;
-    }
+    let outputs: Vec<&Path> = args
+        .output
+        .iter()
+        .chain(&args.svg)
+        .map(|p| p.as_path())
+        .collect();
+    // Every output checked and opened before the (possibly long) computation.
+    let mut pending = open_outputs(&outputs, &[&args.scene])?.into_iter();
     let scene = penumbra::scene::load_any(&args.scene)?;
     let located =
         |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));
@@ -71,12 +77,15 @@ pub fn run(args: Args) -> super::Result<()> {
         solution: &sol,
     };
     let csv = Csv.render(&sol);
-    if let Some(out) = &args.output {
-        penumbra::write_atomic(out, &csv)?;
+    let svg = args.svg.as_ref().map(|_| Svg.render(&report));
+    let mut writes = Vec::new();
+    if args.output.is_some() {
+        writes.extend(pending.next().map(|p| (p, csv.as_slice())));
     }
-    if let Some(out) = &args.svg {
-        penumbra::write_atomic(out, &Svg.render(&report))?;
+    if let Some(svg) = &svg {
+        writes.extend(pending.next().map(|p| (p, svg.as_slice())));
     }
+    commit_all(writes)?;
     let summary = format!(
         "{} surfaces; residual {:e} after {} iterations; emitted {}, absorbed by surfaces {}",
         sol.names.len(),

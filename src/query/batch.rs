@@ -2,11 +2,12 @@
 //! parallel.
 
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::{query, query_exact, Answer, Criterion, QueryError, QueryOptions, Target};
 use crate::cache::Cache;
 use crate::geometry::Segment;
-use crate::scene::MAX_ABS_COORDINATE;
+use crate::scene::{LineError, Lines, TextLine, MAX_ABS_COORDINATE};
 
 /// One line of a batch: S1, S2, and ε or an error target.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,25 +32,52 @@ pub fn query_batch<D: AsRef<[u8]> + Sync>(
     criterion: Criterion,
     exact: bool,
 ) -> Vec<Result<Answer, QueryError>> {
+    query_batch_with_progress(cache, requests, criterion, exact, &|_, _| {})
+}
+
+/// [`query_batch`], calling `progress(done, total)` from worker threads as requests are
+/// answered (`done` counts answers, in no particular order): the command line draws its
+/// bar from it, as it does from the matrix's.
+pub fn query_batch_with_progress<D: AsRef<[u8]> + Sync>(
+    cache: &Cache<D>,
+    requests: &[Request],
+    criterion: Criterion,
+    exact: bool,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Vec<Result<Answer, QueryError>> {
+    let total = requests.len() as u64;
+    let done = AtomicU64::new(0);
+    progress(0, total);
     requests
         .par_iter()
         .map(|r| {
-            if exact {
-                query_exact(cache, &r.s1, &r.s2)
-            } else {
-                query(
-                    cache,
-                    &r.s1,
-                    &r.s2,
-                    &QueryOptions {
-                        eps: r.eps,
-                        criterion,
-                        target: r.target,
-                    },
-                )
-            }
+            let a = answer(cache, r, criterion, exact);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            a
         })
         .collect()
+}
+
+fn answer<D: AsRef<[u8]>>(
+    cache: &Cache<D>,
+    r: &Request,
+    criterion: Criterion,
+    exact: bool,
+) -> Result<Answer, QueryError> {
+    if exact {
+        query_exact(cache, &r.s1, &r.s2)
+    } else {
+        query(
+            cache,
+            &r.s1,
+            &r.s2,
+            &QueryOptions {
+                eps: r.eps,
+                criterion,
+                target: r.target,
+            },
+        )
+    }
 }
 
 /// A malformed line of a batch file.
@@ -76,153 +104,173 @@ const BATCH_FIELDS: [&str; 9] = [
 /// Parse a batch file (formats/batch.md): one request a line,
 /// `x0 y0 x1 y1 x0 y0 x1 y1 F9` (S1, S2, then ε or `max-error=E` or
 /// `max-rel-error=R`), numbers as in the scene format, `#` comments and blank lines
-/// ignored. The whole
-/// file is checked before anything is answered: the first bad line refuses the batch.
+/// ignored. Lines are read by the scene format's line layer (`scene::Lines`: UTF-8, CR
+/// only in CRLF, a last line may end in a bare CR). The whole file is checked before
+/// anything is answered: the first bad line refuses the batch.
 pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError> {
-    let err = |line: usize, column: usize, what: String| BatchError {
-        file: file.to_string(),
-        line,
-        column,
-        what,
-    };
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        let off = e.valid_up_to();
-        let line = bytes[..off].iter().filter(|&&b| b == b'\n').count() + 1;
-        err(line, 1, format!("invalid UTF-8 at byte offset {off}"))
-    })?;
     let mut out = Vec::new();
-    for (i, raw) in text.split('\n').enumerate() {
-        let lineno = i + 1;
-        let line = raw.strip_suffix('\r').unwrap_or(raw);
-        // One rule with the scene format (formats/scene.md, S-CR): a CR is only part
-        // of a CRLF line ending.
-        if let Some(k) = line.find('\r') {
-            return Err(err(
-                lineno,
-                line[..k].chars().count() + 1,
-                "carriage return not followed by a line feed (use LF or CRLF line endings)".into(),
-            ));
-        }
-        let body = match line.find('#') {
-            Some(k) => &line[..k],
-            None => line,
-        };
-        let fields = split_fields(body);
-        if fields.is_empty() {
+    for line in Lines::new(bytes, 0, file).final_carriage_return_ends_line() {
+        let line = line.map_err(|e| line_error(&e, file))?;
+        line.check_carriage_return()
+            .map_err(|e| line_error(&e, file))?;
+        let Some(request) = parse_line(&line)? else {
             continue;
-        }
-        let col = |byte: usize| line[..byte].chars().count() + 1;
-        if fields.len() != 9 {
-            return Err(err(
-                lineno,
-                1,
-                format!(
-                    "expected 9 fields (S1 x0 y0 x1 y1, S2 x0 y0 x1 y1, eps or max-error=E or max-rel-error=R), found {}",
-                    fields.len()
-                ),
-            ));
-        }
-        let mut v = [0.0f64; 8];
-        for (j, (at, f)) in fields[..8].iter().enumerate() {
-            match crate::scene::parse_number(f) {
-                Some(x) if x.is_finite() && x.abs() <= MAX_ABS_COORDINATE => v[j] = x,
-                Some(x) if x.is_finite() => {
-                    return Err(err(
-                        lineno,
-                        col(*at),
-                        format!(
-                            "field {} ({}): {f:?} exceeds {MAX_ABS_COORDINATE:e} in magnitude (the scene format's cap)",
-                            j + 1,
-                            BATCH_FIELDS[j]
-                        ),
-                    ))
-                }
-                _ => {
-                    return Err(err(
-                        lineno,
-                        col(*at),
-                        format!(
-                            "field {} ({}): {f:?} is not a finite number",
-                            j + 1,
-                            BATCH_FIELDS[j]
-                        ),
-                    ))
-                }
-            }
-        }
-        let s1 = Segment::from_coords(v[0], v[1], v[2], v[3]);
-        let s2 = Segment::from_coords(v[4], v[5], v[6], v[7]);
-        if s1.a == s1.b {
-            return Err(err(lineno, col(fields[0].0), "S1 has zero length".into()));
-        }
-        if s2.a == s2.b {
-            return Err(err(lineno, col(fields[4].0), "S2 has zero length".into()));
-        }
-        // Field 9: ε, or `max-error=E`, or `max-rel-error=R`.
-        let (at9, f9) = fields[8];
-        let (key, num) = match f9.split_once('=') {
-            Some((k, x)) => (Some(k), x),
-            None => (None, f9),
-        };
-        let what = match key {
-            None => "eps",
-            Some("max-error") => "max-error",
-            Some("max-rel-error") => "max-rel-error",
-            Some(k) => {
-                return Err(err(
-                    lineno,
-                    col(at9),
-                    format!(
-                        "field 9: unknown key {k:?} (expected eps, max-error=E or max-rel-error=R)"
-                    ),
-                ))
-            }
-        };
-        let x = match crate::scene::parse_number(num) {
-            Some(x) if x.is_finite() => x,
-            _ => {
-                return Err(err(
-                    lineno,
-                    col(at9),
-                    format!("field 9 ({what}): {num:?} is not a finite number"),
-                ))
-            }
-        };
-        let (eps, target) = match key {
-            None if x < 0.0 => {
-                return Err(err(
-                    lineno,
-                    col(at9),
-                    format!("field 9 (eps): {x} is negative"),
-                ))
-            }
-            None => (x, None),
-            Some(_) if !(x > 0.0) => {
-                return Err(err(
-                    lineno,
-                    col(at9),
-                    format!("field 9 ({what}): {x} is not > 0"),
-                ))
-            }
-            Some("max-error") => (0.0, Some(Target::Abs(x))),
-            Some(_) => (0.0, Some(Target::Rel(x))),
         };
         if out.len() == MAX_BATCH {
-            return Err(err(
-                lineno,
-                1,
+            return Err(error_at(
+                &line,
+                0,
                 format!("more than {MAX_BATCH} requests in one batch"),
             ));
         }
-        out.push(Request {
-            s1,
-            s2,
-            eps,
-            target,
-            line: lineno,
-        });
+        out.push(request);
     }
     Ok(out)
+}
+
+/// The batch error of a line that breaks a rule of the line layer. The message keeps
+/// batch's wording; an invalid byte is now reported at its own column with its value
+/// (it was column 1 without the byte), and where it is reached (a bad line before it
+/// is reported first).
+fn line_error(e: &LineError, file: &str) -> BatchError {
+    let at = e.location();
+    let what = match e {
+        LineError::InvalidUtf8 { offset, byte, .. } => {
+            format!("invalid UTF-8 at byte offset {offset} (byte 0x{byte:02x})")
+        }
+        LineError::LoneCarriageReturn { .. } => {
+            "carriage return not followed by a line feed (use LF or CRLF line endings)".into()
+        }
+        other => other.to_string(),
+    };
+    BatchError {
+        file: file.to_string(),
+        line: at.line,
+        column: at.column,
+        what,
+    }
+}
+
+fn error_at(line: &TextLine, byte: usize, what: String) -> BatchError {
+    BatchError {
+        file: line.file.to_string(),
+        line: line.number,
+        column: line.column(byte),
+        what,
+    }
+}
+
+/// One line's request, or `None` for a blank or comment-only line.
+fn parse_line(line: &TextLine) -> Result<Option<Request>, BatchError> {
+    let body = match line.text.find('#') {
+        Some(k) => &line.text[..k],
+        None => line.text,
+    };
+    let fields = split_fields(body);
+    if fields.is_empty() {
+        return Ok(None);
+    }
+    if fields.len() != 9 {
+        // Too many: at the first field too many; too few: at the line's start.
+        let at = fields.get(9).map_or(0, |f| f.0);
+        return Err(error_at(
+            line,
+            at,
+            format!(
+                "expected 9 fields (S1 x0 y0 x1 y1, S2 x0 y0 x1 y1, eps or max-error=E or max-rel-error=R), found {}",
+                fields.len()
+            ),
+        ));
+    }
+    let mut v = [0.0f64; 8];
+    for (j, &(at, f)) in fields[..8].iter().enumerate() {
+        v[j] = coordinate(line, j, at, f)?;
+    }
+    let s1 = Segment::from_coords(v[0], v[1], v[2], v[3]);
+    let s2 = Segment::from_coords(v[4], v[5], v[6], v[7]);
+    if s1.a == s1.b {
+        return Err(error_at(line, fields[0].0, "S1 has zero length".into()));
+    }
+    if s2.a == s2.b {
+        return Err(error_at(line, fields[4].0, "S2 has zero length".into()));
+    }
+    let (eps, target) = field_nine(line, fields[8])?;
+    Ok(Some(Request {
+        s1,
+        s2,
+        eps,
+        target,
+        line: line.number,
+    }))
+}
+
+/// Field `j` (from 0) of the eight coordinates, at byte `at` of the line.
+fn coordinate(line: &TextLine, j: usize, at: usize, f: &str) -> Result<f64, BatchError> {
+    match crate::scene::parse_number(f) {
+        Some(x) if x.is_finite() && x.abs() <= MAX_ABS_COORDINATE => Ok(x),
+        Some(x) if x.is_finite() => Err(error_at(
+            line,
+            at,
+            format!(
+                "field {} ({}): {f:?} exceeds {MAX_ABS_COORDINATE:e} in magnitude (the scene format's cap)",
+                j + 1,
+                BATCH_FIELDS[j]
+            ),
+        )),
+        _ => Err(error_at(
+            line,
+            at,
+            format!(
+                "field {} ({}): {f:?} is not a finite number",
+                j + 1,
+                BATCH_FIELDS[j]
+            ),
+        )),
+    }
+}
+
+/// Field 9: ε (a bare number), or `max-error=E`, or `max-rel-error=R`.
+fn field_nine(
+    line: &TextLine,
+    (at, f9): (usize, &str),
+) -> Result<(f64, Option<Target>), BatchError> {
+    let bad = |what: String| error_at(line, at, what);
+    let (key, num) = match f9.split_once('=') {
+        Some((k, x)) => (Some(k), x),
+        None => (None, f9),
+    };
+    let what = match key {
+        None => "eps",
+        Some("max-error") => "max-error",
+        Some("max-rel-error") => "max-rel-error",
+        // ε has no key: `eps=0.1` is not `0.1` (formats/batch.md B-F9).
+        Some("eps") => {
+            return Err(bad(format!(
+                "field 9: ε is written as a bare number ({num}), not eps={num} \
+                 (the keys are max-error=E and max-rel-error=R)"
+            )))
+        }
+        Some(k) => {
+            return Err(bad(format!(
+                "field 9: unknown key {k:?} (expected a bare number for ε, max-error=E or max-rel-error=R)"
+            )))
+        }
+    };
+    let x = match crate::scene::parse_number(num) {
+        Some(x) if x.is_finite() => x,
+        _ => {
+            return Err(bad(format!(
+                "field 9 ({what}): {num:?} is not a finite number"
+            )))
+        }
+    };
+    match key {
+        None if x < 0.0 => Err(bad(format!("field 9 (eps): {x} is negative"))),
+        None => Ok((x, None)),
+        Some(_) if !(x > 0.0) => Err(bad(format!("field 9 ({what}): {x} is not > 0"))),
+        Some("max-error") => Ok((0.0, Some(Target::Abs(x)))),
+        Some(_) => Ok((0.0, Some(Target::Rel(x)))),
+    }
 }
 
 /// The fields of a line's body (comment removed), split at spaces and tabs, each with

@@ -21,7 +21,9 @@ mod target;
 mod walk;
 
 pub use answer::{Answer, CutCriterion, StopReason};
-pub use batch::{parse_batch, query_batch, BatchError, Request, MAX_BATCH};
+pub use batch::{
+    parse_batch, query_batch, query_batch_with_progress, BatchError, Request, MAX_BATCH,
+};
 pub use target::SAMPLE_DIRECTIONS;
 
 use crate::cache::{Cache, CacheError};

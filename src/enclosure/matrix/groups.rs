@@ -34,32 +34,16 @@ pub(crate) fn surface_groups(scene: &Scene) -> Vec<usize> {
 pub(crate) fn combine(m: &Matrix, groups: &[usize]) -> Matrix {
     let k = m.k();
     let g = groups.iter().map(|&x| x + 1).max().unwrap_or(0);
-    if g == k && groups.iter().enumerate().all(|(i, &x)| x == i) {
+    if g == k && is_identity(groups) {
         return m.clone();
     }
     let mut names = vec![String::new(); g];
-    let mut lengths = vec![0.0; g];
     for i in (0..k).rev() {
         names[groups[i]] = m.names[i].clone();
     }
-    for i in 0..k {
-        lengths[groups[i]] += m.lengths[i];
-    }
-    let mut f = vec![0.0; g * g];
-    let mut e = vec![0.0; g * g];
-    for i in 0..k {
-        for j in 0..k {
-            let (a, b) = (groups[i], groups[j]);
-            f[a * g + b] += m.lengths[i] * m.f[i * k + j];
-            e[a * g + b] += m.lengths[i] * m.error_estimate[i * k + j];
-        }
-    }
-    for a in 0..g {
-        for b in 0..g {
-            f[a * g + b] /= lengths[a];
-            e[a * g + b] /= lengths[a];
-        }
-    }
+    let lengths = group_lengths(&m.lengths, groups);
+    let f = combine_entries(&m.f, &m.lengths, groups, &lengths);
+    let e = combine_entries(&m.error_estimate, &m.lengths, groups, &lengths);
     Matrix {
         names,
         lengths,
@@ -68,4 +52,48 @@ pub(crate) fn combine(m: &Matrix, groups: &[usize]) -> Matrix {
         directions: m.directions,
         time_s: m.time_s,
     }
+}
+
+/// Per-entry values (`F_ij` or its estimate, K × K by rows) of the unions, with
+/// `group_lengths` the unions' lengths: the length-weighted mean over the emitting
+/// union's members of the sum over the receiving union's. An estimate combines as a
+/// sum, so the union's estimate bounds its error whenever the members' do; the fast
+/// path refines until these combined estimates meet the target
+/// (`integrate::adaptive`), and this one function computes both.
+pub(crate) fn combine_entries(
+    values: &[f64],
+    lengths: &[f64],
+    groups: &[usize],
+    group_lengths: &[f64],
+) -> Vec<f64> {
+    let k = lengths.len();
+    let g = group_lengths.len();
+    let mut out = vec![0.0; g * g];
+    for i in 0..k {
+        for j in 0..k {
+            let (a, b) = (groups[i], groups[j]);
+            out[a * g + b] += lengths[i] * values[i * k + j];
+        }
+    }
+    for a in 0..g {
+        for b in 0..g {
+            out[a * g + b] /= group_lengths[a];
+        }
+    }
+    out
+}
+
+/// Whether `groups` combines nothing (every surface its own group, in order).
+pub(crate) fn is_identity(groups: &[usize]) -> bool {
+    groups.iter().enumerate().all(|(i, &x)| x == i)
+}
+
+/// The unions' lengths.
+pub(crate) fn group_lengths(lengths: &[f64], groups: &[usize]) -> Vec<f64> {
+    let g = groups.iter().map(|&x| x + 1).max().unwrap_or(0);
+    let mut out = vec![0.0; g];
+    for (i, &a) in groups.iter().enumerate() {
+        out[a] += lengths[i];
+    }
+    out
 }

@@ -175,18 +175,27 @@ fn at_directions(sw: &Sweeper, n: usize, progress: Progress) -> (Vec<f64>, Vec<f
 
 /// The fast path: the fine sums and their error estimates per pair key, and N, at the
 /// first N whose worst estimate meets `max_error`.
+///
+/// With `groups` (surfaces combined into unions, see `groups::combine`), the target is
+/// met by the unions' entries as reported: a union's estimate is the combination of its
+/// members' (a sum over the receivers), so it is checked, not each member's alone.
 pub(super) fn adaptive(
     sw: &Sweeper,
     lengths: &[f64],
     max_error: f64,
+    groups: Option<&[usize]>,
     progress: Progress,
 ) -> Result<(Vec<f64>, Vec<f64>, usize), MatrixError> {
     let mut n = START_DIRECTIONS;
     loop {
         let (fine, coarse, spread) = at_directions(sw, n, progress);
         let (mut err, worst) = estimates(sw.k, lengths, &fine, &coarse, &spread);
+        raise_to_floor(sw.k, lengths, &mut err, worst);
+        let worst = match groups {
+            Some(g) if !super::groups::is_identity(g) => combined_worst(lengths, &err, g),
+            _ => worst,
+        };
         if worst <= max_error {
-            raise_to_floor(sw.k, lengths, &mut err, worst);
             return Ok((fine, err, n));
         }
         if n * 2 > MAX_DIRECTIONS {
@@ -205,6 +214,18 @@ pub(super) fn adaptive(
         }
         n = next;
     }
+}
+
+/// The largest estimate of the unions' entries, computed as the reported matrix
+/// computes it (`super::per_surface`, then `groups::combine_entries`).
+fn combined_worst(lengths: &[f64], err: &[f64], groups: &[usize]) -> f64 {
+    let k = lengths.len();
+    let zeros = vec![0.0; k * k];
+    let (_, per_entry) = super::per_surface(k, lengths, &zeros, err);
+    let gl = super::groups::group_lengths(lengths, groups);
+    super::groups::combine_entries(&per_entry, lengths, groups, &gl)
+        .into_iter()
+        .fold(0.0, f64::max)
 }
 
 /// The error estimate per pair key, and the worst one in F units.

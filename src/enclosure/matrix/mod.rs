@@ -82,6 +82,18 @@ pub fn compute_with_progress(
     opts: &MatrixOptions,
     progress: Progress,
 ) -> Result<Matrix, MatrixError> {
+    compute_grouped(surfaces, occluders, opts, None, progress)
+}
+
+/// [`compute_with_progress`]; with `groups`, the fast path refines until the entries of
+/// the unions (as `combine` reports them) meet the target.
+fn compute_grouped(
+    surfaces: &[(String, Segment)],
+    occluders: &[SceneSegment],
+    opts: &MatrixOptions,
+    groups: Option<&[usize]>,
+    progress: Progress,
+) -> Result<Matrix, MatrixError> {
     let start = Instant::now();
     let max_error = checked_max_error(opts)?;
     check_inputs(surfaces, occluders, opts)?;
@@ -97,7 +109,7 @@ pub fn compute_with_progress(
     let (sums, errs, directions) = if opts.exact {
         integrate::exact(&sweeper, progress)?
     } else {
-        integrate::adaptive(&sweeper, &lengths, max_error, progress)?
+        integrate::adaptive(&sweeper, &lengths, max_error, groups, progress)?
     };
     let (f, error_estimate) = per_surface(k, &lengths, &sums, &errs);
     let mut m = Matrix {
@@ -245,8 +257,8 @@ pub fn compute_scene_with_progress(
         enforce: None,
         ..opts.clone()
     };
-    let raw = compute_with_progress(&list, &occluders, &inner, progress)?;
     let groups = surface_groups(scene);
+    let raw = compute_grouped(&list, &occluders, &inner, Some(&groups), progress)?;
     let mut m = combine(&raw, &groups);
     if let Some(e) = opts.enforce {
         enforce(&mut m, e)?;
