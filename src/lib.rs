@@ -110,7 +110,9 @@ mod rng;
 pub mod scene;
 pub mod visibility;
 
-pub use atomic::{install_signal_cleanup, remove_stale_temps, write_atomic};
+pub use atomic::{
+    commit_all, install_signal_cleanup, remove_stale_temps, write_atomic, PendingWrite,
+};
 pub use bake::{bake, BakeParams, Baked};
 pub use cache::{Cache, CacheError};
 pub use error::{Error, Result};
