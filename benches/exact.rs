@@ -30,20 +30,21 @@ fn bench(c: &mut Criterion) {
                 black_box(&VALIDATION_S2),
                 black_box(&scene),
             )
+            .unwrap()
         })
     });
     let (s1, s2) = cloud_request();
     for n in [100usize, 1000] {
         let cloud = random_cloud(n, 1);
         g.bench_function(format!("cloud_{n}"), |b| {
-            b.iter(|| form_factor_with_stats(&s1, &s2, black_box(&cloud)))
+            b.iter(|| form_factor_with_stats(&s1, &s2, black_box(&cloud)).unwrap())
         });
     }
     g.finish();
     if std::env::var_os("PENUMBRA_BENCH_SKIP_10K").is_none() {
         let cloud = random_cloud(10_000, 1);
         let t = Instant::now();
-        let (f, st) = form_factor_with_stats(&s1, &s2, &cloud);
+        let (f, st) = form_factor_with_stats(&s1, &s2, &cloud).unwrap();
         println!(
             "exact_form_factor/cloud_10000 (one run): {:.2} s, F = {f:.12}, {st:?}",
             t.elapsed().as_secs_f64()

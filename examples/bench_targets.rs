@@ -41,7 +41,7 @@ fn main() {
         ))
         .expect("open");
         let t = Instant::now();
-        let (f, _) = form_factor_with_stats(&s1, &s2, &b.segments);
+        let (f, _) = form_factor_with_stats(&s1, &s2, &b.segments).unwrap();
         let t_exact = t.elapsed().as_secs_f64();
         let mut row = format!("| {n} | {:.1} ms (F = {f:.10}) |", 1e3 * t_exact);
         for r in [1e-2, 1e-3, 1e-4] {

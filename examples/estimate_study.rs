@@ -152,7 +152,7 @@ fn main() {
             .pairs
             .par_iter()
             .map(|&(s1, s2)| {
-                let f = form_factor(&s1, &s2, &case.segments);
+                let f = form_factor(&s1, &s2, &case.segments).unwrap();
                 let mut v = Vec::new();
                 let mut opts: Vec<QueryOptions> = [0.01, 0.03, 0.1, 0.3]
                     .iter()

@@ -52,7 +52,7 @@
 //!
 //! // ε = 0 (the default options): nothing approximated, the exact form factor.
 //! let exact = cache.query(&s1, &s2, &QueryOptions::default())?;
-//! let reference = penumbra::visibility::form_factor(&s1, &s2, &scene.segments);
+//! let reference = penumbra::visibility::form_factor(&s1, &s2, &scene.segments)?;
 //! assert!((exact.form_factor - reference).abs() < 1e-12);
 //! assert_eq!(exact.clusters_approximated, 0);
 //! assert!(exact.form_factor < 10f64.sqrt() - 3.0);

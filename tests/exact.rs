@@ -22,7 +22,7 @@ fn facing() -> (Segment, Segment) {
 #[test]
 fn closed_form_parallel_facing_unit_segments() {
     let (s1, s2) = facing();
-    let f = form_factor(&s1, &s2, &[]);
+    let f = form_factor(&s1, &s2, &[]).unwrap();
     assert!((f - (2f64.sqrt() - 1.0)).abs() < 1e-12, "{f}");
 }
 
@@ -31,26 +31,26 @@ fn closed_form_perpendicular_sharing_a_corner() {
     // S1 along x from the corner, S2 along y towards the corner: fronts face inward.
     let s1 = seg(0.0, 0.0, 1.0, 0.0);
     let s2 = seg(0.0, 1.0, 0.0, 0.0);
-    let f = form_factor(&s1, &s2, &[]);
+    let f = form_factor(&s1, &s2, &[]).unwrap();
     assert!((f - (1.0 - 2f64.sqrt() / 2.0)).abs() < 1e-12, "{f}");
 }
 
 #[test]
 fn a_full_opaque_blocker_gives_exactly_zero() {
     let (s1, s2) = facing();
-    let f = form_factor(&s1, &s2, &[opaque(seg(-10.0, 0.5, 10.0, 0.5))]);
+    let f = form_factor(&s1, &s2, &[opaque(seg(-10.0, 0.5, 10.0, 0.5))]).unwrap();
     assert_eq!(f, 0.0);
 }
 
 #[test]
 fn a_full_semi_transparent_blocker_scales_by_its_transmittance() {
     let (s1, s2) = facing();
-    let f0 = form_factor(&s1, &s2, &[]);
+    let f0 = form_factor(&s1, &s2, &[]).unwrap();
     let one = [SceneSegment {
         seg: seg(-10.0, 0.5, 10.0, 0.5),
         t: 0.3,
     }];
-    assert!((form_factor(&s1, &s2, &one) - 0.3 * f0).abs() < 1e-12);
+    assert!((form_factor(&s1, &s2, &one).unwrap() - 0.3 * f0).abs() < 1e-12);
     let two = [
         one[0],
         SceneSegment {
@@ -58,31 +58,40 @@ fn a_full_semi_transparent_blocker_scales_by_its_transmittance() {
             t: 0.5,
         },
     ];
-    assert!((form_factor(&s1, &s2, &two) - 0.15 * f0).abs() < 1e-12);
+    assert!((form_factor(&s1, &s2, &two).unwrap() - 0.15 * f0).abs() < 1e-12);
     // t = 1 is no occluder at all.
     let clear = [SceneSegment {
         seg: seg(-10.0, 0.5, 10.0, 0.5),
         t: 1.0,
     }];
-    assert!((form_factor(&s1, &s2, &clear) - f0).abs() < 1e-15);
+    assert!((form_factor(&s1, &s2, &clear).unwrap() - f0).abs() < 1e-15);
 }
 
 #[test]
 fn query_segments_in_the_scene_are_not_occluders() {
     let (s1, s2) = facing();
-    let f0 = form_factor(&s1, &s2, &[]);
+    let f0 = form_factor(&s1, &s2, &[]).unwrap();
     let scene = [opaque(s1), opaque(s2.reversed())];
-    assert!((form_factor(&s1, &s2, &scene) - f0).abs() < 1e-15);
+    assert!((form_factor(&s1, &s2, &scene).unwrap() - f0).abs() < 1e-15);
 }
 
 #[test]
 fn s2_behind_s1_gives_zero() {
     let s1 = seg(0.0, 0.0, 1.0, 0.0);
-    assert_eq!(form_factor(&s1, &seg(1.0, -1.0, 0.0, -1.0), &[]), 0.0);
+    assert_eq!(
+        form_factor(&s1, &seg(1.0, -1.0, 0.0, -1.0), &[]).unwrap(),
+        0.0
+    );
     // S2 facing away from S1.
-    assert_eq!(form_factor(&s1, &seg(0.0, 1.0, 1.0, 1.0), &[]), 0.0);
+    assert_eq!(
+        form_factor(&s1, &seg(0.0, 1.0, 1.0, 1.0), &[]).unwrap(),
+        0.0
+    );
     // Collinear segments see nothing of each other.
-    assert_eq!(form_factor(&s1, &seg(3.0, 0.0, 2.0, 0.0), &[]), 0.0);
+    assert_eq!(
+        form_factor(&s1, &seg(3.0, 0.0, 2.0, 0.0), &[]).unwrap(),
+        0.0
+    );
 }
 
 #[test]
@@ -90,8 +99,8 @@ fn partly_behind_is_clipped_like_crossed_strings_of_the_clipped_parts() {
     // S2 crosses the line of S1: only its part above y = 0 counts.
     let s1 = seg(0.0, 0.0, 1.0, 0.0);
     let s2 = seg(2.0, 1.0, 2.0, -1.0);
-    let f = form_factor(&s1, &s2, &[]);
-    let f_clipped = form_factor(&s1, &seg(2.0, 1.0, 2.0, 0.0), &[]);
+    let f = form_factor(&s1, &s2, &[]).unwrap();
+    let f_clipped = form_factor(&s1, &seg(2.0, 1.0, 2.0, 0.0), &[]).unwrap();
     assert!((f - f_clipped).abs() < 1e-13);
     assert!((f - reference_form_factor(&s1, &s2, &[], 1e-12)).abs() < 1e-10);
 }
@@ -114,7 +123,7 @@ fn convex_polygon_edges_sum_to_one() {
             // so the scene (all edges) must not change anything.
             let sum: f64 = (0..k)
                 .filter(|&j| j != i)
-                .map(|j| form_factor(&edges[i], &edges[j], &scene))
+                .map(|j| form_factor(&edges[i], &edges[j], &scene).unwrap())
                 .sum();
             assert!((sum - 1.0).abs() < 1e-12, "k={k} edge {i}: {sum}");
         }
@@ -126,7 +135,7 @@ fn agrees_with_the_independent_integral_on_hundreds_of_occluders() {
     let (s1, s2) = (seg(0.0, 0.0, 1.0, 0.0), seg(1.3, 2.0, -0.2, 2.2));
     for (seed, n, transparent) in [(1u64, 200usize, false), (2, 300, true), (3, 400, false)] {
         let scene = random_occluders(n, seed, transparent);
-        let (f, st) = form_factor_with_stats(&s1, &s2, &scene);
+        let (f, st) = form_factor_with_stats(&s1, &s2, &scene).unwrap();
         let r = reference_form_factor(&s1, &s2, &scene, 1e-11);
         println!(
             "seed {seed}: n={n} exact {f:.15} reference {r:.15} diff {:.2e} {st:?}",
@@ -145,7 +154,7 @@ fn agrees_with_monte_carlo_within_five_standard_errors() {
     let (s1, s2) = (seg(0.0, 0.0, 1.0, 0.0), seg(1.3, 2.0, -0.2, 2.2));
     for (seed, n) in [(11u64, 300usize), (12, 500)] {
         let scene = random_occluders(n, seed, true);
-        let f = form_factor(&s1, &s2, &scene);
+        let f = form_factor(&s1, &s2, &scene).unwrap();
         let (mc, se) = monte_carlo(&s1, &s2, &scene, 400_000, seed);
         println!("seed {seed}: exact {f:.6} MC {mc:.6} ± {se:.1e}");
         assert!(se > 0.0 && se < 2e-3);
@@ -181,7 +190,7 @@ fn occluder_touching_s1_or_s2_or_through_endpoints() {
         ],
     ];
     for (i, scene) in cases.iter().enumerate() {
-        let f = form_factor(&s1, &s2, scene);
+        let f = form_factor(&s1, &s2, scene).unwrap();
         let r = reference_form_factor(&s1, &s2, scene, 1e-12);
         assert!((f - r).abs() < 1e-9, "case {i}: exact {f} reference {r}");
     }
@@ -191,10 +200,13 @@ fn occluder_touching_s1_or_s2_or_through_endpoints() {
         opaque(seg(0.3, 0.5, 0.6, 0.5)),
     ];
     let whole = [opaque(seg(0.1, 0.5, 0.6, 0.5))];
-    assert!((form_factor(&s1, &s2, &split) - form_factor(&s1, &s2, &whole)).abs() < 1e-13);
+    assert!(
+        (form_factor(&s1, &s2, &split).unwrap() - form_factor(&s1, &s2, &whole).unwrap()).abs()
+            < 1e-13
+    );
     // An occluder along S1 changes nothing.
-    let f0 = form_factor(&s1, &s2, &[]);
-    assert!((form_factor(&s1, &s2, &cases[2]) - f0).abs() < 1e-14);
+    let f0 = form_factor(&s1, &s2, &[]).unwrap();
+    assert!((form_factor(&s1, &s2, &cases[2]).unwrap() - f0).abs() < 1e-14);
 }
 
 #[test]
@@ -208,7 +220,7 @@ fn shared_endpoint_with_an_occluder() {
             t: 0.4,
         },
     ];
-    let f = form_factor(&s1, &s2, &scene);
+    let f = form_factor(&s1, &s2, &scene).unwrap();
     let r = reference_form_factor(&s1, &s2, &scene, 1e-12);
     assert!((f - r).abs() < 1e-9, "{f} vs {r}");
 }
@@ -217,7 +229,7 @@ fn shared_endpoint_with_an_occluder() {
 fn huge_and_tiny_coordinates() {
     let (s1, s2) = (seg(0.0, 0.0, 1.0, 0.0), seg(1.3, 2.0, -0.2, 2.2));
     let scene = random_occluders(100, 7, true);
-    let f = form_factor(&s1, &s2, &scene);
+    let f = form_factor(&s1, &s2, &scene).unwrap();
     let map = |s: &Segment, k: f64, off: DVec2| Segment::new(s.a * k + off, s.b * k + off);
     for (k, off, tol) in [
         (1e-150, DVec2::ZERO, 1e-12),
@@ -232,7 +244,7 @@ fn huge_and_tiny_coordinates() {
                 t: o.t,
             })
             .collect();
-        let g = form_factor(&map(&s1, k, off), &map(&s2, k, off), &sc);
+        let g = form_factor(&map(&s1, k, off), &map(&s2, k, off), &sc).unwrap();
         assert!((f - g).abs() < tol, "scale {k} offset {off}: {f} vs {g}");
     }
 }
@@ -258,21 +270,21 @@ proptest! {
 
     #[test]
     fn unoccluded_matches_crossed_strings(s1 in arb_seg(), s2 in arb_seg()) {
-        let f = form_factor(&s1, &s2, &[]);
+        let f = form_factor(&s1, &s2, &[]).unwrap();
         let c = crossed_strings(&s1, &s2);
         prop_assert!((f - c).abs() < 1e-12, "{} vs {}", f, c);
     }
 
     #[test]
     fn reciprocity_bounds_and_monotonicity(s1 in arb_seg(), s2 in arb_seg(), scene in arb_scene(), extra in arb_seg()) {
-        let f12 = form_factor(&s1, &s2, &scene);
-        let f21 = form_factor(&s2, &s1, &scene);
+        let f12 = form_factor(&s1, &s2, &scene).unwrap();
+        let f21 = form_factor(&s2, &s1, &scene).unwrap();
         prop_assert!((0.0..=1.0).contains(&f12) && (0.0..=1.0).contains(&f21));
         prop_assert!((s1.length() * f12 - s2.length() * f21).abs() < 1e-11 * (1.0 + s1.length() + s2.length()),
             "reciprocity {} vs {}", s1.length() * f12, s2.length() * f21);
         let mut more = scene.clone();
         more.push(SceneSegment { seg: extra, t: 0.0 });
-        let g = form_factor(&s1, &s2, &more);
+        let g = form_factor(&s1, &s2, &more).unwrap();
         prop_assert!(g <= f12 + 1e-12, "adding an occluder raised F: {} -> {}", f12, g);
     }
 
@@ -284,7 +296,7 @@ proptest! {
 
     #[test]
     fn small_random_scenes_match_the_independent_integral(s1 in arb_seg(), s2 in arb_seg(), scene in arb_scene()) {
-        let f = form_factor(&s1, &s2, &scene);
+        let f = form_factor(&s1, &s2, &scene).unwrap();
         let r = reference_form_factor(&s1, &s2, &scene, 1e-12);
         prop_assert!((f - r).abs() < 1e-9, "{} vs {}", f, r);
     }
@@ -341,7 +353,7 @@ fn short_emitters_match_the_point_to_segment_limit_at_every_scale() {
             let e = -d.abs().max_element().log2().floor() as i32;
             let t = (d * 2f64.powi(e / 2) * 2f64.powi(e - e / 2)).normalize();
             let limit = point_limit(DVec2::ZERO, t, &s2);
-            let f = form_factor(&s1, &s2, &[]);
+            let f = form_factor(&s1, &s2, &[]).unwrap();
             // The point form factor is 1-Lipschitz along S1 at distance >= 1.
             let tol = 2.0 * s1.length() + 1e-14;
             assert!(
@@ -382,7 +394,7 @@ fn short_emitters_in_the_validation_scene_match_the_independent_point_form_facto
         1e-6, 1e-8, 1e-10, 1e-12, 1e-15, 1e-30, 1e-100, 1e-200, 1e-300, 1e-310, 5e-324,
     ] {
         let s1 = seg(0.0, l, 0.0, 0.0);
-        let f = form_factor(&s1, &s2, &scene);
+        let f = form_factor(&s1, &s2, &scene).unwrap();
         let p = point_form_factor(DVec2::new(0.0, 0.5 * l), DVec2::new(0.0, -1.0), &s2, &occ);
         assert!(p > 0.06 && p < 0.07, "{p}");
         // 4 |S1|: the point form factor's slope is below 4 here unless a shadow edge
@@ -396,7 +408,7 @@ fn short_emitters_in_the_validation_scene_match_the_independent_point_form_facto
     // edges do cross S1 (F differs from the midpoint's value by 1e-3 relative).
     let l = 1e-3;
     let s1 = seg(0.0, l, 0.0, 0.0);
-    let f = form_factor(&s1, &s2, &scene);
+    let f = form_factor(&s1, &s2, &scene).unwrap();
     let r = reference_form_factor(&s1, &s2, &scene, 1e-12);
     assert!(
         (f - r).abs() <= 1e-9 * r,
@@ -411,14 +423,14 @@ fn a_request_beyond_f64_is_refused_not_answered_wrong() {
     let s1 = seg(0.0, 0.0, 5e-324, 0.0);
     let far = seg(1e90, 1e90, 0.0, 1e90);
     assert!(check_request(&s1, &far).is_err());
-    assert!(form_factor(&s1, &far, &[]).is_nan());
+    assert!(form_factor(&s1, &far, &[]).is_err());
     assert!(crossed_strings(&s1, &far).is_nan());
     let msg = check_request(&s1, &far).unwrap_err().to_string();
     assert!(msg.contains("lengthen S1"), "{msg}");
     // Within range at the same |S1|: S2 at 1e60 is right.
     let near = seg(1e60, 1e60, 0.0, 1e60);
     assert!(check_request(&s1, &near).is_ok());
-    let f = form_factor(&s1, &near, &[]);
+    let f = form_factor(&s1, &near, &[]).unwrap();
     assert!(
         (f - point_limit(DVec2::ZERO, DVec2::X, &near)).abs() < 1e-14,
         "{f}"
@@ -445,12 +457,79 @@ fn a_short_emitter_behind_long_occluders_matches_the_point_form_factor() {
     for l in [1e-300, 1e-320] {
         let s1 = seg(0.0, 0.0, l, 0.0);
         for scene in &scenes {
-            let f = form_factor(&s1, &s2, scene);
+            let f = form_factor(&s1, &s2, scene).unwrap();
             let p = point_form_factor(DVec2::ZERO, t, &s2, scene);
             assert!(
                 (f - p).abs() <= 1e-12 * p.max(1e-3),
                 "|S1| = {l:e}, {scene:?}: F = {f:.17}, point {p:.17}"
             );
         }
+    }
+}
+
+/// Issue 16, item 1: `printf '0.2 1 0.215 1.01 0.3\n' > o.scene; penumbra ff o.scene
+/// --s1 0,0,1e-300,0 --s2 1,2,0,2` gave F = 1.0 (1e-17 was 2% off; from 1e-30 on, 1.0):
+/// the kinetic sweep's local updates moved pieces of the distance in and out of a sum of
+/// |S1|, and a semi-transparent piece's rounding did not cancel. Against the independent
+/// point-to-segment value at S1's midpoint, at every scale down to 5e-324, through the
+/// library entry and with an opaque occluder and a clear scene as controls.
+#[test]
+fn short_emitter_behind_a_semi_transparent_occluder_gave_one() {
+    let s2 = seg(1.0, 2.0, 0.0, 2.0);
+    for t in [0.3, 0.0, 0.999] {
+        let occ = [SceneSegment {
+            seg: seg(0.2, 1.0, 0.215, 1.01),
+            t,
+        }];
+        let mut l = 1e-6;
+        let mut lengths = vec![];
+        while l > 1e-320 {
+            lengths.push(l);
+            l *= 1e-7;
+        }
+        lengths.extend([1e-17, 1e-30, 1e-300, 1e-310, 5e-324]);
+        for l in lengths {
+            let s1 = seg(0.0, 0.0, l, 0.0);
+            let f = form_factor(&s1, &s2, &occ).unwrap();
+            let p = point_form_factor(DVec2::new(0.5 * l, 0.0), DVec2::new(1.0, 0.0), &s2, &occ);
+            // The point form factor's slope along S1 is below 2 here (distance >= 1).
+            assert!(
+                (f - p).abs() <= 2.0 * l + 1e-12 * p,
+                "t = {t}, |S1| = {l:e}: F = {f:.17}, point {p:.17}"
+            );
+        }
+    }
+}
+
+/// Issue 16, item 13: the library's form factor returned 0.0 for a NaN or zero-length S1
+/// (and for the other degenerate requests below) instead of an error.
+#[test]
+fn form_factor_gave_zero_for_a_nan_or_zero_length_s1() {
+    let (s1, s2) = facing();
+    let inf = f64::INFINITY;
+    let cases = [
+        (
+            seg(f64::NAN, 0.0, 1.0, 0.0),
+            s2,
+            "S1",
+            "not a finite number",
+        ),
+        (seg(0.0, 0.0, inf, 0.0), s2, "S1", "not a finite number"),
+        (seg(0.5, 0.0, 0.5, 0.0), s2, "S1", "zero length"),
+        (
+            s1,
+            seg(1.0, 1.0, 1.0, f64::NAN),
+            "S2",
+            "not a finite number",
+        ),
+        (s1, seg(-inf, 1.0, 0.0, 1.0), "S2", "not a finite number"),
+        (s1, seg(0.5, 1.0, 0.5, 1.0), "S2", "zero length"),
+    ];
+    for (a, b, which, what) in cases {
+        let e = form_factor(&a, &b, &[]).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with(which) && msg.contains(what), "{msg}");
+        assert_eq!(form_factor_with_stats(&a, &b, &[]).unwrap_err(), e);
+        assert_eq!(check_request(&a, &b).unwrap_err(), e);
     }
 }

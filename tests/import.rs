@@ -162,12 +162,12 @@ fn imported_surfaces_have_crossed_strings_form_factors() {
     // corner and nothing stands between them: F = (1 + 2 − √5) / 2.
     let (_, s) = imported("room.vs2");
     let (floor, left) = (seg_of(&s, "floor"), seg_of(&s, "left"));
-    let f = penumbra::visibility::form_factor(&floor, &left, &s.segments);
+    let f = penumbra::visibility::form_factor(&floor, &left, &s.segments).unwrap();
     let want = (3.0 - 5f64.sqrt()) / 2.0;
     assert!((f - want).abs() < 1e-12, "{f} vs {want}");
     assert!((crossed_strings(&floor, &left) - want).abs() < 1e-15);
     // Reciprocity: |floor| F(floor→left) = |left| F(left→floor).
-    let back = penumbra::visibility::form_factor(&left, &floor, &s.segments);
+    let back = penumbra::visibility::form_factor(&left, &floor, &s.segments).unwrap();
     assert!((back * 2.0 - f).abs() < 1e-12, "{back}");
     // The rug [1, 2] to the window (4, .5)-(4, 1.5): the screen at x = 3, y ∈ [.6, 1.2]
     // cuts some of the lines between them (the table top is below them all), so the
@@ -175,9 +175,9 @@ fn imported_surfaces_have_crossed_strings_form_factors() {
     // it is crossed strings.
     let (rug, window) = (seg_of(&s, "rug"), seg_of(&s, "window"));
     let open = crossed_strings(&rug, &window);
-    let f = penumbra::visibility::form_factor(&rug, &window, &s.segments);
+    let f = penumbra::visibility::form_factor(&rug, &window, &s.segments).unwrap();
     assert!(f > 0.0 && f < open, "{f} vs unoccluded {open}");
-    let free = penumbra::visibility::form_factor(&rug, &window, &[]);
+    let free = penumbra::visibility::form_factor(&rug, &window, &[]).unwrap();
     assert!((free - open).abs() < 1e-12, "{free} vs {open}");
 }
 
@@ -948,7 +948,7 @@ fn penumbra_matrix_on_an_imported_enclosure_matches_pair_form_factors() {
                 .map(|p| {
                     p.length()
                         * pb.iter()
-                            .map(|q| penumbra::visibility::form_factor(p, q, &s.segments))
+                            .map(|q| penumbra::visibility::form_factor(p, q, &s.segments).unwrap())
                             .sum::<f64>()
                 })
                 .sum::<f64>()

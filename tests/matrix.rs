@@ -51,7 +51,7 @@ fn check_against_exact(
             let want = if i == j {
                 0.0
             } else {
-                visibility::form_factor(&surfaces[i].1, &surfaces[j].1, &all)
+                visibility::form_factor(&surfaces[i].1, &surfaces[j].1, &all).unwrap()
             };
             let got = m.get(i, j);
             let err = (got - want).abs();
@@ -558,7 +558,7 @@ fn goal_k40() {
             if i == j {
                 0.0
             } else {
-                visibility::form_factor(&walls[i].1, &walls[j].1, &all)
+                visibility::form_factor(&walls[i].1, &walls[j].1, &all).unwrap()
             }
         })
         .collect();

@@ -52,7 +52,7 @@ fn eps_zero_and_exact_equal_the_exact_form_factor() {
     let mut rng = Rng::new(9);
     for _ in 0..4 {
         let (s1, s2) = random_request(&mut rng);
-        let f = form_factor(&s1, &s2, &segs);
+        let f = form_factor(&s1, &s2, &segs).unwrap();
         for crit in [Criterion::Paper, Criterion::Bound] {
             let a = query(
                 &cache,
@@ -167,7 +167,7 @@ fn the_error_estimate_holds_on_random_requests() {
         let mut rng = Rng::new(seed * 7);
         for _ in 0..8 {
             let (s1, s2) = random_request(&mut rng);
-            let f = form_factor(&s1, &s2, &segs);
+            let f = form_factor(&s1, &s2, &segs).unwrap();
             for crit in [Criterion::Paper, Criterion::Bound] {
                 for eps in [3e-3, 0.01, 0.04, 0.2] {
                     let a = query(
@@ -317,7 +317,7 @@ fn paper_criterion_t_uses_the_line_direction_not_its_normal() {
         tiny.clusters_approximated, 0,
         "Γ vanished: T was evaluated at the normal angle"
     );
-    let f = form_factor(&s1, &s2, &segs);
+    let f = form_factor(&s1, &s2, &segs).unwrap();
     assert!((tiny.form_factor - f).abs() < 1e-9);
     // Rotating the whole set-up must not change Γ's decisions much either: the same
     // scene turned by 90° approximates nothing at tiny ε too.

@@ -212,6 +212,7 @@ fn refuses_reflectance_one_no_emitter_and_bad_tolerance() {
         &[0.999; 4],
         &SolveOptions {
             max_iterations: 3,
+            direct_max: 0,
             ..ok
         },
     )
@@ -230,6 +231,193 @@ fn refuses_reflectance_one_no_emitter_and_bad_tolerance() {
         radiosity::solve_scene(&scene, &m, &ok).unwrap_err(),
         SolveError::Reflectance { index: 2, .. }
     ));
+}
+
+/// The closed unit box, wall 0 emitting 1, every wall of reflectance ρ, solved by hand:
+/// by symmetry walls 1 and 3 have the same B, and with F_adj = 1 − √2/2, F_opp = √2 − 1
+/// (crossed strings) `B = E + ρ F B` is three equations, solved here by Cramer's rule.
+fn unit_box_by_hand(rho: f64) -> [f64; 4] {
+    let (fa, fo) = (1.0 - 0.5 * 2f64.sqrt(), 2f64.sqrt() - 1.0);
+    // Unknowns (b0, b1, b2): rows of (I − ρF) on them, right-hand side (1, 0, 0).
+    let a = [
+        [1.0, -2.0 * rho * fa, -rho * fo],
+        [-rho * fa, 1.0 - rho * fo, -rho * fa],
+        [-rho * fo, -2.0 * rho * fa, 1.0],
+    ];
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(a);
+    let col = |c: usize| {
+        let mut m = a;
+        for (r, row) in m.iter_mut().enumerate() {
+            row[c] = if r == 0 { 1.0 } else { 0.0 };
+        }
+        det(m) / d
+    };
+    let (b0, b1, b2) = (col(0), col(1), col(2));
+    [b0, b1, b2, b1]
+}
+
+/// Issue 16, item 2: a closed unit box with ρ = 0.999999 on every wall, `solve --exact
+/// --tol 1e-4` exited 0 with B ≈ 4902 where the answer is ≈ 250 000 (2% of the emitted
+/// flux absorbed), and the default tolerance gave up after 100 000 sweeps.
+#[test]
+fn solve_reported_success_far_from_the_answer_when_rho_near_one() {
+    let walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), 4);
+    let m = matrix::compute(&walls, &[], &exact_opts()).unwrap();
+    let rho = 0.999999;
+    let want = unit_box_by_hand(rho);
+    // The by-hand answer itself balances: all emitted flux (1) is absorbed.
+    let absorbed: f64 = (0..4)
+        .map(|i| {
+            let h: f64 = (0..4).map(|j| m.f[i * 4 + j] * want[j]).sum();
+            (1.0 - rho) * h
+        })
+        .sum();
+    assert!((absorbed - 1.0).abs() < 1e-6, "{absorbed}");
+    let e = [1.0, 0.0, 0.0, 0.0];
+    for tol in [1e-4, 1e-10] {
+        let opts = SolveOptions {
+            tol,
+            ..Default::default()
+        };
+        let sol = radiosity::solve(&m, &e, &[rho; 4], &opts).unwrap();
+        for i in 0..4 {
+            let b = sol.radiosity[i];
+            // Condition number ~ 1 / (1 − ρ) = 1e6: 1e-8 relative is far inside f64's reach.
+            assert!(
+                (b - want[i]).abs() <= 1e-8 * want[i],
+                "tol {tol}: B[{i}] = {b}, want {}",
+                want[i]
+            );
+        }
+        assert!((sol.absorbed() - 1.0).abs() <= 1e-8, "{}", sol.absorbed());
+        assert!(sol.imbalance.abs() <= tol);
+    }
+    // Iterating, it stops on the error bound, never on the residual: refused, not wrong.
+    let iterate = SolveOptions {
+        tol: 1e-4,
+        direct_max: 0,
+        max_iterations: 10_000,
+        ..Default::default()
+    };
+    match radiosity::solve(&m, &e, &[rho; 4], &iterate) {
+        Err(SolveError::NotConverged { bound, wanted, .. }) => assert!(bound > wanted),
+        Err(other) => panic!("{other}"),
+        Ok(sol) => {
+            for i in 0..4 {
+                assert!((sol.radiosity[i] - want[i]).abs() <= 1e-4 * want[0]);
+            }
+        }
+    }
+}
+
+/// Issue 16, item 3: `emission=1e308` gave radiosity inf, irradiance NaN and "residual 0"
+/// as a success; `emission=1e300` on a 1e150-long surface was reported as `emission inf`,
+/// a value the file does not have.
+#[test]
+fn overflow_was_reported_as_success() {
+    let walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), 4);
+    let m = matrix::compute(&walls, &[], &exact_opts()).unwrap();
+    let e = radiosity::solve(
+        &m,
+        &[1e308, 0.0, 0.0, 0.0],
+        &[0.9; 4],
+        &SolveOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SolveError::Overflow {
+                index: 0,
+                what: "radiosity",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(
+        e.to_string().contains("wall0") && e.to_string().contains("1e308"),
+        "{e}"
+    );
+    // Finite radiosities, overflowing total: still refused.
+    let e = radiosity::solve(&m, &[1.7e308; 4], &[0.0; 4], &SolveOptions::default()).unwrap_err();
+    assert!(matches!(e, SolveError::Overflow { .. }), "{e}");
+    let big = box_walls(DVec2::new(0.0, 0.0), DVec2::new(1e150, 1e150), 4);
+    let mb = matrix::compute(&big, &[], &exact_opts()).unwrap();
+    let scene = scene_of(
+        &big,
+        &|i| (if i == 1 { 1e300 } else { 0.0 }, 0.5),
+        &[],
+        true,
+    );
+    let e = radiosity::solve_scene(&scene, &mb, &SolveOptions::default()).unwrap_err();
+    assert!(
+        matches!(e, SolveError::FluxOverflow { index: 1, .. }),
+        "{e}"
+    );
+    let msg = e.to_string();
+    assert!(
+        msg.contains("wall1")
+            && msg.contains("emission 1e300 × length 1e150")
+            && !msg.contains("inf"),
+        "{msg}"
+    );
+}
+
+/// Issue 16, item 13: `solve_scene` returned `Ok([NaN, ..])` for a NaN in F.
+#[test]
+fn solve_scene_returned_nan_for_a_nan_in_f() {
+    let walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), 4);
+    let scene = scene_of(
+        &walls,
+        &|i| (if i == 0 { 1.0 } else { 0.0 }, 0.5),
+        &[],
+        true,
+    );
+    for bad in [f64::NAN, f64::INFINITY] {
+        let mut m = matrix::compute(&walls, &[], &exact_opts()).unwrap();
+        m.f[6] = bad;
+        let e = radiosity::solve_scene(&scene, &m, &SolveOptions::default()).unwrap_err();
+        assert!(
+            matches!(e, SolveError::BadViewFactor { row: 1, col: 2, .. }),
+            "{e}"
+        );
+    }
+}
+
+/// Issue 16, item 13: `solve` printed reflectances like 0.8000000000000002, the
+/// length-weighted mean of two pieces of reflectance 0.8.
+#[test]
+fn solve_printed_reflectances_like_0_8000000000000002() {
+    let walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(0.2, 0.2), 8);
+    let (l0, l1) = (walls[0].1.length(), walls[1].1.length());
+    // The plain mean of the two floor pieces does round away from 0.8.
+    assert_ne!((l0 * 0.8 + l1 * 0.8) / (l0 + l1), 0.8);
+    let mut scene = scene_of(
+        &walls,
+        &|i| (if i < 2 { 3.0 } else { 0.0 }, if i < 2 { 0.8 } else { 0.3 }),
+        &[],
+        true,
+    );
+    scene.surfaces[1].combine = Some(0);
+    let m = matrix::compute_scene(&scene, &exact_opts()).unwrap();
+    let sol = radiosity::solve_scene(&scene, &m, &SolveOptions::default()).unwrap();
+    assert_eq!(sol.names.len(), 7);
+    assert_eq!(sol.reflectance[0], 0.8);
+    assert_eq!(sol.emission[0], 3.0);
+    let csv = String::from_utf8(penumbra::enclosure::output::Csv.render(&sol)).unwrap();
+    let row = csv.lines().nth(1).unwrap();
+    assert!(row.contains(",3,0.8,"), "{row}");
+    // Unequal members still get their length-weighted mean.
+    scene.surfaces[1].reflectance = 0.4;
+    let sol = radiosity::solve_scene(&scene, &m, &SolveOptions::default()).unwrap();
+    let mean = (l0 * 0.8 + l1 * 0.4) / (l0 + l1);
+    assert_eq!(sol.reflectance[0], mean);
 }
 
 #[test]

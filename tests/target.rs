@@ -50,7 +50,7 @@ fn max_error_is_met_and_the_estimate_is_below_it_when_the_target_stops_the_query
         let cache = baked(&segs);
         for _ in 0..6 {
             let (a, b) = (jitter(&mut rng, s1, 0.2), jitter(&mut rng, s2, 0.2));
-            let f = form_factor(&a, &b, &segs);
+            let f = form_factor(&a, &b, &segs).unwrap();
             for e in [3e-3, 1e-3, 3e-4] {
                 let ans = query(&cache, &a, &b, &target(e)).expect("query");
                 total += 1;
@@ -84,7 +84,7 @@ fn relative_targets_scale_with_the_answer() {
     let cache = baked(&segs);
     let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
-    let f = form_factor(&s1, &s2, &segs);
+    let f = form_factor(&s1, &s2, &segs).unwrap();
     let coarse = query(
         &cache,
         &s1,
@@ -330,7 +330,7 @@ fn small_hulls_answer_a_target_exactly() {
     let a = query(&cache, &s1, &s2, &target(1e-2)).unwrap();
     assert_eq!(a.stopped_by, StopReason::Exact);
     assert_eq!((a.error_estimate, a.clusters_approximated), (0.0, 0));
-    assert!((a.form_factor - form_factor(&s1, &s2, &segs)).abs() < 1e-12);
+    assert!((a.form_factor - form_factor(&s1, &s2, &segs).unwrap()).abs() < 1e-12);
 }
 
 #[test]
@@ -340,7 +340,7 @@ fn query_with_a_subnormal_emitter_matches_the_exact_rescaled_sweep() {
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
     for len in [5e-324, 1e-310, 1e-250] {
         let s1 = Segment::from_coords(0.0, 0.0, len, 0.0);
-        let f = form_factor(&s1, &s2, &segs);
+        let f = form_factor(&s1, &s2, &segs).unwrap();
         assert!(f > 0.0 && f.is_finite());
         for o in [
             QueryOptions::default(),

@@ -34,7 +34,7 @@ pub fn run(args: Args) -> super::Result<()> {
     let scene = penumbra::scene::load_any(&args.scene)?;
     let start = Instant::now();
     let (f, stats) =
-        penumbra::visibility::form_factor_with_stats(&args.s1, &args.s2, &scene.segments);
+        penumbra::visibility::form_factor_with_stats(&args.s1, &args.s2, &scene.segments)?;
     let secs = start.elapsed().as_secs_f64();
     if args.json {
         let v = serde_json::json!({

@@ -11,16 +11,18 @@ use std::path::PathBuf;
 #[command(
     about = "Diffuse grey radiosity B = E + ρ F B on the scene's surfaces",
     long_about = "Solve B = E + ρ F B on the surfaces of the scene (emission E per unit length and \
-reflectance ρ from the scene file; F from `penumbra matrix`) by Gauss–Seidel, and print per \
-surface its radiosity B and irradiance H = Σ_j F_ij B_j as CSV (surface, length, emission, \
-reflectance, radiosity, irradiance) with the final residual max |B − E − ρ H|. Refuses ρ >= 1 and \
-scenes where nothing emits.",
+reflectance ρ from the scene file; F from `penumbra matrix`) directly (by Gauss–Seidel above 2000 \
+surfaces), and print per surface its radiosity B and irradiance H = Σ_j F_ij B_j as CSV (surface, \
+length, emission, reflectance, radiosity, irradiance) with the final residual max |B − E − ρ H|, its \
+error bound and the energy balance. Refuses ρ >= 1, scenes where nothing emits, overflow, and any \
+answer whose energy balance does not close within the tolerance.",
     after_help = "Example:\n  penumbra solve room.scene --svg room.svg -o room.csv"
 )]
 pub struct Args {
     /// Scene file with surfaces (formats/scene.md).
     pub scene: PathBuf,
-    /// Stop when the residual is below T times the largest radiosity.
+    /// Accept when the energy balance closes within T of the emitted flux (and, when
+    /// iterating, the error bound is below T times the largest radiosity).
     #[arg(long, value_name = "T", default_value_t = radiosity::DEFAULT_TOL, allow_hyphen_values = true)]
     pub tol: f64,
     /// Largest error estimate of the view factors (see `penumbra matrix`).
@@ -77,13 +79,19 @@ pub fn run(args: Args) -> super::Result<()> {
     if let Some(out) = &args.svg {
         penumbra::write_atomic(out, &Svg.render(&report))?;
     }
+    let method = if sol.iterations == 0 {
+        "direct solve".to_string()
+    } else {
+        format!("{} iterations", sol.iterations)
+    };
     let summary = format!(
-        "{} surfaces; residual {:e} after {} iterations; emitted {}, absorbed by surfaces {}",
+        "{} surfaces; residual {:e} ({method}; error bound {:e}); emitted {}, absorbed by surfaces {}; energy unaccounted for {:e} of emitted",
         sol.names.len(),
         sol.residual,
-        sol.iterations,
+        sol.error_bound,
         sol.emitted(),
-        sol.absorbed()
+        sol.absorbed(),
+        sol.imbalance
     );
     if args.json {
         out_bytes(&Json.render(&report))?;

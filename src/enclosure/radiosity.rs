@@ -3,9 +3,14 @@
 //! `B_i` is the radiosity (flux leaving the front of surface i per unit length), `E_i`
 //! its emission, `ρ_i` its reflectance, `F` the view-factor matrix of
 //! [`crate::enclosure::matrix`]. With every `ρ_i < 1` and rows of F summing to at most 1, the
-//! iteration map is a contraction in the max norm, so Gauss–Seidel converges from any
-//! start; it is used instead of a direct solve because it needs no extra K × K memory
-//! and reaches the tolerance in a few dozen sweeps for ordinary reflectances.
+//! iteration map is a contraction in the max norm with rate `q = max_i ρ_i Σ_j |F_ij|`.
+//!
+//! Up to [`DIRECT_MAX`] surfaces the system `(I − ρF) B = E` is solved directly (Gaussian
+//! elimination with partial pivoting, then refinement on a compensated residual): as ρ → 1
+//! an iteration needs ~1/(1 − ρ) sweeps and a small residual says little. Above, Gauss–Seidel
+//! stops on the error bound `‖B − B*‖ <= residual / (1 − q)`, not on the residual. Either
+//! way the answer is refused unless the energy balance of the model closes within the
+//! tolerance, `|Σ A_i (B_i − E_i − ρ_i H_i)| <= tol Σ A_i E_i`, and every B and H is finite.
 
 use crate::enclosure::matrix::{surface_groups, Matrix};
 use crate::scene::Scene;
@@ -13,20 +18,27 @@ use crate::scene::Scene;
 /// How to iterate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolveOptions {
-    /// Stop when `max_i |B_i − E_i − ρ_i (F B)_i| <= tol · max_i B_i`.
+    /// Accept when the error bound `max_i |B_i − E_i − ρ_i (F B)_i| / (1 − q)` is at most
+    /// `tol · max_i B_i` and the energy balance closes within `tol` of the emitted flux.
     pub tol: f64,
-    /// Give up after this many Gauss–Seidel sweeps.
+    /// Give up after this many Gauss–Seidel sweeps (above `direct_max` surfaces).
     pub max_iterations: usize,
+    /// Solve directly up to this many surfaces ([`DIRECT_MAX`] by default), iterate above.
+    pub direct_max: usize,
 }
 
 /// Default relative tolerance of the residual.
 pub const DEFAULT_TOL: f64 = 1e-10;
+
+/// Up to this many surfaces the system is solved directly (O(K³) work, K² memory).
+pub const DIRECT_MAX: usize = 2000;
 
 impl Default for SolveOptions {
     fn default() -> Self {
         SolveOptions {
             tol: DEFAULT_TOL,
             max_iterations: 100_000,
+            direct_max: DIRECT_MAX,
         }
     }
 }
@@ -48,7 +60,14 @@ pub struct Solution {
     pub irradiance: Vec<f64>,
     /// `max_i |B_i − E_i − ρ_i H_i|` at the end.
     pub residual: f64,
-    /// Gauss–Seidel sweeps done.
+    /// `residual / (1 − q)`, `q = max_i ρ_i Σ_j |F_ij|`: a bound on `max_i |B_i − B*_i|`
+    /// (infinite when q >= 1, where no such bound holds).
+    pub error_bound: f64,
+    /// `Σ A_i (B_i − E_i − ρ_i H_i) / Σ A_i E_i`, in compensated arithmetic: the share of
+    /// the emitted flux the solution leaves unaccounted for (leaving flux minus emitted and
+    /// reflected flux). At most `tol` in absolute value in every `Ok` solution.
+    pub imbalance: f64,
+    /// Gauss–Seidel sweeps done (0 for a direct solve).
     pub iterations: usize,
 }
 
@@ -103,6 +122,62 @@ pub enum SolveError {
     #[error("no surface emits (every emission is 0): give at least one surface an emission > 0")]
     NoEmitter,
 
+    /// A surface's emitted flux, emission × length, overflows f64. Scale the scene's
+    /// lengths or the emission down.
+    #[error("surface {index} ({name}): emission {emission:e} × length {length:e} overflows f64; scale the emission or the lengths down")]
+    FluxOverflow {
+        /// 0-based index of the surface in `Scene::surfaces`.
+        index: usize,
+        /// The surface's name.
+        name: String,
+        /// The emission given.
+        emission: f64,
+        /// The surface's length.
+        length: f64,
+    },
+
+    /// A radiosity or irradiance overflows f64 (or is not a number): emission too large
+    /// for the reflectances. Scale the emission down.
+    #[error("surface {index} ({name}): the {what} overflows f64 (emission {emission:e}, reflectance {reflectance}); scale the emissions down")]
+    Overflow {
+        /// 0-based index of the surface: its matrix row.
+        index: usize,
+        /// The surface's name.
+        name: String,
+        /// `radiosity` or `irradiance`.
+        what: &'static str,
+        /// The surface's emission.
+        emission: f64,
+        /// The surface's reflectance.
+        reflectance: f64,
+    },
+
+    /// A view factor is not a finite number (NaN or infinite): the matrix is broken.
+    #[error("view factor F[{row}][{col}] = {value} is not a finite number")]
+    BadViewFactor {
+        /// 0-based row (emitter).
+        row: usize,
+        /// 0-based column (receiver).
+        col: usize,
+        /// The value.
+        value: f64,
+    },
+
+    /// The solution does not balance the energy within the tolerance: reflectances too
+    /// close to 1 for f64 at this tolerance, or a matrix whose rows sum to more than 1.
+    /// Loosen the tolerance or lower the reflectances.
+    #[error("energy balance does not close: {imbalance:e} of the emitted flux unaccounted for, tolerance {tol:e} (error bound {error_bound:e} on radiosities up to {max_radiosity:e})")]
+    Unbalanced {
+        /// `Solution::imbalance`.
+        imbalance: f64,
+        /// The tolerance asked for.
+        tol: f64,
+        /// `Solution::error_bound`.
+        error_bound: f64,
+        /// `max_i B_i`.
+        max_radiosity: f64,
+    },
+
     /// The tolerance must be a positive finite number, e.g. 1e-10.
     #[error("tolerance {0} must be a positive finite number (e.g. 1e-10)")]
     BadTolerance(f64),
@@ -121,19 +196,24 @@ pub enum SolveError {
     /// The iteration did not reach the tolerance (reflectances very close to 1, or a
     /// matrix whose rows sum to more than 1). Loosen the tolerance or lower reflectances.
     #[error(
-        "no convergence after {iterations} iterations (residual {residual:e}, wanted {wanted:e})"
+        "no convergence after {iterations} iterations (error bound {bound:e}, wanted {wanted:e})"
     )]
     NotConverged {
         /// Sweeps done ([`SolveOptions::max_iterations`]).
         iterations: usize,
-        /// `max_i |B_i − E_i − ρ_i H_i|` at the end.
-        residual: f64,
-        /// The residual asked for: `tol · max_i B_i`.
+        /// `residual / (1 − q)` at the end.
+        bound: f64,
+        /// The bound asked for: `tol · max_i B_i`.
         wanted: f64,
     },
 }
 
 /// Solve `B = E + ρ F B` on the surfaces of `m`.
+///
+/// Refuses (with an error naming the surface or the entry) a non-finite view factor, a
+/// radiosity or irradiance that overflows, and a solution whose error bound exceeds
+/// `tol · max B` or whose energy balance does not close within `tol` of the emitted flux:
+/// `Ok` is never a NaN, an infinity or an unbalanced answer.
 pub fn solve(
     m: &Matrix,
     emission: &[f64],
@@ -172,6 +252,202 @@ pub fn solve(
     if emission.iter().all(|&e| e == 0.0) {
         return Err(SolveError::NoEmitter);
     }
+    if let Some(x) = m.f.iter().position(|v| !v.is_finite()) {
+        return Err(SolveError::BadViewFactor {
+            row: x / k,
+            col: x % k,
+            value: m.f[x],
+        });
+    }
+    // The contraction rate of B -> E + ρ F B in the max norm.
+    let q = (0..k)
+        .map(|i| reflectance[i] * (0..k).map(|j| m.f[i * k + j].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let bound_of = |r: f64| {
+        if q < 1.0 {
+            r / (1.0 - q)
+        } else {
+            f64::INFINITY
+        }
+    };
+    let direct_solve = k <= opts.direct_max;
+    let (b, iterations) = if direct_solve {
+        (direct(m, emission, reflectance), 0)
+    } else {
+        gauss_seidel(m, emission, reflectance, opts, &bound_of)?
+    };
+    let overflow = |i: usize, what| SolveError::Overflow {
+        index: i,
+        name: m.names[i].clone(),
+        what,
+        emission: emission[i],
+        reflectance: reflectance[i],
+    };
+    if let Some(i) = b.iter().position(|x| !x.is_finite()) {
+        return Err(overflow(i, "radiosity"));
+    }
+    let irradiance: Vec<f64> = (0..k)
+        .map(|i| (0..k).map(|j| m.f[i * k + j] * b[j]).sum())
+        .collect();
+    if let Some(i) = irradiance.iter().position(|x| !x.is_finite()) {
+        return Err(overflow(i, "irradiance"));
+    }
+    let res = residuals(m, emission, reflectance, &b);
+    let residual = res.iter().fold(0.0f64, |r, x| r.max(x.abs()));
+    let (mut unaccounted, mut emitted) = (Dot2::default(), Dot2::default());
+    for i in 0..k {
+        unaccounted.add(m.lengths[i], -res[i]);
+        emitted.add(m.lengths[i], emission[i]);
+    }
+    if !emitted.value().is_finite() {
+        // Each A_i E_i is finite (solve_scene checks), their sum is not: name the largest.
+        let i = (0..k)
+            .max_by(|&x, &y| (m.lengths[x] * emission[x]).total_cmp(&(m.lengths[y] * emission[y])))
+            .unwrap_or(0);
+        return Err(overflow(i, "total emitted flux"));
+    }
+    let imbalance = unaccounted.value() / emitted.value();
+    let sol = Solution {
+        names: m.names.clone(),
+        lengths: m.lengths.clone(),
+        emission: emission.to_vec(),
+        reflectance: reflectance.to_vec(),
+        radiosity: b,
+        irradiance,
+        residual,
+        error_bound: bound_of(residual),
+        imbalance,
+        iterations,
+    };
+    let max_b = sol.radiosity.iter().cloned().fold(0.0, f64::max);
+    // A direct solve is accepted on its balance: its residual is of the rounding of B
+    // itself (ε max B), which the bound over 1 − q magnifies far beyond B's true error.
+    let bounded = direct_solve || sol.error_bound <= opts.tol * max_b;
+    if !(imbalance.abs() <= opts.tol) || !bounded {
+        return Err(SolveError::Unbalanced {
+            imbalance,
+            tol: opts.tol,
+            error_bound: sol.error_bound,
+            max_radiosity: max_b,
+        });
+    }
+    Ok(sol)
+}
+
+/// `E_i + ρ_i (F B)_i − B_i` for every i, each as one compensated dot product (error of
+/// about ε of the result plus ε² of the terms): the refinement of the direct solve needs
+/// residuals far below ε max B when ρ is close to 1.
+fn residuals(m: &Matrix, emission: &[f64], reflectance: &[f64], b: &[f64]) -> Vec<f64> {
+    let k = m.k();
+    (0..k)
+        .map(|i| {
+            let mut d = Dot2::default();
+            d.add(emission[i], 1.0);
+            d.add(b[i], -1.0);
+            for j in 0..k {
+                d.add(reflectance[i] * m.f[i * k + j], b[j]);
+            }
+            d.value()
+        })
+        .collect()
+}
+
+/// Compensated dot product (Ogita, Rump and Oishi's Dot2): as if in twice the precision.
+#[derive(Default)]
+struct Dot2 {
+    s: f64,
+    c: f64,
+}
+
+impl Dot2 {
+    fn add(&mut self, x: f64, y: f64) {
+        let p = x * y;
+        let e = x.mul_add(y, -p);
+        let t = self.s + p;
+        let z = t - self.s;
+        let err = (self.s - (t - z)) + (p - z);
+        self.s = t;
+        self.c += err + e;
+    }
+    fn value(&self) -> f64 {
+        self.s + self.c
+    }
+}
+
+/// `(I − ρF) B = E` by Gaussian elimination with partial pivoting, then two rounds of
+/// refinement on compensated residuals.
+fn direct(m: &Matrix, emission: &[f64], reflectance: &[f64]) -> Vec<f64> {
+    let k = m.k();
+    let mut a: Vec<f64> = (0..k * k)
+        .map(|x| {
+            let (i, j) = (x / k, x % k);
+            let d = if i == j { 1.0 } else { 0.0 };
+            d - reflectance[i] * m.f[x]
+        })
+        .collect();
+    let mut perm: Vec<usize> = (0..k).collect();
+    for c in 0..k {
+        let p = (c..k)
+            .max_by(|&x, &y| a[x * k + c].abs().total_cmp(&a[y * k + c].abs()))
+            .unwrap_or(c);
+        if p != c {
+            for j in 0..k {
+                a.swap(p * k + j, c * k + j);
+            }
+            perm.swap(p, c);
+        }
+        let piv = a[c * k + c];
+        if piv == 0.0 {
+            continue; // singular: the balance check refuses the result
+        }
+        for i in c + 1..k {
+            let l = a[i * k + c] / piv;
+            a[i * k + c] = l;
+            if l != 0.0 {
+                for j in c + 1..k {
+                    a[i * k + j] -= l * a[c * k + j];
+                }
+            }
+        }
+    }
+    let lu_solve = |rhs: &[f64]| {
+        let mut y: Vec<f64> = perm.iter().map(|&p| rhs[p]).collect();
+        for i in 0..k {
+            for j in 0..i {
+                y[i] -= a[i * k + j] * y[j];
+            }
+        }
+        for i in (0..k).rev() {
+            for j in i + 1..k {
+                y[i] -= a[i * k + j] * y[j];
+            }
+            y[i] /= a[i * k + i];
+        }
+        y
+    };
+    let mut b = lu_solve(emission);
+    for _ in 0..2 {
+        if b.iter().any(|x| !x.is_finite()) {
+            break;
+        }
+        let r = residuals(m, emission, reflectance, &b);
+        let d = lu_solve(&r);
+        for (x, dx) in b.iter_mut().zip(d) {
+            *x += dx;
+        }
+    }
+    b
+}
+
+/// Gauss–Seidel from B = E until the error bound is at most `tol · max B`.
+fn gauss_seidel(
+    m: &Matrix,
+    emission: &[f64],
+    reflectance: &[f64],
+    opts: &SolveOptions,
+    bound_of: &dyn Fn(f64) -> f64,
+) -> Result<(Vec<f64>, usize), SolveError> {
+    let k = m.k();
     let mut b: Vec<f64> = emission.to_vec();
     let residual_of = |b: &[f64]| {
         let mut r = 0.0f64;
@@ -182,16 +458,16 @@ pub fn solve(
         r
     };
     let mut iterations = 0;
-    let mut residual = residual_of(&b);
     loop {
+        let bound = bound_of(residual_of(&b));
         let scale = b.iter().cloned().fold(0.0, f64::max);
-        if residual <= opts.tol * scale {
-            break;
+        if bound <= opts.tol * scale || b.iter().any(|x| !x.is_finite()) {
+            return Ok((b, iterations));
         }
         if iterations >= opts.max_iterations {
             return Err(SolveError::NotConverged {
                 iterations,
-                residual,
+                bound,
                 wanted: opts.tol * scale,
             });
         }
@@ -200,31 +476,22 @@ pub fn solve(
             b[i] = emission[i] + reflectance[i] * h;
         }
         iterations += 1;
-        residual = residual_of(&b);
     }
-    let irradiance = (0..k)
-        .map(|i| (0..k).map(|j| m.f[i * k + j] * b[j]).sum())
-        .collect();
-    Ok(Solution {
-        names: m.names.clone(),
-        lengths: m.lengths.clone(),
-        emission: emission.to_vec(),
-        reflectance: reflectance.to_vec(),
-        radiosity: b,
-        irradiance,
-        residual,
-        iterations,
-    })
 }
 
 /// Solve on a scene's surfaces with `m = matrix::compute_scene(scene, ..)`. A combined
-/// surface takes the length-weighted means of its members' emission and reflectance.
+/// surface takes the length-weighted means of its members' emission and reflectance
+/// (exactly the members' value when they all have the same). Refuses what [`solve`]
+/// refuses, and a surface whose emission × length overflows f64.
 pub fn solve_scene(scene: &Scene, m: &Matrix, opts: &SolveOptions) -> Result<Solution, SolveError> {
     let groups = surface_groups(scene);
     let g = m.k();
     let mut e = vec![0.0; g];
     let mut r = vec![0.0; g];
     let mut len = vec![0.0; g];
+    // Per group: `Some(Some(v))` while every member so far has the value v.
+    let mut same_e: Vec<Option<Option<f64>>> = vec![Some(None); g];
+    let mut same_r: Vec<Option<Option<f64>>> = vec![Some(None); g];
     // Check members first, so that the message names the surface of the file.
     for (i, s) in scene.surfaces.iter().enumerate() {
         if !(s.reflectance >= 0.0 && s.reflectance < 1.0) {
@@ -252,14 +519,40 @@ pub fn solve_scene(scene: &Scene, m: &Matrix, opts: &SolveOptions) -> Result<Sol
             .segments
             .get(s.segment)
             .map_or(0.0, |x| x.seg.length());
+        if !(l * s.emission).is_finite() {
+            return Err(SolveError::FluxOverflow {
+                index: i,
+                name: s.name.clone(),
+                emission: s.emission,
+                length: l,
+            });
+        }
         e[grp] += l * s.emission;
         r[grp] += l * s.reflectance;
         len[grp] += l;
+        // A group's members all equal so far: its mean is that value, exactly (a
+        // length-weighted mean of equal values rounds, 0.8 to 0.8000000000000002).
+        same_e[grp] = match same_e[grp] {
+            Some(None) => Some(Some(s.emission)),
+            Some(Some(v)) if v == s.emission => Some(Some(v)),
+            _ => None,
+        };
+        same_r[grp] = match same_r[grp] {
+            Some(None) => Some(Some(s.reflectance)),
+            Some(Some(v)) if v == s.reflectance => Some(Some(v)),
+            _ => None,
+        };
     }
     for x in 0..g {
         if len[x] > 0.0 {
             e[x] /= len[x];
             r[x] /= len[x];
+        }
+        if let Some(Some(v)) = same_e[x] {
+            e[x] = v;
+        }
+        if let Some(Some(v)) = same_r[x] {
+            r[x] = v;
         }
     }
     solve(m, &e, &r, opts)

@@ -267,7 +267,7 @@ pub fn query_exact<D: AsRef<[u8]>>(
     for i in 0..n {
         segs.push(walk::record_segment(cache.segment(i)?, i as u64)?);
     }
-    let (f, stats) = visibility::form_factor_with_stats(s1, s2, &segs);
+    let (f, stats) = visibility::form_factor_with_stats(s1, s2, &segs)?;
     Ok(Answer {
         form_factor: f,
         segments: stats.occluders,

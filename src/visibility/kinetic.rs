@@ -18,6 +18,10 @@ use std::f64::consts::PI;
 /// a fresh sum is `O(n)`, so every 512 swaps it costs little next to the swaps.
 pub(super) const RECOMPUTE_EVERY: u32 = 512;
 
+/// Local updates of `(A, B)` may move pieces of this many beam widths before it is summed
+/// afresh (see [`RequestPieces::integrate_kinetic`]): a relative error of about 1e-13.
+const DRIFT_BEAMS: f64 = 1024.0;
+
 /// Stretches each beam panel is cut into for the kinetic sweep.
 const STRETCHES: usize = 16;
 
@@ -170,6 +174,9 @@ struct KineticList {
     coverage: Vec<Coverage>,
     stamp: Vec<u32>,
     heap: BinaryHeap<Swap>,
+    /// The running `(A, B)` is summed afresh once the pieces its local updates added and
+    /// removed exceed this (L1, scene units): see [`KineticList::swap`].
+    drift_cap: f64,
 }
 
 impl KineticList {
@@ -208,6 +215,11 @@ impl KineticList {
             st = self.apply(st, &self.ends[k]);
             self.coverage[k] = st;
         }
+        self.resum()
+    }
+
+    /// `(A, B)` summed afresh from the current coverage.
+    fn resum(&self) -> DVec2 {
         let mut ab = DVec2::ZERO;
         for k in 0..self.ends.len().saturating_sub(1) {
             ab += self.piece(k);
@@ -258,13 +270,19 @@ impl KineticList {
         }
     }
 
-    /// Swap ends k and k+1 and update `ab` for the three stretches that change.
-    fn swap(&mut self, k: usize, ab: &mut DVec2) {
+    /// Swap ends k and k+1 and update `ab` for the three stretches that change; returns
+    /// the L1 size of the pieces taken out and put in, which bounds (over ε) the
+    /// rounding the update left in `ab`.
+    fn swap(&mut self, k: usize, ab: &mut DVec2) -> f64 {
         let n = self.ends.len();
         let lo = k.saturating_sub(1);
         let hi = (k + 1).min(n - 2);
+        let l1 = |p: DVec2| p.x.abs() + p.y.abs();
+        let mut moved = 0.0;
         for j in lo..=hi {
-            *ab -= self.piece(j);
+            let p = self.piece(j);
+            moved += l1(p);
+            *ab -= p;
         }
         self.ends.swap(k, k + 1);
         if self.ends[k].owner == self.ends[k + 1].owner {
@@ -280,8 +298,11 @@ impl KineticList {
             self.coverage[k] = self.apply(before, &self.ends[k]);
         }
         for j in lo..=hi {
-            *ab += self.piece(j);
+            let p = self.piece(j);
+            moved += l1(p);
+            *ab += p;
         }
+        moved
     }
 
     /// `∫_a^b m dθ` for the current ends, following every swap.
@@ -301,6 +322,7 @@ impl KineticList {
         let mut total = 0.0;
         let mut now = a;
         let mut since = 0u32;
+        let mut drift = 0.0;
         while let Some(sw) = self.heap.pop() {
             if sw.stamp != self.stamp[sw.k] {
                 continue;
@@ -308,12 +330,22 @@ impl KineticList {
             let k = sw.k;
             total += sinusoid_integral(ab, now, sw.theta);
             now = sw.theta;
-            self.swap(k, &mut ab);
+            drift += self.swap(k, &mut ab);
             stats.swaps += 1;
             since += 1;
             if since == RECOMPUTE_EVERY {
                 ab = self.recompute();
                 since = 0;
+                drift = 0.0;
+            } else if drift > self.drift_cap {
+                // The pieces moved in and out of the sum are far larger than the beam
+                // (an occluder end crossing the beam of a very short S1: pieces of the
+                // distance, a beam of |S1|), so their rounding would outweigh (A, B)
+                // once they leave: a semi-transparent occluder in front of |S1| = 1e-30
+                // gave F = 1 from a residue of 1e-17. Summed afresh, `(A, B)` carries
+                // only the rounding of the pieces now in it.
+                ab = self.resum();
+                drift = 0.0;
             }
             // The swapped pair is now in order; its neighbours have new partners.
             self.stamp[k] = self.stamp[k].wrapping_add(1);
@@ -356,9 +388,16 @@ impl RequestPieces {
         pieces: Option<&[u32]>,
         boxes: &[CutBox],
     ) -> (f64, KineticStats) {
+        // The beam is at most as wide as the shorter of S1' and S2': local updates may
+        // move pieces of DRIFT_BEAMS times that before `(A, B)` is summed afresh, so
+        // their rounding stays below DRIFT_BEAMS ε of the beam.
+        let beam = (self.points[1] - self.points[0])
+            .length()
+            .min((self.points[3] - self.points[2]).length());
         let mut list = KineticList {
             owners: vec![EndOwner::S1, EndOwner::S2],
             box_density: vec![0.0; boxes.len()],
+            drift_cap: DRIFT_BEAMS * beam,
             ..KineticList::default()
         };
         let all: Vec<u32> = match pieces {

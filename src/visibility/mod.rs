@@ -56,8 +56,14 @@ pub struct ExactStats {
 
 /// The exact form factor from S1 to S2 with the given scene segments as occluders.
 /// Scene segments equal to S1 or S2 (either way round) are ignored.
-pub fn form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> f64 {
-    form_factor_with_stats(s1, s2, scene).0
+///
+/// # Errors
+/// What [`check_request`] refuses: a NaN or infinite coordinate, a zero-length S1 or S2
+/// ([`ExactError::NotFinite`], [`ExactError::ZeroLength`]), or an S1 too short for any
+/// f64 frame to hold it with S2 ([`ExactError::OutOfRange`]). Never a NaN or a 0.0
+/// standing for "no answer".
+pub fn form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> Result<f64, ExactError> {
+    Ok(form_factor_with_stats(s1, s2, scene)?.0)
 }
 
 /// [`form_factor`], with the counts of the kinetic sweep.
@@ -65,15 +71,19 @@ pub fn form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> f64 {
 /// Every length in the form factor scales with the request, so a request whose S1 is
 /// too short for f64 (products of its coordinates fall into subnormals below about
 /// 2^-800) is first moved to S1's midpoint and scaled by a power of two, which is
-/// exact. The result is `NaN` only when |S1| is below about 2^-1297 of the request's
-/// extent (for example |S1| = 5e-324 with S2 farther than 1e67): no f64 frame holds
-/// both then; [`check_request`] says so with an error.
+/// exact.
+///
+/// # Errors
+/// As [`form_factor`]: [`check_request`]'s refusals, among them |S1| below about 2^-1297
+/// of the request's extent (for example |S1| = 5e-324 with S2 farther than 1e67), where
+/// no f64 frame holds both.
 pub fn form_factor_with_stats(
     s1: &Segment,
     s2: &Segment,
     scene: &[SceneSegment],
-) -> (f64, ExactStats) {
-    match Rescaling::of(s1, s2) {
+) -> Result<(f64, ExactStats), ExactError> {
+    check_request(s1, s2)?;
+    Ok(match Rescaling::of(s1, s2) {
         Rescaling::AsGiven => kinetic_form_factor(s1, s2, scene),
         Rescaling::OutOfRange => (f64::NAN, ExactStats::default()),
         Rescaling::Scaled(r) => {
@@ -84,7 +94,7 @@ pub fn form_factor_with_stats(
                 .collect();
             kinetic_form_factor(&r.segment(s1), &r.segment(s2), &occluders)
         }
-    }
+    })
 }
 
 fn kinetic_form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f64, ExactStats) {

@@ -178,11 +178,32 @@ pub enum ExactError {
         /// Distance from S1's midpoint to the farther end of S2, in scene units.
         extent: f64,
     },
+    /// A coordinate of S1 or S2 is NaN or infinite.
+    #[error("{which} has a coordinate that is not a finite number")]
+    NotFinite {
+        /// `S1` or `S2`.
+        which: &'static str,
+    },
+    /// S1 or S2 has zero length: a point has no form factor (F divides by |S1|).
+    #[error("{which} has zero length (both ends at the same point)")]
+    ZeroLength {
+        /// `S1` or `S2`.
+        which: &'static str,
+    },
 }
 
-/// `Err` when [`form_factor`](super::form_factor) cannot compute the request in f64 (it
-/// returns `NaN` then): only when |S1| is below about 2^-1297 of the distance to S2.
+/// `Err` when [`form_factor`](super::form_factor) cannot compute the request: a NaN or
+/// infinite coordinate, a zero-length S1 or S2, or |S1| below about 2^-1297 of the
+/// distance to S2 (no f64 frame holds both).
 pub fn check_request(s1: &Segment, s2: &Segment) -> Result<(), ExactError> {
+    for (which, s) in [("S1", s1), ("S2", s2)] {
+        if ![s.a.x, s.a.y, s.b.x, s.b.y].iter().all(|c| c.is_finite()) {
+            return Err(ExactError::NotFinite { which });
+        }
+        if s.a == s.b {
+            return Err(ExactError::ZeroLength { which });
+        }
+    }
     match Rescaling::of(s1, s2) {
         Rescaling::OutOfRange => Err(ExactError::OutOfRange {
             len1: s1.length(),

@@ -54,7 +54,7 @@ fn facing_unit_segments() {
     let s1 = Segment::from_coords(1.0, 0.0, 0.0, 0.0); // front is -y... flip below
     let s1 = s1.reversed(); // (0,0)->(1,0): front +y
     let s2 = Segment::from_coords(1.0, 1.0, 0.0, 1.0); // front -y
-    let f = form_factor(&s1, &s2, &[]);
+    let f = form_factor(&s1, &s2, &[]).unwrap();
     assert!((f - (2f64.sqrt() - 1.0)).abs() < 1e-13, "{f}");
     assert!((crossed_strings(&s1, &s2) - f).abs() < 1e-13);
 }
@@ -161,7 +161,7 @@ fn kinetic_without_panels_matches_the_panel_sweep() {
         let (prep, pieces) = setup(s1, s2, &occ);
         let (v, _) = pieces.integrate_kinetic(None, &[]);
         let f = v / (2.0 * prep.len1);
-        let want = form_factor(&s1, &s2, &occ);
+        let want = form_factor(&s1, &s2, &occ).unwrap();
         assert!((f - want).abs() < 1e-12, "n {n}: {f} vs {want}");
         let panel = panel_form_factor(&s1, &s2, &occ);
         assert!((f - panel).abs() < 1e-12, "n {n}: {f} vs panel {panel}");
@@ -212,7 +212,7 @@ fn panel_sweep_and_panel_free_sweep_agree() {
             }
         }
         let f_panel = panel_form_factor(&s1, &s2, &occ);
-        let f = form_factor(&s1, &s2, &occ);
+        let f = form_factor(&s1, &s2, &occ).unwrap();
         assert!((f - f_panel).abs() < 1e-12, "case {case}: {f} vs {f_panel}");
     }
 }
