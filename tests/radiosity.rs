@@ -285,13 +285,11 @@ fn solve_reported_success_far_from_the_answer_when_rho_near_one() {
             ..Default::default()
         };
         let sol = radiosity::solve(&m, &e, &[rho; 4], &opts).unwrap();
-        for i in 0..4 {
-            let b = sol.radiosity[i];
+        for (i, (&b, &w)) in sol.radiosity.iter().zip(&want).enumerate() {
             // Condition number ~ 1 / (1 − ρ) = 1e6: 1e-8 relative is far inside f64's reach.
             assert!(
-                (b - want[i]).abs() <= 1e-8 * want[i],
-                "tol {tol}: B[{i}] = {b}, want {}",
-                want[i]
+                (b - w).abs() <= 1e-8 * w,
+                "tol {tol}: B[{i}] = {b}, want {w}"
             );
         }
         assert!((sol.absorbed() - 1.0).abs() <= 1e-8, "{}", sol.absorbed());
@@ -302,7 +300,6 @@ fn solve_reported_success_far_from_the_answer_when_rho_near_one() {
         tol: 1e-4,
         direct_max: 0,
         max_iterations: 10_000,
-        ..Default::default()
     };
     match radiosity::solve(&m, &e, &[rho; 4], &iterate) {
         Err(SolveError::NotConverged { bound, wanted, .. }) => assert!(bound > wanted),

@@ -344,8 +344,8 @@ fn residuals(m: &Matrix, emission: &[f64], reflectance: &[f64], b: &[f64]) -> Ve
             let mut d = Dot2::default();
             d.add(emission[i], 1.0);
             d.add(b[i], -1.0);
-            for j in 0..k {
-                d.add(reflectance[i] * m.f[i * k + j], b[j]);
+            for (f, bj) in m.f[i * k..(i + 1) * k].iter().zip(b) {
+                d.add(reflectance[i] * f, *bj);
             }
             d.value()
         })
