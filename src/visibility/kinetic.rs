@@ -84,7 +84,7 @@ pub(super) fn sinusoid_integral(ab: DVec2, a: f64, b: f64) -> f64 {
 }
 
 /// The range of `q·u(θ)` over [a, b] (b − a < π), from its values and slopes at the ends.
-fn range_over(q: DVec2, ua: DVec2, ub: DVec2, va: DVec2, vb: DVec2) -> (f64, f64) {
+pub(super) fn range_over(q: DVec2, ua: DVec2, ub: DVec2, va: DVec2, vb: DVec2) -> (f64, f64) {
     let (ra, rb) = (q.dot(ua), q.dot(ub));
     let (da, db) = (q.dot(va), q.dot(vb));
     let (lo, hi) = (ra.min(rb), ra.max(rb));
@@ -418,6 +418,37 @@ impl RequestPieces {
             }
         }
         (total, stats)
+    }
+}
+
+impl RequestPieces {
+    /// `∫_a^b m dθ` over S1', S2' and the pieces `ids` by the plain kinetic sweep, on
+    /// one stretch of a beam panel: the visible sweep's choice where little is hidden.
+    pub(super) fn kinetic_stretch(
+        &self,
+        ids: &[u32],
+        a: f64,
+        b: f64,
+        stats: &mut KineticStats,
+    ) -> f64 {
+        let mut list = KineticList {
+            owners: vec![EndOwner::S1, EndOwner::S2],
+            ..KineticList::default()
+        };
+        list.ends.reserve(4 + 2 * ids.len());
+        for (i, o) in [(0usize, 0usize), (1, 0), (2, 1), (3, 1)] {
+            list.ends.push(KineticEnd::new(self.points[i], o));
+        }
+        for &k in ids {
+            let p = self.pieces[k as usize];
+            let o = list.owners.len();
+            list.owners.push(EndOwner::Piece(p.density));
+            list.ends
+                .push(KineticEnd::new(self.points[p.start as usize], o));
+            list.ends
+                .push(KineticEnd::new(self.points[p.end as usize], o));
+        }
+        list.integrate_stretch(a, b, stats)
     }
 }
 

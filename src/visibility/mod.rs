@@ -25,6 +25,8 @@
 //! - `direction`: `m(θ)` at one direction, which the error estimate samples;
 //! - `panel` (tests only): the older panel sweep, an independent cross-check.
 
+mod burial;
+mod burial_events;
 mod direction;
 mod kinetic;
 #[cfg(test)]
@@ -33,6 +35,7 @@ mod pieces;
 mod request;
 #[cfg(test)]
 mod tests;
+mod visible;
 
 pub(crate) use direction::Scratch;
 pub(crate) use pieces::{Blocker, CutBox, RequestPieces};
@@ -52,6 +55,13 @@ pub struct ExactStats {
     pub swaps: usize,
     /// Occluders left after culling to the hull of S1' and S2'.
     pub occluders: usize,
+    /// Events of the visible sweep besides swaps: ends hidden inside an opaque piece,
+    /// hidden ends coming out or moving to another piece, edge-on turns of hidden
+    /// pieces. `swaps + hidden_events` is the work done.
+    pub hidden_events: usize,
+    /// Stretches (of `panels`) the visible sweep swept with ends hidden; the others
+    /// had too little hidden at their start and were swept plainly.
+    pub hiding_stretches: usize,
 }
 
 /// The exact form factor from S1 to S2 with the given scene segments as occluders.
@@ -95,15 +105,18 @@ fn kinetic_form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f
         .iter()
         .filter_map(|s| Blocker::new(&prep, s))
         .collect();
-    // The kinetic sweep over fixed piece ends: measured 4-5x faster than the panel
-    // sweep, which re-sorts at every critical direction (that one stays as an
-    // independent cross-check in the tests).
+    // The kinetic sweep over fixed piece ends (measured 4-5x faster than the panel
+    // sweep, which re-sorts at every critical direction and stays as an independent
+    // cross-check in the tests), with the ends hidden inside opaque pieces taken out on
+    // the stretches where most are hidden (`visible`).
     let pieces = RequestPieces::new(&prep, &blockers);
-    let (total, ks) = pieces.integrate_kinetic(None, &[]);
+    let (total, vs) = pieces.integrate_visible();
     let stats = ExactStats {
-        panels: ks.panels,
-        swaps: ks.swaps,
+        panels: vs.panels,
+        swaps: vs.swaps + vs.plain_swaps,
         occluders: blockers.len(),
+        hidden_events: vs.events() - vs.swaps - vs.plain_swaps,
+        hiding_stretches: vs.panels - vs.plain_stretches,
     };
     ((total / (2.0 * prep.len1)).clamp(0.0, 1.0), stats)
 }

@@ -235,3 +235,294 @@ fn beam_directions_and_frames_match_the_panel_sweep() {
         );
     }
 }
+
+// ---- the visible sweep (visible.rs, burial.rs) -------------------------------------
+
+/// The three integrals of `occ`: the visible sweep (burial forced on every stretch, so
+/// that it is what is tested), the plain kinetic sweep and the panel sweep; with the
+/// visible sweep's counters.
+fn three_sweeps(
+    s1: Segment,
+    s2: Segment,
+    occ: &[SceneSegment],
+) -> (f64, f64, f64, super::burial::VisibleStats) {
+    let (prep, pieces) = setup(s1, s2, occ);
+    let (vis, st) = pieces.integrate_visible_with(0.0);
+    let (kin, _) = pieces.integrate_kinetic(None, &[]);
+    let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
+    let (pan, _) = integrate_exact(&prep, &bl);
+    (vis, kin, pan, st)
+}
+
+/// Visible = kinetic = panel to `tol` relative (of the largest), with no fallback.
+fn assert_three_agree(what: &str, s1: Segment, s2: Segment, occ: &[SceneSegment], tol: f64) {
+    let st = assert_three_agree_maybe_plain(what, s1, s2, occ, tol);
+    assert_eq!(
+        st.fallbacks, 0,
+        "{what}: the burial broke an invariant, {st:?}"
+    );
+}
+
+/// Visible = kinetic = panel to `tol` relative, stretches that fell back to the plain
+/// sweep allowed (degenerate scenes: see `Burial::broken`); the counters.
+fn assert_three_agree_maybe_plain(
+    what: &str,
+    s1: Segment,
+    s2: Segment,
+    occ: &[SceneSegment],
+    tol: f64,
+) -> super::burial::VisibleStats {
+    let (vis, kin, pan, st) = three_sweeps(s1, s2, occ);
+    let scale = vis.abs().max(kin.abs()).max(pan.abs()).max(1e-300);
+    assert!(
+        (vis - kin).abs() <= tol * scale && (vis - pan).abs() <= tol * scale,
+        "{what}: visible {vis:e}, kinetic {kin:e}, panel {pan:e}, {st:?}"
+    );
+    println!("{what}: {st:?}");
+    st
+}
+
+/// `n` segments of length `len`, centres uniform in `[x0, x1] × [y0, y1]`, directions
+/// uniform, transmittance `t`.
+fn cloud(n: usize, seed: u64, lo: DVec2, hi: DVec2, len: f64, t: f64) -> Vec<SceneSegment> {
+    let mut rng = crate::rng::Rng::new(seed);
+    (0..n)
+        .map(|_| {
+            let c = DVec2::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y));
+            let a = rng.range(0.0, PI);
+            let d = DVec2::new(a.cos(), a.sin()) * (0.5 * len);
+            SceneSegment {
+                seg: Segment::new(c - d, c + d),
+                t,
+            }
+        })
+        .collect()
+}
+
+/// The long strip of issue 13, `len` long and 1 wide, with `n` occluders of 0.01.
+fn strip(len: f64, n: usize, seed: u64) -> (Segment, Segment, Vec<SceneSegment>) {
+    let s1 = Segment::from_coords(0.0, 0.0, len, 0.0);
+    let s2 = Segment::from_coords(len, 1.0, 0.0, 1.0);
+    let occ = cloud(
+        n,
+        seed,
+        DVec2::new(0.0, 0.1),
+        DVec2::new(len, 0.9),
+        0.01,
+        0.0,
+    );
+    (s1, s2, occ)
+}
+
+#[test]
+fn visible_sweep_equals_kinetic_and_panel_on_band_clouds() {
+    let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+    let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+    for (n, seed) in [
+        (1usize, 1u64),
+        (5, 2),
+        (20, 3),
+        (60, 4),
+        (200, 5),
+        (1000, 1),
+    ] {
+        let occ = crate::scene::generate::band_cloud(n, seed);
+        assert_three_agree(&format!("band {n}"), s1, s2, &occ, 1e-12);
+    }
+}
+
+#[test]
+fn visible_sweep_equals_kinetic_and_panel_on_a_long_strip_and_buries_most_ends() {
+    let (s1, s2, occ) = strip(100.0, 800, 13);
+    let (vis, kin, pan, st) = three_sweeps(s1, s2, &occ);
+    let scale = vis.abs().max(1e-300);
+    assert!(
+        (vis - kin).abs() <= 1e-12 * scale,
+        "{vis:e} vs kinetic {kin:e}"
+    );
+    assert!(
+        (vis - pan).abs() <= 1e-12 * scale,
+        "{vis:e} vs panel {pan:e}"
+    );
+    assert_eq!(st.fallbacks, 0, "{st:?}");
+    let (_, pieces) = setup(s1, s2, &occ);
+    let (_, ks) = pieces.integrate_kinetic(None, &[]);
+    // The point of the sweep: far fewer events than the plain sweep's swaps.
+    assert!(st.events() < ks.swaps, "{st:?} vs {ks:?}");
+}
+
+#[test]
+fn visible_sweep_equals_kinetic_and_panel_on_semi_transparent_and_mixed_clouds() {
+    let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+    let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+    let (lo, hi) = (DVec2::new(-0.5, 0.3), DVec2::new(1.5, 1.7));
+    for seed in 1..6u64 {
+        let mut occ = cloud(150, seed, lo, hi, 0.06, 0.5);
+        occ.extend(cloud(150, seed + 100, lo, hi, 0.06, 0.0));
+        assert_three_agree(&format!("mixed seed {seed}"), s1, s2, &occ, 1e-12);
+        let half = cloud(200, seed + 200, lo, hi, 0.06, 0.5);
+        assert_three_agree(&format!("t = 0.5 seed {seed}"), s1, s2, &half, 1e-12);
+    }
+}
+
+#[test]
+fn visible_sweep_on_degenerate_scenes() {
+    let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+    let s2 = Segment::from_coords(1.0, 1.0, 0.0, 1.0);
+    let o = |x0, y0, x1, y1| SceneSegment::opaque(Segment::from_coords(x0, y0, x1, y1));
+    let cases: Vec<(&str, Vec<SceneSegment>)> = vec![
+        (
+            "collinear in a row",
+            vec![
+                o(0.1, 0.5, 0.3, 0.5),
+                o(0.3, 0.5, 0.5, 0.5),
+                o(0.4, 0.5, 0.6, 0.5),
+            ],
+        ),
+        (
+            "parallel stack",
+            (1..9)
+                .map(|k| o(0.2, 0.1 * k as f64, 0.8, 0.1 * k as f64))
+                .collect(),
+        ),
+        (
+            "shared endpoints",
+            vec![
+                o(0.2, 0.2, 0.5, 0.5),
+                o(0.5, 0.5, 0.8, 0.2),
+                o(0.5, 0.5, 0.5, 0.8),
+            ],
+        ),
+        (
+            "lines through endpoints",
+            vec![
+                o(0.0, 0.5, 0.5, 0.5),
+                o(0.5, 0.25, 1.0, 0.75),
+                o(0.25, 0.25, 0.75, 0.75),
+            ],
+        ),
+        (
+            "touching S1 and S2",
+            vec![
+                o(0.5, 0.0, 0.6, 0.4),
+                o(0.3, 0.6, 0.4, 1.0),
+                o(0.5, -0.5, 0.5, 0.5),
+            ],
+        ),
+        (
+            "along S1 and S2",
+            vec![
+                o(0.2, 0.0, 0.8, 0.0),
+                o(0.9, 1.0, 0.1, 1.0),
+                o(0.3, 0.4, 0.7, 0.6),
+            ],
+        ),
+        (
+            "nested and crossing",
+            vec![
+                o(0.1, 0.5, 0.9, 0.5),
+                o(0.3, 0.5, 0.6, 0.5),
+                o(0.5, 0.2, 0.5, 0.8),
+                o(0.2, 0.3, 0.8, 0.7),
+            ],
+        ),
+    ];
+    for (what, occ) in &cases {
+        assert_three_agree_maybe_plain(what, s1, s2, occ, 1e-12);
+    }
+    // A grid of collinear and parallel pieces whose ends line up in many directions.
+    let mut grid = Vec::new();
+    for i in 0..10 {
+        for j in 1..10 {
+            let (x, y) = (0.1 * i as f64, 0.1 * j as f64);
+            grid.push(o(x, y, x + 0.05, y));
+        }
+    }
+    assert_three_agree_maybe_plain("grid", s1, s2, &grid, 1e-12);
+    // Huge and tiny coordinates: the same scene scaled by powers of two.
+    let occ = cloud(
+        300,
+        9,
+        DVec2::new(-0.2, 0.2),
+        DVec2::new(1.2, 0.8),
+        0.08,
+        0.0,
+    );
+    for k in [2f64.powi(-500), 2f64.powi(500)] {
+        let sc: Vec<SceneSegment> = occ
+            .iter()
+            .map(|s| SceneSegment {
+                seg: Segment::new(s.seg.a * k, s.seg.b * k),
+                t: s.t,
+            })
+            .collect();
+        let m = |s: &Segment| Segment::new(s.a * k, s.b * k);
+        assert_three_agree_maybe_plain(&format!("scale {k:e}"), m(&s1), m(&s2), &sc, 1e-12);
+    }
+}
+
+#[test]
+fn visible_form_factor_is_the_same_bits_on_one_and_two_threads() {
+    let (s1, s2, occ) = strip(100.0, 800, 5);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| form_factor_with_stats(&s1, &s2, &occ).0)
+    };
+    assert_eq!(run(1).to_bits(), run(2).to_bits());
+}
+
+mod visible_props {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn arb_occ() -> impl Strategy<Value = SceneSegment> {
+        (
+            0.0..1.0f64,
+            0.05..0.95f64,
+            0.0..PI,
+            0.02..0.4f64,
+            prop::bool::ANY,
+        )
+            .prop_map(|(x, y, a, l, half)| {
+                let c = DVec2::new(x, y);
+                let d = DVec2::new(a.cos(), a.sin()) * (0.5 * l);
+                SceneSegment {
+                    seg: Segment::new(c - d, c + d),
+                    t: if half { 0.5 } else { 0.0 },
+                }
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(0x0005_EE13), ..ProptestConfig::with_cases(64) })]
+        #[test]
+        fn visible_sweep_equals_kinetic_and_panel_on_random_clouds(
+            occ in prop::collection::vec(arb_occ(), 1..120),
+            dx in -0.5..0.5f64,
+        ) {
+            let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+            let s2 = Segment::from_coords(1.0 + dx, 1.0, dx, 1.0);
+            assert_three_agree("random", s1, s2, &occ, 1e-12);
+        }
+    }
+}
+
+#[test]
+fn form_factor_of_a_long_strip_takes_the_visible_sweep_and_equals_the_panel_sweep() {
+    let (s1, s2, occ) = strip(100.0, 800, 21);
+    let (f, st) = form_factor_with_stats(&s1, &s2, &occ);
+    assert_eq!(st.hiding_stretches, st.panels, "{st:?}");
+    let pan = panel_form_factor(&s1, &s2, &occ);
+    assert!((f - pan).abs() <= 1e-12 * pan, "{f:e} vs panel {pan:e}");
+    // A band cloud (aspect < 1) keeps the plain sweep.
+    let band = crate::scene::generate::band_cloud(300, 2);
+    let (b1, b2) = (
+        Segment::from_coords(0.0, 0.0, 1.0, 0.0),
+        Segment::from_coords(1.2, 2.0, -0.2, 2.0),
+    );
+    let (_, bs) = form_factor_with_stats(&b1, &b2, &band);
+    assert_eq!((bs.hiding_stretches, bs.hidden_events), (0, 0), "{bs:?}");
+}
