@@ -518,3 +518,105 @@ fn cloud_is_unchanged_by_the_checks() {
     assert_eq!(b.segments, generate::random_cloud(500, 7));
     assert_eq!(b.name, "cloud");
 }
+
+/// The front (left normal of b − a) of `s` points towards the midpoint of `o`.
+fn faces(s: &Segment, o: &Segment) -> bool {
+    let d = s.b - s.a;
+    let normal = DVec2::new(-d.y, d.x);
+    normal.dot(0.5 * (o.a + o.b) - s.a) > 0.0
+}
+
+#[test]
+fn strip_and_louvres_same_args_same_bytes_and_the_binary_writes_them() {
+    let text = |b: generate::Bundled| b.to_file_text("cmd");
+    assert_eq!(
+        text(generate::strip_bundled(500, 3).unwrap()),
+        text(generate::strip_bundled(500, 3).unwrap())
+    );
+    assert_ne!(
+        text(generate::strip_bundled(500, 3).unwrap()),
+        text(generate::strip_bundled(500, 4).unwrap())
+    );
+    assert_eq!(
+        text(generate::louvres_bundled(200).unwrap()),
+        text(generate::louvres_bundled(200).unwrap())
+    );
+    for (args, lib) in [
+        (
+            vec!["scene", "strip", "--n", "300", "--seed", "2"],
+            generate::strip_bundled(300, 2).unwrap(),
+        ),
+        (
+            vec!["scene", "louvres", "--n", "70"],
+            generate::louvres_bundled(70).unwrap(),
+        ),
+    ] {
+        let out = penumbra(&args);
+        assert!(out.status.success(), "{args:?}");
+        let cmd = format!("penumbra {}", args.join(" "));
+        assert_eq!(
+            String::from_utf8(out.stdout).unwrap(),
+            lib.to_file_text(&cmd)
+        );
+        // Two runs of the binary, the same bytes.
+        assert_eq!(penumbra(&args).stdout, penumbra(&args).stdout);
+    }
+}
+
+#[test]
+fn strip_has_s1_s2_facing_each_other_then_n_small_occluders_between() {
+    let b = generate::strip_bundled(2000, 1).unwrap();
+    let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
+    assert_eq!(b.segments.len(), 2002);
+    assert_eq!((b.segments[0].seg, b.segments[1].seg), (s1, s2));
+    assert!(faces(&s1, &s2) && faces(&s2, &s1));
+    assert_eq!((s1.length(), (s1.a - s2.b).length()), (1000.0, 1.0));
+    let mut mean_x = 0.0;
+    for s in &b.segments[2..] {
+        assert_eq!(s.t, 0.0);
+        assert!((s.seg.length() - generate::STRIP_OCCLUDER_LENGTH).abs() < 1e-12);
+        let c = 0.5 * (s.seg.a + s.seg.b);
+        assert!(
+            (0.0..=1000.0).contains(&c.x) && (0.1..=0.9).contains(&c.y),
+            "{c:?}"
+        );
+        mean_x += c.x / 2000.0;
+    }
+    // Uniform in [0, 1000]: mean 500, standard error 1000/√12/√2000 ≈ 6.5.
+    assert!((mean_x - 500.0).abs() < 30.0, "{mean_x}");
+    // The default count is the issue's: 8000 occluders.
+    let out = penumbra(&["scene", "strip"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("# 8002 segments"), "{}", &text[..400]);
+}
+
+#[test]
+fn louvres_are_n_equal_parallel_slats_evenly_spaced_between_facing_plates() {
+    let n = 300;
+    let b = generate::louvres_bundled(n).unwrap();
+    let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
+    assert_eq!(b.segments.len(), n + 2);
+    assert!(faces(&s1, &s2) && faces(&s2, &s1));
+    let d = 3.0 / n as f64;
+    for (k, s) in b.segments[2..].iter().enumerate() {
+        let v = s.seg.b - s.seg.a;
+        // Parallel, at 45°, of length 0.9 d √2, centred on y = 1 every d.
+        assert!((v.x - v.y).abs() < 1e-12 && v.x > 0.0);
+        assert!((v.length() - 0.9 * d * 2f64.sqrt()).abs() < 1e-12);
+        let c = 0.5 * (s.seg.a + s.seg.b);
+        assert!((c.y - 1.0).abs() < 1e-12);
+        assert!((c.x - (-1.0 + (k as f64 + 0.5) * d)).abs() < 1e-12);
+        // Seen straight up, a slat covers 90% of its spacing: gaps, no overlap.
+        assert!((v.x - 0.9 * d).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn strip_and_louvres_refuse_zero_and_huge_counts() {
+    assert!(generate::strip_bundled(0, 1).is_err());
+    assert!(generate::louvres_bundled(0).is_err());
+    assert!(generate::louvres_bundled(MAX_GENERATED_SEGMENTS).is_err());
+    refused("strip_zero", &["strip", "--n", "0"], "--n");
+    refused("louvres_zero", &["louvres", "--n", "0"], "--n");
+}

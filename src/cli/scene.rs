@@ -13,6 +13,8 @@ Same arguments, same bytes, on every platform.
 Examples:
   penumbra scene cloud --n 10000 --seed 7 -o cloud.scene
   penumbra scene band --n 1000 --seed 1 -o band1000.scene
+  penumbra scene strip --n 8000 -o strip.scene
+  penumbra scene louvres --n 1000 -o louvres.scene
   penumbra scene enclosure --walls 40 --n 1000 -o box.scene --batch box.batch
   penumbra scene validation -o scenes/validation.scene"
 )]
@@ -47,6 +49,27 @@ enum Kind {
         /// Seed of the generator: the same seed gives the same scene on every platform.
         #[arg(long, value_name = "S", default_value_t = 1)]
         seed: u64,
+    },
+    /// The long strip: S1 = (0,0)-(1000,0) facing up and S2 = (1000,1)-(0,1) facing down
+    /// (segments 0 and 1), and between them N opaque occluders of length 0.01, centres
+    /// uniform in [0, 1000] x [0.1, 0.9], random directions (optical depth about 0.05 at
+    /// N = 8000).
+    Strip {
+        /// Number of occluders, at least 1.
+        #[arg(long, value_name = "N", default_value_t = 8000)]
+        n: usize,
+        /// Seed of the generator: the same seed gives the same scene on every platform.
+        #[arg(long, value_name = "S", default_value_t = 1)]
+        seed: u64,
+    },
+    /// A regular grating between the band's plates (S1 = (0,0)-(1,0) facing up,
+    /// S2 = (1.2,2)-(-0.2,2) facing down): N equal opaque slats tilted 45 degrees, centres
+    /// evenly spaced on y = 1 over x in [-1, 2], each covering 90% of its spacing seen
+    /// straight up.
+    Louvres {
+        /// Number of slats, at least 1.
+        #[arg(long, value_name = "N", default_value_t = 1000)]
+        n: usize,
     },
     /// A closed box [-1.2, 2.2] x [0, 2] cut into K walls (segments 0 to K-1,
     /// counter-clockwise, fronts inward) around the band cloud of N occluders, and
@@ -97,6 +120,14 @@ pub fn run(args: Args) -> super::Result<()> {
         Kind::Band { n, seed } => (
             generate::band_bundled(n, seed)?,
             format!("penumbra scene band --n {n} --seed {seed}"),
+        ),
+        Kind::Strip { n, seed } => (
+            generate::strip_bundled(n, seed)?,
+            format!("penumbra scene strip --n {n} --seed {seed}"),
+        ),
+        Kind::Louvres { n } => (
+            generate::louvres_bundled(n)?,
+            format!("penumbra scene louvres --n {n}"),
         ),
         Kind::Enclosure {
             walls,

@@ -794,3 +794,85 @@ pub fn blinds_bundled() -> Bundled {
         ],
     }
 }
+
+/// S1 of [`strip_bundled`]: a plate of length 1000 on the x axis, facing up.
+pub const STRIP_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1000.0, 0.0));
+/// S2 of [`strip_bundled`]: the parallel plate 1 above, facing down.
+pub const STRIP_S2: Segment = Segment::new(DVec2::new(1000.0, 1.0), DVec2::new(0.0, 1.0));
+/// Length of every occluder of [`strip_bundled`].
+pub const STRIP_OCCLUDER_LENGTH: f64 = 0.01;
+
+/// The long strip: [`STRIP_S1`] and [`STRIP_S2`] (segments 0 and 1), 1000 long and 1
+/// apart, and between them `n` opaque occluders of length [`STRIP_OCCLUDER_LENGTH`],
+/// centres uniform in `[0, 1000] × [0.1, 0.9]`, random directions. A line from S1 to
+/// S2 at angle φ from the normal crosses about `n · 2ℓ/π · 0.8 / (1000 · 0.8 cos φ)`
+/// of them: optical depth `≈ 0.05 / cos φ` at the default `n = 8000`, so almost every
+/// swap of two ends happens on a line that crosses hundreds of occluders.
+pub fn strip_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+    check_count("n", n, 1, "a strip needs at least one occluder", 2)?;
+    let mut rng = Rng::new(seed);
+    let mut segments = vec![
+        SceneSegment::opaque(STRIP_S1),
+        SceneSegment::opaque(STRIP_S2),
+    ];
+    for _ in 0..n {
+        let c = DVec2::new(rng.range(0.0, 1000.0), rng.range(0.1, 0.9));
+        let dir = unit_vector(&mut rng);
+        segments.push(centred(c, dir, STRIP_OCCLUDER_LENGTH));
+    }
+    Ok(Bundled {
+        name: "strip",
+        segments,
+        s1: Some(STRIP_S1),
+        s2: Some(STRIP_S2),
+        surfaces: Vec::new(),
+        enclosure: false,
+        notes: vec![
+            format!("{n} opaque occluders (segments 2..) of length {STRIP_OCCLUDER_LENGTH:?}, centres uniform in"),
+            format!(
+                "[0, 1000] x [0.1, 0.9], random directions (optical depth about {:.3} across).",
+                n as f64 * 2.0 * STRIP_OCCLUDER_LENGTH / std::f64::consts::PI / 1000.0
+            ),
+        ],
+    })
+}
+
+/// S1 of [`louvres_bundled`]: the band's unit plate, facing up.
+pub const LOUVRES_S1: Segment = BAND_S1;
+/// S2 of [`louvres_bundled`]: the band's upper plate, facing down.
+pub const LOUVRES_S2: Segment = BAND_S2;
+
+/// A regular grating between the band's plates: [`LOUVRES_S1`] and [`LOUVRES_S2`]
+/// (segments 0 and 1), then `n` equal opaque slats tilted 45°, centres evenly spaced
+/// on `y = 1` over `x ∈ [-1, 2]` (spacing `d = 3/n`), each of length `0.9 · d · √2`: a
+/// vertical line finds a 10% gap between two slats, a line at 45° runs between them
+/// freely. The integrand is periodic in ρ, the hard case for a sampled estimate.
+pub fn louvres_bundled(n: usize) -> Result<Bundled, GenerateError> {
+    check_count("n", n, 1, "a grating needs at least one slat", 2)?;
+    let mut segments = vec![
+        SceneSegment::opaque(LOUVRES_S1),
+        SceneSegment::opaque(LOUVRES_S2),
+    ];
+    let d = 3.0 / n as f64;
+    let h = 0.5f64.sqrt();
+    let dir = DVec2::new(h, h);
+    let len = 0.9 * d * 2.0f64.sqrt();
+    for k in 0..n {
+        let c = DVec2::new(-1.0 + (k as f64 + 0.5) * d, 1.0);
+        segments.push(centred(c, dir, len));
+    }
+    Ok(Bundled {
+        name: "louvres",
+        segments,
+        s1: Some(LOUVRES_S1),
+        s2: Some(LOUVRES_S2),
+        surfaces: Vec::new(),
+        enclosure: false,
+        notes: vec![
+            format!(
+                "{n} opaque slats (segments 2..) tilted 45 degrees, centres every {d:?} on y = 1"
+            ),
+            format!("over x in [-1, 2], each of length {len:?} (10% gaps seen straight up)."),
+        ],
+    })
+}
