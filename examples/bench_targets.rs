@@ -3,25 +3,31 @@
 //! 1e-3, 1e-4 and the exact path, on band clouds of optical depth about 1, and the
 //! all-pairs job of a 40-wall enclosure around 1000 occluders (2 threads).
 //!
-//! `cargo run --release --example bench_targets [N ...]` (default 250 1000 4000;
-//! 16000 takes minutes for its exact reference). The machine is shared: read ratios
+//! `cargo run --release --example bench_targets [N ...] [--no-strip] [--enclosure]`
+//! (band sizes, default 1000 4000; 16000 takes minutes for its exact reference; then
+//! the long strip of `penumbra scene strip`, `STRIP_N` occluders, default 8000, and
+//! `penumbra scene louvres --n 1000`). Each answer's time is printed with the share
+//! of it its error estimate took (`Answer::estimate_s`). The machine is shared: read ratios
 //! measured in one run, and the absolute figures as a record.
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, Cache};
 use penumbra::query::{self, query, query_exact, QueryOptions, Request, Target};
 use penumbra::scene::generate;
 use penumbra::scene::Scene;
-use penumbra::visibility::form_factor_with_stats;
 use std::time::Instant;
 
+/// One scene of the table: its name, segments and query.
+struct Case {
+    name: String,
+    b: generate::Bundled,
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
     let sizes: Vec<usize> = {
-        let v: Vec<usize> = std::env::args()
-            .skip(1)
-            .map(|s| s.parse().expect("N"))
-            .collect();
+        let v: Vec<usize> = args.iter().filter_map(|s| s.parse().ok()).collect();
         if v.is_empty() {
-            vec![250, 1000, 4000]
+            vec![1000, 4000]
         } else {
             v
         }
@@ -30,35 +36,75 @@ fn main() {
         .num_threads(1)
         .build()
         .expect("pool");
-    println!("| occluders | exact (kinetic) | target 1e-2 | target 1e-3 | target 1e-4 |");
-    println!("|---|---|---|---|---|");
-    for &n in &sizes {
-        let b = generate::band_bundled(n, 1).expect("band");
+    let mut cases: Vec<Case> = sizes
+        .iter()
+        .map(|&n| Case {
+            name: format!("band {n}"),
+            b: generate::band_bundled(n, 1).expect("band"),
+        })
+        .collect();
+    if !args.iter().any(|a| a == "--no-strip") {
+        let n: usize = std::env::var("STRIP_N")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(8000);
+        cases.push(Case {
+            name: format!("strip {n}"),
+            b: generate::strip_bundled(n, 1).expect("strip"),
+        });
+    }
+    cases.push(Case {
+        name: "louvres 1000".into(),
+        b: generate::louvres_bundled(1000).expect("louvres"),
+    });
+    println!("Per query: time (estimate's share of it), true relative error, stopped_by; one thread, in process.");
+    println!("| scene | exact (query_exact) | ε .01 | ε .03 | rel 1e-2 | rel 1e-3 | rel 1e-4 | worst target/exact |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for c in &cases {
+        let b = &c.b;
         let (s1, s2) = (b.s1.expect("s1"), b.s2.expect("s2"));
         let scene = Scene::from_segments(b.segments.clone());
         let cache = Cache::from_bytes(to_aligned_bytes(
             &bake(&scene, &BakeParams::default()).expect("bake"),
         ))
         .expect("open");
-        let t = Instant::now();
-        let (f, _) = form_factor_with_stats(&s1, &s2, &b.segments);
-        let t_exact = t.elapsed().as_secs_f64();
-        let mut row = format!("| {n} | {:.1} ms (F = {f:.10}) |", 1e3 * t_exact);
-        for r in [1e-2, 1e-3, 1e-4] {
+        let ex = one
+            .install(|| query_exact(&cache, &s1, &s2))
+            .expect("exact");
+        let f = ex.form_factor;
+        let mut row = format!("| {} | {:.1} ms (F = {f:.8}) |", c.name, 1e3 * ex.time_s);
+        let mut worst: f64 = 0.0;
+        let opts = [
+            (0.01, None),
+            (0.03, None),
+            (0.0, Some(Target::Rel(1e-2))),
+            (0.0, Some(Target::Rel(1e-3))),
+            (0.0, Some(Target::Rel(1e-4))),
+        ];
+        for (eps, target) in opts {
             let o = QueryOptions {
-                target: Some(Target::Rel(r)),
+                eps,
+                target,
                 ..QueryOptions::default()
             };
             let a = one.install(|| query(&cache, &s1, &s2, &o)).expect("query");
+            if target.is_some() {
+                worst = worst.max(a.time_s / ex.time_s);
+            }
             row.push_str(&format!(
-                " {:.1} ms, true {:.1e} (est {:.1e}, {}) |",
+                " {:.2} ms ({:.0}%), true {:.1e} (est {:.1e}, {}) |",
                 1e3 * a.time_s,
+                100.0 * a.estimate_s / a.time_s.max(1e-12),
                 (a.form_factor - f).abs() / f,
                 a.error_estimate / f,
                 a.stopped_by
             ));
         }
+        row.push_str(&format!(" {worst:.2}x |"));
         println!("{row}");
+    }
+    if !args.iter().any(|a| a == "--enclosure") {
+        return;
     }
     // The enclosure job: all ordered pairs of 40 walls around 1000 occluders.
     let e = generate::enclosure_bundled(40, 1000, 1).expect("enclosure");

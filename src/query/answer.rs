@@ -94,8 +94,9 @@ fn target_pair<S: serde::Serializer>(t: &Option<Target>, s: S) -> Result<S::Ok, 
 /// cut itself is integrated exactly, so there is no θ-integration error to add).
 /// `error_bound` is the worst-case line-space bound
 /// summed over the approximated clusters (`δθ √δρ (R1 + R2) / |S1|`, docs/design.md §5;
-/// infinite when the tables have no angular scale wide enough). Both are 0 when nothing
-/// was approximated.
+/// 1 when the tables have no angular scale wide enough, or when the sum exceeds 1: a
+/// form factor and its exact value both lie in [0, 1], so their difference is at most
+/// 1 and the bound is always a finite number). Both are 0 when nothing was approximated.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Answer {
     /// F(S1 → S2) of the cut (exact when nothing was approximated).
@@ -133,6 +134,10 @@ pub struct Answer {
     pub criterion: CutCriterion,
     /// Wall-clock time of the query, in seconds.
     pub time_s: f64,
+    /// Of `time_s`, the seconds spent sampling the error estimate (and, for a target
+    /// query, predicting the costs). Not written in the JSON (its bytes are unchanged).
+    #[serde(skip)]
+    pub estimate_s: f64,
 }
 
 impl Answer {
@@ -179,6 +184,7 @@ impl Answer {
             exact: false,
             criterion: CutCriterion::Exact,
             time_s: 0.0,
+            estimate_s: 0.0,
         }
     }
 }

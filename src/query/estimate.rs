@@ -39,12 +39,15 @@ pub struct Sampling {
     pub z: f64,
 }
 
-/// Strata of the default sampling: fine enough that the integrand is nearly linear in
-/// each, so that stratifying removes most of the variance.
-pub const STRATA: usize = 128;
+/// Strata of the default sampling (the fixed budget of an ε answer, the first
+/// measurement of a target query, which doubles them while noise dominates): 32, a
+/// quarter of the former fixed 128 × 4 = 512 directions' strata, which cost 20–30× the
+/// cut they judged.
+pub const STRATA: usize = 32;
 /// Draws per stratum of the default sampling: the fewest that give each stratum its
-/// own spread (≥ 2), with some margin.
-pub const PER_STRATUM: usize = 4;
+/// own spread (≥ 2); the pooled standard error still has about `STRATA` degrees of
+/// freedom.
+pub const PER_STRATUM: usize = 2;
 
 impl Default for Sampling {
     fn default() -> Self {

@@ -15,6 +15,7 @@
 
 mod answer;
 mod batch;
+mod cost;
 pub(crate) mod estimate;
 mod request;
 mod target;

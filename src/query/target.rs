@@ -1,28 +1,32 @@
 //! The target policy (docs/design.md §5.1): start from the coarsest cut, measure its
 //! error by sampling the exact integrand, open the clusters that carry most of it, until
-//! the estimate meets the target; a small hull is answered exactly.
+//! the estimate meets the target; a hull whose exact sweep is predicted cheaper than
+//! measuring is answered exactly, and so is a query whose measuring runs over budget.
 
 use super::answer::{Answer, StopReason};
 use super::estimate::{self, ExactSamples, Sampling};
 use super::request::RequestGeometry;
 use super::walk::{cut_boxes, cut_pieces, node_bound, Cut, Walk};
-use super::{QueryError, Target};
+use super::{cost, QueryError, Target};
 use crate::visibility::RequestPieces;
 
-/// Directions at which a target query samples the exact integrand to measure a cut
-/// (the default [`Sampling`]): each costs one sweep of everything in the hull, so this
-/// is the price of one measurement, and what [`EXACT_BELOW`] weighs against the exact
-/// sweep.
+/// Directions of the first measurement of a cut (the default [`Sampling`], also the
+/// fixed budget of an ε answer's estimate): [`estimate::STRATA`] strata ×
+/// [`estimate::PER_STRATUM`]. A target query adds strata only while the noise of the
+/// estimate, not the cut's error, keeps it above the target.
 pub const SAMPLE_DIRECTIONS: usize = estimate::STRATA * estimate::PER_STRATUM;
 
-/// A target query on a hull with at most this many exact occluders answers exactly:
-/// measuring a cut costs [`SAMPLE_DIRECTIONS`] sweeps of the hull, and with the panel-free exact sweep
-/// the two cost the same near 400 (band clouds, one run: 400 occluders in the hull,
-/// exact 21 ms, a 1e-2 target 20 ms; 808: 77 ms against 21 ms).
-const EXACT_BELOW: usize = 400;
+/// Most strata of a target query's sample (its finest: 4 × the first).
+const MAX_STRATA: usize = 4 * estimate::STRATA;
 
-/// Most refinement rounds of a target query (each opens at least one cluster).
+/// Most refinement rounds of a target query (each opens at least one cluster); a query
+/// that uses them all answers exactly instead.
 const MAX_ROUNDS: usize = 64;
+
+/// A target query may spend this share of the predicted exact cost measuring cuts;
+/// past it, it answers exactly, so that it never costs much more than `--exact`
+/// (at most 1 + this share of it, as far as the prediction holds).
+const MEASURE_SHARE: f64 = 0.2;
 
 /// A refinement round opens the clusters that carry this share of the attributed error
 /// (at least one): measured on band 4000 against 50% and 95%, fewest sampling rounds for
@@ -30,8 +34,11 @@ const MAX_ROUNDS: usize = 64;
 /// against 104 ms at 95%).
 const REFINE_SHARE: f64 = 0.8;
 
-/// A target query: start from the coarsest cut, measure its error, open the clusters
-/// that carry most of it, until the estimate is below the target.
+/// A target query: predict the exact sweep's cost and a measurement's; if measuring
+/// cannot pay, answer exactly at once. Otherwise start from the coarsest cut, measure
+/// its error, and either open the clusters that carry most of it or (when the sample's
+/// noise dominates) sample more strata, until the estimate is below the target; past
+/// the measuring budget or the last round, answer exactly.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn query_target<D: AsRef<[u8]>>(
     geo: &RequestGeometry,
@@ -45,30 +52,63 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     let len1 = geo.prep.len1;
     let norm = 1.0 / (2.0 * len1);
     let scene = RequestPieces::new(&geo.prep, &walk.blockers);
-    // Measuring a cut costs SAMPLE_DIRECTIONS sweeps of everything in the hull; below EXACT_BELOW
-    // the exact sweep is as cheap, and better: the cut is then all leaves.
-    let approximate = walk.blockers.len() > EXACT_BELOW;
+    let t0 = std::time::Instant::now();
+    let panels = scene.beam_panels();
+    let ends = 2 * walk.blockers.len() + 4;
+    let exact_cost = cost::exact_ns(
+        cost::predicted_swaps(&geo.prep, &panels, &walk.blockers),
+        panels.len(),
+        ends,
+    );
+    let budget = MEASURE_SHARE * exact_cost;
+    // The first measurement samples the exact integrand and the coarsest cut.
+    let first = 2.0 * cost::sampling_ns(sampling.strata * sampling.per_stratum, ends);
+    let approximate = first <= budget;
     let mut cut = Cut::default();
     cut.add(walk, 0, &mut |_| Ok(approximate))?;
     let mut est = estimate::Estimate::default();
     let mut boxes = Vec::new();
     let mut pieces = Vec::new();
+    let mut give_up = false;
     if !cut.boxes.is_empty() {
-        let ex = ExactSamples::new(&scene, sampling, seed, true);
-        ans.samples = ex.points.len();
-        let f_rough = ex.integral * norm;
+        let mut samp = *sampling;
+        let mut ex = ExactSamples::new(&scene, &samp, seed, true);
+        let mut spent = cost::sampling_ns(ex.points.len(), ends);
         let mut rounds = 0;
         loop {
             boxes = cut_boxes(walk, &cut, true)?;
             pieces = cut_pieces(&scene, walk, &cut);
-            est = estimate::estimate(&scene, &ex, &pieces, &boxes, len1, sampling.z, true);
-            if cut.boxes.is_empty() || est.error <= target.allowed(f_rough) || rounds == MAX_ROUNDS
-            {
+            let cut_ends = 2 * pieces.len() + 8 * boxes.len() + 4;
+            spent += cost::sampling_ns(ex.points.len(), cut_ends);
+            est = estimate::estimate(&scene, &ex, &pieces, &boxes, len1, samp.z, true);
+            let allowed = target.allowed(ex.integral * norm);
+            if cut.boxes.is_empty() || est.error <= allowed {
+                break;
+            }
+            if rounds == MAX_ROUNDS || spent > budget {
+                give_up = true;
                 break;
             }
             rounds += 1;
+            // The noise alone (z·SE) would miss the target while the sampled error is
+            // within it: more strata, not a finer cut.
+            let noise = est.error - est.correction.abs();
+            if noise > 0.5 * allowed && est.correction.abs() < allowed && samp.strata < MAX_STRATA {
+                samp.strata *= 2;
+                ex = ExactSamples::new(&scene, &samp, seed, true);
+                spent += cost::sampling_ns(ex.points.len(), ends);
+                continue;
+            }
             open_largest_shares(walk, &mut cut, &est.per_box)?;
         }
+        ans.samples = ex.points.len();
+    }
+    ans.estimate_s = t0.elapsed().as_secs_f64();
+    if give_up {
+        // Measuring did not reach the target within its budget: the exact answer.
+        cut = Cut::default();
+        cut.add(walk, 0, &mut |_| Ok(false))?;
+        ans.samples = 0;
     }
     ans.clusters_visited = cut.visited;
     ans.leaves_opened = cut.leaves.len();
@@ -92,12 +132,23 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     for &i in &cut.boxes {
         ans.error_bound += node_bound(geo, scale, &walk.nodes[i])?;
     }
+    ans.error_bound = capped_bound(ans.error_bound);
     ans.stopped_by = if ans.error_estimate <= target.allowed(ans.form_factor) {
         StopReason::Target
     } else {
         StopReason::Rounds
     };
     Ok(())
+}
+
+/// A worst-case bound as the answer reports it: at most 1 (a form factor and its exact
+/// value both lie in [0, 1]), so never infinite or NaN (which JSON writes as `null`).
+pub(super) fn capped_bound(b: f64) -> f64 {
+    if b <= 1.0 {
+        b
+    } else {
+        1.0
+    }
 }
 
 /// Open the clusters of the cut that carry [`REFINE_SHARE`] of the attributed error

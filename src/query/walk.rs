@@ -264,6 +264,7 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     for &i in &cut.boxes {
         ans.error_bound += node_bound(geo, scale, &walk.nodes[i])?;
     }
+    ans.error_bound = super::target::capped_bound(ans.error_bound);
     ans.segments = cut.blocker_count(walk);
     let scene = RequestPieces::new(&geo.prep, &walk.blockers);
     let pieces = cut_pieces(&scene, walk, &cut);
@@ -275,6 +276,7 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
         return Ok(());
     }
     ans.stopped_by = StopReason::Eps;
+    let t0 = std::time::Instant::now();
     let ex = ExactSamples::new(&scene, sampling, seed, false);
     let est = estimate::estimate(
         &scene,
@@ -288,5 +290,6 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     ans.samples = ex.points.len();
     ans.correction = est.correction;
     ans.error_estimate = est.error;
+    ans.estimate_s = t0.elapsed().as_secs_f64();
     Ok(())
 }
