@@ -93,7 +93,10 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
             // The noise alone (z·SE) would miss the target while the sampled error is
             // within it: more strata, not a finer cut.
             let noise = est.error - est.correction.abs();
-            if noise > 0.5 * allowed && est.correction.abs() < allowed && samp.strata < MAX_STRATA {
+            if noise > 0.5 * allowed
+                && est.correction.abs() < 0.5 * allowed
+                && samp.strata < MAX_STRATA
+            {
                 samp.strata *= 2;
                 ex = ExactSamples::new(&scene, &samp, seed, true);
                 spent += cost::sampling_ns(ex.points.len(), ends);
