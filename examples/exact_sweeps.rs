@@ -63,7 +63,7 @@ fn main() {
             last = Some(r);
         }
         times.sort_by(|x, y| x.total_cmp(y));
-        let (f, st) = last.expect("at least one run");
+        let (f, st) = last.expect("at least one run").expect("a valid request");
         let med = times[times.len() / 2];
         let events = st.swaps + st.hidden_events;
         println!(

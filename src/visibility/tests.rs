@@ -469,7 +469,7 @@ fn visible_form_factor_is_the_same_bits_on_one_and_two_threads() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| form_factor_with_stats(&s1, &s2, &occ).0)
+        pool.install(|| form_factor_with_stats(&s1, &s2, &occ).unwrap().0)
     };
     assert_eq!(run(1).to_bits(), run(2).to_bits());
 }
@@ -513,7 +513,7 @@ mod visible_props {
 #[test]
 fn form_factor_of_a_long_strip_takes_the_visible_sweep_and_equals_the_panel_sweep() {
     let (s1, s2, occ) = strip(100.0, 800, 21);
-    let (f, st) = form_factor_with_stats(&s1, &s2, &occ);
+    let (f, st) = form_factor_with_stats(&s1, &s2, &occ).unwrap();
     assert_eq!(st.hiding_stretches, st.panels, "{st:?}");
     let pan = panel_form_factor(&s1, &s2, &occ);
     assert!((f - pan).abs() <= 1e-12 * pan, "{f:e} vs panel {pan:e}");
@@ -523,6 +523,6 @@ fn form_factor_of_a_long_strip_takes_the_visible_sweep_and_equals_the_panel_swee
         Segment::from_coords(0.0, 0.0, 1.0, 0.0),
         Segment::from_coords(1.2, 2.0, -0.2, 2.0),
     );
-    let (_, bs) = form_factor_with_stats(&b1, &b2, &band);
+    let (_, bs) = form_factor_with_stats(&b1, &b2, &band).unwrap();
     assert_eq!((bs.hiding_stretches, bs.hidden_events), (0, 0), "{bs:?}");
 }
