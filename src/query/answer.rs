@@ -188,3 +188,13 @@ impl Answer {
         }
     }
 }
+
+/// A worst-case bound as the answer reports it: at most 1 (a form factor and its exact
+/// value both lie in [0, 1]), so never infinite or NaN (which JSON writes as `null`).
+pub(super) fn capped_bound(b: f64) -> f64 {
+    if b <= 1.0 {
+        b
+    } else {
+        1.0
+    }
+}

@@ -135,23 +135,13 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     for &i in &cut.boxes {
         ans.error_bound += node_bound(geo, scale, &walk.nodes[i])?;
     }
-    ans.error_bound = capped_bound(ans.error_bound);
+    ans.error_bound = super::answer::capped_bound(ans.error_bound);
     ans.stopped_by = if ans.error_estimate <= target.allowed(ans.form_factor) {
         StopReason::Target
     } else {
         StopReason::Rounds
     };
     Ok(())
-}
-
-/// A worst-case bound as the answer reports it: at most 1 (a form factor and its exact
-/// value both lie in [0, 1]), so never infinite or NaN (which JSON writes as `null`).
-pub(super) fn capped_bound(b: f64) -> f64 {
-    if b <= 1.0 {
-        b
-    } else {
-        1.0
-    }
 }
 
 /// Open the clusters of the cut that carry [`REFINE_SHARE`] of the attributed error

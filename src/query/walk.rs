@@ -264,7 +264,7 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     for &i in &cut.boxes {
         ans.error_bound += node_bound(geo, scale, &walk.nodes[i])?;
     }
-    ans.error_bound = super::target::capped_bound(ans.error_bound);
+    ans.error_bound = super::answer::capped_bound(ans.error_bound);
     ans.segments = cut.blocker_count(walk);
     let scene = RequestPieces::new(&geo.prep, &walk.blockers);
     let pieces = cut_pieces(&scene, walk, &cut);

@@ -2,7 +2,7 @@
 //! subsurfaces, so that no two segments of the scene overlap.
 
 use super::error::ImportError;
-use super::parse::{Vs2, Vs2Surface};
+use super::model::{Vs2, Vs2Surface};
 use crate::scene::Location;
 use crate::DVec2;
 

@@ -3,7 +3,8 @@
 
 use super::bases::{split_bases, Pieces};
 use super::error::ImportError;
-use super::parse::{parse_vs2, Vs2, Vs2Surface};
+use super::model::{Vs2, Vs2Surface};
+use super::parse::parse_vs2;
 use super::record::clamp_emissivity;
 use crate::scene::{self, quote, Location, Scene, MAX_FILE_BYTES, MAX_LINE_BYTES};
 use crate::DVec2;

@@ -31,6 +31,7 @@
 mod bases;
 mod convert;
 mod error;
+mod model;
 mod parse;
 mod record;
 
@@ -40,4 +41,5 @@ mod tests;
 pub(crate) use convert::read_input;
 pub use convert::{convert, convert_file, import_to, looks_like_vs2, to_scene_text};
 pub use error::ImportError;
-pub use parse::{parse_vs2, Vs2, Vs2Surface};
+pub use model::{Vs2, Vs2Surface};
+pub use parse::parse_vs2;
