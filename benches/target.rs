@@ -1,6 +1,8 @@
-//! Target-error queries (docs/design.md §5.1) on band clouds of optical depth about 1:
-//! one query at relative targets 1e-2 and 1e-3 against the exact path, one thread, in
-//! process. `examples/bench_targets.rs` prints the full table (with the true errors and
+//! Approximate queries (docs/design.md §5.1) against the exact path, one thread, in
+//! process: ε .01 and .03 (each with its error estimate) and relative targets 1e-2,
+//! 1e-3 and 1e-4, on band clouds of optical depth about 1 (1000 and 4000 occluders), a
+//! long strip (1000 occluders between two 1000-long segments 1 apart: `penumbra scene
+//! strip --n 1000`) and a regular grating (`penumbra scene louvres --n 1000`). `examples/bench_targets.rs` prints the full table (with the true errors and
 //! the enclosure job); this bench keeps the per-query times under criterion.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -12,8 +14,7 @@ use penumbra::scene::Scene;
 use penumbra::Segment;
 use std::hint::black_box;
 
-fn setup(n: usize) -> (Cache<AlignedBytes>, Segment, Segment) {
-    let b = generate::band_bundled(n, 1).expect("band");
+fn setup(b: generate::Bundled) -> (Cache<AlignedBytes>, Segment, Segment) {
     let scene = Scene::from_segments(b.segments.clone());
     let baked = bake(&scene, &BakeParams::default()).expect("bake");
     (
@@ -30,23 +31,50 @@ fn bench(c: &mut Criterion) {
         .expect("pool");
     let mut g = c.benchmark_group("target_query");
     g.sample_size(10);
-    for n in [1000usize, 4000] {
-        let (cache, s1, s2) = setup(n);
-        for r in [1e-2, 1e-3] {
+    let cases = [
+        ("band1000", generate::band_bundled(1000, 1).expect("band")),
+        ("band4000", generate::band_bundled(4000, 1).expect("band")),
+        (
+            "strip1000",
+            generate::strip_bundled(1000, 1).expect("strip"),
+        ),
+        (
+            "louvres1000",
+            generate::louvres_bundled(1000).expect("louvres"),
+        ),
+    ];
+    for (name, b) in cases {
+        let (cache, s1, s2) = setup(b);
+        let mut opts: Vec<(String, QueryOptions)> = [0.01, 0.03]
+            .iter()
+            .map(|&eps| {
+                let o = QueryOptions {
+                    eps,
+                    ..QueryOptions::default()
+                };
+                (format!("eps{eps}"), o)
+            })
+            .collect();
+        for r in [1e-2, 1e-3, 1e-4] {
             let o = QueryOptions {
                 target: Some(Target::Rel(r)),
                 ..QueryOptions::default()
             };
-            g.bench_function(format!("band{n}_rel{r:e}"), |b| {
+            opts.push((format!("rel{r:e}"), o));
+        }
+        for (label, o) in &opts {
+            g.bench_function(format!("{name}_{label}"), |b| {
                 b.iter(|| {
                     pool.install(|| {
-                        query(&cache, black_box(&s1), black_box(&s2), &o).expect("query")
+                        query(&cache, black_box(&s1), black_box(&s2), o).expect("query")
                     })
                 })
             });
         }
-        g.bench_function(format!("band{n}_exact"), |b| {
-            b.iter(|| query_exact(&cache, black_box(&s1), black_box(&s2)).expect("exact"))
+        g.bench_function(format!("{name}_exact"), |b| {
+            b.iter(|| {
+                pool.install(|| query_exact(&cache, black_box(&s1), black_box(&s2)).expect("exact"))
+            })
         });
     }
     g.finish();
