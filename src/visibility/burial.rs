@@ -94,25 +94,25 @@ pub(super) const FLIP: u8 = 2;
 
 /// A pending event (`stamp` marks it stale when its end changed since).
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Ev {
+pub(super) struct BurialEvent {
     pub(super) theta: f64,
     pub(super) kind: u8,
     pub(super) id: u32,
     pub(super) aux: u32,
     pub(super) stamp: u32,
 }
-impl PartialEq for Ev {
+impl PartialEq for BurialEvent {
     fn eq(&self, o: &Self) -> bool {
         self.cmp(o) == std::cmp::Ordering::Equal
     }
 }
-impl Eq for Ev {}
-impl PartialOrd for Ev {
+impl Eq for BurialEvent {}
+impl PartialOrd for BurialEvent {
     fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
         Some(self.cmp(o))
     }
 }
-impl Ord for Ev {
+impl Ord for BurialEvent {
     // Min-heap on θ, then kind and id: deterministic.
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         o.theta
@@ -172,7 +172,7 @@ pub(super) struct Burial {
     pub(super) burier: Vec<u32>,
     pub(super) astamp: Vec<u32>,
     pub(super) cstamp: Vec<u32>,
-    pub(super) heap: BinaryHeap<Ev>,
+    pub(super) heap: BinaryHeap<BurialEvent>,
     pub(super) ab: DVec2,
     pub(super) head: u32,
     pub(super) tail: u32,
@@ -232,7 +232,7 @@ impl Burial {
             self.now,
             self.end,
         ) {
-            self.heap.push(Ev {
+            self.heap.push(BurialEvent {
                 theta: t,
                 kind: ADJ,
                 id: x,
@@ -286,7 +286,7 @@ impl Burial {
             consider(next_swap(d, self.now, self.end), FLIP, y);
         }
         if let Some((t, kind, aux)) = best {
-            self.heap.push(Ev {
+            self.heap.push(BurialEvent {
                 theta: t,
                 kind,
                 id: x,

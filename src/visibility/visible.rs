@@ -40,14 +40,14 @@ fn event_budget(n: usize) -> usize {
 
 /// A float ordered totally, for the heap of open pieces.
 #[derive(Clone, Copy, PartialEq)]
-struct OrdF(f64);
-impl Eq for OrdF {}
-impl PartialOrd for OrdF {
+struct TotalOrderF64(f64);
+impl Eq for TotalOrderF64 {}
+impl PartialOrd for TotalOrderF64 {
     fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
         Some(self.cmp(o))
     }
 }
-impl Ord for OrdF {
+impl Ord for TotalOrderF64 {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&o.0)
     }
@@ -145,7 +145,7 @@ impl Burial {
     /// The ends strictly inside an opaque piece at the start (S1's and S2's excepted),
     /// each with its burier: of the pieces open there, the one reaching farthest.
     fn initial_burials(&self, order: &[u32], key: &[(f64, f64)]) -> Vec<(u32, u32)> {
-        let mut open: BinaryHeap<(OrdF, u32)> = BinaryHeap::new();
+        let mut open: BinaryHeap<(TotalOrderF64, u32)> = BinaryHeap::new();
         let mut closed = vec![false; self.pts.len() / 2];
         let mut bury: Vec<(u32, u32)> = Vec::new();
         for &e in order {
@@ -163,7 +163,7 @@ impl Burial {
                         break;
                     }
                 }
-                if let Some(&(OrdF(hi), c)) = open.peek() {
+                if let Some(&(TotalOrderF64(hi), c)) = open.peek() {
                     let (lo, _) = self.ends_of(c);
                     if key[lo as usize].0 < r && r < hi && self.may_bury(e, c) {
                         bury.push((e, c));
@@ -171,7 +171,7 @@ impl Burial {
                 }
             }
             if self.lower[e as usize] && k == Kind::Opaque {
-                open.push((OrdF(key[(e ^ 1) as usize].0), o));
+                open.push((TotalOrderF64(key[(e ^ 1) as usize].0), o));
             }
         }
         bury
