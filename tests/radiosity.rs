@@ -182,7 +182,8 @@ fn refuses_reflectance_one_no_emitter_and_bad_tolerance() {
     let e = radiosity::solve(&m, &[1.0; 4], &[0.5, 1.0, 0.5, 0.5], &ok).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "surface 1 (wall1): reflectance 1 must be in [0, 1)"
+        // Numbered from 1, as the file's default names `surfaceN` are (issue 16, item 6).
+        "surface 2 (wall1): reflectance 1 must be in [0, 1)"
     );
     assert!(matches!(
         radiosity::solve(&m, &[1.0; 4], &[0.5, -0.1, 0.5, f64::NAN], &ok).unwrap_err(),
@@ -338,7 +339,7 @@ fn overflow_was_reported_as_success() {
         "{e}"
     );
     assert!(
-        e.to_string().contains("wall0") && e.to_string().contains("1e308"),
+        e.to_string().starts_with("surface 1 (wall0): ") && e.to_string().contains("1e308"),
         "{e}"
     );
     // Finite radiosities, overflowing total: still refused.
@@ -359,7 +360,7 @@ fn overflow_was_reported_as_success() {
     );
     let msg = e.to_string();
     assert!(
-        msg.contains("wall1")
+        msg.starts_with("surface 2 (wall1): ")
             && msg.contains("emission 1e300 × length 1e150")
             && !msg.contains("inf"),
         "{msg}"
@@ -382,6 +383,11 @@ fn solve_scene_returned_nan_for_a_nan_in_f() {
         let e = radiosity::solve_scene(&scene, &m, &SolveOptions::default()).unwrap_err();
         assert!(
             matches!(e, SolveError::BadViewFactor { row: 1, col: 2, .. }),
+            "{e}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with("view factor from surface 2 to surface 3 is "),
             "{e}"
         );
     }

@@ -94,10 +94,11 @@ impl Solution {
 pub enum SolveError {
     /// The reflectance must be in [0, 1): at 1 a closed enclosure conserves light
     /// forever and the system is singular. Lower it (e.g. 0.99).
-    #[error("surface {index} ({name}): reflectance {value} must be in [0, 1)")]
+    #[error("surface {} ({name}): reflectance {value} must be in [0, 1)", index + 1)]
     Reflectance {
         /// 0-based index of the surface: its matrix row ([`solve`]) or in
-        /// `Scene::surfaces` ([`solve_scene`]).
+        /// `Scene::surfaces` ([`solve_scene`]); the message numbers it from 1, as
+        /// the file's default names `surfaceN` do.
         index: usize,
         /// The surface's name.
         name: String,
@@ -106,10 +107,11 @@ pub enum SolveError {
     },
 
     /// Emission must be a finite number >= 0.
-    #[error("surface {index} ({name}): emission {value} must be a finite number >= 0")]
+    #[error("surface {} ({name}): emission {value} must be a finite number >= 0", index + 1)]
     Emission {
         /// 0-based index of the surface: its matrix row ([`solve`]) or in
-        /// `Scene::surfaces` ([`solve_scene`]).
+        /// `Scene::surfaces` ([`solve_scene`]); the message numbers it from 1, as
+        /// the file's default names `surfaceN` do.
         index: usize,
         /// The surface's name.
         name: String,
@@ -124,9 +126,9 @@ pub enum SolveError {
 
     /// A surface's emitted flux, emission × length, overflows f64. Scale the scene's
     /// lengths or the emission down.
-    #[error("surface {index} ({name}): emission {emission:e} × length {length:e} overflows f64; scale the emission or the lengths down")]
+    #[error("surface {} ({name}): emission {emission:e} × length {length:e} overflows f64; scale the emission or the lengths down", index + 1)]
     FluxOverflow {
-        /// 0-based index of the surface in `Scene::surfaces`.
+        /// 0-based index of the surface in `Scene::surfaces` (numbered from 1 in the message).
         index: usize,
         /// The surface's name.
         name: String,
@@ -138,9 +140,9 @@ pub enum SolveError {
 
     /// A radiosity or irradiance overflows f64 (or is not a number): emission too large
     /// for the reflectances. Scale the emission down.
-    #[error("surface {index} ({name}): the {what} overflows f64 (emission {emission:e}, reflectance {reflectance}); scale the emissions down")]
+    #[error("surface {} ({name}): the {what} overflows f64 (emission {emission:e}, reflectance {reflectance}); scale the emissions down", index + 1)]
     Overflow {
-        /// 0-based index of the surface: its matrix row.
+        /// 0-based index of the surface: its matrix row (numbered from 1 in the message).
         index: usize,
         /// The surface's name.
         name: String,
@@ -153,11 +155,11 @@ pub enum SolveError {
     },
 
     /// A view factor is not a finite number (NaN or infinite): the matrix is broken.
-    #[error("view factor F[{row}][{col}] = {value} is not a finite number")]
+    #[error("view factor from surface {} to surface {} is {value}, not a finite number", row + 1, col + 1)]
     BadViewFactor {
-        /// 0-based row (emitter).
+        /// 0-based row (emitter; numbered from 1 in the message).
         row: usize,
-        /// 0-based column (receiver).
+        /// 0-based column (receiver; numbered from 1 in the message).
         col: usize,
         /// The value.
         value: f64,
