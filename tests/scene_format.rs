@@ -1690,3 +1690,56 @@ proptest! {
         }
     }
 }
+
+/// S-FLUX, issue 16 item 3: `emission=1e300` on a 1e150-long surface was accepted, and
+/// `solve` then said `emission inf`, which the file does not contain, with no line or
+/// column. The reader refuses it at the `emission=` field, with the value as written.
+#[test]
+fn emission_times_length_overflow_named_emission_inf() {
+    let (line, col, msg) = err_at(v2("0 0 1e150 0 name=floor emission=1e300\n"));
+    assert_eq!((line, col), (2, 24), "{msg}");
+    assert_eq!(
+        msg,
+        "s.txt:2:24: field 6 (emission): flux 1e300 × length 1e150 overflows a 64-bit \
+         float: scale the emission or the lengths down"
+    );
+    assert!(!msg.contains("inf"), "{msg}");
+    // The emission as written, not as parsed (1e+300 and 1E300 are the same number).
+    let (_, _, msg) = err_at(v2("0 0 0 1e150 emission=1E+300\n"));
+    assert!(msg.contains("flux 1E+300 × length 1e150"), "{msg}");
+    // The largest flux that fits is accepted: 1e158 × 1e150 = 1e308.
+    let s = ok(&v2("0 0 1e150 0 emission=1e158\n"));
+    assert!((s.surfaces[0].emission * 1e150).is_finite());
+    // Its order (S-ORDER): after S-OPAQUE on the same line, before S-NAME's uniqueness.
+    let (line, _, msg) = err_at(v2("0 0 1e150 0 0.5 emission=1e300\n"));
+    assert!(msg.contains("field 5 (t)"), "{line}: {msg}");
+    let (line, col, msg) = err_at(v2("0 0 1 0 name=a\n0 0 1e150 0 name=a emission=1e300\n"));
+    assert_eq!((line, col), (3, 20), "{msg}");
+    assert!(msg.contains("flux 1e300"), "{msg}");
+}
+
+/// S-FLUX for combined surfaces: each member's flux fits, their sum does not. Refused at
+/// the member whose flux makes the sum overflow, naming the surface combined into; the
+/// sum is per combined surface (an uncombined surface in between does not count).
+#[test]
+fn emission_times_length_overflow_of_a_combined_surface_is_located() {
+    let text = v2("0 0 1e150 0 name=floor emission=1e158\n\
+         0 1 1e150 1 emission=1e158\n\
+         0 2 1e150 2 emission=1e158 combine=floor\n");
+    let (line, col, msg) = err_at(&text);
+    assert_eq!((line, col), (4, 13), "{msg}");
+    assert_eq!(
+        msg,
+        "s.txt:4:13: field 5 (emission): flux 1e158 × length 1e150, summed with the other \
+         surfaces of 'floor', overflows a 64-bit float: scale the emission or the lengths down"
+    );
+    // Half as much on the member: the sum (1.5e308) fits.
+    let s = ok(&v2("0 0 1e150 0 name=floor emission=1e158\n\
+         0 2 1e150 2 emission=5e157 combine=floor\n"));
+    assert_eq!(s.surfaces[1].combine, Some(0));
+    // After S-COMBINE: an unknown name is reported first.
+    let (_, _, msg) = err_at(v2("0 0 1e150 0 name=floor emission=1e158\n\
+         0 2 1e150 2 emission=1e158 combine=flor\n"));
+    assert!(msg.contains("flor"), "{msg}");
+    assert!(!msg.contains("flux"), "{msg}");
+}

@@ -206,6 +206,24 @@ pub enum SceneError {
         range: &'static str,
     },
 
+    /// A surface's emitted flux, emission × length, overflows a 64-bit float (S-FLUX):
+    /// alone, or summed over the surfaces combined into one. Scale the emission or the
+    /// lengths down.
+    #[error("{at}: field {field} (emission): flux {text} × length {length:e}{group} overflows a 64-bit float: scale the emission or the lengths down")]
+    FluxOverflow {
+        /// Where the `emission=` field is.
+        at: Location,
+        /// 1-based number of the field on the line.
+        field: usize,
+        /// The emission, as written.
+        text: String,
+        /// The surface's length (shortest round-trip decimal in the message).
+        length: f64,
+        /// Empty for the surface's own flux; for a combined surface,
+        /// `, summed with the other surfaces of 'NAME',` (NAME the surface combined into).
+        group: String,
+    },
+
     /// Both `reflectance=` and `emissivity=` on one surface (one is `1 -` the other).
     /// Keep one of the two.
     #[error("{at}: field {field}: '{key}' and '{other}' on one surface (emissivity is 1 - reflectance): give one")]
@@ -335,6 +353,7 @@ impl SceneError {
             | DuplicateKey { at, .. }
             | MisplacedKey { at, .. }
             | KeyOutOfRange { at, .. }
+            | FluxOverflow { at, .. }
             | ConflictingKeys { at, .. }
             | BadName { at, .. }
             | DuplicateName { at, .. }

@@ -2,7 +2,7 @@
 //! numbers, or a directive line of its own (S-ENCLOSURE).
 
 use super::error::{quote, SceneError};
-use super::lines::TextLine;
+use super::lines::{Location, TextLine};
 use super::model::MAX_NAME_BYTES;
 use super::number::{ends_field, hint_for, parse_number};
 
@@ -17,8 +17,18 @@ pub(super) struct SurfaceKeys {
     pub(super) name: Option<String>,
     pub(super) name_column: usize,
     pub(super) emission: f64,
+    /// Where `emission=` is, for S-FLUX (`None` without the key).
+    pub(super) emission_field: Option<EmissionField>,
     pub(super) reflectance: f64,
     pub(super) combine: Option<(String, usize)>,
+}
+
+/// The `emission=` field of a surface, as written, for S-FLUX's message.
+#[derive(Clone)]
+pub(super) struct EmissionField {
+    pub(super) at: Location,
+    pub(super) field: usize,
+    pub(super) text: String,
 }
 
 /// One `key=value` field: byte range of the field and of its value, its number on the
@@ -174,6 +184,7 @@ pub(super) fn surface_keys(
         name: None,
         name_column: ctx.column(from),
         emission: 0.0,
+        emission_field: None,
         reflectance: 0.0,
         combine: None,
     };
@@ -205,6 +216,11 @@ pub(super) fn surface_keys(
                     return Err(out_of_range("[0, ∞) (emission is a flux per unit length)"));
                 }
                 keys.emission = e;
+                keys.emission_field = Some(EmissionField {
+                    at: ctx.at(kv.start),
+                    field: kv.field,
+                    text: quote(kv.value),
+                });
             }
             "reflectance" => {
                 if seen.iter().any(|(k, _)| *k == "emissivity") {

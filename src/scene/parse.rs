@@ -2,7 +2,7 @@
 //! directive, a comment or blank, checked in the spec's order (S-ORDER).
 
 use super::error::{quote, SceneError};
-use super::keys::{directive, surface_keys, SurfaceKeys};
+use super::keys::{directive, surface_keys, EmissionField, SurfaceKeys};
 use super::lines::{self, Lines, Location, TextLine, MAX_FILE_BYTES, MAX_LINE_BYTES};
 use super::model::{
     Scene, SceneSegment, SegmentFault, Surface, IN_MEMORY, MAX_ABS_COORDINATE, MAX_SEGMENTS,
@@ -83,6 +83,7 @@ impl Scene {
 struct PendingSurface {
     line: usize,
     combine: Option<(String, usize)>,
+    emission_field: Option<EmissionField>,
 }
 
 /// What the lines read so far hold.
@@ -140,6 +141,7 @@ impl Reader {
             self.pending.push(PendingSurface {
                 line: line.number,
                 combine: k.combine,
+                emission_field: k.emission_field,
             });
         }
         self.segments.push(segment);
@@ -185,6 +187,29 @@ impl Reader {
         Ok(())
     }
 
+    /// S-FLUX for combined surfaces: the summed flux of a surface and those combined
+    /// into it, added in file order, is refused at the member that makes it overflow.
+    fn check_group_flux(&self) -> Result<(), SceneError> {
+        let mut flux = vec![0.0f64; self.surfaces.len()];
+        for (i, (s, p)) in self.surfaces.iter().zip(&self.pending).enumerate() {
+            let root = s.combine.unwrap_or(i);
+            let length = self.segments.get(s.segment).map_or(0.0, |x| x.seg.length());
+            let Some(sum) = flux.get_mut(root) else {
+                continue;
+            };
+            *sum += s.emission * length;
+            if let (false, Some(f)) = (sum.is_finite(), &p.emission_field) {
+                let name = self.surfaces.get(root).map_or("", |r| r.name.as_str());
+                return Err(flux_overflow(
+                    f,
+                    length,
+                    format!(", summed with the other surfaces of '{}',", quote(name)),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     fn finish(mut self, bytes: &[u8], file: &str) -> Result<Scene, SceneError> {
         if self.segments.is_empty() {
             return Err(SceneError::Empty {
@@ -192,6 +217,7 @@ impl Reader {
             });
         }
         self.resolve_combines(file)?;
+        self.check_group_flux()?;
         let enclosure = match self.enclosure {
             Some((true, line)) if self.surfaces.is_empty() => {
                 return Err(SceneError::EnclosureWithoutSurfaces {
@@ -528,8 +554,24 @@ pub(super) fn parse_line(ctx: &LineContext) -> Result<Line, SceneError> {
                     text: quote(ctx.line.text.get(f.start..f.end).unwrap_or_default()),
                 });
             }
+            // S-FLUX: the surface's own flux, emission × length, is finite.
+            let length = segment.seg.length();
+            if let (false, Some(f)) = ((keys.emission * length).is_finite(), &keys.emission_field) {
+                return Err(flux_overflow(f, length, String::new()));
+            }
             Some(keys)
         }
     };
     Ok(Line::Segment(segment, keys))
+}
+
+/// S-FLUX's error at the `emission=` field `f` of a surface of length `length`.
+fn flux_overflow(f: &EmissionField, length: f64, group: String) -> SceneError {
+    SceneError::FluxOverflow {
+        at: f.at.clone(),
+        field: f.field,
+        text: f.text.clone(),
+        length,
+        group,
+    }
 }
