@@ -415,9 +415,11 @@ fn coverage(segs: &[SceneSegment], s1: Segment, s2: Segment, jit: f64) -> (f64, 
 /// Thresholds of the issue: within target on ≥ 95% of target queries, estimate ≥ true
 /// error on ≥ 95% of approximated answers (here over 15 queries a family, so at most
 /// one miss), median estimate/true ≤ 3 is reported (the regular structure's residual is
-/// periodic, so it is asserted only to stay finite and ≥ 1 on the median).
+/// periodic, so it is asserted only to stay finite and ≥ 1 on the median). On the strip
+/// the 64 directions used to miss the 0.7% of θ where a coarse box's τ̄ leaks light past
+/// the plates (estimate 0, true error 1.2e-5): the strata now follow where the cut can err
+/// and the estimate is checked against the cut's exact integral.
 #[test]
-#[ignore = "fails today on the strip (within target 12/15, estimate >= true 6/15): the 32x2 sample misses the strip's residual; open"]
 fn target_and_estimate_hold_on_the_long_strip_and_the_louvres() {
     let strip = generate::strip_bundled(1500, 2).unwrap();
     let (met, cov, med, approx) =

@@ -76,46 +76,139 @@ pub struct ExactSamples {
     pub integral: f64,
 }
 
-/// The directions of the sample: `strata` equal strata over the θ-panels where the
-/// beam is not empty, `per_stratum` uniform draws in each.
+/// Cells of the grid on which the density of the strata is tabulated.
+const DENSITY_CELLS: usize = 4096;
+
+/// The directions of the sample: `strata` strata over the θ-panels where the beam is
+/// not empty, `per_stratum` uniform draws in each. Without `density` the strata are
+/// equal in θ; with it they hold equal shares of half the θ-measure plus half the
+/// density's mass, so that directions go where the density says the residual can
+/// live (the estimate stays unbiased: each stratum is weighted by its width).
 pub fn sample_directions(
     panels: &[(f64, f64)],
     sampling: &Sampling,
     seed: u64,
+    density: Option<&dyn Fn(f64) -> f64>,
 ) -> Vec<(f64, usize, f64)> {
     let total: f64 = panels.iter().map(|p| p.1 - p.0).sum();
     if !(total > 0.0) || sampling.strata == 0 || sampling.per_stratum == 0 {
         return Vec::new();
     }
-    let mut rng = Rng::new(seed);
-    let h = total / sampling.strata as f64;
-    let w = h / sampling.per_stratum as f64;
-    let mut out = Vec::with_capacity(sampling.strata * sampling.per_stratum);
-    for j in 0..sampling.strata {
-        for _ in 0..sampling.per_stratum {
-            let x = (j as f64 + rng.f64()) * h;
-            // Map the position along the concatenated panels to θ.
-            let mut left = x;
-            let mut theta = panels.last().map(|p| p.1).unwrap_or(0.0);
-            for p in panels {
-                let len = p.1 - p.0;
-                if left < len {
-                    theta = p.0 + left;
-                    break;
-                }
-                left -= len;
+    // Position along the concatenated panels → θ.
+    let theta_of = |x: f64| {
+        let mut left = x;
+        for p in panels {
+            let len = p.1 - p.0;
+            if left < len {
+                return p.0 + left;
             }
-            out.push((theta, j, w));
+            left -= len;
+        }
+        panels.last().map(|p| p.1).unwrap_or(0.0)
+    };
+    // Stratum edges along the concatenated panels.
+    let ns = sampling.strata;
+    let mut edges: Vec<f64> = (0..=ns).map(|j| total * j as f64 / ns as f64).collect();
+    if let Some(g) = density {
+        let cell = total / DENSITY_CELLS as f64;
+        let mass: Vec<f64> = (0..DENSITY_CELLS)
+            .map(|k| {
+                let x = (k as f64 + 0.5) * cell;
+                let v = g(theta_of(x)) * cell;
+                if v.is_finite() && v > 0.0 {
+                    v
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let gsum: f64 = mass.iter().sum();
+        if gsum > 0.0 {
+            // Half uniform, half the density: no stratum is wider than twice the
+            // uniform one, and where the density lives the strata are fine.
+            let mix: Vec<f64> = mass
+                .iter()
+                .map(|m| 0.5 * cell / total + 0.5 * m / gsum)
+                .collect();
+            let mut acc = 0.0;
+            let mut k = 0;
+            for (j, e) in edges.iter_mut().enumerate().skip(1).take(ns - 1) {
+                let want = j as f64 / ns as f64;
+                while k < DENSITY_CELLS && acc + mix[k] < want {
+                    acc += mix[k];
+                    k += 1;
+                }
+                let inside = if k < DENSITY_CELLS && mix[k] > 0.0 {
+                    ((want - acc) / mix[k]).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                *e = ((k as f64 + inside) * cell).min(total);
+            }
+        }
+    }
+    let mut rng = Rng::new(seed);
+    let mut out = Vec::with_capacity(ns * sampling.per_stratum);
+    for j in 0..ns {
+        let (lo, hi) = (edges[j], edges[j + 1].max(edges[j]));
+        let w = (hi - lo) / sampling.per_stratum as f64;
+        for _ in 0..sampling.per_stratum {
+            let x = lo + rng.f64() * (hi - lo);
+            out.push((theta_of(x), j, w));
         }
     }
     out
 }
 
+/// Where the error of approximating `boxes` can live, per direction: a box's
+/// transmittance differs from its mean τ̄ by at most `2τ̄(1 − τ̄)` on average over its
+/// lines, so `Σ_b 2τ̄_b(1 − τ̄_b) · span_b(θ)` (τ̄ the larger of the two table samples
+/// around θ, which also covers the table's own step) bounds how much the cut's
+/// integrand can move at θ. It is zero where every box is opaque or clear.
+pub fn residual_density(scene: &RequestPieces, boxes: &[CutBox], theta: f64) -> f64 {
+    let mut g = 0.0;
+    for bx in boxes {
+        let Some((lo, hi)) = scene.box_span(bx, theta) else {
+            continue;
+        };
+        let n = bx.tau_bar.len();
+        if n == 0 {
+            continue;
+        }
+        let x = theta.rem_euclid(std::f64::consts::PI) / std::f64::consts::PI * n as f64;
+        let i = (x.floor() as usize) % n;
+        let v = |k: usize| {
+            let t = (bx.tau_bar[k % n] as f64).clamp(0.0, 1.0);
+            2.0 * t * (1.0 - t)
+        };
+        g += v(i).max(v(i + 1)).max(v(i + n - 1)) * (hi - lo).max(0.0);
+    }
+    g
+}
+
 impl ExactSamples {
     /// Sample the exact integrand of `scene` (all its pieces); `profiles` keeps the
     /// running integrals needed to attribute errors to clusters.
-    pub fn new(scene: &RequestPieces, sampling: &Sampling, seed: u64, profiles: bool) -> Self {
-        let points = sample_directions(&scene.beam_panels(), sampling, seed);
+    /// With `boxes` (the coarsest cut the samples will judge), the strata follow
+    /// [`residual_density`] of those boxes.
+    pub fn new(
+        scene: &RequestPieces,
+        sampling: &Sampling,
+        seed: u64,
+        profiles: bool,
+        boxes: &[CutBox],
+    ) -> Self {
+        let density = |t: f64| residual_density(scene, boxes, t);
+        let points = sample_directions(
+            &scene.beam_panels(),
+            sampling,
+            seed,
+            if boxes.is_empty() {
+                None
+            } else {
+                Some(&density)
+            },
+        );
         let mut sc = Scratch::default();
         let mut m = Vec::with_capacity(points.len());
         let mut profs = Vec::new();
@@ -155,6 +248,22 @@ pub struct Estimate {
     pub error: f64,
     /// Per box of the cut: `|Ĉ_b| + z·SE_b`, its share of the error (for refining).
     pub per_box: Vec<f64>,
+    /// The sample's estimate of the cut's own form factor, `1/(2|S1|) Σ w·m_cut`:
+    /// compared with the cut's exact integral by [`Estimate::checked`].
+    pub cut_sampled: f64,
+}
+
+impl Estimate {
+    /// The estimate, checked against the cut's exact integral `f_cut` (the kinetic
+    /// sweep's, unclamped): the same directions estimate `∫ m_cut` too, and by how
+    /// much they miss it is a realized sampling error of this very sample on an
+    /// integrand next to the one it judges. A sample that misses where the cut's
+    /// integrand lives (all draws zero while the cut transmits, on the long strip)
+    /// would report an error of 0; adding that miss to `|Ĉ| + z·SE` makes such an
+    /// estimate large instead, so a target query refines or answers exactly.
+    pub fn checked(&self, f_cut: f64) -> f64 {
+        self.error + (f_cut - self.cut_sampled).abs()
+    }
 }
 
 /// Value of a running integral (piecewise linear in ρ) at ρ.
@@ -222,7 +331,8 @@ pub fn estimate(
         Vec::new()
     };
     let mut prof = Vec::new();
-    for (s, &(theta, _, _)) in ex.points.iter().enumerate() {
+    let mut cut_sampled = 0.0;
+    for (s, &(theta, _, w)) in ex.points.iter().enumerate() {
         let want = attribute && !ex.profiles.is_empty();
         let (mc, _) = scene.eval_profile(
             theta,
@@ -231,6 +341,7 @@ pub fn estimate(
             &mut sc,
             if want { Some(&mut prof) } else { None },
         );
+        cut_sampled += w * mc;
         diff.push(ex.m[s] - mc);
         if want {
             let pe = &ex.profiles[s];
@@ -256,6 +367,7 @@ pub fn estimate(
         correction: c * norm,
         error: (c.abs() + z * se) * norm,
         per_box,
+        cut_sampled: cut_sampled * norm,
     }
 }
 

@@ -70,20 +70,36 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     let mut boxes = Vec::new();
     let mut pieces = Vec::new();
     let mut give_up = false;
+    let mut f_cut: Option<f64> = None;
     if !cut.boxes.is_empty() {
         let mut samp = *sampling;
-        let mut ex = ExactSamples::new(&scene, &samp, seed, true);
+        // The strata follow where the coarsest cut's boxes can err (opened clusters'
+        // residual lies inside their parents' spans and directions).
+        let coarse = cut_boxes(walk, &cut, true)?;
+        let mut ex = ExactSamples::new(&scene, &samp, seed, true, &coarse);
         let mut spent = cost::sampling_ns(ex.points.len(), ends);
         let mut rounds = 0;
         loop {
+            f_cut = None;
             boxes = cut_boxes(walk, &cut, true)?;
             pieces = cut_pieces(&scene, walk, &cut);
             let cut_ends = 2 * pieces.len() + 8 * boxes.len() + 4;
             spent += cost::sampling_ns(ex.points.len(), cut_ends);
             est = estimate::estimate(&scene, &ex, &pieces, &boxes, len1, samp.z, true);
             let allowed = target.allowed(ex.integral * norm);
-            if cut.boxes.is_empty() || est.error <= allowed {
+            if cut.boxes.is_empty() {
                 break;
+            }
+            if est.error <= allowed {
+                // Checked against the cut's exact integral: a sample that misses where
+                // the cut's integrand lives cannot be trusted to have seen its error.
+                let (total, _) = scene.integrate_kinetic(Some(&pieces), &boxes);
+                spent += cost::sampling_ns(ex.points.len(), cut_ends);
+                f_cut = Some(total * norm);
+                est.error = est.checked(total * norm);
+                if est.error <= allowed {
+                    break;
+                }
             }
             if rounds == MAX_ROUNDS || spent > budget {
                 give_up = true;
@@ -98,7 +114,7 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
                 && samp.strata < MAX_STRATA
             {
                 samp.strata *= 2;
-                ex = ExactSamples::new(&scene, &samp, seed, true);
+                ex = ExactSamples::new(&scene, &samp, seed, true, &coarse);
                 spent += cost::sampling_ns(ex.points.len(), ends);
                 continue;
             }
@@ -128,8 +144,11 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     // certified per-direction integration on cuts with many boxes, whose corners
     // multiply the kinks to certify); the estimate sampled the same cut (τ̄ of the
     // nearest table sample, as the sweep uses it).
-    let (total, _) = scene.integrate_kinetic(Some(&pieces), &boxes);
-    ans.form_factor = (total * norm).clamp(0.0, 1.0);
+    let f = match f_cut {
+        Some(f) => f,
+        None => scene.integrate_kinetic(Some(&pieces), &boxes).0 * norm,
+    };
+    ans.form_factor = f.clamp(0.0, 1.0);
     ans.correction = est.correction;
     ans.error_estimate = est.error;
     for &i in &cut.boxes {

@@ -277,7 +277,7 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     }
     ans.stopped_by = StopReason::Eps;
     let t0 = std::time::Instant::now();
-    let ex = ExactSamples::new(&scene, sampling, seed, false);
+    let ex = ExactSamples::new(&scene, sampling, seed, false, &cboxes);
     let est = estimate::estimate(
         &scene,
         &ex,
@@ -289,7 +289,7 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     );
     ans.samples = ex.points.len();
     ans.correction = est.correction;
-    ans.error_estimate = est.error;
+    ans.error_estimate = est.checked(total / (2.0 * geo.prep.len1));
     ans.estimate_s = t0.elapsed().as_secs_f64();
     Ok(())
 }
