@@ -134,8 +134,10 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     ans.clusters_approximated = cut.boxes.len();
     ans.segments = cut.blocker_count(walk);
     if cut.boxes.is_empty() {
-        // Nothing approximated: the exact integral of what the hull holds.
-        let (total, _) = scene.integrate_kinetic(None, &[]);
+        // Nothing approximated: the exact integral of what the hull holds, by the
+        // exact path's own choice of sweep (hidden ends taken out on long thin beams),
+        // so that answering exactly here costs what `query_exact` costs.
+        let (total, _) = scene.integrate_visible();
         ans.form_factor = (total * norm).clamp(0.0, 1.0);
         ans.stopped_by = StopReason::Exact;
         return Ok(());

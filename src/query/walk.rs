@@ -269,7 +269,14 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     let scene = RequestPieces::new(&geo.prep, &walk.blockers);
     let pieces = cut_pieces(&scene, walk, &cut);
     let cboxes = cut_boxes(walk, &cut, true)?;
-    let (total, _) = scene.integrate_kinetic(Some(&pieces), &cboxes);
+    // A cut with nothing approximated holds every piece of the hull: integrate it as
+    // the exact path does (hidden ends taken out on long thin beams), so an ε answer
+    // that ends exact costs what `query_exact` costs.
+    let total = if cboxes.is_empty() {
+        scene.integrate_visible().0
+    } else {
+        scene.integrate_kinetic(Some(&pieces), &cboxes).0
+    };
     ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
     if cut.boxes.is_empty() {
         ans.stopped_by = StopReason::Exact;
