@@ -388,16 +388,10 @@ impl RequestPieces {
         pieces: Option<&[u32]>,
         boxes: &[CutBox],
     ) -> (f64, KineticStats) {
-        // The beam is at most as wide as the shorter of S1' and S2': local updates may
-        // move pieces of DRIFT_BEAMS times that before `(A, B)` is summed afresh, so
-        // their rounding stays below DRIFT_BEAMS ε of the beam.
-        let beam = (self.points[1] - self.points[0])
-            .length()
-            .min((self.points[3] - self.points[2]).length());
         let mut list = KineticList {
             owners: vec![EndOwner::S1, EndOwner::S2],
             box_density: vec![0.0; boxes.len()],
-            drift_cap: DRIFT_BEAMS * beam,
+            drift_cap: self.drift_cap(),
             ..KineticList::default()
         };
         let all: Vec<u32> = match pieces {
@@ -461,6 +455,18 @@ impl RequestPieces {
 }
 
 impl RequestPieces {
+    /// How far (L1, scene units) the pieces moved in and out of `(A, B)` may add up
+    /// before it is summed afresh. The beam is at most as wide as the shorter of S1'
+    /// and S2': DRIFT_BEAMS times that keeps the rounding below DRIFT_BEAMS ε of the
+    /// beam. Every kinetic list of a request must use it (a zero cap re-sums after
+    /// every swap: exact, but O(n) a swap).
+    fn drift_cap(&self) -> f64 {
+        let beam = (self.points[1] - self.points[0])
+            .length()
+            .min((self.points[3] - self.points[2]).length());
+        DRIFT_BEAMS * beam
+    }
+
     /// `∫_a^b m dθ` over S1', S2' and the pieces `ids` by the plain kinetic sweep, on
     /// one stretch of a beam panel: the visible sweep's choice where little is hidden.
     pub(super) fn kinetic_stretch(
@@ -472,6 +478,7 @@ impl RequestPieces {
     ) -> f64 {
         let mut list = KineticList {
             owners: vec![EndOwner::S1, EndOwner::S2],
+            drift_cap: self.drift_cap(),
             ..KineticList::default()
         };
         list.ends.reserve(4 + 2 * ids.len());
