@@ -2,7 +2,7 @@
 //! in process, the median of several runs, with the sweep's counters.
 //!
 //! `cargo run --release --example exact_sweeps -- [band sizes...] [strip]`; with no
-//! arguments: band 1000, 4000, 16000 and the strip. `PENUMBRA_RUNS` sets the runs (5).
+//! arguments: band 1000, 4000, 16000 and the strip (`strip:N` for N occluders). `PENUMBRA_RUNS` sets the runs (5).
 //!
 //! The strip: S1 = (0,0)-(1000,0), S2 = (1000,1)-(0,1), 8000 opaque occluders of length
 //! 0.01, centres uniform in [0,1000]×[0.1,0.9], directions uniform (seed 1).
@@ -42,9 +42,10 @@ fn main() {
             .to_vec();
     }
     for a in args {
-        let (name, s1, s2, occ) = if a == "strip" {
-            let (s1, s2, occ) = strip(8000, 1);
-            ("strip 8000".to_string(), s1, s2, occ)
+        let (name, s1, s2, occ) = if let Some(n) = a.strip_prefix("strip") {
+            let n = n.trim_start_matches(':').parse().unwrap_or(8000);
+            let (s1, s2, occ) = strip(n, 1);
+            (format!("strip {n}"), s1, s2, occ)
         } else {
             let n: usize = a.parse().expect("a band size or `strip`");
             (

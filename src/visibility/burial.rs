@@ -23,10 +23,10 @@
 //! loops, a node not found, too many events) sets [`Burial::broken`], and the caller
 //! integrates that stretch with the plain kinetic sweep instead.
 
+use super::event_queue::EventQueue;
 use super::kinetic::next_swap;
 use crate::geometry::tolerance::MIN_DENSITY;
 use crate::geometry::DVec2;
-use std::collections::BinaryHeap;
 
 /// Relative sine below which an end counts as on a piece's line ([`Burial::may_bury`]).
 const COLLINEAR_SLACK: f64 = 1e-9;
@@ -101,28 +101,6 @@ pub(super) struct BurialEvent {
     pub(super) aux: u32,
     pub(super) stamp: u32,
 }
-impl PartialEq for BurialEvent {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == std::cmp::Ordering::Equal
-    }
-}
-impl Eq for BurialEvent {}
-impl PartialOrd for BurialEvent {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for BurialEvent {
-    // Min-heap on θ, then kind and id: deterministic.
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        o.theta
-            .total_cmp(&self.theta)
-            .then(o.kind.cmp(&self.kind))
-            .then(o.id.cmp(&self.id))
-            .then(o.aux.cmp(&self.aux))
-    }
-}
-
 /// Counters of one visible sweep.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct VisibleStats {
@@ -172,7 +150,7 @@ pub(super) struct Burial {
     pub(super) burier: Vec<u32>,
     pub(super) astamp: Vec<u32>,
     pub(super) cstamp: Vec<u32>,
-    pub(super) heap: BinaryHeap<BurialEvent>,
+    pub(super) heap: EventQueue,
     pub(super) ab: DVec2,
     pub(super) head: u32,
     pub(super) tail: u32,
@@ -224,21 +202,25 @@ impl Burial {
         }
         self.astamp[x as usize] = self.astamp[x as usize].wrapping_add(1);
         let y = self.next[x as usize];
-        if y == self.tail {
-            return;
-        }
-        if let Some(t) = next_swap(
-            self.pts[y as usize] - self.pts[x as usize],
-            self.now,
-            self.end,
-        ) {
-            self.heap.push(BurialEvent {
+        let t = if y == self.tail {
+            None
+        } else {
+            next_swap(
+                self.pts[y as usize] - self.pts[x as usize],
+                self.now,
+                self.end,
+            )
+        };
+        match t {
+            Some(t) => self.heap.push(BurialEvent {
                 theta: t,
                 kind: ADJ,
                 id: x,
                 aux: 0,
                 stamp: self.astamp[x as usize],
-            });
+            }),
+            // Its old event is stale: out of the queue rather than popped and skipped.
+            None => self.heap.remove(x),
         }
     }
 
@@ -285,14 +267,15 @@ impl Burial {
             };
             consider(next_swap(d, self.now, self.end), FLIP, y);
         }
-        if let Some((t, kind, aux)) = best {
-            self.heap.push(BurialEvent {
+        match best {
+            Some((t, kind, aux)) => self.heap.push(BurialEvent {
                 theta: t,
                 kind,
                 id: x,
                 aux,
                 stamp: self.cstamp[xi],
-            });
+            }),
+            None => self.heap.remove(x),
         }
     }
 

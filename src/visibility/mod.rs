@@ -28,6 +28,7 @@
 mod burial;
 mod burial_events;
 mod direction;
+mod event_queue;
 mod kinetic;
 #[cfg(test)]
 mod panel;

@@ -90,7 +90,7 @@ impl Burial {
         self.burier = vec![NIL; m];
         self.astamp = vec![0; m];
         self.cstamp = vec![0; m];
-        self.heap = BinaryHeap::new();
+        self.heap.reset(m);
         self.now = a;
         self.end = b;
         self.broken = false;
@@ -180,6 +180,7 @@ impl Burial {
     /// `∫_a^b m dθ` after [`Burial::start`], or `None` if an invariant broke.
     fn sweep(&mut self, b: f64, stats: &mut VisibleStats) -> Option<f64> {
         let budget = event_budget(self.pts.len());
+        let recompute_every = RECOMPUTE_EVERY.max(self.pts.len() as u32);
         let mut total = 0.0;
         let mut since = 0u32;
         let mut events = 0usize;
@@ -205,7 +206,9 @@ impl Burial {
             if self.broken || events > budget {
                 return None;
             }
-            if since >= RECOMPUTE_EVERY {
+            // Summed afresh after as many events as there are ends (at least
+            // RECOMPUTE_EVERY): O(1) an event, where every 512 was 9% of the strip's.
+            if since >= recompute_every {
                 self.recompute();
                 since = 0;
             }
@@ -219,16 +222,22 @@ impl RequestPieces {
     /// [`RequestPieces::integrate_kinetic`]`(None, &[])`, each stretch by the burial
     /// sweep where enough is hidden at its start and by the plain sweep elsewhere.
     pub(crate) fn integrate_visible(&self) -> (f64, VisibleStats) {
-        let p = &self.points;
-        let len = (p[1] - p[0]).length().max((p[3] - p[2]).length());
-        let sep = (0.5 * (p[0] + p[1]) - 0.5 * (p[2] + p[3])).length();
         // Burial on every stretch of a long thin beam, none elsewhere.
-        let share = if len > LONG_BEAM * sep {
+        let share = if self.is_long_beam() {
             0.0
         } else {
             f64::INFINITY
         };
         self.integrate_visible_with(share)
+    }
+
+    /// Is the beam long and thin enough ([`LONG_BEAM`]) for the exact path to bury
+    /// hidden ends? (The target query's cost model prices the exact path by it.)
+    pub(crate) fn is_long_beam(&self) -> bool {
+        let p = &self.points;
+        let len = (p[1] - p[0]).length().max((p[3] - p[2]).length());
+        let sep = (0.5 * (p[0] + p[1]) - 0.5 * (p[2] + p[3])).length();
+        len > LONG_BEAM * sep
     }
 
     /// [`RequestPieces::integrate_visible`] with burial on the stretches where at least
