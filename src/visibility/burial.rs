@@ -150,7 +150,7 @@ pub(super) struct Burial {
     pub(super) burier: Vec<u32>,
     pub(super) astamp: Vec<u32>,
     pub(super) cstamp: Vec<u32>,
-    pub(super) heap: EventQueue,
+    pub(super) heap: EventQueue<(u8, u32, u32)>,
     pub(super) ab: DVec2,
     pub(super) head: u32,
     pub(super) tail: u32,
@@ -196,6 +196,26 @@ impl Burial {
         }
     }
 
+    /// Into the queue, in the order the sweep has always taken events: θ, then kind,
+    /// then end (one event per end settles every tie).
+    fn push_event(&mut self, ev: BurialEvent) {
+        let tie = (u64::from(ev.kind) << 32) | u64::from(ev.id);
+        self.heap
+            .push(ev.id, ev.theta, tie, (ev.kind, ev.aux, ev.stamp));
+    }
+
+    /// The next event, if any.
+    pub(super) fn pop_event(&mut self) -> Option<BurialEvent> {
+        let (theta, id, (kind, aux, stamp)) = self.heap.pop()?;
+        Some(BurialEvent {
+            theta,
+            kind,
+            id,
+            aux,
+            stamp,
+        })
+    }
+
     pub(super) fn schedule_adj(&mut self, x: u32) {
         if x == self.head || x == self.tail {
             return;
@@ -212,7 +232,7 @@ impl Burial {
             )
         };
         match t {
-            Some(t) => self.heap.push(BurialEvent {
+            Some(t) => self.push_event(BurialEvent {
                 theta: t,
                 kind: ADJ,
                 id: x,
@@ -268,7 +288,7 @@ impl Burial {
             consider(next_swap(d, self.now, self.end), FLIP, y);
         }
         match best {
-            Some((t, kind, aux)) => self.heap.push(BurialEvent {
+            Some((t, kind, aux)) => self.push_event(BurialEvent {
                 theta: t,
                 kind,
                 id: x,

@@ -1,13 +1,14 @@
-//! The visible sweep's pending events, one slot per end (issue 13).
+//! The kinetic sweeps' pending events, one slot each (issue 13).
 //!
-//! An end has at most one event that can still happen: the swap with its successor
-//! while it is live, its certificate (leaving its burier, or an edge-on turn) while it
-//! is buried. A plain binary heap kept every event ever scheduled and skipped the stale
-//! ones as they came up; on the 4000-occluder strip it grew to millions of entries and
-//! its `pop` took 42% of the sweep. Here a new event of an end replaces its old one, so
-//! the queue never holds more than one entry per end.
+//! In the plain sweep a slot is a position k (the swap of ends k and k+1); in the
+//! visible sweep it is an end, which has at most one event that can still happen: the
+//! swap with its successor while it is live, its certificate (leaving its burier, or an
+//! edge-on turn) while it is buried. A plain binary heap kept every event ever scheduled
+//! and skipped the stale ones as they came up; on the 4000-occluder strip it grew to
+//! millions of entries and its `pop` took 42% of the visible sweep, on band 4000 38% of
+//! the plain one. Here a new event of a slot replaces its old one, so the queue never
+//! holds more than one entry per slot.
 
-use super::burial::BurialEvent;
 use std::cmp::Ordering;
 
 const NONE: u32 = u32::MAX;
@@ -16,91 +17,82 @@ const NONE: u32 = u32::MAX;
 /// line or two.
 const ARITY: usize = 4;
 
-/// An indexed 4-ary min-heap of [`BurialEvent`]s, keyed by `id`, ordered by θ, then
-/// kind and id (the order the sweep has always processed events in; with one event
-/// per end, `id` settles every tie).
+/// An indexed 4-ary min-heap of events keyed by a slot `id` (one event per slot),
+/// ordered by θ, then by a tie-break the caller gives (which must settle every tie,
+/// for determinism), each with a payload `T`.
 #[derive(Default)]
-pub(super) struct EventQueue {
-    /// (θ, kind << 32 | id): what ordering needs, 16 bytes.
-    heap: Vec<(f64, u64)>,
-    /// Where end `id`'s event is in `heap`, or [`NONE`].
+pub(super) struct EventQueue<T> {
+    /// (θ, tie, id): what ordering needs.
+    heap: Vec<(f64, u64, u32)>,
+    /// Where slot `id`'s event is in `heap`, or [`NONE`].
     pos: Vec<u32>,
-    /// The rest of end `id`'s event: (kind, aux, stamp).
-    rest: Vec<(u8, u32, u32)>,
+    payload: Vec<T>,
 }
 
-fn earlier(a: &(f64, u64), b: &(f64, u64)) -> bool {
+fn earlier(a: &(f64, u64, u32), b: &(f64, u64, u32)) -> bool {
     a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)) == Ordering::Less
 }
 
-impl EventQueue {
-    /// Empty, for ends `0..n`.
+impl<T: Copy + Default> EventQueue<T> {
+    /// Empty, for slots `0..n`.
     pub(super) fn reset(&mut self, n: usize) {
         self.heap.clear();
         self.pos.clear();
         self.pos.resize(n, NONE);
-        self.rest.clear();
-        self.rest.resize(n, (0, 0, 0));
+        self.payload.clear();
+        self.payload.resize(n, T::default());
     }
 
-    /// Schedule `ev`, replacing any event of the same end.
-    pub(super) fn push(&mut self, ev: BurialEvent) {
-        let id = ev.id as usize;
-        if id >= self.pos.len() {
-            self.pos.resize(id + 1, NONE);
-            self.rest.resize(id + 1, (0, 0, 0));
+    /// Schedule an event of slot `id` at `theta`, replacing the slot's old one.
+    pub(super) fn push(&mut self, id: u32, theta: f64, tie: u64, payload: T) {
+        let i = id as usize;
+        if i >= self.pos.len() {
+            self.pos.resize(i + 1, NONE);
+            self.payload.resize(i + 1, T::default());
         }
-        self.rest[id] = (ev.kind, ev.aux, ev.stamp);
-        let key = (ev.theta, (u64::from(ev.kind) << 32) | u64::from(ev.id));
-        match self.pos[id] {
+        self.payload[i] = payload;
+        let key = (theta, tie, id);
+        match self.pos[i] {
             NONE => {
                 self.heap.push(key);
-                let i = self.heap.len() - 1;
-                self.pos[id] = i as u32;
-                self.up(i);
+                let k = self.heap.len() - 1;
+                self.pos[i] = k as u32;
+                self.up(k);
             }
-            i => {
-                let i = i as usize;
-                self.heap[i] = key;
-                self.up(i);
-                self.down(self.pos[id] as usize);
+            k => {
+                let k = k as usize;
+                self.heap[k] = key;
+                self.up(k);
+                self.down(self.pos[i] as usize);
             }
         }
     }
 
-    /// Drop end `id`'s event, if any.
+    /// Drop slot `id`'s event, if any.
     pub(super) fn remove(&mut self, id: u32) {
-        let Some(&i) = self.pos.get(id as usize) else {
+        let Some(&k) = self.pos.get(id as usize) else {
             return;
         };
-        if i == NONE {
+        if k == NONE {
             return;
         }
-        let i = i as usize;
+        let k = k as usize;
         self.pos[id as usize] = NONE;
         let last = self.heap.pop().expect("a slot points into the heap");
-        if i < self.heap.len() {
-            self.heap[i] = last;
-            let lid = (last.1 & 0xffff_ffff) as usize;
-            self.pos[lid] = i as u32;
-            self.up(i);
-            self.down(self.pos[lid] as usize);
+        if k < self.heap.len() {
+            self.heap[k] = last;
+            self.pos[last.2 as usize] = k as u32;
+            self.up(k);
+            self.down(self.pos[last.2 as usize] as usize);
         }
     }
 
-    /// The earliest event, taken out.
-    pub(super) fn pop(&mut self) -> Option<BurialEvent> {
-        let (theta, key) = *self.heap.first()?;
-        let id = (key & 0xffff_ffff) as u32;
-        let (kind, aux, stamp) = self.rest[id as usize];
+    /// The earliest event (θ, slot, payload), taken out.
+    pub(super) fn pop(&mut self) -> Option<(f64, u32, T)> {
+        let (theta, _, id) = *self.heap.first()?;
+        let payload = self.payload[id as usize];
         self.remove(id);
-        Some(BurialEvent {
-            theta,
-            kind,
-            id,
-            aux,
-            stamp,
-        })
+        Some((theta, id, payload))
     }
 
     fn up(&mut self, mut i: usize) {
@@ -134,8 +126,8 @@ impl EventQueue {
 
     fn swap(&mut self, i: usize, j: usize) {
         self.heap.swap(i, j);
-        self.pos[(self.heap[i].1 & 0xffff_ffff) as usize] = i as u32;
-        self.pos[(self.heap[j].1 & 0xffff_ffff) as usize] = j as u32;
+        self.pos[self.heap[i].2 as usize] = i as u32;
+        self.pos[self.heap[j].2 as usize] = j as u32;
     }
 }
 
@@ -143,19 +135,9 @@ impl EventQueue {
 mod tests {
     use super::*;
 
-    fn ev(theta: f64, id: u32) -> BurialEvent {
-        BurialEvent {
-            theta,
-            kind: 0,
-            id,
-            aux: 0,
-            stamp: 0,
-        }
-    }
-
     #[test]
     fn events_come_out_in_order_and_a_new_event_replaces_the_old_one() {
-        let mut q = EventQueue::default();
+        let mut q = EventQueue::<u32>::default();
         q.reset(64);
         let mut rng = crate::rng::Rng::new(5);
         let mut want = vec![f64::NAN; 64];
@@ -166,7 +148,7 @@ mod tests {
                 want[id as usize] = f64::NAN;
             } else {
                 let t = rng.f64();
-                q.push(ev(t, id));
+                q.push(id, t, u64::from(id), 7 * id);
                 want[id as usize] = t;
             }
         }
@@ -178,8 +160,9 @@ mod tests {
             .collect();
         expected.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut got = Vec::new();
-        while let Some(e) = q.pop() {
-            got.push((e.theta, e.id));
+        while let Some((t, id, payload)) = q.pop() {
+            assert_eq!(payload, 7 * id);
+            got.push((t, id));
         }
         assert_eq!(got, expected);
     }

@@ -7,10 +7,10 @@
 //! swaps `m(θ) = A cos θ + B sin θ` with `(A, B) = Σ_k V_k (q_{k+1} - q_k)`, integrated
 //! in closed form: exact up to rounding, with no quadrature error to tune.
 
+use super::event_queue::EventQueue;
 use super::pieces::{CutBox, RequestPieces};
 use crate::geometry::tolerance::{MIN_DENSITY, REL_SLACK};
 use crate::geometry::{u, v, DVec2};
-use std::collections::BinaryHeap;
 use std::f64::consts::PI;
 
 /// Swaps applied as local updates of the running `(A, B)` before it is summed afresh:
@@ -24,33 +24,6 @@ const DRIFT_BEAMS: f64 = 1024.0;
 
 /// Stretches each beam panel is cut into for the kinetic sweep.
 const STRETCHES: usize = 16;
-
-/// A pending swap of the ends at positions k and k+1 at angle `theta` (`stamp` marks
-/// it stale when the pair changed since).
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Swap {
-    pub(super) theta: f64,
-    pub(super) k: usize,
-    pub(super) stamp: u32,
-}
-
-impl PartialEq for Swap {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == std::cmp::Ordering::Equal
-    }
-}
-impl Eq for Swap {}
-impl PartialOrd for Swap {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Swap {
-    // Min-heap on θ, then position: deterministic whatever the insertion order.
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        o.theta.total_cmp(&self.theta).then(o.k.cmp(&self.k))
-    }
-}
 
 /// The first θ in [now, end) at which an end at `p + d` passes below one at `p`
 /// (moving as `q·u(θ)`), or `None`.
@@ -172,8 +145,8 @@ struct KineticList {
     box_density: Vec<f64>,
     ends: Vec<KineticEnd>,
     coverage: Vec<Coverage>,
-    stamp: Vec<u32>,
-    heap: BinaryHeap<Swap>,
+    /// The pending swap of each position k (ends k and k+1).
+    heap: EventQueue<()>,
     /// The running `(A, B)` is summed afresh once the pieces its local updates added and
     /// removed exceed this (L1, scene units): see [`KineticList::swap`].
     drift_cap: f64,
@@ -228,15 +201,14 @@ impl KineticList {
     }
 
     /// Schedule the swap of ends k and k+1, if it comes before `end`.
+    /// A pair that will not swap before `end` has no event: its old one (of the pair
+    /// that was there before) goes.
     fn schedule(&mut self, k: usize, now: f64, end: f64) {
         let d = self.ends[k + 1].point - self.ends[k].point;
-        if let Some(theta) = next_swap(d, now, end) {
-            self.stamp[k] = self.stamp[k].wrapping_add(1);
-            self.heap.push(Swap {
-                theta,
-                k,
-                stamp: self.stamp[k],
-            });
+        match next_swap(d, now, end) {
+            // Ties by position: deterministic whatever the insertion order.
+            Some(theta) => self.heap.push(k as u32, theta, k as u64, ()),
+            None => self.heap.remove(k as u32),
         }
     }
 
@@ -312,9 +284,7 @@ impl KineticList {
         let n = self.ends.len();
         self.coverage.clear();
         self.coverage.resize(n, Coverage::default());
-        self.stamp.clear();
-        self.stamp.resize(n, 0);
-        self.heap.clear();
+        self.heap.reset(n);
         let mut ab = self.recompute();
         for k in 0..n - 1 {
             self.schedule(k, a, b);
@@ -323,13 +293,10 @@ impl KineticList {
         let mut now = a;
         let mut since = 0u32;
         let mut drift = 0.0;
-        while let Some(sw) = self.heap.pop() {
-            if sw.stamp != self.stamp[sw.k] {
-                continue;
-            }
-            let k = sw.k;
-            total += sinusoid_integral(ab, now, sw.theta);
-            now = sw.theta;
+        while let Some((theta, k, ())) = self.heap.pop() {
+            let k = k as usize;
+            total += sinusoid_integral(ab, now, theta);
+            now = theta;
             drift += self.swap(k, &mut ab);
             stats.swaps += 1;
             since += 1;
@@ -347,8 +314,8 @@ impl KineticList {
                 ab = self.resum();
                 drift = 0.0;
             }
-            // The swapped pair is now in order; its neighbours have new partners.
-            self.stamp[k] = self.stamp[k].wrapping_add(1);
+            // The swapped pair is now in order (its event is gone with the pop); its
+            // neighbours have new partners.
             if k > 0 {
                 self.schedule(k - 1, now, b);
             }

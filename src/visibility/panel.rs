@@ -10,12 +10,39 @@
 //! the pieces cut once for all θ. That is why its inner loop stays distinct from the
 //! kinetic sweep's: sharing it would make the two agree by construction.
 
-use super::kinetic::{next_swap, sinusoid_integral, Swap, RECOMPUTE_EVERY};
+use super::kinetic::{next_swap, sinusoid_integral, RECOMPUTE_EVERY};
 use super::pieces::Blocker;
 use super::request::{normal_angle_of_line, Prepared};
 use crate::geometry::tolerance::MIN_DENSITY;
 use crate::geometry::{u, v, DVec2, Segment};
 use std::f64::consts::PI;
+
+/// A pending swap of the ends at positions k and k+1 at angle `theta` (`stamp` marks
+/// it stale when the pair changed since).
+#[derive(Clone, Copy, Debug)]
+struct Swap {
+    theta: f64,
+    k: usize,
+    stamp: u32,
+}
+
+impl PartialEq for Swap {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Swap {}
+impl PartialOrd for Swap {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Swap {
+    // Min-heap on θ, then position: deterministic whatever the insertion order.
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        o.theta.total_cmp(&self.theta).then(o.k.cmp(&self.k))
+    }
+}
 
 /// One end of a ρ-interval: the fixed point whose `ρ = point·u(θ)` the end follows as
 /// θ turns.

@@ -203,6 +203,43 @@ impl RequestPieces {
         self.first_piece[range.start]..self.first_piece[range.end]
     }
 
+    /// The ends of `pieces` (every piece when `None`) and the four corners of each box:
+    /// what a kinetic sweep of that cut sorts (the cost model counts their swaps).
+    pub(crate) fn end_points(&self, pieces: Option<&[u32]>, boxes: &[CutBox]) -> Vec<DVec2> {
+        let mut out = Vec::new();
+        let mut push = |pc: &Piece| {
+            out.push(self.points[pc.start as usize]);
+            out.push(self.points[pc.end as usize]);
+        };
+        match pieces {
+            Some(ids) => ids.iter().for_each(|&k| push(&self.pieces[k as usize])),
+            None => self.pieces.iter().for_each(&mut push),
+        }
+        for b in boxes {
+            out.extend([
+                b.min,
+                DVec2::new(b.max.x, b.min.y),
+                b.max,
+                DVec2::new(b.min.x, b.max.y),
+            ]);
+        }
+        out
+    }
+
+    /// The opaque pieces, as their two ends.
+    pub(crate) fn opaque_pieces(&self) -> Vec<(DVec2, DVec2)> {
+        self.pieces
+            .iter()
+            .filter(|pc| pc.density == f64::INFINITY)
+            .map(|pc| (self.points[pc.start as usize], self.points[pc.end as usize]))
+            .collect()
+    }
+
+    /// S1'.a, S1'.b, S2'.a, S2'.b, for the cost model.
+    pub(crate) fn hull_points(&self) -> [DVec2; 4] {
+        self.request_ends()
+    }
+
     /// Number of blocking pieces.
     #[cfg(test)]
     pub(super) fn piece_count(&self) -> usize {

@@ -184,7 +184,7 @@ impl Burial {
         let mut total = 0.0;
         let mut since = 0u32;
         let mut events = 0usize;
-        while let Some(ev) = self.heap.pop() {
+        while let Some(ev) = self.pop_event() {
             let x = ev.id as usize;
             let valid = if ev.kind == ADJ {
                 self.live[x] && ev.stamp == self.astamp[x]
