@@ -6,7 +6,8 @@
 //! decision is a pure function of the request (deterministic).
 
 use crate::geometry::{u, DVec2};
-use crate::visibility::{Blocker, Prepared};
+use crate::rng::Rng;
+use crate::visibility::RequestPieces;
 
 /// Nanoseconds per swap of the kinetic sweep (one run, one thread, busy 2-core
 /// machine: band 1000 190, band 4000 490, strip 1000 440, louvres 1000 460).
@@ -62,49 +63,158 @@ fn inversions(v: &mut [f64], buf: &mut Vec<f64>) -> u64 {
     c
 }
 
-/// The predicted swaps of the exact kinetic sweep over `blockers`: per stretch of
-/// each beam panel, the pairs of ends near the beam whose ρ-order at the stretch's
-/// two edges differs (two points swap at most once in [0, π), so this counts the
-/// swaps of the stretch; the sweep's own filter keeps fewer ends, so this leans high).
-pub(super) fn predicted_swaps(prep: &Prepared, panels: &[(f64, f64)], blockers: &[Blocker]) -> f64 {
-    let hull = prep.hull();
-    let ends: Vec<DVec2> = blockers.iter().flat_map(|b| [b.p, b.q]).collect();
-    let mut total = 0.0;
-    let mut buf = Vec::new();
-    let mut pairs: Vec<(f64, f64)> = Vec::new();
+/// Pairs of ends drawn per stretch to estimate the share of its swaps whose line is
+/// free between S1' and S2' (long beams only), and most inverted pairs tested.
+const FREE_PAIRS: usize = 512;
+const FREE_TESTS: usize = 32;
+
+/// Per stretch of each beam panel, the points of `ends` near the beam (their ρ at the
+/// stretch's two edges), given to `f`.
+fn for_each_stretch(
+    hull: &[DVec2; 4],
+    panels: &[(f64, f64)],
+    ends: &[DVec2],
+    mut f: impl FnMut(usize, &[(f64, f64)], &[DVec2]),
+) {
+    let mut near: Vec<DVec2> = Vec::new();
+    let mut rho: Vec<(f64, f64)> = Vec::new();
+    let mut k_all = 0;
     for &(pa, pb) in panels {
         for k in 0..STRETCHES {
             let a = pa + (pb - pa) * k as f64 / STRETCHES as f64;
             let b = pa + (pb - pa) * (k + 1) as f64 / STRETCHES as f64;
             let (ua, ub) = (u(a), u(b));
-            let (ra, rb) = match (beam_range(&hull, ua), beam_range(&hull, ub)) {
+            let (ra, rb) = match (beam_range(hull, ua), beam_range(hull, ub)) {
                 (Some(x), Some(y)) => (x, y),
                 (Some(x), None) => (x, x),
                 (None, Some(y)) => (y, y),
                 (None, None) => continue,
             };
-            let near: Vec<DVec2> = ends
-                .iter()
-                .copied()
-                .filter(|q| {
-                    let (x, y) = (q.dot(ua), q.dot(ub));
-                    (x >= ra.0 && x <= ra.1) || (y >= rb.0 && y <= rb.1)
-                })
-                .collect();
-            let stride = near.len().div_ceil(SAMPLED_ENDS).max(1);
-            pairs.clear();
-            pairs.extend(near.iter().step_by(stride).map(|q| (q.dot(ua), q.dot(ub))));
-            pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
-            let mut v: Vec<f64> = pairs.iter().map(|p| p.1).collect();
-            total += inversions(&mut v, &mut buf) as f64 * (stride * stride) as f64;
+            near.clear();
+            rho.clear();
+            for &q in ends {
+                let (x, y) = (q.dot(ua), q.dot(ub));
+                if (x >= ra.0 && x <= ra.1) || (y >= rb.0 && y <= rb.1) {
+                    near.push(q);
+                    rho.push((x, y));
+                }
+            }
+            f(k_all, &rho, &near);
+            k_all += 1;
         }
     }
+}
+
+/// The predicted swaps of a kinetic sweep over the points `ends`: per stretch of each
+/// beam panel, the pairs of ends near the beam whose ρ-order at the stretch's two
+/// edges differs (two points swap at most once in [0, π), so this counts the swaps of
+/// the stretch; the sweep's own filter keeps fewer ends, so this leans high).
+pub(super) fn predicted_swaps(hull: &[DVec2; 4], panels: &[(f64, f64)], ends: &[DVec2]) -> f64 {
+    let mut total = 0.0;
+    let mut buf = Vec::new();
+    let mut pairs: Vec<(f64, f64)> = Vec::new();
+    for_each_stretch(hull, panels, ends, |_, rho, _| {
+        total += stretch_inversions(rho, &mut pairs, &mut buf);
+    });
     total
 }
 
-/// The predicted cost of the exact sweep (ns): its swaps, and one sort per stretch.
-pub(super) fn exact_ns(swaps: f64, panels: usize, ends: usize) -> f64 {
-    NS_PER_SWAP * swaps + sampling_ns(STRETCHES * panels.max(1), ends)
+/// The swaps of one stretch (a stride sample above [`SAMPLED_ENDS`], scaled).
+fn stretch_inversions(rho: &[(f64, f64)], pairs: &mut Vec<(f64, f64)>, buf: &mut Vec<f64>) -> f64 {
+    let stride = rho.len().div_ceil(SAMPLED_ENDS).max(1);
+    pairs.clear();
+    pairs.extend(rho.iter().step_by(stride).copied());
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut v: Vec<f64> = pairs.iter().map(|p| p.1).collect();
+    inversions(&mut v, buf) as f64 * (stride * stride) as f64
+}
+
+/// Does the line through `p` and `q` meet both S1' and S2' and cross no opaque piece
+/// (other than one ending at `p` or `q`)? Pieces lie in front of both segments' lines,
+/// so a crossing anywhere on the line is one between its two hits.
+fn line_is_free(hull: &[DVec2; 4], opaque: &[(DVec2, DVec2)], p: DVec2, q: DVec2) -> bool {
+    let d = q - p;
+    let side = |x: DVec2| crate::geometry::cross(d, x - p);
+    let meets = |a: DVec2, b: DVec2| side(a) * side(b) <= 0.0;
+    if !meets(hull[0], hull[1]) || !meets(hull[2], hull[3]) {
+        return false;
+    }
+    !opaque
+        .iter()
+        .any(|&(a, b)| a != p && a != q && b != p && b != q && side(a) * side(b) < 0.0)
+}
+
+/// The predicted swaps of the exact sweep over every piece, and (on long beams, where
+/// the exact path buries hidden ends) the share of them whose line is free: sampled per
+/// stretch from [`FREE_PAIRS`] random pairs of ends (deterministic).
+pub(super) fn predicted_exact_swaps(
+    scene: &RequestPieces,
+    panels: &[(f64, f64)],
+) -> (f64, Option<f64>) {
+    let hull = scene.hull_points();
+    let ends = scene.end_points(None, &[]);
+    let long = scene.is_long_beam();
+    let opaque = if long {
+        scene.opaque_pieces()
+    } else {
+        Vec::new()
+    };
+    let (mut swaps, mut free) = (0.0, 0.0);
+    let mut buf = Vec::new();
+    let mut pairs: Vec<(f64, f64)> = Vec::new();
+    for_each_stretch(&hull, panels, &ends, |k, rho, near| {
+        let s = stretch_inversions(rho, &mut pairs, &mut buf);
+        swaps += s;
+        if !long || s == 0.0 || near.len() < 2 {
+            return;
+        }
+        let mut rng = Rng::new(0x9e37_79b9 ^ k as u64);
+        let (mut inverted, mut open) = (0usize, 0usize);
+        for _ in 0..FREE_PAIRS {
+            let i = rng.below(near.len() as u64) as usize;
+            let j = rng.below(near.len() as u64) as usize;
+            let (x, y) = (rho[i], rho[j]);
+            if i == j || (x.0 - y.0) * (x.1 - y.1) >= 0.0 {
+                continue;
+            }
+            inverted += 1;
+            if line_is_free(&hull, &opaque, near[i], near[j]) {
+                open += 1;
+            }
+            if inverted == FREE_TESTS {
+                break;
+            }
+        }
+        // No inverted pair drawn: count the stretch as wholly free (leans high).
+        free += if inverted == 0 {
+            s
+        } else {
+            s * open as f64 / inverted as f64
+        };
+    });
+    (swaps, long.then_some(free))
+}
+
+/// Nanoseconds per swap of the burial sweep whose line is free, all its bookkeeping
+/// included (burials, emergences of hidden ends: about 3 a live swap). Measured on
+/// the strip, one thread, loaded 2-core machine: 2000 occluders 2300, 4000 2300, 8000
+/// 5000 (the sample of free pairs leans low there); the cost model needs the order.
+pub(super) const NS_PER_FREE_SWAP: f64 = 3500.0;
+
+/// The predicted cost of the exact path (ns): its swaps (only the free ones on long
+/// beams, where it buries the rest), and one sort per stretch.
+pub(super) fn exact_ns(swaps: (f64, Option<f64>), panels: usize, ends: usize) -> f64 {
+    let sweep = match swaps.1 {
+        Some(free) => (NS_PER_FREE_SWAP * free).min(NS_PER_SWAP * swaps.0),
+        None => NS_PER_SWAP * swaps.0,
+    };
+    sweep + sampling_ns(STRETCHES * panels.max(1), ends)
+}
+
+/// The predicted cost of the plain kinetic sweep of a cut over `ends` points (ns).
+pub(super) fn cut_sweep_ns(hull: &[DVec2; 4], panels: &[(f64, f64)], ends: &[DVec2]) -> f64 {
+    NS_PER_SWAP * predicted_swaps(hull, panels, ends)
+        + sampling_ns(STRETCHES * panels.len().max(1), ends.len())
 }
 
 #[cfg(test)]

@@ -55,11 +55,8 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     let t0 = std::time::Instant::now();
     let panels = scene.beam_panels();
     let ends = 2 * walk.blockers.len() + 4;
-    let exact_cost = cost::exact_ns(
-        cost::predicted_swaps(&geo.prep, &panels, &walk.blockers),
-        panels.len(),
-        ends,
-    );
+    let predicted = cost::predicted_exact_swaps(&scene, &panels);
+    let exact_cost = cost::exact_ns(predicted, panels.len(), ends);
     let budget = MEASURE_SHARE * exact_cost;
     // The first measurement samples the exact integrand and the coarsest cut.
     let first = 2.0 * cost::sampling_ns(sampling.strata * sampling.per_stratum, ends);
@@ -79,6 +76,10 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
         let mut ex = ExactSamples::new(&scene, &samp, seed, true, &coarse);
         let mut spent = cost::sampling_ns(ex.points.len(), ends);
         let mut rounds = 0;
+        // The cut's exact integral, once per cut (`generation` counts the cuts; more
+        // strata on the same cut reuse it).
+        let mut generation = 0usize;
+        let mut checked: Option<(usize, f64)> = None;
         loop {
             f_cut = None;
             boxes = cut_boxes(walk, &cut, true)?;
@@ -93,8 +94,29 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
             if est.error <= allowed {
                 // Checked against the cut's exact integral: a sample that misses where
                 // the cut's integrand lives cannot be trusted to have seen its error.
-                let (total, _) = scene.integrate_kinetic(Some(&pieces), &boxes);
-                spent += cost::sampling_ns(ex.points.len(), cut_ends);
+                // That integral is a kinetic sweep of the cut: where it would cost
+                // more than the exact answer, the exact answer is the one to give.
+                let total = match checked {
+                    Some((g, total)) if g == generation => total,
+                    _ => {
+                        let hull = scene.hull_points();
+                        let sweep = cost::cut_sweep_ns(
+                            &hull,
+                            &panels,
+                            &scene.end_points(Some(&pieces), &boxes),
+                        );
+                        // An approximate answer never predicted dearer than the
+                        // exact one (a failed check is rare: it costs both).
+                        if spent + sweep > exact_cost {
+                            give_up = true;
+                            break;
+                        }
+                        let (total, _) = scene.integrate_kinetic(Some(&pieces), &boxes);
+                        spent += sweep;
+                        checked = Some((generation, total));
+                        total
+                    }
+                };
                 f_cut = Some(total * norm);
                 est.error = est.checked(total * norm);
                 if est.error <= allowed {
@@ -119,6 +141,7 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
                 continue;
             }
             open_largest_shares(walk, &mut cut, &est.per_box)?;
+            generation += 1;
         }
         ans.samples = ex.points.len();
     }
