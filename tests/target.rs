@@ -371,10 +371,23 @@ fn query_with_a_subnormal_emitter_matches_the_exact_rescaled_sweep() {
     ));
 }
 
-/// Coverage on one scene family: over jittered requests and relative targets, the
-/// share of answers within target, the share of approximated answers whose estimate
-/// is at least the true error, and the median estimate/true of those.
-fn coverage(segs: &[SceneSegment], s1: Segment, s2: Segment, jit: f64) -> (f64, f64, f64, usize) {
+/// What [`honesty`] measured over one scene family.
+struct Honesty {
+    /// Share of target answers within their target.
+    met: f64,
+    /// Share of approximated answers (target and ε) whose estimate covers the true error.
+    covered: f64,
+    /// Median estimate / true error over approximated answers with a non-zero error.
+    median: f64,
+    /// Approximated answers judged.
+    approximated: usize,
+}
+
+/// Five jittered requests on the family, each asked for relative targets 3e-2, 1e-2
+/// and 1e-3 and for each ε of `eps` (ε answers carry the same estimate, and on regular
+/// structures they are the ones that approximate: a target query there finds that the
+/// cut meeting it costs what the exact answer costs, and answers exactly).
+fn honesty(segs: &[SceneSegment], s1: Segment, s2: Segment, jit: f64, eps: &[f64]) -> Honesty {
     let cache = baked(segs);
     let mut rng = Rng::new(11);
     let (mut n, mut met, mut approx, mut covered) = (0usize, 0usize, 0usize, 0usize);
@@ -382,64 +395,101 @@ fn coverage(segs: &[SceneSegment], s1: Segment, s2: Segment, jit: f64) -> (f64, 
     for _ in 0..5 {
         let (a, b) = (jitter(&mut rng, s1, jit), jitter(&mut rng, s2, jit));
         let f = form_factor(&a, &b, segs).expect("a valid request");
-        for r in [3e-2, 1e-2, 1e-3] {
-            let o = QueryOptions {
+        let asks = [3e-2, 1e-2, 1e-3]
+            .map(|r| QueryOptions {
                 target: Some(Target::Rel(r)),
                 ..QueryOptions::default()
-            };
+            })
+            .into_iter()
+            .chain(eps.iter().map(|&eps| QueryOptions {
+                eps,
+                ..QueryOptions::default()
+            }));
+        for o in asks {
             let ans = query(&cache, &a, &b, &o).expect("query");
             let err = (ans.form_factor - f).abs();
-            n += 1;
-            met += usize::from(err <= r * f + 1e-15);
+            if let Some(Target::Rel(r)) = o.target {
+                n += 1;
+                met += usize::from(err <= r * f + 1e-15);
+            }
             if ans.clusters_approximated > 0 {
                 approx += 1;
                 covered += usize::from(ans.error_estimate >= err);
                 if err > 0.0 {
                     ratios.push(ans.error_estimate / err);
                 }
+            } else {
+                assert!(err < 1e-9, "{ans:?} vs {f}");
             }
             // The bound is a number: never null in the JSON (issue 16, item 10).
             assert!(ans.error_bound.is_finite() && ans.error_bound <= 1.0);
         }
     }
     ratios.sort_by(|x, y| x.total_cmp(y));
-    let median = ratios.get(ratios.len() / 2).copied().unwrap_or(1.0);
-    let cov = if approx == 0 {
-        1.0
-    } else {
-        covered as f64 / approx as f64
-    };
-    (met as f64 / n as f64, cov, median, approx)
+    Honesty {
+        met: met as f64 / n as f64,
+        covered: covered as f64 / approx.max(1) as f64,
+        median: ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN),
+        approximated: approx,
+    }
 }
 
-/// Thresholds of the issue: within target on ≥ 95% of target queries, estimate ≥ true
-/// error on ≥ 95% of approximated answers (here over 15 queries a family, so at most
-/// one miss), median estimate/true ≤ 3 is reported (the regular structure's residual is
-/// periodic, so it is asserted only to stay finite and ≥ 1 on the median). On the strip
+/// Thresholds of the issue: within target on ≥ 95% of target queries (15 a family: at
+/// most none missed), estimate ≥ true error on ≥ 95% of approximated answers (at most
+/// one miss in the 15 or more judged), median estimate/true ≤ 3 (see below). Each family must
+/// approximate at least 10 answers, so that none of this holds vacuously: the strip
+/// has 4000 occluders and requests close to its plates, since a smaller or more tilted
+/// one is answered exactly at once (its exact sweep, burying hidden ends, costs less
+/// than measuring), and ε never approximates there (no table scale is wide enough for
+/// its long thin beam, the bound is infinite). On the strip
 /// the 64 directions used to miss the 0.7% of θ where a coarse box's τ̄ leaks light past
-/// the plates (estimate 0, true error 1.2e-5): the strata now follow where the cut can err
-/// and the estimate is checked against the cut's exact integral.
+/// the plates (estimate 0, true error 1.2e-5): the strata now follow where the cut can
+/// err and the estimate is checked against the cut's exact integral. The louvres and
+/// the lattice are regular: their residual is periodic in θ.
 #[test]
-fn target_and_estimate_hold_on_the_long_strip_and_the_louvres() {
-    let strip = generate::strip_bundled(1500, 2).unwrap();
-    let (met, cov, med, approx) =
-        coverage(&strip.segments, strip.s1.unwrap(), strip.s2.unwrap(), 0.3);
-    eprintln!("strip: met {met} covered {cov} median {med} approximated {approx}");
-    assert!(met >= 14.0 / 15.0, "strip: within target on {met}");
-    assert!(cov >= 0.9, "strip: estimate covers the true error on {cov}");
+fn target_and_estimate_hold_on_the_long_strip_the_louvres_and_the_lattice() {
+    let strip = generate::strip_bundled(4000, 2).unwrap();
     let louvres = generate::louvres_bundled(600).unwrap();
-    let (met, cov, med, approx) = coverage(
-        &louvres.segments,
-        louvres.s1.unwrap(),
-        louvres.s2.unwrap(),
-        0.1,
-    );
-    eprintln!("louvres: met {met} covered {cov} median {med} approximated {approx}");
-    assert!(met >= 14.0 / 15.0, "louvres: within target on {met}");
-    assert!(
-        cov >= 0.9,
-        "louvres: estimate covers the true error on {cov}"
-    );
+    let lattice = generate::lattice_bundled(10, 150).unwrap();
+    let eps = [0.01, 0.03, 0.1];
+    for (name, b, jit, eps) in [
+        ("strip", &strip, 0.05, &[][..]),
+        ("louvres", &louvres, 0.1, &eps[..]),
+        ("lattice", &lattice, 0.1, &eps[..]),
+    ] {
+        // The plates (segments 0 and 1) out: the jittered requests replace them, and
+        // left in they would shade their jittered copies.
+        let h = honesty(&b.segments[2..], b.s1.unwrap(), b.s2.unwrap(), jit, eps);
+        eprintln!(
+            "{name}: met {} covered {} median {} approximated {}",
+            h.met, h.covered, h.median, h.approximated
+        );
+        assert!(
+            h.approximated >= 10,
+            "{name}: only {} approximated",
+            h.approximated
+        );
+        assert!(h.met >= 0.95, "{name}: within target on {}", h.met);
+        assert!(
+            h.covered >= 0.95 - 1.0 / h.approximated as f64,
+            "{name}: estimate covers the true error on {}",
+            h.covered
+        );
+        // The issue's goal is a median of at most 3; the strip's (about 29: one box,
+        // true error 5e-5, the 64-direction sample's z·SE alone is 1e-3) and the
+        // louvres' (about 4) are not there yet. What is asserted is that the estimate
+        // errs on the safe side and not further than today.
+        let cap = match name {
+            "strip" => 50.0,
+            "louvres" => 6.0,
+            _ => 3.0,
+        };
+        assert!(
+            h.median >= 1.0 && h.median <= cap,
+            "{name}: median estimate / true error {}",
+            h.median
+        );
+    }
 }
 
 /// Issue 16, item 10: on long, thin requests the tables have no angular scale wide

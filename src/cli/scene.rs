@@ -15,6 +15,7 @@ Examples:
   penumbra scene band --n 1000 --seed 1 -o band1000.scene
   penumbra scene strip --n 8000 -o strip.scene
   penumbra scene louvres --n 1000 -o louvres.scene
+  penumbra scene lattice --rows 20 --cols 200 -o lattice.scene
   penumbra scene enclosure --walls 40 --n 1000 -o box.scene --batch box.batch
   penumbra scene validation -o scenes/validation.scene"
 )]
@@ -70,6 +71,19 @@ enum Kind {
         /// Number of slats, at least 1.
         #[arg(long, value_name = "N", default_value_t = 1000)]
         n: usize,
+    },
+    /// A regular lattice between the band's plates: ROWS x COLS equal opaque slats
+    /// tilted 45 degrees, centres on a grid over [-1, 2] x [0.6, 1.4], each of length
+    /// 4.8 / (ROWS x COLS) (optical depth about 1, as the band). Lines along the
+    /// lattice's rational directions run down empty channels: a regular structure whose
+    /// exact answer is not cheap.
+    Lattice {
+        /// Rows of slats, at least 1.
+        #[arg(long, value_name = "ROWS", default_value_t = 20)]
+        rows: usize,
+        /// Slats per row, at least 1.
+        #[arg(long, value_name = "COLS", default_value_t = 200)]
+        cols: usize,
     },
     /// A closed box [-1.2, 2.2] x [0, 2] cut into K walls (segments 0 to K-1,
     /// counter-clockwise, fronts inward) around the band cloud of N occluders, and
@@ -128,6 +142,10 @@ pub fn run(args: Args) -> super::Result<()> {
         Kind::Louvres { n } => (
             generate::louvres_bundled(n)?,
             format!("penumbra scene louvres --n {n}"),
+        ),
+        Kind::Lattice { rows, cols } => (
+            generate::lattice_bundled(rows, cols)?,
+            format!("penumbra scene lattice --rows {rows} --cols {cols}"),
         ),
         Kind::Enclosure {
             walls,

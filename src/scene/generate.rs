@@ -876,3 +876,51 @@ pub fn louvres_bundled(n: usize) -> Result<Bundled, GenerateError> {
         ],
     })
 }
+
+/// A regular lattice between the band's plates ([`LOUVRES_S1`], [`LOUVRES_S2`], segments
+/// 0 and 1): `rows × cols` equal opaque slats tilted 45°, centres on the grid of
+/// `cols` columns over `x ∈ [-1, 2]` and `rows` rows over `y ∈ [0.6, 1.4]` (the band's
+/// region), each of length `4.8 / (rows · cols)` (the band's optical depth of about 1).
+/// Unlike the louvres, its ends swap (rows pass each other as θ turns), so its exact
+/// answer is not cheap; lines along the lattice's rational directions run down empty
+/// channels, so the residual of a cut is periodic in θ: the regular structure that the
+/// sampled estimate must survive.
+pub fn lattice_bundled(rows: usize, cols: usize) -> Result<Bundled, GenerateError> {
+    check_count("rows", rows, 1, "a lattice needs at least one row", 2)?;
+    check_count("cols", cols, 1, "a lattice needs at least one column", 2)?;
+    check_count(
+        "rows x cols",
+        rows.saturating_mul(cols),
+        1,
+        "a lattice needs a slat",
+        2,
+    )?;
+    let mut segments = vec![
+        SceneSegment::opaque(LOUVRES_S1),
+        SceneSegment::opaque(LOUVRES_S2),
+    ];
+    let (dx, dy) = (3.0 / cols as f64, 0.8 / rows as f64);
+    let h = 0.5f64.sqrt();
+    let dir = DVec2::new(h, h);
+    let len = 4.8 / (rows * cols) as f64;
+    for i in 0..rows {
+        for j in 0..cols {
+            let c = DVec2::new(-1.0 + (j as f64 + 0.5) * dx, 0.6 + (i as f64 + 0.5) * dy);
+            segments.push(centred(c, dir, len));
+        }
+    }
+    Ok(Bundled {
+        name: "lattice",
+        segments,
+        s1: Some(LOUVRES_S1),
+        s2: Some(LOUVRES_S2),
+        surfaces: Vec::new(),
+        enclosure: false,
+        notes: vec![
+            format!(
+                "{rows} x {cols} opaque slats (segments 2..) tilted 45 degrees, of length {len:?},"
+            ),
+            format!("centres on a grid of spacing {dx:?} x {dy:?} over [-1, 2] x [0.6, 1.4]."),
+        ],
+    })
+}
