@@ -32,6 +32,7 @@
 //! their sums are added in chunk order, so the result does not depend on the number of
 //! threads, and memory stays O(K² · threads + n) whatever N is.
 
+mod coincide;
 mod enforce;
 mod error;
 mod groups;
@@ -99,7 +100,7 @@ fn compute_grouped(
     check_inputs(surfaces, occluders, opts)?;
     let k = surfaces.len();
     let (raw, scale) = local_segments(surfaces, occluders);
-    let pieces = split_at_crossings(&raw, scale);
+    let pieces = split_at_crossings(&raw, REL_SLACK * scale, scale);
     let lengths: Vec<f64> = surfaces.iter().map(|(_, s)| s.length()).collect();
     let sweeper = Sweeper {
         pieces: &pieces,

@@ -1,6 +1,9 @@
 //! The pieces of the sweep: every segment cut at its proper crossings with the others,
-//! so that the order of pieces along a line changes only at their ends.
+//! so that the order of pieces along a line changes only at their ends, and segments
+//! lying on one another cut at each other's ends into stacks of identical pieces
+//! (`coincide`).
 
+use super::coincide::{carriers, Carrier};
 use crate::geometry::{cross, Aabb, DVec2, Segment};
 
 /// One piece of a segment after splitting at crossings.
@@ -12,6 +15,11 @@ pub(super) struct Piece {
     pub(super) owner: u32,
     /// Transmittance: 0 for surfaces and opaque occluders.
     pub(super) t: f64,
+    /// Pieces with the same `stack` lie on one another with the same two ends (either
+    /// way round): a line meets them at one point, they block no line along them, and
+    /// the sweep takes them as one (formats/scene.md, S-COINCIDE). A piece alone on its
+    /// stretch has a stack of its own.
+    pub(super) stack: u32,
 }
 
 /// The owner of a piece of an occluder: no surface.
@@ -27,45 +35,55 @@ const MIN_CELL: f64 = 1e-9;
 /// Split every pair of properly crossing segments at their crossing (the same point
 /// for both, so the pieces meet exactly). Touching at an end is not a crossing: the
 /// order along the lines does not change there. Candidates come from a uniform grid.
-pub(super) fn split_at_crossings(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<Piece> {
-    let n = raw.len();
+/// Segments lying on one another are first cut into shared stretches (`coincide`),
+/// which are split once for all their members, so the members' pieces stay identical.
+pub(super) fn split_at_crossings(raw: &[(Segment, u32, f64)], tol: f64, scale: f64) -> Vec<Piece> {
+    let carriers: Vec<Carrier> = carriers(raw, tol, scale);
+    let lines: Vec<(Segment, u32, f64)> = carriers.iter().map(|c| (c.seg, 0, 0.0)).collect();
+    let n = lines.len();
     let mut cuts: Vec<Vec<(f64, DVec2)>> = vec![Vec::new(); n];
-    for (i, j) in candidate_pairs(raw, scale) {
-        let (s, t) = (&raw[i as usize].0, &raw[j as usize].0);
+    for (i, j) in candidate_pairs(&lines, scale) {
+        let (s, t) = (&lines[i as usize].0, &lines[j as usize].0);
         if let Some((ti, tj, p)) = proper_crossing(s, t) {
             cuts[i as usize].push((ti, p));
             cuts[j as usize].push((tj, p));
         }
     }
     let mut out = Vec::with_capacity(n + 2 * cuts.iter().map(Vec::len).sum::<usize>());
-    for (i, (s, owner, t)) in raw.iter().enumerate() {
-        let c = &mut cuts[i];
-        c.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut stack = 0u32;
+    for (i, c) in carriers.iter().enumerate() {
+        let s = c.seg;
+        let cut = &mut cuts[i];
+        cut.sort_by(|x, y| x.0.total_cmp(&y.0));
         let mut prev = s.a;
-        for &(_, p) in c.iter() {
-            if p != prev && p != s.b {
+        let mut push = |a: DVec2, b: DVec2| {
+            for &(m, reversed) in &c.members {
+                let (_, owner, t) = raw[m as usize];
+                let (a, b) = if reversed { (b, a) } else { (a, b) };
                 out.push(Piece {
-                    a: prev,
-                    b: p,
-                    owner: *owner,
-                    t: *t,
+                    a,
+                    b,
+                    owner,
+                    t,
+                    stack,
                 });
+            }
+            stack += 1;
+        };
+        for &(_, p) in cut.iter() {
+            if p != prev && p != s.b {
+                push(prev, p);
                 prev = p;
             }
         }
-        out.push(Piece {
-            a: prev,
-            b: s.b,
-            owner: *owner,
-            t: *t,
-        });
+        push(prev, s.b);
     }
     out
 }
 
 /// Pairs of segments that share a cell of a uniform grid, sorted and without repeats:
 /// every crossing pair is among them.
-fn candidate_pairs(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<(u32, u32)> {
+pub(super) fn candidate_pairs(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<(u32, u32)> {
     let n = raw.len();
     let (lo, hi) = raw.iter().fold(
         (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
@@ -86,10 +104,14 @@ fn candidate_pairs(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<(u32, u32)> {
         let (x1, y1) = cell(s.a.max(s.b));
         for y in y0..=y1 {
             for x in x0..=x1 {
+                // Padded: `lo + g · size` can round below the largest coordinate, and
+                // a segment along the scene's top or right edge would fall out of every
+                // cell (and miss the segments lying on it, `coincide`).
                 let bmin = lo + size * DVec2::new(x as f64, y as f64);
+                let pad = DVec2::splat(scale * MIN_CELL);
                 let cb = Aabb {
-                    min: bmin,
-                    max: bmin + size,
+                    min: bmin - pad,
+                    max: bmin + size + pad,
                 };
                 if cb.intersects_segment(s) {
                     bins[y * g + x].push(i as u32);

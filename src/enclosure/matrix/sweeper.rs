@@ -22,6 +22,8 @@ struct ActivePiece {
     slope: f64,
     /// The front faces +v (towards larger positions along the line).
     faces_up: bool,
+    /// Pieces lying on one another share it (`Piece::stack`); they are kept together.
+    stack: u32,
 }
 
 impl ActivePiece {
@@ -224,6 +226,7 @@ impl Sweeper<'_> {
                         position_lo: s_lo,
                         slope: (s_hi - s_lo) / (hi.dot(uu) - rho),
                         faces_up: perp(d).dot(vv) > 0.0,
+                        stack: piece.stack,
                     };
                     let tol = self.tol;
                     let pos = sc.active.partition_point(|a| {
@@ -231,7 +234,10 @@ impl Sweeper<'_> {
                         if (sx - s_lo).abs() > tol {
                             sx < s_lo
                         } else {
-                            a.slope < q.slope || (a.slope == q.slope && a.id < id)
+                            // Members of one stack have the same ends, so the
+                            // same slope: they stay together, by id.
+                            a.slope < q.slope
+                                || (a.slope == q.slope && (a.stack, a.id) < (q.stack, id))
                         }
                     });
                     sc.active.insert(pos, q);
@@ -246,6 +252,12 @@ impl Sweeper<'_> {
     }
 
     /// Add `V · dp` for every pair that sees each other across the current ρ-interval.
+    ///
+    /// A stack of pieces lying on one another is met as one point of the line: its own
+    /// members never block or see each other (a plate's two faces), every surface of a
+    /// stack that faces the light receives it whatever else lies on that stack (an
+    /// occluder lying on a surface does not hide it), and the stack blocks what lies
+    /// beyond if it holds a surface or an opaque occluder (formats/scene.md, S-COINCIDE).
     fn emit(&self, sc: &mut Scratch, dp: DVec2) {
         let k = self.k as u32;
         let act = &sc.active;
@@ -253,29 +265,42 @@ impl Sweeper<'_> {
             if px.owner == OCCLUDER || !px.faces_up {
                 continue;
             }
+            let mut j = idx + 1;
+            while j < act.len() && act[j].stack == px.stack {
+                j += 1;
+            }
             let mut vis = 1.0;
-            for py in &act[idx + 1..] {
-                if py.owner != OCCLUDER {
-                    if !py.faces_up && py.owner != px.owner {
-                        let (i, j) = if px.owner < py.owner {
-                            (px.owner, py.owner)
-                        } else {
-                            (py.owner, px.owner)
-                        };
-                        let key = i * k + j;
-                        if sc.mark[key as usize] != sc.stamp {
-                            sc.mark[key as usize] = sc.stamp;
-                            sc.dense[key as usize] = DVec2::ZERO;
-                            sc.touched.push(key);
-                        }
-                        sc.dense[key as usize] += dp * vis;
+            while j < act.len() {
+                let stack = act[j].stack;
+                let (mut opaque, mut t) = (false, 1.0);
+                while j < act.len() && act[j].stack == stack {
+                    let py = &act[j];
+                    j += 1;
+                    if py.owner == OCCLUDER {
+                        t *= py.t;
+                        continue;
                     }
+                    opaque = true;
+                    if py.faces_up || py.owner == px.owner {
+                        continue;
+                    }
+                    let (a, b) = if px.owner < py.owner {
+                        (px.owner, py.owner)
+                    } else {
+                        (py.owner, px.owner)
+                    };
+                    let key = (a * k + b) as usize;
+                    if sc.mark[key] != sc.stamp {
+                        sc.mark[key] = sc.stamp;
+                        sc.dense[key] = DVec2::ZERO;
+                        sc.touched.push(key as u32);
+                    }
+                    sc.dense[key] += dp * vis;
+                }
+                if opaque || t <= 0.0 {
                     break;
                 }
-                if py.t <= 0.0 {
-                    break;
-                }
-                vis *= py.t;
+                vis *= t;
             }
         }
     }
