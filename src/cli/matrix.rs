@@ -71,6 +71,7 @@ pub fn run(args: Args) -> super::Result<()> {
     };
     let m = with_bar(|progress| matrix::compute_scene_with_progress(&scene, &opts, progress))
         .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
+    warn_if_not_closed(&args.scene, &scene, &m);
     let csv = Csv.render(&m);
     let npy = args.npy.as_ref().map(|_| Npy.render(&m));
     let mut writes = Vec::new();
@@ -113,6 +114,37 @@ pub fn run(args: Args) -> super::Result<()> {
         eprintln!("{summary}");
     }
     Ok(())
+}
+
+/// Rows at most printed by [`warn_if_not_closed`]; the rest are counted.
+const MAX_WARNED_ROWS: usize = 5;
+
+/// One `warning:` line on stderr per row (a few at most) of a scene marked
+/// `enclosure=1` whose sum contradicts the claim (`matrix::enclosure_defects`); the
+/// exit status stays 0 (`solve` warns the same way).
+pub fn warn_if_not_closed(
+    path: &Path,
+    scene: &penumbra::Scene,
+    m: &penumbra::enclosure::matrix::Matrix,
+) {
+    let defects = matrix::enclosure_defects(scene, m);
+    for d in defects.iter().take(MAX_WARNED_ROWS) {
+        eprintln!(
+            "warning: {}: marked enclosure=1, but surface {}'s row sums to {} (1 ± {:e} \
+             allowed by its error estimate): a gap, or a surface facing out?",
+            path.display(),
+            d.name,
+            d.sum,
+            d.allowed
+        );
+    }
+    if defects.len() > MAX_WARNED_ROWS {
+        eprintln!(
+            "warning: {}: {} more rows are not closed",
+            path.display(),
+            defects.len() - MAX_WARNED_ROWS
+        );
+    }
 }
 
 /// Run a matrix computation with the progress bar drawn from its callback (`solve`

@@ -68,6 +68,7 @@ pub fn run(args: Args) -> super::Result<()> {
         matrix::compute_scene_with_progress(&scene, &mopts, progress)
     })
     .map_err(|e| located(&e))?;
+    super::matrix::warn_if_not_closed(&args.scene, &scene, &m);
     let sopts = SolveOptions {
         tol: args.tol,
         ..Default::default()

@@ -10,6 +10,17 @@ const CLOSURE_TOLERANCE: f64 = 1e-14;
 /// Impose reciprocity or closure on `m` in place.
 pub(crate) fn enforce(m: &mut Matrix, how: Enforce) -> Result<(), MatrixError> {
     let k = m.k();
+    if how == Enforce::Closure {
+        // Closure is a claim about the scene; a raw row that contradicts it is refused
+        // rather than rescaled (an open scene's 0.414 would silently become 1).
+        if let Some(d) = m.closure_defects(true).into_iter().next() {
+            return Err(MatrixError::ClosureRowFar {
+                name: d.name,
+                sum: d.sum,
+                allowed: d.allowed,
+            });
+        }
+    }
     // G_ij = A_i F_ij is symmetric in exact arithmetic; work on its symmetric part.
     let mut g = vec![0.0; k * k];
     for i in 0..k {

@@ -69,6 +69,24 @@ pub enum MatrixError {
     #[error("closure needs a closed enclosure with nothing inside: {0}; use reciprocity instead")]
     ClosureNotApplicable(&'static str),
 
+    /// Closure would rescale a row that is further from 1 than its error estimate allows:
+    /// the scene is not the closed enclosure it claims to be (a gap, a surface facing
+    /// out, light absorbed by something that is not a surface). Fix the geometry, or
+    /// use reciprocity instead.
+    #[error(
+        "closure: surface {name}'s row sums to {sum}, further from 1 than its error \
+         estimate allows ({allowed:e}): the scene is not closed (a gap, or a surface \
+         facing out?); fix the geometry or use reciprocity instead"
+    )]
+    ClosureRowFar {
+        /// The surface's name.
+        name: String,
+        /// Its raw row sum.
+        sum: f64,
+        /// What its estimate allows ([`Matrix::row_allowance`](super::Matrix::row_allowance)).
+        allowed: f64,
+    },
+
     /// Closure cannot scale a row that is 0: the surface sees nothing.
     #[error("closure: surface {0} sees no other surface (its row is 0); check its front side")]
     ClosureZeroRow(String),

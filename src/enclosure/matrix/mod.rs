@@ -32,6 +32,7 @@
 //! their sums are added in chunk order, so the result does not depend on the number of
 //! threads, and memory stays O(K² · threads + n) whatever N is.
 
+mod closure;
 mod coincide;
 mod enforce;
 mod error;
@@ -43,6 +44,7 @@ mod sweeper;
 #[cfg(test)]
 mod tests;
 
+pub use closure::{enclosure_defects, RowDefect, ROW_SUM_SLACK};
 pub use error::MatrixError;
 pub use model::{
     Enforce, Matrix, MatrixOptions, DEFAULT_MAX_ERROR, MAX_DIRECTIONS, MAX_EXACT_PANELS,
