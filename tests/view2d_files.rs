@@ -151,3 +151,32 @@ fn view2d_enclosures_close_to_rounding() {
     ];
     assert_eq!(closed, want);
 }
+
+/// formats/scene.md S-IMPORT: View2D's two-sided obstruction (two S records on one pair
+/// of vertices, in opposite orders) imports as two surfaces on one segment, a plate;
+/// an O record on a surface's segment is dropped with a note, and keeping it would not
+/// change the matrix (S-ONSURFACE).
+#[test]
+fn two_sided_records_import_as_plates_and_the_dropped_obs_record_changes_nothing() {
+    let s = imported("test4.vs2");
+    let seg = |n: &str| s.segments[s.surfaces.iter().find(|f| f.name == n).unwrap().segment].seg;
+    for (a, b) in [("Obst-E", "Obst-W"), ("Obst-S", "Obst-N")] {
+        assert_eq!(seg(a), Segment::new(seg(b).b, seg(b).a), "{a} {b}");
+    }
+    let text =
+        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/vs2/plate.vs2")).unwrap();
+    let (scene_text, plate) = convert(&text, "plate.vs2").unwrap();
+    assert!(scene_text.contains("O 7 dropped"), "{scene_text}");
+    let exact = MatrixOptions {
+        exact: true,
+        ..Default::default()
+    };
+    let without = matrix::compute_scene(&plate, &exact).unwrap();
+    let mut kept = plate.clone();
+    let o = plate.segments[plate.surfaces[4].segment];
+    kept.segments.push(SceneSegment::opaque(o.seg));
+    let with = matrix::compute_scene(&kept, &exact).unwrap();
+    for (x, y) in without.f.iter().zip(&with.f) {
+        assert!((x - y).abs() < 1e-13, "{x} vs {y}");
+    }
+}

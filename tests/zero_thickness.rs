@@ -116,6 +116,7 @@ fn rows_sum_to_one(m: &Matrix, slack: f64) {
 
 const ANGLES: [f64; 6] = [0.0, 0.5 * std::f64::consts::PI, 0.3, 1.0, 2.5, 0.785];
 
+/// S-PLATE: F = 0 between the faces, both ways, exact and sampled.
 #[test]
 fn plate_faces_never_see_each_other_in_any_orientation_or_record_order() {
     for phi in ANGLES {
@@ -132,7 +133,7 @@ fn plate_faces_never_see_each_other_in_any_orientation_or_record_order() {
     }
 }
 
-/// The issue's measurement: a closed box with a plate inside summed to 0.66–0.92.
+/// S-PLATE, S-CLOSED: /// The issue's measurement: a closed box with a plate inside summed to 0.66–0.92.
 #[test]
 fn closed_box_with_a_plate_rows_sum_to_one_exact_and_sampled() {
     for phi in ANGLES {
@@ -144,6 +145,7 @@ fn closed_box_with_a_plate_rows_sum_to_one_exact_and_sampled() {
     }
 }
 
+/// S-PLATE: the matrix and `ff` agree pair by pair.
 #[test]
 fn plate_matrix_agrees_with_ff_pair_by_pair() {
     for phi in ANGLES {
@@ -159,7 +161,7 @@ fn plate_matrix_agrees_with_ff_pair_by_pair() {
     }
 }
 
-/// Each face sees its own half-space as a lone one-sided surface there would: the
+/// S-PLATE: /// Each face sees its own half-space as a lone one-sided surface there would: the
 /// walls' view factors to a face equal those to the same surface without its twin.
 #[test]
 fn each_plate_face_is_seen_as_a_lone_surface_would_be() {
@@ -207,7 +209,7 @@ fn horizontal_plate_front_does_not_see_its_own_back() {
     assert!((m.row_sum(f) - 1.0).abs() < 1e-12);
 }
 
-/// The issue: listing the plate's records the other way round gave F = 1.0 between the
+/// S-PLATE (record order): /// The issue: listing the plate's records the other way round gave F = 1.0 between the
 /// faces and no wall saw the plate.
 #[test]
 fn plate_records_in_reverse_order_are_seen_by_the_walls() {
@@ -232,7 +234,7 @@ fn plate_records_in_reverse_order_are_seen_by_the_walls() {
     assert_eq!(mb.get(index(&mb, "right"), index(&mb, "front")), 0.0);
 }
 
-/// The issue: an occluder lying on the floor hid it in half the directions (row 0.5).
+/// S-ONSURFACE, S-TWIN, S-COINCIDE: /// The issue: an occluder lying on the floor hid it in half the directions (row 0.5).
 #[test]
 fn occluder_lying_on_a_surface_does_not_hide_it() {
     let ceiling = Segment::from_coords(1.0, 1.0, 0.0, 1.0);
@@ -259,7 +261,7 @@ fn occluder_lying_on_a_surface_does_not_hide_it() {
     }
 }
 
-/// A surface's reversed twin as a surface: a plate lying on the floor, whose upper face
+/// S-TWIN: /// A surface's reversed twin as a surface: a plate lying on the floor, whose upper face
 /// is the floor and whose lower face looks out of the box, at nothing.
 #[test]
 fn surface_with_its_reversed_twin_keeps_its_row() {
@@ -272,7 +274,7 @@ fn surface_with_its_reversed_twin_keeps_its_row() {
     agrees_with_ff_pair_by_pair(&s, &m, 1e-12);
 }
 
-/// Collinear overlapping segments: surfaces on one line facing the same way each see
+/// S-OVERLAP, S-ONSURFACE: /// Collinear overlapping segments: surfaces on one line facing the same way each see
 /// as if the other were not there; an occluder overlapping a surface in part hides
 /// nothing from the surface's side where it lies on it, and blocks beyond its end.
 #[test]
@@ -307,7 +309,7 @@ fn collinear_overlapping_segments_follow_the_pair_rule() {
     }
 }
 
-/// Two faces of a plate that overlap only in part: each sees its own half-space, the
+/// S-PLATE (in part): /// Two faces of a plate that overlap only in part: each sees its own half-space, the
 /// other's back hides what lies behind it.
 #[test]
 fn offset_plate_faces_agree_with_ff() {
@@ -321,7 +323,7 @@ fn offset_plate_faces_agree_with_ff() {
     }
 }
 
-/// The query through a cache (exact and approximated) agrees with ff on a plate and on
+/// S-COINCIDE for `query`: /// The query through a cache (exact and approximated) agrees with ff on a plate and on
 /// an occluder lying on the floor.
 #[test]
 fn query_agrees_with_ff_on_plates_and_occluders_on_surfaces() {
@@ -377,7 +379,7 @@ fn query_agrees_with_ff_on_plates_and_occluders_on_surfaces() {
     assert_eq!(form_factor(&back, &seg, &s.segments).unwrap(), 0.0);
 }
 
-/// `solve` on a closed box with a plate: every emitted watt is absorbed by a surface.
+/// S-PLATE for `solve`: /// `solve` on a closed box with a plate: every emitted watt is absorbed by a surface.
 #[test]
 fn solve_on_a_closed_box_with_a_plate_balances_energy() {
     for back_first in [false, true] {
@@ -397,7 +399,7 @@ fn solve_on_a_closed_box_with_a_plate_balances_energy() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    /// Random plates (position, angle, length, record order) and a random occluder
+    /// S-PLATE, S-ONSURFACE, S-CLOSED:     /// Random plates (position, angle, length, record order) and a random occluder
     /// lying on a random wall: exact rows sum to 1 and every entry is ff's.
     #[test]
     fn random_plates_close_and_agree_with_ff(
@@ -429,7 +431,7 @@ proptest! {
     }
 }
 
-/// The candidate grid lost segments along the scene's largest x or y (its last cell's
+/// S-ONSURFACE (regression): /// The candidate grid lost segments along the scene's largest x or y (its last cell's
 /// far side rounds below them), so an occluder lying on the right wall or the ceiling
 /// was not seen to lie on it and hid it (right wall's row 0).
 #[test]
@@ -447,5 +449,32 @@ fn occluder_on_the_scene_s_top_or_right_edge_lies_on_its_wall() {
             rows_sum_to_one(&m, 1e-12);
             agrees_with_ff_pair_by_pair(&s, &m, 1e-12);
         }
+    }
+}
+
+/// S-ONSURFACE: occluders lying on one another multiply their transmittances; two
+/// half-transparent screens across the whole beam between two facing plates pass a
+/// quarter of crossed strings.
+#[test]
+fn occluders_lying_on_one_another_multiply_their_transmittances() {
+    let s = scene(
+        "#penumbra-scene 2\n0 0 1 0 name=floor\n1 1 0 1 name=ceiling\n\
+         -10 0.5 11 0.5 0.5\n11 0.5 -10 0.5 0.5\n",
+    );
+    let want = 0.25 * (2f64.sqrt() - 1.0);
+    let ff = form_factor(
+        &surface_seg(&s, "floor"),
+        &surface_seg(&s, "ceiling"),
+        &s.segments,
+    )
+    .unwrap();
+    assert!((ff - want).abs() < 1e-13, "ff {ff} vs {want}");
+    for opts in [exact(), sampled(1e-7)] {
+        let m = matrix::compute_scene(&s, &opts).unwrap();
+        assert!(
+            (m.get(0, 1) - want).abs() <= m.error_estimate[1] + 1e-13,
+            "{} vs {want}",
+            m.get(0, 1)
+        );
     }
 }

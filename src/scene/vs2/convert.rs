@@ -123,8 +123,8 @@ fn header(s: &mut String, vs2: &Vs2, radiating: &[&Vs2Surface], pieces: &[Pieces
 
 /// The `O` records dropped, by number, with a note for each. An O record on exactly
 /// the segment of an S record (View2D's way of giving a surface's obstruction, `obs`)
-/// is dropped: the surface already occludes, and a second segment on it would hide
-/// the surface's own front (both are at the same place on every line through them).
+/// is dropped: the surface already occludes, and an occluder lying on a surface changes
+/// nothing (formats/scene.md, S-ONSURFACE), so the scene is simpler without it.
 fn dropped_obstructions(
     vs2: &Vs2,
     radiating: &[&Vs2Surface],

@@ -19,8 +19,10 @@
 //! - `encl` becomes the `enclosure=1` directive;
 //! - `obs` (an `O` surface that stands for a surface as an obstruction) is checked and
 //!   otherwise not needed: in penumbra every surface occludes. An `O` record on exactly
-//!   the segment of an `S` record (either direction) is dropped, since a second segment
-//!   there would hide the surface's front;
+//!   the segment of an `S` record (either direction) is dropped: an occluder lying on a
+//!   surface changes nothing (formats/scene.md, S-ONSURFACE);
+//! - two `S` records on one pair of vertices in opposite orders (View2D's two-sided
+//!   obstruction) are two surfaces on one segment, a plate (S-PLATE);
 //! - emissivities are clamped to [0.001, 0.999] as View2D does; names that repeat get
 //!   `@N` (their View2D surface number) appended, since penumbra's names are unique.
 //!
