@@ -4,7 +4,7 @@
 use super::paths::{commit_all, open_outputs, out_bytes, outln};
 use super::progress::Bar;
 use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions};
-use penumbra::enclosure::output::{Csv, Format, Json, MatrixReport, Npy};
+use penumbra::enclosure::output::{Csv, Format, Json, MatrixReport, Mtx, Npy};
 use std::path::Path;
 use std::path::PathBuf;
 
@@ -26,7 +26,11 @@ CSV (surface, length, row_sum, then F_ij for every j) and a summary with the wor
 defect |A_i F_ij - A_j F_ji| and the largest error estimate. The fast path doubles the number of \
 directions until every entry's estimate is below --max-error; --exact cuts θ at every critical \
 direction instead (exact up to rounding, for small scenes).",
-    after_help = "Example:\n  penumbra matrix room.scene --max-error 1e-6 -o F.csv --npy F.npy"
+    after_help = "Examples:\n  penumbra matrix room.scene --max-error 1e-6 -o F.csv --npy F.npy\n  \
+penumbra matrix big.scene --max-error 1e-4 -o F.csv --mtx F.mtx\n\n\
+The matrix is computed and held dense: scenes of more than 16384 surfaces are refused \
+up front, with the memory a dense K x K matrix would need (combine= surfaces into \
+fewer, or split the scene)."
 )]
 pub struct Args {
     /// Scene file with surfaces (formats/scene.md).
@@ -49,6 +53,10 @@ pub struct Args {
     /// Also write F as a NumPy .npy file (<f8, shape (K, K)).
     #[arg(long, value_name = "OUT.npy")]
     pub npy: Option<PathBuf>,
+    /// Also write F as a sparse Matrix Market file (coordinate real general, only the
+    /// entries that are not 0; scipy.io.mmread, Julia, MATLAB read it).
+    #[arg(long, value_name = "OUT.mtx")]
+    pub mtx: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> super::Result<()> {
@@ -56,6 +64,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .output
         .iter()
         .chain(&args.npy)
+        .chain(&args.mtx)
         .map(|p| p.as_path())
         .collect();
     // Every output checked and opened before the (possibly long) computation.
@@ -74,12 +83,16 @@ pub fn run(args: Args) -> super::Result<()> {
     warn_if_not_closed(&args.scene, &scene, &m);
     let csv = Csv.render(&m);
     let npy = args.npy.as_ref().map(|_| Npy.render(&m));
+    let mtx = args.mtx.as_ref().map(|_| Mtx.render(&m));
     let mut writes = Vec::new();
     if args.output.is_some() {
         writes.extend(pending.next().map(|p| (p, csv.as_slice())));
     }
     if let Some(npy) = &npy {
         writes.extend(pending.next().map(|p| (p, npy.as_slice())));
+    }
+    if let Some(mtx) = &mtx {
+        writes.extend(pending.next().map(|p| (p, mtx.as_slice())));
     }
     commit_all(writes)?;
     let k = m.k();

@@ -69,6 +69,29 @@ pub enum MatrixError {
     #[error("closure needs a closed enclosure with nothing inside: {0}; use reciprocity instead")]
     ClosureNotApplicable(&'static str),
 
+    /// The scene has more surfaces than a dense K × K matrix may hold
+    /// ([`MAX_SURFACES`](super::MAX_SURFACES)). Combine surfaces into fewer unions
+    /// (`combine=`, which the sampled path accumulates directly), or split the scene.
+    #[error(
+        "{surfaces} surfaces: penumbra holds the view-factor matrix dense, and a dense \
+         {surfaces} x {surfaces} matrix needs {f_bytes} bytes ({}) for F alone, about {} \
+         with the computation's working arrays; the limit is {limit} surfaces: combine= \
+         surfaces into fewer unions, or split the scene",
+        super::limits::gb(f_bytes),
+        super::limits::gb(working_bytes)
+    )]
+    TooManySurfaces {
+        /// Surfaces (after combining, on the sampled path) in the request.
+        surfaces: usize,
+        /// `8 K²`: the bytes of F alone.
+        f_bytes: u64,
+        /// The bytes of the computation's dense arrays, about
+        /// [`WORKING_BYTES_PER_ENTRY`](super::WORKING_BYTES_PER_ENTRY) per entry.
+        working_bytes: u64,
+        /// [`MAX_SURFACES`](super::MAX_SURFACES).
+        limit: usize,
+    },
+
     /// Closure would rescale a row that is further from 1 than its error estimate allows:
     /// the scene is not the closed enclosure it claims to be (a gap, a surface facing
     /// out, light absorbed by something that is not a surface). Fix the geometry, or

@@ -38,6 +38,7 @@ mod enforce;
 mod error;
 mod groups;
 mod integrate;
+mod limits;
 mod model;
 mod pieces;
 mod sweeper;
@@ -46,6 +47,7 @@ mod tests;
 
 pub use closure::{enclosure_defects, RowDefect, ROW_SUM_SLACK};
 pub use error::MatrixError;
+pub use limits::{MAX_SURFACES, WORKING_BYTES_PER_ENTRY};
 pub use model::{
     Enforce, Matrix, MatrixOptions, DEFAULT_MAX_ERROR, MAX_DIRECTIONS, MAX_EXACT_PANELS,
     START_DIRECTIONS,
@@ -101,6 +103,7 @@ fn compute_grouped(
     let max_error = checked_max_error(opts)?;
     check_inputs(surfaces, occluders, opts)?;
     let k = surfaces.len();
+    limits::check_dense(k)?;
     let (raw, scale) = local_segments(surfaces, occluders);
     let pieces = split_at_crossings(&raw, REL_SLACK * scale, scale);
     let lengths: Vec<f64> = surfaces.iter().map(|(_, s)| s.length()).collect();

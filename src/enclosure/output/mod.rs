@@ -1,6 +1,6 @@
 //! Every file and text the enclosure's results are written as, one module per format
-//! behind one trait, [`Format`]: CSV, NumPy `.npy`, JSON (with the `json` feature) and
-//! SVG. A format renders only what it can hold, so a request such as "the solution
+//! behind one trait, [`Format`]: CSV, NumPy `.npy`, Matrix Market `.mtx`, JSON (with the
+//! `json` feature) and SVG. A format renders only what it can hold, so a request such as "the solution
 //! as `.npy`" does not compile. Every format is deterministic: the same value gives
 //! the same bytes.
 //!
@@ -22,12 +22,14 @@
 mod csv;
 #[cfg(feature = "json")]
 mod json;
+mod mtx;
 mod npy;
 mod svg;
 
 pub use csv::Csv;
 #[cfg(feature = "json")]
 pub use json::Json;
+pub use mtx::Mtx;
 pub use npy::Npy;
 pub use svg::Svg;
 
