@@ -200,3 +200,104 @@ fn too_many_surfaces_are_refused_up_front_with_the_memory_they_would_need() {
     assert!(!mtx.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A union of many surfaces is accumulated as one row: a box whose sides are cut into
+/// more than MAX_SURFACES pieces in all, combined side by side, is computed on the
+/// sampled path (its arrays are 4 × 4) and gives crossed strings.
+#[test]
+fn combined_surfaces_beyond_the_limit_are_accumulated_as_unions() {
+    let per_side = MAX_SURFACES / 4 + 10;
+    let names = ["floor", "right", "ceiling", "left"];
+    let corners = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+    let mut text = String::from("#penumbra-scene 2\nenclosure=1\n");
+    for s in 0..4 {
+        let (p, q) = (corners[s], corners[(s + 1) % 4]);
+        let at = |i: usize| {
+            if i == per_side {
+                q
+            } else {
+                let t = i as f64 / per_side as f64;
+                (p.0 + (q.0 - p.0) * t, p.1 + (q.1 - p.1) * t)
+            }
+        };
+        for i in 0..per_side {
+            let (a, b) = (at(i), at(i + 1));
+            if i == 0 {
+                text += &format!(
+                    "{:?} {:?} {:?} {:?} name={}\n",
+                    a.0, a.1, b.0, b.1, names[s]
+                );
+            } else {
+                text += &format!(
+                    "{:?} {:?} {:?} {:?} name={}{i} combine={}\n",
+                    a.0, a.1, b.0, b.1, names[s], names[s]
+                );
+            }
+        }
+    }
+    let scene = penumbra::scene::parse(text.as_bytes(), "many.scene").unwrap();
+    assert!(scene.surfaces.len() > MAX_SURFACES);
+    let m = matrix::compute_scene(
+        &scene,
+        &MatrixOptions {
+            max_error: Some(1e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(m.names, names);
+    let (opposite, adjacent) = (2f64.sqrt() - 1.0, 1.0 - 0.5 * 2f64.sqrt());
+    for i in 0..4 {
+        for j in 0..4 {
+            let want = match (i + 4 - j) % 4 {
+                0 => 0.0,
+                2 => opposite,
+                _ => adjacent,
+            };
+            let e = m.error_estimate[i * 4 + j] + 1e-12;
+            assert!(
+                (m.get(i, j) - want).abs() <= e,
+                "F[{i}][{j}] = {}",
+                m.get(i, j)
+            );
+        }
+    }
+    // The exact path combines the surfaces' own matrix, so it is held to the limit.
+    let exact = MatrixOptions {
+        exact: true,
+        ..Default::default()
+    };
+    assert!(matches!(
+        matrix::compute_scene(&scene, &exact),
+        Err(MatrixError::TooManySurfaces { .. })
+    ));
+}
+
+/// Pairs inside one union count in its diagonal entry: the floor and the right wall of
+/// the unit box combined see each other, F_cc = (A_f F_fr + A_r F_rf) / (A_f + A_r).
+#[test]
+fn a_union_sees_itself_where_its_members_see_each_other() {
+    let text =
+        "#penumbra-scene 2\nenclosure=1\n0 0 1 0 name=corner\n1 0 1 1 name=right combine=corner\n\
+        1 1 0 1 name=ceiling\n0 1 0 0 name=left\n";
+    let scene = penumbra::scene::parse(text.as_bytes(), "corner.scene").unwrap();
+    let adjacent = 1.0 - 0.5 * 2f64.sqrt();
+    for opts in [
+        MatrixOptions {
+            max_error: Some(1e-6),
+            ..Default::default()
+        },
+        MatrixOptions {
+            exact: true,
+            ..Default::default()
+        },
+    ] {
+        let m = matrix::compute_scene(&scene, &opts).unwrap();
+        assert_eq!(m.names, ["corner", "ceiling", "left"]);
+        let e = m.error_estimate[0] + 1e-12;
+        assert!((m.get(0, 0) - adjacent).abs() <= e, "{}", m.get(0, 0));
+        for i in 0..3 {
+            assert!((m.row_sum(i) - 1.0).abs() < 1e-9, "{}", m.row_sum(i));
+        }
+    }
+}

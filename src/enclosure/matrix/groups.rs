@@ -2,7 +2,49 @@
 //! the unions.
 
 use super::Matrix;
+use crate::geometry::Segment;
 use crate::scene::Scene;
+
+/// What the sweep accumulates: per input surface its owner (the surface itself, or its
+/// union), and the accumulated rows' names and lengths.
+pub(super) struct Accumulated {
+    /// The sweep's owner of each input surface.
+    pub(super) owner: Vec<u32>,
+    /// Names of the accumulated rows (of a union: its first member's).
+    pub(super) names: Vec<String>,
+    /// Lengths of the accumulated rows (of a union: the sum).
+    pub(super) lengths: Vec<f64>,
+    /// Rows are unions, so pairs inside one union count (`F_ii`).
+    pub(super) unions: bool,
+}
+
+impl Accumulated {
+    /// Each surface for itself, or with `groups` (not the identity) the unions.
+    pub(super) fn new(surfaces: &[(String, Segment)], groups: Option<&[usize]>) -> Accumulated {
+        let lengths: Vec<f64> = surfaces.iter().map(|(_, s)| s.length()).collect();
+        match groups.filter(|g| !is_identity(g)) {
+            None => Accumulated {
+                owner: (0..surfaces.len() as u32).collect(),
+                names: surfaces.iter().map(|(n, _)| n.clone()).collect(),
+                lengths,
+                unions: false,
+            },
+            Some(g) => {
+                let gl = group_lengths(&lengths, g);
+                let mut names = vec![String::new(); gl.len()];
+                for (i, (n, _)) in surfaces.iter().enumerate().rev() {
+                    names[g[i]] = n.clone();
+                }
+                Accumulated {
+                    owner: g.iter().map(|&x| x as u32).collect(),
+                    names,
+                    lengths: gl,
+                    unions: true,
+                }
+            }
+        }
+    }
+}
 
 /// For each surface, the index of its group; groups numbered in order of first member.
 pub(crate) fn surface_groups(scene: &Scene) -> Vec<usize> {

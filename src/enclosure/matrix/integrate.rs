@@ -176,14 +176,14 @@ fn at_directions(sw: &Sweeper, n: usize, progress: Progress) -> (Vec<f64>, Vec<f
 /// The fast path: the fine sums and their error estimates per pair key, and N, at the
 /// first N whose worst estimate meets `max_error`.
 ///
-/// With `groups` (surfaces combined into unions, see `groups::combine`), the target is
-/// met by the unions' entries as reported: a union's estimate is the combination of its
-/// members' (a sum over the receivers), so it is checked, not each member's alone.
+///
+/// The sweep's owners may be unions of surfaces (`groups::Accumulated`): a union's
+/// entry is then estimated like any other, from the union's own measure, which is what
+/// is reported; its key `i * K + i` holds the pairs inside union i.
 pub(super) fn adaptive(
     sw: &Sweeper,
     lengths: &[f64],
     max_error: f64,
-    groups: Option<&[usize]>,
     progress: Progress,
 ) -> Result<(Vec<f64>, Vec<f64>, usize), MatrixError> {
     let mut n = START_DIRECTIONS;
@@ -191,10 +191,6 @@ pub(super) fn adaptive(
         let (fine, coarse, spread) = at_directions(sw, n, progress);
         let (mut err, worst) = estimates(sw.k, lengths, &fine, &coarse, &spread);
         raise_to_floor(sw.k, lengths, &mut err, worst);
-        let worst = match groups {
-            Some(g) if !super::groups::is_identity(g) => combined_worst(lengths, &err, g),
-            _ => worst,
-        };
         if worst <= max_error {
             return Ok((fine, err, n));
         }
@@ -216,16 +212,14 @@ pub(super) fn adaptive(
     }
 }
 
-/// The largest estimate of the unions' entries, computed as the reported matrix
-/// computes it (`super::per_surface`, then `groups::combine_entries`).
-fn combined_worst(lengths: &[f64], err: &[f64], groups: &[usize]) -> f64 {
-    let k = lengths.len();
-    let zeros = vec![0.0; k * k];
-    let (_, per_entry) = super::per_surface(k, lengths, &zeros, err);
-    let gl = super::groups::group_lengths(lengths, groups);
-    super::groups::combine_entries(&per_entry, lengths, groups, &gl)
-        .into_iter()
-        .fold(0.0, f64::max)
+/// What an integral of pair key `i * K + j` is divided by to give F (`super::per_surface`)
+/// at its smaller side: `2 min(A_i, A_j)`, or `A_i` inside union i.
+fn to_f(lengths: &[f64], i: usize, j: usize) -> f64 {
+    if i == j {
+        lengths[i]
+    } else {
+        2.0 * lengths[i].min(lengths[j])
+    }
 }
 
 /// The error estimate per pair key, and the worst one in F units.
@@ -250,8 +244,8 @@ fn estimates(
         .collect();
     let mut worst = 0.0f64;
     for i in 0..k {
-        for j in i + 1..k {
-            let e = err[i * k + j] / (2.0 * lengths[i].min(lengths[j]));
+        for j in i..k {
+            let e = err[i * k + j] / to_f(lengths, i, j);
             worst = worst.max(e);
         }
     }
@@ -264,8 +258,8 @@ fn estimates(
 /// no larger than the features that the finest resolution does resolve.
 fn raise_to_floor(k: usize, lengths: &[f64], err: &mut [f64], worst: f64) {
     for i in 0..k {
-        for j in i + 1..k {
-            let floor = worst * 2.0 * lengths[i].min(lengths[j]);
+        for j in i..k {
+            let floor = worst * to_f(lengths, i, j);
             err[i * k + j] = err[i * k + j].max(floor);
         }
     }

@@ -90,8 +90,10 @@ pub fn compute_with_progress(
     compute_grouped(surfaces, occluders, opts, None, progress)
 }
 
-/// [`compute_with_progress`]; with `groups`, the fast path refines until the entries of
-/// the unions (as `combine` reports them) meet the target.
+/// [`compute_with_progress`]; with `groups` (surfaces combined into unions, see
+/// [`combine`]), the fast path accumulates the unions' entries directly (its arrays are
+/// G × G for G unions, never K × K) and reports the unions' matrix; the exact path
+/// reports the surfaces' matrix, for the caller to combine.
 fn compute_grouped(
     surfaces: &[(String, Segment)],
     occluders: &[SceneSegment],
@@ -102,11 +104,12 @@ fn compute_grouped(
     let start = Instant::now();
     let max_error = checked_max_error(opts)?;
     check_inputs(surfaces, occluders, opts)?;
-    let k = surfaces.len();
+    let acc = groups::Accumulated::new(surfaces, groups.filter(|_| !opts.exact));
+    let k = acc.lengths.len();
     limits::check_dense(k)?;
-    let (raw, scale) = local_segments(surfaces, occluders);
+    let (raw, scale) = local_segments(surfaces, occluders, &acc.owner);
     let pieces = split_at_crossings(&raw, REL_SLACK * scale, scale);
-    let lengths: Vec<f64> = surfaces.iter().map(|(_, s)| s.length()).collect();
+    let lengths = acc.lengths;
     let sweeper = Sweeper {
         pieces: &pieces,
         k,
@@ -115,11 +118,11 @@ fn compute_grouped(
     let (sums, errs, directions) = if opts.exact {
         integrate::exact(&sweeper, progress)?
     } else {
-        integrate::adaptive(&sweeper, &lengths, max_error, groups, progress)?
+        integrate::adaptive(&sweeper, &lengths, max_error, progress)?
     };
-    let (f, error_estimate) = per_surface(k, &lengths, &sums, &errs);
+    let (f, error_estimate) = per_surface(k, &lengths, &sums, &errs, acc.unions);
     let mut m = Matrix {
-        names: surfaces.iter().map(|(n, _)| n.clone()).collect(),
+        names: acc.names,
         lengths,
         f,
         error_estimate,
@@ -166,11 +169,12 @@ fn check_inputs(
 fn local_segments(
     surfaces: &[(String, Segment)],
     occluders: &[SceneSegment],
+    owner: &[u32],
 ) -> (Vec<(Segment, u32, f64)>, f64) {
     let mut raw: Vec<(Segment, u32, f64)> = surfaces
         .iter()
-        .enumerate()
-        .map(|(i, (_, s))| (*s, i as u32, 0.0))
+        .zip(owner)
+        .map(|((_, s), &o)| (*s, o, 0.0))
         .collect();
     raw.extend(
         occluders
@@ -191,11 +195,23 @@ fn local_segments(
 }
 
 /// `F_ij` and its estimate from the integrals per pair key `i * K + j` (i < j): the
-/// integral is symmetric, each direction divides by its own emitter's length.
-fn per_surface(k: usize, lengths: &[f64], sums: &[f64], errs: &[f64]) -> (Vec<f64>, Vec<f64>) {
+/// integral is symmetric, each direction divides by its own emitter's length. With
+/// `unions`, key `i * K + i` holds the lines between two members of union i, each
+/// counted once: `F_ii` is that integral over `A_i` (both directions of every pair).
+fn per_surface(
+    k: usize,
+    lengths: &[f64],
+    sums: &[f64],
+    errs: &[f64],
+    unions: bool,
+) -> (Vec<f64>, Vec<f64>) {
     let mut f = vec![0.0; k * k];
     let mut error_estimate = vec![0.0; k * k];
     for i in 0..k {
+        if unions {
+            f[i * k + i] = sums[i * k + i] / lengths[i];
+            error_estimate[i * k + i] = errs[i * k + i] / lengths[i];
+        }
         for j in i + 1..k {
             let key = i * k + j;
             f[i * k + j] = sums[key] / (2.0 * lengths[i]);
@@ -265,7 +281,12 @@ pub fn compute_scene_with_progress(
     };
     let groups = surface_groups(scene);
     let raw = compute_grouped(&list, &occluders, &inner, Some(&groups), progress)?;
-    let mut m = combine(&raw, &groups);
+    // The fast path accumulated the unions already.
+    let mut m = if opts.exact {
+        combine(&raw, &groups)
+    } else {
+        raw.clone()
+    };
     if let Some(e) = opts.enforce {
         enforce(&mut m, e)?;
     }

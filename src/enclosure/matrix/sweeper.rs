@@ -281,7 +281,9 @@ impl Sweeper<'_> {
                         continue;
                     }
                     opaque = true;
-                    if py.faces_up || py.owner == px.owner {
+                    // Two members of one union (`groups::Accumulated`) see each other
+                    // under the key (i, i); one segment's pieces never do.
+                    if py.faces_up {
                         continue;
                     }
                     let (a, b) = if px.owner < py.owner {
