@@ -428,6 +428,9 @@ proptest! {
         let m = matrix::compute_scene(&s, &exact()).unwrap();
         rows_sum_to_one(&m, 1e-11);
         agrees_with_ff_pair_by_pair(&s, &m, 1e-11);
+        let m = matrix::compute_scene(&s, &sampled(1e-5)).unwrap();
+        rows_sum_to_one(&m, 1e-11);
+        agrees_with_ff_pair_by_pair(&s, &m, 1e-11);
     }
 }
 

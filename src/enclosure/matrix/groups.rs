@@ -99,9 +99,9 @@ pub(crate) fn combine(m: &Matrix, groups: &[usize]) -> Matrix {
 /// Per-entry values (`F_ij` or its estimate, K × K by rows) of the unions, with
 /// `group_lengths` the unions' lengths: the length-weighted mean over the emitting
 /// union's members of the sum over the receiving union's. An estimate combines as a
-/// sum, so the union's estimate bounds its error whenever the members' do; the fast
-/// path refines until these combined estimates meet the target
-/// (`integrate::adaptive`), and this one function computes both.
+/// sum, so the union's estimate bounds its error whenever the members' do. Only the
+/// exact path's matrix is combined this way; the fast path accumulates the unions
+/// directly ([`Accumulated`]).
 pub(crate) fn combine_entries(
     values: &[f64],
     lengths: &[f64],
