@@ -4,7 +4,7 @@
 use super::paths::{commit_all, open_outputs, out_bytes, outln};
 use super::progress::Bar;
 use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions};
-use penumbra::enclosure::output::{Csv, Format, Json, MatrixReport, Npy};
+use penumbra::enclosure::output::{Csv, Format, Json, MatrixReport, Mtx, Npy};
 use std::path::Path;
 use std::path::PathBuf;
 
@@ -26,7 +26,11 @@ CSV (surface, length, row_sum, then F_ij for every j) and a summary with the wor
 defect |A_i F_ij - A_j F_ji| and the largest error estimate. The fast path doubles the number of \
 directions until every entry's estimate is below --max-error; --exact cuts θ at every critical \
 direction instead (exact up to rounding, for small scenes).",
-    after_help = "Example:\n  penumbra matrix room.scene --max-error 1e-6 -o F.csv --npy F.npy"
+    after_help = "Examples:\n  penumbra matrix room.scene --max-error 1e-6 -o F.csv --npy F.npy\n  \
+penumbra matrix big.scene --max-error 1e-4 -o F.csv --mtx F.mtx\n\n\
+The matrix is computed and held dense: scenes of more than 16384 surfaces are refused \
+up front, with the memory a dense K x K matrix would need (combine= surfaces into \
+fewer, or split the scene)."
 )]
 pub struct Args {
     /// Scene file with surfaces (formats/scene.md).
@@ -49,6 +53,10 @@ pub struct Args {
     /// Also write F as a NumPy .npy file (<f8, shape (K, K)).
     #[arg(long, value_name = "OUT.npy")]
     pub npy: Option<PathBuf>,
+    /// Also write F as a sparse Matrix Market file (coordinate real general, only the
+    /// entries that are not 0; scipy.io.mmread, Julia, MATLAB read it).
+    #[arg(long, value_name = "OUT.mtx")]
+    pub mtx: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> super::Result<()> {
@@ -56,6 +64,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .output
         .iter()
         .chain(&args.npy)
+        .chain(&args.mtx)
         .map(|p| p.as_path())
         .collect();
     // Every output checked and opened before the (possibly long) computation.
@@ -71,14 +80,19 @@ pub fn run(args: Args) -> super::Result<()> {
     };
     let m = with_bar(|progress| matrix::compute_scene_with_progress(&scene, &opts, progress))
         .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
+    warn_if_not_closed(&args.scene, &scene, &m);
     let csv = Csv.render(&m);
     let npy = args.npy.as_ref().map(|_| Npy.render(&m));
+    let mtx = args.mtx.as_ref().map(|_| Mtx.render(&m));
     let mut writes = Vec::new();
     if args.output.is_some() {
         writes.extend(pending.next().map(|p| (p, csv.as_slice())));
     }
     if let Some(npy) = &npy {
         writes.extend(pending.next().map(|p| (p, npy.as_slice())));
+    }
+    if let Some(mtx) = &mtx {
+        writes.extend(pending.next().map(|p| (p, mtx.as_slice())));
     }
     commit_all(writes)?;
     let k = m.k();
@@ -113,6 +127,37 @@ pub fn run(args: Args) -> super::Result<()> {
         eprintln!("{summary}");
     }
     Ok(())
+}
+
+/// Rows at most printed by [`warn_if_not_closed`]; the rest are counted.
+const MAX_WARNED_ROWS: usize = 5;
+
+/// One `warning:` line on stderr per row (a few at most) of a scene marked
+/// `enclosure=1` whose sum contradicts the claim (`matrix::enclosure_defects`); the
+/// exit status stays 0 (`solve` warns the same way).
+pub fn warn_if_not_closed(
+    path: &Path,
+    scene: &penumbra::Scene,
+    m: &penumbra::enclosure::matrix::Matrix,
+) {
+    let defects = matrix::enclosure_defects(scene, m);
+    for d in defects.iter().take(MAX_WARNED_ROWS) {
+        eprintln!(
+            "warning: {}: marked enclosure=1, but surface {}'s row sums to {} (1 ± {:e} \
+             allowed by its error estimate): a gap, or a surface facing out?",
+            path.display(),
+            d.name,
+            d.sum,
+            d.allowed
+        );
+    }
+    if defects.len() > MAX_WARNED_ROWS {
+        eprintln!(
+            "warning: {}: {} more rows are not closed",
+            path.display(),
+            defects.len() - MAX_WARNED_ROWS
+        );
+    }
 }
 
 /// Run a matrix computation with the progress bar drawn from its callback (`solve`
