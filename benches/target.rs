@@ -2,7 +2,8 @@
 //! process: ε .01 and .03 (each with its error estimate) and relative targets 1e-2,
 //! 1e-3 and 1e-4, on band clouds of optical depth about 1 (1000 and 4000 occluders), a
 //! long strip (1000 occluders between two 1000-long segments 1 apart: `penumbra scene
-//! strip --n 1000`) and a regular grating (`penumbra scene louvres --n 1000`). `examples/bench_targets.rs` prints the full table (with the true errors and
+//! strip --n 1000`) a regular grating (`penumbra scene louvres --n 1000`) and a regular lattice
+//! (`penumbra scene lattice --rows 20 --cols 200`). `examples/bench_targets.rs` prints the full table (with the true errors and
 //! the enclosure job); this bench keeps the per-query times under criterion.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -41,6 +42,10 @@ fn bench(c: &mut Criterion) {
         (
             "louvres1000",
             generate::louvres_bundled(1000).expect("louvres"),
+        ),
+        (
+            "lattice20x200",
+            generate::lattice_bundled(20, 200).expect("lattice"),
         ),
     ];
     for (name, b) in cases {

@@ -6,9 +6,11 @@
 //! `cargo run --release --example bench_targets [N ...] [--no-strip] [--enclosure]`
 //! (band sizes, default 1000 4000; 16000 takes minutes for its exact reference; then
 //! the long strip of `penumbra scene strip`, `STRIP_N` occluders, default 8000, and
-//! `penumbra scene louvres --n 1000`). Each answer's time is printed with the share
-//! of it its error estimate took (`Answer::estimate_s`). The machine is shared: read ratios
-//! measured in one run, and the absolute figures as a record.
+//! `penumbra scene louvres --n 1000`, and `penumbra scene lattice --rows 20 --cols 200`).
+//! Each answer's time is printed with the share
+//! of it its error estimate took (`Answer::estimate_s`). The machine is shared: each time is the fastest of
+//! `PENUMBRA_RUNS` runs (3); read ratios measured in one run, and the absolute figures
+//! as a record.
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, Cache};
 use penumbra::query::{self, query, query_exact, QueryOptions, Request, Target};
@@ -22,8 +24,25 @@ struct Case {
     b: generate::Bundled,
 }
 
+/// The fastest of `runs` answers (the machine is shared: the least disturbed run is the
+/// best estimate of the cost; the answers themselves are identical).
+fn best_of(runs: usize, mut f: impl FnMut() -> query::Answer) -> query::Answer {
+    let mut best = f();
+    for _ in 1..runs {
+        let a = f();
+        if a.time_s < best.time_s {
+            best = a;
+        }
+    }
+    best
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    let runs: usize = std::env::var("PENUMBRA_RUNS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
     let sizes: Vec<usize> = {
         let v: Vec<usize> = args.iter().filter_map(|s| s.parse().ok()).collect();
         if v.is_empty() {
@@ -57,6 +76,10 @@ fn main() {
         name: "louvres 1000".into(),
         b: generate::louvres_bundled(1000).expect("louvres"),
     });
+    cases.push(Case {
+        name: "lattice 20x200".into(),
+        b: generate::lattice_bundled(20, 200).expect("lattice"),
+    });
     println!("Per query: time (estimate's share of it), true relative error, stopped_by; one thread, in process.");
     println!("| scene | exact (query_exact) | ε .01 | ε .03 | rel 1e-2 | rel 1e-3 | rel 1e-4 | worst target/exact |");
     println!("|---|---|---|---|---|---|---|---|");
@@ -68,9 +91,10 @@ fn main() {
             &bake(&scene, &BakeParams::default()).expect("bake"),
         ))
         .expect("open");
-        let ex = one
-            .install(|| query_exact(&cache, &s1, &s2))
-            .expect("exact");
+        let ex = best_of(runs, || {
+            one.install(|| query_exact(&cache, &s1, &s2))
+                .expect("exact")
+        });
         let f = ex.form_factor;
         let mut row = format!("| {} | {:.1} ms (F = {f:.8}) |", c.name, 1e3 * ex.time_s);
         let mut worst: f64 = 0.0;
@@ -87,7 +111,9 @@ fn main() {
                 target,
                 ..QueryOptions::default()
             };
-            let a = one.install(|| query(&cache, &s1, &s2, &o)).expect("query");
+            let a = best_of(runs, || {
+                one.install(|| query(&cache, &s1, &s2, &o)).expect("query")
+            });
             if target.is_some() {
                 worst = worst.max(a.time_s / ex.time_s);
             }

@@ -19,7 +19,7 @@ pub(super) const NS_PER_END_LOG: f64 = 4.0;
 const STRETCHES: usize = 16;
 /// Most ends per stretch whose inversions are counted (a deterministic stride sample
 /// above it, scaled by the square of the stride).
-const SAMPLED_ENDS: usize = 1024;
+const SAMPLED_ENDS: usize = 256;
 
 /// The cost of sampling `directions` directions over `ends` ends (ns).
 pub(super) fn sampling_ns(directions: usize, ends: usize) -> f64 {
