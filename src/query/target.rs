@@ -26,7 +26,7 @@ const MAX_ROUNDS: usize = 64;
 /// A target query may spend this share of the predicted exact cost measuring cuts;
 /// past it, it answers exactly, so that it never costs much more than `--exact`
 /// (at most 1 + this share of it, as far as the prediction holds).
-const MEASURE_SHARE: f64 = 0.1;
+const MEASURE_SHARE: f64 = 0.2;
 
 /// A refinement round opens the clusters that carry this share of the attributed error
 /// (at least one): measured on band 4000 against 50% and 95%, fewest sampling rounds for
