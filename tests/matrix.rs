@@ -5,7 +5,7 @@
 mod enclosure;
 
 use enclosure::{box_walls, random_segments};
-use penumbra::enclosure::matrix::{self, Enforce, Matrix, MatrixError, MatrixOptions};
+use penumbra::enclosure::matrix::{self, Enforce, Matrix, MatrixError, MatrixOptions, Method};
 use penumbra::enclosure::output::{Csv, Format, Npy};
 use penumbra::scene::{Scene, SceneSegment, Surface};
 use penumbra::visibility;
@@ -14,13 +14,14 @@ use penumbra::{DVec2, Segment};
 fn opts(max_error: f64) -> MatrixOptions {
     MatrixOptions {
         max_error: Some(max_error),
+        method: Method::Sampled,
         ..Default::default()
     }
 }
 
 fn exact_opts() -> MatrixOptions {
     MatrixOptions {
-        exact: true,
+        method: Method::Exact,
         ..Default::default()
     }
 }
@@ -333,7 +334,7 @@ fn bad_inputs_are_refused() {
         matrix::compute(&walls, &occ, &opts(1e-3)).unwrap_err(),
         MatrixError::BadTransmittance { index: 0, .. }
     ));
-    let big = random_segments(5000, DVec2::new(0.1, 0.1), DVec2::new(0.9, 0.9), 0.0, 1);
+    let big = random_segments(100_000, DVec2::new(0.1, 0.1), DVec2::new(0.9, 0.9), 0.0, 1);
     assert!(matches!(
         matrix::compute(&walls, &big, &exact_opts()).unwrap_err(),
         MatrixError::ExactTooLarge { .. }

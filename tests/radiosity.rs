@@ -5,7 +5,7 @@
 mod enclosure;
 
 use enclosure::box_walls;
-use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions};
+use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions, Method};
 use penumbra::enclosure::output::{Format, SolutionReport, Svg};
 use penumbra::enclosure::radiosity::{self, SolveError, SolveOptions};
 use penumbra::scene::{Scene, SceneSegment, Surface};
@@ -14,7 +14,7 @@ use penumbra::{DVec2, Segment};
 
 fn exact_opts() -> MatrixOptions {
     MatrixOptions {
-        exact: true,
+        method: Method::Exact,
         ..Default::default()
     }
 }

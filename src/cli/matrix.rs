@@ -3,7 +3,7 @@
 
 use super::paths::{commit_all, open_outputs, out_bytes, outln};
 use super::progress::Bar;
-use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions};
+use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions, Method};
 use penumbra::enclosure::output::{Csv, Format, Json, MatrixReport, Npy};
 use std::path::Path;
 use std::path::PathBuf;
@@ -23,20 +23,25 @@ pub enum EnforceArg {
 surfaces in the scene file; every other segment is an occluder, with its transmittance). Surfaces \
 are one-sided and opaque: the front (left of a -> b) emits and receives. Prints the K x K matrix as \
 CSV (surface, length, row_sum, then F_ij for every j) and a summary with the worst reciprocity \
-defect |A_i F_ij - A_j F_ji| and the largest error estimate. The fast path doubles the number of \
-directions until every entry's estimate is below --max-error; --exact cuts θ at every critical \
-direction instead (exact up to rounding, for small scenes).",
+defect |A_i F_ij - A_j F_ji| and the largest error estimate. --exact follows every swap of two \
+segment ends in one kinetic sweep of line space and integrates in closed form (exact up to \
+rounding; about E²/2 swaps for E ends); --sampled doubles the number of directions until every \
+entry's estimate is below --max-error. By default the exact sweep runs wherever it is predicted to \
+cost less than sampling to --max-error.",
     after_help = "Example:\n  penumbra matrix room.scene --max-error 1e-6 -o F.csv --npy F.npy"
 )]
 pub struct Args {
     /// Scene file with surfaces (formats/scene.md).
     pub scene: PathBuf,
-    /// Largest error estimate accepted for any entry (fast path; refused with --exact).
+    /// Largest error estimate accepted for any entry (sampled path; refused with --exact).
     #[arg(long, value_name = "E", default_value_t = matrix::DEFAULT_MAX_ERROR, allow_hyphen_values = true, conflicts_with = "exact")]
     pub max_error: f64,
-    /// Integrate exactly between critical directions (slow: E²/2 sweeps for E endpoints).
-    #[arg(long)]
+    /// The exact sweep of line space whatever its cost (about E²/2 swaps for E ends).
+    #[arg(long, conflicts_with = "sampled")]
     pub exact: bool,
+    /// The sampled path whatever its cost.
+    #[arg(long)]
+    pub sampled: bool,
     /// Impose reciprocity or closure on the result.
     #[arg(long, value_enum)]
     pub enforce: Option<EnforceArg>,
@@ -63,7 +68,7 @@ pub fn run(args: Args) -> super::Result<()> {
     let scene = penumbra::scene::load_any(&args.scene)?;
     let opts = MatrixOptions {
         max_error: Some(args.max_error),
-        exact: args.exact,
+        method: method(args.exact, args.sampled),
         enforce: args.enforce.map(|e| match e {
             EnforceArg::Reciprocity => Enforce::Reciprocity,
             EnforceArg::Closure => Enforce::Closure,
@@ -87,8 +92,8 @@ pub fn run(args: Args) -> super::Result<()> {
          estimate {:e}; row sums in [{}, {}]; {:.1} ms",
         scene.segments.len(),
         m.directions,
-        if args.exact {
-            "panels (exact)"
+        if m.exact {
+            "swaps (exact)"
         } else {
             "directions"
         },
@@ -113,6 +118,15 @@ pub fn run(args: Args) -> super::Result<()> {
         eprintln!("{summary}");
     }
     Ok(())
+}
+
+/// The method of `--exact` / `--sampled` (neither: the cheaper).
+pub fn method(exact: bool, sampled: bool) -> Method {
+    match (exact, sampled) {
+        (true, _) => Method::Exact,
+        (_, true) => Method::Sampled,
+        _ => Method::Auto,
+    }
 }
 
 /// Run a matrix computation with the progress bar drawn from its callback (`solve`

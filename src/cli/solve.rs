@@ -29,9 +29,13 @@ pub struct Args {
     /// Largest error estimate of the view factors (see `penumbra matrix`; refused with --exact).
     #[arg(long, value_name = "E", default_value_t = matrix::DEFAULT_MAX_ERROR, allow_hyphen_values = true, conflicts_with = "exact")]
     pub max_error: f64,
-    /// Exact view factors (small scenes only).
-    #[arg(long)]
+    /// Exact view factors whatever their cost (see `penumbra matrix --exact`); by
+    /// default they are exact wherever that costs less than sampling to --max-error.
+    #[arg(long, conflicts_with = "sampled")]
     pub exact: bool,
+    /// Sampled view factors whatever their cost (see `penumbra matrix --sampled`).
+    #[arg(long)]
+    pub sampled: bool,
     /// Print one JSON object (names, radiosity, irradiance, residual, ...) instead of CSV.
     #[arg(long)]
     pub json: bool,
@@ -61,7 +65,7 @@ pub fn run(args: Args) -> super::Result<()> {
     }
     let mopts = MatrixOptions {
         max_error: Some(args.max_error),
-        exact: args.exact,
+        method: super::matrix::method(args.exact, args.sampled),
         enforce: None,
     };
     let m = super::matrix::with_bar(|progress| {

@@ -28,10 +28,10 @@ const STRETCHES: usize = 16;
 /// A pending swap of the ends at positions k and k+1 at angle `theta` (`stamp` marks
 /// it stale when the pair changed since).
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Swap {
-    pub(super) theta: f64,
-    pub(super) k: usize,
-    pub(super) stamp: u32,
+pub(crate) struct Swap {
+    pub(crate) theta: f64,
+    pub(crate) k: usize,
+    pub(crate) stamp: u32,
 }
 
 impl PartialEq for Swap {
@@ -54,7 +54,7 @@ impl Ord for Swap {
 
 /// The first θ in [now, end) at which an end at `p + d` passes below one at `p`
 /// (moving as `q·u(θ)`), or `None`.
-pub(super) fn next_swap(d: DVec2, now: f64, end: f64) -> Option<f64> {
+pub(crate) fn next_swap(d: DVec2, now: f64, end: f64) -> Option<f64> {
     if d == DVec2::ZERO {
         return None; // the same point: never apart, never swapped
     }

@@ -49,19 +49,19 @@ pub enum MatrixError {
         directions: usize,
     },
 
-    /// The exact option would cut θ into too many panels. Use the fast path with a small
+    /// The exact sweep would follow too many swaps. Use the sampled path with a small
     /// `max_error` instead.
     #[error(
-        "exact mode needs {panels} panels ({endpoints} endpoints), more than the limit of \
-         {limit}; use --max-error instead"
+        "exact mode needs about {swaps} swaps ({endpoints} end points), more than the limit \
+         of {limit}; use --max-error instead"
     )]
     ExactTooLarge {
-        /// Panels the exact option would need (about `E²/2` for `E` endpoints).
-        panels: usize,
-        /// Distinct segment endpoints after splitting crossing segments.
+        /// Swaps the exact sweep would follow (`E (E − 1) / 2` for `E` end points).
+        swaps: u64,
+        /// Distinct segment end points after splitting crossing segments.
         endpoints: usize,
-        /// The cap on panels ([`MAX_EXACT_PANELS`](super::MAX_EXACT_PANELS)).
-        limit: usize,
+        /// The cap on swaps ([`MAX_EXACT_SWAPS`](super::MAX_EXACT_SWAPS)).
+        limit: u64,
     },
 
     /// Closure was requested on a scene that is not a closed enclosure, or that has

@@ -31,11 +31,11 @@ pub(crate) fn surface_groups(scene: &Scene) -> Vec<usize> {
 
 /// The matrix of unions of surfaces: `groups[i]` is the group of surface i (numbered
 /// from 0 in order of first member, which names the group).
-pub(crate) fn combine(m: &Matrix, groups: &[usize]) -> Matrix {
+pub(crate) fn combine(m: Matrix, groups: &[usize]) -> Matrix {
     let k = m.k();
     let g = groups.iter().map(|&x| x + 1).max().unwrap_or(0);
     if g == k && is_identity(groups) {
-        return m.clone();
+        return m;
     }
     let mut names = vec![String::new(); g];
     for i in (0..k).rev() {
@@ -49,6 +49,7 @@ pub(crate) fn combine(m: &Matrix, groups: &[usize]) -> Matrix {
         lengths,
         f,
         error_estimate: e,
+        exact: m.exact,
         directions: m.directions,
         time_s: m.time_s,
     }

@@ -1,20 +1,16 @@
 //! The θ-integral of every pair's measure `m_ij(θ)` from the sweep's sinusoids: the
-//! fast path at N directions (doubled until the estimate meets `max_error`) and the
-//! exact path over panels between critical directions, both summed over a fixed number
-//! of chunks of directions in chunk order.
+//! sampled path at N directions (doubled until the estimate meets `max_error`), summed
+//! over a fixed number of chunks of directions in chunk order (the exact sweep,
+//! `line_space`, sums its stretches the same way).
 
 use super::sweeper::{Scratch, Sinusoids, Sweeper};
-use super::{MatrixError, Progress, MAX_DIRECTIONS, MAX_EXACT_PANELS, START_DIRECTIONS};
+use super::{MatrixError, Progress, MAX_DIRECTIONS, START_DIRECTIONS};
 use crate::geometry::{u, DVec2};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Number of chunks of directions: fixed so that the sums do not depend on threads.
 const CHUNKS: usize = 64;
-
-/// Rounding of one closed-form panel integral, in units of its magnitude: each term
-/// carries a few ulps.
-const ROUNDING_PER_TERM: f64 = 8.0 * f64::EPSILON;
 
 /// `∫_a^b (A cos θ + B sin θ) dθ`, written with half-angle products so that short
 /// intervals do not lose digits to cancellation.
@@ -82,11 +78,11 @@ fn merge(a: &Sinusoids, b: &Sinusoids, mut f: impl FnMut(u32, DVec2, DVec2)) {
 
 /// First sample direction: off every axis and simple fraction of π, where scenes put
 /// their critical directions, so that no sample sits exactly on a kink.
-const FIRST_DIRECTION: f64 = 0.000_318_309_886_183_790_7;
+pub(super) const FIRST_DIRECTION: f64 = 0.000_318_309_886_183_790_7;
 
 /// Sum `chunk(c)` over c in 0..chunks in chunk order, `threads` chunks at a time;
 /// each chunk returns several arrays of `len` sums, added array by array.
-fn sum_chunks(
+pub(super) fn sum_chunks(
     chunks: usize,
     len: usize,
     progress: Progress,
@@ -269,71 +265,4 @@ fn raise_to_floor(k: usize, lengths: &[f64], err: &mut [f64], worst: f64) {
             err[i * k + j] = err[i * k + j].max(floor);
         }
     }
-}
-
-/// Every direction through two distinct endpoints, with 0 and π, sorted and without
-/// repeats: between two consecutive ones the order of every end is fixed.
-fn critical_directions(sw: &Sweeper) -> Result<Vec<f64>, MatrixError> {
-    let mut pts: Vec<DVec2> = sw.pieces.iter().flat_map(|p| [p.a, p.b]).collect();
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup();
-    let e = pts.len();
-    let panels = e * e.saturating_sub(1) / 2 + 1;
-    if panels > MAX_EXACT_PANELS {
-        return Err(MatrixError::ExactTooLarge {
-            panels,
-            endpoints: e,
-            limit: MAX_EXACT_PANELS,
-        });
-    }
-    let mut dirs = Vec::with_capacity(panels + 1);
-    dirs.push(0.0);
-    dirs.push(PI);
-    for i in 0..e {
-        for j in i + 1..e {
-            if let Some(t) = crate::visibility::normal_angle_of_line(pts[i], pts[j]) {
-                dirs.push(t);
-            }
-        }
-    }
-    dirs.sort_by(|a, b| a.total_cmp(b));
-    dirs.dedup();
-    Ok(dirs)
-}
-
-/// The exact path: one sweep per panel between consecutive critical directions; the
-/// sums per pair key, a bound on their rounding, and the number of panels.
-pub(super) fn exact(
-    sw: &Sweeper,
-    progress: Progress,
-) -> Result<(Vec<f64>, Vec<f64>, usize), MatrixError> {
-    let dirs = critical_directions(sw)?;
-    let np = dirs.len() - 1;
-    let k = sw.k;
-    let chunks = CHUNKS.min(np.max(1));
-    let bound = |c: usize| c * np / chunks;
-    let parts = sum_chunks(chunks, k * k, progress, |c| {
-        let mut sc = sw.scratch();
-        let mut s = vec![0.0; k * k];
-        let mut mag = vec![0.0; k * k];
-        let mut list = Vec::new();
-        for p in bound(c)..bound(c + 1) {
-            let (a, b) = (dirs[p], dirs[p + 1]);
-            if b <= a {
-                continue; // dirs is sorted and deduplicated: only equal neighbours
-            }
-            sw.sweep(0.5 * (a + b), &mut sc, &mut list);
-            for &(key, ab) in &list {
-                let x = sinusoid_integral(ab, a, b);
-                s[key as usize] += x;
-                mag[key as usize] += x.abs();
-            }
-        }
-        vec![s, mag]
-    });
-    let (sums, mags) = (parts[0].clone(), parts[1].clone());
-    // The sum's rounding is at most √(terms) ulps of its terms in practice, bounded
-    // here by the plain sum of magnitudes.
-    let err = mags.iter().map(|m| ROUNDING_PER_TERM * m).collect();
-    Ok((sums, err, np))
 }

@@ -22,11 +22,11 @@
 //! is the per-entry error estimate, and N doubles until every estimate is below the
 //! requested `max_error`.
 //!
-//! `exact: true` cuts θ at every direction through two endpoints instead: between two
-//! such directions the order of every end is fixed, so one sweep at the panel's middle
-//! gives the sinusoid of every pair on the whole panel, integrated in closed form. That
-//! is exact up to rounding but costs `E²/2` sweeps for `E` endpoints, so it is for
-//! small enclosures and for checking the fast path.
+//! The exact path (`line_space`) follows instead every swap of two adjacent ends in
+//! one kinetic sweep of all of line space, and integrates each slab between adjacent
+//! ends in closed form: exact up to rounding at `O(E² d)` for `E` end points and `d`
+//! pieces per line. [`Method::Auto`] takes it wherever that is predicted to cost less
+//! than sampling to the requested error ([`exact_is_cheaper`]).
 //!
 //! Work is split into a fixed number of chunks of directions that depend only on N;
 //! their sums are added in chunk order, so the result does not depend on the number of
@@ -36,6 +36,7 @@ mod enforce;
 mod error;
 mod groups;
 mod integrate;
+mod line_space;
 mod model;
 mod pieces;
 mod sweeper;
@@ -44,7 +45,7 @@ mod tests;
 
 pub use error::MatrixError;
 pub use model::{
-    Enforce, Matrix, MatrixOptions, DEFAULT_MAX_ERROR, MAX_DIRECTIONS, MAX_EXACT_PANELS,
+    Enforce, Matrix, MatrixOptions, Method, DEFAULT_MAX_ERROR, MAX_DIRECTIONS, MAX_EXACT_SWAPS,
     START_DIRECTIONS,
 };
 
@@ -101,22 +102,41 @@ fn compute_grouped(
     let (raw, scale) = local_segments(surfaces, occluders);
     let pieces = split_at_crossings(&raw, scale);
     let lengths: Vec<f64> = surfaces.iter().map(|(_, s)| s.length()).collect();
-    let sweeper = Sweeper {
-        pieces: &pieces,
-        k,
-        tol: REL_SLACK * scale,
+    let geometry = line_space::Geometry::new(&pieces, k, scale, REL_SLACK * scale);
+    let exact = match opts.method {
+        Method::Exact => true,
+        Method::Sampled => false,
+        Method::Auto => exact_is_cheaper(&geometry, max_error),
     };
-    let (sums, errs, directions) = if opts.exact {
-        integrate::exact(&sweeper, progress)?
+    let (f, error_estimate, directions) = if exact {
+        let e = geometry.points.len();
+        let swaps = (e as u64) * (e as u64).saturating_sub(1) / 2;
+        if swaps > MAX_EXACT_SWAPS {
+            return Err(MatrixError::ExactTooLarge {
+                swaps,
+                endpoints: e,
+                limit: MAX_EXACT_SWAPS,
+            });
+        }
+        let (f, err, swaps) = line_space::exact(&geometry, &lengths, progress);
+        (f, err, swaps as usize)
     } else {
-        integrate::adaptive(&sweeper, &lengths, max_error, groups, progress)?
+        drop(geometry);
+        let sweeper = Sweeper {
+            pieces: &pieces,
+            k,
+            tol: REL_SLACK * scale,
+        };
+        let (sums, errs, n) = integrate::adaptive(&sweeper, &lengths, max_error, groups, progress)?;
+        let (f, err) = per_surface(k, &lengths, &sums, &errs);
+        (f, err, n)
     };
-    let (f, error_estimate) = per_surface(k, &lengths, &sums, &errs);
     let mut m = Matrix {
         names: surfaces.iter().map(|(n, _)| n.clone()).collect(),
         lengths,
         f,
         error_estimate,
+        exact,
         directions,
         time_s: 0.0,
     };
@@ -259,12 +279,39 @@ pub fn compute_scene_with_progress(
     };
     let groups = surface_groups(scene);
     let raw = compute_grouped(&list, &occluders, &inner, Some(&groups), progress)?;
-    let mut m = combine(&raw, &groups);
+    let time_s = raw.time_s;
+    let mut m = combine(raw, &groups);
     if let Some(e) = opts.enforce {
         enforce(&mut m, e)?;
     }
-    m.time_s = raw.time_s;
+    m.time_s = time_s;
     Ok(m)
+}
+
+/// Work per unit of the exact sweep's prediction ([`line_space::predicted_work`], swaps
+/// times pieces per line) relative to one end of one sampled direction times pieces per
+/// line: measured on boxes of walls around occluders (docs/design.md §5.3).
+const EXACT_WORK_PER_SAMPLED: f64 = 1.0;
+
+/// The cost rule of [`Method::Auto`]: the exact sweep costs about `E²/2 · (1 + d)` (E
+/// end points, d pieces per line), the sampled path about `N · E · (1 + d)` for the
+/// `N` directions it sums over all its passes to reach `max_error`, modelled as
+/// [`sampled_directions`]. The exact sweep is taken when its cost is the smaller.
+pub fn exact_is_cheaper_for(endpoints: usize, pieces_per_line: f64, max_error: f64) -> bool {
+    let e = endpoints as f64;
+    let exact = EXACT_WORK_PER_SAMPLED * 0.5 * e * e * (1.0 + pieces_per_line);
+    let sampled = sampled_directions(max_error) * e * (1.0 + pieces_per_line);
+    exact <= sampled
+}
+
+/// Directions the sampled path sums over all its passes to reach `max_error`, as
+/// measured (docs/design.md §5.3): its error falls like `N^-2`, from 1e-3 at 1024.
+pub fn sampled_directions(max_error: f64) -> f64 {
+    (1024.0 * (1e-3 / max_error).sqrt()).max(START_DIRECTIONS as f64)
+}
+
+fn exact_is_cheaper(g: &line_space::Geometry, max_error: f64) -> bool {
+    exact_is_cheaper_for(g.points.len(), line_space::pieces_per_line(g), max_error)
 }
 
 fn checked_max_error(opts: &MatrixOptions) -> Result<f64, MatrixError> {

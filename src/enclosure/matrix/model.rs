@@ -3,13 +3,27 @@
 /// How to compute the matrix.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MatrixOptions {
-    /// Largest accepted error estimate of any entry (fast path); `None`: [`DEFAULT_MAX_ERROR`].
+    /// Largest accepted error estimate of any entry (sampled path); `None`:
+    /// [`DEFAULT_MAX_ERROR`].
     pub max_error: Option<f64>,
-    /// Cut θ at every critical direction and integrate in closed form (exact up to
-    /// rounding; `max_error` is then ignored).
-    pub exact: bool,
+    /// The exact sweep, the sampled path, or whichever costs less.
+    pub method: Method,
     /// Post-process the matrix to satisfy reciprocity or closure exactly.
     pub enforce: Option<Enforce>,
+}
+
+/// Which computation gives the matrix.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// The exact sweep where it is predicted to cost less than sampling to `max_error`
+    /// (see [`exact_is_cheaper`](super::exact_is_cheaper)), the sampled path elsewhere.
+    #[default]
+    Auto,
+    /// The kinetic sweep of line space: exact up to rounding, `O(E² d)` for `E` end
+    /// points and `d` pieces per line (`max_error` is then ignored).
+    Exact,
+    /// Sampled directions, doubled until every estimate is below `max_error`.
+    Sampled,
 }
 
 /// Identities imposed on the computed matrix.
@@ -29,8 +43,9 @@ pub const START_DIRECTIONS: usize = 256;
 /// The fast path gives up (with
 /// [`MatrixError::NotConverged`](super::MatrixError::NotConverged)) beyond this many.
 pub const MAX_DIRECTIONS: usize = 1 << 18;
-/// Largest number of panels (critical directions) the exact option accepts.
-pub const MAX_EXACT_PANELS: usize = 1 << 23;
+/// Largest number of swaps (about `E²/2` for `E` end points) the exact sweep accepts:
+/// beyond it the sweep would run for hours.
+pub const MAX_EXACT_SWAPS: u64 = 1 << 34;
 
 /// The K × K view-factor matrix of a set of surfaces.
 #[derive(Clone, Debug, PartialEq)]
@@ -42,10 +57,12 @@ pub struct Matrix {
     /// Row-major, `f[i * K + j] = F_ij`, the fraction of what leaves the front of
     /// surface i that reaches the front of surface j.
     pub f: Vec<f64>,
-    /// Same shape: an estimate of `|F_ij - exact|` (fine minus coarse quadrature; in
-    /// exact mode a bound on the rounding of the sums).
+    /// Same shape: an estimate of `|F_ij - exact|` (fine minus coarse quadrature; from
+    /// the exact sweep, an estimate of the rounding of the sums).
     pub error_estimate: Vec<f64>,
-    /// θ-samples of the last pass (exact mode: panels).
+    /// Whether the exact sweep computed it (else the sampled path).
+    pub exact: bool,
+    /// θ-samples of the last pass (exact sweep: swaps followed).
     pub directions: usize,
     /// Wall-clock time of the computation in seconds.
     pub time_s: f64,

@@ -65,7 +65,7 @@ pub(super) fn split_at_crossings(raw: &[(Segment, u32, f64)], scale: f64) -> Vec
 
 /// Pairs of segments that share a cell of a uniform grid, sorted and without repeats:
 /// every crossing pair is among them.
-fn candidate_pairs(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<(u32, u32)> {
+pub(super) fn candidate_pairs(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<(u32, u32)> {
     let n = raw.len();
     let (lo, hi) = raw.iter().fold(
         (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),

@@ -14,7 +14,8 @@ fn line(v: serde_json::Value) -> Vec<u8> {
 
 impl Format<MatrixReport<'_>> for Json {
     /// `names`, `lengths`, `F` and `error_estimate` (rows from surface i), `row_sums`,
-    /// `reciprocity_defect`, `directions`, `exact`, `max_error`, `time_s`.
+    /// `reciprocity_defect`, `directions`, `exact` (whether the exact sweep computed it),
+    /// `method` (asked: `auto`, `exact` or `sampled`), `max_error`, `time_s`.
     fn render(&self, r: &MatrixReport) -> Vec<u8> {
         let m = r.matrix;
         let k = m.k();
@@ -28,7 +29,8 @@ impl Format<MatrixReport<'_>> for Json {
             "row_sums": (0..k).map(|i| m.row_sum(i)).collect::<Vec<_>>(),
             "reciprocity_defect": m.reciprocity_defect(),
             "directions": m.directions,
-            "exact": r.options.exact,
+            "exact": m.exact,
+            "method": format!("{:?}", r.options.method).to_lowercase(),
             "max_error": r.options.max_error.unwrap_or(DEFAULT_MAX_ERROR),
             "time_s": m.time_s,
         }))

@@ -1,0 +1,165 @@
+//! The kinetic ρ-order of the end points over one stretch of θ: sorted once at its
+//! start, then every change is a swap of two adjacent ends, found in closed form
+//! (`visibility::next_swap`) and applied to the one slab between them.
+
+use super::points::Geometry;
+use super::slabs::{flush, FlushScratch, Slab};
+use crate::geometry::{u, v};
+use crate::visibility::{next_swap, Swap};
+use std::collections::BinaryHeap;
+
+/// The sweep of one stretch `[start, end)` of θ.
+pub(super) struct Stretch<'g, 'a> {
+    g: &'g Geometry<'a>,
+    /// Point at each position of the ρ-order, and position of each point.
+    order: Vec<u32>,
+    pos: Vec<u32>,
+    /// Slab k lies between positions k and k + 1.
+    slabs: Vec<Slab>,
+    stamp: Vec<u32>,
+    heap: BinaryHeap<Swap>,
+    end: f64,
+    scratch: FlushScratch,
+    /// Swaps followed.
+    pub(super) swaps: u64,
+}
+
+impl<'g, 'a> Stretch<'g, 'a> {
+    /// The order at `start` and every slab's pieces there.
+    pub(super) fn new(g: &'g Geometry<'a>, start: f64, end: f64) -> Self {
+        let n = g.points.len();
+        let (uu, vv) = (u(start), v(start));
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        // Ends at equal ρ go in the order they take just after `start`.
+        let key = |p: u32| {
+            let x = g.points[p as usize];
+            (x.dot(uu), x.dot(vv))
+        };
+        order.sort_by(|&a, &b| {
+            let (ka, kb) = (key(a), key(b));
+            ka.0.total_cmp(&kb.0)
+                .then(ka.1.total_cmp(&kb.1))
+                .then(a.cmp(&b))
+        });
+        let mut pos = vec![0u32; n];
+        for (i, &p) in order.iter().enumerate() {
+            pos[p as usize] = i as u32;
+        }
+        let mut slabs = vec![Slab::default(); n.saturating_sub(1)];
+        let mut active: Vec<u32> = Vec::new();
+        for (k, slab) in slabs.iter_mut().enumerate() {
+            let p = order[k];
+            active.retain(|&c| !g.ends[c as usize].contains(&p));
+            for &c in g.incident(p) {
+                if pos[g.other(c, p) as usize] as usize > k {
+                    active.push(c);
+                }
+            }
+            slab.content.clone_from(&active);
+            slab.start(start);
+        }
+        let mut s = Stretch {
+            g,
+            order,
+            pos,
+            slabs,
+            stamp: vec![0; n],
+            heap: BinaryHeap::new(),
+            end,
+            scratch: FlushScratch::default(),
+            swaps: 0,
+        };
+        for k in 0..n.saturating_sub(1) {
+            s.schedule(k, start);
+        }
+        s
+    }
+
+    /// Queue the swap of the ends at k and k + 1, if it comes before the end.
+    fn schedule(&mut self, k: usize, now: f64) {
+        if k + 1 >= self.order.len() {
+            return;
+        }
+        let (lo, hi) = (self.order[k], self.order[k + 1]);
+        let d = self.g.points[hi as usize] - self.g.points[lo as usize];
+        if let Some(theta) = next_swap(d, now, self.end) {
+            self.heap.push(Swap {
+                theta,
+                k,
+                stamp: self.stamp[k],
+            });
+        }
+    }
+
+    /// Follow every swap to the end of the stretch, then give every slab its last
+    /// life: the integrals of the stretch land in `sums`.
+    pub(super) fn run(mut self, sums: &mut [f64]) -> u64 {
+        while let Some(s) = self.heap.pop() {
+            if s.stamp != self.stamp[s.k] {
+                continue;
+            }
+            self.swap(s.k, s.theta, sums);
+        }
+        let end = self.end;
+        for k in 0..self.slabs.len() {
+            let (lo, hi) = (self.order[k], self.order[k + 1]);
+            let slab = &mut self.slabs[k];
+            slab.close_period(self.g, end, lo, hi);
+            flush(self.g, slab, &mut self.scratch, sums);
+        }
+        self.swaps
+    }
+
+    /// The ends at k and k + 1 swap at `theta`.
+    fn swap(&mut self, k: usize, theta: f64, sums: &mut [f64]) {
+        let g = self.g;
+        let (p, q) = (self.order[k], self.order[k + 1]);
+        // The neighbours keep their pieces; only the end that bounds them changes.
+        if k > 0 {
+            let lo = self.order[k - 1];
+            self.slabs[k - 1].close_period(g, theta, lo, p);
+        }
+        if k + 2 < self.order.len() {
+            let hi = self.order[k + 2];
+            self.slabs[k + 1].close_period(g, theta, q, hi);
+        }
+        let slab = &mut self.slabs[k];
+        slab.close_period(g, theta, p, q);
+        flush(g, slab, &mut self.scratch, sums);
+        slab.start(theta);
+        self.order[k] = q;
+        self.order[k + 1] = p;
+        self.pos[q as usize] = k as u32;
+        self.pos[p as usize] = k as u32 + 1;
+        // The slab between them now holds what passes over both, the pieces from p
+        // (now above) reaching below q, and those from q reaching above p (the piece
+        // pq itself among them).
+        let pos = &self.pos;
+        let content = &mut self.slabs[k].content;
+        content.retain(|&c| {
+            let e = g.ends[c as usize];
+            !e.contains(&p) && !e.contains(&q)
+        });
+        for &c in g.incident(p) {
+            if (pos[g.other(c, p) as usize] as usize) < k {
+                content.push(c);
+            }
+        }
+        for &c in g.incident(q) {
+            if pos[g.other(c, q) as usize] as usize > k {
+                content.push(c);
+            }
+        }
+        self.swaps += 1;
+        for j in [k.wrapping_sub(1), k, k + 1] {
+            if j < self.stamp.len() {
+                self.stamp[j] = self.stamp[j].wrapping_add(1);
+            }
+        }
+        // The pair just swapped does not swap again within π.
+        if k > 0 {
+            self.schedule(k - 1, theta);
+        }
+        self.schedule(k + 1, theta);
+    }
+}

@@ -1,0 +1,156 @@
+//! The sweep's static geometry: the distinct end points of the pieces (shared corners
+//! are one point, so that a closed polygon's walls meet at one end of the ρ-order), the
+//! pieces incident to each, and the classes of pieces that lie on one another.
+
+use super::super::pieces::{candidate_pairs, Piece, OCCLUDER};
+use crate::geometry::{cross, length, DVec2, Segment};
+
+/// No coincident partner: the piece is alone on its stretch of line.
+pub(super) const ALONE: u32 = u32::MAX;
+
+/// Points, incidences and coincidence classes of the pieces.
+pub(in crate::enclosure::matrix) struct Geometry<'a> {
+    pub(super) pieces: &'a [Piece],
+    /// Distinct end points, sorted by (x, y) so that their numbering is deterministic.
+    pub(in crate::enclosure::matrix) points: Vec<DVec2>,
+    /// The two end points of each piece.
+    pub(super) ends: Vec<[u32; 2]>,
+    /// Pieces incident to point p: `incident[first[p]..first[p + 1]]`.
+    first: Vec<u32>,
+    incident: Vec<u32>,
+    /// For each piece, the class of the pieces overlapping it on one line (a two-sided
+    /// plate's faces, an occluder lying on a surface), or [`ALONE`].
+    pub(super) class: Vec<u32>,
+    /// Number of surfaces K.
+    pub(super) k: usize,
+}
+
+impl<'a> Geometry<'a> {
+    /// `tol`: distances below it (scene units) count as zero when deciding that two
+    /// pieces lie on one line.
+    pub(in crate::enclosure::matrix) fn new(
+        pieces: &'a [Piece],
+        k: usize,
+        scale: f64,
+        tol: f64,
+    ) -> Self {
+        let mut corners: Vec<(DVec2, u32)> = Vec::with_capacity(2 * pieces.len());
+        for (i, p) in pieces.iter().enumerate() {
+            corners.push((p.a, 2 * i as u32));
+            corners.push((p.b, 2 * i as u32 + 1));
+        }
+        corners.sort_by(|x, y| {
+            (x.0.x.total_cmp(&y.0.x))
+                .then(x.0.y.total_cmp(&y.0.y))
+                .then(x.1.cmp(&y.1))
+        });
+        let mut points = Vec::new();
+        let mut ends = vec![[0u32; 2]; pieces.len()];
+        for (i, &(pt, code)) in corners.iter().enumerate() {
+            if i == 0 || pt != corners[i - 1].0 {
+                points.push(pt);
+            }
+            ends[(code >> 1) as usize][(code & 1) as usize] = (points.len() - 1) as u32;
+        }
+        let mut first = vec![0u32; points.len() + 1];
+        for e in &ends {
+            first[e[0] as usize + 1] += 1;
+            first[e[1] as usize + 1] += 1;
+        }
+        for p in 0..points.len() {
+            first[p + 1] += first[p];
+        }
+        let mut fill = first.clone();
+        let mut incident = vec![0u32; 2 * pieces.len()];
+        for (i, e) in ends.iter().enumerate() {
+            for &p in e {
+                incident[fill[p as usize] as usize] = i as u32;
+                fill[p as usize] += 1;
+            }
+        }
+        let class = coincidence_classes(pieces, scale, tol);
+        Geometry {
+            pieces,
+            points,
+            ends,
+            first,
+            incident,
+            class,
+            k,
+        }
+    }
+
+    /// The pieces with an end at point p.
+    #[inline]
+    pub(super) fn incident(&self, p: u32) -> &[u32] {
+        &self.incident[self.first[p as usize] as usize..self.first[p as usize + 1] as usize]
+    }
+
+    /// The end of piece c that is not p.
+    #[inline]
+    pub(super) fn other(&self, c: u32, p: u32) -> u32 {
+        let e = self.ends[c as usize];
+        if e[0] == p {
+            e[1]
+        } else {
+            e[0]
+        }
+    }
+
+    #[inline]
+    pub(super) fn is_surface(&self, c: u32) -> bool {
+        self.pieces[c as usize].owner != OCCLUDER
+    }
+}
+
+/// Union of the pieces that overlap on one line (over more than a point), each class
+/// named by its smallest piece; [`ALONE`] for a piece with no such partner.
+fn coincidence_classes(pieces: &[Piece], scale: f64, tol: f64) -> Vec<u32> {
+    let raw: Vec<(Segment, u32, f64)> = pieces
+        .iter()
+        .map(|p| (Segment::new(p.a, p.b), p.owner, p.t))
+        .collect();
+    let mut root: Vec<u32> = (0..pieces.len() as u32).collect();
+    fn find(root: &mut [u32], mut x: u32) -> u32 {
+        while root[x as usize] != x {
+            root[x as usize] = root[root[x as usize] as usize];
+            x = root[x as usize];
+        }
+        x
+    }
+    let mut any = vec![false; pieces.len()];
+    for (i, j) in candidate_pairs(&raw, scale) {
+        if overlap_on_one_line(&pieces[i as usize], &pieces[j as usize], tol) {
+            any[i as usize] = true;
+            any[j as usize] = true;
+            let (a, b) = (find(&mut root, i), find(&mut root, j));
+            let (lo, hi) = (a.min(b), a.max(b));
+            root[hi as usize] = lo;
+        }
+    }
+    (0..pieces.len() as u32)
+        .map(|i| {
+            if any[i as usize] {
+                find(&mut root, i)
+            } else {
+                ALONE
+            }
+        })
+        .collect()
+}
+
+/// Whether both ends of each piece are within `tol` of the other's line and their
+/// extents along it overlap by more than `tol`.
+fn overlap_on_one_line(p: &Piece, q: &Piece, tol: f64) -> bool {
+    let on = |s: &Piece, x: DVec2| {
+        let d = s.b - s.a;
+        cross(d, x - s.a).abs() <= tol * length(d)
+    };
+    if !(on(p, q.a) && on(p, q.b) && on(q, p.a) && on(q, p.b)) {
+        return false;
+    }
+    let d = (p.b - p.a) / length(p.b - p.a);
+    let (p0, p1) = (p.a.dot(d), p.b.dot(d));
+    let (q0, q1) = (q.a.dot(d), q.b.dot(d));
+    p0.max(p1).min(q0.max(q1)) - p0.min(p1).max(q0.min(q1)) > tol
+}

@@ -1,0 +1,179 @@
+//! One ρ-slab: the pieces its lines cross, the integral of its width over its life,
+//! and what that integral gives the facing pairs along its lines.
+//!
+//! A slab is the gap between two ends adjacent in the ρ-order. Its set of pieces
+//! changes only when those two ends swap; the ends that bound it change when a
+//! neighbour swaps, which only starts a new *period* of its width
+//! `w(θ) = (q − p)·u(θ)`. The width's integral is summed period by period, and the
+//! pieces' order along the lines is found once per life, on the line through the
+//! middle of its widest period (the pieces never cross inside the slab, so any line
+//! of its life gives the same order).
+
+use super::super::integrate::sinusoid_integral;
+use super::super::pieces::OCCLUDER;
+use super::points::{Geometry, ALONE};
+use crate::geometry::{perp, u, v};
+
+/// One slab between the ends at positions k and k + 1.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Slab {
+    /// The pieces its lines cross (ordered along the lines as of the last flush).
+    pub(super) content: Vec<u32>,
+    /// Start of the current period.
+    since: f64,
+    /// `∫ w dθ` over the life so far.
+    w: f64,
+    /// The widest period so far: its integral, middle direction and bounding ends.
+    best_w: f64,
+    best_theta: f64,
+    best_lo: u32,
+    best_hi: u32,
+}
+
+impl Slab {
+    /// A new life starting at `theta`.
+    pub(super) fn start(&mut self, theta: f64) {
+        self.since = theta;
+        self.w = 0.0;
+        self.best_w = 0.0;
+    }
+
+    /// End the current period at `theta`, bounded by points `lo` and `hi`.
+    #[inline]
+    pub(super) fn close_period(&mut self, g: &Geometry, theta: f64, lo: u32, hi: u32) {
+        if theta > self.since {
+            let d = g.points[hi as usize] - g.points[lo as usize];
+            let x = sinusoid_integral(d, self.since, theta);
+            self.w += x;
+            if x > self.best_w {
+                self.best_w = x;
+                self.best_theta = 0.5 * (self.since + theta);
+                self.best_lo = lo;
+                self.best_hi = hi;
+            }
+        }
+        self.since = theta;
+    }
+}
+
+/// A piece on the line of a flush: its position along the line, then the rank that
+/// orders coincident pieces, then its number.
+#[derive(Clone, Copy, Debug)]
+struct Crossing {
+    pos: f64,
+    rank: u8,
+    id: u32,
+    faces_up: bool,
+}
+
+/// Reused buffer of the flushes.
+#[derive(Default)]
+pub(super) struct FlushScratch {
+    line: Vec<Crossing>,
+}
+
+/// Give the slab's life to its facing pairs: `sums[pair] += V · ∫ w dθ`, with V the
+/// product of the transmittances of the occluders between. `pair` indexes the upper
+/// triangle (see [`pair_index`]).
+pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: &mut [f64]) {
+    if slab.best_w <= 0.0 || slab.content.len() < 2 {
+        return;
+    }
+    if slab.content.iter().filter(|&&c| g.is_surface(c)).count() < 2 {
+        return;
+    }
+    let (uu, vv) = (u(slab.best_theta), v(slab.best_theta));
+    let mid = 0.5 * (g.points[slab.best_lo as usize] + g.points[slab.best_hi as usize]);
+    let rho = mid.dot(uu);
+    sc.line.clear();
+    let mut classes = false;
+    for &c in &slab.content {
+        let [a, b] = g.ends[c as usize];
+        let (pa, pb) = (g.points[a as usize], g.points[b as usize]);
+        let d = pb - pa;
+        let du = d.dot(uu);
+        // Where the line meets the piece: the piece crosses every line of the slab, so
+        // du is not 0 there (the guard only keeps rounding from dividing by it).
+        let pos = if du != 0.0 {
+            pa.dot(vv) + (rho - pa.dot(uu)) / du * d.dot(vv)
+        } else {
+            mid.dot(vv)
+        };
+        let faces_up = perp(d).dot(vv) > 0.0;
+        // From each side the face turned to it comes first: down-facing surfaces, then
+        // occluders, then up-facing surfaces (formats/scene.md, zero thickness).
+        let rank = if !g.is_surface(c) {
+            1
+        } else if faces_up {
+            2
+        } else {
+            0
+        };
+        classes |= g.class[c as usize] != ALONE;
+        sc.line.push(Crossing {
+            pos,
+            rank,
+            id: c,
+            faces_up,
+        });
+    }
+    if classes {
+        // Pieces lying on one another meet the line at one point: give them one
+        // position (the smallest piece's), so that the rank alone orders them.
+        for i in 0..sc.line.len() {
+            let ci = g.class[sc.line[i].id as usize];
+            if ci == ALONE {
+                continue;
+            }
+            let lead = sc
+                .line
+                .iter()
+                .filter(|x| g.class[x.id as usize] == ci)
+                .min_by_key(|x| x.id)
+                .map(|x| x.pos);
+            if let Some(p) = lead {
+                sc.line[i].pos = p;
+            }
+        }
+    }
+    // Stable and adaptive: the stored order is that of the last life, mostly sorted.
+    sc.line.sort_by(|x, y| {
+        x.pos
+            .total_cmp(&y.pos)
+            .then(x.rank.cmp(&y.rank))
+            .then(x.id.cmp(&y.id))
+    });
+    for (slot, x) in slab.content.iter_mut().zip(&sc.line) {
+        *slot = x.id;
+    }
+    let k = g.k;
+    let w = slab.w;
+    let line = &sc.line;
+    for (idx, x) in line.iter().enumerate() {
+        let px = &g.pieces[x.id as usize];
+        if px.owner == OCCLUDER || !x.faces_up {
+            continue;
+        }
+        let mut vis = 1.0;
+        for y in &line[idx + 1..] {
+            let py = &g.pieces[y.id as usize];
+            if py.owner != OCCLUDER {
+                if !y.faces_up && py.owner != px.owner {
+                    let (i, j) = (px.owner.min(py.owner), px.owner.max(py.owner));
+                    sums[pair_index(k, i as usize, j as usize)] += vis * w;
+                }
+                break;
+            }
+            if py.t <= 0.0 {
+                break;
+            }
+            vis *= py.t;
+        }
+    }
+}
+
+/// Index of the pair (i, j), i < j, in the upper triangle of a K × K matrix by rows.
+#[inline]
+pub(super) fn pair_index(k: usize, i: usize, j: usize) -> usize {
+    i * (2 * k - i - 1) / 2 + (j - i - 1)
+}
