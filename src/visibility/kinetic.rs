@@ -28,10 +28,10 @@ const STRETCHES: usize = 16;
 /// A pending swap of the ends at positions k and k+1 at angle `theta` (`stamp` marks
 /// it stale when the pair changed since).
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Swap {
-    pub(crate) theta: f64,
-    pub(crate) k: usize,
-    pub(crate) stamp: u32,
+pub(super) struct Swap {
+    pub(super) theta: f64,
+    pub(super) k: usize,
+    pub(super) stamp: u32,
 }
 
 impl PartialEq for Swap {

@@ -3,10 +3,16 @@
 //! (`visibility::next_swap`) and applied to the one slab between them.
 
 use super::points::Geometry;
-use super::slabs::{flush, FlushScratch, Slab};
-use crate::geometry::{u, v};
-use crate::visibility::{next_swap, Swap};
+use super::slabs::{flush, Direction, FlushScratch, Slab};
+use crate::geometry::{u, v, DVec2};
+use crate::visibility::next_swap;
+use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+
+/// A pending swap: the bits of its θ (θ > 0, so they order as θ does), the position k
+/// (ties go to the lower k, whatever the insertion order) and the stamp that marks it
+/// stale when the pair at k changed since. Sixteen bytes: the heap moves little.
+type Pending = Reverse<(u64, u32, u32)>;
 
 /// The sweep of one stretch `[start, end)` of θ.
 pub(super) struct Stretch<'g, 'a> {
@@ -17,8 +23,9 @@ pub(super) struct Stretch<'g, 'a> {
     /// Slab k lies between positions k and k + 1.
     slabs: Vec<Slab>,
     stamp: Vec<u32>,
-    heap: BinaryHeap<Swap>,
+    heap: BinaryHeap<Pending>,
     end: f64,
+    u_end: DVec2,
     scratch: FlushScratch,
     /// Swaps followed.
     pub(super) swaps: u64,
@@ -56,7 +63,7 @@ impl<'g, 'a> Stretch<'g, 'a> {
                 }
             }
             slab.content.clone_from(&active);
-            slab.start(start);
+            slab.start(Direction::new(start));
         }
         let mut s = Stretch {
             g,
@@ -66,6 +73,7 @@ impl<'g, 'a> Stretch<'g, 'a> {
             stamp: vec![0; n],
             heap: BinaryHeap::new(),
             end,
+            u_end: u(end),
             scratch: FlushScratch::default(),
             swaps: 0,
         };
@@ -82,25 +90,28 @@ impl<'g, 'a> Stretch<'g, 'a> {
         }
         let (lo, hi) = (self.order[k], self.order[k + 1]);
         let d = self.g.points[hi as usize] - self.g.points[lo as usize];
+        // `d·u(θ)` has its zeros π apart and the stretch is shorter: the pair swaps in
+        // it only if it is out of order at the end (most are not; this spares the
+        // angle).
+        if d.dot(self.u_end) >= 0.0 {
+            return;
+        }
         if let Some(theta) = next_swap(d, now, self.end) {
-            self.heap.push(Swap {
-                theta,
-                k,
-                stamp: self.stamp[k],
-            });
+            self.heap
+                .push(Reverse((theta.to_bits(), k as u32, self.stamp[k])));
         }
     }
 
     /// Follow every swap to the end of the stretch, then give every slab its last
     /// life: the integrals of the stretch land in `sums`.
     pub(super) fn run(mut self, sums: &mut [f64]) -> u64 {
-        while let Some(s) = self.heap.pop() {
-            if s.stamp != self.stamp[s.k] {
+        while let Some(Reverse((bits, k, stamp))) = self.heap.pop() {
+            if stamp != self.stamp[k as usize] {
                 continue;
             }
-            self.swap(s.k, s.theta, sums);
+            self.swap(k as usize, f64::from_bits(bits), sums);
         }
-        let end = self.end;
+        let end = Direction::new(self.end);
         for k in 0..self.slabs.len() {
             let (lo, hi) = (self.order[k], self.order[k + 1]);
             let slab = &mut self.slabs[k];
@@ -111,8 +122,9 @@ impl<'g, 'a> Stretch<'g, 'a> {
     }
 
     /// The ends at k and k + 1 swap at `theta`.
-    fn swap(&mut self, k: usize, theta: f64, sums: &mut [f64]) {
+    fn swap(&mut self, k: usize, at: f64, sums: &mut [f64]) {
         let g = self.g;
+        let theta = Direction::new(at);
         let (p, q) = (self.order[k], self.order[k + 1]);
         // The neighbours keep their pieces; only the end that bounds them changes.
         if k > 0 {
@@ -158,8 +170,8 @@ impl<'g, 'a> Stretch<'g, 'a> {
         }
         // The pair just swapped does not swap again within π.
         if k > 0 {
-            self.schedule(k - 1, theta);
+            self.schedule(k - 1, at);
         }
-        self.schedule(k + 1, theta);
+        self.schedule(k + 1, at);
     }
 }

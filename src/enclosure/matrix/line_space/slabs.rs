@@ -9,10 +9,48 @@
 //! middle of its widest period (the pieces never cross inside the slab, so any line
 //! of its life gives the same order).
 
-use super::super::integrate::sinusoid_integral;
 use super::super::pieces::OCCLUDER;
 use super::points::{Geometry, ALONE};
-use crate::geometry::{perp, u, v};
+use crate::geometry::{perp, DVec2};
+
+/// A direction θ with its `u(θ) = (cos θ, sin θ)`, computed once per swap.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Direction {
+    pub(super) theta: f64,
+    pub(super) u: DVec2,
+}
+
+impl Direction {
+    pub(super) fn new(theta: f64) -> Self {
+        let (s, c) = theta.sin_cos();
+        Direction {
+            theta,
+            u: DVec2::new(c, s),
+        }
+    }
+}
+
+/// `tan h` for the half-widths of periods: a stretch is π/64 wide, so h ≤ π/128 and
+/// the series to h¹¹ is good to an ulp; wider h (never in practice) calls `tan`.
+#[inline]
+fn tan_half(h: f64) -> f64 {
+    if h.abs() > 0.03 {
+        return h.tan();
+    }
+    let x = h * h;
+    h * (1.0
+        + x * (1.0 / 3.0
+            + x * (2.0 / 15.0
+                + x * (17.0 / 315.0 + x * (62.0 / 2835.0 + x * (1382.0 / 155_925.0))))))
+}
+
+/// `∫_a^b d·u(θ) dθ = 2 sin h (d·u(m))` with `m = (a + b)/2`, `h = (b − a)/2`, written as
+/// `tan h · d·(u(a) + u(b))` (`u(a) + u(b) = 2 cos h · u(m)`): one series instead of
+/// three trigonometric calls, with the product form's relative accuracy.
+#[inline]
+fn width_integral(d: DVec2, a: &Direction, b: &Direction) -> f64 {
+    tan_half(0.5 * (b.theta - a.theta)) * d.dot(a.u + b.u)
+}
 
 /// One slab between the ends at positions k and k + 1.
 #[derive(Clone, Debug, Default)]
@@ -20,19 +58,20 @@ pub(super) struct Slab {
     /// The pieces its lines cross (ordered along the lines as of the last flush).
     pub(super) content: Vec<u32>,
     /// Start of the current period.
-    since: f64,
+    since: Direction,
     /// `∫ w dθ` over the life so far.
     w: f64,
-    /// The widest period so far: its integral, middle direction and bounding ends.
+    /// The widest period so far: its integral, middle direction (`u(a) + u(b)`, a
+    /// multiple of `u` at its middle, which orders the pieces as well) and bounding ends.
     best_w: f64,
-    best_theta: f64,
+    best_u: DVec2,
     best_lo: u32,
     best_hi: u32,
 }
 
 impl Slab {
     /// A new life starting at `theta`.
-    pub(super) fn start(&mut self, theta: f64) {
+    pub(super) fn start(&mut self, theta: Direction) {
         self.since = theta;
         self.w = 0.0;
         self.best_w = 0.0;
@@ -40,14 +79,14 @@ impl Slab {
 
     /// End the current period at `theta`, bounded by points `lo` and `hi`.
     #[inline]
-    pub(super) fn close_period(&mut self, g: &Geometry, theta: f64, lo: u32, hi: u32) {
-        if theta > self.since {
+    pub(super) fn close_period(&mut self, g: &Geometry, theta: Direction, lo: u32, hi: u32) {
+        if theta.theta > self.since.theta {
             let d = g.points[hi as usize] - g.points[lo as usize];
-            let x = sinusoid_integral(d, self.since, theta);
+            let x = width_integral(d, &self.since, &theta);
             self.w += x;
             if x > self.best_w {
                 self.best_w = x;
-                self.best_theta = 0.5 * (self.since + theta);
+                self.best_u = self.since.u + theta.u;
                 self.best_lo = lo;
                 self.best_hi = hi;
             }
@@ -82,7 +121,8 @@ pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: 
     if slab.content.iter().filter(|&&c| g.is_surface(c)).count() < 2 {
         return;
     }
-    let (uu, vv) = (u(slab.best_theta), v(slab.best_theta));
+    let uu = slab.best_u;
+    let vv = perp(uu);
     let mid = 0.5 * (g.points[slab.best_lo as usize] + g.points[slab.best_hi as usize]);
     let rho = mid.dot(uu);
     sc.line.clear();
