@@ -1,4 +1,5 @@
-//! The all-pairs view-factor matrix (`penumbra::enclosure::matrix`): the goal scenes
+//! The all-pairs view-factor matrix's sampled path (`penumbra::enclosure::matrix`; the
+//! exact sweep is `benches/matrix_exact.rs`): the goal scenes
 //! (`generate::enclosure_walls`, `generate::band_cloud`, as `penumbra scene enclosure`), a box
 //! [−1.2, 2.2] × [0, 2] cut into K wall pieces around n random opaque occluders in the
 //! band y ∈ [0.6, 1.4], x ∈ [−1, 2] (lengths uniform in [0.5, 1.5] × 4.8 / n).
@@ -9,7 +10,7 @@
 //! so they are timed once each, outside criterion's sampling, at `max_error` 1e-3.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penumbra::enclosure::matrix::{compute, MatrixOptions};
+use penumbra::enclosure::matrix::{compute, MatrixOptions, Method};
 use penumbra::scene::generate::{band_cloud, enclosure_walls};
 use std::hint::black_box;
 use std::time::Instant;
@@ -32,6 +33,7 @@ fn scene(
 fn opts(max_error: f64) -> MatrixOptions {
     MatrixOptions {
         max_error: Some(max_error),
+        method: Method::Sampled,
         ..Default::default()
     }
 }

@@ -136,7 +136,13 @@ fn the_bundled_room_agrees_with_ff() {
 fn one_and_two_threads_give_the_same_bits() {
     let walls = box_walls(DVec2::new(-1.2, 0.0), DVec2::new(2.2, 2.0), 24);
     let mut occ = random_segments(150, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), 0.0, 3);
-    occ.extend(random_segments(50, DVec2::new(-1.0, 0.6), DVec2::new(2.0, 1.4), 0.5, 4));
+    occ.extend(random_segments(
+        50,
+        DVec2::new(-1.0, 0.6),
+        DVec2::new(2.0, 1.4),
+        0.5,
+        4,
+    ));
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -258,7 +264,13 @@ fn huge_and_tiny_coordinates() {
     let base = box_walls(DVec2::new(-1.0, 0.0), DVec2::new(2.0, 1.5), 9);
     let occ = random_segments(20, DVec2::new(-0.5, 0.3), DVec2::new(1.5, 1.2), 0.0, 9);
     let want = matrix::compute(&base, &occ, &exact()).unwrap();
-    for (scale, shift) in [(1e-9, 0.0), (1e9, 0.0), (1.0, 1e6), (1e-6, 1e3), (1e140, 0.0)] {
+    for (scale, shift) in [
+        (1e-9, 0.0),
+        (1e9, 0.0),
+        (1.0, 1e6),
+        (1e-6, 1e3),
+        (1e140, 0.0),
+    ] {
         let tr = |p: DVec2| p * scale + DVec2::splat(shift);
         let w: Vec<(String, Segment)> = base
             .iter()
@@ -272,7 +284,10 @@ fn huge_and_tiny_coordinates() {
         // A shift costs digits of the coordinates themselves: shift / scale of them.
         let tol = 1e-12 + 1e-15 * shift / scale;
         for (x, y) in m.f.iter().zip(&want.f) {
-            assert!((x - y).abs() <= tol, "scale {scale}, shift {shift}: {x} vs {y}");
+            assert!(
+                (x - y).abs() <= tol,
+                "scale {scale}, shift {shift}: {x} vs {y}"
+            );
         }
     }
 }
@@ -314,10 +329,10 @@ fn auto_takes_the_exact_sweep_where_cheaper_and_solve_balances_to_rounding() {
         "emitted {emitted}, absorbed {absorbed}"
     );
     // The rule itself: small scenes exact, a huge one sampled, tighter errors favour exact.
-    assert!(matrix::exact_is_cheaper_for(100, 3.0, 1e-5));
-    assert!(!matrix::exact_is_cheaper_for(1_000_000, 3.0, 1e-3));
-    let e = 5000;
-    assert!(
-        !matrix::exact_is_cheaper_for(e, 3.0, 1e-3) || matrix::exact_is_cheaper_for(e, 3.0, 1e-7)
-    );
+    assert!(matrix::exact_is_cheaper_for(100, 1e-5));
+    assert!(!matrix::exact_is_cheaper_for(1_000_000, 1e-3));
+    for e in [150, 2000, 5000, 20_000] {
+        assert!(!matrix::exact_is_cheaper_for(e, 1e-3) || matrix::exact_is_cheaper_for(e, 1e-6));
+    }
+    assert!(!matrix::exact_is_cheaper_for(2000, 1e-3) && matrix::exact_is_cheaper_for(2000, 1e-5));
 }

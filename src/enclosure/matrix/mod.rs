@@ -288,30 +288,28 @@ pub fn compute_scene_with_progress(
     Ok(m)
 }
 
-/// Work per unit of the exact sweep's prediction ([`line_space::predicted_work`], swaps
-/// times pieces per line) relative to one end of one sampled direction times pieces per
-/// line: measured on boxes of walls around occluders (docs/design.md §5.3).
-const EXACT_WORK_PER_SAMPLED: f64 = 1.0;
+/// Time of one swap of the exact sweep over that of one end in one sampled direction
+/// (both grow alike with the pieces per line), measured: 320 ns and 47 ns per end and
+/// final direction, one thread, 40 walls around 1000 occluders (docs/design.md §5.3).
+const SWAP_COST_IN_SAMPLED_ENDS: f64 = 6.8;
 
-/// The cost rule of [`Method::Auto`]: the exact sweep costs about `E²/2 · (1 + d)` (E
-/// end points, d pieces per line), the sampled path about `N · E · (1 + d)` for the
-/// `N` directions it sums over all its passes to reach `max_error`, modelled as
-/// [`sampled_directions`]. The exact sweep is taken when its cost is the smaller.
-pub fn exact_is_cheaper_for(endpoints: usize, pieces_per_line: f64, max_error: f64) -> bool {
+/// The cost rule of [`Method::Auto`]: the exact sweep costs about `E²/2` swaps for `E`
+/// end points, the sampled path about `E` ends for each of [`sampled_directions`] (with
+/// the passes before the last); the exact sweep is taken when it costs less.
+pub fn exact_is_cheaper_for(endpoints: usize, max_error: f64) -> bool {
     let e = endpoints as f64;
-    let exact = EXACT_WORK_PER_SAMPLED * 0.5 * e * e * (1.0 + pieces_per_line);
-    let sampled = sampled_directions(max_error) * e * (1.0 + pieces_per_line);
-    exact <= sampled
+    SWAP_COST_IN_SAMPLED_ENDS * 0.5 * e * e <= sampled_directions(max_error) * e
 }
 
-/// Directions the sampled path sums over all its passes to reach `max_error`, as
-/// measured (docs/design.md §5.3): its error falls like `N^-2`, from 1e-3 at 1024.
+/// Directions of the sampled path's last pass at `max_error`, as measured on boxes of
+/// walls around occluders (512, 4096 and 32768 at 1e-3, 1e-4 and 1e-5): about eight
+/// times as many per decade.
 pub fn sampled_directions(max_error: f64) -> f64 {
-    (1024.0 * (1e-3 / max_error).sqrt()).max(START_DIRECTIONS as f64)
+    (512.0 * (1e-3 / max_error).powf(0.9)).max(START_DIRECTIONS as f64)
 }
 
 fn exact_is_cheaper(g: &line_space::Geometry, max_error: f64) -> bool {
-    exact_is_cheaper_for(g.points.len(), line_space::pieces_per_line(g), max_error)
+    exact_is_cheaper_for(g.points.len(), max_error)
 }
 
 fn checked_max_error(opts: &MatrixOptions) -> Result<f64, MatrixError> {

@@ -3,16 +3,10 @@
 //! (`visibility::next_swap`) and applied to the one slab between them.
 
 use super::points::Geometry;
+use super::queue::RadixQueue;
 use super::slabs::{flush, Direction, FlushScratch, Slab};
 use crate::geometry::{u, v, DVec2};
 use crate::visibility::next_swap;
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
-/// A pending swap: the bits of its θ (θ > 0, so they order as θ does), the position k
-/// (ties go to the lower k, whatever the insertion order) and the stamp that marks it
-/// stale when the pair at k changed since. Sixteen bytes: the heap moves little.
-type Pending = Reverse<(u64, u32, u32)>;
 
 /// The sweep of one stretch `[start, end)` of θ.
 pub(super) struct Stretch<'g, 'a> {
@@ -23,7 +17,7 @@ pub(super) struct Stretch<'g, 'a> {
     /// Slab k lies between positions k and k + 1.
     slabs: Vec<Slab>,
     stamp: Vec<u32>,
-    heap: BinaryHeap<Pending>,
+    queue: RadixQueue,
     end: f64,
     u_end: DVec2,
     scratch: FlushScratch,
@@ -71,7 +65,7 @@ impl<'g, 'a> Stretch<'g, 'a> {
             pos,
             slabs,
             stamp: vec![0; n],
-            heap: BinaryHeap::new(),
+            queue: RadixQueue::new(start.to_bits()),
             end,
             u_end: u(end),
             scratch: FlushScratch::default(),
@@ -97,15 +91,14 @@ impl<'g, 'a> Stretch<'g, 'a> {
             return;
         }
         if let Some(theta) = next_swap(d, now, self.end) {
-            self.heap
-                .push(Reverse((theta.to_bits(), k as u32, self.stamp[k])));
+            self.queue.push((theta.to_bits(), k as u32, self.stamp[k]));
         }
     }
 
     /// Follow every swap to the end of the stretch, then give every slab its last
     /// life: the integrals of the stretch land in `sums`.
     pub(super) fn run(mut self, sums: &mut [f64]) -> u64 {
-        while let Some(Reverse((bits, k, stamp))) = self.heap.pop() {
+        while let Some((bits, k, stamp)) = self.queue.pop() {
             if stamp != self.stamp[k as usize] {
                 continue;
             }

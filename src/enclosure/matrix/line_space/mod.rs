@@ -13,7 +13,7 @@
 //! pieces per line, with memory `O(E d)` for the slabs besides the result.
 //!
 //! Where is what: `points` (distinct ends, incidences, coincident pieces), `events`
-//! (the kinetic order over one stretch of θ), `slabs` (a slab's width integral, and
+//! (the kinetic order over one stretch of θ), `queue` (its pending swaps), `slabs` (a slab's width integral, and
 //! what it gives its pairs).
 //!
 //! θ is cut into a fixed number of stretches, each started with a full sort and summed
@@ -22,6 +22,7 @@
 
 mod events;
 mod points;
+mod queue;
 mod slabs;
 
 use super::integrate::{sum_chunks, FIRST_DIRECTION};
@@ -67,26 +68,4 @@ pub(super) fn exact(
     }
     let err = f.iter().map(|x| ROUNDING * x.abs()).collect();
     (f, err, swaps.into_inner())
-}
-
-/// The mean number of pieces a line meeting the scene's bounding box crosses: by
-/// Cauchy–Crofton, the lines meeting a segment of length ℓ have measure 2ℓ and those
-/// meeting the box its perimeter.
-pub(in crate::enclosure::matrix) fn pieces_per_line(g: &Geometry) -> f64 {
-    let (mut lo, mut hi) = (g.points[0], g.points[0]);
-    for p in &g.points {
-        lo = lo.min(*p);
-        hi = hi.max(*p);
-    }
-    let perimeter = 2.0 * ((hi - lo).x + (hi - lo).y);
-    let total: f64 = g
-        .pieces
-        .iter()
-        .map(|p| 2.0 * crate::geometry::length(p.b - p.a))
-        .sum();
-    if perimeter > 0.0 {
-        total / perimeter
-    } else {
-        0.0
-    }
 }
