@@ -54,7 +54,7 @@ impl Ord for Swap {
 
 /// The first θ in [now, end) at which an end at `p + d` passes below one at `p`
 /// (moving as `q·u(θ)`), or `None`.
-pub(crate) fn next_swap(d: DVec2, now: f64, end: f64) -> Option<f64> {
+pub(super) fn next_swap(d: DVec2, now: f64, end: f64) -> Option<f64> {
     if d == DVec2::ZERO {
         return None; // the same point: never apart, never swapped
     }

@@ -38,8 +38,6 @@ mod tests;
 mod visible;
 
 pub(crate) use direction::Scratch;
-// The matrix's line-space sweep follows its swaps with the same closed-form times.
-pub(crate) use kinetic::next_swap;
 pub(crate) use pieces::{Blocker, CutBox, RequestPieces};
 pub use request::{check_request, ExactError};
 pub(crate) use request::{normal_angle_of_line, Prepared, MIN_SWEPT_S1};

@@ -1,12 +1,16 @@
 //! The kinetic ρ-order of the end points over one stretch of θ: sorted once at its
-//! start, then every change is a swap of two adjacent ends, found in closed form
-//! (`visibility::next_swap`) and applied to the one slab between them.
+//! start, then every change is a swap of two adjacent ends, found in closed form and
+//! applied to the one slab between them.
+//!
+//! On a stretch [a, b) the ends `lo` below `hi` (`d = hi − lo`) differ in ρ by
+//! `d·u(a + t) = d·u(a) cos t + d·v(a) sin t`, which falls through 0 at
+//! `tan t = d·u(a) / (−d·v(a))` when `d·v(a) < 0`, and never on the stretch otherwise
+//! (it is shorter than π/2). The swaps are queued by that κ = tan t.
 
 use super::points::Geometry;
 use super::queue::RadixQueue;
 use super::slabs::{flush, Direction, FlushScratch, Slab};
 use crate::geometry::{u, v, DVec2};
-use crate::visibility::next_swap;
 
 /// The sweep of one stretch `[start, end)` of θ.
 pub(super) struct Stretch<'g, 'a> {
@@ -18,8 +22,10 @@ pub(super) struct Stretch<'g, 'a> {
     slabs: Vec<Slab>,
     stamp: Vec<u32>,
     queue: RadixQueue,
-    end: f64,
-    u_end: DVec2,
+    /// `u(a)`, `v(a)` at the stretch's start; κ at its end.
+    ua: DVec2,
+    va: DVec2,
+    kappa_end: f64,
     scratch: FlushScratch,
     /// Swaps followed.
     pub(super) swaps: u64,
@@ -57,7 +63,7 @@ impl<'g, 'a> Stretch<'g, 'a> {
                 }
             }
             slab.content.clone_from(&active);
-            slab.start(Direction::new(start));
+            slab.start(Direction::new(0.0, uu));
         }
         let mut s = Stretch {
             g,
@@ -65,33 +71,37 @@ impl<'g, 'a> Stretch<'g, 'a> {
             pos,
             slabs,
             stamp: vec![0; n],
-            queue: RadixQueue::new(start.to_bits()),
-            end,
-            u_end: u(end),
+            queue: RadixQueue::new(0),
+            ua: uu,
+            va: vv,
+            kappa_end: (end - start).tan(),
             scratch: FlushScratch::default(),
             swaps: 0,
         };
         for k in 0..n.saturating_sub(1) {
-            s.schedule(k, start);
+            s.schedule(k, 0.0);
         }
         s
     }
 
-    /// Queue the swap of the ends at k and k + 1, if it comes before the end.
+    /// Queue the swap of the ends at k and k + 1, if it comes before the end (at κ
+    /// `now` or later: rounding can leave a pair just out of order, which then swaps
+    /// now).
     fn schedule(&mut self, k: usize, now: f64) {
         if k + 1 >= self.order.len() {
             return;
         }
         let (lo, hi) = (self.order[k], self.order[k + 1]);
         let d = self.g.points[hi as usize] - self.g.points[lo as usize];
-        // `d·u(θ)` has its zeros π apart and the stretch is shorter: the pair swaps in
-        // it only if it is out of order at the end (most are not; this spares the
-        // angle).
-        if d.dot(self.u_end) >= 0.0 {
+        let dv = d.dot(self.va);
+        if dv >= 0.0 {
             return;
         }
-        if let Some(theta) = next_swap(d, now, self.end) {
-            self.queue.push((theta.to_bits(), k as u32, self.stamp[k]));
+        let kappa = d.dot(self.ua) / -dv;
+        if kappa < self.kappa_end {
+            // `+ 0.0` makes a −0 into +0: the queue orders κ ≥ 0 by its bits.
+            let kappa = kappa.max(now) + 0.0;
+            self.queue.push((kappa.to_bits(), k as u32, self.stamp[k]));
         }
     }
 
@@ -104,7 +114,7 @@ impl<'g, 'a> Stretch<'g, 'a> {
             }
             self.swap(k as usize, f64::from_bits(bits), sums);
         }
-        let end = Direction::new(self.end);
+        let end = Direction::new(self.kappa_end, self.ua);
         for k in 0..self.slabs.len() {
             let (lo, hi) = (self.order[k], self.order[k + 1]);
             let slab = &mut self.slabs[k];
@@ -115,9 +125,9 @@ impl<'g, 'a> Stretch<'g, 'a> {
     }
 
     /// The ends at k and k + 1 swap at `theta`.
-    fn swap(&mut self, k: usize, at: f64, sums: &mut [f64]) {
+    fn swap(&mut self, k: usize, kappa: f64, sums: &mut [f64]) {
         let g = self.g;
-        let theta = Direction::new(at);
+        let theta = Direction::new(kappa, self.ua);
         let (p, q) = (self.order[k], self.order[k + 1]);
         // The neighbours keep their pieces; only the end that bounds them changes.
         if k > 0 {
@@ -163,8 +173,8 @@ impl<'g, 'a> Stretch<'g, 'a> {
         }
         // The pair just swapped does not swap again within π.
         if k > 0 {
-            self.schedule(k - 1, at);
+            self.schedule(k - 1, kappa);
         }
-        self.schedule(k + 1, at);
+        self.schedule(k + 1, kappa);
     }
 }

@@ -1,10 +1,10 @@
 //! The pending swaps of a stretch, in a radix heap: the sweep pops them in increasing
-//! θ and every new swap comes at or after the last popped one (`next_swap` returns a
-//! θ no earlier than now), so a monotone queue keyed by θ's bits (θ > 0: they order as
-//! θ does) serves them at a small constant cost per entry, where a binary heap paid a
+//! κ and every new swap comes at or after the last popped one (it is queued no
+//! earlier than now), so a monotone queue keyed by κ's bits (κ ≥ 0: they order as κ
+//! does) serves them at a small constant cost per entry, where a binary heap paid a
 //! full sift for each of the three entries a swap makes stale.
 
-/// A pending swap: θ's bits, the position k, and the stamp that marks it stale.
+/// A pending swap: κ's bits, the position k, and the stamp that marks it stale.
 pub(super) type Pending = (u64, u32, u32);
 
 /// Monotone priority queue on `u64` keys (Ahuja, Mehlhorn, Orlin and Tarjan 1990).

@@ -13,43 +13,34 @@ use super::super::pieces::OCCLUDER;
 use super::points::{Geometry, ALONE};
 use crate::geometry::{perp, DVec2};
 
-/// A direction θ with its `u(θ) = (cos θ, sin θ)`, computed once per swap.
+/// A direction of a stretch [a, b) of θ, as `κ = tan(θ − a)` (which grows with θ
+/// on the stretch, shorter than π/2) and its `u(θ) = (u(a) + κ v(a)) / √(1 + κ²)`:
+/// the swaps come out as κ without an arc tangent, and `u` without a sine.
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Direction {
-    pub(super) theta: f64,
+    pub(super) kappa: f64,
     pub(super) u: DVec2,
 }
 
 impl Direction {
-    pub(super) fn new(theta: f64) -> Self {
-        let (s, c) = theta.sin_cos();
-        Direction {
-            theta,
-            u: DVec2::new(c, s),
-        }
+    /// κ on the stretch whose start has `u(a) = ua`.
+    #[inline]
+    pub(super) fn new(kappa: f64, ua: DVec2) -> Self {
+        let u = (ua + perp(ua) * kappa) / (1.0 + kappa * kappa).sqrt();
+        Direction { kappa, u }
     }
-}
-
-/// `tan h` for the half-widths of periods: a stretch is π/64 wide, so h ≤ π/128 and
-/// the series to h¹¹ is good to an ulp; wider h (never in practice) calls `tan`.
-#[inline]
-fn tan_half(h: f64) -> f64 {
-    if h.abs() > 0.03 {
-        return h.tan();
-    }
-    let x = h * h;
-    h * (1.0
-        + x * (1.0 / 3.0
-            + x * (2.0 / 15.0
-                + x * (17.0 / 315.0 + x * (62.0 / 2835.0 + x * (1382.0 / 155_925.0))))))
 }
 
 /// `∫_a^b d·u(θ) dθ = 2 sin h (d·u(m))` with `m = (a + b)/2`, `h = (b − a)/2`, written as
-/// `tan h · d·(u(a) + u(b))` (`u(a) + u(b) = 2 cos h · u(m)`): one series instead of
-/// three trigonometric calls, with the product form's relative accuracy.
+/// `tan h · d·(u(a) + u(b))` (`u(a) + u(b) = 2 cos h · u(m)`), with `tan 2h` from the
+/// two κ: a few products and one root instead of three trigonometric calls, with the
+/// product form's relative accuracy (an error in a κ moves a swap, which a width
+/// continuous through its swaps does not feel to first order).
 #[inline]
 fn width_integral(d: DVec2, a: &Direction, b: &Direction) -> f64 {
-    tan_half(0.5 * (b.theta - a.theta)) * d.dot(a.u + b.u)
+    let t2 = (b.kappa - a.kappa) / (1.0 + a.kappa * b.kappa);
+    let t = t2 / (1.0 + (1.0 + t2 * t2).sqrt());
+    t * d.dot(a.u + b.u)
 }
 
 /// One slab between the ends at positions k and k + 1.
@@ -80,7 +71,7 @@ impl Slab {
     /// End the current period at `theta`, bounded by points `lo` and `hi`.
     #[inline]
     pub(super) fn close_period(&mut self, g: &Geometry, theta: Direction, lo: u32, hi: u32) {
-        if theta.theta > self.since.theta {
+        if theta.kappa > self.since.kappa {
             let d = g.points[hi as usize] - g.points[lo as usize];
             let x = width_integral(d, &self.since, &theta);
             self.w += x;
