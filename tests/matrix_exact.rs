@@ -190,15 +190,15 @@ fn two_sided_plates_in_any_orientation_and_record_order() {
             assert_eq!(m.get(bi, fi), 0.0);
             // Each face sees its half-space as a lone one-sided surface there would:
             // inside a convex box nothing else is in the way, so crossed strings.
-            for j in 0..k - 2 {
+            for (j, (_, wall)) in s.iter().enumerate().take(k - 2) {
                 for (face, seg) in [(fi, Segment::new(a, b)), (bi, Segment::new(b, a))] {
-                    let want = visibility::crossed_strings(&seg, &s[j].1);
+                    let want = visibility::crossed_strings(&seg, wall);
                     let got = m.get(face, j);
                     assert!(
                         (got - want).abs() <= 1e-12,
                         "angle {ang}, order {reversed_first}: F({face}->{j}) = {got}, {want}"
                     );
-                    let back = visibility::crossed_strings(&s[j].1, &seg);
+                    let back = visibility::crossed_strings(wall, &seg);
                     assert!((m.get(j, face) - back).abs() <= 1e-12);
                 }
             }
