@@ -12,6 +12,11 @@ use std::f64::consts::PI;
 /// Number of chunks of directions: fixed so that the sums do not depend on threads.
 const CHUNKS: usize = 64;
 
+/// Memory the chunks of one wave of [`sum_chunks`] may hold at once, and the arrays a
+/// chunk returns at most (the sampled path's three).
+const WAVE_BYTES: usize = 1 << 28;
+const ARRAYS_PER_CHUNK: usize = 3;
+
 /// `∫_a^b (A cos θ + B sin θ) dθ`, written with half-angle products so that short
 /// intervals do not lose digits to cancellation.
 pub(super) fn sinusoid_integral(s: DVec2, a: f64, b: f64) -> f64 {
@@ -91,7 +96,11 @@ pub(super) fn sum_chunks(
     let mut total: Vec<Vec<f64>> = Vec::new();
     let mut done = 0;
     progress(0, chunks as u64);
-    let wave = rayon::current_num_threads().max(1);
+    // As many chunks at a time as their arrays fit in WAVE_BYTES (at least one per
+    // thread): chunks differ in work (axis-aligned scenes swap in bursts at 0 and
+    // π/2), and a wave of one chunk per thread waits for its slowest.
+    let per_chunk = (len * ARRAYS_PER_CHUNK * std::mem::size_of::<f64>()).max(1);
+    let wave = (WAVE_BYTES / per_chunk).clamp(rayon::current_num_threads().max(1), chunks.max(1));
     let mut c0 = 0;
     while c0 < chunks {
         let c1 = (c0 + wave).min(chunks);
