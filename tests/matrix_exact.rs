@@ -336,3 +336,44 @@ fn auto_takes_the_exact_sweep_where_cheaper_and_solve_balances_to_rounding() {
     }
     assert!(!matrix::exact_is_cheaper_for(2000, 1e-3) && matrix::exact_is_cheaper_for(2000, 1e-5));
 }
+
+#[test]
+fn cli_method_flags_and_json_report_the_path_taken() {
+    let dir = std::env::temp_dir().join(format!("penumbra-matrix-exact-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("square.scene");
+    std::fs::write(
+        &scene,
+        "#penumbra-scene 2\nenclosure=1\n0 0 1 0 name=a\n1 0 1 1 name=b\n1 1 0 1 name=c\n0 1 0 0 name=d\n\
+         0.4 0.4 0.6 0.6 0.5\n",
+    )
+    .unwrap();
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_penumbra"))
+            .arg("matrix")
+            .arg(&scene)
+            .arg("--json")
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    for (extra, exact, method) in [
+        (&[][..], true, "auto"),
+        (&["--exact"][..], true, "exact"),
+        (&["--sampled", "--max-error", "1e-3"][..], false, "sampled"),
+    ] {
+        let out = run(extra);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["exact"], exact, "{extra:?}");
+        assert_eq!(v["method"], method, "{extra:?}");
+    }
+    let out = run(&["--exact", "--sampled"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
