@@ -13,8 +13,8 @@ use super::slabs::{flush, Direction, FlushScratch, Slab};
 use crate::geometry::{u, v, DVec2};
 
 /// The sweep of one stretch `[start, end)` of θ.
-pub(super) struct Stretch<'g, 'a> {
-    g: &'g Geometry<'a>,
+pub(super) struct Stretch<'g> {
+    g: &'g Geometry,
     /// Point at each position of the ρ-order, and position of each point.
     order: Vec<u32>,
     pos: Vec<u32>,
@@ -31,9 +31,9 @@ pub(super) struct Stretch<'g, 'a> {
     pub(super) swaps: u64,
 }
 
-impl<'g, 'a> Stretch<'g, 'a> {
+impl<'g> Stretch<'g> {
     /// The order at `start` and every slab's pieces there.
-    pub(super) fn new(g: &'g Geometry<'a>, start: f64, end: f64) -> Self {
+    pub(super) fn new(g: &'g Geometry, start: f64, end: f64) -> Self {
         let n = g.points.len();
         let (uu, vv) = (u(start), v(start));
         let mut order: Vec<u32> = (0..n as u32).collect();

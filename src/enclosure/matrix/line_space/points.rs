@@ -2,15 +2,26 @@
 //! are one point, so that a closed polygon's walls meet at one end of the ρ-order), the
 //! pieces incident to each, and the classes of pieces that lie on one another.
 
-use super::super::pieces::{candidate_pairs, Piece, OCCLUDER};
+use super::super::pieces::{candidate_pairs, Piece};
 use crate::geometry::{cross, length, DVec2, Segment};
 
 /// No coincident partner: the piece is alone on its stretch of line.
 pub(super) const ALONE: u32 = u32::MAX;
 
+/// What a flush reads of a piece, in one record: its start and direction, owner,
+/// transmittance and coincidence class (the pieces, ends and points arrays apart cost
+/// a cache miss each).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Crossed {
+    pub(super) a: DVec2,
+    pub(super) d: DVec2,
+    pub(super) t: f64,
+    pub(super) owner: u32,
+    pub(super) class: u32,
+}
+
 /// Points, incidences and coincidence classes of the pieces.
-pub(in crate::enclosure::matrix) struct Geometry<'a> {
-    pub(super) pieces: &'a [Piece],
+pub(in crate::enclosure::matrix) struct Geometry {
     /// Distinct end points, sorted by (x, y) so that their numbering is deterministic.
     pub(in crate::enclosure::matrix) points: Vec<DVec2>,
     /// The two end points of each piece.
@@ -21,15 +32,17 @@ pub(in crate::enclosure::matrix) struct Geometry<'a> {
     /// For each piece, the class of the pieces overlapping it on one line (a two-sided
     /// plate's faces, an occluder lying on a surface), or [`ALONE`].
     pub(super) class: Vec<u32>,
+    /// Per piece, what a flush reads.
+    pub(super) crossed: Vec<Crossed>,
     /// Number of surfaces K.
     pub(super) k: usize,
 }
 
-impl<'a> Geometry<'a> {
+impl Geometry {
     /// `tol`: distances below it (scene units) count as zero when deciding that two
     /// pieces lie on one line.
     pub(in crate::enclosure::matrix) fn new(
-        pieces: &'a [Piece],
+        pieces: &[Piece],
         k: usize,
         scale: f64,
         tol: f64,
@@ -69,13 +82,24 @@ impl<'a> Geometry<'a> {
             }
         }
         let class = coincidence_classes(pieces, scale, tol);
+        let crossed = pieces
+            .iter()
+            .zip(&class)
+            .map(|(p, &class)| Crossed {
+                a: p.a,
+                d: p.b - p.a,
+                t: p.t,
+                owner: p.owner,
+                class,
+            })
+            .collect();
         Geometry {
-            pieces,
             points,
             ends,
             first,
             incident,
             class,
+            crossed,
             k,
         }
     }
@@ -95,11 +119,6 @@ impl<'a> Geometry<'a> {
         } else {
             e[0]
         }
-    }
-
-    #[inline]
-    pub(super) fn is_surface(&self, c: u32) -> bool {
-        self.pieces[c as usize].owner != OCCLUDER
     }
 }
 

@@ -109,44 +109,44 @@ pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: 
     if slab.best_w <= 0.0 || slab.content.len() < 2 {
         return;
     }
-    if slab.content.iter().filter(|&&c| g.is_surface(c)).count() < 2 {
-        return;
-    }
     let uu = slab.best_u;
     let vv = perp(uu);
     let mid = 0.5 * (g.points[slab.best_lo as usize] + g.points[slab.best_hi as usize]);
     let rho = mid.dot(uu);
     sc.line.clear();
     let mut classes = false;
+    let mut surfaces = 0;
     for &c in &slab.content {
-        let [a, b] = g.ends[c as usize];
-        let (pa, pb) = (g.points[a as usize], g.points[b as usize]);
-        let d = pb - pa;
-        let du = d.dot(uu);
+        let x = &g.crossed[c as usize];
+        let du = x.d.dot(uu);
         // Where the line meets the piece: the piece crosses every line of the slab, so
         // du is not 0 there (the guard only keeps rounding from dividing by it).
         let pos = if du != 0.0 {
-            pa.dot(vv) + (rho - pa.dot(uu)) / du * d.dot(vv)
+            x.a.dot(vv) + (rho - x.a.dot(uu)) / du * x.d.dot(vv)
         } else {
             mid.dot(vv)
         };
-        let faces_up = perp(d).dot(vv) > 0.0;
+        let faces_up = perp(x.d).dot(vv) > 0.0;
         // From each side the face turned to it comes first: down-facing surfaces, then
-        // occluders, then up-facing surfaces (formats/scene.md, zero thickness).
-        let rank = if !g.is_surface(c) {
+        // occluders, then up-facing surfaces (docs/design.md §5.3, zero thickness).
+        let rank = if x.owner == OCCLUDER {
             1
         } else if faces_up {
             2
         } else {
             0
         };
-        classes |= g.class[c as usize] != ALONE;
+        surfaces += (x.owner != OCCLUDER) as usize;
+        classes |= x.class != ALONE;
         sc.line.push(Crossing {
             pos,
             rank,
             id: c,
             faces_up,
         });
+    }
+    if surfaces < 2 {
+        return;
     }
     if classes {
         // Pieces lying on one another meet the line at one point: give them one
@@ -181,13 +181,13 @@ pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: 
     let w = slab.w;
     let line = &sc.line;
     for (idx, x) in line.iter().enumerate() {
-        let px = &g.pieces[x.id as usize];
+        let px = &g.crossed[x.id as usize];
         if px.owner == OCCLUDER || !x.faces_up {
             continue;
         }
         let mut vis = 1.0;
         for y in &line[idx + 1..] {
-            let py = &g.pieces[y.id as usize];
+            let py = &g.crossed[y.id as usize];
             if py.owner != OCCLUDER {
                 if !y.faces_up && py.owner != px.owner {
                     let (i, j) = (px.owner.min(py.owner), px.owner.max(py.owner));
