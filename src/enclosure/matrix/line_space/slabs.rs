@@ -31,6 +31,21 @@ impl Direction {
     }
 }
 
+/// `tan h` from `T = tan 2h`, `T / (1 + √(1 + T²))`: on a stretch T ≤ tan(π/64), where
+/// the series in `T²` to its sixth term is good to an ulp without the root; larger T
+/// (a stretch of more than π/64) takes the root.
+#[inline]
+fn half_tangent(t2: f64) -> f64 {
+    let s = t2 * t2;
+    if s > 2.5e-3 {
+        return t2 / (1.0 + (1.0 + s).sqrt());
+    }
+    // 1 / (1 + √(1 + s)) = 1/2 − s/8 + s²/16 − 5s³/128 + 7s⁴/256 − 21s⁵/1024 + …
+    t2 * (0.5
+        + s * (-0.125
+            + s * (0.0625 + s * (-5.0 / 128.0 + s * (7.0 / 256.0 + s * (-21.0 / 1024.0))))))
+}
+
 /// `∫_a^b d·u(θ) dθ = 2 sin h (d·u(m))` with `m = (a + b)/2`, `h = (b − a)/2`, written as
 /// `tan h · d·(u(a) + u(b))` (`u(a) + u(b) = 2 cos h · u(m)`), with `tan 2h` from the
 /// two κ: a few products and one root instead of three trigonometric calls, with the
@@ -39,8 +54,7 @@ impl Direction {
 #[inline]
 fn width_integral(d: DVec2, a: &Direction, b: &Direction) -> f64 {
     let t2 = (b.kappa - a.kappa) / (1.0 + a.kappa * b.kappa);
-    let t = t2 / (1.0 + (1.0 + t2 * t2).sqrt());
-    t * d.dot(a.u + b.u)
+    half_tangent(t2) * d.dot(a.u + b.u)
 }
 
 /// One slab between the ends at positions k and k + 1.
