@@ -329,12 +329,19 @@ fn auto_takes_the_exact_sweep_where_cheaper_and_solve_balances_to_rounding() {
         "emitted {emitted}, absorbed {absorbed}"
     );
     // The rule itself: small scenes exact, a huge one sampled, tighter errors favour exact.
-    assert!(matrix::exact_is_cheaper_for(100, 1e-5));
-    assert!(!matrix::exact_is_cheaper_for(1_000_000, 1e-3));
+    assert!(matrix::exact_is_cheaper_for(100, 10, 1e-5));
+    assert!(!matrix::exact_is_cheaper_for(1_000_000, 100, 1e-3));
     for e in [150, 2000, 5000, 20_000] {
-        assert!(!matrix::exact_is_cheaper_for(e, 1e-3) || matrix::exact_is_cheaper_for(e, 1e-6));
+        assert!(
+            !matrix::exact_is_cheaper_for(e, 40, 1e-3) || matrix::exact_is_cheaper_for(e, 40, 1e-6)
+        );
     }
-    assert!(!matrix::exact_is_cheaper_for(2000, 1e-3) && matrix::exact_is_cheaper_for(2000, 1e-5));
+    // As measured (docs/design.md §5.3): 40 walls around 1000 occluders (2040 ends)
+    // sample faster at 1e-3 and go exact at 1e-5; 4000 walls around 1000 occluders
+    // (6000 ends) go exact even at 1e-3 (8 s against 59 s sampled).
+    assert!(!matrix::exact_is_cheaper_for(2040, 40, 1e-3));
+    assert!(matrix::exact_is_cheaper_for(2040, 40, 1e-5));
+    assert!(matrix::exact_is_cheaper_for(6000, 4000, 1e-3));
 }
 
 #[test]

@@ -26,7 +26,7 @@
 //! one kinetic sweep of all of line space, and integrates each slab between adjacent
 //! ends in closed form: exact up to rounding at `O(E² d)` for `E` end points and `d`
 //! pieces per line. [`Method::Auto`] takes it wherever that is predicted to cost less
-//! than sampling to the requested error ([`exact_is_cheaper`]).
+//! than sampling to the requested error ([`exact_is_cheaper_for`]).
 //!
 //! Work is split into a fixed number of chunks of directions that depend only on N;
 //! their sums are added in chunk order, so the result does not depend on the number of
@@ -106,7 +106,7 @@ fn compute_grouped(
     let exact = match opts.method {
         Method::Exact => true,
         Method::Sampled => false,
-        Method::Auto => exact_is_cheaper(&geometry, max_error),
+        Method::Auto => exact_is_cheaper_for(geometry.points.len(), k, max_error),
     };
     let (f, error_estimate, directions) = if exact {
         let e = geometry.points.len();
@@ -289,27 +289,35 @@ pub fn compute_scene_with_progress(
 }
 
 /// Time of one swap of the exact sweep over that of one end in one sampled direction
-/// (both grow alike with the pieces per line), measured: 320 ns and 47 ns per end and
-/// final direction, one thread, 40 walls around 1000 occluders (docs/design.md §5.3).
-const SWAP_COST_IN_SAMPLED_ENDS: f64 = 6.8;
+/// (both grow alike with the pieces per line), measured: 290 ns a swap and 68 ns per
+/// end and final direction (with the passes before it), one thread, 40 walls around
+/// 1000 occluders, where the two paths then cost the same at 1e-4 (docs/design.md §5.3).
+const SWAP_COST_IN_SAMPLED_ENDS: f64 = 4.3;
 
-/// The cost rule of [`Method::Auto`]: the exact sweep costs about `E²/2` swaps for `E`
-/// end points, the sampled path about `E` ends for each of [`sampled_directions`] (with
-/// the passes before the last); the exact sweep is taken when it costs less.
-pub fn exact_is_cheaper_for(endpoints: usize, max_error: f64) -> bool {
-    let e = endpoints as f64;
-    SWAP_COST_IN_SAMPLED_ENDS * 0.5 * e * e <= sampled_directions(max_error) * e
+/// The sampled path's work on its K × K arrays (each of 64 chunks holds three, summed
+/// in each of its passes), per K², in units of one end of one sampled direction:
+/// about 1 µs per K² over all passes against 68 ns per end.
+const SAMPLED_ARRAYS_IN_ENDS: f64 = 15.0;
+
+/// The cost rule of [`Method::Auto`] for `E` end points and K surfaces: the exact sweep
+/// costs about `E²/2` swaps; the sampled path about `E` ends for each of
+/// [`sampled_directions`] plus its K × K arrays. The exact sweep is taken when it costs
+/// less.
+pub fn exact_is_cheaper_for(endpoints: usize, surfaces: usize, max_error: f64) -> bool {
+    let (e, k) = (endpoints as f64, surfaces as f64);
+    let exact = SWAP_COST_IN_SAMPLED_ENDS * 0.5 * e * e;
+    let sampled = sampled_directions(max_error, surfaces) * e + SAMPLED_ARRAYS_IN_ENDS * k * k;
+    exact <= sampled
 }
 
-/// Directions of the sampled path's last pass at `max_error`, as measured on boxes of
-/// walls around occluders (512, 4096 and 32768 at 1e-3, 1e-4 and 1e-5): about eight
-/// times as many per decade.
-pub fn sampled_directions(max_error: f64) -> f64 {
-    (512.0 * (1e-3 / max_error).powf(0.9)).max(START_DIRECTIONS as f64)
-}
-
-fn exact_is_cheaper(g: &line_space::Geometry, max_error: f64) -> bool {
-    exact_is_cheaper_for(g.points.len(), max_error)
+/// Directions of the sampled path's last pass at `max_error` for K surfaces, as
+/// measured on boxes of walls around occluders: 512, 4096 and 32768 at 1e-3, 1e-4 and
+/// 1e-5 with 40 walls (about eight times as many per decade), and 4096 at 1e-3 with
+/// 4000 walls (shorter walls need finer directions, about `K^0.45`).
+pub fn sampled_directions(max_error: f64, surfaces: usize) -> f64 {
+    let k = surfaces.max(1) as f64;
+    (512.0 * (1e-3 / max_error).powf(0.9) * (k / 40.0).max(1.0).powf(0.45))
+        .max(START_DIRECTIONS as f64)
 }
 
 fn checked_max_error(opts: &MatrixOptions) -> Result<f64, MatrixError> {

@@ -16,7 +16,7 @@ pub struct MatrixOptions {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Method {
     /// The exact sweep where it is predicted to cost less than sampling to `max_error`
-    /// (see [`exact_is_cheaper`](super::exact_is_cheaper)), the sampled path elsewhere.
+    /// (see [`exact_is_cheaper_for`](super::exact_is_cheaper_for)), the sampled path elsewhere.
     #[default]
     Auto,
     /// The kinetic sweep of line space: exact up to rounding, `O(E² d)` for `E` end

@@ -191,9 +191,12 @@ pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: 
     for (slot, x) in slab.content.iter_mut().zip(&sc.line) {
         *slot = x.id;
     }
+    give_to_pairs(g, &sc.line, slab.w, sums);
+}
+
+/// `sums[pair] += V · w` for every facing pair along `line` (sorted along it).
+fn give_to_pairs(g: &Geometry, line: &[Crossing], w: f64, sums: &mut [f64]) {
     let k = g.k;
-    let w = slab.w;
-    let line = &sc.line;
     for (idx, x) in line.iter().enumerate() {
         let px = &g.crossed[x.id as usize];
         if px.owner == OCCLUDER || !x.faces_up {
