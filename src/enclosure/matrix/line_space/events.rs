@@ -124,7 +124,7 @@ impl<'g> Stretch<'g> {
         self.swaps
     }
 
-    /// The ends at k and k + 1 swap at `theta`.
+    /// The ends at k and k + 1 swap at `kappa`.
     fn swap(&mut self, k: usize, kappa: f64, sums: &mut [f64]) {
         let g = self.g;
         let theta = Direction::new(kappa, self.ua);
@@ -171,7 +171,8 @@ impl<'g> Stretch<'g> {
                 self.stamp[j] = self.stamp[j].wrapping_add(1);
             }
         }
-        // The pair just swapped does not swap again within π.
+        // The pair just swapped does not swap again on the stretch (its d·v(a) is now
+        // positive): only its neighbours get new swaps.
         if k > 0 {
             self.schedule(k - 1, kappa);
         }
