@@ -115,8 +115,8 @@ fn library_closure_refuses_rows_its_estimate_does_not_explain() {
         &b,
         &MatrixOptions {
             max_error: Some(1e-3),
+            method: matrix::Method::Sampled,
             enforce: Some(Enforce::Closure),
-            ..Default::default()
         },
     )
     .unwrap();
@@ -133,6 +133,7 @@ fn a_row_above_one_is_a_defect_even_with_absorbing_occluders() {
         lengths: vec![1.0, 1.0],
         f: vec![0.0, 1.5, 0.5, 0.0],
         error_estimate: vec![0.0, 0.1, 0.1, 0.0],
+        exact: false,
         directions: 0,
         time_s: 0.0,
     };

@@ -69,6 +69,7 @@ fn cluttered_box() -> Matrix {
         &occ,
         &MatrixOptions {
             max_error: Some(1e-4),
+            method: matrix::Method::Sampled,
             ..Default::default()
         },
     )
@@ -241,6 +242,7 @@ fn combined_surfaces_beyond_the_limit_are_accumulated_as_unions() {
         &scene,
         &MatrixOptions {
             max_error: Some(1e-3),
+            method: matrix::Method::Sampled,
             ..Default::default()
         },
     )
@@ -264,7 +266,7 @@ fn combined_surfaces_beyond_the_limit_are_accumulated_as_unions() {
     }
     // The exact path combines the surfaces' own matrix, so it is held to the limit.
     let exact = MatrixOptions {
-        exact: true,
+        method: matrix::Method::Exact,
         ..Default::default()
     };
     assert!(matches!(
@@ -285,10 +287,11 @@ fn a_union_sees_itself_where_its_members_see_each_other() {
     for opts in [
         MatrixOptions {
             max_error: Some(1e-6),
+            method: matrix::Method::Sampled,
             ..Default::default()
         },
         MatrixOptions {
-            exact: true,
+            method: matrix::Method::Exact,
             ..Default::default()
         },
     ] {

@@ -94,13 +94,14 @@ fn every_view2d_test_file_imports_and_matches_ff_pair_by_pair() {
         let s = imported(name);
         let (surfaces, occluders) = parts(&s);
         let exact = MatrixOptions {
-            exact: true,
+            method: matrix::Method::Exact,
             ..Default::default()
         };
         let m = matrix::compute(&surfaces, &occluders, &exact).unwrap();
         check(name, &s, &m, 1e-12);
         let sampled = MatrixOptions {
             max_error: Some(1e-7),
+            method: matrix::Method::Sampled,
             ..Default::default()
         };
         let m = matrix::compute(&surfaces, &occluders, &sampled).unwrap();
@@ -123,7 +124,7 @@ fn view2d_enclosures_close_to_rounding() {
         let m = matrix::compute_scene(
             &s,
             &MatrixOptions {
-                exact: true,
+                method: matrix::Method::Exact,
                 ..Default::default()
             },
         )
@@ -168,7 +169,7 @@ fn two_sided_records_import_as_plates_and_the_dropped_obs_record_changes_nothing
     let (scene_text, plate) = convert(&text, "plate.vs2").unwrap();
     assert!(scene_text.contains("O 7 dropped"), "{scene_text}");
     let exact = MatrixOptions {
-        exact: true,
+        method: matrix::Method::Exact,
         ..Default::default()
     };
     let without = matrix::compute_scene(&plate, &exact).unwrap();

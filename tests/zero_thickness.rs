@@ -17,7 +17,7 @@ use proptest::prelude::*;
 
 fn exact() -> MatrixOptions {
     MatrixOptions {
-        exact: true,
+        method: matrix::Method::Exact,
         ..Default::default()
     }
 }
@@ -25,6 +25,7 @@ fn exact() -> MatrixOptions {
 fn sampled(e: f64) -> MatrixOptions {
     MatrixOptions {
         max_error: Some(e),
+        method: matrix::Method::Sampled,
         ..Default::default()
     }
 }

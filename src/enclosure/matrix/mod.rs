@@ -22,11 +22,11 @@
 //! is the per-entry error estimate, and N doubles until every estimate is below the
 //! requested `max_error`.
 //!
-//! `exact: true` cuts θ at every direction through two endpoints instead: between two
-//! such directions the order of every end is fixed, so one sweep at the panel's middle
-//! gives the sinusoid of every pair on the whole panel, integrated in closed form. That
-//! is exact up to rounding but costs `E²/2` sweeps for `E` endpoints, so it is for
-//! small enclosures and for checking the fast path.
+//! The exact path (`line_space`) follows instead every swap of two adjacent ends in
+//! one kinetic sweep of all of line space, and integrates each slab between adjacent
+//! ends in closed form: exact up to rounding at `O(E² d)` for `E` end points and `d`
+//! pieces per line. [`Method::Auto`] takes it wherever that is predicted to cost less
+//! than sampling to the requested error ([`exact_is_cheaper_for`]).
 //!
 //! Work is split into a fixed number of chunks of directions that depend only on N;
 //! their sums are added in chunk order, so the result does not depend on the number of
@@ -39,6 +39,7 @@ mod error;
 mod groups;
 mod integrate;
 mod limits;
+mod line_space;
 mod model;
 mod pieces;
 mod sweeper;
@@ -49,7 +50,7 @@ pub use closure::{enclosure_defects, RowDefect, ROW_SUM_SLACK};
 pub use error::MatrixError;
 pub use limits::{MAX_SURFACES, WORKING_BYTES_PER_ENTRY};
 pub use model::{
-    Enforce, Matrix, MatrixOptions, DEFAULT_MAX_ERROR, MAX_DIRECTIONS, MAX_EXACT_PANELS,
+    Enforce, Matrix, MatrixOptions, Method, DEFAULT_MAX_ERROR, MAX_DIRECTIONS, MAX_EXACT_SWAPS,
     START_DIRECTIONS,
 };
 
@@ -104,28 +105,61 @@ fn compute_grouped(
     let start = Instant::now();
     let max_error = checked_max_error(opts)?;
     check_inputs(surfaces, occluders, opts)?;
-    let acc = groups::Accumulated::new(surfaces, groups.filter(|_| !opts.exact));
-    let k = acc.lengths.len();
-    limits::check_dense(k)?;
-    let (raw, scale) = local_segments(surfaces, occluders, &acc.owner);
+    // The path is chosen on the surfaces' own pieces: the exact sweep reports every
+    // surface (the caller combines), the sampled one accumulates the unions.
+    let each = groups::Accumulated::new(surfaces, None);
+    let (raw, scale) = local_segments(surfaces, occluders, &each.owner);
     let pieces = split_at_crossings(&raw, REL_SLACK * scale, scale);
-    let lengths = acc.lengths;
-    let sweeper = Sweeper {
-        pieces: &pieces,
-        k,
-        tol: REL_SLACK * scale,
+    let geometry = line_space::Geometry::new(&pieces, each.lengths.len(), scale, REL_SLACK * scale);
+    let exact = match opts.method {
+        Method::Exact => true,
+        Method::Sampled => false,
+        // The exact sweep reports every surface densely: past the cap, only the
+        // sampled path (accumulating unions) can answer.
+        Method::Auto => {
+            limits::check_dense(surfaces.len()).is_ok()
+                && exact_is_cheaper_for(geometry.points.len(), surfaces.len(), max_error)
+        }
     };
-    let (sums, errs, directions) = if opts.exact {
-        integrate::exact(&sweeper, progress)?
+    let (acc, f, error_estimate, directions) = if exact {
+        limits::check_dense(each.lengths.len())?;
+        let e = geometry.points.len();
+        let swaps = (e as u64) * (e as u64).saturating_sub(1) / 2;
+        if swaps > MAX_EXACT_SWAPS {
+            return Err(MatrixError::ExactTooLarge {
+                swaps,
+                endpoints: e,
+                limit: MAX_EXACT_SWAPS,
+            });
+        }
+        let (f, err, swaps) = line_space::exact(&geometry, &each.lengths, progress);
+        (each, f, err, swaps as usize)
     } else {
-        integrate::adaptive(&sweeper, &lengths, max_error, progress)?
+        drop(geometry);
+        let acc = groups::Accumulated::new(surfaces, groups);
+        let k = acc.lengths.len();
+        limits::check_dense(k)?;
+        let pieces = if acc.unions {
+            let (raw, scale) = local_segments(surfaces, occluders, &acc.owner);
+            split_at_crossings(&raw, REL_SLACK * scale, scale)
+        } else {
+            pieces
+        };
+        let sweeper = Sweeper {
+            pieces: &pieces,
+            k,
+            tol: REL_SLACK * scale,
+        };
+        let (sums, errs, n) = integrate::adaptive(&sweeper, &acc.lengths, max_error, progress)?;
+        let (f, err) = per_surface(k, &acc.lengths, &sums, &errs, acc.unions);
+        (acc, f, err, n)
     };
-    let (f, error_estimate) = per_surface(k, &lengths, &sums, &errs, acc.unions);
     let mut m = Matrix {
         names: acc.names,
-        lengths,
+        lengths: acc.lengths,
         f,
         error_estimate,
+        exact,
         directions,
         time_s: 0.0,
     };
@@ -281,17 +315,50 @@ pub fn compute_scene_with_progress(
     };
     let groups = surface_groups(scene);
     let raw = compute_grouped(&list, &occluders, &inner, Some(&groups), progress)?;
-    // The fast path accumulated the unions already.
-    let mut m = if opts.exact {
-        combine(&raw, &groups)
+    // The sampled path accumulated the unions already; the exact one reports surfaces.
+    let time_s = raw.time_s;
+    let mut m = if raw.exact {
+        combine(raw, &groups)
     } else {
-        raw.clone()
+        raw
     };
     if let Some(e) = opts.enforce {
         enforce(&mut m, e)?;
     }
-    m.time_s = raw.time_s;
+    m.time_s = time_s;
     Ok(m)
+}
+
+/// Time of one swap of the exact sweep over that of one end in one sampled direction
+/// (both grow alike with the pieces per line), measured: 290 ns a swap and 68 ns per
+/// end and final direction (with the passes before it), one thread, 40 walls around
+/// 1000 occluders, where the two paths then cost the same at 1e-4 (docs/design.md §5.3).
+const SWAP_COST_IN_SAMPLED_ENDS: f64 = 4.3;
+
+/// The sampled path's work on its K × K arrays (each of 64 chunks holds three, summed
+/// in each of its passes), per K², in units of one end of one sampled direction:
+/// about 1 µs per K² over all passes against 68 ns per end.
+const SAMPLED_ARRAYS_IN_ENDS: f64 = 15.0;
+
+/// The cost rule of [`Method::Auto`] for `E` end points and K surfaces: the exact sweep
+/// costs about `E²/2` swaps; the sampled path about `E` ends for each of
+/// [`sampled_directions`] plus its K × K arrays. The exact sweep is taken when it costs
+/// less.
+pub fn exact_is_cheaper_for(endpoints: usize, surfaces: usize, max_error: f64) -> bool {
+    let (e, k) = (endpoints as f64, surfaces as f64);
+    let exact = SWAP_COST_IN_SAMPLED_ENDS * 0.5 * e * e;
+    let sampled = sampled_directions(max_error, surfaces) * e + SAMPLED_ARRAYS_IN_ENDS * k * k;
+    exact <= sampled
+}
+
+/// Directions of the sampled path's last pass at `max_error` for K surfaces, as
+/// measured on boxes of walls around occluders: 512, 4096 and 32768 at 1e-3, 1e-4 and
+/// 1e-5 with 40 walls (about eight times as many per decade), and 4096 at 1e-3 with
+/// 4000 walls (shorter walls need finer directions, about `K^0.45`).
+pub fn sampled_directions(max_error: f64, surfaces: usize) -> f64 {
+    let k = surfaces.max(1) as f64;
+    (512.0 * (1e-3 / max_error).powf(0.9) * (k / 40.0).max(1.0).powf(0.45))
+        .max(START_DIRECTIONS as f64)
 }
 
 fn checked_max_error(opts: &MatrixOptions) -> Result<f64, MatrixError> {

@@ -1,0 +1,265 @@
+//! One ρ-slab: the pieces its lines cross, the integral of its width over its life,
+//! and what that integral gives the facing pairs along its lines.
+//!
+//! A slab is the gap between two ends adjacent in the ρ-order. Its set of pieces
+//! changes only when those two ends swap; the ends that bound it change when a
+//! neighbour swaps, which only starts a new *period* of its width
+//! `w(θ) = (q − p)·u(θ)`. The width's integral is summed period by period, and the
+//! pieces' order along the lines is found once per life, on the line through the
+//! middle of its widest period (the pieces never cross inside the slab, so any line
+//! of its life gives the same order).
+
+use super::super::pieces::OCCLUDER;
+use super::points::{Geometry, ALONE};
+use crate::geometry::{perp, DVec2};
+
+/// A direction of a stretch [a, b) of θ, as `κ = tan(θ − a)` (which grows with θ
+/// on the stretch, shorter than π/2) and its `u(θ) = (u(a) + κ v(a)) / √(1 + κ²)`:
+/// the swaps come out as κ without an arc tangent, and `u` without a sine.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Direction {
+    pub(super) kappa: f64,
+    pub(super) u: DVec2,
+}
+
+impl Direction {
+    /// κ on the stretch whose start has `u(a) = ua`.
+    #[inline]
+    pub(super) fn new(kappa: f64, ua: DVec2) -> Self {
+        let u = (ua + perp(ua) * kappa) / (1.0 + kappa * kappa).sqrt();
+        Direction { kappa, u }
+    }
+}
+
+/// `tan h` from `T = tan 2h`, `T / (1 + √(1 + T²))`: on a stretch T ≤ tan(π/64), where
+/// the series in `T²` to its sixth term is good to an ulp without the root; larger T
+/// (a stretch of more than π/64) takes the root.
+#[inline]
+fn half_tangent(t2: f64) -> f64 {
+    let s = t2 * t2;
+    if s > 2.5e-3 {
+        return t2 / (1.0 + (1.0 + s).sqrt());
+    }
+    // 1 / (1 + √(1 + s)) = 1/2 − s/8 + s²/16 − 5s³/128 + 7s⁴/256 − 21s⁵/1024 + …
+    t2 * (0.5
+        + s * (-0.125
+            + s * (0.0625 + s * (-5.0 / 128.0 + s * (7.0 / 256.0 + s * (-21.0 / 1024.0))))))
+}
+
+/// `∫_a^b d·u(θ) dθ = 2 sin h (d·u(m))` with `m = (a + b)/2`, `h = (b − a)/2`, written as
+/// `tan h · d·(u(a) + u(b))` (`u(a) + u(b) = 2 cos h · u(m)`), with `tan 2h` from the
+/// two κ: a few products and one root instead of three trigonometric calls, with the
+/// product form's relative accuracy (an error in a κ moves a swap, which a width
+/// continuous through its swaps does not feel to first order).
+#[inline]
+fn width_integral(d: DVec2, a: &Direction, b: &Direction) -> f64 {
+    let t2 = (b.kappa - a.kappa) / (1.0 + a.kappa * b.kappa);
+    half_tangent(t2) * d.dot(a.u + b.u)
+}
+
+/// One slab between the ends at positions k and k + 1.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Slab {
+    /// The pieces its lines cross (ordered along the lines as of the last flush).
+    pub(super) content: Vec<u32>,
+    /// Start of the current period.
+    since: Direction,
+    /// `∫ w dθ` over the life so far.
+    w: f64,
+    /// The widest period so far: its integral, middle direction (`u(a) + u(b)`, a
+    /// multiple of `u` at its middle, which orders the pieces as well) and bounding ends.
+    best_w: f64,
+    best_u: DVec2,
+    best_lo: u32,
+    best_hi: u32,
+}
+
+impl Slab {
+    /// A new life starting at `theta`.
+    pub(super) fn start(&mut self, theta: Direction) {
+        self.since = theta;
+        self.w = 0.0;
+        self.best_w = 0.0;
+    }
+
+    /// End the current period at `theta`, bounded by points `lo` and `hi`.
+    #[inline]
+    pub(super) fn close_period(&mut self, g: &Geometry, theta: Direction, lo: u32, hi: u32) {
+        if theta.kappa > self.since.kappa {
+            let d = g.points[hi as usize] - g.points[lo as usize];
+            let x = width_integral(d, &self.since, &theta);
+            self.w += x;
+            if x > self.best_w {
+                self.best_w = x;
+                self.best_u = self.since.u + theta.u;
+                self.best_lo = lo;
+                self.best_hi = hi;
+            }
+        }
+        self.since = theta;
+    }
+}
+
+/// A piece on the line of a flush: its position along the line, then the rank that
+/// orders coincident pieces, then its number.
+#[derive(Clone, Copy, Debug)]
+struct Crossing {
+    pos: f64,
+    rank: u8,
+    id: u32,
+    faces_up: bool,
+}
+
+/// Reused buffer of the flushes.
+#[derive(Default)]
+pub(super) struct FlushScratch {
+    line: Vec<Crossing>,
+    stacks: Vec<(usize, usize)>,
+}
+
+/// Give the slab's life to its facing pairs: `sums[pair] += V · ∫ w dθ`, with V the
+/// product of the transmittances of the occluders between. `pair` indexes the upper
+/// triangle (see [`pair_index`]).
+pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: &mut [f64]) {
+    if slab.best_w <= 0.0 || slab.content.len() < 2 {
+        return;
+    }
+    let uu = slab.best_u;
+    let vv = perp(uu);
+    let mid = 0.5 * (g.points[slab.best_lo as usize] + g.points[slab.best_hi as usize]);
+    let rho = mid.dot(uu);
+    sc.line.clear();
+    let mut classes = false;
+    let mut surfaces = 0;
+    for &c in &slab.content {
+        let x = &g.crossed[c as usize];
+        let du = x.d.dot(uu);
+        // Where the line meets the piece: the piece crosses every line of the slab, so
+        // du is not 0 there (the guard only keeps rounding from dividing by it).
+        let pos = if du != 0.0 {
+            x.a.dot(vv) + (rho - x.a.dot(uu)) / du * x.d.dot(vv)
+        } else {
+            mid.dot(vv)
+        };
+        let faces_up = perp(x.d).dot(vv) > 0.0;
+        // From each side the face turned to it comes first: down-facing surfaces, then
+        // occluders, then up-facing surfaces (docs/design.md §5.3, zero thickness).
+        let rank = if x.owner == OCCLUDER {
+            1
+        } else if faces_up {
+            2
+        } else {
+            0
+        };
+        surfaces += (x.owner != OCCLUDER) as usize;
+        classes |= x.class != ALONE;
+        sc.line.push(Crossing {
+            pos,
+            rank,
+            id: c,
+            faces_up,
+        });
+    }
+    if surfaces < 2 {
+        return;
+    }
+    if classes {
+        // Pieces lying on one another meet the line at one point: give them one
+        // position (the smallest piece's), so that the rank alone orders them.
+        for i in 0..sc.line.len() {
+            let ci = g.class[sc.line[i].id as usize];
+            if ci == ALONE {
+                continue;
+            }
+            let lead = sc
+                .line
+                .iter()
+                .filter(|x| g.class[x.id as usize] == ci)
+                .min_by_key(|x| x.id)
+                .map(|x| x.pos);
+            if let Some(p) = lead {
+                sc.line[i].pos = p;
+            }
+        }
+    }
+    // Stable and adaptive: the stored order is that of the last life, mostly sorted.
+    sc.line.sort_by(|x, y| {
+        x.pos
+            .total_cmp(&y.pos)
+            .then(x.rank.cmp(&y.rank))
+            .then(x.id.cmp(&y.id))
+    });
+    for (slot, x) in slab.content.iter_mut().zip(&sc.line) {
+        *slot = x.id;
+    }
+    give_to_pairs(g, &sc.line, &mut sc.stacks, slab.w, sums);
+}
+
+/// `sums[pair] += V · w` for every facing pair along `line` (sorted along it).
+///
+/// Pieces lying on one another (one coincidence class, consecutive in `line`) meet the
+/// line at one point and act as one stack (formats/scene.md §10): its members never
+/// see or block each other, every up-facing surface in it looks forward and every
+/// down-facing one in the stack it reaches receives, and a stack blocks what lies
+/// beyond when it holds a surface or an opaque occluder (its occluders' transmittances
+/// multiply otherwise).
+fn give_to_pairs(
+    g: &Geometry,
+    line: &[Crossing],
+    stacks: &mut Vec<(usize, usize)>,
+    w: f64,
+    sums: &mut [f64],
+) {
+    let k = g.k;
+    // The stacks: ranges of `line` (a piece alone is a stack of one).
+    stacks.clear();
+    let mut i = 0;
+    while i < line.len() {
+        let c = g.class[line[i].id as usize];
+        let mut j = i + 1;
+        if c != ALONE {
+            while j < line.len() && g.class[line[j].id as usize] == c {
+                j += 1;
+            }
+        }
+        stacks.push((i, j));
+        i = j;
+    }
+    for (si, &(a, b)) in stacks.iter().enumerate() {
+        for x in &line[a..b] {
+            let px = &g.crossed[x.id as usize];
+            if px.owner == OCCLUDER || !x.faces_up {
+                continue;
+            }
+            let mut vis = 1.0;
+            for &(c, d) in &stacks[si + 1..] {
+                let mut blocks = false;
+                let mut t = 1.0;
+                for y in &line[c..d] {
+                    let py = &g.crossed[y.id as usize];
+                    if py.owner != OCCLUDER {
+                        blocks = true;
+                        if !y.faces_up && py.owner != px.owner {
+                            let (i, j) = (px.owner.min(py.owner), px.owner.max(py.owner));
+                            sums[pair_index(k, i as usize, j as usize)] += vis * w;
+                        }
+                    } else if py.t <= 0.0 {
+                        blocks = true;
+                    } else {
+                        t *= py.t;
+                    }
+                }
+                if blocks {
+                    break;
+                }
+                vis *= t;
+            }
+        }
+    }
+}
+
+/// Index of the pair (i, j), i < j, in the upper triangle of a K × K matrix by rows.
+#[inline]
+pub(super) fn pair_index(k: usize, i: usize, j: usize) -> usize {
+    i * (2 * k - i - 1) / 2 + (j - i - 1)
+}
