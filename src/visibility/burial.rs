@@ -122,6 +122,9 @@ pub(crate) struct VisibleStats {
     pub(crate) plain_stretches: usize,
     /// Swaps the plain kinetic sweep followed on those stretches.
     pub(crate) plain_swaps: usize,
+    /// Fresh sums of `(A, B)` the plain sweep made on those stretches (see
+    /// `KineticStats::resums`).
+    pub(crate) plain_resums: usize,
     /// Stretches whose burial broke an invariant and were integrated again plainly.
     pub(crate) fallbacks: usize,
 }

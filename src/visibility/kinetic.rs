@@ -135,6 +135,9 @@ pub(crate) struct KineticStats {
     pub(crate) panels: usize,
     /// Swaps of adjacent ends followed.
     pub(crate) swaps: usize,
+    /// Times `(A, B)` was summed afresh because the pieces moved through it passed the
+    /// drift cap (a few per stretch; a cap of 0 would make it one per swap, O(n) each).
+    pub(crate) resums: usize,
 }
 
 /// The kinetic sorted list of ends, with the coverage after each and the pending swaps.
@@ -313,6 +316,7 @@ impl KineticList {
                 // only the rounding of the pieces now in it.
                 ab = self.resum();
                 drift = 0.0;
+                stats.resums += 1;
             }
             // The swapped pair is now in order (its event is gone with the pop); its
             // neighbours have new partners.

@@ -526,3 +526,23 @@ fn form_factor_of_a_long_strip_takes_the_visible_sweep_and_equals_the_panel_swee
     let (_, bs) = form_factor_with_stats(&b1, &b2, &band).unwrap();
     assert_eq!((bs.hiding_stretches, bs.hidden_events), (0, 0), "{bs:?}");
 }
+
+/// Regression (issue 13): when the short-emitter fix and the visible sweep met, the
+/// visible sweep's plain stretches got a drift cap of 0 and summed `(A, B)` afresh
+/// after every swap (exact, but O(n) a swap: band 4000 took 805 ms against 160 ms).
+/// Both sweeps must re-sum a few times a stretch, not once a swap.
+#[test]
+fn plain_stretches_resum_rarely_not_after_every_swap() {
+    let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+    let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+    let occ = crate::scene::generate::band_cloud(1000, 1);
+    let (_, pieces) = setup(s1, s2, &occ);
+    let (_, kin) = pieces.integrate_kinetic(None, &[]);
+    let (_, vis) = pieces.integrate_visible_with(f64::INFINITY);
+    assert!(
+        kin.swaps > 10_000 && vis.plain_swaps > 10_000,
+        "{kin:?} {vis:?}"
+    );
+    assert!(kin.resums * 100 < kin.swaps, "{kin:?}");
+    assert!(vis.plain_resums * 100 < vis.plain_swaps, "{vis:?}");
+}

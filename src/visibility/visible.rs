@@ -323,6 +323,7 @@ impl RequestPieces {
             let v = self.kinetic_stretch(ids, a, b, &mut ks);
             stats.plain_stretches += 1;
             stats.plain_swaps += ks.swaps;
+            stats.plain_resums += ks.resums;
             v
         };
         if share > 1.0 {
