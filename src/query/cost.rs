@@ -222,6 +222,29 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_line_is_free_unless_an_opaque_piece_crosses_it_or_it_misses_a_segment() {
+        // S1' = (0,0)-(4,0), S2' = (4,1)-(0,1): the hull of a short strip.
+        let hull = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(4.0, 0.0),
+            DVec2::new(4.0, 1.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        let (p, q) = (DVec2::new(1.0, 0.4), DVec2::new(1.2, 0.6));
+        assert!(line_is_free(&hull, &[], p, q));
+        // A piece across the line between the two ends blocks it; one ending at p
+        // (its own piece) does not, nor one beside the line.
+        let across = (DVec2::new(1.1, 0.2), DVec2::new(1.1, 0.9));
+        let own = (p, DVec2::new(1.0, 0.9));
+        let beside = (DVec2::new(3.0, 0.1), DVec2::new(3.5, 0.1));
+        assert!(!line_is_free(&hull, &[across], p, q));
+        assert!(line_is_free(&hull, &[own, beside], p, q));
+        // A steep line through two ends that leaves the strip past S1's end.
+        let (a, b) = (DVec2::new(3.9, 0.5), DVec2::new(4.9, 0.6));
+        assert!(!line_is_free(&hull, &[], a, b));
+    }
+
+    #[test]
     fn inversions_count_every_out_of_order_pair() {
         let mut buf = Vec::new();
         let mut rng = crate::rng::Rng::new(3);
