@@ -8,7 +8,7 @@
 //! (it is shorter than π/2). The swaps are queued by that κ = tan t.
 
 use super::points::Geometry;
-use super::queue::RadixQueue;
+use super::queue::CalendarQueue;
 use super::slabs::{flush, Direction, FlushScratch, Slab};
 use crate::geometry::{u, v, DVec2};
 
@@ -21,7 +21,7 @@ pub(super) struct Stretch<'g> {
     /// Slab k lies between positions k and k + 1.
     slabs: Vec<Slab>,
     stamp: Vec<u32>,
-    queue: RadixQueue,
+    queue: CalendarQueue,
     /// `u(a)`, `v(a)` at the stretch's start; κ at its end.
     ua: DVec2,
     va: DVec2,
@@ -65,16 +65,19 @@ impl<'g> Stretch<'g> {
             slab.content.clone_from(&active);
             slab.start(Direction::new(0.0, uu));
         }
+        let kappa_end = (end - start).tan();
+        // Every pair of ends swaps once in π, and a swap queues about two entries.
+        let expected = (n as f64 * n as f64 * (end - start) / std::f64::consts::PI) as usize + n;
         let mut s = Stretch {
             g,
             order,
             pos,
             slabs,
             stamp: vec![0; n],
-            queue: RadixQueue::new(0),
+            queue: CalendarQueue::new(kappa_end, expected),
             ua: uu,
             va: vv,
-            kappa_end: (end - start).tan(),
+            kappa_end,
             scratch: FlushScratch::default(),
             swaps: 0,
         };
