@@ -384,3 +384,32 @@ fn cli_method_flags_and_json_report_the_path_taken() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The sweep skips slabs in which an opaque occluder lies between every two
+/// consecutive surfaces along the line without ordering them: with surfaces inside
+/// the box among opaque and semi-transparent occluders, lines cross several surfaces
+/// with some gaps closed and some open, and every entry still matches `ff`.
+#[test]
+fn early_out_of_blocked_slabs_with_interior_surfaces_agrees_with_ff() {
+    let mut walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(3.0, 2.0), 10);
+    let mut rng = Rng::new(77);
+    for i in 0..8 {
+        let c = DVec2::new(rng.range(0.3, 2.7), rng.range(0.3, 1.7));
+        let ang = rng.range(0.0, PI);
+        let d = DVec2::new(ang.cos(), ang.sin()) * 0.2;
+        walls.push((format!("in{i}"), Segment::new(c - d, c + d)));
+    }
+    for (seed, t) in [(5u64, 0.0), (6, 0.5)] {
+        let mut occ = random_segments(30, DVec2::new(0.2, 0.2), DVec2::new(2.8, 1.8), 0.0, seed);
+        occ.extend(random_segments(
+            6,
+            DVec2::new(0.2, 0.2),
+            DVec2::new(2.8, 1.8),
+            t,
+            seed + 9,
+        ));
+        let m = matrix::compute(&walls, &occ, &exact()).unwrap();
+        let w = worst_against_ff(&m, &walls, &occ);
+        assert!(w <= 1e-12, "seed {seed}: worst {w:e}");
+    }
+}

@@ -10,7 +10,7 @@
 //! of its life gives the same order).
 
 use super::super::pieces::OCCLUDER;
-use super::points::{Geometry, ALONE};
+use super::points::{Crossed, Geometry, ALONE};
 use crate::geometry::{perp, DVec2};
 
 /// A direction of a stretch [a, b) of θ, as `κ = tan(θ − a)` (which grows with θ
@@ -115,6 +115,74 @@ struct Crossing {
 pub(super) struct FlushScratch {
     line: Vec<Crossing>,
     stacks: Vec<(usize, usize)>,
+    surfaces: Vec<f64>,
+}
+
+/// Where the line `x·uu = rho` meets piece `x` (along `vv`). The piece crosses every
+/// line of the slab, so `du` is not 0 there (the guard only keeps rounding from
+/// dividing by it).
+#[inline]
+fn meet(x: &Crossed, uu: DVec2, vv: DVec2, rho: f64, mid: DVec2) -> f64 {
+    let du = x.d.dot(uu);
+    if du != 0.0 {
+        x.a.dot(vv) + (rho - x.a.dot(uu)) / du * x.d.dot(vv)
+    } else {
+        mid.dot(vv)
+    }
+}
+
+/// Whether the slab gives nothing, told without ordering it: along its line an opaque
+/// occluder alone on its line lies strictly between every two consecutive surfaces
+/// (all alone, at distinct places), or it crosses fewer than two surfaces. Then every
+/// pair [`give_to_pairs`] would look at is blocked: the sorted line has that occluder
+/// between them, a stack of its own that blocks. Most slabs of an enclosure full of
+/// opaque occluders are such, and this costs the surfaces' places and those of the
+/// occluders up to the last gap closed.
+fn gives_nothing(
+    g: &Geometry,
+    content: &[u32],
+    (uu, vv, rho, mid): (DVec2, DVec2, f64, DVec2),
+    surfaces: &mut Vec<f64>,
+) -> bool {
+    surfaces.clear();
+    for &c in content {
+        let x = &g.crossed[c as usize];
+        if x.owner != OCCLUDER {
+            if x.class != ALONE {
+                return false;
+            }
+            surfaces.push(meet(x, uu, vv, rho, mid));
+        }
+    }
+    let m = surfaces.len();
+    if m < 2 {
+        return true;
+    }
+    if m > 64 {
+        return false;
+    }
+    surfaces.sort_unstable_by(f64::total_cmp);
+    // Gap i lies between surfaces i and i + 1; a gap of zero width is never closed.
+    let all: u64 = (1u64 << (m - 1)) - 1;
+    let mut closed = 0u64;
+    for &c in content {
+        let x = &g.crossed[c as usize];
+        if x.owner != OCCLUDER || x.t > 0.0 || x.class != ALONE {
+            continue;
+        }
+        let p = meet(x, uu, vv, rho, mid);
+        if !(p > surfaces[0] && p < surfaces[m - 1]) {
+            continue;
+        }
+        let i = surfaces[1..].partition_point(|&s| s <= p);
+        if surfaces[i] < p && p < surfaces[i + 1] {
+            closed |= 1 << i;
+            if closed == all {
+                return true;
+            }
+        }
+    }
+    false
 }
 
 /// Give the slab's life to its facing pairs: `sums[pair] += V · ∫ w dθ`, with V the
@@ -128,19 +196,15 @@ pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: 
     let vv = perp(uu);
     let mid = 0.5 * (g.points[slab.best_lo as usize] + g.points[slab.best_hi as usize]);
     let rho = mid.dot(uu);
+    if gives_nothing(g, &slab.content, (uu, vv, rho, mid), &mut sc.surfaces) {
+        return;
+    }
     sc.line.clear();
     let mut classes = false;
     let mut surfaces = 0;
     for &c in &slab.content {
         let x = &g.crossed[c as usize];
-        let du = x.d.dot(uu);
-        // Where the line meets the piece: the piece crosses every line of the slab, so
-        // du is not 0 there (the guard only keeps rounding from dividing by it).
-        let pos = if du != 0.0 {
-            x.a.dot(vv) + (rho - x.a.dot(uu)) / du * x.d.dot(vv)
-        } else {
-            mid.dot(vv)
-        };
+        let pos = meet(x, uu, vv, rho, mid);
         let faces_up = perp(x.d).dot(vv) > 0.0;
         // From each side the face turned to it comes first: down-facing surfaces, then
         // occluders, then up-facing surfaces (docs/design.md §5.3, zero thickness).
