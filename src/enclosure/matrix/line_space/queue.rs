@@ -94,7 +94,7 @@ impl CalendarQueue {
             }
             // The list is newest first; stable on the queued order, equal keys keep it.
             self.now.reverse();
-            self.now.sort_by(|a, b| b.0.cmp(&a.0));
+            self.now.sort_by_key(|a| std::cmp::Reverse(a.0));
         }
         self.now.pop()
     }
