@@ -16,7 +16,8 @@ Examples:
   penumbra scene strip --n 8000 -o strip.scene
   penumbra scene louvres --n 1000 -o louvres.scene
   penumbra scene enclosure --walls 40 --n 1000 -o box.scene --batch box.batch
-  penumbra scene validation -o scenes/validation.scene"
+  penumbra scene validation -o scenes/validation.scene
+  penumbra scene building --rooms 3,3 --piece 0.1 -o building.scene"
 )]
 pub struct Args {
     #[command(subcommand)]
@@ -107,6 +108,58 @@ enum Kind {
     Room,
     /// Venetian blinds: slanted slats behind a window between the sky (S1) and the floor (S2).
     Blinds,
+    /// A floor plan of R x C square rooms between thick walls, a door (with its jambs)
+    /// through every inner wall, a lamp per room, furniture boxes and plants of small
+    /// leaves; every surface cut into pieces of at most H (for `solve --hierarchical`).
+    Building {
+        /// Rooms as ROWS,COLS.
+        #[arg(long, value_name = "R,C", value_parser = parse_rooms, default_value = "3,3")]
+        rooms: (usize, usize),
+        /// Longest surface piece.
+        #[arg(
+            long,
+            value_name = "H",
+            default_value_t = 0.1,
+            allow_hyphen_values = true
+        )]
+        piece: f64,
+        /// Side of a room.
+        #[arg(
+            long,
+            value_name = "L",
+            default_value_t = 5.0,
+            allow_hyphen_values = true
+        )]
+        room: f64,
+        /// Furniture boxes per room.
+        #[arg(long, value_name = "N", default_value_t = 3)]
+        furniture: usize,
+        /// Plants per room.
+        #[arg(long, value_name = "N", default_value_t = 2)]
+        plants: usize,
+        /// Leaves per plant.
+        #[arg(long, value_name = "N", default_value_t = 60)]
+        leaves: usize,
+        /// The furnace variant: no plants, every surface emits 1 and reflects 0.5.
+        #[arg(long)]
+        furnace: bool,
+        /// Seed of the placement: the same seed gives the same scene on every platform.
+        #[arg(long, value_name = "S", default_value_t = 1)]
+        seed: u64,
+    },
+}
+
+/// `R,C` as two room counts.
+fn parse_rooms(s: &str) -> Result<(usize, usize), String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [r, c] = parts[..] else {
+        return Err(format!("expected ROWS,COLS (two counts), got {s:?}"));
+    };
+    let count = |x: &str| {
+        x.parse::<usize>()
+            .map_err(|_| format!("{x:?} in {s:?} is not a count of rooms"))
+    };
+    Ok((count(r)?, count(c)?))
 }
 
 pub fn run(args: Args) -> super::Result<()> {
@@ -171,6 +224,39 @@ pub fn run(args: Args) -> super::Result<()> {
         ),
         Kind::Room => (generate::room_bundled(), "penumbra scene room".into()),
         Kind::Blinds => (generate::blinds_bundled(), "penumbra scene blinds".into()),
+        Kind::Building {
+            rooms,
+            piece,
+            room,
+            furniture,
+            plants,
+            leaves,
+            furnace,
+            seed,
+        } => {
+            let p = generate::BuildingParams {
+                rows: rooms.0,
+                cols: rooms.1,
+                piece,
+                room,
+                furniture,
+                plants,
+                leaves,
+                furnace,
+                wall_reflectance: if furnace { 0.5 } else { 0.6 },
+                seed,
+                ..Default::default()
+            };
+            let mut command = format!(
+                "penumbra scene building --rooms {},{} --piece {piece:?} --room {room:?} \
+                 --furniture {furniture} --plants {plants} --leaves {leaves} --seed {seed}",
+                rooms.0, rooms.1
+            );
+            if furnace {
+                command.push_str(" --furnace");
+            }
+            (generate::building_bundled(&p)?, command)
+        }
     };
     if let Some(path) = &args.output {
         command.push_str(&format!(" -o {}", path.display()));

@@ -11,6 +11,10 @@
 //! S2's front facing S1 (front = left normal of `b - a`, docs/design.md §1). A query segment
 //! that is also a scene segment is not its own occluder, so they can stay in the scene.
 
+mod building;
+
+pub use building::{building, building_bundled, BuildingParams, MAX_ROOMS_PER_SIDE};
+
 use crate::bake::hierarchy::{Hierarchy, HierarchyParams};
 use crate::geometry::{DVec2, Segment};
 /// The generators' random numbers: the same seed gives the same scene on every platform.
@@ -186,6 +190,17 @@ pub enum GenerateError {
         max: usize,
         /// Which cap a larger count would exceed.
         why: String,
+    },
+    /// A length or a fraction outside its range (the message says which). Give one
+    /// inside it.
+    #[error("--{param} {value}: {why}")]
+    BadLength {
+        /// The option, without its `--`.
+        param: &'static str,
+        /// The value given.
+        value: f64,
+        /// The range it must be in.
+        why: &'static str,
     },
     /// The batch file's ε is negative or not a finite number. Give a finite ε >= 0.
     #[error("--batch-eps {value}: eps must be a finite number >= 0")]
