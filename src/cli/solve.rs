@@ -2,8 +2,9 @@
 //! `penumbra::enclosure::radiosity`, the view factors `penumbra::enclosure::matrix`.
 
 use super::paths::{commit_all, open_outputs, out_bytes, outln};
+use penumbra::enclosure::hierarchical::{self, HierarchicalOptions};
 use penumbra::enclosure::matrix::{self, MatrixOptions};
-use penumbra::enclosure::output::{Csv, Format, Json, SolutionReport, Svg};
+use penumbra::enclosure::output::{Csv, Format, HierarchicalReport, Json, SolutionReport, Svg};
 use penumbra::enclosure::radiosity::{self, SolveOptions};
 use std::path::Path;
 use std::path::PathBuf;
@@ -26,12 +27,30 @@ pub struct Args {
     /// iterating, the error bound is below T times the largest radiosity).
     #[arg(long, value_name = "T", default_value_t = radiosity::DEFAULT_TOL, allow_hyphen_values = true)]
     pub tol: f64,
-    /// Largest error estimate of the view factors (see `penumbra matrix`; refused with --exact).
-    #[arg(long, value_name = "E", default_value_t = matrix::DEFAULT_MAX_ERROR, allow_hyphen_values = true, conflicts_with = "exact")]
-    pub max_error: f64,
+    /// Largest error estimate of the view factors (see `penumbra matrix`; default 1e-4;
+    /// refused with --exact). With --hierarchical: the estimated error of the
+    /// radiosity to reach, relative to the brightest surface that does not emit
+    /// (default 0.01).
+    #[arg(
+        long,
+        value_name = "E",
+        allow_hyphen_values = true,
+        conflicts_with = "exact"
+    )]
+    pub max_error: Option<f64>,
     /// Exact view factors (small scenes only).
     #[arg(long)]
     pub exact: bool,
+    /// Clustered hierarchical radiosity (for 10^4 surfaces and more): links between
+    /// clusters and surfaces refined by the energy they carry, visibility from the
+    /// multi-scale tables, no K x K matrix. Reports elements, links, memory, time, the
+    /// error estimate and the energy balance.
+    #[arg(long, conflicts_with = "exact")]
+    pub hierarchical: bool,
+    /// With --hierarchical: refuse rather than hold more than BYTES of tables, tree
+    /// and links (default 4 GiB).
+    #[arg(long, value_name = "BYTES", requires = "hierarchical")]
+    pub memory_cap: Option<u64>,
     /// Print one JSON object (names, radiosity, irradiance, residual, ...) instead of CSV.
     #[arg(long)]
     pub json: bool,
@@ -59,8 +78,11 @@ pub fn run(args: Args) -> super::Result<()> {
     if !(args.tol > 0.0 && args.tol.is_finite()) {
         return Err(located(&radiosity::SolveError::BadTolerance(args.tol)));
     }
+    if args.hierarchical {
+        return run_hierarchical(&args, &scene, pending);
+    }
     let mopts = MatrixOptions {
-        max_error: Some(args.max_error),
+        max_error: Some(args.max_error.unwrap_or(matrix::DEFAULT_MAX_ERROR)),
         exact: args.exact,
         enforce: None,
     };
@@ -101,6 +123,70 @@ pub fn run(args: Args) -> super::Result<()> {
         sol.emitted(),
         sol.absorbed(),
         sol.imbalance
+    );
+    if args.json {
+        out_bytes(&Json.render(&report))?;
+    } else if args.output.is_some() {
+        outln!("{summary}");
+    } else {
+        out_bytes(&csv)?;
+        eprintln!("{summary}");
+    }
+    Ok(())
+}
+
+/// `solve --hierarchical`: the same outputs, from `penumbra::enclosure::hierarchical`.
+fn run_hierarchical(
+    args: &Args,
+    scene: &penumbra::Scene,
+    mut pending: std::vec::IntoIter<penumbra::PendingWrite>,
+) -> super::Result<()> {
+    let located =
+        |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));
+    let opts = HierarchicalOptions {
+        max_error: args.max_error.unwrap_or(hierarchical::DEFAULT_MAX_ERROR),
+        memory_cap: args.memory_cap.unwrap_or(hierarchical::DEFAULT_MEMORY_CAP),
+        tol: args.tol,
+    };
+    let bar = super::progress::Bar::new("radiosity links {bar:40} {percent:>3}% {elapsed}");
+    let result = hierarchical::solve_scene(scene, &opts, &|d, t| bar.set(d, t));
+    bar.finish();
+    let h = result.map_err(|e| located(&e))?;
+    let sol = &h.solution;
+    let report = HierarchicalReport { scene, result: &h };
+    let csv = Csv.render(sol);
+    let svg = args.svg.as_ref().map(|_| Svg.render(&report));
+    let mut writes = Vec::new();
+    if args.output.is_some() {
+        writes.extend(pending.next().map(|p| (p, csv.as_slice())));
+    }
+    if let Some(svg) = &svg {
+        writes.extend(pending.next().map(|p| (p, svg.as_slice())));
+    }
+    commit_all(writes)?;
+    let b = &h.balance;
+    let summary = format!(
+        "{} surfaces; hierarchical: {} elements, {} clusters, {} links ({:.1} per element; visibility from tables {}, rays {}, exact {}, clear {}), {:.1} MB, {:.2} s ({} passes, {} sweeps); estimated error {:.2e} of the brightest non-emitter ({:e}); emitted {}, absorbed by surfaces {}, by occluders {}, escaped {}; unaccounted for {:e} of emitted",
+        sol.names.len(),
+        h.elements,
+        h.clusters,
+        h.links,
+        h.links as f64 / h.elements.max(1) as f64,
+        h.links_by_visibility[0],
+        h.links_by_visibility[1],
+        h.links_by_visibility[2],
+        h.links_by_visibility[3],
+        h.memory_bytes as f64 / 1e6,
+        h.time_s,
+        h.passes,
+        h.iterations,
+        h.error_estimate,
+        h.reference,
+        b.emitted,
+        b.absorbed_surfaces,
+        b.absorbed_occluders,
+        b.escaped,
+        b.imbalance()
     );
     if args.json {
         out_bytes(&Json.render(&report))?;

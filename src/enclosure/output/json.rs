@@ -1,7 +1,7 @@
 //! JSON: one object per result, on one line (serde_json writes floats so that they
 //! read back to the same value, and escapes names).
 
-use super::{Format, MatrixReport, SolutionReport};
+use super::{Format, HierarchicalReport, MatrixReport, SolutionReport};
 use crate::enclosure::matrix::DEFAULT_MAX_ERROR;
 
 /// One JSON object followed by a line break.
@@ -53,6 +53,52 @@ impl Format<SolutionReport<'_>> for Json {
             "emitted": sol.emitted(),
             "absorbed": sol.absorbed(),
             "view_factor_max_error_estimate": r.matrix.max_error_estimate(),
+        }))
+    }
+}
+
+impl Format<HierarchicalReport<'_>> for Json {
+    /// What a dense solution reports (without the view factors' error), then
+    /// `elements`, `clusters`, `links`, `links_by_visibility` (`tables`, `rays`,
+    /// `exact`, `clear`), `memory_bytes`, `bake_s`, `time_s`, `error_estimate` (relative to
+    /// `reference`), `passes` and the energy `balance`.
+    fn render(&self, r: &HierarchicalReport) -> Vec<u8> {
+        let h = r.result;
+        let sol = &h.solution;
+        let b = &h.balance;
+        line(serde_json::json!({
+            "names": sol.names,
+            "lengths": sol.lengths,
+            "emission": sol.emission,
+            "reflectance": sol.reflectance,
+            "radiosity": sol.radiosity,
+            "irradiance": sol.irradiance,
+            "residual": sol.residual,
+            "iterations": sol.iterations,
+            "emitted": sol.emitted(),
+            "absorbed": sol.absorbed(),
+            "elements": h.elements,
+            "clusters": h.clusters,
+            "links": h.links,
+            "links_by_visibility": {
+                "tables": h.links_by_visibility[0],
+                "rays": h.links_by_visibility[1],
+                "exact": h.links_by_visibility[2],
+                "clear": h.links_by_visibility[3],
+            },
+            "memory_bytes": h.memory_bytes,
+            "bake_s": h.bake_s,
+            "time_s": h.time_s,
+            "error_estimate": h.error_estimate,
+            "reference": h.reference,
+            "passes": h.passes,
+            "balance": {
+                "emitted": b.emitted,
+                "absorbed_surfaces": b.absorbed_surfaces,
+                "absorbed_occluders": b.absorbed_occluders,
+                "escaped": b.escaped,
+                "imbalance": b.imbalance(),
+            },
         }))
     }
 }

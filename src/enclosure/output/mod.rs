@@ -50,6 +50,16 @@ pub struct MatrixReport<'a> {
     pub options: &'a MatrixOptions,
 }
 
+/// A hierarchical radiosity solution with its scene: the SVG draws the scene, the JSON
+/// adds the solve's elements, links, memory, time, error estimate and energy balance.
+#[derive(Clone, Copy, Debug)]
+pub struct HierarchicalReport<'a> {
+    /// The scene whose surfaces were solved.
+    pub scene: &'a Scene,
+    /// The solution and its costs.
+    pub result: &'a crate::enclosure::hierarchical::HierarchicalSolution,
+}
+
 /// A radiosity solution with the scene and the matrix it was solved on: the SVG draws
 /// the scene, the JSON reports the matrix's largest error estimate.
 #[derive(Clone, Copy, Debug)]

@@ -1,6 +1,6 @@
 //! SVG: a picture of the radiosity on a scene's surfaces.
 
-use super::{Format, SolutionReport};
+use super::{Format, HierarchicalReport, SolutionReport};
 use crate::enclosure::matrix::surface_groups;
 use crate::enclosure::radiosity::Solution;
 use crate::geometry::{Aabb, DVec2, Segment};
@@ -19,6 +19,13 @@ impl Format<SolutionReport<'_>> for Svg {
     /// colour scale with its two end values at the bottom.
     fn render(&self, r: &SolutionReport) -> Vec<u8> {
         picture(r.scene, r.solution).into_bytes()
+    }
+}
+
+impl Format<HierarchicalReport<'_>> for Svg {
+    /// As for a dense solution.
+    fn render(&self, r: &HierarchicalReport) -> Vec<u8> {
+        picture(r.scene, &r.result.solution).into_bytes()
     }
 }
 

@@ -1,0 +1,179 @@
+//! Visibility along one line segment, through the bake's hierarchy.
+//!
+//! A link's visibility is the kernel-weighted mean transmittance of a few segments
+//! between sample points of its two ends. Along each, a cluster of the hierarchy that
+//! is small against the link's beam at that place (its diameter at most the beam's
+//! width there) and that holds neither end is not opened: it counts for its stored
+//! τ̄(θ) at the line's direction (docs/design.md §3.4), the mean transmittance of the
+//! lines that cross it, which is what a beam wider than the cluster sees. Its R2(θ)
+//! (the exact one, the spread of τ across those lines) over `sqrt(w(θ))` is that
+//! replacement's RMS error, summed into the ray's error estimate. Other clusters are
+//! opened down to their segments, crossed exactly.
+
+use super::tree::Tree;
+use crate::bake::table::{R2_EXACT, TAU_BAR};
+use crate::bake::Baked;
+use crate::cache::NO_ROW;
+use crate::geometry::{Aabb, DVec2, Segment};
+
+/// What the rays read: the hierarchy, its tables and the surfaces among its segments.
+pub(crate) struct Rays<'a> {
+    pub baked: &'a Baked,
+    pub tree: &'a Tree,
+    kinds: usize,
+    n_theta: usize,
+}
+
+/// Parameter of the crossing of `a + t (b − a)` with segment `s`, if they cross with
+/// `t` in (0, 1).
+fn crossing(a: DVec2, d: DVec2, s: &Segment) -> Option<f64> {
+    let e = s.b - s.a;
+    let den = d.perp_dot(e);
+    if den == 0.0 {
+        return None;
+    }
+    let w = s.a - a;
+    let t = w.perp_dot(e) / den;
+    let u = w.perp_dot(d) / den;
+    (t > 0.0 && t < 1.0 && (0.0..=1.0).contains(&u)).then_some(t)
+}
+
+/// The beam of a link: its width at the two ends.
+#[derive(Clone, Copy)]
+pub(crate) struct Beam {
+    pub width_a: f64,
+    pub width_b: f64,
+    /// Boxes the approximated clusters must not touch (the link's two ends).
+    pub box_a: Aabb,
+    pub box_b: Aabb,
+}
+
+impl<'a> Rays<'a> {
+    pub fn new(baked: &'a Baked, tree: &'a Tree) -> Self {
+        Rays {
+            baked,
+            tree,
+            kinds: baked.params.table_kinds(),
+            n_theta: baked.params.n_theta as usize,
+        }
+    }
+
+    /// A table value of row `row` at the line angle of direction `d`, interpolated
+    /// (the tables have period π in θ).
+    fn table(&self, row: u32, kind: usize, d: DVec2) -> f64 {
+        let n = DVec2::new(-d.y, d.x);
+        let theta = n.y.atan2(n.x).rem_euclid(std::f64::consts::PI);
+        let x = theta / std::f64::consts::PI * self.n_theta as f64;
+        let i = (x.floor() as usize).min(self.n_theta - 1);
+        let f = x - i as f64;
+        let base = (row as usize * self.kinds + kind) * self.n_theta;
+        let t = &self.baked.tables;
+        let v0 = t[base + i] as f64;
+        let v1 = t[base + (i + 1) % self.n_theta] as f64;
+        v0 + (v1 - v0) * f
+    }
+
+    /// Transmittance of the segment `a → b` (not counting the hierarchy segments
+    /// `skip_a`, `skip_b`, its ends' own surfaces), with clusters replaced by τ̄ where
+    /// `beam` allows (`None`: never). Returns (transmittance, error estimate, whether
+    /// a table was used).
+    pub fn transmittance(
+        &self,
+        a: DVec2,
+        b: DVec2,
+        skip: [u32; 2],
+        beam: Option<&Beam>,
+    ) -> (f64, f64, bool) {
+        let h = &self.baked.hierarchy;
+        let d = b - a;
+        let len2 = d.length_squared();
+        let ray = Segment::new(a, b);
+        let (mut tr, mut err, mut used) = (1.0f64, 0.0f64, false);
+        let mut stack: Vec<u32> = vec![0];
+        while let Some(n) = stack.pop() {
+            let node = &h.nodes[n as usize];
+            if node.bbox.clip_segment(&ray).is_none() {
+                continue;
+            }
+            if !node.is_leaf() {
+                let row = self.baked.table_row[n as usize];
+                if let (Some(bm), true) = (beam, row != NO_ROW) {
+                    let bb = &node.bbox;
+                    let c = bb.center();
+                    let t = ((c - a).dot(d) / len2).clamp(0.0, 1.0);
+                    let width = bm.width_a + (bm.width_b - bm.width_a) * t;
+                    let diam = bb.size().length();
+                    if diam <= width
+                        && !bb.intersects_box(&bm.box_a)
+                        && !bb.intersects_box(&bm.box_b)
+                    {
+                        let tau = self.table(row, TAU_BAR, d).clamp(0.0, 1.0);
+                        let theta_n = DVec2::new(-d.y, d.x);
+                        let theta = theta_n.y.atan2(theta_n.x);
+                        let w = bb.width_at(theta).max(1e-300);
+                        let r2 = self.table(row, R2_EXACT, d).max(0.0);
+                        err += tr * (r2 / w.sqrt()).min(1.0);
+                        tr *= tau;
+                        used = true;
+                        if tr == 0.0 {
+                            return (0.0, err, used);
+                        }
+                        continue;
+                    }
+                }
+                stack.extend(node.children().map(|c| c as u32));
+                continue;
+            }
+            for j in node.seg_range() {
+                if j as u32 == skip[0] || j as u32 == skip[1] {
+                    continue;
+                }
+                let s = &h.segments[j];
+                if crossing(a, d, &s.seg).is_some() {
+                    let t = if self.tree.surface_of[j].is_some() {
+                        0.0
+                    } else {
+                        s.t
+                    };
+                    tr *= t;
+                    if tr == 0.0 {
+                        return (0.0, err, used);
+                    }
+                }
+            }
+        }
+        (tr, err.min(1.0), used)
+    }
+
+    /// Every crossing of `a → b` except with `skip`, as (t, transmittance, is surface),
+    /// sorted by t (ties by segment order).
+    pub fn hits(&self, a: DVec2, b: DVec2, skip: u32) -> Vec<(f64, f64, bool)> {
+        let h = &self.baked.hierarchy;
+        let d = b - a;
+        let ray = Segment::new(a, b);
+        let mut out = Vec::new();
+        let mut stack: Vec<u32> = vec![0];
+        while let Some(n) = stack.pop() {
+            let node = &h.nodes[n as usize];
+            if node.bbox.clip_segment(&ray).is_none() {
+                continue;
+            }
+            if !node.is_leaf() {
+                stack.extend(node.children().map(|c| c as u32));
+                continue;
+            }
+            for j in node.seg_range() {
+                if j as u32 == skip {
+                    continue;
+                }
+                let s = &h.segments[j];
+                if let Some(t) = crossing(a, d, &s.seg) {
+                    let surf = self.tree.surface_of[j].is_some();
+                    out.push((t, if surf { 0.0 } else { s.t }, surf, j));
+                }
+            }
+        }
+        out.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.3.cmp(&y.3)));
+        out.into_iter().map(|(t, tr, s, _)| (t, tr, s)).collect()
+    }
+}

@@ -1,0 +1,267 @@
+//! The radiosity tree: the bake's one hierarchy over every segment, kept where it holds
+//! surfaces. A node is an *element* (one surface) or a *cluster* (two or more nodes);
+//! chains of single-child nodes collapse. Ids are post-order, children before their
+//! parent, so a pull runs up the ids and a push down them.
+//!
+//! Every node knows its projected length toward the `K` direction bins,
+//! `P(φ_k) = Σ_i A_i max(0, n_i · u(φ_k))` over its surfaces (summed up the tree, so a
+//! cluster's is exactly the sum of its children's): the cluster's anisotropic "size"
+//! seen from a direction, which weighs both how much a cluster emits toward a direction
+//! and how the flux it receives from there is shared among its children.
+
+use crate::bake::{Baked, Hierarchy};
+use crate::geometry::{Aabb, DVec2, Segment};
+use crate::scene::Scene;
+
+/// Direction bins of the projected lengths and of the flux pushed down the tree.
+pub(crate) const K: usize = 64;
+
+/// The unit vector of bin `k`'s centre direction.
+pub(crate) fn bin_dir(k: usize) -> DVec2 {
+    let phi = (k as f64 + 0.5) * std::f64::consts::TAU / K as f64;
+    DVec2::new(phi.cos(), phi.sin())
+}
+
+/// The bin of direction `d` (any length > 0).
+pub(crate) fn bin_of(d: DVec2) -> usize {
+    let phi = d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU);
+    ((phi / std::f64::consts::TAU * K as f64) as usize).min(K - 1)
+}
+
+/// One node of the radiosity tree.
+#[derive(Clone, Debug)]
+pub(crate) struct RNode {
+    /// `Some(surface index)` for an element.
+    pub surface: Option<u32>,
+    /// Children (ids into `Tree::nodes`), a range of `Tree::child_ids`.
+    pub children: std::ops::Range<u32>,
+    /// Range of the bake hierarchy's segment order that holds the node's segments.
+    pub hsegs: std::ops::Range<u32>,
+    /// Index into `Tree::pp` (clusters only).
+    pub cluster: u32,
+    /// Tight box of the node's surfaces.
+    pub bbox: Aabb,
+    /// Length-weighted centroid of the surfaces.
+    pub centre: DVec2,
+    /// Radius around `centre` that holds every surface.
+    pub radius: f64,
+    /// Total surface length `A`.
+    pub length: f64,
+    /// Largest reflectance of the node's surfaces.
+    pub rho_max: f64,
+}
+
+/// The radiosity tree and what the links read from it.
+pub(crate) struct Tree {
+    pub nodes: Vec<RNode>,
+    pub child_ids: Vec<u32>,
+    /// `pp[cluster * K + k]`: projected length of a cluster toward bin k.
+    pub pp: Vec<f64>,
+    /// Per hierarchy segment: the surface it is, if any.
+    pub surface_of: Vec<Option<u32>>,
+    /// Prefix sums of surface lengths in hierarchy order (length n + 1).
+    cum: Vec<f64>,
+    /// Per surface: its segment, normal and element node id.
+    pub seg: Vec<Segment>,
+    pub normal: Vec<DVec2>,
+    pub element: Vec<u32>,
+    /// Per surface: its hierarchy segment index.
+    pub hseg_of: Vec<u32>,
+    /// The root's id (the last node).
+    pub root: u32,
+}
+
+impl Tree {
+    /// Element projected length toward bin k.
+    pub fn element_pp(&self, s: usize, k: usize) -> f64 {
+        self.seg[s].length() * self.normal[s].dot(bin_dir(k)).max(0.0)
+    }
+
+    /// Projected length of node `n` toward bin k.
+    pub fn pp_of(&self, n: u32, k: usize) -> f64 {
+        let nd = &self.nodes[n as usize];
+        match nd.surface {
+            Some(s) => self.element_pp(s as usize, k),
+            None => self.pp[nd.cluster as usize * K + k],
+        }
+    }
+
+    /// The children of `n`.
+    pub fn children(&self, n: u32) -> &[u32] {
+        let r = &self.nodes[n as usize].children;
+        &self.child_ids[r.start as usize..r.end as usize]
+    }
+
+    /// The point at fraction `f` in [0, 1) of the node's surfaces (concatenated in
+    /// hierarchy order), with its surface's hierarchy segment index and normal.
+    pub fn sample(&self, n: u32, f: f64) -> (DVec2, u32, DVec2) {
+        let nd = &self.nodes[n as usize];
+        let (a, b) = (nd.hsegs.start as usize, nd.hsegs.end as usize);
+        let target = self.cum[a] + f * (self.cum[b] - self.cum[a]);
+        // The last hierarchy segment of the range whose start is at or below target
+        // and that has length.
+        let mut j = a + self.cum[a..=b].partition_point(|&c| c <= target) - 1;
+        j = j.min(b - 1);
+        while self.surface_of[j].is_none() && j > a {
+            j -= 1;
+        }
+        let mut j2 = j;
+        while self.surface_of[j2].is_none() {
+            j2 += 1;
+        }
+        let s = self.surface_of[j2].unwrap_or(0) as usize;
+        let len = self.cum[j2 + 1] - self.cum[j2];
+        let local = ((target - self.cum[j2]) / len).clamp(0.0, 1.0);
+        // Keep off the ends: a sample at a shared corner sees along the neighbour.
+        let local = local.clamp(1e-6, 1.0 - 1e-6);
+        let sg = &self.seg[s];
+        (sg.a + (sg.b - sg.a) * local, j2 as u32, self.normal[s])
+    }
+
+    /// Number of elements.
+    pub fn elements(&self) -> usize {
+        self.seg.len()
+    }
+
+    /// Bytes held by the tree (for the memory report).
+    pub fn bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<RNode>()
+            + self.child_ids.len() * 4
+            + self.pp.len() * 8
+            + self.surface_of.len() * 8
+            + self.cum.len() * 8
+            + self.seg.len() * (32 + 16 + 8)
+    }
+}
+
+/// Builds the tree over `baked`'s hierarchy for `scene`'s surfaces.
+pub(crate) fn build(scene: &Scene, baked: &Baked) -> Tree {
+    let h: &Hierarchy = &baked.hierarchy;
+    let n_seg = h.segments.len();
+    let mut scene_to_surface = vec![None; scene.segments.len()];
+    for (i, s) in scene.surfaces.iter().enumerate() {
+        scene_to_surface[s.segment] = Some(i as u32);
+    }
+    let surface_of: Vec<Option<u32>> = h
+        .order
+        .iter()
+        .map(|&o| scene_to_surface[o as usize])
+        .collect();
+    let mut cum = Vec::with_capacity(n_seg + 1);
+    cum.push(0.0);
+    let mut hseg_of = vec![0u32; scene.surfaces.len()];
+    for (j, s) in surface_of.iter().enumerate() {
+        let l = match s {
+            Some(i) => {
+                hseg_of[*i as usize] = j as u32;
+                h.segments[j].seg.length()
+            }
+            None => 0.0,
+        };
+        cum.push(cum[j] + l);
+    }
+    let seg: Vec<Segment> = scene
+        .surfaces
+        .iter()
+        .map(|s| scene.segments[s.segment].seg)
+        .collect();
+    let normal = seg.iter().map(|s| s.normal()).collect();
+    let mut t = Tree {
+        nodes: Vec::new(),
+        child_ids: Vec::new(),
+        pp: Vec::new(),
+        surface_of,
+        cum,
+        seg,
+        normal,
+        element: vec![0; scene.surfaces.len()],
+        hseg_of,
+        root: 0,
+    };
+    let rho: Vec<f64> = scene.surfaces.iter().map(|s| s.reflectance).collect();
+    let root = build_node(&mut t, h, 0, &rho);
+    t.root = root.unwrap_or(0);
+    t
+}
+
+fn element(t: &mut Tree, j: usize, rho: &[f64]) -> u32 {
+    let s = t.surface_of[j].unwrap_or(0) as usize;
+    let sg = t.seg[s];
+    let id = t.nodes.len() as u32;
+    t.nodes.push(RNode {
+        surface: Some(s as u32),
+        children: 0..0,
+        hsegs: j as u32..j as u32 + 1,
+        cluster: u32::MAX,
+        bbox: Aabb::from_segment(&sg),
+        centre: sg.midpoint(),
+        radius: 0.5 * sg.length(),
+        length: sg.length(),
+        rho_max: rho[s],
+    });
+    t.element[s] = id;
+    id
+}
+
+fn build_node(t: &mut Tree, h: &Hierarchy, n: usize, rho: &[f64]) -> Option<u32> {
+    let node = h.nodes[n];
+    let kids: Vec<u32> = if node.is_leaf() {
+        let js: Vec<usize> = node
+            .seg_range()
+            .filter(|&j| t.surface_of[j].is_some())
+            .collect();
+        js.into_iter().map(|j| element(t, j, rho)).collect()
+    } else {
+        node.children()
+            .filter_map(|c| build_node(t, h, c, rho))
+            .collect()
+    };
+    match kids.len() {
+        0 => None,
+        1 => Some(kids[0]),
+        _ => Some(cluster(t, &kids)),
+    }
+}
+
+fn cluster(t: &mut Tree, kids: &[u32]) -> u32 {
+    let start = t.child_ids.len() as u32;
+    t.child_ids.extend_from_slice(kids);
+    let (mut bbox, mut length, mut moment, mut rho_max) = (Aabb::EMPTY, 0.0, DVec2::ZERO, 0.0f64);
+    let (mut lo, mut hi) = (u32::MAX, 0u32);
+    for &c in kids {
+        let nd = &t.nodes[c as usize];
+        bbox = bbox.union(&nd.bbox);
+        length += nd.length;
+        moment += nd.centre * nd.length;
+        rho_max = rho_max.max(nd.rho_max);
+        lo = lo.min(nd.hsegs.start);
+        hi = hi.max(nd.hsegs.end);
+    }
+    let centre = moment / length;
+    let radius = bbox
+        .corners()
+        .iter()
+        .map(|p| (*p - centre).length())
+        .fold(0.0, f64::max);
+    let cl = (t.pp.len() / K) as u32;
+    let mut pp = [0.0; K];
+    for &c in kids {
+        for (k, v) in pp.iter_mut().enumerate() {
+            *v += t.pp_of(c, k);
+        }
+    }
+    t.pp.extend_from_slice(&pp);
+    let id = t.nodes.len() as u32;
+    t.nodes.push(RNode {
+        surface: None,
+        children: start..start + kids.len() as u32,
+        hsegs: lo..hi,
+        cluster: cl,
+        bbox,
+        centre,
+        radius,
+        length,
+        rho_max,
+    });
+    id
+}
