@@ -70,6 +70,7 @@ const EXACT_BLOCKERS: usize = 12;
 /// Rays per link between two elements, and with a cluster end.
 const RAYS_ELEMENT: usize = 16;
 const RAYS_CLUSTER: usize = 8;
+const RAYS_CLUSTER_MORE: usize = 48;
 
 /// What refinement reads: the tree, the rays, the current radiosity estimate.
 pub(crate) struct Oracle<'a> {
@@ -176,7 +177,7 @@ impl Oracle<'_> {
         let v = swt / sw;
         // The standard error of the mean of n rays; when they all agree, what a
         // feature narrower than the rays' spacing could still change.
-        let unanimous = 0.25 / (n as f64 + 1.0);
+        let unanimous = 1.0 / (n as f64 + 1.0);
         let random = if any_open && any_shut {
             let var = (swtt / sw - v * v).max(0.0);
             (var / n as f64).sqrt().max(unanimous)
@@ -257,6 +258,12 @@ impl Oracle<'_> {
             if ep.max(eq) > self.tau && used {
                 // The tables erred too much for this link's share: cross exactly.
                 (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, None);
+            }
+            let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
+            if ep.max(eq) > self.tau && g_hi * dv.random > 0.5 * (g_hi - g_lo) * v * (s / r) {
+                // Sampling is what errs: more rays before splitting (a wall with a door
+                // between two clusters is mostly a question of rays, not of kernel).
+                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER_MORE, Some(&beam));
             }
             // The centroid kernel errs to second order in s / r (the first-order terms
             // of the offsets cancel about the length-weighted centroids): the bounds'

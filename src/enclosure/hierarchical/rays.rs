@@ -3,7 +3,10 @@
 //! A link's visibility is the kernel-weighted mean transmittance of a few segments
 //! between sample points of its two ends. Along each, a cluster of the hierarchy that
 //! is small against the link's beam at that place (its diameter at most the beam's
-//! width there) and that holds neither end is not opened: it counts for its stored
+//! width there), that holds neither end and that holds occluders only is not opened
+//! (a cluster with surfaces is structure, walls and furniture, whose box also covers
+//! open space beside them: its mean over the box's lines would darken the rays that
+//! pass through that space; the paper's clusters are clouds of small occluders): it counts for its stored
 //! τ̄(θ) at the line's direction (docs/design.md §3.4), the mean transmittance of the
 //! lines that cross it, which is what a beam wider than the cluster sees. Its R2(θ)
 //! (the exact one, the spread of τ across those lines) over `sqrt(w(θ))` is that
@@ -22,6 +25,9 @@ pub(crate) struct Rays<'a> {
     pub tree: &'a Tree,
     kinds: usize,
     n_theta: usize,
+    /// Prefix counts of surfaces in hierarchy order: a node holds surfaces when its
+    /// range has some.
+    surfaces_before: Vec<u32>,
 }
 
 /// Parameter of the crossing of `a + t (b − a)` with segment `s`, if they cross with
@@ -50,11 +56,18 @@ pub(crate) struct Beam {
 
 impl<'a> Rays<'a> {
     pub fn new(baked: &'a Baked, tree: &'a Tree) -> Self {
+        let mut surfaces_before = Vec::with_capacity(tree.surface_of.len() + 1);
+        surfaces_before.push(0u32);
+        for s in &tree.surface_of {
+            let last = *surfaces_before.last().unwrap_or(&0);
+            surfaces_before.push(last + u32::from(s.is_some()));
+        }
         Rays {
             baked,
             tree,
             kinds: baked.params.table_kinds(),
             n_theta: baked.params.n_theta as usize,
+            surfaces_before,
         }
     }
 
@@ -97,7 +110,9 @@ impl<'a> Rays<'a> {
             }
             if !node.is_leaf() {
                 let row = self.baked.table_row[n as usize];
-                if let (Some(bm), true) = (beam, row != NO_ROW) {
+                let r = node.seg_range();
+                let holds_surfaces = self.surfaces_before[r.end] > self.surfaces_before[r.start];
+                if let (Some(bm), true) = (beam, row != NO_ROW && !holds_surfaces) {
                     let bb = &node.bbox;
                     let c = bb.center();
                     let t = ((c - a).dot(d) / len2).clamp(0.0, 1.0);
