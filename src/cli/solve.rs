@@ -47,9 +47,9 @@ pub struct Args {
     /// error estimate and the energy balance.
     #[arg(long, conflicts_with = "exact")]
     pub hierarchical: bool,
-    /// With --hierarchical: refuse rather than hold more than BYTES of tables, tree
-    /// and links (default 4 GiB).
-    #[arg(long, value_name = "BYTES", requires = "hierarchical")]
+    /// Refuse rather than hold more than BYTES: with --hierarchical, of tables, tree
+    /// and links (default 4 GiB); without, of the K x K matrices (default 16 GiB).
+    #[arg(long, value_name = "BYTES")]
     pub memory_cap: Option<u64>,
     /// Print one JSON object (names, radiosity, irradiance, residual, ...) instead of CSV.
     #[arg(long)]
@@ -61,6 +61,9 @@ pub struct Args {
     #[arg(short = 'o', long = "output", value_name = "OUT.csv")]
     pub output: Option<PathBuf>,
 }
+
+/// Default memory cap of the dense solve: 16 GiB.
+const DENSE_MEMORY_CAP: u64 = 16 << 30;
 
 pub fn run(args: Args) -> super::Result<()> {
     let outputs: Vec<&Path> = args
@@ -80,6 +83,14 @@ pub fn run(args: Args) -> super::Result<()> {
     }
     if args.hierarchical {
         return run_hierarchical(&args, &scene, pending);
+    }
+    let cap = args.memory_cap.unwrap_or(DENSE_MEMORY_CAP);
+    let k = scene.surfaces.len();
+    let need = matrix::memory_need(k, rayon::current_num_threads());
+    if need > cap {
+        return Err(located(&format!(
+            "the dense solve of {k} surfaces needs at least {need} bytes, over the memory cap of {cap} bytes; use --hierarchical (or raise --memory-cap)"
+        )));
     }
     let mopts = MatrixOptions {
         max_error: Some(args.max_error.unwrap_or(matrix::DEFAULT_MAX_ERROR)),

@@ -129,15 +129,10 @@ pub(crate) fn blockers(
                 continue;
             }
             let s = h.segments[j];
-            if s.t < 1.0 || rays.tree.surface_of[j].is_some() {
-                if shaft.meets_segment(&s.seg) {
-                    let t = if rays.tree.surface_of[j].is_some() {
-                        0.0
-                    } else {
-                        s.t
-                    };
-                    out.push(SceneSegment { seg: s.seg, t });
-                }
+            let surface = rays.tree.surface_of[j].is_some();
+            if (s.t < 1.0 || surface) && shaft.meets_segment(&s.seg) {
+                let t = if surface { 0.0 } else { s.t };
+                out.push(SceneSegment { seg: s.seg, t });
             }
         }
     }

@@ -62,6 +62,15 @@ use sweeper::Sweeper;
 /// from worker threads. Each pass of the fast path counts again from 0 to its total.
 pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
 
+/// Bytes the fast path holds for `k` surfaces on `threads` threads, at least: the
+/// matrix and its error estimate, the sums of the chunks of directions, and three
+/// K × K accumulators per thread. A caller can refuse a scene before allocating
+/// (`penumbra solve` does, against its memory cap).
+pub fn memory_need(k: usize, threads: usize) -> u64 {
+    let kk = (k as u64).saturating_mul(k as u64);
+    kk.saturating_mul(8).saturating_mul(4 + 3 * threads as u64)
+}
+
 /// The matrix of `surfaces` (one-sided, opaque: each also occludes the others) with
 /// `occluders` in the way. Occluders with `t >= 1` are ignored. `Enforce::Closure` is
 /// the caller's claim that the surfaces close an empty enclosure (checked only as far
