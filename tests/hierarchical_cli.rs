@@ -130,7 +130,9 @@ fn hierarchical_refusals_are_located() {
         &["solve", hot.to_str().unwrap(), "--hierarchical"],
         "overflows",
     );
-    // The cap is an option of the hierarchical solve only.
-    let out = penumbra(&["solve", &scene, "--memory-cap", "1000"]);
-    assert_eq!(out.status.code(), Some(2));
+    // The dense solve refuses a matrix beyond the cap before allocating it.
+    refused(
+        &["solve", &scene, "--memory-cap", "1000"],
+        "over the memory cap of 1000 bytes; use --hierarchical",
+    );
 }
