@@ -42,20 +42,9 @@ impl Format<SolutionReport<'_>> for Json {
     /// `residual`, `iterations`, `emitted`, `absorbed` and the view factors' largest
     /// error estimate.
     fn render(&self, r: &SolutionReport) -> Vec<u8> {
-        let sol = r.solution;
-        line(serde_json::json!({
-            "names": sol.names,
-            "lengths": sol.lengths,
-            "emission": sol.emission,
-            "reflectance": sol.reflectance,
-            "radiosity": sol.radiosity,
-            "irradiance": sol.irradiance,
-            "residual": sol.residual,
-            "iterations": sol.iterations,
-            "emitted": sol.emitted(),
-            "absorbed": sol.absorbed(),
-            "view_factor_max_error_estimate": r.matrix.max_error_estimate(),
-        }))
+        let mut v = solution_fields(r.solution);
+        v["view_factor_max_error_estimate"] = r.matrix.max_error_estimate().into();
+        line(v)
     }
 }
 
@@ -68,17 +57,8 @@ impl Format<HierarchicalReport<'_>> for Json {
         let h = r.result;
         let sol = &h.solution;
         let b = &h.balance;
-        line(serde_json::json!({
-            "names": sol.names,
-            "lengths": sol.lengths,
-            "emission": sol.emission,
-            "reflectance": sol.reflectance,
-            "radiosity": sol.radiosity,
-            "irradiance": sol.irradiance,
-            "residual": sol.residual,
-            "iterations": sol.iterations,
-            "emitted": sol.emitted(),
-            "absorbed": sol.absorbed(),
+        let mut v = solution_fields(sol);
+        let more = serde_json::json!({
             "elements": h.elements,
             "clusters": h.clusters,
             "links": h.links,
@@ -101,6 +81,26 @@ impl Format<HierarchicalReport<'_>> for Json {
                 "escaped": b.escaped,
                 "imbalance": b.imbalance(),
             },
-        }))
+        });
+        if let (Some(o), serde_json::Value::Object(m)) = (v.as_object_mut(), more) {
+            o.extend(m);
+        }
+        line(v)
     }
+}
+
+/// The fields every radiosity solution reports, dense or hierarchical.
+fn solution_fields(sol: &crate::enclosure::radiosity::Solution) -> serde_json::Value {
+    serde_json::json!({
+        "names": sol.names,
+        "lengths": sol.lengths,
+        "emission": sol.emission,
+        "reflectance": sol.reflectance,
+        "radiosity": sol.radiosity,
+        "irradiance": sol.irradiance,
+        "residual": sol.residual,
+        "iterations": sol.iterations,
+        "emitted": sol.emitted(),
+        "absorbed": sol.absorbed(),
+    })
 }
