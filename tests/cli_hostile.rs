@@ -1,6 +1,9 @@
 //! The binary against a hostile user: outputs that are inputs, failing standard output,
 //! bad usage and wrong kinds of files. Each test pins one defect that was reproduced.
 
+#[path = "support/cli.rs"]
+mod cli;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
@@ -10,13 +13,7 @@ fn bin() -> Command {
 
 /// A fresh folder for one test (tests run in parallel threads of one process).
 fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "penumbra-cli-hostile-{}-{test}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    cli::temp_dir("penumbra-cli-hostile", test)
 }
 
 const SCENE: &str = "# S1, S2 and one occluder\n0 0 1 0\n1 2 0 2\n0.3 1 0.6 1.1\n";

@@ -2,18 +2,15 @@
 //! `penumbra ff` fails with one line on stderr, `error: FILE:LINE:COLUMN: message`, and a
 //! non-zero exit status; a missing file names its path.
 
+#[path = "support/cli.rs"]
+mod cli;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// A fresh folder for one test (tests run in parallel threads of one process).
 fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "penumbra-cli-scene-errors-{}-{test}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    cli::temp_dir("penumbra-cli-scene-errors", test)
 }
 
 fn ff(scene: &Path) -> Output {

@@ -3,6 +3,9 @@
 //! by the batch parser, and the binary's refusals (one `error:` line, exit 1, nothing
 //! written).
 
+#[path = "support/cli.rs"]
+mod cli;
+
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::scene::generate::{
     self, band_bundled, band_cloud, band_segment_length, enclosure_bundled, enclosure_walls,
@@ -11,21 +14,12 @@ use penumbra::scene::generate::{
 };
 use penumbra::scene::{to_text, SceneSegment};
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("penumbra-generate-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    cli::temp_dir("penumbra-generate", test)
 }
 
-fn penumbra(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_penumbra"))
-        .args(args)
-        .output()
-        .expect("run penumbra")
-}
+use cli::penumbra;
 
 const PERIMETER: f64 = 2.0 * (3.4 + 2.0);
 

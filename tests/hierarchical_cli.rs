@@ -1,22 +1,16 @@
 //! `penumbra solve --hierarchical` from the command line: the outputs of `solve` plus
 //! the solve's own figures, and its refusals as one located `error:` line.
 
+#[path = "support/cli.rs"]
+mod cli;
+
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("penumbra-hier-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    cli::temp_dir("penumbra-hier", test)
 }
 
-fn penumbra(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_penumbra"))
-        .args(args)
-        .output()
-        .expect("run penumbra")
-}
+use cli::penumbra;
 
 fn building(dir: &std::path::Path) -> String {
     let path = dir.join("b.scene");

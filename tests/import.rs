@@ -2,6 +2,9 @@
 //! `scenes/vs2/` were written for these tests; the truths are View2D's record rules (from
 //! its manual and reader), the file's own vertices, and closed forms (crossed strings).
 
+#[path = "support/cli.rs"]
+mod cli;
+
 use penumbra::scene::vs2::{self as import, convert, parse_vs2, ImportError};
 use penumbra::scene::{load_any, parse, LineError, Scene};
 use penumbra::{DVec2, Segment};
@@ -17,10 +20,7 @@ fn vs2_path(name: &str) -> PathBuf {
 }
 
 fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("penumbra-import-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    cli::temp_dir("penumbra-import", test)
 }
 
 fn imported(name: &str) -> (String, Scene) {
