@@ -76,8 +76,11 @@ pub struct ExactSamples {
     pub integral: f64,
 }
 
-/// Cells of the grid on which the density of the strata is tabulated.
-const DENSITY_CELLS: usize = 4096;
+/// Cells of the grid on which the density of the strata is tabulated: 32 per stratum
+/// of the default sampling, and 7 over the 0.7% of θ where the strip's coarse box leaks
+/// light (the case the density was made for). 4096 cells cost 22% of an ε .03 answer
+/// on band 4000 (one box span per cell and box).
+const DENSITY_CELLS: usize = 1024;
 
 /// The directions of the sample: `strata` strata over the θ-panels where the beam is
 /// not empty, `per_stratum` uniform draws in each. Without `density` the strata are
@@ -167,8 +170,11 @@ pub fn sample_directions(
 /// integrand can move at θ. It is zero where every box is opaque or clear.
 pub fn residual_density(scene: &RequestPieces, boxes: &[CutBox], theta: f64) -> f64 {
     let mut g = 0.0;
+    let Some((uu, beam)) = scene.beam_range(theta) else {
+        return 0.0;
+    };
     for bx in boxes {
-        let Some((lo, hi)) = scene.box_span(bx, theta) else {
+        let Some((lo, hi)) = scene.box_span_in(bx, uu, beam) else {
             continue;
         };
         let n = bx.tau_bar.len();

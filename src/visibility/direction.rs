@@ -24,7 +24,25 @@ struct IntervalEnd {
 #[derive(Default)]
 pub(crate) struct Scratch {
     ends: Vec<IntervalEnd>,
+    /// The sort keys of `ends`: (ρ, point) in the high bits, the end's index in the
+    /// low 32 (see [`sort_key`]).
+    order: Vec<u128>,
     box_corners: Vec<DVec2>,
+}
+
+/// A key whose integer order is the order of `(ρ, point)` (`f64::total_cmp`, then the
+/// point), with `index` in the low bits: sorting plain integers is about twice as fast
+/// as sorting the 24-byte ends with a comparator, and the sort is a third of an ε
+/// answer's estimate.
+fn sort_key(rho: f64, point: u32, index: usize) -> u128 {
+    let bits = rho.to_bits();
+    // total_cmp's order as an unsigned integer: negative values reversed below positive.
+    let mono = if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | (1 << 63)
+    };
+    ((mono as u128) << 64) | ((point as u128) << 32) | (index as u128 & 0xffff_ffff)
 }
 
 /// The transmittance of a stretch of line under `opaque` opaque intervals and a summed
@@ -65,8 +83,14 @@ impl RequestPieces {
         sc.ends.clear();
         sc.box_corners.clear();
         self.push_intervals(theta, uu, (lo, hi), pieces, boxes, sc);
-        sc.ends
-            .sort_unstable_by(|x, y| x.rho.total_cmp(&y.rho).then(x.point.cmp(&y.point)));
+        sc.order.clear();
+        sc.order.extend(
+            sc.ends
+                .iter()
+                .enumerate()
+                .map(|(i, e)| sort_key(e.rho, e.point, i)),
+        );
+        sc.order.sort_unstable();
         let pt = |i: u32| -> DVec2 {
             let i = i as usize;
             if i < self.points.len() {
@@ -79,7 +103,8 @@ impl RequestPieces {
         let (mut prev, mut prev_pt) = (lo.0, lo.1);
         let mut m = 0.0;
         let mut ab = DVec2::ZERO;
-        for e in sc.ends.iter() {
+        for &k in sc.order.iter() {
+            let e = &sc.ends[(k & 0xffff_ffff) as usize];
             let w = visibility(opaque, density);
             if w > 0.0 && e.rho > prev {
                 m += w * (e.rho - prev);
@@ -182,9 +207,77 @@ impl RequestPieces {
     pub(crate) fn box_span(&self, bx: &CutBox, theta: f64) -> Option<(f64, f64)> {
         let uu = u(theta);
         let (lo, hi) = self.beam(uu)?;
+        self.box_span_in(bx, uu, (lo.0, hi.0))
+    }
+
+    /// The beam's ρ-range at θ and the normal `u(θ)`: computed once for many boxes by
+    /// [`RequestPieces::box_span_in`].
+    pub(crate) fn beam_range(&self, theta: f64) -> Option<(DVec2, (f64, f64))> {
+        let uu = u(theta);
+        let (lo, hi) = self.beam(uu)?;
+        Some((uu, (lo.0, hi.0)))
+    }
+
+    /// [`RequestPieces::box_span`] inside a beam range from
+    /// [`RequestPieces::beam_range`].
+    pub(crate) fn box_span_in(
+        &self,
+        bx: &CutBox,
+        uu: DVec2,
+        (lo, hi): (f64, f64),
+    ) -> Option<(f64, f64)> {
         let (lc, hc) = bx.extreme_corners(uu);
-        let start = lc.dot(uu).max(lo.0);
-        let end = hc.dot(uu).min(hi.0);
+        let start = lc.dot(uu).max(lo);
+        let end = hc.dot(uu).min(hi);
         (end > start && self.box_between(bx, uu, 0.5 * (start + end))).then_some((start, end))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sort_key;
+
+    /// The integer keys sort as `(f64::total_cmp, point)` does, through zero, the two
+    /// zeros, subnormals, infinities and ties broken by the point.
+    #[test]
+    fn sort_keys_order_as_total_cmp_then_point() {
+        let rhos = [
+            f64::NEG_INFINITY,
+            -1e300,
+            -2.5,
+            -1.0,
+            -5e-324,
+            -0.0,
+            0.0,
+            5e-324,
+            1e-300,
+            1.0,
+            1.0,
+            2.5,
+            1e300,
+            f64::INFINITY,
+        ];
+        let mut items: Vec<(f64, u32)> = Vec::new();
+        for (k, &r) in rhos.iter().enumerate() {
+            items.push((r, (7 * k as u32) % 5));
+            items.push((r, 9));
+        }
+        let mut by_cmp = items.clone();
+        by_cmp.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        let mut keys: Vec<u128> = items
+            .iter()
+            .enumerate()
+            .map(|(i, &(r, p))| sort_key(r, p, i))
+            .collect();
+        keys.sort_unstable();
+        let by_key: Vec<(f64, u32)> = keys
+            .iter()
+            .map(|&k| items[(k & 0xffff_ffff) as usize])
+            .collect();
+        assert_eq!(by_key.len(), by_cmp.len());
+        for (a, b) in by_key.iter().zip(&by_cmp) {
+            assert_eq!(a.0.to_bits(), b.0.to_bits());
+            assert_eq!(a.1, b.1);
+        }
     }
 }
