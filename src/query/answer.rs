@@ -126,7 +126,10 @@ pub struct Answer {
     pub target: Option<Target>,
     /// Why refining stopped.
     pub stopped_by: StopReason,
-    /// Directions sampled for the estimate.
+    /// Directions sampled for the estimate. 0 when something was approximated means
+    /// the error was measured against the exact answer, predicted cheaper than
+    /// sampling it: `error_estimate` is then the true error (plus 1e-12, the exact
+    /// path's tolerance) and `form_factor + correction` the exact form factor.
     pub samples: usize,
     /// Computed by the exact path (`--exact`), ignoring the tables.
     pub exact: bool,

@@ -5,7 +5,7 @@
 use super::answer::{Answer, StopReason};
 use super::estimate::{self, ExactSamples, Sampling};
 use super::request::{table_at, RequestGeometry};
-use super::{Criterion, QueryError, QueryOptions};
+use super::{cost, Criterion, QueryError, QueryOptions};
 use crate::cache::{Cache, Cluster, SegmentRecord};
 use crate::geometry::tolerance::REL_SLACK;
 use crate::geometry::{DVec2, Segment};
@@ -227,8 +227,14 @@ pub(super) fn cut_pieces<D: AsRef<[u8]>>(
     out
 }
 
+/// How far the exact path's answer may be from the true form factor (it equals the
+/// independent panel sweep to 1e-12 in the tests): what an error measured against it
+/// adds to be an estimate that covers the true error.
+pub(super) const EXACT_TOLERANCE: f64 = 1e-12;
+
 /// The paper's query: the cut by Γ < ε, integrated exactly (kinetic sweep), with the
-/// sampled error estimate when something was approximated.
+/// error estimate when something was approximated: sampled, or measured against the
+/// exact answer where that is predicted cheaper.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn query_eps<D: AsRef<[u8]>>(
     geo: &RequestGeometry,
@@ -284,6 +290,24 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     }
     ans.stopped_by = StopReason::Eps;
     let t0 = std::time::Instant::now();
+    // Where the exact sweep is predicted to cost no more than sampling the error, the
+    // error is measured exactly instead: the estimate is then the true error (plus the
+    // exact path's own tolerance), at no more than a sampled estimate's cost.
+    let panels = scene.beam_panels();
+    let ends = 2 * walk.blockers.len() + 4;
+    let exact_cost = cost::exact_ns(
+        cost::predicted_exact_swaps(&scene, &panels),
+        panels.len(),
+        ends,
+    );
+    let sampled_cost = cost::sampling_ns(sampling.strata * sampling.per_stratum, ends);
+    if exact_cost <= sampled_cost {
+        let exact = (scene.integrate_visible().0 / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
+        ans.correction = exact - ans.form_factor;
+        ans.error_estimate = ans.correction.abs() + EXACT_TOLERANCE * exact.max(1.0);
+        ans.estimate_s = t0.elapsed().as_secs_f64();
+        return Ok(());
+    }
     let ex = ExactSamples::new(&scene, sampling, seed, false, &cboxes);
     let est = estimate::estimate(
         &scene,
