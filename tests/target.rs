@@ -475,13 +475,17 @@ fn target_and_estimate_hold_on_the_long_strip_the_louvres_and_the_lattice() {
             "{name}: estimate covers the true error on {}",
             h.covered
         );
-        // The goal is a median of at most 3; the strip's (about 29: one box,
-        // true error 5e-5, the 64-direction sample's z·SE alone is 1e-3) and the
-        // louvres' (about 4) are not there yet. What is asserted is that the estimate
-        // errs on the safe side and not further than today.
+        // The goal is a median of at most 3. The louvres' ε answers have their
+        // error measured against the exact answer (cheaper there than sampling it):
+        // median 1. The strip's is about 12 and cannot be had cheaply: its one box (the
+        // whole strip, τ̄ ≈ 0.975) errs by 5e-5, while m_exact − m_cut swings by ±3
+        // from one direction to the next (the random overlaps of 4000 shadows, about
+        // 150 independent stretches of θ), so 64 directions leave z·SE ≈ 3e-4; an SE
+        // below the error needs some 50 times the directions, about the exact sweep's
+        // cost. What is asserted there is that the estimate errs on the safe side and
+        // not further than today.
         let cap = match name {
-            "strip" => 50.0,
-            "louvres" => 6.0,
+            "strip" => 15.0,
             _ => 3.0,
         };
         assert!(
@@ -518,4 +522,72 @@ fn error_bound_is_null_on_long_thin_scenes() {
             "{json}"
         );
     }
+}
+
+/// On the bundled room an ε answer reported 3.9e-3 for a true error of 7.6e-7 (5000
+/// times): the check of the sample against the cut's exact integral added its whole
+/// miss, which was only the sampling noise of a sharp integrand. A miss within the
+/// sample's own z standard errors is no longer added; one beyond them still is.
+#[test]
+fn room_estimate_is_not_the_noise_of_the_cut_check() {
+    let b = generate::room_bundled();
+    let cache = baked(&b.segments);
+    let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
+    let mut rng = Rng::new(5);
+    let (mut ratios, mut sampled, mut covered, mut approx) = (Vec::new(), 0, 0, 0);
+    for _ in 0..60 {
+        let (a, c) = (jitter(&mut rng, s1, 0.05), jitter(&mut rng, s2, 0.05));
+        let f = form_factor(&a, &c, &b.segments).expect("a valid request");
+        for eps in [0.1, 0.3] {
+            let o = QueryOptions {
+                eps,
+                ..QueryOptions::default()
+            };
+            let ans = query(&cache, &a, &c, &o).expect("query");
+            if ans.clusters_approximated == 0 {
+                continue;
+            }
+            let err = (ans.form_factor - f).abs();
+            approx += 1;
+            covered += usize::from(ans.error_estimate >= err);
+            sampled += usize::from(ans.samples > 0);
+            if err > 1e-12 {
+                ratios.push(ans.error_estimate / err);
+            }
+        }
+    }
+    ratios.sort_by(|x, y| x.total_cmp(y));
+    let median = ratios[ratios.len() / 2];
+    eprintln!("room: {approx} approximated, {sampled} sampled, median {median}");
+    assert!(sampled >= 5, "only {sampled} sampled estimates judged");
+    assert_eq!(covered, approx, "the estimate missed the true error");
+    assert!(median <= 3.0, "median estimate / true error {median}");
+}
+
+/// Where the exact sweep is predicted cheaper than sampling (the louvres: 1 ms
+/// exact), an ε answer's error is measured against the exact answer: no directions
+/// are sampled, the estimate is the true error plus the exact path's 1e-12, and
+/// `form_factor + correction` is the exact form factor.
+#[test]
+fn eps_error_is_measured_exactly_where_that_is_cheaper_than_sampling() {
+    let b = generate::louvres_bundled(600).unwrap();
+    let segs = &b.segments[2..];
+    let cache = baked(segs);
+    let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
+    let f = form_factor(&s1, &s2, segs).unwrap();
+    let o = QueryOptions {
+        eps: 0.03,
+        ..QueryOptions::default()
+    };
+    let ans = query(&cache, &s1, &s2, &o).expect("query");
+    assert!(ans.clusters_approximated > 0, "{ans:?}");
+    assert_eq!(ans.samples, 0, "{ans:?}");
+    let err = (ans.form_factor - f).abs();
+    assert!(err > 1e-6, "the cut should err visibly: {ans:?}");
+    assert!(ans.error_estimate >= err, "{ans:?} vs {f}");
+    assert!(ans.error_estimate <= err + 2e-12, "{ans:?} vs {f}");
+    assert!(
+        (ans.form_factor + ans.correction - f).abs() <= 1e-12,
+        "{ans:?} vs {f}"
+    );
 }

@@ -15,7 +15,7 @@
 //! ```
 //!
 //! is unbiased, with a standard error from the spread inside each stratum. The reported
-//! estimate of the cut's error is `|Ĉ| + z·SE`: it holds when the sample does not
+//! estimate of the cut's error is `(1 + m)|Ĉ| + z·SE` (m = [`REL_MARGIN`]): it holds when the sample does not
 //! underestimate `|C|` by more than z standard errors, and it tracks `|C|` when the
 //! cut's error is larger than its noise (the usual case for the cuts a target query
 //! stops at). The samples are drawn from a generator seeded by the request, so the
@@ -58,6 +58,13 @@ impl Default for Sampling {
         }
     }
 }
+
+/// A share of `|Ĉ|` added to the estimate. Two draws a stratum see none of the jumps
+/// that fall between them (the cut's τ̄ switches table sample at fixed directions), so
+/// where the integrand difference is smooth elsewhere the spread inside the strata,
+/// and with it SE, is too small: on the bundled room Ĉ was 1.2% off `C` with z·SE at
+/// 0.5% of it (2 misses in 13 answers).
+pub const REL_MARGIN: f64 = 0.05;
 
 /// The exact integrand at the sample directions, computed once per request and reused
 /// by every cut that is compared with it.
@@ -250,25 +257,34 @@ impl ExactSamples {
 pub struct Estimate {
     /// Ĉ: the estimated `F_exact − F_cut`.
     pub correction: f64,
-    /// `|Ĉ| + z·SE`.
+    /// `(1 + m)|Ĉ| + z·SE` (m = [`REL_MARGIN`]).
     pub error: f64,
     /// Per box of the cut: `|Ĉ_b| + z·SE_b`, its share of the error (for refining).
     pub per_box: Vec<f64>,
     /// The sample's estimate of the cut's own form factor, `1/(2|S1|) Σ w·m_cut`:
     /// compared with the cut's exact integral by [`Estimate::checked`].
     pub cut_sampled: f64,
+    /// `z` standard errors of `cut_sampled` (the spread of `m_cut` inside the strata).
+    pub cut_noise: f64,
 }
 
 impl Estimate {
     /// The estimate, checked against the cut's exact integral `f_cut` (the kinetic
     /// sweep's, unclamped): the same directions estimate `∫ m_cut` too, and by how
     /// much they miss it is a realized sampling error of this very sample on an
-    /// integrand next to the one it judges. A sample that misses where the cut's
-    /// integrand lives (all draws zero while the cut transmits, on the long strip)
-    /// would report an error of 0; adding that miss to `|Ĉ| + z·SE` makes such an
-    /// estimate large instead, so a target query refines or answers exactly.
+    /// integrand next to the one it judges. A miss within `z` of its own standard
+    /// errors is the sample behaving as sampled integrands do, and says nothing about
+    /// `Ĉ`; a larger one means the sample did not see where the cut's integrand lives
+    /// (all draws zero while the cut transmits), and then it is added to
+    /// `|Ĉ| + z·SE`, so that a target query refines or answers exactly. (Adding every
+    /// miss made the estimate 10³ times the true error on the room, 2× on the strip.)
     pub fn checked(&self, f_cut: f64) -> f64 {
-        self.error + (f_cut - self.cut_sampled).abs()
+        let miss = (f_cut - self.cut_sampled).abs();
+        if miss > self.cut_noise {
+            self.error + miss
+        } else {
+            self.error
+        }
     }
 }
 
@@ -338,6 +354,7 @@ pub fn estimate(
     };
     let mut prof = Vec::new();
     let mut cut_sampled = 0.0;
+    let mut cut_values = Vec::with_capacity(ex.points.len());
     for (s, &(theta, _, w)) in ex.points.iter().enumerate() {
         let want = attribute && !ex.profiles.is_empty();
         let (mc, _) = scene.eval_profile(
@@ -348,6 +365,7 @@ pub fn estimate(
             if want { Some(&mut prof) } else { None },
         );
         cut_sampled += w * mc;
+        cut_values.push(mc);
         diff.push(ex.m[s] - mc);
         if want {
             let pe = &ex.profiles[s];
@@ -361,6 +379,7 @@ pub fn estimate(
         }
     }
     let (c, se) = stratified(ex, &diff);
+    let (_, cut_se) = stratified(ex, &cut_values);
     let mut per_box = vec![0.0; boxes.len()];
     if attribute && !ex.profiles.is_empty() {
         let np = ex.points.len();
@@ -371,9 +390,10 @@ pub fn estimate(
     }
     Estimate {
         correction: c * norm,
-        error: (c.abs() + z * se) * norm,
+        error: (c.abs() * (1.0 + REL_MARGIN) + z * se) * norm,
         per_box,
         cut_sampled: cut_sampled * norm,
+        cut_noise: z * cut_se * norm,
     }
 }
 
