@@ -591,3 +591,31 @@ fn eps_error_is_measured_exactly_where_that_is_cheaper_than_sampling() {
         "{ans:?} vs {f}"
     );
 }
+
+/// The prediction a target query decides by counts the exact sweep's swaps within a
+/// small factor (it samples 256 ends a stretch and counts inversions, leaning high
+/// because the sweep's own filter keeps fewer ends), and there is none without a hull.
+#[test]
+fn predicted_swaps_follow_the_exact_sweeps_count() {
+    let b = generate::band_bundled(2000, 3).unwrap();
+    let cache = baked(&b.segments);
+    let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
+    let p = query::predict_cost(&cache, &s1, &s2)
+        .expect("prediction")
+        .expect("a band is in the hull");
+    let (_, stats) = penumbra::visibility::form_factor_with_stats(&s1, &s2, &b.segments).unwrap();
+    let ratio = p.swaps / stats.swaps as f64;
+    assert!(
+        (0.5..=3.0).contains(&ratio),
+        "predicted {} for {} swaps",
+        p.swaps,
+        stats.swaps
+    );
+    assert!(p.free_swaps.is_none(), "a band is not a long thin beam");
+    assert!(p.exact_ns > 0.0 && p.direction_ns > 0.0);
+    assert_eq!(p.ends, 2 * stats.occluders + 4);
+    // Far from everything: nothing in the hull.
+    let far = Segment::from_coords(100.0, 100.0, 101.0, 100.0);
+    let far2 = Segment::from_coords(101.0, 102.0, 100.0, 102.0);
+    assert_eq!(query::predict_cost(&cache, &far, &far2).unwrap(), None);
+}

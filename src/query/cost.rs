@@ -256,3 +256,34 @@ mod tests {
         assert_eq!(inversions(&mut v.clone(), &mut buf), brute);
     }
 }
+
+/// What answering one request is predicted to cost, before any of it is paid: the
+/// numbers a target query decides by (see [`crate::query::predict_cost`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct CostPrediction {
+    /// Predicted swaps of the exact kinetic sweep over every piece in the hull.
+    pub swaps: f64,
+    /// On long thin beams (where the exact path buries hidden ends), the predicted
+    /// swaps whose line is free between S1' and S2'; `None` elsewhere.
+    pub free_swaps: Option<f64>,
+    /// Ends of the pieces in the hull (what one sampled direction sorts).
+    pub ends: usize,
+    /// Predicted cost of the exact answer, in the model's nanoseconds.
+    pub exact_ns: f64,
+    /// Predicted cost of sampling the exact integrand at one direction.
+    pub direction_ns: f64,
+}
+
+/// The prediction for the pieces of one request.
+pub(super) fn predict(scene: &RequestPieces, blockers: usize) -> CostPrediction {
+    let panels = scene.beam_panels();
+    let ends = 2 * blockers + 4;
+    let swaps = predicted_exact_swaps(scene, &panels);
+    CostPrediction {
+        swaps: swaps.0,
+        free_swaps: swaps.1,
+        ends,
+        exact_ns: exact_ns(swaps, panels.len(), ends),
+        direction_ns: sampling_ns(1, ends),
+    }
+}

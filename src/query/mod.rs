@@ -25,6 +25,7 @@ pub use answer::{Answer, CutCriterion, StopReason};
 pub use batch::{
     parse_batch, query_batch, query_batch_with_progress, BatchError, Request, MAX_BATCH,
 };
+pub use cost::CostPrediction;
 pub use target::SAMPLE_DIRECTIONS;
 
 use crate::cache::{Cache, CacheError};
@@ -252,6 +253,30 @@ pub fn query<D: AsRef<[u8]>>(
     }
     ans.time_s = start.elapsed().as_secs_f64();
     Ok(ans)
+}
+
+/// What answering S1 → S2 is predicted to cost (docs/design.md §5.1): the swaps of the
+/// exact sweep and the cost of sampling one direction, in the model's nanoseconds, as
+/// a target query prices them. For calibrating the model against measured times
+/// (`cargo run --release --example cost_calibration`); `None` when the request has no
+/// beam or nothing of the scene is in its hull.
+pub fn predict_cost<D: AsRef<[u8]>>(
+    cache: &Cache<D>,
+    s1: &Segment,
+    s2: &Segment,
+) -> Result<Option<CostPrediction>, QueryError> {
+    check_segment(s1, "S1")?;
+    check_segment(s2, "S2")?;
+    let Some(prep) = Prepared::new(s1, s2) else {
+        return Ok(None);
+    };
+    let geo = RequestGeometry::new(prep);
+    let walk = Walk::new(cache, &geo.prep)?;
+    if walk.nodes.is_empty() {
+        return Ok(None);
+    }
+    let scene = RequestPieces::new(&geo.prep, &walk.blockers);
+    Ok(Some(cost::predict(&scene, walk.blockers.len())))
 }
 
 /// The exact form factor (docs/design.md §2) with every segment stored in the cache as an
