@@ -80,10 +80,32 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
         // strata on the same cut reuse it).
         let mut generation = 0usize;
         let mut checked: Option<(usize, f64)> = None;
+        // The predicted cost of sweeping the cut, once per cut.
+        let mut priced: Option<(usize, f64)> = None;
+        let hull = scene.hull_points();
         loop {
             f_cut = None;
             boxes = cut_boxes(walk, &cut, true)?;
             pieces = cut_pieces(&scene, walk, &cut);
+            // The cut is worth measuring only if its own sweep (which its answer and
+            // its check need) fits in what the exact answer would cost; finer cuts
+            // hold more ends and cost more, so once this one does not fit, none will.
+            let sweep = match priced {
+                Some((g, sweep)) if g == generation => sweep,
+                _ => {
+                    let sweep = cost::cut_sweep_ns(
+                        &hull,
+                        &panels,
+                        &scene.end_points(Some(&pieces), &boxes),
+                    );
+                    priced = Some((generation, sweep));
+                    sweep
+                }
+            };
+            if !cut.boxes.is_empty() && spent + sweep > exact_cost {
+                give_up = true;
+                break;
+            }
             let cut_ends = 2 * pieces.len() + 8 * boxes.len() + 4;
             spent += cost::sampling_ns(ex.points.len(), cut_ends);
             est = estimate::estimate(&scene, &ex, &pieces, &boxes, len1, samp.z, true);
@@ -99,12 +121,6 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
                 let total = match checked {
                     Some((g, total)) if g == generation => total,
                     _ => {
-                        let hull = scene.hull_points();
-                        let sweep = cost::cut_sweep_ns(
-                            &hull,
-                            &panels,
-                            &scene.end_points(Some(&pieces), &boxes),
-                        );
                         // An approximate answer never predicted dearer than the
                         // exact one (a failed check is rare: it costs both).
                         if spent + sweep > exact_cost {
