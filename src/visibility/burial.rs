@@ -24,7 +24,7 @@
 //! integrates that stretch with the plain kinetic sweep instead.
 
 use super::event_queue::EventQueue;
-use super::kinetic::next_swap;
+use super::local_frame::{next_swap_key, KeyDir, LocalFrame};
 use crate::geometry::tolerance::MIN_DENSITY;
 use crate::geometry::DVec2;
 
@@ -95,6 +95,7 @@ pub(super) const FLIP: u8 = 2;
 /// A pending event (`stamp` marks it stale when its end changed since).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct BurialEvent {
+    /// When, as a key of the stretch's frame (`local_frame`).
     pub(super) theta: f64,
     pub(super) kind: u8,
     pub(super) id: u32,
@@ -157,7 +158,11 @@ pub(super) struct Burial {
     pub(super) ab: DVec2,
     pub(super) head: u32,
     pub(super) tail: u32,
+    /// The sweep's direction as a key of the stretch's frame (`local_frame`), and as
+    /// a direction.
     pub(super) now: f64,
+    pub(super) at: KeyDir,
+    pub(super) frame: LocalFrame,
     pub(super) end: f64,
     /// An invariant broke (see the module note): the stretch is not trusted.
     pub(super) broken: bool,
@@ -228,8 +233,9 @@ impl Burial {
         let t = if y == self.tail {
             None
         } else {
-            next_swap(
-                self.pts[y as usize] - self.pts[x as usize],
+            next_swap_key(
+                self.frame
+                    .local(self.pts[y as usize] - self.pts[x as usize]),
                 self.now,
                 self.end,
             )
@@ -270,12 +276,20 @@ impl Burial {
             }
         };
         consider(
-            next_swap(px - self.pts[lo as usize], self.now, self.end),
+            next_swap_key(
+                self.frame.local(px - self.pts[lo as usize]),
+                self.now,
+                self.end,
+            ),
             EXIT,
             lo,
         );
         consider(
-            next_swap(self.pts[hi as usize] - px, self.now, self.end),
+            next_swap_key(
+                self.frame.local(self.pts[hi as usize] - px),
+                self.now,
+                self.end,
+            ),
             EXIT,
             hi,
         );
@@ -288,7 +302,11 @@ impl Burial {
             } else {
                 px - self.pts[y as usize]
             };
-            consider(next_swap(d, self.now, self.end), FLIP, y);
+            consider(
+                next_swap_key(self.frame.local(d), self.now, self.end),
+                FLIP,
+                y,
+            );
         }
         match best {
             Some((t, kind, aux)) => self.push_event(BurialEvent {

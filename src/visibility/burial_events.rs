@@ -2,7 +2,6 @@
 //! an edge-on turn of a piece with both ends buried, a swap of two live ends.
 
 use super::burial::{obj, Burial, Kind, St, VisibleStats, NIL};
-use crate::geometry::{u, v};
 
 impl Burial {
     pub(super) fn on_exit(&mut self, x: u32, e: u32, stats: &mut VisibleStats) {
@@ -56,9 +55,9 @@ impl Burial {
         let d = self.agg[xi];
         let r = self.chain(self.host[xi], d, false);
         self.agg[r as usize] = self.agg[r as usize].sub(d);
-        let (uu, vv) = (u(self.now), v(self.now));
+        let (uu, vv) = (self.at.e, self.at.perp());
         let key = |z: u32| {
-            let p = self.pts[z as usize];
+            let p = self.frame.local(self.pts[z as usize]);
             (p.dot(uu), p.dot(vv))
         };
         let kx = key(x);

@@ -5,11 +5,14 @@
 //! of θ where the beam exists and every later change of order is a swap of two adjacent
 //! ends, found in closed form and applied as a local update of a sorted list. Between two
 //! swaps `m(θ) = A cos θ + B sin θ` with `(A, B) = Σ_k V_k (q_{k+1} - q_k)`, integrated
-//! in closed form: exact up to rounding, with no quadrature error to tune.
+//! in closed form: exact up to rounding, with no quadrature error to tune. Each stretch
+//! works in its own frame (`local_frame`), where events are keyed by `tan` of the angle
+//! from the stretch's start and need no trigonometry.
 
 use super::event_queue::EventQueue;
+use super::local_frame::{key_integral, next_swap_key, KeyDir, LocalFrame};
 use super::pieces::{CutBox, RequestPieces};
-use crate::geometry::tolerance::{MIN_DENSITY, REL_SLACK};
+use crate::geometry::tolerance::MIN_DENSITY;
 use crate::geometry::{u, v, DVec2};
 use std::f64::consts::PI;
 
@@ -24,41 +27,6 @@ const DRIFT_BEAMS: f64 = 1024.0;
 
 /// Stretches each beam panel is cut into for the kinetic sweep.
 const STRETCHES: usize = 16;
-
-/// The first θ in [now, end) at which an end at `p + d` passes below one at `p`
-/// (moving as `q·u(θ)`), or `None`.
-pub(super) fn next_swap(d: DVec2, now: f64, end: f64) -> Option<f64> {
-    if d == DVec2::ZERO {
-        return None; // the same point: never apart, never swapped
-    }
-    // d·u(θ) = |d| cos(θ − φ) falls through zero at θ = φ + π/2 (mod 2π).
-    let phi = d.y.atan2(d.x);
-    let mut t = phi + 0.5 * PI;
-    let two_pi = 2.0 * PI;
-    // Rounding can leave a pair just out of order: its swap is then "now".
-    let slack = REL_SLACK;
-    while t < now - slack {
-        t += two_pi;
-    }
-    while t - two_pi >= now - slack {
-        t -= two_pi;
-    }
-    (t < end).then(|| t.max(now))
-}
-
-/// `∫_a^b (A cos θ + B sin θ) dθ = 2 sin(h) (A cos c + B sin c)`, `c = (a + b) / 2`,
-/// `h = (b - a) / 2`, for `ab = (A, B)`.
-///
-/// The product form has no cancellation. `A (sin b - sin a) - B (cos b - cos a)` loses
-/// `ε |(A, B)|` to the differences of sines, and on a short emitter the pieces from an
-/// S1 end to a far end (S2's, an occluder's) have `|(A, B)|` of the distance while the
-/// whole integral is of `|S1|`: at `|S1|` = 2e-11 that lost five digits. Here the error
-/// is relative to `h |(A, B)|`, and such pieces only live on stretches of width `|S1|`
-/// over the distance.
-pub(super) fn sinusoid_integral(ab: DVec2, a: f64, b: f64) -> f64 {
-    let (c, h) = (0.5 * (a + b), 0.5 * (b - a));
-    2.0 * h.sin() * (ab.x * c.cos() + ab.y * c.sin())
-}
 
 /// The range of `q·u(θ)` over [a, b] (b − a < π), from its values and slopes at the ends.
 pub(super) fn range_over(q: DVec2, ua: DVec2, ub: DVec2, va: DVec2, vb: DVec2) -> (f64, f64) {
@@ -89,6 +57,8 @@ enum EndOwner {
 /// One end in the kinetic sorted list.
 #[derive(Clone, Copy, Debug)]
 struct KineticEnd {
+    /// Its fixed point; during [`KineticList::integrate_stretch`], in the stretch's
+    /// local frame.
     point: DVec2,
     /// Index of its owner.
     owner: u32,
@@ -135,6 +105,10 @@ pub(crate) struct KineticStats {
     pub(crate) panels: usize,
     /// Swaps of adjacent ends followed.
     pub(crate) swaps: usize,
+    /// Of those, the swaps whose line is free: inside the beam and crossing no opaque
+    /// piece but the two ends' own. Only these can change `(A, B)` (the others happen
+    /// under an opaque piece that covers both ends' neighbourhoods, or outside the beam).
+    pub(crate) free_swaps: usize,
     /// Times `(A, B)` was summed afresh because the pieces moved through it passed the
     /// drift cap (a few per stretch; a cap of 0 would make it one per swap, O(n) each).
     pub(crate) resums: usize,
@@ -203,46 +177,77 @@ impl KineticList {
         ab
     }
 
-    /// Schedule the swap of ends k and k+1, if it comes before `end`.
+    /// Schedule the swap of ends k and k+1, if it comes before `end` (keys, local).
     /// A pair that will not swap before `end` has no event: its old one (of the pair
     /// that was there before) goes.
     fn schedule(&mut self, k: usize, now: f64, end: f64) {
         let d = self.ends[k + 1].point - self.ends[k].point;
-        match next_swap(d, now, end) {
+        match next_swap_key(d, now, end) {
             // Ties by position: deterministic whatever the insertion order.
             Some(theta) => self.heap.push(k as u32, theta, k as u64, ()),
             None => self.heap.remove(k as u32),
         }
     }
 
-    /// Sort the ends into their order just after `a` and mark which end opens its
-    /// owner.
+    /// Move the ends into the local frame of the stretch starting at `a`, sort them
+    /// into their order just after `a` and mark which end opens its owner.
     fn sort_at(&mut self, a: f64) {
-        // By ρ at a, ties by how fast ρ grows there. (Sorting at a point inside the
-        // stretch instead would apply, on [a, that point], swaps that happen only
-        // later: measured 2.5e-11 relative at |S1| = 1e-10, where the first swaps come
-        // 5e-11 rad after a.)
-        let (ua, va) = (u(a), v(a));
-        let mut keyed: Vec<((f64, f64), KineticEnd)> = self
-            .ends
-            .iter()
-            .map(|e| ((e.point.dot(ua), e.point.dot(va)), *e))
-            .collect();
-        keyed.sort_unstable_by(|x, y| {
-            x.0 .0
-                .total_cmp(&y.0 .0)
-                .then(x.0 .1.total_cmp(&y.0 .1))
-                .then(x.1.point.x.total_cmp(&y.1.point.x))
-                .then(x.1.point.y.total_cmp(&y.1.point.y))
-                .then(x.1.owner.cmp(&y.1.owner))
+        // By ρ at a, ties by how fast ρ grows there: the local coordinates. (Sorting at
+        // a point inside the stretch instead would apply, on [a, that point], swaps
+        // that happen only later: measured 2.5e-11 relative at |S1| = 1e-10, where the
+        // first swaps come 5e-11 rad after a.)
+        let frame = LocalFrame::at(a);
+        for e in self.ends.iter_mut() {
+            e.point = frame.local(e.point);
+        }
+        self.ends.sort_unstable_by(|x, y| {
+            x.point
+                .x
+                .total_cmp(&y.point.x)
+                .then(x.point.y.total_cmp(&y.point.y))
+                .then(x.owner.cmp(&y.owner))
         });
-        self.ends.clear();
-        self.ends.extend(keyed.into_iter().map(|k| k.1));
         let mut seen = vec![false; self.owners.len()];
         for e in self.ends.iter_mut() {
             e.opens = !seen[e.owner as usize];
             seen[e.owner as usize] = true;
         }
+    }
+
+    /// The coverage an owner adds where it is open.
+    fn cover_of(&self, owner: u32) -> Coverage {
+        self.apply(
+            Coverage::default(),
+            &KineticEnd {
+                point: DVec2::ZERO,
+                owner,
+                opens: true,
+            },
+        )
+    }
+
+    /// Is the line through ends k and k+1 (about to swap) free: inside the beam, and
+    /// crossing no opaque piece but theirs?
+    fn is_free(&self, k: usize) -> bool {
+        let (e, f) = (self.ends[k], self.ends[k + 1]);
+        let mut c = self.coverage[k];
+        for (x, covers) in [(e, e.opens), (f, !f.opens)] {
+            if covers {
+                let o = self.cover_of(x.owner);
+                c.in1 -= o.in1;
+                c.in2 -= o.in2;
+                c.opaque -= o.opaque;
+            }
+        }
+        let ends_of = |s1: bool| {
+            [e, f].iter().any(|x| {
+                matches!(
+                    (self.owners[x.owner as usize], s1),
+                    (EndOwner::S1, true) | (EndOwner::S2, false)
+                )
+            })
+        };
+        c.opaque == 0 && (c.in1 > 0 || ends_of(true)) && (c.in2 > 0 || ends_of(false))
     }
 
     /// Swap ends k and k+1 and update `ab` for the three stretches that change; returns
@@ -280,7 +285,8 @@ impl KineticList {
         moved
     }
 
-    /// `∫_a^b m dθ` for the current ends, following every swap.
+    /// `∫_a^b m dθ` for the current ends (global coordinates; `b − a` < π/2), following
+    /// every swap.
     fn integrate_stretch(&mut self, a: f64, b: f64, stats: &mut KineticStats) -> f64 {
         stats.panels += 1;
         self.sort_at(a);
@@ -289,17 +295,24 @@ impl KineticList {
         self.coverage.resize(n, Coverage::default());
         self.heap.reset(n);
         let mut ab = self.recompute();
+        // Keys from here on: tan(θ − a).
+        let b = (b - a).tan();
         for k in 0..n - 1 {
-            self.schedule(k, a, b);
+            self.schedule(k, 0.0, b);
         }
         let mut total = 0.0;
-        let mut now = a;
+        let mut at = KeyDir::new(0.0);
         let mut since = 0u32;
         let mut drift = 0.0;
-        while let Some((theta, k, ())) = self.heap.pop() {
+        while let Some((key, k, ())) = self.heap.pop() {
             let k = k as usize;
-            total += sinusoid_integral(ab, now, theta);
-            now = theta;
+            let next = KeyDir::new(key);
+            total += key_integral(ab, &at, &next);
+            at = next;
+            let now = key;
+            if self.is_free(k) {
+                stats.free_swaps += 1;
+            }
             drift += self.swap(k, &mut ab);
             stats.swaps += 1;
             since += 1;
@@ -327,7 +340,7 @@ impl KineticList {
                 self.schedule(k + 1, now, b);
             }
         }
-        total + sinusoid_integral(ab, now, b)
+        total + key_integral(ab, &at, &KeyDir::new(b))
     }
 }
 

@@ -22,6 +22,10 @@
 //! - `pieces`: occluders cut into pieces whose ends are fixed points, and the
 //!   approximated boxes of a cut;
 //! - `kinetic`: the kinetic sweep, `∫ m dθ` exactly;
+//! - `local_frame`: a stretch's frame, where swaps are keyed by `tan` (no trigonometry
+//!   per event);
+//! - `visible`, `burial`, `burial_events`, `event_queue`: the sweep that hides ends
+//!   inside opaque pieces on long beams, and the sweeps' pending events;
 //! - `direction`: `m(θ)` at one direction, which the error estimate samples;
 //! - `panel` (tests only): the older panel sweep, an independent cross-check.
 
@@ -30,6 +34,7 @@ mod burial_events;
 mod direction;
 mod event_queue;
 mod kinetic;
+mod local_frame;
 #[cfg(test)]
 mod panel;
 mod pieces;

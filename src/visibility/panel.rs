@@ -1,21 +1,57 @@
 //! The panel sweep: the first exact integrator, kept only as an independent cross-check
 //! of the kinetic sweep in the tests.
 //!
-//! It shares with the kinetic sweep only the request ([`Prepared`], [`Blocker`]) and
-//! the closed forms of a swap and of a sinusoid's integral. Everything else is its own:
-//! θ is cut into panels at every *critical direction* (lines through two fixed points:
+//! It shares with the kinetic sweep only the request ([`Prepared`], [`Blocker`]).
+//! Everything else is its own, the closed forms of a swap and of a sinusoid's integral
+//! among it (in angles, where the kinetic sweep keys its events by `tan` in each
+//! stretch's frame): θ is cut into panels at every *critical direction* (lines through two fixed points:
 //! S1'/S2' endpoints, occluder endpoints, and where an occluder's line meets S1's and
 //! S2's), each panel is sorted afresh, and which parts of an occluder block is decided
 //! from the hit points at the panel's middle ([`Frame::push_blocker`]) rather than from
 //! the pieces cut once for all θ. That is why its inner loop stays distinct from the
 //! kinetic sweep's: sharing it would make the two agree by construction.
 
-use super::kinetic::{next_swap, sinusoid_integral, RECOMPUTE_EVERY};
+use super::kinetic::RECOMPUTE_EVERY;
 use super::pieces::Blocker;
 use super::request::{normal_angle_of_line, Prepared};
-use crate::geometry::tolerance::MIN_DENSITY;
+use crate::geometry::tolerance::{MIN_DENSITY, REL_SLACK};
 use crate::geometry::{u, v, DVec2, Segment};
 use std::f64::consts::PI;
+
+/// The first θ in [now, end) at which an end at `p + d` passes below one at `p`
+/// (moving as `q·u(θ)`), or `None`.
+fn next_swap(d: DVec2, now: f64, end: f64) -> Option<f64> {
+    if d == DVec2::ZERO {
+        return None; // the same point: never apart, never swapped
+    }
+    // d·u(θ) = |d| cos(θ − φ) falls through zero at θ = φ + π/2 (mod 2π).
+    let phi = d.y.atan2(d.x);
+    let mut t = phi + 0.5 * PI;
+    let two_pi = 2.0 * PI;
+    // Rounding can leave a pair just out of order: its swap is then "now".
+    let slack = REL_SLACK;
+    while t < now - slack {
+        t += two_pi;
+    }
+    while t - two_pi >= now - slack {
+        t -= two_pi;
+    }
+    (t < end).then(|| t.max(now))
+}
+
+/// `∫_a^b (A cos θ + B sin θ) dθ = 2 sin(h) (A cos c + B sin c)`, `c = (a + b) / 2`,
+/// `h = (b - a) / 2`, for `ab = (A, B)`.
+///
+/// The product form has no cancellation. `A (sin b - sin a) - B (cos b - cos a)` loses
+/// `ε |(A, B)|` to the differences of sines, and on a short emitter the pieces from an
+/// S1 end to a far end (S2's, an occluder's) have `|(A, B)|` of the distance while the
+/// whole integral is of `|S1|`: at `|S1|` = 2e-11 that lost five digits. Here the error
+/// is relative to `h |(A, B)|`, and such pieces only live on stretches of width `|S1|`
+/// over the distance.
+fn sinusoid_integral(ab: DVec2, a: f64, b: f64) -> f64 {
+    let (c, h) = (0.5 * (a + b), 0.5 * (b - a));
+    2.0 * h.sin() * (ab.x * c.cos() + ab.y * c.sin())
+}
 
 /// A pending swap of the ends at positions k and k+1 at angle `theta` (`stamp` marks
 /// it stale when the pair changed since).

@@ -15,7 +15,8 @@
 //! the answer never rests on a broken state.
 
 use super::burial::{obj, Burial, Kind, St, VisibleStats, ADJ, EXIT, NIL};
-use super::kinetic::{range_over, sinusoid_integral, KineticStats, RECOMPUTE_EVERY};
+use super::kinetic::{range_over, KineticStats, RECOMPUTE_EVERY};
+use super::local_frame::{key_integral, KeyDir, LocalFrame};
 use super::pieces::RequestPieces;
 use crate::geometry::{u, v, DVec2};
 use std::collections::BinaryHeap;
@@ -54,12 +55,21 @@ impl Ord for TotalOrderF64 {
 }
 
 impl Burial {
-    /// Sort the ends at `a`, bury those strictly inside an opaque piece and schedule
-    /// the first events; returns the number buried.
+    /// Move the ends into the local frame of [a, b) (`local_frame`), sort them at `a`,
+    /// bury those strictly inside an opaque piece and schedule the first events;
+    /// returns the number buried.
     fn start(&mut self, a: f64, b: f64) -> usize {
         let n = self.pts.len();
-        let (ua, va) = (u(a), v(a));
-        let key: Vec<(f64, f64)> = self.pts.iter().map(|p| (p.dot(ua), p.dot(va))).collect();
+        let frame = LocalFrame::at(a);
+        self.frame = frame;
+        let key: Vec<(f64, f64)> = self
+            .pts
+            .iter()
+            .map(|p| {
+                let q = frame.local(*p);
+                (q.x, q.y)
+            })
+            .collect();
         let mut order: Vec<u32> = (0..n as u32).collect();
         // By ρ at a, ties by how fast ρ grows there (the plain sweep's order).
         order.sort_unstable_by(|&i, &j| {
@@ -91,8 +101,9 @@ impl Burial {
         self.astamp = vec![0; m];
         self.cstamp = vec![0; m];
         self.heap.reset(m);
-        self.now = a;
-        self.end = b;
+        self.now = 0.0;
+        self.end = (b - a).tan();
+        self.at = KeyDir::new(0.0);
         self.broken = false;
         let bury = self.initial_burials(&order, &key);
         for &(e, c) in &bury {
@@ -178,7 +189,7 @@ impl Burial {
     }
 
     /// `∫_a^b m dθ` after [`Burial::start`], or `None` if an invariant broke.
-    fn sweep(&mut self, b: f64, stats: &mut VisibleStats) -> Option<f64> {
+    fn sweep(&mut self, stats: &mut VisibleStats) -> Option<f64> {
         let budget = event_budget(self.pts.len());
         let recompute_every = RECOMPUTE_EVERY.max(self.pts.len() as u32);
         let mut total = 0.0;
@@ -194,7 +205,9 @@ impl Burial {
             if !valid {
                 continue;
             }
-            total += sinusoid_integral(self.ab, self.now, ev.theta);
+            let next = KeyDir::new(ev.theta);
+            total += key_integral(self.frame.local(self.ab), &self.at, &next);
+            self.at = next;
             self.now = ev.theta;
             match ev.kind {
                 ADJ => self.swap(ev.id, stats),
@@ -213,7 +226,7 @@ impl Burial {
                 since = 0;
             }
         }
-        Some(total + sinusoid_integral(self.ab, self.now, b))
+        Some(total + key_integral(self.frame.local(self.ab), &self.at, &KeyDir::new(self.end)))
     }
 }
 
@@ -337,7 +350,7 @@ impl RequestPieces {
             buried,
             ..VisibleStats::default()
         };
-        match sw.sweep(b, &mut local) {
+        match sw.sweep(&mut local) {
             Some(v) => {
                 stats.swaps += local.swaps;
                 stats.buried += local.buried;
