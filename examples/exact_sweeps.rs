@@ -68,11 +68,13 @@ fn main() {
         let med = times[times.len() / 2];
         let events = st.swaps + st.hidden_events;
         println!(
-            "{name}: median {:.1} ms of {runs} (min {:.1}), F = {f:.15}, swaps {}, hidden events {}, \
+            "{name}: median {:.1} ms of {runs} (min {:.1}), F = {f:.15}, swaps {} ({} free), resums {}, hidden events {}, \
              stretches {} ({} hiding), {:.0} ns/event",
             med * 1e3,
             times[0] * 1e3,
             st.swaps,
+            st.free_swaps,
+            st.resums,
             st.hidden_events,
             st.panels,
             st.hiding_stretches,

@@ -109,6 +109,9 @@ pub(crate) struct VisibleStats {
     pub(crate) panels: usize,
     /// Adjacent swaps of live ends processed.
     pub(crate) swaps: usize,
+    /// Swaps (live or plain) whose line is free: inside the beam and crossing no opaque
+    /// piece but the two ends' own (the only swaps that can change `m`'s form).
+    pub(crate) free_swaps: usize,
     /// Ends buried (at a stretch's start or after a swap).
     pub(crate) buried: usize,
     /// Buried ends that emerged next to a live end of their burier.

@@ -166,9 +166,29 @@ impl Burial {
         self.schedule_cert(y);
     }
 
+    /// Is the line through live ends x and y = next(x), about to swap, free: inside
+    /// the beam and crossing no opaque piece but theirs? (On uncovered ρ the prefix
+    /// state is the true one; on covered ρ its opaque count stays positive.)
+    fn is_free(&self, x: u32, y: u32) -> bool {
+        let mut c = self.st[x as usize];
+        if self.lower[x as usize] {
+            c = c.sub(self.own[x as usize]);
+        }
+        if !self.lower[y as usize] {
+            c = c.add(self.own[y as usize]); // its own is −1 there
+        }
+        let kinds = [self.kind[obj(x) as usize], self.kind[obj(y) as usize]];
+        c.opaque == 0
+            && (c.in1 > 0 || kinds.contains(&Kind::S1))
+            && (c.in2 > 0 || kinds.contains(&Kind::S2))
+    }
+
     pub(super) fn swap(&mut self, x: u32, stats: &mut VisibleStats) {
         stats.swaps += 1;
         let y = self.next[x as usize];
+        if self.is_free(x, y) {
+            stats.free_swaps += 1;
+        }
         let p = self.prev[x as usize];
         let nx = self.next[y as usize];
         self.ab -= self.piece(p) + self.piece(x) + self.piece(y);

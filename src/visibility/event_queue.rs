@@ -7,127 +7,148 @@
 //! and skipped the stale ones as they came up; on the 4000-occluder strip it grew to
 //! millions of entries and its `pop` took 42% of the visible sweep, on band 4000 38% of
 //! the plain one. Here a new event of a slot replaces its old one, so the queue never
-//! holds more than one entry per slot.
-
-use std::cmp::Ordering;
+//! holds more than one entry per slot; and since no event comes before the last one
+//! taken, it is a radix heap rather than a comparison heap.
 
 const NONE: u32 = u32::MAX;
 
-/// Children per node: a shallower heap, and the four children of a node share a cache
-/// line or two.
-const ARITY: usize = 4;
+/// Buckets of the radix heap: θ equal to the last one taken (0), then by the highest
+/// bit in which θ differs from it (1..=64).
+const BUCKETS: usize = 65;
 
-/// An indexed 4-ary min-heap of events keyed by a slot `id` (one event per slot),
-/// ordered by θ, then by a tie-break the caller gives (which must settle every tie,
-/// for determinism), each with a payload `T`.
+/// An indexed monotone priority queue of events keyed by a slot `id` (one event per
+/// slot), ordered by θ, then by a tie-break the caller gives (which must settle every
+/// tie, for determinism), each with a payload `T`.
+///
+/// A radix heap (Ahuja, Mehlhorn, Orlin and Tarjan, J. ACM 37(2), 1990): the sweeps'
+/// events never come before the last one taken, so an event is kept in the bucket of
+/// the highest bit in which its θ (non-negative, so ordered as its bit pattern)
+/// differs from the last θ taken; events at that θ itself wait in bucket 0, taken by
+/// their tie. Putting in and taking out are O(1); taking the earliest scans the lowest
+/// non-empty bucket and spreads it over lower ones, and since an event only ever moves
+/// down, that is O(1) amortised per bucket it crosses. The indexed 4-ary heap before
+/// it sifted every event through about six levels of four comparisons and was 40–45%
+/// of band 4000's profile.
 #[derive(Default)]
 pub(super) struct EventQueue<T> {
-    /// (θ, tie, id): what ordering needs.
-    heap: Vec<(f64, u64, u32)>,
-    /// Where slot `id`'s event is in `heap`, or [`NONE`].
-    pos: Vec<u32>,
+    /// (θ's bits, slot).
+    buckets: Vec<Vec<(u64, u32)>>,
+    /// Non-empty buckets 1..=64 (bit i − 1 for bucket i).
+    occupied: u64,
+    /// The bits of the last θ taken.
+    last: u64,
+    /// Where slot `id`'s event is: bucket and index, or [`NONE`] as the index.
+    bucket_of: Vec<u8>,
+    index: Vec<u32>,
+    tie: Vec<u64>,
     payload: Vec<T>,
 }
 
-fn earlier(a: &(f64, u64, u32), b: &(f64, u64, u32)) -> bool {
-    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)) == Ordering::Less
+#[inline]
+fn bucket(key: u64, last: u64) -> usize {
+    (64 - (key ^ last).leading_zeros()) as usize
 }
 
 impl<T: Copy + Default> EventQueue<T> {
     /// Empty, for slots `0..n`.
     pub(super) fn reset(&mut self, n: usize) {
-        self.heap.clear();
-        self.pos.clear();
-        self.pos.resize(n, NONE);
+        self.buckets.resize_with(BUCKETS, Vec::new);
+        for b in self.buckets.iter_mut() {
+            b.clear();
+        }
+        self.occupied = 0;
+        self.last = 0;
+        self.bucket_of.clear();
+        self.bucket_of.resize(n, 0);
+        self.index.clear();
+        self.index.resize(n, NONE);
+        self.tie.clear();
+        self.tie.resize(n, 0);
         self.payload.clear();
         self.payload.resize(n, T::default());
     }
 
-    /// Schedule an event of slot `id` at `theta`, replacing the slot's old one.
+    /// Schedule an event of slot `id` at `theta` (≥ 0; one before the last event
+    /// taken counts as at it, "now"), replacing the slot's old one.
     pub(super) fn push(&mut self, id: u32, theta: f64, tie: u64, payload: T) {
+        debug_assert!(theta >= 0.0, "a sweep's keys are never negative");
         let i = id as usize;
-        if i >= self.pos.len() {
-            self.pos.resize(i + 1, NONE);
+        if i >= self.index.len() {
+            self.index.resize(i + 1, NONE);
+            self.bucket_of.resize(i + 1, 0);
+            self.tie.resize(i + 1, 0);
             self.payload.resize(i + 1, T::default());
         }
+        self.remove(id);
         self.payload[i] = payload;
-        let key = (theta, tie, id);
-        match self.pos[i] {
-            NONE => {
-                self.heap.push(key);
-                let k = self.heap.len() - 1;
-                self.pos[i] = k as u32;
-                self.up(k);
-            }
-            k => {
-                let k = k as usize;
-                self.heap[k] = key;
-                self.up(k);
-                self.down(self.pos[i] as usize);
-            }
+        self.tie[i] = tie;
+        // θ = −0 counts as 0 (the + 0.0).
+        let key = (theta + 0.0).to_bits().max(self.last);
+        self.put(key, id);
+    }
+
+    #[inline]
+    fn put(&mut self, key: u64, id: u32) {
+        let b = bucket(key, self.last);
+        let v = &mut self.buckets[b];
+        self.index[id as usize] = v.len() as u32;
+        self.bucket_of[id as usize] = b as u8;
+        v.push((key, id));
+        if b > 0 {
+            self.occupied |= 1u64 << (b - 1);
         }
     }
 
     /// Drop slot `id`'s event, if any.
     pub(super) fn remove(&mut self, id: u32) {
-        let Some(&k) = self.pos.get(id as usize) else {
+        let Some(&k) = self.index.get(id as usize) else {
             return;
         };
         if k == NONE {
             return;
         }
-        let k = k as usize;
-        self.pos[id as usize] = NONE;
-        let last = self.heap.pop().expect("a slot points into the heap");
-        if k < self.heap.len() {
-            self.heap[k] = last;
-            self.pos[last.2 as usize] = k as u32;
-            self.up(k);
-            self.down(self.pos[last.2 as usize] as usize);
+        self.index[id as usize] = NONE;
+        let b = self.bucket_of[id as usize] as usize;
+        let v = &mut self.buckets[b];
+        v.swap_remove(k as usize);
+        if let Some(&(_, moved)) = v.get(k as usize) {
+            self.index[moved as usize] = k;
+        }
+        if v.is_empty() && b > 0 {
+            self.occupied &= !(1u64 << (b - 1));
         }
     }
 
     /// The earliest event (θ, slot, payload), taken out.
     pub(super) fn pop(&mut self) -> Option<(f64, u32, T)> {
-        let (theta, _, id) = *self.heap.first()?;
+        if self.buckets[0].is_empty() {
+            if self.occupied == 0 {
+                return None;
+            }
+            let b = self.occupied.trailing_zeros() as usize + 1;
+            self.occupied &= !(1u64 << (b - 1));
+            let mut v = std::mem::take(&mut self.buckets[b]);
+            self.last = v.iter().map(|e| e.0).min().expect("an occupied bucket");
+            // Every θ of bucket b shares its bits above b − 1 with the new last and
+            // differs from it below: each moves to a lower bucket.
+            for &(key, id) in &v {
+                self.put(key, id);
+            }
+            v.clear();
+            self.buckets[b] = v;
+        }
+        // Usually one event at the last θ; of several, the smallest tie.
+        let zero = &self.buckets[0];
+        let mut best = *zero.first()?;
+        for &(key, id) in &zero[1..] {
+            if self.tie[id as usize] < self.tie[best.1 as usize] {
+                best = (key, id);
+            }
+        }
+        let (key, id) = best;
         let payload = self.payload[id as usize];
         self.remove(id);
-        Some((theta, id, payload))
-    }
-
-    fn up(&mut self, mut i: usize) {
-        while i > 0 {
-            let p = (i - 1) / ARITY;
-            if !earlier(&self.heap[i], &self.heap[p]) {
-                break;
-            }
-            self.swap(i, p);
-            i = p;
-        }
-    }
-
-    fn down(&mut self, mut i: usize) {
-        let n = self.heap.len();
-        loop {
-            let first = ARITY * i + 1;
-            let mut m = i;
-            for c in first..(first + ARITY).min(n) {
-                if earlier(&self.heap[c], &self.heap[m]) {
-                    m = c;
-                }
-            }
-            if m == i {
-                break;
-            }
-            self.swap(i, m);
-            i = m;
-        }
-    }
-
-    fn swap(&mut self, i: usize, j: usize) {
-        self.heap.swap(i, j);
-        self.pos[self.heap[i].2 as usize] = i as u32;
-        self.pos[self.heap[j].2 as usize] = j as u32;
+        Some((f64::from_bits(key), id, payload))
     }
 }
 
@@ -165,5 +186,48 @@ mod tests {
             got.push((t, id));
         }
         assert_eq!(got, expected);
+    }
+
+    #[test]
+    fn interleaved_pushes_and_pops_come_out_as_a_sorted_reference_says() {
+        // Monotone use as the sweeps make it: every push at or after the last event
+        // taken, some "now", ties by slot; a plain sorted list is the reference.
+        let mut q = EventQueue::<()>::default();
+        q.reset(100);
+        let mut rng = crate::rng::Rng::new(9);
+        let mut reference: Vec<Option<(f64, u64)>> = vec![None; 100];
+        let mut now = 0.0f64;
+        for step in 0..20_000 {
+            if rng.f64() < 0.55 || step < 100 {
+                let id = rng.below(100) as u32;
+                let t = match rng.below(4) {
+                    0 => now,
+                    1 => now + 1e-300,
+                    _ => now + rng.f64() * 0.2 * rng.f64().powi(6),
+                };
+                q.push(id, t, u64::from(id), ());
+                reference[id as usize] = Some((t, u64::from(id)));
+            } else if rng.f64() < 0.1 {
+                let id = rng.below(100) as u32;
+                q.remove(id);
+                reference[id as usize] = None;
+            } else {
+                let want = reference
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, r)| r.map(|(t, tie)| (t, tie, i)))
+                    .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let got = q.pop();
+                match (want, got) {
+                    (None, None) => {}
+                    (Some((t, _, i)), Some((gt, gid, ()))) => {
+                        assert_eq!((t, i as u32), (gt, gid), "step {step}");
+                        reference[i] = None;
+                        now = t;
+                    }
+                    (w, g) => panic!("step {step}: want {w:?}, got {g:?}"),
+                }
+            }
+        }
     }
 }

@@ -304,6 +304,11 @@ impl KineticList {
         let mut at = KeyDir::new(0.0);
         let mut since = 0u32;
         let mut drift = 0.0;
+        // Summed afresh after as many swaps as there are ends (at least
+        // RECOMPUTE_EVERY), as the visible sweep does: O(1) a swap, where every 512 was
+        // 11% of band 4000's (8000 ends a stretch). The drift cap still bounds the
+        // rounding of large pieces.
+        let recompute_every = RECOMPUTE_EVERY.max(n as u32);
         while let Some((key, k, ())) = self.heap.pop() {
             let k = k as usize;
             let next = KeyDir::new(key);
@@ -316,7 +321,7 @@ impl KineticList {
             drift += self.swap(k, &mut ab);
             stats.swaps += 1;
             since += 1;
-            if since == RECOMPUTE_EVERY {
+            if since >= recompute_every {
                 ab = self.recompute();
                 since = 0;
                 drift = 0.0;

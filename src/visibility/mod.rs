@@ -59,6 +59,12 @@ pub struct ExactStats {
     pub panels: usize,
     /// Swaps of adjacent interval ends followed by the kinetic sweep.
     pub swaps: usize,
+    /// Of those, the swaps whose line is free: inside the beam and crossing no opaque
+    /// occluder but the two ends' own. Only these can change the integrand's form.
+    pub free_swaps: usize,
+    /// Times the plain sweep summed its running sinusoid afresh because the pieces moved
+    /// through it outgrew the beam (a few per stretch; each costs a pass over the ends).
+    pub resums: usize,
     /// Occluders left after culling to the hull of S1' and S2'.
     pub occluders: usize,
     /// Events of the visible sweep besides swaps: ends hidden inside an opaque piece,
@@ -130,6 +136,8 @@ fn kinetic_form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f
     let stats = ExactStats {
         panels: vs.panels,
         swaps: vs.swaps + vs.plain_swaps,
+        free_swaps: vs.free_swaps,
+        resums: vs.plain_resums,
         occluders: blockers.len(),
         hidden_events: vs.events() - vs.swaps - vs.plain_swaps,
         hiding_stretches: vs.panels - vs.plain_stretches,

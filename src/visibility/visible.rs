@@ -336,6 +336,7 @@ impl RequestPieces {
             let v = self.kinetic_stretch(ids, a, b, &mut ks);
             stats.plain_stretches += 1;
             stats.plain_swaps += ks.swaps;
+            stats.free_swaps += ks.free_swaps;
             stats.plain_resums += ks.resums;
             v
         };
@@ -353,6 +354,7 @@ impl RequestPieces {
         match sw.sweep(&mut local) {
             Some(v) => {
                 stats.swaps += local.swaps;
+                stats.free_swaps += local.free_swaps;
                 stats.buried += local.buried;
                 stats.emerged += local.emerged;
                 stats.reburied += local.reburied;
