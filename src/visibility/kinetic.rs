@@ -122,6 +122,8 @@ struct KineticList {
     box_density: Vec<f64>,
     ends: Vec<KineticEnd>,
     coverage: Vec<Coverage>,
+    /// `coverage[k].visibility()`, kept with it.
+    vis: Vec<f64>,
     /// The pending swap of each position k (ends k and k+1).
     heap: EventQueue<()>,
     /// The running `(A, B)` is summed afresh once the pieces its local updates added and
@@ -151,7 +153,7 @@ impl KineticList {
 
     /// `(q_{k+1} - q_k) V_k`: the share of the stretch from end k to end k+1 in (A, B).
     fn piece(&self, k: usize) -> DVec2 {
-        let w = self.coverage[k].visibility();
+        let w = self.vis[k];
         if w == 0.0 {
             DVec2::ZERO
         } else {
@@ -164,6 +166,7 @@ impl KineticList {
         for k in 0..self.ends.len() {
             st = self.apply(st, &self.ends[k]);
             self.coverage[k] = st;
+            self.vis[k] = st.visibility();
         }
         self.resum()
     }
@@ -214,56 +217,47 @@ impl KineticList {
         }
     }
 
-    /// The coverage an owner adds where it is open.
-    fn cover_of(&self, owner: u32) -> Coverage {
-        self.apply(
-            Coverage::default(),
-            &KineticEnd {
-                point: DVec2::ZERO,
-                owner,
-                opens: true,
-            },
-        )
-    }
-
     /// Is the line through ends k and k+1 (about to swap) free: inside the beam, and
     /// crossing no opaque piece but theirs?
     fn is_free(&self, k: usize) -> bool {
         let (e, f) = (self.ends[k], self.ends[k + 1]);
         let mut c = self.coverage[k];
+        let mut on = [false; 2]; // an end of S1', of S2'
         for (x, covers) in [(e, e.opens), (f, !f.opens)] {
-            if covers {
-                let o = self.cover_of(x.owner);
-                c.in1 -= o.in1;
-                c.in2 -= o.in2;
-                c.opaque -= o.opaque;
+            let covers = i32::from(covers);
+            match self.owners[x.owner as usize] {
+                EndOwner::S1 => {
+                    on[0] = true;
+                    c.in1 -= covers;
+                }
+                EndOwner::S2 => {
+                    on[1] = true;
+                    c.in2 -= covers;
+                }
+                EndOwner::Piece(d) if d == f64::INFINITY => c.opaque -= covers,
+                EndOwner::Box(b) if self.box_density[b as usize] == f64::INFINITY => {
+                    c.opaque -= covers
+                }
+                _ => {}
             }
         }
-        let ends_of = |s1: bool| {
-            [e, f].iter().any(|x| {
-                matches!(
-                    (self.owners[x.owner as usize], s1),
-                    (EndOwner::S1, true) | (EndOwner::S2, false)
-                )
-            })
-        };
-        c.opaque == 0 && (c.in1 > 0 || ends_of(true)) && (c.in2 > 0 || ends_of(false))
+        c.opaque == 0 && (c.in1 > 0 || on[0]) && (c.in2 > 0 || on[1])
     }
 
     /// Swap ends k and k+1 and update `ab` for the three stretches that change; returns
-    /// the L1 size of the pieces taken out and put in, which bounds (over ε) the
-    /// rounding the update left in `ab`.
+    /// the L1 size of the update, which bounds (over ε) the rounding it left in `ab`.
+    ///
+    /// With `d = q_{k+1} − q_k` (before the swap) and `V` the visibilities of the
+    /// stretches k−1, k (before, after: `V_k`, `V'_k`) and k+1, the stretch k−1 grows by
+    /// `d`, k+1 by `d` too (its lower end moves back by d), and k turns from `d` into
+    /// `−d`: `(A, B)` changes by `d (V_{k−1} + V_{k+1} − V_k − V'_k)`, one update where
+    /// taking the three pieces out and putting them back in was six.
     fn swap(&mut self, k: usize, ab: &mut DVec2) -> f64 {
         let n = self.ends.len();
-        let lo = k.saturating_sub(1);
-        let hi = (k + 1).min(n - 2);
-        let l1 = |p: DVec2| p.x.abs() + p.y.abs();
-        let mut moved = 0.0;
-        for j in lo..=hi {
-            let p = self.piece(j);
-            moved += l1(p);
-            *ab -= p;
-        }
+        let d = self.ends[k + 1].point - self.ends[k].point;
+        let below = if k > 0 { self.vis[k - 1] } else { 0.0 };
+        let above = if k + 2 < n { self.vis[k + 1] } else { 0.0 };
+        let old = self.vis[k];
         self.ends.swap(k, k + 1);
         if self.ends[k].owner == self.ends[k + 1].owner {
             // An owner's own two ends: the first still opens it.
@@ -276,13 +270,14 @@ impl KineticList {
                 self.coverage[k - 1]
             };
             self.coverage[k] = self.apply(before, &self.ends[k]);
+            self.vis[k] = self.coverage[k].visibility();
         }
-        for j in lo..=hi {
-            let p = self.piece(j);
-            moved += l1(p);
-            *ab += p;
+        let new = self.vis[k];
+        let c = below + above - old - new;
+        if c != 0.0 {
+            *ab += d * c;
         }
-        moved
+        (d.x.abs() + d.y.abs()) * (below + above + old + new)
     }
 
     /// `∫_a^b m dθ` for the current ends (global coordinates; `b − a` < π/2), following
@@ -293,6 +288,8 @@ impl KineticList {
         let n = self.ends.len();
         self.coverage.clear();
         self.coverage.resize(n, Coverage::default());
+        self.vis.clear();
+        self.vis.resize(n, 0.0);
         self.heap.reset(n);
         let mut ab = self.recompute();
         // Keys from here on: tan(θ − a).
