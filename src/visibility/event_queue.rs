@@ -79,11 +79,17 @@ impl<T: Copy + Default> EventQueue<T> {
             self.tie.resize(i + 1, 0);
             self.payload.resize(i + 1, T::default());
         }
-        self.remove(id);
         self.payload[i] = payload;
         self.tie[i] = tie;
         // θ = −0 counts as 0 (the + 0.0).
         let key = (theta + 0.0).to_bits().max(self.last);
+        let k = self.index[i];
+        if k != NONE && usize::from(self.bucket_of[i]) == bucket(key, self.last) {
+            // The old event's bucket: replaced where it stands.
+            self.buckets[usize::from(self.bucket_of[i])][k as usize].0 = key;
+            return;
+        }
+        self.remove(id);
         self.put(key, id);
     }
 
