@@ -2,7 +2,6 @@
 //! an edge-on turn of a piece with both ends buried, a swap of two live ends.
 
 use super::burial::{obj, Burial, Kind, St, VisibleStats, NIL};
-use crate::geometry::{u, v};
 
 impl Burial {
     pub(super) fn on_exit(&mut self, x: u32, e: u32, stats: &mut VisibleStats) {
@@ -56,9 +55,9 @@ impl Burial {
         let d = self.agg[xi];
         let r = self.chain(self.host[xi], d, false);
         self.agg[r as usize] = self.agg[r as usize].sub(d);
-        let (uu, vv) = (u(self.now), v(self.now));
+        let (uu, vv) = (self.at.e, self.at.perp());
         let key = |z: u32| {
-            let p = self.pts[z as usize];
+            let p = self.frame.local(self.pts[z as usize]);
             (p.dot(uu), p.dot(vv))
         };
         let kx = key(x);
@@ -167,9 +166,29 @@ impl Burial {
         self.schedule_cert(y);
     }
 
+    /// Is the line through live ends x and y = next(x), about to swap, free: inside
+    /// the beam and crossing no opaque piece but theirs? (On uncovered ρ the prefix
+    /// state is the true one; on covered ρ its opaque count stays positive.)
+    fn is_free(&self, x: u32, y: u32) -> bool {
+        let mut c = self.st[x as usize];
+        if self.lower[x as usize] {
+            c = c.sub(self.own[x as usize]);
+        }
+        if !self.lower[y as usize] {
+            c = c.add(self.own[y as usize]); // its own is −1 there
+        }
+        let kinds = [self.kind[obj(x) as usize], self.kind[obj(y) as usize]];
+        c.opaque == 0
+            && (c.in1 > 0 || kinds.contains(&Kind::S1))
+            && (c.in2 > 0 || kinds.contains(&Kind::S2))
+    }
+
     pub(super) fn swap(&mut self, x: u32, stats: &mut VisibleStats) {
         stats.swaps += 1;
         let y = self.next[x as usize];
+        if self.is_free(x, y) {
+            stats.free_swaps += 1;
+        }
         let p = self.prev[x as usize];
         let nx = self.next[y as usize];
         self.ab -= self.piece(p) + self.piece(x) + self.piece(y);

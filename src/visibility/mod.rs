@@ -22,6 +22,10 @@
 //! - `pieces`: occluders cut into pieces whose ends are fixed points, and the
 //!   approximated boxes of a cut;
 //! - `kinetic`: the kinetic sweep, `∫ m dθ` exactly;
+//! - `local_frame`: a stretch's frame, where swaps are keyed by `tan` (no trigonometry
+//!   per event);
+//! - `visible`, `burial`, `burial_events`, `event_queue`: the sweep that hides ends
+//!   inside opaque pieces on long beams, and the sweeps' pending events;
 //! - `direction`: `m(θ)` at one direction, which the error estimate samples;
 //! - `panel` (tests only): the older panel sweep, an independent cross-check.
 
@@ -30,6 +34,7 @@ mod burial_events;
 mod direction;
 mod event_queue;
 mod kinetic;
+mod local_frame;
 #[cfg(test)]
 mod panel;
 mod pieces;
@@ -54,6 +59,12 @@ pub struct ExactStats {
     pub panels: usize,
     /// Swaps of adjacent interval ends followed by the kinetic sweep.
     pub swaps: usize,
+    /// Of those, the swaps whose line is free: inside the beam and crossing no opaque
+    /// occluder but the two ends' own. Only these can change the integrand's form.
+    pub free_swaps: usize,
+    /// Times the plain sweep summed its running sinusoid afresh because the pieces moved
+    /// through it outgrew the beam (a few per stretch; each costs a pass over the ends).
+    pub resums: usize,
     /// Occluders left after culling to the hull of S1' and S2'.
     pub occluders: usize,
     /// Events of the visible sweep besides swaps: ends hidden inside an opaque piece,
@@ -125,6 +136,8 @@ fn kinetic_form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f
     let stats = ExactStats {
         panels: vs.panels,
         swaps: vs.swaps + vs.plain_swaps,
+        free_swaps: vs.free_swaps,
+        resums: vs.plain_resums,
         occluders: blockers.len(),
         hidden_events: vs.events() - vs.swaps - vs.plain_swaps,
         hiding_stretches: vs.panels - vs.plain_stretches,
