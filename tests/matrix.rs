@@ -36,8 +36,12 @@ fn all_segments(surfaces: &[(String, Segment)], occ: &[SceneSegment]) -> Vec<Sce
     all
 }
 
-/// Compare every entry with the exact pair value; returns the worst |error| and the
-/// worst ratio error / (reported estimate + slack).
+/// Compare every entry with the exact pair value; returns the worst |error|. An exact
+/// matrix (estimate 0 or rounding) must hold every entry within its estimate + slack.
+/// A sampled one promises what its estimate is fitted to (docs/design.md §5.3): every
+/// error within the largest estimate, which is what `--max-error` bounds, and at least
+/// 95% of the entries that err within their own estimate (on a scene where few err,
+/// all but one pair: its two entries share one integral).
 fn check_against_exact(
     m: &Matrix,
     surfaces: &[(String, Segment)],
@@ -46,7 +50,9 @@ fn check_against_exact(
 ) -> f64 {
     let all = all_segments(surfaces, occ);
     let k = surfaces.len();
+    let largest = m.max_error_estimate();
     let mut worst = 0.0f64;
+    let (mut erring, mut missed) = (0usize, 0usize);
     for i in 0..k {
         for j in 0..k {
             let want = if i == j {
@@ -56,14 +62,23 @@ fn check_against_exact(
             };
             let got = m.get(i, j);
             let err = (got - want).abs();
+            let own = m.error_estimate[i * k + j];
+            let bound = if m.exact { own } else { largest };
             assert!(
-                err <= m.error_estimate[i * k + j] + slack,
-                "F[{i}][{j}] = {got}, exact {want}, error {err:e} > estimate {:e} + {slack:e}",
-                m.error_estimate[i * k + j]
+                err <= bound + slack,
+                "F[{i}][{j}] = {got}, exact {want}, error {err:e} > estimate {bound:e} + {slack:e}"
             );
+            if err > slack {
+                erring += 1;
+                missed += usize::from(err > own + slack);
+            }
             worst = worst.max(err);
         }
     }
+    assert!(
+        missed <= (erring / 20).max(2),
+        "{missed} of {erring} erring entries above their own estimate"
+    );
     worst
 }
 

@@ -50,34 +50,39 @@ pub(super) fn interval_integral(sa: DVec2, sb: DVec2, t0: f64, t1: f64) -> f64 {
     0.5 * (sinusoid_integral(sa, t0, t1) + sinusoid_integral(sb, t0, t1))
 }
 
-/// [`interval_integral`] and the mean of the two sinusoids' integrals (what the
-/// interval gives if the kinks are spread through it rather than single).
-fn interval_integrals(sa: DVec2, sb: DVec2, t0: f64, t1: f64) -> (f64, f64) {
-    let r = interval_integral(sa, sb, t0, t1);
-    if sa == sb {
-        return (r, r);
-    }
-    (
-        r,
-        0.5 * (sinusoid_integral(sa, t0, t1) + sinusoid_integral(sb, t0, t1)),
-    )
+/// How much the interval's integral `r` depends on its kinks being a single one: `r`
+/// against the mean of the two end sinusoids extended over the whole interval.
+fn kink_term(sa: DVec2, sb: DVec2, r: f64, t0: f64, t1: f64) -> f64 {
+    r - 0.5 * (sinusoid_integral(sa, t0, t1) + sinusoid_integral(sb, t0, t1))
 }
 
-/// Visit the pairs present in either sorted list, with a zero sinusoid for the absent.
-fn merge(a: &Sinusoids, b: &Sinusoids, mut f: impl FnMut(u32, DVec2, DVec2)) {
-    let (mut i, mut j) = (0, 0);
-    while i < a.len() || j < b.len() {
-        if j == b.len() || (i < a.len() && a[i].0 < b[j].0) {
-            f(a[i].0, a[i].1, DVec2::ZERO);
-            i += 1;
-        } else if i == a.len() || b[j].0 < a[i].0 {
-            f(b[j].0, DVec2::ZERO, b[j].1);
-            j += 1;
-        } else {
-            f(a[i].0, a[i].1, b[j].1);
-            i += 1;
-            j += 1;
+/// Visit the pairs present in any of three sorted lists, with a zero sinusoid for the
+/// absent.
+fn merge3(
+    a: &Sinusoids,
+    b: &Sinusoids,
+    c: &Sinusoids,
+    mut f: impl FnMut(u32, DVec2, DVec2, DVec2),
+) {
+    let (mut i, mut j, mut l) = (0, 0, 0);
+    let head = |list: &Sinusoids, idx: usize| list.get(idx).map_or(u32::MAX, |x| x.0);
+    loop {
+        let (ka, kb, kc) = (head(a, i), head(b, j), head(c, l));
+        let key = ka.min(kb).min(kc);
+        if key == u32::MAX {
+            return;
         }
+        let take = |k: u32, list: &Sinusoids, idx: &mut usize| {
+            if k != key {
+                return DVec2::ZERO;
+            }
+            *idx += 1;
+            list[*idx - 1].1
+        };
+        let sa = take(ka, a, &mut i);
+        let sb = take(kb, b, &mut j);
+        let sc = take(kc, c, &mut l);
+        f(key, sa, sb, sc);
     }
 }
 
@@ -122,8 +127,10 @@ pub(super) fn sum_chunks(
     total
 }
 
-/// The fast path at N directions: per pair key, the sums of `∫ m_ij` at N (fine) and
-/// at N/2 (coarse) directions, and the spread (see [`adaptive`]).
+/// The fast path at N directions: per pair key, the sum of `∫ m_ij` at N directions
+/// (fine), and of the differences `δ` between the fine and the coarse (N/2 directions)
+/// integral over each coarse interval: their sum and the sum of their squares (see
+/// [`estimates`]).
 fn at_directions(sw: &Sweeper, n: usize, progress: Progress) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let k = sw.k;
     let h = PI / n as f64;
@@ -135,8 +142,8 @@ fn at_directions(sw: &Sweeper, n: usize, progress: Progress) -> (Vec<f64>, Vec<f
         let (k0, k1) = (bound(c), bound(c + 1));
         let mut sc = sw.scratch();
         let mut fine = vec![0.0; k * k];
-        let mut coarse = vec![0.0; k * k];
-        let mut spread = vec![0.0; k * k];
+        let mut diff = vec![0.0; k * k];
+        let mut squares = vec![0.0; k * k];
         let mut hist: [Sinusoids; 3] = [Vec::new(), Vec::new(), Vec::new()];
         let sample = |i: usize, sc: &mut Scratch, out: &mut Sinusoids| {
             if i == n {
@@ -155,27 +162,33 @@ fn at_directions(sw: &Sweeper, n: usize, progress: Progress) -> (Vec<f64>, Vec<f
             let mut cur = std::mem::take(&mut hist[2]);
             sample(i, &mut sc, &mut cur);
             hist[2] = cur;
-            if i > k0 {
-                let (t0, t1) = (theta(i - 1), theta(i));
-                merge(&hist[1], &hist[2], |key, a, b| {
-                    let (r, mean) = interval_integrals(a, b, t0, t1);
-                    fine[key as usize] += r;
-                    spread[key as usize] += (r - mean).abs();
-                });
-            }
             if i >= k0 + 2 && (i - k0) % 2 == 0 {
-                let (t0, t1) = (theta(i - 2), theta(i));
-                merge(&hist[0], &hist[2], |key, a, b| {
-                    coarse[key as usize] += interval_integral(a, b, t0, t1);
+                let (t0, t1, t2) = (theta(i - 2), theta(i - 1), theta(i));
+                merge3(&hist[0], &hist[1], &hist[2], |key, a, b, c| {
+                    let key = key as usize;
+                    let r01 = interval_integral(a, b, t0, t1);
+                    let r12 = interval_integral(b, c, t1, t2);
+                    fine[key] += r01;
+                    fine[key] += r12;
+                    let d = r01 + r12 - interval_integral(a, c, t0, t2);
+                    diff[key] += d;
+                    // Only one half changes: δ is 0 whatever that half holds, so its
+                    // own kink term stands in (see `estimates`).
+                    let blind = match (a != b, b != c) {
+                        (true, false) => BLIND_WEIGHT * kink_term(a, b, r01, t0, t1),
+                        (false, true) => BLIND_WEIGHT * kink_term(b, c, r12, t1, t2),
+                        _ => 0.0,
+                    };
+                    squares[key] += d * d + blind * blind;
                 });
             }
         }
-        vec![fine, coarse, spread]
+        vec![fine, diff, squares]
     });
-    let spread = sums.pop().unwrap_or_default();
-    let coarse = sums.pop().unwrap_or_default();
+    let squares = sums.pop().unwrap_or_default();
+    let diff = sums.pop().unwrap_or_default();
     let fine = sums.pop().unwrap_or_default();
-    (fine, coarse, spread)
+    (fine, diff, squares)
 }
 
 /// The fast path: the fine sums and their error estimates per pair key, and N, at the
@@ -193,8 +206,8 @@ pub(super) fn adaptive(
 ) -> Result<(Vec<f64>, Vec<f64>, usize), MatrixError> {
     let mut n = START_DIRECTIONS;
     loop {
-        let (fine, coarse, spread) = at_directions(sw, n, progress);
-        let (mut err, worst) = estimates(sw.k, lengths, &fine, &coarse, &spread);
+        let (fine, diff, squares) = at_directions(sw, n, progress);
+        let (mut err, worst) = estimates(sw.k, lengths, &diff, &squares);
         raise_to_floor(sw.k, lengths, &mut err, worst);
         if worst <= max_error {
             return Ok((fine, err, n));
@@ -228,24 +241,26 @@ fn to_f(lengths: &[f64], i: usize, j: usize) -> f64 {
 }
 
 /// The error estimate per pair key, and the worst one in F units.
-fn estimates(
-    k: usize,
-    lengths: &[f64],
-    fine: &[f64],
-    coarse: &[f64],
-    spread: &[f64],
-) -> (Vec<f64>, f64) {
-    // Two views of the error, each blind where the other sees: the fine–coarse
-    // difference misses a cluster of kinks inside one fine interval when the
-    // coarse interval around it has the same end sinusoids (both then reconstruct
-    // the same single kink); the spread (single-kink reconstruction against the
-    // mean of the two extensions, summed over intervals) sees every interval with
-    // a kink but understates errors spread over many intervals.
-    let err: Vec<f64> = fine
+///
+/// A fine interval errs only if it holds two kinks or more of the pair's measure (one
+/// is integrated exactly, [`interval_integral`]), and such errors have either sign: a
+/// pair's error is a sum of a few contributions of random sign. The differences `δ`
+/// between the fine and the coarse integral over each coarse interval sample the same
+/// process one level up; the root of the sum of their squares tracks the typical size
+/// of the fine error, `|Σ δ|` (the plain fine−coarse difference) the entries where one
+/// interval dominates. Neither sees kinks inside one half of a coarse interval whose
+/// other half has none (the fine and coarse reconstructions are then the same): there
+/// the half's kink term, at [`BLIND_WEIGHT`], enters the squares instead, and the
+/// floor ([`raise_to_floor`]) covers windows no sample sees. The old estimate, the
+/// larger of `|Σ δ|` and the sum of every interval's kink term, was 5 to 40 times the
+/// worst true error and a median 20 to 700 times each entry's, growing with N, since
+/// the kink term is as large on an interval with one kink (no error) as on one with
+/// two; measured figures in docs/design.md §5.3.
+fn estimates(k: usize, lengths: &[f64], diff: &[f64], squares: &[f64]) -> (Vec<f64>, f64) {
+    let err: Vec<f64> = diff
         .iter()
-        .zip(coarse)
-        .zip(spread)
-        .map(|((a, b), s)| (a - b).abs().max(*s))
+        .zip(squares)
+        .map(|(d, s)| ESTIMATE_SCALE * (s + (DIFF_WEIGHT * d) * (DIFF_WEIGHT * d)).sqrt())
         .collect();
     let mut worst = 0.0f64;
     for i in 0..k {
@@ -257,14 +272,34 @@ fn estimates(
     (err, worst)
 }
 
-/// Give every entry at least the `worst` estimate (in F units). A pair can see through
-/// a gap over a θ-window narrower than the sample spacing and miss it at both
-/// resolutions, so its own difference can be 0 while its error is not. Such misses are
-/// no larger than the features that the finest resolution does resolve.
+/// The scale of [`estimates`], the weight of `|Σ δ|` in it and that of a lone
+/// changing half's kink term, fitted on boxes of 20 to 100 walls around 500 to 1000
+/// opaque and semi-transparent occluders and on the bundled room, at 256 to 16384
+/// directions (docs/design.md §5.3): at 0.75 at least 95% of the entries (96.8% at
+/// worst, mostly 98–100%) have an estimate above their error at every N the
+/// refinement stops at, and the worst estimate stays above the worst error (1.4 to 4
+/// times it). The median entry's estimate is 3.7 to 6.3 times its error: with errors
+/// of random sign no estimate of their size can have a median much below 3 and cover
+/// 95% (for a normal error, covering 95% takes 1.96 σ, and the median |error| is
+/// 0.67 σ).
+const ESTIMATE_SCALE: f64 = 0.75;
+const DIFF_WEIGHT: f64 = 0.5;
+const BLIND_WEIGHT: f64 = 0.2;
+
+/// Share of the worst estimate that every entry gets at least ([`raise_to_floor`]).
+const FLOOR_SHARE: f64 = 1e-3;
+
+/// Give every entry at least [`FLOOR_SHARE`] of the `worst` estimate (in F units). A
+/// pair can see through a gap over a θ-window narrower than the sample spacing and miss
+/// it at both resolutions, so its own differences can be 0 while its error is not; such
+/// a window's measure is of the order of the features that the sampling does resolve,
+/// and of its own width, which is much smaller (the misses measured were 2e-5 of the
+/// worst error). The floor was the worst estimate itself, which gave most entries an
+/// estimate 100 times their error.
 fn raise_to_floor(k: usize, lengths: &[f64], err: &mut [f64], worst: f64) {
     for i in 0..k {
         for j in i..k {
-            let floor = worst * to_f(lengths, i, j);
+            let floor = FLOOR_SHARE * worst * to_f(lengths, i, j);
             err[i * k + j] = err[i * k + j].max(floor);
         }
     }

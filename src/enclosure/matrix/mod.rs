@@ -361,12 +361,13 @@ pub fn exact_is_cheaper_for(endpoints: usize, surfaces: usize, max_error: f64) -
 }
 
 /// Directions of the sampled path's last pass at `max_error` for K surfaces, as
-/// measured on boxes of walls around occluders: 512, 4096 and 32768 at 1e-3, 1e-4 and
-/// 1e-5 with 40 walls (about eight times as many per decade), and 4096 at 1e-3 with
+/// measured on boxes of walls around occluders: 512, 2048 and 8192 at 1e-3, 1e-4 and
+/// 1e-5 with 40 walls (four times as many per decade, since the estimate follows the
+/// error, which falls like h²), and, before the estimate was fitted, 4096 at 1e-3 with
 /// 4000 walls (shorter walls need finer directions, about `K^0.45`).
 pub fn sampled_directions(max_error: f64, surfaces: usize) -> f64 {
     let k = surfaces.max(1) as f64;
-    (512.0 * (1e-3 / max_error).powf(0.9) * (k / 40.0).max(1.0).powf(0.45))
+    (512.0 * (1e-3 / max_error).powf(0.6) * (k / 40.0).max(1.0).powf(0.45))
         .max(START_DIRECTIONS as f64)
 }
 

@@ -57,8 +57,10 @@ pub struct Matrix {
     /// Row-major, `f[i * K + j] = F_ij`, the fraction of what leaves the front of
     /// surface i that reaches the front of surface j.
     pub f: Vec<f64>,
-    /// Same shape: an estimate of `|F_ij - exact|` (fine minus coarse quadrature; from
-    /// the exact sweep, an estimate of the rounding of the sums).
+    /// Same shape: an estimate of `|F_ij - exact|`. From the sampled path, the size of
+    /// the fine−coarse differences, fitted so that at least 95% of the entries that err
+    /// are within theirs and every entry within the largest (docs/design.md §5.3);
+    /// from the exact sweep, an estimate of the rounding of the sums.
     pub error_estimate: Vec<f64>,
     /// Whether the exact sweep computed it (else the sampled path).
     pub exact: bool,
