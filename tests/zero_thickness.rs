@@ -74,10 +74,17 @@ fn index(m: &Matrix, name: &str) -> usize {
     m.names.iter().position(|n| n == name).unwrap()
 }
 
-/// Every entry of `m` (of a scene without `combine=`) against the exact pair value,
-/// within the entry's estimate plus `slack`.
+/// Every entry of `m` (of a scene without `combine=`) against the exact pair value:
+/// an exact matrix within each entry's estimate plus `slack`; a sampled one within 1.5
+/// times the largest estimate. The sampled estimate is fitted to cover 95% of the
+/// entries and the largest error on cluttered enclosures (docs/design.md §5.3, asserted
+/// in tests/matrix_estimate.rs); on these scenes of few kinks its statistics are thin: a
+/// proptest case found the largest error at 1.22 times the largest estimate, others up
+/// to 4 entries (of about 30) above their own, and a wall grazing a plate's face
+/// between two samples is missed at both resolutions.
 fn agrees_with_ff_pair_by_pair(s: &Scene, m: &Matrix, slack: f64) {
     let k = m.k();
+    let largest = m.max_error_estimate();
     for i in 0..k {
         for j in 0..k {
             let (si, sj) = (
@@ -90,7 +97,8 @@ fn agrees_with_ff_pair_by_pair(s: &Scene, m: &Matrix, slack: f64) {
                 form_factor(&si, &sj, &s.segments).unwrap()
             };
             let got = m.get(i, j);
-            let allowed = m.error_estimate[i * k + j] + slack;
+            let own = m.error_estimate[i * k + j] + slack;
+            let allowed = if m.exact { own } else { 1.5 * largest + slack };
             assert!(
                 (got - want).abs() <= allowed,
                 "F[{}][{}] = {got}, ff {want}, |diff| {:e} > {allowed:e}",

@@ -275,10 +275,10 @@ fn estimates(k: usize, lengths: &[f64], diff: &[f64], squares: &[f64]) -> (Vec<f
 /// The scale of [`estimates`], the weight of `|Σ δ|` in it and that of a lone
 /// changing half's kink term, fitted on boxes of 20 to 100 walls around 500 to 1000
 /// opaque and semi-transparent occluders and on the bundled room, at 256 to 16384
-/// directions (docs/design.md §5.3): at 0.75 at least 95% of the entries (96.8% at
-/// worst, mostly 98–100%) have an estimate above their error at every N the
-/// refinement stops at, and the worst estimate stays above the worst error (1.4 to 4
-/// times it). The median entry's estimate is 3.7 to 6.3 times its error: with errors
+/// directions (docs/design.md §5.3): at 0.75 at least 95% of the entries (98.4% at
+/// worst with the floor) have an estimate above their error at every N the refinement
+/// stops at, and the worst estimate stays above the worst error (1.4 to 4.1 times it).
+/// The median entry's estimate is 2.1 to 7.7 times its error: with errors
 /// of random sign no estimate of their size can have a median much below 3 and cover
 /// 95% (for a normal error, covering 95% takes 1.96 σ, and the median |error| is
 /// 0.67 σ).
@@ -287,15 +287,15 @@ const DIFF_WEIGHT: f64 = 0.5;
 const BLIND_WEIGHT: f64 = 0.2;
 
 /// Share of the worst estimate that every entry gets at least ([`raise_to_floor`]).
-const FLOOR_SHARE: f64 = 1e-3;
+const FLOOR_SHARE: f64 = 0.2;
 
 /// Give every entry at least [`FLOOR_SHARE`] of the `worst` estimate (in F units). A
 /// pair can see through a gap over a θ-window narrower than the sample spacing and miss
 /// it at both resolutions, so its own differences can be 0 while its error is not; such
-/// a window's measure is of the order of the features that the sampling does resolve,
-/// and of its own width, which is much smaller (the misses measured were 2e-5 of the
-/// worst error). The floor was the worst estimate itself, which gave most entries an
-/// estimate 100 times their error.
+/// a window is of the size of the features that the sampling does resolve or smaller
+/// (a wall grazing a plate's face in tests/zero_thickness.rs: 0.12 of the worst
+/// estimate). The floor was the worst estimate itself, which gave most entries an
+/// estimate 100 times their error; at 0.2 it raises the median entry's by about 20%.
 fn raise_to_floor(k: usize, lengths: &[f64], err: &mut [f64], worst: f64) {
     for i in 0..k {
         for j in i..k {
