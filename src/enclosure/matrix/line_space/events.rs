@@ -9,7 +9,7 @@
 
 use super::points::Geometry;
 use super::queue::CalendarQueue;
-use super::slabs::{flush, Direction, FlushScratch, Slab};
+use super::slabs::{carry, flush, Direction, FlushScratch, Slab};
 use crate::geometry::{u, v, DVec2};
 
 /// The sweep of one stretch `[start, end)` of θ.
@@ -121,8 +121,10 @@ impl<'g> Stretch<'g> {
         for k in 0..self.slabs.len() {
             let (lo, hi) = (self.order[k], self.order[k + 1]);
             let slab = &mut self.slabs[k];
-            slab.close_period(self.g, end, lo, hi);
-            flush(self.g, slab, &mut self.scratch, sums);
+            if slab.dead == 0 {
+                slab.close_period(self.g, end, lo, hi);
+                flush(self.g, slab, &mut self.scratch, sums);
+            }
         }
         self.swaps
     }
@@ -132,19 +134,25 @@ impl<'g> Stretch<'g> {
         let g = self.g;
         let theta = Direction::new(kappa, self.ua);
         let (p, q) = (self.order[k], self.order[k + 1]);
-        // The neighbours keep their pieces; only the end that bounds them changes.
-        if k > 0 {
+        // The neighbours keep their pieces; only the end that bounds them changes. A
+        // life known to give nothing needs neither its width nor its flush.
+        if k > 0 && self.slabs[k - 1].dead == 0 {
             let lo = self.order[k - 1];
             self.slabs[k - 1].close_period(g, theta, lo, p);
         }
-        if k + 2 < self.order.len() {
+        if k + 2 < self.order.len() && self.slabs[k + 1].dead == 0 {
             let hi = self.order[k + 2];
             self.slabs[k + 1].close_period(g, theta, q, hi);
         }
         let slab = &mut self.slabs[k];
-        slab.close_period(g, theta, p, q);
-        flush(g, slab, &mut self.scratch, sums);
+        let verdict = if slab.dead == 0 {
+            slab.close_period(g, theta, p, q);
+            flush(g, slab, &mut self.scratch, sums)
+        } else {
+            slab.dead
+        };
         slab.start(theta);
+        slab.dead = carry(g, verdict, p, q);
         self.order[k] = q;
         self.order[k + 1] = p;
         self.pos[q as usize] = k as u32;

@@ -10,7 +10,9 @@
 //! over the life, in closed form. That is the visibility complex's sweep (Orti,
 //! Rivière, Durand and Puech 1996; Pocchiola and Vegter 1996), here without its
 //! output-sensitive pruning: every swap is followed, `O(E² d)` for E end points and d
-//! pieces per line, with memory `O(E d)` for the slabs besides the result.
+//! pieces per line, with memory `O(E d)` for the slabs besides the result. Only a
+//! slab's life that is known to give nothing (`slabs::carry`: the verdict of the life
+//! before, which the swap cannot have changed) skips its widths and its flush.
 //!
 //! Where is what: `points` (distinct ends, incidences, coincident pieces), `events`
 //! (the kinetic order over one stretch of θ), `queue` (its pending swaps), `slabs` (a slab's width integral, and

@@ -2,7 +2,7 @@
 //! are one point, so that a closed polygon's walls meet at one end of the ρ-order), the
 //! pieces incident to each, and the classes of pieces that lie on one another.
 
-use super::super::pieces::{candidate_pairs, Piece};
+use super::super::pieces::{candidate_pairs, Piece, OCCLUDER};
 use crate::geometry::{cross, length, DVec2, Segment};
 
 /// No coincident partner: the piece is alone on its stretch of line.
@@ -34,6 +34,8 @@ pub(in crate::enclosure::matrix) struct Geometry {
     pub(super) class: Vec<u32>,
     /// Per piece, what a flush reads.
     pub(super) crossed: Vec<Crossed>,
+    /// Per point, whether a surface's piece ends there.
+    pub(super) surface_end: Vec<bool>,
     /// Number of surfaces K.
     pub(super) k: usize,
 }
@@ -93,7 +95,15 @@ impl Geometry {
                 class,
             })
             .collect();
+        let mut surface_end = vec![false; points.len()];
+        for (p, e) in pieces.iter().zip(&ends) {
+            if p.owner != OCCLUDER {
+                surface_end[e[0] as usize] = true;
+                surface_end[e[1] as usize] = true;
+            }
+        }
         Geometry {
+            surface_end,
             points,
             ends,
             first,

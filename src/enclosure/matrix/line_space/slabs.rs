@@ -72,6 +72,40 @@ pub(super) struct Slab {
     best_u: DVec2,
     best_lo: u32,
     best_hi: u32,
+    /// What is known of the current life giving nothing ([`Verdict`]); 0: nothing.
+    pub(super) dead: Verdict,
+}
+
+/// Why a slab's life gives nothing, in a form the next life can check without
+/// ordering its pieces: 0, not known; [`FEW_SURFACES`], it crosses fewer than two
+/// surfaces; `w + 2`, it crosses two surfaces, all alone, with the opaque occluder w,
+/// alone, strictly between them along its lines.
+///
+/// A swap of two ends p and q keeps, in the slab between them, every piece that ends at
+/// neither, in the same order along the lines (pieces do not cross inside a slab). So
+/// when neither p nor q is an end of a surface and w does not end at either, the new
+/// life crosses the same surfaces with w still between them, and gives nothing too:
+/// the flush is skipped, with the same sums (docs/design.md §5.3).
+pub(super) type Verdict = u32;
+
+/// [`Verdict`]: fewer than two surfaces.
+pub(super) const FEW_SURFACES: Verdict = 1;
+
+/// The verdict of the life after a swap of `p` and `q`, from that of the life before.
+#[inline]
+pub(super) fn carry(g: &Geometry, dead: Verdict, p: u32, q: u32) -> Verdict {
+    if dead == 0 || g.surface_end[p as usize] || g.surface_end[q as usize] {
+        return 0;
+    }
+    if dead == FEW_SURFACES {
+        return dead;
+    }
+    let e = g.ends[(dead - 2) as usize];
+    if e.contains(&p) || e.contains(&q) {
+        0
+    } else {
+        dead
+    }
 }
 
 impl Slab {
@@ -131,7 +165,7 @@ fn meet(x: &Crossed, uu: DVec2, vv: DVec2, rho: f64, mid: DVec2) -> f64 {
     }
 }
 
-/// Whether the slab gives nothing, told without ordering it: along its line an opaque
+/// Whether the slab gives nothing (and its [`Verdict`]), told without ordering it: along its line an opaque
 /// occluder alone on its line lies strictly between every two consecutive surfaces
 /// (all alone, at distinct places), or it crosses fewer than two surfaces. Then every
 /// pair [`give_to_pairs`] would look at is blocked: the sorted line has that occluder
@@ -143,23 +177,23 @@ fn gives_nothing(
     content: &[u32],
     (uu, vv, rho, mid): (DVec2, DVec2, f64, DVec2),
     surfaces: &mut Vec<f64>,
-) -> bool {
+) -> Option<Verdict> {
     surfaces.clear();
     for &c in content {
         let x = &g.crossed[c as usize];
         if x.owner != OCCLUDER {
             if x.class != ALONE {
-                return false;
+                return None;
             }
             surfaces.push(meet(x, uu, vv, rho, mid));
         }
     }
     let m = surfaces.len();
     if m < 2 {
-        return true;
+        return Some(FEW_SURFACES);
     }
     if m > 64 {
-        return false;
+        return None;
     }
     surfaces.sort_unstable_by(f64::total_cmp);
     // Gap i lies between surfaces i and i + 1; a gap of zero width is never closed.
@@ -178,26 +212,35 @@ fn gives_nothing(
         if surfaces[i] < p && p < surfaces[i + 1] {
             closed |= 1 << i;
             if closed == all {
-                return true;
+                // One gap: its witness is what the next life checks.
+                return Some(if m == 2 { c + 2 } else { 0 });
             }
         }
     }
-    false
+    None
 }
 
 /// Give the slab's life to its facing pairs: `sums[pair] += V · ∫ w dθ`, with V the
 /// product of the transmittances of the occluders between. `pair` indexes the upper
-/// triangle (see [`pair_index`]).
-pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: &mut [f64]) {
-    if slab.best_w <= 0.0 || slab.content.len() < 2 {
-        return;
+/// triangle (see [`pair_index`]). Returns the life's [`Verdict`].
+pub(super) fn flush(
+    g: &Geometry,
+    slab: &mut Slab,
+    sc: &mut FlushScratch,
+    sums: &mut [f64],
+) -> Verdict {
+    if slab.content.len() < 2 {
+        return FEW_SURFACES;
+    }
+    if slab.best_w <= 0.0 {
+        return 0;
     }
     let uu = slab.best_u;
     let vv = perp(uu);
     let mid = 0.5 * (g.points[slab.best_lo as usize] + g.points[slab.best_hi as usize]);
     let rho = mid.dot(uu);
-    if gives_nothing(g, &slab.content, (uu, vv, rho, mid), &mut sc.surfaces) {
-        return;
+    if let Some(verdict) = gives_nothing(g, &slab.content, (uu, vv, rho, mid), &mut sc.surfaces) {
+        return verdict;
     }
     sc.line.clear();
     let mut classes = false;
@@ -225,7 +268,7 @@ pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: 
         });
     }
     if surfaces < 2 {
-        return;
+        return FEW_SURFACES;
     }
     if classes {
         // Pieces lying on one another meet the line at one point: give them one
@@ -257,6 +300,7 @@ pub(super) fn flush(g: &Geometry, slab: &mut Slab, sc: &mut FlushScratch, sums: 
         *slot = x.id;
     }
     give_to_pairs(g, &sc.line, &mut sc.stacks, slab.w, sums);
+    0
 }
 
 /// `sums[pair] += V · w` for every facing pair along `line` (sorted along it).
