@@ -34,12 +34,14 @@ fn target(e: f64) -> QueryOptions {
 
 #[test]
 fn max_error_is_met_and_the_estimate_is_below_it_when_the_target_stops_the_query() {
+    // 4000 occluders: on 1200 the exact sweep (8 ms since it lost its trigonometry)
+    // is cheaper than measuring, every target answers exactly, and nothing is judged.
     let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
     let mut rng = Rng::new(5);
     let (mut total, mut met, mut by_target) = (0usize, 0usize, 0usize);
     for seed in 0..3u64 {
-        let mut segs = generate::band_cloud(1200, 40 + seed);
+        let mut segs = generate::band_cloud(4000, 40 + seed);
         if seed == 2 {
             for (k, s) in segs.iter_mut().enumerate() {
                 if k % 2 == 0 {
@@ -526,10 +528,13 @@ fn error_bound_is_null_on_long_thin_scenes() {
 
 /// On the bundled room an ε answer reported 3.9e-3 for a true error of 7.6e-7 (5000
 /// times): the check of the sample against the cut's exact integral added its whole
-/// miss, which was only the sampling noise of a sharp integrand. A miss within the
-/// sample's own z standard errors is no longer added; one beyond them still is.
+/// miss, which was only the sampling noise of a sharp integrand (the rule is pinned by
+/// `check_adds_a_miss_only_beyond_the_samples_noise` in src/query/estimate.rs). Since
+/// the exact sweep got cheaper, the room's ε answers measure their error exactly
+/// (cheaper than 64 directions there); either way the estimate must cover the true
+/// error on every answer and track it.
 #[test]
-fn room_estimate_is_not_the_noise_of_the_cut_check() {
+fn room_estimates_cover_and_track_the_true_error() {
     let b = generate::room_bundled();
     let cache = baked(&b.segments);
     let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
@@ -559,7 +564,7 @@ fn room_estimate_is_not_the_noise_of_the_cut_check() {
     ratios.sort_by(|x, y| x.total_cmp(y));
     let median = ratios[ratios.len() / 2];
     eprintln!("room: {approx} approximated, {sampled} sampled, median {median}");
-    assert!(sampled >= 5, "only {sampled} sampled estimates judged");
+    assert!(approx >= 10, "only {approx} approximated answers judged");
     assert_eq!(covered, approx, "the estimate missed the true error");
     assert!(median <= 3.0, "median estimate / true error {median}");
 }

@@ -9,12 +9,14 @@ use crate::geometry::{u, DVec2};
 use crate::rng::Rng;
 use crate::visibility::RequestPieces;
 
-/// Nanoseconds per swap of the kinetic sweep (one run, one thread, busy 2-core
-/// machine: band 1000 190, band 4000 490, strip 1000 440, louvres 1000 460).
-pub(super) const NS_PER_SWAP: f64 = 400.0;
+/// Nanoseconds per swap of the kinetic sweep (`examples/cost_calibration`, one
+/// thread, 2-core machine at load 4.7, after the sweep lost its trigonometry: band
+/// 1000 147, band 4000 105, band 16000 123, lattice 20 × 200 110).
+pub(super) const NS_PER_SWAP: f64 = 120.0;
 /// Nanoseconds per end and per doubling of one per-direction sort-and-sweep (the cost
-/// of one sampled direction is `NS_PER_END_LOG · e · log₂ e` for `e` ends).
-pub(super) const NS_PER_END_LOG: f64 = 4.0;
+/// of one sampled direction is `NS_PER_END_LOG · e · log₂ e` for `e` ends): measured
+/// 2.0 on band 4000, 16000 and the lattice in the same run (4.0 before the sort keys).
+pub(super) const NS_PER_END_LOG: f64 = 2.0;
 /// Stretches per beam panel of the prediction: the sweep's own subdivision.
 const STRETCHES: usize = 16;
 /// Most ends per stretch whose inversions are counted (a deterministic stride sample
@@ -198,8 +200,10 @@ pub(super) fn predicted_exact_swaps(
 /// Nanoseconds per swap of the burial sweep whose line is free, all its bookkeeping
 /// included (burials, emergences of hidden ends: about 3 a live swap). Measured on
 /// the strip, one thread, loaded 2-core machine: 2000 occluders 2300, 4000 2300, 8000
-/// 5000 (the sample of free pairs leans low there); the cost model needs the order.
-pub(super) const NS_PER_FREE_SWAP: f64 = 3500.0;
+/// 5000 (the sample of free pairs leans low there); 7100 on the 8000 strip at load 4.7
+/// in the run that set [`NS_PER_SWAP`], whose own ratio to the quiet machine is about
+/// 1.3: the cost model needs the order.
+pub(super) const NS_PER_FREE_SWAP: f64 = 5000.0;
 
 /// The predicted cost of the exact path (ns): its swaps (only the free ones on long
 /// beams, where it buries the rest), and one sort per stretch.

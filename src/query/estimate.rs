@@ -406,3 +406,38 @@ pub fn request_seed(values: &[f64]) -> u64 {
     let b = h.finalize();
     u64::from_le_bytes(b.as_bytes()[..8].try_into().expect("8 bytes"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Estimate;
+
+    /// The room regression: the check of a sample against the cut's exact integral
+    /// added its whole miss, the noise of `m_cut`'s own sample, and made an estimate
+    /// 5000 times the true error. A miss within `cut_noise` (z standard errors of
+    /// that sample) is not added; a larger one (draws that never saw where the cut's
+    /// integrand lives, e.g. all zero while the cut transmits) still is, in full.
+    #[test]
+    fn check_adds_a_miss_only_beyond_the_samples_noise() {
+        let est = Estimate {
+            correction: 1e-5,
+            error: 2e-5,
+            per_box: Vec::new(),
+            cut_sampled: 0.5,
+            cut_noise: 1e-3,
+        };
+        assert_eq!(est.checked(0.5), 2e-5);
+        assert_eq!(est.checked(0.5 + 0.9e-3), 2e-5);
+        assert_eq!(est.checked(0.5 - 0.9e-3), 2e-5);
+        for f_cut in [0.5 + 2e-3, 0.5 - 2e-3] {
+            let miss = (f_cut - 0.5f64).abs();
+            assert_eq!(est.checked(f_cut), 2e-5 + miss);
+        }
+        // A sample with no spread (every draw the same, say 0) trusts nothing.
+        let blind = Estimate {
+            cut_noise: 0.0,
+            cut_sampled: 0.0,
+            ..est
+        };
+        assert_eq!(blind.checked(1e-6), 2e-5 + 1e-6);
+    }
+}
