@@ -18,8 +18,10 @@
 //! among its children). An element–element link cannot be split: if its visibility is
 //! what errs, it is computed exactly (the kinetic sweep, `visibility::form_factor`).
 
+use super::blocked::Walls;
 use super::rays::{Beam, Rays};
 use super::tree::{bin_dir, bin_of, Tree, K};
+use crate::geometry::DVec2;
 
 /// One link: the nodes, the symmetric coupling and its error, the bins of the
 /// direction each end sees the other in.
@@ -76,6 +78,8 @@ const RAYS_CLUSTER_MORE: usize = 48;
 pub(crate) struct Oracle<'a> {
     pub tree: &'a Tree,
     pub rays: &'a Rays<'a>,
+    /// The opaque wall lines, for pairs proved blocked.
+    pub walls: &'a Walls,
     /// Per cluster: directional mean radiosity `B̃[k]` (`bt[cluster * K + k]`).
     pub bt: &'a [f64],
     /// Per surface: its radiosity.
@@ -220,9 +224,39 @@ impl Oracle<'_> {
         (ep, eq)
     }
 
+    /// The points whose convex hull holds node `n`'s surfaces.
+    fn hull_points(&self, n: u32) -> ([DVec2; 4], usize) {
+        let nd = &self.tree.nodes[n as usize];
+        match nd.surface {
+            Some(s) => {
+                let sg = &self.tree.seg[s as usize];
+                ([sg.a, sg.b, sg.a, sg.b], 2)
+            }
+            None => (nd.bbox.corners(), 4),
+        }
+    }
+
+    /// Proved: no line joins p and q (an opaque wall line crosses their shaft).
+    fn certainly_blocked(&self, p: u32, q: u32) -> bool {
+        let (pp, np) = self.hull_points(p);
+        let (pq, nq) = self.hull_points(q);
+        let t = self.tree;
+        self.walls.blocked(
+            self.rays,
+            &pp[..np],
+            &pq[..nq],
+            t.nodes[p as usize].centre,
+            t.nodes[q as usize].centre,
+        )
+    }
+
     fn judge(&self, p: u32, q: u32) -> Verdict {
         let t = self.tree;
         let (np, nq) = (&t.nodes[p as usize], &t.nodes[q as usize]);
+        if self.certainly_blocked(p, q) {
+            // Visibility 0 with no uncertainty: the pair carries nothing, at no level.
+            return Verdict::Drop;
+        }
         let d = nq.centre - np.centre;
         let r = d.length();
         let larger = if np.surface.is_some() {

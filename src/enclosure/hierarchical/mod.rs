@@ -15,6 +15,7 @@
 //! solves, and re-examines every link with the solution, with the error share lowered
 //! until the estimated error meets `max_error` (at most [`MAX_PASSES`] passes).
 
+mod blocked;
 mod energy;
 mod gather;
 mod links;
@@ -236,6 +237,7 @@ pub fn solve_scene(
     let bake_s = start.elapsed().as_secs_f64();
     let t = tree::build(scene, &baked);
     let rays = rays::Rays::new(&baked, &t);
+    let walls = blocked::Walls::of(&rays);
     let fixed = (baked.tables.len() * 4 + t.bytes()) as u64 + 16 * t.pp.len() as u64;
     if fixed > cap {
         return Err(HierarchicalError::MemoryCap {
@@ -276,6 +278,7 @@ pub fn solve_scene(
         let oracle = Oracle {
             tree: &t,
             rays: &rays,
+            walls: &walls,
             bt: &bt,
             b: &b,
             tau,
