@@ -17,15 +17,15 @@
 //! the hull's edges, which join a point of one node to a point of the other: they are
 //! among the crossings of the segments joining them with the two strip lines.
 //!
-//! Candidates: a blocking chain crosses the segment between the two nodes' centroids
-//! (it lies in the hull), so the chains of the opaque segments that segment crosses
-//! are the only ones tried.
+//! Candidates: a blocking chain's chord crosses the segment between the two nodes'
+//! centroids (that segment lies in the hull), so only the chains whose chords it
+//! crosses are tried, found through a box tree over the chords.
 
 use super::rays::Rays;
-use crate::geometry::{DVec2, Segment};
+use crate::geometry::{Aabb, DVec2, Segment};
 use std::collections::HashMap;
 
-/// Marks a hierarchy segment that is in no chain (transparent, or zero length).
+/// No child: a leaf of the chains' tree.
 const NONE: u32 = u32::MAX;
 
 /// One wall line: its chord from end `a` along unit `u` for `len`, the line's normal
@@ -40,11 +40,68 @@ struct Chain {
     dev: f64,
 }
 
-/// The scene's opaque segments joined into wall lines.
+/// The scene's opaque segments joined into wall lines, with a bounding-box tree over
+/// the chains' chords (far fewer than the segments: one per wall face).
 pub(crate) struct Walls {
-    /// Per hierarchy segment: its chain, or [`NONE`].
-    chain_of: Vec<u32>,
     chains: Vec<Chain>,
+    /// The chains in tree order; a leaf holds a range of it.
+    order: Vec<u32>,
+    nodes: Vec<BNode>,
+}
+
+/// A node of the chains' tree: two children (`left`, `left + 1`) or a leaf.
+#[derive(Clone, Copy, Debug)]
+struct BNode {
+    bbox: Aabb,
+    left: u32,
+    start: u32,
+    end: u32,
+}
+
+/// Chains per leaf of the tree.
+const LEAF: usize = 4;
+
+/// Builds the subtree over `order[lo..hi]` (split at the median of the chords'
+/// midpoints along the box's longer side) into `nodes[at]`.
+fn build(chains: &[Chain], order: &mut [u32], lo: usize, nodes: &mut Vec<BNode>, at: usize) {
+    let bbox = order.iter().fold(Aabb::EMPTY, |b, &c| {
+        let ch = &chains[c as usize];
+        b.grow_point(ch.a).grow_point(ch.a + ch.u * ch.len)
+    });
+    let (start, end) = (lo as u32, (lo + order.len()) as u32);
+    if order.len() <= LEAF {
+        nodes[at] = BNode {
+            bbox,
+            left: NONE,
+            start,
+            end,
+        };
+        return;
+    }
+    let sz = bbox.size();
+    let key = |c: &u32| {
+        let ch = &chains[*c as usize];
+        let m = ch.a + ch.u * (0.5 * ch.len);
+        if sz.x >= sz.y {
+            m.x
+        } else {
+            m.y
+        }
+    };
+    order.sort_by(|a, b| key(a).total_cmp(&key(b)).then(a.cmp(b)));
+    let mid = order.len() / 2;
+    let left = nodes.len();
+    nodes.push(nodes[at]);
+    nodes.push(nodes[at]);
+    nodes[at] = BNode {
+        bbox,
+        left: left as u32,
+        start,
+        end,
+    };
+    let (l, r) = order.split_at_mut(mid);
+    build(chains, l, lo, nodes, left);
+    build(chains, r, lo + mid, nodes, left + 1);
 }
 
 fn find(parent: &mut [u32], mut i: u32) -> u32 {
@@ -94,7 +151,6 @@ impl Walls {
                 }
             }
         }
-        let mut chain_of = vec![NONE; n];
         let mut id_of_root: HashMap<u32, u32> = HashMap::new();
         let mut members: Vec<Vec<u32>> = Vec::new();
         for j in 0..n {
@@ -107,14 +163,16 @@ impl Walls {
                 members.len() as u32 - 1
             });
             members[id as usize].push(j as u32);
-            chain_of[j] = id;
         }
-        let chains = members
+        let chains: Vec<Chain> = members
             .iter()
             .map(|m| {
                 let s0 = segs[m[0] as usize].0;
                 let u0 = (s0.b - s0.a).normalize();
-                let pts = || m.iter().flat_map(|&j| [segs[j as usize].0.a, segs[j as usize].0.b]);
+                let pts = || {
+                    m.iter()
+                        .flat_map(|&j| [segs[j as usize].0.a, segs[j as usize].0.b])
+                };
                 let proj = |p: DVec2| u0.dot(p - s0.a);
                 let lo = pts().fold(s0.a, |x, p| if proj(p) < proj(x) { p } else { x });
                 let hi = pts().fold(s0.a, |x, p| if proj(p) > proj(x) { p } else { x });
@@ -133,7 +191,23 @@ impl Walls {
                 }
             })
             .collect();
-        Walls { chain_of, chains }
+        let mut order: Vec<u32> = (0..chains.len() as u32).collect();
+        let mut nodes = Vec::new();
+        if !chains.is_empty() {
+            let empty = BNode {
+                bbox: Aabb::EMPTY,
+                left: NONE,
+                start: 0,
+                end: 0,
+            };
+            nodes.push(empty);
+            build(&chains, &mut order, 0, &mut nodes, 0);
+        }
+        Walls {
+            chains,
+            order,
+            nodes,
+        }
     }
 
     /// The walls of the hierarchy the rays read.
@@ -148,6 +222,13 @@ impl Walls {
         Walls::new(&segs)
     }
 
+    /// Bytes held (for the memory report).
+    pub fn bytes(&self) -> usize {
+        self.chains.len() * std::mem::size_of::<Chain>()
+            + self.order.len() * 4
+            + self.nodes.len() * std::mem::size_of::<BNode>()
+    }
+
     /// Number of wall lines.
     #[cfg(test)]
     pub fn len(&self) -> usize {
@@ -156,29 +237,29 @@ impl Walls {
 
     /// Is every line from a point of `p`'s convex hull to one of `q`'s crossed by an
     /// opaque chain? `cp`, `cq`: a point inside each hull (where candidates are
-    /// looked for). `false` means "not proved", never "visible".
-    pub fn blocked(&self, rays: &Rays, p: &[DVec2], q: &[DVec2], cp: DVec2, cq: DVec2) -> bool {
-        let mut tried: Vec<u32> = Vec::new();
-        let h = &rays.baked.hierarchy;
+    /// looked for: a blocking chain's chord crosses the segment between them).
+    /// `false` means "not proved", never "visible".
+    pub fn blocked(&self, p: &[DVec2], q: &[DVec2], cp: DVec2, cq: DVec2) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
         let ray = Segment::new(cp, cq);
         let d = cq - cp;
-        let mut stack: Vec<u32> = vec![0];
+        let mut stack: Vec<u32> = Vec::with_capacity(64);
+        stack.push(0);
         while let Some(nid) = stack.pop() {
-            let node = &h.nodes[nid as usize];
+            let node = &self.nodes[nid as usize];
             if node.bbox.clip_segment(&ray).is_none() {
                 continue;
             }
-            if !node.is_leaf() {
-                stack.extend(node.children().map(|c| c as u32));
+            if node.left != NONE {
+                stack.push(node.left + 1);
+                stack.push(node.left);
                 continue;
             }
-            for j in node.seg_range() {
-                let ch = self.chain_of[j];
-                if ch == NONE || tried.contains(&ch) || !meets(cp, d, &h.segments[j].seg) {
-                    continue;
-                }
-                tried.push(ch);
-                if separates(&self.chains[ch as usize], p, q) {
+            for &c in &self.order[node.start as usize..node.end as usize] {
+                let ch = &self.chains[c as usize];
+                if meets(cp, d, ch.a, ch.a + ch.u * ch.len) && separates(ch, p, q) {
                     return true;
                 }
             }
@@ -194,14 +275,14 @@ impl Walls {
     }
 }
 
-/// Does `a + t d`, t in [0, 1], meet segment `s` (ends included)?
-fn meets(a: DVec2, d: DVec2, s: &Segment) -> bool {
-    let e = s.b - s.a;
+/// Does `a + t d`, t in [0, 1], meet the segment `s0 s1` (ends included)?
+fn meets(a: DVec2, d: DVec2, s0: DVec2, s1: DVec2) -> bool {
+    let e = s1 - s0;
     let den = d.perp_dot(e);
     if den == 0.0 {
         return false;
     }
-    let w = s.a - a;
+    let w = s0 - a;
     let t = w.perp_dot(e) / den;
     let v = w.perp_dot(d) / den;
     (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&v)
@@ -241,3 +322,7 @@ fn separates(ch: &Chain, p: &[DVec2], q: &[DVec2]) -> bool {
     }
     lo > eps && hi < ch.len - eps
 }
+
+#[cfg(test)]
+#[path = "blocked_tests.rs"]
+mod tests;

@@ -66,7 +66,8 @@ fn source(t: &Tree, b: &[f64], bt: &[f64], n: u32, k: usize) -> f64 {
 
 /// One gather and push: the irradiance of every element from the radiosities `b`,
 /// and (when `err` is given) the per-unit-length error estimate of that irradiance:
-/// the links' systematic errors summed, their random errors in quadrature.
+/// the links' systematic errors summed, their random errors in quadrature (counted at
+/// [`RANDOM_SIGMAS`] standard errors).
 pub(crate) fn irradiance(
     t: &Tree,
     links: &[Link],
@@ -144,11 +145,17 @@ pub(crate) fn irradiance(
         out.clear();
         out.extend(t.element.iter().map(|&n| {
             let (sys, sq) = ne[n as usize];
-            sys + sq.sqrt()
+            sys + RANDOM_SIGMAS * sq.sqrt()
         }));
     }
     h
 }
+
+/// The random part of an error estimate is counted at this many standard errors
+/// (about a 95% interval): at one, the largest error over a building's elements
+/// passed the estimate (2.1% against 2.0% on a 2 × 2 building at `max_error` 0.05, once
+/// the pairs proved blocked no longer padded it with their sampling floor).
+const RANDOM_SIGMAS: f64 = 2.0;
 
 /// Jacobi iteration of `B = E + ρ H(B)` from `start` until the largest change is at
 /// most `tol` times the largest radiosity (or `max_iter` sweeps). Returns (B, H,

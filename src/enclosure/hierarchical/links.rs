@@ -242,7 +242,6 @@ impl Oracle<'_> {
         let (pq, nq) = self.hull_points(q);
         let t = self.tree;
         self.walls.blocked(
-            self.rays,
             &pp[..np],
             &pq[..nq],
             t.nodes[p as usize].centre,
@@ -285,6 +284,15 @@ impl Oracle<'_> {
             }
             let g0 = pp * pq / (2.0 * r);
             let g_lo = pp_lo * pq_lo / (2.0 * (r + s));
+            // The kernel's own error at full visibility above the share: split without
+            // casting rays. Rays could only save the pair by finding it (partly)
+            // hidden; a pair proved hidden was dropped above, and splitting one the
+            // rays would have found all blocked costs links, not accuracy (3x3
+            // building: rays 4.4M -> 2.6M, links 169k -> 168k).
+            let (ep, eq) = self.errors(p, q, kp, kq, m, 0.5 * (g_hi - g_lo) * (s / r));
+            if ep.max(eq) > self.tau {
+                return Verdict::Split(larger);
+            }
             let beam = self.beam(p, q);
             let (mut v, mut dv, mut used) = self.visibility(p, q, RAYS_CLUSTER, Some(&beam));
             let kernel = |v: f64, dv: f64| 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv;

@@ -238,7 +238,8 @@ pub fn solve_scene(
     let t = tree::build(scene, &baked);
     let rays = rays::Rays::new(&baked, &t);
     let walls = blocked::Walls::of(&rays);
-    let fixed = (baked.tables.len() * 4 + t.bytes()) as u64 + 16 * t.pp.len() as u64;
+    let fixed =
+        (baked.tables.len() * 4 + t.bytes() + walls.bytes()) as u64 + 16 * t.pp.len() as u64;
     if fixed > cap {
         return Err(HierarchicalError::MemoryCap {
             need: fixed,

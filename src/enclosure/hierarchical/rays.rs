@@ -71,14 +71,20 @@ impl<'a> Rays<'a> {
         }
     }
 
-    /// A table value of row `row` at the line angle of direction `d`, interpolated
-    /// (the tables have period π in θ).
-    fn table(&self, row: u32, kind: usize, d: DVec2) -> f64 {
+    /// Where the lines of direction `d` fall in the tables' θ (period π): the lower
+    /// bin, the fraction towards the next, and the unit normal of the lines.
+    fn line_of(&self, d: DVec2) -> (usize, f64, DVec2) {
         let n = DVec2::new(-d.y, d.x);
         let theta = n.y.atan2(n.x).rem_euclid(std::f64::consts::PI);
         let x = theta / std::f64::consts::PI * self.n_theta as f64;
         let i = (x.floor() as usize).min(self.n_theta - 1);
-        let f = x - i as f64;
+        (i, x - i as f64, n / n.length())
+    }
+
+    /// A table value of row `row` at the line angle `line` ([`Rays::line_of`]),
+    /// interpolated.
+    fn table(&self, row: u32, kind: usize, line: (usize, f64, DVec2)) -> f64 {
+        let (i, f, _) = line;
         let base = (row as usize * self.kinds + kind) * self.n_theta;
         let t = &self.baked.tables;
         let v0 = t[base + i] as f64;
@@ -102,7 +108,9 @@ impl<'a> Rays<'a> {
         let len2 = d.length_squared();
         let ray = Segment::new(a, b);
         let (mut tr, mut err, mut used) = (1.0f64, 0.0f64, false);
-        let mut stack: Vec<u32> = vec![0];
+        let mut line = None;
+        let mut stack: Vec<u32> = Vec::with_capacity(64);
+        stack.push(0);
         while let Some(n) = stack.pop() {
             let node = &h.nodes[n as usize];
             if node.bbox.clip_segment(&ray).is_none() {
@@ -122,11 +130,12 @@ impl<'a> Rays<'a> {
                         && !bb.intersects_box(&bm.box_a)
                         && !bb.intersects_box(&bm.box_b)
                     {
-                        let tau = self.table(row, TAU_BAR, d).clamp(0.0, 1.0);
-                        let theta_n = DVec2::new(-d.y, d.x);
-                        let theta = theta_n.y.atan2(theta_n.x);
-                        let w = bb.width_at(theta).max(1e-300);
-                        let r2 = self.table(row, R2_EXACT, d).max(0.0);
+                        let line = *line.get_or_insert_with(|| self.line_of(d));
+                        let tau = self.table(row, TAU_BAR, line).clamp(0.0, 1.0);
+                        // The box's width across the lines (`Aabb::width_at`).
+                        let sz = bb.size();
+                        let w = (sz.x * line.2.x.abs() + sz.y * line.2.y.abs()).max(1e-300);
+                        let r2 = self.table(row, R2_EXACT, line).max(0.0);
                         err += tr * (r2 / w.sqrt()).min(1.0);
                         tr *= tau;
                         used = true;

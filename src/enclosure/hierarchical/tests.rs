@@ -259,3 +259,33 @@ fn hierarchical_links_are_reciprocal_and_bounded() {
         assert!(*x >= 0.0 && *x <= bmax * 1.01, "{i}: H = {x}");
     }
 }
+
+#[test]
+fn cross_room_pairs_refining_while_blocked() {
+    // Pairs of nodes in different rooms whose rays were all blocked kept a sampling
+    // uncertainty of 1/(n+1) and refined down to the elements: links per element grew
+    // with the building (piece 0.3: 38 on 2×2, 47 on 2×3, 58 on 3×3). Proved blocked
+    // by a wall line, they are dropped: 25.5, 26.4, 27.1. The bound leaves 20% above
+    // the 2×3's 26.4 and is far below the 47 of the bug; the growth from 2×2 to 2×3
+    // was 1.23 and is now 1.04.
+    let per_element = |h: &HierarchicalSolution| h.links as f64 / h.elements as f64;
+    let h22 = hier(&small(2, 2, 0.3), 0.01);
+    let scene = small(2, 3, 0.3);
+    let h = hier(&scene, 0.01);
+    let (a, b) = (per_element(&h22), per_element(&h));
+    assert!(b <= 32.0, "2x3: {b} links per element");
+    assert!(
+        b <= 1.1 * a,
+        "links per element grow: {a} on 2x2, {b} on 2x3"
+    );
+    // Dropping the blocked pairs keeps the answer.
+    let d = dense(&scene);
+    let (l2, max) = differences(&h.solution, &d);
+    assert!(l2 <= 0.01, "L2 {l2}");
+    assert!(max <= 0.05, "max {max}");
+    assert!(
+        max <= h.error_estimate,
+        "error {max} above estimate {}",
+        h.error_estimate
+    );
+}

@@ -18,8 +18,14 @@ pub(crate) const K: usize = 64;
 
 /// The unit vector of bin `k`'s centre direction.
 pub(crate) fn bin_dir(k: usize) -> DVec2 {
-    let phi = (k as f64 + 0.5) * std::f64::consts::TAU / K as f64;
-    DVec2::new(phi.cos(), phi.sin())
+    // Read for every element's projected length: computed once.
+    static DIRS: std::sync::OnceLock<[DVec2; K]> = std::sync::OnceLock::new();
+    DIRS.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let phi = (k as f64 + 0.5) * std::f64::consts::TAU / K as f64;
+            DVec2::new(phi.cos(), phi.sin())
+        })
+    })[k]
 }
 
 /// The bin of direction `d` (any length > 0).
