@@ -132,10 +132,10 @@ impl Walls {
         let key = |p: DVec2| ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits());
         let mut at: HashMap<(u64, u64), Vec<u32>> = HashMap::new();
         let usable = |j: usize| segs[j].1 && segs[j].0.length() > 0.0;
-        for j in 0..n {
+        for (j, (s, _)) in segs.iter().enumerate() {
             if usable(j) {
-                at.entry(key(segs[j].0.a)).or_default().push(j as u32);
-                at.entry(key(segs[j].0.b)).or_default().push(j as u32);
+                at.entry(key(s.a)).or_default().push(j as u32);
+                at.entry(key(s.b)).or_default().push(j as u32);
             }
         }
         for js in at.values() {

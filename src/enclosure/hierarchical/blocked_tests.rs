@@ -63,7 +63,7 @@ fn blocked_not_for_elements_on_the_wall_line() {
     // One on the line, one beside it.
     assert!(!blocked(
         &w,
-        &vec![p(0.0, 1.0), p(0.0, 2.0)],
+        &[p(0.0, 1.0), p(0.0, 2.0)],
         &corners(1.0, 0.0, 2.0, 1.0)
     ));
     // A degenerate (zero-width) box beside the wall still counts.
