@@ -3,6 +3,7 @@
 //!
 //! - [`tree`]: the bake's hierarchy over all segments, kept where it holds surfaces;
 //!   elements are the surfaces, clusters hold their projected lengths per direction.
+//! - [`blocked`]: pairs proved blocked by one opaque wall line, dropped before any ray.
 //! - [`links`]: links between nodes with one symmetric coupling each, refined by an
 //!   oracle on the energy they transport and may get wrong.
 //! - [`rays`]: a link's visibility from a few rays through the hierarchy, reading the
