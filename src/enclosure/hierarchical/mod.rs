@@ -3,6 +3,7 @@
 //!
 //! - [`tree`]: the bake's hierarchy over all segments, kept where it holds surfaces;
 //!   elements are the surfaces, clusters hold their projected lengths per direction.
+//! - [`blocked`]: pairs proved blocked by one opaque wall line, dropped before any ray.
 //! - [`links`]: links between nodes with one symmetric coupling each, refined by an
 //!   oracle on the energy they transport and may get wrong.
 //! - [`rays`]: a link's visibility from a few rays through the hierarchy, reading the
@@ -15,6 +16,7 @@
 //! solves, and re-examines every link with the solution, with the error share lowered
 //! until the estimated error meets `max_error` (at most [`MAX_PASSES`] passes).
 
+mod blocked;
 mod energy;
 mod gather;
 mod links;
@@ -236,7 +238,9 @@ pub fn solve_scene(
     let bake_s = start.elapsed().as_secs_f64();
     let t = tree::build(scene, &baked);
     let rays = rays::Rays::new(&baked, &t);
-    let fixed = (baked.tables.len() * 4 + t.bytes()) as u64 + 16 * t.pp.len() as u64;
+    let walls = blocked::Walls::of(&rays);
+    let fixed =
+        (baked.tables.len() * 4 + t.bytes() + walls.bytes()) as u64 + 16 * t.pp.len() as u64;
     if fixed > cap {
         return Err(HierarchicalError::MemoryCap {
             need: fixed,
@@ -276,6 +280,7 @@ pub fn solve_scene(
         let oracle = Oracle {
             tree: &t,
             rays: &rays,
+            walls: &walls,
             bt: &bt,
             b: &b,
             tau,
