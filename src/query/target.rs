@@ -151,6 +151,15 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
                 && est.correction.abs() < 0.5 * allowed
                 && samp.strata < MAX_STRATA
             {
+                // The doubled sample, and then this cut's sweep, must still come in
+                // under the exact answer (band 16000 at 1e-3 doubled twice, 240 ms,
+                // to find the sweep no longer fitted).
+                let more = cost::sampling_ns(2 * ex.points.len(), ends)
+                    + cost::sampling_ns(2 * ex.points.len(), cut_ends);
+                if spent + more + sweep > exact_cost {
+                    give_up = true;
+                    break;
+                }
                 samp.strata *= 2;
                 ex = ExactSamples::new(&scene, &samp, seed, true, &coarse);
                 spent += cost::sampling_ns(ex.points.len(), ends);
