@@ -149,10 +149,7 @@ fn line_is_free(hull: &[DVec2; 4], opaque: &[(DVec2, DVec2)], p: DVec2, q: DVec2
 /// The predicted swaps of the exact sweep over every piece, and (on long beams, where
 /// the exact path buries hidden ends) the share of them whose line is free: sampled per
 /// stretch from [`FREE_PAIRS`] random pairs of ends (deterministic).
-pub(super) fn predicted_exact_swaps(
-    scene: &RequestPieces,
-    panels: &[(f64, f64)],
-) -> (f64, Option<f64>) {
+fn predicted_exact_swaps(scene: &RequestPieces, panels: &[(f64, f64)]) -> (f64, Option<f64>) {
     let hull = scene.hull_points();
     let ends = scene.end_points(None, &[]);
     let long = scene.is_long_beam();
@@ -207,7 +204,7 @@ pub(super) const NS_PER_FREE_SWAP: f64 = 5000.0;
 
 /// The predicted cost of the exact path (ns): its swaps (only the free ones on long
 /// beams, where it buries the rest), and one sort per stretch.
-pub(super) fn exact_ns(swaps: (f64, Option<f64>), panels: usize, ends: usize) -> f64 {
+fn exact_ns(swaps: (f64, Option<f64>), panels: usize, ends: usize) -> f64 {
     let sweep = match swaps.1 {
         Some(free) => (NS_PER_FREE_SWAP * free).min(NS_PER_SWAP * swaps.0),
         None => NS_PER_SWAP * swaps.0,
@@ -219,6 +216,37 @@ pub(super) fn exact_ns(swaps: (f64, Option<f64>), panels: usize, ends: usize) ->
 pub(super) fn cut_sweep_ns(hull: &[DVec2; 4], panels: &[(f64, f64)], ends: &[DVec2]) -> f64 {
     NS_PER_SWAP * predicted_swaps(hull, panels, ends)
         + sampling_ns(STRETCHES * panels.len().max(1), ends.len())
+}
+
+/// What answering one request is predicted to cost, before any of it is paid: the
+/// numbers a target query decides by (see [`crate::query::predict_cost`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct CostPrediction {
+    /// Predicted swaps of the exact kinetic sweep over every piece in the hull.
+    pub swaps: f64,
+    /// On long thin beams (where the exact path buries hidden ends), the predicted
+    /// swaps whose line is free between S1' and S2'; `None` elsewhere.
+    pub free_swaps: Option<f64>,
+    /// Ends of the pieces in the hull (what one sampled direction sorts).
+    pub ends: usize,
+    /// Predicted cost of the exact answer, in the model's nanoseconds.
+    pub exact_ns: f64,
+    /// Predicted cost of sampling the exact integrand at one direction.
+    pub direction_ns: f64,
+}
+
+/// The prediction for the pieces of one request.
+pub(super) fn predict(scene: &RequestPieces, blockers: usize) -> CostPrediction {
+    let panels = scene.beam_panels();
+    let ends = 2 * blockers + 4;
+    let swaps = predicted_exact_swaps(scene, &panels);
+    CostPrediction {
+        swaps: swaps.0,
+        free_swaps: swaps.1,
+        ends,
+        exact_ns: exact_ns(swaps, panels.len(), ends),
+        direction_ns: sampling_ns(1, ends),
+    }
 }
 
 #[cfg(test)]
@@ -258,36 +286,5 @@ mod tests {
             .filter(|&(i, j)| v[i] > v[j])
             .count() as u64;
         assert_eq!(inversions(&mut v.clone(), &mut buf), brute);
-    }
-}
-
-/// What answering one request is predicted to cost, before any of it is paid: the
-/// numbers a target query decides by (see [`crate::query::predict_cost`]).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct CostPrediction {
-    /// Predicted swaps of the exact kinetic sweep over every piece in the hull.
-    pub swaps: f64,
-    /// On long thin beams (where the exact path buries hidden ends), the predicted
-    /// swaps whose line is free between S1' and S2'; `None` elsewhere.
-    pub free_swaps: Option<f64>,
-    /// Ends of the pieces in the hull (what one sampled direction sorts).
-    pub ends: usize,
-    /// Predicted cost of the exact answer, in the model's nanoseconds.
-    pub exact_ns: f64,
-    /// Predicted cost of sampling the exact integrand at one direction.
-    pub direction_ns: f64,
-}
-
-/// The prediction for the pieces of one request.
-pub(super) fn predict(scene: &RequestPieces, blockers: usize) -> CostPrediction {
-    let panels = scene.beam_panels();
-    let ends = 2 * blockers + 4;
-    let swaps = predicted_exact_swaps(scene, &panels);
-    CostPrediction {
-        swaps: swaps.0,
-        free_swaps: swaps.1,
-        ends,
-        exact_ns: exact_ns(swaps, panels.len(), ends),
-        direction_ns: sampling_ns(1, ends),
     }
 }

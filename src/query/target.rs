@@ -54,9 +54,8 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     let scene = RequestPieces::new(&geo.prep, &walk.blockers);
     let t0 = std::time::Instant::now();
     let panels = scene.beam_panels();
-    let ends = 2 * walk.blockers.len() + 4;
-    let predicted = cost::predicted_exact_swaps(&scene, &panels);
-    let exact_cost = cost::exact_ns(predicted, panels.len(), ends);
+    let predicted = cost::predict(&scene, walk.blockers.len());
+    let (ends, exact_cost) = (predicted.ends, predicted.exact_ns);
     let budget = MEASURE_SHARE * exact_cost;
     // The first measurement samples the exact integrand and the coarsest cut.
     let first = 2.0 * cost::sampling_ns(sampling.strata * sampling.per_stratum, ends);

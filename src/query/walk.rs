@@ -293,14 +293,9 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     // Where the exact sweep is predicted to cost no more than sampling the error, the
     // error is measured exactly instead: the estimate is then the true error (plus the
     // exact path's own tolerance), at no more than a sampled estimate's cost.
-    let panels = scene.beam_panels();
-    let ends = 2 * walk.blockers.len() + 4;
-    let exact_cost = cost::exact_ns(
-        cost::predicted_exact_swaps(&scene, &panels),
-        panels.len(),
-        ends,
-    );
-    let sampled_cost = cost::sampling_ns(sampling.strata * sampling.per_stratum, ends);
+    let predicted = cost::predict(&scene, walk.blockers.len());
+    let exact_cost = predicted.exact_ns;
+    let sampled_cost = predicted.direction_ns * (sampling.strata * sampling.per_stratum) as f64;
     if exact_cost <= sampled_cost {
         let exact = (scene.integrate_visible().0 / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
         ans.correction = exact - ans.form_factor;
