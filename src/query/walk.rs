@@ -230,7 +230,7 @@ pub(super) fn cut_pieces<D: AsRef<[u8]>>(
 /// How far the exact path's answer may be from the true form factor (it equals the
 /// independent panel sweep to 1e-12 in the tests): what an error measured against it
 /// adds to be an estimate that covers the true error.
-pub(super) const EXACT_TOLERANCE: f64 = 1e-12;
+const EXACT_TOLERANCE: f64 = 1e-12;
 
 /// The paper's query: the cut by Γ < ε, integrated exactly (kinetic sweep), with the
 /// error estimate when something was approximated: sampled, or measured against the
@@ -299,7 +299,7 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     if exact_cost <= sampled_cost {
         let exact = (scene.integrate_visible().0 / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
         ans.correction = exact - ans.form_factor;
-        ans.error_estimate = ans.correction.abs() + EXACT_TOLERANCE * exact.max(1.0);
+        ans.error_estimate = ans.correction.abs() + EXACT_TOLERANCE;
         ans.estimate_s = t0.elapsed().as_secs_f64();
         return Ok(());
     }
