@@ -15,20 +15,26 @@ use crate::geometry::{u, v, DVec2};
 
 /// The frame of a stretch starting at θ = `a`.
 #[derive(Clone, Copy, Debug, Default)]
-pub(super) struct LocalFrame {
+pub(crate) struct LocalFrame {
     ua: DVec2,
     va: DVec2,
 }
 
 impl LocalFrame {
-    pub(super) fn at(a: f64) -> LocalFrame {
+    pub(crate) fn at(a: f64) -> LocalFrame {
         LocalFrame { ua: u(a), va: v(a) }
     }
 
     /// `q' = (q·u(a), q·v(a))`: ρ at `a` and its rate of change there.
     #[inline]
-    pub(super) fn local(&self, q: DVec2) -> DVec2 {
+    pub(crate) fn local(&self, q: DVec2) -> DVec2 {
         DVec2::new(q.dot(self.ua), q.dot(self.va))
+    }
+
+    /// The vector whose local coordinates are `q'` (the inverse of [`Self::local`]).
+    #[inline]
+    pub(crate) fn global(&self, q: DVec2) -> DVec2 {
+        self.ua * q.x + self.va * q.y
     }
 }
 
@@ -49,11 +55,11 @@ pub(super) fn next_swap_key(d: DVec2, now: f64, end: f64) -> Option<f64> {
 
 /// A direction of the sweep given by its key `τ = tan t`: `e = (cos t, sin t)`.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct KeyDir {
-    pub(super) tau: f64,
+pub(crate) struct KeyDir {
+    pub(crate) tau: f64,
     /// cos t = 1 / √(1 + τ²)
     k: f64,
-    pub(super) e: DVec2,
+    pub(crate) e: DVec2,
 }
 
 impl Default for KeyDir {
@@ -64,7 +70,7 @@ impl Default for KeyDir {
 
 impl KeyDir {
     #[inline]
-    pub(super) fn new(tau: f64) -> KeyDir {
+    pub(crate) fn new(tau: f64) -> KeyDir {
         let k = 1.0 / (1.0 + tau * tau).sqrt();
         KeyDir {
             tau,
@@ -90,7 +96,7 @@ impl KeyDir {
 /// difference of the keys, whose rounding is `ε τ` with τ ≤ tan(π/2 / 16) on a stretch
 /// (the angle form lost `ε θ` with θ up to π).
 #[inline]
-pub(super) fn key_integral(ab: DVec2, d0: &KeyDir, d1: &KeyDir) -> f64 {
+pub(crate) fn key_integral(ab: DVec2, d0: &KeyDir, d1: &KeyDir) -> f64 {
     let s = d0.e + d1.e;
     2.0 * (d1.tau - d0.tau) * d0.k * d1.k * ab.dot(s) / s.length_squared()
 }

@@ -34,7 +34,7 @@ mod burial_events;
 mod direction;
 mod event_queue;
 mod kinetic;
-mod local_frame;
+pub(crate) mod local_frame;
 #[cfg(test)]
 mod panel;
 mod pieces;

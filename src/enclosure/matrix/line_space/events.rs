@@ -9,8 +9,9 @@
 
 use super::points::Geometry;
 use super::queue::CalendarQueue;
-use super::slabs::{carry, flush, Direction, FlushScratch, Slab};
-use crate::geometry::{u, v, DVec2};
+use super::slabs::{carry, flush, FlushScratch, Slab};
+use crate::geometry::DVec2;
+use crate::visibility::local_frame::{KeyDir, LocalFrame};
 
 /// The sweep of one stretch `[start, end)` of θ.
 pub(super) struct Stretch<'g> {
@@ -18,13 +19,15 @@ pub(super) struct Stretch<'g> {
     /// Point at each position of the ρ-order, and position of each point.
     order: Vec<u32>,
     pos: Vec<u32>,
+    /// The point at each position in the stretch's frame (`LocalFrame::local`), kept
+    /// in the order's order: a swap's neighbours are adjacent in memory.
+    at: Vec<DVec2>,
     /// Slab k lies between positions k and k + 1.
     slabs: Vec<Slab>,
-    stamp: Vec<u32>,
+    /// The pending swap of each position k (ends k and k + 1), at most one.
     queue: CalendarQueue,
-    /// `u(a)`, `v(a)` at the stretch's start; κ at its end.
-    ua: DVec2,
-    va: DVec2,
+    /// The frame of the stretch's start; κ at its end.
+    frame: LocalFrame,
     kappa_end: f64,
     scratch: FlushScratch,
     /// Swaps followed.
@@ -35,19 +38,17 @@ impl<'g> Stretch<'g> {
     /// The order at `start` and every slab's pieces there.
     pub(super) fn new(g: &'g Geometry, start: f64, end: f64) -> Self {
         let n = g.points.len();
-        let (uu, vv) = (u(start), v(start));
+        let frame = LocalFrame::at(start);
+        let local: Vec<DVec2> = g.points.iter().map(|&x| frame.local(x)).collect();
         let mut order: Vec<u32> = (0..n as u32).collect();
         // Ends at equal ρ go in the order they take just after `start`.
-        let key = |p: u32| {
-            let x = g.points[p as usize];
-            (x.dot(uu), x.dot(vv))
-        };
         order.sort_by(|&a, &b| {
-            let (ka, kb) = (key(a), key(b));
-            ka.0.total_cmp(&kb.0)
-                .then(ka.1.total_cmp(&kb.1))
+            let (ka, kb) = (local[a as usize], local[b as usize]);
+            ka.x.total_cmp(&kb.x)
+                .then(ka.y.total_cmp(&kb.y))
                 .then(a.cmp(&b))
         });
+        let at = order.iter().map(|&p| local[p as usize]).collect();
         let mut pos = vec![0u32; n];
         for (i, &p) in order.iter().enumerate() {
             pos[p as usize] = i as u32;
@@ -63,20 +64,19 @@ impl<'g> Stretch<'g> {
                 }
             }
             slab.content.clone_from(&active);
-            slab.start(Direction::new(0.0, uu));
+            slab.start(KeyDir::new(0.0));
         }
         let kappa_end = (end - start).tan();
-        // Every pair of ends swaps once in π, and a swap queues about two entries.
+        // Every pair of ends swaps once in π.
         let expected = (n as f64 * n as f64 * (end - start) / std::f64::consts::PI) as usize + n;
         let mut s = Stretch {
             g,
             order,
             pos,
+            at,
             slabs,
-            stamp: vec![0; n],
-            queue: CalendarQueue::new(kappa_end, expected),
-            ua: uu,
-            va: vv,
+            queue: CalendarQueue::new(kappa_end, expected, n),
+            frame,
             kappa_end,
             scratch: FlushScratch::default(),
             swaps: 0,
@@ -94,36 +94,33 @@ impl<'g> Stretch<'g> {
         if k + 1 >= self.order.len() {
             return;
         }
-        let (lo, hi) = (self.order[k], self.order[k + 1]);
-        let d = self.g.points[hi as usize] - self.g.points[lo as usize];
-        let dv = d.dot(self.va);
-        if dv >= 0.0 {
-            return;
+        let d = self.at[k + 1] - self.at[k];
+        if d.y < 0.0 {
+            let kappa = d.x / -d.y;
+            if kappa < self.kappa_end {
+                // `+ 0.0` makes a −0 into +0: the queue orders κ ≥ 0 by its bits.
+                let kappa = kappa.max(now) + 0.0;
+                self.queue.push(k as u32, kappa.to_bits());
+                return;
+            }
         }
-        let kappa = d.dot(self.ua) / -dv;
-        if kappa < self.kappa_end {
-            // `+ 0.0` makes a −0 into +0: the queue orders κ ≥ 0 by its bits.
-            let kappa = kappa.max(now) + 0.0;
-            self.queue.push((kappa.to_bits(), k as u32, self.stamp[k]));
-        }
+        // The pair there now does not swap on the stretch: the old pair's swap goes.
+        self.queue.remove(k as u32);
     }
 
     /// Follow every swap to the end of the stretch, then give every slab its last
     /// life: the integrals of the stretch land in `sums`.
     pub(super) fn run(mut self, sums: &mut [f64]) -> u64 {
-        while let Some((bits, k, stamp)) = self.queue.pop() {
-            if stamp != self.stamp[k as usize] {
-                continue;
-            }
+        while let Some((bits, k)) = self.queue.pop() {
             self.swap(k as usize, f64::from_bits(bits), sums);
         }
-        let end = Direction::new(self.kappa_end, self.ua);
+        let end = KeyDir::new(self.kappa_end);
         for k in 0..self.slabs.len() {
             let (lo, hi) = (self.order[k], self.order[k + 1]);
             let slab = &mut self.slabs[k];
             if slab.dead == 0 {
-                slab.close_period(self.g, end, lo, hi);
-                flush(self.g, slab, &mut self.scratch, sums);
+                slab.close_period(end, self.at[k + 1] - self.at[k], lo, hi);
+                flush(self.g, &self.frame, slab, &mut self.scratch, sums);
             }
         }
         self.swaps
@@ -132,29 +129,30 @@ impl<'g> Stretch<'g> {
     /// The ends at k and k + 1 swap at `kappa`.
     fn swap(&mut self, k: usize, kappa: f64, sums: &mut [f64]) {
         let g = self.g;
-        let theta = Direction::new(kappa, self.ua);
+        let theta = KeyDir::new(kappa);
         let (p, q) = (self.order[k], self.order[k + 1]);
+        let (ap, aq) = (self.at[k], self.at[k + 1]);
         // The neighbours keep their pieces; only the end that bounds them changes. A
         // life known to give nothing needs neither its width nor its flush.
         if k > 0 && self.slabs[k - 1].dead == 0 {
             let lo = self.order[k - 1];
-            self.slabs[k - 1].close_period(g, theta, lo, p);
+            self.slabs[k - 1].close_period(theta, ap - self.at[k - 1], lo, p);
         }
         if k + 2 < self.order.len() && self.slabs[k + 1].dead == 0 {
             let hi = self.order[k + 2];
-            self.slabs[k + 1].close_period(g, theta, q, hi);
+            self.slabs[k + 1].close_period(theta, self.at[k + 2] - aq, q, hi);
         }
         let slab = &mut self.slabs[k];
         let verdict = if slab.dead == 0 {
-            slab.close_period(g, theta, p, q);
-            flush(g, slab, &mut self.scratch, sums)
+            slab.close_period(theta, aq - ap, p, q);
+            flush(g, &self.frame, slab, &mut self.scratch, sums)
         } else {
             slab.dead
         };
         slab.start(theta);
         slab.dead = carry(g, verdict, p, q);
-        self.order[k] = q;
-        self.order[k + 1] = p;
+        self.order.swap(k, k + 1);
+        self.at.swap(k, k + 1);
         self.pos[q as usize] = k as u32;
         self.pos[p as usize] = k as u32 + 1;
         // The slab between them now holds what passes over both, the pieces from p
@@ -177,11 +175,6 @@ impl<'g> Stretch<'g> {
             }
         }
         self.swaps += 1;
-        for j in [k.wrapping_sub(1), k, k + 1] {
-            if j < self.stamp.len() {
-                self.stamp[j] = self.stamp[j].wrapping_add(1);
-            }
-        }
         // The pair just swapped does not swap again on the stretch (its d·v(a) is now
         // positive): only its neighbours get new swaps.
         if k > 0 {

@@ -1,84 +1,138 @@
-//! The pending swaps of a stretch, in a calendar of κ: the sweep pops them in
-//! increasing κ, every new swap comes at or after the last popped one (it is queued no
-//! earlier than now), and all lie in [0, κ_end). So κ cut into equal buckets serves
-//! them (a calendar queue, Brown 1988): a push to a later bucket is a prepend to its
-//! list, and a bucket is sorted once, when the sweep reaches it (a few entries).
-//! The radix heap it replaces moved every entry
-//! through several buckets and scanned for the next non-empty one at each refill.
-
-/// A pending swap: κ's bits (κ ≥ 0: they order as κ does), the position k, and the
-/// stamp that marks it stale.
-pub(super) type Pending = (u64, u32, u32);
+//! The pending swaps of a stretch, in a calendar of κ, one per position.
+//!
+//! The sweep pops them in increasing κ, every new swap comes at or after the last
+//! popped one (it is queued no earlier than now), and all lie in [0, κ_end). So κ cut
+//! into equal buckets serves them (a calendar queue, Brown 1988): a push to a later
+//! bucket is a prepend to its list, and a bucket is sorted once, when the sweep reaches
+//! it (a few entries). The radix heap it replaced moved every entry through several
+//! buckets and scanned for the next non-empty one at each refill (the form-factor
+//! sweep's indexed radix heap, `visibility::event_queue`, measured 15% slower here).
+//!
+//! A position k (the swap of the ends at k and k + 1) has at most one pending swap: a
+//! swap of its neighbours replaces it, and the old one is unlinked from its bucket's
+//! (doubly linked) list. Left in place as a stale entry, it was 29% of the pops, and
+//! sorted with its bucket.
 
 /// No entry: the end of a bucket's list.
 const NONE: u32 = u32::MAX;
 
-/// Monotone priority queue on κ ∈ [0, κ_end).
+/// Where a slot's swap is.
+const IDLE: u8 = 0;
+const LISTED: u8 = 1;
+const NOW: u8 = 2;
+
+/// One slot's entry: κ's bits (κ ≥ 0: they order as κ does) and its bucket list links.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    key: u64,
+    prev: u32,
+    next: u32,
+    state: u8,
+}
+
+/// Indexed monotone priority queue on κ ∈ [0, κ_end), one entry per slot.
 pub(super) struct CalendarQueue {
     /// Buckets per unit of κ.
     scale: f64,
-    /// The bucket the sweep is in, and its entries sorted by decreasing κ (ties: the
-    /// last queued at the end), popped from the end.
+    /// The bucket the sweep is in, and its entries (κ's bits, slot) sorted by
+    /// decreasing κ (ties: the last queued at the end), popped from the end.
     current: usize,
-    now: Vec<Pending>,
-    /// Each later bucket is a list through `nodes` (newest first), its head in `head`;
-    /// freed nodes are reused: no allocation per bucket, and the heads fit in cache.
+    now: Vec<(u64, u32)>,
+    /// Each later bucket is a list through `nodes` (newest first), its head in `head`.
     head: Vec<u32>,
-    nodes: Vec<(Pending, u32)>,
-    free: u32,
+    nodes: Vec<Node>,
 }
 
 impl CalendarQueue {
-    /// A queue for κ in [0, `kappa_end`), with about `expected` entries.
-    pub(super) fn new(kappa_end: f64, expected: usize) -> Self {
+    /// A queue for κ in [0, `kappa_end`), with about `expected` entries at a time,
+    /// for slots `0..slots`.
+    pub(super) fn new(kappa_end: f64, expected: usize, slots: usize) -> Self {
         let buckets = (expected / 8).clamp(16, 1 << 16);
         let scale = if kappa_end > 0.0 {
             buckets as f64 / kappa_end
         } else {
             0.0
         };
+        let idle = Node {
+            key: 0,
+            prev: NONE,
+            next: NONE,
+            state: IDLE,
+        };
         CalendarQueue {
             scale,
             current: 0,
             now: Vec::new(),
             head: vec![NONE; buckets],
-            nodes: Vec::new(),
-            free: NONE,
+            nodes: vec![idle; slots],
         }
     }
 
     #[inline]
-    fn bucket(&self, kappa: f64) -> usize {
+    fn bucket(&self, key: u64) -> usize {
         // `as` saturates: NaN goes to 0, beyond the end to the last bucket.
-        ((kappa * self.scale) as usize).min(self.head.len() - 1)
+        ((f64::from_bits(key) * self.scale) as usize).min(self.head.len() - 1)
     }
 
-    /// Queue an entry; its κ must not be below the last one popped.
+    /// Queue the swap of `slot` at κ (its bits), replacing the slot's old one; κ must
+    /// not be below the last one popped.
     #[inline]
-    pub(super) fn push(&mut self, x: Pending) {
-        let b = self.bucket(f64::from_bits(x.0));
+    pub(super) fn push(&mut self, slot: u32, key: u64) {
+        self.remove(slot);
+        let b = self.bucket(key);
+        let s = slot as usize;
         if b <= self.current {
             // Before the entries of larger κ, after those of equal κ queued before it.
-            let at = self.now.partition_point(|y| y.0 >= x.0);
-            self.now.insert(at, x);
+            let at = self.now.partition_point(|y| y.0 >= key);
+            self.now.insert(at, (key, slot));
+            self.nodes[s].state = NOW;
             return;
         }
         let next = self.head[b];
-        let n = if self.free != NONE {
-            let n = self.free;
-            self.free = self.nodes[n as usize].1;
-            self.nodes[n as usize] = (x, next);
-            n
-        } else {
-            self.nodes.push((x, next));
-            (self.nodes.len() - 1) as u32
+        if next != NONE {
+            self.nodes[next as usize].prev = slot;
+        }
+        self.nodes[s] = Node {
+            key,
+            prev: NONE,
+            next,
+            state: LISTED,
         };
-        self.head[b] = n;
+        self.head[b] = slot;
     }
 
-    /// The entry of least key (among equal keys, the last queued).
+    /// Drop the slot's swap, if any.
     #[inline]
-    pub(super) fn pop(&mut self) -> Option<Pending> {
+    pub(super) fn remove(&mut self, slot: u32) {
+        let s = slot as usize;
+        match self.nodes[s].state {
+            IDLE => return,
+            NOW => {
+                if let Some(i) = self.now.iter().rposition(|y| y.1 == slot) {
+                    self.now.remove(i);
+                }
+            }
+            _ => {
+                let Node {
+                    key, prev, next, ..
+                } = self.nodes[s];
+                if prev == NONE {
+                    let b = self.bucket(key);
+                    self.head[b] = next;
+                } else {
+                    self.nodes[prev as usize].next = next;
+                }
+                if next != NONE {
+                    self.nodes[next as usize].prev = prev;
+                }
+            }
+        }
+        self.nodes[s].state = IDLE;
+    }
+
+    /// The entry of least key (among equal keys, the last queued): κ's bits and slot.
+    #[inline]
+    pub(super) fn pop(&mut self) -> Option<(u64, u32)> {
         while self.now.is_empty() {
             self.current += 1;
             if self.current >= self.head.len() {
@@ -86,17 +140,18 @@ impl CalendarQueue {
             }
             let mut n = std::mem::replace(&mut self.head[self.current], NONE);
             while n != NONE {
-                let (x, next) = self.nodes[n as usize];
-                self.now.push(x);
-                self.nodes[n as usize].1 = self.free;
-                self.free = n;
-                n = next;
+                let node = &mut self.nodes[n as usize];
+                node.state = NOW;
+                self.now.push((node.key, n));
+                n = node.next;
             }
             // The list is newest first; stable on the queued order, equal keys keep it.
             self.now.reverse();
             self.now.sort_by_key(|a| std::cmp::Reverse(a.0));
         }
-        self.now.pop()
+        let x = self.now.pop()?;
+        self.nodes[x.1 as usize].state = IDLE;
+        Some(x)
     }
 }
 
@@ -104,12 +159,14 @@ impl CalendarQueue {
 mod tests {
     use super::*;
 
-    /// Entries pushed while popping, each at or after the last popped, come out in
-    /// increasing κ, equal κ the last queued first, as a sorted reference says.
+    /// Entries pushed (some replacing a slot's entry, some removed) while popping,
+    /// each at or after the last popped, come out in increasing κ, equal κ the last
+    /// queued first, as a sorted reference says.
     #[test]
     fn calendar_pops_in_kappa_order_last_queued_first_among_equal() {
         let end = 0.05;
-        let mut q = CalendarQueue::new(end, 64);
+        const SLOTS: usize = 97;
+        let mut q = CalendarQueue::new(end, 64, SLOTS);
         let mut seed = 12345u64;
         let mut rnd = move || {
             seed = seed
@@ -117,40 +174,49 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        // Reference: (κ, −sequence) ascending is the pop order.
-        let mut live: Vec<(u64, i64)> = Vec::new();
+        // Reference: per slot (κ's bits, −sequence); the least is the next pop.
+        let mut live: Vec<Option<(u64, i64)>> = vec![None; SLOTS];
         let mut seq = 0i64;
         let mut now = 0.0f64;
-        for _ in 0..200 {
+        let mut step = |q: &mut CalendarQueue, live: &mut Vec<Option<(u64, i64)>>, now: f64| {
+            let slot = (rnd() * SLOTS as f64) as usize;
+            if rnd() < 0.15 {
+                q.remove(slot as u32);
+                live[slot] = None;
+                return;
+            }
             // Coarse κ so that ties happen; some exactly at now.
-            let k = if rnd() < 0.2 {
+            let k = if rnd() < 0.25 {
                 now
             } else {
                 now + (rnd() * (end - now) * 16.0).floor() / 16.0
             };
-            q.push((k.to_bits(), seq as u32, 0));
-            live.push((k.to_bits(), -seq));
+            q.push(slot as u32, k.to_bits());
+            live[slot] = Some((k.to_bits(), -seq));
             seq += 1;
+        };
+        for _ in 0..200 {
+            step(&mut q, &mut live, now);
         }
         let mut popped = 0;
-        while let Some((bits, s, _)) = q.pop() {
-            live.sort();
-            let want = live.remove(0);
-            assert_eq!((bits, -(s as i64)), want);
+        while let Some((bits, s)) = q.pop() {
+            let want = live
+                .iter()
+                .enumerate()
+                .filter_map(|(i, x)| x.map(|x| (x, i)))
+                .min()
+                .expect("the reference has entries too");
+            assert_eq!((bits, s as usize), (want.0 .0, want.1));
+            live[s as usize] = None;
             now = f64::from_bits(bits);
             popped += 1;
-            if popped % 3 == 0 && popped < 400 {
-                let k = if rnd() < 0.3 {
-                    now
-                } else {
-                    now + rnd() * (end - now)
-                };
-                q.push((k.to_bits(), seq as u32, 0));
-                live.push((k.to_bits(), -seq));
-                seq += 1;
+            if popped < 400 {
+                for _ in 0..2 {
+                    step(&mut q, &mut live, now);
+                }
             }
         }
-        assert!(live.is_empty());
-        assert!(popped > 200);
+        assert!(live.iter().all(Option::is_none));
+        assert!(popped > 100);
     }
 }

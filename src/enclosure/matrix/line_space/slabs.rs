@@ -12,62 +12,20 @@
 use super::super::pieces::OCCLUDER;
 use super::points::{Crossed, Geometry, ALONE};
 use crate::geometry::{perp, DVec2};
-
-/// A direction of a stretch [a, b) of θ, as `κ = tan(θ − a)` (which grows with θ
-/// on the stretch, shorter than π/2) and its `u(θ) = (u(a) + κ v(a)) / √(1 + κ²)`:
-/// the swaps come out as κ without an arc tangent, and `u` without a sine.
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct Direction {
-    pub(super) kappa: f64,
-    pub(super) u: DVec2,
-}
-
-impl Direction {
-    /// κ on the stretch whose start has `u(a) = ua`.
-    #[inline]
-    pub(super) fn new(kappa: f64, ua: DVec2) -> Self {
-        let u = (ua + perp(ua) * kappa) / (1.0 + kappa * kappa).sqrt();
-        Direction { kappa, u }
-    }
-}
-
-/// `tan h` from `T = tan 2h`, `T / (1 + √(1 + T²))`: on a stretch T ≤ tan(π/64), where
-/// the series in `T²` to its sixth term is good to an ulp without the root; larger T
-/// (a stretch of more than π/64) takes the root.
-#[inline]
-fn half_tangent(t2: f64) -> f64 {
-    let s = t2 * t2;
-    if s > 2.5e-3 {
-        return t2 / (1.0 + (1.0 + s).sqrt());
-    }
-    // 1 / (1 + √(1 + s)) = 1/2 − s/8 + s²/16 − 5s³/128 + 7s⁴/256 − 21s⁵/1024 + …
-    t2 * (0.5
-        + s * (-0.125
-            + s * (0.0625 + s * (-5.0 / 128.0 + s * (7.0 / 256.0 + s * (-21.0 / 1024.0))))))
-}
-
-/// `∫_a^b d·u(θ) dθ = 2 sin h (d·u(m))` with `m = (a + b)/2`, `h = (b − a)/2`, written as
-/// `tan h · d·(u(a) + u(b))` (`u(a) + u(b) = 2 cos h · u(m)`), with `tan 2h` from the
-/// two κ: a few products and one root instead of three trigonometric calls, with the
-/// product form's relative accuracy (an error in a κ moves a swap, which a width
-/// continuous through its swaps does not feel to first order).
-#[inline]
-fn width_integral(d: DVec2, a: &Direction, b: &Direction) -> f64 {
-    let t2 = (b.kappa - a.kappa) / (1.0 + a.kappa * b.kappa);
-    half_tangent(t2) * d.dot(a.u + b.u)
-}
+use crate::visibility::local_frame::{key_integral, KeyDir, LocalFrame};
 
 /// One slab between the ends at positions k and k + 1.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Slab {
     /// The pieces its lines cross (ordered along the lines as of the last flush).
     pub(super) content: Vec<u32>,
-    /// Start of the current period.
-    since: Direction,
+    /// Start of the current period (its κ, and `u` in the stretch's frame).
+    since: KeyDir,
     /// `∫ w dθ` over the life so far.
     w: f64,
-    /// The widest period so far: its integral, middle direction (`u(a) + u(b)`, a
-    /// multiple of `u` at its middle, which orders the pieces as well) and bounding ends.
+    /// The widest period so far: its integral, middle direction (`u(a) + u(b)` in the
+    /// stretch's frame, a multiple of `u` at its middle, which orders the pieces as
+    /// well) and bounding ends.
     best_w: f64,
     best_u: DVec2,
     best_lo: u32,
@@ -110,22 +68,27 @@ pub(super) fn carry(g: &Geometry, dead: Verdict, p: u32, q: u32) -> Verdict {
 
 impl Slab {
     /// A new life starting at `theta`.
-    pub(super) fn start(&mut self, theta: Direction) {
+    pub(super) fn start(&mut self, theta: KeyDir) {
         self.since = theta;
         self.w = 0.0;
         self.best_w = 0.0;
     }
 
-    /// End the current period at `theta`, bounded by points `lo` and `hi`.
+    /// End the current period at `theta`, bounded by points `lo` and `hi`, `d` their
+    /// difference `hi − lo` in the stretch's frame.
+    ///
+    /// The width `d·u(θ)` integrates in closed form from the two κ (the form-factor
+    /// sweep's [`key_integral`]: one division, no root, nothing cancels but the κ's
+    /// difference), relative accuracy a few ulps; an error in a κ moves a swap, which
+    /// a width continuous through its swaps does not feel to first order.
     #[inline]
-    pub(super) fn close_period(&mut self, g: &Geometry, theta: Direction, lo: u32, hi: u32) {
-        if theta.kappa > self.since.kappa {
-            let d = g.points[hi as usize] - g.points[lo as usize];
-            let x = width_integral(d, &self.since, &theta);
+    pub(super) fn close_period(&mut self, theta: KeyDir, d: DVec2, lo: u32, hi: u32) {
+        if theta.tau > self.since.tau {
+            let x = key_integral(d, &self.since, &theta);
             self.w += x;
             if x > self.best_w {
                 self.best_w = x;
-                self.best_u = self.since.u + theta.u;
+                self.best_u = self.since.e + theta.e;
                 self.best_lo = lo;
                 self.best_hi = hi;
             }
@@ -225,6 +188,7 @@ fn gives_nothing(
 /// triangle (see [`pair_index`]). Returns the life's [`Verdict`].
 pub(super) fn flush(
     g: &Geometry,
+    frame: &LocalFrame,
     slab: &mut Slab,
     sc: &mut FlushScratch,
     sums: &mut [f64],
@@ -235,7 +199,7 @@ pub(super) fn flush(
     if slab.best_w <= 0.0 {
         return 0;
     }
-    let uu = slab.best_u;
+    let uu = frame.global(slab.best_u);
     let vv = perp(uu);
     let mid = 0.5 * (g.points[slab.best_lo as usize] + g.points[slab.best_hi as usize]);
     let rho = mid.dot(uu);
