@@ -36,8 +36,9 @@ use std::f64::consts::PI;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Stretches of θ: fixed, so that the sums do not depend on the threads. Each costs a
-/// sort and a pass over the slabs, small next to the swaps that share the θ-range.
-const STRETCHES: usize = 64;
+/// sort, the slabs' first contents and a last flush of every live slab: at 64 that was
+/// about a tenth of the 40 × 1000 sweep, at 16 (eight a thread on two) a few percent.
+const STRETCHES: usize = 16;
 
 /// The rounding estimate of an entry, relative to it: every term is a closed-form
 /// integral good to a few ulps, and they are all positive.
