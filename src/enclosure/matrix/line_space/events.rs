@@ -63,7 +63,7 @@ impl<'g> Stretch<'g> {
                     active.push(c);
                 }
             }
-            slab.content.clone_from(&active);
+            slab.content.set(&active);
             slab.start(KeyDir::new(0.0));
         }
         let kappa_end = (end - start).tan();
@@ -160,7 +160,7 @@ impl<'g> Stretch<'g> {
         // pq itself among them).
         let pos = &self.pos;
         let content = &mut self.slabs[k].content;
-        content.retain(|&c| {
+        content.retain(|c| {
             let e = g.ends[c as usize];
             !e.contains(&p) && !e.contains(&q)
         });

@@ -16,12 +16,13 @@
 //!
 //! Where is what: `points` (distinct ends, incidences, coincident pieces), `events`
 //! (the kinetic order over one stretch of θ), `queue` (its pending swaps), `slabs` (a slab's width integral, and
-//! what it gives its pairs).
+//! what it gives its pairs), `content` (a slab's pieces).
 //!
 //! θ is cut into a fixed number of stretches, each started with a full sort and summed
 //! into its own array; the arrays are added in stretch order, so the result does not
 //! depend on the number of threads.
 
+mod content;
 mod events;
 mod points;
 mod queue;

@@ -10,6 +10,7 @@
 //! of its life gives the same order).
 
 use super::super::pieces::OCCLUDER;
+use super::content::Pieces;
 use super::points::{Crossed, Geometry, ALONE};
 use crate::geometry::{perp, DVec2};
 use crate::visibility::local_frame::{key_integral, KeyDir, LocalFrame};
@@ -18,7 +19,7 @@ use crate::visibility::local_frame::{key_integral, KeyDir, LocalFrame};
 #[derive(Clone, Debug, Default)]
 pub(super) struct Slab {
     /// The pieces its lines cross (ordered along the lines as of the last flush).
-    pub(super) content: Vec<u32>,
+    pub(super) content: Pieces,
     /// Start of the current period (its κ, and `u` in the stretch's frame).
     since: KeyDir,
     /// `∫ w dθ` over the life so far.
@@ -203,13 +204,18 @@ pub(super) fn flush(
     let vv = perp(uu);
     let mid = 0.5 * (g.points[slab.best_lo as usize] + g.points[slab.best_hi as usize]);
     let rho = mid.dot(uu);
-    if let Some(verdict) = gives_nothing(g, &slab.content, (uu, vv, rho, mid), &mut sc.surfaces) {
+    if let Some(verdict) = gives_nothing(
+        g,
+        slab.content.as_slice(),
+        (uu, vv, rho, mid),
+        &mut sc.surfaces,
+    ) {
         return verdict;
     }
     sc.line.clear();
     let mut classes = false;
     let mut surfaces = 0;
-    for &c in &slab.content {
+    for &c in slab.content.as_slice() {
         let x = &g.crossed[c as usize];
         let pos = meet(x, uu, vv, rho, mid);
         let faces_up = perp(x.d).dot(vv) > 0.0;
@@ -260,7 +266,7 @@ pub(super) fn flush(
             .then(x.rank.cmp(&y.rank))
             .then(x.id.cmp(&y.id))
     });
-    for (slot, x) in slab.content.iter_mut().zip(&sc.line) {
+    for (slot, x) in slab.content.as_mut_slice().iter_mut().zip(&sc.line) {
         *slot = x.id;
     }
     give_to_pairs(g, &sc.line, &mut sc.stacks, slab.w, sums);
