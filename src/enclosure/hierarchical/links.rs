@@ -293,19 +293,27 @@ impl Oracle<'_> {
             if ep.max(eq) > self.tau {
                 return Verdict::Split(larger);
             }
-            let beam = self.beam(p, q);
-            let (mut v, mut dv, mut used) = self.visibility(p, q, RAYS_CLUSTER, Some(&beam));
-            let kernel = |v: f64, dv: f64| 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv;
-            let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
-            if ep.max(eq) > self.tau && used {
-                // The tables erred too much for this link's share: cross exactly.
-                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, None);
-            }
-            let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
-            if ep.max(eq) > self.tau && g_hi * dv.random > 0.5 * (g_hi - g_lo) * v * (s / r) {
-                // Sampling is what errs: more rays before splitting (a wall with a door
-                // between two clusters is mostly a question of rays, not of kernel).
-                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER_MORE, Some(&beam));
+            let clear = match (np.flat, nq.flat) {
+                (Some(a), Some(b)) => super::shaft::clear(self.rays, &a, &b),
+                _ => false,
+            };
+            let (mut v, mut dv, mut used) = (1.0, Dv::ZERO, false);
+            if !clear {
+                let beam = self.beam(p, q);
+                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, Some(&beam));
+                let kernel = |v: f64, dv: f64| 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv;
+                let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
+                if ep.max(eq) > self.tau && used {
+                    // The tables erred too much for this link's share: cross exactly.
+                    (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, None);
+                }
+                let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
+                if ep.max(eq) > self.tau && g_hi * dv.random > 0.5 * (g_hi - g_lo) * v * (s / r) {
+                    // Sampling is what errs: more rays before splitting (a wall with a
+                    // door between two clusters is mostly a question of rays, not of
+                    // kernel).
+                    (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER_MORE, Some(&beam));
+                }
             }
             // The centroid kernel errs to second order in s / r (the first-order terms
             // of the offsets cancel about the length-weighted centroids): the bounds'
@@ -328,8 +336,10 @@ impl Oracle<'_> {
                 dr: dr as f32,
                 kp: kp as u8,
                 kq: kq as u8,
-                vis: if used {
-                    super::links::VIS_TABLE
+                vis: if clear {
+                    VIS_CLEAR
+                } else if used {
+                    VIS_TABLE
                 } else {
                     VIS_RAYS
                 },

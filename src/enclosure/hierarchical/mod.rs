@@ -18,6 +18,8 @@
 
 mod blocked;
 mod energy;
+#[cfg(test)]
+mod flat_tests;
 mod gather;
 mod links;
 mod rays;

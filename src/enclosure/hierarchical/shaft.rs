@@ -138,3 +138,39 @@ pub(crate) fn blockers(
     }
     Some(out)
 }
+
+/// Proved: every line between the fronts of the flat spans `s1` and `s2` (that face
+/// each other at least in part) is unblocked. Any occluder (transmittance below 1) or
+/// surface meeting the interior of their shaft fails the proof. The spans' own
+/// members lie on the shaft's boundary, outside its shrunk interior, and a flat node
+/// cannot block its own lines (they leave its line toward its front).
+pub(crate) fn clear(rays: &Rays, s1: &Segment, s2: &Segment) -> bool {
+    let (Some(a), Some(b)) = (s1.clip_front(s2), s2.clip_front(s1)) else {
+        return false;
+    };
+    let poly = hull(vec![a.a, a.b, b.a, b.b]);
+    let scale = (s1.length() + s2.length()).max(a.a.distance(b.a));
+    let Some(shaft) = Shaft::new(&poly, 1e-9 * scale) else {
+        return false;
+    };
+    let h = &rays.baked.hierarchy;
+    let mut stack = vec![0u32];
+    while let Some(n) = stack.pop() {
+        let node = &h.nodes[n as usize];
+        if !shaft.meets_box(&node.bbox) {
+            continue;
+        }
+        if !node.is_leaf() {
+            stack.extend(node.children().map(|c| c as u32));
+            continue;
+        }
+        for j in node.seg_range() {
+            let s = h.segments[j];
+            let surface = rays.tree.surface_of[j].is_some();
+            if (s.t < 1.0 || surface) && shaft.meets_segment(&s.seg) {
+                return false;
+            }
+        }
+    }
+    true
+}

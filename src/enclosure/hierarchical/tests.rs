@@ -22,7 +22,7 @@ fn small(rows: usize, cols: usize, piece: f64) -> Scene {
     })
 }
 
-fn hier(scene: &Scene, max_error: f64) -> HierarchicalSolution {
+pub(super) fn hier(scene: &Scene, max_error: f64) -> HierarchicalSolution {
     let opts = HierarchicalOptions {
         max_error,
         ..Default::default()
@@ -31,7 +31,7 @@ fn hier(scene: &Scene, max_error: f64) -> HierarchicalSolution {
 }
 
 /// The dense solve on the same scene, view factors to 1e-6.
-fn dense(scene: &Scene) -> Solution {
+pub(super) fn dense(scene: &Scene) -> Solution {
     let m = matrix::compute_scene(
         scene,
         &MatrixOptions {
@@ -45,7 +45,7 @@ fn dense(scene: &Scene) -> Solution {
 
 /// (length-weighted L2, max) of the radiosity difference, relative to the dense
 /// solve's brightest non-emitter.
-fn differences(h: &Solution, d: &Solution) -> (f64, f64) {
+pub(super) fn differences(h: &Solution, d: &Solution) -> (f64, f64) {
     let reference = (0..d.radiosity.len())
         .filter(|&i| d.emission[i] == 0.0)
         .map(|i| d.radiosity[i])

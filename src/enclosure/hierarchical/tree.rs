@@ -55,6 +55,11 @@ pub(crate) struct RNode {
     pub length: f64,
     /// Largest reflectance of the node's surfaces.
     pub rho_max: f64,
+    /// When the node's surfaces all lie on one line and face the same way: the
+    /// segment that spans them, oriented like them. No line leaving a flat node
+    /// toward its front can be blocked by the node's own surfaces, so the node's
+    /// shaft toward another is that of its span (see [`super::shaft::clear`]).
+    pub flat: Option<Segment>,
 }
 
 /// The radiosity tree and what the links read from it.
@@ -204,6 +209,7 @@ fn element(t: &mut Tree, j: usize, rho: &[f64]) -> u32 {
         radius: 0.5 * sg.length(),
         length: sg.length(),
         rho_max: rho[s],
+        flat: Some(sg),
     });
     t.element[s] = id;
     id
@@ -257,6 +263,7 @@ fn cluster(t: &mut Tree, kids: &[u32]) -> u32 {
         }
     }
     t.pp.extend_from_slice(&pp);
+    let flat = flat_span(t, kids);
     let id = t.nodes.len() as u32;
     t.nodes.push(RNode {
         surface: None,
@@ -268,6 +275,47 @@ fn cluster(t: &mut Tree, kids: &[u32]) -> u32 {
         radius,
         length,
         rho_max,
+        flat,
     });
     id
+}
+
+/// The span of `kids` when they are all flat on one line, facing the same way.
+fn flat_span(t: &Tree, kids: &[u32]) -> Option<Segment> {
+    let first = t.nodes[kids[0] as usize].flat?;
+    let n = first.normal();
+    let dir = first.b - first.a;
+    let scale = kids
+        .iter()
+        .map(|&c| t.nodes[c as usize].radius)
+        .fold(0.0, f64::max)
+        * 4.0
+        + first.a.abs().max_element();
+    // Off the line by less than this counts as on it: the shaft that the span bounds
+    // is shrunk by far more (1e-9 of its size), so a member off by less cannot be
+    // missed as a blocker of its own cluster.
+    let eps = 1e-12 * scale.max(1.0);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut plo, mut phi) = (first.a, first.b);
+    for &c in kids {
+        let f = t.nodes[c as usize].flat?;
+        if f.normal().dot(n) < 1.0 - 1e-12 {
+            return None;
+        }
+        for q in [f.a, f.b] {
+            if first.side(q).abs() > eps {
+                return None;
+            }
+            let u = (q - first.a).dot(dir);
+            if u < lo {
+                lo = u;
+                plo = q;
+            }
+            if u > hi {
+                hi = u;
+                phi = q;
+            }
+        }
+    }
+    Some(Segment { a: plo, b: phi })
 }
