@@ -252,10 +252,10 @@ impl Oracle<'_> {
     fn judge(&self, p: u32, q: u32) -> Verdict {
         let t = self.tree;
         let (np, nq) = (&t.nodes[p as usize], &t.nodes[q as usize]);
-        if self.certainly_blocked(p, q) {
-            // Visibility 0 with no uncertainty: the pair carries nothing, at no level.
-            return Verdict::Drop;
-        }
+        // A pair proved blocked (visibility 0 with no uncertainty) carries nothing at
+        // any level and is dropped. The proof costs more than the cheap verdicts
+        // that would drop the pair anyway (they do not face each other), so it comes
+        // after them; the links are the same either way.
         let d = nq.centre - np.centre;
         let r = d.length();
         let larger = if np.surface.is_some() {
@@ -269,6 +269,9 @@ impl Oracle<'_> {
             // A cluster end: the far-field kernel, unless they are too close for it.
             let s = np.radius + nq.radius;
             if r <= 1.5 * s {
+                if self.certainly_blocked(p, q) {
+                    return Verdict::Drop;
+                }
                 return Verdict::Split(larger);
             }
             let u = d / r;
@@ -279,7 +282,7 @@ impl Oracle<'_> {
             let (pp, pp_lo, pp_hi) = self.p_cone(p, u, kp, m);
             let (pq, pq_lo, pq_hi) = self.p_cone(q, -u, kq, m);
             let g_hi = pp_hi * pq_hi / (2.0 * (r - s));
-            if g_hi == 0.0 {
+            if g_hi == 0.0 || self.certainly_blocked(p, q) {
                 return Verdict::Drop;
             }
             let g0 = pp * pq / (2.0 * r);
@@ -348,7 +351,7 @@ impl Oracle<'_> {
         // Two elements: exact unoccluded coupling, visibility from rays or exact.
         let (sp, sq) = (sp as usize, sq as usize);
         let f = crate::visibility::crossed_strings(&t.seg[sp], &t.seg[sq]);
-        if !(f > 0.0) {
+        if !(f > 0.0) || self.certainly_blocked(p, q) {
             return Verdict::Drop;
         }
         let g0 = np.length * f;
