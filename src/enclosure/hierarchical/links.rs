@@ -252,10 +252,10 @@ impl Oracle<'_> {
     fn judge(&self, p: u32, q: u32) -> Verdict {
         let t = self.tree;
         let (np, nq) = (&t.nodes[p as usize], &t.nodes[q as usize]);
-        if self.certainly_blocked(p, q) {
-            // Visibility 0 with no uncertainty: the pair carries nothing, at no level.
-            return Verdict::Drop;
-        }
+        // A pair proved blocked (visibility 0 with no uncertainty) carries nothing at
+        // any level and is dropped. The proof costs more than the cheap verdicts
+        // that would drop the pair anyway (they do not face each other), so it comes
+        // after them; the links are the same either way.
         let d = nq.centre - np.centre;
         let r = d.length();
         let larger = if np.surface.is_some() {
@@ -269,6 +269,9 @@ impl Oracle<'_> {
             // A cluster end: the far-field kernel, unless they are too close for it.
             let s = np.radius + nq.radius;
             if r <= 1.5 * s {
+                if self.certainly_blocked(p, q) {
+                    return Verdict::Drop;
+                }
                 return Verdict::Split(larger);
             }
             let u = d / r;
@@ -279,7 +282,7 @@ impl Oracle<'_> {
             let (pp, pp_lo, pp_hi) = self.p_cone(p, u, kp, m);
             let (pq, pq_lo, pq_hi) = self.p_cone(q, -u, kq, m);
             let g_hi = pp_hi * pq_hi / (2.0 * (r - s));
-            if g_hi == 0.0 {
+            if g_hi == 0.0 || self.certainly_blocked(p, q) {
                 return Verdict::Drop;
             }
             let g0 = pp * pq / (2.0 * r);
@@ -293,19 +296,27 @@ impl Oracle<'_> {
             if ep.max(eq) > self.tau {
                 return Verdict::Split(larger);
             }
-            let beam = self.beam(p, q);
-            let (mut v, mut dv, mut used) = self.visibility(p, q, RAYS_CLUSTER, Some(&beam));
-            let kernel = |v: f64, dv: f64| 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv;
-            let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
-            if ep.max(eq) > self.tau && used {
-                // The tables erred too much for this link's share: cross exactly.
-                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, None);
-            }
-            let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
-            if ep.max(eq) > self.tau && g_hi * dv.random > 0.5 * (g_hi - g_lo) * v * (s / r) {
-                // Sampling is what errs: more rays before splitting (a wall with a door
-                // between two clusters is mostly a question of rays, not of kernel).
-                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER_MORE, Some(&beam));
+            let clear = match (np.flat, nq.flat) {
+                (Some(a), Some(b)) => super::shaft::clear(self.rays, &a, &b),
+                _ => false,
+            };
+            let (mut v, mut dv, mut used) = (1.0, Dv::ZERO, false);
+            if !clear {
+                let beam = self.beam(p, q);
+                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, Some(&beam));
+                let kernel = |v: f64, dv: f64| 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv;
+                let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
+                if ep.max(eq) > self.tau && used {
+                    // The tables erred too much for this link's share: cross exactly.
+                    (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, None);
+                }
+                let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
+                if ep.max(eq) > self.tau && g_hi * dv.random > 0.5 * (g_hi - g_lo) * v * (s / r) {
+                    // Sampling is what errs: more rays before splitting (a wall with a
+                    // door between two clusters is mostly a question of rays, not of
+                    // kernel).
+                    (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER_MORE, Some(&beam));
+                }
             }
             // The centroid kernel errs to second order in s / r (the first-order terms
             // of the offsets cancel about the length-weighted centroids): the bounds'
@@ -328,8 +339,10 @@ impl Oracle<'_> {
                 dr: dr as f32,
                 kp: kp as u8,
                 kq: kq as u8,
-                vis: if used {
-                    super::links::VIS_TABLE
+                vis: if clear {
+                    VIS_CLEAR
+                } else if used {
+                    VIS_TABLE
                 } else {
                     VIS_RAYS
                 },
@@ -338,7 +351,7 @@ impl Oracle<'_> {
         // Two elements: exact unoccluded coupling, visibility from rays or exact.
         let (sp, sq) = (sp as usize, sq as usize);
         let f = crate::visibility::crossed_strings(&t.seg[sp], &t.seg[sq]);
-        if !(f > 0.0) {
+        if !(f > 0.0) || self.certainly_blocked(p, q) {
             return Verdict::Drop;
         }
         let g0 = np.length * f;
