@@ -99,6 +99,45 @@ impl Shaft {
     }
 }
 
+/// Walk the hierarchy segments that can block the lines between the fronts of `s1`
+/// and `s2` (occluders with transmittance below 1, surfaces as opaque) and meet their
+/// shaft, giving each (its index and itself) to `f` until `f` returns false; `None`
+/// when the two do not face each other at all.
+fn for_each_in_shaft(
+    rays: &Rays,
+    s1: &Segment,
+    s2: &Segment,
+    mut f: impl FnMut(usize, SceneSegment) -> bool,
+) -> Option<()> {
+    let (a, b) = (s1.clip_front(s2)?, s2.clip_front(s1)?);
+    let poly = hull(vec![a.a, a.b, b.a, b.b]);
+    let scale = (s1.length() + s2.length()).max(a.a.distance(b.a));
+    let shaft = Shaft::new(&poly, 1e-9 * scale)?;
+    let h = &rays.baked.hierarchy;
+    let mut stack = vec![0u32];
+    while let Some(n) = stack.pop() {
+        let node = &h.nodes[n as usize];
+        if !shaft.meets_box(&node.bbox) {
+            continue;
+        }
+        if !node.is_leaf() {
+            stack.extend(node.children().map(|c| c as u32));
+            continue;
+        }
+        for j in node.seg_range() {
+            let s = h.segments[j];
+            let surface = rays.tree.surface_of[j].is_some();
+            if (s.t < 1.0 || surface) && shaft.meets_segment(&s.seg) {
+                let t = if surface { 0.0 } else { s.t };
+                if !f(j, SceneSegment { seg: s.seg, t }) {
+                    return Some(());
+                }
+            }
+        }
+    }
+    Some(())
+}
+
 /// The segments that can block the lines between `s1` and `s2` (except the hierarchy
 /// segments `skip`, the pair itself), surfaces as opaque; `None` when the two do not
 /// face each other at all.
@@ -108,34 +147,13 @@ pub(crate) fn blockers(
     s2: &Segment,
     skip: [u32; 2],
 ) -> Option<Vec<SceneSegment>> {
-    let (a, b) = (s1.clip_front(s2)?, s2.clip_front(s1)?);
-    let poly = hull(vec![a.a, a.b, b.a, b.b]);
-    let scale = (s1.length() + s2.length()).max(a.a.distance(b.a));
-    let shaft = Shaft::new(&poly, 1e-9 * scale)?;
-    let h = &rays.baked.hierarchy;
     let mut out = Vec::new();
-    let mut stack = vec![0u32];
-    while let Some(n) = stack.pop() {
-        let node = &h.nodes[n as usize];
-        if !shaft.meets_box(&node.bbox) {
-            continue;
+    for_each_in_shaft(rays, s1, s2, |j, s| {
+        if j as u32 != skip[0] && j as u32 != skip[1] {
+            out.push(s);
         }
-        if !node.is_leaf() {
-            stack.extend(node.children().map(|c| c as u32));
-            continue;
-        }
-        for j in node.seg_range() {
-            if j as u32 == skip[0] || j as u32 == skip[1] {
-                continue;
-            }
-            let s = h.segments[j];
-            let surface = rays.tree.surface_of[j].is_some();
-            if (s.t < 1.0 || surface) && shaft.meets_segment(&s.seg) {
-                let t = if surface { 0.0 } else { s.t };
-                out.push(SceneSegment { seg: s.seg, t });
-            }
-        }
-    }
+        true
+    })?;
     Some(out)
 }
 
@@ -145,32 +163,10 @@ pub(crate) fn blockers(
 /// members lie on the shaft's boundary, outside its shrunk interior, and a flat node
 /// cannot block its own lines (they leave its line toward its front).
 pub(crate) fn clear(rays: &Rays, s1: &Segment, s2: &Segment) -> bool {
-    let (Some(a), Some(b)) = (s1.clip_front(s2), s2.clip_front(s1)) else {
-        return false;
-    };
-    let poly = hull(vec![a.a, a.b, b.a, b.b]);
-    let scale = (s1.length() + s2.length()).max(a.a.distance(b.a));
-    let Some(shaft) = Shaft::new(&poly, 1e-9 * scale) else {
-        return false;
-    };
-    let h = &rays.baked.hierarchy;
-    let mut stack = vec![0u32];
-    while let Some(n) = stack.pop() {
-        let node = &h.nodes[n as usize];
-        if !shaft.meets_box(&node.bbox) {
-            continue;
-        }
-        if !node.is_leaf() {
-            stack.extend(node.children().map(|c| c as u32));
-            continue;
-        }
-        for j in node.seg_range() {
-            let s = h.segments[j];
-            let surface = rays.tree.surface_of[j].is_some();
-            if (s.t < 1.0 || surface) && shaft.meets_segment(&s.seg) {
-                return false;
-            }
-        }
-    }
-    true
+    let mut met = false;
+    let faced = for_each_in_shaft(rays, s1, s2, |_, _| {
+        met = true;
+        false
+    });
+    faced.is_some() && !met
 }
