@@ -2,7 +2,7 @@
 //! between two of them is empty: it must never call clear a pair that an occluder or
 //! a surface separates, and it must spare the pairs of an empty shaft their rays.
 
-use super::tests::{dense, differences, hier};
+use super::tests::{assert_agrees_with_dense, hier};
 use super::*;
 use crate::geometry::{DVec2, Segment};
 use crate::rng::Rng;
@@ -185,13 +185,5 @@ fn flat_pairs_in_an_empty_shaft_split_on_the_sampling_floor() {
     let h = hier(&scene, 0.01);
     let per_element = h.links as f64 / h.elements as f64;
     assert!(per_element <= 10.0, "{per_element} links per element");
-    let d = dense(&scene);
-    let (l2, max) = differences(&h.solution, &d);
-    assert!(l2 <= 0.01, "L2 {l2}");
-    assert!(max <= 0.05, "max {max}");
-    assert!(
-        max <= h.error_estimate,
-        "error {max} above {}",
-        h.error_estimate
-    );
+    assert_agrees_with_dense(&h, &scene, "two facing walls");
 }

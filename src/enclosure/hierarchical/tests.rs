@@ -60,22 +60,28 @@ pub(super) fn differences(h: &Solution, d: &Solution) -> (f64, f64) {
     ((num / den).sqrt() / reference, max / reference)
 }
 
+/// The accuracy against the dense solve of `scene` (1% L2, 5% max, relative
+/// to the brightest non-emitter), with the estimate covering the true error; `what`
+/// names the case in the messages.
+pub(super) fn assert_agrees_with_dense(h: &HierarchicalSolution, scene: &Scene, what: &str) {
+    let d = dense(scene);
+    assert_eq!(h.solution.names, d.names);
+    let (l2, max) = differences(&h.solution, &d);
+    assert!(l2 <= 0.01, "{what}: L2 {l2}");
+    assert!(max <= 0.05, "{what}: max {max}");
+    assert!(
+        max <= h.error_estimate,
+        "{what}: error {max} above estimate {}",
+        h.error_estimate
+    );
+}
+
 #[test]
 fn hierarchical_matches_dense_on_small_buildings() {
     for (r, c, piece) in [(1, 1, 0.25), (1, 2, 0.3), (2, 2, 0.4)] {
         let scene = small(r, c, piece);
         let h = hier(&scene, 0.01);
-        let d = dense(&scene);
-        assert_eq!(h.solution.names, d.names);
-        let (l2, max) = differences(&h.solution, &d);
-        assert!(l2 <= 0.01, "{r}x{c}: L2 {l2}");
-        assert!(max <= 0.05, "{r}x{c}: max {max}");
-        // The estimate covers the true error.
-        assert!(
-            max <= h.error_estimate,
-            "{r}x{c}: error {max} above estimate {}",
-            h.error_estimate
-        );
+        assert_agrees_with_dense(&h, &scene, &format!("{r}x{c}"));
         assert!(
             h.error_estimate <= 0.01,
             "{r}x{c}: estimate {}",
@@ -279,13 +285,5 @@ fn cross_room_pairs_refining_while_blocked() {
         "links per element grow: {a} on 2x2, {b} on 2x3"
     );
     // Dropping the blocked pairs keeps the answer.
-    let d = dense(&scene);
-    let (l2, max) = differences(&h.solution, &d);
-    assert!(l2 <= 0.01, "L2 {l2}");
-    assert!(max <= 0.05, "max {max}");
-    assert!(
-        max <= h.error_estimate,
-        "error {max} above estimate {}",
-        h.error_estimate
-    );
+    assert_agrees_with_dense(&h, &scene, "2x3");
 }
