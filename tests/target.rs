@@ -477,19 +477,15 @@ fn target_and_estimate_hold_on_the_long_strip_the_louvres_and_the_lattice() {
             "{name}: estimate covers the true error on {}",
             h.covered
         );
-        // The goal is a median of at most 3. The louvres' ε answers have their
+        // The goal: a median of at most 3. The louvres' ε answers have their
         // error measured against the exact answer (cheaper there than sampling it):
-        // median 1. The strip's is about 12 and cannot be had cheaply: its one box (the
-        // whole strip, τ̄ ≈ 0.975) errs by 5e-5, while m_exact − m_cut swings by ±3
-        // from one direction to the next (the random overlaps of 4000 shadows, about
-        // 150 independent stretches of θ), so 64 directions leave z·SE ≈ 3e-4; an SE
-        // below the error needs some 50 times the directions, about the exact sweep's
-        // cost. What is asserted there is that the estimate errs on the safe side and
-        // not further than today.
-        let cap = match name {
-            "strip" => 15.0,
-            _ => 3.0,
-        };
+        // median 1. The strip's was 12 with 64 directions over all of θ: its one box
+        // (the whole strip, τ̄ ≈ 0.975) errs by 5e-5, while m_exact − m_cut swings from
+        // one direction to the next (the random overlaps of 4000 shadows), and z·SE
+        // was about 3e-4. Its swaps crowd into the 6% of θ where lines graze the
+        // strip, so the rest is measured exactly for a tenth of the exact cost and
+        // the sample goes where the swaps are (`estimate::remeasure`): median 1.9.
+        let cap = 3.0;
         assert!(
             h.median >= 1.0 && h.median <= cap,
             "{name}: median estimate / true error {}",

@@ -7,7 +7,7 @@
 
 use crate::geometry::{u, DVec2};
 use crate::rng::Rng;
-use crate::visibility::RequestPieces;
+use crate::visibility::{stretches_of, RequestPieces};
 
 /// Nanoseconds per swap of the kinetic sweep (`examples/cost_calibration`, one
 /// thread, 2-core machine at load 4.7, after the sweep lost its trigonometry: band
@@ -70,21 +70,18 @@ fn inversions(v: &mut [f64], buf: &mut Vec<f64>) -> u64 {
 const FREE_PAIRS: usize = 512;
 const FREE_TESTS: usize = 32;
 
-/// Per stretch of each beam panel, the points of `ends` near the beam (their ρ at the
-/// stretch's two edges), given to `f`.
+/// Per window of `windows` (the sweep's stretches, or finer), the points of `ends`
+/// near the beam (their ρ at the window's two edges), given to `f`.
 fn for_each_stretch(
     hull: &[DVec2; 4],
-    panels: &[(f64, f64)],
+    windows: &[(f64, f64)],
     ends: &[DVec2],
     mut f: impl FnMut(usize, &[(f64, f64)], &[DVec2]),
 ) {
     let mut near: Vec<DVec2> = Vec::new();
     let mut rho: Vec<(f64, f64)> = Vec::new();
-    let mut k_all = 0;
-    for &(pa, pb) in panels {
-        for k in 0..STRETCHES {
-            let a = pa + (pb - pa) * k as f64 / STRETCHES as f64;
-            let b = pa + (pb - pa) * (k + 1) as f64 / STRETCHES as f64;
+    for (k_all, (a, b)) in windows.iter().copied().enumerate() {
+        {
             let (ua, ub) = (u(a), u(b));
             let (ra, rb) = match (beam_range(hull, ua), beam_range(hull, ub)) {
                 (Some(x), Some(y)) => (x, y),
@@ -102,7 +99,6 @@ fn for_each_stretch(
                 }
             }
             f(k_all, &rho, &near);
-            k_all += 1;
         }
     }
 }
@@ -115,7 +111,7 @@ pub(super) fn predicted_swaps(hull: &[DVec2; 4], panels: &[(f64, f64)], ends: &[
     let mut total = 0.0;
     let mut buf = Vec::new();
     let mut pairs: Vec<(f64, f64)> = Vec::new();
-    for_each_stretch(hull, panels, ends, |_, rho, _| {
+    for_each_stretch(hull, &stretches_of(panels, 1), ends, |_, rho, _| {
         total += stretch_inversions(rho, &mut pairs, &mut buf);
     });
     total
@@ -146,10 +142,11 @@ fn line_is_free(hull: &[DVec2; 4], opaque: &[(DVec2, DVec2)], p: DVec2, q: DVec2
         .any(|&(a, b)| a != p && a != q && b != p && b != q && side(a) * side(b) < 0.0)
 }
 
-/// The predicted swaps of the exact sweep over every piece, and (on long beams, where
-/// the exact path buries hidden ends) the share of them whose line is free: sampled per
-/// stretch from [`FREE_PAIRS`] random pairs of ends (deterministic).
-fn predicted_exact_swaps(scene: &RequestPieces, panels: &[(f64, f64)]) -> (f64, Option<f64>) {
+/// Per stretch of the beam's panels (as [`RequestPieces::stretches`] cuts them): the
+/// predicted swaps of the exact sweep over every piece, the ends near the beam, and (on
+/// long beams, where the exact path buries hidden ends) the share of the swaps whose
+/// line is free, sampled from [`FREE_PAIRS`] random pairs of ends (deterministic).
+fn exact_by_stretch(scene: &RequestPieces, windows: &[(f64, f64)]) -> Vec<StretchSwaps> {
     let hull = scene.hull_points();
     let ends = scene.end_points(None, &[]);
     let long = scene.is_long_beam();
@@ -158,12 +155,16 @@ fn predicted_exact_swaps(scene: &RequestPieces, panels: &[(f64, f64)]) -> (f64, 
     } else {
         Vec::new()
     };
-    let (mut swaps, mut free) = (0.0, 0.0);
+    let mut out = Vec::new();
     let mut buf = Vec::new();
     let mut pairs: Vec<(f64, f64)> = Vec::new();
-    for_each_stretch(&hull, panels, &ends, |k, rho, near| {
+    for_each_stretch(&hull, windows, &ends, |k, rho, near| {
         let s = stretch_inversions(rho, &mut pairs, &mut buf);
-        swaps += s;
+        out.push(StretchSwaps {
+            swaps: s,
+            free: long.then_some(s),
+            ends: near.len(),
+        });
         if !long || s == 0.0 || near.len() < 2 {
             return;
         }
@@ -185,13 +186,54 @@ fn predicted_exact_swaps(scene: &RequestPieces, panels: &[(f64, f64)]) -> (f64, 
             }
         }
         // No inverted pair drawn: count the stretch as wholly free (leans high).
-        free += if inverted == 0 {
-            s
-        } else {
-            s * open as f64 / inverted as f64
-        };
+        if let (true, Some(row)) = (inverted > 0, out.last_mut()) {
+            row.free = Some(s * open as f64 / inverted as f64);
+        }
     });
-    (swaps, long.then_some(free))
+    out
+}
+
+/// One stretch's share of the exact sweep's predicted work.
+#[derive(Clone, Copy, Debug)]
+struct StretchSwaps {
+    swaps: f64,
+    free: Option<f64>,
+    ends: usize,
+}
+
+/// The predicted swaps of the exact sweep over every piece, and on long beams the
+/// predicted swaps whose line is free.
+fn predicted_exact_swaps(scene: &RequestPieces, panels: &[(f64, f64)]) -> (f64, Option<f64>) {
+    let rows = exact_by_stretch(scene, &stretches_of(panels, 1));
+    let swaps = rows.iter().map(|r| r.swaps).sum();
+    let free = scene
+        .is_long_beam()
+        .then(|| rows.iter().map(|r| r.free.unwrap_or(r.swaps)).sum());
+    (swaps, free)
+}
+
+/// Sorts' worth of setting up one stretch of the plain sweep (culling, sorting, the
+/// first sums): measured about 1.3 ms a stretch on the 8000 strip (16 000 ends), 3
+/// times a sampled direction's sort.
+const STRETCH_SETUP_SORTS: usize = 3;
+
+/// The predicted cost (ns) of the plain kinetic sweep of every piece over each of
+/// `windows` (the sweep's stretches cut into `parts`) alone: its swaps and its share of
+/// its stretch's setup. (The plain sweep, not the burial: the windows measured exactly
+/// this way are the ones with few swaps, where burying costs more than it saves; 1.3
+/// ms against 3.7 ms a stretch on the strip.)
+pub(super) fn window_exact_ns(
+    scene: &RequestPieces,
+    windows: &[(f64, f64)],
+    parts: usize,
+) -> Vec<f64> {
+    exact_by_stretch(scene, windows)
+        .iter()
+        .map(|r| {
+            NS_PER_SWAP * r.swaps
+                + sampling_ns(STRETCH_SETUP_SORTS, r.ends + 4) / parts.max(1) as f64
+        })
+        .collect()
 }
 
 /// Nanoseconds per swap of the burial sweep whose line is free, all its bookkeeping

@@ -25,6 +25,7 @@
 //! of the two running integrals over a cluster's ρ-span is its share, and a target
 //! query opens the clusters with the largest shares first.
 
+use super::cost;
 use crate::rng::Rng;
 use crate::visibility::{CutBox, RequestPieces, Scratch};
 
@@ -211,9 +212,22 @@ impl ExactSamples {
         profiles: bool,
         boxes: &[CutBox],
     ) -> Self {
+        Self::new_over(scene, &scene.beam_panels(), sampling, seed, profiles, boxes)
+    }
+
+    /// [`ExactSamples::new`] over the θ-panels `panels` only (disjoint, sorted, where
+    /// the beam is not empty): the strata cut their concatenation.
+    pub fn new_over(
+        scene: &RequestPieces,
+        panels: &[(f64, f64)],
+        sampling: &Sampling,
+        seed: u64,
+        profiles: bool,
+        boxes: &[CutBox],
+    ) -> Self {
         let density = |t: f64| residual_density(scene, boxes, t);
         let points = sample_directions(
-            &scene.beam_panels(),
+            panels,
             sampling,
             seed,
             if boxes.is_empty() {
@@ -266,6 +280,8 @@ pub struct Estimate {
     pub cut_sampled: f64,
     /// `z` standard errors of `cut_sampled` (the spread of `m_cut` inside the strata).
     pub cut_noise: f64,
+    /// `z·SE`: the part of `error` that is the sample's noise, not the cut's error.
+    pub noise: f64,
 }
 
 impl Estimate {
@@ -310,10 +326,16 @@ fn running_at(profile: &[(f64, f64)], rho: f64) -> f64 {
 
 /// Stratified mean and standard error of per-sample values `x` (weights `w`).
 fn stratified(ex: &ExactSamples, x: &[f64]) -> (f64, f64) {
+    let (total, parts) = stratified_parts(ex, x);
+    (total, parts.iter().sum::<f64>().sqrt())
+}
+
+/// Stratified mean of `x` and each stratum's share of its variance.
+fn stratified_parts(ex: &ExactSamples, x: &[f64]) -> (f64, Vec<f64>) {
     let n = ex.per_stratum;
     let mut total = 0.0;
-    let mut var = 0.0;
-    for j in 0..ex.strata {
+    let mut parts = vec![0.0; ex.strata];
+    for (j, var) in parts.iter_mut().enumerate() {
         let vals = &x[j * n..(j + 1) * n];
         let w = ex.points[j * n].2; // h_j / n_j
         let mean = vals.iter().sum::<f64>() / n as f64;
@@ -321,10 +343,10 @@ fn stratified(ex: &ExactSamples, x: &[f64]) -> (f64, f64) {
         if n > 1 {
             let s2 = vals.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64;
             // Var(h_j · mean_j) = h_j² s_j² / n_j, and h_j = w n.
-            var += (w * n as f64) * (w * n as f64) * s2 / n as f64;
+            *var = (w * n as f64) * (w * n as f64) * s2 / n as f64;
         }
     }
-    (total, var.sqrt())
+    (total, parts)
 }
 
 /// The error of the cut made of `pieces` (exact) and `boxes` (approximated), against
@@ -378,7 +400,8 @@ pub fn estimate(
             }
         }
     }
-    let (c, se) = stratified(ex, &diff);
+    let (c, parts) = stratified_parts(ex, &diff);
+    let se = parts.iter().sum::<f64>().sqrt();
     let (_, cut_se) = stratified(ex, &cut_values);
     let mut per_box = vec![0.0; boxes.len()];
     if attribute && !ex.profiles.is_empty() {
@@ -394,7 +417,203 @@ pub fn estimate(
         per_box,
         cut_sampled: cut_sampled * norm,
         cut_noise: z * cut_se * norm,
+        noise: z * se * norm,
     }
+}
+
+/// An answer whose estimate is mostly the sample's noise may spend this share of the
+/// predicted exact cost measuring its error again, exactly where that is cheap
+/// ([`remeasure`]).
+pub const REMEASURE_SHARE: f64 = 0.1;
+
+/// [`remeasure`] is made only when the exact windows cover at least this share of the
+/// beam's directions, so that the fresh sample is at least 4 times as dense as the
+/// first on what is left. On long beams the swaps crowd into the grazing directions
+/// and this holds (the strip: 94%); on band clouds the swaps, and so the cost, spread
+/// over θ, and a tenth of the exact cost buys about a tenth of it.
+pub const REMEASURE_MIN_EXACT: f64 = 0.75;
+
+/// Windows per sweep stretch that [`remeasure`] chooses from: on the strip the swaps of
+/// the two grazing stretches crowd into their last quarter (the swap density grows as
+/// 1/sin² of the angle to the strip), and the three quarters before it are cheap.
+const REMEASURE_PARTS: usize = 4;
+
+/// Mixed into the request's seed for the second measurement, so that its directions
+/// are drawn afresh.
+const REMEASURE_SEED: u64 = 0x5b1d_7a3c_e4f2_9061;
+
+/// A cut as a second measurement judges it.
+pub struct JudgedCut<'a, 'b> {
+    /// Its exact pieces.
+    pub pieces: &'a [u32],
+    /// Its approximated boxes.
+    pub boxes: &'a [CutBox<'b>],
+    /// The coarsest cut's boxes, which the strata follow (as in [`ExactSamples::new`]).
+    pub coarse: &'a [CutBox<'b>],
+    /// Its exact integral, unnormalised (the kinetic sweep's).
+    pub f_cut: f64,
+}
+
+/// Measure the error of `cut` again when the first estimate `first` is mostly its
+/// sample's noise (z·SE above |Ĉ|, so that it says twice the error or more): exactly
+/// on the stretches of θ whose sweep is cheapest, within `budget` (ns, the cost
+/// model's), and by a fresh sample of `sampling` on the rest. Made only where the exact
+/// windows cover [`REMEASURE_MIN_EXACT`] of the directions. Returns the new estimate
+/// and its sampled directions, or `None` when it was not made.
+///
+/// Measured on the long strip (4000 occluders between plates 1000 × 1, jittered
+/// requests): the first estimate was 12 times the true error (median); the residual's
+/// spread lives where lines cross the strip at a slant, the swaps in the 6% of θ
+/// where they graze it, and the second estimate is 1.9 times the true error.
+pub fn remeasure(
+    scene: &RequestPieces,
+    first: &Estimate,
+    cut: &JudgedCut,
+    budget: f64,
+    len1: f64,
+    sampling: &Sampling,
+    seed: u64,
+) -> Option<(Estimate, usize)> {
+    if !(first.noise > first.correction.abs()) || !(budget > 0.0) {
+        return None;
+    }
+    let windows = scene.stretches(REMEASURE_PARTS);
+    let costs = cost::window_exact_ns(scene, &windows, REMEASURE_PARTS);
+    let split = split_stretches(&windows, &costs, budget);
+    if split.exact_share() < REMEASURE_MIN_EXACT {
+        return None;
+    }
+    Some(split_estimate(
+        scene,
+        &split,
+        cut,
+        len1,
+        sampling,
+        seed ^ REMEASURE_SEED,
+    ))
+}
+
+/// How far the exact path's answer may be from the true form factor (it equals the
+/// independent panel sweep to 1e-12 in the tests): what an error measured against it
+/// adds to be an estimate that covers the true error.
+pub const EXACT_TOLERANCE: f64 = 1e-12;
+
+/// The θ-windows of a split measurement: `exact` where the exact integral is cheap
+/// enough to compute, `sampled` the rest. Both sorted and disjoint (adjacent
+/// stretches merged).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Split {
+    /// Measured exactly.
+    pub exact: Vec<(f64, f64)>,
+    /// Sampled.
+    pub sampled: Vec<(f64, f64)>,
+    /// The predicted cost of the exact windows (ns).
+    pub cost: f64,
+}
+
+impl Split {
+    /// The share of the θ-measure of all the windows that is measured exactly.
+    pub fn exact_share(&self) -> f64 {
+        let len = |w: &[(f64, f64)]| w.iter().map(|p| p.1 - p.0).sum::<f64>();
+        let (e, s) = (len(&self.exact), len(&self.sampled));
+        if e + s > 0.0 {
+            e / (e + s)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Split `stretches` (sorted, as [`RequestPieces::stretches`] gives them) by their
+/// predicted exact costs `costs`: the cheapest first into the exact windows while
+/// their total stays within `budget`, the others sampled. Where the beam is long,
+/// the swaps crowd into the few stretches of grazing directions, and the rest of θ,
+/// where most of the residual's spread lives, is nearly free to measure exactly.
+pub fn split_stretches(stretches: &[(f64, f64)], costs: &[f64], budget: f64) -> Split {
+    let mut order: Vec<usize> = (0..stretches.len().min(costs.len())).collect();
+    order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+    let mut exact = vec![false; stretches.len()];
+    let mut cost = 0.0;
+    for k in order {
+        if !(cost + costs[k] <= budget) {
+            break;
+        }
+        cost += costs[k];
+        exact[k] = true;
+    }
+    let mut split = Split {
+        cost,
+        ..Split::default()
+    };
+    for (k, &w) in stretches.iter().enumerate() {
+        let to = if exact[k] {
+            &mut split.exact
+        } else {
+            &mut split.sampled
+        };
+        match to.last_mut() {
+            Some(last) if last.1 == w.0 => last.1 = w.1,
+            _ => to.push(w),
+        }
+    }
+    split
+}
+
+/// The error of `cut_of` measured exactly over `split.exact` (the exact integrand and
+/// the cut's, each by the plain kinetic sweep over those windows) and sampled over
+/// `split.sampled` with `sampling`. The exact part
+/// has no noise, so where it holds most of the residual's spread the estimate tracks
+/// an error far below what the same number of directions over all of θ can see.
+pub fn split_estimate(
+    scene: &RequestPieces,
+    split: &Split,
+    cut_of: &JudgedCut,
+    len1: f64,
+    sampling: &Sampling,
+    seed: u64,
+) -> (Estimate, usize) {
+    let JudgedCut {
+        pieces,
+        boxes,
+        coarse,
+        f_cut,
+    } = *cut_of;
+    let norm = 1.0 / (2.0 * len1);
+    let (exact, cut) = if split.exact.is_empty() {
+        (0.0, 0.0)
+    } else {
+        (
+            scene.integrate_kinetic_over(None, &[], &split.exact),
+            scene.integrate_kinetic_over(Some(pieces), boxes, &split.exact),
+        )
+    };
+    let known = (exact - cut) * norm;
+    if split.sampled.is_empty() {
+        return (
+            Estimate {
+                correction: known,
+                error: known.abs() + EXACT_TOLERANCE,
+                per_box: vec![0.0; boxes.len()],
+                ..Estimate::default()
+            },
+            0,
+        );
+    }
+    let ex = ExactSamples::new_over(scene, &split.sampled, sampling, seed, false, coarse);
+    let rest = estimate(scene, &ex, pieces, boxes, len1, sampling.z, false);
+    let correction = known + rest.correction;
+    let mut est = Estimate {
+        correction,
+        error: correction.abs() * (1.0 + REL_MARGIN) + rest.noise,
+        per_box: vec![0.0; boxes.len()],
+        cut_sampled: rest.cut_sampled,
+        cut_noise: rest.cut_noise,
+        noise: rest.noise,
+    };
+    // The sample is checked against the cut's exact integral over what it sampled.
+    est.error = est.checked((f_cut - cut) * norm);
+    est.cut_sampled = rest.cut_sampled + cut * norm;
+    (est, ex.points.len())
 }
 
 /// A seed for the sample of one request: the same request, the same directions.
@@ -409,7 +628,30 @@ pub fn request_seed(values: &[f64]) -> u64 {
 
 #[cfg(test)]
 mod tests {
-    use super::Estimate;
+    use super::{split_stretches, Estimate};
+
+    /// The split measurement takes the cheapest stretches first while they fit the
+    /// budget, merges neighbours into windows, and leaves the rest to be sampled.
+    #[test]
+    fn split_takes_the_cheapest_stretches_within_the_budget_and_merges_neighbours() {
+        let st = [(0.0, 1.0), (1.0, 2.0), (2.0, 3.0), (3.0, 4.0), (5.0, 6.0)];
+        let costs = [1.0, 2.0, 100.0, 1.0, 3.0];
+        let s = split_stretches(&st, &costs, 4.5);
+        assert_eq!(s.exact, vec![(0.0, 2.0), (3.0, 4.0)]);
+        assert_eq!(s.sampled, vec![(2.0, 3.0), (5.0, 6.0)]);
+        assert_eq!(s.cost, 4.0);
+        assert!((s.exact_share() - 3.0 / 5.0).abs() < 1e-15);
+        // Ties go by position; a zero budget measures nothing exactly.
+        let s = split_stretches(&st, &[1.0; 5], 2.0);
+        assert_eq!(s.exact, vec![(0.0, 2.0)]);
+        let s = split_stretches(&st, &costs, 0.0);
+        assert!(s.exact.is_empty() && s.exact_share() == 0.0);
+        assert_eq!(s.sampled, vec![(0.0, 4.0), (5.0, 6.0)]);
+        // A NaN budget (a cost model gone wrong) measures nothing exactly either.
+        assert!(split_stretches(&st, &costs, f64::NAN).exact.is_empty());
+        let s = split_stretches(&st, &costs, 1e9);
+        assert!(s.sampled.is_empty() && s.exact_share() == 1.0);
+    }
 
     /// The room regression: the check of a sample against the cut's exact integral
     /// added its whole miss, the noise of `m_cut`'s own sample, and made an estimate
@@ -424,6 +666,7 @@ mod tests {
             per_box: Vec::new(),
             cut_sampled: 0.5,
             cut_noise: 1e-3,
+            noise: 1e-5,
         };
         assert_eq!(est.checked(0.5), 2e-5);
         assert_eq!(est.checked(0.5 + 0.9e-3), 2e-5);

@@ -168,6 +168,31 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
             generation += 1;
         }
         ans.samples = ex.points.len();
+        // The target is met, but perhaps by an estimate that is mostly the sample's
+        // noise: measured again where that is cheap (within what is left under the
+        // exact answer's cost).
+        if let (false, Some((_, total))) = (give_up || cut.boxes.is_empty(), checked) {
+            let redo = cost::sampling_ns(ex.points.len(), ends)
+                + cost::sampling_ns(ex.points.len(), 2 * pieces.len() + 8 * boxes.len() + 4);
+            let budget = (estimate::REMEASURE_SHARE * exact_cost).min(exact_cost - spent - redo);
+            let cut_of = estimate::JudgedCut {
+                pieces: &pieces,
+                boxes: &boxes,
+                coarse: &coarse,
+                f_cut: total,
+            };
+            if let Some((tight, n)) =
+                estimate::remeasure(&scene, &est, &cut_of, budget, len1, sampling, seed)
+            {
+                ans.samples += n;
+                if tight.error <= target.allowed(ex.integral * norm) {
+                    est = tight;
+                } else {
+                    // The better measurement says the target is not met.
+                    give_up = true;
+                }
+            }
+        }
     }
     ans.estimate_s = t0.elapsed().as_secs_f64();
     if give_up {

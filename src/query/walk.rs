@@ -227,11 +227,6 @@ pub(super) fn cut_pieces<D: AsRef<[u8]>>(
     out
 }
 
-/// How far the exact path's answer may be from the true form factor (it equals the
-/// independent panel sweep to 1e-12 in the tests): what an error measured against it
-/// adds to be an estimate that covers the true error.
-const EXACT_TOLERANCE: f64 = 1e-12;
-
 /// The paper's query: the cut by Γ < ε, integrated exactly (kinetic sweep), with the
 /// error estimate when something was approximated: sampled, or measured against the
 /// exact answer where that is predicted cheaper.
@@ -299,7 +294,7 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     if exact_cost <= sampled_cost {
         let exact = (scene.integrate_visible().0 / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
         ans.correction = exact - ans.form_factor;
-        ans.error_estimate = ans.correction.abs() + EXACT_TOLERANCE;
+        ans.error_estimate = ans.correction.abs() + estimate::EXACT_TOLERANCE;
         ans.estimate_s = t0.elapsed().as_secs_f64();
         return Ok(());
     }
@@ -316,6 +311,22 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     ans.samples = ex.points.len();
     ans.correction = est.correction;
     ans.error_estimate = est.checked(total / (2.0 * geo.prep.len1));
+    // As a target query does: an estimate that is mostly noise is measured again
+    // where that is cheap.
+    let cut_of = estimate::JudgedCut {
+        pieces: &pieces,
+        boxes: &cboxes,
+        coarse: &cboxes,
+        f_cut: total,
+    };
+    let budget = estimate::REMEASURE_SHARE * exact_cost;
+    if let Some((tight, n)) =
+        estimate::remeasure(&scene, &est, &cut_of, budget, geo.prep.len1, sampling, seed)
+    {
+        ans.samples += n;
+        ans.correction = tight.correction;
+        ans.error_estimate = tight.error;
+    }
     ans.estimate_s = t0.elapsed().as_secs_f64();
     Ok(())
 }

@@ -374,6 +374,27 @@ impl RequestPieces {
         pieces: Option<&[u32]>,
         boxes: &[CutBox],
     ) -> (f64, KineticStats) {
+        self.integrate_kinetic_in(pieces, boxes, None)
+    }
+
+    /// [`RequestPieces::integrate_kinetic`] over the θ-windows `windows` only (sorted,
+    /// disjoint): their edges cut the sweep's stretches, and a stretch is swept when
+    /// its middle lies in a window.
+    pub(crate) fn integrate_kinetic_over(
+        &self,
+        pieces: Option<&[u32]>,
+        boxes: &[CutBox],
+        windows: &[(f64, f64)],
+    ) -> f64 {
+        self.integrate_kinetic_in(pieces, boxes, Some(windows)).0
+    }
+
+    fn integrate_kinetic_in(
+        &self,
+        pieces: Option<&[u32]>,
+        boxes: &[CutBox],
+        windows: Option<&[(f64, f64)]>,
+    ) -> (f64, KineticStats) {
         let mut list = KineticList {
             owners: vec![EndOwner::S1, EndOwner::S2],
             box_density: vec![0.0; boxes.len()],
@@ -411,10 +432,14 @@ impl RequestPieces {
             for k in 1..STRETCHES {
                 edges.push(pa + (pb - pa) * k as f64 / STRETCHES as f64);
             }
+            for &(wa, wb) in windows.unwrap_or(&[]) {
+                edges.extend([wa, wb].into_iter().filter(|&c| c > pa && c < pb));
+            }
             edges.sort_by(|x, y| x.total_cmp(y));
+            edges.dedup();
             for w in edges.windows(2) {
                 let (a, b) = (w[0], w[1]);
-                if !(b > a) {
+                if !(b > a) || windows.is_some_and(|ws| !in_windows(ws, 0.5 * (a + b))) {
                     continue;
                 }
                 list.ends = ends_in_stretch(&base, a, b);
@@ -482,6 +507,39 @@ impl RequestPieces {
         }
         list.integrate_stretch(a, b, stats)
     }
+}
+
+/// Does θ lie in one of the sorted, disjoint `windows`?
+pub(super) fn in_windows(windows: &[(f64, f64)], theta: f64) -> bool {
+    let j = windows.partition_point(|w| w.1 <= theta);
+    windows.get(j).is_some_and(|w| w.0 <= theta)
+}
+
+/// The stretches of the sweeps, each cut into `parts` equal windows: each beam panel
+/// cut into [`STRETCHES`] × `parts` (the stretch edges as the sweeps compute them, so
+/// that a window made of whole stretches holds whole stretches of every sweep).
+pub(crate) fn stretches_of(panels: &[(f64, f64)], parts: usize) -> Vec<(f64, f64)> {
+    let parts = parts.max(1);
+    let mut out = Vec::with_capacity(panels.len() * STRETCHES * parts);
+    for &(pa, pb) in panels {
+        let edge = |k: usize| match k {
+            0 => pa,
+            k if k == STRETCHES => pb,
+            k => pa + (pb - pa) * k as f64 / STRETCHES as f64,
+        };
+        for k in 0..STRETCHES {
+            let (a, b) = (edge(k), edge(k + 1));
+            let cut = |j: usize| match j {
+                0 => a,
+                j if j == parts => b,
+                j => a + (b - a) * j as f64 / parts as f64,
+            };
+            for j in 0..parts {
+                out.push((cut(j), cut(j + 1)));
+            }
+        }
+    }
+    out
 }
 
 /// The ends of S1' and S2' (the first four of `base`) and of the pieces (pairs after

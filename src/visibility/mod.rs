@@ -44,6 +44,7 @@ mod tests;
 mod visible;
 
 pub(crate) use direction::Scratch;
+pub(crate) use kinetic::stretches_of;
 pub(crate) use pieces::{Blocker, CutBox, RequestPieces};
 pub use request::{check_request, ExactError};
 pub(crate) use request::{normal_angle_of_line, Prepared, MIN_SWEPT_S1};

@@ -546,3 +546,60 @@ fn plain_stretches_resum_rarely_not_after_every_swap() {
     assert!(kin.resums * 100 < kin.swaps, "{kin:?}");
     assert!(vis.plain_resums * 100 < vis.plain_swaps, "{vis:?}");
 }
+
+/// The windowed sweeps of the split error measurement (issue 13): over any set of whole
+/// stretches and its complement, the two windowed integrals add up to the full one, for
+/// the exact integrand and for a cut with boxes, on a band and on a long strip (whose
+/// panels stop short of the grazing directions).
+#[test]
+fn windowed_kinetic_integrals_over_complementary_stretches_add_up_to_the_full_one() {
+    let tau: Vec<f32> = (0..128)
+        .map(|i| 0.3 + 0.4 * ((i as f32) * 0.1).sin().abs())
+        .collect();
+    let band = (
+        Segment::from_coords(0.0, 0.0, 1.0, 0.0),
+        Segment::from_coords(1.2, 2.0, -0.2, 2.0),
+        crate::scene::generate::band_cloud(300, 7),
+    );
+    for (name, (s1, s2, occ)) in [("band", band), ("strip", strip(100.0, 400, 3))] {
+        let (prep, pieces) = setup(s1, s2, &occ);
+        let st = pieces.stretches(4);
+        assert_eq!(st.len(), 4 * 16 * pieces.beam_panels().len(), "{name}");
+        for w in st.windows(2) {
+            assert!(w[0].0 < w[0].1 && w[0].1 <= w[1].0, "{name}: {w:?}");
+        }
+        let o = DVec2::new(0.2, 0.4) - prep.origin;
+        let boxes = [CutBox {
+            min: o,
+            max: o + DVec2::new(0.3, 0.2),
+            tau_bar: &tau,
+            nearest: true,
+        }];
+        let half: Vec<u32> = (0..pieces.piece_count() as u32).step_by(2).collect();
+        let mut rng = crate::rng::Rng::new(11);
+        for _ in 0..4 {
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            for &s in &st {
+                if rng.f64() < 0.5 {
+                    a.push(s)
+                } else {
+                    b.push(s)
+                }
+            }
+            for (sel, bx) in [(None, &boxes[..0]), (Some(&half[..]), &boxes[..])] {
+                let (full, _) = pieces.integrate_kinetic(sel, bx);
+                let parts = pieces.integrate_kinetic_over(sel, bx, &a)
+                    + pieces.integrate_kinetic_over(sel, bx, &b);
+                assert!(
+                    (full - parts).abs() <= 1e-12 * full.abs().max(1.0),
+                    "{name}: {full} vs {parts}"
+                );
+            }
+        }
+        // No window, nothing integrated; every stretch, the whole integral.
+        assert_eq!(pieces.integrate_kinetic_over(None, &[], &[]), 0.0);
+        let (full, _) = pieces.integrate_kinetic(None, &[]);
+        let all = pieces.integrate_kinetic_over(None, &[], &st);
+        assert!((full - all).abs() <= 1e-12 * full.abs().max(1.0), "{name}");
+    }
+}
