@@ -15,7 +15,10 @@ Ask for an error: --max-error E (absolute) or --max-rel-error R (relative to F).
 starts from the coarsest cut through the cluster hierarchy, measures its error by sampling \
 the exact integrand at {directions} stratified directions, opens the clusters that carry most of it, \
 and stops when the estimate is below the target (`stopped_by target`), or when nothing is \
-left to open (`stopped_by exact`).\n\n\
+left to open (`stopped_by exact`). Where measuring would cost more than the exact answer, \
+it answers exactly. An estimate that is mostly the sample's own noise is measured again: \
+exactly over the directions whose sweep is cheap (on long thin beams, all but the \
+grazing ones) and by a fresh sample over the rest.\n\n\
 Or give the paper's threshold: --eps E replaces clusters whose criterion Γ is below ε by \
 their mean transmittance (ε = 0, the default, approximates nothing and is exact). --exact \
 ignores the tables and integrates every segment of the cache.\n\n\

@@ -126,7 +126,8 @@ pub struct Answer {
     pub target: Option<Target>,
     /// Why refining stopped.
     pub stopped_by: StopReason,
-    /// Directions sampled for the estimate. 0 when something was approximated means
+    /// Directions sampled for the estimate (both samples' when a noisy first estimate
+    /// was measured again, docs/design.md §5.1). 0 when something was approximated means
     /// the error was measured against the exact answer, predicted cheaper than
     /// sampling it: `error_estimate` is then the true error (plus 1e-12, the exact
     /// path's tolerance) and `form_factor + correction` the exact form factor.
