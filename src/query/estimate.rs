@@ -82,6 +82,8 @@ pub struct ExactSamples {
     pub profiles: Vec<Vec<(f64, f64)>>,
     /// The stratified estimate of `∫ m_exact dθ` (a rough F, for relative targets).
     pub integral: f64,
+    /// Which directions have `m` evaluated (all but after [`ExactSamples::first_draws`]).
+    filled: Vec<bool>,
 }
 
 /// Cells of the grid on which the density of the strata is tabulated: 32 per stratum
@@ -225,6 +227,36 @@ impl ExactSamples {
         profiles: bool,
         boxes: &[CutBox],
     ) -> Self {
+        let mut ex = Self::drawn(scene, panels, sampling, seed, profiles, boxes);
+        ex.complete(scene);
+        ex
+    }
+
+    /// [`ExactSamples::new`] with the exact integrand evaluated at the first draw of
+    /// each stratum only ([`estimate_first_draws`] judges a cut by them);
+    /// [`ExactSamples::complete`] evaluates the others, and the sample is then the
+    /// same as `new`'s.
+    pub fn first_draws(
+        scene: &RequestPieces,
+        sampling: &Sampling,
+        seed: u64,
+        boxes: &[CutBox],
+    ) -> Self {
+        let mut ex = Self::drawn(scene, &scene.beam_panels(), sampling, seed, false, boxes);
+        let n = ex.per_stratum;
+        ex.fill(scene, |i| i % n == 0);
+        ex
+    }
+
+    /// The directions drawn, nothing evaluated yet.
+    fn drawn(
+        scene: &RequestPieces,
+        panels: &[(f64, f64)],
+        sampling: &Sampling,
+        seed: u64,
+        profiles: bool,
+        boxes: &[CutBox],
+    ) -> Self {
         let density = |t: f64| residual_density(scene, boxes, t);
         let points = sample_directions(
             panels,
@@ -236,33 +268,47 @@ impl ExactSamples {
                 Some(&density)
             },
         );
-        let mut sc = Scratch::default();
-        let mut m = Vec::with_capacity(points.len());
-        let mut profs = Vec::new();
-        let mut integral = 0.0;
-        for &(theta, _, w) in &points {
-            let mut prof = Vec::new();
-            let (v, _) = scene.eval_profile(
-                theta,
-                None,
-                &[],
-                &mut sc,
-                if profiles { Some(&mut prof) } else { None },
-            );
-            integral += w * v;
-            m.push(v);
-            if profiles {
-                profs.push(prof);
-            }
-        }
+        let n = points.len();
         ExactSamples {
             points,
             strata: sampling.strata,
             per_stratum: sampling.per_stratum,
-            m,
-            profiles: profs,
-            integral,
+            m: vec![0.0; n],
+            profiles: if profiles {
+                vec![Vec::new(); n]
+            } else {
+                Vec::new()
+            },
+            integral: 0.0,
+            filled: vec![false; n],
         }
+    }
+
+    /// Evaluate the exact integrand at every direction not yet evaluated.
+    pub fn complete(&mut self, scene: &RequestPieces) {
+        self.fill(scene, |_| true);
+    }
+
+    fn fill(&mut self, scene: &RequestPieces, want: impl Fn(usize) -> bool) {
+        let mut sc = Scratch::default();
+        for i in 0..self.points.len() {
+            if self.filled[i] || !want(i) {
+                continue;
+            }
+            let prof = self.profiles.get_mut(i);
+            let (v, _) = scene.eval_profile(self.points[i].0, None, &[], &mut sc, prof);
+            self.m[i] = v;
+            self.filled[i] = true;
+        }
+        self.integral = if self.filled.iter().all(|&f| f) {
+            self.points.iter().zip(&self.m).map(|(p, v)| p.2 * v).sum()
+        } else {
+            // The first draws alone, each standing for its whole stratum.
+            let n = self.per_stratum;
+            (0..self.strata)
+                .map(|j| self.points[j * n].2 * n as f64 * self.m[j * n])
+                .sum()
+        };
     }
 }
 
@@ -458,7 +504,9 @@ pub struct JudgedCut<'a, 'b> {
 /// sample's noise (z·SE above |Ĉ|, so that it says twice the error or more): exactly
 /// on the stretches of θ whose sweep is cheapest, within `budget` (ns, the cost
 /// model's), and by a fresh sample of `sampling` on the rest. Made only where the exact
-/// windows cover [`REMEASURE_MIN_EXACT`] of the directions. Returns the new estimate
+/// windows cover [`REMEASURE_MIN_EXACT`] of the directions, and only on long thin beams
+/// (`RequestPieces::is_long_beam`, where the exact path buries hidden ends for the same
+/// reason). Returns the new estimate
 /// and its sampled directions, or `None` when it was not made.
 ///
 /// Measured on the long strip (4000 occluders between plates 1000 × 1, jittered
@@ -474,7 +522,10 @@ pub fn remeasure(
     sampling: &Sampling,
     seed: u64,
 ) -> Option<(Estimate, usize)> {
-    if !(first.noise > first.correction.abs()) || !(budget > 0.0) {
+    // Only long thin beams crowd their swaps into a few directions; elsewhere even
+    // pricing the windows (a pass over the ends per window) would cost a sampled
+    // answer a third of its time (band 4000, ε .03).
+    if !(first.noise > first.correction.abs()) || !(budget > 0.0) || !scene.is_long_beam() {
         return None;
     }
     let windows = scene.stretches(REMEASURE_PARTS);
@@ -616,6 +667,61 @@ pub fn split_estimate(
     (est, ex.points.len())
 }
 
+/// The error of the cut made of `pieces` and `boxes` judged by the first draw of each
+/// stratum alone (half the directions of the default sample; `ex` from
+/// [`ExactSamples::first_draws`] or complete). Each draw stands for its stratum's
+/// width h, so Ĉ stays unbiased; one draw a stratum gives no spread, so strata are
+/// collapsed in pairs (a, b) with the variance `(h_a² + h_b²)(d_a − d_b)²/2`, whose mean
+/// is at least the true one (it adds the difference of the two strata's means).
+/// `None` when the strata do not pair up or a stratum has a single draw.
+pub fn estimate_first_draws(
+    scene: &RequestPieces,
+    ex: &ExactSamples,
+    pieces: &[u32],
+    boxes: &[CutBox],
+    len1: f64,
+    z: f64,
+) -> Option<Estimate> {
+    let n = ex.per_stratum;
+    if n < 2 || ex.strata < 2 || ex.strata % 2 != 0 || ex.points.len() != n * ex.strata {
+        return None;
+    }
+    let norm = 1.0 / (2.0 * len1);
+    if boxes.is_empty() {
+        return Some(Estimate {
+            per_box: Vec::new(),
+            ..Estimate::default()
+        });
+    }
+    let mut sc = Scratch::default();
+    // (h, exact − cut, cut) at each stratum's first draw.
+    let draws: Vec<(f64, f64, f64)> = (0..ex.strata)
+        .map(|j| {
+            let (theta, _, w) = ex.points[j * n];
+            let (mc, _) = scene.eval_profile(theta, Some(pieces), boxes, &mut sc, None);
+            (w * n as f64, ex.m[j * n] - mc, mc)
+        })
+        .collect();
+    let (mut c, mut cut, mut var, mut cut_var) = (0.0, 0.0, 0.0, 0.0);
+    for pair in draws.chunks(2) {
+        let (a, b) = (pair[0], pair[1]);
+        c += a.0 * a.1 + b.0 * b.1;
+        cut += a.0 * a.2 + b.0 * b.2;
+        let hh = 0.5 * (a.0 * a.0 + b.0 * b.0);
+        var += hh * (a.1 - b.1) * (a.1 - b.1);
+        cut_var += hh * (a.2 - b.2) * (a.2 - b.2);
+    }
+    let se = var.sqrt();
+    Some(Estimate {
+        correction: c * norm,
+        error: (c.abs() * (1.0 + REL_MARGIN) + z * se) * norm,
+        per_box: vec![0.0; boxes.len()],
+        cut_sampled: cut * norm,
+        cut_noise: z * cut_var.sqrt() * norm,
+        noise: z * se * norm,
+    })
+}
+
 /// A seed for the sample of one request: the same request, the same directions.
 pub fn request_seed(values: &[f64]) -> u64 {
     let mut h = blake3::Hasher::new();
@@ -628,7 +734,79 @@ pub fn request_seed(values: &[f64]) -> u64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{split_stretches, Estimate};
+    use super::{
+        estimate, estimate_first_draws, split_stretches, Estimate, ExactSamples, Sampling,
+    };
+    use crate::geometry::{DVec2, Segment};
+    use crate::visibility::{Blocker, CutBox, Prepared, RequestPieces};
+
+    /// The first draws' estimate (half the directions, strata collapsed in pairs) is
+    /// unbiased and its noise covers its miss: over 24 seeds on a band with an extra
+    /// absorbing box in the cut (whose error is then known exactly), the estimate is
+    /// above the true error every time, Ĉ is within its z·SE of C, and the mean of Ĉ
+    /// is within 4 standard errors of the mean of C. It needs pairs of strata with two
+    /// draws each.
+    #[test]
+    fn first_draws_estimate_covers_the_error_and_needs_pairs_of_strata() {
+        let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+        let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+        let prep = Prepared::new(&s1, &s2).unwrap();
+        let occ = crate::scene::generate::band_cloud(300, 9);
+        let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
+        let scene = RequestPieces::new(&prep, &bl);
+        let tau = vec![0.8f32; 64];
+        let o = DVec2::new(0.1, 0.9) - prep.origin;
+        let boxes = [CutBox {
+            min: o,
+            max: o + DVec2::new(0.5, 0.2),
+            tau_bar: &tau,
+            nearest: true,
+        }];
+        let all: Vec<u32> = (0..scene.piece_count_for_tests() as u32).collect();
+        let norm = 1.0 / (2.0 * prep.len1);
+        let c = (scene.integrate_kinetic(None, &[]).0
+            - scene.integrate_kinetic(Some(&all), &boxes).0)
+            * norm;
+        assert!(c.abs() > 1e-3, "the box must matter: {c}");
+        let sampling = Sampling::default();
+        let mut sum = (0.0, 0.0);
+        let seeds = 24;
+        for seed in 0..seeds {
+            let ex = ExactSamples::first_draws(&scene, &sampling, seed, &boxes);
+            let est = estimate_first_draws(&scene, &ex, &all, &boxes, prep.len1, sampling.z)
+                .expect("32 strata of 2");
+            assert!(est.error >= c.abs(), "seed {seed}: {est:?} vs {c}");
+            assert!(
+                (est.correction - c).abs() <= est.noise,
+                "seed {seed}: {est:?} vs {c}"
+            );
+            sum.0 += est.correction;
+            sum.1 += (est.noise / sampling.z).powi(2);
+        }
+        let (mean, se) = (sum.0 / seeds as f64, sum.1.sqrt() / seeds as f64);
+        assert!((mean - c).abs() <= 4.0 * se, "mean {mean} vs {c} (se {se})");
+        // Completed, the sample is the full one: the same estimate as `new`'s.
+        let mut ex = ExactSamples::first_draws(&scene, &sampling, 5, &boxes);
+        ex.complete(&scene);
+        let full = ExactSamples::new(&scene, &sampling, 5, false, &boxes);
+        assert_eq!(ex.m, full.m);
+        assert_eq!(ex.integral, full.integral);
+        let (a, b) = (
+            estimate(&scene, &ex, &all, &boxes, prep.len1, 3.0, false),
+            estimate(&scene, &full, &all, &boxes, prep.len1, 3.0, false),
+        );
+        assert_eq!((a.correction, a.error), (b.correction, b.error));
+        // Odd strata or one draw a stratum: no first-draws estimate.
+        for (strata, per) in [(31, 2), (32, 1)] {
+            let s = Sampling {
+                strata,
+                per_stratum: per,
+                z: 3.0,
+            };
+            let ex = ExactSamples::first_draws(&scene, &s, 1, &boxes);
+            assert!(estimate_first_draws(&scene, &ex, &all, &boxes, prep.len1, 3.0).is_none());
+        }
+    }
 
     /// The split measurement takes the cheapest stretches first while they fit the
     /// budget, merges neighbours into windows, and leaves the rest to be sampled.

@@ -227,6 +227,11 @@ pub(super) fn cut_pieces<D: AsRef<[u8]>>(
     out
 }
 
+/// An ε answer's estimate from the first draws alone is kept when its noise (z·SE) is
+/// at most this multiple of |Ĉ| (band 4000, ε .03: 3.7 ms an answer against 5.5 ms,
+/// estimate 3.0e-3 against 2.2e-3 for a true error of 1.3e-3).
+const FIRST_DRAWS_NOISE: f64 = 1.0;
+
 /// The paper's query: the cut by Γ < ε, integrated exactly (kinetic sweep), with the
 /// error estimate when something was approximated: sampled, or measured against the
 /// exact answer where that is predicted cheaper.
@@ -298,17 +303,33 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
         ans.estimate_s = t0.elapsed().as_secs_f64();
         return Ok(());
     }
-    let ex = ExactSamples::new(&scene, sampling, seed, false, &cboxes);
-    let est = estimate::estimate(
-        &scene,
-        &ex,
-        &pieces,
-        &cboxes,
-        geo.prep.len1,
-        sampling.z,
-        false,
-    );
-    ans.samples = ex.points.len();
+    // Half the directions first (the first draw of each stratum). Their noise is about
+    // twice the full sample's (half the draws, strata collapsed in pairs), so where it
+    // is within FIRST_DRAWS_NOISE |Ĉ| the estimate is at most about 1.4 times what the
+    // full sample would say, at half its cost: kept. Otherwise the rest is drawn and
+    // the answer is the full sample's, as before.
+    let mut ex = ExactSamples::first_draws(&scene, sampling, seed, &cboxes);
+    let first =
+        estimate::estimate_first_draws(&scene, &ex, &pieces, &cboxes, geo.prep.len1, sampling.z);
+    let (est, samples) = match first {
+        Some(est) if est.noise <= FIRST_DRAWS_NOISE * est.correction.abs() => {
+            (est, sampling.strata)
+        }
+        _ => {
+            ex.complete(&scene);
+            let est = estimate::estimate(
+                &scene,
+                &ex,
+                &pieces,
+                &cboxes,
+                geo.prep.len1,
+                sampling.z,
+                false,
+            );
+            (est, ex.points.len())
+        }
+    };
+    ans.samples = samples;
     ans.correction = est.correction;
     ans.error_estimate = est.checked(total / (2.0 * geo.prep.len1));
     // As a target query does: an estimate that is mostly noise is measured again

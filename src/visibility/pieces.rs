@@ -242,6 +242,12 @@ impl RequestPieces {
 
     /// Number of blocking pieces.
     #[cfg(test)]
+    /// How many pieces the request holds (for tests outside this module).
+    #[cfg(test)]
+    pub(crate) fn piece_count_for_tests(&self) -> usize {
+        self.pieces.len()
+    }
+
     pub(super) fn piece_count(&self) -> usize {
         self.pieces.len()
     }
