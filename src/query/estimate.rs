@@ -762,7 +762,7 @@ mod tests {
             tau_bar: &tau,
             nearest: true,
         }];
-        let all: Vec<u32> = (0..scene.piece_count_for_tests() as u32).collect();
+        let all: Vec<u32> = (0..scene.piece_count() as u32).collect();
         let norm = 1.0 / (2.0 * prep.len1);
         let c = (scene.integrate_kinetic(None, &[]).0
             - scene.integrate_kinetic(Some(&all), &boxes).0)

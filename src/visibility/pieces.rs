@@ -242,13 +242,7 @@ impl RequestPieces {
 
     /// Number of blocking pieces.
     #[cfg(test)]
-    /// How many pieces the request holds (for tests outside this module).
-    #[cfg(test)]
-    pub(crate) fn piece_count_for_tests(&self) -> usize {
-        self.pieces.len()
-    }
-
-    pub(super) fn piece_count(&self) -> usize {
+    pub(crate) fn piece_count(&self) -> usize {
         self.pieces.len()
     }
 
