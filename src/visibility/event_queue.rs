@@ -1,7 +1,7 @@
-//! The kinetic sweeps' pending events, one slot each (issue 13).
+//! The visible sweep's pending events, one slot each (issue 13); the plain sweep's
+//! swaps are in a calendar (`calendar.rs`), faster where every event is a swap.
 //!
-//! In the plain sweep a slot is a position k (the swap of ends k and k+1); in the
-//! visible sweep it is an end, which has at most one event that can still happen: the
+//! In the visible sweep a slot is an end, which has at most one event that can still happen: the
 //! swap with its successor while it is live, its certificate (leaving its burier, or an
 //! edge-on turn) while it is buried. A plain binary heap kept every event ever scheduled
 //! and skipped the stale ones as they came up; on the 4000-occluder strip it grew to

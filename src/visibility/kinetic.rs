@@ -9,7 +9,7 @@
 //! works in its own frame (`local_frame`), where events are keyed by `tan` of the angle
 //! from the stretch's start and need no trigonometry.
 
-use super::event_queue::EventQueue;
+use super::calendar::CalendarQueue;
 use super::local_frame::{key_integral, next_swap_key, KeyDir, LocalFrame};
 use super::pieces::{CutBox, RequestPieces};
 use crate::geometry::tolerance::MIN_DENSITY;
@@ -125,7 +125,7 @@ struct KineticList {
     /// `coverage[k].visibility()`, kept with it.
     vis: Vec<f64>,
     /// The pending swap of each position k (ends k and k+1).
-    heap: EventQueue<()>,
+    heap: CalendarQueue,
     /// The running `(A, B)` is summed afresh once the pieces its local updates added and
     /// removed exceed this (L1, scene units): see [`KineticList::swap`].
     drift_cap: f64,
@@ -187,7 +187,7 @@ impl KineticList {
         let d = self.ends[k + 1].point - self.ends[k].point;
         match next_swap_key(d, now, end) {
             // Ties by position: deterministic whatever the insertion order.
-            Some(theta) => self.heap.push(k as u32, theta, k as u64, ()),
+            Some(theta) => self.heap.push(k as u32, (theta + 0.0).to_bits()),
             None => self.heap.remove(k as u32),
         }
     }
@@ -290,10 +290,10 @@ impl KineticList {
         self.coverage.resize(n, Coverage::default());
         self.vis.clear();
         self.vis.resize(n, 0.0);
-        self.heap.reset(n);
         let mut ab = self.recompute();
         // Keys from here on: tan(θ − a).
         let b = (b - a).tan();
+        self.heap = CalendarQueue::new(b, n, n);
         for k in 0..n - 1 {
             self.schedule(k, 0.0, b);
         }
@@ -306,15 +306,17 @@ impl KineticList {
         // 11% of band 4000's (8000 ends a stretch). The drift cap still bounds the
         // rounding of large pieces.
         let recompute_every = RECOMPUTE_EVERY.max(n as u32);
-        while let Some((key, k, ())) = self.heap.pop() {
-            let k = k as usize;
-            let next = KeyDir::new(key);
-            total += key_integral(ab, &at, &next);
-            at = next;
+        while let Some((key, k)) = self.heap.pop() {
+            let (key, k) = (f64::from_bits(key), k as usize);
             let now = key;
             if self.is_free(k) {
                 stats.free_swaps += 1;
             }
+            // (A, B) holds from `at` until it changes: the integral is taken then,
+            // over every swap since that left it alone (two thirds of them on band
+            // clouds, under opaque cover or outside the beam). The closed form is
+            // additive, so this is the same integral with fewer roundings.
+            let held = ab;
             drift += self.swap(k, &mut ab);
             stats.swaps += 1;
             since += 1;
@@ -332,6 +334,11 @@ impl KineticList {
                 ab = self.resum();
                 drift = 0.0;
                 stats.resums += 1;
+            }
+            if ab != held {
+                let next = KeyDir::new(key);
+                total += key_integral(held, &at, &next);
+                at = next;
             }
             // The swapped pair is now in order (its event is gone with the pop); its
             // neighbours have new partners.

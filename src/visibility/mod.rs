@@ -31,6 +31,7 @@
 
 mod burial;
 mod burial_events;
+mod calendar;
 mod direction;
 mod event_queue;
 mod kinetic;
@@ -43,6 +44,7 @@ mod request;
 mod tests;
 mod visible;
 
+pub(crate) use calendar::CalendarQueue;
 pub(crate) use direction::Scratch;
 pub(crate) use kinetic::stretches_of;
 pub(crate) use pieces::{Blocker, CutBox, RequestPieces};

@@ -8,10 +8,10 @@
 //! (it is shorter than π/2). The swaps are queued by that κ = tan t.
 
 use super::points::Geometry;
-use super::queue::CalendarQueue;
 use super::slabs::{carry, flush, FlushScratch, Slab};
 use crate::geometry::DVec2;
 use crate::visibility::local_frame::{KeyDir, LocalFrame};
+use crate::visibility::CalendarQueue;
 
 /// The sweep of one stretch `[start, end)` of θ.
 pub(super) struct Stretch<'g> {

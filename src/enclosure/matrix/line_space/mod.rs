@@ -25,7 +25,6 @@
 mod content;
 mod events;
 mod points;
-mod queue;
 mod slabs;
 
 use super::integrate::{sum_chunks, FIRST_DIRECTION};

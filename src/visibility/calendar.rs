@@ -1,17 +1,23 @@
-//! The pending swaps of a stretch, in a calendar of κ, one per position.
+//! The pending swaps of a stretch, in a calendar of their keys, one per position: the
+//! plain kinetic form-factor sweep (keys tan(θ − a), `kinetic.rs`) and the line-space
+//! matrix sweep (keys κ, `enclosure::matrix::line_space`).
 //!
-//! The sweep pops them in increasing κ, every new swap comes at or after the last
-//! popped one (it is queued no earlier than now), and all lie in [0, κ_end). So κ cut
-//! into equal buckets serves them (a calendar queue, Brown 1988): a push to a later
-//! bucket is a prepend to its list, and a bucket is sorted once, when the sweep reaches
-//! it (a few entries). The radix heap it replaced moved every entry through several
-//! buckets and scanned for the next non-empty one at each refill (the form-factor
-//! sweep's indexed radix heap, `visibility::event_queue`, measured 15% slower here).
+//! The sweep pops them in increasing key, every new swap comes at or after the last
+//! popped one (it is queued no earlier than now), and all lie in [0, κ_end). So the
+//! keys cut into equal buckets serve them (a calendar queue, Brown 1988): a push to a
+//! later bucket is a prepend to its list, and a bucket is sorted once, when the sweep
+//! reaches it (a few entries). The indexed radix heap (`event_queue.rs`, which the
+//! visible sweep still uses for its certificates) moved every entry through several
+//! buckets and scanned for the next non-empty one at each refill: measured 15% slower
+//! in the matrix sweep, and in the plain form-factor sweep, with the integral taken
+//! only where (A, B) changes, band 4000 went from 73–104 ms to 62 ms and band 16000
+//! from 1.22–1.30 s to 1.02–1.04 s (min of 5, one thread, alternating runs).
 //!
 //! A position k (the swap of the ends at k and k + 1) has at most one pending swap: a
 //! swap of its neighbours replaces it, and the old one is unlinked from its bucket's
 //! (doubly linked) list. Left in place as a stale entry, it was 29% of the pops, and
-//! sorted with its bucket.
+//! sorted with its bucket. Among equal keys the last queued comes first: the order
+//! of the operations is deterministic, so the sweep is too.
 
 /// No entry: the end of a bucket's list.
 const NONE: u32 = u32::MAX;
@@ -31,7 +37,8 @@ struct Node {
 }
 
 /// Indexed monotone priority queue on κ ∈ [0, κ_end), one entry per slot.
-pub(super) struct CalendarQueue {
+#[derive(Default)]
+pub(crate) struct CalendarQueue {
     /// Buckets per unit of κ.
     scale: f64,
     /// The bucket the sweep is in, and its entries (κ's bits, slot) sorted by
@@ -46,7 +53,7 @@ pub(super) struct CalendarQueue {
 impl CalendarQueue {
     /// A queue for κ in [0, `kappa_end`), with about `expected` entries at a time,
     /// for slots `0..slots`.
-    pub(super) fn new(kappa_end: f64, expected: usize, slots: usize) -> Self {
+    pub(crate) fn new(kappa_end: f64, expected: usize, slots: usize) -> Self {
         let buckets = (expected / 8).clamp(16, 1 << 16);
         let scale = if kappa_end > 0.0 {
             buckets as f64 / kappa_end
@@ -77,7 +84,7 @@ impl CalendarQueue {
     /// Queue the swap of `slot` at κ (its bits), replacing the slot's old one; κ must
     /// not be below the last one popped.
     #[inline]
-    pub(super) fn push(&mut self, slot: u32, key: u64) {
+    pub(crate) fn push(&mut self, slot: u32, key: u64) {
         self.remove(slot);
         let b = self.bucket(key);
         let s = slot as usize;
@@ -103,7 +110,7 @@ impl CalendarQueue {
 
     /// Drop the slot's swap, if any.
     #[inline]
-    pub(super) fn remove(&mut self, slot: u32) {
+    pub(crate) fn remove(&mut self, slot: u32) {
         let s = slot as usize;
         match self.nodes[s].state {
             IDLE => return,
@@ -132,7 +139,7 @@ impl CalendarQueue {
 
     /// The entry of least key (among equal keys, the last queued): κ's bits and slot.
     #[inline]
-    pub(super) fn pop(&mut self) -> Option<(u64, u32)> {
+    pub(crate) fn pop(&mut self) -> Option<(u64, u32)> {
         while self.now.is_empty() {
             self.current += 1;
             if self.current >= self.head.len() {
