@@ -405,6 +405,56 @@ fn solve_on_a_closed_box_with_a_plate_balances_energy() {
     }
 }
 
+/// Found by `random_plates_close_and_agree_with_ff` (shrunk case, 2026-12-16): two
+/// plates and an occluder on the floor, where the sampled matrix at `--max-error 1e-5`
+/// errs by 2.0e-5 on F[b0][ceiling] while its largest estimate is 8.8e-6 (the test
+/// allows 1.5 times it): the sampled path's known limit on scenes of few kinks
+/// (docs/design.md §5.3), here beyond its target too. Ignored until the sampled
+/// estimate covers it; `cargo test --release --test zero_thickness -- --ignored`.
+#[test]
+#[ignore = "the sampled matrix misses its target here (issue note of 2026-12-16)"]
+fn sampled_matrix_two_plates_misses_its_target_by_twice_its_largest_estimate() {
+    let mut text = BOX.to_string();
+    for (n, (x, y, phi, h)) in [
+        (
+            0.47718946870940454f64,
+            0.41295568389743686,
+            2.7890256611615323f64,
+            0.030413252051729917,
+        ),
+        (
+            0.2765753586855103,
+            0.57918164888928,
+            1.17835654072455,
+            0.06727196456290475,
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let (c, s) = (phi.cos() * h, phi.sin() * h);
+        text += &format!(
+            "{:?} {:?} {:?} {:?} name=f{n}\n",
+            x - c,
+            y - s,
+            x + c,
+            y + s
+        );
+        text += &format!(
+            "{:?} {:?} {:?} {:?} name=b{n}\n",
+            x + c,
+            y + s,
+            x - c,
+            y - s
+        );
+    }
+    text += &format!("{:?} {:?} {:?} {:?}\n", 0.0, 0.0, 0.05, 0.0);
+    let s = scene(&text);
+    let m = matrix::compute_scene(&s, &sampled(1e-5)).unwrap();
+    rows_sum_to_one(&m, 1e-11);
+    agrees_with_ff_pair_by_pair(&s, &m, 1e-11);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
