@@ -10,12 +10,9 @@ use crate::rng::Rng;
 use crate::visibility::{stretches_of, RequestPieces};
 
 /// Nanoseconds per swap of the kinetic sweep (`examples/cost_calibration`, one
-/// thread): 120 after the sweep lost its trigonometry (band 1000 147, band 4000 105,
-/// band 16000 123, lattice 20 × 200 110, load 4.7); 100 since its swaps moved to the
-/// calendar queue (band 4000 85–122, band 16000 93, lattice 129 at load 1.5, where
-/// 120 made the decisive ratio exact/dir 0.65–0.92: measuring priced too cheap
-/// against the exact answer).
-pub(super) const NS_PER_SWAP: f64 = 100.0;
+/// thread, 2-core machine at load 4.7, after the sweep lost its trigonometry: band
+/// 1000 147, band 4000 105, band 16000 123, lattice 20 × 200 110).
+pub(super) const NS_PER_SWAP: f64 = 120.0;
 /// Nanoseconds per end and per doubling of one per-direction sort-and-sweep (the cost
 /// of one sampled direction is `NS_PER_END_LOG · e · log₂ e` for `e` ends): measured
 /// 2.0 on band 4000, 16000 and the lattice in the same run (4.0 before the sort keys).
