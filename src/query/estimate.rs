@@ -512,7 +512,8 @@ pub struct JudgedCut<'a, 'b> {
 /// Measured on the long strip (4000 occluders between plates 1000 × 1, jittered
 /// requests): the first estimate was 12 times the true error (median); the residual's
 /// spread lives where lines cross the strip at a slant, the swaps in the 6% of θ
-/// where they graze it, and the second estimate is 1.9 times the true error.
+/// where they graze it, and the second estimate is 1.16–2.09 times the true error
+/// (median, over 21 pairs of scene and request seeds; every answer covered).
 pub fn remeasure(
     scene: &RequestPieces,
     first: &Estimate,

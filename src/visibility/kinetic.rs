@@ -186,7 +186,9 @@ impl KineticList {
     fn schedule(&mut self, k: usize, now: f64, end: f64) {
         let d = self.ends[k + 1].point - self.ends[k].point;
         match next_swap_key(d, now, end) {
-            // Ties by position: deterministic whatever the insertion order.
+            // Equal keys come out last queued first: the order of the operations is
+            // fixed, so the sweep is deterministic (and the plain sweep is indifferent
+            // to the order of simultaneous swaps, design §2.3).
             Some(theta) => self.heap.push(k as u32, (theta + 0.0).to_bits()),
             None => self.heap.remove(k as u32),
         }
