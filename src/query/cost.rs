@@ -70,8 +70,9 @@ fn inversions(v: &mut [f64], buf: &mut Vec<f64>) -> u64 {
 const FREE_PAIRS: usize = 512;
 const FREE_TESTS: usize = 32;
 
-/// Per window of `windows` (the sweep's stretches, or finer), the points of `ends`
-/// near the beam (their ρ at the window's two edges), given to `f`.
+/// Per window of `windows` (the sweep's stretches, or finer), in order and once each,
+/// the points of `ends` near the beam (their ρ at the window's two edges), given to
+/// `f` with the window's index (no points where the beam is empty at both edges).
 fn for_each_stretch(
     hull: &[DVec2; 4],
     windows: &[(f64, f64)],
@@ -80,17 +81,17 @@ fn for_each_stretch(
 ) {
     let mut near: Vec<DVec2> = Vec::new();
     let mut rho: Vec<(f64, f64)> = Vec::new();
-    for (k_all, (a, b)) in windows.iter().copied().enumerate() {
-        {
-            let (ua, ub) = (u(a), u(b));
-            let (ra, rb) = match (beam_range(hull, ua), beam_range(hull, ub)) {
-                (Some(x), Some(y)) => (x, y),
-                (Some(x), None) => (x, x),
-                (None, Some(y)) => (y, y),
-                (None, None) => continue,
-            };
-            near.clear();
-            rho.clear();
+    for (k, (a, b)) in windows.iter().copied().enumerate() {
+        near.clear();
+        rho.clear();
+        let (ua, ub) = (u(a), u(b));
+        let ranges = match (beam_range(hull, ua), beam_range(hull, ub)) {
+            (Some(x), Some(y)) => Some((x, y)),
+            (Some(x), None) => Some((x, x)),
+            (None, Some(y)) => Some((y, y)),
+            (None, None) => None,
+        };
+        if let Some((ra, rb)) = ranges {
             for &q in ends {
                 let (x, y) = (q.dot(ua), q.dot(ub));
                 if (x >= ra.0 && x <= ra.1) || (y >= rb.0 && y <= rb.1) {
@@ -98,8 +99,9 @@ fn for_each_stretch(
                     rho.push((x, y));
                 }
             }
-            f(k_all, &rho, &near);
         }
+        // Called for every window, so that per-window results line up with `windows`.
+        f(k, &rho, &near);
     }
 }
 
@@ -218,7 +220,8 @@ fn predicted_exact_swaps(scene: &RequestPieces, panels: &[(f64, f64)]) -> (f64, 
 const STRETCH_SETUP_SORTS: usize = 3;
 
 /// The predicted cost (ns) of the plain kinetic sweep of every piece over each of
-/// `windows` (the sweep's stretches cut into `parts`) alone: its swaps and its share of
+/// `windows` (the sweep's stretches cut into `parts`) alone, one entry per window in
+/// order: its swaps and its share of
 /// its stretch's setup. (The plain sweep, not the burial: the windows measured exactly
 /// this way are the ones with few swaps, where burying costs more than it saves; 1.3
 /// ms against 3.7 ms a stretch on the strip.)
@@ -316,6 +319,39 @@ mod tests {
         // A steep line through two ends that leaves the strip past S1's end.
         let (a, b) = (DVec2::new(3.9, 0.5), DVec2::new(4.9, 0.6));
         assert!(!line_is_free(&hull, &[], a, b));
+    }
+
+    /// The split measurement pairs each window with its cost by position: one cost per
+    /// window, in order, the empty-beam ones included (a window skipped there had
+    /// shifted every later cost onto the wrong window), and the swaps of the windows
+    /// of one stretch add up to about the stretch's.
+    #[test]
+    fn window_costs_line_up_with_the_windows() {
+        use crate::geometry::Segment;
+        use crate::visibility::{Blocker, Prepared};
+        let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
+        let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
+        let prep = Prepared::new(&s1, &s2).unwrap();
+        let occ = crate::scene::generate::band_cloud(400, 3);
+        let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
+        let scene = RequestPieces::new(&prep, &bl);
+        let quarters = scene.stretches(4);
+        let costs = window_exact_ns(&scene, &quarters, 4);
+        assert_eq!(costs.len(), quarters.len());
+        assert!(costs.iter().all(|c| c.is_finite() && *c > 0.0));
+        // A window with no beam at either edge (directions the beam panels leave out,
+        // if any) still gets its entry.
+        let panels = scene.beam_panels();
+        let mut with_gap = vec![(0.0, 1e-9)];
+        with_gap.extend(quarters.iter().copied().filter(|w| w.0 >= 1e-9));
+        assert_eq!(window_exact_ns(&scene, &with_gap, 4).len(), with_gap.len());
+        let whole = exact_by_stretch(&scene, &stretches_of(&panels, 1));
+        let parts = exact_by_stretch(&scene, &quarters);
+        let (a, b): (f64, f64) = (
+            whole.iter().map(|r| r.swaps).sum(),
+            parts.iter().map(|r| r.swaps).sum(),
+        );
+        assert!(a > 1000.0 && (a - b).abs() <= 0.25 * a, "{a} vs {b}");
     }
 
     #[test]
