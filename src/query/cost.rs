@@ -327,14 +327,11 @@ mod tests {
     /// of one stretch add up to about the stretch's.
     #[test]
     fn window_costs_line_up_with_the_windows() {
-        use crate::geometry::Segment;
-        use crate::visibility::{Blocker, Prepared};
-        let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
-        let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
-        let prep = Prepared::new(&s1, &s2).unwrap();
-        let occ = crate::scene::generate::band_cloud(400, 3);
-        let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
-        let scene = RequestPieces::new(&prep, &bl);
+        let (_, scene) = crate::visibility::request_for_tests(
+            crate::geometry::Segment::from_coords(0.0, 0.0, 1.0, 0.0),
+            crate::geometry::Segment::from_coords(1.2, 2.0, -0.2, 2.0),
+            &crate::scene::generate::band_cloud(400, 3),
+        );
         let quarters = scene.stretches(4);
         let costs = window_exact_ns(&scene, &quarters, 4);
         assert_eq!(costs.len(), quarters.len());

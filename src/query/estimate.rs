@@ -739,7 +739,7 @@ mod tests {
         estimate, estimate_first_draws, split_stretches, Estimate, ExactSamples, Sampling,
     };
     use crate::geometry::{DVec2, Segment};
-    use crate::visibility::{Blocker, CutBox, Prepared, RequestPieces};
+    use crate::visibility::{request_for_tests, CutBox};
 
     /// The first draws' estimate (half the directions, strata collapsed in pairs) is
     /// unbiased and its noise covers its miss: over 24 seeds on a band with an extra
@@ -749,12 +749,11 @@ mod tests {
     /// draws each.
     #[test]
     fn first_draws_estimate_covers_the_error_and_needs_pairs_of_strata() {
-        let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
-        let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
-        let prep = Prepared::new(&s1, &s2).unwrap();
-        let occ = crate::scene::generate::band_cloud(300, 9);
-        let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
-        let scene = RequestPieces::new(&prep, &bl);
+        let (prep, scene) = request_for_tests(
+            Segment::from_coords(0.0, 0.0, 1.0, 0.0),
+            Segment::from_coords(1.2, 2.0, -0.2, 2.0),
+            &crate::scene::generate::band_cloud(300, 9),
+        );
         let tau = vec![0.8f32; 64];
         let o = DVec2::new(0.1, 0.9) - prep.origin;
         let boxes = [CutBox {

@@ -55,6 +55,19 @@ use crate::geometry::{DVec2, Segment};
 use crate::scene::SceneSegment;
 use request::{same_segment, Rescaling};
 
+/// The request S1 → S2 and the blocking pieces of `occ`, for tests across the crate.
+#[cfg(test)]
+pub(crate) fn request_for_tests(
+    s1: Segment,
+    s2: Segment,
+    occ: &[SceneSegment],
+) -> (Prepared, RequestPieces) {
+    let prep = Prepared::new(&s1, &s2).expect("a request with a beam");
+    let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
+    let pieces = RequestPieces::new(&prep, &bl);
+    (prep, pieces)
+}
+
 /// Statistics of one exact evaluation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ExactStats {

@@ -8,10 +8,7 @@ use crate::geometry::DVec2;
 use std::f64::consts::PI;
 
 fn setup(s1: Segment, s2: Segment, occ: &[SceneSegment]) -> (Prepared, RequestPieces) {
-    let prep = Prepared::new(&s1, &s2).unwrap();
-    let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
-    let pieces = RequestPieces::new(&prep, &bl);
-    (prep, pieces)
+    request_for_tests(s1, s2, occ)
 }
 
 /// The panel sweep's form factor, normalised and clamped like [`form_factor`].
