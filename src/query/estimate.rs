@@ -406,6 +406,23 @@ pub fn estimate(
     z: f64,
     attribute: bool,
 ) -> Estimate {
+    estimate_knowing(scene, ex, pieces, boxes, len1, z, attribute, &[])
+}
+
+/// [`estimate`], with `m_cut` at the first draw of each stratum already known
+/// (`first_cut`, one a stratum, as [`estimate_first_draws`] evaluated them; empty if
+/// not): those directions are not evaluated again. The same values, so the same bits.
+#[allow(clippy::too_many_arguments)]
+pub fn estimate_knowing(
+    scene: &RequestPieces,
+    ex: &ExactSamples,
+    pieces: &[u32],
+    boxes: &[CutBox],
+    len1: f64,
+    z: f64,
+    attribute: bool,
+    first_cut: &[f64],
+) -> Estimate {
     let norm = 1.0 / (2.0 * len1);
     if boxes.is_empty() || ex.points.is_empty() {
         return Estimate {
@@ -423,15 +440,28 @@ pub fn estimate(
     let mut prof = Vec::new();
     let mut cut_sampled = 0.0;
     let mut cut_values = Vec::with_capacity(ex.points.len());
+    let n = ex.per_stratum.max(1);
+    let known = |s: usize| {
+        (s % n == 0)
+            .then(|| first_cut.get(s / n).copied())
+            .flatten()
+    };
     for (s, &(theta, _, w)) in ex.points.iter().enumerate() {
         let want = attribute && !ex.profiles.is_empty();
-        let (mc, _) = scene.eval_profile(
-            theta,
-            Some(pieces),
-            boxes,
-            &mut sc,
-            if want { Some(&mut prof) } else { None },
-        );
+        let mc = match known(s) {
+            Some(mc) if !want => mc,
+            _ => {
+                scene
+                    .eval_profile(
+                        theta,
+                        Some(pieces),
+                        boxes,
+                        &mut sc,
+                        if want { Some(&mut prof) } else { None },
+                    )
+                    .0
+            }
+        };
         cut_sampled += w * mc;
         cut_values.push(mc);
         diff.push(ex.m[s] - mc);
@@ -674,7 +704,8 @@ pub fn split_estimate(
 /// width h, so Ĉ stays unbiased; one draw a stratum gives no spread, so strata are
 /// collapsed in pairs (a, b) with the variance `(h_a² + h_b²)(d_a − d_b)²/2`, whose mean
 /// is at least the true one (it adds the difference of the two strata's means).
-/// `None` when the strata do not pair up or a stratum has a single draw.
+/// `None` when the strata do not pair up or a stratum has a single draw; otherwise the
+/// estimate and `m_cut` at each stratum's first draw (for [`estimate_knowing`]).
 pub fn estimate_first_draws(
     scene: &RequestPieces,
     ex: &ExactSamples,
@@ -682,17 +713,14 @@ pub fn estimate_first_draws(
     boxes: &[CutBox],
     len1: f64,
     z: f64,
-) -> Option<Estimate> {
+) -> Option<(Estimate, Vec<f64>)> {
     let n = ex.per_stratum;
     if n < 2 || ex.strata < 2 || ex.strata % 2 != 0 || ex.points.len() != n * ex.strata {
         return None;
     }
     let norm = 1.0 / (2.0 * len1);
     if boxes.is_empty() {
-        return Some(Estimate {
-            per_box: Vec::new(),
-            ..Estimate::default()
-        });
+        return Some((Estimate::default(), Vec::new()));
     }
     let mut sc = Scratch::default();
     // (h, exact − cut, cut) at each stratum's first draw.
@@ -713,14 +741,15 @@ pub fn estimate_first_draws(
         cut_var += hh * (a.2 - b.2) * (a.2 - b.2);
     }
     let se = var.sqrt();
-    Some(Estimate {
+    let est = Estimate {
         correction: c * norm,
         error: (c.abs() * (1.0 + REL_MARGIN) + z * se) * norm,
         per_box: vec![0.0; boxes.len()],
         cut_sampled: cut * norm,
         cut_noise: z * cut_var.sqrt() * norm,
         noise: z * se * norm,
-    })
+    };
+    Some((est, draws.iter().map(|d| d.2).collect()))
 }
 
 /// A seed for the sample of one request: the same request, the same directions.
@@ -736,7 +765,8 @@ pub fn request_seed(values: &[f64]) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::{
-        estimate, estimate_first_draws, split_stretches, Estimate, ExactSamples, Sampling,
+        estimate, estimate_first_draws, estimate_knowing, split_stretches, Estimate, ExactSamples,
+        Sampling,
     };
     use crate::geometry::{DVec2, Segment};
     use crate::visibility::{request_for_tests, CutBox};
@@ -773,7 +803,7 @@ mod tests {
         let seeds = 24;
         for seed in 0..seeds {
             let ex = ExactSamples::first_draws(&scene, &sampling, seed, &boxes);
-            let est = estimate_first_draws(&scene, &ex, &all, &boxes, prep.len1, sampling.z)
+            let (est, _) = estimate_first_draws(&scene, &ex, &all, &boxes, prep.len1, sampling.z)
                 .expect("32 strata of 2");
             assert!(est.error >= c.abs(), "seed {seed}: {est:?} vs {c}");
             assert!(
@@ -791,11 +821,15 @@ mod tests {
         let full = ExactSamples::new(&scene, &sampling, 5, false, &boxes);
         assert_eq!(ex.m, full.m);
         assert_eq!(ex.integral, full.integral);
-        let (a, b) = (
+        let (_, first_cut) =
+            estimate_first_draws(&scene, &ex, &all, &boxes, prep.len1, 3.0).unwrap();
+        let (a, b, c) = (
             estimate(&scene, &ex, &all, &boxes, prep.len1, 3.0, false),
             estimate(&scene, &full, &all, &boxes, prep.len1, 3.0, false),
+            estimate_knowing(&scene, &ex, &all, &boxes, prep.len1, 3.0, false, &first_cut),
         );
         assert_eq!((a.correction, a.error), (b.correction, b.error));
+        assert_eq!((c.correction, c.error), (b.correction, b.error));
         // Odd strata or one draw a stratum: no first-draws estimate.
         for (strata, per) in [(31, 2), (32, 1)] {
             let s = Sampling {

@@ -314,12 +314,13 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     let first =
         estimate::estimate_first_draws(&scene, &ex, &pieces, &cboxes, geo.prep.len1, sampling.z);
     let (est, samples) = match first {
-        Some(est) if est.noise <= FIRST_DRAWS_NOISE * est.correction.abs() => {
+        Some((est, _)) if est.noise <= FIRST_DRAWS_NOISE * est.correction.abs() => {
             (est, sampling.strata)
         }
-        _ => {
+        first => {
             ex.complete(&scene);
-            let est = estimate::estimate(
+            let first_cut = first.map(|f| f.1).unwrap_or_default();
+            let est = estimate::estimate_knowing(
                 &scene,
                 &ex,
                 &pieces,
@@ -327,6 +328,7 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
                 geo.prep.len1,
                 sampling.z,
                 false,
+                &first_cut,
             );
             (est, ex.points.len())
         }
