@@ -74,14 +74,12 @@ fn index(m: &Matrix, name: &str) -> usize {
     m.names.iter().position(|n| n == name).unwrap()
 }
 
-/// Every entry of `m` (of a scene without `combine=`) against the exact pair value:
-/// an exact matrix within each entry's estimate plus `slack`; a sampled one within 1.5
-/// times the largest estimate. The sampled estimate is fitted to cover 95% of the
-/// entries and the largest error on cluttered enclosures (docs/design.md §5.3, asserted
-/// in tests/matrix_estimate.rs); on these scenes of few kinks its statistics are thin: a
-/// proptest case found the largest error at 1.22 times the largest estimate, others up
-/// to 4 entries (of about 30) above their own, and a wall grazing a plate's face
-/// between two samples is missed at both resolutions.
+/// Every entry of `m` (of a scene without `combine=`) against the exact pair value,
+/// within its own estimate plus `slack`. For the sampled matrix that is more than its
+/// estimate is fitted for on cluttered enclosures (95% of the entries, docs/design.md
+/// §5.2); on these scenes of few kinks per pair the estimate is mostly the bound on a
+/// window hidden between two samples, and no entry of 15000 random plate boxes erred by
+/// more than its estimate (`examples/plates_study.rs`).
 fn agrees_with_ff_pair_by_pair(s: &Scene, m: &Matrix, slack: f64) {
     let k = m.k();
     let largest = m.max_error_estimate();
@@ -97,8 +95,11 @@ fn agrees_with_ff_pair_by_pair(s: &Scene, m: &Matrix, slack: f64) {
                 form_factor(&si, &sj, &s.segments).unwrap()
             };
             let got = m.get(i, j);
-            let own = m.error_estimate[i * k + j] + slack;
-            let allowed = if m.exact { own } else { 1.5 * largest + slack };
+            let allowed = m.error_estimate[i * k + j] + slack;
+            assert!(
+                m.error_estimate[i * k + j] <= largest,
+                "the largest estimate is not the largest"
+            );
             assert!(
                 (got - want).abs() <= allowed,
                 "F[{}][{}] = {got}, ff {want}, |diff| {:e} > {allowed:e}",
@@ -405,33 +406,12 @@ fn solve_on_a_closed_box_with_a_plate_balances_energy() {
     }
 }
 
-/// Found by `random_plates_close_and_agree_with_ff` (shrunk case, 2026-12-16): two
-/// plates and an occluder on the floor, where the sampled matrix at `--max-error 1e-5`
-/// errs by 2.0e-5 on F[b0][ceiling] while its largest estimate is 8.8e-6 (the test
-/// allows 1.5 times it): the sampled path's known limit on scenes of few kinks
-/// (docs/design.md §5.3), here beyond its target too. Ignored until the sampled
-/// estimate covers it; `cargo test --release --test zero_thickness -- --ignored`.
-#[test]
-#[ignore = "the sampled matrix misses its target here (issue note of 2026-12-16)"]
-fn sampled_matrix_two_plates_misses_its_target_by_twice_its_largest_estimate() {
+/// The sampled matrix of a box holding `plates` (centre, angle, half length; front face
+/// first) and an occluder on the floor from x = 0 to `occ`, at `--max-error 1e-5`,
+/// checked entry by entry against ff.
+fn sampled_plates_agree_with_ff(plates: &[(f64, f64, f64, f64)], occ: (f64, f64)) {
     let mut text = BOX.to_string();
-    for (n, (x, y, phi, h)) in [
-        (
-            0.47718946870940454f64,
-            0.41295568389743686,
-            2.7890256611615323f64,
-            0.030413252051729917,
-        ),
-        (
-            0.2765753586855103,
-            0.57918164888928,
-            1.17835654072455,
-            0.06727196456290475,
-        ),
-    ]
-    .into_iter()
-    .enumerate()
-    {
+    for (n, &(x, y, phi, h)) in plates.iter().enumerate() {
         let (c, s) = (phi.cos() * h, phi.sin() * h);
         text += &format!(
             "{:?} {:?} {:?} {:?} name=f{n}\n",
@@ -448,15 +428,74 @@ fn sampled_matrix_two_plates_misses_its_target_by_twice_its_largest_estimate() {
             y - s
         );
     }
-    text += &format!("{:?} {:?} {:?} {:?}\n", 0.0, 0.0, 0.05, 0.0);
+    text += &format!("{:?} 0.0 {:?} 0.0\n", occ.0, occ.1);
     let s = scene(&text);
     let m = matrix::compute_scene(&s, &sampled(1e-5)).unwrap();
+    assert!(m.max_error_estimate() <= 1e-5);
     rows_sum_to_one(&m, 1e-11);
     agrees_with_ff_pair_by_pair(&s, &m, 1e-11);
 }
 
+/// Found by `random_plates_close_and_agree_with_ff` (shrunk case, 2026-12-16): two
+/// plates and an occluder on the floor, where the sampled matrix at `--max-error 1e-5`
+/// erred by 2.0e-5 on F[b0][ceiling] while its largest estimate was 8.8e-6: a window
+/// through which the pair sees each other opened and closed between two samples, so
+/// both samples, at both resolutions, held the same sinusoid and the statistics saw
+/// nothing. The estimate now holds the bound on such a window (`matrix/integrate.rs`,
+/// `add_hidden_window`).
+#[test]
+fn sampled_matrix_sees_a_window_hidden_between_two_samples() {
+    sampled_plates_agree_with_ff(
+        &[
+            (
+                0.47718946870940454,
+                0.41295568389743686,
+                2.7890256611615323,
+                0.030413252051729917,
+            ),
+            (
+                0.2765753586855103,
+                0.57918164888928,
+                1.17835654072455,
+                0.06727196456290475,
+            ),
+        ],
+        (0.0, 0.05),
+    );
+}
+
+/// The same, found by the same proptest in CI (it was not seeded then; stop of
+/// 2026-12-16): three plates, F[b2][f0] erred by 7.9e-6 against a largest estimate of
+/// 4.0e-6 (within the target, not within the estimate).
+#[test]
+fn sampled_matrix_sees_a_hidden_window_past_a_third_plate() {
+    sampled_plates_agree_with_ff(
+        &[
+            (
+                0.7679094771396268,
+                0.7154718769790224,
+                2.592486484303191,
+                0.06510122335073874,
+            ),
+            (
+                0.6985636070643,
+                0.7307101845426651,
+                2.815842871429011,
+                0.09537471266020674,
+            ),
+            (
+                0.4239058103871889,
+                0.2545320811809588,
+                3.0746629899590565,
+                0.023268762450318663,
+            ),
+        ],
+        (0.0, 0.05),
+    );
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(0x9E4B_2026), ..ProptestConfig::with_cases(64) })]
 
     /// S-PLATE, S-ONSURFACE, S-CLOSED:     /// Random plates (position, angle, length, record order) and a random occluder
     /// lying on a random wall: exact rows sum to 1 and every entry is ff's.

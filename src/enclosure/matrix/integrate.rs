@@ -204,11 +204,13 @@ pub(super) fn adaptive(
     max_error: f64,
     progress: Progress,
 ) -> Result<(Vec<f64>, Vec<f64>, usize), MatrixError> {
+    let boxes = boxes(sw);
     let mut n = START_DIRECTIONS;
     loop {
         let (fine, diff, squares) = at_directions(sw, n, progress);
         let (mut err, worst) = estimates(sw.k, lengths, &diff, &squares);
         raise_to_floor(sw.k, lengths, &mut err, worst);
+        let worst = add_hidden_window(&boxes, lengths, &mut err, PI / n as f64);
         if worst <= max_error {
             return Ok((fine, err, n));
         }
@@ -250,12 +252,13 @@ fn to_f(lengths: &[f64], i: usize, j: usize) -> f64 {
 /// of the fine error, `|Σ δ|` (the plain fine−coarse difference) the entries where one
 /// interval dominates. Neither sees kinks inside one half of a coarse interval whose
 /// other half has none (the fine and coarse reconstructions are then the same): there
-/// the half's kink term, at [`BLIND_WEIGHT`], enters the squares instead, and the
-/// floor ([`raise_to_floor`]) covers windows no sample sees. The old estimate, the
+/// the half's kink term, at [`BLIND_WEIGHT`], enters the squares instead; the floor
+/// ([`raise_to_floor`]) and the bound on a hidden window ([`add_hidden_window`]) cover
+/// windows no sample sees. The old estimate, the
 /// larger of `|Σ δ|` and the sum of every interval's kink term, was 5 to 40 times the
 /// worst true error and a median 20 to 700 times each entry's, growing with N, since
 /// the kink term is as large on an interval with one kink (no error) as on one with
-/// two; measured figures in docs/design.md §5.3.
+/// two; measured figures in docs/design.md §5.2.
 fn estimates(k: usize, lengths: &[f64], diff: &[f64], squares: &[f64]) -> (Vec<f64>, f64) {
     let err: Vec<f64> = diff
         .iter()
@@ -273,28 +276,78 @@ fn estimates(k: usize, lengths: &[f64], diff: &[f64], squares: &[f64]) -> (Vec<f
 }
 
 /// The scale of [`estimates`], the weight of `|Σ δ|` in it and that of a lone
-/// changing half's kink term, fitted on boxes of 20 to 100 walls around 500 to 1000
+/// changing half's kink term, fitted on boxes of 20 to 200 walls around 500 to 2000
 /// opaque and semi-transparent occluders and on the bundled room, at 256 to 16384
-/// directions (docs/design.md §5.3): at 0.75 at least 95% of the entries (98.4% at
-/// worst with the floor) have an estimate above their error at every N the refinement
-/// stops at, and the worst estimate stays above the worst error (1.4 to 4.1 times it).
-/// The median entry's estimate is 2.1 to 7.7 times its error: with errors
-/// of random sign no estimate of their size can have a median much below 3 and cover
-/// 95% (for a normal error, covering 95% takes 1.96 σ, and the median |error| is
-/// 0.67 σ).
-const ESTIMATE_SCALE: f64 = 0.75;
+/// directions (docs/design.md §5.2, `examples/matrix_estimate_study.rs`). With the
+/// floor and the hidden window ([`add_hidden_window`]) at least 95% of the entries
+/// (98.3% at worst) have an estimate above their error at every N the refinement stops
+/// at, and the worst estimate stays above the worst error (1.1 to 2.4 times it on the
+/// cluttered boxes). The scale was 0.75 before the hidden window was added: that term
+/// covers part of what the statistics had to, and at 0.6 the refinement stops at the
+/// same N or half of it. The median entry's estimate is 4.4 to 8.9 times its error on
+/// the cluttered boxes: with errors of random sign no estimate of their size can have
+/// a median much below 3 and cover 95% (for a normal error, covering 95% takes
+/// 1.96 σ, and the median |error| is 0.67 σ).
+const ESTIMATE_SCALE: f64 = 0.6;
 const DIFF_WEIGHT: f64 = 0.5;
 const BLIND_WEIGHT: f64 = 0.2;
 
 /// Share of the worst estimate that every entry gets at least ([`raise_to_floor`]).
 const FLOOR_SHARE: f64 = 0.2;
 
+/// Add to every entry the largest integral a window of its pair hidden between two
+/// samples can have, and return the worst estimate in F units.
+///
+/// A pair can see each other through a gap that opens and closes again between two
+/// directions `h` apart: both samples, at either resolution, then hold the same
+/// sinusoid, the differences are 0, and no statistic of them sees the window (a
+/// proptest over random boxes of plates found such a window 2.6 times the largest
+/// estimate). The window is bounded all the same. It opens where two ends p, q swap in
+/// ρ, on a line from surface i to surface j, so both lie in the box of the two
+/// surfaces, of diagonal D; its width is at most `|p − q| |θ − θ_pq|`, so over a
+/// window of length at most h it is at most `D h / 2`, and at most the smaller
+/// surface's length: its integral is at most `min(D h² / 4, h min(A_i, A_j))`. On
+/// 15000 random boxes of plates (`examples/plates_study.rs`, the estimate without
+/// this term) every entry's error beyond its estimate was at most 0.49 of this, so
+/// one such window per pair covers what was seen: with it no entry of them erred by
+/// more than its estimate. It falls like h², as fast as the statistics, so it moves
+/// the stopping N little on cluttered enclosures; on scenes of few kinks per pair it
+/// is most of the estimate, which is then 5 to 40 times the error (`--exact` costs
+/// milliseconds there).
+fn add_hidden_window(boxes: &[(DVec2, DVec2)], lengths: &[f64], err: &mut [f64], h: f64) -> f64 {
+    let k = boxes.len();
+    let mut worst = 0.0f64;
+    for i in 0..k {
+        for j in i..k {
+            let d = (boxes[i].1.max(boxes[j].1) - boxes[i].0.min(boxes[j].0)).length();
+            let window = (0.25 * d * h * h).min(h * lengths[i].min(lengths[j]));
+            let e = &mut err[i * k + j];
+            *e += window;
+            worst = worst.max(*e / to_f(lengths, i, j));
+        }
+    }
+    worst
+}
+
+/// Each surface's (or union's) box: `(lo, hi)` of its pieces' ends.
+fn boxes(sw: &Sweeper) -> Vec<(DVec2, DVec2)> {
+    let mut b = vec![(DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)); sw.k];
+    for p in sw.pieces {
+        if let Some((lo, hi)) = b.get_mut(p.owner as usize) {
+            *lo = lo.min(p.a).min(p.b);
+            *hi = hi.max(p.a).max(p.b);
+        }
+    }
+    b
+}
+
 /// Give every entry at least [`FLOOR_SHARE`] of the `worst` estimate (in F units). A
 /// pair can see through a gap over a θ-window narrower than the sample spacing and miss
 /// it at both resolutions, so its own differences can be 0 while its error is not; such
 /// a window is of the size of the features that the sampling does resolve or smaller
 /// (a wall grazing a plate's face in tests/zero_thickness.rs: 0.12 of the worst
-/// estimate). The floor was the worst estimate itself, which gave most entries an
+/// estimate; windows larger than the worst estimate are [`add_hidden_window`]'s). The
+/// floor was the worst estimate itself, which gave most entries an
 /// estimate 100 times their error; at 0.2 it raises the median entry's by about 20%.
 fn raise_to_floor(k: usize, lengths: &[f64], err: &mut [f64], worst: f64) {
     for i in 0..k {
