@@ -300,9 +300,9 @@ const FLOOR_SHARE: f64 = 0.2;
 ///
 /// A pair can see each other through a gap that opens and closes again between two
 /// directions `h` apart: both samples, at either resolution, then hold the same
-/// sinusoid, the differences are 0, and no statistic of them sees the window (a
-/// proptest over random boxes of plates found such a window 2.6 times the largest
-/// estimate). The window is bounded all the same. It opens where two ends p, q swap in
+/// sinusoid, the differences are 0, and no statistic of them sees the window (in
+/// random boxes of plates such windows made the largest error up to 2.9 times the
+/// largest estimate). The window is bounded all the same. It opens where two ends p, q swap in
 /// ρ, on a line from surface i to surface j, so both lie in the box of the two
 /// surfaces, of diagonal D; its width is at most `|p − q| |θ − θ_pq|`, so over a
 /// window of length at most h it is at most `D h / 2`, and at most the smaller
