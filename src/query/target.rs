@@ -79,8 +79,6 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
         // strata on the same cut reuse it).
         let mut generation = 0usize;
         let mut checked: Option<(usize, f64)> = None;
-        // (cut generation, its last estimate, its sweep's price), one per cut.
-        let mut history: Vec<(usize, f64, f64)> = Vec::new();
         // The predicted cost of sweeping the cut, once per cut.
         let mut priced: Option<(usize, f64)> = None;
         let hull = scene.hull_points();
@@ -141,18 +139,6 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
                 }
             }
             if rounds == MAX_ROUNDS || spent > budget {
-                give_up = true;
-                break;
-            }
-            // The error of each cut measured so far and its sweep's price: when the
-            // rate at which finer cuts gain accuracy, against the rate at which their
-            // sweeps grow, says the cut that meets the target will not fit under the
-            // exact answer, measuring more only adds to what the exact answer costs.
-            match history.last_mut() {
-                Some(last) if last.0 == generation => *last = (generation, est.error, sweep),
-                _ => history.push((generation, est.error, sweep)),
-            }
-            if hopeless(&history, allowed, exact_cost - spent) {
                 give_up = true;
                 break;
             }
@@ -251,29 +237,6 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     Ok(())
 }
 
-/// Whether the cuts measured so far (`history`: per cut, its estimate and its sweep's
-/// price) say that the cut meeting `allowed` will cost more than `left` to sweep: over
-/// the last three cuts the estimate falls by `q` a cut and the sweep grows by `g`, so
-/// the target needs `ln(e / allowed) / ln q` more cuts and a sweep of `s · g` to that
-/// power. On band 4000 at 1e-3 the estimate fell from 3.1e-3 to 1.4e-3 over three cuts
-/// while their sweeps grew 22-fold, projecting a sweep fifty times the exact answer's:
-/// it measured three more cuts (7 ms) before finding the next one did not fit. A cut
-/// whose estimate did not fall (noise, or a cluster opened that hid its error) says
-/// nothing, and the query goes on.
-fn hopeless(history: &[(usize, f64, f64)], allowed: f64, left: f64) -> bool {
-    let [.., (_, e0, s0), _, (_, e, s)] = history else {
-        return false;
-    };
-    let q = (e0 / e).sqrt();
-    let g = (s / s0).sqrt();
-    if !(q > 1.0) || !(g > 1.0) || !(*e > allowed) || !s.is_finite() {
-        return false;
-    }
-    let cuts = (e / allowed).ln() / q.ln();
-    // In logarithms: the projected sweep s · g^cuts against what is left.
-    left <= 0.0 || s.ln() + cuts * g.ln() > left.ln()
-}
-
 /// Open the clusters of the cut that carry [`REFINE_SHARE`] of the attributed error
 /// `per_box` (at least one): they leave the cut, and their children enter it.
 fn open_largest_shares<D: AsRef<[u8]>>(
@@ -304,37 +267,4 @@ fn open_largest_shares<D: AsRef<[u8]>>(
         }
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::hopeless;
-
-    /// Band 4000 at 1e-3 (ns): estimates 3.1e-3, 4.2e-3, 1.4e-3 and sweeps of 0.01, 0.03
-    /// and 0.22 ms project a sweep far past the 84 ms left; the same cuts against a
-    /// target of 1.1e-3 (rel 1e-2) are a fraction of a cut away, and go on.
-    #[test]
-    fn a_target_many_cuts_away_whose_sweeps_grow_is_hopeless() {
-        let h = [(0, 3.1e-3, 1e4), (1, 4.2e-3, 3e4), (2, 1.4e-3, 2.2e5)];
-        assert!(hopeless(&h, 1.1e-4, 84e6));
-        assert!(!hopeless(&h, 1.1e-3, 84e6));
-        // Nothing left under the exact answer: hopeless whatever the rates.
-        assert!(hopeless(&h, 1.1e-3, 0.0));
-    }
-
-    /// Fewer than three cuts, an estimate that did not fall, sweeps that did not grow,
-    /// or a target already met say nothing.
-    #[test]
-    fn too_few_cuts_or_no_progress_say_nothing() {
-        assert!(!hopeless(&[], 1e-9, 1.0));
-        assert!(!hopeless(&[(0, 1e-2, 1e4), (1, 1e-3, 1e6)], 1e-9, 1.0));
-        let rising = [(0, 1e-3, 1e4), (1, 2e-3, 1e5), (2, 2e-3, 1e6)];
-        assert!(!hopeless(&rising, 1e-9, 1.0));
-        let flat_sweeps = [(0, 1e-2, 1e4), (1, 1e-3, 1e4), (2, 1e-4, 1e4)];
-        assert!(!hopeless(&flat_sweeps, 1e-9, 1.0));
-        let met = [(0, 1e-2, 1e4), (1, 1e-3, 1e5), (2, 1e-4, 1e6)];
-        assert!(!hopeless(&met, 1e-3, 1.0));
-        let nan = [(0, f64::NAN, 1e4), (1, 1e-3, 1e5), (2, 1e-4, 1e6)];
-        assert!(!hopeless(&nan, 1e-9, 1.0));
-    }
 }
