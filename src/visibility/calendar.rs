@@ -154,11 +154,31 @@ impl CalendarQueue {
             }
             // The list is newest first; stable on the queued order, equal keys keep it.
             self.now.reverse();
-            self.now.sort_by_key(|a| std::cmp::Reverse(a.0));
+            sort_decreasing_stable(&mut self.now);
         }
         let x = self.now.pop()?;
         self.nodes[x.1 as usize].state = IDLE;
         Some(x)
+    }
+}
+
+/// Sort by decreasing key, equal keys in their order: an insertion sort for the few
+/// entries a bucket holds (about eight), where the library's stable sort and its
+/// scratch buffer were a seventh of the plain exact sweep; larger buckets (swaps
+/// crowding at one κ) take the library's.
+fn sort_decreasing_stable(v: &mut [(u64, u32)]) {
+    if v.len() > 32 {
+        v.sort_by_key(|a| std::cmp::Reverse(a.0));
+        return;
+    }
+    for i in 1..v.len() {
+        let x = v[i];
+        let mut j = i;
+        while j > 0 && v[j - 1].0 < x.0 {
+            v[j] = v[j - 1];
+            j -= 1;
+        }
+        v[j] = x;
     }
 }
 
@@ -225,5 +245,24 @@ mod tests {
         }
         assert!(live.iter().all(Option::is_none));
         assert!(popped > 100);
+    }
+
+    /// The bucket sort is the library's stable sort by decreasing key, short and long.
+    #[test]
+    fn bucket_sort_is_stable_by_decreasing_key() {
+        let mut seed = 99u64;
+        for len in [0usize, 1, 2, 7, 8, 31, 32, 33, 200] {
+            let v: Vec<(u64, u32)> = (0..len as u32)
+                .map(|i| {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    ((seed >> 60) % 5, i)
+                })
+                .collect();
+            let mut want = v.clone();
+            want.sort_by_key(|a| std::cmp::Reverse(a.0));
+            let mut got = v;
+            sort_decreasing_stable(&mut got);
+            assert_eq!(got, want, "length {len}");
+        }
     }
 }

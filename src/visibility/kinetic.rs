@@ -295,7 +295,11 @@ impl KineticList {
         let mut ab = self.recompute();
         // Keys from here on: tan(θ − a).
         let b = (b - a).tan();
-        self.heap = CalendarQueue::new(b, n, n);
+        // One bucket per end: a stretch of band 4000 follows about 3 swaps per end, and
+        // at one bucket per 8 ends a bucket held 24 on average and more where they
+        // crowd, each pushed into a sorted vector and sorted again (one bucket per end:
+        // 62-68 -> 60-62 ms, five alternating pairs; same order, so the same bits).
+        self.heap = CalendarQueue::new(b, 8 * n, n);
         for k in 0..n - 1 {
             self.schedule(k, 0.0, b);
         }
