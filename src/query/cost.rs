@@ -16,6 +16,11 @@ pub(super) const NS_PER_SWAP: f64 = 120.0;
 /// Nanoseconds per end and per doubling of one per-direction sort-and-sweep (the cost
 /// of one sampled direction is `NS_PER_END_LOG · e · log₂ e` for `e` ends): measured
 /// 2.0 on band 4000, 16000 and the lattice in the same run (4.0 before the sort keys).
+/// Since the ends are sorted by buckets (`visibility/direction.rs`) the sort is linear,
+/// but clipping the intervals and the pass still make a direction cost 0.77–1.0 times
+/// what this predicts on band 4000, 16000 and the lattice (band 1000: 2.1, whose
+/// small beams pay fixed costs; `cost_calibration`, one run), so the form and the
+/// constant stay: only their ratio to the swap's decides.
 pub(super) const NS_PER_END_LOG: f64 = 2.0;
 /// Stretches per beam panel of the prediction: the sweep's own subdivision.
 const STRETCHES: usize = 16;

@@ -163,7 +163,7 @@ impl CalendarQueue {
 }
 
 /// Sort by decreasing key, equal keys in their order: an insertion sort for the few
-/// entries a bucket holds (about eight), where the library's stable sort and its
+/// entries a bucket holds, where the library's stable sort and its
 /// scratch buffer were a seventh of the plain exact sweep; larger buckets (swaps
 /// crowding at one κ) take the library's.
 fn sort_decreasing_stable(v: &mut [(u64, u32)]) {

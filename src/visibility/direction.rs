@@ -3,7 +3,8 @@
 //! At a direction θ the lines meeting S1' and S2' form one ρ-interval, the *beam*. What
 //! a cut puts on those lines is a set of ρ-intervals: exact occluder pieces with their
 //! transmittance, and approximated clusters with τ̄ at θ. `m(θ)` is then one sort and one
-//! pass in ρ, `O(k log k)` in what meets the beam: what the error estimate samples.
+//! pass in ρ, linear in what meets the beam (a bucket sort over the beam's ρ-range,
+//! [`sort_in_range`]): what the error estimate samples.
 
 use super::pieces::{CutBox, Piece, RequestPieces};
 use crate::geometry::tolerance::MIN_DENSITY;
