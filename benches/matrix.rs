@@ -6,7 +6,7 @@
 //!
 //! K = 40 is run at `max_error` 3e-4, where the p95 error against the exact pair values
 //! is below 1e-5 (the estimate bounds the worst entry; see the `goal_k40` test in
-//! tests/matrix.rs). The K = 400 scenes take seconds per run,
+//! tests/api/matrix.rs). The K = 400 scenes take seconds per run,
 //! so they are timed once each, outside criterion's sampling, at `max_error` 1e-3.
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -1,6 +1,6 @@
 //! The sampled matrix's estimate against the exact matrix on random boxes holding one
 //! to three two-sided plates and an occluder on a wall (the scenes of
-//! tests/zero_thickness.rs): per scene, the worst |error| over the largest estimate
+//! tests/api/zero_thickness.rs): per scene, the worst |error| over the largest estimate
 //! and over max_error; the entries above their own estimate; and the largest error
 //! beyond an entry's own estimate in units of the largest window hidden between two
 //! samples, `D h² / 4` over `2 A_i` with D the box's diagonal √2 (`matrix/integrate.rs`,

@@ -231,7 +231,7 @@ pub(super) fn cut_pieces<D: AsRef<[u8]>>(
 /// at most this multiple of |Ĉ| (band 16000: ε .03 11–13 ms instead of 18, ε .01
 /// 14–15 instead of 21). 1.5 also took band 4000's ε .03 (3.7 ms instead of 5.5,
 /// estimate 3.0e-3 instead of 2.2e-3 for a true error of 1.3e-3) but put the lattice's
-/// median estimate/true at 3.2 (`tests/target.rs`).
+/// median estimate/true at 3.2 (`tests/api/target.rs`).
 const FIRST_DRAWS_NOISE: f64 = 1.0;
 
 /// The paper's query: the cut by Γ < ε, integrated exactly (kinetic sweep), with the

@@ -1,6 +1,6 @@
 //! Tests of the visibility internals: the kinetic sweep against the panel sweep and
 //! against dense quadrature of the per-direction measure. The public form factor is
-//! tested in tests/exact.rs.
+//! tested in tests/api/exact.rs.
 
 use super::panel::integrate_exact;
 use super::*;

@@ -4,6 +4,9 @@
 //! directly.
 #![allow(dead_code)]
 
+pub mod cli;
+pub mod enclosure;
+
 use penumbra::geometry::{cross, DVec2, Segment};
 use penumbra::scene::generate::Rng;
 use penumbra::scene::SceneSegment;

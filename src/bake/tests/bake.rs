@@ -1,4 +1,4 @@
-//! Moved from tests/bake.rs: the two row paths against each other, and the layout
+//! Moved from tests/api/bake.rs: the two row paths against each other, and the layout
 //! check of a hierarchy given to the bake as built.
 
 use super::{bake_hierarchy, translucent_cloud};

@@ -1,4 +1,4 @@
-//! Moved from tests/hierarchy.rs: the split rule's invariants (`assert_built_with`) on
+//! Moved from tests/api/hierarchy.rs: the split rule's invariants (`assert_built_with`) on
 //! random and degenerate scenes, determinism, and the figures of the validation scene.
 
 use crate::bake::{Hierarchy, HierarchyParams};

@@ -1,5 +1,5 @@
-//! Tests of the bake's internals (its public surface is tested in tests/bake.rs,
-//! tests/bake_stream.rs and tests/hierarchy.rs).
+//! Tests of the bake's internals (its public surface is tested in tests/api/bake.rs,
+//! tests/api/bake_stream.rs and tests/api/hierarchy.rs).
 
 mod bake;
 mod density;

@@ -1,4 +1,4 @@
-//! Moved from tests/bake_stream.rs: the streamed bake at every block size of its second
+//! Moved from tests/api/bake_stream.rs: the streamed bake at every block size of its second
 //! pass, and plans built from a hierarchy as given, refused by the streamed writer.
 
 use crate::bake::tables::RowPath;

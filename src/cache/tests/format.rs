@@ -1,9 +1,9 @@
-//! Moved from tests/cache_format.rs (they need the synthetic caches of
+//! Moved from tests/api/cache_format.rs (they need the synthetic caches of
 //! `cache::synthetic`, which are test-only): round trips and determinism at many
 //! shapes, the section layout and accessors field by field, the atomic write and the
 //! cost of open. The other positive rules of `formats/cache.md` (golden file, prefix
 //! layout, newer minor, stale scene, alignment, commands) are tested through the
-//! public API in tests/cache_format.rs.
+//! public API in tests/api/cache_format.rs.
 
 use crate::bake::Baked;
 use crate::cache::synthetic::{synthetic, SyntheticSpec};
@@ -11,7 +11,7 @@ use crate::cache::{self, AlignedBytes, Cache, CacheError};
 use crate::scene::SceneSegment;
 use std::path::{Path, PathBuf};
 
-/// The golden bake of tests/cache_format.rs, read back from the committed golden file
+/// The golden bake of tests/api/cache_format.rs, read back from the committed golden file
 /// (`golden_file_small_v1` there checks that the file is exactly the bytes of that
 /// bake, built field by field).
 fn small() -> Baked {
@@ -287,7 +287,7 @@ fn atomic_write() {
     );
 
     // A folder where the file should be: refused by name (it is not a regular file,
-    // tests/bake_stream.rs has the other kinds), no temp file.
+    // tests/api/bake_stream.rs has the other kinds), no temp file.
     let e = cache::write(&d.join("deeper"), &small()).unwrap_err();
     assert!(matches!(e, CacheError::NotRegularFile { .. }), "{e}");
     assert!(e.to_string().contains("deeper"), "{e}");

@@ -345,7 +345,7 @@ fn boxes(sw: &Sweeper) -> Vec<(DVec2, DVec2)> {
 /// pair can see through a gap over a θ-window narrower than the sample spacing and miss
 /// it at both resolutions, so its own differences can be 0 while its error is not; such
 /// a window is of the size of the features that the sampling does resolve or smaller
-/// (a wall grazing a plate's face in tests/zero_thickness.rs: 0.12 of the worst
+/// (a wall grazing a plate's face in tests/api/zero_thickness.rs: 0.12 of the worst
 /// estimate; windows larger than the worst estimate are [`add_hidden_window`]'s). The
 /// floor was the worst estimate itself, which gave most entries an
 /// estimate 100 times their error; at 0.2 it raises the median entry's by about 20%.

@@ -1,5 +1,5 @@
 //! Tests of the matrix's internals: the closed-form θ-integrals. The matrix itself is
-//! tested against independent references through the public API in tests/matrix.rs.
+//! tested against independent references through the public API in tests/api/matrix.rs.
 
 use super::integrate::{interval_integral, sinusoid_integral};
 use crate::geometry::DVec2;

@@ -1,6 +1,6 @@
 //! The query through the cache (docs/design.md §5) against the exact form factor.
 
-mod support;
+use crate::support;
 
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};

@@ -1,8 +1,7 @@
 //! Radiosity against closed forms: the furnace, two facing plates, ρ = 0, and the
 //! energy balance of a closed enclosure.
 
-#[path = "support/enclosure.rs"]
-mod enclosure;
+use crate::support::enclosure;
 
 use enclosure::box_walls;
 use penumbra::enclosure::matrix::{self, Enforce, MatrixOptions, Method};

@@ -2,8 +2,7 @@
 //! `scenes/vs2/` were written for these tests; the truths are View2D's record rules (from
 //! its manual and reader), the file's own vertices, and closed forms (crossed strings).
 
-#[path = "support/cli.rs"]
-mod cli;
+use crate::support::cli;
 
 use penumbra::scene::vs2::{self as import, convert, parse_vs2, ImportError};
 use penumbra::scene::{load_any, parse, LineError, Scene};

@@ -2,8 +2,6 @@
 //! estimate (docs/design.md §5.1): the target is met, the estimate stays below it when
 //! the query stops by it, and every bad target is refused.
 
-mod support;
-
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
 use penumbra::geometry::{DVec2, Segment};

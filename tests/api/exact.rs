@@ -1,6 +1,6 @@
 //! The exact form factor against independent truths (docs/design.md §2).
 
-mod support;
+use crate::support;
 
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::scene::SceneSegment;

@@ -1,8 +1,7 @@
 //! The binary against a hostile user: outputs that are inputs, failing standard output,
 //! bad usage and wrong kinds of files. Each test pins one defect that was reproduced.
 
-#[path = "support/cli.rs"]
-mod cli;
+use crate::support::cli;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};

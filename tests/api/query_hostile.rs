@@ -2,7 +2,7 @@
 //! changes anywhere in a small cache, checked by `open` only (not `verify`), then
 //! queried at several ε.
 
-mod support;
+use crate::support;
 
 use penumbra::bake::{bake, BakeParams};
 use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};

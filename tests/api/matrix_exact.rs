@@ -2,8 +2,7 @@
 //! exact pair integral of `penumbra ff` (`visibility::form_factor`) entry by entry,
 //! crossed strings, closure, and the zero-thickness rules of formats/scene.md.
 
-#[path = "support/enclosure.rs"]
-mod enclosure;
+use crate::support::enclosure;
 
 use enclosure::{box_walls, random_segments};
 use penumbra::enclosure::matrix::{self, Matrix, MatrixOptions, Method};

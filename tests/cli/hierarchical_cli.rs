@@ -1,8 +1,7 @@
 //! `penumbra solve --hierarchical` from the command line: the outputs of `solve` plus
 //! the solve's own figures, and its refusals as one located `error:` line.
 
-#[path = "support/cli.rs"]
-mod cli;
+use crate::support::cli;
 
 use std::path::PathBuf;
 

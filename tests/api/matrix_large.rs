@@ -1,8 +1,7 @@
 //! Large matrices: the sparse Matrix Market output read back against the dense NumPy
 //! output, and the up-front refusal of a matrix too large to hold dense.
 
-#[path = "support/enclosure.rs"]
-mod enclosure;
+use crate::support::enclosure;
 
 use enclosure::{box_walls, random_segments};
 use penumbra::enclosure::matrix::{self, Matrix, MatrixError, MatrixOptions, MAX_SURFACES};

@@ -2,8 +2,7 @@
 //! `penumbra ff` fails with one line on stderr, `error: FILE:LINE:COLUMN: message`, and a
 //! non-zero exit status; a missing file names its path.
 
-#[path = "support/cli.rs"]
-mod cli;
+use crate::support::cli;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

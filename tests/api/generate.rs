@@ -3,8 +3,7 @@
 //! by the batch parser, and the binary's refusals (one `error:` line, exit 1, nothing
 //! written).
 
-#[path = "support/cli.rs"]
-mod cli;
+use crate::support::cli;
 
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::scene::generate::{

@@ -1,8 +1,7 @@
 //! The all-pairs view-factor matrix against independent truths: the exact pair
 //! integral (`visibility::form_factor`), crossed strings, reciprocity and closure.
 
-#[path = "support/enclosure.rs"]
-mod enclosure;
+use crate::support::enclosure;
 
 use enclosure::{box_walls, random_segments};
 use penumbra::enclosure::matrix::{self, Enforce, Matrix, MatrixError, MatrixOptions, Method};

@@ -1,5 +1,5 @@
 //! The sampled matrix's error estimate against the exact matrix (the kinetic sweep of
-//! line space, which equals the pair-by-pair `ff` to 1e-12: tests/matrix_exact.rs).
+//! line space, which equals the pair-by-pair `ff` to 1e-12: tests/api/matrix_exact.rs).
 //!
 //! Issue 14: the estimate was 10 to 100 times the true error (asked 1e-4, the worst
 //! entry erred by 7e-6), so the refinement took 2 to 4 times the directions it needed.

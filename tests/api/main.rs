@@ -1,0 +1,30 @@
+//! Integration tests of the library's public API (and of the binary where a topic needs both).
+//!
+//! One test binary with a module per topic, so that `cargo test` links two integration
+//! binaries instead of one per file (each topic's own doc says what it pins).
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod bake;
+mod bake_stream;
+mod building;
+mod cache_format;
+mod closure;
+mod design_doc;
+mod exact;
+mod generate;
+mod hierarchy;
+mod import;
+mod matrix;
+mod matrix_estimate;
+mod matrix_exact;
+mod matrix_large;
+mod query;
+mod query_hostile;
+mod radiosity;
+mod scene_format;
+mod sweep;
+mod target;
+mod view2d_files;
+mod zero_thickness;
