@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Every test of the project, from a fresh clone: this is the README's test command and
+# exactly what CI runs (.ci/run). Each step says what it checks; the first failure stops
+# the run with a non-zero status.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+step() { printf '\n== %s\n' "$*"; }
+
+step "Rust: unit, integration and doc tests"
+cargo test --release
