@@ -82,9 +82,11 @@ pub fn run(args: Args) -> super::Result<()> {
     let located =
         |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));
     // Check the solve's own parameters before the (possibly long) matrix.
-    if !(args.tol > 0.0 && args.tol.is_finite()) {
-        return Err(located(&radiosity::SolveError::BadTolerance(args.tol)));
-    }
+    let sopts = SolveOptions {
+        tol: args.tol,
+        ..Default::default()
+    };
+    sopts.check().map_err(|e| located(&e))?;
     if args.hierarchical {
         return run_hierarchical(&args, &scene, pending);
     }
@@ -106,10 +108,6 @@ pub fn run(args: Args) -> super::Result<()> {
     })
     .map_err(|e| located(&e))?;
     super::matrix::warn_if_not_closed(&args.scene, &scene, &m);
-    let sopts = SolveOptions {
-        tol: args.tol,
-        ..Default::default()
-    };
     let sol = radiosity::solve_scene(&scene, &m, &sopts).map_err(|e| located(&e))?;
     let report = SolutionReport {
         scene: &scene,
@@ -131,13 +129,22 @@ pub fn run(args: Args) -> super::Result<()> {
     } else {
         format!("{} iterations", sol.iterations)
     };
+    let twice = if sol.counted_twice > 0.0 {
+        format!(
+            ", counted twice (surfaces lying on one another facing the same way) {}",
+            num(sol.counted_twice)
+        )
+    } else {
+        String::new()
+    };
     let summary = format!(
-        "{} surfaces; residual {:e} ({method}; error bound {:e}); emitted {}, absorbed by surfaces {}; energy unaccounted for {:e} of emitted",
+        "{} surfaces; residual {:e} ({method}; error bound {:e}); emitted {}, absorbed by surfaces {}, reached no surface (taken by occluders or backs of surfaces, or escaped) {}{twice}; energy unaccounted for {:e} of emitted",
         sol.names.len(),
         sol.residual,
         sol.error_bound,
-        sol.emitted(),
-        sol.absorbed(),
+        num(sol.emitted()),
+        num(sol.absorbed()),
+        num(sol.lost),
         sol.imbalance
     );
     if args.json {
@@ -182,7 +189,7 @@ fn run_hierarchical(
     commit_all(writes)?;
     let b = &h.balance;
     let summary = format!(
-        "{} surfaces; hierarchical: {} elements, {} clusters, {} links ({:.1} per element; visibility from tables {}, rays {}, exact {}, clear {}), {:.1} MB, {:.2} s ({} passes, {} sweeps); estimated error {:.2e} of the brightest non-emitter ({:e}); emitted {}, absorbed by surfaces {}, by occluders {}, escaped {}; unaccounted for {:e} of emitted",
+        "{} surfaces; hierarchical: {} elements, {} clusters, {} links ({:.1} per element; visibility from tables {}, rays {}, exact {}, clear {}), {:.1} MB, {:.2} s ({} passes, {} sweeps); estimated error {:.2e} of the brightest non-emitter ({:e}); emitted {}, absorbed by surfaces {}, by occluders {}, by backs of surfaces {}, escaped {}{}; unaccounted for {:e} of emitted (allowed {:.1e})",
         sol.names.len(),
         h.elements,
         h.clusters,
@@ -198,11 +205,18 @@ fn run_hierarchical(
         h.iterations,
         h.error_estimate,
         h.reference,
-        b.emitted,
-        b.absorbed_surfaces,
-        b.absorbed_occluders,
-        b.escaped,
-        b.imbalance()
+        num(b.emitted),
+        num(b.absorbed_surfaces),
+        num(b.absorbed_occluders),
+        num(b.backs),
+        num(b.escaped),
+        if b.counted_twice > 0.0 {
+            format!(", counted twice {}", num(b.counted_twice))
+        } else {
+            String::new()
+        },
+        b.imbalance(),
+        b.allowance
     );
     if args.json {
         out_bytes(&Json.render(&report))?;
@@ -213,4 +227,15 @@ fn run_hierarchical(
         eprintln!("{summary}");
     }
     Ok(())
+}
+
+/// A flux for the summary line: plain decimals where they are short, scientific
+/// notation for the very small and very large (a rounding residue of 1e-33 or a flux
+/// of 1e308 would otherwise print dozens or hundreds of digits).
+fn num(x: f64) -> String {
+    if x == 0.0 || (x.abs() >= 1e-4 && x.abs() < 1e15) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }

@@ -13,7 +13,7 @@
 //! tolerance, `|Σ A_i (B_i − E_i − ρ_i H_i)| <= tol Σ A_i E_i`, and every B and H is finite.
 
 use crate::enclosure::matrix::{surface_groups, Matrix};
-use crate::scene::Scene;
+use crate::scene::{Scene, SegmentFault, Surface, SurfaceFault};
 
 /// How to iterate.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,8 +30,76 @@ pub struct SolveOptions {
 /// Default relative tolerance of the residual.
 pub const DEFAULT_TOL: f64 = 1e-10;
 
+/// The smallest tolerance either solve accepts: f64's rounding, `2^-52`. The balance
+/// is summed in compensated arithmetic, so it can close that tightly; tighter, no
+/// answer could be checked ([`SolveError::ToleranceBelowRounding`]).
+pub const MIN_TOL: f64 = f64::EPSILON;
+
+/// The tolerance's own check, before any work: positive, finite, not below rounding.
+pub(crate) fn check_tol(tol: f64) -> Result<(), SolveError> {
+    if !(tol > 0.0 && tol.is_finite()) {
+        return Err(SolveError::BadTolerance(tol));
+    }
+    if tol < MIN_TOL {
+        return Err(SolveError::ToleranceBelowRounding(tol));
+    }
+    Ok(())
+}
+
+/// The scene's own check, before any work, shared by both solves: every segment valid
+/// ([`crate::scene::SceneSegment::check`]), every surface valid ([`Surface::check`]),
+/// no segment twice a surface. A scene read from a file always passes; one built from
+/// its public fields may not.
+pub(crate) fn check_scene(scene: &Scene) -> Result<(), SolveError> {
+    for (index, s) in scene.segments.iter().enumerate() {
+        s.check()
+            .map_err(|fault| SolveError::Segment { index, fault })?;
+    }
+    let mut first_on = vec![usize::MAX; scene.segments.len()];
+    for (index, s) in scene.surfaces.iter().enumerate() {
+        s.check(index, scene)
+            .map_err(|fault| surface_error(index, s, fault))?;
+        let first = &mut first_on[s.segment];
+        if *first != usize::MAX {
+            return Err(SolveError::SharedSegment {
+                index,
+                name: s.name.clone(),
+                segment: s.segment,
+                first: *first,
+            });
+        }
+        *first = index;
+    }
+    Ok(())
+}
+
+/// The error of surface `index` for `fault`, with the variants the solves always had.
+fn surface_error(index: usize, s: &Surface, fault: SurfaceFault) -> SolveError {
+    let name = s.name.clone();
+    match fault {
+        SurfaceFault::Reflectance(value) => SolveError::Reflectance { index, name, value },
+        SurfaceFault::Emission(value) => SolveError::Emission { index, name, value },
+        SurfaceFault::FluxOverflow { emission, length } => SolveError::FluxOverflow {
+            index,
+            name,
+            emission,
+            length,
+        },
+        fault => SolveError::Surface { index, name, fault },
+    }
+}
+
 /// Up to this many surfaces the system is solved directly (O(K³) work, K² memory).
 pub const DIRECT_MAX: usize = 2000;
+
+impl SolveOptions {
+    /// The options' own check, before any work (the solve repeats it): the tolerance
+    /// positive, finite and not below [`MIN_TOL`]. A caller that computes the matrix
+    /// first checks here so that a bad tolerance is refused before the long part.
+    pub fn check(&self) -> Result<(), SolveError> {
+        check_tol(self.tol)
+    }
+}
 
 impl Default for SolveOptions {
     fn default() -> Self {
@@ -67,6 +135,16 @@ pub struct Solution {
     /// the emitted flux the solution leaves unaccounted for (leaving flux minus emitted and
     /// reflected flux). At most `tol` in absolute value in every `Ok` solution.
     pub imbalance: f64,
+    /// Flux that leaves the surfaces and reaches no surface's front: taken by
+    /// occluders or by the backs of surfaces, or escaped through the scene's openings.
+    /// Dense: `Σ A_i B_i (1 − Σ_j F_ij)` over the rows that sum to at most 1.
+    pub lost: f64,
+    /// Flux received twice, where surfaces lying on one another face the same way and
+    /// each sees its front half-space (formats/scene.md S-OVERLAP). Dense:
+    /// `Σ A_i B_i (Σ_j F_ij − 1)` over the rows that sum to more than 1. With them the
+    /// summary adds up: `emitted = absorbed + lost − counted_twice`, to the imbalance
+    /// and the matrix's error.
+    pub counted_twice: f64,
     /// Gauss–Seidel sweeps done (0 for a direct solve).
     pub iterations: usize,
 }
@@ -154,8 +232,9 @@ pub enum SolveError {
         reflectance: f64,
     },
 
-    /// A view factor is not a finite number (NaN or infinite): the matrix is broken.
-    #[error("view factor from surface {} to surface {} is {value}, not a finite number", row + 1, col + 1)]
+    /// A view factor is not a finite number in [0, 1] (NaN, infinite, negative or above
+    /// 1 by more than its error estimate): the matrix is broken.
+    #[error("view factor from surface {} to surface {} is {value}, not a finite number in [0, 1]", row + 1, col + 1)]
     BadViewFactor {
         /// 0-based row (emitter; numbered from 1 in the message).
         row: usize,
@@ -183,6 +262,58 @@ pub enum SolveError {
     /// The tolerance must be a positive finite number, e.g. 1e-10.
     #[error("tolerance {0} must be a positive finite number (e.g. 1e-10)")]
     BadTolerance(f64),
+
+    /// The tolerance is below the rounding of f64 ([`MIN_TOL`]): no balance or
+    /// residual can be checked that tightly, so the solve would run and then refuse.
+    #[error("tolerance {0:e} is below the rounding of f64 (the smallest that can be checked is {MIN_TOL:e}); use 1e-15 or more")]
+    ToleranceBelowRounding(f64),
+
+    /// A segment of the scene is not valid (a scene built from its public fields
+    /// rather than read from a file).
+    #[error("segment {} of the scene: {fault}", index + 1)]
+    Segment {
+        /// 0-based index in `Scene::segments` (numbered from 1 in the message).
+        index: usize,
+        /// What is wrong.
+        fault: SegmentFault,
+    },
+
+    /// A surface of the scene breaks a rule of the scene format (see
+    /// [`Surface::check`]) other than those with their own variant.
+    #[error("surface {} ({name}): {fault}", index + 1)]
+    Surface {
+        /// 0-based index in `Scene::surfaces` (numbered from 1 in the message).
+        index: usize,
+        /// The surface's name.
+        name: String,
+        /// What is wrong.
+        fault: SurfaceFault,
+    },
+
+    /// Two surfaces name one segment: each segment is at most one surface (a
+    /// two-sided plate is two segments, one each way).
+    #[error("surface {} ({name}) is on segment {}, which surface {} already is: each segment is at most one surface", index + 1, segment + 1, first + 1)]
+    SharedSegment {
+        /// 0-based index of the second surface.
+        index: usize,
+        /// Its name.
+        name: String,
+        /// The segment (0-based).
+        segment: usize,
+        /// 0-based index of the first surface on it.
+        first: usize,
+    },
+
+    /// A length of the matrix is not a positive finite number.
+    #[error("surface {} ({name}): length {value} must be a positive finite number", index + 1)]
+    BadLength {
+        /// 0-based index of the surface (numbered from 1 in the message).
+        index: usize,
+        /// The surface's name.
+        name: String,
+        /// The length given.
+        value: f64,
+    },
 
     /// The inputs do not fit the matrix (one emission and reflectance per surface).
     #[error("{what}: {got} values for {want} surfaces")]
@@ -226,13 +357,28 @@ pub fn solve(
     for (what, got) in [
         ("emission", emission.len()),
         ("reflectance", reflectance.len()),
+        ("lengths", m.lengths.len()),
     ] {
         if got != k {
             return Err(SolveError::Shape { what, got, want: k });
         }
     }
-    if !(opts.tol > 0.0 && opts.tol.is_finite()) {
-        return Err(SolveError::BadTolerance(opts.tol));
+    if m.f.len() != k * k {
+        return Err(SolveError::Shape {
+            what: "view factors (K × K)",
+            got: m.f.len(),
+            want: k * k,
+        });
+    }
+    check_tol(opts.tol)?;
+    for (i, &l) in m.lengths.iter().enumerate() {
+        if !(l > 0.0 && l.is_finite()) {
+            return Err(SolveError::BadLength {
+                index: i,
+                name: m.names[i].clone(),
+                value: l,
+            });
+        }
     }
     for i in 0..k {
         let name = || m.names[i].clone();
@@ -254,7 +400,18 @@ pub fn solve(
     if emission.iter().all(|&e| e == 0.0) {
         return Err(SolveError::NoEmitter);
     }
-    if let Some(x) = m.f.iter().position(|v| !v.is_finite()) {
+    // An entry may stray from [0, 1] by its own error estimate (the sampled path's
+    // differences), never further.
+    let slack = |x: usize| {
+        1e-12
+            + m.error_estimate
+                .get(x)
+                .filter(|e| e.is_finite())
+                .map_or(0.0, |e| e.abs())
+    };
+    if let Some(x) = (0..m.f.len())
+        .find(|&x| !(m.f[x].is_finite() && m.f[x] >= -slack(x) && m.f[x] <= 1.0 + slack(x)))
+    {
         return Err(SolveError::BadViewFactor {
             row: x / k,
             col: x % k,
@@ -309,6 +466,22 @@ pub fn solve(
         return Err(overflow(i, "total emitted flux"));
     }
     let imbalance = unaccounted.value() / emitted.value();
+    let (mut lost, mut counted_twice) = (0.0, 0.0);
+    for i in 0..k {
+        let row: f64 = m.f[i * k..(i + 1) * k].iter().sum();
+        let leaving = m.lengths[i] * b[i];
+        // Within rounding and the entries' errors of 1, a row closes: what it lacks
+        // or has over is lost, not counted twice.
+        let slack = 1e-9
+            + m.error_estimate
+                .get(i * k..(i + 1) * k)
+                .map_or(0.0, |e| e.iter().filter(|x| x.is_finite()).sum::<f64>());
+        if row <= 1.0 + slack {
+            lost += leaving * (1.0 - row);
+        } else {
+            counted_twice += leaving * (row - 1.0);
+        }
+    }
     let sol = Solution {
         names: m.names.clone(),
         lengths: m.lengths.clone(),
@@ -319,6 +492,8 @@ pub fn solve(
         residual,
         error_bound: bound_of(residual),
         imbalance,
+        lost,
+        counted_twice,
         iterations,
     };
     let max_b = sol.radiosity.iter().cloned().fold(0.0, f64::max);
@@ -481,81 +656,84 @@ fn gauss_seidel(
     }
 }
 
+/// The unknowns of a scene's radiosity: one per surface, and one per union of surfaces
+/// combined with `combine=` (formats/scene.md, S-COMBINE), whose members share one
+/// radiosity. Both solves solve this one model (docs/design.md §11): a union is one
+/// surface of the enclosure, as its row and column of the matrix say (the union's row
+/// is the length-weighted mean of its members' rows, which is the view factor of a
+/// surface that leaves one radiosity over all of its length).
+pub(crate) struct Unions {
+    /// Per surface: its union (numbered from 0 in order of first member).
+    pub group: Vec<usize>,
+    /// Per union: the summed length, and the length-weighted means of emission and
+    /// reflectance (exactly the members' value when they all have the same one).
+    pub len: Vec<f64>,
+    pub e: Vec<f64>,
+    pub rho: Vec<f64>,
+}
+
+impl Unions {
+    /// The unions of a scene that passed [`check_scene`].
+    pub(crate) fn of(scene: &Scene) -> Unions {
+        let group = surface_groups(scene);
+        let g = group.iter().map(|&x| x + 1).max().unwrap_or(0);
+        let (mut e, mut rho, mut len) = (vec![0.0; g], vec![0.0; g], vec![0.0; g]);
+        // Per union: `Some(Some(v))` while every member so far has the value v.
+        let mut same_e: Vec<Option<Option<f64>>> = vec![Some(None); g];
+        let mut same_r: Vec<Option<Option<f64>>> = vec![Some(None); g];
+        for (s, &u) in scene.surfaces.iter().zip(&group) {
+            let l = scene.segments[s.segment].seg.length();
+            e[u] += l * s.emission;
+            rho[u] += l * s.reflectance;
+            len[u] += l;
+            // All members equal so far: the mean is that value, exactly (a
+            // length-weighted mean of equal values rounds, 0.8 to 0.8000000000000002).
+            same_e[u] = match same_e[u] {
+                Some(None) => Some(Some(s.emission)),
+                Some(Some(v)) if v == s.emission => Some(Some(v)),
+                _ => None,
+            };
+            same_r[u] = match same_r[u] {
+                Some(None) => Some(Some(s.reflectance)),
+                Some(Some(v)) if v == s.reflectance => Some(Some(v)),
+                _ => None,
+            };
+        }
+        for u in 0..g {
+            if len[u] > 0.0 {
+                e[u] /= len[u];
+                rho[u] /= len[u];
+            }
+            if let Some(Some(v)) = same_e[u] {
+                e[u] = v;
+            }
+            if let Some(Some(v)) = same_r[u] {
+                rho[u] = v;
+            }
+        }
+        Unions { group, len, e, rho }
+    }
+
+    /// Number of unions (unknowns).
+    pub(crate) fn count(&self) -> usize {
+        self.len.len()
+    }
+}
+
 /// Solve on a scene's surfaces with `m = matrix::compute_scene(scene, ..)`. A combined
-/// surface takes the length-weighted means of its members' emission and reflectance
-/// (exactly the members' value when they all have the same). Refuses what [`solve`]
-/// refuses, and a surface whose emission × length overflows f64.
+/// surface is one unknown ([`Unions`]): its members' emission and reflectance are
+/// length-weighted into one. Refuses what [`solve`] refuses, and a scene that does not
+/// pass the scene check (segments, surfaces, `combine`).
 pub fn solve_scene(scene: &Scene, m: &Matrix, opts: &SolveOptions) -> Result<Solution, SolveError> {
-    let groups = surface_groups(scene);
-    let g = m.k();
-    let mut e = vec![0.0; g];
-    let mut r = vec![0.0; g];
-    let mut len = vec![0.0; g];
-    // Per group: `Some(Some(v))` while every member so far has the value v.
-    let mut same_e: Vec<Option<Option<f64>>> = vec![Some(None); g];
-    let mut same_r: Vec<Option<Option<f64>>> = vec![Some(None); g];
-    // Check members first, so that the message names the surface of the file.
-    for (i, s) in scene.surfaces.iter().enumerate() {
-        if !(s.reflectance >= 0.0 && s.reflectance < 1.0) {
-            return Err(SolveError::Reflectance {
-                index: i,
-                name: s.name.clone(),
-                value: s.reflectance,
-            });
-        }
-        if !(s.emission >= 0.0 && s.emission.is_finite()) {
-            return Err(SolveError::Emission {
-                index: i,
-                name: s.name.clone(),
-                value: s.emission,
-            });
-        }
-        let Some(grp) = groups.get(i).copied().filter(|&x| x < g) else {
-            return Err(SolveError::Shape {
-                what: "surface groups",
-                got: groups.len(),
-                want: g,
-            });
-        };
-        let l = scene
-            .segments
-            .get(s.segment)
-            .map_or(0.0, |x| x.seg.length());
-        if !(l * s.emission).is_finite() {
-            return Err(SolveError::FluxOverflow {
-                index: i,
-                name: s.name.clone(),
-                emission: s.emission,
-                length: l,
-            });
-        }
-        e[grp] += l * s.emission;
-        r[grp] += l * s.reflectance;
-        len[grp] += l;
-        // A group's members all equal so far: its mean is that value, exactly (a
-        // length-weighted mean of equal values rounds, 0.8 to 0.8000000000000002).
-        same_e[grp] = match same_e[grp] {
-            Some(None) => Some(Some(s.emission)),
-            Some(Some(v)) if v == s.emission => Some(Some(v)),
-            _ => None,
-        };
-        same_r[grp] = match same_r[grp] {
-            Some(None) => Some(Some(s.reflectance)),
-            Some(Some(v)) if v == s.reflectance => Some(Some(v)),
-            _ => None,
-        };
+    check_tol(opts.tol)?;
+    check_scene(scene)?;
+    let unions = Unions::of(scene);
+    if unions.count() != m.k() {
+        return Err(SolveError::Shape {
+            what: "surface groups",
+            got: unions.count(),
+            want: m.k(),
+        });
     }
-    for x in 0..g {
-        if len[x] > 0.0 {
-            e[x] /= len[x];
-            r[x] /= len[x];
-        }
-        if let Some(Some(v)) = same_e[x] {
-            e[x] = v;
-        }
-        if let Some(Some(v)) = same_r[x] {
-            r[x] = v;
-        }
-    }
-    solve(m, &e, &r, opts)
+    solve(m, &unions.e, &unions.rho, opts)
 }

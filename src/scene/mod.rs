@@ -36,8 +36,8 @@ pub use lines::{LineError, Location, MAX_FILE_BYTES, MAX_LINE_BYTES};
 pub(crate) use lines::{Lines, TextLine};
 pub use load::{load, load_any};
 pub use model::{
-    check_segment, Scene, SceneSegment, SegmentFault, Surface, IN_MEMORY, MAX_ABS_COORDINATE,
-    MAX_NAME_BYTES, MAX_SEGMENTS,
+    check_segment, Scene, SceneSegment, SegmentFault, Surface, SurfaceFault, IN_MEMORY,
+    MAX_ABS_COORDINATE, MAX_NAME_BYTES, MAX_SEGMENTS,
 };
 pub(crate) use number::parse_number;
 pub use parse::{parse, parse_with_limits, Limits, FORMAT_VERSION};

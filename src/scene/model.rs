@@ -114,6 +114,124 @@ impl Surface {
     pub fn default_name(number: usize) -> String {
         format!("surface{number}")
     }
+
+    /// Whether the surface, number `index` of `scene.surfaces`, can be solved on, and if
+    /// not the first rule it breaks: the rules of formats/scene.md §8 that a scene read
+    /// from a file always keeps, checked again for a scene built from its public fields
+    /// (its segment is in the scene and opaque, `0 <= ρ < 1`, `E >= 0` finite, `E × L`
+    /// finite, `combine` names an earlier surface that is not itself combined). Whether
+    /// its segment's coordinates are valid is [`SceneSegment::check`]'s question.
+    pub fn check(&self, index: usize, scene: &Scene) -> Result<(), SurfaceFault> {
+        let Some(seg) = scene.segments.get(self.segment) else {
+            return Err(SurfaceFault::NoSegment {
+                segment: self.segment,
+                segments: scene.segments.len(),
+            });
+        };
+        if seg.t != 0.0 {
+            return Err(SurfaceFault::NotOpaque(seg.t));
+        }
+        if !(self.reflectance >= 0.0 && self.reflectance < 1.0) {
+            return Err(SurfaceFault::Reflectance(self.reflectance));
+        }
+        if !(self.emission >= 0.0 && self.emission.is_finite()) {
+            return Err(SurfaceFault::Emission(self.emission));
+        }
+        let length = seg.seg.length();
+        if !(length * self.emission).is_finite() {
+            return Err(SurfaceFault::FluxOverflow {
+                emission: self.emission,
+                length,
+            });
+        }
+        if let Some(into) = self.combine {
+            match scene.surfaces.get(into) {
+                Some(target) if into < index => {
+                    if let Some(root) = target.combine {
+                        return Err(SurfaceFault::CombineChain { into, root });
+                    }
+                }
+                _ => {
+                    return Err(SurfaceFault::Combine {
+                        into,
+                        surfaces: scene.surfaces.len(),
+                    })
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why a surface cannot be solved on ([`Surface::check`]). Indices are 0-based; the
+/// messages number surfaces and segments from 1, as the file's default names do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SurfaceFault {
+    /// `segment` is not an index of the scene's `segments`.
+    NoSegment {
+        /// The index given.
+        segment: usize,
+        /// How many segments the scene has.
+        segments: usize,
+    },
+    /// The surface's segment lets light through (S-OPAQUE): a surface is opaque.
+    NotOpaque(f64),
+    /// The reflectance is outside [0, 1).
+    Reflectance(f64),
+    /// The emission is negative, infinite or NaN.
+    Emission(f64),
+    /// `emission × length` overflows f64 (S-FLUX).
+    FluxOverflow {
+        /// The emission.
+        emission: f64,
+        /// The segment's length.
+        length: f64,
+    },
+    /// `combine` is not the index of an earlier surface (S-COMBINE).
+    Combine {
+        /// The index given.
+        into: usize,
+        /// How many surfaces the scene has.
+        surfaces: usize,
+    },
+    /// `combine` names a surface that is itself combined into a third (S-COMBINE).
+    CombineChain {
+        /// The index given.
+        into: usize,
+        /// The surface it is combined into, which to name instead.
+        root: usize,
+    },
+}
+
+impl fmt::Display for SurfaceFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            SurfaceFault::NoSegment { segment, segments } => write!(
+                f,
+                "its segment index {segment} is not in the scene (it has {segments} segments, indexed from 0)"
+            ),
+            SurfaceFault::NotOpaque(t) => {
+                write!(f, "its segment has transmittance {t}; a surface must be opaque (t = 0)")
+            }
+            SurfaceFault::Reflectance(r) => write!(f, "reflectance {r} must be in [0, 1)"),
+            SurfaceFault::Emission(e) => write!(f, "emission {e} must be a finite number >= 0"),
+            SurfaceFault::FluxOverflow { emission, length } => write!(
+                f,
+                "emission {emission:e} × length {length:e} overflows f64; scale the emission or the lengths down"
+            ),
+            SurfaceFault::Combine { into, surfaces } => write!(
+                f,
+                "combine index {into} is not an earlier surface (the scene has {surfaces} surfaces, indexed from 0)"
+            ),
+            SurfaceFault::CombineChain { into, root } => write!(
+                f,
+                "combined into surface {}, which is itself combined into surface {}: combine into surface {} instead",
+                into + 1,
+                root + 1,
+                root + 1
+            ),
+        }
+    }
 }
 
 /// A parsed scene: its segments, the surfaces among them, and the hash of its file.

@@ -29,7 +29,8 @@ fn plates(n: usize, extra: &str) -> Scene {
 
 fn tree_of(scene: &Scene) -> (bake::Baked, tree::Tree) {
     let baked = bake::bake(scene, &bake_params()).unwrap();
-    let t = tree::build(scene, &baked);
+    let rho: Vec<f64> = scene.surfaces.iter().map(|s| s.reflectance).collect();
+    let t = tree::build(scene, &baked, &rho);
     (baked, t)
 }
 

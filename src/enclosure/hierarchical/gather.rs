@@ -157,14 +157,14 @@ pub(crate) fn irradiance(
 /// the pairs proved blocked no longer padded it with their sampling floor).
 const RANDOM_SIGMAS: f64 = 2.0;
 
-/// Jacobi iteration of `B = E + ρ H(B)` from `start` until the largest change is at
-/// most `tol` times the largest radiosity (or `max_iter` sweeps). Returns (B, H,
-/// sweeps, last change).
+/// Jacobi iteration of `B = update(H(B))` from `start` until the largest change is at
+/// most `tol` times the largest radiosity (or `max_iter` sweeps). `update` is
+/// `E + ρ H` per unknown (a union's members share one). Returns (B, H, sweeps, last
+/// change).
 pub(crate) fn solve(
     t: &Tree,
     links: &[Link],
-    e: &[f64],
-    rho: &[f64],
+    update: &dyn Fn(&[f64]) -> Vec<f64>,
     start: &[f64],
     tol: f64,
     max_iter: usize,
@@ -174,7 +174,7 @@ pub(crate) fn solve(
     loop {
         let bt = directional(t, &b);
         let h = irradiance(t, links, &b, &bt, None);
-        let nb: Vec<f64> = (0..b.len()).map(|i| e[i] + rho[i] * h[i]).collect();
+        let nb = update(&h);
         let change = nb
             .iter()
             .zip(&b)
@@ -189,4 +189,13 @@ pub(crate) fn solve(
             return (b, h, iter, change);
         }
     }
+}
+
+/// Per element, the sum of its row of the links' view factors `Σ_j F_ij`: the
+/// irradiance when every radiosity is 1 (a cluster's directional radiosity is then 1
+/// toward every direction it faces).
+pub(crate) fn row_sums(t: &Tree, links: &[Link]) -> Vec<f64> {
+    let ones = vec![1.0; t.elements()];
+    let bt = directional(t, &ones);
+    irradiance(t, links, &ones, &bt, None)
 }

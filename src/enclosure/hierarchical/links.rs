@@ -350,6 +350,9 @@ impl Oracle<'_> {
         };
         // Two elements: exact unoccluded coupling, visibility from rays or exact.
         let (sp, sq) = (sp as usize, sq as usize);
+        if t.lie_on_one_another(sp, sq) {
+            return Verdict::Drop;
+        }
         let f = crate::visibility::crossed_strings(&t.seg[sp], &t.seg[sq]);
         if !(f > 0.0) || self.certainly_blocked(p, q) {
             return Verdict::Drop;

@@ -17,6 +17,7 @@
 //! until the estimated error meets `max_error` (at most [`MAX_PASSES`] passes).
 
 mod blocked;
+mod coincide;
 mod energy;
 #[cfg(test)]
 mod flat_tests;
@@ -29,8 +30,7 @@ mod tests;
 mod tree;
 
 use crate::bake::{self, BakeError, BakeParams};
-use crate::enclosure::matrix::surface_groups;
-use crate::enclosure::radiosity::{Solution, SolveError};
+use crate::enclosure::radiosity::{self, Solution, SolveError, Unions};
 use crate::scene::Scene;
 use links::{Link, Oracle, VIS_CLEAR, VIS_EXACT, VIS_RAYS, VIS_TABLE};
 use rayon::prelude::*;
@@ -71,7 +71,9 @@ impl Default for HierarchicalOptions {
     }
 }
 
-/// Where the emitted flux went.
+/// Where the emitted flux went: two accounts, the surfaces' from the links and the
+/// rest from rays independent of them (docs/design.md §11), which must agree within
+/// `allowance` or the solve refuses ([`HierarchicalError::Unbalanced`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Balance {
     /// `Σ A E`.
@@ -80,14 +82,30 @@ pub struct Balance {
     pub absorbed_surfaces: f64,
     /// Absorbed by occluders, from the rays.
     pub absorbed_occluders: f64,
+    /// Reached the back of a surface (which takes it: a surface is one-sided and
+    /// opaque), from the rays.
+    pub backs: f64,
     /// Left the scene, from the rays.
     pub escaped: f64,
+    /// Received a second time, by surfaces lying on one another facing the same way
+    /// (each sees its front half-space, formats/scene.md S-OVERLAP), from the rays.
+    pub counted_twice: f64,
+    /// How far [`Balance::imbalance`] may be from 0 for an answer within its error
+    /// estimate (relative to `emitted`): the links' estimated error of the flux they
+    /// deliver, three standard errors of the rays, the iteration's residual, and `tol`.
+    pub allowance: f64,
 }
 
 impl Balance {
-    /// `(emitted − absorbed by surfaces − by occluders − escaped) / emitted`.
+    /// `(emitted − absorbed by surfaces − by occluders − backs − escaped + counted
+    /// twice) / emitted`.
     pub fn imbalance(&self) -> f64 {
-        (self.emitted - self.absorbed_surfaces - self.absorbed_occluders - self.escaped)
+        (self.emitted
+            - self.absorbed_surfaces
+            - self.absorbed_occluders
+            - self.backs
+            - self.escaped
+            + self.counted_twice)
             / self.emitted
     }
 }
@@ -152,6 +170,16 @@ pub enum HierarchicalError {
         /// What was being built.
         what: &'static str,
     },
+    /// The two accounts of the energy balance ([`Balance`]) differ by more than the
+    /// error estimate allows: the links create or lose light somewhere. A smaller
+    /// `max_error` may close it; if not, the scene meets a case the solve gets wrong.
+    #[error("energy balance does not close: {imbalance:e} of the emitted flux unaccounted for, beyond the {allowance:e} that the links' error estimate and the rays' sampling allow; try a smaller --max-error")]
+    Unbalanced {
+        /// [`Balance::imbalance`].
+        imbalance: f64,
+        /// [`Balance::allowance`].
+        allowance: f64,
+    },
     /// The bake of the visibility tables refused (see [`BakeError`]).
     #[error("visibility tables: {0}")]
     Bake(#[from] BakeError),
@@ -167,63 +195,45 @@ fn bake_params() -> BakeParams {
     }
 }
 
-/// Checks the surfaces as `solve` does; returns (E, ρ) per surface.
-fn check(
-    scene: &Scene,
-    opts: &HierarchicalOptions,
-) -> Result<(Vec<f64>, Vec<f64>), HierarchicalError> {
+/// Checks the options and the scene as `solve` does (one check for both:
+/// [`radiosity::check_scene`]).
+fn check(scene: &Scene, opts: &HierarchicalOptions) -> Result<(), HierarchicalError> {
     if !(opts.max_error > 0.0 && opts.max_error < 1.0) {
         return Err(HierarchicalError::BadMaxError(opts.max_error));
     }
+    radiosity::check_tol(opts.tol)?;
     if scene.surfaces.is_empty() {
         return Err(HierarchicalError::NoSurfaces);
     }
-    for (i, s) in scene.surfaces.iter().enumerate() {
-        if !(s.reflectance >= 0.0 && s.reflectance < 1.0) {
-            return Err(SolveError::Reflectance {
-                index: i,
-                name: s.name.clone(),
-                value: s.reflectance,
-            }
-            .into());
-        }
-        if !(s.emission >= 0.0 && s.emission.is_finite()) {
-            return Err(SolveError::Emission {
-                index: i,
-                name: s.name.clone(),
-                value: s.emission,
-            }
-            .into());
-        }
-        let l = scene.segments[s.segment].seg.length();
-        if !(l * s.emission).is_finite() {
-            return Err(SolveError::FluxOverflow {
-                index: i,
-                name: s.name.clone(),
-                emission: s.emission,
-                length: l,
-            }
-            .into());
-        }
-    }
+    radiosity::check_scene(scene)?;
     if scene.surfaces.iter().all(|s| s.emission == 0.0) {
         return Err(SolveError::NoEmitter.into());
     }
-    Ok((
-        scene.surfaces.iter().map(|s| s.emission).collect(),
-        scene.surfaces.iter().map(|s| s.reflectance).collect(),
-    ))
+    Ok(())
 }
 
 /// Solve the scene's radiosity hierarchically (module docs). `progress(done, total)`
-/// counts refinement work units, pass after pass.
+/// reports the share of the whole solve done, `total` always [`PROGRESS_TOTAL`] and
+/// `done` never decreasing: the first refinement pass fills the first 70%, each
+/// further pass part of what is left ([`pass_span`]), the energy account the last 5%;
+/// inside a pass, work units count by the surfaces they hold. A solve that needs
+/// fewer passes jumps ahead, never back.
 pub fn solve_scene(
     scene: &Scene,
     opts: &HierarchicalOptions,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<HierarchicalSolution, HierarchicalError> {
     let start = Instant::now();
-    let (e, rho) = check(scene, opts)?;
+    check(scene, opts)?;
+    let progress = &Reporter {
+        progress,
+        last: std::sync::Mutex::new(0),
+    };
+    progress.report(0.0);
+    let unions = Unions::of(scene);
+    // Per element: its union's emission and reflectance (the union is one unknown).
+    let e: Vec<f64> = unions.group.iter().map(|&u| unions.e[u]).collect();
+    let rho: Vec<f64> = unions.group.iter().map(|&u| unions.rho[u]).collect();
     let cap = opts.memory_cap;
     let params = bake_params();
     // The tables before baking them: at most one row per segment.
@@ -238,7 +248,7 @@ pub fn solve_scene(
     }
     let baked = bake::bake(scene, &params)?;
     let bake_s = start.elapsed().as_secs_f64();
-    let t = tree::build(scene, &baked);
+    let t = tree::build(scene, &baked, &rho);
     let rays = rays::Rays::new(&baked, &t);
     let walls = blocked::Walls::of(&rays);
     let fixed =
@@ -253,7 +263,14 @@ pub fn solve_scene(
     let link_cap = ((cap - fixed) / std::mem::size_of::<Link>() as u64) as usize;
     let n = t.elements();
     let lengths: Vec<f64> = t.seg.iter().map(|s| s.length()).collect();
-    let q_rate = rho.iter().cloned().fold(0.0, f64::max);
+    let rho_max = rho.iter().cloned().fold(0.0, f64::max);
+    // B = E + ρ H per union: its members' irradiances length-weighted into one.
+    let update = |h: &[f64]| -> Vec<f64> {
+        let hu = union_means(&unions, &lengths, h);
+        (0..n)
+            .map(|i| e[i] + rho[i] * hu[unions.group[i]])
+            .collect()
+    };
     // First guess: emission plus an ambient term (the flux emitted, spread over all
     // surfaces and reflected at the mean reflectance).
     let total_len: f64 = lengths.iter().sum();
@@ -272,10 +289,10 @@ pub fn solve_scene(
             b.iter().cloned().fold(0.0, f64::max)
         }
     };
-    let mut tau = SHARE * opts.max_error * reference_of(&b) * (1.0 - q_rate);
+    let mut tau = SHARE * opts.max_error * reference_of(&b) * (1.0 - rho_max);
     let mut links: Vec<Link> = Vec::new();
     let mut passes = 0;
-    let (mut h, mut iterations, mut change, mut estimate, mut reference);
+    let (mut h, mut iterations, mut estimate, mut reference, mut err_u);
     loop {
         passes += 1;
         let bt = gather::directional(&t, &b);
@@ -288,26 +305,39 @@ pub fn solve_scene(
             tau,
         };
         links = if passes == 1 {
-            refine_from_root(&oracle, link_cap, progress)
+            refine_from_root(&oracle, link_cap, progress, pass_span(passes))
         } else {
-            refine_again(&oracle, &links, link_cap, progress)
+            refine_again(&oracle, &links, link_cap, progress, pass_span(passes))
         }
         .map_err(|need| HierarchicalError::MemoryCap {
             need: fixed + need * std::mem::size_of::<Link>() as u64,
             cap,
             what: "links",
         })?;
-        let (nb, nh, it, ch) = gather::solve(&t, &links, &e, &rho, &b, opts.tol, 10_000);
+        let (nb, nh, it, change) = gather::solve(&t, &links, &update, &b, opts.tol, 10_000);
         b = nb;
         h = nh;
         iterations = it;
-        change = ch;
         reference = reference_of(&b);
         let bt = gather::directional(&t, &b);
         let mut err = Vec::new();
         gather::irradiance(&t, &links, &b, &bt, Some(&mut err));
-        let worst = (0..n).map(|i| rho[i] * err[i]).fold(0.0, f64::max);
-        estimate = worst / (1.0 - q_rate) / reference;
+        err_u = union_means(&unions, &lengths, &err);
+        // The contraction rate of the links' model, from its row sums: the links'
+        // errors are amplified by the interreflections, 1 / (1 − q), and the
+        // iteration's own error after a last change of `change` is q change / (1 − q).
+        let rows = union_means(&unions, &lengths, &gather::row_sums(&t, &links));
+        let q = (0..unions.count())
+            .map(|u| unions.rho[u] * rows[u])
+            .fold(0.0, f64::max);
+        let worst = (0..unions.count())
+            .map(|u| unions.rho[u] * err_u[u])
+            .fold(0.0, f64::max);
+        estimate = if q < 1.0 {
+            (worst + q * change) / (1.0 - q) / reference
+        } else {
+            f64::INFINITY
+        };
         if estimate <= opts.max_error || passes >= MAX_PASSES || !estimate.is_finite() {
             break;
         }
@@ -330,20 +360,36 @@ pub fn solve_scene(
             .into());
         }
     }
-    let reach = {
-        let bb = baked.hierarchy.nodes[0].bbox;
-        2.0 * bb.size().length() + 1.0
+    let bbox = baked.hierarchy.nodes[0].bbox;
+    let absorbing = baked
+        .hierarchy
+        .segments
+        .iter()
+        .zip(&t.surface_of)
+        .filter(|(s, surf)| surf.is_none() && s.t < 1.0)
+        .count();
+    progress.report(ACCOUNT_AT);
+    let fates = if energy::exact_is_affordable(&t, absorbing) {
+        energy::exact_fates(&t, &rays, &bbox)
+    } else {
+        energy::fates(&t, &rays, 2.0 * bbox.size().length() + 1.0)
     };
-    let fates = energy::fates(&t, &rays, reach);
-    let mut bal = Balance {
-        emitted,
-        ..Default::default()
+    let h_u = union_means(&unions, &lengths, &h);
+    let b_u: Vec<f64> = {
+        let mut v = vec![0.0; unions.count()];
+        for i in (0..n).rev() {
+            v[unions.group[i]] = b[i];
+        }
+        v
     };
-    for i in 0..n {
-        bal.absorbed_surfaces += lengths[i] * (1.0 - rho[i]) * h[i];
-        bal.absorbed_occluders += lengths[i] * b[i] * fates[i].0;
-        bal.escaped += lengths[i] * b[i] * fates[i].1;
+    let bal = balance(&unions, &lengths, &b, &b_u, &h_u, &err_u, &fates, opts.tol);
+    if !(bal.imbalance().abs() <= bal.allowance) {
+        return Err(HierarchicalError::Unbalanced {
+            imbalance: bal.imbalance(),
+            allowance: bal.allowance,
+        });
     }
+    progress.report(1.0);
     let mut by_vis = [0usize; 4];
     for l in &links {
         match l.vis {
@@ -354,22 +400,30 @@ pub fn solve_scene(
             _ => {}
         }
     }
-    let residual = (0..n)
-        .map(|i| (b[i] - e[i] - rho[i] * h[i]).abs())
+    let residual = (0..unions.count())
+        .map(|u| (b_u[u] - unions.e[u] - unions.rho[u] * h_u[u]).abs())
         .fold(0.0, f64::max);
-    let solution = per_group(
-        scene,
-        &lengths,
-        &e,
-        &rho,
-        &b,
-        &h,
+    let names = {
+        let mut v = vec![String::new(); unions.count()];
+        for i in (0..n).rev() {
+            v[unions.group[i]] = scene.surfaces[i].name.clone();
+        }
+        v
+    };
+    let solution = Solution {
+        names,
+        lengths: unions.len.clone(),
+        emission: unions.e.clone(),
+        reflectance: unions.rho.clone(),
+        radiosity: b_u,
+        irradiance: h_u,
         residual,
-        estimate * reference,
-        &bal,
+        error_bound: estimate * reference,
+        imbalance: bal.imbalance(),
+        lost: bal.absorbed_occluders + bal.backs + bal.escaped,
+        counted_twice: bal.counted_twice,
         iterations,
-    );
-    let _ = change;
+    };
     Ok(HierarchicalSolution {
         solution,
         elements: n,
@@ -385,6 +439,98 @@ pub fn solve_scene(
         iterations,
         balance: bal,
     })
+}
+
+/// Per union, the length-weighted mean of a per-element quantity.
+fn union_means(unions: &Unions, lengths: &[f64], v: &[f64]) -> Vec<f64> {
+    let mut acc = vec![0.0; unions.count()];
+    for i in 0..v.len() {
+        acc[unions.group[i]] += lengths[i] * v[i];
+    }
+    for (a, l) in acc.iter_mut().zip(&unions.len) {
+        *a /= l;
+    }
+    // A union of one: its own value, without the rounding of A v / A.
+    let mut members = vec![0u32; unions.count()];
+    for &u in &unions.group {
+        members[u] += 1;
+    }
+    for i in 0..v.len() {
+        if members[unions.group[i]] == 1 {
+            acc[unions.group[i]] = v[i];
+        }
+    }
+    acc
+}
+
+/// The energy balance: where the emitted flux went, the surfaces' share from the links
+/// (per union, `A (1 − ρ) H`), the rest from the rays ([`energy::fates`], weighted by
+/// each element's leaving flux `A B`), and what the two accounts may differ by: the
+/// links' error estimate of the flux they deliver (`Σ A err`), three standard errors
+/// of the rays' sampling, and the iteration's residual.
+#[allow(clippy::too_many_arguments)]
+fn balance(
+    unions: &Unions,
+    lengths: &[f64],
+    b: &[f64],
+    b_u: &[f64],
+    h_u: &[f64],
+    err_u: &[f64],
+    fates: &[energy::Fate],
+    tol: f64,
+) -> Balance {
+    let mut bal = Balance::default();
+    let (mut links_err, mut var, mut residual) = (0.0, 0.0, 0.0);
+    for u in 0..unions.count() {
+        let a = unions.len[u];
+        bal.emitted += a * unions.e[u];
+        bal.absorbed_surfaces += a * (1.0 - unions.rho[u]) * h_u[u];
+        links_err += a * err_u[u];
+        residual += a * (unions.e[u] + unions.rho[u] * h_u[u] - b_u[u]);
+    }
+    for (i, f) in fates.iter().enumerate() {
+        let leaving = lengths[i] * b[i];
+        bal.absorbed_occluders += leaving * f.occluders;
+        bal.backs += leaving * f.backs;
+        bal.escaped += leaving * f.escaped;
+        bal.counted_twice += leaving * f.twice;
+        var += leaving * leaving * f.variance;
+    }
+    bal.allowance = (links_err + 3.0 * var.sqrt() + residual.abs()) / bal.emitted + tol.max(1e-12);
+    bal
+}
+
+/// The `total` of every progress call of [`solve_scene`].
+pub const PROGRESS_TOTAL: u64 = 1 << 20;
+
+/// The share of the progress bar of refinement pass `pass` (from 1): its start and
+/// width, as fractions of the whole.
+fn pass_span(pass: usize) -> (f64, f64) {
+    const SPANS: [(f64, f64); MAX_PASSES] = [(0.0, 0.70), (0.70, 0.15), (0.85, 0.06), (0.91, 0.04)];
+    SPANS[(pass - 1).min(MAX_PASSES - 1)]
+}
+
+/// Where the energy account starts on the progress bar.
+const ACCOUNT_AT: f64 = 0.95;
+
+/// The solve's progress callback, called with a share that never decreases, whatever
+/// order the worker threads finish in.
+struct Reporter<'a> {
+    progress: &'a (dyn Fn(u64, u64) + Sync),
+    last: std::sync::Mutex<u64>,
+}
+
+impl Reporter<'_> {
+    /// Reports `fraction` of the whole solve as done, if that is more than before.
+    fn report(&self, fraction: f64) {
+        let done = (fraction.clamp(0.0, 1.0) * PROGRESS_TOTAL as f64) as u64;
+        // Held across the call, so that two threads' calls cannot cross.
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        if done > *last || (done == 0 && *last == 0) {
+            *last = done;
+            (self.progress)(done, PROGRESS_TOTAL);
+        }
+    }
 }
 
 /// The pairs to refine in parallel: the root's self-link opened down until there are
@@ -418,10 +564,14 @@ fn work_items(t: &tree::Tree) -> Vec<(u32, u32)> {
 fn refine_from_root(
     oracle: &Oracle,
     link_cap: usize,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: &Reporter,
+    span: (f64, f64),
 ) -> Result<Vec<Link>, u64> {
     let items = work_items(oracle.tree);
-    run(items.len(), link_cap, progress, |i, out, cap| {
+    let t = oracle.tree;
+    let size = |n: u32| t.nodes[n as usize].hsegs.len() as u64;
+    let weights: Vec<u64> = items.iter().map(|&(p, q)| size(p) + size(q)).collect();
+    run(&weights, link_cap, progress, span, |i, out, cap| {
         let (p, q) = items[i];
         oracle.refine(p, q, out, cap)
     })
@@ -431,11 +581,12 @@ fn refine_again(
     oracle: &Oracle,
     old: &[Link],
     link_cap: usize,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: &Reporter,
+    span: (f64, f64),
 ) -> Result<Vec<Link>, u64> {
     const CHUNK: usize = 4096;
     let chunks = old.len().div_ceil(CHUNK);
-    run(chunks, link_cap, progress, |i, out, cap| {
+    run(&vec![1; chunks], link_cap, progress, span, |i, out, cap| {
         for l in &old[i * CHUNK..((i + 1) * CHUNK).min(old.len())] {
             if oracle.link_error(l) > oracle.tau {
                 if !oracle.refine(l.p, l.q, out, cap) {
@@ -454,13 +605,17 @@ fn refine_again(
 
 /// Runs `work(i, out, cap)` for every unit in parallel and concatenates the outputs in
 /// unit order (so the links do not depend on the thread count), refusing when their
-/// total passes `link_cap`.
+/// total passes `link_cap`. Progress moves through `span` (start, width) by the units'
+/// `weights` as they finish.
 fn run(
-    units: usize,
+    weights: &[u64],
     link_cap: usize,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    progress: &Reporter,
+    span: (f64, f64),
     work: impl Fn(usize, &mut Vec<Link>, usize) -> bool + Sync,
 ) -> Result<Vec<Link>, u64> {
+    let units = weights.len();
+    let all_weight = weights.iter().sum::<u64>().max(1) as f64;
     let total = AtomicU64::new(0);
     let done = AtomicU64::new(0);
     let over = AtomicBool::new(false);
@@ -479,7 +634,8 @@ fn run(
             if all as usize > link_cap {
                 over.store(true, Ordering::Relaxed);
             }
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, units as u64);
+            let w = done.fetch_add(weights[i], Ordering::Relaxed) + weights[i];
+            progress.report(span.0 + span.1 * w as f64 / all_weight);
             out
         })
         .collect();
@@ -492,57 +648,4 @@ fn run(
         links.extend(p);
     }
     Ok(links)
-}
-
-/// The per-surface results as a [`Solution`] over the scene's combined surfaces
-/// (length-weighted means over the members of a group).
-#[allow(clippy::too_many_arguments)]
-fn per_group(
-    scene: &Scene,
-    lengths: &[f64],
-    e: &[f64],
-    rho: &[f64],
-    b: &[f64],
-    h: &[f64],
-    residual: f64,
-    error_bound: f64,
-    bal: &Balance,
-    iterations: usize,
-) -> Solution {
-    let groups = surface_groups(scene);
-    let g = groups.iter().map(|&x| x + 1).max().unwrap_or(0);
-    let mut names = vec![String::new(); g];
-    let mut acc = vec![[0.0f64; 5]; g];
-    for i in (0..groups.len()).rev() {
-        names[groups[i]] = scene.surfaces[i].name.clone();
-    }
-    for i in 0..groups.len() {
-        let a = &mut acc[groups[i]];
-        let l = lengths[i];
-        a[0] += l;
-        a[1] += l * e[i];
-        a[2] += l * rho[i];
-        a[3] += l * b[i];
-        a[4] += l * h[i];
-    }
-    let single = g == groups.len();
-    let pick = |k: usize, v: &[f64]| -> Vec<f64> {
-        if single {
-            v.to_vec()
-        } else {
-            acc.iter().map(|a| a[k] / a[0]).collect()
-        }
-    };
-    Solution {
-        names,
-        lengths: acc.iter().map(|a| a[0]).collect(),
-        emission: pick(1, e),
-        reflectance: pick(2, rho),
-        radiosity: pick(3, b),
-        irradiance: pick(4, h),
-        residual,
-        error_bound,
-        imbalance: bal.imbalance(),
-        iterations,
-    }
 }

@@ -93,7 +93,7 @@ impl<'a> Rays<'a> {
     }
 
     /// Transmittance of the segment `a → b` (not counting the hierarchy segments
-    /// `skip_a`, `skip_b`, its ends' own surfaces), with clusters replaced by τ̄ where
+    /// `skip`, its ends' own surfaces, nor what lies on them), with clusters replaced by τ̄ where
     /// `beam` allows (`None`: never). Returns (transmittance, error estimate, whether
     /// a table was used).
     pub fn transmittance(
@@ -149,7 +149,7 @@ impl<'a> Rays<'a> {
                 continue;
             }
             for j in node.seg_range() {
-                if j as u32 == skip[0] || j as u32 == skip[1] {
+                if self.tree.passes(j, skip) {
                     continue;
                 }
                 let s = &h.segments[j];
@@ -169,35 +169,44 @@ impl<'a> Rays<'a> {
         (tr, err.min(1.0), used)
     }
 
-    /// Every crossing of `a → b` except with `skip`, as (t, transmittance, is surface),
-    /// sorted by t (ties by segment order).
-    pub fn hits(&self, a: DVec2, b: DVec2, skip: u32) -> Vec<(f64, f64, bool)> {
+    /// The crossings of `a → b` up to and including the first surface it meets (which
+    /// stops any ray), except with the hierarchy segment `skip` and what lies on it,
+    /// as (t, hierarchy segment), sorted by t (ties by segment order). Segments lying
+    /// on one another are crossed at one t up to rounding: all of those at the first
+    /// surface's t are kept, for the caller to apply S-COINCIDE.
+    pub fn hits(&self, a: DVec2, b: DVec2, skip: u32) -> Vec<(f64, u32)> {
         let h = &self.baked.hierarchy;
         let d = b - a;
         let ray = Segment::new(a, b);
+        // What lies on the first surface is within the rule's tolerance of it.
+        let slack = 4.0 * self.tree.coincide.tol / d.length().max(f64::MIN_POSITIVE);
+        let mut stop = f64::INFINITY;
         let mut out = Vec::new();
         let mut stack: Vec<u32> = vec![0];
         while let Some(n) = stack.pop() {
             let node = &h.nodes[n as usize];
-            if node.bbox.clip_segment(&ray).is_none() {
-                continue;
+            match node.bbox.clip_segment(&ray) {
+                Some((t0, _)) if t0 <= stop + slack => {}
+                _ => continue,
             }
             if !node.is_leaf() {
                 stack.extend(node.children().map(|c| c as u32));
                 continue;
             }
             for j in node.seg_range() {
-                if j as u32 == skip {
+                if self.tree.passes(j, [skip, skip]) {
                     continue;
                 }
-                let s = &h.segments[j];
-                if let Some(t) = crossing(a, d, &s.seg) {
-                    let surf = self.tree.surface_of[j].is_some();
-                    out.push((t, if surf { 0.0 } else { s.t }, surf, j));
+                if let Some(t) = crossing(a, d, &h.segments[j].seg) {
+                    out.push((t, j as u32));
+                    if self.tree.surface_of[j].is_some() {
+                        stop = stop.min(t);
+                    }
                 }
             }
         }
-        out.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.3.cmp(&y.3)));
-        out.into_iter().map(|(t, tr, s, _)| (t, tr, s)).collect()
+        out.retain(|&(t, _)| t <= stop + slack);
+        out.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        out
     }
 }

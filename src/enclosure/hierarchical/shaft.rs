@@ -139,7 +139,7 @@ fn for_each_in_shaft(
 }
 
 /// The segments that can block the lines between `s1` and `s2` (except the hierarchy
-/// segments `skip`, the pair itself), surfaces as opaque; `None` when the two do not
+/// segments `skip`, the pair itself, and what lies on them), surfaces as opaque; `None` when the two do not
 /// face each other at all.
 pub(crate) fn blockers(
     rays: &Rays,
@@ -149,7 +149,7 @@ pub(crate) fn blockers(
 ) -> Option<Vec<SceneSegment>> {
     let mut out = Vec::new();
     for_each_in_shaft(rays, s1, s2, |j, s| {
-        if j as u32 != skip[0] && j as u32 != skip[1] {
+        if !rays.tree.passes(j, skip) {
             out.push(s);
         }
         true

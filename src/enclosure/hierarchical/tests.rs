@@ -123,7 +123,12 @@ fn hierarchical_furnace_gives_b_equals_two() {
     for (i, b) in h.solution.radiosity.iter().enumerate() {
         assert!((b - 2.0).abs() <= 2e-3, "{}: B = {b}", h.solution.names[i]);
     }
-    assert_eq!(h.balance.escaped, 0.0);
+    // Sealed: what escapes is the rounding of the exact account's form factors.
+    assert!(
+        h.balance.escaped <= 1e-12 * h.balance.emitted,
+        "{:?}",
+        h.balance
+    );
     assert!(h.balance.imbalance().abs() <= 1e-3, "{:?}", h.balance);
 }
 

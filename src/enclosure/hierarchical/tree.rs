@@ -9,6 +9,7 @@
 //! seen from a direction, which weighs both how much a cluster emits toward a direction
 //! and how the flux it receives from there is shared among its children.
 
+use super::coincide::Coincident;
 use crate::bake::{Baked, Hierarchy};
 use crate::geometry::{Aabb, DVec2, Segment};
 use crate::scene::Scene;
@@ -78,6 +79,8 @@ pub(crate) struct Tree {
     pub element: Vec<u32>,
     /// Per surface: its hierarchy segment index.
     pub hseg_of: Vec<u32>,
+    /// Per surface: the hierarchy segments lying on it (formats/scene.md §10).
+    pub coincide: Coincident,
     /// The root's id (the last node).
     pub root: u32,
 }
@@ -129,6 +132,35 @@ impl Tree {
         (sg.a + (sg.b - sg.a) * local, j2 as u32, self.normal[s])
     }
 
+    /// Does a line between the surfaces whose hierarchy segments are `ends` pass
+    /// hierarchy segment `j` without meeting it: `j` is one of the ends or lies on one
+    /// (S-COINCIDE: it cannot block a line that leaves or reaches a surface it lies on).
+    #[inline]
+    pub fn passes(&self, j: usize, ends: [u32; 2]) -> bool {
+        if j as u32 == ends[0] || j as u32 == ends[1] {
+            return true;
+        }
+        self.coincide.lies_on_surface[j]
+            && ends.iter().any(|&e| {
+                self.surface_of
+                    .get(e as usize)
+                    .copied()
+                    .flatten()
+                    .is_some_and(|s| {
+                        self.coincide
+                            .on(s as usize)
+                            .binary_search(&(j as u32))
+                            .is_ok()
+                    })
+            })
+    }
+
+    /// Do surfaces `i` and `j` lie on one another (a plate's two faces, or two faces
+    /// one over the other): they never exchange light (S-PLATE, S-OVERLAP).
+    pub fn lie_on_one_another(&self, i: usize, j: usize) -> bool {
+        self.coincide.on(i).binary_search(&self.hseg_of[j]).is_ok()
+    }
+
     /// Number of elements.
     pub fn elements(&self) -> usize {
         self.seg.len()
@@ -142,11 +174,13 @@ impl Tree {
             + self.surface_of.len() * 8
             + self.cum.len() * 8
             + self.seg.len() * (32 + 16 + 8)
+            + self.coincide.bytes()
     }
 }
 
-/// Builds the tree over `baked`'s hierarchy for `scene`'s surfaces.
-pub(crate) fn build(scene: &Scene, baked: &Baked) -> Tree {
+/// Builds the tree over `baked`'s hierarchy for `scene`'s surfaces, of reflectances
+/// `rho` (one per surface: a union's members take the union's).
+pub(crate) fn build(scene: &Scene, baked: &Baked, rho: &[f64]) -> Tree {
     let h: &Hierarchy = &baked.hierarchy;
     let n_seg = h.segments.len();
     let mut scene_to_surface = vec![None; scene.segments.len()];
@@ -177,6 +211,7 @@ pub(crate) fn build(scene: &Scene, baked: &Baked) -> Tree {
         .map(|s| scene.segments[s.segment].seg)
         .collect();
     let normal = seg.iter().map(|s| s.normal()).collect();
+    let coincide = Coincident::find(h, &hseg_of);
     let mut t = Tree {
         nodes: Vec::new(),
         child_ids: Vec::new(),
@@ -187,10 +222,10 @@ pub(crate) fn build(scene: &Scene, baked: &Baked) -> Tree {
         normal,
         element: vec![0; scene.surfaces.len()],
         hseg_of,
+        coincide,
         root: 0,
     };
-    let rho: Vec<f64> = scene.surfaces.iter().map(|s| s.reflectance).collect();
-    let root = build_node(&mut t, h, 0, &rho);
+    let root = build_node(&mut t, h, 0, rho);
     t.root = root.unwrap_or(0);
     t
 }

@@ -39,8 +39,8 @@ impl Format<MatrixReport<'_>> for Json {
 
 impl Format<SolutionReport<'_>> for Json {
     /// `names`, `lengths`, `emission`, `reflectance`, `radiosity`, `irradiance`,
-    /// `residual`, `iterations`, `emitted`, `absorbed` and the view factors' largest
-    /// error estimate.
+    /// `residual`, `iterations`, `emitted`, `absorbed`, `lost`, `counted_twice` and the
+    /// view factors' largest error estimate.
     fn render(&self, r: &SolutionReport) -> Vec<u8> {
         let mut v = solution_fields(r.solution);
         v["view_factor_max_error_estimate"] = r.matrix.max_error_estimate().into();
@@ -78,8 +78,11 @@ impl Format<HierarchicalReport<'_>> for Json {
                 "emitted": b.emitted,
                 "absorbed_surfaces": b.absorbed_surfaces,
                 "absorbed_occluders": b.absorbed_occluders,
+                "backs": b.backs,
                 "escaped": b.escaped,
+                "counted_twice": b.counted_twice,
                 "imbalance": b.imbalance(),
+                "allowance": b.allowance,
             },
         });
         if let (Some(o), serde_json::Value::Object(m)) = (v.as_object_mut(), more) {
@@ -102,5 +105,7 @@ fn solution_fields(sol: &crate::enclosure::radiosity::Solution) -> serde_json::V
         "iterations": sol.iterations,
         "emitted": sol.emitted(),
         "absorbed": sol.absorbed(),
+        "lost": sol.lost,
+        "counted_twice": sol.counted_twice,
     })
 }
