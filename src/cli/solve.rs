@@ -171,7 +171,7 @@ fn run_hierarchical(
         memory_cap: args.memory_cap.unwrap_or(hierarchical::DEFAULT_MEMORY_CAP),
         tol: args.tol,
     };
-    let bar = super::progress::Bar::new("radiosity links {bar:40} {percent:>3}% {elapsed}");
+    let bar = super::progress::Bar::new("radiosity {bar:40} {percent:>3}% {elapsed}");
     let result = hierarchical::solve_scene(scene, &opts, &|d, t| bar.set(d, t));
     bar.finish();
     let h = result.map_err(|e| located(&e))?;

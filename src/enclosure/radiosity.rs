@@ -467,9 +467,9 @@ pub fn solve(
     }
     let imbalance = unaccounted.value() / emitted.value();
     let (mut lost, mut counted_twice) = (0.0, 0.0);
-    for i in 0..k {
+    for (i, bi) in b.iter().enumerate() {
         let row: f64 = m.f[i * k..(i + 1) * k].iter().sum();
-        let leaving = m.lengths[i] * b[i];
+        let leaving = m.lengths[i] * bi;
         // Within rounding and the entries' errors of 1, a row closes: what it lacks
         // or has over is lost, not counted twice.
         let slack = 1e-9

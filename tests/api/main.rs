@@ -14,6 +14,7 @@ mod closure;
 mod design_doc;
 mod exact;
 mod generate;
+mod hierarchical;
 mod hierarchy;
 mod import;
 mod matrix;

@@ -129,3 +129,27 @@ fn hierarchical_refusals_are_located() {
         "over the memory cap of 1000 bytes; use --hierarchical",
     );
 }
+
+#[test]
+fn tol_below_rounding_was_run_before_it_was_refused() {
+    // `--tol 1e-300` ran the whole solve, then refused its balance: it is now refused
+    // first, by both solves, with the reason, and no output is written.
+    let dir = temp_dir("tol_rounding");
+    let scene = building(&dir);
+    let out = dir.join("out.csv");
+    for hierarchical in [false, true] {
+        let mut args = vec![
+            "solve",
+            &scene,
+            "--tol",
+            "1e-300",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        if hierarchical {
+            args.push("--hierarchical");
+        }
+        refused(&args, "tolerance 1e-300 is below the rounding of f64");
+        assert!(!out.exists());
+    }
+}

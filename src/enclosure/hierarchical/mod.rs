@@ -383,12 +383,7 @@ pub fn solve_scene(
         v
     };
     let bal = balance(&unions, &lengths, &b, &b_u, &h_u, &err_u, &fates, opts.tol);
-    if !(bal.imbalance().abs() <= bal.allowance) {
-        return Err(HierarchicalError::Unbalanced {
-            imbalance: bal.imbalance(),
-            allowance: bal.allowance,
-        });
-    }
+    check_balance(&bal)?;
     progress.report(1.0);
     let mut by_vis = [0usize; 4];
     for l in &links {
@@ -439,6 +434,19 @@ pub fn solve_scene(
         iterations,
         balance: bal,
     })
+}
+
+/// Refuses a balance whose two accounts differ by more than its allowance (NaN
+/// included).
+fn check_balance(bal: &Balance) -> Result<(), HierarchicalError> {
+    if bal.imbalance().abs() <= bal.allowance {
+        Ok(())
+    } else {
+        Err(HierarchicalError::Unbalanced {
+            imbalance: bal.imbalance(),
+            allowance: bal.allowance,
+        })
+    }
 }
 
 /// Per union, the length-weighted mean of a per-element quantity.

@@ -292,3 +292,35 @@ fn cross_room_pairs_refining_while_blocked() {
     // Dropping the blocked pairs keeps the answer.
     assert_agrees_with_dense(&h, &scene, "2x3");
 }
+
+#[test]
+fn hierarchical_balance_that_does_not_close_is_refused() {
+    // The plate that saw itself: 1.64 times the emitted flux absorbed, exit 0.
+    let created = Balance {
+        emitted: 1.0,
+        absorbed_surfaces: 1.64,
+        allowance: 0.05,
+        ..Default::default()
+    };
+    assert!(matches!(
+        check_balance(&created),
+        Err(HierarchicalError::Unbalanced { .. })
+    ));
+    let nan = Balance {
+        emitted: 1.0,
+        absorbed_surfaces: f64::NAN,
+        allowance: 0.05,
+        ..Default::default()
+    };
+    assert!(check_balance(&nan).is_err());
+    let closed = Balance {
+        emitted: 1.0,
+        absorbed_surfaces: 0.6,
+        absorbed_occluders: 0.2,
+        backs: 0.1,
+        escaped: 0.15,
+        counted_twice: 0.05,
+        allowance: 1e-9,
+    };
+    assert!(check_balance(&closed).is_ok(), "{}", closed.imbalance());
+}

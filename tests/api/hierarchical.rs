@@ -1,0 +1,479 @@
+//! The hierarchical solve and the dense solve as one model: plates whose faces differ
+//! by rounding, unions of surfaces, the energy balance as a check, the tolerance in
+//! the estimate, the scene's public fields checked by both, the dense summary that
+//! adds up, the progress that never goes back, and the convex polygon whose links
+//! grew as N².
+
+use penumbra::enclosure::hierarchical::{
+    self, HierarchicalError, HierarchicalOptions, HierarchicalSolution, PROGRESS_TOTAL,
+};
+use penumbra::enclosure::matrix::{self, Matrix, MatrixOptions, Method};
+use penumbra::enclosure::radiosity::{self, Solution, SolveError, SolveOptions};
+use penumbra::scene::generate::{building, BuildingParams};
+use penumbra::scene::{Scene, SegmentFault, SurfaceFault};
+use std::sync::Mutex;
+
+fn parse(text: &str) -> Scene {
+    penumbra::scene::parse(text.as_bytes(), "test.scene").unwrap()
+}
+
+fn bundled(name: &str) -> Scene {
+    let path = format!("{}/scenes/{name}", env!("CARGO_MANIFEST_DIR"));
+    penumbra::scene::load(std::path::Path::new(&path)).unwrap()
+}
+
+fn hier_opts(max_error: f64) -> HierarchicalOptions {
+    HierarchicalOptions {
+        max_error,
+        ..Default::default()
+    }
+}
+
+fn hier(scene: &Scene, max_error: f64) -> HierarchicalSolution {
+    hierarchical::solve_scene(scene, &hier_opts(max_error), &|_, _| {}).unwrap()
+}
+
+/// The dense solve with exact view factors.
+fn dense(scene: &Scene) -> Solution {
+    let m = matrix::compute_scene(
+        scene,
+        &MatrixOptions {
+            method: Method::Exact,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    radiosity::solve_scene(scene, &m, &SolveOptions::default()).unwrap()
+}
+
+/// The largest radiosity difference relative to the dense solve's brightest
+/// non-emitter: what the hierarchical estimate claims to bound.
+fn error(h: &Solution, d: &Solution) -> f64 {
+    assert_eq!(h.names, d.names);
+    let reference = (0..d.radiosity.len())
+        .filter(|&i| d.emission[i] == 0.0)
+        .map(|i| d.radiosity[i])
+        .fold(0.0, f64::max);
+    (0..d.radiosity.len())
+        .map(|i| (h.radiosity[i] - d.radiosity[i]).abs())
+        .fold(0.0, f64::max)
+        / reference
+}
+
+/// A unit box with a lamp in its ceiling, around `inside` (scene lines).
+fn unit_box(inside: &str) -> Scene {
+    parse(&format!(
+        "#penumbra-scene 2\nenclosure=1\n\
+         0 0 1 0 name=floor reflectance=0.5\n\
+         1 0 1 1 name=right reflectance=0.5\n\
+         1 1 0 1 name=ceiling emission=1 reflectance=0.5\n\
+         0 1 0 0 name=left reflectance=0.5\n{inside}"
+    ))
+}
+
+/// The two faces of a plate, cut separately: their ends differ in the last bits.
+const ULP_PLATE: &str = "0.2 0.3 0.3666666666666667 0.39999999999999997 name=up reflectance=0.7\n\
+                         0.36666666666666664 0.4 0.2 0.3 name=down reflectance=0.7\n";
+
+#[test]
+fn hierarchical_created_energy_on_a_plate_whose_faces_differ_by_rounding() {
+    // The faces saw each other across nothing (F near 1 both ways): radiosities 2 to
+    // 3 times too high and 1.64 times the emitted flux absorbed, estimate 0.
+    let scene = unit_box(ULP_PLATE);
+    let h = hier(&scene, 0.01);
+    let d = dense(&scene);
+    let e = error(&h.solution, &d);
+    assert!(
+        e <= h.error_estimate.max(1e-9),
+        "error {e} over estimate {}",
+        h.error_estimate
+    );
+    assert!(e <= 1e-6, "error {e}");
+    let b = h.balance;
+    assert!(b.absorbed_surfaces <= b.emitted * (1.0 + 1e-9), "{b:?}");
+    assert!(b.imbalance().abs() <= 1e-6, "{b:?}");
+    // The exact same plate (one face the other's twin) gives the same answer.
+    let twin = unit_box(
+        "0.2 0.3 0.3666666666666667 0.4 name=up reflectance=0.7\n\
+         0.3666666666666667 0.4 0.2 0.3 name=down reflectance=0.7\n",
+    );
+    let t = hier(&twin, 0.01);
+    for (x, y) in t.solution.radiosity.iter().zip(&h.solution.radiosity) {
+        assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{x} vs {y}");
+    }
+}
+
+#[test]
+fn combine_meant_two_models_in_the_dense_and_hierarchical_solves() {
+    // The dense solve made a union one unknown, the hierarchical one solved members
+    // apart and averaged them: 12% apart on this box, 4.5% on the bundled room, with
+    // estimates of 0 and 0.2%. Both now solve one unknown per union.
+    let scene = parse(
+        "#penumbra-scene 2\nenclosure=1\n\
+         0 0 1 0 name=floor reflectance=0.5\n\
+         1 0 1 1 name=right reflectance=0.9 combine=floor\n\
+         1 1 0 1 name=ceiling emission=1 reflectance=0.5\n\
+         0 1 0 0 name=left reflectance=0.2 combine=floor\n\
+         0.2 0.5 0.8 0.5 name=mid reflectance=0.3\n",
+    );
+    let room = bundled("room.scene");
+    for (what, scene) in [("box", &scene), ("room", &room)] {
+        let h = hier(scene, 0.01);
+        let d = dense(scene);
+        let e = error(&h.solution, &d);
+        assert!(
+            e <= h.error_estimate,
+            "{what}: error {e} over estimate {}",
+            h.error_estimate
+        );
+        assert!(e <= 1e-3, "{what}: error {e}");
+        // One radiosity per union, reported once, as the matrix reports it.
+        assert_eq!(h.solution.names, d.names, "{what}");
+        assert_eq!(h.solution.reflectance, d.reflectance, "{what}");
+    }
+}
+
+#[test]
+fn hierarchical_balance_was_never_checked_and_was_off_by_five_percent() {
+    // The balance left out the backs of surfaces and sampled what occluders take from
+    // 32 rays an element: 4 to 5% off on answers right to 1e-9, and never checked.
+    for (what, scene) in [
+        ("room", bundled("room.scene")),
+        (
+            "one-sided shelf",
+            unit_box("0.2 0.5 0.8 0.5 name=shelf reflectance=0.3\n"),
+        ),
+        ("plate", unit_box(ULP_PLATE)),
+    ] {
+        let h = hier(&scene, 1e-7);
+        let d = dense(&scene);
+        let e = error(&h.solution, &d);
+        assert!(e <= 1e-9, "{what}: error {e}");
+        let b = h.balance;
+        assert!(b.imbalance().abs() <= 1e-6, "{what}: {b:?}");
+        assert!(b.imbalance().abs() <= b.allowance, "{what}: {b:?}");
+        // The rest of the light is where the dense solve's row sums say it goes.
+        let lost = b.absorbed_occluders + b.backs + b.escaped - b.counted_twice;
+        let dense_lost = d.lost - d.counted_twice;
+        assert!(
+            (lost - dense_lost).abs() <= 1e-6 * b.emitted,
+            "{what}: {lost} vs {dense_lost}"
+        );
+    }
+    // The shelf's back takes light: it is counted, not left out.
+    let shelf = hier(
+        &unit_box("0.2 0.5 0.8 0.5 name=shelf reflectance=0.3\n"),
+        0.01,
+    );
+    assert!(
+        shelf.balance.backs > 0.05 * shelf.balance.emitted,
+        "{:?}",
+        shelf.balance
+    );
+}
+
+#[test]
+fn hierarchical_tol_was_not_in_its_estimate() {
+    // At --tol 0.1 the iteration stops far from the answer (7% off) and the estimate
+    // said 0: it now holds the iteration's own error.
+    let scene = unit_box(ULP_PLATE);
+    let d = dense(&scene);
+    for tol in [0.1, 1e-3] {
+        let h = hierarchical::solve_scene(
+            &scene,
+            &HierarchicalOptions {
+                tol,
+                ..hier_opts(0.5)
+            },
+            &|_, _| {},
+        );
+        // A loose iteration may leave the balance open beyond its allowance: then it
+        // says so rather than answer.
+        let h = match h {
+            Ok(h) => h,
+            Err(HierarchicalError::Unbalanced { .. }) => continue,
+            Err(e) => panic!("tol {tol}: {e}"),
+        };
+        let e = error(&h.solution, &d);
+        assert!(
+            e <= h.error_estimate,
+            "tol {tol}: error {e} over estimate {}",
+            h.error_estimate
+        );
+    }
+}
+
+/// `f` on a valid scene, then on copies broken through its public fields, each time
+/// refused by both solves with the error `want` describes.
+fn refused_by_both(broken: &dyn Fn(&mut Scene), want: &dyn Fn(&SolveError) -> bool, what: &str) {
+    let mut scene = unit_box(ULP_PLATE);
+    broken(&mut scene);
+    let m = matrix::compute_scene(&unit_box(ULP_PLATE), &MatrixOptions::default()).unwrap();
+    let e = radiosity::solve_scene(&scene, &m, &SolveOptions::default()).unwrap_err();
+    assert!(want(&e), "dense, {what}: {e:?}");
+    match hierarchical::solve_scene(&scene, &hier_opts(0.01), &|_, _| {}) {
+        Err(HierarchicalError::Solve(e)) => assert!(want(&e), "hierarchical, {what}: {e:?}"),
+        other => panic!("hierarchical, {what}: {other:?}"),
+    }
+}
+
+#[test]
+fn library_trusted_the_scene_public_fields() {
+    // Out-of-range segment index panicked, `combine` at itself or nowhere was ignored,
+    // NaN coordinates and a segment twice a surface went through.
+    refused_by_both(
+        &|s| s.surfaces[1].segment = 99,
+        &|e| {
+            matches!(
+                e,
+                SolveError::Surface {
+                    index: 1,
+                    fault: SurfaceFault::NoSegment { segment: 99, .. },
+                    ..
+                }
+            )
+        },
+        "segment out of range",
+    );
+    refused_by_both(
+        &|s| s.surfaces[2].combine = Some(2),
+        &|e| {
+            matches!(
+                e,
+                SolveError::Surface {
+                    fault: SurfaceFault::Combine { into: 2, .. },
+                    ..
+                }
+            )
+        },
+        "combine into itself",
+    );
+    refused_by_both(
+        &|s| s.surfaces[2].combine = Some(40),
+        &|e| {
+            matches!(
+                e,
+                SolveError::Surface {
+                    fault: SurfaceFault::Combine { into: 40, .. },
+                    ..
+                }
+            )
+        },
+        "combine into nothing",
+    );
+    refused_by_both(
+        &|s| {
+            s.surfaces[1].combine = Some(0);
+            s.surfaces[2].combine = Some(1);
+        },
+        &|e| {
+            matches!(
+                e,
+                SolveError::Surface {
+                    fault: SurfaceFault::CombineChain { into: 1, root: 0 },
+                    ..
+                }
+            )
+        },
+        "combine chain",
+    );
+    refused_by_both(
+        &|s| s.segments[3].seg.a.x = f64::NAN,
+        &|e| {
+            matches!(
+                e,
+                SolveError::Segment {
+                    index: 3,
+                    fault: SegmentFault::NotFinite
+                }
+            )
+        },
+        "NaN coordinate",
+    );
+    refused_by_both(
+        &|s| s.segments[0].t = 0.5,
+        &|e| {
+            matches!(
+                e,
+                SolveError::Surface {
+                    fault: SurfaceFault::NotOpaque(_),
+                    ..
+                }
+            )
+        },
+        "surface not opaque",
+    );
+    refused_by_both(
+        &|s| s.surfaces[1].segment = 0,
+        &|e| {
+            matches!(
+                e,
+                SolveError::SharedSegment {
+                    index: 1,
+                    first: 0,
+                    ..
+                }
+            )
+        },
+        "segment twice a surface",
+    );
+    refused_by_both(
+        &|s| s.surfaces[0].reflectance = f64::NAN,
+        &|e| matches!(e, SolveError::Reflectance { index: 0, .. }),
+        "NaN reflectance",
+    );
+    refused_by_both(
+        &|s| s.surfaces[0].emission = -1.0,
+        &|e| matches!(e, SolveError::Emission { index: 0, .. }),
+        "negative emission",
+    );
+}
+
+#[test]
+fn library_trusted_the_matrix_public_fields_and_the_tolerance() {
+    // A short `f` panicked; negative lengths, F > 1 and a tolerance of 0 or NaN were
+    // accepted.
+    let scene = unit_box("");
+    let good = matrix::compute_scene(&scene, &MatrixOptions::default()).unwrap();
+    let (e, r) = (vec![0.0, 0.0, 1.0, 0.0], vec![0.5; 4]);
+    let solve = |m: &Matrix, tol: f64| {
+        radiosity::solve(
+            m,
+            &e,
+            &r,
+            &SolveOptions {
+                tol,
+                ..Default::default()
+            },
+        )
+    };
+    assert!(solve(&good, 1e-10).is_ok());
+    let mut short = good.clone();
+    short.f.truncate(15);
+    assert!(matches!(
+        solve(&short, 1e-10),
+        Err(SolveError::Shape {
+            got: 15,
+            want: 16,
+            ..
+        })
+    ));
+    let mut negative = good.clone();
+    negative.lengths[2] = -1.0;
+    assert!(matches!(
+        solve(&negative, 1e-10),
+        Err(SolveError::BadLength { index: 2, .. })
+    ));
+    let mut over = good.clone();
+    over.f[1] = 1.5;
+    assert!(matches!(
+        solve(&over, 1e-10),
+        Err(SolveError::BadViewFactor { row: 0, col: 1, .. })
+    ));
+    let mut under = good.clone();
+    under.f[4] = -0.25;
+    assert!(matches!(
+        solve(&under, 1e-10),
+        Err(SolveError::BadViewFactor { row: 1, col: 0, .. })
+    ));
+    for tol in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(
+            matches!(solve(&good, tol), Err(SolveError::BadTolerance(_))),
+            "{tol}"
+        );
+        let h = hierarchical::solve_scene(
+            &scene,
+            &HierarchicalOptions {
+                tol,
+                ..Default::default()
+            },
+            &|_, _| {},
+        );
+        assert!(
+            matches!(
+                h,
+                Err(HierarchicalError::Solve(SolveError::BadTolerance(_)))
+            ),
+            "{tol}: {h:?}"
+        );
+    }
+    // Below rounding: said before any work, by both.
+    assert!(matches!(
+        solve(&good, 1e-300),
+        Err(SolveError::ToleranceBelowRounding(_))
+    ));
+    let opts = SolveOptions {
+        tol: 1e-300,
+        ..Default::default()
+    };
+    assert!(matches!(
+        opts.check(),
+        Err(SolveError::ToleranceBelowRounding(_))
+    ));
+    let h = hierarchical::solve_scene(
+        &scene,
+        &HierarchicalOptions {
+            tol: 1e-300,
+            ..Default::default()
+        },
+        &|_, _| {},
+    );
+    assert!(matches!(
+        h,
+        Err(HierarchicalError::Solve(
+            SolveError::ToleranceBelowRounding(_)
+        ))
+    ));
+}
+
+#[test]
+fn dense_solve_summary_did_not_add_up() {
+    // The summary said emitted 60 and absorbed 52.76 on the room, and nothing of what
+    // occluders take and what escapes, nor of a stretch two surfaces both receive.
+    let overlap = unit_box(
+        "0.2 0.5 0.8 0.5 name=shelf reflectance=0.3\n\
+         0.4 0.5 0.6 0.5 name=label reflectance=0.3\n",
+    );
+    for (what, scene, twice) in [
+        ("room", bundled("room.scene"), false),
+        ("overlap", overlap, true),
+    ] {
+        let d = dense(&scene);
+        let sum = d.absorbed() + d.lost - d.counted_twice;
+        assert!(
+            (sum - d.emitted()).abs() <= 1e-9 * d.emitted(),
+            "{what}: {} + {} - {} = {sum} vs {}",
+            d.absorbed(),
+            d.lost,
+            d.counted_twice,
+            d.emitted()
+        );
+        assert!(d.lost > 0.0, "{what}");
+        assert_eq!(d.counted_twice > 0.0, twice, "{what}: {}", d.counted_twice);
+    }
+}
+
+#[test]
+fn hierarchical_progress_went_backwards_between_passes() {
+    // Each refinement pass counted its own units from 0, so the bar went back.
+    let (segments, surfaces) = building(&BuildingParams {
+        rows: 1,
+        cols: 1,
+        piece: 0.3,
+        leaves: 30,
+        ..Default::default()
+    })
+    .unwrap();
+    let scene = Scene::from_parts(segments, surfaces, false).unwrap();
+    let calls = Mutex::new(Vec::new());
+    let h = hierarchical::solve_scene(&scene, &hier_opts(0.01), &|d, t| {
+        calls.lock().unwrap().push((d, t))
+    })
+    .unwrap();
+    assert!(h.passes >= 2, "a second pass is what went back");
+    let calls = calls.into_inner().unwrap();
+    assert!(calls.len() >= 3, "{calls:?}");
+    assert!(calls.iter().all(|&(_, t)| t == PROGRESS_TOTAL), "{calls:?}");
+    assert!(calls.windows(2).all(|w| w[0].0 <= w[1].0), "{calls:?}");
+    assert_eq!(calls.last(), Some(&(PROGRESS_TOTAL, PROGRESS_TOTAL)));
+}
