@@ -626,19 +626,27 @@ fn gauss_seidel(
 ) -> Result<(Vec<f64>, usize), SolveError> {
     let k = m.k();
     let mut b: Vec<f64> = emission.to_vec();
+    let emitted: f64 = (0..k).map(|i| m.lengths[i] * emission[i]).sum();
+    // The largest residual, and the residuals' length-weighted sum (what the energy
+    // balance checks: where the emitters are small against the surfaces, a bound on
+    // the largest residual does not close it).
     let residual_of = |b: &[f64]| {
-        let mut r = 0.0f64;
+        let (mut r, mut sum) = (0.0f64, 0.0);
         for i in 0..k {
             let h: f64 = (0..k).map(|j| m.f[i * k + j] * b[j]).sum();
-            r = r.max((b[i] - emission[i] - reflectance[i] * h).abs());
+            let x = b[i] - emission[i] - reflectance[i] * h;
+            r = r.max(x.abs());
+            sum += m.lengths[i] * x;
         }
-        r
+        (r, sum)
     };
     let mut iterations = 0;
     loop {
-        let bound = bound_of(residual_of(&b));
+        let (largest, sum) = residual_of(&b);
+        let bound = bound_of(largest);
         let scale = b.iter().cloned().fold(0.0, f64::max);
-        if bound <= opts.tol * scale || b.iter().any(|x| !x.is_finite()) {
+        let balanced = sum.abs() <= 0.5 * opts.tol * emitted;
+        if (bound <= opts.tol * scale && balanced) || b.iter().any(|x| !x.is_finite()) {
             return Ok((b, iterations));
         }
         if iterations >= opts.max_iterations {

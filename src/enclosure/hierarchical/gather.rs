@@ -151,11 +151,29 @@ pub(crate) fn irradiance(
     h
 }
 
+/// The links' estimated error of the total flux they deliver, both ways: each link's
+/// systematic error plus [`RANDOM_SIGMAS`] of its random one, times the radiosity it
+/// carries from each end. (What the energy balance may be off by because of them;
+/// no division by a receiver's size, so a receiver of no reflectance, whose own error
+/// the refinement ignores, still counts.)
+pub(crate) fn flux_error(t: &Tree, links: &[Link], b: &[f64], bt: &[f64]) -> f64 {
+    links
+        .iter()
+        .map(|l| {
+            let (bq, bp) = (
+                source(t, b, bt, l.q, l.kq as usize),
+                source(t, b, bt, l.p, l.kp as usize),
+            );
+            (l.dg as f64 + RANDOM_SIGMAS * l.dr as f64) * (bq + bp)
+        })
+        .sum()
+}
+
 /// The random part of an error estimate is counted at this many standard errors
 /// (about a 95% interval): at one, the largest error over a building's elements
 /// passed the estimate (2.1% against 2.0% on a 2 × 2 building at `max_error` 0.05, once
 /// the pairs proved blocked no longer padded it with their sampling floor).
-const RANDOM_SIGMAS: f64 = 2.0;
+const RANDOM_SIGMAS: f64 = 3.0;
 
 /// Jacobi iteration of `B = update(H(B))` from `start` until the largest change is at
 /// most `tol` times the largest radiosity (or `max_iter` sweeps). `update` is

@@ -22,6 +22,7 @@ use super::blocked::Walls;
 use super::rays::{Beam, Rays};
 use super::tree::{bin_dir, bin_of, Tree, K};
 use crate::geometry::DVec2;
+use crate::scene::SceneSegment;
 
 /// One link: the nodes, the symmetric coupling and its error, the bins of the
 /// direction each end sees the other in.
@@ -80,12 +81,24 @@ pub(crate) struct Oracle<'a> {
     pub rays: &'a Rays<'a>,
     /// The opaque wall lines, for pairs proved blocked.
     pub walls: &'a Walls,
+    /// The inward clusters, for pairs proved clear.
+    pub convex: &'a super::convex::Convex,
     /// Per cluster: directional mean radiosity `B̃[k]` (`bt[cluster * K + k]`).
     pub bt: &'a [f64],
     /// Per surface: its radiosity.
     pub b: &'a [f64],
-    /// Error share of one link.
-    pub tau: f64,
+    /// Per node: the error share of one link at that end (the least of its
+    /// elements' shares: a link's error reaches every element below its end).
+    pub tau: &'a [f64],
+}
+
+/// What a link's rays cross.
+#[derive(Clone, Copy)]
+enum Through<'a> {
+    /// The hierarchy, with the clusters that `Some(beam)` allows read as their τ̄.
+    Tree(Option<&'a Beam>),
+    /// Exactly these segments (a shaft's blockers: the only ones the rays can meet).
+    List(&'a [SceneSegment]),
 }
 
 /// The outcome of looking at one pair.
@@ -112,10 +125,30 @@ impl Oracle<'_> {
         b
     }
 
-    /// (P at the centre direction, min and max over the cone of ±m bins).
-    fn p_cone(&self, n: u32, d: glam::DVec2, k: usize, m: usize) -> (f64, f64, f64) {
+    /// (P at the centre direction `d`, min and max over the directions within
+    /// `alpha` of it). Where every surface of the node faces every such direction,
+    /// P is the component of `Σ A n` along it, exactly; elsewhere the bins' values
+    /// over ±m bins.
+    fn p_cone(&self, n: u32, d: DVec2, k: usize, m: usize, cone: (DVec2, f64)) -> (f64, f64, f64) {
         let t = self.tree;
         let nd = &t.nodes[n as usize];
+        let (dc, alpha) = cone;
+        if let Some((start, width)) = nd.narc {
+            let pi = std::f64::consts::PI;
+            let wrap = |x: f64| (x + pi).rem_euclid(std::f64::consts::TAU) - pi;
+            let phi = super::tree::angle(dc);
+            if wrap(phi - start - 0.5 * width).abs() + alpha + 0.5 * width < 0.5 * pi {
+                let len = nd.nsum.length();
+                let off = wrap(phi - super::tree::angle(nd.nsum)).abs();
+                let hi = if off <= alpha {
+                    1.0
+                } else {
+                    (off - alpha).cos()
+                };
+                let lo = (off + alpha).cos();
+                return (nd.nsum.dot(d), len * lo, len * hi);
+            }
+        }
         let centre = match nd.surface {
             Some(s) => nd.length * t.normal[s as usize].dot(d).max(0.0),
             None => t.pp_of(n, k),
@@ -139,9 +172,9 @@ impl Oracle<'_> {
         (centre, lo, hi)
     }
 
-    /// Kernel-weighted visibility between p and q from `n` rays, with `beam` (τ̄
-    /// allowed) or exact: (V, ΔV, whether a table was used).
-    fn visibility(&self, p: u32, q: u32, n: usize, beam: Option<&Beam>) -> (f64, Dv, bool) {
+    /// Kernel-weighted visibility between p and q from `n` rays through `through`:
+    /// (V, ΔV, whether a table was used).
+    fn visibility(&self, p: u32, q: u32, n: usize, through: Through) -> (f64, Dv, bool) {
         let (mut sw, mut swt, mut swtt, mut se) = (0.0, 0.0, 0.0, 0.0);
         let (mut any_open, mut any_shut, mut used) = (false, false, false);
         for i in 0..n {
@@ -159,7 +192,10 @@ impl Oracle<'_> {
             if w == 0.0 {
                 continue;
             }
-            let (tr, e, u) = self.rays.transmittance(a, b, [ja, jb], beam);
+            let (tr, e, u) = match through {
+                Through::Tree(beam) => self.rays.transmittance(a, b, [ja, jb], beam),
+                Through::List(list) => (super::rays::through_list(a, b, list), 0.0, false),
+            };
             used |= u;
             sw += w;
             swt += w * tr;
@@ -208,8 +244,9 @@ impl Oracle<'_> {
         }
     }
 
-    /// The error in the two ends' radiosities of a coupling error `dg`.
-    fn errors(&self, p: u32, q: u32, kp: usize, kq: usize, m: usize, dg: f64) -> (f64, f64) {
+    /// The error in the two ends' radiosities of a coupling error `dg`, as the larger
+    /// of their ratios to the ends' shares: above 1, the link errs too much.
+    fn over(&self, p: u32, q: u32, kp: usize, kq: usize, m: usize, dg: f64) -> f64 {
         let t = self.tree;
         let (np, nq) = (&t.nodes[p as usize], &t.nodes[q as usize]);
         let per = |n: u32, k: usize| {
@@ -221,7 +258,7 @@ impl Oracle<'_> {
         };
         let ep = np.rho_max * dg * self.bt_max(q, kq, m) / per(p, kp);
         let eq = nq.rho_max * dg * self.bt_max(p, kp, m) / per(q, kq);
-        (ep, eq)
+        (ep / self.tau[p as usize]).max(eq / self.tau[q as usize])
     }
 
     /// The points whose convex hull holds node `n`'s surfaces.
@@ -234,6 +271,44 @@ impl Oracle<'_> {
             }
             None => (nd.bbox.corners(), 4),
         }
+    }
+
+    /// Where the two nodes' hulls are apart: the cone of directions from points of
+    /// `p` to points of `q` (its centre as a rotation `(cos, sin)` from `u`, the
+    /// direction between the centroids, and its half-width) and the least and
+    /// largest distance between them. Directions between two convex sets apart take
+    /// their extremes at pairs of corners, and so does the largest distance; the
+    /// least is at least the distance of the boxes. `None` where the boxes touch or
+    /// the cone is not narrower than a quarter-turn each side.
+    fn spread(&self, p: u32, q: u32, u: DVec2) -> Option<((DVec2, f64), (f64, f64))> {
+        let (np, nq) = (&self.tree.nodes[p as usize], &self.tree.nodes[q as usize]);
+        let (bp, bq) = (&np.bbox, &nq.bbox);
+        let gap = DVec2::new(
+            (bp.min.x - bq.max.x).max(bq.min.x - bp.max.x).max(0.0),
+            (bp.min.y - bq.max.y).max(bq.min.y - bp.max.y).max(0.0),
+        );
+        let r_lo = gap.length();
+        if !(r_lo > 0.0) {
+            return None;
+        }
+        let (hp, n_p) = self.hull_points(p);
+        let (hq, n_q) = self.hull_points(q);
+        let (mut lo, mut hi, mut r_hi) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        for x in &hp[..n_p] {
+            for y in &hq[..n_q] {
+                let v = *y - *x;
+                let a = u.perp_dot(v).atan2(u.dot(v));
+                lo = lo.min(a);
+                hi = hi.max(a);
+                r_hi = r_hi.max(v.length());
+            }
+        }
+        let half = 0.5 * (hi - lo);
+        if !(half < 0.5 * std::f64::consts::PI) {
+            return None;
+        }
+        let c = 0.5 * (hi + lo);
+        Some(((DVec2::new(c.cos(), c.sin()), half), (r_lo, r_hi)))
     }
 
     /// Proved: no line joins p and q (an opaque wall line crosses their shaft).
@@ -279,43 +354,74 @@ impl Oracle<'_> {
             let alpha = (s / r).asin();
             let m = (alpha / (std::f64::consts::TAU / K as f64)).ceil() as usize + 1;
             let m = m.min(K / 2 - 1);
-            let (pp, pp_lo, pp_hi) = self.p_cone(p, u, kp, m);
-            let (pq, pq_lo, pq_hi) = self.p_cone(q, -u, kq, m);
-            let g_hi = pp_hi * pq_hi / (2.0 * (r - s));
-            if g_hi == 0.0 || self.certainly_blocked(p, q) {
+            // The directions and distances between the two nodes: from the corners
+            // of their hulls where those are apart (the extremes of both are at
+            // corners), else from the bounding circles.
+            let ((cone, half), (r_lo, r_hi)) =
+                self.spread(p, q, u).unwrap_or(((u, alpha), (r - s, r + s)));
+            let rot =
+                |v: DVec2| DVec2::new(v.x * cone.x - v.y * cone.y, v.x * cone.y + v.y * cone.x);
+            let dc = rot(u);
+            let (pp, pp_lo, pp_hi) = self.p_cone(p, u, kp, m, (dc, half));
+            let (pq, pq_lo, pq_hi) = self.p_cone(q, -u, kq, m, (-dc, half));
+            let g_hi = pp_hi * pq_hi / (2.0 * r_lo);
+            if g_hi == 0.0 {
+                return Verdict::Drop;
+            }
+            if self.certainly_blocked(p, q) {
                 return Verdict::Drop;
             }
             let g0 = pp * pq / (2.0 * r);
-            let g_lo = pp_lo * pq_lo / (2.0 * (r + s));
+            let g_lo = pp_lo * pq_lo / (2.0 * r_hi);
             // The kernel's own error at full visibility above the share: split without
             // casting rays. Rays could only save the pair by finding it (partly)
             // hidden; a pair proved hidden was dropped above, and splitting one the
             // rays would have found all blocked costs links, not accuracy (3x3
             // building: rays 4.4M -> 2.6M, links 169k -> 168k).
-            let (ep, eq) = self.errors(p, q, kp, kq, m, 0.5 * (g_hi - g_lo) * (s / r));
-            if ep.max(eq) > self.tau {
+            let over = self.over(p, q, kp, kq, m, 0.5 * (g_hi - g_lo) * (s / r));
+            if over > 1.0 {
                 return Verdict::Split(larger);
             }
             let clear = match (np.flat, nq.flat) {
                 (Some(a), Some(b)) => super::shaft::clear(self.rays, &a, &b),
-                _ => false,
+                _ => self.convex.clear(t, self.rays, p, q),
             };
             let (mut v, mut dv, mut used) = (1.0, Dv::ZERO, false);
             if !clear {
-                let beam = self.beam(p, q);
-                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, Some(&beam));
-                let kernel = |v: f64, dv: f64| 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv;
-                let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
-                if ep.max(eq) > self.tau && used {
-                    // The tables erred too much for this link's share: cross exactly.
-                    (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, None);
+                // Rays never say less than `1 / (n + 1)` of the coupling: if even that
+                // floor at the most rays cast errs above the share, the pair is split
+                // whatever they find (the same links, without the rays).
+                let floor = g_hi / (RAYS_CLUSTER_MORE as f64 + 1.0);
+                let over = self.over(p, q, kp, kq, m, floor);
+                if over > 1.0 {
+                    return Verdict::Split(larger);
                 }
-                let (ep, eq) = self.errors(p, q, kp, kq, m, kernel(v, dv.total()));
-                if ep.max(eq) > self.tau && g_hi * dv.random > 0.5 * (g_hi - g_lo) * v * (s / r) {
+                let beam = self.beam(p, q);
+                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, Through::Tree(Some(&beam)));
+                let kernel = |v: f64, dv: f64| 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv;
+                let over = self.over(p, q, kp, kq, m, kernel(v, dv.total()));
+                if over > 1.0 && used {
+                    // The tables erred too much for this link's share: cross exactly.
+                    (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, Through::Tree(None));
+                }
+                let over = self.over(p, q, kp, kq, m, kernel(v, dv.total()));
+                if over > 1.0 && g_hi * dv.random > 0.5 * (g_hi - g_lo) * v * (s / r) {
                     // Sampling is what errs: more rays before splitting (a wall with a
                     // door between two clusters is mostly a question of rays, not of
-                    // kernel).
-                    (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER_MORE, Some(&beam));
+                    // kernel), unless the spread the first rays found, at the more
+                    // rays' count, would still err too much.
+                    let (n0, n1) = (RAYS_CLUSTER as f64, RAYS_CLUSTER_MORE as f64);
+                    let spread = if dv.random > 1.0 / (n0 + 1.0) {
+                        dv.random * (n0 / n1).sqrt()
+                    } else {
+                        0.0
+                    };
+                    let predicted = spread.max(1.0 / (n1 + 1.0));
+                    if self.over(p, q, kp, kq, m, kernel(v, dv.tables + predicted)) > 1.0 {
+                        return Verdict::Split(larger);
+                    }
+                    (v, dv, used) =
+                        self.visibility(p, q, RAYS_CLUSTER_MORE, Through::Tree(Some(&beam)));
                 }
             }
             // The centroid kernel errs to second order in s / r (the first-order terms
@@ -323,12 +429,12 @@ impl Oracle<'_> {
             // spread, first order, times s / r.
             let dg = 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv.tables;
             let dr = g_hi * dv.random;
-            let (ep, eq) = self.errors(p, q, kp, kq, m, dg + dr);
-            if ep.max(eq) > self.tau {
+            let over = self.over(p, q, kp, kq, m, dg + dr);
+            if over > 1.0 {
                 return Verdict::Split(larger);
             }
             let g = g0 * v;
-            if g == 0.0 && ep.max(eq) < self.tau / 16.0 {
+            if g == 0.0 && over < 1.0 / 16.0 {
                 return Verdict::Drop;
             }
             return Verdict::Accept(Link {
@@ -354,7 +460,10 @@ impl Oracle<'_> {
             return Verdict::Drop;
         }
         let f = crate::visibility::crossed_strings(&t.seg[sp], &t.seg[sq]);
-        if !(f > 0.0) || self.certainly_blocked(p, q) {
+        if !(f > 0.0) {
+            return Verdict::Drop;
+        }
+        if self.certainly_blocked(p, q) {
             return Verdict::Drop;
         }
         let g0 = np.length * f;
@@ -366,27 +475,22 @@ impl Oracle<'_> {
         };
         let (mut v, mut dv, mut vis) = (1.0, Dv::ZERO, VIS_CLEAR);
         if blockers.len() <= EXACT_BLOCKERS && !blockers.is_empty() {
-            // Few blockers: the kinetic sweep is cheap, and exact.
-            let fe =
-                crate::visibility::form_factor(&t.seg[sp], &t.seg[sq], &blockers).unwrap_or(0.0);
-            v = (fe / f).clamp(0.0, 1.0);
+            // Few blockers: exact, by intervals of line space.
+            v = self.exact_visibility(sp, sq, &blockers, f);
             vis = VIS_EXACT;
         } else if !blockers.is_empty() {
-            let beam = self.beam(p, q);
-            let used;
-            (v, dv, used) = self.visibility(p, q, RAYS_ELEMENT, Some(&beam));
-            vis = if used { VIS_TABLE } else { VIS_RAYS };
-            let (ep, eq) = self.errors(p, q, kp, kq, 0, g0 * dv.total());
-            if ep.max(eq) > self.tau && used {
-                (v, dv, _) = self.visibility(p, q, RAYS_ELEMENT, None);
+            // Rays never say less than `1 / (n + 1)` of the coupling: where that floor
+            // errs above the share, the exact answer is needed whatever they find.
+            let floor = g0 / (RAYS_ELEMENT as f64 + 1.0);
+            let mut exact = self.over(p, q, kp, kq, 0, floor) > 1.0;
+            if !exact {
+                // The rays can meet only the shaft's blockers: crossed exactly.
+                (v, dv, _) = self.visibility(p, q, RAYS_ELEMENT, Through::List(&blockers));
                 vis = VIS_RAYS;
+                exact = self.over(p, q, kp, kq, 0, g0 * dv.total()) > 1.0;
             }
-            let (ep, eq) = self.errors(p, q, kp, kq, 0, g0 * dv.total());
-            if ep.max(eq) > self.tau {
-                // The exact form factor with the blockers of the shaft.
-                let fe = crate::visibility::form_factor(&t.seg[sp], &t.seg[sq], &blockers)
-                    .unwrap_or(f * v);
-                v = (fe / f).clamp(0.0, 1.0);
+            if exact {
+                v = self.exact_visibility(sp, sq, &blockers, f);
                 dv = Dv::ZERO;
                 vis = VIS_EXACT;
             }
@@ -405,6 +509,25 @@ impl Oracle<'_> {
             kq: kq as u8,
             vis,
         })
+    }
+
+    /// The exact visibility between elements `sp` and `sq` (unoccluded view factor
+    /// `f`) through `blockers`: by intervals of line space ([`super::pair_exact`],
+    /// `O(n³)` in the end points) up to [`EXACT_BLOCKERS`] of them, by the kinetic
+    /// sweep (§2.3) above.
+    fn exact_visibility(&self, sp: usize, sq: usize, blockers: &[SceneSegment], f: f64) -> f64 {
+        let (s1, s2) = (&self.tree.seg[sp], &self.tree.seg[sq]);
+        if let (true, Some(a), Some(b)) = (
+            blockers.len() <= EXACT_BLOCKERS,
+            s1.clip_front(s2),
+            s2.clip_front(s1),
+        ) {
+            if let Some(v) = super::pair_exact::visible_fraction(&a, &b, blockers) {
+                return v;
+            }
+        }
+        let fe = crate::visibility::form_factor(s1, s2, blockers).unwrap_or(0.0);
+        (fe / f).clamp(0.0, 1.0)
     }
 
     /// Refine the pair (p, q) (`p == q`: the self-link of a cluster) into links,
@@ -445,7 +568,8 @@ impl Oracle<'_> {
         true
     }
 
-    /// The link's current errors at its two ends (after B̃ changed).
+    /// The link's current error at its two ends (after B̃ changed), as a ratio to
+    /// their shares ([`Oracle::over`]): above 1, the link is refined again.
     pub fn link_error(&self, l: &Link) -> f64 {
         let t = self.tree;
         let (np, nq) = (&t.nodes[l.p as usize], &t.nodes[l.q as usize]);
@@ -456,14 +580,13 @@ impl Oracle<'_> {
             let alpha = ((np.radius + nq.radius) / r).min(1.0).asin();
             ((alpha / (std::f64::consts::TAU / K as f64)).ceil() as usize + 1).min(K / 2 - 1)
         };
-        let (ep, eq) = self.errors(
+        self.over(
             l.p,
             l.q,
             l.kp as usize,
             l.kq as usize,
             m,
             (l.dg + l.dr) as f64,
-        );
-        ep.max(eq)
+        )
     }
 }

@@ -18,11 +18,13 @@
 
 mod blocked;
 mod coincide;
+mod convex;
 mod energy;
 #[cfg(test)]
 mod flat_tests;
 mod gather;
 mod links;
+mod pair_exact;
 mod rays;
 mod shaft;
 #[cfg(test)]
@@ -44,6 +46,8 @@ pub const DEFAULT_MEMORY_CAP: u64 = 4 << 30;
 /// A link's share of the error budget, as a fraction of `max_error × reference ×
 /// (1 − max ρ)`: links add up at a receiver, most far below their share.
 const SHARE: f64 = 0.3;
+/// A later pass aims each element's estimate at this share of `max_error`.
+const TARGET: f64 = 0.5;
 /// Most refinement passes.
 pub const MAX_PASSES: usize = 4;
 
@@ -246,13 +250,15 @@ pub fn solve_scene(
             what: "visibility tables",
         });
     }
-    let baked = bake::bake(scene, &params)?;
+    let mut baked = bake::bake(scene, &params)?;
+    tree::order_leaves(&mut baked.hierarchy);
     let bake_s = start.elapsed().as_secs_f64();
     let t = tree::build(scene, &baked, &rho);
     let rays = rays::Rays::new(&baked, &t);
     let walls = blocked::Walls::of(&rays);
-    let fixed =
-        (baked.tables.len() * 4 + t.bytes() + walls.bytes()) as u64 + 16 * t.pp.len() as u64;
+    let convex = convex::Convex::of(&t);
+    let fixed = (baked.tables.len() * 4 + t.bytes() + walls.bytes() + convex.bytes()) as u64
+        + 16 * t.pp.len() as u64;
     if fixed > cap {
         return Err(HierarchicalError::MemoryCap {
             need: fixed,
@@ -289,20 +295,26 @@ pub fn solve_scene(
             b.iter().cloned().fold(0.0, f64::max)
         }
     };
-    let mut tau = SHARE * opts.max_error * reference_of(&b) * (1.0 - rho_max);
+    // Per element: its links' error share. The first pass gives every element the
+    // same; each later pass lowers the share of the elements whose own estimate is
+    // above the target, in proportion, and leaves the others (where the estimate is
+    // already met, refining would add links and no accuracy the answer reports).
+    let mut tau_el = vec![SHARE * opts.max_error * reference_of(&b) * (1.0 - rho_max); n];
     let mut links: Vec<Link> = Vec::new();
     let mut passes = 0;
     let (mut h, mut iterations, mut estimate, mut reference, mut err_u);
     loop {
         passes += 1;
         let bt = gather::directional(&t, &b);
+        let tau = node_shares(&t, &tau_el);
         let oracle = Oracle {
             tree: &t,
             rays: &rays,
             walls: &walls,
+            convex: &convex,
             bt: &bt,
             b: &b,
-            tau,
+            tau: &tau,
         };
         links = if passes == 1 {
             refine_from_root(&oracle, link_cap, progress, pass_span(passes))
@@ -341,7 +353,20 @@ pub fn solve_scene(
         if estimate <= opts.max_error || passes >= MAX_PASSES || !estimate.is_finite() {
             break;
         }
-        tau *= (0.5 * opts.max_error / estimate).clamp(0.05, 1.0);
+        // Aim below the target: an element's error follows its share about
+        // linearly, not exactly.
+        let target = TARGET * opts.max_error;
+        for i in 0..n {
+            let u = unions.group[i];
+            let own = if q < 1.0 {
+                (unions.rho[u] * err_u[u] + q * change) / (1.0 - q) / reference
+            } else {
+                f64::INFINITY
+            };
+            if own > target {
+                tau_el[i] *= (target / own).clamp(0.05, 1.0);
+            }
+        }
     }
     for i in 0..n {
         if !b[i].is_finite() || !h[i].is_finite() {
@@ -382,7 +407,13 @@ pub fn solve_scene(
         }
         v
     };
-    let bal = balance(&unions, &lengths, &b, &b_u, &h_u, &err_u, &fates, opts.tol);
+    let links_err = {
+        let bt = gather::directional(&t, &b);
+        gather::flux_error(&t, &links, &b, &bt)
+    };
+    let bal = balance(
+        &unions, &lengths, &b, &b_u, &h_u, links_err, &fates, opts.tol,
+    );
     check_balance(&bal)?;
     progress.report(1.0);
     let mut by_vis = [0usize; 4];
@@ -449,6 +480,23 @@ fn check_balance(bal: &Balance) -> Result<(), HierarchicalError> {
     }
 }
 
+/// Per node, the least error share of the elements below it (ids are post-order:
+/// children first).
+fn node_shares(t: &tree::Tree, tau_el: &[f64]) -> Vec<f64> {
+    let mut tau = vec![f64::INFINITY; t.nodes.len()];
+    for (id, nd) in t.nodes.iter().enumerate() {
+        tau[id] = match nd.surface {
+            Some(s) => tau_el[s as usize],
+            None => t
+                .children(id as u32)
+                .iter()
+                .map(|&c| tau[c as usize])
+                .fold(f64::INFINITY, f64::min),
+        };
+    }
+    tau
+}
+
 /// Per union, the length-weighted mean of a per-element quantity.
 fn union_means(unions: &Unions, lengths: &[f64], v: &[f64]) -> Vec<f64> {
     let mut acc = vec![0.0; unions.count()];
@@ -474,8 +522,8 @@ fn union_means(unions: &Unions, lengths: &[f64], v: &[f64]) -> Vec<f64> {
 /// The energy balance: where the emitted flux went, the surfaces' share from the links
 /// (per union, `A (1 − ρ) H`), the rest from the rays ([`energy::fates`], weighted by
 /// each element's leaving flux `A B`), and what the two accounts may differ by: the
-/// links' error estimate of the flux they deliver (`Σ A err`), three standard errors
-/// of the rays' sampling, and the iteration's residual.
+/// links' error estimate of the flux they deliver ([`gather::flux_error`]), three
+/// standard errors of the rays' sampling, and the iteration's residual.
 #[allow(clippy::too_many_arguments)]
 fn balance(
     unions: &Unions,
@@ -483,17 +531,16 @@ fn balance(
     b: &[f64],
     b_u: &[f64],
     h_u: &[f64],
-    err_u: &[f64],
+    links_err: f64,
     fates: &[energy::Fate],
     tol: f64,
 ) -> Balance {
     let mut bal = Balance::default();
-    let (mut links_err, mut var, mut residual) = (0.0, 0.0, 0.0);
+    let (mut var, mut residual) = (0.0, 0.0);
     for u in 0..unions.count() {
         let a = unions.len[u];
         bal.emitted += a * unions.e[u];
         bal.absorbed_surfaces += a * (1.0 - unions.rho[u]) * h_u[u];
-        links_err += a * err_u[u];
         residual += a * (unions.e[u] + unions.rho[u] * h_u[u] - b_u[u]);
     }
     for (i, f) in fates.iter().enumerate() {
@@ -596,7 +643,7 @@ fn refine_again(
     let chunks = old.len().div_ceil(CHUNK);
     run(&vec![1; chunks], link_cap, progress, span, |i, out, cap| {
         for l in &old[i * CHUNK..((i + 1) * CHUNK).min(old.len())] {
-            if oracle.link_error(l) > oracle.tau {
+            if oracle.link_error(l) > 1.0 {
                 if !oracle.refine(l.p, l.q, out, cap) {
                     return false;
                 }

@@ -18,6 +18,7 @@ use crate::bake::table::{R2_EXACT, TAU_BAR};
 use crate::bake::Baked;
 use crate::cache::NO_ROW;
 use crate::geometry::{Aabb, DVec2, Segment};
+use crate::scene::SceneSegment;
 
 /// What the rays read: the hierarchy, its tables and the surfaces among its segments.
 pub(crate) struct Rays<'a> {
@@ -42,6 +43,105 @@ fn crossing(a: DVec2, d: DVec2, s: &Segment) -> Option<f64> {
     let t = w.perp_dot(e) / den;
     let u = w.perp_dot(d) / den;
     (t > 0.0 && t < 1.0 && (0.0..=1.0).contains(&u)).then_some(t)
+}
+
+/// Transmittance of the segment `a → b` through exactly the segments of `list`
+/// (surfaces in it as opaque).
+pub(crate) fn through_list(a: DVec2, b: DVec2, list: &[SceneSegment]) -> f64 {
+    let d = b - a;
+    let mut tr = 1.0;
+    for s in list {
+        if crossing(a, d, &s.seg).is_some() {
+            tr *= s.t;
+            if tr == 0.0 {
+                return 0.0;
+            }
+        }
+    }
+    tr
+}
+
+/// The segment `a + t d`, `t` in [0, 1], against boxes: the slab test with the
+/// direction's inverse computed once (a ray meets thousands of boxes).
+struct Slab {
+    a: DVec2,
+    inv: DVec2,
+    flat: [bool; 2],
+}
+
+impl Slab {
+    fn new(a: DVec2, d: DVec2) -> Slab {
+        Slab {
+            a,
+            inv: DVec2::new(1.0 / d.x, 1.0 / d.y),
+            flat: [d.x == 0.0, d.y == 0.0],
+        }
+    }
+
+    /// Does the segment touch the closed box? (As `Aabb::clip_segment(..).is_some()`.)
+    #[inline]
+    fn meets(&self, b: &Aabb) -> bool {
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for (k, (lo, hi, a, inv)) in [
+            (b.min.x, b.max.x, self.a.x, self.inv.x),
+            (b.min.y, b.max.y, self.a.y, self.inv.y),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if self.flat[k] {
+                if a < lo || a > hi {
+                    return false;
+                }
+            } else {
+                let (p, q) = ((lo - a) * inv, (hi - a) * inv);
+                t0 = t0.max(p.min(q));
+                t1 = t1.min(p.max(q));
+            }
+        }
+        t0 <= t1
+    }
+}
+
+/// A depth-first stack of hierarchy nodes without allocating for the depths a
+/// hierarchy has (at most 24 levels of at most 4 children), spilling to the heap
+/// beyond.
+struct NodeStack {
+    fixed: [u32; 128],
+    len: usize,
+    spill: Vec<u32>,
+}
+
+impl NodeStack {
+    fn new() -> NodeStack {
+        NodeStack {
+            fixed: [0; 128],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, n: u32) {
+        if self.len < self.fixed.len() {
+            self.fixed[self.len] = n;
+            self.len += 1;
+        } else {
+            self.spill.push(n);
+        }
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<u32> {
+        if let Some(n) = self.spill.pop() {
+            return Some(n);
+        }
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        Some(self.fixed[self.len])
+    }
 }
 
 /// The beam of a link: its width at the two ends.
@@ -106,14 +206,14 @@ impl<'a> Rays<'a> {
         let h = &self.baked.hierarchy;
         let d = b - a;
         let len2 = d.length_squared();
-        let ray = Segment::new(a, b);
+        let slab = Slab::new(a, d);
         let (mut tr, mut err, mut used) = (1.0f64, 0.0f64, false);
         let mut line = None;
-        let mut stack: Vec<u32> = Vec::with_capacity(64);
+        let mut stack = NodeStack::new();
         stack.push(0);
         while let Some(n) = stack.pop() {
             let node = &h.nodes[n as usize];
-            if node.bbox.clip_segment(&ray).is_none() {
+            if !slab.meets(&node.bbox) {
                 continue;
             }
             if !node.is_leaf() {
@@ -145,7 +245,9 @@ impl<'a> Rays<'a> {
                         continue;
                     }
                 }
-                stack.extend(node.children().map(|c| c as u32));
+                for c in node.children() {
+                    stack.push(c as u32);
+                }
                 continue;
             }
             for j in node.seg_range() {

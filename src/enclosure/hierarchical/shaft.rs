@@ -8,7 +8,7 @@ use crate::geometry::{Aabb, DVec2, Segment};
 use crate::scene::SceneSegment;
 
 /// The convex hull of `pts`, counter-clockwise (Andrew's monotone chain).
-fn hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
+pub(crate) fn hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
     pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
     pts.dedup();
     if pts.len() < 3 {
@@ -136,6 +136,38 @@ fn for_each_in_shaft(
         }
     }
     Some(())
+}
+
+/// Proved: no segment that can block (an occluder with transmittance below 1, a
+/// surface) meets the interior of the convex polygon `poly` (counter-clockwise),
+/// shrunk by 10⁻⁹ of its size, except those `member` accepts (the pair's own
+/// surfaces, which the caller has shown cannot block).
+pub(crate) fn polygon_clear(rays: &Rays, poly: &[DVec2], member: impl Fn(usize) -> bool) -> bool {
+    let bbox = poly.iter().fold(Aabb::EMPTY, |b, &p| b.grow_point(p));
+    let scale = bbox.size().max_element();
+    let Some(shaft) = Shaft::new(poly, 1e-9 * scale) else {
+        return false;
+    };
+    let h = &rays.baked.hierarchy;
+    let mut stack = vec![0u32];
+    while let Some(n) = stack.pop() {
+        let node = &h.nodes[n as usize];
+        if !shaft.meets_box(&node.bbox) {
+            continue;
+        }
+        if !node.is_leaf() {
+            stack.extend(node.children().map(|c| c as u32));
+            continue;
+        }
+        for j in node.seg_range() {
+            let s = h.segments[j];
+            let surface = rays.tree.surface_of[j].is_some();
+            if (s.t < 1.0 || surface) && !member(j) && shaft.meets_segment(&s.seg) {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// The segments that can block the lines between `s1` and `s2` (except the hierarchy

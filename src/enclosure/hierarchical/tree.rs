@@ -56,6 +56,12 @@ pub(crate) struct RNode {
     pub length: f64,
     /// Largest reflectance of the node's surfaces.
     pub rho_max: f64,
+    /// `Σ A_i n_i` over the node's surfaces: toward a direction that every one of
+    /// them faces, the node's projected length is exactly this vector's component.
+    pub nsum: DVec2,
+    /// The arc of the surfaces' normal angles `(start, width)` (counter-clockwise,
+    /// radians), when it is narrower than a half-turn.
+    pub narc: Option<(f64, f64)>,
     /// When the node's surfaces all lie on one line and face the same way: the
     /// segment that spans them, oriented like them. No line leaving a flat node
     /// toward its front can be blocked by the node's own surfaces, so the node's
@@ -244,6 +250,8 @@ fn element(t: &mut Tree, j: usize, rho: &[f64]) -> u32 {
         radius: 0.5 * sg.length(),
         length: sg.length(),
         rho_max: rho[s],
+        nsum: t.normal[s] * sg.length(),
+        narc: Some((angle(t.normal[s]), 0.0)),
         flat: Some(sg),
     });
     t.element[s] = id;
@@ -266,7 +274,52 @@ fn build_node(t: &mut Tree, h: &Hierarchy, n: usize, rho: &[f64]) -> Option<u32>
     match kids.len() {
         0 => None,
         1 => Some(kids[0]),
+        _ if node.is_leaf() => Some(binary(t, &kids)),
         _ => Some(cluster(t, &kids)),
+    }
+}
+
+/// A binary tree of clusters over `kids` (in order, halved): a leaf of the bake's
+/// hierarchy holds up to 8 segments, and a pair split at one of its leaves would
+/// otherwise fall from a cluster of 8 straight to its elements.
+fn binary(t: &mut Tree, kids: &[u32]) -> u32 {
+    if kids.len() == 1 {
+        return kids[0];
+    }
+    let mid = kids.len() / 2;
+    let (a, b) = (binary(t, &kids[..mid]), binary(t, &kids[mid..]));
+    cluster(t, &[a, b])
+}
+
+/// Orders each leaf's segments along its box's longer side (ties in their order), so
+/// that halving a leaf's surfaces in order ([`binary`]) halves it in space. The
+/// tables are per node, so only the segments' order within leaves changes.
+pub(crate) fn order_leaves(h: &mut Hierarchy) {
+    for n in 0..h.nodes.len() {
+        let node = h.nodes[n];
+        if !node.is_leaf() || node.seg_count < 3 {
+            continue;
+        }
+        let r = node.seg_range();
+        let size = node.bbox.size();
+        let key = |s: &Segment| {
+            let m = s.midpoint();
+            if size.x >= size.y {
+                m.x
+            } else {
+                m.y
+            }
+        };
+        let mut idx: Vec<usize> = r.clone().collect();
+        idx.sort_by(|&i, &j| {
+            key(&h.segments[i].seg)
+                .total_cmp(&key(&h.segments[j].seg))
+                .then(i.cmp(&j))
+        });
+        let segs: Vec<_> = idx.iter().map(|&i| h.segments[i]).collect();
+        let order: Vec<_> = idx.iter().map(|&i| h.order[i]).collect();
+        h.segments[r.clone()].copy_from_slice(&segs);
+        h.order[r].copy_from_slice(&order);
     }
 }
 
@@ -275,8 +328,14 @@ fn cluster(t: &mut Tree, kids: &[u32]) -> u32 {
     t.child_ids.extend_from_slice(kids);
     let (mut bbox, mut length, mut moment, mut rho_max) = (Aabb::EMPTY, 0.0, DVec2::ZERO, 0.0f64);
     let (mut lo, mut hi) = (u32::MAX, 0u32);
+    let (mut nsum, mut narc) = (DVec2::ZERO, t.nodes[kids[0] as usize].narc);
     for &c in kids {
         let nd = &t.nodes[c as usize];
+        nsum += nd.nsum;
+        narc = match (narc, nd.narc) {
+            (Some(a), Some(b)) => merge_arcs(a, b),
+            _ => None,
+        };
         bbox = bbox.union(&nd.bbox);
         length += nd.length;
         moment += nd.centre * nd.length;
@@ -310,9 +369,29 @@ fn cluster(t: &mut Tree, kids: &[u32]) -> u32 {
         radius,
         length,
         rho_max,
+        nsum,
+        narc,
         flat,
     });
     id
+}
+
+/// The angle of `d` in [0, 2π).
+pub(crate) fn angle(d: DVec2) -> f64 {
+    d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU)
+}
+
+/// The shortest arc (start, width) holding both arcs, if narrower than a half-turn.
+fn merge_arcs(a: (f64, f64), b: (f64, f64)) -> Option<(f64, f64)> {
+    let tau = std::f64::consts::TAU;
+    let from_a = a.1.max((b.0 - a.0).rem_euclid(tau) + b.1);
+    let from_b = b.1.max((a.0 - b.0).rem_euclid(tau) + a.1);
+    let best = if from_a <= from_b {
+        (a.0, from_a)
+    } else {
+        (b.0, from_b)
+    };
+    (best.1 < std::f64::consts::PI).then_some(best)
 }
 
 /// The span of `kids` when they are all flat on one line, facing the same way.
