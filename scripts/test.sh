@@ -9,3 +9,6 @@ step() { printf '\n== %s\n' "$*"; }
 
 step "Rust: unit, integration and doc tests"
 cargo test --release
+
+step "Python: the package built into a virtual environment, and its pytest suite"
+bash python/test.sh

@@ -176,6 +176,9 @@ impl BakePlan {
             // One scratch per rayon split, reused across its θ samples: results never
             // depend on which scratch a θ gets (each pass clears what it uses).
             .try_for_each_init(tables::Scratch::default, |scratch, i| {
+                // Called before the work too: a caller may unwind from its callback to
+                // abandon the bake (the Python binding's Ctrl-C), and no queued θ then runs.
+                tick(0);
                 let out: ThetaOut = tables::theta_pass(
                     &self.hierarchy,
                     &self.levels,
@@ -220,6 +223,7 @@ impl BakePlan {
             out.par_chunks_mut(row_len * chunk_rows)
                 .enumerate()
                 .for_each(|(c, chunk)| {
+                    tick(0);
                     for (j, row_chunk) in chunk.chunks_mut(row_len).enumerate() {
                         let local = c * chunk_rows + j;
                         let node = internal[first_row + local];

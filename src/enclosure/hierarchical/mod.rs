@@ -471,6 +471,9 @@ fn run(
             if over.load(Ordering::Relaxed) {
                 return out;
             }
+            // Called before the work too: a caller may unwind from its callback to
+            // abandon the solve (the Python binding's Ctrl-C), and no queued unit runs.
+            progress(done.load(Ordering::Relaxed), units as u64);
             let room = link_cap.saturating_sub(total.load(Ordering::Relaxed) as usize);
             if !work(i, &mut out, room) {
                 over.store(true, Ordering::Relaxed);

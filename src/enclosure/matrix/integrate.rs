@@ -109,7 +109,15 @@ pub(super) fn sum_chunks(
     let mut c0 = 0;
     while c0 < chunks {
         let c1 = (c0 + wave).min(chunks);
-        let parts: Vec<Vec<Vec<f64>>> = (c0..c1).into_par_iter().map(&chunk).collect();
+        // `progress` is called before each chunk too: a caller may unwind from it to
+        // abandon the matrix (the Python binding's Ctrl-C), and no queued chunk then runs.
+        let parts: Vec<Vec<Vec<f64>>> = (c0..c1)
+            .into_par_iter()
+            .map(|c| {
+                progress(done, chunks as u64);
+                chunk(c)
+            })
+            .collect();
         for part in parts {
             if total.is_empty() {
                 total = vec![vec![0.0; len]; part.len()];

@@ -1,0 +1,108 @@
+"""What the Python binding costs over the Rust library (a benchmark, not a test).
+
+    python python/bench.py [--pairs 100000] [--runs 3] [--threads 2]
+
+Builds a scene of 1000 opaque occluders and 10^5 exact requests among them, bakes its
+cache, then alternates, run after run, the batch through the binding
+(`penumbra.ff_batch`, from the scene and from the cache) with the same batch through
+the library alone (`cargo run --release -p penumbra-python --example rust_batch`, the
+same thread count), and reports the ratios of the best times. Then the overhead of one
+small `penumbra.ff` call over the same computation in Rust, and whether the returned
+arrays are Rust's buffers (moved, not copied). Run it in the environment
+python/test.sh makes (`target/python-venv/bin/python python/bench.py`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+import penumbra
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def scene_and_pairs(n_occluders: int, n_pairs: int, rng: np.random.Generator):
+    # Occluders of length about 1 scattered over a 60 x 60 square.
+    c = rng.uniform(0, 60, (n_occluders, 2))
+    ang = rng.uniform(0, np.pi, n_occluders)
+    d = 0.5 * np.column_stack([np.cos(ang), np.sin(ang)])
+    scene = penumbra.Scene.from_arrays(np.column_stack([c - d, c + d]))
+    # S1 of length 1 facing up, S2 of length 1 facing down 1 to 4 above it.
+    p = rng.uniform(2, 58, (n_pairs, 2))
+    h = rng.uniform(1, 4, n_pairs)
+    w = rng.uniform(-1, 1, n_pairs)
+    pairs = np.column_stack([p[:, 0], p[:, 1], p[:, 0] + 1, p[:, 1],
+                             p[:, 0] + w + 1, p[:, 1] + h, p[:, 0] + w, p[:, 1] + h])
+    return scene, np.ascontiguousarray(pairs)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--pairs", type=int, default=100_000)
+    ap.add_argument("--occluders", type=int, default=1000)
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=2)
+    a = ap.parse_args()
+    rng = np.random.default_rng(7)
+    scene, pairs = scene_and_pairs(a.occluders, a.pairs, rng)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix="penumbra-bench-"))
+    scene.write(tmp / "bench.scene")
+    scene = penumbra.Scene.load(tmp / "bench.scene")
+    penumbra.bake(scene).write(tmp / "bench.pbc")
+    cache = penumbra.Cache.open(tmp / "bench.pbc")
+    pairs.tofile(tmp / "pairs.f64")
+    env = dict(os.environ, RAYON_NUM_THREADS=str(a.threads))
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "penumbra-python", "--example", "rust_batch"],
+                   cwd=ROOT, check=True)
+    exe = ROOT / "target" / "release" / "examples" / "rust_batch"
+    py_scene, py_cache, rs_scene, rs_cache = [], [], [], []
+    small_rust = []
+    for run in range(a.runs):
+        t = time.perf_counter()
+        f_scene = penumbra.ff_batch(scene, pairs, threads=a.threads).form_factor
+        py_scene.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        f_cache = penumbra.ff_batch(cache, pairs, exact=True, threads=a.threads).form_factor
+        py_cache.append(time.perf_counter() - t)
+        out = subprocess.run([exe, tmp / "bench.scene", tmp / "bench.pbc", tmp / "pairs.f64", "1"],
+                             env=env, capture_output=True, text=True, check=True).stdout.split()
+        rs_scene.append(float(out[1]))
+        rs_cache.append(float(out[3]))
+        small_rust.append(float(out[out.index("small_ff_s") + 1]))
+        assert abs(float(out[5]) - f_scene.sum()) < 1e-9 * len(pairs), "the batches disagree"
+        assert abs(float(out[7]) - f_cache.sum()) < 1e-9 * len(pairs), "the batches disagree"
+        print(f"run {run}: binding scene {py_scene[-1]:.3f} s cache {py_cache[-1]:.3f} s; "
+              f"library scene {rs_scene[-1]:.3f} s cache {rs_cache[-1]:.3f} s", flush=True)
+    print(f"{len(pairs)} exact pairs, {a.occluders} occluders, {a.threads} threads, best of {a.runs}:")
+    print(f"  from the scene: binding {min(py_scene):.3f} s, library {min(rs_scene):.3f} s, "
+          f"ratio {min(py_scene) / min(rs_scene):.3f}")
+    print(f"  from the cache: binding {min(py_cache):.3f} s, library {min(rs_cache):.3f} s, "
+          f"ratio {min(py_cache) / min(rs_cache):.3f}")
+
+    tiny = penumbra.Scene.from_arrays(np.array([[0.4, 0.5, 0.6, 0.5]]))
+    s1, s2 = (0.0, 0.0, 1.0, 0.0), (1.0, 1.0, 0.0, 1.0)
+    n = 20000
+    best = float("inf")
+    for _ in range(5):
+        t = time.perf_counter()
+        for _ in range(n):
+            penumbra.ff(tiny, s1, s2)
+        best = min(best, (time.perf_counter() - t) / n)
+    rust = min(small_rust)
+    print(f"one small ff: binding {best * 1e6:.2f} µs a call, library {rust * 1e6:.2f} µs, "
+          f"overhead {(best - rust) * 1e6:.2f} µs")
+    b = penumbra.ff_batch(tiny, pairs[:10])
+    print(f"returned arrays: base {type(b.form_factor.base).__name__} "
+          f"(a Rust Vec handed to numpy, no copy)")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,185 @@
+"""Type stubs of the native module (the public names are documented in penumbra)."""
+
+from os import PathLike
+from typing import Any, Sequence, final
+
+import numpy as np
+import numpy.typing as npt
+
+_Segment = Sequence[float] | npt.NDArray[np.float64]
+_Column = float | npt.NDArray[np.float64] | None
+_Path = str | PathLike[str]
+
+MATRIX_MAX_ERROR: float
+HIERARCHICAL_MAX_ERROR: float
+SOLVE_TOL: float
+STOP_NAMES: list[str]
+
+@final
+class Scene:
+    @staticmethod
+    def from_arrays(
+        segments: npt.NDArray[np.float64],
+        transmittance: _Column = None,
+        *,
+        names: Sequence[str | None] | None = None,
+        emission: _Column = None,
+        reflectance: _Column = None,
+        combine: Sequence[str | None] | None = None,
+        enclosure: bool = False,
+    ) -> Scene: ...
+    @staticmethod
+    def load(path: _Path) -> Scene: ...
+    def to_arrays(self) -> dict[str, Any]: ...
+    def to_text(self) -> str: ...
+    def write(self, path: _Path) -> None: ...
+    @property
+    def surfaces(self) -> list[str]: ...
+    @property
+    def enclosure(self) -> bool: ...
+    @property
+    def hash(self) -> str: ...
+    @property
+    def source(self) -> str: ...
+    def __len__(self) -> int: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+@final
+class FormFactor:
+    @property
+    def form_factor(self) -> float: ...
+    @property
+    def error_estimate(self) -> float: ...
+    @property
+    def error_bound(self) -> float: ...
+    @property
+    def correction(self) -> float: ...
+    @property
+    def clusters_visited(self) -> int: ...
+    @property
+    def clusters_approximated(self) -> int: ...
+    @property
+    def segments(self) -> int: ...
+    @property
+    def samples(self) -> int: ...
+    @property
+    def exact(self) -> bool: ...
+    @property
+    def stopped_by(self) -> str: ...
+    @property
+    def time_s(self) -> float: ...
+    def __float__(self) -> float: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+@final
+class Baked:
+    def query(
+        self,
+        s1: _Segment,
+        s2: _Segment,
+        *,
+        exact: bool | None = None,
+        max_error: float | None = None,
+        max_rel_error: float | None = None,
+        eps: float | None = None,
+        criterion: str = "paper",
+    ) -> FormFactor: ...
+    def verify(self) -> None: ...
+    def matches(self, scene: Scene) -> bool: ...
+    @property
+    def info(self) -> dict[str, Any]: ...
+    def __len__(self) -> int: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+    def write(self, path: _Path) -> None: ...
+
+@final
+class Cache:
+    def query(
+        self,
+        s1: _Segment,
+        s2: _Segment,
+        *,
+        exact: bool | None = None,
+        max_error: float | None = None,
+        max_rel_error: float | None = None,
+        eps: float | None = None,
+        criterion: str = "paper",
+    ) -> FormFactor: ...
+    def verify(self) -> None: ...
+    def matches(self, scene: Scene) -> bool: ...
+    @property
+    def info(self) -> dict[str, Any]: ...
+    def __len__(self) -> int: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+    @staticmethod
+    def open(path: _Path) -> Cache: ...
+    @property
+    def path(self) -> str: ...
+
+def ff(
+    source: Scene | Baked | Cache,
+    s1: _Segment,
+    s2: _Segment,
+    *,
+    exact: bool | None = None,
+    max_error: float | None = None,
+    max_rel_error: float | None = None,
+    eps: float | None = None,
+    criterion: str = "paper",
+) -> FormFactor: ...
+def _ff_batch(
+    source: Scene | Baked | Cache,
+    pairs: npt.NDArray[np.float64],
+    *,
+    exact: bool | None = None,
+    max_error: float | None = None,
+    max_rel_error: float | None = None,
+    eps: float | None = None,
+    criterion: str = "paper",
+    threads: int | None = None,
+) -> dict[str, Any]: ...
+def bake(
+    scene: Scene,
+    *,
+    leaf_size: int | None = None,
+    max_depth: int | None = None,
+    n_theta: int | None = None,
+    n_r: int | None = None,
+    k: int | None = None,
+    density_cap: float | None = None,
+    r1_scales: int | None = None,
+    threads: int | None = None,
+) -> Baked: ...
+def _matrix(
+    scene: Scene,
+    *,
+    exact: bool = False,
+    sampled: bool = False,
+    max_error: float | None = None,
+    enforce: str | None = None,
+    threads: int | None = None,
+) -> dict[str, Any]: ...
+def _solve(
+    scene: Scene,
+    *,
+    hierarchical: bool = False,
+    exact: bool = False,
+    sampled: bool = False,
+    max_error: float | None = None,
+    tol: float | None = None,
+    memory_cap: int | None = None,
+    threads: int | None = None,
+) -> dict[str, Any]: ...
+def set_threads(n: int) -> None: ...
+def get_threads() -> int: ...
+def _scene_from_state(text: str, hash: bytes, source: str) -> Scene: ...
+def _form_factor_from_state(
+    floats: tuple[float, float, float, float, float],
+    counts: tuple[int, int, int, int],
+    exact: bool,
+    stopped_by: str,
+) -> FormFactor: ...
+def _baked_from_bytes(bytes: bytes) -> Baked: ...
+def _cache_reopen(path: _Path, content_hash: bytes) -> Cache: ...
+def _panic_for_tests(pooled: bool) -> None: ...
+def _spin_for_tests(seconds: float) -> bool: ...

@@ -1,0 +1,78 @@
+"""penumbra on Dask: a LocalCluster of 2 worker processes, everything pickled across."""
+
+import numpy as np
+import pytest
+
+import penumbra
+import penumbra.distributed
+from truths import polygon
+
+distributed = pytest.importorskip("distributed")
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
+    )
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def room(n_walls, rng, n_occluders=40):
+    walls = polygon(n_walls, radius=2.0)
+    c = rng.uniform(-0.8, 0.8, (n_occluders, 2))
+    occ = np.column_stack([c, c + rng.uniform(-0.2, 0.2, (n_occluders, 2))])
+    return penumbra.Scene.from_arrays(
+        np.vstack([walls, occ]),
+        np.r_[np.zeros(n_walls), rng.uniform(0, 0.7, n_occluders)],
+        names=[f"w{i}" for i in range(n_walls)] + [None] * n_occluders,
+        emission=np.r_[1.0, np.zeros(n_walls - 1 + n_occluders)],
+        reflectance=np.r_[np.full(n_walls, 0.5), np.zeros(n_occluders)],
+    )
+
+
+def test_map_scenes_solves_many_scenes_like_one_process(client, rng):
+    scenes = [room(n, rng) for n in (5, 6, 7, 8, 9, 10)]
+    remote = penumbra.distributed.map_scenes(client, penumbra.solve, scenes, exact=True)
+    # Both workers took part.
+    assert len(client.scheduler_info()["workers"]) == 2
+    for scene, r in zip(scenes, remote):
+        local = penumbra.solve(scene, exact=True)
+        assert r.names == local.names
+        assert np.array_equal(r.radiosity, local.radiosity)
+
+
+def test_map_scenes_with_caches_and_bakes(client, rng, tmp_path):
+    scene = room(6, rng, n_occluders=200)
+    baked = penumbra.bake(scene)
+    path = tmp_path / "room.pbc"
+    baked.write(path)
+    cache = penumbra.Cache.open(path)
+    pairs = np.array([[1.5, -1, 1.5, 1, -1.5, 1, -1.5, -1.0]] * 4)
+    pairs[:, 1] += np.linspace(0, 0.5, 4)
+    local = penumbra.ff_batch(baked, pairs, max_rel_error=0.01)
+    got = penumbra.distributed.map_scenes(
+        client, penumbra.ff_batch, [baked, cache], pairs=pairs, max_rel_error=0.01
+    )
+    for g in got:
+        assert np.array_equal(g.form_factor, local.form_factor)
+
+
+def test_an_error_in_a_task_is_raised_as_itself(client, rng):
+    dark = penumbra.Scene.from_arrays(polygon(4), names=list("abcd"))
+    with pytest.raises(penumbra.SolveError, match="no surface emits"):
+        penumbra.distributed.map_scenes(client, penumbra.solve, [dark])
+
+
+@pytest.mark.skipif(
+    not hasattr(penumbra._penumbra, "_matrix_partial"),
+    reason="the library's partial matrix over θ-ranges is not in this build",
+)
+def test_distributed_matrix_equals_the_exact_matrix(client, rng):
+    scene = room(12, rng, n_occluders=100)
+    local = penumbra.matrix(scene, exact=True)
+    remote = penumbra.distributed.matrix(scene, client, chunks=4)
+    assert np.abs(remote.F - local.F).max() <= 1e-12
