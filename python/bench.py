@@ -63,29 +63,36 @@ def main() -> None:
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "penumbra-python", "--example", "rust_batch"],
                    cwd=ROOT, check=True)
     exe = ROOT / "target" / "release" / "examples" / "rust_batch"
-    py_scene, py_cache, rs_scene, rs_cache = [], [], [], []
+    # Wall and CPU seconds (all threads) per source, binding and library.
+    got = {k: [] for k in ("py_scene", "py_cache", "rs_scene", "rs_cache",
+                           "py_scene_cpu", "py_cache_cpu", "rs_scene_cpu", "rs_cache_cpu")}
     small_rust = []
     for run in range(a.runs):
-        t = time.perf_counter()
-        f_scene = penumbra.ff_batch(scene, pairs, threads=a.threads).form_factor
-        py_scene.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        f_cache = penumbra.ff_batch(cache, pairs, exact=True, threads=a.threads).form_factor
-        py_cache.append(time.perf_counter() - t)
+        for src, name, kw in ((scene, "scene", {}), (cache, "cache", {"exact": True})):
+            c, t = time.process_time(), time.perf_counter()
+            f = penumbra.ff_batch(src, pairs, threads=a.threads, **kw).form_factor
+            got[f"py_{name}"].append(time.perf_counter() - t)
+            got[f"py_{name}_cpu"].append(time.process_time() - c)
+            if name == "scene":
+                f_scene = f
+            else:
+                f_cache = f
         out = subprocess.run([exe, tmp / "bench.scene", tmp / "bench.pbc", tmp / "pairs.f64", "1"],
                              env=env, capture_output=True, text=True, check=True).stdout.split()
-        rs_scene.append(float(out[1]))
-        rs_cache.append(float(out[3]))
-        small_rust.append(float(out[out.index("small_ff_s") + 1]))
-        assert abs(float(out[5]) - f_scene.sum()) < 1e-9 * len(pairs), "the batches disagree"
-        assert abs(float(out[7]) - f_cache.sum()) < 1e-9 * len(pairs), "the batches disagree"
-        print(f"run {run}: binding scene {py_scene[-1]:.3f} s cache {py_cache[-1]:.3f} s; "
-              f"library scene {rs_scene[-1]:.3f} s cache {rs_cache[-1]:.3f} s", flush=True)
+        field = lambda k: float(out[out.index(k) + 1])  # noqa: E731
+        for k in ("scene", "cache"):
+            got[f"rs_{k}"].append(field(f"{k}_s"))
+            got[f"rs_{k}_cpu"].append(field(f"{k}_cpu"))
+        small_rust.append(field("small_ff_s"))
+        assert abs(field("sum") - f_scene.sum()) < 1e-9 * len(pairs), "the batches disagree"
+        assert abs(field("sum_cache") - f_cache.sum()) < 1e-9 * len(pairs), "the batches disagree"
+        print(f"run {run}: " + ", ".join(f"{k} {v[-1]:.3f}" for k, v in got.items()), flush=True)
     print(f"{len(pairs)} exact pairs, {a.occluders} occluders, {a.threads} threads, best of {a.runs}:")
-    print(f"  from the scene: binding {min(py_scene):.3f} s, library {min(rs_scene):.3f} s, "
-          f"ratio {min(py_scene) / min(rs_scene):.3f}")
-    print(f"  from the cache: binding {min(py_cache):.3f} s, library {min(rs_cache):.3f} s, "
-          f"ratio {min(py_cache) / min(rs_cache):.3f}")
+    for k in ("scene", "cache"):
+        w, wr = min(got[f"py_{k}"]), min(got[f"rs_{k}"])
+        c, cr = min(got[f"py_{k}_cpu"]), min(got[f"rs_{k}_cpu"])
+        print(f"  from the {k}: binding {w:.3f} s wall ({c:.3f} s CPU), library {wr:.3f} s wall "
+              f"({cr:.3f} s CPU); ratio {w / wr:.3f} wall, {c / cr:.3f} CPU")
 
     tiny = penumbra.Scene.from_arrays(np.array([[0.4, 0.5, 0.6, 0.5]]))
     s1, s2 = (0.0, 0.0, 1.0, 0.0), (1.0, 1.0, 0.0, 1.0)

@@ -4,14 +4,26 @@
 //!     cargo run --release -p penumbra-python --example rust_batch -- SCENE CACHE PAIRS.f64 RUNS
 //!
 //! PAIRS.f64 holds the pairs as little-endian f64, 8 a row (`numpy.ndarray.tofile`).
-//! Prints, for each of RUNS runs, the seconds of the exact batch from the scene
-//! (`visibility::form_factor` in parallel) and from the cache (`query::query_batch`
-//! with `exact`), then the per-call time of one small exact form factor.
+//! Prints, for each of RUNS runs, the wall and CPU seconds of the exact batch from the
+//! scene (`visibility::form_factor` in parallel) and from the cache
+//! (`query::query_batch` with `exact`), then the per-call time of one small exact form
+//! factor.
 
 use penumbra::query::{self, Criterion, Request};
 use penumbra::{Cache, Segment};
 use rayon::prelude::*;
 use std::time::Instant;
+
+/// CPU seconds of the whole process (every thread), as Python's `time.process_time`.
+fn cpu() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid pointer to a timespec; the clock exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -37,6 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })
         .collect();
     for _ in 0..runs {
+        let c = cpu();
         let t = Instant::now();
         let f: Vec<f64> = requests
             .par_iter()
@@ -45,9 +58,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         let scene_s = t.elapsed().as_secs_f64();
+        let scene_cpu = cpu() - c;
+        let c = cpu();
         let t = Instant::now();
         let answers = query::query_batch(&cache, &requests, Criterion::Paper, true);
         let cache_s = t.elapsed().as_secs_f64();
+        let cache_cpu = cpu() - c;
         let sum: f64 = f.iter().sum();
         let sum_cache: f64 = answers
             .iter()
@@ -55,7 +71,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|a| a.form_factor)
             .sum();
         println!(
-            "scene_s {scene_s:.6} cache_s {cache_s:.6} sum {sum:.12} sum_cache {sum_cache:.12}"
+            "scene_s {scene_s:.6} cache_s {cache_s:.6} sum {sum:.12} sum_cache {sum_cache:.12} \
+             scene_cpu {scene_cpu:.6} cache_cpu {cache_cpu:.6}"
         );
     }
     // One small exact form factor (one occluder), as `penumbra.ff` computes it.

@@ -196,7 +196,7 @@ fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
     };
     CLASSES[slot]
         .import(py, "penumbra.exceptions", name)
-        .map(|t| t.clone())
+        .cloned()
 }
 
 impl From<Error> for PyErr {

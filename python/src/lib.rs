@@ -760,7 +760,7 @@ fn info_dict<'py>(py: Python<'py>, t: &Tables) -> PyResult<Bound<'py, PyDict>> {
 
 /// The methods a `Baked` and a `Cache` share.
 macro_rules! cache_methods {
-    ($ty:ty, $($own:tt)*) => {
+    ($ty:ty; $($own:tt)*) => {
         #[pymethods]
         impl $ty {
             $($own)*
@@ -831,8 +831,8 @@ macro_rules! cache_methods {
     };
 }
 
-cache_methods!(
-    PyBaked,
+cache_methods! {
+    PyBaked;
     /// write(path)
     /// --
     ///
@@ -849,14 +849,14 @@ cache_methods!(
         let t = &self.tables;
         run::detached(py, || core::write_cache(t, &path))??;
         Ok(())
-    },
+    }
     fn __repr__(&self) -> String {
         let i = self.tables.info();
         format!(
             "Baked({} segments, {} nodes, {} bytes)",
             i.segments, i.nodes, i.bytes
         )
-    },
+    }
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let f = py
             .import("penumbra._penumbra")?
@@ -864,7 +864,7 @@ cache_methods!(
         let args = (PyBytes::new(py, self.tables.bytes()),);
         PyTuple::new(py, [f, args.into_pyobject(py)?.into_any()])
     }
-);
+}
 
 #[pyfunction]
 fn _baked_from_bytes(py: Python<'_>, bytes: &[u8]) -> PyResult<PyBaked> {
@@ -872,8 +872,8 @@ fn _baked_from_bytes(py: Python<'_>, bytes: &[u8]) -> PyResult<PyBaked> {
     Ok(PyBaked { tables })
 }
 
-cache_methods!(
-    PyCache,
+cache_methods! {
+    PyCache;
     /// Cache.open(path)
     /// --
     ///
@@ -891,12 +891,12 @@ cache_methods!(
     fn open(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let tables = run::detached(py, || core::open_cache(&path))??;
         Ok(PyCache { tables, path })
-    },
+    }
     /// The file the cache was opened from.
     #[getter]
     fn path(&self) -> PathBuf {
         self.path.clone()
-    },
+    }
     fn __repr__(&self) -> String {
         let i = self.tables.info();
         format!(
@@ -905,7 +905,7 @@ cache_methods!(
             i.segments,
             i.bytes
         )
-    },
+    }
     /// Pickled as its path and content hash: unpickling maps the file again (on a
     /// worker, the same file must be reachable) and refuses a file whose content
     /// changed.
@@ -915,7 +915,7 @@ cache_methods!(
         let args = (self.path.clone(), PyBytes::new(py, &hash));
         PyTuple::new(py, [f, args.into_pyobject(py)?.into_any()])
     }
-);
+}
 
 #[pyfunction]
 fn _cache_reopen(py: Python<'_>, path: PathBuf, content_hash: &[u8]) -> PyResult<PyCache> {
