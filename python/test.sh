@@ -24,6 +24,10 @@ export PATH="$venv/bin:$PATH"
 "$py" -m pip install --quiet --disable-pip-version-check --no-build-isolation --no-deps \
     --force-reinstall "$here"
 
+# The hand-written stubs must match the native module (run outside the source folder,
+# so that the installed package is the one checked).
+(cd "$root/target" && "$py" -m mypy.stubtest penumbra._penumbra)
+
 cd "$here"
 status=0
 "$py" -m pytest -q -p no:cacheprovider tests "$@" || status=$?

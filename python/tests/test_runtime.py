@@ -156,8 +156,8 @@ def test_ctrl_c_stops_a_long_batch(tmp_path):
 
 def test_ctrl_c_stops_a_bake_and_leaves_no_file(tmp_path):
     body = (
-        "rows = rng.uniform(0, 100, (400000, 4)); scene = penumbra.Scene.from_arrays(rows)\n"
-        '    print("go", flush=True); penumbra.bake(scene, n_theta=2048).write("big.pbc")'
+        "rows = rng.uniform(0, 100, (200000, 4)); scene = penumbra.Scene.from_arrays(rows)\n"
+        '    print("go", flush=True); penumbra.bake(scene, n_theta=512).write("big.pbc")'
     )
     assert interrupted(body, tmp_path) == "interrupted"
     assert os.listdir(tmp_path) == []

@@ -10,6 +10,30 @@ _Segment = Sequence[float] | npt.NDArray[np.float64]
 _Column = float | npt.NDArray[np.float64] | None
 _Path = str | PathLike[str]
 
+__all__ = [
+    "Baked",
+    "Cache",
+    "FormFactor",
+    "HIERARCHICAL_MAX_ERROR",
+    "MATRIX_MAX_ERROR",
+    "SOLVE_TOL",
+    "STOP_NAMES",
+    "Scene",
+    "_baked_from_bytes",
+    "_cache_reopen",
+    "_ff_batch",
+    "_form_factor_from_state",
+    "_matrix",
+    "_panic_for_tests",
+    "_scene_from_state",
+    "_solve",
+    "_spin_for_tests",
+    "bake",
+    "ff",
+    "get_threads",
+    "set_threads",
+]
+
 MATRIX_MAX_ERROR: float
 HIERARCHICAL_MAX_ERROR: float
 SOLVE_TOL: float
