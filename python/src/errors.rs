@@ -61,9 +61,6 @@ impl Error {
     /// the scene file in front of a matrix's or a solve's error).
     pub fn at(mut self, place: &str) -> Self {
         self.message = format!("{place}: {}", self.message);
-        if self.path.is_none() {
-            self.path = Some(place.to_string());
-        }
         self
     }
 
