@@ -106,6 +106,19 @@ def main() -> None:
     rust = min(small_rust)
     print(f"one small ff: binding {best * 1e6:.2f} µs a call, library {rust * 1e6:.2f} µs, "
           f"overhead {(best - rust) * 1e6:.2f} µs")
+    # A request with nothing to integrate (S2 behind S1: F = 0 at once) costs the library
+    # well under a microsecond, so the call's time is the binding's overhead (an upper
+    # bound: argument checks, the GIL released and taken back, the answer object).
+    behind = (0.0, -1.0, 1.0, -1.0)
+    best0 = float("inf")
+    for _ in range(5):
+        t = time.perf_counter()
+        for _ in range(n):
+            penumbra.ff(tiny, s1, behind)
+        best0 = min(best0, (time.perf_counter() - t) / n)
+    rust0 = float(out[out.index("empty_ff_s") + 1])
+    print(f"one ff with nothing to integrate: binding {best0 * 1e6:.2f} µs a call, library "
+          f"{rust0 * 1e6:.2f} µs: overhead {(best0 - rust0) * 1e6:.2f} µs")
     b = penumbra.ff_batch(tiny, pairs[:10])
     print(f"returned arrays: base {type(b.form_factor.base).__name__} "
           f"(a Rust Vec handed to numpy, no copy)")

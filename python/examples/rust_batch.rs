@@ -96,5 +96,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::hint::black_box(acc);
     }
     println!("small_ff_s {best:.9}");
+    // S2 behind S1: nothing to integrate, F = 0 at once.
+    let behind = Segment::from_coords(0.0, -1.0, 1.0, -1.0);
+    let mut best0 = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        let mut acc = 0.0;
+        for _ in 0..n {
+            penumbra::visibility::check_request(&s1, &behind)?;
+            acc += penumbra::visibility::form_factor_with_stats(&s1, &behind, &tiny)?.0;
+        }
+        best0 = best0.min(t.elapsed().as_secs_f64() / n as f64);
+        std::hint::black_box(acc);
+    }
+    println!("empty_ff_s {best0:.9}");
     Ok(())
 }
