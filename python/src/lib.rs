@@ -37,9 +37,6 @@ pub struct PyScene {
 
 #[pymethods]
 impl PyScene {
-    /// Scene.from_arrays(segments, transmittance=None, *, names=None, emission=None, reflectance=None, combine=None, enclosure=False)
-    /// --
-    ///
     /// A scene from numpy arrays.
     ///
     /// ``segments`` is a C-contiguous float64 array of shape (N, 4), one segment
@@ -138,9 +135,6 @@ impl PyScene {
         })
     }
 
-    /// Scene.load(path)
-    /// --
-    ///
     /// Read a scene file: penumbra's scene format (versions 1 and 2, ``.scene``) or a
     /// NIST View2D input file (``.vs2``), by extension, else by content.
     ///
@@ -161,9 +155,6 @@ impl PyScene {
         })
     }
 
-    /// to_arrays()
-    /// --
-    ///
     /// The scene as arrays: a dict with ``segments`` (N, 4), ``transmittance`` (N,),
     /// ``names`` (a list of N names or ``None``), ``emission`` and ``reflectance``
     /// (N,), ``combine`` (a list) and ``enclosure``, which ``Scene.from_arrays(**d)``
@@ -205,9 +196,6 @@ impl PyScene {
         Ok(d)
     }
 
-    /// to_text()
-    /// --
-    ///
     /// The scene in penumbra's scene format (what ``write`` saves; it reads back to
     /// the same scene, bit for bit).
     ///
@@ -218,9 +206,6 @@ impl PyScene {
         core::scene_text(&self.scene)
     }
 
-    /// write(path)
-    /// --
-    ///
     /// Save the scene as a scene file, atomically (a temporary file renamed over
     /// ``path``: no reader ever sees half a file).
     ///
@@ -579,9 +564,6 @@ impl<'py> Held<'py> {
     }
 }
 
-/// ff(source, s1, s2, *, exact=None, max_error=None, max_rel_error=None, eps=None, criterion="paper")
-/// --
-///
 /// The form factor F(S1 → S2) in flatland, with the scene standing in between.
 ///
 /// F is the fraction of the light leaving the front of S1 that reaches the front of
@@ -765,9 +747,6 @@ macro_rules! cache_methods {
         impl $ty {
             $($own)*
 
-            /// query(s1, s2, *, exact=None, max_error=None, max_rel_error=None, eps=None, criterion="paper")
-            /// --
-            ///
             /// ``penumbra.ff`` on this cache (see ``help(penumbra.ff)``).
             ///
             /// >>> import numpy as np, penumbra
@@ -789,9 +768,6 @@ macro_rules! cache_methods {
                 ff(slf.py(), slf.as_any(), s1, s2, exact, max_error, max_rel_error, eps, criterion)
             }
 
-            /// verify()
-            /// --
-            ///
             /// The full check of the cache (``penumbra verify``): its content hash and
             /// every record's structure. Raises ``CacheError`` naming what is damaged.
             ///
@@ -803,9 +779,6 @@ macro_rules! cache_methods {
                 Ok(())
             }
 
-            /// matches(scene)
-            /// --
-            ///
             /// Whether the cache was baked from ``scene`` (same scene hash).
             ///
             /// >>> import numpy as np, penumbra
@@ -833,9 +806,6 @@ macro_rules! cache_methods {
 
 cache_methods! {
     PyBaked;
-    /// write(path)
-    /// --
-    ///
     /// Write the cache file, atomically: the bytes go to a temporary file in the same
     /// folder, renamed over ``path`` once complete, so no reader (or interruption)
     /// ever leaves half a file. The bytes are those ``penumbra bake`` writes.
@@ -874,9 +844,6 @@ fn _baked_from_bytes(py: Python<'_>, bytes: &[u8]) -> PyResult<PyBaked> {
 
 cache_methods! {
     PyCache;
-    /// Cache.open(path)
-    /// --
-    ///
     /// Map a cache file (from ``Baked.write`` or ``penumbra bake``) and check its
     /// structure, in time independent of its size. Raises ``CacheError`` for a file
     /// that is not a cache, is damaged or of another format version, and
@@ -934,9 +901,6 @@ fn _cache_reopen(py: Python<'_>, path: PathBuf, content_hash: &[u8]) -> PyResult
     Ok(c)
 }
 
-/// bake(scene, *, leaf_size=None, max_depth=None, n_theta=None, n_r=None, k=None, density_cap=None, r1_scales=None, threads=None)
-/// --
-///
 /// Bake a scene: group its segments into a hierarchy of boxes and store, for every
 /// box and direction, its mean transmittance and how uneven it is (the multi-scale
 /// visibility tables). Returns a ``Baked``, the cache in memory: query it, or
@@ -1143,9 +1107,6 @@ fn _solve<'py>(
 
 // ---------------------------------------------------------------- threads
 
-/// set_threads(n)
-/// --
-///
 /// Threads that calls without ``threads=`` use (``0``: one per core, the default).
 /// Answers are the same bits for any number of threads.
 ///
@@ -1158,9 +1119,6 @@ fn set_threads(n: usize) {
     run::set_default_threads(n);
 }
 
-/// get_threads()
-/// --
-///
 /// Threads that calls without ``threads=`` use.
 ///
 /// >>> import penumbra

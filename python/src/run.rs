@@ -58,10 +58,14 @@ pub fn default_threads() -> usize {
     }
 }
 
+type Pools = (u32, HashMap<usize, Arc<rayon::ThreadPool>>);
+
 /// One pool per thread count, built on first use and kept (building one costs more
-/// than most calls).
+/// than most calls). A process forked from one that had pools (Python's
+/// `multiprocessing` on Linux) has none of their threads: it builds its own, and lets
+/// the parent's copies leak rather than wait on threads that do not exist.
 fn pool(threads: Option<usize>) -> Result<Arc<rayon::ThreadPool>, Error> {
-    static POOLS: Mutex<Option<HashMap<usize, Arc<rayon::ThreadPool>>>> = Mutex::new(None);
+    static POOLS: Mutex<Option<Pools>> = Mutex::new(None);
     let n = match threads {
         Some(0) => {
             return Err(Error::value(
@@ -72,7 +76,13 @@ fn pool(threads: Option<usize>) -> Result<Arc<rayon::ThreadPool>, Error> {
         None => default_threads(),
     };
     let mut pools = POOLS.lock().unwrap_or_else(|p| p.into_inner());
-    let pools = pools.get_or_insert_with(HashMap::new);
+    let pid = std::process::id();
+    if pools.as_ref().is_some_and(|(owner, _)| *owner != pid) {
+        if let Some((_, inherited)) = pools.take() {
+            std::mem::forget(inherited);
+        }
+    }
+    let (_, pools) = pools.get_or_insert_with(|| (pid, HashMap::new()));
     if let Some(p) = pools.get(&n) {
         return Ok(p.clone());
     }

@@ -91,9 +91,10 @@ def test_answers_are_the_same_bits_for_any_number_of_threads(rng):
     baked1 = penumbra.bake(scene, threads=1)
     baked2 = penumbra.bake(scene, threads=2)
     assert pickle.dumps(baked1) == pickle.dumps(baked2)
-    pairs = np.column_stack([rng.uniform(0, 1, (300, 2)) * [1, 0.1], rng.uniform(0, 1, (300, 2)) * [1, 0.1],
-                             rng.uniform(0, 1, (300, 2)) * [1, 0.1] + [0, 0.9], rng.uniform(0, 1, (300, 2)) * [1, 0.1] + [0, 0.9]])
-    pairs = pairs[:, [0, 1, 2, 3, 4, 5, 6, 7]].copy()
+    # S1 near the floor, S2 near the ceiling, across the occluders.
+    low = rng.uniform(0, 1, (300, 4)) * [1, 0.1, 1, 0.1]
+    high = rng.uniform(0, 1, (300, 4)) * [1, 0.1, 1, 0.1] + [0, 0.9, 0, 0.9]
+    pairs = np.ascontiguousarray(np.hstack([low, high]))
     one = penumbra.ff_batch(baked1, pairs, max_rel_error=0.01, threads=1)
     two = penumbra.ff_batch(baked1, pairs, max_rel_error=0.01, threads=2)
     assert np.array_equal(one.form_factor, two.form_factor)
@@ -192,3 +193,23 @@ def test_every_public_object_has_a_runnable_example(name, obj):
 def test_the_module_docstring_example_runs():
     r = doctest.testmod(penumbra, optionflags=doctest.ELLIPSIS)
     assert r.attempted > 0 and r.failed == 0
+
+
+# Python 3.12 warns that forking a process with threads may deadlock: this is the case
+# the test is about.
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
+def test_a_forked_process_computes_with_its_own_threads():
+    import multiprocessing
+
+    scene = penumbra.Scene.from_arrays(np.array([[0.4, 0.5, 0.6, 0.5]]))
+    pairs = np.tile([0, 0, 1, 0, 1, 1, 0, 1], (64, 1)).astype(np.float64)
+    here = penumbra.ff_batch(scene, pairs, threads=2).form_factor  # the parent's pool exists
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as p:
+        there = p.apply(_batch_in_child, (pairs,))
+    assert np.array_equal(here, there)
+
+
+def _batch_in_child(pairs):
+    scene = penumbra.Scene.from_arrays(np.array([[0.4, 0.5, 0.6, 0.5]]))
+    return penumbra.ff_batch(scene, pairs, threads=2).form_factor
