@@ -768,6 +768,39 @@ macro_rules! cache_methods {
                 ff(slf.py(), slf.as_any(), s1, s2, exact, max_error, max_rel_error, eps, criterion)
             }
 
+            /// ``penumbra.ff_batch`` on this cache: one request per row of ``pairs``
+            /// (M, 8), answered in parallel (see ``help(penumbra.ff_batch)``).
+            ///
+            /// >>> import numpy as np, penumbra
+            /// >>> baked = penumbra.bake(penumbra.Scene.from_arrays(np.array([[0.4, 0.5, 0.6, 0.5]])))
+            /// >>> pairs = np.array([[0, 0, 1, 0, 1, 1, 0, 1]], dtype=float)
+            /// >>> baked.query_batch(pairs, max_rel_error=0.05).form_factor.shape
+            /// (1,)
+            #[pyo3(signature = (pairs, *, exact=None, max_error=None, max_rel_error=None, eps=None, criterion="paper", threads=None))]
+            #[allow(clippy::too_many_arguments)]
+            fn query_batch<'py>(
+                slf: &Bound<'py, Self>,
+                pairs: &Bound<'py, PyAny>,
+                exact: Option<bool>,
+                max_error: Option<f64>,
+                max_rel_error: Option<f64>,
+                eps: Option<f64>,
+                criterion: &str,
+                threads: Option<usize>,
+            ) -> PyResult<Bound<'py, PyAny>> {
+                let py = slf.py();
+                let kw = PyDict::new(py);
+                kw.set_item("exact", exact)?;
+                kw.set_item("max_error", max_error)?;
+                kw.set_item("max_rel_error", max_rel_error)?;
+                kw.set_item("eps", eps)?;
+                kw.set_item("criterion", criterion)?;
+                kw.set_item("threads", threads)?;
+                py.import("penumbra")?
+                    .getattr("ff_batch")?
+                    .call((slf, pairs), Some(&kw))
+            }
+
             /// The full check of the cache (``penumbra verify``): its content hash and
             /// every record's structure. Raises ``CacheError`` naming what is damaged.
             ///

@@ -148,6 +148,9 @@ def test_batch_from_a_cache_and_a_mapped_file(tmp_path, rng):
         assert np.allclose(penumbra.ff_batch(src, pairs, exact=True).form_factor, exact, atol=1e-12, rtol=0)
         t = penumbra.ff_batch(src, pairs, max_rel_error=0.01)
         assert np.all(np.abs(t.form_factor - exact) <= 0.01 * exact + 1e-15)
+        same = src.query_batch(pairs, max_rel_error=0.01)
+        assert np.array_equal(same.form_factor, t.form_factor)
+        assert src.query(pairs[3, :4], pairs[3, 4:], max_rel_error=0.01).form_factor == t.form_factor[3]
 
 
 def test_returned_arrays_are_moved_out_of_rust_not_copied():

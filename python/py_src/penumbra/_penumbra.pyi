@@ -108,6 +108,17 @@ class Baked:
         eps: float | None = None,
         criterion: str = "paper",
     ) -> FormFactor: ...
+    def query_batch(
+        self,
+        pairs: npt.NDArray[np.float64],
+        *,
+        exact: bool | None = None,
+        max_error: float | None = None,
+        max_rel_error: float | None = None,
+        eps: float | None = None,
+        criterion: str = "paper",
+        threads: int | None = None,
+    ) -> Any: ...
     def verify(self) -> None: ...
     def matches(self, scene: Scene) -> bool: ...
     @property
@@ -129,6 +140,17 @@ class Cache:
         eps: float | None = None,
         criterion: str = "paper",
     ) -> FormFactor: ...
+    def query_batch(
+        self,
+        pairs: npt.NDArray[np.float64],
+        *,
+        exact: bool | None = None,
+        max_error: float | None = None,
+        max_rel_error: float | None = None,
+        eps: float | None = None,
+        criterion: str = "paper",
+        threads: int | None = None,
+    ) -> Any: ...
     def verify(self) -> None: ...
     def matches(self, scene: Scene) -> bool: ...
     @property
