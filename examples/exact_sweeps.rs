@@ -76,7 +76,7 @@ fn main() {
             st.free_swaps,
             st.resums,
             st.hidden_events,
-            st.panels,
+            st.stretches,
             st.hiding_stretches,
             med * 1e9 / events.max(1) as f64
         );

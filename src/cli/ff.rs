@@ -44,7 +44,7 @@ pub fn run(args: Args) -> super::Result<()> {
             "s2": seg_json(&args.s2),
             "scene_segments": scene.segments.len(),
             "occluders_considered": stats.occluders,
-            "panels": stats.panels,
+            "panels": stats.stretches,
             "swaps": stats.swaps,
             "time_s": secs,
         });
@@ -55,7 +55,7 @@ pub fn run(args: Args) -> super::Result<()> {
             "exact; {} of {} scene segments in the way; {} panels, {} swaps; {:.3} ms",
             stats.occluders,
             scene.segments.len(),
-            stats.panels,
+            stats.stretches,
             stats.swaps,
             secs * 1e3
         );

@@ -7,6 +7,7 @@
 
 use crate::geometry::{u, DVec2};
 use crate::rng::Rng;
+use crate::visibility::kinetic::STRETCHES;
 use crate::visibility::{stretches_of, RequestPieces};
 
 /// Nanoseconds per swap of the kinetic sweep (`examples/cost_calibration`, one
@@ -22,8 +23,6 @@ pub(super) const NS_PER_SWAP: f64 = 120.0;
 /// small beams pay fixed costs; `cost_calibration`, one run), so the form and the
 /// constant stay: only their ratio to the swap's decides.
 pub(super) const NS_PER_END_LOG: f64 = 2.0;
-/// Stretches per beam panel of the prediction: the sweep's own subdivision.
-const STRETCHES: usize = 16;
 /// Most ends per stretch whose inversions are counted (a deterministic stride sample
 /// above it, scaled by the square of the stride).
 const SAMPLED_ENDS: usize = 256;

@@ -27,7 +27,7 @@
 
 use super::cost;
 use crate::rng::Rng;
-use crate::visibility::{CutBox, RequestPieces, Scratch};
+use crate::visibility::{CutBox, CutRef, RequestPieces, Scratch, Sweep};
 
 /// How many directions to sample and how far to trust them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -665,8 +665,12 @@ pub fn split_estimate(
         (0.0, 0.0)
     } else {
         (
-            scene.integrate_kinetic_over(None, &[], &split.exact),
-            scene.integrate_kinetic_over(Some(pieces), boxes, &split.exact),
+            scene
+                .integrate(CutRef::EXACT, Sweep::Plain, Some(&split.exact))
+                .0,
+            scene
+                .integrate(CutRef::new(pieces, boxes), Sweep::Plain, Some(&split.exact))
+                .0,
         )
     };
     let known = (exact - cut) * norm;
@@ -769,7 +773,7 @@ mod tests {
         Sampling,
     };
     use crate::geometry::{DVec2, Segment};
-    use crate::visibility::{request_for_tests, CutBox};
+    use crate::visibility::{request_for_tests, CutBox, CutRef, Sweep};
 
     /// The first draws' estimate (half the directions, strata collapsed in pairs) is
     /// unbiased and its noise covers its miss: over 24 seeds on a band with an extra
@@ -794,8 +798,10 @@ mod tests {
         }];
         let all: Vec<u32> = (0..scene.piece_count() as u32).collect();
         let norm = 1.0 / (2.0 * prep.len1);
-        let c = (scene.integrate_kinetic(None, &[]).0
-            - scene.integrate_kinetic(Some(&all), &boxes).0)
+        let c = (scene.integrate(CutRef::EXACT, Sweep::Plain, None).0
+            - scene
+                .integrate(CutRef::new(&all, &boxes), Sweep::Plain, None)
+                .0)
             * norm;
         assert!(c.abs() > 1e-3, "the box must matter: {c}");
         let sampling = Sampling::default();

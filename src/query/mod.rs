@@ -9,7 +9,7 @@
 //! query starts from the coarsest cut, estimates its error by sampling the exact
 //! integrand against the cut's (`estimate.rs`), and opens the clusters that
 //! carry most of it until the estimate meets the target. The cut is then integrated
-//! exactly by the panel-free kinetic sweep (`crate::visibility::RequestPieces::integrate_kinetic`):
+//! exactly by the panel-free kinetic sweep (`crate::visibility::RequestPieces::integrate`):
 //! at ε = 0 nothing is approximated and the answer is the exact form factor of
 //! docs/design.md §2.
 
@@ -30,7 +30,7 @@ pub use target::SAMPLE_DIRECTIONS;
 
 use crate::cache::{Cache, CacheError};
 use crate::geometry::Segment;
-use crate::visibility::{self, Prepared, RequestPieces};
+use crate::visibility::{self, CutRef, Prepared, RequestPieces, Sweep};
 use estimate::Sampling;
 use request::RequestGeometry;
 use std::f64::consts::PI;
@@ -238,7 +238,8 @@ pub fn query<D: AsRef<[u8]>>(
     let walk = Walk::new(cache, &geo.prep)?;
     if walk.nodes.is_empty() {
         // Nothing of the scene is in the way: the unoccluded (crossed strings) value.
-        let (total, _) = RequestPieces::new(&geo.prep, &[]).integrate_kinetic(None, &[]);
+        let (total, _) =
+            RequestPieces::new(&geo.prep, &[]).integrate(CutRef::EXACT, Sweep::Plain, None);
         ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
         ans.time_s = start.elapsed().as_secs_f64();
         return Ok(ans);

@@ -8,12 +8,12 @@ use super::estimate::{self, ExactSamples, Sampling};
 use super::request::RequestGeometry;
 use super::walk::{cut_boxes, cut_pieces, node_bound, Cut, Walk};
 use super::{cost, QueryError, Target};
-use crate::visibility::RequestPieces;
+use crate::visibility::{CutRef, RequestPieces, Sweep};
 
-/// Directions of the first measurement of a cut (the default [`Sampling`], also the
-/// fixed budget of an ε answer's estimate): [`estimate::STRATA`] strata ×
-/// [`estimate::PER_STRATUM`]. A target query adds strata only while the noise of the
-/// estimate, not the cut's error, keeps it above the target.
+/// Directions of the first measurement of a cut: the default sampling's strata times
+/// its draws a stratum, also the fixed budget of an ε answer's estimate. A target
+/// query adds strata only while the noise of the estimate, not the cut's error, keeps
+/// it above the target.
 pub const SAMPLE_DIRECTIONS: usize = estimate::STRATA * estimate::PER_STRATUM;
 
 /// Most strata of a target query's sample (its finest: 4 × the first).
@@ -126,7 +126,8 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
                             give_up = true;
                             break;
                         }
-                        let (total, _) = scene.integrate_kinetic(Some(&pieces), &boxes);
+                        let (total, _) =
+                            scene.integrate(CutRef::new(&pieces, &boxes), Sweep::Plain, None);
                         spent += sweep;
                         checked = Some((generation, total));
                         total
@@ -209,7 +210,7 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
         // Nothing approximated: the exact integral of what the hull holds, by the
         // exact path's own choice of sweep (hidden ends taken out on long thin beams),
         // so that answering exactly here costs what `query_exact` costs.
-        let (total, _) = scene.integrate_visible();
+        let (total, _) = scene.integrate(CutRef::EXACT, Sweep::Auto, None);
         ans.form_factor = (total * norm).clamp(0.0, 1.0);
         ans.stopped_by = StopReason::Exact;
         return Ok(());
@@ -220,7 +221,12 @@ pub(super) fn query_target<D: AsRef<[u8]>>(
     // nearest table sample, as the sweep uses it).
     let f = match f_cut {
         Some(f) => f,
-        None => scene.integrate_kinetic(Some(&pieces), &boxes).0 * norm,
+        None => {
+            scene
+                .integrate(CutRef::new(&pieces, &boxes), Sweep::Plain, None)
+                .0
+                * norm
+        }
     };
     ans.form_factor = f.clamp(0.0, 1.0);
     ans.correction = est.correction;

@@ -10,7 +10,7 @@ use crate::cache::{Cache, Cluster, SegmentRecord};
 use crate::geometry::tolerance::REL_SLACK;
 use crate::geometry::{DVec2, Segment};
 use crate::scene::SceneSegment;
-use crate::visibility::{Blocker, CutBox, Prepared, RequestPieces};
+use crate::visibility::{Blocker, CutBox, CutRef, Prepared, RequestPieces, Sweep};
 
 fn box_meets_segment(min: DVec2, max: DVec2, s: &Segment) -> bool {
     crate::geometry::Aabb { min, max }.intersects_segment(s)
@@ -281,9 +281,11 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     // the exact path does (hidden ends taken out on long thin beams), so an ε answer
     // that ends exact costs what `query_exact` costs.
     let total = if cboxes.is_empty() {
-        scene.integrate_visible().0
+        scene.integrate(CutRef::EXACT, Sweep::Auto, None).0
     } else {
-        scene.integrate_kinetic(Some(&pieces), &cboxes).0
+        scene
+            .integrate(CutRef::new(&pieces, &cboxes), Sweep::Plain, None)
+            .0
     };
     ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
     if cut.boxes.is_empty() {
@@ -299,7 +301,8 @@ pub(super) fn query_eps<D: AsRef<[u8]>>(
     let exact_cost = predicted.exact_ns;
     let sampled_cost = predicted.direction_ns * (sampling.strata * sampling.per_stratum) as f64;
     if exact_cost <= sampled_cost {
-        let exact = (scene.integrate_visible().0 / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
+        let exact = (scene.integrate(CutRef::EXACT, Sweep::Auto, None).0 / (2.0 * geo.prep.len1))
+            .clamp(0.0, 1.0);
         ans.correction = exact - ans.form_factor;
         ans.error_estimate = ans.correction.abs() + estimate::EXACT_TOLERANCE;
         ans.estimate_s = t0.elapsed().as_secs_f64();

@@ -6,8 +6,8 @@
 //! pass in ρ, linear in what meets the beam (a bucket sort over the beam's ρ-range,
 //! [`sort_in_range`]): what the error estimate samples.
 
+use super::coverage::Coverage;
 use super::pieces::{CutBox, Piece, RequestPieces};
-use crate::geometry::tolerance::MIN_DENSITY;
 use crate::geometry::{u, DVec2};
 
 /// One end of a ρ-interval at the direction being evaluated.
@@ -134,18 +134,6 @@ fn sort_key(rho: f64, point: u32, index: usize) -> u128 {
     ((mono as u128) << 64) | ((point as u128) << 32) | (index as u128 & 0xffff_ffff)
 }
 
-/// The transmittance of a stretch of line under `opaque` opaque intervals and a summed
-/// density.
-fn visibility(opaque: i32, density: f64) -> f64 {
-    if opaque > 0 {
-        0.0
-    } else if density > MIN_DENSITY {
-        (-density).exp()
-    } else {
-        1.0
-    }
-}
-
 impl RequestPieces {
     /// `m(θ)` for the given pieces (all if `None`) and boxes, and the `(A, B)` with
     /// `m = A cos θ + B sin θ` near θ (meaningful only without boxes); optionally the
@@ -196,26 +184,27 @@ impl RequestPieces {
                 sc.box_corners[i - self.points.len()]
             }
         };
-        let (mut opaque, mut density) = (0i32, 0.0f64);
+        // The ends are clipped to the beam: the walk starts inside it.
+        let mut cover = Coverage::CLEAR_BEAM;
         let (mut prev, mut prev_pt) = (lo.0, lo.1);
         let mut m = 0.0;
         let mut ab = DVec2::ZERO;
         for &k in sc.order.iter() {
             let e = &sc.ends[(k & 0xffff_ffff) as usize];
-            let w = visibility(opaque, density);
+            let w = cover.transmittance();
             if w > 0.0 && e.rho > prev {
                 m += w * (e.rho - prev);
                 ab += (pt(e.point) - pt(prev_pt)) * w;
             }
-            opaque += e.opaque;
-            density += e.density;
+            cover.block += e.opaque;
+            cover.density += e.density;
             prev = e.rho;
             prev_pt = e.point;
             if let Some(p) = profile.as_deref_mut() {
                 p.push((prev, m));
             }
         }
-        let w = visibility(opaque, density);
+        let w = cover.transmittance();
         if w > 0.0 && hi.0 > prev {
             m += w * (hi.0 - prev);
             ab += (pt(hi.1) - pt(prev_pt)) * w;

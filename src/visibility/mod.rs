@@ -17,36 +17,35 @@
 //! The result is exact up to rounding, with no quadrature error to tune.
 //!
 //! Where is what:
+//! - `integrate`: **the entry point**, `RequestPieces::integrate(cut, sweep,
+//!   windows)`: `∫ m dθ` of a cut exactly, stretch by stretch, by the plain or the
+//!   hiding sweep;
 //! - `request`: the request's geometry (S1', S2' in a local frame, the hull that culls
 //!   occluders, the beam, the power-of-two frame of a very short S1);
 //! - `pieces`: occluders cut into pieces whose ends are fixed points, and the
 //!   approximated boxes of a cut;
-//! - `kinetic`: the kinetic sweep, `∫ m dθ` exactly;
-//! - `local_frame`: a stretch's frame, where swaps are keyed by `tan` (no trigonometry
-//!   per event);
-//! - `visible`, `burial`, `burial_events`, `event_queue`: the sweep that hides ends
-//!   inside opaque pieces on long beams, and the sweeps' pending events;
+//! - `coverage`: the prefix state every sweep carries in ρ and its transmittance;
+//! - `kinetic`: the kinetic toolkit (a stretch's local frame where swaps are keyed by
+//!   `tan`, the calendar of pending swaps) and the plain kinetic sweep of a stretch;
+//! - `burial`: the sweep of a stretch that hides ends inside opaque pieces (long
+//!   beams), its state, events and queue;
 //! - `direction`: `m(θ)` at one direction, which the error estimate samples;
 //! - `panel` (tests only): the older panel sweep, an independent cross-check.
 
 mod burial;
-mod burial_events;
-mod calendar;
+mod coverage;
 mod direction;
-mod event_queue;
-mod kinetic;
-pub(crate) mod local_frame;
+mod integrate;
+pub(crate) mod kinetic;
 #[cfg(test)]
 mod panel;
 mod pieces;
 mod request;
 #[cfg(test)]
 mod tests;
-mod visible;
 
-pub(crate) use calendar::CalendarQueue;
 pub(crate) use direction::Scratch;
-pub(crate) use kinetic::stretches_of;
+pub(crate) use integrate::{stretches_of, CutRef, Sweep};
 pub(crate) use pieces::{Blocker, CutBox, RequestPieces};
 pub use request::{check_request, ExactError};
 pub(crate) use request::{normal_angle_of_line, Prepared, MIN_SWEPT_S1};
@@ -72,7 +71,7 @@ pub(crate) fn request_for_tests(
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ExactStats {
     /// Stretches of θ started with a fresh sort (where the beam exists, cut at π/2).
-    pub panels: usize,
+    pub stretches: usize,
     /// Swaps of adjacent interval ends followed by the kinetic sweep.
     pub swaps: usize,
     /// Of those, the swaps whose line is free: inside the beam and crossing no opaque
@@ -87,7 +86,7 @@ pub struct ExactStats {
     /// hidden ends coming out or moving to another piece, edge-on turns of hidden
     /// pieces. `swaps + hidden_events` is the work done.
     pub hidden_events: usize,
-    /// Stretches (of `panels`) the visible sweep swept with ends hidden; the others
+    /// Stretches (of `stretches`) the visible sweep swept with ends hidden; the others
     /// had too little hidden at their start and were swept plainly.
     pub hiding_stretches: usize,
 }
@@ -146,17 +145,17 @@ fn kinetic_form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> (f
     // The kinetic sweep over fixed piece ends (measured 4-5x faster than the panel
     // sweep, which re-sorts at every critical direction and stays as an independent
     // cross-check in the tests), with the ends hidden inside opaque pieces taken out on
-    // the stretches where most are hidden (`visible`).
+    // long thin beams (`burial`).
     let pieces = RequestPieces::new(&prep, &blockers);
-    let (total, vs) = pieces.integrate_visible();
+    let (total, vs) = pieces.integrate(CutRef::EXACT, Sweep::Auto, None);
     let stats = ExactStats {
-        panels: vs.panels,
-        swaps: vs.swaps + vs.plain_swaps,
+        stretches: vs.stretches,
+        swaps: vs.swaps,
         free_swaps: vs.free_swaps,
-        resums: vs.plain_resums,
+        resums: vs.resums,
         occluders: blockers.len(),
-        hidden_events: vs.events() - vs.swaps - vs.plain_swaps,
-        hiding_stretches: vs.panels - vs.plain_stretches,
+        hidden_events: vs.hidden_events(),
+        hiding_stretches: vs.hiding_stretches,
     };
     ((total / (2.0 * prep.len1)).clamp(0.0, 1.0), stats)
 }

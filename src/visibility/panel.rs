@@ -1,7 +1,8 @@
 //! The panel sweep: the first exact integrator, kept only as an independent cross-check
 //! of the kinetic sweep in the tests.
 //!
-//! It shares with the kinetic sweep only the request ([`Prepared`], [`Blocker`]).
+//! It shares with the kinetic sweep only the request ([`Prepared`], [`Blocker`]) and
+//! the rule of the integrand ([`Coverage::transmittance`]).
 //! Everything else is its own, the closed forms of a swap and of a sinusoid's integral
 //! among it (in angles, where the kinetic sweep keys its events by `tan` in each
 //! stretch's frame): θ is cut into panels at every *critical direction* (lines through two fixed points:
@@ -11,10 +12,11 @@
 //! the pieces cut once for all θ. That is why its inner loop stays distinct from the
 //! kinetic sweep's: sharing it would make the two agree by construction.
 
+use super::coverage::Coverage;
 use super::kinetic::RECOMPUTE_EVERY;
 use super::pieces::Blocker;
 use super::request::{normal_angle_of_line, Prepared};
-use crate::geometry::tolerance::{MIN_DENSITY, REL_SLACK};
+use crate::geometry::tolerance::REL_SLACK;
 use crate::geometry::{u, v, DVec2, Segment};
 use std::f64::consts::PI;
 
@@ -316,45 +318,13 @@ pub(super) fn critical_directions(prep: &Prepared, blockers: &[Blocker]) -> Vec<
     th
 }
 
-/// One interval end in the panel's sorted list.
+/// One interval end in the panel's sorted list, and what it adds to the coverage.
 #[derive(Clone, Copy, Debug)]
 struct PanelEnd {
     point: DVec2,
-    /// +1 at the beam's lower end, -1 at its upper end.
-    chi: i32,
-    opaque: i32,
-    density: f64,
-}
-
-/// What covers the stretch of line just after an end.
-#[derive(Clone, Copy, Debug, Default)]
-struct PanelCoverage {
-    chi: i32,
-    opaque: i32,
-    density: f64,
-}
-
-impl PanelCoverage {
-    fn after(self, e: &PanelEnd) -> PanelCoverage {
-        let mut density = self.density + e.density;
-        if density < MIN_DENSITY {
-            density = density.max(0.0); // rounding once every interval has closed
-        }
-        PanelCoverage {
-            chi: self.chi + e.chi,
-            opaque: self.opaque + e.opaque,
-            density,
-        }
-    }
-    fn visibility(&self) -> f64 {
-        if self.chi <= 0 || self.opaque > 0 {
-            0.0
-        } else if self.density > 0.0 {
-            (-self.density).exp()
-        } else {
-            1.0
-        }
-    }
+    /// The beam's lower end enters both S1''s and S2''s ranges, its upper end leaves
+    /// them; an occluder's ends open or close an opaque interval or add a density.
+    delta: Coverage,
 }
 
 /// Reused buffers of the panel's sorted list.
@@ -362,7 +332,7 @@ impl PanelCoverage {
 struct PanelList {
     ends: Vec<PanelEnd>,
     keyed: Vec<(f64, PanelEnd)>,
-    coverage: Vec<PanelCoverage>,
+    coverage: Vec<Coverage>,
     stamp: Vec<u32>,
     heap: std::collections::BinaryHeap<Swap>,
 }
@@ -370,7 +340,7 @@ struct PanelList {
 impl PanelList {
     /// Stretch k runs from end k to end k+1 with the coverage after end k.
     fn piece(&self, k: usize) -> DVec2 {
-        let v = self.coverage[k].visibility();
+        let v = self.coverage[k].transmittance();
         if v == 0.0 {
             DVec2::ZERO
         } else {
@@ -379,10 +349,10 @@ impl PanelList {
     }
 
     fn recompute(&mut self) -> DVec2 {
-        let mut st = PanelCoverage::default();
+        let mut st = Coverage::OUTSIDE;
         let mut ab = DVec2::ZERO;
         for k in 0..self.ends.len() {
-            st = st.after(&self.ends[k]);
+            st = st.add(self.ends[k].delta);
             self.coverage[k] = st;
         }
         for k in 0..self.ends.len().saturating_sub(1) {
@@ -408,25 +378,27 @@ impl PanelList {
     /// are broken the way they open up inside the panel).
     fn sort_panel(&mut self, frame: &Frame, events: &[Event], a: f64, b: f64) {
         self.ends.clear();
+        // Entering the beam enters both S1''s and S2''s ranges.
+        let beam = |s: i32| Coverage {
+            block: -2 * s,
+            density: 0.0,
+        };
         self.ends.push(PanelEnd {
             point: frame.lo.1,
-            chi: 1,
-            opaque: 0,
-            density: 0.0,
+            delta: beam(1),
         });
         for e in events {
             self.ends.push(PanelEnd {
                 point: e.point,
-                chi: 0,
-                opaque: e.opaque,
-                density: e.density,
+                delta: Coverage {
+                    block: e.opaque,
+                    density: e.density,
+                },
             });
         }
         self.ends.push(PanelEnd {
             point: frame.hi.1,
-            chi: -1,
-            opaque: 0,
-            density: 0.0,
+            delta: beam(-1),
         });
         let t0 = a + 1e-9 * (b - a);
         let u0 = u(t0);
@@ -437,9 +409,8 @@ impl PanelList {
             x.0.total_cmp(&y.0)
                 .then(x.1.point.x.total_cmp(&y.1.point.x))
                 .then(x.1.point.y.total_cmp(&y.1.point.y))
-                .then(x.1.chi.cmp(&y.1.chi))
-                .then(x.1.opaque.cmp(&y.1.opaque))
-                .then(x.1.density.total_cmp(&y.1.density))
+                .then(x.1.delta.block.cmp(&y.1.delta.block))
+                .then(x.1.delta.density.total_cmp(&y.1.delta.density))
         });
         self.ends.clear();
         self.ends.extend(self.keyed.iter().map(|k| k.1));
@@ -456,7 +427,7 @@ impl PanelList {
         self.sort_panel(frame, events, a, b);
         let n = self.ends.len();
         self.coverage.clear();
-        self.coverage.resize(n, PanelCoverage::default());
+        self.coverage.resize(n, Coverage::OUTSIDE);
         self.stamp.clear();
         self.stamp.resize(n, 0);
         self.heap.clear();
@@ -482,11 +453,11 @@ impl PanelList {
             }
             self.ends.swap(k, k + 1);
             let before = if k == 0 {
-                PanelCoverage::default()
+                Coverage::OUTSIDE
             } else {
                 self.coverage[k - 1]
             };
-            self.coverage[k] = before.after(&self.ends[k]);
+            self.coverage[k] = before.add(self.ends[k].delta);
             for j in lo..=hi {
                 ab += self.piece(j);
             }

@@ -247,7 +247,7 @@ impl RequestPieces {
     }
 
     /// S1'.a, S1'.b, S2'.a, S2'.b.
-    fn request_ends(&self) -> [DVec2; 4] {
+    pub(super) fn request_ends(&self) -> [DVec2; 4] {
         [
             self.points[0],
             self.points[1],
@@ -273,13 +273,6 @@ impl RequestPieces {
             }
         }
         out
-    }
-
-    /// The stretches of the sweeps over the beam's panels, each cut into `parts`
-    /// windows (see [`super::kinetic::stretches_of`]): the θ-windows an error can be
-    /// measured on exactly, one at a time.
-    pub(crate) fn stretches(&self, parts: usize) -> Vec<(f64, f64)> {
-        super::kinetic::stretches_of(&self.beam_panels(), parts)
     }
 
     /// The beam at θ: its ends (ρ, point index), or `None` when empty.

@@ -11,6 +11,33 @@ fn setup(s1: Segment, s2: Segment, occ: &[SceneSegment]) -> (Prepared, RequestPi
     request_for_tests(s1, s2, occ)
 }
 
+/// The plain kinetic sweep of the pieces `selected` (all if `None`) and `boxes`.
+fn plain(
+    pieces: &RequestPieces,
+    selected: Option<&[u32]>,
+    boxes: &[CutBox],
+) -> (f64, kinetic::SweepStats) {
+    let cut = CutRef {
+        pieces: selected,
+        boxes,
+    };
+    pieces.integrate(cut, Sweep::Plain, None)
+}
+
+/// [`plain`] over the θ-windows `windows` only.
+fn plain_over(
+    pieces: &RequestPieces,
+    selected: Option<&[u32]>,
+    boxes: &[CutBox],
+    windows: &[(f64, f64)],
+) -> f64 {
+    let cut = CutRef {
+        pieces: selected,
+        boxes,
+    };
+    pieces.integrate(cut, Sweep::Plain, Some(windows)).0
+}
+
 /// The panel sweep's form factor, normalised and clamped like [`form_factor`].
 fn panel_form_factor(s1: &Segment, s2: &Segment, occ: &[SceneSegment]) -> f64 {
     let prep = Prepared::new(s1, s2).unwrap();
@@ -66,7 +93,7 @@ fn empty_scene_is_crossed_strings() {
     let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
     let s2 = Segment::from_coords(1.0, 1.0, 0.0, 1.0);
     let (prep, pieces) = setup(s1, s2, &[]);
-    let (value, _) = pieces.integrate_kinetic(None, &[]);
+    let (value, _) = plain(&pieces, None, &[]);
     let f = value / (2.0 * prep.len1);
     assert!((f - (2f64.sqrt() - 1.0)).abs() < 1e-13, "{f}");
 }
@@ -79,7 +106,7 @@ fn one_occluder_the_kinetic_sweep_matches_the_panel_sweep() {
         0.3, 0.4, 0.6, 0.55,
     ))];
     let (prep, pieces) = setup(s1, s2, &occ);
-    let (value, _) = pieces.integrate_kinetic(None, &[]);
+    let (value, _) = plain(&pieces, None, &[]);
     let want = panel_form_factor(&s1, &s2, &occ);
     let f = value / (2.0 * prep.len1);
     assert!((f - want).abs() < 1e-12, "{f} vs {want}");
@@ -123,7 +150,7 @@ fn boxes_kinetic_matches_dense_quadrature_even_with_unsorted_pieces() {
         let mut shuffled: Vec<u32> = (0..pieces.piece_count() as u32).rev().collect();
         shuffled.rotate_left(7);
         for selected in [Some(&[][..]), None, Some(&shuffled[..])] {
-            let (k, _) = pieces.integrate_kinetic(selected, &boxes);
+            let (k, _) = plain(&pieces, selected, &boxes);
             let p = integrate_plain(&pieces, selected, &boxes, n);
             assert!(
                 (k - p).abs() < 1e-7,
@@ -156,7 +183,7 @@ fn kinetic_without_panels_matches_the_panel_sweep() {
             }
         }
         let (prep, pieces) = setup(s1, s2, &occ);
-        let (v, _) = pieces.integrate_kinetic(None, &[]);
+        let (v, _) = plain(&pieces, None, &[]);
         let f = v / (2.0 * prep.len1);
         let want = form_factor(&s1, &s2, &occ).unwrap();
         assert!((f - want).abs() < 1e-12, "n {n}: {f} vs {want}");
@@ -233,7 +260,7 @@ fn beam_directions_and_frames_match_the_panel_sweep() {
     }
 }
 
-// ---- the visible sweep (visible.rs, burial.rs) -------------------------------------
+// ---- the visible sweep (burial/) -------------------------------------
 
 /// The three integrals of `occ`: the visible sweep (burial forced on every stretch, so
 /// that it is what is tested), the plain kinetic sweep and the panel sweep; with the
@@ -242,10 +269,10 @@ fn three_sweeps(
     s1: Segment,
     s2: Segment,
     occ: &[SceneSegment],
-) -> (f64, f64, f64, super::burial::VisibleStats) {
+) -> (f64, f64, f64, kinetic::SweepStats) {
     let (prep, pieces) = setup(s1, s2, occ);
-    let (vis, st) = pieces.integrate_visible_with(0.0);
-    let (kin, _) = pieces.integrate_kinetic(None, &[]);
+    let (vis, st) = pieces.integrate(CutRef::EXACT, Sweep::Burial, None);
+    let (kin, _) = plain(&pieces, None, &[]);
     let bl: Vec<Blocker> = occ.iter().filter_map(|s| Blocker::new(&prep, s)).collect();
     let (pan, _) = integrate_exact(&prep, &bl);
     (vis, kin, pan, st)
@@ -268,7 +295,7 @@ fn assert_three_agree_maybe_plain(
     s2: Segment,
     occ: &[SceneSegment],
     tol: f64,
-) -> super::burial::VisibleStats {
+) -> kinetic::SweepStats {
     let (vis, kin, pan, st) = three_sweeps(s1, s2, occ);
     let scale = vis.abs().max(kin.abs()).max(pan.abs()).max(1e-300);
     assert!(
@@ -296,7 +323,7 @@ fn cloud(n: usize, seed: u64, lo: DVec2, hi: DVec2, len: f64, t: f64) -> Vec<Sce
         .collect()
 }
 
-/// The long strip of issue 13, `len` long and 1 wide, with `n` occluders of 0.01.
+/// The long strip of the exact-speed benchmarks, `len` long and 1 wide, with `n` occluders of 0.01.
 fn strip(len: f64, n: usize, seed: u64) -> (Segment, Segment, Vec<SceneSegment>) {
     let s1 = Segment::from_coords(0.0, 0.0, len, 0.0);
     let s2 = Segment::from_coords(len, 1.0, 0.0, 1.0);
@@ -343,9 +370,9 @@ fn visible_sweep_equals_kinetic_and_panel_on_a_long_strip_and_buries_most_ends()
     );
     assert_eq!(st.fallbacks, 0, "{st:?}");
     let (_, pieces) = setup(s1, s2, &occ);
-    let (_, ks) = pieces.integrate_kinetic(None, &[]);
+    let (_, ks) = plain(&pieces, None, &[]);
     // The point of the sweep: far fewer events than the plain sweep's swaps.
-    assert!(st.events() < ks.swaps, "{st:?} vs {ks:?}");
+    assert!(st.swaps + st.hidden_events() < ks.swaps, "{st:?} vs {ks:?}");
 }
 
 #[test]
@@ -511,7 +538,7 @@ mod visible_props {
 fn form_factor_of_a_long_strip_takes_the_visible_sweep_and_equals_the_panel_sweep() {
     let (s1, s2, occ) = strip(100.0, 800, 21);
     let (f, st) = form_factor_with_stats(&s1, &s2, &occ).unwrap();
-    assert_eq!(st.hiding_stretches, st.panels, "{st:?}");
+    assert_eq!(st.hiding_stretches, st.stretches, "{st:?}");
     let pan = panel_form_factor(&s1, &s2, &occ);
     assert!((f - pan).abs() <= 1e-12 * pan, "{f:e} vs panel {pan:e}");
     // A band cloud (aspect < 1) keeps the plain sweep.
@@ -524,7 +551,7 @@ fn form_factor_of_a_long_strip_takes_the_visible_sweep_and_equals_the_panel_swee
     assert_eq!((bs.hiding_stretches, bs.hidden_events), (0, 0), "{bs:?}");
 }
 
-/// Regression (issue 13): when the short-emitter fix and the visible sweep met, the
+/// Regression: when the short-emitter fix and the visible sweep met, the
 /// visible sweep's plain stretches got a drift cap of 0 and summed `(A, B)` afresh
 /// after every swap (exact, but O(n) a swap: band 4000 took 805 ms against 160 ms).
 /// Both sweeps must re-sum a few times a stretch, not once a swap.
@@ -534,17 +561,18 @@ fn plain_stretches_resum_rarely_not_after_every_swap() {
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
     let occ = crate::scene::generate::band_cloud(1000, 1);
     let (_, pieces) = setup(s1, s2, &occ);
-    let (_, kin) = pieces.integrate_kinetic(None, &[]);
-    let (_, vis) = pieces.integrate_visible_with(f64::INFINITY);
+    let (_, kin) = plain(&pieces, None, &[]);
+    let (_, auto) = pieces.integrate(CutRef::EXACT, Sweep::Auto, None);
+    assert_eq!(auto.hiding_stretches, 0, "{auto:?}");
     assert!(
-        kin.swaps > 10_000 && vis.plain_swaps > 10_000,
-        "{kin:?} {vis:?}"
+        kin.swaps > 10_000 && auto.swaps > 10_000,
+        "{kin:?} {auto:?}"
     );
     assert!(kin.resums * 100 < kin.swaps, "{kin:?}");
-    assert!(vis.plain_resums * 100 < vis.plain_swaps, "{vis:?}");
+    assert!(auto.resums * 100 < auto.swaps, "{auto:?}");
 }
 
-/// The windowed sweeps of the split error measurement (issue 13): over any set of whole
+/// The windowed sweeps of the split error measurement: over any set of whole
 /// stretches and its complement, the two windowed integrals add up to the full one, for
 /// the exact integrand and for a cut with boxes, on a band and on a long strip (whose
 /// panels stop short of the grazing directions).
@@ -584,9 +612,8 @@ fn windowed_kinetic_integrals_over_complementary_stretches_add_up_to_the_full_on
                 }
             }
             for (sel, bx) in [(None, &boxes[..0]), (Some(&half[..]), &boxes[..])] {
-                let (full, _) = pieces.integrate_kinetic(sel, bx);
-                let parts = pieces.integrate_kinetic_over(sel, bx, &a)
-                    + pieces.integrate_kinetic_over(sel, bx, &b);
+                let (full, _) = plain(&pieces, sel, bx);
+                let parts = plain_over(&pieces, sel, bx, &a) + plain_over(&pieces, sel, bx, &b);
                 assert!(
                     (full - parts).abs() <= 1e-12 * full.abs().max(1.0),
                     "{name}: {full} vs {parts}"
@@ -594,9 +621,9 @@ fn windowed_kinetic_integrals_over_complementary_stretches_add_up_to_the_full_on
             }
         }
         // No window, nothing integrated; every stretch, the whole integral.
-        assert_eq!(pieces.integrate_kinetic_over(None, &[], &[]), 0.0);
-        let (full, _) = pieces.integrate_kinetic(None, &[]);
-        let all = pieces.integrate_kinetic_over(None, &[], &st);
+        assert_eq!(plain_over(&pieces, None, &[], &[]), 0.0);
+        let (full, _) = plain(&pieces, None, &[]);
+        let all = plain_over(&pieces, None, &[], &st);
         assert!((full - all).abs() <= 1e-12 * full.abs().max(1.0), "{name}");
     }
 }

@@ -10,8 +10,7 @@
 use super::points::Geometry;
 use super::slabs::{carry, flush, FlushScratch, Slab};
 use crate::geometry::DVec2;
-use crate::visibility::local_frame::{KeyDir, LocalFrame};
-use crate::visibility::CalendarQueue;
+use crate::visibility::kinetic::{CalendarQueue, KeyDir, LocalFrame};
 
 /// The sweep of one stretch `[start, end)` of θ.
 pub(super) struct Stretch<'g> {

@@ -13,7 +13,7 @@ use super::super::pieces::OCCLUDER;
 use super::content::Pieces;
 use super::points::{Crossed, Geometry, ALONE};
 use crate::geometry::{perp, DVec2};
-use crate::visibility::local_frame::{key_integral, KeyDir, LocalFrame};
+use crate::visibility::kinetic::{key_integral, KeyDir, LocalFrame};
 
 /// One slab between the ends at positions k and k + 1.
 #[derive(Clone, Debug, Default)]

@@ -23,10 +23,10 @@
 //! loops, a node not found, too many events) sets [`Burial::broken`], and the caller
 //! integrates that stretch with the plain kinetic sweep instead.
 
-use super::event_queue::EventQueue;
-use super::local_frame::{next_swap_key, KeyDir, LocalFrame};
-use crate::geometry::tolerance::MIN_DENSITY;
+use super::queue::EventQueue;
 use crate::geometry::DVec2;
+use crate::visibility::coverage::{Coverage, EndOwner};
+use crate::visibility::kinetic::{next_swap_key, KeyDir, LocalFrame, SweepStats};
 
 /// Relative sine below which an end counts as on a piece's line ([`Burial::may_bury`]).
 const COLLINEAR_SLACK: f64 = 1e-9;
@@ -34,122 +34,38 @@ const COLLINEAR_SLACK: f64 = 1e-9;
 /// No node.
 pub(super) const NIL: u32 = u32::MAX;
 
-/// What an end adds to the prefix state just after it (or, summed, the state there).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(super) struct St {
-    pub(super) in1: i32,
-    pub(super) in2: i32,
-    pub(super) opaque: i32,
-    pub(super) density: f64,
+/// What a pending event is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(u8)]
+pub(super) enum BurialEventKind {
+    /// A swap of live end `id` and the one after it.
+    #[default]
+    Swap = 0,
+    /// Buried end `id` meets end `aux` of its burier.
+    Exit = 1,
+    /// The piece of buried end `id` turns edge-on.
+    Flip = 2,
 }
-
-impl St {
-    #[inline]
-    pub(super) fn add(self, o: St) -> St {
-        St {
-            in1: self.in1 + o.in1,
-            in2: self.in2 + o.in2,
-            opaque: self.opaque + o.opaque,
-            density: self.density + o.density,
-        }
-    }
-    #[inline]
-    pub(super) fn sub(self, o: St) -> St {
-        St {
-            in1: self.in1 - o.in1,
-            in2: self.in2 - o.in2,
-            opaque: self.opaque - o.opaque,
-            density: self.density - o.density,
-        }
-    }
-    /// The transmittance: 0 outside the beam or under an opaque piece.
-    #[inline]
-    fn vis(&self) -> f64 {
-        if self.in1 <= 0 || self.in2 <= 0 || self.opaque > 0 {
-            0.0
-        } else if self.density > MIN_DENSITY {
-            (-self.density).exp()
-        } else {
-            1.0
-        }
-    }
-}
-
-/// What an object is: S1' or S2' (inside both is the beam), an opaque piece, or a
-/// semi-transparent one of the given density.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) enum Kind {
-    S1,
-    S2,
-    Opaque,
-    Density(f64),
-}
-
-/// A swap of live end `id` and the one after it.
-pub(super) const ADJ: u8 = 0;
-/// Buried end `id` meets end `aux` of its burier.
-pub(super) const EXIT: u8 = 1;
-/// The piece of buried end `id` turns edge-on.
-pub(super) const FLIP: u8 = 2;
 
 /// A pending event (`stamp` marks it stale when its end changed since).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct BurialEvent {
     /// When, as a key of the stretch's frame (`local_frame`).
     pub(super) theta: f64,
-    pub(super) kind: u8,
+    pub(super) kind: BurialEventKind,
     pub(super) id: u32,
     pub(super) aux: u32,
     pub(super) stamp: u32,
 }
-/// Counters of one visible sweep.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct VisibleStats {
-    /// Stretches started with a fresh sort.
-    pub(crate) panels: usize,
-    /// Adjacent swaps of live ends processed.
-    pub(crate) swaps: usize,
-    /// Swaps (live or plain) whose line is free: inside the beam and crossing no opaque
-    /// piece but the two ends' own (the only swaps that can change `m`'s form).
-    pub(crate) free_swaps: usize,
-    /// Ends buried (at a stretch's start or after a swap).
-    pub(crate) buried: usize,
-    /// Buried ends that emerged next to a live end of their burier.
-    pub(crate) emerged: usize,
-    /// Buried ends moved to another burier.
-    pub(crate) reburied: usize,
-    /// Edge-on turns of pieces with both ends buried.
-    pub(crate) flips: usize,
-    /// Ends in the stretches (sum over stretches), for scale.
-    pub(crate) ends: usize,
-    /// Stretches given to the plain kinetic sweep because little was hidden there.
-    pub(crate) plain_stretches: usize,
-    /// Swaps the plain kinetic sweep followed on those stretches.
-    pub(crate) plain_swaps: usize,
-    /// Fresh sums of `(A, B)` the plain sweep made on those stretches (see
-    /// `KineticStats::resums`).
-    pub(crate) plain_resums: usize,
-    /// Stretches whose burial broke an invariant and were integrated again plainly.
-    pub(crate) fallbacks: usize,
-}
-
-impl VisibleStats {
-    /// Every event processed: swaps (live or plain), burials, emergences, re-burials
-    /// and edge-on turns.
-    pub(crate) fn events(&self) -> usize {
-        self.swaps + self.plain_swaps + self.buried + self.emerged + self.reburied + self.flips
-    }
-}
-
 /// The live list, the buried ends and their certificates of one stretch.
 #[derive(Default)]
-pub(super) struct Burial {
+pub(in crate::visibility) struct Burial {
     pub(super) pts: Vec<DVec2>,
-    pub(super) kind: Vec<Kind>,
+    pub(super) kind: Vec<EndOwner>,
     pub(super) lower: Vec<bool>,
-    pub(super) own: Vec<St>,
-    pub(super) agg: Vec<St>,
-    pub(super) st: Vec<St>,
+    pub(super) own: Vec<Coverage>,
+    pub(super) agg: Vec<Coverage>,
+    pub(super) st: Vec<Coverage>,
     pub(super) prev: Vec<u32>,
     pub(super) next: Vec<u32>,
     pub(super) live: Vec<bool>,
@@ -157,7 +73,7 @@ pub(super) struct Burial {
     pub(super) burier: Vec<u32>,
     pub(super) astamp: Vec<u32>,
     pub(super) cstamp: Vec<u32>,
-    pub(super) heap: EventQueue<(u8, u32, u32)>,
+    pub(super) heap: EventQueue<(BurialEventKind, u32, u32)>,
     pub(super) ab: DVec2,
     pub(super) head: u32,
     pub(super) tail: u32,
@@ -171,23 +87,15 @@ pub(super) struct Burial {
     pub(super) broken: bool,
 }
 
-/// The object (S1, S2 or a piece) of end `e`: ends 2c and 2c + 1 belong to object c.
+/// The owner (S1', S2' or a piece) of end `e`: ends 2c and 2c + 1 belong to owner c.
 #[inline]
-pub(super) fn obj(e: u32) -> u32 {
+pub(super) fn owner_of(e: u32) -> u32 {
     e >> 1
 }
 
 impl Burial {
-    pub(super) fn own_of(&self, e: u32) -> St {
-        let s = if self.lower[e as usize] { 1 } else { -1 };
-        let mut d = St::default();
-        match self.kind[obj(e) as usize] {
-            Kind::S1 => d.in1 = s,
-            Kind::S2 => d.in2 = s,
-            Kind::Opaque => d.opaque = s,
-            Kind::Density(x) => d.density = s as f64 * x,
-        }
-        d
+    pub(super) fn own_of(&self, e: u32) -> Coverage {
+        Coverage::delta(self.kind[owner_of(e) as usize], self.lower[e as usize])
     }
 
     #[inline]
@@ -199,7 +107,7 @@ impl Burial {
         if y == self.tail {
             return DVec2::ZERO;
         }
-        let w = self.st[x as usize].vis();
+        let w = self.st[x as usize].transmittance();
         if w == 0.0 {
             DVec2::ZERO
         } else {
@@ -210,7 +118,7 @@ impl Burial {
     /// Into the queue, in the order the sweep has always taken events: θ, then kind,
     /// then end (one event per end settles every tie).
     fn push_event(&mut self, ev: BurialEvent) {
-        let tie = (u64::from(ev.kind) << 32) | u64::from(ev.id);
+        let tie = ((ev.kind as u64) << 32) | u64::from(ev.id);
         self.heap
             .push(ev.id, ev.theta, tie, (ev.kind, ev.aux, ev.stamp));
     }
@@ -246,7 +154,7 @@ impl Burial {
         match t {
             Some(t) => self.push_event(BurialEvent {
                 theta: t,
-                kind: ADJ,
+                kind: BurialEventKind::Swap,
                 id: x,
                 aux: 0,
                 stamp: self.astamp[x as usize],
@@ -270,8 +178,8 @@ impl Burial {
         self.cstamp[xi] = self.cstamp[xi].wrapping_add(1);
         let (lo, hi) = self.ends_of(self.burier[xi]);
         let px = self.pts[xi];
-        let mut best: Option<(f64, u8, u32)> = None;
-        let mut consider = |t: Option<f64>, kind: u8, aux: u32| {
+        let mut best: Option<(f64, BurialEventKind, u32)> = None;
+        let mut consider = |t: Option<f64>, kind: BurialEventKind, aux: u32| {
             if let Some(t) = t {
                 if best.is_none_or(|b| t < b.0) {
                     best = Some((t, kind, aux));
@@ -284,7 +192,7 @@ impl Burial {
                 self.now,
                 self.end,
             ),
-            EXIT,
+            BurialEventKind::Exit,
             lo,
         );
         consider(
@@ -293,7 +201,7 @@ impl Burial {
                 self.now,
                 self.end,
             ),
-            EXIT,
+            BurialEventKind::Exit,
             hi,
         );
         let y = x ^ 1;
@@ -307,7 +215,7 @@ impl Burial {
             };
             consider(
                 next_swap_key(self.frame.local(d), self.now, self.end),
-                FLIP,
+                BurialEventKind::Flip,
                 y,
             );
         }
@@ -324,7 +232,7 @@ impl Burial {
     }
 
     /// Add `d` to the buried nodes of the chain from `h`; return its live root.
-    pub(super) fn chain(&mut self, h: u32, d: St, add: bool) -> u32 {
+    pub(super) fn chain(&mut self, h: u32, d: Coverage, add: bool) -> u32 {
         let mut n = h;
         let mut steps = 0usize;
         while !self.live[n as usize] {
@@ -346,7 +254,7 @@ impl Burial {
 
     /// The prefix states as if `d` moved from live node `a` to live node `b` (aggregates
     /// are the caller's business).
-    pub(super) fn transfer(&mut self, d: St, a: u32, b: u32) {
+    pub(super) fn transfer(&mut self, d: Coverage, a: u32, b: u32) {
         if a == b {
             return;
         }
@@ -419,7 +327,7 @@ impl Burial {
         }
     }
 
-    pub(super) fn bury(&mut self, x: u32, c: u32, stats: &mut VisibleStats) {
+    pub(super) fn bury(&mut self, x: u32, c: u32, stats: &mut SweepStats) {
         stats.buried += 1;
         let xi = x as usize;
         let h = self.outward(x, c);
@@ -456,7 +364,7 @@ impl Burial {
     }
 
     pub(super) fn recompute(&mut self) {
-        let mut s = St::default();
+        let mut s = Coverage::OUTSIDE;
         let mut z = self.next[self.head as usize];
         let mut ab = DVec2::ZERO;
         while z != self.tail {

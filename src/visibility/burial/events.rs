@@ -1,10 +1,12 @@
 //! The events of the visible sweep (see `burial`): a buried end leaving its burier,
 //! an edge-on turn of a piece with both ends buried, a swap of two live ends.
 
-use super::burial::{obj, Burial, Kind, St, VisibleStats, NIL};
+use super::state::{owner_of, Burial, NIL};
+use crate::visibility::coverage::{Coverage, EndOwner};
+use crate::visibility::kinetic::SweepStats;
 
 impl Burial {
-    pub(super) fn on_exit(&mut self, x: u32, e: u32, stats: &mut VisibleStats) {
+    pub(super) fn on_exit(&mut self, x: u32, e: u32, stats: &mut SweepStats) {
         let xi = x as usize;
         let d = self.agg[xi];
         if self.live[e as usize] {
@@ -29,7 +31,7 @@ impl Burial {
         } else {
             stats.reburied += 1;
             let c = self.burier[e as usize];
-            if c == obj(x) || !self.may_bury(x, c) {
+            if c == owner_of(x) || !self.may_bury(x, c) {
                 // e is buried in x's own piece: the two meet at x's own end (they
                 // swap back). Put x in the list at its place; e follows by its own
                 // certificate.
@@ -119,7 +121,7 @@ impl Burial {
         self.schedule_adj(n);
     }
 
-    pub(super) fn on_flip(&mut self, x: u32, stats: &mut VisibleStats) {
+    pub(super) fn on_flip(&mut self, x: u32, stats: &mut SweepStats) {
         let y = x ^ 1;
         if self.live[x as usize] {
             return;
@@ -133,7 +135,7 @@ impl Burial {
         }
         stats.flips += 1;
         let mut roots = [[0u32; 2]; 2];
-        let mut delta = St::default();
+        let mut delta = Coverage::ZERO;
         for (i, z) in [x, y].into_iter().enumerate() {
             let zi = z as usize;
             let old = self.agg[zi];
@@ -170,20 +172,10 @@ impl Burial {
     /// the beam and crossing no opaque piece but theirs? (On uncovered ρ the prefix
     /// state is the true one; on covered ρ its opaque count stays positive.)
     fn is_free(&self, x: u32, y: u32) -> bool {
-        let mut c = self.st[x as usize];
-        if self.lower[x as usize] {
-            c = c.sub(self.own[x as usize]);
-        }
-        if !self.lower[y as usize] {
-            c = c.add(self.own[y as usize]); // its own is −1 there
-        }
-        let kinds = [self.kind[obj(x) as usize], self.kind[obj(y) as usize]];
-        c.opaque == 0
-            && (c.in1 > 0 || kinds.contains(&Kind::S1))
-            && (c.in2 > 0 || kinds.contains(&Kind::S2))
+        self.st[x as usize].is_free_between(self.own[x as usize], self.own[y as usize])
     }
 
-    pub(super) fn swap(&mut self, x: u32, stats: &mut VisibleStats) {
+    pub(super) fn swap(&mut self, x: u32, stats: &mut SweepStats) {
         stats.swaps += 1;
         let y = self.next[x as usize];
         if self.is_free(x, y) {
@@ -198,7 +190,7 @@ impl Burial {
         self.prev[x as usize] = y;
         self.next[x as usize] = nx;
         self.prev[nx as usize] = x;
-        let same = obj(x) == obj(y);
+        let same = owner_of(x) == owner_of(y);
         if same {
             self.lower[x as usize] = false;
             self.lower[y as usize] = true;
@@ -219,16 +211,18 @@ impl Burial {
         if same {
             return;
         }
-        let beam = |k: Kind| matches!(k, Kind::S1 | Kind::S2);
-        let (ky, kx) = (self.kind[obj(y) as usize], self.kind[obj(x) as usize]);
+        let (ky, kx) = (
+            self.kind[owner_of(y) as usize],
+            self.kind[owner_of(x) as usize],
+        );
         // y now below x: x entered y's piece if y opens it; y entered x's if x closes it.
-        let x_in = ky == Kind::Opaque && self.lower[y as usize] && !beam(kx);
-        let y_in = kx == Kind::Opaque && !self.lower[x as usize] && !beam(ky);
-        if x_in && self.may_bury(x, obj(y)) {
-            self.bury(x, obj(y), stats);
+        let x_in = ky == EndOwner::Opaque && self.lower[y as usize] && !kx.is_beam();
+        let y_in = kx == EndOwner::Opaque && !self.lower[x as usize] && !ky.is_beam();
+        if x_in && self.may_bury(x, owner_of(y)) {
+            self.bury(x, owner_of(y), stats);
         }
-        if y_in && self.may_bury(y, obj(x)) {
-            self.bury(y, obj(x), stats);
+        if y_in && self.may_bury(y, owner_of(x)) {
+            self.bury(y, owner_of(x), stats);
         }
     }
 }

@@ -1,5 +1,5 @@
-//! The visible sweep's pending events, one slot each (issue 13); the plain sweep's
-//! swaps are in a calendar (`calendar.rs`), faster where every event is a swap.
+//! The visible sweep's pending events, one slot each; the plain sweep's
+//! swaps are in a calendar (`kinetic::CalendarQueue`), faster where every event is a swap.
 //!
 //! In the visible sweep a slot is an end, which has at most one event that can still happen: the
 //! swap with its successor while it is live, its certificate (leaving its burier, or an

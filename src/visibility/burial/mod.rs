@@ -1,4 +1,5 @@
-//! The visible sweep: `∫ m(θ) dθ` exactly, paying for what can be seen (issue 13).
+//! The visible sweep of one stretch: `∫_a^b m(θ) dθ` exactly, paying for what can be
+//! seen (docs/design.md §2.3).
 //!
 //! The plain kinetic sweep (`kinetic`) keeps every piece end in one ρ-order and follows
 //! every adjacent swap. A swap at a ρ strictly inside an opaque piece cannot change
@@ -10,23 +11,28 @@
 //! Where little is hidden the bookkeeping costs more than the swaps it saves (band
 //! clouds: about a third of the swaps are free and the burial sweep was 15–20% slower),
 //! so only long thin beams use it ([`LONG_BEAM`]); other requests take the plain sweep
-//! on every stretch, as before. A stretch whose burial breaks an invariant (it should
-//! not; rounding at exact ties is the imaginable cause) is integrated again plainly, so
-//! the answer never rests on a broken state.
+//! on every stretch. A stretch whose burial breaks an invariant (it should not;
+//! rounding at exact ties is the imaginable cause) is integrated again plainly by the
+//! caller, so the answer never rests on a broken state.
+//!
+//! Where is what: `state` (the live list, the hidden ends, their hosts and
+//! certificates), `events` (what each event does), `queue` (the pending events, one a
+//! slot).
 
-use super::burial::{obj, Burial, Kind, St, VisibleStats, ADJ, EXIT, NIL};
-use super::kinetic::{range_over, KineticStats, RECOMPUTE_EVERY};
-use super::local_frame::{key_integral, KeyDir, LocalFrame};
-use super::pieces::RequestPieces;
-use crate::geometry::{u, v, DVec2};
+mod events;
+mod queue;
+mod state;
+
+use crate::geometry::DVec2;
+use crate::visibility::coverage::{Coverage, EndOwner};
+use crate::visibility::kinetic::{key_integral, KeyDir, LocalFrame, SweepStats, RECOMPUTE_EVERY};
+use state::{owner_of, BurialEventKind, NIL};
 use std::collections::BinaryHeap;
-use std::f64::consts::PI;
 
-/// Stretches each beam panel is cut into (as the plain sweep).
-const STRETCHES: usize = 16;
+pub(in crate::visibility) use state::Burial;
 
 /// The beam's aspect (its longer segment over the distance between the segments'
-/// midpoints) from which the burial sweep is used. Measured (issue 13): band clouds
+/// midpoints) from which the burial sweep is used. Measured: band clouds
 /// (aspect 0.7) hide about 2/3 of the swaps and burial was 15-20% slower there; the
 /// long strip (aspect 1000) hides 97% of them. The share of ends hidden at a stretch's
 /// start does not tell the two apart (band: 0.56-0.70; strip: mostly 0.05-0.4, since
@@ -79,12 +85,12 @@ impl Burial {
                 .then(x.1.total_cmp(&y.1))
                 .then(pi.x.total_cmp(&pj.x))
                 .then(pi.y.total_cmp(&pj.y))
-                .then(obj(i).cmp(&obj(j)))
+                .then(owner_of(i).cmp(&owner_of(j)))
         });
         self.lower = vec![false; n];
         let mut seen = vec![false; n / 2];
         for &e in &order {
-            let o = obj(e) as usize;
+            let o = owner_of(e) as usize;
             self.lower[e as usize] = !seen[o];
             seen[o] = true;
         }
@@ -94,7 +100,7 @@ impl Burial {
         let m = n + 2;
         self.prev = vec![NIL; m];
         self.next = vec![NIL; m];
-        self.st = vec![St::default(); m];
+        self.st = vec![Coverage::OUTSIDE; m];
         self.live = vec![true; m];
         self.host = vec![NIL; m];
         self.burier = vec![NIL; m];
@@ -160,13 +166,13 @@ impl Burial {
         let mut closed = vec![false; self.pts.len() / 2];
         let mut bury: Vec<(u32, u32)> = Vec::new();
         for &e in order {
-            let o = obj(e);
+            let o = owner_of(e);
             let k = self.kind[o as usize];
             let r = key[e as usize].0;
             if !self.lower[e as usize] {
                 closed[o as usize] = true;
             }
-            if !matches!(k, Kind::S1 | Kind::S2) {
+            if !k.is_beam() {
                 while let Some(&(_, c)) = open.peek() {
                     if closed[c as usize] {
                         open.pop();
@@ -181,15 +187,60 @@ impl Burial {
                     }
                 }
             }
-            if self.lower[e as usize] && k == Kind::Opaque {
+            if self.lower[e as usize] && k == EndOwner::Opaque {
                 open.push((TotalOrderF64(key[(e ^ 1) as usize].0), o));
             }
         }
         bury
     }
 
+    /// The ends of S1' and S2' (`beam`), and nothing else yet.
+    pub(in crate::visibility) fn clear_with_beam(&mut self, beam: &[DVec2; 4]) {
+        self.pts.clear();
+        self.kind.clear();
+        self.pts.extend_from_slice(beam);
+        self.kind.push(EndOwner::S1);
+        self.kind.push(EndOwner::S2);
+    }
+
+    /// Add a piece from `p` to `q` of transmittance `exp(−density)` (∞: opaque).
+    pub(in crate::visibility) fn push_piece(&mut self, p: DVec2, q: DVec2, density: f64) {
+        self.pts.push(p);
+        self.pts.push(q);
+        self.kind.push(EndOwner::of_density(density));
+    }
+
+    /// `∫_a^b m dθ` of the ends given, with the ends strictly inside an opaque piece
+    /// hidden; `None` (the stretch to be swept plainly) if fewer than `share` of them are
+    /// hidden at the start or an invariant broke. The counters go into `stats` only
+    /// when the stretch is kept.
+    pub(in crate::visibility) fn integrate(
+        &mut self,
+        (a, b): (f64, f64),
+        share: f64,
+        stats: &mut SweepStats,
+    ) -> Option<f64> {
+        let n = self.pts.len();
+        let buried = self.start(a, b);
+        if self.broken || (buried as f64) < share * n as f64 {
+            return None;
+        }
+        let mut local = SweepStats {
+            buried,
+            ..SweepStats::default()
+        };
+        let v = self.sweep(&mut local);
+        if v.is_some() {
+            local.stretches = 1;
+            local.hiding_stretches = 1;
+            local.ends = n;
+            stats.add(&local);
+        }
+        v
+    }
+
     /// `∫_a^b m dθ` after [`Burial::start`], or `None` if an invariant broke.
-    fn sweep(&mut self, stats: &mut VisibleStats) -> Option<f64> {
+    fn sweep(&mut self, stats: &mut SweepStats) -> Option<f64> {
         let budget = event_budget(self.pts.len());
         let recompute_every = RECOMPUTE_EVERY.max(self.pts.len() as u32);
         let mut total = 0.0;
@@ -197,7 +248,7 @@ impl Burial {
         let mut events = 0usize;
         while let Some(ev) = self.pop_event() {
             let x = ev.id as usize;
-            let valid = if ev.kind == ADJ {
+            let valid = if ev.kind == BurialEventKind::Swap {
                 self.live[x] && ev.stamp == self.astamp[x]
             } else {
                 !self.live[x] && ev.stamp == self.cstamp[x]
@@ -210,9 +261,9 @@ impl Burial {
             self.at = next;
             self.now = ev.theta;
             match ev.kind {
-                ADJ => self.swap(ev.id, stats),
-                EXIT => self.on_exit(ev.id, ev.aux, stats),
-                _ => self.on_flip(ev.id, stats),
+                BurialEventKind::Swap => self.swap(ev.id, stats),
+                BurialEventKind::Exit => self.on_exit(ev.id, ev.aux, stats),
+                BurialEventKind::Flip => self.on_flip(ev.id, stats),
             }
             events += 1;
             since += 1;
@@ -227,144 +278,5 @@ impl Burial {
             }
         }
         Some(total + key_integral(self.frame.local(self.ab), &self.at, &KeyDir::new(self.end)))
-    }
-}
-
-impl RequestPieces {
-    /// `∫ m(θ) dθ` over [0, π] for all pieces, exactly: the same integral as
-    /// [`RequestPieces::integrate_kinetic`]`(None, &[])`, each stretch by the burial
-    /// sweep where enough is hidden at its start and by the plain sweep elsewhere.
-    pub(crate) fn integrate_visible(&self) -> (f64, VisibleStats) {
-        // Burial on every stretch of a long thin beam, none elsewhere.
-        let share = if self.is_long_beam() {
-            0.0
-        } else {
-            f64::INFINITY
-        };
-        self.integrate_visible_with(share)
-    }
-
-    /// Is the beam long and thin enough ([`LONG_BEAM`]) for the exact path to bury
-    /// hidden ends? (The target query's cost model prices the exact path by it.)
-    pub(crate) fn is_long_beam(&self) -> bool {
-        let p = &self.points;
-        let len = (p[1] - p[0]).length().max((p[3] - p[2]).length());
-        let sep = (0.5 * (p[0] + p[1]) - 0.5 * (p[2] + p[3])).length();
-        len > LONG_BEAM * sep
-    }
-
-    /// [`RequestPieces::integrate_visible`] with burial on the stretches where at least
-    /// `share` of the ends are hidden at the start (0: every stretch, as the tests use
-    /// it; above 1: none, the plain sweep).
-    pub(super) fn integrate_visible_with(&self, share: f64) -> (f64, VisibleStats) {
-        let mut stats = VisibleStats::default();
-        let beam: [DVec2; 4] = [
-            self.points[0],
-            self.points[1],
-            self.points[2],
-            self.points[3],
-        ];
-        let mut sw = Burial::default();
-        let mut ids: Vec<u32> = Vec::new();
-        let mut total = 0.0;
-        for (pa, pb) in self.beam_panels() {
-            let mut edges = vec![pa, pb];
-            if 0.5 * PI > pa && 0.5 * PI < pb {
-                edges.push(0.5 * PI);
-            }
-            for k in 1..STRETCHES {
-                edges.push(pa + (pb - pa) * k as f64 / STRETCHES as f64);
-            }
-            edges.sort_by(|x, y| x.total_cmp(y));
-            for w in edges.windows(2) {
-                let (a, b) = (w[0], w[1]);
-                if !(b > a) {
-                    continue;
-                }
-                self.fill_stretch(&mut sw, &mut ids, &beam, a, b);
-                total += self.integrate_stretch_visible(&mut sw, &ids, (a, b), share, &mut stats);
-            }
-        }
-        (total, stats)
-    }
-
-    /// The ends of S1', S2' and of the pieces whose ρ-range over [a, b] can meet the
-    /// beam's widest extent there (the plain sweep's culling), into `sw`; their
-    /// indices into `ids`.
-    fn fill_stretch(&self, sw: &mut Burial, ids: &mut Vec<u32>, beam: &[DVec2; 4], a: f64, b: f64) {
-        let (ua, ub, va, vb) = (u(a), u(b), v(a), v(b));
-        let r = |q: DVec2| range_over(q, ua, ub, va, vb);
-        let (r0, r1, r2, r3) = (r(beam[0]), r(beam[1]), r(beam[2]), r(beam[3]));
-        let outer_lo = r0.0.min(r1.0).max(r2.0.min(r3.0));
-        let outer_hi = r0.1.max(r1.1).min(r2.1.max(r3.1));
-        sw.pts.clear();
-        sw.kind.clear();
-        ids.clear();
-        sw.pts.extend_from_slice(beam);
-        sw.kind.push(Kind::S1);
-        sw.kind.push(Kind::S2);
-        for (i, pc) in self.pieces.iter().enumerate() {
-            let (p, q) = (self.points[pc.start as usize], self.points[pc.end as usize]);
-            let (x, y) = (r(p), r(q));
-            if x.0.min(y.0) <= outer_hi && x.1.max(y.1) >= outer_lo {
-                sw.pts.push(p);
-                sw.pts.push(q);
-                sw.kind.push(if pc.density == f64::INFINITY {
-                    Kind::Opaque
-                } else {
-                    Kind::Density(pc.density)
-                });
-                ids.push(i as u32);
-            }
-        }
-    }
-
-    /// One stretch: burial where enough is hidden, else (or if the burial broke) plain.
-    fn integrate_stretch_visible(
-        &self,
-        sw: &mut Burial,
-        ids: &[u32],
-        (a, b): (f64, f64),
-        share: f64,
-        stats: &mut VisibleStats,
-    ) -> f64 {
-        stats.panels += 1;
-        let n = sw.pts.len();
-        stats.ends += n;
-        let plain = |stats: &mut VisibleStats| {
-            let mut ks = KineticStats::default();
-            let v = self.kinetic_stretch(ids, a, b, &mut ks);
-            stats.plain_stretches += 1;
-            stats.plain_swaps += ks.swaps;
-            stats.free_swaps += ks.free_swaps;
-            stats.plain_resums += ks.resums;
-            v
-        };
-        if share > 1.0 {
-            return plain(stats);
-        }
-        let buried = sw.start(a, b);
-        if sw.broken || (buried as f64) < share * n as f64 {
-            return plain(stats);
-        }
-        let mut local = VisibleStats {
-            buried,
-            ..VisibleStats::default()
-        };
-        match sw.sweep(&mut local) {
-            Some(v) => {
-                stats.swaps += local.swaps;
-                stats.free_swaps += local.free_swaps;
-                stats.buried += local.buried;
-                stats.emerged += local.emerged;
-                stats.reburied += local.reburied;
-                stats.flips += local.flips;
-                v
-            }
-            None => {
-                stats.fallbacks += 1;
-                plain(stats)
-            }
-        }
     }
 }

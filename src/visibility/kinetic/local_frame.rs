@@ -45,7 +45,7 @@ impl LocalFrame {
 /// swap is then "now". One further in the past is not a swap on this stretch (the
 /// angle form's rule, with the same slack on the key, whose slope is 1 + tan² ≤ 1.1).
 #[inline]
-pub(super) fn next_swap_key(d: DVec2, now: f64, end: f64) -> Option<f64> {
+pub(in crate::visibility) fn next_swap_key(d: DVec2, now: f64, end: f64) -> Option<f64> {
     if !(d.y < 0.0) {
         return None; // apart (or together) for the whole stretch
     }
@@ -81,7 +81,7 @@ impl KeyDir {
 
     /// The unit vector of ρ's rate of change, `(−sin t, cos t)`.
     #[inline]
-    pub(super) fn perp(&self) -> DVec2 {
+    pub(in crate::visibility) fn perp(&self) -> DVec2 {
         DVec2::new(-self.e.y, self.e.x)
     }
 }
