@@ -1,5 +1,5 @@
-//! Times the exact form factor (issue 13): band clouds and the long strip, one thread,
-//! in process, the median of several runs, with the sweep's counters.
+//! Times the exact form factor: band clouds and the long strip, in process, the median
+//! of several runs, with the sweep's counters (both cores; `RAYON_NUM_THREADS=1` for one).
 //!
 //! `cargo run --release --example exact_sweeps -- [band sizes...] [strip]`; with no
 //! arguments: band 1000, 4000, 16000 and the strip (`strip:N` for N occluders). `PENUMBRA_RUNS` sets the runs (5).

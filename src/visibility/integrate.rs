@@ -13,7 +13,13 @@ use super::coverage::EndOwner;
 use super::kinetic::{range_over, KineticEnd, KineticList, SweepStats, STRETCHES};
 use super::pieces::{CutBox, RequestPieces};
 use crate::geometry::{u, v, DVec2};
+use rayon::prelude::*;
 use std::f64::consts::PI;
+
+/// Pieces from which a cut's stretches are swept on all threads (measured: below a few
+/// hundred a stretch takes microseconds, about what handing it to another thread
+/// costs).
+const PARALLEL_PIECES: usize = 256;
 
 /// Local updates of `(A, B)` may move pieces of this many beam widths before it is summed
 /// afresh (see [`RequestPieces::drift_cap`]): a relative error of about 1e-13.
@@ -80,16 +86,37 @@ impl RequestPieces {
             Some(p) => p.to_vec(),
             None => (0..self.pieces.len() as u32).collect(),
         };
+        let cap = self.drift_cap();
+        let stretches = self.sweep_stretches(cut.boxes, windows);
+        let one = |work: &mut StretchWork, s: (f64, f64)| {
+            let mut st = SweepStats::default();
+            let v = if burial {
+                self.hiding_stretch(work, &selected, s, &mut st)
+            } else {
+                self.plain_stretch(work, &selected, cut.boxes, s, &mut st)
+            };
+            (v, st)
+        };
+        // Each stretch starts from its own sort, so they are independent: both cores
+        // take stretches, and their integrals are added in θ-order afterwards, the
+        // same additions as one thread makes (the bits do not depend on the thread
+        // count). Small requests stay on the caller's thread, where splitting would
+        // cost more than it saves (and callers such as the hierarchical solve are
+        // parallel already).
+        let parts: Vec<(f64, SweepStats)> = if selected.len() >= PARALLEL_PIECES {
+            stretches
+                .par_iter()
+                .map_init(|| StretchWork::new(cap), |w, &s| one(w, s))
+                .collect()
+        } else {
+            let mut work = StretchWork::new(cap);
+            stretches.iter().map(|&s| one(&mut work, s)).collect()
+        };
         let mut stats = SweepStats::default();
         let mut total = 0.0;
-        let mut work = StretchWork::new(self.drift_cap());
-        for (a, b) in self.sweep_stretches(cut.boxes, windows) {
-            let v = if burial {
-                self.hiding_stretch(&mut work, &selected, (a, b), &mut stats)
-            } else {
-                self.plain_stretch(&mut work, &selected, cut.boxes, (a, b), &mut stats)
-            };
+        for (v, st) in &parts {
             total += v;
+            stats.add(st);
         }
         (total, stats)
     }

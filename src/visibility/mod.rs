@@ -41,6 +41,7 @@ pub(crate) mod kinetic;
 mod panel;
 mod pieces;
 mod request;
+mod sort;
 #[cfg(test)]
 mod tests;
 

@@ -166,7 +166,15 @@ impl CalendarQueue {
 /// entries a bucket holds, where the library's stable sort and its
 /// scratch buffer were a seventh of the plain exact sweep; larger buckets (swaps
 /// crowding at one κ) take the library's.
-fn sort_decreasing_stable(v: &mut [(u64, u32)]) {
+pub(super) fn sort_decreasing_stable(v: &mut [(u64, u32)]) {
+    if v.len() == 2 {
+        // The usual bucket: one comparison, as a select.
+        let (a, b) = (v[0], v[1]);
+        let swap = a.0 < b.0;
+        v[0] = if swap { b } else { a };
+        v[1] = if swap { a } else { b };
+        return;
+    }
     if v.len() > 32 {
         v.sort_by_key(|a| std::cmp::Reverse(a.0));
         return;
@@ -216,7 +224,7 @@ mod tests {
             let k = if rnd() < 0.25 {
                 now
             } else {
-                now + (rnd() * (end - now) * 16.0).floor() / 16.0
+                now + (rnd() * (end - now) * 1600.0).floor() / 1600.0
             };
             q.push(slot as u32, k.to_bits());
             live[slot] = Some((k.to_bits(), -seq));

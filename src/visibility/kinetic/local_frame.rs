@@ -46,11 +46,11 @@ impl LocalFrame {
 /// angle form's rule, with the same slack on the key, whose slope is 1 + tan² ≤ 1.1).
 #[inline]
 pub(in crate::visibility) fn next_swap_key(d: DVec2, now: f64, end: f64) -> Option<f64> {
-    if !(d.y < 0.0) {
-        return None; // apart (or together) for the whole stretch
-    }
+    // One test of the three, not three branches. With `d.y ≥ 0` (apart, or together,
+    // for the whole stretch) the quotient is meaningless and the test fails on `d.y`.
     let t = d.x / -d.y;
-    (t >= now - REL_SLACK && t < end).then(|| t.max(now))
+    let swaps = (d.y < 0.0) & (t >= now - REL_SLACK) & (t < end);
+    swaps.then_some(if t > now { t } else { now })
 }
 
 /// A direction of the sweep given by its key `τ = tan t`: `e = (cos t, sin t)`.

@@ -1,11 +1,12 @@
 //! The kinetic toolkit (docs/design.md §2.3, §5.3): a stretch's local frame in which
 //! swaps are keyed by `tan` of the angle ([`LocalFrame`], [`KeyDir`],
-//! [`key_integral`]), the calendar of pending swaps ([`CalendarQueue`]), and the plain
-//! kinetic sweep of one stretch built on them (`plain`). The exact pair sweep uses all
-//! of it; the line-space matrix sweep (`enclosure::matrix::line_space`) takes the frame
-//! and the calendar.
+//! [`key_integral`]), the calendars of pending swaps ([`CalendarQueue`], and the lazy
+//! one of the pair sweep, `lazy_calendar`), and the plain kinetic sweep of one stretch
+//! built on them (`plain`). The line-space matrix sweep
+//! (`enclosure::matrix::line_space`) takes the frame and [`CalendarQueue`].
 
 mod calendar;
+mod lazy_calendar;
 mod local_frame;
 mod plain;
 

@@ -10,11 +10,12 @@
 //! works in its own frame (`local_frame`), where events are keyed by `tan` of the angle
 //! from the stretch's start and need no trigonometry.
 
-use super::calendar::CalendarQueue;
+use super::lazy_calendar::LazyCalendar;
 use super::local_frame::{key_integral, next_swap_key, KeyDir, LocalFrame};
 use super::{SweepStats, RECOMPUTE_EVERY};
 use crate::geometry::DVec2;
 use crate::visibility::coverage::{Coverage, EndOwner};
+use crate::visibility::sort::{sort_in_range, sort_key};
 
 /// One end in the kinetic sorted list.
 #[derive(Clone, Copy, Debug)]
@@ -24,8 +25,6 @@ pub(in crate::visibility) struct KineticEnd {
     point: DVec2,
     /// Index of its owner in [`KineticList::owners`].
     owner: u32,
-    /// The first of its owner's two ends in the current order: it opens the owner.
-    opens: bool,
 }
 
 impl KineticEnd {
@@ -33,9 +32,57 @@ impl KineticEnd {
         KineticEnd {
             point,
             owner: owner as u32,
-            opens: false,
         }
     }
+}
+
+/// Ends sampled to size the calendar ([`KineticList::expected_swaps`]).
+const SAMPLED_ENDS: usize = 256;
+
+/// Inversions of `v` (merge sort, O(n log n)).
+fn inversions(v: &mut [f64], buf: &mut Vec<f64>) -> u64 {
+    let n = v.len();
+    if n < 2 {
+        return 0;
+    }
+    let mid = n / 2;
+    let mut c = inversions(&mut v[..mid], buf) + inversions(&mut v[mid..], buf);
+    buf.clear();
+    let (mut i, mut j) = (0, mid);
+    while i < mid && j < n {
+        if v[j] < v[i] {
+            c += (mid - i) as u64;
+            buf.push(v[j]);
+            j += 1;
+        } else {
+            buf.push(v[i]);
+            i += 1;
+        }
+    }
+    buf.extend_from_slice(&v[i..mid]);
+    buf.extend_from_slice(&v[j..n]);
+    v.copy_from_slice(buf);
+    c
+}
+
+/// The buffers of the bucket sort of a stretch's ends, reused.
+#[derive(Default)]
+struct SortBuffers {
+    keys: Vec<u128>,
+    spread: Vec<u128>,
+    bucket: Vec<u32>,
+    starts: Vec<u32>,
+}
+
+/// An end of the sorted list, with what it adds to the coverage just after it.
+#[derive(Clone, Copy, Debug)]
+struct End {
+    /// Its fixed point in the stretch's local frame.
+    p: DVec2,
+    owner: u32,
+    /// [`Coverage::delta`] of its owner, as it opens or closes it in the current order.
+    block: i32,
+    density: f64,
 }
 
 /// The kinetic sorted list of ends, with the coverage after each and the pending swaps.
@@ -46,19 +93,28 @@ pub(in crate::visibility) struct KineticList {
     pub(in crate::visibility) owners: Vec<EndOwner>,
     /// The ends of the current stretch, two per owner, in any order before the sweep.
     pub(in crate::visibility) ends: Vec<KineticEnd>,
-    coverage: Vec<Coverage>,
-    /// `coverage[k].transmittance()`, kept with it.
+    /// The ends in ρ-order.
+    list: Vec<End>,
+    /// The sort's buffers.
+    sort: SortBuffers,
+    sorted: Vec<KineticEnd>,
+    /// The coverage of the gap below end k at index k: `[0]` below every end (outside
+    /// both ranges), `[k + 1]` just after end k, `[n]` above every end (outside again),
+    /// so that a swap at any position reads its neighbours without a test.
+    block: Vec<i32>,
+    /// With semi-transparent owners: the density and transmittance of each gap, indexed
+    /// as `block`.
+    density: Vec<f64>,
     vis: Vec<f64>,
     /// The pending swap of each position k (ends k and k+1).
-    heap: CalendarQueue,
+    heap: LazyCalendar,
     /// The running `(A, B)` is summed afresh once the pieces its local updates added and
-    /// removed exceed this (L1, scene units): see [`KineticList::swap`].
+    /// removed exceed this (L1, scene units): see [`KineticList::integrate_stretch`].
     drift_cap: f64,
 }
 
 impl KineticList {
-    /// An empty list whose running `(A, B)` is summed afresh past `drift_cap` (see
-    /// [`KineticList::swap`]).
+    /// An empty list whose running `(A, B)` is summed afresh past `drift_cap`.
     pub(in crate::visibility) fn new(drift_cap: f64) -> KineticList {
         KineticList {
             drift_cap,
@@ -66,36 +122,44 @@ impl KineticList {
         }
     }
 
-    #[inline]
-    fn apply(&self, s: Coverage, e: &KineticEnd) -> Coverage {
-        s.add(Coverage::delta(self.owners[e.owner as usize], e.opens))
-    }
-
-    /// `(q_{k+1} - q_k) V_k`: the share of the stretch from end k to end k+1 in (A, B).
-    fn piece(&self, k: usize) -> DVec2 {
-        let w = self.vis[k];
-        if w == 0.0 {
-            DVec2::ZERO
+    /// The transmittance of gap `i` (indexed as `block`): without semi-transparent
+    /// owners (`DENSE` false) 1 where nothing blocks, else 0, as
+    /// [`Coverage::transmittance`] says for a density of 0.
+    #[inline(always)]
+    fn vis<const DENSE: bool>(&self, i: usize) -> f64 {
+        if DENSE {
+            self.vis[i]
         } else {
-            (self.ends[k + 1].point - self.ends[k].point) * w
+            f64::from(i32::from(self.block[i] == 0))
         }
     }
 
-    fn recompute(&mut self) -> DVec2 {
-        let mut st = Coverage::OUTSIDE;
-        for k in 0..self.ends.len() {
-            st = self.apply(st, &self.ends[k]);
-            self.coverage[k] = st;
-            self.vis[k] = st.transmittance();
+    /// The coverage of every gap afresh from the ends' deltas, and `(A, B)` from it.
+    fn recompute<const DENSE: bool>(&mut self) -> DVec2 {
+        // Without densities the counts are integers, exact whatever the updates.
+        if DENSE {
+            let mut st = Coverage::OUTSIDE;
+            for k in 0..self.list.len() {
+                let e = &self.list[k];
+                st = st.add(Coverage {
+                    block: e.block,
+                    density: e.density,
+                });
+                self.block[k + 1] = st.block;
+                self.density[k + 1] = st.density;
+                self.vis[k + 1] = st.transmittance();
+            }
         }
-        self.resum()
+        self.resum::<DENSE>()
     }
 
-    /// `(A, B)` summed afresh from the current coverage.
-    fn resum(&self) -> DVec2 {
+    /// `(A, B) = Σ_k V_k (q_{k+1} − q_k)` summed afresh from the current coverage.
+    fn resum<const DENSE: bool>(&self) -> DVec2 {
         let mut ab = DVec2::ZERO;
-        for k in 0..self.ends.len().saturating_sub(1) {
-            ab += self.piece(k);
+        for k in 0..self.list.len().saturating_sub(1) {
+            // d · 0 for a dark gap: a signed zero, which leaves the sum's bits as
+            // skipping it would (the sum starts at +0 and never turns −0).
+            ab += (self.list[k + 1].p - self.list[k].p) * self.vis::<DENSE>(k + 1);
         }
         ab
     }
@@ -103,8 +167,9 @@ impl KineticList {
     /// Schedule the swap of ends k and k+1, if it comes before `end` (keys, local).
     /// A pair that will not swap before `end` has no event: its old one (of the pair
     /// that was there before) goes.
+    #[inline(always)]
     fn schedule(&mut self, k: usize, now: f64, end: f64) {
-        let d = self.ends[k + 1].point - self.ends[k].point;
+        let d = self.list[k + 1].p - self.list[k].p;
         match next_swap_key(d, now, end) {
             // Equal keys come out last queued first: the order of the operations is
             // fixed, so the sweep is deterministic (and the plain sweep is indifferent
@@ -115,72 +180,96 @@ impl KineticList {
     }
 
     /// Move the ends into the local frame of the stretch starting at `a`, sort them
-    /// into their order just after `a` and mark which end opens its owner.
-    fn sort_at(&mut self, a: f64) {
+    /// into their order just after `a`, give each the delta of opening or closing its
+    /// owner there, and the coverage of every gap. Whether any owner is
+    /// semi-transparent.
+    fn sort_at(&mut self, a: f64) -> bool {
         // By ρ at a, ties by how fast ρ grows there: the local coordinates. (Sorting at
         // a point inside the stretch instead would apply, on [a, that point], swaps
         // that happen only later: measured 2.5e-11 relative at |S1| = 1e-10, where the
         // first swaps come 5e-11 rad after a.)
         let frame = LocalFrame::at(a);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for e in self.ends.iter_mut() {
             e.point = frame.local(e.point);
+            lo = lo.min(e.point.x);
+            hi = hi.max(e.point.x);
         }
-        self.ends.sort_unstable_by(|x, y| {
-            x.point
-                .x
-                .total_cmp(&y.point.x)
-                .then(x.point.y.total_cmp(&y.point.y))
-                .then(x.owner.cmp(&y.owner))
-        });
+        // Integer keys by (ρ, owner) in linear time, then the few runs of equal ρ
+        // (ends shared by pieces, ends on a critical direction) by (rate, owner): the
+        // order of comparing (ρ, rate, owner), which is total, so the same as any sort
+        // of it (the comparison sort was an eighth of band 4000's sweep).
+        let ends = &self.ends;
+        let keys = &mut self.sort.keys;
+        keys.clear();
+        keys.extend(
+            ends.iter()
+                .enumerate()
+                .map(|(i, e)| sort_key(e.point.x, e.owner, i)),
+        );
+        let sb = &mut self.sort;
+        sort_in_range(
+            &mut sb.keys,
+            |i| ends[i].point.x,
+            (lo, hi),
+            &mut sb.spread,
+            &mut sb.bucket,
+            &mut sb.starts,
+        );
+        self.sorted.clear();
+        self.sorted.extend(
+            self.sort
+                .keys
+                .iter()
+                .map(|&k| self.ends[(k & 0xffff_ffff) as usize]),
+        );
+        let mut i = 0;
+        while i < self.sorted.len() {
+            let x = self.sorted[i].point.x.to_bits();
+            let mut j = i + 1;
+            while j < self.sorted.len() && self.sorted[j].point.x.to_bits() == x {
+                j += 1;
+            }
+            if j - i > 1 {
+                self.sorted[i..j].sort_unstable_by(|p, q| {
+                    p.point.y.total_cmp(&q.point.y).then(p.owner.cmp(&q.owner))
+                });
+            }
+            i = j;
+        }
+        std::mem::swap(&mut self.ends, &mut self.sorted);
         let mut seen = vec![false; self.owners.len()];
-        for e in self.ends.iter_mut() {
-            e.opens = !seen[e.owner as usize];
+        self.list.clear();
+        for e in self.ends.iter() {
+            let opens = !seen[e.owner as usize];
             seen[e.owner as usize] = true;
+            let d = Coverage::delta(self.owners[e.owner as usize], opens);
+            self.list.push(End {
+                p: e.point,
+                owner: e.owner,
+                block: d.block,
+                density: d.density,
+            });
         }
-    }
-
-    /// Is the line through ends k and k+1 (about to swap) free: inside the beam, and
-    /// crossing no opaque piece but theirs?
-    fn is_free(&self, k: usize) -> bool {
-        let (e, f) = (self.ends[k], self.ends[k + 1]);
-        let delta = |x: KineticEnd| Coverage::delta(self.owners[x.owner as usize], x.opens);
-        self.coverage[k].is_free_between(delta(e), delta(f))
-    }
-
-    /// Swap ends k and k+1 and update `ab` for the three stretches that change; returns
-    /// the L1 size of the update, which bounds (over ε) the rounding it left in `ab`.
-    ///
-    /// With `d = q_{k+1} − q_k` (before the swap) and `V` the visibilities of the
-    /// stretches k−1, k (before, after: `V_k`, `V'_k`) and k+1, the stretch k−1 grows by
-    /// `d`, k+1 by `d` too (its lower end moves back by d), and k turns from `d` into
-    /// `−d`: `(A, B)` changes by `d (V_{k−1} + V_{k+1} − V_k − V'_k)`, one update where
-    /// taking the three pieces out and putting them back in was six.
-    fn swap(&mut self, k: usize, ab: &mut DVec2) -> f64 {
-        let n = self.ends.len();
-        let d = self.ends[k + 1].point - self.ends[k].point;
-        let below = if k > 0 { self.vis[k - 1] } else { 0.0 };
-        let above = if k + 2 < n { self.vis[k + 1] } else { 0.0 };
-        let old = self.vis[k];
-        self.ends.swap(k, k + 1);
-        if self.ends[k].owner == self.ends[k + 1].owner {
-            // An owner's own two ends: the first still opens it.
-            self.ends[k].opens = true;
-            self.ends[k + 1].opens = false;
-        } else {
-            let before = if k == 0 {
-                Coverage::OUTSIDE
-            } else {
-                self.coverage[k - 1]
-            };
-            self.coverage[k] = self.apply(before, &self.ends[k]);
-            self.vis[k] = self.coverage[k].transmittance();
+        let dense = self
+            .owners
+            .iter()
+            .any(|o| matches!(o, EndOwner::Density(x) if *x != 0.0));
+        let n = self.list.len();
+        self.block.clear();
+        self.block.resize(n + 1, Coverage::OUTSIDE.block);
+        let mut b = Coverage::OUTSIDE.block;
+        for (k, e) in self.list.iter().enumerate() {
+            b += e.block;
+            self.block[k + 1] = b;
         }
-        let new = self.vis[k];
-        let c = below + above - old - new;
-        if c != 0.0 {
-            *ab += d * c;
+        if dense {
+            self.density.clear();
+            self.density.resize(n + 1, 0.0);
+            self.vis.clear();
+            self.vis.resize(n + 1, 0.0);
         }
-        (d.x.abs() + d.y.abs()) * (below + above + old + new)
+        dense
     }
 
     /// `∫_a^b m dθ` for the current ends (global coordinates; `b − a` < π/2), following
@@ -192,20 +281,107 @@ impl KineticList {
         stats: &mut SweepStats,
     ) -> f64 {
         stats.stretches += 1;
-        self.sort_at(a);
-        let n = self.ends.len();
-        self.coverage.clear();
-        self.coverage.resize(n, Coverage::OUTSIDE);
-        self.vis.clear();
-        self.vis.resize(n, 0.0);
-        let mut ab = self.recompute();
+        if self.sort_at(a) {
+            self.sweep::<true>(a, b, stats)
+        } else {
+            self.sweep::<false>(a, b, stats)
+        }
+    }
+
+    /// Swap ends k and k+1 and update `ab` for the three gaps that change; returns
+    /// the L1 size of the update, which bounds (over ε) the rounding it left in `ab`.
+    ///
+    /// With `d = q_{k+1} − q_k` (before the swap) and `V` the visibilities of the
+    /// gaps k−1, k (before, after: `V_k`, `V'_k`) and k+1, the gap k−1 grows by `d`,
+    /// k+1 by `d` too (its lower end moves back by d), and k turns from `d` into `−d`:
+    /// `(A, B)` changes by `d (V_{k−1} + V_{k+1} − V_k − V'_k)`, one update where
+    /// taking the three pieces out and putting them back in was six.
+    #[inline(always)]
+    fn swap<const DENSE: bool>(&mut self, k: usize, ab: &mut DVec2) -> f64 {
+        let (e, f) = (self.list[k], self.list[k + 1]);
+        let d = f.p - e.p;
+        // The four visibilities V_{k−1}, V_{k+1}, V_k, V'_k; without densities as the
+        // integers they are (a branch each on which gaps are lit, where the compiler
+        // turned 0.0 / 1.0 selects back into jumps).
+        let (c, all) = if DENSE {
+            let (below, above, old) = (self.vis[k], self.vis[k + 2], self.vis[k + 1]);
+            self.exchange::<true>(k, e, f);
+            let new = self.vis[k + 1];
+            (below + above - old - new, below + above + old + new)
+        } else {
+            let lit = |b: i32| i32::from(b == 0);
+            let (below, above, old) = (
+                lit(self.block[k]),
+                lit(self.block[k + 2]),
+                lit(self.block[k + 1]),
+            );
+            self.exchange::<false>(k, e, f);
+            let new = lit(self.block[k + 1]);
+            (
+                f64::from(below + above - old - new),
+                f64::from(below + above + old + new),
+            )
+        };
+        // Added even when c is 0: d · 0 is a signed zero, and `ab` is never −0 (it
+        // starts at +0 and a sum that cancels rounds to +0), so the bits are those of
+        // skipping it.
+        *ab += d * c;
+        (d.x.abs() + d.y.abs()) * all
+    }
+
+    /// The ends at k and k+1 trade places (with the coverage of the gap between).
+    #[inline(always)]
+    fn exchange<const DENSE: bool>(&mut self, k: usize, e: End, f: End) {
+        if e.owner == f.owner {
+            // An owner's own two ends: the first still opens it, so the deltas stay
+            // where they are and the gap between keeps its coverage.
+            self.list[k].p = f.p;
+            self.list[k + 1].p = e.p;
+        } else {
+            self.list[k] = f;
+            self.list[k + 1] = e;
+            self.block[k + 1] = self.block[k] + f.block;
+            if DENSE {
+                let st = Coverage {
+                    block: self.block[k + 1],
+                    density: self.density[k] + f.density,
+                };
+                self.density[k + 1] = st.density;
+                self.vis[k + 1] = st.transmittance();
+            }
+        }
+    }
+
+    /// About how many swaps the stretch up to key `end` holds: the inversions between
+    /// the order at its start and at its end (two ends swap at most once on a stretch)
+    /// among a stride sample of the ends, scaled by the stride squared. It only sizes
+    /// the calendar, so a sample is enough.
+    fn expected_swaps(&self, end: f64) -> usize {
+        let n = self.list.len();
+        let stride = n.div_ceil(SAMPLED_ENDS).max(1);
+        let e = KeyDir::new(end).e;
+        let mut rho: Vec<f64> = self
+            .list
+            .iter()
+            .step_by(stride)
+            .map(|x| x.p.dot(e))
+            .collect();
+        let mut buf = Vec::with_capacity(rho.len());
+        let inv = inversions(&mut rho, &mut buf);
+        (inv as usize).saturating_mul(stride * stride)
+    }
+
+    fn sweep<const DENSE: bool>(&mut self, a: f64, b: f64, stats: &mut SweepStats) -> f64 {
+        let n = self.list.len();
+        let mut ab = self.recompute::<DENSE>();
         // Keys from here on: tan(θ − a).
         let b = (b - a).tan();
-        // One bucket per end: a stretch of band 4000 follows about 3 swaps per end, and
-        // at one bucket per 8 ends a bucket held 24 on average and more where they
-        // crowd, each pushed into a sorted vector and sorted again (one bucket per end:
-        // 62-68 -> 60-62 ms, five alternating pairs; same order, so the same bits).
-        self.heap = CalendarQueue::new(b, 8 * n, n);
+        // Buckets one expected gap between swaps wide, a year of one a position
+        // (`calendar.rs`: a swap is queued about as many gaps ahead as there are
+        // positions; two a position, or half a gap wide, measured no faster on band
+        // 4000 and slower on band 16000, whose buckets then outgrow the cache).
+        let gap = b / self.expected_swaps(b).max(1) as f64;
+        self.heap.reset_year(gap, n, n);
         for k in 0..n - 1 {
             self.schedule(k, 0.0, b);
         }
@@ -218,22 +394,24 @@ impl KineticList {
         // 11% of band 4000's (8000 ends a stretch). The drift cap still bounds the
         // rounding of large pieces.
         let recompute_every = RECOMPUTE_EVERY.max(n as u32);
+        let mut free = 0usize;
+        let mut swaps = 0usize;
         while let Some((key, k)) = self.heap.pop() {
             let (key, k) = (f64::from_bits(key), k as usize);
-            let now = key;
-            if self.is_free(k) {
-                stats.free_swaps += 1;
-            }
+            // Free (its line crossing nothing opaque but the two ends' own pieces):
+            // counted, for the statistics of what an output-sensitive sweep would do.
+            let (e, f) = (&self.list[k], &self.list[k + 1]);
+            free += usize::from(self.block[k + 1] - e.block.max(0) + f.block.min(0) == 0);
             // (A, B) holds from `at` until it changes: the integral is taken then,
             // over every swap since that left it alone (two thirds of them on band
             // clouds, under opaque cover or outside the beam). The closed form is
             // additive, so this is the same integral with fewer roundings.
             let held = ab;
-            drift += self.swap(k, &mut ab);
-            stats.swaps += 1;
+            drift += self.swap::<DENSE>(k, &mut ab);
+            swaps += 1;
             since += 1;
             if since >= recompute_every {
-                ab = self.recompute();
+                ab = self.recompute::<DENSE>();
                 since = 0;
                 drift = 0.0;
             } else if drift > self.drift_cap {
@@ -243,7 +421,7 @@ impl KineticList {
                 // once they leave: a semi-transparent occluder in front of |S1| = 1e-30
                 // gave F = 1 from a residue of 1e-17. Summed afresh, `(A, B)` carries
                 // only the rounding of the pieces now in it.
-                ab = self.resum();
+                ab = self.resum::<DENSE>();
                 drift = 0.0;
                 stats.resums += 1;
             }
@@ -255,12 +433,14 @@ impl KineticList {
             // The swapped pair is now in order (its event is gone with the pop); its
             // neighbours have new partners.
             if k > 0 {
-                self.schedule(k - 1, now, b);
+                self.schedule(k - 1, key, b);
             }
             if k + 2 < n {
-                self.schedule(k + 1, now, b);
+                self.schedule(k + 1, key, b);
             }
         }
+        stats.swaps += swaps;
+        stats.free_swaps += free;
         total + key_integral(ab, &at, &KeyDir::new(b))
     }
 }
