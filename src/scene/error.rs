@@ -325,6 +325,56 @@ pub enum SceneError {
         /// Where the `enclosure=1` directive is.
         at: Location,
     },
+
+    /// Two thermal conditions on one surface, or one beside `emission=` (S-THERMAL).
+    /// Keep one.
+    #[error("{at}: field {field}: '{key}' and '{other}' on one surface ({why})")]
+    ThermalConflict {
+        /// Where the error is.
+        at: Location,
+        /// 1-based number of the field on the line.
+        field: usize,
+        /// This field's key.
+        key: &'static str,
+        /// The key given earlier on the line that conflicts with it.
+        other: &'static str,
+        /// Why the two cannot stand together.
+        why: &'static str,
+    },
+
+    /// Two `surroundings=` directives (S-SURROUNDINGS). Keep one.
+    #[error("{at}: surroundings= given twice (first on line {first_line})")]
+    DuplicateSurroundings {
+        /// Where the error is.
+        at: Location,
+        /// Line of the first `surroundings=` directive.
+        first_line: usize,
+    },
+
+    /// A file that gives thermal conditions leaves a surface without one (S-THERMAL).
+    /// Give it `T=` (kelvin) or `q=` (W/m²; `q=0` for a re-radiating surface).
+    #[error("{at}: surface '{name}' has neither T= nor q=: in a file that gives thermal conditions, every surface needs one (T= in kelvin, or q= in W/m², q=0 for a re-radiating wall), or combine= into a surface that has one")]
+    MissingCondition {
+        /// Where the surface's key fields start.
+        at: Location,
+        /// The surface's name.
+        name: String,
+    },
+
+    /// A surface combined into another gives a thermal condition that is not its
+    /// union's (S-THERMAL): the union has one temperature or one flux, given on the
+    /// surface combined into. Drop the member's condition or make it the same.
+    #[error("{at}: surface '{name}' is combined into '{into}' {why}")]
+    CombinedCondition {
+        /// Where the member's `T=` or `q=` field is.
+        at: Location,
+        /// The member's name.
+        name: String,
+        /// The surface it is combined into.
+        into: String,
+        /// What is wrong, for the message.
+        why: String,
+    },
 }
 
 impl SceneError {
@@ -362,7 +412,11 @@ impl SceneError {
             | CombineChain { at, .. }
             | TransmittingSurface { at, .. }
             | DuplicateEnclosure { at, .. }
-            | EnclosureWithoutSurfaces { at } => (&at.file, at.line, at.column),
+            | EnclosureWithoutSurfaces { at }
+            | ThermalConflict { at, .. }
+            | DuplicateSurroundings { at, .. }
+            | MissingCondition { at, .. }
+            | CombinedCondition { at, .. } => (&at.file, at.line, at.column),
         }
     }
 }

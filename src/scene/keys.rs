@@ -5,12 +5,21 @@ use super::error::{quote, SceneError};
 use super::lines::{Location, TextLine};
 use super::model::MAX_NAME_BYTES;
 use super::number::{ends_field, hint_for, parse_number};
+use super::thermal::Condition;
 
 /// The keys of a segment line (S-KEYS), in canonical order.
-pub(crate) const SURFACE_KEYS: [&str; 5] =
-    ["name", "emission", "reflectance", "emissivity", "combine"];
-/// The keys of a directive line (S-ENCLOSURE): a line of its own, no numbers.
-pub(crate) const DIRECTIVE_KEYS: [&str; 1] = ["enclosure"];
+pub(crate) const SURFACE_KEYS: [&str; 7] = [
+    "name",
+    "emission",
+    "reflectance",
+    "emissivity",
+    "T",
+    "q",
+    "combine",
+];
+/// The keys of a directive line (S-ENCLOSURE, S-SURROUNDINGS): a line of its own, no
+/// numbers.
+pub(crate) const DIRECTIVE_KEYS: [&str; 2] = ["enclosure", "surroundings"];
 
 /// A surface's keys as read from its line (names unresolved).
 pub(super) struct SurfaceKeys {
@@ -21,6 +30,15 @@ pub(super) struct SurfaceKeys {
     pub(super) emission_field: Option<EmissionField>,
     pub(super) reflectance: f64,
     pub(super) combine: Option<(String, usize)>,
+    /// `T=` or `q=` (S-THERMAL) and where its field is.
+    pub(super) condition: Option<(Condition, Location)>,
+}
+
+/// What a directive line says (S-ENCLOSURE, S-SURROUNDINGS), each value with the
+/// column of its field.
+pub(super) struct Directive {
+    pub(super) enclosure: Option<(bool, usize)>,
+    pub(super) surroundings: Option<(f64, usize)>,
 }
 
 /// The `emission=` field of a surface, as written, for S-FLUX's message.
@@ -104,8 +122,8 @@ fn known_key(ctx: &TextLine, kv: &KeyValue) -> Result<&'static str, SceneError> 
             at: ctx.at(kv.start),
             field: kv.field,
             key: quote(kv.key),
-            known:
-                "name, emission, reflectance, emissivity, combine; enclosure on a line of its own",
+            known: "name, emission, reflectance, emissivity, T, q, combine; enclosure and \
+                    surroundings on a line of their own",
         })
 }
 
@@ -187,6 +205,7 @@ pub(super) fn surface_keys(
         emission_field: None,
         reflectance: 0.0,
         combine: None,
+        condition: None,
     };
     let mut seen: Vec<(&'static str, usize)> = Vec::new();
     for kv in &fields {
@@ -211,6 +230,7 @@ pub(super) fn surface_keys(
                 keys.name_column = ctx.column(kv.start);
             }
             "emission" => {
+                thermal_conflict(ctx, kv, key, &seen, &["T", "q"])?;
                 let e = key_number(ctx, kv, key)?;
                 if e < 0.0 {
                     return Err(out_of_range("[0, ∞) (emission is a flux per unit length)"));
@@ -255,6 +275,9 @@ pub(super) fn surface_keys(
             "combine" => {
                 keys.combine = Some((key_name(ctx, kv, key)?, ctx.column(kv.start)));
             }
+            "T" | "q" => {
+                keys.condition = Some((thermal_key(ctx, kv, key, &seen)?, ctx.at(kv.start)));
+            }
             _ => {
                 return Err(SceneError::MisplacedKey {
                     at: ctx.at(kv.start),
@@ -268,38 +291,103 @@ pub(super) fn surface_keys(
     Ok(keys)
 }
 
-/// A line of key=value fields only (S-ENCLOSURE): the value of `enclosure=` and the
-/// column of its field.
-pub(super) fn directive(ctx: &TextLine, from: usize) -> Result<(bool, usize), SceneError> {
+/// S-THERMAL: the value of a `T=` or `q=` field, refused when the line already gave
+/// the other condition or an emission.
+fn thermal_key(
+    ctx: &TextLine,
+    kv: &KeyValue,
+    key: &'static str,
+    seen: &[(&'static str, usize)],
+) -> Result<Condition, SceneError> {
+    thermal_conflict(ctx, kv, key, seen, &["T", "q", "emission"])?;
+    let x = key_number(ctx, kv, key)?;
+    let c = if key == "T" {
+        Condition::Temperature(x)
+    } else {
+        Condition::Flux(x)
+    };
+    match c.out_of_range() {
+        Some(range) => Err(SceneError::KeyOutOfRange {
+            at: ctx.at(kv.start),
+            field: kv.field,
+            key,
+            text: quote(kv.value),
+            range,
+        }),
+        None => Ok(c),
+    }
+}
+
+/// S-THERMAL: one condition per surface, and no `emission=` beside it (the thermal
+/// emission is ε σ T⁴). `others` are the keys that conflict with `key`.
+fn thermal_conflict(
+    ctx: &TextLine,
+    kv: &KeyValue,
+    key: &'static str,
+    seen: &[(&'static str, usize)],
+    others: &[&'static str],
+) -> Result<(), SceneError> {
+    let Some(&(other, _)) = seen.iter().find(|(k, _)| *k != key && others.contains(k)) else {
+        return Ok(());
+    };
+    let why = if other == "emission" || key == "emission" {
+        "a surface with a thermal condition emits ε σ T⁴: emission= is for the lighting \
+         solve, give one or the other"
+    } else {
+        "a surface has one thermal condition, a temperature T= or a net flux q=: give one"
+    };
+    Err(SceneError::ThermalConflict {
+        at: ctx.at(kv.start),
+        field: kv.field,
+        key,
+        other,
+        why,
+    })
+}
+
+/// A line of key=value fields only (S-ENCLOSURE, S-SURROUNDINGS).
+pub(super) fn directive(ctx: &TextLine, from: usize) -> Result<Directive, SceneError> {
     let fields = key_fields(ctx, from, 0)?;
-    let mut value = None;
+    let mut out = Directive {
+        enclosure: None,
+        surroundings: None,
+    };
     let mut seen: Vec<(&'static str, usize)> = Vec::new();
     for kv in &fields {
         let key = known_key(ctx, kv)?;
         check_duplicate(ctx, &mut seen, kv, key)?;
-        if key != "enclosure" {
-            return Err(SceneError::MisplacedKey {
-                at: ctx.at(kv.start),
-                field: kv.field,
-                key,
-                what: "belongs on a segment line, after x0 y0 x1 y1",
-            });
-        }
-        let v = match kv.value {
-            "0" => false,
-            "1" => true,
+        let out_of_range = |range| SceneError::KeyOutOfRange {
+            at: ctx.at(kv.start),
+            field: kv.field,
+            key,
+            text: quote(kv.value),
+            range,
+        };
+        match key {
+            "enclosure" => {
+                let v = match kv.value {
+                    "0" => false,
+                    "1" => true,
+                    _ => return Err(out_of_range("{0, 1}")),
+                };
+                out.enclosure = Some((v, ctx.column(kv.start)));
+            }
+            "surroundings" => {
+                let t = key_number(ctx, kv, key)?;
+                if Condition::Temperature(t).out_of_range().is_some() {
+                    return Err(out_of_range("[0, 1e70] (a temperature in kelvin)"));
+                }
+                out.surroundings = Some((t, ctx.column(kv.start)));
+            }
             _ => {
-                return Err(SceneError::KeyOutOfRange {
+                return Err(SceneError::MisplacedKey {
                     at: ctx.at(kv.start),
                     field: kv.field,
                     key,
-                    text: quote(kv.value),
-                    range: "{0, 1}",
+                    what: "belongs on a segment line, after x0 y0 x1 y1",
                 })
             }
-        };
-        value = Some((v, ctx.column(kv.start)));
+        }
     }
-    let (value, column) = value.unwrap_or((false, 1));
-    Ok((value, column))
+    Ok(out)
 }

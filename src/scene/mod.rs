@@ -27,6 +27,7 @@ mod load;
 mod model;
 mod number;
 mod parse;
+mod thermal;
 mod write;
 
 pub(crate) use error::quote;
@@ -41,4 +42,5 @@ pub use model::{
 };
 pub(crate) use number::parse_number;
 pub use parse::{parse, parse_with_limits, Limits, FORMAT_VERSION};
+pub use thermal::{Condition, Thermal, MAX_FLUX, MAX_TEMPERATURE};
 pub use write::to_text;

@@ -1,6 +1,7 @@
 //! The scene model: segments with their transmittance, the surfaces among them, and
 //! the bounds every scene segment keeps.
 
+use super::thermal::Thermal;
 use crate::geometry::Segment;
 use std::fmt;
 
@@ -125,6 +126,9 @@ pub struct Scene {
     pub surfaces: Vec<Surface>,
     /// The surfaces form a closed enclosure (row sums of F are 1 in exact arithmetic).
     pub enclosure: bool,
+    /// The surfaces' thermal conditions and the surroundings' temperature, as the file
+    /// gave them (formats/scene.md §11; empty for a file without them).
+    pub thermal: Thermal,
     /// blake3 of the scene file's bytes, exactly as read.
     pub hash: [u8; 32],
 }

@@ -2,12 +2,13 @@
 //! directive, a comment or blank, checked in the spec's order (S-ORDER).
 
 use super::error::{quote, SceneError};
-use super::keys::{directive, surface_keys, EmissionField, SurfaceKeys};
+use super::keys::{directive, surface_keys, Directive, EmissionField, SurfaceKeys};
 use super::lines::{self, Lines, Location, TextLine, MAX_FILE_BYTES, MAX_LINE_BYTES};
 use super::model::{
     Scene, SceneSegment, SegmentFault, Surface, IN_MEMORY, MAX_ABS_COORDINATE, MAX_SEGMENTS,
 };
 use super::number::{ends_field, hint_for, scan_number};
+use super::thermal::{Condition, Thermal};
 use super::write::scene_text;
 use crate::geometry::Segment;
 use std::collections::HashMap;
@@ -84,6 +85,10 @@ struct PendingSurface {
     line: usize,
     combine: Option<(String, usize)>,
     emission_field: Option<EmissionField>,
+    /// Column of the first key field (or of `name=`), for S-THERMAL's message.
+    name_column: usize,
+    /// Where the `T=` or `q=` field is.
+    condition_at: Option<Location>,
 }
 
 /// What the lines read so far hold.
@@ -96,6 +101,10 @@ struct Reader {
     names: HashMap<String, (usize, usize)>,
     /// The `enclosure=` value and its line.
     enclosure: Option<(bool, usize)>,
+    /// `T=` / `q=` per surface and the `surroundings=` value (S-THERMAL).
+    thermal: Thermal,
+    /// The line of the `surroundings=` directive.
+    surroundings_line: Option<usize>,
 }
 
 impl Reader {
@@ -104,6 +113,24 @@ impl Reader {
             return Err(SceneError::DuplicateEnclosure { at, first_line });
         }
         self.enclosure = Some((value, at.line));
+        Ok(())
+    }
+
+    /// A directive line: `enclosure=`, `surroundings=` (S-SURROUNDINGS), or both.
+    fn directive(&mut self, file: &str, line: usize, d: Directive) -> Result<(), SceneError> {
+        if let Some((value, column)) = d.enclosure {
+            self.enclosure(Location::new(file, line, column), value)?;
+        }
+        if let Some((t, column)) = d.surroundings {
+            if let Some(first_line) = self.surroundings_line {
+                return Err(SceneError::DuplicateSurroundings {
+                    at: Location::new(file, line, column),
+                    first_line,
+                });
+            }
+            self.surroundings_line = Some(line);
+            self.thermal.surroundings = Some(t);
+        }
         Ok(())
     }
 
@@ -138,10 +165,15 @@ impl Reader {
                 reflectance: k.reflectance,
                 combine: None,
             });
+            self.thermal
+                .conditions
+                .push(k.condition.as_ref().map(|c| c.0));
             self.pending.push(PendingSurface {
                 line: line.number,
                 combine: k.combine,
                 emission_field: k.emission_field,
+                name_column: k.name_column,
+                condition_at: k.condition.map(|c| c.1),
             });
         }
         self.segments.push(segment);
@@ -210,6 +242,51 @@ impl Reader {
         Ok(())
     }
 
+    /// S-THERMAL, once `combine=` is resolved: in a file that gives any surface a
+    /// condition, every surface has one, its own or its union's, and a member of a
+    /// union gives none but its union's.
+    fn check_thermal(&mut self, file: &str) -> Result<(), SceneError> {
+        if !self.thermal.has_conditions() {
+            self.thermal.conditions.clear();
+            return Ok(());
+        }
+        for (i, (s, p)) in self.surfaces.iter().zip(&self.pending).enumerate() {
+            let own: Option<Condition> = self.thermal.condition(i);
+            let Some(root) = s.combine else {
+                if own.is_none() {
+                    return Err(SceneError::MissingCondition {
+                        at: Location::new(file, p.line, p.name_column),
+                        name: s.name.clone(),
+                    });
+                }
+                continue;
+            };
+            let (Some(mine), Some(at)) = (own, &p.condition_at) else {
+                continue;
+            };
+            // The surface combined into comes first in the file, so it has a condition:
+            // without one it was refused above.
+            let into = self.surfaces.get(root).map_or("", |r| r.name.as_str());
+            let why = match self.thermal.condition(root) {
+                Some(theirs) if theirs != mine => format!(
+                    "and gives {}={:?}, but '{into}' has {}={:?}: a union has one condition",
+                    mine.key(),
+                    mine.value(),
+                    theirs.key(),
+                    theirs.value()
+                ),
+                _ => continue,
+            };
+            return Err(SceneError::CombinedCondition {
+                at: at.clone(),
+                name: s.name.clone(),
+                into: into.to_string(),
+                why,
+            });
+        }
+        Ok(())
+    }
+
     fn finish(mut self, bytes: &[u8], file: &str) -> Result<Scene, SceneError> {
         if self.segments.is_empty() {
             return Err(SceneError::Empty {
@@ -227,10 +304,12 @@ impl Reader {
             Some((value, _)) => value,
             None => false,
         };
+        self.check_thermal(file)?;
         Ok(Scene {
             segments: self.segments,
             surfaces: self.surfaces,
             enclosure,
+            thermal: self.thermal,
             hash: *blake3::hash(bytes).as_bytes(),
         })
     }
@@ -264,9 +343,7 @@ pub fn parse_with_limits(bytes: &[u8], file: &str, limits: &Limits) -> Result<Sc
         };
         match parse_line(&ctx)? {
             Line::Blank => {}
-            Line::Enclosure { value, column } => {
-                reader.enclosure(Location::new(file, line.number, column), value)?
-            }
+            Line::Directive(d) => reader.directive(file, line.number, d)?,
             Line::Segment(segment, keys) => reader.segment(&line, segment, keys, limits)?,
         }
     }
@@ -309,15 +386,14 @@ struct Field {
 }
 
 /// What one line holds.
+// One value at a time, line by line: boxing the surface keys would buy nothing.
+#[allow(clippy::large_enum_variant)]
 pub(super) enum Line {
     Blank,
     /// A segment, with its surface keys if it is a surface.
     Segment(SceneSegment, Option<SurfaceKeys>),
-    /// An `enclosure=` directive and the column of its field.
-    Enclosure {
-        value: bool,
-        column: usize,
-    },
+    /// A directive line (`enclosure=`, `surroundings=`).
+    Directive(Directive),
 }
 
 /// A line with what the lines before it said about the file.
@@ -533,8 +609,7 @@ pub(super) fn parse_line(ctx: &LineContext) -> Result<Line, SceneError> {
             return Err(needs_version_2(ctx, k, split.count));
         }
         if split.count == 0 {
-            let (value, column) = directive(&ctx.line, k)?;
-            return Ok(Line::Enclosure { value, column });
+            return Ok(Line::Directive(directive(&ctx.line, k)?));
         }
     }
     match split.count {

@@ -2,6 +2,7 @@
 //! in-memory scene is hashed by.
 
 use super::model::{Scene, SceneSegment, Surface};
+use super::thermal::Thermal;
 use std::collections::HashMap;
 
 /// The version line the canonical writer puts first in a version 2 file.
@@ -15,6 +16,7 @@ impl Scene {
             segments,
             surfaces: Vec::new(),
             enclosure: false,
+            thermal: Default::default(),
             hash: *blake3::hash(text.as_bytes()).as_bytes(),
         }
     }
@@ -23,7 +25,12 @@ impl Scene {
     /// and is not an enclosure, version 2 otherwise. Parsing it gives the same segments,
     /// surfaces and enclosure flag, bit for bit.
     pub fn to_text(&self) -> String {
-        scene_text(&self.segments, &self.surfaces, self.enclosure)
+        thermal_scene_text(
+            &self.segments,
+            &self.surfaces,
+            self.enclosure,
+            &self.thermal,
+        )
     }
 }
 
@@ -42,18 +49,35 @@ pub(crate) fn scene_text(
     surfaces: &[Surface],
     enclosure: bool,
 ) -> String {
+    thermal_scene_text(segments, surfaces, enclosure, &Thermal::default())
+}
+
+/// [`scene_text`] with the thermal conditions and the surroundings (S-THERMAL): a
+/// surface's `T=` or `q=` after its reflectance, `surroundings=` after the enclosure
+/// directive.
+pub(crate) fn thermal_scene_text(
+    segments: &[SceneSegment],
+    surfaces: &[Surface],
+    enclosure: bool,
+    thermal: &Thermal,
+) -> String {
     let mut s = String::new();
-    let v2 = !surfaces.is_empty() || enclosure;
+    let v2 = !surfaces.is_empty() || enclosure || thermal.surroundings.is_some();
     if v2 {
         s.push_str(VERSION_LINE);
         s.push('\n');
         if enclosure {
             s.push_str("enclosure=1\n");
         }
+        if let Some(t) = thermal.surroundings {
+            s.push_str(&format!("surroundings={t:?}\n"));
+        }
     }
-    let mut by_segment: HashMap<usize, &Surface> = HashMap::new();
-    for surface in surfaces {
-        by_segment.entry(surface.segment).or_insert(surface);
+
+    // Each segment's surface, with its index (for its thermal condition).
+    let mut by_segment: HashMap<usize, (usize, &Surface)> = HashMap::new();
+    for (k, surface) in surfaces.iter().enumerate() {
+        by_segment.entry(surface.segment).or_insert((k, surface));
     }
     for (i, g) in segments.iter().enumerate() {
         let (a, b) = (g.seg.a, g.seg.b);
@@ -61,7 +85,7 @@ pub(crate) fn scene_text(
         if g.t != 0.0 {
             s.push_str(&format!(" {:?}", g.t));
         }
-        if let Some(f) = by_segment.get(&i) {
+        if let Some(&(k, f)) = by_segment.get(&i) {
             s.push_str(" name=");
             s.push_str(&f.name);
             if f.emission != 0.0 {
@@ -69,6 +93,9 @@ pub(crate) fn scene_text(
             }
             if f.reflectance != 0.0 {
                 s.push_str(&format!(" reflectance={:?}", f.reflectance));
+            }
+            if let Some(c) = thermal.condition(k) {
+                s.push_str(&format!(" {}={:?}", c.key(), c.value()));
             }
             if let Some(target) = f.combine.and_then(|k| surfaces.get(k)) {
                 s.push_str(" combine=");
