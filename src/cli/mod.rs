@@ -6,6 +6,7 @@ use penumbra::Segment;
 
 mod bake;
 mod ff;
+mod heat;
 mod import;
 mod info;
 mod matrix;
@@ -48,6 +49,7 @@ enum Command {
     Info(info::Args),
     Matrix(matrix::Args),
     Solve(solve::Args),
+    Heat(heat::Args),
 }
 
 /// Exit status for a bad input, bad file or failed I/O (clap uses 2 for bad usage).
@@ -163,6 +165,7 @@ pub fn main() -> i32 {
         Command::Info(a) => info::run(a),
         Command::Matrix(a) => matrix::run(a),
         Command::Solve(a) => solve::run(a),
+        Command::Heat(a) => heat::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -1,7 +1,9 @@
 //! Enclosures: every view factor between a scene's surfaces ([`matrix`]), the radiosity
-//! on them ([`radiosity`]), and the formats both are written in ([`output`]).
+//! on them ([`radiosity`]), their temperatures and heat fluxes ([`thermal`]), and the
+//! formats all are written in ([`output`]).
 
 pub mod hierarchical;
 pub mod matrix;
 pub mod output;
 pub mod radiosity;
+pub mod thermal;

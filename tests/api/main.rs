@@ -26,5 +26,8 @@ mod radiosity;
 mod scene_format;
 mod sweep;
 mod target;
+mod thermal;
+mod thermal_hostile;
+mod thermal_scene;
 mod view2d_files;
 mod zero_thickness;

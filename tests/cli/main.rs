@@ -13,3 +13,4 @@ mod cli_scene_errors;
 mod cli_vs2;
 mod hierarchical_cli;
 mod scenes_pipeline;
+mod thermal_cli;

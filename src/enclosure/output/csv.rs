@@ -15,7 +15,7 @@ pub struct Csv;
 
 /// A CSV text field: a leading `'` when a spreadsheet would read the text as a
 /// formula, then quoted when it holds a comma, quote or line break.
-fn field(s: &str) -> String {
+pub(super) fn field(s: &str) -> String {
     let guarded;
     let s = if s.starts_with(['=', '+', '-', '@', '\t', '\r']) {
         guarded = format!("'{s}");
@@ -33,7 +33,7 @@ fn field(s: &str) -> String {
 /// A number in the shorter of Rust's two shortest round-trip forms, plain (`0.25`) or
 /// with an exponent (`1e308`, `1.5e-9`); the plain one on a tie. Both read back to the
 /// same `f64`; `{}` alone writes 1e308 as 309 digits.
-fn number(x: f64) -> String {
+pub(super) fn number(x: f64) -> String {
     let plain = format!("{x}");
     let exp = format!("{x:e}");
     if exp.len() < plain.len() {

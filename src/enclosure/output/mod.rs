@@ -1,7 +1,8 @@
 //! Every file and text the enclosure's results are written as, one module per format
 //! behind one trait, [`Format`]: CSV, NumPy `.npy`, Matrix Market `.mtx`, JSON (with the
-//! `json` feature) and SVG. A format renders only what it can hold, so a request such as "the solution
-//! as `.npy`" does not compile. Every format is deterministic: the same value gives
+//! `json` feature) and SVG, for the matrix, the radiosity and the thermal solution
+//! (`thermal.rs`). A format renders only what it can hold, so a request such as "the
+//! radiosity solution as `.npy`" does not compile. Every format is deterministic: the same value gives
 //! the same bytes.
 //!
 //! ```
@@ -25,6 +26,7 @@ mod json;
 mod mtx;
 mod npy;
 mod svg;
+mod thermal;
 
 pub use csv::Csv;
 #[cfg(feature = "json")]
@@ -32,6 +34,7 @@ pub use json::Json;
 pub use mtx::Mtx;
 pub use npy::Npy;
 pub use svg::Svg;
+pub use thermal::{Colouring, ThermalReport};
 
 use crate::enclosure::matrix::{Matrix, MatrixOptions};
 use crate::enclosure::radiosity::Solution;

@@ -18,14 +18,14 @@ impl Format<SolutionReport<'_>> for Svg {
     /// above it take the top colour), with a tick on each surface's front, and the
     /// colour scale with its two end values at the bottom.
     fn render(&self, r: &SolutionReport) -> Vec<u8> {
-        picture(r.scene, r.solution).into_bytes()
+        picture(r.scene, &radiosity_shading(r.solution)).into_bytes()
     }
 }
 
 impl Format<HierarchicalReport<'_>> for Svg {
     /// As for a dense solution.
     fn render(&self, r: &HierarchicalReport) -> Vec<u8> {
-        picture(r.scene, &r.result.solution).into_bytes()
+        picture(r.scene, &radiosity_shading(&r.result.solution)).into_bytes()
     }
 }
 
@@ -79,15 +79,40 @@ fn top_of_ramp(sol: &Solution) -> (f64, f64) {
     (bmax, all)
 }
 
-/// The colour scale at height `y0`: 0 on the left, `bmax` on the right, and a note
-/// when emitters up to `all` were drawn at the top.
-fn colour_scale(o: &mut String, y0: f64, bmax: f64, all: f64) {
-    let (width, margin) = (WIDTH, MARGIN);
+/// What the surfaces are coloured by: each (combined) surface's place on the ramp, in
+/// [0, 1], and the labels of the scale's two ends.
+pub(super) struct Shading {
+    /// Per surface of the solution (combined surfaces once), in [0, 1].
+    pub(super) position: Vec<f64>,
+    /// The label under the scale's left end.
+    pub(super) low: String,
+    /// The label under the scale's right end.
+    pub(super) high: String,
+}
+
+/// Radiosity from 0 to the largest B of a surface that does not emit (emitters above it
+/// take the top colour, and the scale's label says so).
+fn radiosity_shading(sol: &Solution) -> Shading {
+    let (bmax, all) = top_of_ramp(sol);
     let note = if bmax < all {
         format!(" (emitters, up to {all:.6e}, drawn at the top)")
     } else {
         String::new()
     };
+    Shading {
+        position: sol
+            .radiosity
+            .iter()
+            .map(|&b| if bmax > 0.0 { (b / bmax).min(1.0) } else { 0.0 })
+            .collect(),
+        low: "B = 0".to_string(),
+        high: format!("B = {bmax:.6e}{note}"),
+    }
+}
+
+/// The colour scale at height `y0`, with its two labels.
+fn colour_scale(o: &mut String, y0: f64, shading: &Shading) {
+    let (width, margin) = (WIDTH, MARGIN);
     let steps = SCALE_STEPS;
     let bw = (width - 2.0 * margin) / steps as f64;
     for s in 0..steps {
@@ -104,24 +129,25 @@ fn colour_scale(o: &mut String, y0: f64, bmax: f64, all: f64) {
     }
     let _ = writeln!(
         o,
-        "<text x=\"{margin:.0}\" y=\"{:.2}\" font-size=\"12\" font-family=\"sans-serif\">B = 0</text>",
-        y0 + 32.0
+        "<text x=\"{margin:.0}\" y=\"{:.2}\" font-size=\"12\" font-family=\"sans-serif\">{}</text>",
+        y0 + 32.0,
+        shading.low
     );
     let _ = writeln!(
         o,
         "<text x=\"{:.0}\" y=\"{:.2}\" font-size=\"12\" font-family=\"sans-serif\" \
-         text-anchor=\"end\">B = {bmax:.6e}{note}</text>",
+         text-anchor=\"end\">{}</text>",
         width - margin,
-        y0 + 32.0
+        y0 + 32.0,
+        shading.high
     );
 }
 
 /// An SVG picture: occluders in grey (lighter as t grows), surfaces as thick lines
-/// coloured by radiosity on [`colour`]'s ramp from 0 to the largest B of a surface that
-/// does not emit (emitters above it take the top colour), with a tick on each
-/// surface's front, and the colour scale with its two end values at the bottom.
-/// Deterministic: same inputs, same bytes.
-fn picture(scene: &Scene, sol: &Solution) -> String {
+/// coloured on [`colour`]'s ramp as `shading` says, with a tick on each surface's
+/// front, and the colour scale with its two end labels at the bottom. Deterministic:
+/// same inputs, same bytes.
+pub(super) fn picture(scene: &Scene, shading: &Shading) -> String {
     let groups = surface_groups(scene);
     let mut bb = Aabb::EMPTY;
     for s in &scene.segments {
@@ -139,7 +165,6 @@ fn picture(scene: &Scene, sol: &Solution) -> String {
             margin + (bb.max.y - p.y) * scale,
         )
     };
-    let (bmax, all) = top_of_ramp(sol);
     let mut o = String::new();
     let _ = writeln!(
         o,
@@ -171,8 +196,7 @@ fn picture(scene: &Scene, sol: &Solution) -> String {
     }
     for (i, s) in scene.segments.iter().enumerate() {
         let Some(g) = is_surface[i] else { continue };
-        let b = sol.radiosity.get(g).copied().unwrap_or(0.0);
-        let c = colour(if bmax > 0.0 { (b / bmax).min(1.0) } else { 0.0 });
+        let c = colour(shading.position.get(g).copied().unwrap_or(0.0));
         line(&mut o, &s.seg, c, 5.0);
         // A short tick on the front side, in pixels (the y axis is flipped).
         let mid = s.seg.midpoint();
@@ -189,7 +213,7 @@ fn picture(scene: &Scene, sol: &Solution) -> String {
             c.2
         );
     }
-    colour_scale(&mut o, draw_h + 2.0 * margin, bmax, all);
+    colour_scale(&mut o, draw_h + 2.0 * margin, shading);
     o.push_str("</svg>\n");
     o
 }
