@@ -231,24 +231,43 @@ pub fn run(args: Args) -> super::Result<()> {
 /// One line: the model of the surroundings, the energy balance, the view factors and
 /// the largest estimated errors.
 fn summary(sol: &ThermalSolution, surroundings_given: bool) -> String {
-    let model = match sol.surroundings {
-        None => "closed enclosure: no surroundings".to_string(),
-        Some(t) => format!(
-            "surroundings at {t} K{}: openings and absorbing occluders exchange with a black body at that temperature",
-            if surroundings_given { "" } else { " (the default)" }
-        ),
-    };
+    let (model, balance) =
+        match sol.surroundings {
+            None => (
+                "closed enclosure: no surroundings".to_string(),
+                format!(
+                "Σ q·A = {:e} (0 but for rounding; the rows' rounding leaves {:e} unaccounted for)",
+                sol.net, sol.to_surroundings
+            ),
+            ),
+            Some(t) => {
+                (
+                    format!(
+                "surroundings at {t} K{}: openings and absorbing occluders exchange with a \
+                 black body at that temperature",
+                if surroundings_given { "" } else { " (the default)" }
+            ),
+                    format!(
+                        "Σ q·A = {:e}, to the surroundings {:e}",
+                        sol.net, sol.to_surroundings
+                    ),
+                )
+            }
+        };
     let worst = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
     format!(
-        "{} surfaces; {model}; net power radiated Σ q·A {:e}, to the surroundings {:e} (W per unit depth, \
-         lengths in metres); energy imbalance {:e} (the view factors' reciprocity and the solve allow {:e}); \
-         view factors {} (largest error estimate {:e}); largest estimated error of T {:e} K, of q {:e} W/m²",
+        "{} surfaces; {model}; {balance} (W per metre of depth when lengths are metres); \
+         energy imbalance {:e} (the view factors' reciprocity and the solve's residual allow \
+         {:e}); view factors {} (largest error estimate {:e}); largest estimated error of T \
+         {:e} K, of q {:e} W/m²",
         sol.names.len(),
-        sol.net,
-        sol.to_surroundings,
         sol.imbalance,
         sol.imbalance_allowed,
-        if sol.view_factors_exact { "exact" } else { "sampled" },
+        if sol.view_factors_exact {
+            "exact"
+        } else {
+            "sampled"
+        },
         sol.view_factor_max_error,
         worst(&sol.temperature_error),
         worst(&sol.flux_error)

@@ -844,3 +844,57 @@ fn the_answer_has_the_same_bits_on_any_number_of_threads() {
     assert_eq!(one, two);
     assert_eq!(one, three);
 }
+
+#[test]
+fn the_notes_say_which_model_of_the_surroundings_applies() {
+    // Marked closed, closed, and given surroundings: not used, and said so.
+    let closed = parse(
+        "#penumbra-scene 2\nenclosure=1\nsurroundings=300\n0 0 1 0 name=a T=400\n\
+         1 0 1 1 name=b q=0\n1 1 0 1 name=c T=300\n0 1 0 0 name=d q=0\n",
+    );
+    let sol = heat(&closed);
+    assert_eq!(sol.surroundings, None);
+    assert!(
+        sol.notes.iter().any(|n| n.contains("not used")),
+        "{:?}",
+        sol.notes
+    );
+    // Marked closed with a gap: treated as open, at the surroundings' temperature.
+    let gap = parse(
+        "#penumbra-scene 2\nenclosure=1\nsurroundings=300\n0 0 1 0 name=a T=400\n\
+         1 0 1 0.8 name=b q=0\n1 1 0 1 name=c T=300\n0 1 0 0 name=d q=0\n",
+    );
+    let sol = heat(&gap);
+    assert_eq!(sol.surroundings, Some(300.0));
+    assert!(
+        sol.notes.iter().any(|n| n.contains("do not close")),
+        "{:?}",
+        sol.notes
+    );
+    assert!(sol.to_surroundings.abs() > 0.0);
+    assert_balanced(&sol);
+    // A lighting scene run thermally: its emission= is not used, and said so; a union
+    // of surfaces of different emissivities takes the length-weighted mean reflectance.
+    let lit = parse(
+        "#penumbra-scene 2\nenclosure=1\n0 0 1 0 name=a emission=5 emissivity=0.5\n\
+         1 0 2 0 name=a2 emissivity=0.9 combine=a\n2 0 2 1 name=b\n2 1 0 1 name=c\n0 1 0 0 name=d\n",
+    );
+    let opts = ThermalOptions {
+        conditions: vec![("a".into(), Condition::Temperature(600.0))],
+        rest: Some(Condition::Temperature(300.0)),
+        ..exact()
+    };
+    let sol = thermal::heat(&lit, &opts).unwrap();
+    assert!(
+        sol.notes.iter().any(|n| n.contains("emission=")),
+        "{:?}",
+        sol.notes
+    );
+    assert!(
+        (sol.emissivity[0] - 0.7).abs() < 1e-15,
+        "{}",
+        sol.emissivity[0]
+    );
+    assert_eq!(sol.lengths[0], 2.0);
+    assert_balanced(&sol);
+}

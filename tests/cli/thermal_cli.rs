@@ -311,6 +311,11 @@ fn bad_inputs_give_one_error_line() {
             "cannot be used with",
         ),
         (vec![furnace, "--sampled", "--max-error", "-1"], 1, "max"),
+        (
+            vec![furnace, "--memory-cap", "10"],
+            1,
+            "over the memory cap of 10 bytes",
+        ),
     ];
     for (args, code, want) in cases {
         let mut all = vec!["heat"];
@@ -325,4 +330,35 @@ fn bad_inputs_give_one_error_line() {
             );
         }
     }
+}
+
+#[test]
+fn the_readme_thermal_example_prints_what_the_readme_shows() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let cmd =
+        "$ penumbra heat scenes/vs2/test1.vs2 -T surface-1=1000 -T surface-3=300 --rest q=0\n";
+    let at = readme.find(cmd).expect("the README's thermal example") + cmd.len();
+    let shown: Vec<&str> = readme[at..].lines().take(5).collect();
+    let out = run(&[
+        "heat",
+        &vs2("test1.vs2"),
+        "-T",
+        "surface-1=1000",
+        "-T",
+        "surface-3=300",
+        "--rest",
+        "q=0",
+    ]);
+    assert!(out.status.success());
+    let printed = stdout(&out);
+    let printed: Vec<&str> = printed.lines().collect();
+    assert_eq!(shown, printed);
+    let summary = readme[at..].lines().nth(5).unwrap();
+    let first = summary.trim_end_matches("...");
+    assert!(
+        stderr(&out).starts_with(first),
+        "{summary} vs {}",
+        stderr(&out)
+    );
 }
