@@ -23,7 +23,7 @@ impl Scene {
 
     /// The canonical text of the scene (S-WRITE): version 1 text when it has no surface
     /// and is not an enclosure, version 2 otherwise. Parsing it gives the same segments,
-    /// surfaces and enclosure flag, bit for bit.
+    /// surfaces, enclosure flag and thermal conditions, bit for bit.
     pub fn to_text(&self) -> String {
         thermal_scene_text(
             &self.segments,

@@ -71,16 +71,18 @@ pub(super) fn diff4(a: f64, b: f64, s: f64) -> f64 {
 /// The temperature whose scaled emissive power is `e_r + de`, from the reference `t_r`
 /// (kelvin; `e_r = (t_r / t_s)⁴`): `T_r (1 + de/e_r)^¼`, computed as `T_r + T_r
 /// expm1(ln1p(de/e_r)/4)` so that a temperature close to the reference keeps its
-/// digits. `None` when the emissive power is negative.
+/// digits (while `e_r` is a normal number: a subnormal one would carry too few digits
+/// to divide by, and is negligible beside `de` anyway). `None` when the emissive power
+/// is negative.
 pub(super) fn temperature_of(de: f64, t_r: f64, e_r: f64, t_s: f64) -> Option<f64> {
-    if e_r > 0.0 {
+    if e_r >= f64::MIN_POSITIVE {
         let x = de / e_r;
         if !(x >= -1.0) {
             return None;
         }
         Some(t_r + t_r * (x.ln_1p() / 4.0).exp_m1())
-    } else if de >= 0.0 {
-        Some(t_s * de.sqrt().sqrt())
+    } else if e_r + de >= 0.0 {
+        Some(t_s * (e_r + de).sqrt().sqrt())
     } else {
         None
     }
