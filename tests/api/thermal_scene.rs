@@ -275,3 +275,27 @@ fn the_thermal_spec_example_parses() {
     assert_eq!(s.thermal.condition(0), Some(Condition::Temperature(1400.0)));
     assert_eq!(s.thermal.condition(3), Some(Condition::Flux(0.0)));
 }
+
+#[test]
+fn s_surface_emissivities_outside_0_1_are_refused_on_thermal_surfaces_too() {
+    for (e, why) in [
+        ("0", "outside (0, 1]"),
+        ("-0.1", "outside (0, 1]"),
+        ("1.5", "outside (0, 1]"),
+        ("1e-17", "outside (2^-54, 1]"),
+        ("nan", "not a number"),
+    ] {
+        let (line, column, msg, _) = err_at(&format!("{V2}0 0 1 0 name=a emissivity={e} T=300\n"));
+        assert_eq!((line, column), (2, 16), "{e}: {msg}");
+        assert!(
+            msg.contains(why) && msg.contains("emissivity"),
+            "{e}: {msg}"
+        );
+    }
+    // The ends that are accepted: black, and the smallest emissivity the reader keeps.
+    let s = ok(&format!(
+        "{V2}0 0 1 0 name=a emissivity=1 T=300\n1 1 0 1 name=b emissivity=1e-16 q=0\n"
+    ));
+    assert_eq!(s.surfaces[0].reflectance, 0.0);
+    assert!(s.surfaces[1].reflectance < 1.0);
+}

@@ -468,6 +468,24 @@ fn finish(
             }
         }
     }
+    // `Ok` never holds a NaN or an infinity: a system so ill-conditioned that a value
+    // overflows is refused like a singular one.
+    let broken = (0..k).find(|&i| {
+        ![
+            sol.temperature[i],
+            sol.flux[i],
+            sol.radiosity[i],
+            sol.irradiation[i],
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+    });
+    if let Some(i) = broken {
+        return Err(ThermalError::Singular {
+            index: i,
+            name: m.names[i].clone(),
+        });
+    }
     balance(m, s, x, &g, &y, &qs, res, &mut sol, unit)?;
     Ok(sol)
 }
