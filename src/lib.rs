@@ -105,6 +105,7 @@ mod error;
 #[cfg(feature = "plots")]
 pub mod figures;
 pub mod geometry;
+pub mod pv;
 pub mod query;
 mod rng;
 pub mod scene;

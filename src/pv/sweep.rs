@@ -1,0 +1,682 @@
+//! The exact view factors of one time step: one kinetic sweep along each source line.
+//!
+//! A *carrier* is a straight run of surfaces facing one way (a row's front, its back, a
+//! straight stretch of ground), cut into pieces. Every line leaving the carrier's front
+//! crosses it at one point `A(s)` (`s` along the carrier) in one direction `φ ∈ (0, π)`
+//! measured from the carrier's direction, and the measure of lines is
+//! `dρ dθ = sin φ ds dφ` (docs/design.md §1). From `A(s)`, the fixed points of the scene
+//! (segment ends, where a segment crosses the carrier's line, and the directions of
+//! half-lines, which are points at infinity) are seen in an angular order; between two
+//! consecutive ones (a *gap*) every ray crosses the same segments in the same order, and
+//! gets to the first segment facing the carrier with the product of the transmittances
+//! of those before it. As `s` grows the order changes only where `A(s)` crosses the line
+//! through two adjacent points: a swap, after which only the gap between them has other
+//! segments (the neighbours keep theirs). So one sorted list, followed from swap to swap,
+//! gives every gap's contents.
+//!
+//! A gap between the points `lo` (smaller angle) and `hi` over `[s0, s1]` carries the
+//! measure `∫ (cos φ_lo − cos φ_hi) ds`, and `cos φ_q = −∂|A(s) − q|/∂s`, so its integral
+//! is a difference of distances (Hottel's strings, exact): `D_hi − D_lo` with
+//! `D_q = |A(s1) − q| − |A(s0) − q|`, taken as `(s1 − s0)(s1 + s0 − 2 x_q) / (r1 + r0)`
+//! so that nothing cancels; for a point at infinity in the direction `e`,
+//! `D = −(e·â)(s1 − s0)`. The two directions along the carrier's own line are the first
+//! and last points, so what no segment stops is the sky, counted directly rather than by
+//! closure. An infinite ground is a pair of half-lines, exact: nothing is cut at any
+//! distance.
+//!
+//! A gap's contents are ordered along a ray only when its life ends (a swap at its
+//! place, or the end of a source piece), along the ray through the middle of its widest
+//! period: segments do not cross, so every ray of the gap orders them alike.
+
+use crate::geometry::DVec2;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// No surface (an absorbing occluder's faces, the underside of the ground).
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// The points of a step's scene: positions, or unit directions where `inf` is set (the
+/// far ends of half-lines).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Points {
+    pub p: Vec<DVec2>,
+    pub inf: Vec<bool>,
+}
+
+impl Points {
+    pub fn push(&mut self, p: DVec2, inf: bool) -> u32 {
+        self.p.push(p);
+        self.inf.push(inf);
+        (self.p.len() - 1) as u32
+    }
+}
+
+/// A segment of a step's scene between two points (at most one of them at infinity).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Piece {
+    pub a: u32,
+    pub b: u32,
+    /// Fraction of the light that crosses it (0: opaque).
+    pub t: f64,
+    /// Surface of the face on the side of `normal`, or [`NONE`].
+    pub front: u32,
+    /// Surface of the other face, or [`NONE`].
+    pub back: u32,
+    /// The straight line it lies on: pieces of a carrier's own line are never in its way.
+    pub line: u32,
+    /// Unit normal of the front face.
+    pub normal: DVec2,
+}
+
+/// A source: a straight run `origin + s·dir`, `s ∈ [0, length]`, facing `perp(dir)`,
+/// cut into pieces `(end, surface)` that follow each other from `s = 0`.
+#[derive(Clone, Debug)]
+pub(crate) struct Carrier {
+    pub origin: DVec2,
+    pub dir: DVec2,
+    pub length: f64,
+    pub line: u32,
+    pub pieces: Vec<(f64, u32)>,
+}
+
+/// What the sweeps found, in measure of lines (a view factor is the measure over twice
+/// the source's length): `(from, to, measure)` for every pair seen, and per surface what
+/// reached the sky and what was absorbed by occluders without surfaces.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Found {
+    pub pairs: Vec<(u32, u32, f64)>,
+    pub sky: Vec<f64>,
+    pub black: Vec<f64>,
+}
+
+impl Found {
+    pub fn reset(&mut self, surfaces: usize) {
+        self.pairs.clear();
+        self.sky.clear();
+        self.sky.resize(surfaces, 0.0);
+        self.black.clear();
+        self.black.resize(surfaces, 0.0);
+    }
+}
+
+/// Counts of one sweep, for the cost model and the benchmarks.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct SweepStats {
+    pub points: u64,
+    pub swaps: u64,
+    pub flushes: u64,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Event {
+    s: f64,
+    k: u32,
+    stamp: u32,
+}
+
+impl PartialEq for Event {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+impl Eq for Event {}
+impl PartialOrd for Event {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Event {
+    // BinaryHeap is a max-heap: the earliest swap (then the lowest place) is the greatest.
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.s.total_cmp(&self.s)
+            .then(o.k.cmp(&self.k))
+            .then(o.stamp.cmp(&self.stamp))
+    }
+}
+
+/// The widest period of a gap's life: `[s0, s1]` between the points `lo` and `hi`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Rep {
+    s0: f64,
+    s1: f64,
+    lo: u32,
+    hi: u32,
+    mu: f64,
+}
+
+/// Local index of the direction along the carrier (angle 0).
+const E0: u32 = 0;
+/// Local index of the direction against the carrier (angle π).
+const EPI: u32 = 1;
+
+/// One thread's working memory for the sweeps: kept from carrier to carrier and from
+/// step to step, so a sweep allocates nothing once the buffers have grown.
+#[derive(Default)]
+pub(crate) struct Sweep {
+    local: Vec<u32>,
+    touched_points: Vec<u32>,
+    // Local points: x along the carrier, y in front of it, w = 0 at infinity.
+    x: Vec<f64>,
+    y: Vec<f64>,
+    w: Vec<f64>,
+    // Local segments: ends, the scene piece, the front normal in the carrier's frame.
+    sa: Vec<u32>,
+    sb: Vec<u32>,
+    sg: Vec<u32>,
+    sn: Vec<DVec2>,
+    st: Vec<f64>,
+    sfront: Vec<u32>,
+    sback: Vec<u32>,
+    adj_start: Vec<u32>,
+    adj: Vec<u32>,
+    order: Vec<u32>,
+    pos: Vec<u32>,
+    keyed: Vec<(f64, u32)>,
+    stacks: Vec<Vec<u32>>,
+    gap_s0: Vec<f64>,
+    gap_mu: Vec<f64>,
+    gap_rep: Vec<Rep>,
+    stamp: Vec<u32>,
+    heap: BinaryHeap<Event>,
+    restarts: Vec<f64>,
+    by_depth: Vec<(f64, u32)>,
+    acc: Vec<f64>,
+    acc_touched: Vec<u32>,
+    sky: f64,
+    black: f64,
+    s: f64,
+    pub stats: SweepStats,
+}
+
+impl Sweep {
+    /// Sweep `carrier` through the scene `(points, pieces)`, adding what each of its
+    /// pieces sees to `found` (measures, not yet divided by the lengths).
+    pub fn run(
+        &mut self,
+        points: &Points,
+        pieces: &[Piece],
+        carrier: &Carrier,
+        surfaces: usize,
+        found: &mut Found,
+    ) {
+        if self.acc.len() < surfaces {
+            self.acc.resize(surfaces, 0.0);
+        }
+        self.gather(points, pieces, carrier);
+        self.stats.points += self.x.len() as u64;
+        let la = carrier.length;
+        self.restarts.clear();
+        for i in 2..self.x.len() {
+            if self.y[i] == 0.0 && self.w[i] != 0.0 && self.x[i] > 0.0 && self.x[i] < la {
+                self.restarts.push(self.x[i]);
+            }
+        }
+        self.restarts.sort_by(f64::total_cmp);
+        self.restarts.dedup();
+        self.start(0.0);
+        let mut piece = 0usize;
+        let mut restart = 0usize;
+        loop {
+            let end = carrier.pieces[piece].0.min(la);
+            let next_restart = self.restarts.get(restart).copied().unwrap_or(f64::INFINITY);
+            let b = end.min(next_restart);
+            self.advance_to(b);
+            self.s = b;
+            self.flush_all(b);
+            let surface = carrier.pieces[piece].1;
+            let at_end = b >= end;
+            if at_end {
+                self.emit(surface, found);
+                piece += 1;
+                if piece == carrier.pieces.len() {
+                    break;
+                }
+            }
+            if next_restart <= b {
+                restart += 1;
+                self.start(b);
+            }
+        }
+        for &g in &self.touched_points {
+            self.local[g as usize] = NONE;
+        }
+        self.touched_points.clear();
+    }
+
+    /// The carrier's frame, the points in front of it and the segments between them
+    /// (cut where they cross the carrier's line).
+    fn gather(&mut self, points: &Points, pieces: &[Piece], c: &Carrier) {
+        if self.local.len() < points.p.len() {
+            self.local.resize(points.p.len(), NONE);
+        }
+        let n = DVec2::new(-c.dir.y, c.dir.x);
+        self.x.clear();
+        self.y.clear();
+        self.w.clear();
+        self.sa.clear();
+        self.sb.clear();
+        self.sg.clear();
+        self.sn.clear();
+        self.st.clear();
+        self.sfront.clear();
+        self.sback.clear();
+        // E0 and Eπ.
+        self.push_point(1.0, 0.0, 0.0);
+        self.push_point(-1.0, 0.0, 0.0);
+        let frame = |i: u32| -> (f64, f64, f64) {
+            let p = points.p[i as usize];
+            if points.inf[i as usize] {
+                (p.dot(c.dir), p.dot(n), 0.0)
+            } else {
+                let d = p - c.origin;
+                (d.dot(c.dir), d.dot(n), 1.0)
+            }
+        };
+        for (gi, pc) in pieces.iter().enumerate() {
+            if pc.line == c.line {
+                continue;
+            }
+            let (xa, ya, wa) = frame(pc.a);
+            let (xb, yb, wb) = frame(pc.b);
+            if ya <= 0.0 && yb <= 0.0 {
+                continue;
+            }
+            let la = if ya >= 0.0 {
+                self.local_point(pc.a, xa, ya, wa)
+            } else {
+                NONE
+            };
+            let lb = if yb >= 0.0 {
+                self.local_point(pc.b, xb, yb, wb)
+            } else {
+                NONE
+            };
+            let (la, lb) = if la != NONE && lb != NONE {
+                (la, lb)
+            } else {
+                // One end behind the carrier's line: keep the part in front, from where
+                // the segment crosses the line.
+                let xc = if wa != 0.0 && wb != 0.0 {
+                    let t = ya / (ya - yb);
+                    xa + t * (xb - xa)
+                } else if wa != 0.0 {
+                    xa + (-ya / yb) * xb
+                } else {
+                    xb + (-yb / ya) * xa
+                };
+                let cpt = self.push_point(xc, 0.0, 1.0);
+                if la == NONE {
+                    (cpt, lb)
+                } else {
+                    (la, cpt)
+                }
+            };
+            self.sa.push(la);
+            self.sb.push(lb);
+            self.sg.push(gi as u32);
+            self.sn
+                .push(DVec2::new(pc.normal.dot(c.dir), pc.normal.dot(n)));
+            self.st.push(pc.t);
+            self.sfront.push(pc.front);
+            self.sback.push(pc.back);
+        }
+        // Incident segments of every point.
+        let m = self.x.len();
+        self.adj_start.clear();
+        self.adj_start.resize(m + 1, 0);
+        for i in 0..self.sa.len() {
+            self.adj_start[self.sa[i] as usize + 1] += 1;
+            self.adj_start[self.sb[i] as usize + 1] += 1;
+        }
+        for i in 0..m {
+            self.adj_start[i + 1] += self.adj_start[i];
+        }
+        self.adj.clear();
+        self.adj.resize(self.adj_start[m] as usize, 0);
+        let mut fill: Vec<u32> = self.adj_start[..m].to_vec();
+        for i in 0..self.sa.len() {
+            for e in [self.sa[i], self.sb[i]] {
+                let f = &mut fill[e as usize];
+                self.adj[*f as usize] = i as u32;
+                *f += 1;
+            }
+        }
+    }
+
+    fn push_point(&mut self, x: f64, y: f64, w: f64) -> u32 {
+        self.x.push(x);
+        self.y.push(y);
+        self.w.push(w);
+        (self.x.len() - 1) as u32
+    }
+
+    fn local_point(&mut self, g: u32, x: f64, y: f64, w: f64) -> u32 {
+        let l = self.local[g as usize];
+        if l != NONE {
+            return l;
+        }
+        let l = self.push_point(x, y, w);
+        self.local[g as usize] = l;
+        self.touched_points.push(g);
+        l
+    }
+
+    /// `p` before `q` in angle seen from `A(s)` just after `s`.
+    fn before(&self, p: u32, q: u32, s: f64) -> bool {
+        if p == E0 || q == EPI {
+            return true;
+        }
+        if q == E0 || p == EPI {
+            return false;
+        }
+        let (p, q) = (p as usize, q as usize);
+        let dxp = self.x[p] - s * self.w[p];
+        let dxq = self.x[q] - s * self.w[q];
+        let c = dxp * self.y[q] - dxq * self.y[p];
+        let tol = 8.0 * f64::EPSILON * (dxp.abs() * self.y[q].abs() + dxq.abs() * self.y[p].abs());
+        if c > tol {
+            return true;
+        }
+        if c < -tol {
+            return false;
+        }
+        // c(s) = c0 − s·k: which way it goes decides the order just after s.
+        let k = self.w[p] * self.y[q] - self.w[q] * self.y[p];
+        if k < 0.0 {
+            return true;
+        }
+        if k > 0.0 {
+            return false;
+        }
+        // On one line with the carrier for every s: the nearer first, then by index.
+        match dxp.abs().total_cmp(&dxq.abs()) {
+            Ordering::Less => true,
+            Ordering::Greater => false,
+            Ordering::Equal => p < q,
+        }
+    }
+
+    /// Sort the points as seen from `A(s)`, fill the gaps' contents, and schedule the
+    /// swaps.
+    fn start(&mut self, s: f64) {
+        self.s = s;
+        let m = self.x.len();
+        self.keyed.clear();
+        for i in 0..m {
+            let key = if i as u32 == E0 {
+                -1.0
+            } else if i as u32 == EPI {
+                10.0
+            } else {
+                let dx = self.x[i] - s * self.w[i];
+                if self.y[i] == 0.0 && self.w[i] != 0.0 && dx == 0.0 {
+                    std::f64::consts::PI
+                } else {
+                    self.y[i].atan2(dx)
+                }
+            };
+            self.keyed.push((key, i as u32));
+        }
+        self.keyed
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        self.order.clear();
+        self.order.extend(self.keyed.iter().map(|k| k.1));
+        // The keys are rounded angles: put any adjacent pair they got wrong right.
+        for i in 1..m {
+            let mut j = i;
+            while j > 0 && !self.before(self.order[j - 1], self.order[j], s) {
+                self.order.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        self.pos.clear();
+        self.pos.resize(m, 0);
+        for (i, &p) in self.order.iter().enumerate() {
+            self.pos[p as usize] = i as u32;
+        }
+        let gaps = m - 1;
+        if self.stacks.len() < gaps {
+            self.stacks.resize_with(gaps, Vec::new);
+        }
+        let mut current: Vec<u32> = Vec::new();
+        for g in 0..gaps {
+            let q = self.order[g] as usize;
+            self.cross_point(&mut current, q);
+            let st = &mut self.stacks[g];
+            st.clear();
+            st.extend_from_slice(&current);
+        }
+        self.gap_s0.clear();
+        self.gap_s0.resize(gaps, s);
+        self.gap_mu.clear();
+        self.gap_mu.resize(gaps, 0.0);
+        self.gap_rep.clear();
+        self.gap_rep.resize(gaps, Rep::default());
+        self.stamp.clear();
+        self.stamp.resize(gaps, 0);
+        self.heap.clear();
+        for k in 1..gaps.saturating_sub(1) {
+            self.schedule(k);
+        }
+    }
+
+    /// The contents of the gap after point `q`, from those of the gap before it.
+    fn cross_point(&self, stack: &mut Vec<u32>, q: usize) {
+        let pq = self.pos[q];
+        for &e in &self.adj[self.adj_start[q] as usize..self.adj_start[q + 1] as usize] {
+            let other = if self.sa[e as usize] as usize == q {
+                self.sb[e as usize]
+            } else {
+                self.sa[e as usize]
+            };
+            if self.pos[other as usize] > pq {
+                stack.push(e);
+            } else if let Some(i) = stack.iter().position(|&x| x == e) {
+                stack.swap_remove(i);
+            }
+        }
+    }
+
+    /// Queue the swap of the points at places `k` and `k + 1`, if they swap ahead.
+    fn schedule(&mut self, k: usize) {
+        let p = self.order[k];
+        let q = self.order[k + 1];
+        if p == E0 || q == EPI {
+            return;
+        }
+        let (pu, qu) = (p as usize, q as usize);
+        let kk = self.w[pu] * self.y[qu] - self.w[qu] * self.y[pu];
+        if kk > 0.0 {
+            let c0 = self.x[pu] * self.y[qu] - self.x[qu] * self.y[pu];
+            let s = (c0 / kk).max(self.s);
+            self.heap.push(Event {
+                s,
+                k: k as u32,
+                stamp: self.stamp[k],
+            });
+        }
+    }
+
+    fn advance_to(&mut self, b: f64) {
+        while let Some(ev) = self.heap.peek().copied() {
+            if ev.s > b {
+                break;
+            }
+            self.heap.pop();
+            let k = ev.k as usize;
+            if self.stamp[k] != ev.stamp {
+                continue;
+            }
+            let s = ev.s.max(self.s);
+            self.s = s;
+            self.swap_at(k, s);
+        }
+    }
+
+    fn swap_at(&mut self, k: usize, s: f64) {
+        self.stats.swaps += 1;
+        self.close(k - 1, s);
+        self.close(k, s);
+        self.close(k + 1, s);
+        self.flush(k);
+        self.order.swap(k, k + 1);
+        self.pos[self.order[k] as usize] = k as u32;
+        self.pos[self.order[k + 1] as usize] = k as u32 + 1;
+        let mut st = std::mem::take(&mut self.stacks[k]);
+        st.clear();
+        st.extend_from_slice(&self.stacks[k - 1]);
+        self.cross_point(&mut st, self.order[k] as usize);
+        self.stacks[k] = st;
+        for g in k - 1..=k + 1 {
+            self.stamp[g] = self.stamp[g].wrapping_add(1);
+        }
+        let gaps = self.x.len() - 1;
+        for g in k - 1..=k + 1 {
+            if g >= 1 && g + 1 < gaps {
+                self.schedule(g);
+            }
+        }
+    }
+
+    /// `|A(s1) − q| − |A(s0) − q|`, without cancellation.
+    fn d(&self, q: usize, s0: f64, s1: f64) -> f64 {
+        if self.w[q] == 0.0 {
+            return -self.x[q] * (s1 - s0);
+        }
+        let a = s0 - self.x[q];
+        let b = s1 - self.x[q];
+        let y2 = self.y[q] * self.y[q];
+        let den = (a * a + y2).sqrt() + (b * b + y2).sqrt();
+        if den == 0.0 {
+            0.0
+        } else {
+            (s1 - s0) * (a + b) / den
+        }
+    }
+
+    /// End the current period of gap `g` at `s`.
+    fn close(&mut self, g: usize, s: f64) {
+        let s0 = self.gap_s0[g];
+        if s > s0 {
+            let lo = self.order[g];
+            let hi = self.order[g + 1];
+            let mu = self.d(hi as usize, s0, s) - self.d(lo as usize, s0, s);
+            self.gap_mu[g] += mu;
+            let rep = &mut self.gap_rep[g];
+            if mu > rep.mu {
+                *rep = Rep {
+                    s0,
+                    s1: s,
+                    lo,
+                    hi,
+                    mu,
+                };
+            }
+        }
+        self.gap_s0[g] = s;
+    }
+
+    fn flush_all(&mut self, s: f64) {
+        for g in 0..self.x.len() - 1 {
+            self.close(g, s);
+            self.flush(g);
+        }
+    }
+
+    /// The life of gap `g` ends: give its measure to what its rays meet, in order.
+    fn flush(&mut self, g: usize) {
+        let mu = self.gap_mu[g];
+        let rep = self.gap_rep[g];
+        self.gap_mu[g] = 0.0;
+        self.gap_rep[g] = Rep::default();
+        if mu == 0.0 {
+            return;
+        }
+        self.stats.flushes += 1;
+        let n = self.stacks[g].len();
+        if n == 0 || rep.mu <= 0.0 {
+            self.sky += mu;
+            return;
+        }
+        let sr = 0.5 * (rep.s0 + rep.s1);
+        let d = self.toward(rep.lo as usize, sr) + self.toward(rep.hi as usize, sr);
+        let p = DVec2::new(sr, 0.0);
+        let mut by_depth = std::mem::take(&mut self.by_depth);
+        by_depth.clear();
+        for &e in &self.stacks[g] {
+            let depth = if n == 1 {
+                0.0
+            } else {
+                self.depth(e as usize, p, d)
+            };
+            by_depth.push((depth, e));
+        }
+        if n > 1 {
+            by_depth.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        }
+        let mut v = 1.0;
+        for &(_, e) in &by_depth {
+            let e = e as usize;
+            let face = if d.dot(self.sn[e]) < 0.0 {
+                self.sfront[e]
+            } else {
+                self.sback[e]
+            };
+            let t = self.st[e];
+            if face != NONE {
+                let f = face as usize;
+                if self.acc[f] == 0.0 {
+                    self.acc_touched.push(face);
+                }
+                self.acc[f] += v * mu;
+            } else {
+                self.black += v * mu * (1.0 - t);
+            }
+            v *= t;
+            if v == 0.0 {
+                break;
+            }
+        }
+        self.sky += v * mu;
+        self.by_depth = by_depth;
+    }
+
+    /// Unit direction from `A(s)` to point `q`.
+    fn toward(&self, q: usize, s: f64) -> DVec2 {
+        let d = DVec2::new(self.x[q] - s * self.w[q], self.y[q]);
+        d / d.length()
+    }
+
+    /// Where the ray `p + λ d` meets the line of local segment `e`: λ.
+    fn depth(&self, e: usize, p: DVec2, d: DVec2) -> f64 {
+        let (a, b) = (self.sa[e] as usize, self.sb[e] as usize);
+        let (base, v) = if self.w[a] != 0.0 && self.w[b] != 0.0 {
+            let pa = DVec2::new(self.x[a], self.y[a]);
+            (pa, DVec2::new(self.x[b], self.y[b]) - pa)
+        } else if self.w[a] != 0.0 {
+            (
+                DVec2::new(self.x[a], self.y[a]),
+                DVec2::new(self.x[b], self.y[b]),
+            )
+        } else {
+            (
+                DVec2::new(self.x[b], self.y[b]),
+                DVec2::new(self.x[a], self.y[a]),
+            )
+        };
+        let den = d.x * v.y - d.y * v.x;
+        let r = base - p;
+        (r.x * v.y - r.y * v.x) / den
+    }
+
+    /// Hand what the current source piece saw to `found`.
+    fn emit(&mut self, surface: u32, found: &mut Found) {
+        for &t in &self.acc_touched {
+            let m = std::mem::replace(&mut self.acc[t as usize], 0.0);
+            found.pairs.push((surface, t, m));
+        }
+        self.acc_touched.clear();
+        found.sky[surface as usize] += std::mem::replace(&mut self.sky, 0.0);
+        found.black[surface as usize] += std::mem::replace(&mut self.black, 0.0);
+    }
+}
