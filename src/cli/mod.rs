@@ -11,6 +11,7 @@ mod info;
 mod matrix;
 mod paths;
 mod progress;
+mod pv;
 mod query;
 mod render;
 mod scene;
@@ -48,6 +49,7 @@ enum Command {
     Info(info::Args),
     Matrix(matrix::Args),
     Solve(solve::Args),
+    Pv(pv::Args),
 }
 
 /// Exit status for a bad input, bad file or failed I/O (clap uses 2 for bad usage).
@@ -163,6 +165,7 @@ pub fn main() -> i32 {
         Command::Info(a) => info::run(a),
         Command::Matrix(a) => matrix::run(a),
         Command::Solve(a) => solve::run(a),
+        Command::Pv(a) => pv::run(a),
     };
     match result {
         Ok(()) => 0,

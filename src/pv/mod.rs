@@ -17,21 +17,36 @@
 //! - The sky ([`sky`]): the sun in the cross-section, the Perez split of the diffuse
 //!   light (Perez et al. 1990), the extraterrestrial irradiance and the air mass.
 
+#[cfg(feature = "json")]
+mod format;
 pub mod model;
+pub mod output;
+mod run;
 mod scene;
+mod series;
 pub mod sky;
 mod step;
+#[cfg(feature = "plots")]
+mod svg;
 mod sweep;
 
 #[cfg(test)]
 mod tests;
 
+#[cfg(feature = "json")]
+pub use format::{parse_array, ArrayFileError, FORMAT_VERSION, MAX_ARRAY_FILE_BYTES};
 pub use model::{
     Albedo, Extent, Ground, Modules, Mounting, Profile, PvArray, Reflections, Row, Side, Sky,
     TorqueTube,
 };
+pub use run::{columns, simulate, Column, Quantity, Report, Results, RunError, RunStats, Weather};
 pub use scene::{GeometryError, Surface, SurfaceKind};
+pub use series::{
+    day_of_year, parse_series, series_columns, Needs, Series, SeriesError, MAX_SERIES_BYTES,
+};
 pub use step::{Irradiance, StepInput, StepSolution, ViewFactors};
+#[cfg(feature = "plots")]
+pub use svg::{svg, PictureOptions};
 
 /// Solve one time step (see [`StepSolution`]).
 ///

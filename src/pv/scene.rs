@@ -726,6 +726,14 @@ impl StepScene {
                 prev = next;
             }
             let dir = (r[1] - r[0]) / w;
+            let blockers: Vec<[DVec2; 2]> = if tau == 0.0 {
+                [k.wrapping_sub(1), k + 1]
+                    .into_iter()
+                    .filter_map(|j| sc.rows.get(j).copied())
+                    .collect()
+            } else {
+                Vec::new()
+            };
             sc.carriers.push(Carrier {
                 origin: r[0],
                 dir,
@@ -736,6 +744,7 @@ impl StepScene {
                     .zip(&ids[0])
                     .map(|(p, &id)| (p.1 * w, id))
                     .collect(),
+                blockers: blockers.clone(),
             });
             sc.carriers.push(Carrier {
                 origin: r[1],
@@ -748,6 +757,7 @@ impl StepScene {
                     .rev()
                     .map(|(p, &id)| ((1.0 - p.0) * w, id))
                     .collect(),
+                blockers,
             });
         }
 
@@ -971,6 +981,7 @@ impl StepScene {
                 length,
                 line,
                 pieces,
+                blockers: Vec::new(),
             });
             i = j + 1;
         }

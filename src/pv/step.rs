@@ -6,7 +6,7 @@ use super::model::{PvArray, Reflections, Side, Sky};
 use super::scene::{GeometryError, StepScene, Surface, SurfaceKind};
 use super::sky::{perez_f1_f2, perez_poa_diffuse, sun_in_section, Diffuse};
 use super::sweep::{Found, Sweep, SweepStats};
-use crate::geometry::{perp, DVec2};
+use crate::geometry::DVec2;
 
 /// The weather and the rotation of one time step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -458,9 +458,4 @@ impl Worker {
             }
         }
     }
-}
-
-/// The unit normal of a row's front at rotation `phi`.
-pub(crate) fn front_normal(phi: f64) -> DVec2 {
-    perp(DVec2::new(phi.cos(), phi.sin()))
 }

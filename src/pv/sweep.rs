@@ -30,7 +30,6 @@
 
 use crate::geometry::DVec2;
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 /// No surface (an absorbing occluder's faces, the underside of the ground).
 pub(crate) const NONE: u32 = u32::MAX;
@@ -77,6 +76,34 @@ pub(crate) struct Carrier {
     pub length: f64,
     pub line: u32,
     pub pieces: Vec<(f64, u32)>,
+    /// Opaque segments near the carrier (its neighbour rows): a segment that one of
+    /// them hides from every point of the carrier (both its ends in the blocker's umbra,
+    /// which is convex) is left out of the sweep: it could only stop rays the blocker
+    /// already stops.
+    pub blockers: Vec<[DVec2; 2]>,
+}
+
+/// Whether segment `o` meets the segment from `a` to `q` (to infinity in the direction
+/// `q` when `inf`) strictly between its ends: touching it with an end of `o` counts,
+/// since the lines that `o` then leaves open are a null set (identical rows have their
+/// ends on one line, so the rows behind a neighbour are hidden only that way).
+fn crosses(o: &[DVec2; 2], a: DVec2, q: DVec2, inf: bool) -> bool {
+    let d = if inf { q } else { q - a };
+    let e = o[1] - o[0];
+    let den = crate::geometry::cross(d, e);
+    if den == 0.0 {
+        return false;
+    }
+    let r = o[0] - a;
+    let t = crate::geometry::cross(r, e) / den;
+    let u = crate::geometry::cross(r, d) / den;
+    t > 0.0 && (inf || t < 1.0) && (0.0..=1.0).contains(&u)
+}
+
+/// Whether `o` hides point `q` (a direction when `inf`) from every point of the
+/// segment `a0 a1`.
+fn umbra(o: &[DVec2; 2], a0: DVec2, a1: DVec2, q: DVec2, inf: bool) -> bool {
+    crosses(o, a0, q, inf) && crosses(o, a1, q, inf)
 }
 
 /// What the sweeps found, in measure of lines (a view factor is the measure over twice
@@ -105,44 +132,96 @@ pub(crate) struct SweepStats {
     pub points: u64,
     pub swaps: u64,
     pub flushes: u64,
+    pub culled: u64,
 }
 
-#[derive(Clone, Copy, Debug)]
-struct Event {
-    s: f64,
-    k: u32,
-    stamp: u32,
+/// The pending swaps, one per place `k` (the swap of the points at `k` and `k + 1`),
+/// in a binary heap indexed by place: a new swap at a place replaces the old one, so
+/// the heap never holds more than the places and never a stale entry.
+#[derive(Default)]
+struct Swaps {
+    key: Vec<f64>,
+    heap: Vec<u32>,
+    at: Vec<u32>,
 }
 
-impl PartialEq for Event {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == Ordering::Equal
+impl Swaps {
+    fn reset(&mut self, places: usize) {
+        self.key.clear();
+        self.key.resize(places, f64::INFINITY);
+        self.heap.clear();
+        self.heap.extend(0..places as u32);
+        self.at.clear();
+        self.at.extend(0..places as u32);
     }
-}
-impl Eq for Event {}
-impl PartialOrd for Event {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
+
+    fn less(&self, a: u32, b: u32) -> bool {
+        let (ka, kb) = (self.key[a as usize], self.key[b as usize]);
+        ka < kb || (ka == kb && a < b)
     }
-}
-impl Ord for Event {
-    // BinaryHeap is a max-heap: the earliest swap (then the lowest place) is the greatest.
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.s.total_cmp(&self.s)
-            .then(o.k.cmp(&self.k))
-            .then(o.stamp.cmp(&self.stamp))
+
+    /// The earliest pending swap: its place and `s`.
+    fn first(&self) -> Option<(usize, f64)> {
+        let k = *self.heap.first()?;
+        let s = self.key[k as usize];
+        (s < f64::INFINITY).then_some((k as usize, s))
+    }
+
+    fn set(&mut self, k: usize, s: f64) {
+        let old = self.key[k];
+        self.key[k] = s;
+        let mut i = self.at[k] as usize;
+        if s < old || (s == old) {
+            while i > 0 {
+                let parent = (i - 1) / 2;
+                if self.less(self.heap[i], self.heap[parent]) {
+                    self.swap(i, parent);
+                    i = parent;
+                } else {
+                    break;
+                }
+            }
+        }
+        if s > old || (s == old) {
+            loop {
+                let (l, r) = (2 * i + 1, 2 * i + 2);
+                let mut m = i;
+                if l < self.heap.len() && self.less(self.heap[l], self.heap[m]) {
+                    m = l;
+                }
+                if r < self.heap.len() && self.less(self.heap[r], self.heap[m]) {
+                    m = r;
+                }
+                if m == i {
+                    break;
+                }
+                self.swap(i, m);
+                i = m;
+            }
+        }
+    }
+
+    fn swap(&mut self, i: usize, j: usize) {
+        self.heap.swap(i, j);
+        self.at[self.heap[i] as usize] = i as u32;
+        self.at[self.heap[j] as usize] = j as u32;
     }
 }
 
-/// The widest period of a gap's life: `[s0, s1]` between the points `lo` and `hi`.
+/// The longest period of a gap's life: `[s0, s1]` between the points `lo` and `hi`;
+/// the gap's contents are ordered along the ray through its middle.
 #[derive(Clone, Copy, Debug, Default)]
 struct Rep {
     s0: f64,
     s1: f64,
     lo: u32,
     hi: u32,
-    mu: f64,
 }
+
+/// What a gap's rays meet first, when known: nothing (the sky), or an opaque segment
+/// and the face of it they meet.
+const FRONT_UNKNOWN: u32 = u32::MAX;
+const FRONT_SKY: u32 = u32::MAX - 1;
 
 /// Local index of the direction along the carrier (angle 0).
 const E0: u32 = 0;
@@ -173,11 +252,20 @@ pub(crate) struct Sweep {
     pos: Vec<u32>,
     keyed: Vec<(f64, u32)>,
     stacks: Vec<Vec<u32>>,
-    gap_s0: Vec<f64>,
-    gap_mu: Vec<f64>,
+    // Per gap: the measure of its life before its current bounds, the running integrals
+    // of its bounds when they became its bounds, since when, its longest period, and
+    // what its rays meet first (local segment and face) when known.
+    gap_acc: Vec<f64>,
+    gap_lo0: Vec<f64>,
+    gap_hi0: Vec<f64>,
+    gap_since: Vec<f64>,
     gap_rep: Vec<Rep>,
-    stamp: Vec<u32>,
-    heap: BinaryHeap<Event>,
+    gap_front: Vec<u32>,
+    gap_face: Vec<u32>,
+    // |A(s_start) − q| of every point, for the running integrals.
+    d0: Vec<f64>,
+    s_start: f64,
+    swaps: Swaps,
     restarts: Vec<f64>,
     by_depth: Vec<(f64, u32)>,
     acc: Vec<f64>,
@@ -272,6 +360,8 @@ impl Sweep {
                 (d.dot(c.dir), d.dot(n), 1.0)
             }
         };
+        let a0 = c.origin;
+        let a1 = c.origin + c.length * c.dir;
         for (gi, pc) in pieces.iter().enumerate() {
             if pc.line == c.line {
                 continue;
@@ -279,6 +369,15 @@ impl Sweep {
             let (xa, ya, wa) = frame(pc.a);
             let (xb, yb, wb) = frame(pc.b);
             if ya <= 0.0 && yb <= 0.0 {
+                continue;
+            }
+            let (pa, ia) = (points.p[pc.a as usize], points.inf[pc.a as usize]);
+            let (pb, ib) = (points.p[pc.b as usize], points.inf[pc.b as usize]);
+            if c.blockers
+                .iter()
+                .any(|o| umbra(o, a0, a1, pa, ia) && umbra(o, a0, a1, pb, ib))
+            {
+                self.stats.culled += 1;
                 continue;
             }
             let la = if ya >= 0.0 {
@@ -400,20 +499,25 @@ impl Sweep {
     /// swaps.
     fn start(&mut self, s: f64) {
         self.s = s;
+        self.s_start = s;
         let m = self.x.len();
         self.keyed.clear();
+        self.d0.clear();
         for i in 0..m {
+            let dx = self.x[i] - s * self.w[i];
+            self.d0.push(if self.w[i] != 0.0 {
+                (dx * dx + self.y[i] * self.y[i]).sqrt()
+            } else {
+                0.0
+            });
             let key = if i as u32 == E0 {
                 -1.0
             } else if i as u32 == EPI {
                 10.0
+            } else if self.y[i] == 0.0 && self.w[i] != 0.0 && dx == 0.0 {
+                std::f64::consts::PI
             } else {
-                let dx = self.x[i] - s * self.w[i];
-                if self.y[i] == 0.0 && self.w[i] != 0.0 && dx == 0.0 {
-                    std::f64::consts::PI
-                } else {
-                    self.y[i].atan2(dx)
-                }
+                self.y[i].atan2(dx)
             };
             self.keyed.push((key, i as u32));
         }
@@ -446,15 +550,26 @@ impl Sweep {
             st.clear();
             st.extend_from_slice(&current);
         }
-        self.gap_s0.clear();
-        self.gap_s0.resize(gaps, s);
-        self.gap_mu.clear();
-        self.gap_mu.resize(gaps, 0.0);
+        for v in [&mut self.gap_acc, &mut self.gap_lo0, &mut self.gap_hi0] {
+            v.clear();
+            v.resize(gaps, 0.0);
+        }
+        self.gap_since.clear();
+        self.gap_since.resize(gaps, s);
         self.gap_rep.clear();
         self.gap_rep.resize(gaps, Rep::default());
-        self.stamp.clear();
-        self.stamp.resize(gaps, 0);
-        self.heap.clear();
+        self.gap_front.clear();
+        self.gap_face.clear();
+        for g in 0..gaps {
+            let f = if self.stacks[g].is_empty() {
+                FRONT_SKY
+            } else {
+                FRONT_UNKNOWN
+            };
+            self.gap_front.push(f);
+            self.gap_face.push(NONE);
+        }
+        self.swaps.reset(gaps);
         for k in 1..gaps.saturating_sub(1) {
             self.schedule(k);
         }
@@ -482,53 +597,105 @@ impl Sweep {
         let p = self.order[k];
         let q = self.order[k + 1];
         if p == E0 || q == EPI {
+            self.swaps.set(k, f64::INFINITY);
             return;
         }
         let (pu, qu) = (p as usize, q as usize);
         let kk = self.w[pu] * self.y[qu] - self.w[qu] * self.y[pu];
-        if kk > 0.0 {
+        let s = if kk > 0.0 {
             let c0 = self.x[pu] * self.y[qu] - self.x[qu] * self.y[pu];
-            let s = (c0 / kk).max(self.s);
-            self.heap.push(Event {
-                s,
-                k: k as u32,
-                stamp: self.stamp[k],
-            });
-        }
+            (c0 / kk).max(self.s)
+        } else {
+            f64::INFINITY
+        };
+        self.swaps.set(k, s);
     }
 
     fn advance_to(&mut self, b: f64) {
-        while let Some(ev) = self.heap.peek().copied() {
-            if ev.s > b {
+        while let Some((k, s)) = self.swaps.first() {
+            if s > b {
                 break;
             }
-            self.heap.pop();
-            let k = ev.k as usize;
-            if self.stamp[k] != ev.stamp {
-                continue;
-            }
-            let s = ev.s.max(self.s);
+            let s = s.max(self.s);
             self.s = s;
             self.swap_at(k, s);
         }
     }
 
+    /// `∫ cos φ_q ds` from the start of the sweep to `s`: `|A(s0) − q| − |A(s) − q|`,
+    /// without cancellation.
+    fn integral(&self, q: usize, s: f64) -> f64 {
+        let s0 = self.s_start;
+        if self.w[q] == 0.0 {
+            return self.x[q] * (s - s0);
+        }
+        let a0 = s0 - self.x[q];
+        let a1 = s - self.x[q];
+        let den = self.d0[q] + (a1 * a1 + self.y[q] * self.y[q]).sqrt();
+        if den == 0.0 {
+            0.0
+        } else {
+            -(s - s0) * (a0 + a1) / den
+        }
+    }
+
+    /// Keep the period `[since, s]` of gap `g` as its representative if it is longer.
+    fn keep_period(&mut self, g: usize, s: f64) {
+        let since = self.gap_since[g];
+        let rep = &mut self.gap_rep[g];
+        if s - since > rep.s1 - rep.s0 {
+            *rep = Rep {
+                s0: since,
+                s1: s,
+                lo: self.order[g],
+                hi: self.order[g + 1],
+            };
+        }
+        self.gap_since[g] = s;
+    }
+
     fn swap_at(&mut self, k: usize, s: f64) {
         self.stats.swaps += 1;
-        self.close(k - 1, s);
-        self.close(k, s);
-        self.close(k + 1, s);
-        self.flush(k);
+        let p = self.order[k] as usize;
+        let q = self.order[k + 1] as usize;
+        let ip = self.integral(p, s);
+        let iq = self.integral(q, s);
+        // The neighbours change one bound each.
+        self.keep_period(k - 1, s);
+        self.gap_acc[k - 1] -= ip - self.gap_hi0[k - 1];
+        self.gap_hi0[k - 1] = iq;
+        self.keep_period(k + 1, s);
+        self.gap_acc[k + 1] += iq - self.gap_lo0[k + 1];
+        self.gap_lo0[k + 1] = ip;
+        // The gap between them ends its life, unless both points are hidden behind the
+        // opaque segment its rays meet first: then nothing it gives changes.
+        let mu = self.gap_acc[k] + (ip - self.gap_lo0[k]) - (iq - self.gap_hi0[k]);
+        self.keep_period(k, s);
+        let hidden = self.hidden_swap(k, p, q, s);
+        if hidden {
+            self.gap_acc[k] = mu;
+        } else {
+            self.give(k, mu);
+            self.gap_acc[k] = 0.0;
+            self.gap_rep[k] = Rep::default();
+        }
+        self.gap_lo0[k] = iq;
+        self.gap_hi0[k] = ip;
         self.order.swap(k, k + 1);
-        self.pos[self.order[k] as usize] = k as u32;
-        self.pos[self.order[k + 1] as usize] = k as u32 + 1;
+        self.pos[q] = k as u32;
+        self.pos[p] = k as u32 + 1;
         let mut st = std::mem::take(&mut self.stacks[k]);
         st.clear();
         st.extend_from_slice(&self.stacks[k - 1]);
-        self.cross_point(&mut st, self.order[k] as usize);
+        self.cross_point(&mut st, q);
         self.stacks[k] = st;
-        for g in k - 1..=k + 1 {
-            self.stamp[g] = self.stamp[g].wrapping_add(1);
+        if !hidden {
+            self.gap_front[k] = if self.stacks[k].is_empty() {
+                FRONT_SKY
+            } else {
+                FRONT_UNKNOWN
+            };
+            self.gap_face[k] = NONE;
         }
         let gaps = self.x.len() - 1;
         for g in k - 1..=k + 1 {
@@ -538,69 +705,126 @@ impl Sweep {
         }
     }
 
-    /// `|A(s1) − q| − |A(s0) − q|`, without cancellation.
-    fn d(&self, q: usize, s0: f64, s1: f64) -> f64 {
-        if self.w[q] == 0.0 {
-            return -self.x[q] * (s1 - s0);
+    /// Whether the swap of `p` and `q` at `s`, at place `k`, happens behind the opaque
+    /// segment that gap `k`'s rays meet first.
+    fn hidden_swap(&mut self, k: usize, p: usize, q: usize, s: f64) -> bool {
+        if self.gap_front[k] == FRONT_UNKNOWN {
+            self.find_front(k);
         }
-        let a = s0 - self.x[q];
-        let b = s1 - self.x[q];
-        let y2 = self.y[q] * self.y[q];
-        let den = (a * a + y2).sqrt() + (b * b + y2).sqrt();
-        if den == 0.0 {
-            0.0
+        let f = self.gap_front[k];
+        if f == FRONT_SKY || f == FRONT_UNKNOWN {
+            return false;
+        }
+        let fu = f as usize;
+        let (fa, fb) = (self.sa[fu] as usize, self.sb[fu] as usize);
+        if fa == p || fa == q || fb == p || fb == q {
+            return false;
+        }
+        // Along the ray through p and q, f comes before the nearer of them.
+        let a = DVec2::new(s, 0.0);
+        let near = if self.w[p] == 0.0 {
+            q
+        } else if self.w[q] == 0.0 {
+            p
         } else {
-            (s1 - s0) * (a + b) / den
+            let dp = DVec2::new(self.x[p] - s, self.y[p]).length_squared();
+            let dq = DVec2::new(self.x[q] - s, self.y[q]).length_squared();
+            if dp <= dq {
+                p
+            } else {
+                q
+            }
+        };
+        if self.w[near] == 0.0 {
+            // Both at infinity: they never swap.
+            return false;
         }
+        let d = DVec2::new(self.x[near] - s, self.y[near]);
+        let lambda = self.depth(fu, a, d);
+        lambda > 0.0 && lambda < 1.0 - 1e-12
     }
 
-    /// End the current period of gap `g` at `s`.
-    fn close(&mut self, g: usize, s: f64) {
-        let s0 = self.gap_s0[g];
-        if s > s0 {
-            let lo = self.order[g];
-            let hi = self.order[g + 1];
-            let mu = self.d(hi as usize, s0, s) - self.d(lo as usize, s0, s);
-            self.gap_mu[g] += mu;
-            let rep = &mut self.gap_rep[g];
-            if mu > rep.mu {
-                *rep = Rep {
-                    s0,
-                    s1: s,
-                    lo,
-                    hi,
-                    mu,
+    /// Order gap `g`'s contents along the ray of its longest period and note what its
+    /// rays meet first, if that is opaque.
+    fn find_front(&mut self, g: usize) {
+        let Some((p, d)) = self.rep_ray(g) else {
+            return;
+        };
+        let mut best: Option<(f64, u32)> = None;
+        for &e in &self.stacks[g] {
+            let l = self.depth(e as usize, p, d);
+            if best.is_none_or(|b| l < b.0) {
+                best = Some((l, e));
+            }
+        }
+        if let Some((_, e)) = best {
+            let eu = e as usize;
+            if self.st[eu] == 0.0 {
+                self.gap_front[g] = e;
+                self.gap_face[g] = if d.dot(self.sn[eu]) < 0.0 {
+                    self.sfront[eu]
+                } else {
+                    self.sback[eu]
                 };
             }
         }
-        self.gap_s0[g] = s;
+    }
+
+    /// The ray through the middle of gap `g`'s longest period: its origin `A(s)` and a
+    /// direction between the two bounds.
+    fn rep_ray(&self, g: usize) -> Option<(DVec2, DVec2)> {
+        let rep = self.gap_rep[g];
+        let cur = (self.gap_since[g], self.s);
+        let (s0, s1, lo, hi) = if cur.1 - cur.0 > rep.s1 - rep.s0 {
+            (cur.0, cur.1, self.order[g], self.order[g + 1])
+        } else {
+            (rep.s0, rep.s1, rep.lo, rep.hi)
+        };
+        if !(s1 > s0) {
+            return None;
+        }
+        let sr = 0.5 * (s0 + s1);
+        let d = self.toward(lo as usize, sr) + self.toward(hi as usize, sr);
+        Some((DVec2::new(sr, 0.0), d))
     }
 
     fn flush_all(&mut self, s: f64) {
         for g in 0..self.x.len() - 1 {
-            self.close(g, s);
-            self.flush(g);
+            let lo = self.order[g] as usize;
+            let hi = self.order[g + 1] as usize;
+            let (il, ih) = (self.integral(lo, s), self.integral(hi, s));
+            let mu = self.gap_acc[g] + (il - self.gap_lo0[g]) - (ih - self.gap_hi0[g]);
+            self.keep_period(g, s);
+            self.give(g, mu);
+            self.gap_acc[g] = 0.0;
+            self.gap_lo0[g] = il;
+            self.gap_hi0[g] = ih;
+            self.gap_rep[g] = Rep::default();
         }
     }
 
-    /// The life of gap `g` ends: give its measure to what its rays meet, in order.
-    fn flush(&mut self, g: usize) {
-        let mu = self.gap_mu[g];
-        let rep = self.gap_rep[g];
-        self.gap_mu[g] = 0.0;
-        self.gap_rep[g] = Rep::default();
+    /// Give the measure `mu` of gap `g`'s life to what its rays meet, in order.
+    fn give(&mut self, g: usize, mu: f64) {
         if mu == 0.0 {
             return;
         }
         self.stats.flushes += 1;
-        let n = self.stacks[g].len();
-        if n == 0 || rep.mu <= 0.0 {
+        match self.gap_front[g] {
+            FRONT_SKY => {
+                self.sky += mu;
+                return;
+            }
+            FRONT_UNKNOWN => {}
+            _ => {
+                self.add(self.gap_face[g], mu);
+                return;
+            }
+        }
+        let Some((p, d)) = self.rep_ray(g) else {
             self.sky += mu;
             return;
-        }
-        let sr = 0.5 * (rep.s0 + rep.s1);
-        let d = self.toward(rep.lo as usize, sr) + self.toward(rep.hi as usize, sr);
-        let p = DVec2::new(sr, 0.0);
+        };
+        let n = self.stacks[g].len();
         let mut by_depth = std::mem::take(&mut self.by_depth);
         by_depth.clear();
         for &e in &self.stacks[g] {
@@ -624,11 +848,7 @@ impl Sweep {
             };
             let t = self.st[e];
             if face != NONE {
-                let f = face as usize;
-                if self.acc[f] == 0.0 {
-                    self.acc_touched.push(face);
-                }
-                self.acc[f] += v * mu;
+                self.add(face, v * mu);
             } else {
                 self.black += v * mu * (1.0 - t);
             }
@@ -639,6 +859,18 @@ impl Sweep {
         }
         self.sky += v * mu;
         self.by_depth = by_depth;
+    }
+
+    fn add(&mut self, face: u32, m: f64) {
+        if face == NONE {
+            self.black += m;
+            return;
+        }
+        let f = face as usize;
+        if self.acc[f] == 0.0 {
+            self.acc_touched.push(face);
+        }
+        self.acc[f] += m;
     }
 
     /// Unit direction from `A(s)` to point `q`.

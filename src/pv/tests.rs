@@ -178,3 +178,26 @@ fn pvfactors_ts_view_factors() {
         close(sky, want_sky[t], "sky");
     }
 }
+
+#[test]
+fn pvfactors_perez_engine() {
+    // pvfactors/tests/test_engine.py::test_pvengine_float_inputs_perez (solarfactors
+    // 1.6.1): HybridPerezOrdered's defaults (horizon band 6.5°), 2019-06-11 (day 162).
+    let mut a = pvfactors_array(3, 2.5, 2.0, 0.4, true);
+    a.modules.reflectance_front = 0.01;
+    a.modules.reflectance_back = 0.03;
+    a.sky = Sky::Perez {
+        horizon_band: 6.5,
+        shade_front_horizon: false,
+    };
+    let mut inp = input(20.0, 90.0, 20.0, 90.0);
+    inp.dni_extra = sky::extra_radiation(162.0);
+    let s = solve_step(&a, &inp).unwrap();
+    let want = [1110.1164773159298, 1110.595903991, 1112.37717553];
+    for k in 0..3 {
+        let f = s.face_mean(k, Side::Front, None, |h| h.incident);
+        assert!((f - want[k]).abs() < 1.5e-7, "row {k}: {f} vs {}", want[k]);
+    }
+    let b = s.face_mean(1, Side::Back, None, |h| h.incident);
+    assert!((b - 116.49050349491208).abs() < 1.5e-7, "back: {b}");
+}
