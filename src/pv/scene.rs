@@ -726,10 +726,10 @@ impl StepScene {
                 prev = next;
             }
             let dir = (r[1] - r[0]) / w;
-            let blockers: Vec<[DVec2; 2]> = if tau == 0.0 {
+            let blockers: Vec<([DVec2; 2], u32)> = if tau == 0.0 {
                 [k.wrapping_sub(1), k + 1]
                     .into_iter()
-                    .filter_map(|j| sc.rows.get(j).copied())
+                    .filter_map(|j| sc.rows.get(j).map(|r| (*r, j as u32)))
                     .collect()
             } else {
                 Vec::new()

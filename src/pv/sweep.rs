@@ -76,11 +76,11 @@ pub(crate) struct Carrier {
     pub length: f64,
     pub line: u32,
     pub pieces: Vec<(f64, u32)>,
-    /// Opaque segments near the carrier (its neighbour rows): a segment that one of
+    /// Opaque segments near the carrier (its neighbour rows) and their lines: a segment that one of
     /// them hides from every point of the carrier (both its ends in the blocker's umbra,
     /// which is convex) is left out of the sweep: it could only stop rays the blocker
-    /// already stops.
-    pub blockers: Vec<[DVec2; 2]>,
+    /// already stops (a blocker never hides its own line's pieces).
+    pub blockers: Vec<([DVec2; 2], u32)>,
 }
 
 /// Whether segment `o` meets the segment from `a` to `q` (to infinity in the direction
@@ -373,10 +373,9 @@ impl Sweep {
             }
             let (pa, ia) = (points.p[pc.a as usize], points.inf[pc.a as usize]);
             let (pb, ib) = (points.p[pc.b as usize], points.inf[pc.b as usize]);
-            if c.blockers
-                .iter()
-                .any(|o| umbra(o, a0, a1, pa, ia) && umbra(o, a0, a1, pb, ib))
-            {
+            if c.blockers.iter().any(|(o, line)| {
+                *line != pc.line && umbra(o, a0, a1, pa, ia) && umbra(o, a0, a1, pb, ib)
+            }) {
                 self.stats.culled += 1;
                 continue;
             }

@@ -20,6 +20,8 @@ mod matrix;
 mod matrix_estimate;
 mod matrix_exact;
 mod matrix_large;
+mod pv_anchors;
+mod pv_exact;
 mod query;
 mod query_hostile;
 mod radiosity;

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# B-PV1 side by side: the Tucson clear-sky single-axis-tracker year (8760 hourly steps,
+# pvlib's pvfactors_timeseries defaults: width 2 m, height 1.5 m, gcr 0.3, albedo 0.2,
+# reflectances 0.03 front and 0.05 back, horizon band 15°) at 3, 11 and 31 rows, with
+# solarfactors 1.6.1 (the maintained pvfactors) and with `penumbra pv`, isotropic and
+# Perez skies, pvfactors' ±100 m ground and the infinite one. Prints the middle row's
+# largest differences and the wall and CPU times of both, run alternately.
+#
+# solarfactors and pvlib are installed from the registry into a virtual environment in
+# $PV_BENCH_DIR (default /tmp/penumbra-pv-bench), never into the project. The input file
+# ships in solarfactors' source package (pvfactors/tests/test_files/); it is read from
+# there and not copied into the repository.
+#
+# Usage: scripts/bench/pv.sh [ROWS...]        (default: 3 11 31)
+#   PV_BENCH_STEPS31=N  solarfactors steps timed at 31 rows (default 300; the whole year
+#                       would take hours and more memory than the machine has; the time
+#                       is extrapolated and said so)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+ROOT=$PWD
+DIR=${PV_BENCH_DIR:-/tmp/penumbra-pv-bench}
+mkdir -p "$DIR"
+VENV=$DIR/venv
+if [ ! -x "$VENV/bin/python" ]; then
+    python3 -m venv "$VENV"
+    "$VENV/bin/pip" install --quiet --upgrade pip
+    "$VENV/bin/pip" install --quiet "solarfactors==1.6.1" "pvlib==0.16.1"
+fi
+TUCSON=$DIR/file_test_inputs_MET_clearsky_tucson.csv
+if [ ! -s "$TUCSON" ]; then
+    # The test files are in the source distribution, not in the wheel.
+    "$VENV/bin/pip" download --quiet --no-deps --no-binary :all: "solarfactors==1.6.1" -d "$DIR/sdist"
+    tar -xzf "$DIR"/sdist/solarfactors-1.6.1.tar.gz -C "$DIR/sdist"
+    cp "$DIR"/sdist/solarfactors-1.6.1/pvfactors/tests/test_files/file_test_inputs_MET_clearsky_tucson.csv "$TUCSON"
+fi
+if [ "${1:-}" = "--setup-only" ]; then
+    echo "venv and input ready in $DIR"
+    exit 0
+fi
+cargo build --release --quiet
+ROWS=("$@")
+[ ${#ROWS[@]} -eq 0 ] && ROWS=(3 11 31)
+"$VENV/bin/python" "$ROOT/scripts/bench/pv_side_by_side.py" \
+    --penumbra "$ROOT/target/release/penumbra" --tucson "$TUCSON" --work "$DIR" \
+    --steps31 "${PV_BENCH_STEPS31:-300}" --rows "${ROWS[@]}"
