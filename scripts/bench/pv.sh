@@ -8,8 +8,8 @@
 #
 # solarfactors and pvlib are installed from the registry into a virtual environment in
 # $PV_BENCH_DIR (default /tmp/penumbra-pv-bench), never into the project. The input file
-# ships in solarfactors' source package (pvfactors/tests/test_files/); it is read from
-# there and not copied into the repository.
+# ships in solarfactors' source package (the tutorials' data); it is read from there
+# and not copied into the repository.
 #
 # Usage: scripts/bench/pv.sh [ROWS...]        (default: 3 11 31)
 #   PV_BENCH_STEPS31=N  solarfactors steps timed at 31 rows (default 300; the whole year
@@ -28,10 +28,11 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 TUCSON=$DIR/file_test_inputs_MET_clearsky_tucson.csv
 if [ ! -s "$TUCSON" ]; then
-    # The test files are in the source distribution, not in the wheel.
+    # The file is not in the wheel; the source distribution has its copy in the
+    # tutorials' data (the same 8760 lines as pvfactors/tests/test_files/).
     "$VENV/bin/pip" download --quiet --no-deps --no-binary :all: "solarfactors==1.6.1" -d "$DIR/sdist"
     tar -xzf "$DIR"/sdist/solarfactors-1.6.1.tar.gz -C "$DIR/sdist"
-    cp "$DIR"/sdist/solarfactors-1.6.1/pvfactors/tests/test_files/file_test_inputs_MET_clearsky_tucson.csv "$TUCSON"
+    cp "$DIR"/sdist/solarfactors-1.6.1/docs/tutorials/data/test_df_inputs_MET_clearsky_tucson.csv "$TUCSON"
 fi
 if [ "${1:-}" = "--setup-only" ]; then
     echo "venv and input ready in $DIR"

@@ -283,7 +283,7 @@ pub fn parse_series(bytes: &[u8], file: &str, needs: &Needs) -> Result<Series, S
             let col = if fields.len() > ncols {
                 line.column(fields[ncols].1)
             } else {
-                line.column(line.text.len()) + 1
+                line.column(line.text.len())
             };
             return Err(SeriesError {
                 at: at(line.number, col),

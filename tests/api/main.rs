@@ -22,6 +22,7 @@ mod matrix_exact;
 mod matrix_large;
 mod pv_anchors;
 mod pv_exact;
+mod pv_input;
 mod query;
 mod query_hostile;
 mod radiosity;
