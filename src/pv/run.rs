@@ -133,8 +133,8 @@ impl Column {
     }
 }
 
-/// What to put in the table.
-#[derive(Clone, Debug, PartialEq)]
+/// What to put in the table (by default: every row, whole faces, totals only).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Report {
     /// The rows to report (all when `None`).
     pub rows: Option<Vec<usize>>,
@@ -143,16 +143,6 @@ pub struct Report {
     /// The parts of the incident light (direct, circumsolar, horizon, isotropic, from the
     /// ground, from the rows) besides incident, absorbed and reflected.
     pub parts: bool,
-}
-
-impl Default for Report {
-    fn default() -> Self {
-        Report {
-            rows: None,
-            cells: false,
-            parts: false,
-        }
-    }
 }
 
 /// A refused input or geometry, at a step.

@@ -329,10 +329,10 @@ pub fn parse_series(bytes: &[u8], file: &str, needs: &Needs) -> Result<Series, S
         let dni = value(3)?;
         let dhi = value(4)?;
         let day = !(z.is_nan() || az.is_nan() || z >= 90.0);
-        if !z.is_nan() && !(z >= 0.0 && z <= 180.0) {
+        if !z.is_nan() && !(0.0..=180.0).contains(&z) {
             return Err(fail(1, z, "is not a zenith angle in [0, 180] degrees"));
         }
-        if !az.is_nan() && !(az >= -360.0 && az <= 720.0) {
+        if !az.is_nan() && !(-360.0..=720.0).contains(&az) {
             return Err(fail(2, az, "is not an azimuth in degrees (−360 to 720)"));
         }
         if day {

@@ -171,7 +171,7 @@ impl Swaps {
         let old = self.key[k];
         self.key[k] = s;
         let mut i = self.at[k] as usize;
-        if s < old || (s == old) {
+        if s <= old {
             while i > 0 {
                 let parent = (i - 1) / 2;
                 if self.less(self.heap[i], self.heap[parent]) {
@@ -182,7 +182,7 @@ impl Swaps {
                 }
             }
         }
-        if s > old || (s == old) {
+        if s >= old {
             loop {
                 let (l, r) = (2 * i + 1, 2 * i + 2);
                 let mut m = i;

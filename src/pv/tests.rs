@@ -194,9 +194,9 @@ fn pvfactors_perez_engine() {
     inp.dni_extra = sky::extra_radiation(162.0);
     let s = solve_step(&a, &inp).unwrap();
     let want = [1110.1164773159298, 1110.595903991, 1112.37717553];
-    for k in 0..3 {
+    for (k, w) in want.iter().enumerate() {
         let f = s.face_mean(k, Side::Front, None, |h| h.incident);
-        assert!((f - want[k]).abs() < 1.5e-7, "row {k}: {f} vs {}", want[k]);
+        assert!((f - w).abs() < 1.5e-7, "row {k}: {f} vs {w}");
     }
     let b = s.face_mean(1, Side::Back, None, |h| h.incident);
     assert!((b - 116.49050349491208).abs() < 1.5e-7, "back: {b}");

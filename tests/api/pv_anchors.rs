@@ -126,9 +126,9 @@ fn pvfactors_test_ts_view_factors() {
             );
         };
         let mut shadows = 0.0;
-        for k in 0..3 {
+        for (k, want) in want_shadows.iter().enumerate() {
             let v = face_vf(&s, 1, Side::Back, |j| in_shadow(j, k));
-            close(v, want_shadows[k][t], &format!("shadow of row {k}"));
+            close(v, want[t], &format!("shadow of row {k}"));
             shadows += v;
         }
         let gnd = face_vf(&s, 1, Side::Back, ground);
