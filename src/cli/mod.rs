@@ -12,6 +12,7 @@ mod info;
 mod matrix;
 mod paths;
 mod progress;
+mod pv;
 mod query;
 mod render;
 mod scene;
@@ -50,6 +51,7 @@ enum Command {
     Matrix(matrix::Args),
     Solve(solve::Args),
     Heat(heat::Args),
+    Pv(pv::Args),
 }
 
 /// Exit status for a bad input, bad file or failed I/O (clap uses 2 for bad usage).
@@ -166,6 +168,7 @@ pub fn main() -> i32 {
         Command::Matrix(a) => matrix::run(a),
         Command::Solve(a) => solve::run(a),
         Command::Heat(a) => heat::run(a),
+        Command::Pv(a) => pv::run(a),
     };
     match result {
         Ok(()) => 0,
