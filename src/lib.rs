@@ -97,22 +97,19 @@
 // NaN, so a damaged or degenerate value takes the safe branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-mod atomic;
 pub mod bake;
 pub mod cache;
 pub mod enclosure;
 mod error;
 #[cfg(feature = "plots")]
 pub mod figures;
+pub mod fs;
 pub mod geometry;
 pub mod query;
 mod rng;
 pub mod scene;
 pub mod visibility;
 
-pub use atomic::{
-    commit_all, install_signal_cleanup, remove_stale_temps, write_atomic, PendingWrite,
-};
 pub use bake::{bake, BakeParams, Baked};
 pub use cache::{Cache, CacheError};
 pub use error::{Error, Result};

@@ -15,7 +15,7 @@ fn main() {
     // A signal during a write would otherwise leave its temporary file (as large as the
     // cache) behind for good. Without the handler a signal still ends the process, so a
     // failure to install it is not worth refusing to run.
-    let _ = penumbra::install_signal_cleanup();
+    let _ = penumbra::fs::install_signal_cleanup();
     std::process::exit(cli::main());
 }
 

@@ -10,9 +10,9 @@ use super::aligned::AlignedBytes;
 use super::error::CacheError;
 use super::format::*;
 use super::reader::Cache;
-use crate::atomic::AtomicFile;
 use crate::bake::hierarchy::Hierarchy;
 use crate::bake::{BakeParams, BakePlan, Baked};
+use crate::fs::AtomicFile;
 
 /// The stored record of hierarchy node `n` (both writers use it, so their bytes agree);
 /// a node without a table row gets [`NO_ROW`].
@@ -217,7 +217,7 @@ pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
     check_shape(baked).map_err(|e| CacheError::InvalidBaked(Box::new(e)))?;
     let bytes = to_aligned_bytes(baked);
     check_bytes(&bytes)?;
-    crate::atomic::write_atomic(path, bytes.as_ref())
+    crate::fs::write_atomic(path, bytes.as_ref())
 }
 
 /// Run `plan` and stream its cache to `path`, atomically (same rules as [`write()`]),

@@ -11,7 +11,7 @@ use std::path::Path;
 /// compared by canonical folder and file name.
 pub fn refuse_same_file(output: &Path, inputs: &[&Path]) -> super::Result<()> {
     for input in inputs {
-        if penumbra::scene::same_file(output, input) {
+        if penumbra::fs::same_file(output, input) {
             return Err(super::Error::Request(format!(
                 "{}: the output is the input file {}; writing it would destroy the input: \
                  give another output path",
@@ -32,15 +32,15 @@ pub fn refuse_same_file(output: &Path, inputs: &[&Path]) -> super::Result<()> {
 pub fn open_outputs(
     outputs: &[&Path],
     inputs: &[&Path],
-) -> super::Result<Vec<penumbra::PendingWrite>> {
-    let mut pending: Vec<penumbra::PendingWrite> = Vec::with_capacity(outputs.len());
+) -> super::Result<Vec<penumbra::fs::PendingWrite>> {
+    let mut pending: Vec<penumbra::fs::PendingWrite> = Vec::with_capacity(outputs.len());
     for (i, out) in outputs.iter().enumerate() {
         refuse_same_file(out, inputs)?;
         // After the earlier outputs are opened: their folders exist, so a missing
         // file in a new folder compares by canonical folder too.
         if let Some(other) = outputs[..i]
             .iter()
-            .find(|o| penumbra::scene::same_file(out, o))
+            .find(|o| penumbra::fs::same_file(out, o))
         {
             return Err(super::Error::Request(format!(
                 "{} and {} are the same file: two outputs on one path would lose one; \
@@ -49,14 +49,14 @@ pub fn open_outputs(
                 out.display()
             )));
         }
-        pending.push(penumbra::PendingWrite::create(out).map_err(lib_error)?);
+        pending.push(penumbra::fs::PendingWrite::create(out).map_err(lib_error)?);
     }
     Ok(pending)
 }
 
 /// Write the outputs opened by [`open_outputs`], each with its bytes (see there).
-pub fn commit_all(writes: Vec<(penumbra::PendingWrite, &[u8])>) -> super::Result<()> {
-    penumbra::commit_all(writes).map_err(lib_error)
+pub fn commit_all(writes: Vec<(penumbra::fs::PendingWrite, &[u8])>) -> super::Result<()> {
+    penumbra::fs::commit_all(writes).map_err(lib_error)
 }
 
 /// Check that `path` can be written, before the work that produces it, leaving nothing
@@ -77,7 +77,7 @@ fn lib_error(e: penumbra::cache::CacheError) -> super::Error {
 /// Replace `path` with `bytes` atomically (temp file + rename, as the cache writer
 /// does): a full disk or a crash leaves the old file whole, never a truncated one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> super::Result<()> {
-    penumbra::write_atomic(path, bytes).map_err(lib_error)
+    penumbra::fs::write_atomic(path, bytes).map_err(lib_error)
 }
 
 /// Write `bytes` as they are to standard output, with the error handling of [`out_line`].

@@ -216,7 +216,7 @@ pub fn run(args: Args) -> super::Result<()> {
                 if args
                     .output
                     .as_deref()
-                    .is_some_and(|o| o == path || penumbra::scene::same_file(o, &path))
+                    .is_some_and(|o| o == path || penumbra::fs::same_file(o, &path))
                 {
                     return Err(super::Error::Request(format!(
                         "--batch {} is also the scene's -o FILE: give two different files",

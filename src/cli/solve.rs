@@ -155,7 +155,7 @@ pub fn run(args: Args) -> super::Result<()> {
 fn run_hierarchical(
     args: &Args,
     scene: &penumbra::Scene,
-    mut pending: std::vec::IntoIter<penumbra::PendingWrite>,
+    mut pending: std::vec::IntoIter<penumbra::fs::PendingWrite>,
 ) -> super::Result<()> {
     let located =
         |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));

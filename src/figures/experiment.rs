@@ -625,7 +625,7 @@ pub struct Written {
 
 /// Atomic (temp file + rename): a full disk leaves the previous file whole.
 fn write_file(path: &Path, text: &str) -> Result<(), ExperimentError> {
-    crate::write_atomic(path, text.as_bytes()).map_err(|e| match e {
+    crate::fs::write_atomic(path, text.as_bytes()).map_err(|e| match e {
         crate::cache::CacheError::Io { path, source } => ExperimentError::Io { path, source },
         e => ExperimentError::Io {
             path: path.to_path_buf(),

@@ -20,7 +20,6 @@ pub mod generate;
 pub mod vs2;
 
 mod error;
-mod files;
 mod keys;
 mod lines;
 mod load;
@@ -31,7 +30,6 @@ mod write;
 
 pub(crate) use error::quote;
 pub use error::SceneError;
-pub use files::same_file;
 pub use lines::{LineError, Location, MAX_FILE_BYTES, MAX_LINE_BYTES};
 pub(crate) use lines::{Lines, TextLine};
 pub use load::{load, load_any};

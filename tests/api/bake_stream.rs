@@ -94,7 +94,7 @@ fn non_regular_targets_are_refused_and_kept() {
         (&to_dir, "symbolic link to a directory"),
         (&dangling, "symbolic link to a missing file"),
     ] {
-        let e = penumbra::write_atomic(path, b"bytes").unwrap_err();
+        let e = penumbra::fs::write_atomic(path, b"bytes").unwrap_err();
         refused(&e, path, what);
     }
     assert!(std::fs::symlink_metadata(&fifo)
@@ -131,7 +131,7 @@ fn a_symlink_to_a_regular_file_writes_that_file() {
     std::fs::write(&real, b"old").unwrap();
     let link = d.join("links/c.pbc");
     std::os::unix::fs::symlink("../real/c.pbc", &link).unwrap();
-    penumbra::write_atomic(&link, b"new bytes").unwrap();
+    penumbra::fs::write_atomic(&link, b"new bytes").unwrap();
     assert!(std::fs::symlink_metadata(&link)
         .unwrap()
         .file_type()
@@ -221,7 +221,7 @@ fn stale_temp_of_a_dead_pid_is_removed_by_the_next_bake() {
     Cache::open(d.join("c.pbc")).unwrap().verify().unwrap();
     // The library function, directly: nothing left to remove but the dead one.
     std::fs::write(d.join(&dead), b"partial").unwrap();
-    let removed = penumbra::remove_stale_temps(&d.join("c.pbc")).unwrap();
+    let removed = penumbra::fs::remove_stale_temps(&d.join("c.pbc")).unwrap();
     assert_eq!(removed, vec![d.join(&dead)]);
     assert!(d.join(&live).exists());
     std::fs::remove_dir_all(&d).unwrap();

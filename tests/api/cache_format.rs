@@ -146,7 +146,7 @@ fn golden_file_small_v1() {
     let bytes = cache::to_bytes(&small());
     let path = golden_path();
     if std::env::var_os("PENUMBRA_BLESS_GOLDEN").is_some() {
-        penumbra::write_atomic(&path, &bytes).unwrap();
+        penumbra::fs::write_atomic(&path, &bytes).unwrap();
     }
     let golden = std::fs::read(&path).expect("formats/golden/small-v1.pbc is missing");
     if golden != bytes {

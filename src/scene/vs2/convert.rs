@@ -301,11 +301,11 @@ pub fn convert_file(path: &Path) -> crate::Result<(String, Scene)> {
 /// `output` that is the input file itself. Returns the scene.
 pub fn import_to(input: &Path, output: &Path) -> crate::Result<Scene> {
     // A missing input is left to the read, which names the I/O error.
-    if input.exists() && scene::same_file(input, output) {
+    if input.exists() && crate::fs::same_file(input, output) {
         return Err(ImportError::OutputIsInput(output.to_path_buf()).into());
     }
     let (text, scene) = convert_file(input)?;
-    crate::write_atomic(output, text.as_bytes())?;
+    crate::fs::write_atomic(output, text.as_bytes())?;
     Ok(scene)
 }
 

@@ -1,8 +1,11 @@
-//! The crate's one way to write a file atomically (formats/cache.md C-WRITE-ATOMIC,
-//! C-WRITE-TARGET, C-WRITE-TEMP): a temporary file next to the target, written, flushed
-//! to disk, renamed over the target, and the folder flushed so that the rename itself
-//! survives a crash. Every output of the command line and both cache writers go through
-//! [`AtomicFile`].
+//! Files: the crate's one way to write a file atomically, and whether two paths name
+//! one file ([`same_file`], what every writer that must not overwrite its own input
+//! asks).
+//!
+//! An atomic write (formats/cache.md C-WRITE-ATOMIC, C-WRITE-TARGET, C-WRITE-TEMP) is a
+//! temporary file next to the target, written, flushed to disk, renamed over the
+//! target, and the folder flushed so that the rename itself survives a crash. Every
+//! output of the command line and both cache writers go through [`AtomicFile`].
 //!
 //! The temporary files live in this process are registered so that SIGINT or SIGTERM
 //! does not leave them behind (a cache's temporary file is as large as the cache, and
@@ -412,4 +415,37 @@ fn process_alive(pid: u32) -> bool {
 fn process_alive(_pid: u32) -> bool {
     // Unknown: keep the file.
     true
+}
+
+/// Whether `a` and `b` name the same file. Existing files are compared by device and
+/// inode, which sees through symlinks, hard links and `./` spellings; a missing file is
+/// compared by canonical folder and file name.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    let meta = |p: &Path| std::fs::metadata(p).ok();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let id = |m: std::fs::Metadata| (m.dev(), m.ino());
+        if let (Some(x), Some(y)) = (meta(a), meta(b)) {
+            return id(x) == id(y);
+        }
+    }
+    match (canonical(a), canonical(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// The canonical path of `p`, or of its folder joined with its name when `p` does not
+/// exist yet.
+fn canonical(p: &Path) -> Option<PathBuf> {
+    if let Ok(c) = p.canonicalize() {
+        return Some(c);
+    }
+    let name = p.file_name()?;
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    Some(dir.canonicalize().ok()?.join(name))
 }
