@@ -48,25 +48,16 @@ pub enum Error {
     #[error(transparent)]
     Exact(#[from] crate::visibility::ExactError),
 
-    /// Reading or writing a file failed. Check that the path exists and is readable
-    /// (or that its folder is writable).
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file that could not be read or written.
-        path: PathBuf,
-        /// What the operating system said.
-        #[source]
-        source: std::io::Error,
-    },
+    /// Reading or writing a file failed; the message names the file. Check that the
+    /// path exists and is readable (or that its folder is writable).
+    #[error(transparent)]
+    Io(#[from] crate::fs::Error),
 }
 
 impl Error {
     /// An [`Error::Io`] naming `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        Error::Io(crate::fs::Error::io(path, source))
     }
 }
 

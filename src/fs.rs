@@ -21,7 +21,44 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicPtr, AtomicU64, Ordering};
 
-use crate::cache::CacheError;
+/// Why a file could not be written (or checked before writing it). Each message names
+/// the path the caller gave, never a temporary file it has not heard of.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// Reading, writing or renaming the file failed. Check that its folder exists and
+    /// is writable, and that the disk is not full.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// The output path names a device, FIFO, socket, directory, or a symbolic link to
+    /// one or to nothing: an atomic replace would replace that node itself, so it is
+    /// refused before anything is written. Pass the path of a regular file, or of one
+    /// that does not exist yet.
+    #[error("{}: is {what}, not a regular file; refusing to replace it (write to a regular file's path instead)", path.display())]
+    NotRegularFile {
+        /// The output path.
+        path: PathBuf,
+        /// What it names instead (a device, a FIFO, ...).
+        what: String,
+    },
+}
+
+impl Error {
+    /// An [`Error::Io`] naming `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
 
 /// Replace `path` with `bytes` atomically. Temp file in the target's folder (a rename is
 /// atomic only within one file system),
@@ -29,18 +66,18 @@ use crate::cache::CacheError;
 /// survives a crash).
 ///
 /// The target must be a regular file or not exist: a device (`/dev/null`), FIFO,
-/// socket or directory is refused with [`CacheError::NotRegularFile`] before anything
+/// socket or directory is refused with [`Error::NotRegularFile`] before anything
 /// is written, since the rename would replace the node itself. A symbolic link to a
 /// regular file is followed: the file it points to is replaced (its temporary file sits
 /// next to it) and the link is kept; a link to anything else, or to nothing, is
 /// refused. Stale temporary files of this target left by dead processes are removed
 /// first ([`remove_stale_temps`]), and the temporary file is registered for removal on
 /// SIGINT and SIGTERM ([`install_signal_cleanup`]).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CacheError> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let temp = AtomicFile::create(path)?;
     let tmp = temp.temp_path().to_path_buf();
     let mut f = temp.file();
-    f.write_all(bytes).map_err(|e| CacheError::io(&tmp, e))?;
+    f.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
     temp.commit()
 }
 
@@ -56,7 +93,7 @@ pub struct PendingWrite {
 
 impl PendingWrite {
     /// Check `path` and create its temporary file (the rules of [`write_atomic`]).
-    pub fn create(path: &Path) -> Result<PendingWrite, CacheError> {
+    pub fn create(path: &Path) -> Result<PendingWrite, Error> {
         Ok(PendingWrite {
             file: AtomicFile::create(path)?,
         })
@@ -72,14 +109,14 @@ impl PendingWrite {
 /// are written rename each over its target: a write that fails (a full disk) leaves
 /// every target as it was. Only a failing rename, after every byte is on disk, could
 /// leave some targets replaced and others not.
-pub fn commit_all(writes: Vec<(PendingWrite, &[u8])>) -> Result<(), CacheError> {
+pub fn commit_all(writes: Vec<(PendingWrite, &[u8])>) -> Result<(), Error> {
     let mut ready = Vec::with_capacity(writes.len());
     for (w, bytes) in writes {
         let tmp = w.file.temp_path().to_path_buf();
         let mut f = w.file.file();
         f.write_all(bytes)
             .and_then(|_| f.sync_all())
-            .map_err(|e| CacheError::io(&tmp, e))?;
+            .map_err(|e| Error::io(&tmp, e))?;
         ready.push(w.file);
     }
     for file in ready {
@@ -103,14 +140,14 @@ pub(crate) struct AtomicFile {
 }
 
 impl AtomicFile {
-    pub(crate) fn create(path: &Path) -> Result<AtomicFile, CacheError> {
+    pub(crate) fn create(path: &Path) -> Result<AtomicFile, Error> {
         let target = resolve_target(path)?;
         let dir: PathBuf = match target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
         let name = target.file_name().ok_or_else(|| {
-            CacheError::io(
+            Error::io(
                 path,
                 std::io::Error::new(
                     std::io::ErrorKind::InvalidInput,
@@ -120,7 +157,7 @@ impl AtomicFile {
         })?;
         // Errors name the caller's path, never the temporary file they have not heard
         // of (issue 16: `-o` into a folder where it cannot be created).
-        fs::create_dir_all(&dir).map_err(|e| CacheError::io(path, e))?;
+        fs::create_dir_all(&dir).map_err(|e| Error::io(path, e))?;
         // Best effort: a stale file that cannot be removed must not stop this write.
         let _ = remove_stale_temps(&target);
         let tmp = dir.join(temp_name(
@@ -136,7 +173,7 @@ impl AtomicFile {
             .create_new(true)
             .open(&tmp)
             .map_err(|e| {
-                CacheError::io(
+                Error::io(
                     path,
                     std::io::Error::new(
                         e.kind(),
@@ -162,11 +199,11 @@ impl AtomicFile {
         self.file.as_ref().expect("the temporary file is open")
     }
 
-    pub(crate) fn commit(mut self) -> Result<(), CacheError> {
+    pub(crate) fn commit(mut self) -> Result<(), Error> {
         if let Some(f) = self.file.take() {
-            f.sync_all().map_err(|e| CacheError::io(&self.tmp, e))?;
+            f.sync_all().map_err(|e| Error::io(&self.tmp, e))?;
         }
-        fs::rename(&self.tmp, &self.target).map_err(|e| CacheError::io(&self.target, e))?;
+        fs::rename(&self.tmp, &self.target).map_err(|e| Error::io(&self.target, e))?;
         // Renamed: nothing left to remove on drop.
         self.tmp = PathBuf::new();
         sync_dir(&self.dir)
@@ -191,20 +228,20 @@ fn temp_name(name: &std::ffi::OsStr, pid: u32, n: u64) -> String {
 /// The file that replacing `path` must replace: `path` itself if it is a regular file
 /// or does not exist, the file a symbolic link points to if it is a regular file; any
 /// other kind of node is refused.
-fn resolve_target(path: &Path) -> Result<PathBuf, CacheError> {
-    let refuse = |what: String| CacheError::NotRegularFile {
+fn resolve_target(path: &Path) -> Result<PathBuf, Error> {
+    let refuse = |what: String| Error::NotRegularFile {
         path: path.to_path_buf(),
         what,
     };
     match fs::symlink_metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(path.to_path_buf()),
-        Err(e) => Err(CacheError::io(path, e)),
+        Err(e) => Err(Error::io(path, e)),
         Ok(m) if m.file_type().is_symlink() => match fs::metadata(path) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 Err(refuse("a symbolic link to a missing file".into()))
             }
-            Err(e) => Err(CacheError::io(path, e)),
-            Ok(m) if m.is_file() => fs::canonicalize(path).map_err(|e| CacheError::io(path, e)),
+            Err(e) => Err(Error::io(path, e)),
+            Ok(m) if m.is_file() => fs::canonicalize(path).map_err(|e| Error::io(path, e)),
             Ok(m) => Err(refuse(format!(
                 "a symbolic link to {}",
                 kind_name(&m.file_type())
@@ -284,14 +321,14 @@ pub fn remove_stale_temps(target: &Path) -> std::io::Result<Vec<PathBuf>> {
 }
 
 #[cfg(unix)]
-fn sync_dir(dir: &Path) -> Result<(), CacheError> {
+fn sync_dir(dir: &Path) -> Result<(), Error> {
     fs::File::open(dir)
         .and_then(|d| d.sync_all())
-        .map_err(|e| CacheError::io(dir, e))
+        .map_err(|e| Error::io(dir, e))
 }
 
 #[cfg(not(unix))]
-fn sync_dir(_dir: &Path) -> Result<(), CacheError> {
+fn sync_dir(_dir: &Path) -> Result<(), Error> {
     // Folders cannot be opened as files here; the rename is as durable as the OS makes it.
     Ok(())
 }

@@ -470,18 +470,10 @@ pub enum CacheError {
         rule: &'static str,
     },
 
-    /// The output path names something other than a regular file: a device (such as
-    /// `/dev/null`), a FIFO, a socket, a directory, or a symbolic link to one of them or
-    /// to nothing. An atomic write replaces its target by a rename, which would replace
-    /// that node itself, so it is refused before anything is written. Pass the path of a
-    /// regular file, or of one that does not exist yet.
-    #[error("{}: is {what}, not a regular file; refusing to replace it (write to a regular file's path instead)", path.display())]
-    NotRegularFile {
-        /// The output path.
-        path: PathBuf,
-        /// What it names instead (a device, a FIFO, ...).
-        what: String,
-    },
+    /// The output file could not be checked, created, written or renamed into place
+    /// (the atomic writer's error: the message names the path and says why).
+    #[error(transparent)]
+    File(#[from] crate::fs::Error),
 
     /// An error found in a file, with the file's path.
     #[error("{}: {source}", path.display())]
@@ -517,7 +509,7 @@ impl CacheError {
     /// Attach the path of the file the error was found in (I/O errors already carry it).
     pub fn in_file(self, path: impl Into<PathBuf>) -> Self {
         match self {
-            e @ (CacheError::Io { .. } | CacheError::InFile { .. }) => e,
+            e @ (CacheError::Io { .. } | CacheError::File(_) | CacheError::InFile { .. }) => e,
             e => CacheError::InFile {
                 path: path.into(),
                 source: Box::new(e),

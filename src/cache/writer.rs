@@ -217,7 +217,7 @@ pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
     check_shape(baked).map_err(|e| CacheError::InvalidBaked(Box::new(e)))?;
     let bytes = to_aligned_bytes(baked);
     check_bytes(&bytes)?;
-    crate::fs::write_atomic(path, bytes.as_ref())
+    Ok(crate::fs::write_atomic(path, bytes.as_ref())?)
 }
 
 /// Run `plan` and stream its cache to `path`, atomically (same rules as [`write()`]),
@@ -301,7 +301,7 @@ pub fn write_plan(
     let hash = out.finish().map_err(io)?;
     file.set_len(file_len).map_err(io)?;
     write_hash(file, &hash).map_err(io)?;
-    temp.commit()
+    Ok(temp.commit()?)
 }
 
 /// The structural checks of [`Cache::verify`] on everything of `plan`'s cache but its

@@ -87,6 +87,7 @@ from_library!(
     penumbra::scene::generate::GenerateError,
     penumbra::scene::vs2::ImportError,
     penumbra::visibility::ExactError,
+    penumbra::fs::Error,
 );
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

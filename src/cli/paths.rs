@@ -49,14 +49,14 @@ pub fn open_outputs(
                 out.display()
             )));
         }
-        pending.push(penumbra::fs::PendingWrite::create(out).map_err(lib_error)?);
+        pending.push(penumbra::fs::PendingWrite::create(out)?);
     }
     Ok(pending)
 }
 
 /// Write the outputs opened by [`open_outputs`], each with its bytes (see there).
 pub fn commit_all(writes: Vec<(penumbra::fs::PendingWrite, &[u8])>) -> super::Result<()> {
-    penumbra::fs::commit_all(writes).map_err(lib_error)
+    Ok(penumbra::fs::commit_all(writes)?)
 }
 
 /// Check that `path` can be written, before the work that produces it, leaving nothing
@@ -65,19 +65,10 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> super::Result<()> {
     open_outputs(&[path], inputs).map(drop)
 }
 
-fn lib_error(e: penumbra::cache::CacheError) -> super::Error {
-    match e {
-        penumbra::cache::CacheError::Io { path, source } => {
-            penumbra::Error::io(path, source).into()
-        }
-        e => e.into(),
-    }
-}
-
 /// Replace `path` with `bytes` atomically (temp file + rename, as the cache writer
 /// does): a full disk or a crash leaves the old file whole, never a truncated one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> super::Result<()> {
-    penumbra::fs::write_atomic(path, bytes).map_err(lib_error)
+    Ok(penumbra::fs::write_atomic(path, bytes)?)
 }
 
 /// Write `bytes` as they are to standard output, with the error handling of [`out_line`].

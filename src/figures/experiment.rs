@@ -122,14 +122,8 @@ pub enum ExperimentError {
         source: QueryError,
     },
     /// Writing an output file failed: check that its folder exists and is writable.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file or folder that could not be written.
-        path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] crate::fs::Error),
     /// The plotting backend failed. It only writes to memory, so this is a bug: report
     /// it with the CSV, which is written first.
     #[error("drawing {what} failed: {msg}")]
@@ -625,22 +619,13 @@ pub struct Written {
 
 /// Atomic (temp file + rename): a full disk leaves the previous file whole.
 fn write_file(path: &Path, text: &str) -> Result<(), ExperimentError> {
-    crate::fs::write_atomic(path, text.as_bytes()).map_err(|e| match e {
-        crate::cache::CacheError::Io { path, source } => ExperimentError::Io { path, source },
-        e => ExperimentError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::other(e.to_string()),
-        },
-    })
+    Ok(crate::fs::write_atomic(path, text.as_bytes())?)
 }
 
 /// Write [`CSV_NAME`], [`FIG6_NAME`] and [`FIG7_NAME`] into `dir` (created if missing),
 /// the CSV first so that the numbers survive a plotting failure.
 pub fn write_all(experiment: &Experiment, dir: &Path) -> Result<Written, ExperimentError> {
-    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    std::fs::create_dir_all(dir).map_err(|e| crate::fs::Error::io(dir, e))?;
     let w = Written {
         csv: dir.join(CSV_NAME),
         fig6: dir.join(FIG6_NAME),

@@ -49,9 +49,9 @@ fn streamed_progress_reaches_its_total() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-fn refused(e: &CacheError, path: &Path, what: &str) {
+fn refused(e: &penumbra::fs::Error, path: &Path, what: &str) {
     match e {
-        CacheError::NotRegularFile { path: p, what: w } => {
+        penumbra::fs::Error::NotRegularFile { path: p, what: w } => {
             assert_eq!(p, path);
             assert!(w.contains(what), "{w:?} should say {what:?}");
         }
@@ -114,8 +114,10 @@ fn non_regular_targets_are_refused_and_kept() {
     // The streamed bake goes through the same check.
     let scene = Scene::from_segments(random_cloud(50, 1));
     let plan = BakePlan::new(&scene, &BakeParams::default()).unwrap();
-    let e = cache::write_plan(&fifo, &plan, &|_, _| {}).unwrap_err();
-    refused(&e, &fifo, "FIFO");
+    match cache::write_plan(&fifo, &plan, &|_, _| {}).unwrap_err() {
+        CacheError::File(e) => refused(&e, &fifo, "FIFO"),
+        other => panic!("expected the writer's refusal, got {other}"),
+    }
     assert!(temps_in(&d).is_empty(), "{:?}", temps_in(&d));
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -268,7 +268,7 @@ fn unwritable_output_names_the_path() {
     let blocker = dir.0.join("file");
     std::fs::write(&blocker, "x").unwrap();
     let err = sweep::write_all(&s, &blocker.join("out")).unwrap_err();
-    assert!(matches!(err, ExperimentError::Io { .. }), "{err:?}");
+    assert!(matches!(err, ExperimentError::Io(_)), "{err:?}");
     assert!(err.to_string().contains("file"), "{err}");
 }
 

@@ -289,7 +289,10 @@ fn atomic_write() {
     // A folder where the file should be: refused by name (it is not a regular file,
     // tests/api/bake_stream.rs has the other kinds), no temp file.
     let e = cache::write(&d.join("deeper"), &small()).unwrap_err();
-    assert!(matches!(e, CacheError::NotRegularFile { .. }), "{e}");
+    assert!(
+        matches!(e, CacheError::File(crate::fs::Error::NotRegularFile { .. })),
+        "{e}"
+    );
     assert!(e.to_string().contains("deeper"), "{e}");
     assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
     std::fs::remove_dir_all(&d).unwrap();
