@@ -70,7 +70,7 @@
 //! default cap of 1 (semi-transparent segments of `t < e^-1` then count like opaque
 //! ones in the filtered density only; τ̄ and R2_EXACT are always exact).
 //!
-//! Leaves get no table row (`table_row` is the cache format's [`crate::cache::NO_ROW`]):
+//! Leaves get no table row (`table_row` is [`table::NO_ROW`]):
 //! the query uses their segments.
 //! Internal nodes get rows in node order.
 //!
@@ -123,7 +123,7 @@ pub struct Baked {
     pub scene_hash: [u8; 32],
     /// The cluster tree, with the scene's segments in leaf order.
     pub hierarchy: Hierarchy,
-    /// `table_row[node]`: row of the node in `tables`, [`crate::cache::NO_ROW`] for leaves.
+    /// `table_row[node]`: row of the node in `tables`, [`table::NO_ROW`] for leaves.
     pub table_row: Vec<u32>,
     /// Row-major: row r, kind k, sample i at `(r * kinds + k) * n_theta + i`,
     /// `kinds = table::R1_FIRST + r1_scales`.

@@ -3,9 +3,9 @@
 use super::density;
 use super::params::{BakeError, BakeParams, MAX_BAKE_BYTES};
 use super::store::{MemoryStore, ThetaStore};
+use super::table::NO_ROW;
 use super::tables::{self, RowPath, ThetaOut};
 use super::{Baked, Hierarchy};
-use crate::cache::format::NO_ROW;
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -1,4 +1,9 @@
-//! Table kinds stored for each internal node, each `n_theta` f32 values.
+//! The θ-tables' layout, owned by the bake that computes them (the cache stores them as
+//! they are): the table kinds stored for each internal node, each `n_theta` f32 values,
+//! and the row of a leaf, which has none.
+
+/// `table_row` of a leaf: leaves get no table row (the query uses their segments).
+pub const NO_ROW: u32 = u32::MAX;
 
 /// τ̄(θ): mean transmittance over the box's lines (exact, unfiltered).
 pub const TAU_BAR: usize = 0;

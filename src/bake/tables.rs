@@ -4,9 +4,9 @@
 
 use super::density::{self, Event};
 use super::hierarchy::Hierarchy;
+use super::table::NO_ROW;
 #[cfg(test)]
 use super::wavelet;
-use crate::cache::format::NO_ROW;
 use crate::geometry::{u, v};
 
 /// How the filtered row of a cluster is obtained (both give the same values up to

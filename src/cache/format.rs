@@ -57,8 +57,9 @@ pub const REQUIRED_SECTIONS: [(u32, &str); 3] = [
     (SECTION_TABLES, "tables"),
 ];
 
-/// `table_row` of a leaf.
-pub const NO_ROW: u32 = u32::MAX;
+/// `table_row` of a leaf: the bake's own value ([`crate::bake::table::NO_ROW`]), which
+/// the format stores as it is.
+pub use crate::bake::table::NO_ROW;
 
 /// One node of the hierarchy, breadth-first (`src/hierarchy.rs`), with its table row.
 #[repr(C)]

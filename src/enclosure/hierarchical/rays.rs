@@ -14,9 +14,8 @@
 //! opened down to their segments, crossed exactly.
 
 use super::tree::Tree;
-use crate::bake::table::{R2_EXACT, TAU_BAR};
+use crate::bake::table::{NO_ROW, R2_EXACT, TAU_BAR};
 use crate::bake::Baked;
-use crate::cache::NO_ROW;
 use crate::geometry::{Aabb, DVec2, Segment};
 
 /// What the rays read: the hierarchy, its tables and the surfaces among its segments.
