@@ -75,7 +75,7 @@ fn main() {
             matrix::compute(&walls, &occ, &sampled(e)).expect("sampled")
         });
     }
-    let room = penumbra::scene::load_any(std::path::Path::new("scenes/room.scene"))
+    let room = penumbra::Scene::load(std::path::Path::new("scenes/room.scene"))
         .expect("scenes/room.scene");
     let truth = matrix::compute_scene(&room, &exact).expect("exact");
     report("room", &truth, &|e| {

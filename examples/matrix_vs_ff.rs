@@ -16,7 +16,7 @@ fn main() {
         std::process::exit(2);
     };
     let stride: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1).max(1);
-    let scene = penumbra::scene::load_any(std::path::Path::new(path)).unwrap_or_else(|e| {
+    let scene = penumbra::Scene::load(std::path::Path::new(path)).unwrap_or_else(|e| {
         eprintln!("error: {e}");
         std::process::exit(1)
     });

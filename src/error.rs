@@ -17,6 +17,11 @@ pub enum Error {
     #[error(transparent)]
     Import(#[from] crate::scene::vs2::ImportError),
 
+    /// A scene file could not be loaded (unreadable, malformed, or a View2D file that
+    /// does not convert); the message names the file.
+    #[error(transparent)]
+    Load(#[from] crate::scene::LoadError),
+
     /// A cache file is unreadable, damaged or stale; the message says where and how to
     /// fix it (usually: bake the scene again).
     #[error(transparent)]

@@ -131,7 +131,7 @@ pub fn run(args: Args) -> super::Result<()> {
     // A directory or an unwritable folder as -o fails now, not after the bake.
     check_output(&out, &[&args.scene])?;
     let start = Instant::now();
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::Scene::load(&args.scene)?;
     let plan = bake::BakePlan::new(&scene, &params)?;
     drop(scene);
     let bar = Bar::new("baking {bar:40} {percent:>3}% {elapsed} (eta {eta})");

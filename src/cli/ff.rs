@@ -31,7 +31,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> super::Result<()> {
     penumbra::visibility::check_request(&args.s1, &args.s2)?;
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::Scene::load(&args.scene)?;
     let start = Instant::now();
     let (f, stats) =
         penumbra::visibility::form_factor_with_stats(&args.s1, &args.s2, &scene.segments)?;

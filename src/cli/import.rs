@@ -1,6 +1,6 @@
 //! `penumbra import`: a View2D `.vs2` file as penumbra scene text.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 #[command(
@@ -28,7 +28,7 @@ pub struct Args {
 pub fn run(args: Args) -> super::Result<()> {
     match &args.output {
         Some(out) => {
-            let scene = penumbra::scene::vs2::import_to(&args.input, out)?;
+            let scene = import_to(&args.input, out)?;
             eprintln!(
                 "wrote {}: {} segments, {} surfaces{}",
                 out.display(),
@@ -51,4 +51,17 @@ pub fn run(args: Args) -> super::Result<()> {
             }
         }
     }
+}
+
+/// Convert the View2D file `input` and write the scene text to `output`, atomically
+/// (a reader of `output` sees the old file or the new one, never a part). Refuses an
+/// `output` that is the input file itself. Returns the scene.
+fn import_to(input: &Path, output: &Path) -> super::Result<penumbra::Scene> {
+    // A missing input is left to the read, which names the I/O error.
+    if input.exists() && penumbra::fs::same_file(input, output) {
+        return Err(penumbra::scene::vs2::ImportError::OutputIsInput(output.to_path_buf()).into());
+    }
+    let (text, scene) = penumbra::scene::vs2::convert_file(input)?;
+    penumbra::fs::write_atomic(output, text.as_bytes())?;
+    Ok(scene)
 }

@@ -74,7 +74,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .collect();
     // Every output checked and opened before the (possibly long) computation.
     let mut pending = open_outputs(&outputs, &[&args.scene])?.into_iter();
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::Scene::load(&args.scene)?;
     let opts = MatrixOptions {
         max_error: Some(args.max_error),
         method: method(args.exact, args.sampled),

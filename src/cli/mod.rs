@@ -88,6 +88,7 @@ from_library!(
     penumbra::scene::vs2::ImportError,
     penumbra::visibility::ExactError,
     penumbra::fs::Error,
+    penumbra::scene::LoadError,
 );
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

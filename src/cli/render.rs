@@ -71,7 +71,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .unwrap_or_else(|| args.scene.with_extension("svg"));
     // `render x.svg` would otherwise draw over its own input.
     let pending = open_outputs(&[&out], &[&args.scene])?;
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::Scene::load(&args.scene)?;
     let h = Hierarchy::build(&scene.segments, &params);
     let opts = RenderOptions {
         width: args.width,

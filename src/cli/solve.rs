@@ -78,7 +78,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .collect();
     // Every output checked and opened before the (possibly long) computation.
     let mut pending = open_outputs(&outputs, &[&args.scene])?.into_iter();
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::Scene::load(&args.scene)?;
     let located =
         |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));
     // Check the solve's own parameters before the (possibly long) matrix.

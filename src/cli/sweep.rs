@@ -84,7 +84,7 @@ pub fn run(args: Args) -> super::Result<()> {
     }
     let cache = Cache::open(&args.cache)?;
     if let Some(scene_path) = &args.scene {
-        let scene = penumbra::scene::load(scene_path)?;
+        let scene = penumbra::Scene::load(scene_path)?;
         cache
             .check_scene(&scene.hash)
             .map_err(|e| e.in_file(&args.cache))?;

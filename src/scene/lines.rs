@@ -306,12 +306,12 @@ pub(crate) fn read_capped<E>(
     limit: u64,
     max_line: usize,
     refuse_directory: bool,
-) -> crate::Result<Vec<u8>>
+) -> Result<Vec<u8>, super::LoadError>
 where
     E: From<LineError>,
-    crate::Error: From<E>,
+    super::LoadError: From<E>,
 {
-    let io = |e| crate::Error::io(path, e);
+    let io = |e| -> super::LoadError { crate::fs::Error::io(path, e).into() };
     let file = std::fs::File::open(path).map_err(io)?;
     let meta = file.metadata().map_err(io)?;
     if refuse_directory && meta.is_dir() {

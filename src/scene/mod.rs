@@ -1,8 +1,8 @@
 //! The scene: its model ([`Scene`], [`SceneSegment`], [`Surface`]), the scene file
-//! (normative spec: `formats/scene.md`) read by [`parse`] and [`load`] and written by
-//! [`to_text`] / [`Scene::to_text`], View2D files as scenes ([`vs2`]), and the
-//! deterministic generators of the bundled and benchmark scenes ([`generate`]).
-//! [`load_any`] reads either kind of scene file.
+//! (normative spec: `formats/scene.md`) read by [`parse`] and [`Scene::load`] and
+//! written by [`to_text`] / [`Scene::to_text`], View2D files as scenes ([`vs2`]), and
+//! the deterministic generators of the bundled and benchmark scenes ([`generate`]).
+//! [`Scene::load`] reads either kind of scene file.
 //!
 //! The parser checks the number grammar itself instead of trusting `f64::from_str`,
 //! which also accepts `inf`, `NaN` and `infinity`; only text that passed the grammar is
@@ -32,7 +32,7 @@ pub(crate) use error::quote;
 pub use error::SceneError;
 pub use lines::{LineError, Location, MAX_FILE_BYTES, MAX_LINE_BYTES};
 pub(crate) use lines::{Lines, TextLine};
-pub use load::{load, load_any};
+pub use load::LoadError;
 pub use model::{
     check_segment, Scene, SceneSegment, SegmentFault, Surface, IN_MEMORY, MAX_ABS_COORDINATE,
     MAX_NAME_BYTES, MAX_SEGMENTS,

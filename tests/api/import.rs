@@ -5,7 +5,7 @@
 use crate::support::cli;
 
 use penumbra::scene::vs2::{self as import, convert, parse_vs2, ImportError};
-use penumbra::scene::{load_any, parse, LineError, Scene};
+use penumbra::scene::{parse, LineError, Scene};
 use penumbra::{DVec2, Segment};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -495,7 +495,7 @@ fn load_any_reads_both_kinds_by_extension_or_content() {
     let dir = temp_dir("load-any");
     let vs2 = std::fs::read(vs2_path("box.vs2")).unwrap();
     let (text, want) = convert(&vs2, "x").unwrap();
-    let by_ext = load_any(&vs2_path("box.vs2")).unwrap();
+    let by_ext = Scene::load(&vs2_path("box.vs2")).unwrap();
     assert_eq!(
         (&by_ext.segments, &by_ext.surfaces),
         (&want.segments, &want.surfaces)
@@ -503,14 +503,14 @@ fn load_any_reads_both_kinds_by_extension_or_content() {
     // Loading the .vs2 and the scene `penumbra import` writes give the same scene.
     let scene_file = dir.join("box.scene");
     std::fs::write(&scene_file, &text).unwrap();
-    let from_scene = load_any(&scene_file).unwrap();
+    let from_scene = Scene::load(&scene_file).unwrap();
     assert_eq!(from_scene.hash, by_ext.hash);
     assert_eq!(from_scene.surfaces, by_ext.surfaces);
     // Other extensions (or none): by content.
     for (name, bytes) in [("box.dat", vs2.as_slice()), ("box", vs2.as_slice())] {
         let p = dir.join(name);
         std::fs::write(&p, bytes).unwrap();
-        assert_eq!(load_any(&p).unwrap().hash, by_ext.hash, "{name}");
+        assert_eq!(Scene::load(&p).unwrap().hash, by_ext.hash, "{name}");
     }
     for (name, bytes) in [
         ("plain.txt", "# comment\n0 0 1 0\n"),
@@ -518,7 +518,7 @@ fn load_any_reads_both_kinds_by_extension_or_content() {
     ] {
         let p = dir.join(name);
         std::fs::write(&p, bytes).unwrap();
-        let s = load_any(&p).unwrap();
+        let s = Scene::load(&p).unwrap();
         assert_eq!(s.hash, *blake3::hash(bytes.as_bytes()).as_bytes(), "{name}");
     }
     assert!(import::looks_like_vs2(b"\xEF\xBB\xBF! c\nT x\n"));
@@ -526,7 +526,7 @@ fn load_any_reads_both_kinds_by_extension_or_content() {
     // Errors keep their location and kind.
     let bad = dir.join("bad.vs2");
     std::fs::write(&bad, "C 0 0 1e-4 8 0\nG 3\n").unwrap();
-    let e = load_any(&bad).unwrap_err().to_string();
+    let e = Scene::load(&bad).unwrap_err().to_string();
     assert!(e.starts_with(&format!("{}:2:3: ", bad.display())), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -1074,8 +1074,7 @@ fn endless_input_dev_zero_is_refused_at_once_not_read_to_4_gib() {
         return;
     }
     for e in [
-        penumbra::scene::load(zero).unwrap_err(),
-        load_any(zero).unwrap_err(),
+        Scene::load(zero).unwrap_err(),
         import::convert_file(zero).unwrap_err(),
     ] {
         let m = e.to_string();
@@ -1103,7 +1102,7 @@ fn a_small_scene_through_a_fifo_still_loads() {
         assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
         let (path, bytes) = (fifo.clone(), text.clone().into_bytes());
         let writer = std::thread::spawn(move || std::fs::write(path, bytes).unwrap());
-        let s = load_any(&fifo).unwrap();
+        let s = Scene::load(&fifo).unwrap();
         writer.join().unwrap();
         assert_eq!(s.segments.len(), 1, "{name}");
     }

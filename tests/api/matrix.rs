@@ -679,7 +679,7 @@ fn scale_and_translation_invariance_at_extreme_coordinates() {
 #[test]
 fn combined_surfaces_report_estimates_above_max_error() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/room.scene");
-    let scene = penumbra::scene::load_any(&path).unwrap();
+    let scene = penumbra::Scene::load(&path).unwrap();
     assert!(scene.surfaces.iter().any(|s| s.combine.is_some()));
     let fast = matrix::compute_scene(&scene, &opts(1e-3)).unwrap();
     let exact = matrix::compute_scene(&scene, &exact_opts()).unwrap();

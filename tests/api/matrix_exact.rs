@@ -108,7 +108,7 @@ fn semi_transparent_occluders_agree_with_ff() {
 #[test]
 fn the_bundled_room_agrees_with_ff() {
     let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/room.scene"));
-    let scene = penumbra::scene::load(path).unwrap();
+    let scene = penumbra::Scene::load(path).unwrap();
     let mut is_surface = vec![false; scene.segments.len()];
     let mut surfaces = Vec::new();
     for s in &scene.surfaces {

@@ -605,7 +605,7 @@ fn load_refuses_a_file_over_the_cap_without_reading_it() {
     let f = std::fs::File::create(&path).unwrap();
     f.set_len(MAX_FILE_BYTES + 1).unwrap();
     drop(f);
-    let e = penumbra::scene::load(&path).unwrap_err().to_string();
+    let e = penumbra::Scene::load(&path).unwrap_err().to_string();
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(
         e,
@@ -627,9 +627,9 @@ fn load_reads_the_file_and_names_it_in_errors() {
     let bad = dir.join("bad.scene");
     std::fs::write(&bad, "0 0 1 0\n0 0 1\n").unwrap();
     let missing = dir.join("missing.scene");
-    let s = penumbra::scene::load(&good).unwrap();
-    let eb = penumbra::scene::load(&bad).unwrap_err().to_string();
-    let em = penumbra::scene::load(&missing).unwrap_err().to_string();
+    let s = penumbra::Scene::load(&good).unwrap();
+    let eb = penumbra::Scene::load(&bad).unwrap_err().to_string();
+    let em = penumbra::Scene::load(&missing).unwrap_err().to_string();
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(s.segments, vec![seg(0.0, 0.0, 1.0, 0.0, 0.5)]);
     assert!(
@@ -1548,7 +1548,7 @@ fn the_spec_examples_parse() {
 #[test]
 fn bundled_room_scene_has_its_surfaces_facing_into_the_room() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/room.scene");
-    let s = penumbra::scene::load(std::path::Path::new(path)).unwrap();
+    let s = penumbra::Scene::load(std::path::Path::new(path)).unwrap();
     assert_eq!(s.surfaces, penumbra::scene::generate::room_surfaces());
     assert_eq!(s.segments, penumbra::scene::generate::room());
     assert!(!s.enclosure, "the window lets light out");

@@ -3,8 +3,8 @@
 
 use super::error::ImportError;
 use super::model::{Vs2, Vs2Surface};
+use crate::geometry::DVec2;
 use crate::scene::Location;
-use crate::DVec2;
 
 /// A base's pieces, each from one end to the other along it.
 pub(crate) type Pieces = Vec<(DVec2, DVec2)>;

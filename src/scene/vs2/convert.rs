@@ -6,8 +6,8 @@ use super::error::ImportError;
 use super::model::{Vs2, Vs2Surface};
 use super::parse::parse_vs2;
 use super::record::clamp_emissivity;
-use crate::scene::{self, quote, Location, Scene, MAX_FILE_BYTES, MAX_LINE_BYTES};
-use crate::DVec2;
+use crate::geometry::DVec2;
+use crate::scene::{self, quote, LoadError, Location, Scene, MAX_FILE_BYTES, MAX_LINE_BYTES};
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -286,27 +286,14 @@ pub fn convert(bytes: &[u8], file: &str) -> Result<(String, Scene), ImportError>
 }
 
 /// Read a whole input file (refusing directories and files beyond the scene cap).
-pub(crate) fn read_input(path: &Path) -> crate::Result<Vec<u8>> {
+pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>, LoadError> {
     scene::lines::read_capped::<ImportError>(path, MAX_FILE_BYTES, MAX_LINE_BYTES, true)
 }
 
 /// Read a View2D file and convert it: the scene text and the scene it parses to.
-pub fn convert_file(path: &Path) -> crate::Result<(String, Scene)> {
+pub fn convert_file(path: &Path) -> Result<(String, Scene), LoadError> {
     let bytes = read_input(path)?;
     Ok(convert(&bytes, &path.display().to_string())?)
-}
-
-/// Convert the View2D file `input` and write the scene text to `output`, atomically
-/// (a reader of `output` sees the old file or the new one, never a part). Refuses an
-/// `output` that is the input file itself. Returns the scene.
-pub fn import_to(input: &Path, output: &Path) -> crate::Result<Scene> {
-    // A missing input is left to the read, which names the I/O error.
-    if input.exists() && crate::fs::same_file(input, output) {
-        return Err(ImportError::OutputIsInput(output.to_path_buf()).into());
-    }
-    let (text, scene) = convert_file(input)?;
-    crate::fs::write_atomic(output, text.as_bytes())?;
-    Ok(scene)
 }
 
 /// `true` if the bytes look like a View2D file rather than a scene: the first word of

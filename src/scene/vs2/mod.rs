@@ -5,7 +5,7 @@
 //! `G` geometry, `V` vertex, `S` radiating surface, `O` obstruction, `X` coordinate
 //! transformation, `E` or `*` end of data, `!` or `/` comment. This module reads such a
 //! file ([`parse_vs2`]), converts it to the text of a version 2 scene ([`to_scene_text`],
-//! formats/scene.md §8–9) and loads either kind of file ([`crate::scene::load_any`]).
+//! formats/scene.md §8–9) and loads either kind of file ([`Scene::load`](crate::scene::Scene::load)).
 //!
 //! The mapping, and where it has to decide something View2D leaves implicit:
 //! - every `S` record becomes a surface (`name=`, `emissivity=`; View2D's front, the left
@@ -41,7 +41,7 @@ mod record;
 mod tests;
 
 pub(crate) use convert::read_input;
-pub use convert::{convert, convert_file, import_to, looks_like_vs2, to_scene_text};
+pub use convert::{convert, convert_file, looks_like_vs2, to_scene_text};
 pub use error::ImportError;
 pub use model::{Vs2, Vs2Surface};
 pub use parse::parse_vs2;

@@ -1,6 +1,6 @@
 //! What a View2D 2D input file holds once read: its records, before conversion.
 
-use crate::DVec2;
+use crate::geometry::DVec2;
 
 /// An `S` or `O` record as read.
 #[derive(Clone, Debug, PartialEq)]

@@ -5,10 +5,10 @@ use super::bases::split_bases;
 use super::error::ImportError;
 use super::model::{Vs2, Vs2Surface};
 use super::record::{At, Record, C_FIELDS, G_FIELDS, O_FIELDS, S_FIELDS, V_FIELDS};
+use crate::geometry::DVec2;
 use crate::scene::{
     self, quote, Lines, Location, TextLine, MAX_ABS_COORDINATE, MAX_FILE_BYTES, MAX_LINE_BYTES,
 };
-use crate::DVec2;
 
 /// An `S`/`O` record before its references are resolved.
 struct Raw {
@@ -203,7 +203,7 @@ impl Records {
         let number = self.raws.len() + 1;
         // The vertices were checked as coordinates; what is left of the scene's rule
         // for a segment is its length.
-        if scene::check_segment(&crate::Segment::new(p1, p2)).is_err() {
+        if scene::check_segment(&crate::geometry::Segment::new(p1, p2)).is_err() {
             return Err(ImportError::ZeroLength {
                 at: r.word_at(3),
                 n: number,
