@@ -478,7 +478,7 @@ impl Hierarchy {
     /// isolate the central cluster as one node (with the defaults the root's first cut
     /// goes through its middle, and S1 and S2 end in leaves of their own), so "its
     /// subtree" is the set of nodes made of its segments only.
-    pub(crate) fn count_nodes_within(&self, keep: impl Fn(u32) -> bool) -> usize {
+    pub fn count_nodes_within(&self, keep: impl Fn(u32) -> bool) -> usize {
         // Leaf-to-root: a node is pure iff all its children are (internal ranges are the
         // union of the children's); leaves are checked segment by segment.
         let mut pure = vec![false; self.nodes.len()];

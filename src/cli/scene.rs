@@ -1,6 +1,8 @@
 //! `penumbra scene`: write a generated scene (deterministic) as scene text.
 
+use penumbra::query::Request;
 use penumbra::scene::generate::{self, Bundled};
+use penumbra::scene::SceneSegment;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -176,6 +178,92 @@ fn parse_rooms(s: &str) -> Result<(usize, usize), String> {
     Ok((count(r)?, count(c)?))
 }
 
+/// Most walls: all `K(K - 1)` ordered pairs must fit in one batch file
+/// ([`penumbra::query::MAX_BATCH`]).
+const MAX_WALLS: usize = {
+    let mut k = 4;
+    while (k + 1) * k <= penumbra::query::MAX_BATCH {
+        k += 1;
+    }
+    k
+};
+
+/// `--walls`: the scene would hold any count, but the ordered wall pairs of `--batch`
+/// must fit in one batch file, and the command refuses the same counts with or without
+/// `--batch`.
+fn check_walls(walls: usize) -> super::Result<()> {
+    if walls > MAX_WALLS {
+        return Err(generate::GenerateError::TooMany {
+            param: "walls",
+            value: walls,
+            max: MAX_WALLS,
+            why: format!(
+                "the {} ordered wall pairs would not fit in one batch file (at most {} requests)",
+                walls as u128 * (walls as u128 - 1),
+                penumbra::query::MAX_BATCH
+            ),
+        }
+        .into());
+    }
+    Ok(())
+}
+
+/// A batch file of every ordered pair of distinct walls, `S1 = walls[i]`, `S2 =
+/// walls[j]`, `i`-major, at ε = `eps`, after a `#` header quoting `command`.
+fn wall_pair_batch(walls: &[SceneSegment], eps: f64, command: &str) -> super::Result<String> {
+    if !(eps.is_finite() && eps >= 0.0) {
+        return Err(super::Error::Request(format!(
+            "--batch-eps {eps}: eps must be a finite number >= 0"
+        )));
+    }
+    let k = walls.len();
+    let mut requests = Vec::with_capacity(k * k.saturating_sub(1));
+    for (i, a) in walls.iter().enumerate() {
+        for (j, b) in walls.iter().enumerate() {
+            if i != j {
+                requests.push(Request {
+                    s1: a.seg,
+                    s2: b.seg,
+                    eps,
+                    target: None,
+                    line: 0,
+                });
+            }
+        }
+    }
+    let mut s = String::new();
+    s.push_str(&format!("# made by: {command}\n"));
+    s.push_str(&format!(
+        "# {} requests: S1 = wall i, S2 = wall j (scene segments), every i != j, i-major\n",
+        requests.len()
+    ));
+    s.push_str("# s1.x0 s1.y0 s1.x1 s1.y1 s2.x0 s2.y0 s2.x1 s2.y1 eps\n");
+    s.push_str(&penumbra::query::to_batch_text(&requests));
+    Ok(s)
+}
+
+/// The validation scene, with the figures of its hierarchy at the default parameters
+/// in its header (what `penumbra render` draws and the paper's Fig. 5 counts).
+fn validation() -> Bundled {
+    let mut bundled = generate::validation_bundled();
+    let params = penumbra::bake::HierarchyParams::default();
+    let h = penumbra::bake::Hierarchy::build(&bundled.segments, &params);
+    let central = h.count_nodes_within(|i| i >= 2);
+    bundled.notes.push(format!(
+        "Hierarchy (leaf_size {}, max_depth {}): {} levels, {} nodes ({} internal, {} leaves);",
+        params.leaf_size,
+        params.max_depth,
+        h.levels(),
+        h.nodes.len(),
+        h.internal_count(),
+        h.leaf_count()
+    ));
+    bundled.notes.push(format!(
+        "{central} of them hold only central-cluster segments (its sub-clusters)."
+    ));
+    bundled
+}
+
 pub fn run(args: Args) -> super::Result<()> {
     // The batch file of `enclosure`, written after the scene: (path, text).
     let mut batch: Option<(PathBuf, String)> = None;
@@ -207,6 +295,7 @@ pub fn run(args: Args) -> super::Result<()> {
             batch: batch_path,
             batch_eps,
         } => {
+            check_walls(walls)?;
             let bundled = generate::enclosure_bundled(walls, n, seed)?;
             let mut command =
                 format!("penumbra scene enclosure --walls {walls} --n {n} --seed {seed}");
@@ -227,19 +316,12 @@ pub fn run(args: Args) -> super::Result<()> {
                     " --batch {} --batch-eps {batch_eps:?}",
                     path.display()
                 ));
-                let text = generate::wall_pair_batch(
-                    &generate::enclosure_walls(walls),
-                    batch_eps,
-                    &command,
-                )?;
+                let text = wall_pair_batch(&bundled.segments[..walls], batch_eps, &command)?;
                 batch = Some((path, text));
             }
             (bundled, command)
         }
-        Kind::Validation => (
-            generate::validation_bundled(),
-            "penumbra scene validation".into(),
-        ),
+        Kind::Validation => (validation(), "penumbra scene validation".into()),
         Kind::Room => (generate::room_bundled(), "penumbra scene room".into()),
         Kind::Blinds => (generate::blinds_bundled(), "penumbra scene blinds".into()),
         Kind::Building {

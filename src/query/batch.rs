@@ -128,6 +128,24 @@ pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError>
     Ok(out)
 }
 
+/// The lines of a batch file asking `requests` (formats/batch.md), one request a line
+/// in the syntax [`parse_batch`] reads back to the same requests: S1, S2, then ε or
+/// `max-error=E` / `max-rel-error=R`, every number the shortest decimal that parses back
+/// to it. The caller adds any `#` header.
+pub fn to_batch_text(requests: &[Request]) -> String {
+    let fields = |s: &Segment| format!("{:?} {:?} {:?} {:?}", s.a.x, s.a.y, s.b.x, s.b.y);
+    let mut out = String::new();
+    for r in requests {
+        let nine = match r.target {
+            None => format!("{:?}", r.eps),
+            Some(Target::Abs(e)) => format!("max-error={e:?}"),
+            Some(Target::Rel(e)) => format!("max-rel-error={e:?}"),
+        };
+        out.push_str(&format!("{} {} {nine}\n", fields(&r.s1), fields(&r.s2)));
+    }
+    out
+}
+
 /// The batch error of a line that breaks a rule of the line layer. The message keeps
 /// batch's wording; an invalid byte is now reported at its own column with its value
 /// (it was column 1 without the byte), and where it is reached (a bad line before it

@@ -23,7 +23,8 @@ mod walk;
 
 pub use answer::{Answer, CutCriterion, StopReason};
 pub use batch::{
-    parse_batch, query_batch, query_batch_with_progress, BatchError, Request, MAX_BATCH,
+    parse_batch, query_batch, query_batch_with_progress, to_batch_text, BatchError, Request,
+    MAX_BATCH,
 };
 pub use cost::CostPrediction;
 pub use target::SAMPLE_DIRECTIONS;

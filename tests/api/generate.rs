@@ -8,8 +8,8 @@ use crate::support::cli;
 use penumbra::geometry::{DVec2, Segment};
 use penumbra::scene::generate::{
     self, band_bundled, band_cloud, band_segment_length, enclosure_bundled, enclosure_walls,
-    wall_counts, wall_pair_batch, GenerateError, BAND_S1, BAND_S2, ENCLOSURE_CORNERS,
-    MAX_GENERATED_SEGMENTS, MAX_SEGMENT_LINE_BYTES, MAX_WALLS,
+    wall_counts, GenerateError, BAND_S1, BAND_S2, ENCLOSURE_CORNERS, MAX_GENERATED_SEGMENTS,
+    MAX_SEGMENT_LINE_BYTES,
 };
 use penumbra::scene::{to_text, SceneSegment};
 use std::path::PathBuf;
@@ -21,6 +21,10 @@ fn temp_dir(test: &str) -> PathBuf {
 use cli::penumbra;
 
 const PERIMETER: f64 = 2.0 * (3.4 + 2.0);
+
+/// Most walls `penumbra scene enclosure` takes (its `--help`): the ordered pairs of
+/// 4096 walls fit in one batch file, those of 4097 do not.
+const MAX_WALLS: usize = 4096;
 
 fn in_band(p: DVec2, margin: f64) -> bool {
     p.x >= -1.0 - margin && p.x <= 2.0 + margin && p.y >= 0.6 - margin && p.y <= 1.4 + margin
@@ -211,14 +215,56 @@ fn enclosure_is_walls_then_the_band_cloud_inside_the_box() {
 }
 
 #[test]
+fn batch_text_parses_back_to_every_request() {
+    let walls = enclosure_walls(5);
+    let mut reqs = Vec::new();
+    for (i, (a, b)) in walls.iter().zip(walls.iter().skip(1)).enumerate() {
+        let (eps, target) = match i % 3 {
+            0 => (1e-7, None),
+            1 => (0.0, Some(penumbra::query::Target::Abs(0.001))),
+            _ => (0.0, Some(penumbra::query::Target::Rel(0.25))),
+        };
+        reqs.push(penumbra::query::Request {
+            s1: *a,
+            s2: *b,
+            eps,
+            target,
+            line: i + 1,
+        });
+    }
+    let text = penumbra::query::to_batch_text(&reqs);
+    assert_eq!(text.lines().count(), reqs.len());
+    let back = penumbra::query::parse_batch(text.as_bytes(), "b").unwrap();
+    assert_eq!(back, reqs);
+}
+
+#[test]
 fn wall_pair_batch_parses_to_every_ordered_pair() {
-    for (k, eps) in [(4, 0.0), (40, 0.001), (41, 1e-7)] {
-        let walls = enclosure_walls(k);
-        let text = wall_pair_batch(&walls, eps, "test").unwrap();
+    let dir = temp_dir("wall_pairs");
+    for (k, eps) in [(4, "0.0"), (40, "0.001"), (41, "1e-7")] {
+        let batch = dir.join(format!("{k}.batch"));
+        let out = penumbra(&[
+            "scene",
+            "enclosure",
+            "--walls",
+            &k.to_string(),
+            "--n",
+            "10",
+            "--batch",
+            batch.to_str().unwrap(),
+            "--batch-eps",
+            eps,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = std::fs::read_to_string(&batch).unwrap();
         let reqs = penumbra::query::parse_batch(text.as_bytes(), "b").unwrap();
         assert_eq!(reqs.len(), k * (k - 1));
-        let lines = text.lines().filter(|l| !l.starts_with('#')).count();
-        assert_eq!(lines, k * (k - 1));
+        let walls = enclosure_walls(k);
+        let eps: f64 = eps.parse().unwrap();
         let mut r = reqs.iter();
         for i in 0..k {
             for j in 0..k {
@@ -228,15 +274,6 @@ fn wall_pair_batch_parses_to_every_ordered_pair() {
                 }
             }
         }
-    }
-}
-
-#[test]
-fn wall_pair_batch_refuses_a_bad_eps() {
-    let walls = enclosure_walls(4);
-    for eps in [-1.0, -1e-300, f64::NAN, f64::INFINITY] {
-        let e = wall_pair_batch(&walls, eps, "test").unwrap_err();
-        assert!(matches!(e, GenerateError::BadEps { .. }), "{eps}: {e:?}");
     }
 }
 
@@ -288,6 +325,14 @@ fn count_caps_keep_every_generated_file_readable() {
     let max_batch = penumbra::query::MAX_BATCH;
     assert!(MAX_WALLS * (MAX_WALLS - 1) <= max_batch);
     assert!((MAX_WALLS + 1) * MAX_WALLS > max_batch);
+    // The library makes a box of more walls than a batch holds pairs of.
+    assert_eq!(
+        enclosure_bundled(MAX_WALLS + 1, 10, 1)
+            .unwrap()
+            .surfaces
+            .len(),
+        MAX_WALLS + 1
+    );
 }
 
 #[test]
@@ -309,8 +354,7 @@ fn library_refuses_counts_out_of_range() {
     too_many(generate::cloud_bundled(m + 1, 1), "n", m);
     too_many(generate::cloud_bundled(usize::MAX, 1), "n", m);
     too_many(band_bundled(m - 1, 1), "n", m - 2);
-    too_many(enclosure_bundled(MAX_WALLS + 1, 10, 1), "walls", MAX_WALLS);
-    too_many(enclosure_bundled(usize::MAX, 10, 1), "walls", MAX_WALLS);
+    too_many(enclosure_bundled(usize::MAX, 10, 1), "walls", m - 1);
     too_many(enclosure_bundled(40, m - 39, 1), "n", m - 40);
 }
 

@@ -145,8 +145,23 @@ fn the_bundled_scene_files_match_their_generators() {
         let path = dir.join(format!("{}.scene", b.name));
         let text =
             std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let cmd = format!("penumbra scene {} -o scenes/{}.scene", b.name, b.name);
-        let want = b.to_file_text(&cmd);
+        // What the command writes (the validation scene's header adds the figures of
+        // its hierarchy to the library's notes), made by the same command line.
+        let out = crate::support::cli::penumbra(&["scene", b.name]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let want = String::from_utf8(out.stdout).unwrap().replacen(
+            &format!("# made by: penumbra scene {}\n", b.name),
+            &format!(
+                "# made by: penumbra scene {} -o scenes/{}.scene\n",
+                b.name, b.name
+            ),
+            1,
+        );
+        assert!(want.starts_with(&b.to_file_text("-").lines().next().unwrap().to_string()));
         // Name the first differing line rather than dumping both files.
         let diff = text
             .lines()

@@ -15,7 +15,6 @@ mod building;
 
 pub use building::{building, building_bundled, BuildingParams, MAX_ROOMS_PER_SIDE};
 
-use crate::bake::hierarchy::{Hierarchy, HierarchyParams};
 use crate::geometry::{DVec2, Segment};
 /// The generators' random numbers: the same seed gives the same scene on every platform.
 pub use crate::rng::Rng;
@@ -202,12 +201,6 @@ pub enum GenerateError {
         /// The range it must be in.
         why: &'static str,
     },
-    /// The batch file's ε is negative or not a finite number. Give a finite ε >= 0.
-    #[error("--batch-eps {value}: eps must be a finite number >= 0")]
-    BadEps {
-        /// The ε given.
-        value: f64,
-    },
 }
 
 /// Longest line [`to_text`] writes for an opaque segment: four numbers of at most 24
@@ -381,16 +374,6 @@ pub const ENCLOSURE_CORNERS: [DVec2; 4] = [
 /// the walls is integer arithmetic: exact, the same everywhere.
 const SIDE_TENTHS: [usize; 4] = [34, 20, 34, 20];
 
-/// Most walls: all `K(K - 1)` ordered pairs must fit in one batch file
-/// ([`crate::query::MAX_BATCH`]).
-pub const MAX_WALLS: usize = {
-    let mut k = 4;
-    while (k + 1) * k <= crate::query::MAX_BATCH {
-        k += 1;
-    }
-    k
-};
-
 /// How many of `k >= 4` walls each side of the box gets (bottom, right, top, left): in
 /// proportion to the side lengths by largest remainders, at least one per side, ties to
 /// the earlier side.
@@ -440,8 +423,8 @@ pub fn enclosure_walls(k: usize) -> Vec<Segment> {
 
 /// A closed box of `walls` wall pieces ([`enclosure_walls`], segments `0..walls`)
 /// around `n` occluders ([`band_cloud`]`(n, seed)`, segments `walls..`), with no S1
-/// and S2: the requests are the wall pairs ([`wall_pair_batch`]). `walls` in
-/// `4..=`[`MAX_WALLS`], `n >= 1`, and the total within [`MAX_GENERATED_SEGMENTS`].
+/// and S2: the requests are the wall pairs (`penumbra scene enclosure --batch`). `walls`
+/// at least 4, `n >= 1`, and the total within [`MAX_GENERATED_SEGMENTS`].
 pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, GenerateError> {
     if walls < 4 {
         return Err(GenerateError::TooFew {
@@ -451,19 +434,13 @@ pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, G
             why: "the box needs at least one wall on each of its four sides",
         });
     }
-    // MAX_WALLS is far below MAX_GENERATED_SEGMENTS: the batch is the tighter cap.
-    if walls > MAX_WALLS {
-        return Err(GenerateError::TooMany {
-            param: "walls",
-            value: walls,
-            max: MAX_WALLS,
-            why: format!(
-                "the {} ordered wall pairs would not fit in one batch file (at most {} requests)",
-                walls as u128 * (walls as u128 - 1),
-                crate::query::MAX_BATCH
-            ),
-        });
-    }
+    check_count(
+        "walls",
+        walls,
+        4,
+        "the box needs at least one wall on each of its four sides",
+        1,
+    )?;
     check_count(
         "n",
         n,
@@ -518,41 +495,6 @@ pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, G
     })
 }
 
-/// A batch file of every ordered pair of distinct walls, `S1 = walls[i]`, `S2 =
-/// walls[j]`, `i`-major, at ε = `eps`: one request a line in the syntax of
-/// [`crate::query::parse_batch`], after a `#` header quoting `command`.
-pub fn wall_pair_batch(
-    walls: &[Segment],
-    eps: f64,
-    command: &str,
-) -> Result<String, GenerateError> {
-    if !(eps.is_finite() && eps >= 0.0) {
-        return Err(GenerateError::BadEps { value: eps });
-    }
-    let k = walls.len();
-    let mut s = String::new();
-    s.push_str(&format!("# made by: {command}\n"));
-    s.push_str(&format!(
-        "# {} requests: S1 = wall i, S2 = wall j (scene segments), every i != j, i-major\n",
-        k * k.saturating_sub(1)
-    ));
-    s.push_str("# s1.x0 s1.y0 s1.x1 s1.y1 s2.x0 s2.y0 s2.x1 s2.y1 eps\n");
-    let eps = format!("{eps:?}");
-    for (i, a) in walls.iter().enumerate() {
-        for (j, b) in walls.iter().enumerate() {
-            if i != j {
-                s.push_str(&format!("{} {} {eps}\n", to_fields(a), to_fields(b)));
-            }
-        }
-    }
-    Ok(s)
-}
-
-/// `x0 y0 x1 y1` with shortest round-trip decimals, as the scene and batch formats read.
-fn to_fields(s: &Segment) -> String {
-    format!("{:?} {:?} {:?} {:?}", s.a.x, s.a.y, s.b.x, s.b.y)
-}
-
 /// Number of small occluders in the central cluster of [`validation_scene`].
 pub const VALIDATION_OCCLUDERS: usize = 1100;
 
@@ -601,28 +543,14 @@ pub fn validation_scene() -> Vec<SceneSegment> {
     out
 }
 
-/// [`validation_scene`] with its query and the hierarchy figures of the default
-/// parameters.
+/// [`validation_scene`] with its query.
 pub fn validation_bundled() -> Bundled {
     let segments = validation_scene();
-    let params = HierarchyParams::default();
-    let h = Hierarchy::build(&segments, &params);
-    let central = h.count_nodes_within(|i| i >= 2);
     Bundled {
         name: "validation",
         notes: vec![
             "The shape of the paper's Fig. 5: light S1 and screen S2 facing each other, and".into(),
             format!("between them a central cluster of {VALIDATION_OCCLUDERS} small opaque segments (segments 2..)."),
-            format!(
-                "Hierarchy (leaf_size {}, max_depth {}): {} levels, {} nodes ({} internal, {} leaves);",
-                params.leaf_size,
-                params.max_depth,
-                h.levels(),
-                h.nodes.len(),
-                h.internal_count(),
-                h.leaf_count()
-            ),
-            format!("{central} of them hold only central-cluster segments (its sub-clusters)."),
         ],
         segments,
         s1: Some(VALIDATION_S1),
