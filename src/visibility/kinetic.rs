@@ -10,7 +10,7 @@
 //! from the stretch's start and need no trigonometry.
 
 use super::calendar::CalendarQueue;
-use super::local_frame::{key_integral, next_swap_key, KeyDir, LocalFrame};
+use super::local_frame::{key_integral, next_swap_key, KeyDir, LocalFrame, STRETCHES};
 use super::pieces::{CutBox, RequestPieces};
 use crate::geometry::tolerance::MIN_DENSITY;
 use crate::geometry::{u, v, DVec2};
@@ -24,9 +24,6 @@ pub(super) const RECOMPUTE_EVERY: u32 = 512;
 /// Local updates of `(A, B)` may move pieces of this many beam widths before it is summed
 /// afresh (see [`RequestPieces::integrate_kinetic`]): a relative error of about 1e-13.
 const DRIFT_BEAMS: f64 = 1024.0;
-
-/// Stretches each beam panel is cut into for the kinetic sweep.
-const STRETCHES: usize = 16;
 
 /// The range of `q·u(θ)` over [a, b] (b − a < π), from its values and slopes at the ends.
 pub(super) fn range_over(q: DVec2, ua: DVec2, ub: DVec2, va: DVec2, vb: DVec2) -> (f64, f64) {
@@ -526,33 +523,6 @@ impl RequestPieces {
 pub(super) fn in_windows(windows: &[(f64, f64)], theta: f64) -> bool {
     let j = windows.partition_point(|w| w.1 <= theta);
     windows.get(j).is_some_and(|w| w.0 <= theta)
-}
-
-/// The stretches of the sweeps, each cut into `parts` equal windows: each beam panel
-/// cut into [`STRETCHES`] × `parts` (the stretch edges as the sweeps compute them, so
-/// that a window made of whole stretches holds whole stretches of every sweep).
-pub(crate) fn stretches_of(panels: &[(f64, f64)], parts: usize) -> Vec<(f64, f64)> {
-    let parts = parts.max(1);
-    let mut out = Vec::with_capacity(panels.len() * STRETCHES * parts);
-    for &(pa, pb) in panels {
-        let edge = |k: usize| match k {
-            0 => pa,
-            k if k == STRETCHES => pb,
-            k => pa + (pb - pa) * k as f64 / STRETCHES as f64,
-        };
-        for k in 0..STRETCHES {
-            let (a, b) = (edge(k), edge(k + 1));
-            let cut = |j: usize| match j {
-                0 => a,
-                j if j == parts => b,
-                j => a + (b - a) * j as f64 / parts as f64,
-            };
-            for j in 0..parts {
-                out.push((cut(j), cut(j + 1)));
-            }
-        }
-    }
-    out
 }
 
 /// The ends of S1' and S2' (the first four of `base`) and of the pieces (pairs after

@@ -13,6 +13,9 @@
 use crate::geometry::tolerance::REL_SLACK;
 use crate::geometry::{u, v, DVec2};
 
+/// Stretches each beam panel is cut into for the kinetic sweep.
+pub(super) const STRETCHES: usize = 16;
+
 /// The frame of a stretch starting at θ = `a`.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct LocalFrame {
@@ -157,4 +160,31 @@ mod tests {
         assert_eq!(next_swap_key(DVec2::new(1.0, 1.0), 0.0, 0.2), None);
         assert_eq!(next_swap_key(DVec2::ZERO, 0.0, 0.2), None);
     }
+}
+
+/// The stretches of the sweeps, each cut into `parts` equal windows: each beam panel
+/// cut into [`STRETCHES`] × `parts` (the stretch edges as the sweeps compute them, so
+/// that a window made of whole stretches holds whole stretches of every sweep).
+pub(crate) fn stretches_of(panels: &[(f64, f64)], parts: usize) -> Vec<(f64, f64)> {
+    let parts = parts.max(1);
+    let mut out = Vec::with_capacity(panels.len() * STRETCHES * parts);
+    for &(pa, pb) in panels {
+        let edge = |k: usize| match k {
+            0 => pa,
+            k if k == STRETCHES => pb,
+            k => pa + (pb - pa) * k as f64 / STRETCHES as f64,
+        };
+        for k in 0..STRETCHES {
+            let (a, b) = (edge(k), edge(k + 1));
+            let cut = |j: usize| match j {
+                0 => a,
+                j if j == parts => b,
+                j => a + (b - a) * j as f64 / parts as f64,
+            };
+            for j in 0..parts {
+                out.push((cut(j), cut(j + 1)));
+            }
+        }
+    }
+    out
 }

@@ -46,7 +46,7 @@ mod visible;
 
 pub(crate) use calendar::CalendarQueue;
 pub(crate) use direction::Scratch;
-pub(crate) use kinetic::stretches_of;
+pub(crate) use local_frame::stretches_of;
 pub(crate) use pieces::{Blocker, CutBox, RequestPieces};
 pub use request::{check_request, ExactError};
 pub(crate) use request::{normal_angle_of_line, Prepared, MIN_SWEPT_S1};

@@ -276,10 +276,10 @@ impl RequestPieces {
     }
 
     /// The stretches of the sweeps over the beam's panels, each cut into `parts`
-    /// windows (see [`super::kinetic::stretches_of`]): the θ-windows an error can be
+    /// windows (see [`super::local_frame::stretches_of`]): the θ-windows an error can be
     /// measured on exactly, one at a time.
     pub(crate) fn stretches(&self, parts: usize) -> Vec<(f64, f64)> {
-        super::kinetic::stretches_of(&self.beam_panels(), parts)
+        super::local_frame::stretches_of(&self.beam_panels(), parts)
     }
 
     /// The beam at θ: its ends (ρ, point index), or `None` when empty.

@@ -8,9 +8,11 @@
 //! collinear overlapping group are cut at one another's ends into *carriers*: stretches
 //! of the common line with identical ends, each covered by a list of members. The sweep
 //! then treats a carrier's members as one stack (`sweeper::emit`).
+//!
+//! Both this search and the cutting of pieces at their crossings (`pieces.rs`) start
+//! from [`candidate_pairs`]: the pairs of segments that share a cell of a grid.
 
-use super::pieces::candidate_pairs;
-use crate::geometry::{cross, DVec2, Segment};
+use crate::geometry::{cross, Aabb, DVec2, Segment};
 
 /// A stretch of a line and the input segments that cover it.
 #[derive(Clone, Debug)]
@@ -134,4 +136,62 @@ fn union(root: &mut [u32], i: u32, j: u32) {
     let (a, b) = (find(root, i), find(root, j));
     let (lo, hi) = if a < b { (a, b) } else { (b, a) };
     root[hi as usize] = lo;
+}
+
+/// Side of the candidate grid at most (cells per axis): about √n cells per axis
+/// below it.
+const MAX_GRID: usize = 2048;
+/// Smallest cell side, relative to the scene's size: a scene of parallel segments has
+/// no extent across them, and a cell of zero size would put every point in one bin.
+const MIN_CELL: f64 = 1e-9;
+
+/// Pairs of segments that share a cell of a uniform grid, sorted and without repeats:
+/// every crossing pair is among them.
+pub(super) fn candidate_pairs(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<(u32, u32)> {
+    let n = raw.len();
+    let (lo, hi) = raw.iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), (s, _, _)| (lo.min(s.a).min(s.b), hi.max(s.a).max(s.b)),
+    );
+    let g = ((n as f64).sqrt().ceil() as usize).clamp(1, MAX_GRID);
+    let size = ((hi - lo) / g as f64).max(DVec2::splat(scale * MIN_CELL));
+    let cell = |p: DVec2| {
+        let c = ((p - lo) / size).floor();
+        (
+            (c.x.max(0.0) as usize).min(g - 1),
+            (c.y.max(0.0) as usize).min(g - 1),
+        )
+    };
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); g * g];
+    for (i, (s, _, _)) in raw.iter().enumerate() {
+        let (x0, y0) = cell(s.a.min(s.b));
+        let (x1, y1) = cell(s.a.max(s.b));
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                // Padded: `lo + g · size` can round below the largest coordinate, and
+                // a segment along the scene's top or right edge would fall out of every
+                // cell (and miss the segments lying on it, `coincide`).
+                let bmin = lo + size * DVec2::new(x as f64, y as f64);
+                let pad = DVec2::splat(scale * MIN_CELL);
+                let cb = Aabb {
+                    min: bmin - pad,
+                    max: bmin + size + pad,
+                };
+                if cb.intersects_segment(s) {
+                    bins[y * g + x].push(i as u32);
+                }
+            }
+        }
+    }
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    for b in &bins {
+        for x in 0..b.len() {
+            for y in x + 1..b.len() {
+                pairs.push((b[x], b[y]));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
 }

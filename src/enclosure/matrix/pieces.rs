@@ -3,8 +3,8 @@
 //! lying on one another cut at each other's ends into stacks of identical pieces
 //! (`coincide`).
 
-use super::coincide::{carriers, Carrier};
-use crate::geometry::{cross, Aabb, DVec2, Segment};
+use super::coincide::{candidate_pairs, carriers, Carrier};
+use crate::geometry::{cross, DVec2, Segment};
 
 /// One piece of a segment after splitting at crossings.
 #[derive(Clone, Copy, Debug)]
@@ -24,13 +24,6 @@ pub(super) struct Piece {
 
 /// The owner of a piece of an occluder: no surface.
 pub(super) const OCCLUDER: u32 = u32::MAX;
-
-/// Side of the candidate grid at most (cells per axis): about √n cells per axis
-/// below it.
-const MAX_GRID: usize = 2048;
-/// Smallest cell side, relative to the scene's size: a scene of parallel segments has
-/// no extent across them, and a cell of zero size would put every point in one bin.
-const MIN_CELL: f64 = 1e-9;
 
 /// Split every pair of properly crossing segments at their crossing (the same point
 /// for both, so the pieces meet exactly). Touching at an end is not a crossing: the
@@ -79,57 +72,6 @@ pub(super) fn split_at_crossings(raw: &[(Segment, u32, f64)], tol: f64, scale: f
         push(prev, s.b);
     }
     out
-}
-
-/// Pairs of segments that share a cell of a uniform grid, sorted and without repeats:
-/// every crossing pair is among them.
-pub(super) fn candidate_pairs(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<(u32, u32)> {
-    let n = raw.len();
-    let (lo, hi) = raw.iter().fold(
-        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-        |(lo, hi), (s, _, _)| (lo.min(s.a).min(s.b), hi.max(s.a).max(s.b)),
-    );
-    let g = ((n as f64).sqrt().ceil() as usize).clamp(1, MAX_GRID);
-    let size = ((hi - lo) / g as f64).max(DVec2::splat(scale * MIN_CELL));
-    let cell = |p: DVec2| {
-        let c = ((p - lo) / size).floor();
-        (
-            (c.x.max(0.0) as usize).min(g - 1),
-            (c.y.max(0.0) as usize).min(g - 1),
-        )
-    };
-    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); g * g];
-    for (i, (s, _, _)) in raw.iter().enumerate() {
-        let (x0, y0) = cell(s.a.min(s.b));
-        let (x1, y1) = cell(s.a.max(s.b));
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                // Padded: `lo + g · size` can round below the largest coordinate, and
-                // a segment along the scene's top or right edge would fall out of every
-                // cell (and miss the segments lying on it, `coincide`).
-                let bmin = lo + size * DVec2::new(x as f64, y as f64);
-                let pad = DVec2::splat(scale * MIN_CELL);
-                let cb = Aabb {
-                    min: bmin - pad,
-                    max: bmin + size + pad,
-                };
-                if cb.intersects_segment(s) {
-                    bins[y * g + x].push(i as u32);
-                }
-            }
-        }
-    }
-    let mut pairs: Vec<(u32, u32)> = Vec::new();
-    for b in &bins {
-        for x in 0..b.len() {
-            for y in x + 1..b.len() {
-                pairs.push((b[x], b[y]));
-            }
-        }
-    }
-    pairs.sort_unstable();
-    pairs.dedup();
-    pairs
 }
 
 /// Parameters along both segments and the point of a proper crossing (interiors meet

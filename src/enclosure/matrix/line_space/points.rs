@@ -2,7 +2,8 @@
 //! are one point, so that a closed polygon's walls meet at one end of the ρ-order), the
 //! pieces incident to each, and the classes of pieces that lie on one another.
 
-use super::super::pieces::{candidate_pairs, Piece, OCCLUDER};
+use super::super::coincide::candidate_pairs;
+use super::super::pieces::{Piece, OCCLUDER};
 use crate::geometry::{cross, length, DVec2, Segment};
 
 /// No coincident partner: the piece is alone on its stretch of line.
