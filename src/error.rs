@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-/// Non-exhaustive: the `plots` feature adds a variant, and a dependency elsewhere in a
+/// Non-exhaustive: the `plots` feature adds variants, and a dependency elsewhere in a
 /// build may turn it on, so a `match` must not rely on the list being complete.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -52,6 +52,29 @@ pub enum Error {
     /// and what to change).
     #[error(transparent)]
     Exact(#[from] crate::visibility::ExactError),
+
+    /// The matrix of an enclosure refused its options or its scene (the message names
+    /// the option, the surface or the cap).
+    #[error(transparent)]
+    Matrix(#[from] crate::enclosure::matrix::MatrixError),
+
+    /// The radiosity solve refused its inputs or did not converge.
+    #[error(transparent)]
+    Solve(#[from] crate::enclosure::radiosity::SolveError),
+
+    /// The hierarchical radiosity solve refused its inputs, ran out of its memory cap
+    /// or did not converge.
+    #[error(transparent)]
+    Hierarchical(#[from] crate::enclosure::hierarchical::HierarchicalError),
+
+    /// A scene could not be drawn (the message names the option).
+    #[cfg(feature = "plots")]
+    #[error(transparent)]
+    Render(#[from] crate::figures::render::RenderError),
+
+    /// A batch file is malformed; the message carries `FILE:LINE:COLUMN`.
+    #[error(transparent)]
+    Batch(#[from] crate::query::BatchError),
 
     /// Reading or writing a file failed; the message names the file. Check that the
     /// path exists and is readable (or that its folder is writable).

@@ -59,7 +59,7 @@ pub const EXIT_ERROR: i32 = 1;
 pub enum Error {
     /// The library refused the input or failed; its message says where and how to fix it.
     #[error(transparent)]
-    Lib(#[from] penumbra::Error),
+    Lib(penumbra::Error),
     /// The arguments ask for something that cannot be answered as given (a missing
     /// flag, a bad ε, a malformed batch file, ...); the message names the flag or the
     /// place in the file and what to pass instead.
@@ -67,29 +67,14 @@ pub enum Error {
     Request(String),
 }
 
-/// The library's stage errors convert straight into a subcommand's error, as they do
-/// into `penumbra::Error`, so that `?` works on library calls.
-macro_rules! from_library {
-    ($($t:ty),* $(,)?) => {
-        $(impl From<$t> for Error {
-            fn from(e: $t) -> Self {
-                Error::Lib(e.into())
-            }
-        })*
-    };
+/// Every error the library's umbrella error takes converts into a subcommand's error
+/// through it, so that `?` works on any library call and the list of the library's
+/// stages is kept in one place (`penumbra::Error`).
+impl<E: Into<penumbra::Error>> From<E> for Error {
+    fn from(e: E) -> Self {
+        Error::Lib(e.into())
+    }
 }
-from_library!(
-    penumbra::scene::SceneError,
-    penumbra::cache::CacheError,
-    penumbra::bake::BakeError,
-    penumbra::query::QueryError,
-    penumbra::figures::experiment::ExperimentError,
-    penumbra::scene::generate::GenerateError,
-    penumbra::scene::vs2::ImportError,
-    penumbra::visibility::ExactError,
-    penumbra::fs::Error,
-    penumbra::scene::LoadError,
-);
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
