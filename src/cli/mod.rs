@@ -59,7 +59,7 @@ pub const EXIT_ERROR: i32 = 1;
 pub enum Error {
     /// The library refused the input or failed; its message says where and how to fix it.
     #[error(transparent)]
-    Lib(penumbra::Error),
+    Lib(Box<penumbra::Error>),
     /// The arguments ask for something that cannot be answered as given (a missing
     /// flag, a bad ε, a malformed batch file, ...); the message names the flag or the
     /// place in the file and what to pass instead.
@@ -72,7 +72,7 @@ pub enum Error {
 /// stages is kept in one place (`penumbra::Error`).
 impl<E: Into<penumbra::Error>> From<E> for Error {
     fn from(e: E) -> Self {
-        Error::Lib(e.into())
+        Error::Lib(Box::new(e.into()))
     }
 }
 

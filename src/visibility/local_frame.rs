@@ -104,6 +104,33 @@ pub(crate) fn key_integral(ab: DVec2, d0: &KeyDir, d1: &KeyDir) -> f64 {
     2.0 * (d1.tau - d0.tau) * d0.k * d1.k * ab.dot(s) / s.length_squared()
 }
 
+/// The stretches of the sweeps, each cut into `parts` equal windows: each beam panel
+/// cut into [`STRETCHES`] × `parts` (the stretch edges as the sweeps compute them, so
+/// that a window made of whole stretches holds whole stretches of every sweep).
+pub(crate) fn stretches_of(panels: &[(f64, f64)], parts: usize) -> Vec<(f64, f64)> {
+    let parts = parts.max(1);
+    let mut out = Vec::with_capacity(panels.len() * STRETCHES * parts);
+    for &(pa, pb) in panels {
+        let edge = |k: usize| match k {
+            0 => pa,
+            k if k == STRETCHES => pb,
+            k => pa + (pb - pa) * k as f64 / STRETCHES as f64,
+        };
+        for k in 0..STRETCHES {
+            let (a, b) = (edge(k), edge(k + 1));
+            let cut = |j: usize| match j {
+                0 => a,
+                j if j == parts => b,
+                j => a + (b - a) * j as f64 / parts as f64,
+            };
+            for j in 0..parts {
+                out.push((cut(j), cut(j + 1)));
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,31 +187,4 @@ mod tests {
         assert_eq!(next_swap_key(DVec2::new(1.0, 1.0), 0.0, 0.2), None);
         assert_eq!(next_swap_key(DVec2::ZERO, 0.0, 0.2), None);
     }
-}
-
-/// The stretches of the sweeps, each cut into `parts` equal windows: each beam panel
-/// cut into [`STRETCHES`] × `parts` (the stretch edges as the sweeps compute them, so
-/// that a window made of whole stretches holds whole stretches of every sweep).
-pub(crate) fn stretches_of(panels: &[(f64, f64)], parts: usize) -> Vec<(f64, f64)> {
-    let parts = parts.max(1);
-    let mut out = Vec::with_capacity(panels.len() * STRETCHES * parts);
-    for &(pa, pb) in panels {
-        let edge = |k: usize| match k {
-            0 => pa,
-            k if k == STRETCHES => pb,
-            k => pa + (pb - pa) * k as f64 / STRETCHES as f64,
-        };
-        for k in 0..STRETCHES {
-            let (a, b) = (edge(k), edge(k + 1));
-            let cut = |j: usize| match j {
-                0 => a,
-                j if j == parts => b,
-                j => a + (b - a) * j as f64 / parts as f64,
-            };
-            for j in 0..parts {
-                out.push((cut(j), cut(j + 1)));
-            }
-        }
-    }
-    out
 }

@@ -675,7 +675,7 @@ fn cli_bake_writes_the_cache_and_reports() {
     assert!(out.contains(&format!("({} bytes)", bytes.len())), "{out}");
     // stderr is not a terminal here: no progress bar.
     assert!(err.is_empty(), "{err}");
-    let sc = penumbra::Scene::load(&dir.join("cloud.txt")).unwrap();
+    let sc = penumbra::Scene::load(dir.join("cloud.txt")).unwrap();
     let p = BakeParams {
         n_theta: 16,
         r1_scales: 3,

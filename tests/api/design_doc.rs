@@ -225,7 +225,10 @@ fn code_only(code: &str) -> String {
                     i += 1;
                 }
             }
-        } else if c[i] == 'r' && (at(&c, i + 1) == '"' || at(&c, i + 1) == '#') && !(i > 0 && ident(c[i - 1])) {
+        } else if c[i] == 'r'
+            && (at(&c, i + 1) == '"' || at(&c, i + 1) == '#')
+            && !(i > 0 && ident(c[i - 1]))
+        {
             let mut hashes = 0;
             while at(&c, i + 1 + hashes) == '#' {
                 hashes += 1;

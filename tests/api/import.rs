@@ -495,7 +495,7 @@ fn load_any_reads_both_kinds_by_extension_or_content() {
     let dir = temp_dir("load-any");
     let vs2 = std::fs::read(vs2_path("box.vs2")).unwrap();
     let (text, want) = convert(&vs2, "x").unwrap();
-    let by_ext = Scene::load(&vs2_path("box.vs2")).unwrap();
+    let by_ext = Scene::load(vs2_path("box.vs2")).unwrap();
     assert_eq!(
         (&by_ext.segments, &by_ext.surfaces),
         (&want.segments, &want.surfaces)
