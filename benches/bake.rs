@@ -12,7 +12,7 @@
 //!     /usr/bin/time -v cargo run --release --example bake_big -- 1000000
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use penumbra::bake::{self, BakeParams, BakePlan};
+use penumbra::bake::{BakeParams, BakePlan};
 use penumbra::scene::Scene;
 use std::time::Duration;
 
@@ -25,7 +25,7 @@ fn bake_sizes(c: &mut Criterion) {
         let scene = Scene::from_segments(penumbra::scene::generate::random_cloud(n, 1));
         let params = BakeParams::default();
         g.bench_with_input(BenchmarkId::new("random_cloud", n), &scene, |b, s| {
-            b.iter(|| bake::bake(s, &params).expect("valid scene"))
+            b.iter(|| s.bake(&params).expect("valid scene"))
         });
     }
     g.finish();
@@ -44,7 +44,8 @@ fn streamed(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("random_cloud", n), &scene, |b, s| {
             b.iter(|| {
                 let plan = BakePlan::new(s, &params).expect("valid scene");
-                penumbra::cache::write_plan(&path, &plan, &|_, _| {}).expect("write")
+                plan.write(&path, penumbra::Progress::default())
+                    .expect("write")
             })
         });
     }

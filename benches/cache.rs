@@ -11,7 +11,7 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput};
 use penumbra::bake::{BakeParams, BakePlan, MAX_N_THETA};
-use penumbra::cache::{self, Cache};
+use penumbra::cache::Cache;
 use penumbra::scene::generate::random_cloud;
 use penumbra::scene::Scene;
 use std::hint::black_box;
@@ -66,7 +66,8 @@ fn make_files() -> Files {
         let t = Instant::now();
         let plan = plan_for(mb);
         let path = files.dir.join(format!("cloud-{mb}MB.pbc"));
-        cache::write_plan(&path, &plan, &|_, _| {}).expect("bake the bench cache");
+        plan.write(&path, penumbra::Progress::default())
+            .expect("bake the bench cache");
         let len = std::fs::metadata(&path).unwrap().len();
         let c = Cache::open(&path).unwrap();
         eprintln!(

@@ -25,9 +25,9 @@
 //! timings of one run of this bench.
 
 use criterion::{BenchmarkId, Criterion as Bench};
-use penumbra::bake::{self, BakeParams};
-use penumbra::cache::{self, AlignedBytes, Cache};
-use penumbra::query::{self, Answer, Criterion, QueryOptions, Request};
+use penumbra::bake::BakeParams;
+use penumbra::cache::{AlignedBytes, Cache};
+use penumbra::query::{Answer, Criterion, QueryOptions, Request};
 use penumbra::scene::generate::Rng;
 use penumbra::scene::generate::{random_cloud, validation_scene, VALIDATION_S1, VALIDATION_S2};
 use penumbra::scene::{Scene, SceneSegment};
@@ -51,10 +51,12 @@ struct Setup {
 }
 
 fn setup(name: &str, segments: Vec<SceneSegment>, s1: Segment, s2: Segment, batch: usize) -> Setup {
-    let baked = bake::bake(&Scene::from_segments(segments), &BakeParams::default()).expect("bake");
+    let baked = Scene::from_segments(segments)
+        .bake(&BakeParams::default())
+        .expect("bake");
     Setup {
         name: name.to_string(),
-        cache: Cache::from_bytes(cache::to_aligned_bytes(&baked)).expect("open"),
+        cache: Cache::from_bytes(baked.to_aligned_bytes()).expect("open"),
         s1,
         s2,
         batch,
@@ -62,17 +64,17 @@ fn setup(name: &str, segments: Vec<SceneSegment>, s1: Segment, s2: Segment, batc
 }
 
 fn ff(s: &Setup, eps: f64, criterion: Criterion) -> Answer {
-    query::query(
-        &s.cache,
-        &s.s1,
-        &s.s2,
-        &QueryOptions {
-            eps,
-            criterion,
-            target: None,
-        },
-    )
-    .expect("query")
+    s.cache
+        .query(
+            &s.s1,
+            &s.s2,
+            &QueryOptions {
+                eps,
+                criterion,
+                target: None,
+            },
+        )
+        .expect("query")
 }
 
 /// Fastest of up to 3 runs, stopping once a second has been spent, and the last
@@ -212,7 +214,16 @@ fn plain_batch(s: &Setup) {
             .build()
             .expect("pool");
         let (t, answers) = plain_time(|| {
-            pool.install(|| query::query_batch(&s.cache, &requests, Criterion::Paper, false))
+            pool.install(|| {
+                s.cache.query_batch(
+                    &requests,
+                    &penumbra::query::BatchOptions {
+                        criterion: Criterion::Paper,
+                        method: penumbra::query::BatchMethod::Tables,
+                        ..Default::default()
+                    },
+                )
+            })
         });
         let nonzero = answers
             .iter()
@@ -298,7 +309,9 @@ fn main() {
         setup("cloud4000", random_cloud(4000, 1), CLOUD_S1, CLOUD_S2, 64),
     ];
     let t = Instant::now();
-    let exact = query::query_exact(&scenes[0].cache, &scenes[0].s1, &scenes[0].s2).expect("exact");
+    let exact = (scenes[0].cache)
+        .query_exact(&scenes[0].s1, &scenes[0].s2)
+        .expect("exact");
     println!(
         "plain validation: query_exact F = {:.10}, {:.3} s",
         exact.form_factor,

@@ -7,9 +7,9 @@
 //! the enclosure job); this bench keeps the per-query times under criterion.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
-use penumbra::query::{query, query_exact, QueryOptions, Target};
+use penumbra::bake::BakeParams;
+use penumbra::cache::{AlignedBytes, Cache};
+use penumbra::query::{QueryOptions, Target};
 use penumbra::scene::generate;
 use penumbra::scene::Scene;
 use penumbra::Segment;
@@ -17,9 +17,9 @@ use std::hint::black_box;
 
 fn setup(b: generate::Bundled) -> (Cache<AlignedBytes>, Segment, Segment) {
     let scene = Scene::from_segments(b.segments.clone());
-    let baked = bake(&scene, &BakeParams::default()).expect("bake");
+    let baked = scene.bake(&BakeParams::default()).expect("bake");
     (
-        Cache::from_bytes(to_aligned_bytes(&baked)).expect("open"),
+        Cache::from_bytes(baked.to_aligned_bytes()).expect("open"),
         b.s1.expect("s1"),
         b.s2.expect("s2"),
     )
@@ -71,14 +71,20 @@ fn bench(c: &mut Criterion) {
             g.bench_function(format!("{name}_{label}"), |b| {
                 b.iter(|| {
                     pool.install(|| {
-                        query(&cache, black_box(&s1), black_box(&s2), o).expect("query")
+                        cache
+                            .query(black_box(&s1), black_box(&s2), o)
+                            .expect("query")
                     })
                 })
             });
         }
         g.bench_function(format!("{name}_exact"), |b| {
             b.iter(|| {
-                pool.install(|| query_exact(&cache, black_box(&s1), black_box(&s2)).expect("exact"))
+                pool.install(|| {
+                    cache
+                        .query_exact(black_box(&s1), black_box(&s2))
+                        .expect("exact")
+                })
             })
         });
     }

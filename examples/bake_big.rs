@@ -12,7 +12,7 @@
 //! first (`penumbra::bake::bake`) and then writes it with `penumbra::cache::write` if
 //! `--write` is given: the way every bake went before streaming, for comparison.
 
-use penumbra::bake::{self, BakeParams, BakePlan};
+use penumbra::bake::{BakeParams, BakePlan};
 use penumbra::scene::Scene;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -68,7 +68,7 @@ fn main() {
     }
     let t1 = Instant::now();
     if in_memory {
-        let baked = bake::bake(&scene, &params).unwrap_or_else(|e| fail(e));
+        let baked = scene.bake(&params).unwrap_or_else(|e| fail(e));
         let h = &baked.hierarchy;
         println!(
             "bake in memory: {:.2} s on {} threads; {} levels, {} internal clusters, {} leaves",
@@ -87,7 +87,7 @@ fn main() {
         println!("peak memory after bake: VmHWM {}", vm_hwm());
         if let Some(path) = write {
             let t2 = Instant::now();
-            penumbra::cache::write(&path, &baked).unwrap_or_else(|e| fail(e));
+            baked.write(&path).unwrap_or_else(|e| fail(e));
             let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
             println!(
                 "write: {} ({size} bytes) in {:.2} s, VmHWM {}",
@@ -107,7 +107,8 @@ fn main() {
             true,
         ),
     };
-    penumbra::cache::write_plan(&path, &plan, &|_, _| {}).unwrap_or_else(|e| fail(e));
+    plan.write(&path, penumbra::Progress::default())
+        .unwrap_or_else(|e| fail(e));
     let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
     let h = &plan.hierarchy;
     println!(

@@ -11,9 +11,9 @@
 //! of it its error estimate took (`Answer::estimate_s`). The machine is shared: each time is the fastest of
 //! `PENUMBRA_RUNS` runs (3); read ratios measured in one run, and the absolute figures
 //! as a record.
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, Cache};
-use penumbra::query::{self, query, query_exact, QueryOptions, Request, Target};
+use penumbra::bake::BakeParams;
+use penumbra::cache::Cache;
+use penumbra::query::{self, QueryOptions, Request, Target};
 use penumbra::scene::generate;
 use penumbra::scene::Scene;
 use std::time::Instant;
@@ -87,13 +87,15 @@ fn main() {
         let b = &c.b;
         let (s1, s2) = (b.s1.expect("s1"), b.s2.expect("s2"));
         let scene = Scene::from_segments(b.segments.clone());
-        let cache = Cache::from_bytes(to_aligned_bytes(
-            &bake(&scene, &BakeParams::default()).expect("bake"),
-        ))
+        let cache = Cache::from_bytes(
+            scene
+                .bake(&BakeParams::default())
+                .expect("bake")
+                .to_aligned_bytes(),
+        )
         .expect("open");
         let ex = best_of(runs, || {
-            one.install(|| query_exact(&cache, &s1, &s2))
-                .expect("exact")
+            one.install(|| cache.query_exact(&s1, &s2)).expect("exact")
         });
         let f = ex.form_factor;
         let mut row = format!("| {} | {:.1} ms (F = {f:.8}) |", c.name, 1e3 * ex.time_s);
@@ -112,7 +114,7 @@ fn main() {
                 ..QueryOptions::default()
             };
             let a = best_of(runs, || {
-                one.install(|| query(&cache, &s1, &s2, &o)).expect("query")
+                one.install(|| cache.query(&s1, &s2, &o)).expect("query")
             });
             if target.is_some() {
                 worst = worst.max(a.time_s / ex.time_s);
@@ -136,9 +138,12 @@ fn main() {
     let e = generate::enclosure_bundled(40, 1000, 1).expect("enclosure");
     let walls = generate::enclosure_walls(40);
     let scene = Scene::from_segments(e.segments.clone());
-    let cache = Cache::from_bytes(to_aligned_bytes(
-        &bake(&scene, &BakeParams::default()).expect("bake"),
-    ))
+    let cache = Cache::from_bytes(
+        scene
+            .bake(&BakeParams::default())
+            .expect("bake")
+            .to_aligned_bytes(),
+    )
     .expect("open");
     let pairs: Vec<(usize, usize)> = (0..40)
         .flat_map(|i| (0..40).filter(move |&j| j != i).map(move |j| (i, j)))
@@ -147,7 +152,8 @@ fn main() {
     let exact: Vec<f64> = pairs
         .iter()
         .map(|&(i, j)| {
-            query_exact(&cache, &walls[i], &walls[j])
+            cache
+                .query_exact(&walls[i], &walls[j])
                 .expect("exact")
                 .form_factor
         })
@@ -170,7 +176,14 @@ fn main() {
             })
             .collect();
         let t = Instant::now();
-        let ans = query::query_batch(&cache, &reqs, query::Criterion::Paper, false);
+        let ans = cache.query_batch(
+            &reqs,
+            &penumbra::query::BatchOptions {
+                criterion: query::Criterion::Paper,
+                method: penumbra::query::BatchMethod::Tables,
+                ..Default::default()
+            },
+        );
         let wall = t.elapsed().as_secs_f64();
         let mut errs: Vec<f64> = ans
             .iter()

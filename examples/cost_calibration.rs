@@ -12,9 +12,9 @@
 //! near 1 the query's choices are the ones the machine would make; above 1 the exact
 //! answer is dearer than the model thinks (the query measures less than it could),
 //! below 1 cheaper (it measures more than it should).
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, Cache};
-use penumbra::query::{predict_cost, query, query_exact, QueryOptions};
+use penumbra::bake::BakeParams;
+use penumbra::cache::Cache;
+use penumbra::query::QueryOptions;
 use penumbra::scene::generate;
 use penumbra::scene::Scene;
 
@@ -62,17 +62,20 @@ fn main() {
     for (name, b) in &cases {
         let (s1, s2) = (b.s1.expect("s1"), b.s2.expect("s2"));
         let scene = Scene::from_segments(b.segments.clone());
-        let cache = Cache::from_bytes(to_aligned_bytes(
-            &bake(&scene, &BakeParams::default()).expect("bake"),
-        ))
+        let cache = Cache::from_bytes(
+            scene
+                .bake(&BakeParams::default())
+                .expect("bake")
+                .to_aligned_bytes(),
+        )
         .expect("open");
-        let Some(p) = predict_cost(&cache, &s1, &s2).expect("prediction") else {
+        let Some(p) = cache.predict_cost(&s1, &s2).expect("prediction") else {
             println!("| {name} | nothing in the hull | | | | | | |");
             continue;
         };
         let exact = (0..runs)
             .map(|_| {
-                one.install(|| query_exact(&cache, &s1, &s2))
+                one.install(|| cache.query_exact(&s1, &s2))
                     .expect("exact")
                     .time_s
             })
@@ -83,7 +86,7 @@ fn main() {
         };
         let dir = (0..runs)
             .filter_map(|_| {
-                let a = one.install(|| query(&cache, &s1, &s2, &eps)).expect("eps");
+                let a = one.install(|| cache.query(&s1, &s2, &eps)).expect("eps");
                 (a.samples > 0).then(|| a.estimate_s / a.samples as f64)
             })
             .fold(f64::INFINITY, f64::min);

@@ -10,10 +10,10 @@
 //! true error) and the distribution of estimate / true; over the target queries, how
 //! often the true error met the target. An answer within 1e-12·F of the exact value
 //! (+ 1e-15) counts as held (rounding), and is left out of the ratios.
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, Cache};
+use penumbra::bake::BakeParams;
+use penumbra::cache::Cache;
 use penumbra::geometry::{DVec2, Segment};
-use penumbra::query::{query, Criterion, QueryOptions, Target};
+use penumbra::query::{Criterion, QueryOptions, Target};
 use penumbra::scene::generate;
 use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
@@ -146,8 +146,8 @@ fn main() {
     let mut all: Vec<Obs> = Vec::new();
     for case in cases(per_kind) {
         let scene = Scene::from_segments(case.segments.clone());
-        let baked = bake(&scene, &BakeParams::default()).expect("bake");
-        let cache = Cache::from_bytes(to_aligned_bytes(&baked)).expect("open");
+        let baked = scene.bake(&BakeParams::default()).expect("bake");
+        let cache = Cache::from_bytes(baked.to_aligned_bytes()).expect("open");
         let obs: Vec<Vec<Obs>> = case
             .pairs
             .par_iter()
@@ -169,7 +169,7 @@ fn main() {
                     });
                 }
                 for o in opts {
-                    let a = query(&cache, &s1, &s2, &o).expect("query");
+                    let a = cache.query(&s1, &s2, &o).expect("query");
                     v.push(Obs {
                         kind: case.kind,
                         target: o.target.map(|t| t.value() * f),

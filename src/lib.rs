@@ -13,7 +13,7 @@
 //!
 //! - a [`Scene`]: [`scene::load`] reads a scene file, [`Scene::from_segments`] takes
 //!   segments built in memory;
-//! - [`bake()`] with [`BakeParams`] gives a [`Baked`], and [`cache::write`] writes it
+//! - [`Scene::bake`] with [`BakeParams`] gives a [`Baked`], and [`Baked::write`] writes it
 //!   to a file, atomically (a temporary file renamed over the target, so a reader never
 //!   sees half a file) and deterministically (same scene and parameters, same bytes);
 //! - [`Cache::open`] maps a cache file and checks its structure (in time independent of
@@ -45,9 +45,9 @@
 //! let scene = Scene::from_segments(occluders);
 //!
 //! // Bake once, write the cache, open it (the scene is no longer needed).
-//! let baked = penumbra::bake(&scene, &BakeParams::default())?;
+//! let baked = scene.bake(&BakeParams::default())?;
 //! let path = std::env::temp_dir().join(format!("penumbra-doc-{}.pbc", std::process::id()));
-//! penumbra::cache::write(&path, &baked)?;
+//! baked.write(&path)?;
 //! let cache = Cache::open(&path)?;
 //!
 //! // ε = 0 (the default options): nothing approximated, the exact form factor.
@@ -72,7 +72,7 @@
 //!
 //! [`Cache::open`] maps the file instead of reading it. The map assumes that the file
 //! does not change while the [`Cache`] lives. penumbra itself never changes a cache in
-//! place ([`cache::write`] renames a new file over the old one, and an open `Cache`
+//! place ([`Baked::write`] renames a new file over the old one, and an open `Cache`
 //! keeps the old content), but another program that truncates or overwrites the file
 //! in place (`cp other.pbc c.pbc`) can make the next read of the map kill the process
 //! with SIGBUS (the `penumbra` binary catches it to print an `error:` line first; a
@@ -85,7 +85,7 @@
 //! - `cli` (default): the `penumbra` binary and the crates only it needs (clap, and
 //!   indicatif for its progress bars), plus `plots` and `json`. Depend on penumbra with
 //!   `default-features = false` to leave them out; the library reports progress through
-//!   callbacks ([`bake::bake_with_progress`], [`enclosure::matrix::compute_with_progress`])
+//!   callbacks ([`Progress`], in [`bake::BakePlan`] and the options of the long computations)
 //!   and draws nothing itself.
 //! - `plots` (part of `cli`): the module `figures` (the paper's ε experiment and
 //!   `render`), whose SVG figures are drawn with plotters.
@@ -105,39 +105,17 @@ mod error;
 pub mod figures;
 pub mod fs;
 pub mod geometry;
+mod progress;
 pub mod query;
 mod rng;
 pub mod scene;
 pub mod visibility;
 
-pub use bake::{bake, BakeParams, Baked};
+pub use bake::{BakeParams, Baked};
 pub use cache::{Cache, CacheError};
 pub use error::{Error, Result};
 pub use geometry::{Aabb, DVec2, Segment};
-pub use query::{Answer, Criterion, QueryError, QueryOptions};
-pub use scene::{Scene, SceneSegment};
-
-// The query methods live here rather than in `cache` (which only reads the file) or in
-// `query` (the algorithm), so that the front door is one place.
-impl<D: AsRef<[u8]>> Cache<D> {
-    /// The form factor F(S1 → S2) at the threshold and criterion of `opts`, from this
-    /// cache alone: see [`query::query`]. `opts.eps = 0` gives the exact value.
-    pub fn query(
-        &self,
-        s1: &Segment,
-        s2: &Segment,
-        opts: &QueryOptions,
-    ) -> std::result::Result<Answer, QueryError> {
-        query::query(self, s1, s2, opts)
-    }
-
-    /// The exact form factor F(S1 → S2) with every segment of the cache as an occluder,
-    /// ignoring the tables: see [`query::query_exact`].
-    pub fn query_exact(
-        &self,
-        s1: &Segment,
-        s2: &Segment,
-    ) -> std::result::Result<Answer, QueryError> {
-        query::query_exact(self, s1, s2)
-    }
-}
+pub use progress::Progress;
+pub use query::{Answer, Criterion, QueryError, QueryOptions, Request, StopReason, Target};
+pub use scene::{Scene, SceneSegment, Surface};
+pub use visibility::form_factor;

@@ -7,7 +7,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use penumbra::cache::format::{rehash, NodeRecord};
-use penumbra::cache::{to_bytes, AlignedBytes, Cache, FORMAT_MAJOR, FORMAT_MINOR};
+use penumbra::cache::{AlignedBytes, Cache, FORMAT_MAJOR, FORMAT_MINOR};
 
 fn exercise(bytes: &AlignedBytes) {
     let Ok(c) = Cache::from_bytes(bytes) else { return };
@@ -34,7 +34,7 @@ fn exercise(bytes: &AlignedBytes) {
         // A verified file of this version is canonical.
         let baked = baked.expect("verify passed but to_baked failed");
         if c.version() == (FORMAT_MAJOR, FORMAT_MINOR) {
-            assert_eq!(to_bytes(&baked), bytes.as_ref());
+            assert_eq!(baked.to_bytes(), bytes.as_ref());
         }
     }
 }

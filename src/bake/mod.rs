@@ -78,9 +78,9 @@
 //!
 //! The first pass leaves `n_theta × rows × (3 + 2^k)` `f32` (τ̄, the two R2 and the
 //! filtered row per cluster and θ), more than the tables themselves, and the second
-//! pass cannot finish a row before every θ of it is known. [`bake`] keeps both in
+//! pass cannot finish a row before every θ of it is known. [`Scene::bake`] keeps both in
 //! memory (a 10^6-segment cloud: 500 MB of per-θ results and 410 MB of tables, 1.1 GB
-//! peak). A [`BakePlan`] run by [`crate::cache::write_plan`] instead puts the per-θ
+//! peak). A [`BakePlan`] run by [`BakePlan::write`] instead puts the per-θ
 //! results in the cache's own temporary file, past its end, and streams the finished
 //! rows into the tables section a block at a time, in row order, so that the bake holds
 //! the scene, the hierarchy, one θ pass per thread and one block of rows (the same
@@ -130,17 +130,17 @@ pub struct Baked {
     pub tables: Vec<f32>,
 }
 
-/// Bake `scene` with `params`: see the module docs.
-pub fn bake(scene: &Scene, params: &BakeParams) -> Result<Baked, BakeError> {
-    bake_with_progress(scene, params, &|_, _| {})
+impl Scene {
+    /// Bake the scene with `params` (see the module docs): its cluster hierarchy and
+    /// θ-tables, in memory, ready to be written ([`Baked::write`]). The same scene and
+    /// parameters give the same bake on any number of threads. [`BakePlan`] bakes with
+    /// progress, or streams a large scene's cache to its file.
+    pub fn bake(&self, params: &BakeParams) -> Result<Baked, BakeError> {
+        bake(self, params)
+    }
 }
 
-/// [`bake`], calling `progress(done, total)` now and then from worker threads (work
-/// units: one per θ sample of the first pass, then one per table row of the second).
-pub fn bake_with_progress(
-    scene: &Scene,
-    params: &BakeParams,
-    progress: &(dyn Fn(u64, u64) + Sync),
-) -> Result<Baked, BakeError> {
-    BakePlan::new(scene, params)?.bake_in_memory(progress)
+/// [`Scene::bake`].
+pub(crate) fn bake(scene: &Scene, params: &BakeParams) -> Result<Baked, BakeError> {
+    BakePlan::new(scene, params)?.bake_in_memory(&|_, _| {})
 }

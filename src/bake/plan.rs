@@ -241,7 +241,15 @@ impl BakePlan {
         Ok(())
     }
 
-    /// Both passes in memory: the [`Baked`] value with all its tables.
+    /// Both passes in memory: the [`Baked`] value with all its tables, `progress`
+    /// hearing one unit per θ sample of the first pass, then one per table row of the
+    /// second ([`Scene::bake`] without progress; [`BakePlan::write`] streams the cache
+    /// to its file instead).
+    pub fn bake(self, progress: crate::Progress) -> Result<Baked, BakeError> {
+        self.bake_in_memory(&|done, total| progress.report(done, total))
+    }
+
+    /// [`BakePlan::bake`] with the callback itself.
     pub(crate) fn bake_in_memory(
         self,
         progress: &(dyn Fn(u64, u64) + Sync),

@@ -3,7 +3,9 @@
 //! A cache holds everything a query needs (hierarchy, boxes, leaf segments, θ-tables)
 //! in fixed-size little-endian records that are used in place from a memory map:
 //!
-//! - [`write()`] / [`to_bytes`]: deterministic bytes, atomic replace on disk;
+//! - [`Baked::write`](crate::Baked::write) / [`Baked::to_bytes`](crate::Baked::to_bytes)
+//!   (and [`BakePlan::write`](crate::bake::BakePlan::write), which streams a large
+//!   bake): deterministic bytes, atomic replace on disk;
 //! - [`Cache::from_bytes`] / [`Cache::open`]: checks the structure in time independent
 //!   of the file's size; the accessors ([`Cache::node`], [`Cache::segments`],
 //!   [`Cache::table`]) check every index they follow, so a hostile file gives an
@@ -32,4 +34,3 @@ pub use format::{
     FORMAT_MINOR, NO_ROW,
 };
 pub use reader::{Cache, SectionInfo};
-pub use writer::{check_baked, to_aligned_bytes, to_bytes, write, write_plan};

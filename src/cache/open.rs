@@ -53,13 +53,6 @@ impl Cache<memmap2::Mmap> {
         let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| CacheError::io(path, e))?;
         Cache::from_bytes(map).map_err(|e| e.in_file(path))
     }
-
-    /// The former name of [`Cache::open`], kept so that code written against it still
-    /// builds.
-    #[deprecated(note = "renamed to `Cache::open`; `Cache::from_bytes` takes bytes")]
-    pub fn open_file(path: impl AsRef<Path>) -> Result<Self, CacheError> {
-        Cache::open(path)
-    }
 }
 
 impl<D: AsRef<[u8]>> Cache<D> {

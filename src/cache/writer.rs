@@ -13,6 +13,7 @@ use super::reader::Cache;
 use crate::bake::hierarchy::Hierarchy;
 use crate::bake::{BakeParams, BakePlan, Baked};
 use crate::fs::AtomicFile;
+use crate::progress::Progress;
 
 /// The stored record of hierarchy node `n` (both writers use it, so their bytes agree);
 /// a node without a table row gets [`NO_ROW`].
@@ -116,9 +117,9 @@ fn layout_of(
 ///
 /// Deterministic: the bytes depend only on `baked` (no time, host, path or thread
 /// count). A `Baked` that breaks the format's invariants is encoded as faithfully as
-/// the format allows and then fails [`Cache::verify`]; [`check_baked`] says why, and
-/// [`write()`] refuses it.
-pub fn to_aligned_bytes(baked: &Baked) -> AlignedBytes {
+/// the format allows and then fails [`Cache::verify`], which says why; [`Baked::write`]
+/// refuses it.
+pub(crate) fn to_aligned_bytes(baked: &Baked) -> AlignedBytes {
     let (header, header_bytes, file_len) = layout(baked);
     let mut out = AlignedBytes::zeroed(file_len as usize);
     let buf = out.as_mut_slice();
@@ -155,17 +156,9 @@ pub fn to_aligned_bytes(baked: &Baked) -> AlignedBytes {
     out
 }
 
-/// [`to_aligned_bytes`] as a plain vector (one more copy).
-pub fn to_bytes(baked: &Baked) -> Vec<u8> {
+/// [`Baked::to_aligned_bytes`] as a plain vector (one more copy).
+pub(crate) fn to_bytes(baked: &Baked) -> Vec<u8> {
     to_aligned_bytes(baked).as_ref().to_vec()
-}
-
-/// Whether `baked` can be written: its vectors agree in length, and its cache passes
-/// the structural checks of [`Cache::verify`].
-pub fn check_baked(baked: &Baked) -> Result<(), CacheError> {
-    check_shape(baked).map_err(|e| CacheError::InvalidBaked(Box::new(e)))?;
-    let bytes = to_aligned_bytes(baked);
-    check_bytes(&bytes)
 }
 
 fn check_shape(baked: &Baked) -> Result<(), CacheError> {
@@ -210,17 +203,16 @@ fn check_bytes(bytes: &AlignedBytes) -> Result<(), CacheError> {
     cache.verify_structure().map_err(wrap)
 }
 
-/// Write the cache of `baked` to `path`, atomically: readers see the old file or the
-/// new one, never a part. Creates the parent folder if missing. Refuses a `Baked` that
-/// [`check_baked`] rejects, so a file written here always passes `verify`.
-pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
+/// [`Baked::write`]: refuses a `Baked` whose vectors disagree in length or whose cache
+/// fails the structural checks of `verify`, so a file written here always passes it.
+pub(crate) fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
     check_shape(baked).map_err(|e| CacheError::InvalidBaked(Box::new(e)))?;
     let bytes = to_aligned_bytes(baked);
     check_bytes(&bytes)?;
     Ok(crate::fs::write_atomic(path, bytes.as_ref())?)
 }
 
-/// Run `plan` and stream its cache to `path`, atomically (same rules as [`write()`]),
+/// Run `plan` and stream its cache to `path`, atomically (same rules as [`Baked::write`]),
 /// without ever holding the file or the tables in memory: the prefix (with a zero
 /// hash), the header, the nodes and the segments are written first, then the table
 /// rows as the bake finishes them, each block hashed as it goes out; the hash is
@@ -228,12 +220,12 @@ pub fn write(path: &Path, baked: &Baked) -> Result<(), CacheError> {
 /// the same temporary file past the cache's end (see the bake's table store) and
 /// cut off before the rename, so the folder needs free space for about twice the cache
 /// while the bake runs ([`BakePlan::store_bytes`] past the cache's size). The bytes are
-/// those of [`to_bytes`] of the in-memory bake of the same plan.
+/// those of [`Baked::to_bytes`] of the in-memory bake of the same plan.
 ///
-/// Refuses, like [`write()`], a bake that would not pass `verify`: the nodes and segments
+/// Refuses, like [`Baked::write`], a bake that would not pass `verify`: the nodes and segments
 /// are checked before the temporary file is created, every table value on its way out
 /// (C-TABLES); a non-finite one aborts the write with the previous file untouched.
-pub fn write_plan(
+pub(crate) fn write_plan(
     path: &Path,
     plan: &BakePlan,
     progress: &(dyn Fn(u64, u64) + Sync),
@@ -502,4 +494,50 @@ fn emit_head<W: Write>(
     }
     out.put(&buf)?;
     out.pad_to(header.sections[2].offset)
+}
+
+impl Baked {
+    /// Write its cache file to `path`, atomically: readers see the old file or the new
+    /// one, never a part. Creates the parent folder if missing. Refuses a `Baked` that
+    /// breaks the format's invariants (a file written here always passes
+    /// [`Cache::verify`]), and a `path` that is not a regular file (a device, a FIFO, a
+    /// directory: [`crate::fs::Error::NotRegularFile`]).
+    ///
+    /// Deterministic: the bytes depend only on the bake (no time, host, path or thread
+    /// count).
+    pub fn write(&self, path: impl AsRef<Path>) -> Result<(), CacheError> {
+        write(path.as_ref(), self)
+    }
+
+    /// Its cache file, in an aligned buffer that [`Cache::from_bytes`] accepts as is (the
+    /// bytes [`Baked::write`] writes).
+    pub fn to_aligned_bytes(&self) -> AlignedBytes {
+        to_aligned_bytes(self)
+    }
+
+    /// [`Baked::to_aligned_bytes`] as a plain vector (one more copy).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        to_bytes(self)
+    }
+}
+
+impl BakePlan {
+    /// Run the plan and stream its cache to `path`, atomically (as [`Baked::write`]),
+    /// without ever holding the file or the tables in memory: the nodes and segments
+    /// are written first, then the table rows as the bake finishes them, each block
+    /// hashed as it goes out, the hash patched in last. The per-θ results of the bake's
+    /// first pass are kept in the same temporary file past the cache's end and cut off
+    /// before the rename, so the folder needs free space for about twice the cache while
+    /// the bake runs ([`BakePlan::store_bytes`] past the cache's size). The bytes are
+    /// those of the in-memory bake of the same plan.
+    ///
+    /// `progress` hears one unit per θ sample of the first pass, then one per table row
+    /// of the second. A bake that would not pass `verify` is refused: the nodes and
+    /// segments before the temporary file is created, every table value on its way out
+    /// (a non-finite one aborts the write, the previous file untouched).
+    pub fn write(&self, path: impl AsRef<Path>, progress: Progress) -> Result<(), CacheError> {
+        write_plan(path.as_ref(), self, &|done, total| {
+            progress.report(done, total)
+        })
+    }
 }

@@ -135,7 +135,10 @@ pub fn run(args: Args) -> super::Result<()> {
     let plan = bake::BakePlan::new(&scene, &params)?;
     drop(scene);
     let bar = Bar::new("baking {bar:40} {percent:>3}% {elapsed} (eta {eta})");
-    let written = penumbra::cache::write_plan(&out, &plan, &|done, total| bar.set(done, total));
+    let written = plan.write(
+        &out,
+        penumbra::Progress::new(&|done, total| bar.set(done, total)),
+    );
     bar.finish();
     written?;
     let total_time = start.elapsed();

@@ -78,6 +78,25 @@ impl<E: Into<penumbra::Error>> From<E> for Error {
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// `--criterion`: the library's [`penumbra::Criterion`], with the command line's help for
+/// each value (shorter than the library's documentation).
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum CriterionArg {
+    /// The paper's Γ = 2 δθ √δρ / rmin · T(α, β, θ12) · (R1 + R2)
+    Paper,
+    /// The line-space bound δθ √δρ (R1 + R2) / |S1|
+    Bound,
+}
+
+impl From<CriterionArg> for penumbra::Criterion {
+    fn from(c: CriterionArg) -> Self {
+        match c {
+            CriterionArg::Paper => penumbra::Criterion::Paper,
+            CriterionArg::Bound => penumbra::Criterion::Bound,
+        }
+    }
+}
+
 /// Whether the process started with its standard output closed (`>&-`): Rust's runtime
 /// then puts /dev/null on it before `main`, and everything printed would be lost with
 /// exit status 0. Only a function run before the runtime can tell, so it is recorded

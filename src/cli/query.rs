@@ -63,7 +63,7 @@ pub struct Args {
     pub exact: bool,
     /// Refinement criterion of --eps (refused with --max-error, --max-rel-error, --exact).
     #[arg(long, value_enum, default_value = "paper", conflicts_with_all = ["max_error", "max_rel_error", "exact"])]
-    pub criterion: Criterion,
+    pub criterion: super::CriterionArg,
     /// File of requests, one a line (see above).
     #[arg(long, value_name = "FILE")]
     pub batch: Option<PathBuf>,
@@ -137,7 +137,7 @@ pub fn run(args: Args) -> super::Result<()> {
     check_positive("max-error", args.max_error)?;
     check_positive("max-rel-error", args.max_rel_error)?;
     let cache = penumbra::cache::Cache::open(&args.cache)?;
-    let criterion = args.criterion;
+    let criterion: Criterion = args.criterion.into();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let io_err = super::paths::stdout_error;
@@ -169,12 +169,17 @@ pub fn run(args: Args) -> super::Result<()> {
             let mut result = Ok(());
             for (c, chunk) in requests.chunks(STREAM_CHUNK).enumerate() {
                 let before = (c * STREAM_CHUNK) as u64;
-                let answers = query::query_batch_with_progress(
-                    &cache,
+                let answers = cache.query_batch(
                     chunk,
-                    criterion,
-                    args.exact,
-                    &|d, _| bar.set(before + d, total),
+                    &penumbra::query::BatchOptions {
+                        criterion,
+                        method: if args.exact {
+                            penumbra::query::BatchMethod::Exact
+                        } else {
+                            penumbra::query::BatchMethod::Tables
+                        },
+                        progress: penumbra::Progress::new(&|d, _| bar.set(before + d, total)),
+                    },
                 );
                 for (r, a) in chunk.iter().zip(answers) {
                     match a {
@@ -193,12 +198,17 @@ pub fn run(args: Args) -> super::Result<()> {
             bar.finish();
             result?;
         } else {
-            let answers = query::query_batch_with_progress(
-                &cache,
+            let answers = cache.query_batch(
                 &requests,
-                criterion,
-                args.exact,
-                &|d, t| bar.set(d, t),
+                &penumbra::query::BatchOptions {
+                    criterion,
+                    method: if args.exact {
+                        penumbra::query::BatchMethod::Exact
+                    } else {
+                        penumbra::query::BatchMethod::Tables
+                    },
+                    progress: penumbra::Progress::new(&|d, t| bar.set(d, t)),
+                },
             );
             bar.finish();
             // Answer everything before printing anything: a failure prints nothing.
@@ -222,19 +232,19 @@ pub fn run(args: Args) -> super::Result<()> {
             (None, None) => None,
         };
         let a = if args.exact {
-            query::query_exact(&cache, &s1, &s2).map_err(|e| blame(e, None))?
+            cache.query_exact(&s1, &s2).map_err(|e| blame(e, None))?
         } else {
-            query::query(
-                &cache,
-                &s1,
-                &s2,
-                &QueryOptions {
-                    eps: args.eps.unwrap_or(0.0),
-                    criterion,
-                    target,
-                },
-            )
-            .map_err(|e| blame(e, None))?
+            cache
+                .query(
+                    &s1,
+                    &s2,
+                    &QueryOptions {
+                        eps: args.eps.unwrap_or(0.0),
+                        criterion,
+                        target,
+                    },
+                )
+                .map_err(|e| blame(e, None))?
         };
         print(&mut out, &a, args.json).map_err(io_err)?;
     }

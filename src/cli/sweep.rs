@@ -6,7 +6,6 @@ use super::progress::Bar;
 use penumbra::bake::BakeParams;
 use penumbra::cache::Cache;
 use penumbra::figures::experiment::{self, ExperimentParams};
-use penumbra::query::Criterion;
 use penumbra::Segment;
 use std::path::PathBuf;
 
@@ -43,7 +42,7 @@ pub struct Args {
     pub samples: usize,
     /// Refinement criterion compared with ε.
     #[arg(long, value_enum, default_value = "paper")]
-    pub criterion: Criterion,
+    pub criterion: super::CriterionArg,
     /// Folder for sweep.csv and the two SVGs (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out_dir: PathBuf,
@@ -67,7 +66,7 @@ pub fn run(args: Args) -> super::Result<()> {
         s2: args.s2,
         eps_max: args.eps_max,
         samples: args.samples,
-        criterion: args.criterion,
+        criterion: args.criterion.into(),
         repeat: args.repeat,
     };
     // Parameters first: a typo should not wait for the cache and the exact reference.

@@ -18,7 +18,7 @@
 
 use crate::cache::Cache;
 use crate::geometry::Segment;
-use crate::query::{self, Answer, Criterion, QueryError, QueryOptions};
+use crate::query::{Answer, Criterion, QueryError, QueryOptions};
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -207,7 +207,8 @@ fn answer(
         criterion: p.criterion,
         target: None,
     };
-    query::query(cache, &p.s1, &p.s2, &opts)
+    cache
+        .query(&p.s1, &p.s2, &opts)
         .map_err(|source| ExperimentError::Query { eps, source })
 }
 
@@ -219,7 +220,8 @@ pub fn run<D: AsRef<[u8]>>(
     progress: &dyn Fn(u64, u64),
 ) -> Result<Experiment, ExperimentError> {
     params.validate()?;
-    let exact = query::query_exact(cache, &params.s1, &params.s2)
+    let exact = cache
+        .query_exact(&params.s1, &params.s2)
         .map_err(|source| ExperimentError::Query { eps: 0.0, source })?;
     let total = params.samples as u64;
     let mut rows = Vec::with_capacity(params.samples);

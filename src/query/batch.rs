@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use super::{query, query_exact, Answer, Criterion, QueryError, QueryOptions, Target};
 use crate::cache::Cache;
 use crate::geometry::Segment;
+use crate::progress::Progress;
 use crate::scene::{LineError, Lines, TextLine, MAX_ABS_COORDINATE};
 
 /// One line of a batch: S1, S2, and ε or an error target.
@@ -24,35 +25,44 @@ pub struct Request {
     pub line: usize,
 }
 
-/// Answer requests in parallel; answers come in the order of the requests, and each is
-/// the same whatever the number of threads (every request is computed on its own).
-pub fn query_batch<D: AsRef<[u8]> + Sync>(
-    cache: &Cache<D>,
-    requests: &[Request],
-    criterion: Criterion,
-    exact: bool,
-) -> Vec<Result<Answer, QueryError>> {
-    query_batch_with_progress(cache, requests, criterion, exact, &|_, _| {})
+/// How a batch is answered: every request by the tables at its own ε or target
+/// ([`BatchMethod::Tables`], by `criterion`), or exactly; and who hears the progress.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BatchOptions<'a> {
+    /// The criterion the requests' ε threshold.
+    pub criterion: Criterion,
+    /// The tables, or the exact form factor ignoring them.
+    pub method: BatchMethod,
+    /// Told `(answers done, requests)` from worker threads, in no particular order.
+    pub progress: Progress<'a>,
 }
 
-/// [`query_batch`], calling `progress(done, total)` from worker threads as requests are
-/// answered (`done` counts answers, in no particular order): the command line draws its
-/// bar from it, as it does from the matrix's.
-pub fn query_batch_with_progress<D: AsRef<[u8]> + Sync>(
+/// How the requests of a batch are answered.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BatchMethod {
+    /// From the tables, at each request's ε or target ([`Cache::query`]).
+    #[default]
+    Tables,
+    /// The exact form factor, ignoring the tables and the requests' ε and targets
+    /// ([`Cache::query_exact`]).
+    Exact,
+}
+
+/// [`Cache::query_batch`].
+pub(crate) fn query_batch<D: AsRef<[u8]> + Sync>(
     cache: &Cache<D>,
     requests: &[Request],
-    criterion: Criterion,
-    exact: bool,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    opts: &BatchOptions,
 ) -> Vec<Result<Answer, QueryError>> {
     let total = requests.len() as u64;
     let done = AtomicU64::new(0);
-    progress(0, total);
+    opts.progress.report(0, total);
     requests
         .par_iter()
         .map(|r| {
-            let a = answer(cache, r, criterion, exact);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            let a = answer(cache, r, opts.criterion, opts.method == BatchMethod::Exact);
+            opts.progress
+                .report(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             a
         })
         .collect()

@@ -23,8 +23,7 @@ mod walk;
 
 pub use answer::{Answer, CutCriterion, StopReason};
 pub use batch::{
-    parse_batch, query_batch, query_batch_with_progress, to_batch_text, BatchError, Request,
-    MAX_BATCH,
+    parse_batch, to_batch_text, BatchError, BatchMethod, BatchOptions, Request, MAX_BATCH,
 };
 pub use cost::CostPrediction;
 pub use target::SAMPLE_DIRECTIONS;
@@ -64,22 +63,15 @@ impl std::fmt::Display for Criterion {
     }
 }
 
-// The CLI's `--criterion` takes this type itself; the help of each value is the CLI's
-// (shorter than the documentation above).
-#[cfg(feature = "cli")]
-impl clap::ValueEnum for Criterion {
-    fn value_variants<'a>() -> &'a [Self] {
-        &[Criterion::Paper, Criterion::Bound]
-    }
+impl std::str::FromStr for Criterion {
+    type Err = String;
 
-    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
-        let value = clap::builder::PossibleValue::new(self.name());
-        Some(match self {
-            Criterion::Paper => {
-                value.help("The paper's Γ = 2 δθ √δρ / rmin · T(α, β, θ12) · (R1 + R2)")
-            }
-            Criterion::Bound => value.help("The line-space bound δθ √δρ (R1 + R2) / |S1|"),
-        })
+    /// `"paper"` or `"bound"` ([`Criterion::name`]).
+    fn from_str(s: &str) -> Result<Self, String> {
+        [Criterion::Paper, Criterion::Bound]
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| format!("{s:?} is not a criterion (paper or bound)"))
     }
 }
 
@@ -193,9 +185,56 @@ fn check_segment(s: &Segment, name: &'static str) -> Result<(), QueryError> {
     }
 }
 
-/// The form factor from S1 to S2, from the cache alone: at threshold `opts.eps` (the
-/// paper's criterion), or refined until the estimated error meets `opts.target`.
-pub fn query<D: AsRef<[u8]>>(
+// The front door of a query: verbs on the cache it reads.
+impl<D: AsRef<[u8]>> Cache<D> {
+    /// The form factor F(S1 → S2) from this cache alone: at the paper's threshold
+    /// `opts.eps` on its criterion (0: nothing approximated, the exact value), or
+    /// refined until the estimated error meets `opts.target` (docs/design.md §5.1).
+    pub fn query(
+        &self,
+        s1: &Segment,
+        s2: &Segment,
+        opts: &QueryOptions,
+    ) -> Result<Answer, QueryError> {
+        query(self, s1, s2, opts)
+    }
+
+    /// The exact form factor F(S1 → S2) (docs/design.md §2) with every segment stored in
+    /// the cache as an occluder, ignoring the tables.
+    pub fn query_exact(&self, s1: &Segment, s2: &Segment) -> Result<Answer, QueryError> {
+        query_exact(self, s1, s2)
+    }
+
+    /// Answer `requests` in parallel (each at its own ε or target, by `opts`' criterion
+    /// and method); the answers come in the order of the requests, and each is the same
+    /// whatever the number of threads (every request is computed on its own).
+    pub fn query_batch(
+        &self,
+        requests: &[Request],
+        opts: &BatchOptions,
+    ) -> Vec<Result<Answer, QueryError>>
+    where
+        D: Sync,
+    {
+        batch::query_batch(self, requests, opts)
+    }
+
+    /// What answering S1 → S2 is predicted to cost (docs/design.md §5.1): the swaps of
+    /// the exact sweep and the cost of sampling one direction, in the model's
+    /// nanoseconds, as a target query prices them. For calibrating the model against
+    /// measured times; `None` when the request has no beam or nothing of the scene is
+    /// in its hull.
+    pub fn predict_cost(
+        &self,
+        s1: &Segment,
+        s2: &Segment,
+    ) -> Result<Option<CostPrediction>, QueryError> {
+        predict_cost(self, s1, s2)
+    }
+}
+
+/// [`Cache::query`].
+pub(crate) fn query<D: AsRef<[u8]>>(
     cache: &Cache<D>,
     s1: &Segment,
     s2: &Segment,
@@ -256,12 +295,8 @@ pub fn query<D: AsRef<[u8]>>(
     Ok(ans)
 }
 
-/// What answering S1 → S2 is predicted to cost (docs/design.md §5.1): the swaps of the
-/// exact sweep and the cost of sampling one direction, in the model's nanoseconds, as
-/// a target query prices them. For calibrating the model against measured times
-/// (`cargo run --release --example cost_calibration`); `None` when the request has no
-/// beam or nothing of the scene is in its hull.
-pub fn predict_cost<D: AsRef<[u8]>>(
+/// [`Cache::predict_cost`].
+fn predict_cost<D: AsRef<[u8]>>(
     cache: &Cache<D>,
     s1: &Segment,
     s2: &Segment,
@@ -280,9 +315,8 @@ pub fn predict_cost<D: AsRef<[u8]>>(
     Ok(Some(cost::predict(&scene, walk.blockers.len())))
 }
 
-/// The exact form factor (docs/design.md §2) with every segment stored in the cache as an
-/// occluder, ignoring the tables.
-pub fn query_exact<D: AsRef<[u8]>>(
+/// [`Cache::query_exact`].
+pub(crate) fn query_exact<D: AsRef<[u8]>>(
     cache: &Cache<D>,
     s1: &Segment,
     s2: &Segment,

@@ -5,7 +5,7 @@
 //! `cargo test --release --test bake -- --nocapture` prints the max errors; with
 //! `PENUMBRA_BRUTE_FACTOR=3000` the brute-force references use ten times more lines.
 
-use penumbra::bake::{self, table, BakeError, BakeParams, Baked};
+use penumbra::bake::{table, BakeError, BakeParams, BakePlan, Baked};
 use penumbra::geometry::{u, DVec2, Segment};
 use penumbra::scene::generate::Rng;
 use penumbra::scene::generate::{random_cloud, validation_scene};
@@ -145,7 +145,7 @@ fn max_errors(b: &Baked) -> (f64, f64) {
 }
 
 fn check_against_brute(name: &str, segs: Vec<SceneSegment>) {
-    let b = bake::bake(&scene(segs), &BakeParams::default()).unwrap();
+    let b = scene(segs).bake(&BakeParams::default()).unwrap();
     b.hierarchy.assert_well_formed();
     let (e_tb, e_r2) = max_errors(&b);
     println!(
@@ -218,7 +218,7 @@ fn zero_width_boxes_take_the_limit() {
             t,
         });
     }
-    let b = bake::bake(&scene(segs), &BakeParams::default()).unwrap();
+    let b = scene(segs).bake(&BakeParams::default()).unwrap();
     let h = &b.hierarchy;
     let n = b.params.n_theta as usize;
     let mut checked = 0;
@@ -263,7 +263,9 @@ fn zero_width_boxes_take_the_limit() {
 
 #[test]
 fn tables_are_finite_and_in_range_and_r1_grows_with_its_scale() {
-    let b = bake::bake(&scene(translucent_cloud(3000, 5)), &BakeParams::default()).unwrap();
+    let b = scene(translucent_cloud(3000, 5))
+        .bake(&BakeParams::default())
+        .unwrap();
     let n = b.params.n_theta as usize;
     let rows = b.tables.len() / (b.params.table_kinds() * n);
     assert_eq!(rows, b.hierarchy.internal_count());
@@ -311,7 +313,7 @@ fn bakes_are_bit_identical_across_thread_counts() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| bake::bake(&sc, &BakeParams::default()).unwrap())
+        pool.install(|| sc.bake(&BakeParams::default()).unwrap())
     };
     let (a, b) = (run(1), run(2));
     assert_eq!(a.table_row, b.table_row);
@@ -336,7 +338,7 @@ fn keeping_every_level_is_the_identity() {
         r1_scales: 4,
         ..BakeParams::default()
     };
-    let b = bake::bake(&scene(segs), &p).unwrap();
+    let b = scene(segs).bake(&p).unwrap();
     let h = &b.hierarchy;
     let cap = p.density_cap;
     let n_r = p.n_r as usize;
@@ -397,7 +399,7 @@ fn keeping_no_level_gives_the_closed_form_r1() {
         k: 0,
         ..BakeParams::default()
     };
-    let b = bake::bake(&scene(segs), &p).unwrap();
+    let b = scene(segs).bake(&p).unwrap();
     let h = &b.hierarchy;
     let n = p.n_theta as usize;
     let mut worst: f64 = 0.0;
@@ -450,7 +452,7 @@ fn clear_segments_change_nothing() {
         .into_iter()
         .map(|s| SceneSegment { t: 1.0, ..s })
         .collect();
-    let b = bake::bake(&scene(segs), &BakeParams::default()).unwrap();
+    let b = scene(segs).bake(&BakeParams::default()).unwrap();
     assert!(b.hierarchy.internal_count() > 10);
     let n = b.params.n_theta as usize;
     for row in 0..b.hierarchy.internal_count() {
@@ -475,12 +477,12 @@ fn small_scenes_have_no_tables() {
         (random_cloud(8, 1), p8),
     ] {
         let n = segs.len();
-        let b = bake::bake(&scene(segs), &p).unwrap();
+        let b = scene(segs).bake(&p).unwrap();
         assert!(b.tables.is_empty(), "{n} segments");
         assert!(b.table_row.iter().all(|&r| r == u32::MAX));
     }
     // One more segment than a leaf holds: a root with a table row.
-    let b = bake::bake(&scene(random_cloud(9, 1)), &p8).unwrap();
+    let b = scene(random_cloud(9, 1)).bake(&p8).unwrap();
     assert_eq!(b.table_row[0], 0);
     assert_eq!(
         b.tables.len(),
@@ -555,7 +557,7 @@ fn bad_parameters_are_rejected_with_the_field_named() {
         ),
     ];
     for (p, field) in cases {
-        match bake::bake(&sc, &p) {
+        match sc.bake(&p) {
             Err(e @ BakeError::Param { field: f, .. }) => {
                 assert_eq!(f, field, "{e}");
                 let msg = e.to_string();
@@ -566,15 +568,13 @@ fn bad_parameters_are_rejected_with_the_field_named() {
         }
     }
     // The largest valid r1_scales for n_theta = 4 is 3 (Δθ = 4π/4 = π).
-    assert!(bake::bake(
-        &sc,
-        &BakeParams {
+    assert!(sc
+        .bake(&BakeParams {
             n_theta: 4,
             r1_scales: 3,
             ..d
-        }
-    )
-    .is_ok());
+        })
+        .is_ok());
 }
 
 #[test]
@@ -605,7 +605,7 @@ fn bad_segments_are_rejected_with_their_index() {
     for bad in broken {
         let mut segs = good.clone();
         segs.insert(7, bad);
-        match bake::bake(&scene(segs), &BakeParams::default()) {
+        match scene(segs).bake(&BakeParams::default()) {
             Err(e @ BakeError::Segment { index: 7, .. }) => assert!(!e.to_string().contains('\n')),
             other => panic!("{bad:?}: expected an error at segment 7, got {other:?}"),
         }
@@ -615,15 +615,13 @@ fn bad_segments_are_rejected_with_their_index() {
 #[test]
 fn progress_reaches_its_total() {
     let done = std::sync::Mutex::new((0u64, 0u64));
-    let b = bake::bake_with_progress(
-        &scene(random_cloud(500, 3)),
-        &BakeParams::default(),
-        &|d, t| {
+    let b = BakePlan::new(&scene(random_cloud(500, 3)), &BakeParams::default())
+        .unwrap()
+        .bake(penumbra::Progress::new(&|d, t| {
             let mut g = done.lock().unwrap();
             *g = (g.0.max(d), t);
-        },
-    )
-    .unwrap();
+        }))
+        .unwrap();
     let (d, t) = *done.lock().unwrap();
     assert_eq!(d, t);
     assert_eq!(
@@ -681,8 +679,8 @@ fn cli_bake_writes_the_cache_and_reports() {
         r1_scales: 3,
         ..BakeParams::default()
     };
-    let b = bake::bake(&sc, &p).unwrap();
-    assert_eq!(penumbra::cache::to_bytes(&b).as_slice(), bytes.as_slice());
+    let b = sc.bake(&p).unwrap();
+    assert_eq!(b.to_bytes().as_slice(), bytes.as_slice());
 
     // -o, and a parameter error: one `error:` line naming the field, status 1.
     let (code, _, err) = penumbra_cli(&dir, &["bake", "cloud.txt", "-o", "x/y.pbc", "--k", "2"]);

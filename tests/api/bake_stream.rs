@@ -3,7 +3,7 @@
 //! temporary file left behind by a signal or by a dead process.
 
 use penumbra::bake::{BakeParams, BakePlan};
-use penumbra::cache::{self, Cache, CacheError};
+use penumbra::cache::{Cache, CacheError};
 use penumbra::scene::generate::random_cloud;
 use penumbra::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -35,10 +35,13 @@ fn streamed_progress_reaches_its_total() {
     let scene = Scene::from_segments(random_cloud(600, 4));
     let plan = BakePlan::new(&scene, &BakeParams::default()).unwrap();
     let seen = std::sync::Mutex::new((0u64, 0u64));
-    cache::write_plan(&d.join("p.pbc"), &plan, &|done, total| {
-        let mut g = seen.lock().unwrap();
-        *g = (g.0.max(done), total);
-    })
+    plan.write(
+        &d.join("p.pbc"),
+        penumbra::Progress::new(&|done, total| {
+            let mut g = seen.lock().unwrap();
+            *g = (g.0.max(done), total);
+        }),
+    )
     .unwrap();
     let (done, total) = *seen.lock().unwrap();
     assert_eq!(done, total);
@@ -114,7 +117,10 @@ fn non_regular_targets_are_refused_and_kept() {
     // The streamed bake goes through the same check.
     let scene = Scene::from_segments(random_cloud(50, 1));
     let plan = BakePlan::new(&scene, &BakeParams::default()).unwrap();
-    match cache::write_plan(&fifo, &plan, &|_, _| {}).unwrap_err() {
+    match plan
+        .write(&fifo, penumbra::Progress::default())
+        .unwrap_err()
+    {
         CacheError::File(e) => refused(&e, &fifo, "FIFO"),
         other => panic!("expected the writer's refusal, got {other}"),
     }

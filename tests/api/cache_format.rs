@@ -89,12 +89,12 @@ fn assert_same(a: &Baked, b: &Baked) {
 }
 
 fn round_trip(baked: &Baked) {
-    let bytes = cache::to_aligned_bytes(baked);
+    let bytes = baked.to_aligned_bytes();
     let c = Cache::from_bytes(&bytes).expect("open");
     c.verify().expect("verify");
     assert_same(&c.to_baked().expect("to_baked"), baked);
     assert_eq!(
-        cache::to_bytes(&c.to_baked().unwrap()),
+        c.to_baked().unwrap().to_bytes(),
         bytes.as_ref(),
         "re-encoding changed the bytes"
     );
@@ -128,9 +128,9 @@ fn round_trip_real_bake() {
             leaf_size: 4,
             ..BakeParams::default()
         };
-        let baked = penumbra::bake::bake(&scene, &params).expect("bake");
+        let baked = scene.bake(&params).expect("bake");
         round_trip(&baked);
-        let c = Cache::from_bytes(cache::to_aligned_bytes(&baked)).unwrap();
+        let c = Cache::from_bytes(baked.to_aligned_bytes()).unwrap();
         c.check_scene(&scene.hash)
             .expect("fresh cache is not stale");
     }
@@ -143,7 +143,7 @@ fn golden_path() -> PathBuf {
 /// Any change to the bytes of a cache is a format change.
 #[test]
 fn golden_file_small_v1() {
-    let bytes = cache::to_bytes(&small());
+    let bytes = small().to_bytes();
     let path = golden_path();
     if std::env::var_os("PENUMBRA_BLESS_GOLDEN").is_some() {
         penumbra::fs::write_atomic(&path, &bytes).unwrap();
@@ -173,7 +173,7 @@ fn golden_file_small_v1() {
 /// C-MAGIC, C-VERSION, C-FILE-LEN, C-HASH, C-HEADER-DECODE: the prefix: magic, version, header length, file length, hash, little-endian.
 #[test]
 fn prefix_layout() {
-    let b = cache::to_bytes(&small());
+    let b = small().to_bytes();
     assert_eq!(&b[0..8], b"\x89PBC\r\n\x1a\n");
     assert_eq!(u16::from_le_bytes([b[8], b[9]]), 1);
     assert_eq!(u16::from_le_bytes([b[10], b[11]]), 0);
@@ -206,7 +206,7 @@ fn prefix_layout() {
 /// extra section of an unknown kind are skipped.
 #[test]
 fn newer_minor_is_readable() {
-    let base = cache::to_bytes(&small());
+    let base = small().to_bytes();
     let header_len = u32::from_le_bytes(base[12..16].try_into().unwrap()) as usize;
     let (mut header, _) = format::decode_header(&base[56..56 + header_len]).unwrap();
     let extra = vec![7u8; 10];
@@ -259,7 +259,7 @@ fn newer_minor_is_readable() {
 
 #[test]
 fn check_scene_detects_stale() {
-    let c = Cache::from_bytes(cache::to_aligned_bytes(&small())).unwrap();
+    let c = Cache::from_bytes(small().to_aligned_bytes()).unwrap();
     c.check_scene(blake3::hash(b"golden scene").as_bytes())
         .unwrap();
     let e = c
@@ -302,7 +302,7 @@ fn penumbra(args: &[&str]) -> (i32, String, String) {
 fn cli_verify_and_info() {
     let d = temp_dir("cli");
     let p = d.join("small.pbc");
-    cache::write(&p, &small()).unwrap();
+    small().write(&p).unwrap();
     let ps = p.to_str().unwrap();
     let bytes = std::fs::read(&p).unwrap();
 

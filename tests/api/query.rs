@@ -2,12 +2,10 @@
 
 use crate::support;
 
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
+use penumbra::bake::BakeParams;
+use penumbra::cache::{AlignedBytes, Cache};
 use penumbra::geometry::{DVec2, Segment};
-use penumbra::query::{
-    parse_batch, query, query_batch, query_exact, Criterion, QueryOptions, Request,
-};
+use penumbra::query::{parse_batch, Criterion, QueryOptions, Request};
 use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
 use penumbra::visibility::form_factor;
@@ -18,10 +16,10 @@ fn seg(x0: f64, y0: f64, x1: f64, y1: f64) -> Segment {
 
 fn baked(segments: Vec<SceneSegment>) -> (Vec<SceneSegment>, Cache<AlignedBytes>) {
     let scene = Scene::from_segments(segments.clone());
-    let b = bake(&scene, &BakeParams::default()).expect("bake");
+    let b = scene.bake(&BakeParams::default()).expect("bake");
     (
         segments,
-        Cache::from_bytes(to_aligned_bytes(&b)).expect("open"),
+        Cache::from_bytes(b.to_aligned_bytes()).expect("open"),
     )
 }
 
@@ -54,22 +52,22 @@ fn eps_zero_and_exact_equal_the_exact_form_factor() {
         let (s1, s2) = random_request(&mut rng);
         let f = form_factor(&s1, &s2, &segs).unwrap();
         for crit in [Criterion::Paper, Criterion::Bound] {
-            let a = query(
-                &cache,
-                &s1,
-                &s2,
-                &QueryOptions {
-                    eps: 0.0,
-                    criterion: crit,
-                    target: None,
-                },
-            )
-            .unwrap();
+            let a = cache
+                .query(
+                    &s1,
+                    &s2,
+                    &QueryOptions {
+                        eps: 0.0,
+                        criterion: crit,
+                        target: None,
+                    },
+                )
+                .unwrap();
             assert!((a.form_factor - f).abs() < 1e-9, "{} vs {f}", a.form_factor);
             assert_eq!(a.clusters_approximated, 0);
             assert_eq!(a.error_estimate, 0.0);
         }
-        let e = query_exact(&cache, &s1, &s2).unwrap();
+        let e = cache.query_exact(&s1, &s2).unwrap();
         assert!((e.form_factor - f).abs() < 1e-9);
     }
 }
@@ -83,17 +81,17 @@ fn clusters_visited_never_increase_with_eps_and_answers_stay_in_range() {
         for crit in [Criterion::Paper, Criterion::Bound] {
             let mut last = usize::MAX;
             for eps in EPS {
-                let a = query(
-                    &cache,
-                    &s1,
-                    &s2,
-                    &QueryOptions {
-                        eps,
-                        criterion: crit,
-                        target: None,
-                    },
-                )
-                .unwrap();
+                let a = cache
+                    .query(
+                        &s1,
+                        &s2,
+                        &QueryOptions {
+                            eps,
+                            criterion: crit,
+                            target: None,
+                        },
+                    )
+                    .unwrap();
                 assert!((0.0..=1.0).contains(&a.form_factor));
                 assert!(a.error_estimate >= 0.0 && a.error_estimate.is_finite());
                 assert!(
@@ -128,7 +126,16 @@ fn answers_do_not_depend_on_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| query_batch(&cache, &reqs, Criterion::Bound, false))
+        pool.install(|| {
+            cache.query_batch(
+                &reqs,
+                &penumbra::query::BatchOptions {
+                    criterion: Criterion::Bound,
+                    method: penumbra::query::BatchMethod::Tables,
+                    ..Default::default()
+                },
+            )
+        })
     };
     let (one, two) = (run(1), run(2));
     for (a, b) in one.iter().zip(&two) {
@@ -139,17 +146,17 @@ fn answers_do_not_depend_on_the_thread_count() {
     }
     // Batch answers come in request order: each equals the single query.
     for (r, a) in reqs.iter().zip(&one) {
-        let s = query(
-            &cache,
-            &r.s1,
-            &r.s2,
-            &QueryOptions {
-                eps: r.eps,
-                criterion: Criterion::Bound,
-                target: None,
-            },
-        )
-        .unwrap();
+        let s = cache
+            .query(
+                &r.s1,
+                &r.s2,
+                &QueryOptions {
+                    eps: r.eps,
+                    criterion: Criterion::Bound,
+                    target: None,
+                },
+            )
+            .unwrap();
         assert_eq!(
             s.form_factor.to_bits(),
             a.as_ref().unwrap().form_factor.to_bits()
@@ -170,17 +177,17 @@ fn the_error_estimate_holds_on_random_requests() {
             let f = form_factor(&s1, &s2, &segs).unwrap();
             for crit in [Criterion::Paper, Criterion::Bound] {
                 for eps in [3e-3, 0.01, 0.04, 0.2] {
-                    let a = query(
-                        &cache,
-                        &s1,
-                        &s2,
-                        &QueryOptions {
-                            eps,
-                            criterion: crit,
-                            target: None,
-                        },
-                    )
-                    .unwrap();
+                    let a = cache
+                        .query(
+                            &s1,
+                            &s2,
+                            &QueryOptions {
+                                eps,
+                                criterion: crit,
+                                target: None,
+                            },
+                        )
+                        .unwrap();
                     if a.clusters_approximated == 0 {
                         continue;
                     }
@@ -220,49 +227,49 @@ fn degenerate_requests() {
         seg(3.0, 0.0, 2.0, 0.0),
         seg(0.0, 2.0, 1.0, 2.0),
     ] {
-        let a = query(&cache, &s1, &s2, &o).unwrap();
+        let a = cache.query(&s1, &s2, &o).unwrap();
         assert_eq!(a.form_factor, 0.0);
         assert_eq!(a.clusters_visited, 0);
     }
     // Shared endpoint: rmin = 0, the paper's Γ is infinite: nothing approximated.
-    let a = query(
-        &cache,
-        &s1,
-        &seg(0.0, 2.0, 0.0, 0.0),
-        &QueryOptions {
-            eps: 1.0,
-            criterion: Criterion::Paper,
-            target: None,
-        },
-    )
-    .unwrap();
+    let a = cache
+        .query(
+            &s1,
+            &seg(0.0, 2.0, 0.0, 0.0),
+            &QueryOptions {
+                eps: 1.0,
+                criterion: Criterion::Paper,
+                target: None,
+            },
+        )
+        .unwrap();
     assert_eq!(a.clusters_approximated, 0);
     // Bad ε and bad segments are errors, not panics.
-    assert!(query(
-        &cache,
-        &s1,
-        &seg(1.0, 2.0, 0.0, 2.0),
-        &QueryOptions { eps: -1.0, ..o }
-    )
-    .is_err());
-    assert!(query(
-        &cache,
-        &s1,
-        &seg(1.0, 2.0, 0.0, 2.0),
-        &QueryOptions { eps: f64::NAN, ..o }
-    )
-    .is_err());
-    assert!(query(&cache, &s1, &seg(1.0, 2.0, 1.0, 2.0), &o).is_err());
-    assert!(query(
-        &cache,
-        &seg(f64::INFINITY, 0.0, 1.0, 0.0),
-        &seg(1.0, 2.0, 0.0, 2.0),
-        &o
-    )
-    .is_err());
+    assert!(cache
+        .query(
+            &s1,
+            &seg(1.0, 2.0, 0.0, 2.0),
+            &QueryOptions { eps: -1.0, ..o }
+        )
+        .is_err());
+    assert!(cache
+        .query(
+            &s1,
+            &seg(1.0, 2.0, 0.0, 2.0),
+            &QueryOptions { eps: f64::NAN, ..o }
+        )
+        .is_err());
+    assert!(cache.query(&s1, &seg(1.0, 2.0, 1.0, 2.0), &o).is_err());
+    assert!(cache
+        .query(
+            &seg(f64::INFINITY, 0.0, 1.0, 0.0),
+            &seg(1.0, 2.0, 0.0, 2.0),
+            &o
+        )
+        .is_err());
     // A request far outside the scene sees no occluder.
     let (s1, s2) = (seg(100.0, 0.0, 101.0, 0.0), seg(101.0, 1.0, 100.0, 1.0));
-    let a = query(&cache, &s1, &s2, &o).unwrap();
+    let a = cache.query(&s1, &s2, &o).unwrap();
     assert!((a.form_factor - (2f64.sqrt() - 1.0)).abs() < 1e-12);
     let _ = DVec2::ZERO;
 }
@@ -302,17 +309,17 @@ fn batch_files_are_checked_whole() {
 fn paper_criterion_t_uses_the_line_direction_not_its_normal() {
     let (segs, cache) = baked(support::random_occluders(300, 31, false));
     let (s1, s2) = (seg(0.0, 0.0, 1.0, 0.0), seg(1.0, 2.0, 0.0, 2.0));
-    let tiny = query(
-        &cache,
-        &s1,
-        &s2,
-        &QueryOptions {
-            eps: 1e-6,
-            criterion: Criterion::Paper,
-            target: None,
-        },
-    )
-    .unwrap();
+    let tiny = cache
+        .query(
+            &s1,
+            &s2,
+            &QueryOptions {
+                eps: 1e-6,
+                criterion: Criterion::Paper,
+                target: None,
+            },
+        )
+        .unwrap();
     assert_eq!(
         tiny.clusters_approximated, 0,
         "Γ vanished: T was evaluated at the normal angle"
@@ -330,16 +337,16 @@ fn paper_criterion_t_uses_the_line_direction_not_its_normal() {
         })
         .collect();
     let (_, rcache) = baked(rsegs);
-    let r = query(
-        &rcache,
-        &rot(&s1),
-        &rot(&s2),
-        &QueryOptions {
-            eps: 1e-6,
-            criterion: Criterion::Paper,
-            target: None,
-        },
-    )
-    .unwrap();
+    let r = rcache
+        .query(
+            &rot(&s1),
+            &rot(&s2),
+            &QueryOptions {
+                eps: 1e-6,
+                criterion: Criterion::Paper,
+                target: None,
+            },
+        )
+        .unwrap();
     assert_eq!(r.clusters_approximated, 0);
 }

@@ -4,10 +4,10 @@
 
 use crate::support;
 
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
+use penumbra::bake::BakeParams;
+use penumbra::cache::{AlignedBytes, Cache};
 use penumbra::geometry::Segment;
-use penumbra::query::{query, query_exact, Criterion, QueryOptions};
+use penumbra::query::{Criterion, QueryOptions};
 use penumbra::scene::Scene;
 use proptest::prelude::*;
 
@@ -18,9 +18,7 @@ fn bytes() -> Vec<u8> {
         r1_scales: 4,
         ..BakeParams::default()
     };
-    to_aligned_bytes(&bake(&scene, &p).unwrap())
-        .as_ref()
-        .to_vec()
+    scene.bake(&p).unwrap().to_aligned_bytes().as_ref().to_vec()
 }
 
 proptest! {
@@ -37,12 +35,12 @@ proptest! {
             let (s1, s2) = (Segment::from_coords(0.0, 0.0, 1.0, 0.0), Segment::from_coords(1.3, 2.0, -0.2, 2.2));
             for eps in [0.0, 0.01, 1.0] {
                 for criterion in [Criterion::Paper, Criterion::Bound] {
-                    if let Ok(a) = query(&cache, &s1, &s2, &QueryOptions { eps, criterion, target: None }) {
+                    if let Ok(a) = cache.query(&s1, &s2, &QueryOptions { eps, criterion, target: None }) {
                         prop_assert!((0.0..=1.0).contains(&a.form_factor));
                     }
                 }
             }
-            let _ = query_exact(&cache, &s1, &s2);
+            let _ = cache.query_exact(&s1, &s2);
         }
     }
 }
@@ -84,7 +82,7 @@ fn a_node_reached_twice_is_a_damaged_tree_not_a_hang() {
     b[at + 4..at + 8].copy_from_slice(&ca.to_le_bytes());
     let cache = open_bytes(&b);
     let (s1, s2) = covering();
-    let e = query(&cache, &s1, &s2, &QueryOptions::default()).unwrap_err();
+    let e = cache.query(&s1, &s2, &QueryOptions::default()).unwrap_err();
     assert!(e.to_string().contains("reached twice"), "{e}");
 }
 
@@ -99,11 +97,12 @@ fn a_damaged_segment_record_is_refused() {
     b[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
     let cache = open_bytes(&b);
     let (s1, s2) = covering();
-    assert!(query_exact(&cache, &s1, &s2)
+    assert!(cache
+        .query_exact(&s1, &s2)
         .unwrap_err()
         .to_string()
         .contains("segment 3"));
-    assert!(query(&cache, &s1, &s2, &QueryOptions::default()).is_err());
+    assert!(cache.query(&s1, &s2, &QueryOptions::default()).is_err());
 }
 
 /// Regression (review): request coordinates near f64::MAX overflowed the midpoint to
@@ -114,13 +113,14 @@ fn huge_request_coordinates_are_refused() {
     let (x, l) = (1e308, 1e300);
     let s1 = Segment::from_coords(x, 0.0, x, l);
     let s2 = Segment::from_coords(x - l, l, x - l, 0.0);
-    assert!(query(&cache, &s1, &s2, &QueryOptions::default()).is_err());
-    assert!(query_exact(&cache, &s1, &s2).is_err());
+    assert!(cache.query(&s1, &s2, &QueryOptions::default()).is_err());
+    assert!(cache.query_exact(&s1, &s2).is_err());
     // At the cap itself the request is still answered (translation keeps it exact).
     let (x, l) = (1e150, 1.0);
     let s1 = Segment::from_coords(x, 0.0, x, -l);
     let s2 = Segment::from_coords(x - l, -l, x - l, 0.0);
-    let f = query(&cache, &s1, &s2, &QueryOptions::default())
+    let f = cache
+        .query(&s1, &s2, &QueryOptions::default())
         .unwrap()
         .form_factor;
     assert!(f.is_finite() && (0.0..=1.0).contains(&f));
@@ -190,12 +190,13 @@ fn batch_progress_callback_counts_every_answer() {
         })
         .collect();
     let seen = std::sync::Mutex::new(Vec::new());
-    let answers = penumbra::query::query_batch_with_progress(
-        &cache,
+    let answers = cache.query_batch(
         &reqs,
-        Criterion::Paper,
-        false,
-        &|d, t| seen.lock().unwrap().push((d, t)),
+        &penumbra::query::BatchOptions {
+            criterion: Criterion::Paper,
+            method: penumbra::query::BatchMethod::Tables,
+            progress: penumbra::Progress::new(&|d, t| seen.lock().unwrap().push((d, t))),
+        },
     );
     assert_eq!(answers.len(), 50);
     let mut seen = seen.into_inner().unwrap();

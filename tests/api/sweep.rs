@@ -2,10 +2,10 @@
 //! the exact reference, clusters visited falling with ε, a CSV that reads back to the
 //! same numbers, SVGs that are SVG, parameter checks, and `penumbra sweep` end to end.
 
-use penumbra::bake::{self, BakeParams};
+use penumbra::bake::BakeParams;
 use penumbra::cache::{self, Cache};
 use penumbra::figures::experiment::{self as sweep, ExperimentError, ExperimentParams, CSV_HEADER};
-use penumbra::query::{self, Criterion};
+use penumbra::query::Criterion;
 use penumbra::scene::generate::random_cloud;
 use penumbra::scene::{to_text, Scene};
 use penumbra::{DVec2, Segment};
@@ -22,8 +22,8 @@ fn cloud_scene() -> Scene {
 }
 
 fn cloud_cache() -> Cache<cache::AlignedBytes> {
-    let baked = bake::bake(&cloud_scene(), &BakeParams::default()).expect("bake");
-    Cache::from_bytes(cache::to_aligned_bytes(&baked)).expect("open")
+    let baked = cloud_scene().bake(&BakeParams::default()).expect("bake");
+    Cache::from_bytes(baked.to_aligned_bytes()).expect("open")
 }
 
 fn params(criterion: Criterion, samples: usize, eps_max: f64) -> ExperimentParams {
@@ -109,7 +109,7 @@ fn sweep_rows_follow_eps_and_start_exact() {
             assert_eq!(r.runs, 1);
             assert!((r.abs_error - (r.form_factor - s.exact.form_factor).abs()).abs() == 0.0);
         }
-        let exact = query::query_exact(&cache, &S1, &S2).expect("exact");
+        let exact = cache.query_exact(&S1, &S2).expect("exact");
         assert_eq!(exact.form_factor, s.exact.form_factor);
         assert!(exact.form_factor > 0.0 && exact.form_factor < 1.0);
         let r0 = &s.rows[0];

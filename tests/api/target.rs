@@ -2,10 +2,10 @@
 //! estimate (docs/design.md §5.1): the target is met, the estimate stays below it when
 //! the query stops by it, and every bad target is refused.
 
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
+use penumbra::bake::BakeParams;
+use penumbra::cache::{AlignedBytes, Cache};
 use penumbra::geometry::{DVec2, Segment};
-use penumbra::query::{self, parse_batch, query, QueryError, QueryOptions, StopReason, Target};
+use penumbra::query::{self, parse_batch, QueryError, QueryOptions, StopReason, Target};
 use penumbra::scene::generate;
 use penumbra::scene::generate::Rng;
 use penumbra::scene::{Scene, SceneSegment};
@@ -14,8 +14,8 @@ use std::process::Command;
 
 fn baked(segments: &[SceneSegment]) -> Cache<AlignedBytes> {
     let scene = Scene::from_segments(segments.to_vec());
-    let b = bake(&scene, &BakeParams::default()).expect("bake");
-    Cache::from_bytes(to_aligned_bytes(&b)).expect("open")
+    let b = scene.bake(&BakeParams::default()).expect("bake");
+    Cache::from_bytes(b.to_aligned_bytes()).expect("open")
 }
 
 fn jitter(rng: &mut Rng, s: Segment, a: f64) -> Segment {
@@ -52,7 +52,7 @@ fn max_error_is_met_and_the_estimate_is_below_it_when_the_target_stops_the_query
             let (a, b) = (jitter(&mut rng, s1, 0.2), jitter(&mut rng, s2, 0.2));
             let f = form_factor(&a, &b, &segs).unwrap();
             for e in [3e-3, 1e-3, 3e-4] {
-                let ans = query(&cache, &a, &b, &target(e)).expect("query");
+                let ans = cache.query(&a, &b, &target(e)).expect("query");
                 total += 1;
                 if (ans.form_factor - f).abs() <= e {
                     met += 1;
@@ -85,26 +85,26 @@ fn relative_targets_scale_with_the_answer() {
     let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
     let f = form_factor(&s1, &s2, &segs).unwrap();
-    let coarse = query(
-        &cache,
-        &s1,
-        &s2,
-        &QueryOptions {
-            target: Some(Target::Rel(1e-2)),
-            ..QueryOptions::default()
-        },
-    )
-    .unwrap();
-    let fine = query(
-        &cache,
-        &s1,
-        &s2,
-        &QueryOptions {
-            target: Some(Target::Rel(1e-4)),
-            ..QueryOptions::default()
-        },
-    )
-    .unwrap();
+    let coarse = cache
+        .query(
+            &s1,
+            &s2,
+            &QueryOptions {
+                target: Some(Target::Rel(1e-2)),
+                ..QueryOptions::default()
+            },
+        )
+        .unwrap();
+    let fine = cache
+        .query(
+            &s1,
+            &s2,
+            &QueryOptions {
+                target: Some(Target::Rel(1e-4)),
+                ..QueryOptions::default()
+            },
+        )
+        .unwrap();
     assert!(
         (coarse.form_factor - f).abs() <= 1e-2 * f,
         "{coarse:?} vs {f}"
@@ -137,7 +137,16 @@ fn target_answers_do_not_depend_on_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| query::query_batch(&cache, &reqs, query::Criterion::Paper, false))
+            .install(|| {
+                cache.query_batch(
+                    &reqs,
+                    &penumbra::query::BatchOptions {
+                        criterion: query::Criterion::Paper,
+                        method: penumbra::query::BatchMethod::Tables,
+                        ..Default::default()
+                    },
+                )
+            })
     };
     let (one, two) = (run(1), run(2));
     for (a, b) in one.iter().zip(&two) {
@@ -165,10 +174,7 @@ fn bad_targets_are_refused() {
             ..QueryOptions::default()
         };
         assert!(
-            matches!(
-                query(&cache, &s1, &s2, &o),
-                Err(QueryError::BadTarget { .. })
-            ),
+            matches!(cache.query(&s1, &s2, &o), Err(QueryError::BadTarget { .. })),
             "{t:?}"
         );
     }
@@ -222,12 +228,10 @@ fn cli_cache(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("penumbra-target-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     let cache = d.join("c.pbc");
-    let b = bake(
-        &Scene::from_segments(generate::band_cloud(80, 2)),
-        &BakeParams::default(),
-    )
-    .unwrap();
-    penumbra::cache::write(&cache, &b).unwrap();
+    let b = Scene::from_segments(generate::band_cloud(80, 2))
+        .bake(&BakeParams::default())
+        .unwrap();
+    b.write(&cache).unwrap();
     cache
 }
 
@@ -327,7 +331,7 @@ fn small_hulls_answer_a_target_exactly() {
     let cache = baked(&segs);
     let s1 = Segment::from_coords(0.0, 0.0, 1.0, 0.0);
     let s2 = Segment::from_coords(1.2, 2.0, -0.2, 2.0);
-    let a = query(&cache, &s1, &s2, &target(1e-2)).unwrap();
+    let a = cache.query(&s1, &s2, &target(1e-2)).unwrap();
     assert_eq!(a.stopped_by, StopReason::Exact);
     assert_eq!((a.error_estimate, a.clusters_approximated), (0.0, 0));
     assert!((a.form_factor - form_factor(&s1, &s2, &segs).unwrap()).abs() < 1e-12);
@@ -350,7 +354,7 @@ fn query_with_a_subnormal_emitter_matches_the_exact_rescaled_sweep() {
             },
             target(1e-3),
         ] {
-            let a = query(&cache, &s1, &s2, &o).unwrap();
+            let a = cache.query(&s1, &s2, &o).unwrap();
             assert!(
                 (a.form_factor - f).abs() <= 1e-12 * f,
                 "{len}: {} vs {f}",
@@ -362,11 +366,11 @@ fn query_with_a_subnormal_emitter_matches_the_exact_rescaled_sweep() {
     let s1 = Segment::from_coords(0.0, 0.0, 5e-324, 0.0);
     let far = Segment::from_coords(1e90, 1.0, 0.0, 1e90);
     assert!(matches!(
-        query(&cache, &s1, &far, &QueryOptions::default()),
+        cache.query(&s1, &far, &QueryOptions::default()),
         Err(QueryError::Exact(_))
     ));
     assert!(matches!(
-        query::query_exact(&cache, &s1, &far),
+        cache.query_exact(&s1, &far),
         Err(QueryError::Exact(_))
     ));
 }
@@ -406,7 +410,7 @@ fn honesty(segs: &[SceneSegment], s1: Segment, s2: Segment, jit: f64, eps: &[f64
                 ..QueryOptions::default()
             }));
         for o in asks {
-            let ans = query(&cache, &a, &b, &o).expect("query");
+            let ans = cache.query(&a, &b, &o).expect("query");
             let err = (ans.form_factor - f).abs();
             if let Some(Target::Rel(r)) = o.target {
                 n += 1;
@@ -510,7 +514,7 @@ fn error_bound_is_null_on_long_thin_scenes() {
             ..QueryOptions::default()
         },
     ] {
-        let ans = query(&cache, &s1, &s2, &o).expect("query");
+        let ans = cache.query(&s1, &s2, &o).expect("query");
         let json = serde_json::to_string(&ans).unwrap();
         assert!(!json.contains("\"error_bound\":null"), "{json}");
         assert!(
@@ -542,7 +546,7 @@ fn room_estimates_cover_and_track_the_true_error() {
                 eps,
                 ..QueryOptions::default()
             };
-            let ans = query(&cache, &a, &c, &o).expect("query");
+            let ans = cache.query(&a, &c, &o).expect("query");
             if ans.clusters_approximated == 0 {
                 continue;
             }
@@ -578,7 +582,7 @@ fn eps_error_is_measured_exactly_where_that_is_cheaper_than_sampling() {
         eps: 0.03,
         ..QueryOptions::default()
     };
-    let ans = query(&cache, &s1, &s2, &o).expect("query");
+    let ans = cache.query(&s1, &s2, &o).expect("query");
     assert!(ans.clusters_approximated > 0, "{ans:?}");
     assert_eq!(ans.samples, 0, "{ans:?}");
     let err = (ans.form_factor - f).abs();
@@ -599,7 +603,8 @@ fn predicted_swaps_follow_the_exact_sweeps_count() {
     let b = generate::band_bundled(2000, 3).unwrap();
     let cache = baked(&b.segments);
     let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
-    let p = query::predict_cost(&cache, &s1, &s2)
+    let p = cache
+        .predict_cost(&s1, &s2)
         .expect("prediction")
         .expect("a band is in the hull");
     let (_, stats) = penumbra::visibility::form_factor_with_stats(&s1, &s2, &b.segments).unwrap();
@@ -616,5 +621,5 @@ fn predicted_swaps_follow_the_exact_sweeps_count() {
     // Far from everything: nothing in the hull.
     let far = Segment::from_coords(100.0, 100.0, 101.0, 100.0);
     let far2 = Segment::from_coords(101.0, 102.0, 100.0, 102.0);
-    assert_eq!(query::predict_cost(&cache, &far, &far2).unwrap(), None);
+    assert_eq!(cache.predict_cost(&far, &far2).unwrap(), None);
 }

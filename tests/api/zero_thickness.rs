@@ -5,11 +5,11 @@
 //! occluders on the line of S1 or S2), crossed strings where nothing is in between, the
 //! same surface alone in the scene, and closure of closed enclosures.
 
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, Cache};
+use penumbra::bake::BakeParams;
+use penumbra::cache::Cache;
 use penumbra::enclosure::matrix::{self, Matrix, MatrixOptions};
 use penumbra::enclosure::radiosity::{solve_scene, SolveOptions};
-use penumbra::query::{query, query_exact, Criterion, QueryOptions, Target};
+use penumbra::query::{Criterion, QueryOptions, Target};
 use penumbra::scene::{parse, Scene};
 use penumbra::visibility::{crossed_strings, form_factor};
 use penumbra::Segment;
@@ -341,8 +341,8 @@ fn query_agrees_with_ff_on_plates_and_occluders_on_surfaces() {
     let mut with_occ = text.clone();
     with_occ += "0.1 0 0.7 0\n0.2 0.2 0.3 0.25 0.5\n";
     let s = scene(&with_occ);
-    let b = bake(&s, &BakeParams::default()).unwrap();
-    let cache = Cache::from_bytes(to_aligned_bytes(&b)).unwrap();
+    let b = s.bake(&BakeParams::default()).unwrap();
+    let cache = Cache::from_bytes(b.to_aligned_bytes()).unwrap();
     let back = Segment::new(seg.b, seg.a);
     let floor = surface_seg(&s, "floor");
     let ceiling = surface_seg(&s, "ceiling");
@@ -359,7 +359,7 @@ fn query_agrees_with_ff_on_plates_and_occluders_on_surfaces() {
         (floor, ceiling),
     ] {
         let want = form_factor(&s1, &s2, &s.segments).unwrap();
-        let e = query_exact(&cache, &s1, &s2).unwrap();
+        let e = cache.query_exact(&s1, &s2).unwrap();
         assert!(
             (e.form_factor - want).abs() < 1e-12,
             "{} vs {want}",
@@ -376,7 +376,7 @@ fn query_agrees_with_ff_on_plates_and_occluders_on_surfaces() {
                 ..Default::default()
             },
         ] {
-            let a = query(&cache, &s1, &s2, &opts).unwrap();
+            let a = cache.query(&s1, &s2, &opts).unwrap();
             assert!(
                 (a.form_factor - want).abs() <= a.error_bound + 1e-12,
                 "{} vs {want} (bound {})",

@@ -28,7 +28,7 @@ struct Row {
 
 fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
     let t = Instant::now();
-    let b: Baked = crate::bake::bake(scene, p).expect("valid");
+    let b: Baked = scene.bake(p).expect("valid");
     let secs = t.elapsed().as_secs_f64();
     let h = &b.hierarchy;
     let n = p.n_theta as usize;

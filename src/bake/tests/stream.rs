@@ -3,7 +3,7 @@
 
 use crate::bake::tables::RowPath;
 use crate::bake::{BakeParams, BakePlan, Hierarchy};
-use crate::cache::{self, Cache, CacheError};
+use crate::cache::{Cache, CacheError};
 use crate::geometry::Segment;
 use crate::scene::generate::{random_cloud, validation_scene, Rng};
 use crate::scene::{Scene, SceneSegment};
@@ -74,7 +74,7 @@ fn streamed_file_equals_in_memory_bytes() {
     ];
     for (name, segs, params) in cases {
         let scene = Scene::from_segments(segs);
-        let want = cache::to_bytes(&crate::bake::bake(&scene, &params).unwrap());
+        let want = scene.bake(&params).unwrap().to_bytes();
         let rows = BakePlan::new(&scene, &params).unwrap().table_rows();
         if name == "leaf-root" {
             assert_eq!(rows, 0);
@@ -88,7 +88,7 @@ fn streamed_file_equals_in_memory_bytes() {
                 let plan = BakePlan::new(&scene, &params)
                     .unwrap()
                     .with_block_bytes(block);
-                in_pool(threads, || cache::write_plan(&p, &plan, &|_, _| {})).unwrap();
+                in_pool(threads, || plan.write(&p, crate::Progress::default())).unwrap();
                 let got = std::fs::read(&p).unwrap();
                 assert!(
                     got == want,
@@ -125,7 +125,7 @@ fn a_non_finite_table_value_aborts_the_streamed_write() {
     let h = Hierarchy::build(&segs, &params.hierarchy_params());
     h.assert_well_formed();
     let plan = BakePlan::from_hierarchy(h, [0; 32], &params, RowPath::Direct).unwrap();
-    let e = cache::write_plan(&target, &plan, &|_, _| {}).unwrap_err();
+    let e = plan.write(&target, crate::Progress::default()).unwrap_err();
     match e.root() {
         CacheError::NonFiniteTable {
             row, offset, value, ..
@@ -155,7 +155,7 @@ fn a_plan_with_a_bad_hierarchy_is_refused_before_writing() {
     let moved = h.segments.len() / 2;
     h.segments[moved].seg = Segment::from_coords(5.0, 5.0, 6.0, 6.0);
     let plan = BakePlan::from_hierarchy(h.clone(), [0; 32], &params, RowPath::Direct).unwrap();
-    let e = cache::write_plan(&target, &plan, &|_, _| {}).unwrap_err();
+    let e = plan.write(&target, crate::Progress::default()).unwrap_err();
     assert!(matches!(e, CacheError::InvalidBaked(_)), "{e}");
     assert!(
         matches!(e.root(), CacheError::BadSegment { .. }),
@@ -164,7 +164,7 @@ fn a_plan_with_a_bad_hierarchy_is_refused_before_writing() {
     assert!(e.to_string().contains(&moved.to_string()), "{e}");
     // The same refusal as the in-memory writer's, word for word.
     let baked = plan.bake_in_memory(&|_, _| {}).unwrap();
-    let e2 = cache::write(&target, &baked).unwrap_err();
+    let e2 = baked.write(&target).unwrap_err();
     assert_eq!(e.to_string(), e2.to_string());
     assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
     std::fs::remove_dir_all(&d).unwrap();

@@ -7,7 +7,7 @@
 
 use crate::bake::Baked;
 use crate::cache::synthetic::{synthetic, SyntheticSpec};
-use crate::cache::{self, AlignedBytes, Cache, CacheError};
+use crate::cache::{AlignedBytes, Cache, CacheError};
 use crate::scene::SceneSegment;
 use std::path::{Path, PathBuf};
 
@@ -42,12 +42,12 @@ fn assert_same(a: &Baked, b: &Baked) {
 }
 
 fn round_trip(baked: &Baked) {
-    let bytes = cache::to_aligned_bytes(baked);
+    let bytes = baked.to_aligned_bytes();
     let c = Cache::from_bytes(&bytes).expect("open");
     c.verify().expect("verify");
     assert_same(&c.to_baked().expect("to_baked"), baked);
     assert_eq!(
-        cache::to_bytes(&c.to_baked().unwrap()),
+        c.to_baked().unwrap().to_bytes(),
         bytes.as_ref(),
         "re-encoding changed the bytes"
     );
@@ -80,8 +80,8 @@ fn round_trip_synthetic_sizes() {
 
 #[test]
 fn determinism_same_baked_same_bytes() {
-    let a = cache::to_bytes(&small());
-    let b = cache::to_bytes(&small());
+    let a = small().to_bytes();
+    let b = small().to_bytes();
     assert_eq!(a, b);
     let spec = SyntheticSpec {
         levels: 4,
@@ -90,16 +90,13 @@ fn determinism_same_baked_same_bytes() {
         r1_scales: 1,
         seed: 9,
     };
-    assert_eq!(
-        cache::to_bytes(&synthetic(&spec)),
-        cache::to_bytes(&synthetic(&spec))
-    );
+    assert_eq!(synthetic(&spec).to_bytes(), synthetic(&spec).to_bytes());
     // Through the file, too: the written bytes are to_bytes exactly.
     let d = temp_dir("determinism");
     let p = d.join("x.pbc");
-    cache::write(&p, &small()).unwrap();
+    small().write(&p).unwrap();
     assert_eq!(std::fs::read(&p).unwrap(), a);
-    cache::write(&p, &small()).unwrap();
+    small().write(&p).unwrap();
     assert_eq!(std::fs::read(&p).unwrap(), a);
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -115,7 +112,7 @@ fn section_layout() {
         r1_scales: 1,
         seed: 4,
     });
-    let bytes = cache::to_aligned_bytes(&baked);
+    let bytes = baked.to_aligned_bytes();
     let c = Cache::from_bytes(&bytes).unwrap();
     let s = c.sections();
     assert_eq!(s.iter().map(|s| s.kind).collect::<Vec<_>>(), vec![1, 2, 3]);
@@ -197,7 +194,7 @@ fn accessors_agree_with_baked() {
         r1_scales: 2,
         seed: 5,
     });
-    let bytes = cache::to_aligned_bytes(&baked);
+    let bytes = baked.to_aligned_bytes();
     let c = Cache::from_bytes(&bytes).unwrap();
     assert_eq!(c.params(), baked.params);
     assert_eq!(c.scene_hash(), &baked.scene_hash);
@@ -236,7 +233,7 @@ fn accessors_agree_with_baked() {
 fn atomic_write() {
     let d = temp_dir("atomic");
     let p = d.join("deeper/folder/scene.pbc");
-    cache::write(&p, &small()).unwrap();
+    small().write(&p).unwrap();
     let spec = SyntheticSpec {
         levels: 3,
         segs_per_leaf: 1,
@@ -244,11 +241,8 @@ fn atomic_write() {
         r1_scales: 0,
         seed: 1,
     };
-    cache::write(&p, &synthetic(&spec)).unwrap();
-    assert_eq!(
-        std::fs::read(&p).unwrap(),
-        cache::to_bytes(&synthetic(&spec))
-    );
+    synthetic(&spec).write(&p).unwrap();
+    assert_eq!(std::fs::read(&p).unwrap(), synthetic(&spec).to_bytes());
     let names: Vec<_> = std::fs::read_dir(p.parent().unwrap())
         .unwrap()
         .map(|e| e.unwrap().file_name())
@@ -261,7 +255,7 @@ fn atomic_write() {
 
     let mut bad = small();
     bad.table_row.pop();
-    let e = cache::write(&p, &bad).unwrap_err();
+    let e = bad.write(&p).unwrap_err();
     assert!(
         matches!(
             e.root(),
@@ -274,21 +268,18 @@ fn atomic_write() {
     );
     let mut bad = small();
     bad.hierarchy.nodes[2].first_child = 1;
-    let e = cache::write(&p, &bad).unwrap_err();
+    let e = bad.write(&p).unwrap_err();
     assert!(matches!(e, CacheError::InvalidBaked(_)), "{e}");
     assert!(
         matches!(e.root(), CacheError::ChildRange { node: 2, .. }),
         "{e}"
     );
     // Refused bakes leave the previous file untouched.
-    assert_eq!(
-        std::fs::read(&p).unwrap(),
-        cache::to_bytes(&synthetic(&spec))
-    );
+    assert_eq!(std::fs::read(&p).unwrap(), synthetic(&spec).to_bytes());
 
     // A folder where the file should be: refused by name (it is not a regular file,
     // tests/api/bake_stream.rs has the other kinds), no temp file.
-    let e = cache::write(&d.join("deeper"), &small()).unwrap_err();
+    let e = small().write(&d.join("deeper")).unwrap_err();
     assert!(
         matches!(e, CacheError::File(crate::fs::Error::NotRegularFile { .. })),
         "{e}"
@@ -310,7 +301,7 @@ fn open_reads_only_header_padding_and_root() {
         r1_scales: 1,
         seed: 3,
     });
-    let mut bytes = cache::to_aligned_bytes(&baked);
+    let mut bytes = baked.to_aligned_bytes();
     let c = Cache::from_bytes(&bytes).unwrap();
     // Every record byte after the root record becomes 0xff (NaN boxes, indices far out
     // of range); the padding between sections stays zero.

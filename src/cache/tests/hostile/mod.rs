@@ -12,7 +12,7 @@ mod sections;
 
 use crate::cache::format::{self, *};
 use crate::cache::synthetic::{synthetic, SyntheticSpec};
-use crate::cache::{self, AlignedBytes, Cache, CacheError};
+use crate::cache::{AlignedBytes, Cache, CacheError};
 
 fn spec(levels: u32) -> SyntheticSpec {
     SyntheticSpec {
@@ -26,12 +26,12 @@ fn spec(levels: u32) -> SyntheticSpec {
 
 /// A small valid cache: 5 nodes (root and 4 leaves), 8 segments, 1 table row.
 fn small() -> AlignedBytes {
-    cache::to_aligned_bytes(&synthetic(&spec(2)))
+    synthetic(&spec(2)).to_aligned_bytes()
 }
 
 /// 21 nodes over three levels, so that internal nodes other than the root exist.
 fn medium() -> AlignedBytes {
-    cache::to_aligned_bytes(&synthetic(&spec(3)))
+    synthetic(&spec(3)).to_aligned_bytes()
 }
 
 fn header_of(b: &[u8]) -> (Prefix, Header) {
@@ -189,7 +189,7 @@ fn exercise(b: &AlignedBytes) -> bool {
         let baked = baked.expect("verify passed but to_baked failed");
         if c.version() == (FORMAT_MAJOR, FORMAT_MINOR) {
             assert_eq!(
-                cache::to_bytes(&baked),
+                baked.to_bytes(),
                 b.as_ref(),
                 "a verified file is not canonical"
             );
