@@ -30,7 +30,7 @@ fn scene(
     (walls, band_cloud(n, 1))
 }
 
-fn opts(max_error: f64) -> MatrixOptions {
+fn opts(max_error: f64) -> MatrixOptions<'static> {
     MatrixOptions {
         max_error: Some(max_error),
         method: Method::Sampled,

@@ -30,7 +30,7 @@ fn scene(k: usize, n: usize, t: f64) -> (Walls, Vec<SceneSegment>) {
     (walls, occ)
 }
 
-fn exact() -> MatrixOptions {
+fn exact() -> MatrixOptions<'static> {
     MatrixOptions {
         method: Method::Exact,
         ..Default::default()

@@ -82,9 +82,18 @@ pub fn run(args: Args) -> super::Result<()> {
             EnforceArg::Reciprocity => Enforce::Reciprocity,
             EnforceArg::Closure => Enforce::Closure,
         }),
+        ..Default::default()
     };
-    let m = with_bar(|progress| matrix::compute_scene_with_progress(&scene, &opts, progress))
-        .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
+    let m = with_bar(|progress| {
+        matrix::compute_scene(
+            &scene,
+            &MatrixOptions {
+                progress,
+                ..opts.clone()
+            },
+        )
+    })
+    .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
     warn_if_not_closed(&args.scene, &scene, &m);
     let csv = Csv.render(&m);
     let npy = args.npy.as_ref().map(|_| Npy.render(&m));
@@ -176,9 +185,9 @@ pub fn warn_if_not_closed(
 
 /// Run a matrix computation with the progress bar drawn from its callback (`solve`
 /// computes its matrix with the same bar).
-pub fn with_bar<T>(compute: impl FnOnce(matrix::Progress) -> T) -> T {
+pub fn with_bar<T>(compute: impl FnOnce(penumbra::Progress) -> T) -> T {
     let bar = Bar::new("view factors {bar:40} {percent:>3}% {elapsed} (eta {eta})");
-    let result = compute(&|done, total| bar.set(done, total));
+    let result = compute(penumbra::Progress::new(&|done, total| bar.set(done, total)));
     bar.finish();
     result
 }

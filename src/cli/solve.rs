@@ -99,10 +99,16 @@ pub fn run(args: Args) -> super::Result<()> {
     let mopts = MatrixOptions {
         max_error: Some(args.max_error.unwrap_or(matrix::DEFAULT_MAX_ERROR)),
         method: super::matrix::method(args.exact, args.sampled),
-        enforce: None,
+        ..Default::default()
     };
     let m = super::matrix::with_bar(|progress| {
-        matrix::compute_scene_with_progress(&scene, &mopts, progress)
+        matrix::compute_scene(
+            &scene,
+            &MatrixOptions {
+                progress,
+                ..mopts.clone()
+            },
+        )
     })
     .map_err(|e| located(&e))?;
     super::matrix::warn_if_not_closed(&args.scene, &scene, &m);

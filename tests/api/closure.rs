@@ -117,6 +117,7 @@ fn library_closure_refuses_rows_its_estimate_does_not_explain() {
             max_error: Some(1e-3),
             method: matrix::Method::Sampled,
             enforce: Some(Enforce::Closure),
+            ..Default::default()
         },
     )
     .unwrap();

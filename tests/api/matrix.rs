@@ -10,7 +10,7 @@ use penumbra::scene::{Scene, SceneSegment, Surface};
 use penumbra::visibility;
 use penumbra::{DVec2, Segment};
 
-fn opts(max_error: f64) -> MatrixOptions {
+fn opts(max_error: f64) -> MatrixOptions<'static> {
     MatrixOptions {
         max_error: Some(max_error),
         method: Method::Sampled,
@@ -18,7 +18,7 @@ fn opts(max_error: f64) -> MatrixOptions {
     }
 }
 
-fn exact_opts() -> MatrixOptions {
+fn exact_opts() -> MatrixOptions<'static> {
     MatrixOptions {
         method: Method::Exact,
         ..Default::default()

@@ -13,7 +13,7 @@ use penumbra::visibility;
 use penumbra::{DVec2, Segment};
 use std::f64::consts::PI;
 
-fn exact() -> MatrixOptions {
+fn exact() -> MatrixOptions<'static> {
     MatrixOptions {
         method: Method::Exact,
         ..Default::default()

@@ -11,7 +11,7 @@ use penumbra::scene::{Scene, SceneSegment, Surface};
 use penumbra::visibility;
 use penumbra::{DVec2, Segment};
 
-fn exact_opts() -> MatrixOptions {
+fn exact_opts() -> MatrixOptions<'static> {
     MatrixOptions {
         method: Method::Exact,
         ..Default::default()

@@ -15,14 +15,14 @@ use penumbra::visibility::{crossed_strings, form_factor};
 use penumbra::Segment;
 use proptest::prelude::*;
 
-fn exact() -> MatrixOptions {
+fn exact() -> MatrixOptions<'static> {
     MatrixOptions {
         method: matrix::Method::Exact,
         ..Default::default()
     }
 }
 
-fn sampled(e: f64) -> MatrixOptions {
+fn sampled(e: f64) -> MatrixOptions<'static> {
     MatrixOptions {
         max_error: Some(e),
         method: matrix::Method::Sampled,

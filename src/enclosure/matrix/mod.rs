@@ -64,9 +64,10 @@ use pieces::{split_at_crossings, OCCLUDER};
 use std::time::Instant;
 use sweeper::Sweeper;
 
-/// What a caller hears while a matrix is computed: `progress(done, total)`, now and then,
-/// from worker threads. Each pass of the fast path counts again from 0 to its total.
-pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
+/// What the computation tells as it goes: `progress(done, total)`, now and then, from
+/// worker threads ([`MatrixOptions::progress`]). Each pass of the fast path counts again
+/// from 0 to its total.
+pub(crate) type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
 
 /// Bytes the fast path holds for `k` surfaces on `threads` threads, at least: the
 /// matrix and its error estimate, the sums of the chunks of directions, and three
@@ -86,21 +87,12 @@ pub fn compute(
     occluders: &[SceneSegment],
     opts: &MatrixOptions,
 ) -> Result<Matrix, MatrixError> {
-    compute_with_progress(surfaces, occluders, opts, &|_, _| {})
+    compute_grouped(surfaces, occluders, opts, None, &|done, total| {
+        opts.progress.report(done, total)
+    })
 }
 
-/// [`compute`], calling `progress(done, total)` as chunks of directions are done (see
-/// [`Progress`]): the command line draws its bar from it.
-pub fn compute_with_progress(
-    surfaces: &[(String, Segment)],
-    occluders: &[SceneSegment],
-    opts: &MatrixOptions,
-    progress: Progress,
-) -> Result<Matrix, MatrixError> {
-    compute_grouped(surfaces, occluders, opts, None, progress)
-}
-
-/// [`compute_with_progress`]; with `groups` (surfaces combined into unions, see
+/// [`compute`]; with `groups` (surfaces combined into unions, see
 /// [`combine`]), the fast path accumulates the unions' entries directly (its arrays are
 /// G × G for G unions, never K × K) and reports the unions' matrix; the exact path
 /// reports the surfaces' matrix, for the caller to combine.
@@ -271,16 +263,7 @@ fn per_surface(
 /// once, under the name of the first: F from a union is the length-weighted mean of
 /// its members' rows, F to a union the sum of the columns.
 pub fn compute_scene(scene: &Scene, opts: &MatrixOptions) -> Result<Matrix, MatrixError> {
-    compute_scene_with_progress(scene, opts, &|_, _| {})
-}
-
-/// [`compute_scene`], calling `progress(done, total)` as chunks of directions are done
-/// (see [`Progress`]).
-pub fn compute_scene_with_progress(
-    scene: &Scene,
-    opts: &MatrixOptions,
-    progress: Progress,
-) -> Result<Matrix, MatrixError> {
+    let progress = &|done, total| opts.progress.report(done, total);
     // Parameters first: they are wrong whatever the scene holds.
     checked_max_error(opts)?;
     if scene.surfaces.is_empty() {

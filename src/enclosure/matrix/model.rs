@@ -2,7 +2,7 @@
 
 /// How to compute the matrix.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct MatrixOptions {
+pub struct MatrixOptions<'a> {
     /// Largest accepted error estimate of any entry (sampled path); `None`:
     /// [`DEFAULT_MAX_ERROR`].
     pub max_error: Option<f64>,
@@ -10,6 +10,9 @@ pub struct MatrixOptions {
     pub method: Method,
     /// Post-process the matrix to satisfy reciprocity or closure exactly.
     pub enforce: Option<Enforce>,
+    /// Told `(chunks of directions done, chunks)` now and then from worker threads;
+    /// each pass of the sampled path counts again from 0.
+    pub progress: crate::Progress<'a>,
 }
 
 /// Which computation gives the matrix.

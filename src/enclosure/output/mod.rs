@@ -49,7 +49,7 @@ pub struct MatrixReport<'a> {
     /// The matrix.
     pub matrix: &'a Matrix,
     /// The options given to the computation.
-    pub options: &'a MatrixOptions,
+    pub options: &'a MatrixOptions<'a>,
 }
 
 /// A hierarchical radiosity solution with its scene: the SVG draws the scene, the JSON
