@@ -36,7 +36,7 @@ fn streamed_progress_reaches_its_total() {
     let plan = BakePlan::new(&scene, &BakeParams::default()).unwrap();
     let seen = std::sync::Mutex::new((0u64, 0u64));
     plan.write(
-        &d.join("p.pbc"),
+        d.join("p.pbc"),
         penumbra::Progress::new(&|done, total| {
             let mut g = seen.lock().unwrap();
             *g = (g.0.max(done), total);

@@ -279,7 +279,7 @@ fn atomic_write() {
 
     // A folder where the file should be: refused by name (it is not a regular file,
     // tests/api/bake_stream.rs has the other kinds), no temp file.
-    let e = small().write(&d.join("deeper")).unwrap_err();
+    let e = small().write(d.join("deeper")).unwrap_err();
     assert!(
         matches!(e, CacheError::File(crate::fs::Error::NotRegularFile { .. })),
         "{e}"
