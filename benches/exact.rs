@@ -5,7 +5,7 @@
 //! sampling, and printed with the others for the record.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penumbra::scene::generate::{random_cloud, validation_scene, VALIDATION_S1, VALIDATION_S2};
+use penumbra::scene::generate::{random_cloud, Bundled};
 use penumbra::visibility::form_factor_with_stats;
 use penumbra::Segment;
 use std::hint::black_box;
@@ -22,12 +22,12 @@ fn cloud_request() -> (Segment, Segment) {
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("exact_form_factor");
     g.sample_size(10);
-    let scene = validation_scene();
+    let scene = Bundled::validation().segments;
     g.bench_function("validation", |b| {
         b.iter(|| {
             form_factor_with_stats(
-                black_box(&VALIDATION_S1),
-                black_box(&VALIDATION_S2),
+                black_box(&Bundled::validation().s1.unwrap()),
+                black_box(&Bundled::validation().s2.unwrap()),
                 black_box(&scene),
             )
             .unwrap()

@@ -29,7 +29,7 @@ use penumbra::bake::BakeParams;
 use penumbra::cache::{AlignedBytes, Cache};
 use penumbra::query::{Answer, Criterion, QueryOptions, Request};
 use penumbra::scene::generate::Rng;
-use penumbra::scene::generate::{random_cloud, validation_scene, VALIDATION_S1, VALIDATION_S2};
+use penumbra::scene::generate::{random_cloud, Bundled};
 use penumbra::scene::{Scene, SceneSegment};
 use penumbra::{DVec2, Segment};
 use std::hint::black_box;
@@ -301,9 +301,9 @@ fn main() {
     let scenes = [
         setup(
             "validation",
-            validation_scene(),
-            VALIDATION_S1,
-            VALIDATION_S2,
+            Bundled::validation().segments,
+            Bundled::validation().s1.unwrap(),
+            Bundled::validation().s2.unwrap(),
             256,
         ),
         setup("cloud4000", random_cloud(4000, 1), CLOUD_S1, CLOUD_S2, 64),

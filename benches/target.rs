@@ -33,19 +33,19 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("target_query");
     g.sample_size(10);
     let cases = [
-        ("band1000", generate::band_bundled(1000, 1).expect("band")),
-        ("band4000", generate::band_bundled(4000, 1).expect("band")),
+        ("band1000", generate::Bundled::band(1000, 1).expect("band")),
+        ("band4000", generate::Bundled::band(4000, 1).expect("band")),
         (
             "strip1000",
-            generate::strip_bundled(1000, 1).expect("strip"),
+            generate::Bundled::strip(1000, 1).expect("strip"),
         ),
         (
             "louvres1000",
-            generate::louvres_bundled(1000).expect("louvres"),
+            generate::Bundled::louvres(1000).expect("louvres"),
         ),
         (
             "lattice20x200",
-            generate::lattice_bundled(20, 200).expect("lattice"),
+            generate::Bundled::lattice(20, 200).expect("lattice"),
         ),
     ];
     for (name, b) in cases {

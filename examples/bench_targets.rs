@@ -59,7 +59,7 @@ fn main() {
         .iter()
         .map(|&n| Case {
             name: format!("band {n}"),
-            b: generate::band_bundled(n, 1).expect("band"),
+            b: generate::Bundled::band(n, 1).expect("band"),
         })
         .collect();
     if !args.iter().any(|a| a == "--no-strip") {
@@ -69,16 +69,16 @@ fn main() {
             .unwrap_or(8000);
         cases.push(Case {
             name: format!("strip {n}"),
-            b: generate::strip_bundled(n, 1).expect("strip"),
+            b: generate::Bundled::strip(n, 1).expect("strip"),
         });
     }
     cases.push(Case {
         name: "louvres 1000".into(),
-        b: generate::louvres_bundled(1000).expect("louvres"),
+        b: generate::Bundled::louvres(1000).expect("louvres"),
     });
     cases.push(Case {
         name: "lattice 20x200".into(),
-        b: generate::lattice_bundled(20, 200).expect("lattice"),
+        b: generate::Bundled::lattice(20, 200).expect("lattice"),
     });
     println!("Per query: time (estimate's share of it), true relative error, stopped_by; one thread, in process.");
     println!("| scene | exact (query_exact) | ε .01 | ε .03 | rel 1e-2 | rel 1e-3 | rel 1e-4 | worst target/exact |");
@@ -135,7 +135,7 @@ fn main() {
         return;
     }
     // The enclosure job: all ordered pairs of 40 walls around 1000 occluders.
-    let e = generate::enclosure_bundled(40, 1000, 1).expect("enclosure");
+    let e = generate::Bundled::enclosure(40, 1000, 1).expect("enclosure");
     let walls = generate::enclosure_walls(40);
     let scene = Scene::from_segments(e.segments.clone());
     let cache = Cache::from_bytes(

@@ -37,21 +37,21 @@ fn main() {
         .map(|&n| {
             (
                 format!("band {n}"),
-                generate::band_bundled(n, 1).expect("band"),
+                generate::Bundled::band(n, 1).expect("band"),
             )
         })
         .collect();
     cases.push((
         format!("strip {strip_n}"),
-        generate::strip_bundled(strip_n, 1).expect("strip"),
+        generate::Bundled::strip(strip_n, 1).expect("strip"),
     ));
     cases.push((
         "louvres 1000".into(),
-        generate::louvres_bundled(1000).expect("louvres"),
+        generate::Bundled::louvres(1000).expect("louvres"),
     ));
     cases.push((
         "lattice 20x200".into(),
-        generate::lattice_bundled(20, 200).expect("lattice"),
+        generate::Bundled::lattice(20, 200).expect("lattice"),
     ));
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

@@ -92,8 +92,8 @@ fn cases(per_kind: usize) -> Vec<Case> {
         });
     }
     for (kind, b) in [
-        ("room", generate::room_bundled()),
-        ("blinds", generate::blinds_bundled()),
+        ("room", generate::Bundled::room()),
+        ("blinds", generate::Bundled::blinds()),
     ] {
         let (s1, s2) = (b.s1.expect("s1"), b.s2.expect("s2"));
         let pairs = (0..per_kind)
@@ -106,7 +106,7 @@ fn cases(per_kind: usize) -> Vec<Case> {
         });
     }
     // Enclosure: wall pairs of a 12-wall box around 300 occluders.
-    let e = generate::enclosure_bundled(12, 300, 7).expect("enclosure");
+    let e = generate::Bundled::enclosure(12, 300, 7).expect("enclosure");
     let walls = generate::enclosure_walls(12);
     let mut pairs = Vec::new();
     'o: for i in 0..walls.len() {

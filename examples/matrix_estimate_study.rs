@@ -8,7 +8,7 @@
 //! `cargo run --release --example matrix_estimate_study`
 
 use penumbra::enclosure::matrix::{self, Matrix, MatrixOptions, Method};
-use penumbra::scene::generate::{enclosure_bundled, enclosure_walls};
+use penumbra::scene::generate::{enclosure_walls, Bundled};
 use penumbra::Segment;
 use std::time::Instant;
 
@@ -62,7 +62,7 @@ fn main() {
             .enumerate()
             .map(|(i, s)| (format!("w{i}"), s))
             .collect();
-        let mut occ = enclosure_bundled(w, n, seed)
+        let mut occ = Bundled::enclosure(w, n, seed)
             .expect("generator")
             .segments
             .split_off(w);

@@ -245,7 +245,7 @@ fn wall_pair_batch(walls: &[SceneSegment], eps: f64, command: &str) -> super::Re
 /// The validation scene, with the figures of its hierarchy at the default parameters
 /// in its header (what `penumbra render` draws and the paper's Fig. 5 counts).
 fn validation() -> Bundled {
-    let mut bundled = generate::validation_bundled();
+    let mut bundled = generate::Bundled::validation();
     let params = penumbra::bake::HierarchyParams::default();
     let h = penumbra::bake::Hierarchy::build(&bundled.segments, &params);
     let central = h.count_nodes_within(|i| i >= 2);
@@ -269,23 +269,23 @@ pub fn run(args: Args) -> super::Result<()> {
     let mut batch: Option<(PathBuf, String)> = None;
     let (bundled, mut command): (Bundled, String) = match args.kind {
         Kind::Cloud { n, seed } => (
-            generate::cloud_bundled(n, seed)?,
+            generate::Bundled::cloud(n, seed)?,
             format!("penumbra scene cloud --n {n} --seed {seed}"),
         ),
         Kind::Band { n, seed } => (
-            generate::band_bundled(n, seed)?,
+            generate::Bundled::band(n, seed)?,
             format!("penumbra scene band --n {n} --seed {seed}"),
         ),
         Kind::Strip { n, seed } => (
-            generate::strip_bundled(n, seed)?,
+            generate::Bundled::strip(n, seed)?,
             format!("penumbra scene strip --n {n} --seed {seed}"),
         ),
         Kind::Louvres { n } => (
-            generate::louvres_bundled(n)?,
+            generate::Bundled::louvres(n)?,
             format!("penumbra scene louvres --n {n}"),
         ),
         Kind::Lattice { rows, cols } => (
-            generate::lattice_bundled(rows, cols)?,
+            generate::Bundled::lattice(rows, cols)?,
             format!("penumbra scene lattice --rows {rows} --cols {cols}"),
         ),
         Kind::Enclosure {
@@ -296,7 +296,7 @@ pub fn run(args: Args) -> super::Result<()> {
             batch_eps,
         } => {
             check_walls(walls)?;
-            let bundled = generate::enclosure_bundled(walls, n, seed)?;
+            let bundled = generate::Bundled::enclosure(walls, n, seed)?;
             let mut command =
                 format!("penumbra scene enclosure --walls {walls} --n {n} --seed {seed}");
             if let Some(path) = batch_path {
@@ -322,8 +322,8 @@ pub fn run(args: Args) -> super::Result<()> {
             (bundled, command)
         }
         Kind::Validation => (validation(), "penumbra scene validation".into()),
-        Kind::Room => (generate::room_bundled(), "penumbra scene room".into()),
-        Kind::Blinds => (generate::blinds_bundled(), "penumbra scene blinds".into()),
+        Kind::Room => (generate::Bundled::room(), "penumbra scene room".into()),
+        Kind::Blinds => (generate::Bundled::blinds(), "penumbra scene blinds".into()),
         Kind::Building {
             rooms,
             piece,
@@ -355,7 +355,7 @@ pub fn run(args: Args) -> super::Result<()> {
             if furnace {
                 command.push_str(" --furnace");
             }
-            (generate::building_bundled(&p)?, command)
+            (generate::Bundled::building(&p)?, command)
         }
     };
     if let Some(path) = &args.output {

@@ -8,7 +8,7 @@
 use penumbra::bake::{table, BakeError, BakeParams, BakePlan, Baked};
 use penumbra::geometry::{u, DVec2, Segment};
 use penumbra::scene::generate::Rng;
-use penumbra::scene::generate::{random_cloud, validation_scene};
+use penumbra::scene::generate::{random_cloud, Bundled};
 use penumbra::scene::{Scene, SceneSegment};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -178,7 +178,7 @@ fn translucent_cloud(n: usize, seed: u64) -> Vec<SceneSegment> {
 
 #[test]
 fn tau_bar_matches_brute_force_on_the_validation_scene() {
-    check_against_brute("validation scene", validation_scene());
+    check_against_brute("validation scene", Bundled::validation().segments);
 }
 
 #[test]

@@ -3,9 +3,15 @@
 //! that crosses or overlaps, determinism, and the refusals of bad parameters.
 
 use penumbra::geometry::{DVec2, Segment};
-use penumbra::scene::generate::{building, building_bundled, BuildingParams, GenerateError};
+use penumbra::scene::generate::{BuildingParams, Bundled, GenerateError};
+use penumbra::scene::{SceneSegment, Surface};
 use std::collections::HashMap;
 use std::process::Command;
+
+/// The building's segments and surfaces.
+fn building(p: &BuildingParams) -> Result<(Vec<SceneSegment>, Vec<Surface>), GenerateError> {
+    Bundled::building(p).map(|b| (b.segments, b.surfaces))
+}
 
 fn params(rows: usize, cols: usize, piece: f64) -> BuildingParams {
     BuildingParams {
@@ -19,7 +25,7 @@ fn params(rows: usize, cols: usize, piece: f64) -> BuildingParams {
 #[test]
 fn building_reads_back_as_the_same_scene() {
     let p = params(2, 3, 0.25);
-    let b = building_bundled(&p).unwrap();
+    let b = Bundled::building(&p).unwrap();
     let text = b.to_file_text("test");
     let scene = penumbra::scene::parse(text.as_bytes(), "b.scene").unwrap();
     assert_eq!(scene.segments.len(), b.segments.len());

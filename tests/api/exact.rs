@@ -381,7 +381,7 @@ fn short_emitters_match_the_point_to_segment_limit_at_every_scale() {
 /// factor at S1's midpoint for short S1, and the independent integral over S1 for longer.
 #[test]
 fn short_emitters_in_the_validation_scene_match_the_independent_point_form_factor() {
-    let scene = penumbra::scene::generate::validation_scene();
+    let scene = penumbra::scene::generate::Bundled::validation().segments;
     let s2 = seg(3.0, -0.5, 3.0, 0.5);
     // The scene's own S1 lies on the line of these emitters, S2 is the receiver: neither
     // is an occluder (the library drops them the same way).

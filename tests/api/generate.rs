@@ -6,11 +6,7 @@
 use crate::support::cli;
 
 use penumbra::geometry::{DVec2, Segment};
-use penumbra::scene::generate::{
-    self, band_bundled, band_cloud, band_segment_length, enclosure_bundled, enclosure_walls,
-    wall_counts, GenerateError, BAND_S1, BAND_S2, ENCLOSURE_CORNERS, MAX_GENERATED_SEGMENTS,
-    MAX_SEGMENT_LINE_BYTES,
-};
+use penumbra::scene::generate::{self, band_cloud, enclosure_walls, Bundled, GenerateError};
 use penumbra::scene::{to_text, SceneSegment};
 use std::path::PathBuf;
 
@@ -21,6 +17,62 @@ fn temp_dir(test: &str) -> PathBuf {
 use cli::penumbra;
 
 const PERIMETER: f64 = 2.0 * (3.4 + 2.0);
+
+/// The band's S1 and S2 (`penumbra scene band --help`).
+const BAND_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0));
+const BAND_S2: Segment = Segment::new(DVec2::new(1.2, 2.0), DVec2::new(-0.2, 2.0));
+
+/// The corners of the enclosure's box [-1.2, 2.2] x [0, 2], counter-clockwise from the
+/// bottom left.
+const ENCLOSURE_CORNERS: [DVec2; 4] = [
+    DVec2::new(-1.2, 0.0),
+    DVec2::new(2.2, 0.0),
+    DVec2::new(2.2, 2.0),
+    DVec2::new(-1.2, 2.0),
+];
+
+/// Longest line the scene writer writes for an opaque segment: four numbers of at most
+/// 24 characters each (`-2.2250738585072014e-308` is the longest shortest-round-trip
+/// f64), three spaces and the newline.
+const MAX_SEGMENT_LINE_BYTES: usize = 4 * 24 + 3 + 1;
+
+/// Most segments a generated scene may have: the scene format's count cap, lowered so
+/// that even the longest lines keep the file under its size cap with 1 MiB left for
+/// the header.
+const MAX_GENERATED_SEGMENTS: usize = {
+    use penumbra::scene::{MAX_FILE_BYTES, MAX_SEGMENTS};
+    let by_bytes = ((MAX_FILE_BYTES - (1 << 20)) / MAX_SEGMENT_LINE_BYTES as u64) as usize;
+    if by_bytes < MAX_SEGMENTS {
+        by_bytes
+    } else {
+        MAX_SEGMENTS
+    }
+};
+
+/// The band's mean occluder length for `n` occluders (`penumbra scene band --help`).
+fn band_segment_length(n: usize) -> f64 {
+    (4.8 / n as f64).min(0.05)
+}
+
+/// How many of the `k` walls of the enclosure lie on each side of its box (bottom,
+/// right, top, left), read from the walls themselves.
+fn wall_counts(k: usize) -> [usize; 4] {
+    let mut counts = [0; 4];
+    for w in enclosure_walls(k) {
+        let side = if w.a.y == 0.0 && w.b.y == 0.0 {
+            0
+        } else if w.a.x == 2.2 && w.b.x == 2.2 {
+            1
+        } else if w.a.y == 2.0 && w.b.y == 2.0 {
+            2
+        } else {
+            assert!(w.a.x == -1.2 && w.b.x == -1.2, "{w:?} on no side");
+            3
+        };
+        counts[side] += 1;
+    }
+    counts
+}
 
 /// Most walls `penumbra scene enclosure` takes (its `--help`): the ordered pairs of
 /// 4096 walls fit in one batch file, those of 4097 do not.
@@ -33,7 +85,7 @@ fn in_band(p: DVec2, margin: f64) -> bool {
 #[test]
 fn band_has_s1_s2_first_then_n_occluders() {
     for n in [1, 95, 96, 250, 1000] {
-        let b = band_bundled(n, 3).unwrap();
+        let b = Bundled::band(n, 3).unwrap();
         assert_eq!(b.segments.len(), n + 2, "n = {n}");
         assert_eq!(b.segments[0], SceneSegment::opaque(BAND_S1));
         assert_eq!(b.segments[1], SceneSegment::opaque(BAND_S2));
@@ -52,7 +104,6 @@ fn band_has_s1_s2_first_then_n_occluders() {
 fn band_segments_are_centred_in_the_band_with_lengths_in_range() {
     for (n, seed) in [(1, 1), (50, 2), (250, 1), (4000, 1)] {
         let l0 = band_segment_length(n);
-        assert_eq!(l0, (4.8 / n as f64).min(0.05));
         let cloud = band_cloud(n, seed);
         assert_eq!(cloud.len(), n);
         for s in &cloud {
@@ -197,7 +248,7 @@ fn walls_tile_the_box_exactly_with_fronts_inward() {
 #[test]
 fn enclosure_is_walls_then_the_band_cloud_inside_the_box() {
     for (k, n) in [(4, 1), (40, 1000), (7, 20)] {
-        let b = enclosure_bundled(k, n, 9).unwrap();
+        let b = Bundled::enclosure(k, n, 9).unwrap();
         assert_eq!(b.segments.len(), k + n);
         assert_eq!((b.s1, b.s2), (None, None));
         let walls: Vec<Segment> = b.segments[..k].iter().map(|s| s.seg).collect();
@@ -281,17 +332,17 @@ fn wall_pair_batch_parses_to_every_ordered_pair() {
 fn same_seed_same_bytes_other_seed_other_bytes() {
     let text = |b: generate::Bundled| b.to_file_text("cmd");
     assert_eq!(
-        text(band_bundled(300, 4).unwrap()),
-        text(band_bundled(300, 4).unwrap())
+        text(Bundled::band(300, 4).unwrap()),
+        text(Bundled::band(300, 4).unwrap())
     );
     assert_ne!(to_text(&band_cloud(300, 4)), to_text(&band_cloud(300, 5)));
     assert_eq!(
-        text(enclosure_bundled(40, 300, 4).unwrap()),
-        text(enclosure_bundled(40, 300, 4).unwrap())
+        text(Bundled::enclosure(40, 300, 4).unwrap()),
+        text(Bundled::enclosure(40, 300, 4).unwrap())
     );
     assert_ne!(
-        text(enclosure_bundled(40, 300, 4).unwrap()),
-        text(enclosure_bundled(40, 300, 5).unwrap())
+        text(Bundled::enclosure(40, 300, 4).unwrap()),
+        text(Bundled::enclosure(40, 300, 5).unwrap())
     );
 }
 
@@ -302,11 +353,11 @@ fn band_and_enclosure_bytes_are_pinned() {
     // them), which must be deliberate.
     let hash = |s: &[SceneSegment]| blake3::hash(to_text(s).as_bytes()).to_hex().to_string();
     assert_eq!(
-        hash(&band_bundled(1000, 1).unwrap().segments),
+        hash(&Bundled::band(1000, 1).unwrap().segments),
         "efa930e297541f3473d88a0f386c0afdb959ccdbcdf1e98be5de333007211080"
     );
     assert_eq!(
-        hash(&enclosure_bundled(40, 1000, 1).unwrap().segments),
+        hash(&Bundled::enclosure(40, 1000, 1).unwrap().segments),
         "1fa34936427e5287a102c4ce761e42537f89644d0e061d71f75a7136295cb5c2"
     );
 }
@@ -327,7 +378,7 @@ fn count_caps_keep_every_generated_file_readable() {
     assert!((MAX_WALLS + 1) * MAX_WALLS > max_batch);
     // The library makes a box of more walls than a batch holds pairs of.
     assert_eq!(
-        enclosure_bundled(MAX_WALLS + 1, 10, 1)
+        Bundled::enclosure(MAX_WALLS + 1, 10, 1)
             .unwrap()
             .surfaces
             .len(),
@@ -346,16 +397,16 @@ fn library_refuses_counts_out_of_range() {
         Err(GenerateError::TooMany { param, max: m, .. }) => assert_eq!((param, m), (p, max)),
         other => panic!("expected TooMany for {p}, got {other:?}"),
     };
-    too_few(generate::cloud_bundled(0, 1), "n");
-    too_few(band_bundled(0, 1), "n");
-    too_few(enclosure_bundled(40, 0, 1), "n");
-    too_few(enclosure_bundled(3, 10, 1), "walls");
-    too_few(enclosure_bundled(0, 10, 1), "walls");
-    too_many(generate::cloud_bundled(m + 1, 1), "n", m);
-    too_many(generate::cloud_bundled(usize::MAX, 1), "n", m);
-    too_many(band_bundled(m - 1, 1), "n", m - 2);
-    too_many(enclosure_bundled(usize::MAX, 10, 1), "walls", m - 1);
-    too_many(enclosure_bundled(40, m - 39, 1), "n", m - 40);
+    too_few(generate::Bundled::cloud(0, 1), "n");
+    too_few(Bundled::band(0, 1), "n");
+    too_few(Bundled::enclosure(40, 0, 1), "n");
+    too_few(Bundled::enclosure(3, 10, 1), "walls");
+    too_few(Bundled::enclosure(0, 10, 1), "walls");
+    too_many(generate::Bundled::cloud(m + 1, 1), "n", m);
+    too_many(generate::Bundled::cloud(usize::MAX, 1), "n", m);
+    too_many(Bundled::band(m - 1, 1), "n", m - 2);
+    too_many(Bundled::enclosure(usize::MAX, 10, 1), "walls", m - 1);
+    too_many(Bundled::enclosure(40, m - 39, 1), "n", m - 40);
 }
 
 // --- The binary ---
@@ -504,12 +555,12 @@ fn binary_writes_what_the_library_makes_and_the_readers_accept_it() {
         "{text}"
     );
     let parsed = penumbra::scene::parse(&bytes, "band.scene").unwrap();
-    assert_eq!(parsed.segments, band_bundled(250, 1).unwrap().segments);
+    assert_eq!(parsed.segments, Bundled::band(250, 1).unwrap().segments);
     // Standard output gets the same segments.
     let out = penumbra(&["scene", "band", "--n", "250", "--seed", "1"]);
     assert!(out.status.success());
     let parsed = penumbra::scene::parse(&out.stdout, "-").unwrap();
-    assert_eq!(parsed.segments, band_bundled(250, 1).unwrap().segments);
+    assert_eq!(parsed.segments, Bundled::band(250, 1).unwrap().segments);
 
     let (es, eb) = (dir.join("box.scene"), dir.join("box.batch"));
     let out = penumbra(&[
@@ -536,7 +587,7 @@ fn binary_writes_what_the_library_makes_and_the_readers_accept_it() {
     let parsed = penumbra::scene::parse(&std::fs::read(&es).unwrap(), "box.scene").unwrap();
     assert_eq!(
         parsed.segments,
-        enclosure_bundled(40, 1000, 2).unwrap().segments
+        Bundled::enclosure(40, 1000, 2).unwrap().segments
     );
     let reqs = penumbra::query::parse_batch(&std::fs::read(&eb).unwrap(), "box.batch").unwrap();
     assert_eq!(reqs.len(), 40 * 39);
@@ -551,7 +602,7 @@ fn binary_writes_what_the_library_makes_and_the_readers_accept_it() {
 
 #[test]
 fn cloud_is_unchanged_by_the_checks() {
-    let b = generate::cloud_bundled(500, 7).unwrap();
+    let b = generate::Bundled::cloud(500, 7).unwrap();
     assert_eq!(b.segments, generate::random_cloud(500, 7));
     assert_eq!(b.name, "cloud");
 }
@@ -567,25 +618,25 @@ fn faces(s: &Segment, o: &Segment) -> bool {
 fn strip_and_louvres_same_args_same_bytes_and_the_binary_writes_them() {
     let text = |b: generate::Bundled| b.to_file_text("cmd");
     assert_eq!(
-        text(generate::strip_bundled(500, 3).unwrap()),
-        text(generate::strip_bundled(500, 3).unwrap())
+        text(generate::Bundled::strip(500, 3).unwrap()),
+        text(generate::Bundled::strip(500, 3).unwrap())
     );
     assert_ne!(
-        text(generate::strip_bundled(500, 3).unwrap()),
-        text(generate::strip_bundled(500, 4).unwrap())
+        text(generate::Bundled::strip(500, 3).unwrap()),
+        text(generate::Bundled::strip(500, 4).unwrap())
     );
     assert_eq!(
-        text(generate::louvres_bundled(200).unwrap()),
-        text(generate::louvres_bundled(200).unwrap())
+        text(generate::Bundled::louvres(200).unwrap()),
+        text(generate::Bundled::louvres(200).unwrap())
     );
     for (args, lib) in [
         (
             vec!["scene", "strip", "--n", "300", "--seed", "2"],
-            generate::strip_bundled(300, 2).unwrap(),
+            generate::Bundled::strip(300, 2).unwrap(),
         ),
         (
             vec!["scene", "louvres", "--n", "70"],
-            generate::louvres_bundled(70).unwrap(),
+            generate::Bundled::louvres(70).unwrap(),
         ),
     ] {
         let out = penumbra(&args);
@@ -602,7 +653,7 @@ fn strip_and_louvres_same_args_same_bytes_and_the_binary_writes_them() {
 
 #[test]
 fn strip_has_s1_s2_facing_each_other_then_n_small_occluders_between() {
-    let b = generate::strip_bundled(2000, 1).unwrap();
+    let b = generate::Bundled::strip(2000, 1).unwrap();
     let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
     assert_eq!(b.segments.len(), 2002);
     assert_eq!((b.segments[0].seg, b.segments[1].seg), (s1, s2));
@@ -611,7 +662,7 @@ fn strip_has_s1_s2_facing_each_other_then_n_small_occluders_between() {
     let mut mean_x = 0.0;
     for s in &b.segments[2..] {
         assert_eq!(s.t, 0.0);
-        assert!((s.seg.length() - generate::STRIP_OCCLUDER_LENGTH).abs() < 1e-12);
+        assert!((s.seg.length() - 0.01).abs() < 1e-12);
         let c = 0.5 * (s.seg.a + s.seg.b);
         assert!(
             (0.0..=1000.0).contains(&c.x) && (0.1..=0.9).contains(&c.y),
@@ -631,7 +682,7 @@ fn strip_has_s1_s2_facing_each_other_then_n_small_occluders_between() {
 #[test]
 fn louvres_are_n_equal_parallel_slats_evenly_spaced_between_facing_plates() {
     let n = 300;
-    let b = generate::louvres_bundled(n).unwrap();
+    let b = generate::Bundled::louvres(n).unwrap();
     let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
     assert_eq!(b.segments.len(), n + 2);
     assert!(faces(&s1, &s2) && faces(&s2, &s1));
@@ -651,9 +702,9 @@ fn louvres_are_n_equal_parallel_slats_evenly_spaced_between_facing_plates() {
 
 #[test]
 fn strip_and_louvres_refuse_zero_and_huge_counts() {
-    assert!(generate::strip_bundled(0, 1).is_err());
-    assert!(generate::louvres_bundled(0).is_err());
-    assert!(generate::louvres_bundled(MAX_GENERATED_SEGMENTS).is_err());
+    assert!(generate::Bundled::strip(0, 1).is_err());
+    assert!(generate::Bundled::louvres(0).is_err());
+    assert!(generate::Bundled::louvres(MAX_GENERATED_SEGMENTS).is_err());
     refused("strip_zero", &["strip", "--n", "0"], "--n");
     refused("louvres_zero", &["louvres", "--n", "0"], "--n");
 }

@@ -3,7 +3,7 @@
 //! scene files. The split rule's own invariants are tested in src/bake/tests/.
 
 use penumbra::bake::{Hierarchy, HierarchyParams};
-use penumbra::scene::generate::{self, random_cloud, validation_scene};
+use penumbra::scene::generate::{self, random_cloud, Bundled};
 use penumbra::scene::SceneSegment;
 use penumbra::Segment;
 
@@ -69,13 +69,19 @@ fn a_loose_box_is_caught() {
 }
 #[test]
 fn validation_scene_query_faces_itself() {
-    let scene = validation_scene();
+    let scene = Bundled::validation().segments;
     let (s1, s2) = (scene[0].seg, scene[1].seg);
-    assert_eq!((s1, s2), (generate::VALIDATION_S1, generate::VALIDATION_S2));
+    assert_eq!(
+        (s1, s2),
+        (
+            generate::Bundled::validation().s1.unwrap(),
+            generate::Bundled::validation().s2.unwrap()
+        )
+    );
     for b in [
-        generate::validation_bundled(),
-        generate::room_bundled(),
-        generate::blinds_bundled(),
+        generate::Bundled::validation(),
+        generate::Bundled::room(),
+        generate::Bundled::blinds(),
     ] {
         let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
         assert_eq!(
@@ -104,11 +110,20 @@ fn validation_scene_query_faces_itself() {
 fn generators_are_deterministic() {
     assert_eq!(random_cloud(1000, 42), random_cloud(1000, 42));
     assert_ne!(random_cloud(1000, 42), random_cloud(1000, 43));
-    assert_eq!(validation_scene(), validation_scene());
-    assert_eq!(generate::room(), generate::room());
-    assert_eq!(generate::blinds(), generate::blinds());
-    let a = generate::validation_bundled().to_file_text("cmd");
-    assert_eq!(a, generate::validation_bundled().to_file_text("cmd"));
+    assert_eq!(
+        Bundled::validation().segments,
+        Bundled::validation().segments
+    );
+    assert_eq!(
+        generate::Bundled::room().segments,
+        generate::Bundled::room().segments
+    );
+    assert_eq!(
+        generate::Bundled::blinds().segments,
+        generate::Bundled::blinds().segments
+    );
+    let a = generate::Bundled::validation().to_file_text("cmd");
+    assert_eq!(a, generate::Bundled::validation().to_file_text("cmd"));
     // A prefix of a cloud does not depend on how many segments follow only through the
     // length scale: same midpoints and directions, lengths scaled.
     let (small, big) = (random_cloud(100, 7), random_cloud(200, 7));
@@ -138,9 +153,9 @@ fn the_bundled_scene_files_match_their_generators() {
     // with the command in their header if this fails.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     for b in [
-        generate::validation_bundled(),
-        generate::room_bundled(),
-        generate::blinds_bundled(),
+        generate::Bundled::validation(),
+        generate::Bundled::room(),
+        generate::Bundled::blinds(),
     ] {
         let path = dir.join(format!("{}.scene", b.name));
         let text =

@@ -10,7 +10,7 @@
 //! to 2.4 times the largest error (asserted 1 to 5; it was 2.6 to 50).
 
 use penumbra::enclosure::matrix::{self, MatrixOptions, Method};
-use penumbra::scene::generate::{enclosure_bundled, enclosure_walls};
+use penumbra::scene::generate::{enclosure_walls, Bundled};
 use penumbra::scene::SceneSegment;
 use penumbra::Segment;
 
@@ -22,7 +22,7 @@ fn enclosure(seed: u64, t: f64) -> (Vec<(String, Segment)>, Vec<SceneSegment>) {
         .enumerate()
         .map(|(i, s)| (format!("w{i}"), s))
         .collect();
-    let mut occ = enclosure_bundled(40, 1000, seed)
+    let mut occ = Bundled::enclosure(40, 1000, seed)
         .unwrap()
         .segments
         .split_off(40);

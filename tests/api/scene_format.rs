@@ -1549,8 +1549,14 @@ fn the_spec_examples_parse() {
 fn bundled_room_scene_has_its_surfaces_facing_into_the_room() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/room.scene");
     let s = penumbra::Scene::load(std::path::Path::new(path)).unwrap();
-    assert_eq!(s.surfaces, penumbra::scene::generate::room_surfaces());
-    assert_eq!(s.segments, penumbra::scene::generate::room());
+    assert_eq!(
+        s.surfaces,
+        penumbra::scene::generate::Bundled::room().surfaces
+    );
+    assert_eq!(
+        s.segments,
+        penumbra::scene::generate::Bundled::room().segments
+    );
     assert!(!s.enclosure, "the window lets light out");
     let lamp = &s.surfaces[0];
     assert_eq!((lamp.name.as_str(), lamp.segment), ("lamp", 0));

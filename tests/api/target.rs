@@ -452,9 +452,9 @@ fn honesty(segs: &[SceneSegment], s1: Segment, s2: Segment, jit: f64, eps: &[f64
 /// the lattice are regular: their residual is periodic in θ.
 #[test]
 fn target_and_estimate_hold_on_the_long_strip_the_louvres_and_the_lattice() {
-    let strip = generate::strip_bundled(4000, 2).unwrap();
-    let louvres = generate::louvres_bundled(600).unwrap();
-    let lattice = generate::lattice_bundled(10, 150).unwrap();
+    let strip = generate::Bundled::strip(4000, 2).unwrap();
+    let louvres = generate::Bundled::louvres(600).unwrap();
+    let lattice = generate::Bundled::lattice(10, 150).unwrap();
     let eps = [0.01, 0.03, 0.1];
     for (name, b, jit, eps) in [
         ("strip", &strip, 0.05, &[][..]),
@@ -501,7 +501,7 @@ fn target_and_estimate_hold_on_the_long_strip_the_louvres_and_the_lattice() {
 /// documented.
 #[test]
 fn error_bound_is_null_on_long_thin_scenes() {
-    let strip = generate::strip_bundled(3000, 1).unwrap();
+    let strip = generate::Bundled::strip(3000, 1).unwrap();
     let cache = baked(&strip.segments);
     let (s1, s2) = (strip.s1.unwrap(), strip.s2.unwrap());
     for o in [
@@ -533,7 +533,7 @@ fn error_bound_is_null_on_long_thin_scenes() {
 /// error on every answer and track it.
 #[test]
 fn room_estimates_cover_and_track_the_true_error() {
-    let b = generate::room_bundled();
+    let b = generate::Bundled::room();
     let cache = baked(&b.segments);
     let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
     let mut rng = Rng::new(5);
@@ -573,7 +573,7 @@ fn room_estimates_cover_and_track_the_true_error() {
 /// `form_factor + correction` is the exact form factor.
 #[test]
 fn eps_error_is_measured_exactly_where_that_is_cheaper_than_sampling() {
-    let b = generate::louvres_bundled(600).unwrap();
+    let b = generate::Bundled::louvres(600).unwrap();
     let segs = &b.segments[2..];
     let cache = baked(segs);
     let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
@@ -600,7 +600,7 @@ fn eps_error_is_measured_exactly_where_that_is_cheaper_than_sampling() {
 /// because the sweep's own filter keeps fewer ends), and there is none without a hull.
 #[test]
 fn predicted_swaps_follow_the_exact_sweeps_count() {
-    let b = generate::band_bundled(2000, 3).unwrap();
+    let b = generate::Bundled::band(2000, 3).unwrap();
     let cache = baked(&b.segments);
     let (s1, s2) = (b.s1.unwrap(), b.s2.unwrap());
     let p = cache

@@ -86,7 +86,7 @@ const LAMP_SIDE: f64 = 0.3;
 /// Length of a leaf.
 const LEAF_LENGTH: f64 = 0.06;
 /// Most rooms a side (keeps names and counts sane).
-pub const MAX_ROOMS_PER_SIDE: usize = 1000;
+const MAX_ROOMS_PER_SIDE: usize = 1000;
 
 /// Collects segments and surfaces.
 struct Out {
@@ -189,7 +189,9 @@ fn check(p: &BuildingParams) -> Result<(), GenerateError> {
 
 /// The building of `p` (see the module docs): its segments and surfaces, deterministic
 /// in `p`.
-pub fn building(p: &BuildingParams) -> Result<(Vec<SceneSegment>, Vec<Surface>), GenerateError> {
+pub(crate) fn building(
+    p: &BuildingParams,
+) -> Result<(Vec<SceneSegment>, Vec<Surface>), GenerateError> {
     check(p)?;
     let mut out = Out {
         segments: Vec::new(),
@@ -355,7 +357,7 @@ fn square_out(out: &mut Out, lo: DVec2, hi: DVec2, name: &str, e: f64, r: f64) {
 }
 
 /// [`building`] as a [`Bundled`] scene with its header notes.
-pub fn building_bundled(p: &BuildingParams) -> Result<Bundled, GenerateError> {
+pub(super) fn building_bundled(p: &BuildingParams) -> Result<Bundled, GenerateError> {
     let (segments, surfaces) = building(p)?;
     let occluders = segments.len() - surfaces.len();
     Ok(Bundled {

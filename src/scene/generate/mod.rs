@@ -13,7 +13,10 @@
 
 mod building;
 
-pub use building::{building, building_bundled, BuildingParams, MAX_ROOMS_PER_SIDE};
+#[cfg(test)]
+pub(crate) use building::building;
+use building::building_bundled;
+pub use building::BuildingParams;
 
 use crate::geometry::{DVec2, Segment};
 /// The generators' random numbers: the same seed gives the same scene on every platform.
@@ -76,7 +79,7 @@ fn rect(out: &mut Vec<SceneSegment>, x0: f64, y0: f64, x1: f64, y1: f64) {
 /// whatever `n`: an optical depth where clusters are partly transparent, neither empty
 /// nor black, which is the regime the multi-scale tables are for. Below `n = 80` the
 /// length is capped at 0.05 so that a few segments stay small against the square.
-pub fn cloud_segment_length(n: usize) -> f64 {
+fn cloud_segment_length(n: usize) -> f64 {
     (4.0 / n.max(1) as f64).min(0.05)
 }
 
@@ -116,7 +119,7 @@ pub struct Bundled {
 }
 
 /// `X0,Y0,X1,Y1` as `--s1`/`--s2` accept it (shortest round-trip decimals).
-pub fn segment_arg(s: &Segment) -> String {
+fn segment_arg(s: &Segment) -> String {
     format!("{:?},{:?},{:?},{:?}", s.a.x, s.a.y, s.b.x, s.b.y)
 }
 
@@ -156,6 +159,70 @@ impl Bundled {
             Some(rest) => format!("{version}\n{s}{rest}"),
             None => s + &body,
         }
+    }
+}
+
+// The constructors of the bundled and benchmark scenes: each is the scene that
+// `penumbra scene NAME` writes, with its query segments and header notes.
+impl Bundled {
+    /// `n` small opaque segments in the unit square ([`random_cloud`]), no query; `n`
+    /// at least 1, and few enough for a scene file to hold.
+    pub fn cloud(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+        cloud_bundled(n, seed)
+    }
+
+    /// The benchmark band: S1 = (0,0)-(1,0) facing up, S2 = (1.2,2)-(-0.2,2) facing
+    /// down (segments 0 and 1), and between them [`band_cloud`]`(n, seed)`, `n` at least
+    /// 1.
+    pub fn band(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+        band_bundled(n, seed)
+    }
+
+    /// The long strip: S1 = (0,0)-(1000,0) facing up, S2 = (1000,1)-(0,1) facing down,
+    /// and between them `n` small opaque occluders of length 0.01.
+    pub fn strip(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+        strip_bundled(n, seed)
+    }
+
+    /// A regular grating between the band's plates: `n` equal slats tilted 45°.
+    pub fn louvres(n: usize) -> Result<Bundled, GenerateError> {
+        louvres_bundled(n)
+    }
+
+    /// A regular lattice between the band's plates: `rows × cols` equal slats.
+    pub fn lattice(rows: usize, cols: usize) -> Result<Bundled, GenerateError> {
+        lattice_bundled(rows, cols)
+    }
+
+    /// A closed box of `walls` wall pieces ([`enclosure_walls`], segments `0..walls`,
+    /// the enclosure's surfaces) around [`band_cloud`]`(n, seed)`, no query; `walls`
+    /// at least 4, `n` at least 1.
+    pub fn enclosure(walls: usize, n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+        enclosure_bundled(walls, n, seed)
+    }
+
+    /// The shape of the paper's experiment (its Fig. 5): a light S1 and a screen S2
+    /// facing each other 3 apart, and between them a cluster of 1100 small occluders.
+    pub fn validation() -> Bundled {
+        validation_bundled()
+    }
+
+    /// A 6 × 3 room seen in section, with its surfaces: a ceiling lamp S1 over the floor
+    /// S2, a window with a glass pane and a curtain, furniture.
+    pub fn room() -> Bundled {
+        room_bundled()
+    }
+
+    /// Venetian blinds: slanted slats behind a window between the sky (S1) and the floor
+    /// (S2).
+    pub fn blinds() -> Bundled {
+        blinds_bundled()
+    }
+
+    /// The building floor plan of `p` (`penumbra scene building`): rooms, walls, doors,
+    /// lamps, furniture and plants, every surface cut into pieces.
+    pub fn building(p: &BuildingParams) -> Result<Bundled, GenerateError> {
+        building_bundled(p)
     }
 }
 
@@ -206,7 +273,7 @@ pub enum GenerateError {
 /// Longest line [`to_text`] writes for an opaque segment: four numbers of at most 24
 /// characters each (`-2.2250738585072014e-308` is the longest shortest-round-trip
 /// f64), three spaces and the newline.
-pub const MAX_SEGMENT_LINE_BYTES: usize = 4 * 24 + 3 + 1;
+const MAX_SEGMENT_LINE_BYTES: usize = 4 * 24 + 3 + 1;
 
 /// Room left for a generated file's `#` header (it quotes the command line, whose
 /// `-o FILE` can be long).
@@ -217,7 +284,7 @@ const HEADER_RESERVE_BYTES: u64 = 1 << 20;
 /// file under its size cap ([`crate::scene::MAX_FILE_BYTES`]). Checked before
 /// anything is allocated, so an absurd count fails at once instead of exhausting
 /// memory or writing a file the reader would refuse.
-pub const MAX_GENERATED_SEGMENTS: usize = {
+const MAX_GENERATED_SEGMENTS: usize = {
     let by_bytes = ((crate::scene::MAX_FILE_BYTES - HEADER_RESERVE_BYTES)
         / MAX_SEGMENT_LINE_BYTES as u64) as usize;
     if by_bytes < crate::scene::MAX_SEGMENTS {
@@ -266,7 +333,7 @@ const WHY_NO_SEGMENT: &str = "a cloud needs at least one segment (the scene read
 
 /// A cloud as a [`Bundled`] scene (no query segments), `n` in
 /// `1..=`[`MAX_GENERATED_SEGMENTS`].
-pub fn cloud_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+fn cloud_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
     check_count("n", n, 1, WHY_NO_SEGMENT, 0)?;
     Ok(Bundled {
         name: "cloud",
@@ -284,18 +351,18 @@ pub fn cloud_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
 
 /// The band of the benchmark clouds ([`band_cloud`]): `x` in `[BAND_X0, BAND_X1]`, `y`
 /// in `[BAND_Y0, BAND_Y1]`.
-pub const BAND_X0: f64 = -1.0;
+const BAND_X0: f64 = -1.0;
 /// Right edge of the band.
-pub const BAND_X1: f64 = 2.0;
+const BAND_X1: f64 = 2.0;
 /// Bottom edge of the band.
-pub const BAND_Y0: f64 = 0.6;
+const BAND_Y0: f64 = 0.6;
 /// Top edge of the band.
-pub const BAND_Y1: f64 = 1.4;
+const BAND_Y1: f64 = 1.4;
 
 /// S1 of [`band_bundled`]: a unit plate under the band, facing up.
-pub const BAND_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0));
+const BAND_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0));
 /// S2 of [`band_bundled`]: a plate of length 1.4 over the band, facing down.
-pub const BAND_S2: Segment = Segment::new(DVec2::new(1.2, 2.0), DVec2::new(-0.2, 2.0));
+const BAND_S2: Segment = Segment::new(DVec2::new(1.2, 2.0), DVec2::new(-0.2, 2.0));
 
 /// Mean length of the segments of [`band_cloud`] for `n` segments: `4.8 / n`.
 ///
@@ -306,7 +373,7 @@ pub const BAND_S2: Segment = Segment::new(DVec2::new(1.2, 2.0), DVec2::new(-0.2,
 /// for a vertical line, more for slanted ones), whatever `n`. Below `n = 96` the length
 /// is capped at 0.05, so that a few segments stay small: no segment then reaches more
 /// than 0.0375 out of the band, far from S1, S2 and the walls of [`enclosure_bundled`].
-pub fn band_segment_length(n: usize) -> f64 {
+fn band_segment_length(n: usize) -> f64 {
     (4.8 / n.max(1) as f64).min(0.05)
 }
 
@@ -328,7 +395,7 @@ pub fn band_cloud(n: usize, seed: u64) -> Vec<SceneSegment> {
 
 /// The benchmark cloud: [`BAND_S1`] and [`BAND_S2`] as segments 0 and 1, then the `n`
 /// occluders of [`band_cloud`]`(n, seed)`, `n` in `1..=`[`MAX_GENERATED_SEGMENTS`]` - 2`.
-pub fn band_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+fn band_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
     check_count("n", n, 1, "a band cloud needs at least one occluder", 2)?;
     let mut segments = vec![SceneSegment::opaque(BAND_S1), SceneSegment::opaque(BAND_S2)];
     segments.extend(band_cloud(n, seed));
@@ -353,17 +420,17 @@ pub fn band_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
 
 /// The box of [`enclosure_bundled`]: `[ENCLOSURE_X0, ENCLOSURE_X1] × [ENCLOSURE_Y0,
 /// ENCLOSURE_Y1]`, around the band of [`band_cloud`].
-pub const ENCLOSURE_X0: f64 = -1.2;
+const ENCLOSURE_X0: f64 = -1.2;
 /// Right side of the box.
-pub const ENCLOSURE_X1: f64 = 2.2;
+const ENCLOSURE_X1: f64 = 2.2;
 /// Bottom side of the box.
-pub const ENCLOSURE_Y0: f64 = 0.0;
+const ENCLOSURE_Y0: f64 = 0.0;
 /// Top side of the box.
-pub const ENCLOSURE_Y1: f64 = 2.0;
+const ENCLOSURE_Y1: f64 = 2.0;
 
 /// The corners of the box counter-clockwise from the bottom left: side `i` runs from
 /// corner `i` to corner `i + 1`, so its front (left normal) points into the box.
-pub const ENCLOSURE_CORNERS: [DVec2; 4] = [
+const ENCLOSURE_CORNERS: [DVec2; 4] = [
     DVec2::new(ENCLOSURE_X0, ENCLOSURE_Y0),
     DVec2::new(ENCLOSURE_X1, ENCLOSURE_Y0),
     DVec2::new(ENCLOSURE_X1, ENCLOSURE_Y1),
@@ -377,7 +444,7 @@ const SIDE_TENTHS: [usize; 4] = [34, 20, 34, 20];
 /// How many of `k >= 4` walls each side of the box gets (bottom, right, top, left): in
 /// proportion to the side lengths by largest remainders, at least one per side, ties to
 /// the earlier side.
-pub fn wall_counts(k: usize) -> [usize; 4] {
+fn wall_counts(k: usize) -> [usize; 4] {
     let total: usize = SIDE_TENTHS.iter().sum();
     let quota = SIDE_TENTHS.map(|l| k * l);
     let mut counts = quota.map(|q| (q / total).max(1));
@@ -425,7 +492,7 @@ pub fn enclosure_walls(k: usize) -> Vec<Segment> {
 /// around `n` occluders ([`band_cloud`]`(n, seed)`, segments `walls..`), with no S1
 /// and S2: the requests are the wall pairs (`penumbra scene enclosure --batch`). `walls`
 /// at least 4, `n >= 1`, and the total within [`MAX_GENERATED_SEGMENTS`].
-pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, GenerateError> {
     if walls < 4 {
         return Err(GenerateError::TooFew {
             param: "walls",
@@ -496,12 +563,12 @@ pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, G
 }
 
 /// Number of small occluders in the central cluster of [`validation_scene`].
-pub const VALIDATION_OCCLUDERS: usize = 1100;
+const VALIDATION_OCCLUDERS: usize = 1100;
 
 /// S1 of [`validation_scene`]: a unit light on x = 0 facing +x.
-pub const VALIDATION_S1: Segment = Segment::new(DVec2::new(0.0, 0.5), DVec2::new(0.0, -0.5));
+pub(crate) const VALIDATION_S1: Segment = Segment::new(DVec2::new(0.0, 0.5), DVec2::new(0.0, -0.5));
 /// S2 of [`validation_scene`]: a unit screen on x = 3 facing -x.
-pub const VALIDATION_S2: Segment = Segment::new(DVec2::new(3.0, -0.5), DVec2::new(3.0, 0.5));
+pub(crate) const VALIDATION_S2: Segment = Segment::new(DVec2::new(3.0, -0.5), DVec2::new(3.0, 0.5));
 
 /// The shape of the paper's experiment (its Fig. 5): a light S1 and a screen S2 facing
 /// each other 3 apart, and between them a central cluster of
@@ -519,7 +586,7 @@ pub const VALIDATION_S2: Segment = Segment::new(DVec2::new(3.0, -0.5), DVec2::ne
 /// of occluders.
 ///
 /// Segments 0 and 1 are S1 and S2; the occluders are segments 2 onwards.
-pub fn validation_scene() -> Vec<SceneSegment> {
+pub(crate) fn validation_scene() -> Vec<SceneSegment> {
     let mut rng = Rng::new(0x5EED_0005);
     let c = DVec2::new(1.5, 0.0);
     let clumps: Vec<(DVec2, f64)> = (0..9)
@@ -544,7 +611,7 @@ pub fn validation_scene() -> Vec<SceneSegment> {
 }
 
 /// [`validation_scene`] with its query.
-pub fn validation_bundled() -> Bundled {
+fn validation_bundled() -> Bundled {
     let segments = validation_scene();
     Bundled {
         name: "validation",
@@ -561,15 +628,15 @@ pub fn validation_bundled() -> Bundled {
 }
 
 /// S1 of [`room`]: the underside of a ceiling lamp, facing down.
-pub const ROOM_S1: Segment = Segment::new(DVec2::new(2.6, 2.55), DVec2::new(2.0, 2.55));
+const ROOM_S1: Segment = Segment::new(DVec2::new(2.6, 2.55), DVec2::new(2.0, 2.55));
 /// S2 of [`room`]: the stretch of floor around the table, facing up.
-pub const ROOM_S2: Segment = Segment::new(DVec2::new(0.8, 0.0), DVec2::new(3.8, 0.0));
+const ROOM_S2: Segment = Segment::new(DVec2::new(0.8, 0.0), DVec2::new(3.8, 0.0));
 
 /// A 6 × 3 room seen in section: floor, ceiling, walls with a window (a glass pane of
 /// transmittance 0.9 and a pleated curtain of transmittance 0.5), a table, a bookcase
 /// with books, a sofa, and a ceiling lamp with its shade and cord. S1 is the lamp, S2
 /// the floor under and around the table, which shadows part of it.
-pub fn room() -> Vec<SceneSegment> {
+fn room() -> Vec<SceneSegment> {
     let mut out = vec![SceneSegment::opaque(ROOM_S1), SceneSegment::opaque(ROOM_S2)];
     // Floor around S2, ceiling, left wall.
     out.push(seg(0.0, 0.0, 0.8, 0.0));
@@ -633,13 +700,13 @@ pub fn room() -> Vec<SceneSegment> {
 }
 
 /// Emission of the room's lamp ([`ROOM_S1`]), flux per unit length.
-pub const ROOM_LAMP_EMISSION: f64 = 100.0;
+const ROOM_LAMP_EMISSION: f64 = 100.0;
 
 /// The surfaces of [`room`]: the lamp emits, the floor (three pieces, S2 first), the
 /// ceiling and the walls (the right one in two pieces around the window) reflect. The
 /// window pane, the curtain and the furniture are occluders only, so the room is not a
 /// closed enclosure: light leaves through the glass.
-pub fn room_surfaces() -> Vec<Surface> {
+fn room_surfaces() -> Vec<Surface> {
     let s = |segment: usize, name: &str, emission: f64, reflectance: f64, combine| Surface {
         segment,
         name: name.into(),
@@ -661,7 +728,7 @@ pub fn room_surfaces() -> Vec<Surface> {
 
 /// The bundled scene `room`: [`room`] with its query [`ROOM_S1`] → [`ROOM_S2`] and
 /// the surfaces of [`room_surfaces`].
-pub fn room_bundled() -> Bundled {
+fn room_bundled() -> Bundled {
     Bundled {
         name: "room",
         segments: room(),
@@ -684,18 +751,18 @@ pub fn room_bundled() -> Bundled {
 }
 
 /// S1 of [`blinds`]: a patch of sky outside, up to the left, facing down-right.
-pub const BLINDS_S1: Segment = Segment::new(DVec2::new(-1.0, 6.0), DVec2::new(-4.0, 3.0));
+const BLINDS_S1: Segment = Segment::new(DVec2::new(-1.0, 6.0), DVec2::new(-4.0, 3.0));
 /// S2 of [`blinds`]: the floor inside, facing up.
-pub const BLINDS_S2: Segment = Segment::new(DVec2::new(0.2, 0.0), DVec2::new(4.0, 0.0));
+const BLINDS_S2: Segment = Segment::new(DVec2::new(0.2, 0.0), DVec2::new(4.0, 0.0));
 
 /// Number of slats of [`blinds`].
-pub const BLINDS_SLATS: usize = 28;
+const BLINDS_SLATS: usize = 28;
 
 /// Venetian blinds: the sky (S1) shines through a window in the wall x = 0 (opening
 /// y = 1 to 2.4, glass pane of transmittance 0.9) onto the floor of the room (S2).
 /// Just inside the glass hang [`BLINDS_SLATS`] slats, 5 cm apart and 6 cm wide, tilted
 /// 30° down into the room under a head rail: the floor gets light in stripes.
-pub fn blinds() -> Vec<SceneSegment> {
+fn blinds() -> Vec<SceneSegment> {
     let mut out = vec![
         SceneSegment::opaque(BLINDS_S1),
         SceneSegment::opaque(BLINDS_S2),
@@ -723,7 +790,7 @@ pub fn blinds() -> Vec<SceneSegment> {
 
 /// The bundled scene `blinds`: [`blinds`] with its query [`BLINDS_S1`] →
 /// [`BLINDS_S2`], occluders only.
-pub fn blinds_bundled() -> Bundled {
+fn blinds_bundled() -> Bundled {
     Bundled {
         name: "blinds",
         segments: blinds(),
@@ -739,11 +806,11 @@ pub fn blinds_bundled() -> Bundled {
 }
 
 /// S1 of [`strip_bundled`]: a plate of length 1000 on the x axis, facing up.
-pub const STRIP_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1000.0, 0.0));
+const STRIP_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1000.0, 0.0));
 /// S2 of [`strip_bundled`]: the parallel plate 1 above, facing down.
-pub const STRIP_S2: Segment = Segment::new(DVec2::new(1000.0, 1.0), DVec2::new(0.0, 1.0));
+const STRIP_S2: Segment = Segment::new(DVec2::new(1000.0, 1.0), DVec2::new(0.0, 1.0));
 /// Length of every occluder of [`strip_bundled`].
-pub const STRIP_OCCLUDER_LENGTH: f64 = 0.01;
+const STRIP_OCCLUDER_LENGTH: f64 = 0.01;
 
 /// The long strip: [`STRIP_S1`] and [`STRIP_S2`] (segments 0 and 1), 1000 long and 1
 /// apart, and between them `n` opaque occluders of length [`STRIP_OCCLUDER_LENGTH`],
@@ -751,7 +818,7 @@ pub const STRIP_OCCLUDER_LENGTH: f64 = 0.01;
 /// S2 at angle φ from the normal crosses about `n · 2ℓ/π · 0.8 / (1000 · 0.8 cos φ)`
 /// of them: optical depth `≈ 0.05 / cos φ` at the default `n = 8000`, so almost every
 /// swap of two ends happens on a line that crosses hundreds of occluders.
-pub fn strip_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+fn strip_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
     check_count("n", n, 1, "a strip needs at least one occluder", 2)?;
     let mut rng = Rng::new(seed);
     let mut segments = vec![
@@ -781,16 +848,16 @@ pub fn strip_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
 }
 
 /// S1 of [`louvres_bundled`]: the band's unit plate, facing up.
-pub const LOUVRES_S1: Segment = BAND_S1;
+const LOUVRES_S1: Segment = BAND_S1;
 /// S2 of [`louvres_bundled`]: the band's upper plate, facing down.
-pub const LOUVRES_S2: Segment = BAND_S2;
+const LOUVRES_S2: Segment = BAND_S2;
 
 /// A regular grating between the band's plates: [`LOUVRES_S1`] and [`LOUVRES_S2`]
 /// (segments 0 and 1), then `n` equal opaque slats tilted 45°, centres evenly spaced
 /// on `y = 1` over `x ∈ [-1, 2]` (spacing `d = 3/n`), each of length `0.9 · d · √2`: a
 /// vertical line finds a 10% gap between two slats, a line at 45° runs between them
 /// freely. The integrand is periodic in ρ, the hard case for a sampled estimate.
-pub fn louvres_bundled(n: usize) -> Result<Bundled, GenerateError> {
+fn louvres_bundled(n: usize) -> Result<Bundled, GenerateError> {
     check_count("n", n, 1, "a grating needs at least one slat", 2)?;
     let mut segments = vec![
         SceneSegment::opaque(LOUVRES_S1),
@@ -828,7 +895,7 @@ pub fn louvres_bundled(n: usize) -> Result<Bundled, GenerateError> {
 /// answer is not cheap; lines along the lattice's rational directions run down empty
 /// channels, so the residual of a cut is periodic in θ: the regular structure that the
 /// sampled estimate must survive.
-pub fn lattice_bundled(rows: usize, cols: usize) -> Result<Bundled, GenerateError> {
+fn lattice_bundled(rows: usize, cols: usize) -> Result<Bundled, GenerateError> {
     check_count("rows", rows, 1, "a lattice needs at least one row", 2)?;
     check_count("cols", cols, 1, "a lattice needs at least one column", 2)?;
     check_count(
