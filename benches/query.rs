@@ -181,7 +181,8 @@ fn plain_single(s: &Setup) -> Vec<Point> {
 }
 
 fn random_requests(s: &Setup, n: usize, eps: f64) -> Vec<Request> {
-    let bbox = s.cache.node(0).expect("root").bbox();
+    let (min, max) = s.cache.cluster(0).expect("root").bounds();
+    let bbox = penumbra::geometry::Aabb { min, max };
     let mut rng = Rng::new(17);
     let mut point = || {
         DVec2::new(

@@ -1,55 +1,47 @@
-//! Any bytes given to the cache reader: `open`, every accessor, `verify` and `to_baked`
-//! must return (an error or a value), never panic. Each input is tried as is and with
-//! its declared length and content hash fixed up, so that mutations reach the
-//! structural checks behind the hash.
+//! Any bytes given to the cache reader: `open`, every accessor of every cluster,
+//! `verify` and `to_baked` must return (an error or a value), never panic. Each input
+//! is tried as is and with its declared length and content hash fixed up (by the rule
+//! of formats/cache.md, written here again: blake3 of every byte but the hash field),
+//! so that mutations reach the structural checks behind the hash.
 
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use penumbra::cache::format::{rehash, NodeRecord};
-use penumbra::cache::{AlignedBytes, Cache, FORMAT_MAJOR, FORMAT_MINOR};
+use penumbra::cache::{AlignedBytes, Cache};
 
 fn exercise(bytes: &AlignedBytes) {
     let Ok(c) = Cache::from_bytes(bytes) else { return };
     let _ = (c.params(), c.sections(), c.check_scene(&[0; 32]));
     for i in 0..(c.node_count() as usize).min(1 << 16) + 1 {
-        if let Ok(n) = c.node(i) {
-            let _ = c.segments(n);
+        if let Ok(n) = c.cluster(i) {
+            let _ = (n.children(), n.bounds(), n.depth());
+            if let Ok(segments) = n.segments() {
+                segments.for_each(drop);
+            }
+            let _ = (n.tau_bar(), n.r2_filtered(), n.r2_exact());
             for k in 0..c.table_kinds() as usize + 1 {
-                let _ = c.node_table(n, k);
+                let _ = n.r1(k);
             }
         }
     }
-    for i in 0..(c.segment_count() as usize).min(1 << 16) + 1 {
-        let _ = c.segment(i);
-    }
-    let forged = NodeRecord {
-        seg_start: u32::MAX,
-        seg_count: u32::MAX,
-        ..zeroed_node()
-    };
-    let _ = c.segments(&forged);
     let baked = c.to_baked();
     if c.verify().is_ok() {
-        // A verified file of this version is canonical.
+        // A verified file of the writer's own version is canonical.
         let baked = baked.expect("verify passed but to_baked failed");
-        if c.version() == (FORMAT_MAJOR, FORMAT_MINOR) {
-            assert_eq!(baked.to_bytes(), bytes.as_ref());
+        let again = baked.to_aligned_bytes();
+        let written = Cache::from_bytes(&again).expect("a written cache opens");
+        if c.version() == written.version() {
+            assert_eq!(again.as_ref(), bytes.as_ref());
         }
     }
 }
 
-fn zeroed_node() -> NodeRecord {
-    NodeRecord {
-        min: [0.0; 2],
-        max: [0.0; 2],
-        first_child: 0,
-        child_count: 0,
-        seg_start: 0,
-        seg_count: 0,
-        depth: 0,
-        table_row: 0,
-    }
+/// The content hash of formats/cache.md: blake3 of bytes 0..24 and 56.., stored at 24..56.
+fn rehash(v: &mut [u8]) {
+    let mut h = blake3::Hasher::new();
+    h.update(&v[..24]);
+    h.update(&v[56..]);
+    v[24..56].copy_from_slice(h.finalize().as_bytes());
 }
 
 fuzz_target!(|data: &[u8]| {

@@ -9,6 +9,7 @@ use super::format::{NodeRecord, SegmentRecord};
 use super::reader::Cache;
 use crate::bake::table;
 use crate::geometry::DVec2;
+use crate::scene::SceneSegment;
 
 /// Cluster (node) `index` of a cache, its record checked by [`Cache::node`].
 pub struct Cluster<'a, D: AsRef<[u8]>> {
@@ -24,7 +25,20 @@ impl<D: AsRef<[u8]>> Clone for Cluster<'_, D> {
 }
 impl<D: AsRef<[u8]>> Copy for Cluster<'_, D> {}
 
+/// Stored segment `index`, checked ([`SceneSegment::try_from`]).
+fn checked(r: &SegmentRecord, index: u64) -> Result<SceneSegment, CacheError> {
+    SceneSegment::try_from(r).map_err(|fault| CacheError::DamagedSegment { index, fault })
+}
+
 impl<D: AsRef<[u8]>> Cache<D> {
+    /// Every stored segment, in stored order, checked as [`Cluster::segments`] checks
+    /// them.
+    pub(crate) fn scene_segments(
+        &self,
+    ) -> impl Iterator<Item = Result<SceneSegment, CacheError>> + '_ {
+        (0..self.segment_count()).map(|i| checked(self.segment(i as usize)?, i))
+    }
+
     /// Cluster `i` (node `i`, root 0), with every index its record holds checked.
     pub fn cluster(&self, i: usize) -> Result<Cluster<'_, D>, CacheError> {
         Ok(Cluster {
@@ -61,9 +75,25 @@ impl<'a, D: AsRef<[u8]>> Cluster<'a, D> {
         self.record.seg_start as u64
     }
 
-    /// Its segments (for an internal node, those of its whole subtree).
-    pub fn segments(&self) -> Result<&'a [SegmentRecord], CacheError> {
-        self.cache.segments(self.record)
+    /// The depth of the cluster in the tree (the root is at 0).
+    pub fn depth(&self) -> u32 {
+        self.record.depth
+    }
+
+    /// Its segments (for an internal node, those of its whole subtree), in stored
+    /// order, each checked as a scene's segment must be: a damaged record is
+    /// [`CacheError::DamagedSegment`], never a silently misread segment.
+    pub fn segments(
+        &self,
+    ) -> Result<impl ExactSizeIterator<Item = Result<SceneSegment, CacheError>> + 'a, CacheError>
+    {
+        let first = self.first_segment();
+        Ok(self
+            .cache
+            .segments(self.record)?
+            .iter()
+            .enumerate()
+            .map(move |(k, r)| checked(r, first + k as u64)))
     }
 
     /// τ̄(θ), the mean transmittance over the box's lines: what stands in for the

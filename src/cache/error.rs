@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 /// Lowercase hex of a hash, for messages.
-pub fn hex(bytes: &[u8]) -> String {
+pub(crate) fn hex(bytes: &[u8]) -> String {
     use std::fmt::Write;
     let mut s = String::with_capacity(bytes.len() * 2);
     for b in bytes {
@@ -401,6 +401,17 @@ pub enum CacheError {
         offset: u64,
         /// What is wrong with it.
         rule: String,
+    },
+
+    /// A stored segment breaks a rule of the scene format (a reader found it; `verify`
+    /// reports it as [`CacheError::BadSegment`]). The file is damaged: run `penumbra
+    /// verify CACHE` and bake the scene again.
+    #[error("cache segment {index} is damaged ({fault}); bake the scene again")]
+    DamagedSegment {
+        /// The segment's index in the cache.
+        index: u64,
+        /// The rule it breaks.
+        fault: crate::scene::SegmentFault,
     },
 
     /// The internal nodes do not use every table row exactly once. Bake again.

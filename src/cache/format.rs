@@ -7,7 +7,8 @@ use bytemuck::{Pod, Zeroable};
 use serde::{Deserialize, Serialize};
 
 use crate::bake::params::BakeParams;
-use crate::geometry::{Aabb, DVec2};
+use crate::geometry::{Aabb, DVec2, Segment};
+use crate::scene::{SceneSegment, SegmentFault};
 
 /// `\x89 P B C \r \n \x1a \n`: non-ASCII first byte and the CR/LF/EOF bytes catch text
 /// mode transfers, as in PNG.
@@ -18,8 +19,6 @@ pub const FORMAT_MAJOR: u16 = 1;
 /// only add what this reader can skip).
 pub const FORMAT_MINOR: u16 = 0;
 
-/// Bytes of the magic in the fixed prefix.
-pub const MAGIC_RANGE: std::ops::Range<usize> = 0..8;
 /// Offset of the major version (u16).
 pub const MAJOR_OFFSET: usize = 8;
 /// Offset of the minor version (u16).
@@ -97,6 +96,23 @@ pub struct SegmentRecord {
     pub scene_index: u32,
     /// Always 0.
     pub pad: u32,
+}
+
+/// A stored segment is a scene's segment: the scene format's rules hold for it
+/// ([`SceneSegment::check`]: finite coordinates within the format's cap, a transmittance
+/// in [0, 1], distinct ends). `open` does not look at every record, so every reader of
+/// a record goes through this check rather than misread a damaged one (a NaN
+/// transmittance would otherwise vanish from an integral).
+impl TryFrom<&SegmentRecord> for SceneSegment {
+    type Error = SegmentFault;
+
+    fn try_from(r: &SegmentRecord) -> Result<Self, SegmentFault> {
+        let s = SceneSegment {
+            seg: Segment::new(DVec2::from_array(r.a), DVec2::from_array(r.b)),
+            t: r.t,
+        };
+        s.check().map(|()| s)
+    }
 }
 
 /// Bytes of a [`NodeRecord`].

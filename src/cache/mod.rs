@@ -16,7 +16,7 @@
 mod aligned;
 mod cluster;
 mod error;
-pub mod format;
+pub(crate) mod format;
 mod open;
 mod reader;
 #[cfg(test)]
@@ -28,9 +28,5 @@ mod writer;
 
 pub use aligned::{AlignedBytes, BUFFER_ALIGN};
 pub use cluster::Cluster;
-pub use error::{hex, CacheError};
-pub use format::{
-    Header, NodeRecord, ParamsRecord, Prefix, SectionEntry, SegmentRecord, FORMAT_MAJOR,
-    FORMAT_MINOR, NO_ROW,
-};
+pub use error::CacheError;
 pub use reader::{Cache, SectionInfo};

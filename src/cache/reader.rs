@@ -91,12 +91,14 @@ impl<D: AsRef<[u8]>> Cache<D> {
     }
 
     /// The fixed-size prefix: magic, version, header length, content hash.
-    pub fn prefix(&self) -> &Prefix {
+    #[cfg(test)]
+    pub(crate) fn prefix(&self) -> &Prefix {
         &self.prefix
     }
 
     /// The decoded header: parameters, scene hash, counts and sections.
-    pub fn header(&self) -> &Header {
+    #[cfg(test)]
+    pub(crate) fn header(&self) -> &Header {
         &self.header
     }
 
@@ -199,13 +201,13 @@ impl<D: AsRef<[u8]>> Cache<D> {
     }
 
     /// Byte offset of node `i`'s record (for messages; `i` need not be valid).
-    pub fn node_offset(&self, i: u64) -> u64 {
+    pub(crate) fn node_offset(&self, i: u64) -> u64 {
         self.nodes_at
             .saturating_add(i.saturating_mul(NODE_RECORD_LEN))
     }
 
     /// Byte offset of segment `i`'s record (for messages; `i` need not be valid).
-    pub fn segment_offset(&self, i: u64) -> u64 {
+    pub(crate) fn segment_offset(&self, i: u64) -> u64 {
         self.segments_at
             .saturating_add(i.saturating_mul(SEGMENT_RECORD_LEN))
     }
@@ -213,7 +215,7 @@ impl<D: AsRef<[u8]>> Cache<D> {
     /// Node `i`, with every index it holds checked: children after it and inside the
     /// node table (a leaf: none, `first_child` 0), segments inside the segment table,
     /// a table row for an internal node and [`NO_ROW`] for a leaf, a finite box.
-    pub fn node(&self, i: usize) -> Result<&NodeRecord, CacheError> {
+    pub(crate) fn node(&self, i: usize) -> Result<&NodeRecord, CacheError> {
         let index = i as u64;
         let node_count = self.header.node_count;
         if index >= node_count {
@@ -280,7 +282,7 @@ impl<D: AsRef<[u8]>> Cache<D> {
     }
 
     /// The segments of a node (checked again: `node` may not come from [`Cache::node`]).
-    pub fn segments(&self, node: &NodeRecord) -> Result<&[SegmentRecord], CacheError> {
+    pub(crate) fn segments(&self, node: &NodeRecord) -> Result<&[SegmentRecord], CacheError> {
         let range = node.seg_range();
         if range.end > self.header.segment_count {
             return Err(CacheError::IndexOutOfRange {
@@ -298,7 +300,7 @@ impl<D: AsRef<[u8]>> Cache<D> {
     }
 
     /// Segment `i` in hierarchy order.
-    pub fn segment(&self, i: usize) -> Result<&SegmentRecord, CacheError> {
+    pub(crate) fn segment(&self, i: usize) -> Result<&SegmentRecord, CacheError> {
         let index = i as u64;
         if index >= self.header.segment_count {
             return Err(CacheError::IndexOutOfRange {
@@ -315,7 +317,7 @@ impl<D: AsRef<[u8]>> Cache<D> {
     }
 
     /// The `n_theta` values of table `kind` (see `bake::table`) of row `row`.
-    pub fn table(&self, row: u32, kind: usize) -> Result<&[f32], CacheError> {
+    pub(crate) fn table(&self, row: u32, kind: usize) -> Result<&[f32], CacheError> {
         let rows = self.header.table_rows;
         if row as u64 >= rows {
             return Err(CacheError::IndexOutOfRange {
@@ -340,7 +342,7 @@ impl<D: AsRef<[u8]>> Cache<D> {
     }
 
     /// Table `kind` of an internal node (an error for a leaf, which has no tables).
-    pub fn node_table(&self, node: &NodeRecord, kind: usize) -> Result<&[f32], CacheError> {
+    pub(crate) fn node_table(&self, node: &NodeRecord, kind: usize) -> Result<&[f32], CacheError> {
         if node.table_row == NO_ROW {
             return Err(CacheError::IndexOutOfRange {
                 what: "table row (a leaf has none)",
@@ -352,7 +354,7 @@ impl<D: AsRef<[u8]>> Cache<D> {
     }
 
     /// All table values, row-major as in `Baked::tables`.
-    pub fn all_tables(&self) -> Result<&[f32], CacheError> {
+    pub(crate) fn all_tables(&self) -> Result<&[f32], CacheError> {
         let len = self.header.sections.get(2).map(|s| s.length).unwrap_or(0);
         self.cast_slice(self.slice(self.tables_at, len, "the tables section")?)
     }

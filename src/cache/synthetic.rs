@@ -7,8 +7,8 @@
 //! bytes are the same on every platform.
 
 use crate::bake::hierarchy::{Hierarchy, Node};
+use crate::bake::table::NO_ROW;
 use crate::bake::{BakeParams, Baked};
-use crate::cache::NO_ROW;
 use crate::geometry::{Aabb, DVec2, Segment};
 use crate::rng::Rng;
 use crate::scene::SceneSegment;

@@ -270,7 +270,8 @@ fn box_inside(child: &NodeRecord, parent: &NodeRecord) -> bool {
 }
 
 /// C-SEGMENT for record `s` (segment `index`, at byte `offset`) of `leaf`: zero
-/// padding, finite endpoints, non-zero length, `t` in [0, 1], inside the leaf's box.
+/// padding, a scene's segment (finite endpoints within the scene format's cap, non-zero
+/// length, `t` in [0, 1]), inside the leaf's box.
 fn check_segment_record(
     leaf: &NodeRecord,
     s: &SegmentRecord,
@@ -290,12 +291,8 @@ fn check_segment_record(
             value: s.pad.to_le_bytes().get(pos).copied().unwrap_or(0),
         });
     }
-    let rule = if !s.a.iter().chain(s.b.iter()).all(|v| v.is_finite()) {
-        format!("endpoints {:?} {:?} are not finite", s.a, s.b)
-    } else if s.a == s.b {
-        format!("has zero length (both ends at {:?})", s.a)
-    } else if !(0.0..=1.0).contains(&s.t) {
-        format!("transmittance {} is outside [0, 1]", s.t)
+    let rule = if let Err(fault) = SceneSegment::try_from(s) {
+        format!("{fault} (a {:?}, b {:?}, t {})", s.a, s.b, s.t)
     } else if !(point_inside(s.a, leaf) && point_inside(s.b, leaf)) {
         "has an endpoint outside its leaf's box".into()
     } else {

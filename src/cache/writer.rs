@@ -541,3 +541,39 @@ impl BakePlan {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// C-TABLES on the way out: the first value that is not finite is named by its row,
+    /// kind, sample and byte.
+    #[test]
+    fn a_non_finite_table_value_is_named_by_its_place() {
+        let at = TablesAt {
+            offset: 1024,
+            kinds: 4,
+            n_theta: 8,
+        };
+        let mut block = vec![0.5f32; 2 * 4 * 8];
+        assert!(at.check(&block, 0).is_ok());
+        // Row 1 (the second), kind 2, sample 3, in a block starting at value 32 of the
+        // section: position 32 + 0 * 32 + 2 * 8 + 3.
+        block[2 * 8 + 3] = f32::NAN;
+        block[40] = f32::INFINITY;
+        match at.check(&block[..32], 32).unwrap_err() {
+            CacheError::NonFiniteTable {
+                row,
+                kind,
+                sample,
+                offset,
+                value,
+            } => {
+                assert_eq!((row, kind, sample), (1, 2, 3));
+                assert_eq!(offset, 1024 + (32 + 19) * TABLE_VALUE_LEN);
+                assert!(value.is_nan());
+            }
+            other => panic!("expected NonFiniteTable, got {other}"),
+        }
+    }
+}

@@ -1,8 +1,9 @@
 //! `penumbra info`: what a cache holds, from its header and node table.
 
+use super::hex;
 use super::paths::outln;
 use penumbra::bake::table;
-use penumbra::cache::{hex, Cache};
+use penumbra::cache::Cache;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -27,9 +28,9 @@ pub fn run(args: Args) -> super::Result<()> {
     let mut leaves = 0u64;
     let mut max_depth = 0u32;
     for i in 0..cache.node_count() as usize {
-        let n = cache.node(i).map_err(|e| e.in_file(&args.cache))?;
+        let n = cache.cluster(i).map_err(|e| e.in_file(&args.cache))?;
         leaves += n.is_leaf() as u64;
-        max_depth = max_depth.max(n.depth);
+        max_depth = max_depth.max(n.depth());
     }
     let internal = cache.node_count() - leaves;
     let p = cache.params();

@@ -78,6 +78,11 @@ impl<E: Into<penumbra::Error>> From<E> for Error {
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// Lower-case hexadecimal, as `info` and `verify` print hashes.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// `--criterion`: the library's [`penumbra::Criterion`], with the command line's help for
 /// each value (shorter than the library's documentation).
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]

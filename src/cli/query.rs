@@ -146,9 +146,7 @@ pub fn run(args: Args) -> super::Result<()> {
     let blame = |e: QueryError, at: Option<(&str, usize)>| -> super::Error {
         let place = at.map_or(String::new(), |(f, l)| format!(" (request at {f}:{l})"));
         match e {
-            QueryError::Cache(_)
-            | QueryError::DamagedSegment { .. }
-            | QueryError::DamagedTree { .. } => {
+            QueryError::Cache(_) | QueryError::DamagedTree { .. } => {
                 super::Error::Request(format!("{cache_name}: {e}{place}"))
             }
             _ => super::Error::Request(format!(

@@ -1,7 +1,8 @@
 //! `penumbra verify`: the full content hash and structural walk of a cache.
 
+use super::hex;
 use super::paths::outln;
-use penumbra::cache::{hex, Cache};
+use penumbra::cache::Cache;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]

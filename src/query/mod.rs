@@ -156,13 +156,6 @@ pub enum QueryError {
     /// so that lengths and products stay finite) and distinct ends.
     #[error("{0} is not a valid segment (ends must be distinct, coordinates finite and at most {cap:e} in magnitude)", cap = crate::scene::MAX_ABS_COORDINATE)]
     BadSegment(&'static str),
-    /// A stored segment has non-finite or out-of-range coordinates, or a transmittance
-    /// outside [0, 1]: the cache is damaged. Run `penumbra verify CACHE` and bake again.
-    #[error("cache segment {index} is damaged (coordinates or transmittance out of range); bake the scene again")]
-    DamagedSegment {
-        /// The segment's index in the cache.
-        index: u64,
-    },
     /// A node is reached twice from the root: the stored tree is not a tree. Run
     /// `penumbra verify CACHE` and bake again.
     #[error("cache node {index} is reached twice from the root: the hierarchy is damaged; bake the scene again")]
@@ -325,11 +318,9 @@ pub(crate) fn query_exact<D: AsRef<[u8]>>(
     check_segment(s1, "S1")?;
     check_segment(s2, "S2")?;
     visibility::check_request(s1, s2)?;
-    let n = cache.segment_count() as usize;
-    let mut segs = Vec::with_capacity(n);
-    for i in 0..n {
-        segs.push(walk::record_segment(cache.segment(i)?, i as u64)?);
-    }
+    let segs = cache
+        .scene_segments()
+        .collect::<Result<Vec<crate::scene::SceneSegment>, CacheError>>()?;
     let (f, stats) = visibility::form_factor_with_stats(s1, s2, &segs)?;
     Ok(Answer {
         form_factor: f,

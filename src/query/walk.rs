@@ -6,32 +6,13 @@ use super::answer::{Answer, StopReason};
 use super::estimate::{self, ExactSamples, Sampling};
 use super::request::{table_at, RequestGeometry};
 use super::{cost, Criterion, QueryError, QueryOptions};
-use crate::cache::{Cache, Cluster, SegmentRecord};
+use crate::cache::{Cache, Cluster};
 use crate::geometry::tolerance::REL_SLACK;
 use crate::geometry::{DVec2, Segment};
-use crate::scene::SceneSegment;
 use crate::visibility::{Blocker, CutBox, Prepared, RequestPieces};
 
 fn box_meets_segment(min: DVec2, max: DVec2, s: &Segment) -> bool {
     crate::geometry::Aabb { min, max }.intersects_segment(s)
-}
-
-/// A stored segment, checked: `open` does not look at every record, so a damaged one
-/// must be refused here rather than silently misread (a NaN transmittance would
-/// otherwise vanish from the integral).
-pub(super) fn record_segment(r: &SegmentRecord, index: u64) -> Result<SceneSegment, QueryError> {
-    let cap = crate::scene::MAX_ABS_COORDINATE;
-    let coords_ok =
-        r.a.iter()
-            .chain(r.b.iter())
-            .all(|v| v.is_finite() && v.abs() <= cap);
-    if !coords_ok || !(0.0..=1.0).contains(&r.t) || r.a == r.b {
-        return Err(QueryError::DamagedSegment { index });
-    }
-    Ok(SceneSegment {
-        seg: Segment::new(DVec2::from_array(r.a), DVec2::from_array(r.b)),
-        t: r.t,
-    })
 }
 
 /// What the query found under the hull of S1' and S2': every cluster whose box
@@ -82,8 +63,8 @@ impl<'a, D: AsRef<[u8]>> Walk<'a, D> {
             }
             if cluster.is_leaf() {
                 let first = blockers.len();
-                for (k, r) in cluster.segments()?.iter().enumerate() {
-                    let rec = record_segment(r, cluster.first_segment() + k as u64)?;
+                for rec in cluster.segments()? {
+                    let rec = rec?;
                     if let Some(b) = Blocker::new(prep, &rec) {
                         blockers.push(b);
                     }

@@ -1,13 +1,12 @@
 //! The cache format on well-formed input, through the public API: round trips, the
-//! golden file, the positive rules of `formats/cache.md` (prefix layout, alignment, hash
-//! domain, version compatibility, stale scenes) and the commands. The tests built on
-//! synthetic caches (test-only) are in `src/cache/tests/format.rs`, hostile input in
-//! `src/cache/tests/hostile/`.
+//! golden file, the positive rules of `formats/cache.md` (alignment, stale scenes) and
+//! the commands. The rules that need the format's records (prefix layout, hash domain,
+//! version compatibility) and the tests built on synthetic caches are in
+//! `src/cache/tests/format.rs`, hostile input in `src/cache/tests/hostile/`.
 
 use penumbra::bake::{BakeParams, Baked};
 use penumbra::bake::{Hierarchy, Node};
-use penumbra::cache::format::{self, *};
-use penumbra::cache::{self, AlignedBytes, Cache, CacheError};
+use penumbra::cache::{AlignedBytes, Cache, CacheError, BUFFER_ALIGN};
 use penumbra::geometry::{Aabb, DVec2, Segment};
 use penumbra::scene::SceneSegment;
 use std::path::{Path, PathBuf};
@@ -136,6 +135,11 @@ fn round_trip_real_bake() {
     }
 }
 
+/// Lower-case hexadecimal, as `verify` and `info` print hashes.
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 fn golden_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("formats/golden/small-v1.pbc")
 }
@@ -170,93 +174,6 @@ fn golden_file_small_v1() {
     assert_same(&c.to_baked().unwrap(), &small());
 }
 
-/// C-MAGIC, C-VERSION, C-FILE-LEN, C-HASH, C-HEADER-DECODE: the prefix: magic, version, header length, file length, hash, little-endian.
-#[test]
-fn prefix_layout() {
-    let b = small().to_bytes();
-    assert_eq!(&b[0..8], b"\x89PBC\r\n\x1a\n");
-    assert_eq!(u16::from_le_bytes([b[8], b[9]]), 1);
-    assert_eq!(u16::from_le_bytes([b[10], b[11]]), 0);
-    let header_len = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
-    assert_eq!(
-        u64::from_le_bytes(b[16..24].try_into().unwrap()),
-        b.len() as u64
-    );
-    let mut h = blake3::Hasher::new();
-    h.update(&b[..24]);
-    h.update(&b[56..]);
-    assert_eq!(
-        &b[24..56],
-        h.finalize().as_bytes(),
-        "the hash covers every byte but its own field"
-    );
-    // bincode, fixed-width little-endian integers, decoded from exactly header_len bytes.
-    let (header, used) = format::decode_header(&b[56..56 + header_len]).unwrap();
-    assert_eq!(used, header_len);
-    assert_eq!(header.params, ParamsRecord::from(small().params));
-    assert_eq!(header.node_count, 5);
-    assert_eq!(header.segment_count, 4);
-    assert_eq!(header.table_rows, 2);
-    // Fixed-width: node_count is the 8 bytes after params (5 × u32, f64, u32 = 32 bytes)
-    // and the scene hash (32 bytes).
-    assert_eq!(&b[56 + 64..56 + 72], &5u64.to_le_bytes());
-}
-
-/// C-MINOR, C-SECTION-UNKNOWN, C-HEADER-EXACT: a newer minor of the same major is readable: a trailing header field and an
-/// extra section of an unknown kind are skipped.
-#[test]
-fn newer_minor_is_readable() {
-    let base = small().to_bytes();
-    let header_len = u32::from_le_bytes(base[12..16].try_into().unwrap()) as usize;
-    let (mut header, _) = format::decode_header(&base[56..56 + header_len]).unwrap();
-    let extra = vec![7u8; 10];
-    header.sections.push(SectionEntry {
-        kind: 99,
-        offset: 0,
-        length: extra.len() as u64,
-    });
-    // A 1.1 header: the 1.0 fields, then 5 bytes of a field 1.0 does not know.
-    let new_len = format::encode_header(&header).len() + 5;
-    let mut at = (56 + new_len) as u64;
-    for s in &mut header.sections {
-        at = at.div_ceil(64) * 64;
-        s.offset = at;
-        at += s.length;
-    }
-    let mut hb = format::encode_header(&header);
-    hb.extend_from_slice(&[1, 2, 3, 4, 5]);
-    let mut file = vec![0u8; at as usize];
-    let prefix = Prefix {
-        major: 1,
-        minor: 1,
-        header_len: hb.len() as u32,
-        file_len: at,
-        content_hash: [0; 32],
-    };
-    file[..56].copy_from_slice(&prefix.to_bytes());
-    file[56..56 + hb.len()].copy_from_slice(&hb);
-    let (old, _) = format::decode_header(&base[56..56 + header_len]).unwrap();
-    for (i, s) in header.sections.iter().enumerate() {
-        let body: &[u8] = match old.sections.get(i) {
-            Some(o) => &base[o.offset as usize..(o.offset + o.length) as usize],
-            None => &extra,
-        };
-        file[s.offset as usize..(s.offset + s.length) as usize].copy_from_slice(body);
-    }
-    format::rehash(&mut file);
-    let c = Cache::from_bytes(AlignedBytes::from_slice(&file)).expect("a 1.1 file opens");
-    c.verify().expect("and verifies");
-    assert_eq!(c.version(), (1, 1));
-    assert_same(&c.to_baked().unwrap(), &small());
-
-    // The same file claiming 1.0 is refused: 1.0 has no such field nor section.
-    let mut as10 = file.clone();
-    as10[10] = 0;
-    format::rehash(&mut as10);
-    let e = Cache::from_bytes(AlignedBytes::from_slice(&as10)).unwrap_err();
-    assert!(matches!(e, CacheError::HeaderTrailing { .. }), "{e}");
-}
-
 #[test]
 fn check_scene_detects_stale() {
     let c = Cache::from_bytes(small().to_aligned_bytes()).unwrap();
@@ -279,7 +196,7 @@ fn aligned_bytes_alignment() {
     for len in [0, 1, 63, 64, 65, 1000] {
         let a = AlignedBytes::zeroed(len);
         assert_eq!(a.len(), len);
-        assert_eq!(a.as_ptr() as usize % cache::BUFFER_ALIGN, 0);
+        assert_eq!(a.as_ptr() as usize % BUFFER_ALIGN, 0);
         let b = AlignedBytes::from_slice(&vec![3u8; len]);
         assert!(b.iter().all(|&x| x == 3));
         assert_eq!(b.as_ptr() as usize % 64, 0);
@@ -313,7 +230,7 @@ fn cli_verify_and_info() {
         format!(
             "ok: {ps}: {} bytes, hash {}",
             bytes.len(),
-            cache::hex(&bytes[24..56])
+            hex(&bytes[24..56])
         )
     );
 
@@ -332,7 +249,7 @@ fn cli_verify_and_info() {
     assert_eq!(v["table_bytes_per_internal_cluster"], 4 * 4 * 4);
     assert_eq!(
         v["scene_hash"],
-        cache::hex(blake3::hash(b"golden scene").as_bytes())
+        hex(blake3::hash(b"golden scene").as_bytes())
     );
     assert_eq!(v["sections"][2]["name"], "tables");
     assert_eq!(v["sections"][2]["length"], 2 * 4 * 4 * 4);

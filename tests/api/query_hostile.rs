@@ -49,6 +49,16 @@ fn open_bytes(b: &[u8]) -> Cache<AlignedBytes> {
     Cache::from_bytes(AlignedBytes::from_slice(b)).expect("open checks structure only")
 }
 
+/// The byte offset of section `name` of `cache`.
+fn section(cache: &Cache<AlignedBytes>, name: &str) -> usize {
+    let s = cache
+        .sections()
+        .into_iter()
+        .find(|s| s.name == name)
+        .unwrap();
+    s.offset as usize
+}
+
 /// A request whose hull covers every occluder of `bytes()`.
 fn covering() -> (Segment, Segment) {
     (
@@ -65,18 +75,18 @@ fn a_node_reached_twice_is_a_damaged_tree_not_a_hang() {
     let cache = open_bytes(&b);
     // Two internal nodes at the same depth: give the second the first one's children.
     let internal: Vec<usize> = (0..cache.node_count() as usize)
-        .filter(|&i| !cache.node(i).unwrap().is_leaf())
+        .filter(|&i| !cache.cluster(i).unwrap().is_leaf())
         .collect();
+    let depth = |i: usize| cache.cluster(i).unwrap().depth();
     let (a, z) = internal
         .iter()
         .flat_map(|&a| internal.iter().map(move |&z| (a, z)))
-        .find(|&(a, z)| a < z && cache.node(a).unwrap().depth == cache.node(z).unwrap().depth)
+        .find(|&(a, z)| a < z && depth(a) == depth(z))
         .expect("two internal nodes at one depth");
-    let (fa, ca) = (
-        cache.node(a).unwrap().first_child,
-        cache.node(a).unwrap().child_count,
-    );
-    let at = cache.node_offset(z as u64) as usize + 32;
+    let children = cache.cluster(a).unwrap().children();
+    let (fa, ca) = (children.start as u32, children.len() as u32);
+    // formats/cache.md: node records of 56 bytes, first_child and child_count at 32.
+    let at = section(&cache, "nodes") + z * 56 + 32;
     drop(cache);
     b[at..at + 4].copy_from_slice(&fa.to_le_bytes());
     b[at + 4..at + 8].copy_from_slice(&ca.to_le_bytes());
@@ -92,7 +102,8 @@ fn a_node_reached_twice_is_a_damaged_tree_not_a_hang() {
 fn a_damaged_segment_record_is_refused() {
     let mut b = bytes();
     let cache = open_bytes(&b);
-    let at = cache.segment_offset(3) as usize + 32; // t follows a and b (4 × f64)
+    // formats/cache.md: segment records of 48 bytes, t after a and b (4 × f64).
+    let at = section(&cache, "segments") + 3 * 48 + 32;
     drop(cache);
     b[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
     let cache = open_bytes(&b);

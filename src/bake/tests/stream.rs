@@ -106,13 +106,13 @@ fn streamed_file_equals_in_memory_bytes() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// C-TABLES on the way out: a plan whose tables are not finite (a hierarchy of
-/// segments so far apart that box diagonals overflow; `BakePlan::new` refuses such a
-/// scene, `from_hierarchy` takes the hierarchy as given) is refused mid-stream, naming
-/// the first bad value's row, kind, sample and byte, and the previous file and folder
-/// are left as they were.
+/// A plan of segments so far apart that box diagonals would overflow the tables
+/// (`BakePlan::new` refuses such a scene, `from_hierarchy` takes the hierarchy as given)
+/// is refused before anything is written: its segments are not a scene's (C-SEGMENT,
+/// the coordinate cap), and the previous file and folder are left as they were. (The
+/// tables' own check on the way out, C-TABLES, is tested on its own in the writer.)
 #[test]
-fn a_non_finite_table_value_aborts_the_streamed_write() {
+fn a_plan_beyond_the_coordinate_cap_is_refused_before_writing() {
     let d = temp_dir("nonfinite");
     let target = d.join("c.pbc");
     std::fs::write(&target, b"previous").unwrap();
@@ -126,16 +126,11 @@ fn a_non_finite_table_value_aborts_the_streamed_write() {
     h.assert_well_formed();
     let plan = BakePlan::from_hierarchy(h, [0; 32], &params, RowPath::Direct).unwrap();
     let e = plan.write(&target, crate::Progress::default()).unwrap_err();
-    match e.root() {
-        CacheError::NonFiniteTable {
-            row, offset, value, ..
-        } => {
-            assert!(!value.is_finite());
-            assert_eq!(*row, 0, "the root's box is the one that overflows");
-            assert!(*offset > 56);
-        }
-        other => panic!("expected NonFiniteTable, got {other}"),
-    }
+    assert!(
+        matches!(e.root(), CacheError::BadSegment { .. }),
+        "expected BadSegment, got {e}"
+    );
+    assert!(e.to_string().contains("coordinate limit"), "{e}");
     assert!(matches!(e, CacheError::InvalidBaked(_)), "{e}");
     assert_eq!(std::fs::read(&target).unwrap(), b"previous");
     assert!(temps_in(&d).is_empty(), "{:?}", temps_in(&d));

@@ -1,11 +1,15 @@
 //! Moved from tests/api/cache_format.rs (they need the synthetic caches of
 //! `cache::synthetic`, which are test-only): round trips and determinism at many
 //! shapes, the section layout and accessors field by field, the atomic write and the
-//! cost of open. The other positive rules of `formats/cache.md` (golden file, prefix
-//! layout, newer minor, stale scene, alignment, commands) are tested through the
-//! public API in tests/api/cache_format.rs.
+//! cost of open, and the rules that need the format's records (prefix layout, hash
+//! domain, a newer minor). The other positive rules of `formats/cache.md` (golden file,
+//! stale scene, alignment, commands) are tested through the public API in
+//! tests/api/cache_format.rs.
 
 use crate::bake::Baked;
+use crate::cache::format::{
+    decode_header, encode_header, rehash, ParamsRecord, Prefix, SectionEntry,
+};
 use crate::cache::synthetic::{synthetic, SyntheticSpec};
 use crate::cache::{AlignedBytes, Cache, CacheError};
 use crate::scene::SceneSegment;
@@ -321,4 +325,91 @@ fn open_reads_only_header_padding_and_root() {
     let c = Cache::from_bytes(&bytes).expect("open does not look past the root record");
     assert!(c.verify().is_err());
     assert!(c.node(1).is_err());
+}
+
+/// C-MAGIC, C-VERSION, C-FILE-LEN, C-HASH, C-HEADER-DECODE: the prefix: magic, version, header length, file length, hash, little-endian.
+#[test]
+fn prefix_layout() {
+    let b = small().to_bytes();
+    assert_eq!(&b[0..8], b"\x89PBC\r\n\x1a\n");
+    assert_eq!(u16::from_le_bytes([b[8], b[9]]), 1);
+    assert_eq!(u16::from_le_bytes([b[10], b[11]]), 0);
+    let header_len = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
+    assert_eq!(
+        u64::from_le_bytes(b[16..24].try_into().unwrap()),
+        b.len() as u64
+    );
+    let mut h = blake3::Hasher::new();
+    h.update(&b[..24]);
+    h.update(&b[56..]);
+    assert_eq!(
+        &b[24..56],
+        h.finalize().as_bytes(),
+        "the hash covers every byte but its own field"
+    );
+    // bincode, fixed-width little-endian integers, decoded from exactly header_len bytes.
+    let (header, used) = decode_header(&b[56..56 + header_len]).unwrap();
+    assert_eq!(used, header_len);
+    assert_eq!(header.params, ParamsRecord::from(small().params));
+    assert_eq!(header.node_count, 5);
+    assert_eq!(header.segment_count, 4);
+    assert_eq!(header.table_rows, 2);
+    // Fixed-width: node_count is the 8 bytes after params (5 × u32, f64, u32 = 32 bytes)
+    // and the scene hash (32 bytes).
+    assert_eq!(&b[56 + 64..56 + 72], &5u64.to_le_bytes());
+}
+
+/// C-MINOR, C-SECTION-UNKNOWN, C-HEADER-EXACT: a newer minor of the same major is readable: a trailing header field and an
+/// extra section of an unknown kind are skipped.
+#[test]
+fn newer_minor_is_readable() {
+    let base = small().to_bytes();
+    let header_len = u32::from_le_bytes(base[12..16].try_into().unwrap()) as usize;
+    let (mut header, _) = decode_header(&base[56..56 + header_len]).unwrap();
+    let extra = vec![7u8; 10];
+    header.sections.push(SectionEntry {
+        kind: 99,
+        offset: 0,
+        length: extra.len() as u64,
+    });
+    // A 1.1 header: the 1.0 fields, then 5 bytes of a field 1.0 does not know.
+    let new_len = encode_header(&header).len() + 5;
+    let mut at = (56 + new_len) as u64;
+    for s in &mut header.sections {
+        at = at.div_ceil(64) * 64;
+        s.offset = at;
+        at += s.length;
+    }
+    let mut hb = encode_header(&header);
+    hb.extend_from_slice(&[1, 2, 3, 4, 5]);
+    let mut file = vec![0u8; at as usize];
+    let prefix = Prefix {
+        major: 1,
+        minor: 1,
+        header_len: hb.len() as u32,
+        file_len: at,
+        content_hash: [0; 32],
+    };
+    file[..56].copy_from_slice(&prefix.to_bytes());
+    file[56..56 + hb.len()].copy_from_slice(&hb);
+    let (old, _) = decode_header(&base[56..56 + header_len]).unwrap();
+    for (i, s) in header.sections.iter().enumerate() {
+        let body: &[u8] = match old.sections.get(i) {
+            Some(o) => &base[o.offset as usize..(o.offset + o.length) as usize],
+            None => &extra,
+        };
+        file[s.offset as usize..(s.offset + s.length) as usize].copy_from_slice(body);
+    }
+    rehash(&mut file);
+    let c = Cache::from_bytes(AlignedBytes::from_slice(&file)).expect("a 1.1 file opens");
+    c.verify().expect("and verifies");
+    assert_eq!(c.version(), (1, 1));
+    assert_same(&c.to_baked().unwrap(), &small());
+
+    // The same file claiming 1.0 is refused: 1.0 has no such field nor section.
+    let mut as10 = file.clone();
+    as10[10] = 0;
+    rehash(&mut as10);
+    let e = Cache::from_bytes(AlignedBytes::from_slice(&as10)).unwrap_err();
+    assert!(matches!(e, CacheError::HeaderTrailing { .. }), "{e}");
 }

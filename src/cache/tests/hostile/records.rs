@@ -168,16 +168,17 @@ fn tree_shape() {
     assert!(e.to_string().contains("box"), "{e}");
 }
 
-/// C-SEGMENT: segments: finite, non-degenerate, t in [0, 1], inside the leaf's box, scene
-/// indices a permutation.
+/// C-SEGMENT: segments: a scene's segments (finite, within the scene format's coordinate
+/// cap, non-degenerate, t in [0, 1]), inside the leaf's box, scene indices a permutation.
 #[test]
 fn bad_segments() {
     let b = medium();
     type Edit = fn(&mut SegmentRecord);
-    let edits: [(&str, Edit); 7] = [
+    let edits: [(&str, Edit); 8] = [
         ("not finite", |s| s.a[0] = f64::NAN),
         ("not finite", |s| s.b[1] = f64::NEG_INFINITY),
-        ("zero length", |s| s.b = s.a),
+        ("coordinate limit", |s| s.a[0] = 1e200),
+        ("zero-length", |s| s.b = s.a),
         ("transmittance", |s| s.t = 1.5),
         ("transmittance", |s| s.t = f64::NAN),
         ("outside its leaf's box", |s| s.a[0] += 1000.0),
