@@ -10,7 +10,7 @@
 //!     cargo bench --bench cache
 
 use criterion::{BenchmarkId, Criterion, Throughput};
-use penumbra::bake::{BakeParams, BakePlan, MAX_N_THETA};
+use penumbra::bake::{BakeParams, BakePlan};
 use penumbra::cache::Cache;
 use penumbra::scene::generate::random_cloud;
 use penumbra::scene::Scene;
@@ -48,7 +48,8 @@ fn plan_for(mb: u64) -> BakePlan {
     let rows = BakePlan::new(&scene, &params).expect("plan").table_rows() as u64;
     let fixed = (4 * n as u64) * 56 + n as u64 * 48;
     let row = (rows * params.table_kinds() as u64 * 4).max(1);
-    params.n_theta = (target.saturating_sub(fixed) / row).clamp(4, MAX_N_THETA as u64) as u32;
+    params.n_theta =
+        (target.saturating_sub(fixed) / row).clamp(4, BakeParams::MAX_N_THETA as u64) as u32;
     BakePlan::new(&scene, &params).expect("plan")
 }
 

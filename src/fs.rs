@@ -5,7 +5,7 @@
 //! An atomic write (formats/cache.md C-WRITE-ATOMIC, C-WRITE-TARGET, C-WRITE-TEMP) is a
 //! temporary file next to the target, written, flushed to disk, renamed over the
 //! target, and the folder flushed so that the rename itself survives a crash. Every
-//! output of the command line and both cache writers go through [`AtomicFile`].
+//! output of the command line and both cache writers go through `AtomicFile`.
 //!
 //! The temporary files live in this process are registered so that SIGINT or SIGTERM
 //! does not leave them behind (a cache's temporary file is as large as the cache, and

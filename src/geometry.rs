@@ -50,7 +50,7 @@ pub fn cross(a: DVec2, b: DVec2) -> f64 {
 /// form factor into 0/0. The plain formula is kept where its square is a normal number,
 /// so results there keep their bits.
 #[inline]
-pub fn length(d: DVec2) -> f64 {
+pub(crate) fn length(d: DVec2) -> f64 {
     let l2 = d.length_squared();
     if l2.is_normal() {
         l2.sqrt()
@@ -80,7 +80,7 @@ impl Segment {
         Segment::new(DVec2::new(x0, y0), DVec2::new(x1, y1))
     }
 
-    /// `|b − a|` (see [`length`]).
+    /// `|b − a|` (see `length`).
     pub fn length(&self) -> f64 {
         length(self.b - self.a)
     }
@@ -217,7 +217,7 @@ fn on_segment(a: DVec2, b: DVec2, p: DVec2) -> bool {
 }
 
 /// Euclidean distance from `p` to the closest point of `s` (`s` of non-zero length).
-pub fn point_segment_distance(p: DVec2, s: &Segment) -> f64 {
+pub(crate) fn point_segment_distance(p: DVec2, s: &Segment) -> f64 {
     let d = s.b - s.a;
     let l2 = d.length_squared();
     let t = ((p - s.a).dot(d) / l2).clamp(0.0, 1.0);

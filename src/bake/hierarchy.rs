@@ -78,7 +78,7 @@ pub struct HierarchyParams {
 
 /// `leaf_size` 8 and `max_depth` 24.
 ///
-/// `leaf_size` 8 gives the validation scene ([`crate::scene::generate::validation_scene`],
+/// `leaf_size` 8 gives the validation scene (`crate::scene::generate::validation_scene`,
 /// 1100 occluders) the paper's shape: 7 levels, 321 nodes (106 internal, 215 leaves),
 /// 318 of them sub-clusters of the central cluster (the paper has 383). Measured with
 /// `leaf_size` 1 to 16 and no depth cap: 1 and 2 give 9 levels (1649 and 1034 nodes),

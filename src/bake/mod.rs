@@ -98,10 +98,7 @@ mod tests;
 mod wavelet;
 
 pub use hierarchy::{Hierarchy, HierarchyParams, Node};
-pub use params::{
-    BakeError, BakeParams, MAX_BAKE_BYTES, MAX_DENSITY_CAP, MAX_DEPTH, MAX_LEAF_SIZE, MAX_N_R,
-    MAX_N_THETA, MAX_ROW_CELLS,
-};
+pub use params::{BakeError, BakeParams};
 pub use plan::BakePlan;
 // The cache writer streams a plan through the file store, or through the memory store
 // where positional file I/O is missing.

@@ -47,32 +47,41 @@ impl BakeParams {
         let bad = |field: &'static str, value: String, rule: String| {
             Err(BakeError::Param { field, value, rule })
         };
-        if self.leaf_size < 1 || self.leaf_size > MAX_LEAF_SIZE {
+        if self.leaf_size < 1 || self.leaf_size > BakeParams::MAX_LEAF_SIZE {
             return bad(
                 "leaf_size",
                 self.leaf_size.to_string(),
-                format!("must be in 1..={MAX_LEAF_SIZE}"),
+                format!(
+                    "must be in 1..={max_leaf_size}",
+                    max_leaf_size = BakeParams::MAX_LEAF_SIZE
+                ),
             );
         }
-        if self.max_depth > MAX_DEPTH {
+        if self.max_depth > BakeParams::MAX_DEPTH {
             return bad(
                 "max_depth",
                 self.max_depth.to_string(),
-                format!("must be at most {MAX_DEPTH}"),
+                format!(
+                    "must be at most {max_depth}",
+                    max_depth = BakeParams::MAX_DEPTH
+                ),
             );
         }
-        if self.n_theta < 4 || self.n_theta > MAX_N_THETA {
+        if self.n_theta < 4 || self.n_theta > BakeParams::MAX_N_THETA {
             return bad(
                 "n_theta",
                 self.n_theta.to_string(),
-                format!("must be in 4..={MAX_N_THETA} (default 128)"),
+                format!(
+                    "must be in 4..={max_n_theta} (default 128)",
+                    max_n_theta = BakeParams::MAX_N_THETA
+                ),
             );
         }
-        if self.n_r < 2 || self.n_r > MAX_N_R || !self.n_r.is_power_of_two() {
+        if self.n_r < 2 || self.n_r > BakeParams::MAX_N_R || !self.n_r.is_power_of_two() {
             return bad(
                 "n_r",
                 self.n_r.to_string(),
-                format!("must be a power of two in 2..={MAX_N_R}, e.g. 64 (the Haar transform halves it level by level)"),
+                format!("must be a power of two in 2..={max_n_r}, e.g. 64 (the Haar transform halves it level by level)", max_n_r = BakeParams::MAX_N_R),
             );
         }
         let levels = self.n_r.trailing_zeros();
@@ -85,22 +94,23 @@ impl BakeParams {
         }
         if !(self.density_cap.is_finite()
             && self.density_cap > 0.0
-            && self.density_cap <= MAX_DENSITY_CAP)
+            && self.density_cap <= BakeParams::MAX_DENSITY_CAP)
         {
             return bad(
                 "density_cap",
                 self.density_cap.to_string(),
-                format!("must be a number in (0, {MAX_DENSITY_CAP}] (default 1: an opaque crossing filters like a Poisson medium)"),
+                format!("must be a number in (0, {max_density_cap}] (default 1: an opaque crossing filters like a Poisson medium)", max_density_cap = BakeParams::MAX_DENSITY_CAP),
             );
         }
         // The R1 pass holds one cluster's rows at every θ, twice, in f64.
-        if (self.n_theta as u64) << self.k > MAX_ROW_CELLS {
+        if (self.n_theta as u64) << self.k > BakeParams::MAX_ROW_CELLS {
             return bad(
                 "k",
                 self.k.to_string(),
                 format!(
-                    "n_theta x 2^k must be at most {MAX_ROW_CELLS} (the filtered rows of one cluster): \
-                     lower --k or --n-theta"
+                    "n_theta x 2^k must be at most {max_row_cells} (the filtered rows of one cluster): \
+                     lower --k or --n-theta",
+                    max_row_cells = BakeParams::MAX_ROW_CELLS
                 ),
             );
         }
@@ -137,20 +147,23 @@ impl Default for BakeParams {
     }
 }
 
-/// Largest `leaf_size` accepted.
-pub const MAX_LEAF_SIZE: u32 = 1 << 20;
-/// Largest `max_depth` accepted.
-pub const MAX_DEPTH: u32 = 64;
-/// Largest `n_theta` accepted.
-pub const MAX_N_THETA: u32 = 1 << 16;
-/// Largest `n_r` accepted.
-pub const MAX_N_R: u32 = 1 << 16;
-/// Beyond about 745 `exp(-cap)` is 0 in f64 anyway.
-pub const MAX_DENSITY_CAP: f64 = 700.0;
-/// Upper bound on `n_theta × 2^k`, the filtered row values of one cluster over all θ.
-pub const MAX_ROW_CELLS: u64 = 1 << 22;
-/// Upper bound on what a bake may hold in memory for its tables and filtered rows.
-pub const MAX_BAKE_BYTES: u64 = 16 << 30;
+/// The limits every parameter is checked against ([`BakeParams::validate`]).
+impl BakeParams {
+    /// Largest `leaf_size` accepted.
+    pub const MAX_LEAF_SIZE: u32 = 1 << 20;
+    /// Largest `max_depth` accepted.
+    pub const MAX_DEPTH: u32 = 64;
+    /// Largest `n_theta` accepted.
+    pub const MAX_N_THETA: u32 = 1 << 16;
+    /// Largest `n_r` accepted.
+    pub const MAX_N_R: u32 = 1 << 16;
+    /// Beyond about 745 `exp(-cap)` is 0 in f64 anyway.
+    pub const MAX_DENSITY_CAP: f64 = 700.0;
+    /// Upper bound on `n_theta × 2^k`, the filtered row values of one cluster over all θ.
+    pub const MAX_ROW_CELLS: u64 = 1 << 22;
+    /// Upper bound on what a bake may hold in memory for its tables and filtered rows.
+    pub const MAX_BAKE_BYTES: u64 = 16 << 30;
+}
 
 /// Why a bake was refused; each variant says what to change.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -194,7 +207,7 @@ pub enum BakeError {
         clusters: usize,
         /// Table bytes per internal cluster.
         per: u64,
-        /// [`MAX_BAKE_BYTES`].
+        /// [`BakeParams::MAX_BAKE_BYTES`].
         limit: u64,
     },
 }

@@ -1,7 +1,7 @@
 //! A bake ready to run, and its two passes.
 
 use super::density;
-use super::params::{BakeError, BakeParams, MAX_BAKE_BYTES};
+use super::params::{BakeError, BakeParams};
 use super::store::{MemoryStore, ThetaStore};
 use super::table::NO_ROW;
 use super::tables::{self, RowPath, ThetaOut};
@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 pub(crate) type TableSink<'a, E> = dyn FnMut(&[f32]) -> Result<(), E> + 'a;
 
 /// A bake ready to run: parameters and scene checked, hierarchy built, table rows
-/// numbered. [`crate::cache::write_plan`] then runs it, computing the tables and
+/// numbered. [`BakePlan::write`] then runs it, computing the tables and
 /// streaming them to the file a block of rows at a time, in row order, instead of
 /// holding them.
 pub struct BakePlan {
@@ -71,12 +71,12 @@ impl BakePlan {
         // Tables, plus the per-θ stats and rows kept for the second pass (in memory
         // or in a file: the bound is the same either way).
         let need = (n_rows as u64).saturating_mul(per + n_theta * (3 + cells) * 4);
-        if need > MAX_BAKE_BYTES {
+        if need > BakeParams::MAX_BAKE_BYTES {
             return Err(BakeError::TooLarge {
                 need,
                 clusters: n_rows,
                 per,
-                limit: MAX_BAKE_BYTES,
+                limit: BakeParams::MAX_BAKE_BYTES,
             });
         }
         Ok(BakePlan {
@@ -131,7 +131,7 @@ impl BakePlan {
     }
 
     /// Bytes the per-θ results of this plan take while it runs (past the end of the
-    /// cache's temporary file when streamed by [`crate::cache::write_plan`]).
+    /// cache's temporary file when streamed by [`BakePlan::write`]).
     pub fn store_bytes(&self) -> u64 {
         self.params.n_theta as u64 * (self.n_rows * (3 + self.cells()) * 4) as u64
     }

@@ -11,7 +11,7 @@ use crate::bake::table;
 use crate::geometry::DVec2;
 use crate::scene::SceneSegment;
 
-/// Cluster (node) `index` of a cache, its record checked by [`Cache::node`].
+/// Cluster (node) `index` of a cache, its record checked when it is read.
 pub struct Cluster<'a, D: AsRef<[u8]>> {
     cache: &'a Cache<D>,
     record: &'a NodeRecord,

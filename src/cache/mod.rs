@@ -7,9 +7,9 @@
 //!   (and [`BakePlan::write`](crate::bake::BakePlan::write), which streams a large
 //!   bake): deterministic bytes, atomic replace on disk;
 //! - [`Cache::from_bytes`] / [`Cache::open`]: checks the structure in time independent
-//!   of the file's size; the accessors ([`Cache::node`], [`Cache::segments`],
-//!   [`Cache::table`]) check every index they follow, so a hostile file gives an
-//!   error, never a panic;
+//!   of the file's size; a [`Cluster`] ([`Cache::cluster`]) checks every index it
+//!   follows and every segment it yields, so a hostile file gives an error, never a
+//!   panic;
 //! - [`Cache::verify`]: the blake3 content hash and a full structural walk;
 //! - [`Cache::check_scene`]: detects a scene that changed since the bake.
 

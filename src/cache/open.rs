@@ -18,7 +18,7 @@ impl Cache<memmap2::Mmap> {
     /// A memory map assumes that the file is not changed in place while it is mapped:
     /// then the bytes a query reads could change under it, and a read past a new, shorter
     /// end raises SIGBUS (the process dies without an error, unless it handles the
-    /// signal as the `penumbra` binary does). [`write`](crate::cache::write) never does
+    /// signal as the `penumbra` binary does). [`Baked::write`](crate::Baked::write) never does
     /// this: it renames a new file over the old one, and maps of the old one keep
     /// reading the old inode. Replace a cache in use the same way (`mv`, not `cp` over
     /// it), or read it with [`AlignedBytes::read_file`](super::AlignedBytes::read_file) and [`Cache::from_bytes`] to take
@@ -233,7 +233,7 @@ fn decode_header_exact(
 
 /// C-PARAMS.
 fn check_params(p: &ParamsRecord) -> Result<(), CacheError> {
-    let max_n_theta = crate::bake::MAX_N_THETA;
+    let max_n_theta = crate::bake::BakeParams::MAX_N_THETA;
     if p.n_theta == 0 || p.n_theta > max_n_theta {
         // A huge n_theta would make every query cut its θ-range into that many
         // cells: capped like the bake caps it.

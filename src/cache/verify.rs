@@ -28,7 +28,8 @@ impl<D: AsRef<[u8]>> Cache<D> {
         self.verify_structure()
     }
 
-    /// The full structural walk, without the hash: every node through [`Cache::node`],
+    /// The full structural walk, without the hash: every node through the checks of a
+    /// [`Cluster`](super::Cluster),
     /// the tree shape (each node reached exactly once from the root, depths, children
     /// tiling their parent's segments inside its box), every segment (finite, non
     /// degenerate, `t` in [0, 1], inside its leaf's box, zero padding, scene indices a

@@ -72,9 +72,9 @@ pub fn run(args: Args) -> super::Result<()> {
     // Parameters first: a typo should not wait for the cache and the exact reference.
     params.validate()?;
     let outputs = [
-        args.out_dir.join(experiment::CSV_NAME),
-        args.out_dir.join(experiment::FIG6_NAME),
-        args.out_dir.join(experiment::FIG7_NAME),
+        args.out_dir.join(experiment::Written::CSV_NAME),
+        args.out_dir.join(experiment::Written::FIG6_NAME),
+        args.out_dir.join(experiment::Written::FIG7_NAME),
     ];
     let mut inputs = vec![args.cache.as_path()];
     inputs.extend(args.scene.as_deref());
@@ -106,10 +106,10 @@ pub fn run(args: Args) -> super::Result<()> {
         return Ok(());
     }
     let bar = Bar::new("sweeping ε {bar:40} {pos}/{len} {elapsed} (eta {eta})");
-    let result = experiment::run(&cache, &params, &|done, total| bar.set(done, total));
+    let result = experiment::Experiment::run(&cache, &params, &|done, total| bar.set(done, total));
     bar.finish();
     let s = result?;
-    let written = experiment::write_all(&s, &args.out_dir)?;
+    let written = s.write_all(&args.out_dir)?;
 
     let (first, last) = match (s.rows.first(), s.rows.last()) {
         (Some(f), Some(l)) => (f, l),

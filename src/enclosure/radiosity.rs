@@ -5,7 +5,7 @@
 //! [`crate::enclosure::matrix`]. With every `ρ_i < 1` and rows of F summing to at most 1, the
 //! iteration map is a contraction in the max norm with rate `q = max_i ρ_i Σ_j |F_ij|`.
 //!
-//! Up to [`DIRECT_MAX`] surfaces the system `(I − ρF) B = E` is solved directly (Gaussian
+//! Up to `DIRECT_MAX` surfaces the system `(I − ρF) B = E` is solved directly (Gaussian
 //! elimination with partial pivoting, then refinement on a compensated residual): as ρ → 1
 //! an iteration needs ~1/(1 − ρ) sweeps and a small residual says little. Above, Gauss–Seidel
 //! stops on the error bound `‖B − B*‖ <= residual / (1 − q)`, not on the residual. Either
@@ -23,7 +23,7 @@ pub struct SolveOptions {
     pub tol: f64,
     /// Give up after this many Gauss–Seidel sweeps (above `direct_max` surfaces).
     pub max_iterations: usize,
-    /// Solve directly up to this many surfaces ([`DIRECT_MAX`] by default), iterate above.
+    /// Solve directly up to this many surfaces (`DIRECT_MAX` by default), iterate above.
     pub direct_max: usize,
 }
 
@@ -31,7 +31,7 @@ pub struct SolveOptions {
 pub const DEFAULT_TOL: f64 = 1e-10;
 
 /// Up to this many surfaces the system is solved directly (O(K³) work, K² memory).
-pub const DIRECT_MAX: usize = 2000;
+pub(crate) const DIRECT_MAX: usize = 2000;
 
 impl Default for SolveOptions {
     fn default() -> Self {

@@ -7,7 +7,7 @@
 //! time of one query, and running them side by side on a shared machine would blur it.
 //! Each ε is timed up to `repeat` times and the fastest is kept, since a slower repeat
 //! only measures interference; repeats stop early once one ε has taken
-//! [`REPEAT_BUDGET_S`] in all, where that interference is small against the time
+//! `REPEAT_BUDGET_S` in all, where that interference is small against the time
 //! measured and more repeats would only make the experiment long.
 //! Everything but the times is deterministic: the same cache and
 //! parameters give the same rows, and the same rows give the same CSV and SVG bytes.
@@ -23,23 +23,8 @@ use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Largest accepted number of ε samples (each one is at least one query).
-pub const MAX_SAMPLES: usize = 1_000_000;
-/// Largest accepted number of timing repeats per ε.
-pub const MAX_REPEAT: usize = 1000;
 /// Seconds of queries after which an ε gets no further timing repeats.
-pub const REPEAT_BUDGET_S: f64 = 0.25;
-
-/// File name of the CSV that [`write_all`] writes in the output folder.
-pub const CSV_NAME: &str = "sweep.csv";
-/// File name of Fig. 6 (time and clusters visited against ε).
-pub const FIG6_NAME: &str = "fig6_time_clusters.svg";
-/// File name of Fig. 7 (form factor against ε, with the exact value).
-pub const FIG7_NAME: &str = "fig7_form_factor.svg";
-
-/// The CSV columns, in order. `abs_error` is `|form_factor − exact|` against
-/// [`query::query_exact`].
-pub const CSV_HEADER: &str = "eps,form_factor,error_estimate,error_bound,abs_error,clusters_visited,clusters_approximated,leaves_opened,segments,time_s,runs";
+const REPEAT_BUDGET_S: f64 = 0.25;
 
 /// What the ε experiment runs: one request and the ε grid `ε_i = eps_max · i / (samples − 1)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,11 +35,11 @@ pub struct ExperimentParams {
     pub s2: Segment,
     /// The largest ε of the grid (> 0, finite).
     pub eps_max: f64,
-    /// Number of ε samples, in `2..=`[`MAX_SAMPLES`].
+    /// Number of ε samples, in `2..=`[`ExperimentParams::MAX_SAMPLES`].
     pub samples: usize,
     /// The refinement criterion the queries use.
     pub criterion: Criterion,
-    /// Timing repeats per ε (at most; see [`REPEAT_BUDGET_S`]); the fastest is kept.
+    /// Timing repeats per ε (at most; see `REPEAT_BUDGET_S`); the fastest is kept.
     pub repeat: usize,
 }
 
@@ -74,15 +59,20 @@ impl Default for ExperimentParams {
 }
 
 impl ExperimentParams {
+    /// Largest accepted number of ε samples (each one is at least one query).
+    pub const MAX_SAMPLES: usize = 1_000_000;
+    /// Largest accepted number of timing repeats per ε.
+    pub const MAX_REPEAT: usize = 1000;
+
     /// Check the grid and the repeat count (the segments are checked by the query).
     pub fn validate(&self) -> Result<(), ExperimentError> {
         if !(self.eps_max.is_finite() && self.eps_max > 0.0) {
             return Err(ExperimentError::EpsMax(self.eps_max));
         }
-        if !(2..=MAX_SAMPLES).contains(&self.samples) {
+        if !(2..=ExperimentParams::MAX_SAMPLES).contains(&self.samples) {
             return Err(ExperimentError::Samples(self.samples));
         }
-        if !(1..=MAX_REPEAT).contains(&self.repeat) {
+        if !(1..=ExperimentParams::MAX_REPEAT).contains(&self.repeat) {
             return Err(ExperimentError::Repeat(self.repeat));
         }
         Ok(())
@@ -106,10 +96,10 @@ pub enum ExperimentError {
     #[error("eps_max (--eps-max) is {0}: give a finite number > 0, e.g. 0.04")]
     EpsMax(f64),
     /// The experiment needs at least the two ends of the ε range.
-    #[error("samples (--samples) is {0}: give between 2 and {MAX_SAMPLES} samples")]
+    #[error("samples (--samples) is {0}: give between 2 and {max} samples", max = ExperimentParams::MAX_SAMPLES)]
     Samples(usize),
     /// Each ε is timed at least once.
-    #[error("repeat (--repeat) is {0}: give between 1 and {MAX_REPEAT} timing repeats")]
+    #[error("repeat (--repeat) is {0}: give between 1 and {max} timing repeats", max = ExperimentParams::MAX_REPEAT)]
     Repeat(usize),
     /// A query failed: the request is invalid (fix S1 or S2) or the cache is damaged
     /// where the query followed it (run `penumbra verify CACHE`, bake again).
@@ -146,7 +136,7 @@ pub struct Row {
     pub error_estimate: f64,
     /// The worst-case line-space bound summed over the approximated clusters.
     pub error_bound: f64,
-    /// `|form_factor − exact|`, the true error against [`query::query_exact`].
+    /// `|form_factor − exact|`, the true error against [`Cache::query_exact`].
     pub abs_error: f64,
     /// Clusters evaluated or refined (culled ones not counted).
     pub clusters_visited: usize,
@@ -214,7 +204,7 @@ fn answer(
 
 /// Run the ε experiment: the exact reference once, then every ε of the grid in order, each
 /// timed up to `repeat` times. `progress(done, total)` is called after each ε.
-pub fn run<D: AsRef<[u8]>>(
+fn run<D: AsRef<[u8]>>(
     cache: &Cache<D>,
     params: &ExperimentParams,
     progress: &dyn Fn(u64, u64),
@@ -257,11 +247,11 @@ pub fn run<D: AsRef<[u8]>>(
     })
 }
 
-/// The CSV text: [`CSV_HEADER`], then one row per ε. Floats are printed with the
+/// The CSV text: [`Experiment::CSV_HEADER`], then one row per ε. Floats are printed with the
 /// shortest decimal that reads back to the same value.
-pub fn csv(experiment: &Experiment) -> String {
+fn csv(experiment: &Experiment) -> String {
     let mut s = String::with_capacity(64 * (experiment.rows.len() + 1));
-    s.push_str(CSV_HEADER);
+    s.push_str(Experiment::CSV_HEADER);
     s.push('\n');
     for r in &experiment.rows {
         // Writing to a String cannot fail.
@@ -392,7 +382,7 @@ fn legend_line(colour: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32
 /// Fig. 6: query time (ms, log scale, top panel) and clusters visited and approximated
 /// (bottom panel) against ε. The time spans orders of magnitude between ε = 0 and a
 /// coarse cut, which a linear axis would flatten to zero.
-pub fn fig6_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
+fn fig6_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
     const WHAT: &str = "fig6";
     let rows = &experiment.rows;
     let x = 0.0..experiment.params.eps_max;
@@ -492,7 +482,7 @@ pub fn fig6_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
 /// Fig. 7: the form factor against ε with a horizontal line at the exact value (top),
 /// and the true error |F − exact| with the reported error estimate (bottom, log scale;
 /// zeros cannot be drawn on it and are left out).
-pub fn fig7_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
+fn fig7_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
     const WHAT: &str = "fig7";
     let rows = &experiment.rows;
     let exact = experiment.exact.form_factor;
@@ -608,14 +598,14 @@ pub fn fig7_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
     ))
 }
 
-/// The paths that [`write_all`] wrote.
+/// The paths that [`Experiment::write_all`] wrote.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Written {
-    /// The CSV ([`CSV_NAME`]).
+    /// The CSV ([`Written::CSV_NAME`]).
     pub csv: PathBuf,
-    /// Fig. 6 ([`FIG6_NAME`]).
+    /// Fig. 6 ([`Written::FIG6_NAME`]).
     pub fig6: PathBuf,
-    /// Fig. 7 ([`FIG7_NAME`]).
+    /// Fig. 7 ([`Written::FIG7_NAME`]).
     pub fig7: PathBuf,
 }
 
@@ -624,17 +614,68 @@ fn write_file(path: &Path, text: &str) -> Result<(), ExperimentError> {
     Ok(crate::fs::write_atomic(path, text.as_bytes())?)
 }
 
-/// Write [`CSV_NAME`], [`FIG6_NAME`] and [`FIG7_NAME`] into `dir` (created if missing),
+/// Write [`Written::CSV_NAME`], [`Written::FIG6_NAME`] and [`Written::FIG7_NAME`] into `dir` (created if missing),
 /// the CSV first so that the numbers survive a plotting failure.
-pub fn write_all(experiment: &Experiment, dir: &Path) -> Result<Written, ExperimentError> {
+fn write_all(experiment: &Experiment, dir: &Path) -> Result<Written, ExperimentError> {
     std::fs::create_dir_all(dir).map_err(|e| crate::fs::Error::io(dir, e))?;
     let w = Written {
-        csv: dir.join(CSV_NAME),
-        fig6: dir.join(FIG6_NAME),
-        fig7: dir.join(FIG7_NAME),
+        csv: dir.join(Written::CSV_NAME),
+        fig6: dir.join(Written::FIG6_NAME),
+        fig7: dir.join(Written::FIG7_NAME),
     };
     write_file(&w.csv, &csv(experiment))?;
     write_file(&w.fig6, &fig6_svg(experiment)?)?;
     write_file(&w.fig7, &fig7_svg(experiment)?)?;
     Ok(w)
+}
+
+impl Written {
+    /// File name of the CSV that [`Experiment::write_all`] writes in the output folder.
+    pub const CSV_NAME: &str = "sweep.csv";
+    /// File name of Fig. 6 (time and clusters visited against ε).
+    pub const FIG6_NAME: &str = "fig6_time_clusters.svg";
+    /// File name of Fig. 7 (form factor against ε, with the exact value).
+    pub const FIG7_NAME: &str = "fig7_form_factor.svg";
+}
+
+// The experiment's verbs: run it, then print or draw what it measured.
+impl Experiment {
+    /// The CSV columns, in order. `abs_error` is `|form_factor − exact|` against
+    /// [`Cache::query_exact`].
+    pub const CSV_HEADER: &str = "eps,form_factor,error_estimate,error_bound,abs_error,clusters_visited,clusters_approximated,leaves_opened,segments,time_s,runs";
+
+    /// Run the ε experiment: the exact reference once, then every ε of the grid in
+    /// order, each timed up to `repeat` times. `progress(done, total)` is called after
+    /// each ε.
+    pub fn run<D: AsRef<[u8]>>(
+        cache: &Cache<D>,
+        params: &ExperimentParams,
+        progress: &dyn Fn(u64, u64),
+    ) -> Result<Experiment, ExperimentError> {
+        run(cache, params, progress)
+    }
+
+    /// The CSV text: [`Experiment::CSV_HEADER`], then one row per ε. Floats are printed
+    /// with the shortest decimal that reads back to the same value.
+    pub fn csv(&self) -> String {
+        csv(self)
+    }
+
+    /// The paper's Fig. 6 as SVG: time and clusters visited against ε.
+    pub fn fig6_svg(&self) -> Result<String, ExperimentError> {
+        fig6_svg(self)
+    }
+
+    /// The paper's Fig. 7 as SVG: the form factor against ε, with the exact value, the
+    /// true error, the estimate and the bound.
+    pub fn fig7_svg(&self) -> Result<String, ExperimentError> {
+        fig7_svg(self)
+    }
+
+    /// Write [`Written::CSV_NAME`], [`Written::FIG6_NAME`] and [`Written::FIG7_NAME`]
+    /// into `dir` (created if missing), each atomically, the CSV first so that the
+    /// numbers survive a plotting failure.
+    pub fn write_all(&self, dir: &Path) -> Result<Written, ExperimentError> {
+        write_all(self, dir)
+    }
 }

@@ -2,7 +2,7 @@
 //! segment, every cluster box coloured by depth, and the query segments S1 and S2.
 //!
 //! No text is drawn (no fonts are bundled), so the legend is fixed and documented here:
-//! - boxes: one colour per depth, cycling through [`DEPTH_COLOURS`] (root = the first);
+//! - boxes: one colour per depth, cycling through eight colours (root = the first);
 //!   deeper boxes are drawn over shallower ones;
 //! - segments: black when opaque, lighter grey as the transmittance `t` grows;
 //! - S1 in thick orange, S2 in thick blue, each with a short tick on its front side
@@ -16,7 +16,7 @@ use crate::geometry::{Aabb, DVec2, Segment};
 use plotters::prelude::*;
 
 /// Colours of the boxes by depth (a qualitative palette that stays readable on white).
-pub const DEPTH_COLOURS: [(u8, u8, u8); 8] = [
+const DEPTH_COLOURS: [(u8, u8, u8); 8] = [
     (120, 120, 120),
     (31, 119, 180),
     (44, 160, 44),
@@ -59,12 +59,12 @@ impl Default for RenderOptions {
 }
 
 /// Largest accepted width (and height): beyond it an SVG viewer struggles anyway.
-pub const MAX_PIXELS: u32 = 16384;
+const MAX_PIXELS: u32 = 16384;
 
 /// Why a picture cannot be drawn; each variant says what to give instead.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum RenderError {
-    /// The width is below 16 or above [`MAX_PIXELS`]: give a width between 16 and 16384.
+    /// The width is below 16 or above 16384: give a width between 16 and 16384.
     #[error("width {0} is out of range: give a width between 16 and {MAX_PIXELS} pixels")]
     Width(u32),
     /// The view box is empty, inverted or not finite: give X0,Y0,X1,Y1 with X0 < X1 and

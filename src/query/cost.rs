@@ -269,7 +269,7 @@ pub(super) fn cut_sweep_ns(hull: &[DVec2; 4], panels: &[(f64, f64)], ends: &[DVe
 }
 
 /// What answering one request is predicted to cost, before any of it is paid: the
-/// numbers a target query decides by (see [`crate::query::predict_cost`]).
+/// numbers a target query decides by (see [`Cache::predict_cost`](crate::Cache::predict_cost)).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct CostPrediction {
     /// Predicted swaps of the exact kinetic sweep over every piece in the hull.

@@ -10,9 +10,9 @@ use super::walk::{cut_boxes, cut_pieces, node_bound, Cut, Walk};
 use super::{cost, QueryError, Target};
 use crate::visibility::RequestPieces;
 
-/// Directions of the first measurement of a cut (the default [`Sampling`], also the
-/// fixed budget of an ε answer's estimate): [`estimate::STRATA`] strata ×
-/// [`estimate::PER_STRATUM`]. A target query adds strata only while the noise of the
+/// Directions of the first measurement of a cut (the default `Sampling`, also the
+/// fixed budget of an ε answer's estimate): `estimate::STRATA` strata ×
+/// `estimate::PER_STRATUM`. A target query adds strata only while the noise of the
 /// estimate, not the cut's error, keeps it above the target.
 pub const SAMPLE_DIRECTIONS: usize = estimate::STRATA * estimate::PER_STRATUM;
 

@@ -34,9 +34,9 @@ pub use lines::{LineError, Location, MAX_FILE_BYTES, MAX_LINE_BYTES};
 pub(crate) use lines::{Lines, TextLine};
 pub use load::LoadError;
 pub use model::{
-    check_segment, Scene, SceneSegment, SegmentFault, Surface, IN_MEMORY, MAX_ABS_COORDINATE,
-    MAX_NAME_BYTES, MAX_SEGMENTS,
+    check_segment, Scene, SceneSegment, SegmentFault, Surface, MAX_ABS_COORDINATE, MAX_NAME_BYTES,
+    MAX_SEGMENTS,
 };
 pub(crate) use number::parse_number;
-pub use parse::{parse, parse_with_limits, Limits, FORMAT_VERSION};
+pub use parse::{parse, parse_with_limits, Limits};
 pub use write::to_text;

@@ -12,7 +12,7 @@ pub const MAX_ABS_COORDINATE: f64 = 1e150;
 /// Longest surface name, in bytes (S-NAME).
 pub const MAX_NAME_BYTES: usize = 256;
 /// The file name that errors of [`Scene::from_parts`] carry.
-pub const IN_MEMORY: &str = "<in-memory scene>";
+pub(crate) const IN_MEMORY: &str = "<in-memory scene>";
 
 /// One segment of a scene with its transmittance `t` in [0, 1] (0 = opaque).
 #[derive(Clone, Copy, Debug, PartialEq)]

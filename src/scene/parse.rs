@@ -12,8 +12,6 @@ use super::write::scene_text;
 use crate::geometry::Segment;
 use std::collections::HashMap;
 
-/// The newest format version this reader knows.
-pub const FORMAT_VERSION: u32 = 2;
 /// What line 1 starts with when it marks the format version (S-VERSION).
 pub(crate) const VERSION_PREFIX: &str = "#penumbra-scene";
 

@@ -4,7 +4,7 @@
 
 use penumbra::bake::BakeParams;
 use penumbra::cache::{self, Cache};
-use penumbra::figures::experiment::{self as sweep, ExperimentError, ExperimentParams, CSV_HEADER};
+use penumbra::figures::experiment::{self as sweep, Experiment, ExperimentError, ExperimentParams};
 use penumbra::query::Criterion;
 use penumbra::scene::generate::random_cloud;
 use penumbra::scene::{to_text, Scene};
@@ -83,7 +83,7 @@ fn sweep_rows_follow_eps_and_start_exact() {
     for (criterion, eps_max) in [(Criterion::Bound, 0.05), (Criterion::Paper, 0.04)] {
         let p = params(criterion, 9, eps_max);
         let calls = std::cell::Cell::new(0u64);
-        let s = sweep::run(&cache, &p, &|done, total| {
+        let s = sweep::Experiment::run(&cache, &p, &|done, total| {
             assert_eq!(total, 9);
             assert_eq!(done, calls.get() + 1, "progress counts up by one");
             calls.set(done);
@@ -142,7 +142,8 @@ fn bound_criterion_approximates_somewhere_in_the_range() {
     // Without this the monotonicity test above could pass on a sweep that never
     // approximates anything.
     let cache = cloud_cache();
-    let s = sweep::run(&cache, &params(Criterion::Bound, 5, 0.05), &|_, _| {}).expect("sweep");
+    let s = sweep::Experiment::run(&cache, &params(Criterion::Bound, 5, 0.05), &|_, _| {})
+        .expect("sweep");
     let last = s.rows.last().expect("rows");
     assert!(last.clusters_approximated > 0, "{last:?}");
     assert!(last.clusters_visited < s.rows[0].clusters_visited);
@@ -152,15 +153,16 @@ fn bound_criterion_approximates_somewhere_in_the_range() {
 #[test]
 fn csv_reads_back_and_svgs_are_written() {
     let cache = cloud_cache();
-    let s = sweep::run(&cache, &params(Criterion::Bound, 6, 0.05), &|_, _| {}).expect("sweep");
+    let s = sweep::Experiment::run(&cache, &params(Criterion::Bound, 6, 0.05), &|_, _| {})
+        .expect("sweep");
     let dir = TempDir::new("files");
     let out = dir.0.join("nested/out");
-    let w = sweep::write_all(&s, &out).expect("write");
+    let w = s.write_all(&out).expect("write");
     let text = std::fs::read_to_string(&w.csv).expect("csv");
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 6 + 1, "header + one line per sample");
-    assert_eq!(lines[0], CSV_HEADER);
-    let columns = CSV_HEADER.split(',').count();
+    assert_eq!(lines[0], Experiment::CSV_HEADER);
+    let columns = Experiment::CSV_HEADER.split(',').count();
     for (line, r) in lines[1..].iter().zip(&s.rows) {
         let f: Vec<&str> = line.split(',').collect();
         assert_eq!(f.len(), columns, "{line}");
@@ -182,15 +184,15 @@ fn csv_reads_back_and_svgs_are_written() {
     }
     assert_svg(&w.fig6);
     assert_svg(&w.fig7);
-    assert_eq!(w.fig6, out.join(sweep::FIG6_NAME));
-    assert_eq!(w.fig7, out.join(sweep::FIG7_NAME));
+    assert_eq!(w.fig6, out.join(sweep::Written::FIG6_NAME));
+    assert_eq!(w.fig7, out.join(sweep::Written::FIG7_NAME));
     // Same rows, same bytes.
-    assert_eq!(sweep::fig6_svg(&s).unwrap(), sweep::fig6_svg(&s).unwrap());
+    assert_eq!(s.fig6_svg().unwrap(), s.fig6_svg().unwrap());
     assert_eq!(
         std::fs::read_to_string(&w.fig7).unwrap(),
-        sweep::fig7_svg(&s).unwrap()
+        s.fig7_svg().unwrap()
     );
-    assert_eq!(sweep::csv(&s), text);
+    assert_eq!(s.csv(), text);
 }
 
 /// Says whether an error is the one a case expects.
@@ -233,7 +235,7 @@ fn bad_parameters_are_refused_before_any_query() {
         }),
         (
             ExperimentParams {
-                samples: sweep::MAX_SAMPLES + 1,
+                samples: sweep::ExperimentParams::MAX_SAMPLES + 1,
                 ..ok
             },
             |e| matches!(e, ExperimentError::Samples(_)),
@@ -244,7 +246,8 @@ fn bad_parameters_are_refused_before_any_query() {
     ];
     for (p, want) in cases {
         let calls = std::cell::Cell::new(0);
-        let err = sweep::run(&cache, &p, &|_, _| calls.set(calls.get() + 1)).unwrap_err();
+        let err =
+            sweep::Experiment::run(&cache, &p, &|_, _| calls.set(calls.get() + 1)).unwrap_err();
         assert!(want(&err), "{p:?} gave {err:?}");
         assert_eq!(calls.get(), 0);
         let msg = err.to_string();
@@ -255,19 +258,20 @@ fn bad_parameters_are_refused_before_any_query() {
         s1: Segment::from_coords(0.0, 0.0, 0.0, 0.0),
         ..ok
     };
-    let err = sweep::run(&cache, &bad, &|_, _| {}).unwrap_err();
+    let err = sweep::Experiment::run(&cache, &bad, &|_, _| {}).unwrap_err();
     assert!(matches!(err, ExperimentError::Query { .. }), "{err:?}");
 }
 
 #[test]
 fn unwritable_output_names_the_path() {
     let cache = cloud_cache();
-    let s = sweep::run(&cache, &params(Criterion::Paper, 2, 0.04), &|_, _| {}).expect("sweep");
+    let s = sweep::Experiment::run(&cache, &params(Criterion::Paper, 2, 0.04), &|_, _| {})
+        .expect("sweep");
     let dir = TempDir::new("unwritable");
     // A file where the output folder should be.
     let blocker = dir.0.join("file");
     std::fs::write(&blocker, "x").unwrap();
-    let err = sweep::write_all(&s, &blocker.join("out")).unwrap_err();
+    let err = s.write_all(&blocker.join("out")).unwrap_err();
     assert!(matches!(err, ExperimentError::Io(_)), "{err:?}");
     assert!(err.to_string().contains("file"), "{err}");
 }
@@ -329,11 +333,15 @@ fn cli_sweep_end_to_end() {
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("exact F"), "{stdout}");
-    let csv = std::fs::read_to_string(out_dir.join(sweep::CSV_NAME)).expect("csv");
+    let csv = std::fs::read_to_string(out_dir.join(sweep::Written::CSV_NAME)).expect("csv");
     assert_eq!(csv.lines().count(), 6);
-    assert_svg(&out_dir.join(sweep::FIG6_NAME));
-    assert_svg(&out_dir.join(sweep::FIG7_NAME));
-    for f in [sweep::CSV_NAME, sweep::FIG6_NAME, sweep::FIG7_NAME] {
+    assert_svg(&out_dir.join(sweep::Written::FIG6_NAME));
+    assert_svg(&out_dir.join(sweep::Written::FIG7_NAME));
+    for f in [
+        sweep::Written::CSV_NAME,
+        sweep::Written::FIG6_NAME,
+        sweep::Written::FIG7_NAME,
+    ] {
         assert!(stdout.contains(f), "summary names {f}: {stdout}");
     }
 
@@ -394,12 +402,13 @@ fn cli_sweep_end_to_end() {
 #[test]
 fn repeats_are_bounded_and_do_not_change_the_answers() {
     let cache = cloud_cache();
-    let once = sweep::run(&cache, &params(Criterion::Bound, 4, 0.05), &|_, _| {}).unwrap();
+    let once =
+        sweep::Experiment::run(&cache, &params(Criterion::Bound, 4, 0.05), &|_, _| {}).unwrap();
     let p = ExperimentParams {
         repeat: 3,
         ..params(Criterion::Bound, 4, 0.05)
     };
-    let thrice = sweep::run(&cache, &p, &|_, _| {}).unwrap();
+    let thrice = sweep::Experiment::run(&cache, &p, &|_, _| {}).unwrap();
     for (a, b) in once.rows.iter().zip(&thrice.rows) {
         assert!((1..=3).contains(&b.runs), "{b:?}");
         // Only the time may differ between runs.

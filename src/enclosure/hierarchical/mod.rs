@@ -1,20 +1,20 @@
 //! Clustered hierarchical radiosity on the bake's one hierarchy (docs/design.md §11):
 //! `B = E + ρ F B` on every surface of a scene without the K × K matrix.
 //!
-//! - [`tree`]: the bake's hierarchy over all segments, kept where it holds surfaces;
+//! - `tree`: the bake's hierarchy over all segments, kept where it holds surfaces;
 //!   elements are the surfaces, clusters hold their projected lengths per direction.
-//! - [`blocked`]: pairs proved blocked by one opaque wall line, dropped before any ray.
-//! - [`links`]: links between nodes with one symmetric coupling each, refined by an
+//! - `blocked`: pairs proved blocked by one opaque wall line, dropped before any ray.
+//! - `links`: links between nodes with one symmetric coupling each, refined by an
 //!   oracle on the energy they transport and may get wrong.
-//! - [`rays`]: a link's visibility from a few rays through the hierarchy, reading the
+//! - `rays`: a link's visibility from a few rays through the hierarchy, reading the
 //!   clusters' τ̄(θ) where they are small against the link's beam, crossing segments
 //!   exactly elsewhere; the kinetic sweep where an element pair's visibility errs.
-//! - [`gather`]: push–pull gathering to convergence.
-//! - [`energy`]: where the light ends up, for the energy balance.
+//! - `gather`: push–pull gathering to convergence.
+//! - `energy`: where the light ends up, for the energy balance.
 //!
 //! The refinement runs one pass from the root's self-link with a guessed radiosity,
 //! solves, and re-examines every link with the solution, with the error share lowered
-//! until the estimated error meets `max_error` (at most [`MAX_PASSES`] passes).
+//! until the estimated error meets `max_error` (at most `MAX_PASSES` passes).
 
 mod blocked;
 mod energy;
@@ -45,7 +45,7 @@ pub const DEFAULT_MEMORY_CAP: u64 = 4 << 30;
 /// (1 − max ρ)`: links add up at a receiver, most far below their share.
 const SHARE: f64 = 0.3;
 /// Most refinement passes.
-pub const MAX_PASSES: usize = 4;
+pub(crate) const MAX_PASSES: usize = 4;
 
 /// How to solve.
 #[derive(Clone, Copy, Debug, PartialEq)]

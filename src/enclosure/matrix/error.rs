@@ -34,7 +34,7 @@ pub enum MatrixError {
     #[error("max_error {0} must be a positive finite number (e.g. 1e-5)")]
     BadMaxError(f64),
 
-    /// The fast path did not reach `max_error` within [`MAX_DIRECTIONS`](super::MAX_DIRECTIONS). Ask for a
+    /// The fast path did not reach `max_error` within `MAX_DIRECTIONS`. Ask for a
     /// larger error, or use the exact option on a small scene.
     #[error(
         "max_error {requested:e} not reached with {directions} directions (worst estimate \
@@ -45,7 +45,7 @@ pub enum MatrixError {
         requested: f64,
         /// The worst error estimate of any entry at the last pass.
         reached: f64,
-        /// θ-samples of the last pass (at most [`MAX_DIRECTIONS`](super::MAX_DIRECTIONS)).
+        /// θ-samples of the last pass (at most `MAX_DIRECTIONS`).
         directions: usize,
     },
 
@@ -60,7 +60,7 @@ pub enum MatrixError {
         swaps: u64,
         /// Distinct segment end points after splitting crossing segments.
         endpoints: usize,
-        /// The cap on swaps ([`MAX_EXACT_SWAPS`](super::MAX_EXACT_SWAPS)).
+        /// The cap on swaps (`MAX_EXACT_SWAPS`).
         limit: u64,
     },
 

@@ -49,10 +49,8 @@ mod tests;
 pub use closure::{enclosure_defects, RowDefect, ROW_SUM_SLACK};
 pub use error::MatrixError;
 pub use limits::{MAX_SURFACES, WORKING_BYTES_PER_ENTRY};
-pub use model::{
-    Enforce, Matrix, MatrixOptions, Method, DEFAULT_MAX_ERROR, MAX_DIRECTIONS, MAX_EXACT_SWAPS,
-    START_DIRECTIONS,
-};
+pub use model::{Enforce, Matrix, MatrixOptions, Method, DEFAULT_MAX_ERROR};
+pub(crate) use model::{MAX_DIRECTIONS, MAX_EXACT_SWAPS, START_DIRECTIONS};
 
 pub(crate) use enforce::enforce;
 pub(crate) use groups::{combine, surface_groups};
@@ -334,7 +332,7 @@ const SAMPLED_ARRAYS_IN_ENDS: f64 = 15.0;
 
 /// The cost rule of [`Method::Auto`] for `E` end points and K surfaces: the exact sweep
 /// costs about `E²/2` swaps; the sampled path about `E` ends for each of
-/// [`sampled_directions`] plus its K × K arrays. The exact sweep is taken when it costs
+/// `sampled_directions` plus its K × K arrays. The exact sweep is taken when it costs
 /// less.
 pub fn exact_is_cheaper_for(endpoints: usize, surfaces: usize, max_error: f64) -> bool {
     let (e, k) = (endpoints as f64, surfaces as f64);
@@ -348,7 +346,7 @@ pub fn exact_is_cheaper_for(endpoints: usize, surfaces: usize, max_error: f64) -
 /// 1e-5 with 40 walls (four times as many per decade, since the estimate follows the
 /// error, which falls like h²), and, before the estimate was fitted, 4096 at 1e-3 with
 /// 4000 walls (shorter walls need finer directions, about `K^0.45`).
-pub fn sampled_directions(max_error: f64, surfaces: usize) -> f64 {
+pub(crate) fn sampled_directions(max_error: f64, surfaces: usize) -> f64 {
     let k = surfaces.max(1) as f64;
     (512.0 * (1e-3 / max_error).powf(0.6) * (k / 40.0).max(1.0).powf(0.45))
         .max(START_DIRECTIONS as f64)

@@ -23,7 +23,7 @@ use super::{check_count, unit_vector, Bundled, GenerateError, Rng};
 use crate::geometry::{DVec2, Segment};
 use crate::scene::{SceneSegment, Surface};
 
-/// The parameters of [`building`]. Lengths in scene units.
+/// The parameters of `building`. Lengths in scene units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BuildingParams {
     /// Rooms per column (the `R` of `--rooms R,C`).

@@ -6,7 +6,8 @@
 //! [`crate::rng::Rng`]; no `sin`, `cos` or `ln`, whose last bit depends on the platform's
 //! math library. Random directions come from rejection sampling in the unit disc.
 //!
-//! The bundled scenes ([`validation_scene`], [`room`], [`blinds`]) put their query
+//! The bundled scenes ([`Bundled::validation`], [`Bundled::room`], [`Bundled::blinds`])
+//! put their query
 //! segments S1 and S2 first, as scene segments 0 and 1, with S1's front facing S2 and
 //! S2's front facing S1 (front = left normal of `b - a`, docs/design.md §1). A query segment
 //! that is also a scene segment is not its own occluder, so they can stay in the scene.
@@ -84,7 +85,7 @@ fn cloud_segment_length(n: usize) -> f64 {
 }
 
 /// `n` opaque segments with midpoints uniform in the unit square `[0, 1]²`, directions
-/// uniform, lengths uniform in `[0.5, 1.5] ·` [`cloud_segment_length`]`(n)` (so a segment
+/// uniform, lengths uniform in `[0.5, 1.5] ·` `cloud_segment_length``(n)` (so a segment
 /// may stick out of the square by half its length). Deterministic in `(n, seed)`.
 pub fn random_cloud(n: usize, seed: u64) -> Vec<SceneSegment> {
     let mut rng = Rng::new(seed);
@@ -378,8 +379,8 @@ fn band_segment_length(n: usize) -> f64 {
 }
 
 /// `n` opaque segments with centres uniform in the band `[-1, 2] × [0.6, 1.4]`,
-/// directions uniform, lengths uniform in `[0.5, 1.5] ·` [`band_segment_length`]`(n)`.
-/// Deterministic in `(n, seed)`; the occluders only (see [`band_bundled`]).
+/// directions uniform, lengths uniform in `[0.5, 1.5] ·` `band_segment_length``(n)`.
+/// Deterministic in `(n, seed)`; the occluders only (see `band_bundled`).
 pub fn band_cloud(n: usize, seed: u64) -> Vec<SceneSegment> {
     let mut rng = Rng::new(seed);
     let l0 = band_segment_length(n);
@@ -475,7 +476,7 @@ fn along(a: DVec2, b: DVec2, j: usize, c: usize) -> DVec2 {
 }
 
 /// The `k >= 4` walls of the box, counter-clockwise from its bottom left corner (fronts
-/// inward), split over the sides by [`wall_counts`].
+/// inward), split over the sides by `wall_counts`.
 pub fn enclosure_walls(k: usize) -> Vec<Segment> {
     let counts = wall_counts(k);
     let mut out = Vec::with_capacity(k);
