@@ -1,4 +1,4 @@
-//! Query time (issue "Query", points 4 and 5; docs/design.md §5). About 4 minutes on
+//! Query time (docs/design.md §5). About 4 minutes on
 //! 2 cores:
 //!
 //!     cargo bench --bench query

@@ -3,7 +3,7 @@
 //! 1e-3 and 1e-4, on band clouds of optical depth about 1 (1000 and 4000 occluders), a
 //! long strip (1000 occluders between two 1000-long segments 1 apart: `penumbra scene
 //! strip --n 1000`) a regular grating (`penumbra scene louvres --n 1000`) and a regular lattice
-//! (`penumbra scene lattice --rows 20 --cols 200`). `examples/bench_targets.rs` prints the full table (with the true errors and
+//! (`penumbra scene lattice --rows 20 --cols 200`). `studies/bench_targets.rs` prints the full table (with the true errors and
 //! the enclosure job); this bench keeps the per-query times under criterion.
 
 use criterion::{criterion_group, criterion_main, Criterion};

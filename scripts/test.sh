@@ -9,3 +9,11 @@ step() { printf '\n== %s\n' "$*"; }
 
 step "Rust: unit, integration and doc tests"
 cargo test --release
+
+step "Rust: the crate documentation builds without a warning"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
+
+step "Rust: the usage examples run (examples/)"
+for example in bake_and_query enclosure_matrix view2d_import; do
+    cargo run --release --quiet --example "$example" >/dev/null
+done

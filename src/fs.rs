@@ -156,7 +156,7 @@ impl AtomicFile {
             )
         })?;
         // Errors name the caller's path, never the temporary file they have not heard
-        // of (issue 16: `-o` into a folder where it cannot be created).
+        // of (`-o` into a folder where it cannot be created).
         fs::create_dir_all(&dir).map_err(|e| Error::io(path, e))?;
         // Best effort: a stale file that cannot be removed must not stop this write.
         let _ = remove_stale_temps(&target);

@@ -9,7 +9,7 @@ use crate::geometry::{u, DVec2};
 use crate::rng::Rng;
 use crate::visibility::{stretches_of, RequestPieces};
 
-/// Nanoseconds per swap of the kinetic sweep (`examples/cost_calibration`, one
+/// Nanoseconds per swap of the kinetic sweep (`studies/cost_calibration`, one
 /// thread, 2-core machine at load 4.7, after the sweep lost its trigonometry: band
 /// 1000 147, band 4000 105, band 16000 123, lattice 20 × 200 110).
 pub(super) const NS_PER_SWAP: f64 = 120.0;

@@ -1,4 +1,4 @@
-//! The visible sweep's pending events, one slot each (issue 13); the plain sweep's
+//! The visible sweep's pending events, one slot each (docs/design.md §2.3); the plain sweep's
 //! swaps are in a calendar (`calendar.rs`), faster where every event is a swap.
 //!
 //! In the visible sweep a slot is an end, which has at most one event that can still happen: the

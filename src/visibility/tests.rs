@@ -296,7 +296,7 @@ fn cloud(n: usize, seed: u64, lo: DVec2, hi: DVec2, len: f64, t: f64) -> Vec<Sce
         .collect()
 }
 
-/// The long strip of issue 13, `len` long and 1 wide, with `n` occluders of 0.01.
+/// The long strip (`penumbra scene strip`), `len` long and 1 wide, with `n` occluders of 0.01.
 fn strip(len: f64, n: usize, seed: u64) -> (Segment, Segment, Vec<SceneSegment>) {
     let s1 = Segment::from_coords(0.0, 0.0, len, 0.0);
     let s2 = Segment::from_coords(len, 1.0, 0.0, 1.0);
@@ -524,7 +524,7 @@ fn form_factor_of_a_long_strip_takes_the_visible_sweep_and_equals_the_panel_swee
     assert_eq!((bs.hiding_stretches, bs.hidden_events), (0, 0), "{bs:?}");
 }
 
-/// Regression (issue 13): when the short-emitter fix and the visible sweep met, the
+/// Regression: when the short-emitter fix and the visible sweep met, the
 /// visible sweep's plain stretches got a drift cap of 0 and summed `(A, B)` afresh
 /// after every swap (exact, but O(n) a swap: band 4000 took 805 ms against 160 ms).
 /// Both sweeps must re-sum a few times a stretch, not once a swap.
@@ -544,7 +544,7 @@ fn plain_stretches_resum_rarely_not_after_every_swap() {
     assert!(vis.plain_resums * 100 < vis.plain_swaps, "{vis:?}");
 }
 
-/// The windowed sweeps of the split error measurement (issue 13): over any set of whole
+/// The windowed sweeps of the split error measurement (docs/design.md §5.1): over any set of whole
 /// stretches and its complement, the two windowed integrals add up to the full one, for
 /// the exact integrand and for a cut with boxes, on a band and on a long strip (whose
 /// panels stop short of the grazing directions).

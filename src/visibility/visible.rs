@@ -1,4 +1,4 @@
-//! The visible sweep: `∫ m(θ) dθ` exactly, paying for what can be seen (issue 13).
+//! The visible sweep: `∫ m(θ) dθ` exactly, paying for what can be seen (docs/design.md §2.3).
 //!
 //! The plain kinetic sweep (`kinetic`) keeps every piece end in one ρ-order and follows
 //! every adjacent swap. A swap at a ρ strictly inside an opaque piece cannot change
@@ -26,7 +26,7 @@ use std::f64::consts::PI;
 const STRETCHES: usize = 16;
 
 /// The beam's aspect (its longer segment over the distance between the segments'
-/// midpoints) from which the burial sweep is used. Measured (issue 13): band clouds
+/// midpoints) from which the burial sweep is used. Measured (docs/design.md §2.3): band clouds
 /// (aspect 0.7) hide about 2/3 of the swaps and burial was 15-20% slower there; the
 /// long strip (aspect 1000) hides 97% of them. The share of ends hidden at a stretch's
 /// start does not tell the two apart (band: 0.56-0.70; strip: mostly 0.05-0.4, since

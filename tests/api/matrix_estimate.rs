@@ -4,7 +4,7 @@
 //! Issue 14: the estimate was 10 to 100 times the true error (asked 1e-4, the worst
 //! entry erred by 7e-6), so the refinement took 2 to 4 times the directions it needed.
 //! The thresholds are those measured on these scenes and others (docs/design.md §5.2,
-//! `examples/matrix_estimate_study.rs`), with some room: coverage at least 98.3%
+//! `studies/matrix_estimate_study.rs`), with some room: coverage at least 98.3%
 //! (asserted 95%), the median entry's estimate 4.4 to 6.9 times its error at 1e-3 and
 //! 1e-4 (asserted at most 8; the old estimate had 20 to 740), the largest estimate 1.1
 //! to 2.4 times the largest error (asserted 1 to 5; it was 2.6 to 50).

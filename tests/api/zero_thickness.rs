@@ -79,7 +79,7 @@ fn index(m: &Matrix, name: &str) -> usize {
 /// estimate is fitted for on cluttered enclosures (95% of the entries, docs/design.md
 /// §5.2); on these scenes of few kinks per pair the estimate is mostly the bound on a
 /// window hidden between two samples, and no entry of 15000 random plate boxes erred by
-/// more than its estimate (`examples/plates_study.rs`).
+/// more than its estimate (`studies/plates_study.rs`).
 fn agrees_with_ff_pair_by_pair(s: &Scene, m: &Matrix, slack: f64) {
     let k = m.k();
     let largest = m.max_error_estimate();

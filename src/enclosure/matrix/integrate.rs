@@ -278,7 +278,7 @@ fn estimates(k: usize, lengths: &[f64], diff: &[f64], squares: &[f64]) -> (Vec<f
 /// The scale of [`estimates`], the weight of `|Σ δ|` in it and that of a lone
 /// changing half's kink term, fitted on boxes of 20 to 200 walls around 500 to 2000
 /// opaque and semi-transparent occluders and on the bundled room, at 256 to 16384
-/// directions (docs/design.md §5.2, `examples/matrix_estimate_study.rs`). With the
+/// directions (docs/design.md §5.2, `studies/matrix_estimate_study.rs`). With the
 /// floor and the hidden window ([`add_hidden_window`]) at least 95% of the entries
 /// (98.3% at worst) have an estimate above their error at every N the refinement stops
 /// at, and the worst estimate stays above the worst error (1.1 to 2.4 times it on the
@@ -307,7 +307,7 @@ const FLOOR_SHARE: f64 = 0.2;
 /// surfaces, of diagonal D; its width is at most `|p − q| |θ − θ_pq|`, so over a
 /// window of length at most h it is at most `D h / 2`, and at most the smaller
 /// surface's length: its integral is at most `min(D h² / 4, h min(A_i, A_j))`. On
-/// 15000 random boxes of plates (`examples/plates_study.rs`, the estimate without
+/// 15000 random boxes of plates (`studies/plates_study.rs`, the estimate without
 /// this term) every entry's error beyond its estimate was at most 0.49 of this, so
 /// one such window per pair covers what was seen: with it no entry of them erred by
 /// more than its estimate. It falls like h², as fast as the statistics, so it moves

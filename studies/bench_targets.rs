@@ -1,4 +1,4 @@
-//! The benchmark table of target queries (issue "accuracy on demand"): per-query time
+//! The benchmark table of target queries (docs/design.md §5.1): per-query time
 //! (one thread, in process) and the true error reached, for relative targets 1e-2,
 //! 1e-3, 1e-4 and the exact path, on band clouds of optical depth about 1, and the
 //! all-pairs job of a 40-wall enclosure around 1000 occluders (2 threads).

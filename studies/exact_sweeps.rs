@@ -1,4 +1,4 @@
-//! Times the exact form factor (issue 13): band clouds and the long strip, one thread,
+//! Times the exact form factor (docs/design.md §2.3): band clouds and the long strip, one thread,
 //! in process, the median of several runs, with the sweep's counters.
 //!
 //! `cargo run --release --example exact_sweeps -- [band sizes...] [strip]`; with no

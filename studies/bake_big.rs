@@ -1,4 +1,4 @@
-//! The bake of a big random cloud, for the figures of the report: time, peak memory
+//! The bake of a big random cloud, for the figures of docs/design.md: time, peak memory
 //! (VmHWM from /proc/self/status) and table bytes.
 //!
 //!     cargo run --release --example bake_big -- 1000000 [SEED] [--leaf-size N]
@@ -7,9 +7,9 @@
 //! The scene is `penumbra::scene::generate::random_cloud(n, seed)` (opaque segments in the
 //! unit square, about two crossings per line), baked with `BakeParams::default()`
 //! (or another leaf size). By default the bake is streamed to its cache
-//! (`penumbra::cache::write_plan`, what `penumbra bake` does): to CACHE, or to a
+//! (`BakePlan::write`, what `penumbra bake` does): to CACHE, or to a
 //! temporary file that is removed at the end. `--in-memory` bakes into a `Baked` value
-//! first (`penumbra::bake::bake`) and then writes it with `penumbra::cache::write` if
+//! first (`Scene::bake`) and then writes it with `Baked::write` if
 //! `--write` is given: the way every bake went before streaming, for comparison.
 
 use penumbra::bake::{BakeParams, BakePlan};
