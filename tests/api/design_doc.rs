@@ -8,11 +8,12 @@ use std::path::{Path, PathBuf};
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// What the code and docs of the repository are made of.
-const SCANNED: [&str; 9] = [
+const SCANNED: [&str; 10] = [
     "src",
     "tests",
     "benches",
     "examples",
+    "studies",
     "formats",
     "scripts",
     "docs",
@@ -574,4 +575,49 @@ fn the_import_reader_sees_groups_super_and_comments() {
         find_circle(&arrows),
         Some(vec!["a".to_string(), "b".to_string()])
     );
+}
+
+/// `text` names a tracker's issue by number (`issue 13`, `Issue 16`), or "the report".
+fn tracker_reference(line: &str) -> bool {
+    let lower = line.to_lowercase();
+    let by_number = lower.match_indices(concat!("iss", "ue ")).any(|(i, m)| {
+        lower[i + m.len()..]
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_digit())
+    });
+    let the_report = lower
+        .match_indices(concat!("the rep", "ort"))
+        .any(|(i, m)| !lower[i + m.len()..].starts_with(|c: char| c.is_alphabetic()));
+    by_number || the_report
+}
+
+#[test]
+fn code_names_design_sections_not_tracker_issues() {
+    // The repository stands alone: a comment cites docs/design.md's section, never an
+    // issue of a tracker a reader of a clone cannot see.
+    let code = [
+        "src/",
+        "examples/",
+        "studies/",
+        "benches/",
+        "scripts/",
+        "formats/",
+    ];
+    let mut found = Vec::new();
+    for (path, text) in files() {
+        if !code.iter().any(|c| path.starts_with(c)) && path != "README.md" {
+            continue;
+        }
+        for (i, line) in text.lines().enumerate() {
+            if tracker_reference(line) {
+                found.push(format!("{path}:{}: {}", i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(found.is_empty(), "tracker references: {found:#?}");
+    assert!(tracker_reference(concat!("(iss", "ue 13)")));
+    assert!(tracker_reference(concat!("Iss", "ue 16, item 3")));
+    assert!(!tracker_reference("an issue of rounding"));
+    assert!(!tracker_reference("with the reported error estimate"));
 }
