@@ -329,13 +329,19 @@ pub(crate) fn assemble_row(
     r1_scales: usize,
     cells: usize,
 ) {
-    use super::table;
+    use super::table::{self, TableLayout};
     let n = per_theta.len();
+    // The chunk is one row of the tables.
+    let layout = TableLayout {
+        kinds: table::R1_FIRST + r1_scales,
+        n_theta: n,
+    };
+    let at = |kind: usize, i: usize| layout.start(0, kind) + i;
     for (i, t) in per_theta.iter().enumerate() {
         let [tb, r2f, r2e] = t.stats[row];
-        chunk[table::TAU_BAR * n + i] = tb;
-        chunk[table::R2_FILTERED * n + i] = r2f;
-        chunk[table::R2_EXACT * n + i] = r2e;
+        chunk[at(table::TAU_BAR, i)] = tb;
+        chunk[at(table::R2_FILTERED, i)] = r2f;
+        chunk[at(table::R2_EXACT, i)] = r2e;
     }
     // The rows of θ_0 .. θ_{2n-1} in one contiguous buffer: past π the row of θ_j is
     // the reversed row of θ_{j-n} (τ(r, θ + π) = τ(-r, θ)). Then the distance of
@@ -378,7 +384,7 @@ pub(crate) fn assemble_row(
         }
         if s == 1usize << next_scale {
             for (i, &bst) in best.iter().enumerate() {
-                chunk[(table::R1_FIRST + next_scale) * n + i] = (h * bst).sqrt() as f32;
+                chunk[at(table::R1_FIRST + next_scale, i)] = (h * bst).sqrt() as f32;
             }
             next_scale += 1;
         }

@@ -10,6 +10,7 @@ use bytemuck::Pod;
 
 use super::error::CacheError;
 use super::format::*;
+use crate::bake::table::TableLayout;
 use crate::bake::BakeParams;
 
 /// Where one section lies, after `open` checked it.
@@ -335,7 +336,11 @@ impl<D: AsRef<[u8]>> Cache<D> {
             });
         }
         // Bounded by the tables section, whose size open checked against these counts.
-        let first = (row as u64 * self.kinds + kind) * self.n_theta;
+        let layout = TableLayout {
+            kinds: self.kinds as usize,
+            n_theta: self.n_theta as usize,
+        };
+        let first = layout.start(row as usize, kind as usize) as u64;
         let offset = self.tables_at + first * TABLE_VALUE_LEN;
         let bytes = self.slice(offset, self.n_theta * TABLE_VALUE_LEN, "a table")?;
         self.cast_slice(bytes)

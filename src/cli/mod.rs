@@ -243,8 +243,9 @@ pub fn parse_segment(s: &str) -> Result<Segment, String> {
         }
         if x.abs() > penumbra::scene::MAX_ABS_COORDINATE {
             return Err(format!(
-                "field {} ({p:?}) exceeds 1e150 in magnitude (the scene format's cap)",
-                i + 1
+                "field {} ({p:?}) exceeds {:e} in magnitude (the scene format's cap)",
+                i + 1,
+                penumbra::scene::MAX_ABS_COORDINATE
             ));
         }
         v[i] = x;

@@ -216,10 +216,12 @@ fn parse_line(line: &TextLine) -> Result<Option<Request>, BatchError> {
     }
     let s1 = Segment::from_coords(v[0], v[1], v[2], v[3]);
     let s2 = Segment::from_coords(v[4], v[5], v[6], v[7]);
-    if s1.a == s1.b {
+    // The fields are finite and within the cap: what is left of the scene format's
+    // rule for a segment is its length.
+    if crate::scene::check_segment(&s1).is_err() {
         return Err(error_at(line, fields[0].0, "S1 has zero length".into()));
     }
-    if s2.a == s2.b {
+    if crate::scene::check_segment(&s2).is_err() {
         return Err(error_at(line, fields[4].0, "S2 has zero length".into()));
     }
     let (eps, target) = field_nine(line, fields[8])?;

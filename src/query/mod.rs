@@ -165,17 +165,9 @@ pub enum QueryError {
     },
 }
 
+/// The scene format's rule for a segment ([`crate::scene::check_segment`]).
 fn check_segment(s: &Segment, name: &'static str) -> Result<(), QueryError> {
-    let cap = crate::scene::MAX_ABS_COORDINATE;
-    let ok = [s.a.x, s.a.y, s.b.x, s.b.y]
-        .iter()
-        .all(|v| v.is_finite() && v.abs() <= cap)
-        && s.a != s.b;
-    if ok {
-        Ok(())
-    } else {
-        Err(QueryError::BadSegment(name))
-    }
+    crate::scene::check_segment(s).map_err(|_| QueryError::BadSegment(name))
 }
 
 // The front door of a query: verbs on the cache it reads.

@@ -332,14 +332,25 @@ fn bad_inputs_are_refused() {
     w[1].1 = Segment::from_coords(1.0, 0.0, 1.0, 0.0);
     let e = matrix::compute(&w, &[], &opts(1e-3)).unwrap_err();
     assert!(
-        e.to_string().contains("surface 1 (wall1): zero length"),
+        e.to_string()
+            .contains("surface 1 (wall1): zero-length segment"),
         "{e}"
     );
     w[1].1 = Segment::from_coords(1.0, 0.0, f64::NAN, 0.0);
     assert!(matches!(
         matrix::compute(&w, &[], &opts(1e-3)).unwrap_err(),
-        MatrixError::BadSegment { .. }
+        MatrixError::InvalidSegment { .. }
     ));
+    // The scene format's cap, in the scene format's words (not a copy of its number).
+    w[1].1 = Segment::from_coords(1.0, 0.0, 2e150, 0.0);
+    let e = matrix::compute(&w, &[], &opts(1e-3)).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "surface 1 (wall1): {}",
+            penumbra::scene::SegmentFault::CoordinateTooLarge
+        )
+    );
     let occ = vec![SceneSegment {
         seg: Segment::from_coords(0.2, 0.2, 0.3, 0.3),
         t: 1.5,

@@ -14,7 +14,7 @@
 //! opened down to their segments, crossed exactly.
 
 use super::tree::Tree;
-use crate::bake::table::{NO_ROW, R2_EXACT, TAU_BAR};
+use crate::bake::table::{TableLayout, TableView, NO_ROW, R2_EXACT, TAU_BAR};
 use crate::bake::Baked;
 use crate::geometry::{Aabb, DVec2, Segment};
 
@@ -22,7 +22,7 @@ use crate::geometry::{Aabb, DVec2, Segment};
 pub(crate) struct Rays<'a> {
     pub baked: &'a Baked,
     pub tree: &'a Tree,
-    kinds: usize,
+    layout: TableLayout,
     n_theta: usize,
     /// Prefix counts of surfaces in hierarchy order: a node holds surfaces when its
     /// range has some.
@@ -64,7 +64,7 @@ impl<'a> Rays<'a> {
         Rays {
             baked,
             tree,
-            kinds: baked.params.table_kinds(),
+            layout: TableLayout::of(&baked.params),
             n_theta: baked.params.n_theta as usize,
             surfaces_before,
         }
@@ -84,10 +84,11 @@ impl<'a> Rays<'a> {
     /// interpolated.
     fn table(&self, row: u32, kind: usize, line: (usize, f64, DVec2)) -> f64 {
         let (i, f, _) = line;
-        let base = (row as usize * self.kinds + kind) * self.n_theta;
-        let t = &self.baked.tables;
-        let v0 = t[base + i] as f64;
-        let v1 = t[base + (i + 1) % self.n_theta] as f64;
+        let tables = TableView::new(&self.baked.tables, self.layout);
+        // Rows of the bake's own tables, of its own kinds: always there.
+        let t = tables.table(row, kind).unwrap_or_default();
+        let v0 = t.get(i).copied().unwrap_or(0.0) as f64;
+        let v1 = t.get((i + 1) % self.n_theta).copied().unwrap_or(0.0) as f64;
         v0 + (v1 - v0) * f
     }
 

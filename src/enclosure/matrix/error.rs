@@ -8,7 +8,21 @@ pub enum MatrixError {
     #[error("the scene has no surface: mark at least one segment as a surface")]
     NoSurfaces,
 
-    /// A surface or occluder has a non-finite coordinate or zero length. Fix the segment.
+    /// A surface or occluder is not a segment a scene may hold (a coordinate not
+    /// finite or beyond the scene format's cap, or zero length). Fix the segment.
+    #[error("{what} {index} ({name}): {fault}")]
+    InvalidSegment {
+        /// `surface` or `occluder`.
+        what: &'static str,
+        /// 0-based index in the list of surfaces, or of occluders.
+        index: usize,
+        /// The surface's name (empty for an occluder).
+        name: String,
+        /// The rule of the scene format it breaks.
+        fault: crate::scene::SegmentFault,
+    },
+
+    /// A surface refers to a segment the scene does not hold. Fix the surface.
     #[error("{what} {index} ({name}): {problem}")]
     BadSegment {
         /// `surface` or `occluder`.

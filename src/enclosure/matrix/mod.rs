@@ -360,26 +360,17 @@ fn checked_max_error(opts: &MatrixOptions) -> Result<f64, MatrixError> {
     Ok(max_error)
 }
 
+/// The scene format's rule for a segment ([`crate::scene::check_segment`]).
 fn check_segment(
     s: &Segment,
     what: &'static str,
     index: usize,
     name: &str,
 ) -> Result<(), MatrixError> {
-    let bad = |problem| MatrixError::BadSegment {
+    crate::scene::check_segment(s).map_err(|fault| MatrixError::InvalidSegment {
         what,
         index,
         name: name.to_string(),
-        problem,
-    };
-    if !(s.a.is_finite() && s.b.is_finite()) {
-        return Err(bad("a coordinate is not a finite number"));
-    }
-    if s.a.abs().max_element().max(s.b.abs().max_element()) > crate::scene::MAX_ABS_COORDINATE {
-        return Err(bad("a coordinate is beyond the limit of ±1e150"));
-    }
-    if s.a == s.b {
-        return Err(bad("zero length"));
-    }
-    Ok(())
+        fault,
+    })
 }
