@@ -79,7 +79,7 @@ pub enum CacheError {
 
     /// The header (bincode, starting at byte 56) does not decode into the fields of
     /// this format version. The file is damaged; bake the scene again.
-    #[error("header (bytes {start}..{end}) does not decode: {source}")]
+    #[error("header (bytes {start}..{end}) does not decode: {}; the file is damaged: bake the scene again", decode_failure(source))]
     HeaderDecode {
         /// First byte of the header.
         start: u64,
@@ -506,6 +506,24 @@ pub enum CacheError {
         #[source]
         source: std::io::Error,
     },
+}
+
+/// What a failed decode of the header means, in words (the decoder's own text is its
+/// Rust debug form, `UnexpectedEnd { additional: 4 }`).
+fn decode_failure(e: &bincode::error::DecodeError) -> String {
+    use bincode::error::DecodeError as D;
+    match e {
+        D::UnexpectedEnd { additional } => format!(
+            "it ends before its fields do ({additional} more byte{} needed)",
+            if *additional == 1 { "" } else { "s" }
+        ),
+        D::LimitExceeded => "a length in it asks for more than the header holds".into(),
+        D::ArrayLengthMismatch { required, found } => {
+            format!("an array holds {found} values where {required} are required")
+        }
+        D::OutsideUsizeRange(n) => format!("a length of {n} does not fit this machine"),
+        _ => "its bytes are not the fields of this format version".into(),
+    }
 }
 
 impl CacheError {

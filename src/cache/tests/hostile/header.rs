@@ -277,3 +277,37 @@ fn bad_counts() {
         "{e}"
     );
 }
+
+/// Regression: a header cut short was reported in the decoder's Rust debug text
+/// (`does not decode: UnexpectedEnd { additional: 4 }`); the message says it in words,
+/// and what to do.
+#[test]
+fn a_header_decode_error_is_words_not_rust_debug_text() {
+    let b = small();
+    let mut v = b.to_vec();
+    // A header of 4 bytes: the decoder needs more.
+    v[12..16].copy_from_slice(&4u32.to_le_bytes());
+    format::rehash(&mut v);
+    let e = open_err(&AlignedBytes::from_slice(&v));
+    let msg = e.to_string();
+    assert!(
+        matches!(
+            e,
+            CacheError::HeaderDecode {
+                start: 56,
+                end: 60,
+                ..
+            }
+        ),
+        "{msg}"
+    );
+    assert_eq!(
+        msg,
+        "header (bytes 56..60) does not decode: it ends before its fields do (4 more bytes \
+         needed); the file is damaged: bake the scene again"
+    );
+    assert!(
+        !msg.contains('{') && !msg.contains("UnexpectedEnd"),
+        "{msg}"
+    );
+}
