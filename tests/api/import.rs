@@ -1250,3 +1250,24 @@ fn a_plain_surface_between_a_subsurface_and_its_base_is_still_refused_with_nesti
     assert_eq!((line, column), (14, 11), "{m}");
     assert!(m.contains("(surface 4 is between)"), "{m}");
 }
+
+/// Regression: `encl = 5` (a typo for View2D's 0 or 1 flag) was read as 1, a closed
+/// enclosure; it is refused at the field, and 0 and 1 still read as they did.
+#[test]
+fn encl_5_is_refused_at_its_field_not_read_as_1() {
+    let body = "V 1 0 0\nV 2 1 0\nV 3 1 1\nV 4 0 1\nS 1 1 2 0 0 0 0.9 a\nS 2 2 3 0 0 0 0.9 b\n\
+                S 3 3 4 0 0 0 0.9 c\nS 4 4 1 0 0 0 0.9 d\nEnd of data\n";
+    for (encl, closed) in [("0", false), ("1", true)] {
+        let text = format!("C {encl} 0 1e-4 8 0\n{body}");
+        let (_, s) = convert(text.as_bytes(), "e.vs2").unwrap();
+        assert_eq!(s.enclosure, closed, "encl = {encl}");
+    }
+    for encl in ["5", "-1", "2"] {
+        let text = format!("C {encl} 0 1e-4 8 0\n{body}");
+        let e = convert(text.as_bytes(), "e.vs2").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!("e.vs2:1:3: C record, field encl: '{encl}' is outside 0 or 1 (1: the surfaces close an enclosure)"),
+        );
+    }
+}

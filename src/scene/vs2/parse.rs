@@ -122,6 +122,17 @@ impl Records {
         }
         r.check_count(&[5, 6], C_FIELDS)?;
         let encl = r.int(1, "encl")?;
+        // View2D's flag is 0 or 1: any other number is a typo, not "closed".
+        if !(0..=1).contains(&encl.value) {
+            let (start, text) = r.word(1);
+            return Err(ImportError::OutOfRange {
+                at: r.at(start),
+                record: 'C',
+                field: "encl",
+                text: quote(text),
+                range: "0 or 1 (1: the surfaces close an enclosure)".into(),
+            });
+        }
         r.int(2, "list")?;
         r.real(3, "eps", f64::MAX)?;
         r.int(4, "maxr")?;
