@@ -105,8 +105,11 @@ pub fn scene_from_rows(
 
 /// A scene file: `.scene` (versions 1 and 2) or View2D's `.vs2`.
 pub fn load_scene(path: &Path) -> Result<Scene, Error> {
-    Ok(penumbra::scene::load_any(path)?)
+    Ok(Scene::load(path)?)
 }
+
+/// The name a scene made in Python has in error messages (it has no file).
+const IN_MEMORY: &str = "<in-memory scene>";
 
 /// The scene's canonical text (it parses back to the same segments and surfaces).
 pub fn scene_text(scene: &Scene) -> String {
@@ -116,7 +119,7 @@ pub fn scene_text(scene: &Scene) -> String {
 /// The scene of a canonical text, with the hash it had (a scene read from a file keeps
 /// its file's hash, which is what a cache baked from that file records).
 pub fn scene_from_text(text: &str, hash: [u8; 32]) -> Result<Scene, Error> {
-    let mut scene = penumbra::scene::parse(text.as_bytes(), penumbra::scene::IN_MEMORY)?;
+    let mut scene = penumbra::scene::parse(text.as_bytes(), IN_MEMORY)?;
     scene.hash = hash;
     Ok(scene)
 }
@@ -185,8 +188,9 @@ pub fn bake(scene: &Scene, spec: &BakeSpec, progress: Progress) -> Result<Tables
         r1_scales: spec.r1_scales.unwrap_or(d.r1_scales),
     };
     params.validate()?;
-    let baked = penumbra::bake::bake_with_progress(scene, &params, progress)?;
-    let bytes = penumbra::cache::to_aligned_bytes(&baked);
+    let baked =
+        penumbra::bake::BakePlan::new(scene, &params)?.bake(penumbra::Progress::new(progress))?;
+    let bytes = baked.to_aligned_bytes();
     drop(baked);
     Ok(Tables::Memory(penumbra::Cache::from_bytes(bytes)?))
 }
@@ -206,7 +210,7 @@ pub fn open_cache(path: &Path) -> Result<Tables, Error> {
 /// Write the cache's bytes to `path`, atomically (a temporary file renamed over it:
 /// a reader never sees half a file, and an interrupted write leaves no file).
 pub fn write_cache(tables: &Tables, path: &Path) -> Result<(), Error> {
-    Ok(penumbra::write_atomic(path, tables.bytes())?)
+    Ok(penumbra::fs::write_atomic(path, tables.bytes())?)
 }
 
 /// What `penumbra info` tells about a cache.
@@ -427,7 +431,10 @@ pub const HIERARCHICAL_MAX_ERROR: f64 = penumbra::enclosure::hierarchical::DEFAU
 /// The library's default tolerance of a solve.
 pub const SOLVE_TOL: f64 = penumbra::enclosure::radiosity::DEFAULT_TOL;
 
-fn matrix_options(spec: &MatrixSpec) -> penumbra::enclosure::matrix::MatrixOptions {
+fn matrix_options<'a>(
+    spec: &MatrixSpec,
+    progress: Progress<'a>,
+) -> penumbra::enclosure::matrix::MatrixOptions<'a> {
     use penumbra::enclosure::matrix::{Enforce, MatrixOptions, Method};
     MatrixOptions {
         max_error: Some(spec.max_error.unwrap_or(MATRIX_MAX_ERROR)),
@@ -441,15 +448,15 @@ fn matrix_options(spec: &MatrixSpec) -> penumbra::enclosure::matrix::MatrixOptio
             2 => Some(Enforce::Closure),
             _ => None,
         },
+        progress: penumbra::Progress::new(progress),
     }
 }
 
 /// Every view factor between the scene's surfaces (`penumbra matrix`).
 pub fn matrix(scene: &Scene, spec: &MatrixSpec, progress: Progress) -> Result<Matrix, Error> {
-    Ok(penumbra::enclosure::matrix::compute_scene_with_progress(
+    Ok(penumbra::enclosure::matrix::compute_scene(
         scene,
-        &matrix_options(spec),
-        progress,
+        &matrix_options(spec, progress),
     )?)
 }
 
@@ -543,5 +550,5 @@ pub fn solve_hierarchical(
 
 /// Write a text file atomically (a temporary file renamed over `path`).
 pub fn write_text(path: &Path, text: &str) -> Result<(), Error> {
-    Ok(penumbra::write_atomic(path, text.as_bytes())?)
+    Ok(penumbra::fs::write_atomic(path, text.as_bytes())?)
 }

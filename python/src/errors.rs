@@ -90,12 +90,13 @@ impl From<penumbra::Error> for Error {
     fn from(e: penumbra::Error) -> Self {
         match e {
             penumbra::Error::Scene(s) => s.into(),
+            penumbra::Error::Load(l) => l.into(),
             penumbra::Error::Cache(c) => c.into(),
             penumbra::Error::Query(q) => q.into(),
             penumbra::Error::Exact(x) => x.into(),
             penumbra::Error::Bake(ref b) => Error::of(Kind::Bake, b),
             penumbra::Error::Import(ref i) => Error::of(Kind::Scene, i),
-            penumbra::Error::Io { ref path, .. } => {
+            penumbra::Error::Io(penumbra::fs::Error::Io { ref path, .. }) => {
                 let mut err = Error::of(Kind::Scene, &e);
                 err.path = Some(path.display().to_string());
                 err
@@ -142,9 +143,7 @@ impl From<QueryError> for Error {
         // A damaged cache is the cache's fault, not the request's (as the command line
         // blames it).
         let kind = match e {
-            QueryError::Cache(_)
-            | QueryError::DamagedSegment { .. }
-            | QueryError::DamagedTree { .. } => Kind::Cache,
+            QueryError::Cache(_) | QueryError::DamagedTree { .. } => Kind::Cache,
             _ => Kind::Query,
         };
         Error::of(kind, &e)
@@ -220,5 +219,24 @@ impl From<Error> for PyErr {
             },
             Err(err) => err,
         })
+    }
+}
+
+impl From<penumbra::scene::LoadError> for Error {
+    fn from(e: penumbra::scene::LoadError) -> Self {
+        use penumbra::scene::LoadError;
+        // The umbrella's own variants, so that a file error names its path as any other.
+        match e {
+            LoadError::Scene(s) => penumbra::Error::Scene(s).into(),
+            LoadError::Import(i) => penumbra::Error::Import(i).into(),
+            LoadError::Io(f) => penumbra::Error::Io(f).into(),
+            other => Error::of(Kind::Scene, &other),
+        }
+    }
+}
+
+impl From<penumbra::fs::Error> for Error {
+    fn from(e: penumbra::fs::Error) -> Self {
+        penumbra::Error::Io(e).into()
     }
 }

@@ -3,18 +3,20 @@
 //! A cache holds everything a query needs (hierarchy, boxes, leaf segments, θ-tables)
 //! in fixed-size little-endian records that are used in place from a memory map:
 //!
-//! - [`write()`] / [`to_bytes`]: deterministic bytes, atomic replace on disk;
+//! - [`Baked::write`](crate::Baked::write) / [`Baked::to_bytes`](crate::Baked::to_bytes)
+//!   (and [`BakePlan::write`](crate::bake::BakePlan::write), which streams a large
+//!   bake): deterministic bytes, atomic replace on disk;
 //! - [`Cache::from_bytes`] / [`Cache::open`]: checks the structure in time independent
-//!   of the file's size; the accessors ([`Cache::node`], [`Cache::segments`],
-//!   [`Cache::table`]) check every index they follow, so a hostile file gives an
-//!   error, never a panic;
+//!   of the file's size; a [`Cluster`] ([`Cache::cluster`]) checks every index it
+//!   follows and every segment it yields, so a hostile file gives an error, never a
+//!   panic;
 //! - [`Cache::verify`]: the blake3 content hash and a full structural walk;
 //! - [`Cache::check_scene`]: detects a scene that changed since the bake.
 
 mod aligned;
 mod cluster;
 mod error;
-pub mod format;
+pub(crate) mod format;
 mod open;
 mod reader;
 #[cfg(test)]
@@ -26,10 +28,5 @@ mod writer;
 
 pub use aligned::{AlignedBytes, BUFFER_ALIGN};
 pub use cluster::Cluster;
-pub use error::{hex, CacheError};
-pub use format::{
-    Header, NodeRecord, ParamsRecord, Prefix, SectionEntry, SegmentRecord, FORMAT_MAJOR,
-    FORMAT_MINOR, NO_ROW,
-};
+pub use error::CacheError;
 pub use reader::{Cache, SectionInfo};
-pub use writer::{check_baked, to_aligned_bytes, to_bytes, write, write_plan};

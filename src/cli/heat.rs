@@ -142,7 +142,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .collect();
     // Every output checked and opened before the (possibly long) computation.
     let mut pending = open_outputs(&outputs, &[&args.scene])?.into_iter();
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::scene::Scene::load(&args.scene)?;
     let located =
         |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));
     let conditions = args
@@ -160,6 +160,7 @@ pub fn run(args: Args) -> super::Result<()> {
             max_error: Some(args.max_error.unwrap_or(matrix::DEFAULT_MAX_ERROR)),
             method: super::matrix::method(args.exact, args.sampled),
             enforce: None,
+            ..Default::default()
         },
         conditions,
         rest: args.rest,
@@ -179,10 +180,12 @@ pub fn run(args: Args) -> super::Result<()> {
     // at once.
     let m = super::matrix::with_bar(|progress| {
         thermal::check_options(&scene, &opts)?;
-        Ok(matrix::compute_scene_with_progress(
+        Ok(matrix::compute_scene(
             &scene,
-            &opts.matrix,
-            progress,
+            &MatrixOptions {
+                progress,
+                ..opts.matrix.clone()
+            },
         )?)
     })
     .map_err(|e: thermal::ThermalError| located(&e))?;

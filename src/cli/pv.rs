@@ -62,7 +62,7 @@ pub struct Args {
 
 /// Largest input accepted before reading: the formats' caps.
 fn read(path: &Path, cap: u64) -> super::Result<Vec<u8>> {
-    let io = |e| super::Error::Lib(penumbra::Error::io(path, e));
+    let io = |e| super::Error::Lib(Box::new(penumbra::Error::io(path, e)));
     let meta = std::fs::metadata(path).map_err(io)?;
     if meta.is_dir() {
         return Err(io(std::io::Error::new(

@@ -10,7 +10,7 @@ use crate::rng::Rng;
 use crate::visibility::kinetic::STRETCHES;
 use crate::visibility::{stretches_of, RequestPieces};
 
-/// Nanoseconds per swap of the kinetic sweep (`examples/cost_calibration`, one
+/// Nanoseconds per swap of the kinetic sweep (`studies/cost_calibration`, one
 /// thread, 2-core machine at load 4.7, after the sweep lost its trigonometry: band
 /// 1000 147, band 4000 105, band 16000 123, lattice 20 × 200 110).
 pub(super) const NS_PER_SWAP: f64 = 120.0;
@@ -268,7 +268,7 @@ pub(super) fn cut_sweep_ns(hull: &[DVec2; 4], panels: &[(f64, f64)], ends: &[DVe
 }
 
 /// What answering one request is predicted to cost, before any of it is paid: the
-/// numbers a target query decides by (see [`crate::query::predict_cost`]).
+/// numbers a target query decides by (see [`Cache::predict_cost`](crate::Cache::predict_cost)).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct CostPrediction {
     /// Predicted swaps of the exact kinetic sweep over every piece in the hull.

@@ -323,7 +323,7 @@ fn cloud(n: usize, seed: u64, lo: DVec2, hi: DVec2, len: f64, t: f64) -> Vec<Sce
         .collect()
 }
 
-/// The long strip of the exact-speed benchmarks, `len` long and 1 wide, with `n` occluders of 0.01.
+/// The long strip (`penumbra scene strip`), `len` long and 1 wide, with `n` occluders of 0.01.
 fn strip(len: f64, n: usize, seed: u64) -> (Segment, Segment, Vec<SceneSegment>) {
     let s1 = Segment::from_coords(0.0, 0.0, len, 0.0);
     let s2 = Segment::from_coords(len, 1.0, 0.0, 1.0);
@@ -572,7 +572,7 @@ fn plain_stretches_resum_rarely_not_after_every_swap() {
     assert!(auto.resums * 100 < auto.swaps, "{auto:?}");
 }
 
-/// The windowed sweeps of the split error measurement: over any set of whole
+/// The windowed sweeps of the split error measurement (docs/design.md §5.1): over any set of whole
 /// stretches and its complement, the two windowed integrals add up to the full one, for
 /// the exact integrand and for a cut with boxes, on a band and on a long strip (whose
 /// panels stop short of the grazing directions).

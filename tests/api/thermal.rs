@@ -29,7 +29,7 @@ fn parse(text: &str) -> Scene {
     scene::parse(text.as_bytes(), "test.scene").unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
-fn exact() -> ThermalOptions {
+fn exact() -> ThermalOptions<'static> {
     ThermalOptions {
         matrix: MatrixOptions {
             method: Method::Exact,
@@ -654,7 +654,7 @@ fn view2d_files_run_end_to_end() {
     files.sort();
     assert!(files.len() >= 16);
     for path in files {
-        let scene = scene::load_any(&path).unwrap();
+        let scene = Scene::load(&path).unwrap();
         let first = scene.surfaces[0].name.clone();
         let m = matrix_of(&scene);
         for rest in [Condition::Temperature(300.0), Condition::Flux(0.0)] {

@@ -12,7 +12,7 @@ fn parse(text: &str) -> Scene {
     scene::parse(text.as_bytes(), "t.scene").unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn exact() -> ThermalOptions {
+fn exact() -> ThermalOptions<'static> {
     ThermalOptions {
         matrix: MatrixOptions {
             method: Method::Exact,

@@ -8,7 +8,21 @@ pub enum MatrixError {
     #[error("the scene has no surface: mark at least one segment as a surface")]
     NoSurfaces,
 
-    /// A surface or occluder has a non-finite coordinate or zero length. Fix the segment.
+    /// A surface or occluder is not a segment a scene may hold (a coordinate not
+    /// finite or beyond the scene format's cap, or zero length). Fix the segment.
+    #[error("{what} {index} ({name}): {fault}")]
+    InvalidSegment {
+        /// `surface` or `occluder`.
+        what: &'static str,
+        /// 0-based index in the list of surfaces, or of occluders.
+        index: usize,
+        /// The surface's name (empty for an occluder).
+        name: String,
+        /// The rule of the scene format it breaks.
+        fault: crate::scene::SegmentFault,
+    },
+
+    /// A surface refers to a segment the scene does not hold. Fix the surface.
     #[error("{what} {index} ({name}): {problem}")]
     BadSegment {
         /// `surface` or `occluder`.
@@ -34,7 +48,7 @@ pub enum MatrixError {
     #[error("max_error {0} must be a positive finite number (e.g. 1e-5)")]
     BadMaxError(f64),
 
-    /// The fast path did not reach `max_error` within [`MAX_DIRECTIONS`](super::MAX_DIRECTIONS). Ask for a
+    /// The fast path did not reach `max_error` within `MAX_DIRECTIONS`. Ask for a
     /// larger error, or use the exact option on a small scene.
     #[error(
         "max_error {requested:e} not reached with {directions} directions (worst estimate \
@@ -45,7 +59,7 @@ pub enum MatrixError {
         requested: f64,
         /// The worst error estimate of any entry at the last pass.
         reached: f64,
-        /// θ-samples of the last pass (at most [`MAX_DIRECTIONS`](super::MAX_DIRECTIONS)).
+        /// θ-samples of the last pass (at most `MAX_DIRECTIONS`).
         directions: usize,
     },
 
@@ -60,7 +74,7 @@ pub enum MatrixError {
         swaps: u64,
         /// Distinct segment end points after splitting crossing segments.
         endpoints: usize,
-        /// The cap on swaps ([`MAX_EXACT_SWAPS`](super::MAX_EXACT_SWAPS)).
+        /// The cap on swaps (`MAX_EXACT_SWAPS`).
         limit: u64,
     },
 

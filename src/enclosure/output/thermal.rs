@@ -3,7 +3,7 @@
 use super::csv::{field, number};
 use super::svg::{picture, Shading};
 use super::{Csv, Format, Npy, Svg};
-use crate::enclosure::thermal::{Condition, ThermalSolution, STEFAN_BOLTZMANN};
+use crate::enclosure::thermal::{Condition, ThermalSolution};
 use crate::scene::Scene;
 
 /// What the SVG picture colours the surfaces by.
@@ -152,7 +152,7 @@ impl Format<ThermalSolution> for super::Json {
             "view_factors_exact": sol.view_factors_exact,
             "view_factor_max_error": sol.view_factor_max_error,
             "notes": sol.notes,
-            "sigma": STEFAN_BOLTZMANN,
+            "sigma": crate::enclosure::thermal::STEFAN_BOLTZMANN,
             "units": {
                 "temperature": "K",
                 "flux": "W/m^2 (per unit area of surface)",

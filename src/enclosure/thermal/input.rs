@@ -3,17 +3,16 @@
 
 use super::system::{solve, Surroundings, ThermalInput};
 use super::{Condition, ThermalError, ThermalSolution, MAX_TEMPERATURE};
-use crate::enclosure::matrix::{
-    self, enclosure_defects, surface_groups, Matrix, MatrixOptions, Progress,
-};
+use crate::enclosure::matrix::{self, enclosure_defects, surface_groups, Matrix, MatrixOptions};
 use crate::scene::Scene;
 use std::collections::HashMap;
 
 /// How to solve a scene's thermal problem.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct ThermalOptions {
-    /// How to compute the view factors (exact, sampled to an error, or the cheaper).
-    pub matrix: MatrixOptions,
+pub struct ThermalOptions<'a> {
+    /// How to compute the view factors (exact, sampled to an error, or the cheaper), and
+    /// whom to tell how far they are.
+    pub matrix: MatrixOptions<'a>,
     /// Conditions by surface name, replacing the scene's (a View2D file gives none). A
     /// surface combined into another cannot be named: its union's condition is given on
     /// the surface combined into.
@@ -29,17 +28,8 @@ pub struct ThermalOptions {
 /// `opts.matrix` asks, then [`solve_scene`]. The options' conditions are checked before
 /// the (possibly long) matrix.
 pub fn heat(scene: &Scene, opts: &ThermalOptions) -> Result<ThermalSolution, ThermalError> {
-    heat_with_progress(scene, opts, &|_, _| {})
-}
-
-/// [`heat`], calling `progress(done, total)` while the view factors are computed.
-pub fn heat_with_progress(
-    scene: &Scene,
-    opts: &ThermalOptions,
-    progress: Progress,
-) -> Result<ThermalSolution, ThermalError> {
     check_options(scene, opts)?;
-    let m = matrix::compute_scene_with_progress(scene, &opts.matrix, progress)?;
+    let m = matrix::compute_scene(scene, &opts.matrix)?;
     solve_scene(scene, &m, opts)
 }
 

@@ -54,7 +54,7 @@ mod system;
 mod tests;
 
 pub use crate::scene::{Condition, MAX_FLUX, MAX_TEMPERATURE};
-pub use input::{check_options, heat, heat_with_progress, solve_scene, ThermalOptions};
+pub use input::{check_options, heat, solve_scene, ThermalOptions};
 pub use system::{solve, Surroundings, ThermalInput};
 
 use crate::enclosure::matrix::MatrixError;

@@ -5,10 +5,10 @@ use super::bases::split_bases;
 use super::error::ImportError;
 use super::model::{Vs2, Vs2Surface};
 use super::record::{At, Record, C_FIELDS, G_FIELDS, O_FIELDS, S_FIELDS, V_FIELDS};
+use crate::geometry::DVec2;
 use crate::scene::{
     self, quote, Lines, Location, TextLine, MAX_ABS_COORDINATE, MAX_FILE_BYTES, MAX_LINE_BYTES,
 };
-use crate::DVec2;
 
 /// An `S`/`O` record before its references are resolved.
 struct Raw {
@@ -122,6 +122,17 @@ impl Records {
         }
         r.check_count(&[5, 6], C_FIELDS)?;
         let encl = r.int(1, "encl")?;
+        // View2D's flag is 0 or 1: any other number is a typo, not "closed".
+        if !(0..=1).contains(&encl.value) {
+            let (start, text) = r.word(1);
+            return Err(ImportError::OutOfRange {
+                at: r.at(start),
+                record: 'C',
+                field: "encl",
+                text: quote(text),
+                range: "0 or 1 (1: the surfaces close an enclosure)".into(),
+            });
+        }
         r.int(2, "list")?;
         r.real(3, "eps", f64::MAX)?;
         r.int(4, "maxr")?;
@@ -203,7 +214,7 @@ impl Records {
         let number = self.raws.len() + 1;
         // The vertices were checked as coordinates; what is left of the scene's rule
         // for a segment is its length.
-        if scene::check_segment(&crate::Segment::new(p1, p2)).is_err() {
+        if scene::check_segment(&crate::geometry::Segment::new(p1, p2)).is_err() {
             return Err(ImportError::ZeroLength {
                 at: r.word_at(3),
                 n: number,

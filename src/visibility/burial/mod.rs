@@ -32,7 +32,7 @@ use std::collections::BinaryHeap;
 pub(in crate::visibility) use state::Burial;
 
 /// The beam's aspect (its longer segment over the distance between the segments'
-/// midpoints) from which the burial sweep is used. Measured: band clouds
+/// midpoints) from which the burial sweep is used. Measured (docs/design.md §2.3): band clouds
 /// (aspect 0.7) hide about 2/3 of the swaps and burial was 15-20% slower there; the
 /// long strip (aspect 1000) hides 97% of them. The share of ends hidden at a stretch's
 /// start does not tell the two apart (band: 0.56-0.70; strip: mostly 0.05-0.4, since

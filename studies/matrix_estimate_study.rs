@@ -8,7 +8,7 @@
 //! `cargo run --release --example matrix_estimate_study`
 
 use penumbra::enclosure::matrix::{self, Matrix, MatrixOptions, Method};
-use penumbra::scene::generate::{enclosure_bundled, enclosure_walls};
+use penumbra::scene::generate::{enclosure_walls, Bundled};
 use penumbra::Segment;
 use std::time::Instant;
 
@@ -62,7 +62,7 @@ fn main() {
             .enumerate()
             .map(|(i, s)| (format!("w{i}"), s))
             .collect();
-        let mut occ = enclosure_bundled(w, n, seed)
+        let mut occ = Bundled::enclosure(w, n, seed)
             .expect("generator")
             .segments
             .split_off(w);
@@ -75,7 +75,7 @@ fn main() {
             matrix::compute(&walls, &occ, &sampled(e)).expect("sampled")
         });
     }
-    let room = penumbra::scene::load_any(std::path::Path::new("scenes/room.scene"))
+    let room = penumbra::Scene::load(std::path::Path::new("scenes/room.scene"))
         .expect("scenes/room.scene");
     let truth = matrix::compute_scene(&room, &exact).expect("exact");
     report("room", &truth, &|e| {

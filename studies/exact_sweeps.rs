@@ -1,4 +1,4 @@
-//! Times the exact form factor: band clouds and the long strip, in process, the median
+//! Times the exact form factor (docs/design.md §2.3): band clouds and the long strip, in process, the median
 //! of several runs, with the sweep's counters (both cores; `RAYON_NUM_THREADS=1` for one).
 //!
 //! `cargo run --release --example exact_sweeps -- [band sizes...] [strip]`; with no
