@@ -70,7 +70,7 @@
 //! default cap of 1 (semi-transparent segments of `t < e^-1` then count like opaque
 //! ones in the filtered density only; τ̄ and R2_EXACT are always exact).
 //!
-//! Leaves get no table row (`table_row` is the cache format's [`crate::cache::NO_ROW`]):
+//! Leaves get no table row (`table_row` is [`table::NO_ROW`]):
 //! the query uses their segments.
 //! Internal nodes get rows in node order.
 //!
@@ -78,9 +78,9 @@
 //!
 //! The first pass leaves `n_theta × rows × (3 + 2^k)` `f32` (τ̄, the two R2 and the
 //! filtered row per cluster and θ), more than the tables themselves, and the second
-//! pass cannot finish a row before every θ of it is known. [`bake`] keeps both in
+//! pass cannot finish a row before every θ of it is known. [`Scene::bake`] keeps both in
 //! memory (a 10^6-segment cloud: 500 MB of per-θ results and 410 MB of tables, 1.1 GB
-//! peak). A [`BakePlan`] run by [`crate::cache::write_plan`] instead puts the per-θ
+//! peak). A [`BakePlan`] run by [`BakePlan::write`] instead puts the per-θ
 //! results in the cache's own temporary file, past its end, and streams the finished
 //! rows into the tables section a block at a time, in row order, so that the bake holds
 //! the scene, the hierarchy, one θ pass per thread and one block of rows (the same
@@ -98,10 +98,7 @@ mod tests;
 mod wavelet;
 
 pub use hierarchy::{Hierarchy, HierarchyParams, Node};
-pub use params::{
-    BakeError, BakeParams, MAX_BAKE_BYTES, MAX_DENSITY_CAP, MAX_DEPTH, MAX_LEAF_SIZE, MAX_N_R,
-    MAX_N_THETA, MAX_ROW_CELLS,
-};
+pub use params::{BakeError, BakeParams};
 pub use plan::BakePlan;
 // The cache writer streams a plan through the file store, or through the memory store
 // where positional file I/O is missing.
@@ -123,24 +120,24 @@ pub struct Baked {
     pub scene_hash: [u8; 32],
     /// The cluster tree, with the scene's segments in leaf order.
     pub hierarchy: Hierarchy,
-    /// `table_row[node]`: row of the node in `tables`, [`crate::cache::NO_ROW`] for leaves.
+    /// `table_row[node]`: row of the node in `tables`, [`table::NO_ROW`] for leaves.
     pub table_row: Vec<u32>,
     /// Row-major: row r, kind k, sample i at `(r * kinds + k) * n_theta + i`,
     /// `kinds = table::R1_FIRST + r1_scales`.
     pub tables: Vec<f32>,
 }
 
-/// Bake `scene` with `params`: see the module docs.
-pub fn bake(scene: &Scene, params: &BakeParams) -> Result<Baked, BakeError> {
-    bake_with_progress(scene, params, &|_, _| {})
+impl Scene {
+    /// Bake the scene with `params` (see the module docs): its cluster hierarchy and
+    /// θ-tables, in memory, ready to be written ([`Baked::write`]). The same scene and
+    /// parameters give the same bake on any number of threads. [`BakePlan`] bakes with
+    /// progress, or streams a large scene's cache to its file.
+    pub fn bake(&self, params: &BakeParams) -> Result<Baked, BakeError> {
+        bake(self, params)
+    }
 }
 
-/// [`bake`], calling `progress(done, total)` now and then from worker threads (work
-/// units: one per θ sample of the first pass, then one per table row of the second).
-pub fn bake_with_progress(
-    scene: &Scene,
-    params: &BakeParams,
-    progress: &(dyn Fn(u64, u64) + Sync),
-) -> Result<Baked, BakeError> {
-    BakePlan::new(scene, params)?.bake_in_memory(progress)
+/// [`Scene::bake`].
+pub(crate) fn bake(scene: &Scene, params: &BakeParams) -> Result<Baked, BakeError> {
+    BakePlan::new(scene, params)?.bake_in_memory(&|_, _| {})
 }

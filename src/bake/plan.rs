@@ -1,11 +1,11 @@
 //! A bake ready to run, and its two passes.
 
 use super::density;
-use super::params::{BakeError, BakeParams, MAX_BAKE_BYTES};
+use super::params::{BakeError, BakeParams};
 use super::store::{MemoryStore, ThetaStore};
+use super::table::NO_ROW;
 use super::tables::{self, RowPath, ThetaOut};
 use super::{Baked, Hierarchy};
-use crate::cache::format::NO_ROW;
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 pub(crate) type TableSink<'a, E> = dyn FnMut(&[f32]) -> Result<(), E> + 'a;
 
 /// A bake ready to run: parameters and scene checked, hierarchy built, table rows
-/// numbered. [`crate::cache::write_plan`] then runs it, computing the tables and
+/// numbered. [`BakePlan::write`] then runs it, computing the tables and
 /// streaming them to the file a block of rows at a time, in row order, instead of
 /// holding them.
 pub struct BakePlan {
@@ -71,12 +71,12 @@ impl BakePlan {
         // Tables, plus the per-θ stats and rows kept for the second pass (in memory
         // or in a file: the bound is the same either way).
         let need = (n_rows as u64).saturating_mul(per + n_theta * (3 + cells) * 4);
-        if need > MAX_BAKE_BYTES {
+        if need > BakeParams::MAX_BAKE_BYTES {
             return Err(BakeError::TooLarge {
                 need,
                 clusters: n_rows,
                 per,
-                limit: MAX_BAKE_BYTES,
+                limit: BakeParams::MAX_BAKE_BYTES,
             });
         }
         Ok(BakePlan {
@@ -131,7 +131,7 @@ impl BakePlan {
     }
 
     /// Bytes the per-θ results of this plan take while it runs (past the end of the
-    /// cache's temporary file when streamed by [`crate::cache::write_plan`]).
+    /// cache's temporary file when streamed by [`BakePlan::write`]).
     pub fn store_bytes(&self) -> u64 {
         self.params.n_theta as u64 * (self.n_rows * (3 + self.cells()) * 4) as u64
     }
@@ -176,6 +176,9 @@ impl BakePlan {
             // One scratch per rayon split, reused across its θ samples: results never
             // depend on which scratch a θ gets (each pass clears what it uses).
             .try_for_each_init(tables::Scratch::default, |scratch, i| {
+                // Called before the work too: a caller may unwind from its callback to
+                // abandon the bake (the Python binding's Ctrl-C), and no queued θ then runs.
+                tick(0);
                 let out: ThetaOut = tables::theta_pass(
                     &self.hierarchy,
                     &self.levels,
@@ -220,6 +223,7 @@ impl BakePlan {
             out.par_chunks_mut(row_len * chunk_rows)
                 .enumerate()
                 .for_each(|(c, chunk)| {
+                    tick(0);
                     for (j, row_chunk) in chunk.chunks_mut(row_len).enumerate() {
                         let local = c * chunk_rows + j;
                         let node = internal[first_row + local];
@@ -241,7 +245,15 @@ impl BakePlan {
         Ok(())
     }
 
-    /// Both passes in memory: the [`Baked`] value with all its tables.
+    /// Both passes in memory: the [`Baked`] value with all its tables, `progress`
+    /// hearing one unit per θ sample of the first pass, then one per table row of the
+    /// second ([`Scene::bake`] without progress; [`BakePlan::write`] streams the cache
+    /// to its file instead).
+    pub fn bake(self, progress: crate::Progress) -> Result<Baked, BakeError> {
+        self.bake_in_memory(&|done, total| progress.report(done, total))
+    }
+
+    /// [`BakePlan::bake`] with the callback itself.
     pub(crate) fn bake_in_memory(
         self,
         progress: &(dyn Fn(u64, u64) + Sync),

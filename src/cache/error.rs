@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 /// Lowercase hex of a hash, for messages.
-pub fn hex(bytes: &[u8]) -> String {
+pub(crate) fn hex(bytes: &[u8]) -> String {
     use std::fmt::Write;
     let mut s = String::with_capacity(bytes.len() * 2);
     for b in bytes {
@@ -79,7 +79,7 @@ pub enum CacheError {
 
     /// The header (bincode, starting at byte 56) does not decode into the fields of
     /// this format version. The file is damaged; bake the scene again.
-    #[error("header (bytes {start}..{end}) does not decode: {source}")]
+    #[error("header (bytes {start}..{end}) does not decode: {}; the file is damaged: bake the scene again", decode_failure(source))]
     HeaderDecode {
         /// First byte of the header.
         start: u64,
@@ -403,6 +403,17 @@ pub enum CacheError {
         rule: String,
     },
 
+    /// A stored segment breaks a rule of the scene format (a reader found it; `verify`
+    /// reports it as [`CacheError::BadSegment`]). The file is damaged: run `penumbra
+    /// verify CACHE` and bake the scene again.
+    #[error("cache segment {index} is damaged ({fault}); bake the scene again")]
+    DamagedSegment {
+        /// The segment's index in the cache.
+        index: u64,
+        /// The rule it breaks.
+        fault: crate::scene::SegmentFault,
+    },
+
     /// The internal nodes do not use every table row exactly once. Bake again.
     #[error("table row {row}: {rule}")]
     TableRowUse {
@@ -470,18 +481,10 @@ pub enum CacheError {
         rule: &'static str,
     },
 
-    /// The output path names something other than a regular file: a device (such as
-    /// `/dev/null`), a FIFO, a socket, a directory, or a symbolic link to one of them or
-    /// to nothing. An atomic write replaces its target by a rename, which would replace
-    /// that node itself, so it is refused before anything is written. Pass the path of a
-    /// regular file, or of one that does not exist yet.
-    #[error("{}: is {what}, not a regular file; refusing to replace it (write to a regular file's path instead)", path.display())]
-    NotRegularFile {
-        /// The output path.
-        path: PathBuf,
-        /// What it names instead (a device, a FIFO, ...).
-        what: String,
-    },
+    /// The output file could not be checked, created, written or renamed into place
+    /// (the atomic writer's error: the message names the path and says why).
+    #[error(transparent)]
+    File(#[from] crate::fs::Error),
 
     /// An error found in a file, with the file's path.
     #[error("{}: {source}", path.display())]
@@ -505,6 +508,24 @@ pub enum CacheError {
     },
 }
 
+/// What a failed decode of the header means, in words (the decoder's own text is its
+/// Rust debug form, `UnexpectedEnd { additional: 4 }`).
+fn decode_failure(e: &bincode::error::DecodeError) -> String {
+    use bincode::error::DecodeError as D;
+    match e {
+        D::UnexpectedEnd { additional } => format!(
+            "it ends before its fields do ({additional} more byte{} needed)",
+            if *additional == 1 { "" } else { "s" }
+        ),
+        D::LimitExceeded => "a length in it asks for more than the header holds".into(),
+        D::ArrayLengthMismatch { required, found } => {
+            format!("an array holds {found} values where {required} are required")
+        }
+        D::OutsideUsizeRange(n) => format!("a length of {n} does not fit this machine"),
+        _ => "its bytes are not the fields of this format version".into(),
+    }
+}
+
 impl CacheError {
     /// A [`CacheError::Io`] naming `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
@@ -517,7 +538,7 @@ impl CacheError {
     /// Attach the path of the file the error was found in (I/O errors already carry it).
     pub fn in_file(self, path: impl Into<PathBuf>) -> Self {
         match self {
-            e @ (CacheError::Io { .. } | CacheError::InFile { .. }) => e,
+            e @ (CacheError::Io { .. } | CacheError::File(_) | CacheError::InFile { .. }) => e,
             e => CacheError::InFile {
                 path: path.into(),
                 source: Box::new(e),

@@ -31,7 +31,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> super::Result<()> {
     penumbra::visibility::check_request(&args.s1, &args.s2)?;
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::Scene::load(&args.scene)?;
     let start = Instant::now();
     let (f, stats) =
         penumbra::visibility::form_factor_with_stats(&args.s1, &args.s2, &scene.segments)?;
@@ -44,7 +44,7 @@ pub fn run(args: Args) -> super::Result<()> {
             "s2": seg_json(&args.s2),
             "scene_segments": scene.segments.len(),
             "occluders_considered": stats.occluders,
-            "panels": stats.panels,
+            "panels": stats.stretches,
             "swaps": stats.swaps,
             "time_s": secs,
         });
@@ -55,7 +55,7 @@ pub fn run(args: Args) -> super::Result<()> {
             "exact; {} of {} scene segments in the way; {} panels, {} swaps; {:.3} ms",
             stats.occluders,
             scene.segments.len(),
-            stats.panels,
+            stats.stretches,
             stats.swaps,
             secs * 1e3
         );

@@ -6,11 +6,13 @@ use penumbra::Segment;
 
 mod bake;
 mod ff;
+mod heat;
 mod import;
 mod info;
 mod matrix;
 mod paths;
 mod progress;
+mod pv;
 mod query;
 mod render;
 mod scene;
@@ -48,6 +50,8 @@ enum Command {
     Info(info::Args),
     Matrix(matrix::Args),
     Solve(solve::Args),
+    Heat(heat::Args),
+    Pv(pv::Args),
 }
 
 /// Exit status for a bad input, bad file or failed I/O (clap uses 2 for bad usage).
@@ -59,7 +63,7 @@ pub const EXIT_ERROR: i32 = 1;
 pub enum Error {
     /// The library refused the input or failed; its message says where and how to fix it.
     #[error(transparent)]
-    Lib(#[from] penumbra::Error),
+    Lib(Box<penumbra::Error>),
     /// The arguments ask for something that cannot be answered as given (a missing
     /// flag, a bad ε, a malformed batch file, ...); the message names the flag or the
     /// place in the file and what to pass instead.
@@ -67,29 +71,40 @@ pub enum Error {
     Request(String),
 }
 
-/// The library's stage errors convert straight into a subcommand's error, as they do
-/// into `penumbra::Error`, so that `?` works on library calls.
-macro_rules! from_library {
-    ($($t:ty),* $(,)?) => {
-        $(impl From<$t> for Error {
-            fn from(e: $t) -> Self {
-                Error::Lib(e.into())
-            }
-        })*
-    };
+/// Every error the library's umbrella error takes converts into a subcommand's error
+/// through it, so that `?` works on any library call and the list of the library's
+/// stages is kept in one place (`penumbra::Error`).
+impl<E: Into<penumbra::Error>> From<E> for Error {
+    fn from(e: E) -> Self {
+        Error::Lib(Box::new(e.into()))
+    }
 }
-from_library!(
-    penumbra::scene::SceneError,
-    penumbra::cache::CacheError,
-    penumbra::bake::BakeError,
-    penumbra::query::QueryError,
-    penumbra::figures::experiment::ExperimentError,
-    penumbra::scene::generate::GenerateError,
-    penumbra::scene::vs2::ImportError,
-    penumbra::visibility::ExactError,
-);
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Lower-case hexadecimal, as `info` and `verify` print hashes.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// `--criterion`: the library's [`penumbra::Criterion`], with the command line's help for
+/// each value (shorter than the library's documentation).
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum CriterionArg {
+    /// The paper's Γ = 2 δθ √δρ / rmin · T(α, β, θ12) · (R1 + R2)
+    Paper,
+    /// The line-space bound δθ √δρ (R1 + R2) / |S1|
+    Bound,
+}
+
+impl From<CriterionArg> for penumbra::Criterion {
+    fn from(c: CriterionArg) -> Self {
+        match c {
+            CriterionArg::Paper => penumbra::Criterion::Paper,
+            CriterionArg::Bound => penumbra::Criterion::Bound,
+        }
+    }
+}
 
 /// Whether the process started with its standard output closed (`>&-`): Rust's runtime
 /// then puts /dev/null on it before `main`, and everything printed would be lost with
@@ -163,6 +178,8 @@ pub fn main() -> i32 {
         Command::Info(a) => info::run(a),
         Command::Matrix(a) => matrix::run(a),
         Command::Solve(a) => solve::run(a),
+        Command::Heat(a) => heat::run(a),
+        Command::Pv(a) => pv::run(a),
     };
     match result {
         Ok(()) => 0,
@@ -232,8 +249,9 @@ pub fn parse_segment(s: &str) -> Result<Segment, String> {
         }
         if x.abs() > penumbra::scene::MAX_ABS_COORDINATE {
             return Err(format!(
-                "field {} ({p:?}) exceeds 1e150 in magnitude (the scene format's cap)",
-                i + 1
+                "field {} ({p:?}) exceeds {:e} in magnitude (the scene format's cap)",
+                i + 1,
+                penumbra::scene::MAX_ABS_COORDINATE
             ));
         }
         v[i] = x;

@@ -78,7 +78,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .collect();
     // Every output checked and opened before the (possibly long) computation.
     let mut pending = open_outputs(&outputs, &[&args.scene])?.into_iter();
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::Scene::load(&args.scene)?;
     let located =
         |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));
     // Check the solve's own parameters before the (possibly long) matrix.
@@ -101,10 +101,16 @@ pub fn run(args: Args) -> super::Result<()> {
     let mopts = MatrixOptions {
         max_error: Some(args.max_error.unwrap_or(matrix::DEFAULT_MAX_ERROR)),
         method: super::matrix::method(args.exact, args.sampled),
-        enforce: None,
+        ..Default::default()
     };
     let m = super::matrix::with_bar(|progress| {
-        matrix::compute_scene_with_progress(&scene, &mopts, progress)
+        matrix::compute_scene(
+            &scene,
+            &MatrixOptions {
+                progress,
+                ..mopts.clone()
+            },
+        )
     })
     .map_err(|e| located(&e))?;
     super::matrix::warn_if_not_closed(&args.scene, &scene, &m);
@@ -162,7 +168,7 @@ pub fn run(args: Args) -> super::Result<()> {
 fn run_hierarchical(
     args: &Args,
     scene: &penumbra::Scene,
-    mut pending: std::vec::IntoIter<penumbra::PendingWrite>,
+    mut pending: std::vec::IntoIter<penumbra::fs::PendingWrite>,
 ) -> super::Result<()> {
     let located =
         |e: &dyn std::fmt::Display| super::Error::Request(format!("{}: {e}", args.scene.display()));

@@ -6,7 +6,6 @@ use super::progress::Bar;
 use penumbra::bake::BakeParams;
 use penumbra::cache::Cache;
 use penumbra::figures::experiment::{self, ExperimentParams};
-use penumbra::query::Criterion;
 use penumbra::Segment;
 use std::path::PathBuf;
 
@@ -43,7 +42,7 @@ pub struct Args {
     pub samples: usize,
     /// Refinement criterion compared with ε.
     #[arg(long, value_enum, default_value = "paper")]
-    pub criterion: Criterion,
+    pub criterion: super::CriterionArg,
     /// Folder for sweep.csv and the two SVGs (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out_dir: PathBuf,
@@ -67,15 +66,15 @@ pub fn run(args: Args) -> super::Result<()> {
         s2: args.s2,
         eps_max: args.eps_max,
         samples: args.samples,
-        criterion: args.criterion,
+        criterion: args.criterion.into(),
         repeat: args.repeat,
     };
     // Parameters first: a typo should not wait for the cache and the exact reference.
     params.validate()?;
     let outputs = [
-        args.out_dir.join(experiment::CSV_NAME),
-        args.out_dir.join(experiment::FIG6_NAME),
-        args.out_dir.join(experiment::FIG7_NAME),
+        args.out_dir.join(experiment::Written::CSV_NAME),
+        args.out_dir.join(experiment::Written::FIG6_NAME),
+        args.out_dir.join(experiment::Written::FIG7_NAME),
     ];
     let mut inputs = vec![args.cache.as_path()];
     inputs.extend(args.scene.as_deref());
@@ -84,7 +83,7 @@ pub fn run(args: Args) -> super::Result<()> {
     }
     let cache = Cache::open(&args.cache)?;
     if let Some(scene_path) = &args.scene {
-        let scene = penumbra::scene::load(scene_path)?;
+        let scene = penumbra::Scene::load(scene_path)?;
         cache
             .check_scene(&scene.hash)
             .map_err(|e| e.in_file(&args.cache))?;
@@ -107,10 +106,10 @@ pub fn run(args: Args) -> super::Result<()> {
         return Ok(());
     }
     let bar = Bar::new("sweeping ε {bar:40} {pos}/{len} {elapsed} (eta {eta})");
-    let result = experiment::run(&cache, &params, &|done, total| bar.set(done, total));
+    let result = experiment::Experiment::run(&cache, &params, &|done, total| bar.set(done, total));
     bar.finish();
     let s = result?;
-    let written = experiment::write_all(&s, &args.out_dir)?;
+    let written = s.write_all(&args.out_dir)?;
 
     let (first, last) = match (s.rows.first(), s.rows.last()) {
         (Some(f), Some(l)) => (f, l),

@@ -3,7 +3,7 @@
 //! temporary file left behind by a signal or by a dead process.
 
 use penumbra::bake::{BakeParams, BakePlan};
-use penumbra::cache::{self, Cache, CacheError};
+use penumbra::cache::{Cache, CacheError};
 use penumbra::scene::generate::random_cloud;
 use penumbra::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -35,10 +35,13 @@ fn streamed_progress_reaches_its_total() {
     let scene = Scene::from_segments(random_cloud(600, 4));
     let plan = BakePlan::new(&scene, &BakeParams::default()).unwrap();
     let seen = std::sync::Mutex::new((0u64, 0u64));
-    cache::write_plan(&d.join("p.pbc"), &plan, &|done, total| {
-        let mut g = seen.lock().unwrap();
-        *g = (g.0.max(done), total);
-    })
+    plan.write(
+        d.join("p.pbc"),
+        penumbra::Progress::new(&|done, total| {
+            let mut g = seen.lock().unwrap();
+            *g = (g.0.max(done), total);
+        }),
+    )
     .unwrap();
     let (done, total) = *seen.lock().unwrap();
     assert_eq!(done, total);
@@ -49,9 +52,9 @@ fn streamed_progress_reaches_its_total() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-fn refused(e: &CacheError, path: &Path, what: &str) {
+fn refused(e: &penumbra::fs::Error, path: &Path, what: &str) {
     match e {
-        CacheError::NotRegularFile { path: p, what: w } => {
+        penumbra::fs::Error::NotRegularFile { path: p, what: w } => {
             assert_eq!(p, path);
             assert!(w.contains(what), "{w:?} should say {what:?}");
         }
@@ -94,7 +97,7 @@ fn non_regular_targets_are_refused_and_kept() {
         (&to_dir, "symbolic link to a directory"),
         (&dangling, "symbolic link to a missing file"),
     ] {
-        let e = penumbra::write_atomic(path, b"bytes").unwrap_err();
+        let e = penumbra::fs::write_atomic(path, b"bytes").unwrap_err();
         refused(&e, path, what);
     }
     assert!(std::fs::symlink_metadata(&fifo)
@@ -114,8 +117,13 @@ fn non_regular_targets_are_refused_and_kept() {
     // The streamed bake goes through the same check.
     let scene = Scene::from_segments(random_cloud(50, 1));
     let plan = BakePlan::new(&scene, &BakeParams::default()).unwrap();
-    let e = cache::write_plan(&fifo, &plan, &|_, _| {}).unwrap_err();
-    refused(&e, &fifo, "FIFO");
+    match plan
+        .write(&fifo, penumbra::Progress::default())
+        .unwrap_err()
+    {
+        CacheError::File(e) => refused(&e, &fifo, "FIFO"),
+        other => panic!("expected the writer's refusal, got {other}"),
+    }
     assert!(temps_in(&d).is_empty(), "{:?}", temps_in(&d));
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -131,7 +139,7 @@ fn a_symlink_to_a_regular_file_writes_that_file() {
     std::fs::write(&real, b"old").unwrap();
     let link = d.join("links/c.pbc");
     std::os::unix::fs::symlink("../real/c.pbc", &link).unwrap();
-    penumbra::write_atomic(&link, b"new bytes").unwrap();
+    penumbra::fs::write_atomic(&link, b"new bytes").unwrap();
     assert!(std::fs::symlink_metadata(&link)
         .unwrap()
         .file_type()
@@ -221,7 +229,7 @@ fn stale_temp_of_a_dead_pid_is_removed_by_the_next_bake() {
     Cache::open(d.join("c.pbc")).unwrap().verify().unwrap();
     // The library function, directly: nothing left to remove but the dead one.
     std::fs::write(d.join(&dead), b"partial").unwrap();
-    let removed = penumbra::remove_stale_temps(&d.join("c.pbc")).unwrap();
+    let removed = penumbra::fs::remove_stale_temps(&d.join("c.pbc")).unwrap();
     assert_eq!(removed, vec![d.join(&dead)]);
     assert!(d.join(&live).exists());
     std::fs::remove_dir_all(&d).unwrap();

@@ -9,7 +9,7 @@ use penumbra::enclosure::hierarchical::{
 };
 use penumbra::enclosure::matrix::{self, Matrix, MatrixOptions, Method};
 use penumbra::enclosure::radiosity::{self, Solution, SolveError, SolveOptions};
-use penumbra::scene::generate::{building, BuildingParams};
+use penumbra::scene::generate::{BuildingParams, Bundled};
 use penumbra::scene::{Scene, SegmentFault, SurfaceFault};
 use std::sync::Mutex;
 
@@ -19,7 +19,7 @@ fn parse(text: &str) -> Scene {
 
 fn bundled(name: &str) -> Scene {
     let path = format!("{}/scenes/{name}", env!("CARGO_MANIFEST_DIR"));
-    penumbra::scene::load(std::path::Path::new(&path)).unwrap()
+    Scene::load(std::path::Path::new(&path)).unwrap()
 }
 
 fn hier_opts(max_error: f64) -> HierarchicalOptions {
@@ -456,7 +456,9 @@ fn dense_solve_summary_did_not_add_up() {
 #[test]
 fn hierarchical_progress_went_backwards_between_passes() {
     // Each refinement pass counted its own units from 0, so the bar went back.
-    let (segments, surfaces) = building(&BuildingParams {
+    let Bundled {
+        segments, surfaces, ..
+    } = Bundled::building(&BuildingParams {
         rows: 1,
         cols: 1,
         piece: 0.3,

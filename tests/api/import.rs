@@ -5,7 +5,7 @@
 use crate::support::cli;
 
 use penumbra::scene::vs2::{self as import, convert, parse_vs2, ImportError};
-use penumbra::scene::{load_any, parse, LineError, Scene};
+use penumbra::scene::{parse, LineError, Scene};
 use penumbra::{DVec2, Segment};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -495,7 +495,7 @@ fn load_any_reads_both_kinds_by_extension_or_content() {
     let dir = temp_dir("load-any");
     let vs2 = std::fs::read(vs2_path("box.vs2")).unwrap();
     let (text, want) = convert(&vs2, "x").unwrap();
-    let by_ext = load_any(&vs2_path("box.vs2")).unwrap();
+    let by_ext = Scene::load(vs2_path("box.vs2")).unwrap();
     assert_eq!(
         (&by_ext.segments, &by_ext.surfaces),
         (&want.segments, &want.surfaces)
@@ -503,14 +503,14 @@ fn load_any_reads_both_kinds_by_extension_or_content() {
     // Loading the .vs2 and the scene `penumbra import` writes give the same scene.
     let scene_file = dir.join("box.scene");
     std::fs::write(&scene_file, &text).unwrap();
-    let from_scene = load_any(&scene_file).unwrap();
+    let from_scene = Scene::load(&scene_file).unwrap();
     assert_eq!(from_scene.hash, by_ext.hash);
     assert_eq!(from_scene.surfaces, by_ext.surfaces);
     // Other extensions (or none): by content.
     for (name, bytes) in [("box.dat", vs2.as_slice()), ("box", vs2.as_slice())] {
         let p = dir.join(name);
         std::fs::write(&p, bytes).unwrap();
-        assert_eq!(load_any(&p).unwrap().hash, by_ext.hash, "{name}");
+        assert_eq!(Scene::load(&p).unwrap().hash, by_ext.hash, "{name}");
     }
     for (name, bytes) in [
         ("plain.txt", "# comment\n0 0 1 0\n"),
@@ -518,7 +518,7 @@ fn load_any_reads_both_kinds_by_extension_or_content() {
     ] {
         let p = dir.join(name);
         std::fs::write(&p, bytes).unwrap();
-        let s = load_any(&p).unwrap();
+        let s = Scene::load(&p).unwrap();
         assert_eq!(s.hash, *blake3::hash(bytes.as_bytes()).as_bytes(), "{name}");
     }
     assert!(import::looks_like_vs2(b"\xEF\xBB\xBF! c\nT x\n"));
@@ -526,7 +526,7 @@ fn load_any_reads_both_kinds_by_extension_or_content() {
     // Errors keep their location and kind.
     let bad = dir.join("bad.vs2");
     std::fs::write(&bad, "C 0 0 1e-4 8 0\nG 3\n").unwrap();
-    let e = load_any(&bad).unwrap_err().to_string();
+    let e = Scene::load(&bad).unwrap_err().to_string();
     assert!(e.starts_with(&format!("{}:2:3: ", bad.display())), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -1074,8 +1074,7 @@ fn endless_input_dev_zero_is_refused_at_once_not_read_to_4_gib() {
         return;
     }
     for e in [
-        penumbra::scene::load(zero).unwrap_err(),
-        load_any(zero).unwrap_err(),
+        Scene::load(zero).unwrap_err(),
         import::convert_file(zero).unwrap_err(),
     ] {
         let m = e.to_string();
@@ -1103,7 +1102,7 @@ fn a_small_scene_through_a_fifo_still_loads() {
         assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
         let (path, bytes) = (fifo.clone(), text.clone().into_bytes());
         let writer = std::thread::spawn(move || std::fs::write(path, bytes).unwrap());
-        let s = load_any(&fifo).unwrap();
+        let s = Scene::load(&fifo).unwrap();
         writer.join().unwrap();
         assert_eq!(s.segments.len(), 1, "{name}");
     }
@@ -1250,4 +1249,25 @@ fn a_plain_surface_between_a_subsurface_and_its_base_is_still_refused_with_nesti
     let (line, column, m, _) = refused(text);
     assert_eq!((line, column), (14, 11), "{m}");
     assert!(m.contains("(surface 4 is between)"), "{m}");
+}
+
+/// Regression: `encl = 5` (a typo for View2D's 0 or 1 flag) was read as 1, a closed
+/// enclosure; it is refused at the field, and 0 and 1 still read as they did.
+#[test]
+fn encl_5_is_refused_at_its_field_not_read_as_1() {
+    let body = "V 1 0 0\nV 2 1 0\nV 3 1 1\nV 4 0 1\nS 1 1 2 0 0 0 0.9 a\nS 2 2 3 0 0 0 0.9 b\n\
+                S 3 3 4 0 0 0 0.9 c\nS 4 4 1 0 0 0 0.9 d\nEnd of data\n";
+    for (encl, closed) in [("0", false), ("1", true)] {
+        let text = format!("C {encl} 0 1e-4 8 0\n{body}");
+        let (_, s) = convert(text.as_bytes(), "e.vs2").unwrap();
+        assert_eq!(s.enclosure, closed, "encl = {encl}");
+    }
+    for encl in ["5", "-1", "2"] {
+        let text = format!("C {encl} 0 1e-4 8 0\n{body}");
+        let e = convert(text.as_bytes(), "e.vs2").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!("e.vs2:1:3: C record, field encl: {encl} is outside 0 or 1 (1: the surfaces close an enclosure)"),
+        );
+    }
 }

@@ -10,7 +10,7 @@ use penumbra::scene::{Scene, SceneSegment, Surface};
 use penumbra::visibility;
 use penumbra::{DVec2, Segment};
 
-fn opts(max_error: f64) -> MatrixOptions {
+fn opts(max_error: f64) -> MatrixOptions<'static> {
     MatrixOptions {
         max_error: Some(max_error),
         method: Method::Sampled,
@@ -18,7 +18,7 @@ fn opts(max_error: f64) -> MatrixOptions {
     }
 }
 
-fn exact_opts() -> MatrixOptions {
+fn exact_opts() -> MatrixOptions<'static> {
     MatrixOptions {
         method: Method::Exact,
         ..Default::default()
@@ -332,14 +332,25 @@ fn bad_inputs_are_refused() {
     w[1].1 = Segment::from_coords(1.0, 0.0, 1.0, 0.0);
     let e = matrix::compute(&w, &[], &opts(1e-3)).unwrap_err();
     assert!(
-        e.to_string().contains("surface 1 (wall1): zero length"),
+        e.to_string()
+            .contains("surface 1 (wall1): zero-length segment"),
         "{e}"
     );
     w[1].1 = Segment::from_coords(1.0, 0.0, f64::NAN, 0.0);
     assert!(matches!(
         matrix::compute(&w, &[], &opts(1e-3)).unwrap_err(),
-        MatrixError::BadSegment { .. }
+        MatrixError::InvalidSegment { .. }
     ));
+    // The scene format's cap, in the scene format's words (not a copy of its number).
+    w[1].1 = Segment::from_coords(1.0, 0.0, 2e150, 0.0);
+    let e = matrix::compute(&w, &[], &opts(1e-3)).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "surface 1 (wall1): {}",
+            penumbra::scene::SegmentFault::CoordinateTooLarge
+        )
+    );
     let occ = vec![SceneSegment {
         seg: Segment::from_coords(0.2, 0.2, 0.3, 0.3),
         t: 1.5,
@@ -679,7 +690,7 @@ fn scale_and_translation_invariance_at_extreme_coordinates() {
 #[test]
 fn combined_surfaces_report_estimates_above_max_error() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/room.scene");
-    let scene = penumbra::scene::load_any(&path).unwrap();
+    let scene = penumbra::Scene::load(&path).unwrap();
     assert!(scene.surfaces.iter().any(|s| s.combine.is_some()));
     let fast = matrix::compute_scene(&scene, &opts(1e-3)).unwrap();
     let exact = matrix::compute_scene(&scene, &exact_opts()).unwrap();

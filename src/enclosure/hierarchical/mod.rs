@@ -1,20 +1,20 @@
 //! Clustered hierarchical radiosity on the bake's one hierarchy (docs/design.md §11):
 //! `B = E + ρ F B` on every surface of a scene without the K × K matrix.
 //!
-//! - [`tree`]: the bake's hierarchy over all segments, kept where it holds surfaces;
+//! - `tree`: the bake's hierarchy over all segments, kept where it holds surfaces;
 //!   elements are the surfaces, clusters hold their projected lengths per direction.
-//! - [`blocked`]: pairs proved blocked by one opaque wall line, dropped before any ray.
-//! - [`links`]: links between nodes with one symmetric coupling each, refined by an
+//! - `blocked`: pairs proved blocked by one opaque wall line, dropped before any ray.
+//! - `links`: links between nodes with one symmetric coupling each, refined by an
 //!   oracle on the energy they transport and may get wrong.
-//! - [`rays`]: a link's visibility from a few rays through the hierarchy, reading the
+//! - `rays`: a link's visibility from a few rays through the hierarchy, reading the
 //!   clusters' τ̄(θ) where they are small against the link's beam, crossing segments
 //!   exactly elsewhere; the kinetic sweep where an element pair's visibility errs.
-//! - [`gather`]: push–pull gathering to convergence.
-//! - [`energy`]: where the light ends up, for the energy balance.
+//! - `gather`: push–pull gathering to convergence.
+//! - `energy`: where the light ends up, for the energy balance.
 //!
 //! The refinement runs one pass from the root's self-link with a guessed radiosity,
 //! solves, and re-examines every link with the solution, with the error share lowered
-//! until the estimated error meets `max_error` (at most [`MAX_PASSES`] passes).
+//! until the estimated error meets `max_error` (at most `MAX_PASSES` passes).
 
 mod blocked;
 mod coincide;
@@ -49,7 +49,7 @@ const SHARE: f64 = 0.3;
 /// A later pass aims each element's estimate at this share of `max_error`.
 const TARGET: f64 = 0.5;
 /// Most refinement passes.
-pub const MAX_PASSES: usize = 4;
+pub(crate) const MAX_PASSES: usize = 4;
 
 /// How to solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -586,6 +586,14 @@ impl Reporter<'_> {
             (self.progress)(done, PROGRESS_TOTAL);
         }
     }
+
+    /// Tells the callback again what was last reported, so that it is heard before
+    /// every unit of work (it may unwind to abandon the solve, and each queued unit
+    /// then stops before it starts).
+    fn poll(&self) {
+        let last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        (self.progress)(*last, PROGRESS_TOTAL);
+    }
 }
 
 /// The pairs to refine in parallel: the root's self-link opened down until there are
@@ -681,6 +689,9 @@ fn run(
             if over.load(Ordering::Relaxed) {
                 return out;
             }
+            // Called before the work too: a caller may unwind from its callback to
+            // abandon the solve (the Python binding's Ctrl-C), and no queued unit runs.
+            progress.poll();
             let room = link_cap.saturating_sub(total.load(Ordering::Relaxed) as usize);
             if !work(i, &mut out, room) {
                 over.store(true, Ordering::Relaxed);

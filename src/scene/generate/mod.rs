@@ -6,16 +6,19 @@
 //! [`crate::rng::Rng`]; no `sin`, `cos` or `ln`, whose last bit depends on the platform's
 //! math library. Random directions come from rejection sampling in the unit disc.
 //!
-//! The bundled scenes ([`validation_scene`], [`room`], [`blinds`]) put their query
+//! The bundled scenes ([`Bundled::validation`], [`Bundled::room`], [`Bundled::blinds`])
+//! put their query
 //! segments S1 and S2 first, as scene segments 0 and 1, with S1's front facing S2 and
 //! S2's front facing S1 (front = left normal of `b - a`, docs/design.md §1). A query segment
 //! that is also a scene segment is not its own occluder, so they can stay in the scene.
 
 mod building;
 
-pub use building::{building, building_bundled, BuildingParams, MAX_ROOMS_PER_SIDE};
+#[cfg(test)]
+pub(crate) use building::building;
+use building::building_bundled;
+pub use building::BuildingParams;
 
-use crate::bake::hierarchy::{Hierarchy, HierarchyParams};
 use crate::geometry::{DVec2, Segment};
 /// The generators' random numbers: the same seed gives the same scene on every platform.
 pub use crate::rng::Rng;
@@ -77,12 +80,12 @@ fn rect(out: &mut Vec<SceneSegment>, x0: f64, y0: f64, x1: f64, y1: f64) {
 /// whatever `n`: an optical depth where clusters are partly transparent, neither empty
 /// nor black, which is the regime the multi-scale tables are for. Below `n = 80` the
 /// length is capped at 0.05 so that a few segments stay small against the square.
-pub fn cloud_segment_length(n: usize) -> f64 {
+fn cloud_segment_length(n: usize) -> f64 {
     (4.0 / n.max(1) as f64).min(0.05)
 }
 
 /// `n` opaque segments with midpoints uniform in the unit square `[0, 1]²`, directions
-/// uniform, lengths uniform in `[0.5, 1.5] ·` [`cloud_segment_length`]`(n)` (so a segment
+/// uniform, lengths uniform in `[0.5, 1.5] ·` `cloud_segment_length``(n)` (so a segment
 /// may stick out of the square by half its length). Deterministic in `(n, seed)`.
 pub fn random_cloud(n: usize, seed: u64) -> Vec<SceneSegment> {
     let mut rng = Rng::new(seed);
@@ -117,7 +120,7 @@ pub struct Bundled {
 }
 
 /// `X0,Y0,X1,Y1` as `--s1`/`--s2` accept it (shortest round-trip decimals).
-pub fn segment_arg(s: &Segment) -> String {
+fn segment_arg(s: &Segment) -> String {
     format!("{:?},{:?},{:?},{:?}", s.a.x, s.a.y, s.b.x, s.b.y)
 }
 
@@ -157,6 +160,70 @@ impl Bundled {
             Some(rest) => format!("{version}\n{s}{rest}"),
             None => s + &body,
         }
+    }
+}
+
+// The constructors of the bundled and benchmark scenes: each is the scene that
+// `penumbra scene NAME` writes, with its query segments and header notes.
+impl Bundled {
+    /// `n` small opaque segments in the unit square ([`random_cloud`]), no query; `n`
+    /// at least 1, and few enough for a scene file to hold.
+    pub fn cloud(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+        cloud_bundled(n, seed)
+    }
+
+    /// The benchmark band: S1 = (0,0)-(1,0) facing up, S2 = (1.2,2)-(-0.2,2) facing
+    /// down (segments 0 and 1), and between them [`band_cloud`]`(n, seed)`, `n` at least
+    /// 1.
+    pub fn band(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+        band_bundled(n, seed)
+    }
+
+    /// The long strip: S1 = (0,0)-(1000,0) facing up, S2 = (1000,1)-(0,1) facing down,
+    /// and between them `n` small opaque occluders of length 0.01.
+    pub fn strip(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+        strip_bundled(n, seed)
+    }
+
+    /// A regular grating between the band's plates: `n` equal slats tilted 45°.
+    pub fn louvres(n: usize) -> Result<Bundled, GenerateError> {
+        louvres_bundled(n)
+    }
+
+    /// A regular lattice between the band's plates: `rows × cols` equal slats.
+    pub fn lattice(rows: usize, cols: usize) -> Result<Bundled, GenerateError> {
+        lattice_bundled(rows, cols)
+    }
+
+    /// A closed box of `walls` wall pieces ([`enclosure_walls`], segments `0..walls`,
+    /// the enclosure's surfaces) around [`band_cloud`]`(n, seed)`, no query; `walls`
+    /// at least 4, `n` at least 1.
+    pub fn enclosure(walls: usize, n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+        enclosure_bundled(walls, n, seed)
+    }
+
+    /// The shape of the paper's experiment (its Fig. 5): a light S1 and a screen S2
+    /// facing each other 3 apart, and between them a cluster of 1100 small occluders.
+    pub fn validation() -> Bundled {
+        validation_bundled()
+    }
+
+    /// A 6 × 3 room seen in section, with its surfaces: a ceiling lamp S1 over the floor
+    /// S2, a window with a glass pane and a curtain, furniture.
+    pub fn room() -> Bundled {
+        room_bundled()
+    }
+
+    /// Venetian blinds: slanted slats behind a window between the sky (S1) and the floor
+    /// (S2).
+    pub fn blinds() -> Bundled {
+        blinds_bundled()
+    }
+
+    /// The building floor plan of `p` (`penumbra scene building`): rooms, walls, doors,
+    /// lamps, furniture and plants, every surface cut into pieces.
+    pub fn building(p: &BuildingParams) -> Result<Bundled, GenerateError> {
+        building_bundled(p)
     }
 }
 
@@ -202,18 +269,12 @@ pub enum GenerateError {
         /// The range it must be in.
         why: &'static str,
     },
-    /// The batch file's ε is negative or not a finite number. Give a finite ε >= 0.
-    #[error("--batch-eps {value}: eps must be a finite number >= 0")]
-    BadEps {
-        /// The ε given.
-        value: f64,
-    },
 }
 
 /// Longest line [`to_text`] writes for an opaque segment: four numbers of at most 24
 /// characters each (`-2.2250738585072014e-308` is the longest shortest-round-trip
 /// f64), three spaces and the newline.
-pub const MAX_SEGMENT_LINE_BYTES: usize = 4 * 24 + 3 + 1;
+const MAX_SEGMENT_LINE_BYTES: usize = 4 * 24 + 3 + 1;
 
 /// Room left for a generated file's `#` header (it quotes the command line, whose
 /// `-o FILE` can be long).
@@ -224,7 +285,7 @@ const HEADER_RESERVE_BYTES: u64 = 1 << 20;
 /// file under its size cap ([`crate::scene::MAX_FILE_BYTES`]). Checked before
 /// anything is allocated, so an absurd count fails at once instead of exhausting
 /// memory or writing a file the reader would refuse.
-pub const MAX_GENERATED_SEGMENTS: usize = {
+const MAX_GENERATED_SEGMENTS: usize = {
     let by_bytes = ((crate::scene::MAX_FILE_BYTES - HEADER_RESERVE_BYTES)
         / MAX_SEGMENT_LINE_BYTES as u64) as usize;
     if by_bytes < crate::scene::MAX_SEGMENTS {
@@ -273,7 +334,7 @@ const WHY_NO_SEGMENT: &str = "a cloud needs at least one segment (the scene read
 
 /// A cloud as a [`Bundled`] scene (no query segments), `n` in
 /// `1..=`[`MAX_GENERATED_SEGMENTS`].
-pub fn cloud_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+fn cloud_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
     check_count("n", n, 1, WHY_NO_SEGMENT, 0)?;
     Ok(Bundled {
         name: "cloud",
@@ -291,18 +352,18 @@ pub fn cloud_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
 
 /// The band of the benchmark clouds ([`band_cloud`]): `x` in `[BAND_X0, BAND_X1]`, `y`
 /// in `[BAND_Y0, BAND_Y1]`.
-pub const BAND_X0: f64 = -1.0;
+const BAND_X0: f64 = -1.0;
 /// Right edge of the band.
-pub const BAND_X1: f64 = 2.0;
+const BAND_X1: f64 = 2.0;
 /// Bottom edge of the band.
-pub const BAND_Y0: f64 = 0.6;
+const BAND_Y0: f64 = 0.6;
 /// Top edge of the band.
-pub const BAND_Y1: f64 = 1.4;
+const BAND_Y1: f64 = 1.4;
 
 /// S1 of [`band_bundled`]: a unit plate under the band, facing up.
-pub const BAND_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0));
+const BAND_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0));
 /// S2 of [`band_bundled`]: a plate of length 1.4 over the band, facing down.
-pub const BAND_S2: Segment = Segment::new(DVec2::new(1.2, 2.0), DVec2::new(-0.2, 2.0));
+const BAND_S2: Segment = Segment::new(DVec2::new(1.2, 2.0), DVec2::new(-0.2, 2.0));
 
 /// Mean length of the segments of [`band_cloud`] for `n` segments: `4.8 / n`.
 ///
@@ -313,13 +374,13 @@ pub const BAND_S2: Segment = Segment::new(DVec2::new(1.2, 2.0), DVec2::new(-0.2,
 /// for a vertical line, more for slanted ones), whatever `n`. Below `n = 96` the length
 /// is capped at 0.05, so that a few segments stay small: no segment then reaches more
 /// than 0.0375 out of the band, far from S1, S2 and the walls of [`enclosure_bundled`].
-pub fn band_segment_length(n: usize) -> f64 {
+fn band_segment_length(n: usize) -> f64 {
     (4.8 / n.max(1) as f64).min(0.05)
 }
 
 /// `n` opaque segments with centres uniform in the band `[-1, 2] × [0.6, 1.4]`,
-/// directions uniform, lengths uniform in `[0.5, 1.5] ·` [`band_segment_length`]`(n)`.
-/// Deterministic in `(n, seed)`; the occluders only (see [`band_bundled`]).
+/// directions uniform, lengths uniform in `[0.5, 1.5] ·` `band_segment_length``(n)`.
+/// Deterministic in `(n, seed)`; the occluders only (see `band_bundled`).
 pub fn band_cloud(n: usize, seed: u64) -> Vec<SceneSegment> {
     let mut rng = Rng::new(seed);
     let l0 = band_segment_length(n);
@@ -335,7 +396,7 @@ pub fn band_cloud(n: usize, seed: u64) -> Vec<SceneSegment> {
 
 /// The benchmark cloud: [`BAND_S1`] and [`BAND_S2`] as segments 0 and 1, then the `n`
 /// occluders of [`band_cloud`]`(n, seed)`, `n` in `1..=`[`MAX_GENERATED_SEGMENTS`]` - 2`.
-pub fn band_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+fn band_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
     check_count("n", n, 1, "a band cloud needs at least one occluder", 2)?;
     let mut segments = vec![SceneSegment::opaque(BAND_S1), SceneSegment::opaque(BAND_S2)];
     segments.extend(band_cloud(n, seed));
@@ -360,17 +421,17 @@ pub fn band_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
 
 /// The box of [`enclosure_bundled`]: `[ENCLOSURE_X0, ENCLOSURE_X1] × [ENCLOSURE_Y0,
 /// ENCLOSURE_Y1]`, around the band of [`band_cloud`].
-pub const ENCLOSURE_X0: f64 = -1.2;
+const ENCLOSURE_X0: f64 = -1.2;
 /// Right side of the box.
-pub const ENCLOSURE_X1: f64 = 2.2;
+const ENCLOSURE_X1: f64 = 2.2;
 /// Bottom side of the box.
-pub const ENCLOSURE_Y0: f64 = 0.0;
+const ENCLOSURE_Y0: f64 = 0.0;
 /// Top side of the box.
-pub const ENCLOSURE_Y1: f64 = 2.0;
+const ENCLOSURE_Y1: f64 = 2.0;
 
 /// The corners of the box counter-clockwise from the bottom left: side `i` runs from
 /// corner `i` to corner `i + 1`, so its front (left normal) points into the box.
-pub const ENCLOSURE_CORNERS: [DVec2; 4] = [
+const ENCLOSURE_CORNERS: [DVec2; 4] = [
     DVec2::new(ENCLOSURE_X0, ENCLOSURE_Y0),
     DVec2::new(ENCLOSURE_X1, ENCLOSURE_Y0),
     DVec2::new(ENCLOSURE_X1, ENCLOSURE_Y1),
@@ -381,20 +442,10 @@ pub const ENCLOSURE_CORNERS: [DVec2; 4] = [
 /// the walls is integer arithmetic: exact, the same everywhere.
 const SIDE_TENTHS: [usize; 4] = [34, 20, 34, 20];
 
-/// Most walls: all `K(K - 1)` ordered pairs must fit in one batch file
-/// ([`crate::query::MAX_BATCH`]).
-pub const MAX_WALLS: usize = {
-    let mut k = 4;
-    while (k + 1) * k <= crate::query::MAX_BATCH {
-        k += 1;
-    }
-    k
-};
-
 /// How many of `k >= 4` walls each side of the box gets (bottom, right, top, left): in
 /// proportion to the side lengths by largest remainders, at least one per side, ties to
 /// the earlier side.
-pub fn wall_counts(k: usize) -> [usize; 4] {
+fn wall_counts(k: usize) -> [usize; 4] {
     let total: usize = SIDE_TENTHS.iter().sum();
     let quota = SIDE_TENTHS.map(|l| k * l);
     let mut counts = quota.map(|q| (q / total).max(1));
@@ -425,7 +476,7 @@ fn along(a: DVec2, b: DVec2, j: usize, c: usize) -> DVec2 {
 }
 
 /// The `k >= 4` walls of the box, counter-clockwise from its bottom left corner (fronts
-/// inward), split over the sides by [`wall_counts`].
+/// inward), split over the sides by `wall_counts`.
 pub fn enclosure_walls(k: usize) -> Vec<Segment> {
     let counts = wall_counts(k);
     let mut out = Vec::with_capacity(k);
@@ -440,9 +491,9 @@ pub fn enclosure_walls(k: usize) -> Vec<Segment> {
 
 /// A closed box of `walls` wall pieces ([`enclosure_walls`], segments `0..walls`)
 /// around `n` occluders ([`band_cloud`]`(n, seed)`, segments `walls..`), with no S1
-/// and S2: the requests are the wall pairs ([`wall_pair_batch`]). `walls` in
-/// `4..=`[`MAX_WALLS`], `n >= 1`, and the total within [`MAX_GENERATED_SEGMENTS`].
-pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+/// and S2: the requests are the wall pairs (`penumbra scene enclosure --batch`). `walls`
+/// at least 4, `n >= 1`, and the total within [`MAX_GENERATED_SEGMENTS`].
+fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, GenerateError> {
     if walls < 4 {
         return Err(GenerateError::TooFew {
             param: "walls",
@@ -451,19 +502,13 @@ pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, G
             why: "the box needs at least one wall on each of its four sides",
         });
     }
-    // MAX_WALLS is far below MAX_GENERATED_SEGMENTS: the batch is the tighter cap.
-    if walls > MAX_WALLS {
-        return Err(GenerateError::TooMany {
-            param: "walls",
-            value: walls,
-            max: MAX_WALLS,
-            why: format!(
-                "the {} ordered wall pairs would not fit in one batch file (at most {} requests)",
-                walls as u128 * (walls as u128 - 1),
-                crate::query::MAX_BATCH
-            ),
-        });
-    }
+    check_count(
+        "walls",
+        walls,
+        4,
+        "the box needs at least one wall on each of its four sides",
+        1,
+    )?;
     check_count(
         "n",
         n,
@@ -518,48 +563,13 @@ pub fn enclosure_bundled(walls: usize, n: usize, seed: u64) -> Result<Bundled, G
     })
 }
 
-/// A batch file of every ordered pair of distinct walls, `S1 = walls[i]`, `S2 =
-/// walls[j]`, `i`-major, at ε = `eps`: one request a line in the syntax of
-/// [`crate::query::parse_batch`], after a `#` header quoting `command`.
-pub fn wall_pair_batch(
-    walls: &[Segment],
-    eps: f64,
-    command: &str,
-) -> Result<String, GenerateError> {
-    if !(eps.is_finite() && eps >= 0.0) {
-        return Err(GenerateError::BadEps { value: eps });
-    }
-    let k = walls.len();
-    let mut s = String::new();
-    s.push_str(&format!("# made by: {command}\n"));
-    s.push_str(&format!(
-        "# {} requests: S1 = wall i, S2 = wall j (scene segments), every i != j, i-major\n",
-        k * k.saturating_sub(1)
-    ));
-    s.push_str("# s1.x0 s1.y0 s1.x1 s1.y1 s2.x0 s2.y0 s2.x1 s2.y1 eps\n");
-    let eps = format!("{eps:?}");
-    for (i, a) in walls.iter().enumerate() {
-        for (j, b) in walls.iter().enumerate() {
-            if i != j {
-                s.push_str(&format!("{} {} {eps}\n", to_fields(a), to_fields(b)));
-            }
-        }
-    }
-    Ok(s)
-}
-
-/// `x0 y0 x1 y1` with shortest round-trip decimals, as the scene and batch formats read.
-fn to_fields(s: &Segment) -> String {
-    format!("{:?} {:?} {:?} {:?}", s.a.x, s.a.y, s.b.x, s.b.y)
-}
-
 /// Number of small occluders in the central cluster of [`validation_scene`].
-pub const VALIDATION_OCCLUDERS: usize = 1100;
+const VALIDATION_OCCLUDERS: usize = 1100;
 
 /// S1 of [`validation_scene`]: a unit light on x = 0 facing +x.
-pub const VALIDATION_S1: Segment = Segment::new(DVec2::new(0.0, 0.5), DVec2::new(0.0, -0.5));
+pub(crate) const VALIDATION_S1: Segment = Segment::new(DVec2::new(0.0, 0.5), DVec2::new(0.0, -0.5));
 /// S2 of [`validation_scene`]: a unit screen on x = 3 facing -x.
-pub const VALIDATION_S2: Segment = Segment::new(DVec2::new(3.0, -0.5), DVec2::new(3.0, 0.5));
+pub(crate) const VALIDATION_S2: Segment = Segment::new(DVec2::new(3.0, -0.5), DVec2::new(3.0, 0.5));
 
 /// The shape of the paper's experiment (its Fig. 5): a light S1 and a screen S2 facing
 /// each other 3 apart, and between them a central cluster of
@@ -577,7 +587,7 @@ pub const VALIDATION_S2: Segment = Segment::new(DVec2::new(3.0, -0.5), DVec2::ne
 /// of occluders.
 ///
 /// Segments 0 and 1 are S1 and S2; the occluders are segments 2 onwards.
-pub fn validation_scene() -> Vec<SceneSegment> {
+pub(crate) fn validation_scene() -> Vec<SceneSegment> {
     let mut rng = Rng::new(0x5EED_0005);
     let c = DVec2::new(1.5, 0.0);
     let clumps: Vec<(DVec2, f64)> = (0..9)
@@ -601,28 +611,14 @@ pub fn validation_scene() -> Vec<SceneSegment> {
     out
 }
 
-/// [`validation_scene`] with its query and the hierarchy figures of the default
-/// parameters.
-pub fn validation_bundled() -> Bundled {
+/// [`validation_scene`] with its query.
+fn validation_bundled() -> Bundled {
     let segments = validation_scene();
-    let params = HierarchyParams::default();
-    let h = Hierarchy::build(&segments, &params);
-    let central = h.count_nodes_within(|i| i >= 2);
     Bundled {
         name: "validation",
         notes: vec![
             "The shape of the paper's Fig. 5: light S1 and screen S2 facing each other, and".into(),
             format!("between them a central cluster of {VALIDATION_OCCLUDERS} small opaque segments (segments 2..)."),
-            format!(
-                "Hierarchy (leaf_size {}, max_depth {}): {} levels, {} nodes ({} internal, {} leaves);",
-                params.leaf_size,
-                params.max_depth,
-                h.levels(),
-                h.nodes.len(),
-                h.internal_count(),
-                h.leaf_count()
-            ),
-            format!("{central} of them hold only central-cluster segments (its sub-clusters)."),
         ],
         segments,
         s1: Some(VALIDATION_S1),
@@ -633,15 +629,15 @@ pub fn validation_bundled() -> Bundled {
 }
 
 /// S1 of [`room`]: the underside of a ceiling lamp, facing down.
-pub const ROOM_S1: Segment = Segment::new(DVec2::new(2.6, 2.55), DVec2::new(2.0, 2.55));
+const ROOM_S1: Segment = Segment::new(DVec2::new(2.6, 2.55), DVec2::new(2.0, 2.55));
 /// S2 of [`room`]: the stretch of floor around the table, facing up.
-pub const ROOM_S2: Segment = Segment::new(DVec2::new(0.8, 0.0), DVec2::new(3.8, 0.0));
+const ROOM_S2: Segment = Segment::new(DVec2::new(0.8, 0.0), DVec2::new(3.8, 0.0));
 
 /// A 6 × 3 room seen in section: floor, ceiling, walls with a window (a glass pane of
 /// transmittance 0.9 and a pleated curtain of transmittance 0.5), a table, a bookcase
 /// with books, a sofa, and a ceiling lamp with its shade and cord. S1 is the lamp, S2
 /// the floor under and around the table, which shadows part of it.
-pub fn room() -> Vec<SceneSegment> {
+fn room() -> Vec<SceneSegment> {
     let mut out = vec![SceneSegment::opaque(ROOM_S1), SceneSegment::opaque(ROOM_S2)];
     // Floor around S2, ceiling, left wall.
     out.push(seg(0.0, 0.0, 0.8, 0.0));
@@ -705,13 +701,13 @@ pub fn room() -> Vec<SceneSegment> {
 }
 
 /// Emission of the room's lamp ([`ROOM_S1`]), flux per unit length.
-pub const ROOM_LAMP_EMISSION: f64 = 100.0;
+const ROOM_LAMP_EMISSION: f64 = 100.0;
 
 /// The surfaces of [`room`]: the lamp emits, the floor (three pieces, S2 first), the
 /// ceiling and the walls (the right one in two pieces around the window) reflect. The
 /// window pane, the curtain and the furniture are occluders only, so the room is not a
 /// closed enclosure: light leaves through the glass.
-pub fn room_surfaces() -> Vec<Surface> {
+fn room_surfaces() -> Vec<Surface> {
     let s = |segment: usize, name: &str, emission: f64, reflectance: f64, combine| Surface {
         segment,
         name: name.into(),
@@ -733,7 +729,7 @@ pub fn room_surfaces() -> Vec<Surface> {
 
 /// The bundled scene `room`: [`room`] with its query [`ROOM_S1`] → [`ROOM_S2`] and
 /// the surfaces of [`room_surfaces`].
-pub fn room_bundled() -> Bundled {
+fn room_bundled() -> Bundled {
     Bundled {
         name: "room",
         segments: room(),
@@ -756,18 +752,18 @@ pub fn room_bundled() -> Bundled {
 }
 
 /// S1 of [`blinds`]: a patch of sky outside, up to the left, facing down-right.
-pub const BLINDS_S1: Segment = Segment::new(DVec2::new(-1.0, 6.0), DVec2::new(-4.0, 3.0));
+const BLINDS_S1: Segment = Segment::new(DVec2::new(-1.0, 6.0), DVec2::new(-4.0, 3.0));
 /// S2 of [`blinds`]: the floor inside, facing up.
-pub const BLINDS_S2: Segment = Segment::new(DVec2::new(0.2, 0.0), DVec2::new(4.0, 0.0));
+const BLINDS_S2: Segment = Segment::new(DVec2::new(0.2, 0.0), DVec2::new(4.0, 0.0));
 
 /// Number of slats of [`blinds`].
-pub const BLINDS_SLATS: usize = 28;
+const BLINDS_SLATS: usize = 28;
 
 /// Venetian blinds: the sky (S1) shines through a window in the wall x = 0 (opening
 /// y = 1 to 2.4, glass pane of transmittance 0.9) onto the floor of the room (S2).
 /// Just inside the glass hang [`BLINDS_SLATS`] slats, 5 cm apart and 6 cm wide, tilted
 /// 30° down into the room under a head rail: the floor gets light in stripes.
-pub fn blinds() -> Vec<SceneSegment> {
+fn blinds() -> Vec<SceneSegment> {
     let mut out = vec![
         SceneSegment::opaque(BLINDS_S1),
         SceneSegment::opaque(BLINDS_S2),
@@ -795,7 +791,7 @@ pub fn blinds() -> Vec<SceneSegment> {
 
 /// The bundled scene `blinds`: [`blinds`] with its query [`BLINDS_S1`] →
 /// [`BLINDS_S2`], occluders only.
-pub fn blinds_bundled() -> Bundled {
+fn blinds_bundled() -> Bundled {
     Bundled {
         name: "blinds",
         segments: blinds(),
@@ -811,11 +807,11 @@ pub fn blinds_bundled() -> Bundled {
 }
 
 /// S1 of [`strip_bundled`]: a plate of length 1000 on the x axis, facing up.
-pub const STRIP_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1000.0, 0.0));
+const STRIP_S1: Segment = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1000.0, 0.0));
 /// S2 of [`strip_bundled`]: the parallel plate 1 above, facing down.
-pub const STRIP_S2: Segment = Segment::new(DVec2::new(1000.0, 1.0), DVec2::new(0.0, 1.0));
+const STRIP_S2: Segment = Segment::new(DVec2::new(1000.0, 1.0), DVec2::new(0.0, 1.0));
 /// Length of every occluder of [`strip_bundled`].
-pub const STRIP_OCCLUDER_LENGTH: f64 = 0.01;
+const STRIP_OCCLUDER_LENGTH: f64 = 0.01;
 
 /// The long strip: [`STRIP_S1`] and [`STRIP_S2`] (segments 0 and 1), 1000 long and 1
 /// apart, and between them `n` opaque occluders of length [`STRIP_OCCLUDER_LENGTH`],
@@ -823,7 +819,7 @@ pub const STRIP_OCCLUDER_LENGTH: f64 = 0.01;
 /// S2 at angle φ from the normal crosses about `n · 2ℓ/π · 0.8 / (1000 · 0.8 cos φ)`
 /// of them: optical depth `≈ 0.05 / cos φ` at the default `n = 8000`, so almost every
 /// swap of two ends happens on a line that crosses hundreds of occluders.
-pub fn strip_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
+fn strip_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
     check_count("n", n, 1, "a strip needs at least one occluder", 2)?;
     let mut rng = Rng::new(seed);
     let mut segments = vec![
@@ -853,16 +849,16 @@ pub fn strip_bundled(n: usize, seed: u64) -> Result<Bundled, GenerateError> {
 }
 
 /// S1 of [`louvres_bundled`]: the band's unit plate, facing up.
-pub const LOUVRES_S1: Segment = BAND_S1;
+const LOUVRES_S1: Segment = BAND_S1;
 /// S2 of [`louvres_bundled`]: the band's upper plate, facing down.
-pub const LOUVRES_S2: Segment = BAND_S2;
+const LOUVRES_S2: Segment = BAND_S2;
 
 /// A regular grating between the band's plates: [`LOUVRES_S1`] and [`LOUVRES_S2`]
 /// (segments 0 and 1), then `n` equal opaque slats tilted 45°, centres evenly spaced
 /// on `y = 1` over `x ∈ [-1, 2]` (spacing `d = 3/n`), each of length `0.9 · d · √2`: a
 /// vertical line finds a 10% gap between two slats, a line at 45° runs between them
 /// freely. The integrand is periodic in ρ, the hard case for a sampled estimate.
-pub fn louvres_bundled(n: usize) -> Result<Bundled, GenerateError> {
+fn louvres_bundled(n: usize) -> Result<Bundled, GenerateError> {
     check_count("n", n, 1, "a grating needs at least one slat", 2)?;
     let mut segments = vec![
         SceneSegment::opaque(LOUVRES_S1),
@@ -900,7 +896,7 @@ pub fn louvres_bundled(n: usize) -> Result<Bundled, GenerateError> {
 /// answer is not cheap; lines along the lattice's rational directions run down empty
 /// channels, so the residual of a cut is periodic in θ: the regular structure that the
 /// sampled estimate must survive.
-pub fn lattice_bundled(rows: usize, cols: usize) -> Result<Bundled, GenerateError> {
+fn lattice_bundled(rows: usize, cols: usize) -> Result<Bundled, GenerateError> {
     check_count("rows", rows, 1, "a lattice needs at least one row", 2)?;
     check_count("cols", cols, 1, "a lattice needs at least one column", 2)?;
     check_count(
