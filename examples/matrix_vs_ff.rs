@@ -38,6 +38,7 @@ fn main() {
     let k = m.k();
     let seg = |i: usize| scene.segments[scene.surfaces[i].segment].seg;
     let (mut worst, mut n) = (0.0f64, 0usize);
+    let mut worst_pair = (0, 0, 0.0, 0.0);
     let t = Instant::now();
     let mut idx = 0usize;
     for i in 0..k {
@@ -50,7 +51,10 @@ fn main() {
                 continue;
             }
             let f = penumbra::visibility::form_factor(&seg(i), &seg(j), &all).unwrap();
-            worst = worst.max((f - m.get(i, j)).abs());
+            if (f - m.get(i, j)).abs() > worst {
+                worst = (f - m.get(i, j)).abs();
+                worst_pair = (i, j, m.get(i, j), f);
+            }
             n += 1;
         }
     }
@@ -58,11 +62,16 @@ fn main() {
     let pairs = k * (k - 1);
     println!(
         "K {k}: matrix {matrix_s:.3} s ({} swaps, {} threads); ff on {n} of {pairs} pairs: \
-         {:.3} ms each, {:.1} s for all (x{:.0} the matrix); largest |F - ff| {worst:.2e}",
+         {:.3} ms each, {:.1} s for all (x{:.0} the matrix); largest |F - ff| {worst:.2e} \
+         ({} -> {}: matrix {:e}, ff {:e})",
         m.directions,
         rayon::current_num_threads(),
         per_pair * 1e3,
         per_pair * pairs as f64,
-        per_pair * pairs as f64 / matrix_s
+        per_pair * pairs as f64 / matrix_s,
+        m.names[worst_pair.0],
+        m.names[worst_pair.1],
+        worst_pair.2,
+        worst_pair.3
     );
 }

@@ -17,6 +17,12 @@ pub mod tolerance {
     /// A density `-ln t` below which a piece lets through all the light it meets: with
     /// `t = e^-1e-12` the difference from 1 is below f64's resolution near 1.
     pub const MIN_DENSITY: f64 = 1e-12;
+    /// Two segments *lie on one another* (formats/scene.md, S-COINCIDE) when every end of
+    /// each is within this multiple of the longer one's length from the other's line, and
+    /// they share a stretch longer than that ([`super::Segment::lies_on`]). One rule for
+    /// every path (`ff`, `query`, the matrices), relative to the pair alone: a scene's size
+    /// (a sky box around a small array) does not merge its small parts.
+    pub const COINCIDE_SLACK: f64 = 1e-12;
 }
 
 /// Direction of the normal of the lines of angle `theta`.
@@ -117,6 +123,41 @@ impl Segment {
             // underflow before the division restored its scale.
             cross(d / length(d), p - self.a)
         }
+    }
+
+    /// The distance below which `self` and `other` count as lying on one line:
+    /// [`tolerance::COINCIDE_SLACK`] times the longer one's length.
+    pub fn coincide_tolerance(&self, other: &Segment) -> f64 {
+        tolerance::COINCIDE_SLACK * self.length().max(other.length())
+    }
+
+    /// Whether every end of each segment lies within [`Self::coincide_tolerance`] of the
+    /// other's supporting line (formats/scene.md, S-COINCIDE), whether or not they overlap.
+    pub fn on_one_line(&self, other: &Segment) -> bool {
+        let tol = self.coincide_tolerance(other);
+        self.side(other.a).abs() <= tol
+            && self.side(other.b).abs() <= tol
+            && other.side(self.a).abs() <= tol
+            && other.side(self.b).abs() <= tol
+    }
+
+    /// Whether `self` and `other` lie on one another (formats/scene.md, S-COINCIDE): on
+    /// one line ([`Self::on_one_line`]) and sharing a stretch longer than the tolerance.
+    /// Symmetric, and blind to the segments' directions (a plate's two faces lie on one
+    /// another).
+    pub fn lies_on(&self, other: &Segment) -> bool {
+        if !self.on_one_line(other) {
+            return false;
+        }
+        let (long, short) = if self.length() >= other.length() {
+            (self, other)
+        } else {
+            (other, self)
+        };
+        let d = (long.b - long.a) / length(long.b - long.a);
+        let (p, q) = ((short.a - long.a).dot(d), (short.b - long.a).dot(d));
+        let overlap = p.max(q).min(long.length()) - p.min(q).max(0.0);
+        overlap > self.coincide_tolerance(other)
     }
 
     /// The same segment with its ends swapped (its front flips).
@@ -403,6 +444,37 @@ mod tests {
         assert!(b.intersects_segment(&Segment::from_coords(-1.0, 0.5, 1.0, 0.5)));
         assert!(b.intersects_segment(&s));
         assert!(!b.intersects_segment(&Segment::from_coords(0.1, 0.0, 0.1, 1.0)));
+    }
+
+    /// The rule of formats/scene.md S-COINCIDE: within 1e-12 of the longer length, with
+    /// a shared stretch; translation and power-of-two scaling do not change it.
+    #[test]
+    fn lying_on_one_another_is_relative_to_the_pair() {
+        let s = Segment::from_coords(0.2, 0.5, 0.8, 0.5);
+        for (gap, on) in [
+            (1e-15, true),
+            (5e-13, true),
+            (5.9e-13, true),
+            (7e-13, false),
+        ] {
+            let t = Segment::from_coords(0.8, 0.5 + gap, 0.2, 0.5 + gap);
+            assert_eq!(s.lies_on(&t), on, "gap {gap}");
+            assert_eq!(t.lies_on(&s), on, "gap {gap}");
+            let far = |x: &Segment| {
+                let o = DVec2::new(1.0, -2.0);
+                Segment::new(x.a * 0.25 + o, x.b * 0.25 + o)
+            };
+            assert_eq!(far(&s).lies_on(&far(&t)), on, "gap {gap}, moved");
+        }
+        // Collinear, touching at an end: on one line, not on one another.
+        let next = Segment::from_coords(0.8, 0.5, 1.0, 0.5);
+        assert!(s.on_one_line(&next) && !s.lies_on(&next));
+        // A sky box does not matter: the rule looks at the pair alone.
+        let tiny = Segment::from_coords(0.0, 0.0, 1e-9, 0.0);
+        let twin = Segment::from_coords(1e-9, 1e-22, 0.0, 1e-22);
+        assert!(tiny.lies_on(&twin));
+        let apart = Segment::from_coords(1e-9, 1e-20, 0.0, 1e-20);
+        assert!(!tiny.lies_on(&apart));
     }
 
     #[test]

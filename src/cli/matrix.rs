@@ -62,9 +62,38 @@ pub struct Args {
     /// entries that are not 0; scipy.io.mmread, Julia, MATLAB read it).
     #[arg(long, value_name = "OUT.mtx")]
     pub mtx: Option<PathBuf>,
+    /// Sweep only the directions θ0 + t, t in [LO, HI) (radians, 0 <= LO < HI <= pi), and
+    /// write their raw sums to --partial: ranges that partition [0, pi), computed apart
+    /// (other processes, other machines), give the exact matrix with --from-partials.
+    #[arg(long, value_name = "LO,HI", value_parser = parse_range, requires = "partial", conflicts_with_all = ["sampled", "from_partials"])]
+    pub theta_range: Option<(f64, f64)>,
+    /// The file the partial matrix of --theta-range is written to (formats/partial.md).
+    #[arg(long, value_name = "OUT.part", requires = "theta_range", conflicts_with_all = ["output", "npy", "mtx", "enforce"])]
+    pub partial: Option<PathBuf>,
+    /// Add the partial matrices of --theta-range ranges that partition [0, pi) into the
+    /// exact matrix of SCENE (the scene they were computed on), printed and written as
+    /// without them.
+    #[arg(long, value_name = "FILE.part", num_args = 1.., conflicts_with_all = ["exact", "sampled"])]
+    pub from_partials: Vec<PathBuf>,
+}
+
+/// `LO,HI`: two numbers.
+fn parse_range(s: &str) -> Result<(f64, f64), String> {
+    let (lo, hi) = s.split_once(',').ok_or_else(|| {
+        format!("'{s}': give the range as LO,HI (radians), e.g. 0,1.5707963267948966")
+    })?;
+    let num = |x: &str| {
+        x.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("'{x}' in '{s}' is not a number"))
+    };
+    Ok((num(lo)?, num(hi)?))
 }
 
 pub fn run(args: Args) -> super::Result<()> {
+    if let (Some(range), Some(out)) = (args.theta_range, &args.partial) {
+        return run_partial(&args, range, out);
+    }
     let outputs: Vec<&Path> = args
         .output
         .iter()
@@ -73,6 +102,11 @@ pub fn run(args: Args) -> super::Result<()> {
         .map(|p| p.as_path())
         .collect();
     // Every output checked and opened before the (possibly long) computation.
+    let kinds: Vec<(&Path, &str)> = (args.output.iter().map(|p| (p.as_path(), "csv")))
+        .chain(args.npy.iter().map(|p| (p.as_path(), "npy")))
+        .chain(args.mtx.iter().map(|p| (p.as_path(), "mtx")))
+        .collect();
+    check_output_paths(&kinds)?;
     let mut pending = open_outputs(&outputs, &[&args.scene])?.into_iter();
     let scene = penumbra::scene::load_any(&args.scene)?;
     let opts = MatrixOptions {
@@ -83,8 +117,26 @@ pub fn run(args: Args) -> super::Result<()> {
             EnforceArg::Closure => Enforce::Closure,
         }),
     };
-    let m = with_bar(|progress| matrix::compute_scene_with_progress(&scene, &opts, progress))
-        .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
+    if opts.method == Method::Exact {
+        warn_if_long(&args.scene, &scene);
+    }
+    let m = if args.from_partials.is_empty() {
+        with_bar(|progress| matrix::compute_scene_with_progress(&scene, &opts, progress))
+            .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?
+    } else {
+        let partials = args
+            .from_partials
+            .iter()
+            .map(|p| read_partial(p))
+            .collect::<super::Result<Vec<_>>>()?;
+        matrix::finish(&scene, &partials, &opts).map_err(|e| {
+            super::Error::Request(format!(
+                "{} with {} partials: {e}",
+                args.scene.display(),
+                partials.len()
+            ))
+        })?
+    };
     warn_if_not_closed(&args.scene, &scene, &m);
     let csv = Csv.render(&m);
     let npy = args.npy.as_ref().map(|_| Npy.render(&m));
@@ -132,6 +184,104 @@ pub fn run(args: Args) -> super::Result<()> {
         eprintln!("{summary}");
     }
     Ok(())
+}
+
+/// `--theta-range` with `--partial`: one range's raw sums, written atomically.
+fn run_partial(args: &Args, (lo, hi): (f64, f64), out: &Path) -> super::Result<()> {
+    check_output_paths(&[(out, "part")])?;
+    let mut pending = open_outputs(&[out], &[&args.scene])?.into_iter();
+    let scene = penumbra::scene::load_any(&args.scene)?;
+    warn_if_long(&args.scene, &scene);
+    let p = with_bar(|progress| matrix::compute_partial_with_progress(&scene, lo, hi, progress))
+        .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
+    let bytes = p.to_bytes();
+    commit_all(
+        pending
+            .next()
+            .map(|w| (w, bytes.as_slice()))
+            .into_iter()
+            .collect(),
+    )?;
+    outln!(
+        "partial matrix of {} surfaces over t in [{lo}, {hi}): {} swaps (exact), {:.1} ms; \
+         written to {}",
+        p.k(),
+        p.swaps(),
+        p.time_s() * 1e3,
+        out.display()
+    );
+    Ok(())
+}
+
+/// A partial matrix file, read whole after checking its size against the largest valid
+/// one (formats/partial.md, P-SIZE).
+fn read_partial(path: &Path) -> super::Result<matrix::PartialMatrix> {
+    let fail = |what: String| super::Error::Request(format!("{}: {what}", path.display()));
+    let meta = std::fs::metadata(path).map_err(|e| fail(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(fail("not a regular file".into()));
+    }
+    let k = matrix::MAX_SURFACES as u64;
+    let largest = 88 + 8 * (k * (k - 1) / 2) + 32;
+    if meta.len() > largest {
+        return Err(fail(format!(
+            "{} bytes, more than any partial matrix ({largest} bytes at {k} surfaces)",
+            meta.len()
+        )));
+    }
+    let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+    matrix::PartialMatrix::from_bytes(&bytes).map_err(|e| fail(e.to_string()))
+}
+
+/// Refuse, with what is wrong and where, an output path that names a folder (it ends
+/// in `/`) or lies under a file (`afile/F.mtx`): the system's own word for both is "Not
+/// a directory", about a path it does not name.
+fn check_output_paths(outputs: &[(&Path, &str)]) -> super::Result<()> {
+    for &(out, ext) in outputs {
+        let text = out.as_os_str().to_string_lossy();
+        if text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR) {
+            return Err(super::Error::Request(format!(
+                "{}: the path ends in '/', so it names a folder, not a file: give a file's \
+                 path, such as {text}F.{ext}",
+                out.display(),
+            )));
+        }
+        for dir in out.ancestors().skip(1) {
+            if dir.as_os_str().is_empty() {
+                break;
+            }
+            if let Ok(meta) = std::fs::metadata(dir) {
+                if !meta.is_dir() {
+                    return Err(super::Error::Request(format!(
+                        "{}: {} is a file, not a folder, so nothing can be written under \
+                         it: give a path in a folder",
+                        out.display(),
+                        dir.display()
+                    )));
+                }
+                break;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Predicted seconds of one core past which an exact sweep is announced before it runs.
+const WARN_EXACT_CPU_S: f64 = 30.0;
+
+/// A `warning:` line before an exact sweep predicted to run long (its cost from the
+/// scene's geometry, `matrix::exact_cost`); a sweep beyond the library's limit is
+/// refused by the computation itself.
+fn warn_if_long(path: &Path, scene: &penumbra::Scene) {
+    if let Ok(cost) = matrix::exact_cost(scene) {
+        if cost.cpu_s > WARN_EXACT_CPU_S && cost.cpu_s <= matrix::MAX_EXACT_CPU_S {
+            eprintln!(
+                "warning: {}: the exact sweep follows {cost}, shared by {} threads",
+                path.display(),
+                rayon::current_num_threads()
+            );
+        }
+    }
 }
 
 /// The method of `--exact` / `--sampled` (neither: the cheaper).

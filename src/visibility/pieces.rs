@@ -12,12 +12,6 @@ use crate::geometry::{u, DVec2, Segment};
 use crate::scene::SceneSegment;
 use std::f64::consts::PI;
 
-/// An occluder lying on the line of S1 or S2 up to this multiple of the coordinates'
-/// scale meets each line of the beam once, at its hit point, never strictly between:
-/// it is dropped. Tighter than [`crate::geometry::tolerance::REL_SLACK`], because
-/// dropping an occluder that does block would be wrong, not just conservative.
-const ON_LINE_SLACK: f64 = 1e-13;
-
 /// An occluder ready for the kinetic sweep, in local coordinates.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Blocker {
@@ -42,20 +36,15 @@ impl Blocker {
         if s.t >= 1.0 || prep.is_query_segment(&s.seg) || !prep.hull_touches(&s.seg) {
             return None;
         }
+        // An occluder on the line of S1 or S2 meets each line of the beam once, at its
+        // hit point, never strictly between; "on the line" is the rule every path shares
+        // (formats/scene.md, S-COINCIDE), so that `ff` and the matrix agree on it.
+        if s.seg.on_one_line(&prep.world_s1) || s.seg.on_one_line(&prep.world_s2) {
+            return None;
+        }
         let p = s.seg.a - prep.origin;
         let q = s.seg.b - prep.origin;
         let seg = Segment::new(p, q);
-        let on_line = |l: &Segment| {
-            let scale = l
-                .length()
-                .max(seg.length())
-                .max(p.abs().max_element())
-                .max(q.abs().max_element());
-            l.side(p).abs() <= ON_LINE_SLACK * scale && l.side(q).abs() <= ON_LINE_SLACK * scale
-        };
-        if on_line(&prep.s1) || on_line(&prep.s2) {
-            return None;
-        }
         let density = if s.t <= 0.0 { f64::INFINITY } else { -s.t.ln() };
         Some(Blocker {
             p,

@@ -26,8 +26,12 @@ pub(crate) struct Prepared {
 }
 
 impl Prepared {
-    /// `None` when nothing of S1 faces anything of S2: the form factor is 0.
+    /// `None` when nothing of S1 faces anything of S2, or when the two lie on one
+    /// another (a plate's two faces, formats/scene.md S-COINCIDE): the form factor is 0.
     pub(crate) fn new(s1: &Segment, s2: &Segment) -> Option<Prepared> {
+        if s1.lies_on(s2) {
+            return None;
+        }
         let c1 = s1.clip_front(s2)?;
         let c2 = s2.clip_front(s1)?;
         let origin = c1.midpoint();

@@ -332,7 +332,7 @@ fn bad_inputs_are_refused() {
     w[1].1 = Segment::from_coords(1.0, 0.0, 1.0, 0.0);
     let e = matrix::compute(&w, &[], &opts(1e-3)).unwrap_err();
     assert!(
-        e.to_string().contains("surface 1 (wall1): zero length"),
+        e.to_string().contains("surface 2 (wall1): zero length"),
         "{e}"
     );
     w[1].1 = Segment::from_coords(1.0, 0.0, f64::NAN, 0.0);

@@ -12,4 +12,5 @@ mod cli_query;
 mod cli_scene_errors;
 mod cli_vs2;
 mod hierarchical_cli;
+mod matrix_partial;
 mod scenes_pipeline;

@@ -10,7 +10,8 @@
 //! then treats a carrier's members as one stack (`sweeper::emit`).
 
 use super::pieces::candidate_pairs;
-use crate::geometry::{cross, DVec2, Segment};
+use crate::geometry::tolerance::COINCIDE_SLACK;
+use crate::geometry::{DVec2, Segment};
 
 /// A stretch of a line and the input segments that cover it.
 #[derive(Clone, Debug)]
@@ -24,15 +25,16 @@ pub(super) struct Carrier {
 
 /// The carriers of `raw`: one per segment that overlaps no other, with the segment's
 /// own ends (so that such scenes are swept exactly as before), and the elementary
-/// stretches of every group of collinear overlapping segments, in the order of each
-/// group's first member. Ends of a group closer than `tol` along the line are merged
-/// (to the first), and "collinear" means every end within `tol` of the other's line.
-pub(super) fn carriers(raw: &[(Segment, u32, f64)], tol: f64, scale: f64) -> Vec<Carrier> {
+/// stretches of every group of segments lying on one another ([`Segment::lies_on`], the
+/// rule every path shares), in the order of each group's first member. Ends of a group
+/// closer along the line than the tolerance of its longest member are merged (to the
+/// first).
+pub(super) fn carriers(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<Carrier> {
     let n = raw.len();
     let mut root: Vec<u32> = (0..n as u32).collect();
     let mut any = false;
     for (i, j) in candidate_pairs(raw, scale) {
-        if overlap_on_one_line(&raw[i as usize].0, &raw[j as usize].0, tol) {
+        if raw[i as usize].0.lies_on(&raw[j as usize].0) {
             union(&mut root, i, j);
             any = true;
         }
@@ -58,24 +60,14 @@ pub(super) fn carriers(raw: &[(Segment, u32, f64)], tol: f64, scale: f64) -> Vec
         if groups[r].len() == 1 {
             out.push(plain(i));
         } else {
-            stretches(raw, &groups[r], tol, &mut out);
+            let longest = groups[r]
+                .iter()
+                .map(|&m| raw[m as usize].0.length())
+                .fold(0.0, f64::max);
+            stretches(raw, &groups[r], COINCIDE_SLACK * longest, &mut out);
         }
     }
     out
-}
-
-/// Do `s` and `t` lie on one line (every end within `tol` of the other's line) and
-/// share a stretch longer than `tol`?
-fn overlap_on_one_line(s: &Segment, t: &Segment, tol: f64) -> bool {
-    let near = |l: &Segment, p: DVec2| cross(l.b - l.a, p - l.a).abs() <= tol * l.length();
-    if !(near(s, t.a) && near(s, t.b) && near(t, s.a) && near(t, s.b)) {
-        return false;
-    }
-    let d = (s.b - s.a).normalize();
-    let (p, q) = ((t.a - s.a).dot(d), (t.b - s.a).dot(d));
-    let lo = p.min(q).max(0.0);
-    let hi = p.max(q).min(s.length());
-    hi - lo > tol
 }
 
 /// Cut the members of one group at every end of every member (ends within `tol` along

@@ -1,6 +1,8 @@
 //! Why a matrix cannot be computed.
 
-/// Why a matrix cannot be computed; each message says how to fix the input.
+/// Why a matrix cannot be computed; each message says how to fix the input. Messages
+/// number surfaces and occluders from 1, in the order given (the scene format's default
+/// names `surfaceN` count the same way); the fields hold 0-based indices.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum MatrixError {
     /// The scene has no surface. Mark segments as surfaces in the scene file (`name=`,
@@ -9,7 +11,7 @@ pub enum MatrixError {
     NoSurfaces,
 
     /// A surface or occluder has a non-finite coordinate or zero length. Fix the segment.
-    #[error("{what} {index} ({name}): {problem}")]
+    #[error("{what} {} ({name}): {problem}", .index + 1)]
     BadSegment {
         /// `surface` or `occluder`.
         what: &'static str,
@@ -22,7 +24,7 @@ pub enum MatrixError {
     },
 
     /// A transmittance outside [0, 1] (or NaN). Use 0 for opaque, 1 for transparent.
-    #[error("occluder {index}: transmittance {t} is outside [0, 1]")]
+    #[error("occluder {}: transmittance {t} is outside [0, 1]", .index + 1)]
     BadTransmittance {
         /// 0-based index in the list of occluders.
         index: usize,
@@ -49,20 +51,16 @@ pub enum MatrixError {
         directions: usize,
     },
 
-    /// The exact sweep would follow too many swaps. Use the sampled path with a small
-    /// `max_error` instead.
+    /// The exact sweep would follow too many swaps, or is predicted to run for more
+    /// than [`MAX_EXACT_CPU_S`](super::MAX_EXACT_CPU_S) of one core (crossing clutter:
+    /// every crossing is an end, and every pair of ends swaps once). Use the sampled path
+    /// with a `max_error` instead.
     #[error(
-        "exact mode needs about {swaps} swaps ({endpoints} end points), more than the limit \
-         of {limit}; use --max-error instead"
+        "exact mode would follow {0}, beyond the limit of {limit}: use --max-error instead \
+         (the sampled path)",
+        limit = super::limits::duration(super::MAX_EXACT_CPU_S)
     )]
-    ExactTooLarge {
-        /// Swaps the exact sweep would follow (`E (E − 1) / 2` for `E` end points).
-        swaps: u64,
-        /// Distinct segment end points after splitting crossing segments.
-        endpoints: usize,
-        /// The cap on swaps ([`MAX_EXACT_SWAPS`](super::MAX_EXACT_SWAPS)).
-        limit: u64,
-    },
+    ExactTooLarge(super::ExactCost),
 
     /// Closure was requested on a scene that is not a closed enclosure, or that has
     /// absorbing occluders inside (rows then do not sum to 1). Use reciprocity instead.
@@ -113,4 +111,76 @@ pub enum MatrixError {
     /// Closure cannot scale a row that is 0: the surface sees nothing.
     #[error("closure: surface {0} sees no other surface (its row is 0); check its front side")]
     ClosureZeroRow(String),
+
+    /// A range of directions for a partial matrix outside [0, π) or empty. Give
+    /// `0 ≤ lo < hi ≤ π`.
+    #[error(
+        "theta range [{lo}, {hi}): give 0 <= lo < hi <= pi (3.141592653589793), the \
+         half-turn the exact sweep covers"
+    )]
+    BadThetaRange {
+        /// The range's start.
+        lo: f64,
+        /// The range's end.
+        hi: f64,
+    },
+
+    /// A partial matrix of another scene (its fingerprint or its surfaces differ).
+    #[error(
+        "a partial matrix was computed on another scene (its fingerprint differs): add \
+         partials only onto the scene they were computed on"
+    )]
+    PartialOfAnotherScene,
+
+    /// Partials to merge that do not follow each other.
+    #[error("partials do not follow each other: one ends at {end}, the next starts at {start}")]
+    PartialsNotAdjacent {
+        /// Where the first ends.
+        end: f64,
+        /// Where the second starts.
+        start: f64,
+    },
+
+    /// The partials' ranges do not cover [0, π) exactly once.
+    #[error(
+        "the partials' ranges do not cover [0, pi) exactly once: covered up to {at}, the \
+         next starts at {next} (a gap, or an overlap if it is lower)"
+    )]
+    PartialsDoNotPartition {
+        /// How far the sorted ranges cover [0, π) without a gap.
+        at: f64,
+        /// The start of the next range (π when the last one ends short of it).
+        next: f64,
+    },
+
+    /// A partial matrix file that breaks formats/partial.md.
+    #[error("byte {offset}: {problem}")]
+    BadPartial {
+        /// Byte offset of what is wrong.
+        offset: usize,
+        /// What is wrong with it.
+        problem: String,
+    },
+
+    /// A surface too short for the sampled path: the rounding of its coordinates alone
+    /// makes an error in its F above `max_error`. The exact sweep (`--exact`, or the
+    /// default method, which takes it there) keeps the digits of such a surface.
+    #[error(
+        "surface {} ({name}) is {length:e} long: the sampled path's rounding at the \
+         scene's coordinates alone is about {rounding:e} of its view factors, more than \
+         max_error {max_error:e} allows; use --exact (the default method takes it here)",
+        .index + 1
+    )]
+    TooShortToSample {
+        /// 0-based index among the surfaces.
+        index: usize,
+        /// The surface's name.
+        name: String,
+        /// Its length.
+        length: f64,
+        /// The rounding of its F on the sampled path.
+        rounding: f64,
+        /// The `max_error` asked for.
+        max_error: f64,
+    },
 }

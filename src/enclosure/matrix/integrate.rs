@@ -8,6 +8,7 @@ use super::{MatrixError, Progress, MAX_DIRECTIONS, START_DIRECTIONS};
 use crate::geometry::{u, DVec2};
 use rayon::prelude::*;
 use std::f64::consts::PI;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Number of chunks of directions: fixed so that the sums do not depend on threads.
 const CHUNKS: usize = 64;
@@ -92,6 +93,8 @@ pub(super) const FIRST_DIRECTION: f64 = 0.000_318_309_886_183_790_7;
 
 /// Sum `chunk(c)` over c in 0..chunks in chunk order, `threads` chunks at a time;
 /// each chunk returns several arrays of `len` sums, added array by array.
+/// `progress(done, chunks)` hears each chunk as it finishes, from the worker that ran
+/// it (the sums are still added in chunk order).
 pub(super) fn sum_chunks(
     chunks: usize,
     len: usize,
@@ -99,17 +102,26 @@ pub(super) fn sum_chunks(
     chunk: impl Fn(usize) -> Vec<Vec<f64>> + Sync,
 ) -> Vec<Vec<f64>> {
     let mut total: Vec<Vec<f64>> = Vec::new();
-    let mut done = 0;
+    let done = AtomicU64::new(0);
     progress(0, chunks as u64);
     // As many chunks at a time as their arrays fit in WAVE_BYTES (at least one per
     // thread): chunks differ in work (axis-aligned scenes swap in bursts at 0 and
     // π/2), and a wave of one chunk per thread waits for its slowest.
     let per_chunk = (len * ARRAYS_PER_CHUNK * std::mem::size_of::<f64>()).max(1);
-    let wave = (WAVE_BYTES / per_chunk).clamp(rayon::current_num_threads().max(1), chunks.max(1));
+    let wave = (WAVE_BYTES / per_chunk)
+        .max(rayon::current_num_threads())
+        .clamp(1, chunks.max(1));
     let mut c0 = 0;
     while c0 < chunks {
         let c1 = (c0 + wave).min(chunks);
-        let parts: Vec<Vec<Vec<f64>>> = (c0..c1).into_par_iter().map(&chunk).collect();
+        let parts: Vec<Vec<Vec<f64>>> = (c0..c1)
+            .into_par_iter()
+            .map(|c| {
+                let part = chunk(c);
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, chunks as u64);
+                part
+            })
+            .collect();
         for part in parts {
             if total.is_empty() {
                 total = vec![vec![0.0; len]; part.len()];
@@ -119,8 +131,6 @@ pub(super) fn sum_chunks(
                     *x += y;
                 }
             }
-            done += 1;
-            progress(done, chunks as u64);
         }
         c0 = c1;
     }
@@ -205,13 +215,35 @@ pub(super) fn adaptive(
     progress: Progress,
 ) -> Result<(Vec<f64>, Vec<f64>, usize), MatrixError> {
     let boxes = boxes(sw);
+    let rounding = rounding(sw.reach);
     let mut n = START_DIRECTIONS;
+    // Progress counts directions over every pass: those done, this pass, and the passes
+    // the cost model expects after it (`super::sampled_directions`), so that the bar
+    // does not start again at each pass.
+    let expected = super::sampled_directions(max_error, sw.k) as u64;
+    let mut before = 0u64;
     loop {
-        let (fine, diff, squares) = at_directions(sw, n, progress);
+        let mut later = 0u64;
+        let mut m = 2 * n as u64;
+        while m <= expected.max(n as u64) {
+            later += m;
+            m *= 2;
+        }
+        let total = before + n as u64 + later;
+        let pass = n as u64;
+        let report = move |done: u64, chunks: u64| {
+            progress(before + done * pass / chunks.max(1), total);
+        };
+        let (fine, diff, squares) = at_directions(sw, n, &report);
+        before += n as u64;
         let (mut err, worst) = estimates(sw.k, lengths, &diff, &squares);
         raise_to_floor(sw.k, lengths, &mut err, worst);
+        for e in err.iter_mut() {
+            *e += rounding;
+        }
         let worst = add_hidden_window(&boxes, lengths, &mut err, PI / n as f64);
         if worst <= max_error {
+            progress(before, before);
             return Ok((fine, err, n));
         }
         if n * 2 > MAX_DIRECTIONS {
@@ -230,6 +262,27 @@ pub(super) fn adaptive(
         }
         n = next;
     }
+}
+
+/// The rounding of the sampled path, per pair key (in the units of its integrals), for
+/// pieces whose coordinates reach `reach` in magnitude.
+///
+/// Every ρ of a direction is a projection rounded by about `ε reach`, and two ends
+/// closer than that may come in either order: each end of an interval of a pair's
+/// measure moves by up to `2 ε reach`. With a few such intervals per direction (four
+/// counted) over the half-turn, `16 ε reach π` bounds what the directions alone cannot
+/// see; it is a constant per pair, so that in F units it is `/ (2 A)`: nothing for
+/// surfaces of ordinary length (1e-13 for walls 0.05 long in a unit scene), but the
+/// whole answer for a surface shorter than the coordinates' rounding (a surface 1e-14
+/// long at 0.5 lost 3e-4 of its F, with an estimate of 8e-6 before this term).
+pub(super) fn rounding(reach: f64) -> f64 {
+    16.0 * f64::EPSILON * reach * PI
+}
+
+/// The rounding of [`rounding`] in F units for a surface of length `a` (its pairs with
+/// longer surfaces are divided by `2 a`).
+pub(super) fn rounding_in_f(reach: f64, a: f64) -> f64 {
+    rounding(reach) / (2.0 * a)
 }
 
 /// What an integral of pair key `i * K + j` is divided by to give F (`super::per_surface`)

@@ -33,3 +33,14 @@ pub(super) fn check_dense(k: usize) -> Result<(), MatrixError> {
 pub(super) fn gb(bytes: &u64) -> String {
     format!("{:.1} GB", *bytes as f64 / 1e9)
 }
+
+/// Seconds as a short duration for messages: `42 s`, `7.5 min`, `3.2 h`.
+pub(super) fn duration(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 3600.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}

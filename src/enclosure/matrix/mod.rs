@@ -41,6 +41,7 @@ mod integrate;
 mod limits;
 mod line_space;
 mod model;
+mod partial;
 mod pieces;
 mod sweeper;
 #[cfg(test)]
@@ -52,6 +53,9 @@ pub use limits::{MAX_SURFACES, WORKING_BYTES_PER_ENTRY};
 pub use model::{
     Enforce, Matrix, MatrixOptions, Method, DEFAULT_MAX_ERROR, MAX_DIRECTIONS, MAX_EXACT_SWAPS,
     START_DIRECTIONS,
+};
+pub use partial::{
+    compute_partial, compute_partial_with_progress, finish, PartialMatrix, THETA_SPAN,
 };
 
 pub(crate) use enforce::enforce;
@@ -117,30 +121,24 @@ fn compute_grouped(
     // The path is chosen on the surfaces' own pieces: the exact sweep reports every
     // surface (the caller combines), the sampled one accumulates the unions.
     let each = groups::Accumulated::new(surfaces, None);
-    let (raw, scale) = local_segments(surfaces, occluders, &each.owner);
-    let pieces = split_at_crossings(&raw, REL_SLACK * scale, scale);
-    let geometry = line_space::Geometry::new(&pieces, each.lengths.len(), scale, REL_SLACK * scale);
+    let (raw, scale) = scene_segments(surfaces, occluders, &each.owner);
+    let pieces = split_at_crossings(&raw, scale);
+    let geometry = line_space::Geometry::new(&pieces, each.lengths.len());
     let exact = match opts.method {
         Method::Exact => true,
         Method::Sampled => false,
         // The exact sweep reports every surface densely: past the cap, only the
         // sampled path (accumulating unions) can answer.
+        // So does it where a surface is too short for the sampled path's rounding.
         Method::Auto => {
             limits::check_dense(surfaces.len()).is_ok()
-                && exact_is_cheaper_for(geometry.points.len(), surfaces.len(), max_error)
+                && (exact_is_cheaper_for(geometry.points.len(), surfaces.len(), max_error)
+                    || shortest_for_sampling(surfaces, scale, max_error).is_some())
         }
     };
     let (acc, f, error_estimate, directions) = if exact {
         limits::check_dense(each.lengths.len())?;
-        let e = geometry.points.len();
-        let swaps = (e as u64) * (e as u64).saturating_sub(1) / 2;
-        if swaps > MAX_EXACT_SWAPS {
-            return Err(MatrixError::ExactTooLarge {
-                swaps,
-                endpoints: e,
-                limit: MAX_EXACT_SWAPS,
-            });
-        }
+        check_exact_size(&geometry, &raw)?;
         let (f, err, swaps) = line_space::exact(&geometry, &each.lengths, progress);
         (each, f, err, swaps as usize)
     } else {
@@ -148,16 +146,24 @@ fn compute_grouped(
         let acc = groups::Accumulated::new(surfaces, groups);
         let k = acc.lengths.len();
         limits::check_dense(k)?;
-        let pieces = if acc.unions {
-            let (raw, scale) = local_segments(surfaces, occluders, &acc.owner);
-            split_at_crossings(&raw, REL_SLACK * scale, scale)
-        } else {
-            pieces
-        };
+        drop(pieces);
+        if let Some(i) = shortest_for_sampling(surfaces, scale, max_error) {
+            return Err(MatrixError::TooShortToSample {
+                index: i,
+                name: surfaces[i].0.clone(),
+                length: surfaces[i].1.length(),
+                rounding: integrate::rounding_in_f(0.5 * scale, surfaces[i].1.length()),
+                max_error,
+            });
+        }
+        let (mut raw, scale) = scene_segments(surfaces, occluders, &acc.owner);
+        centre(&mut raw);
+        let pieces = split_at_crossings(&raw, scale);
         let sweeper = Sweeper {
             pieces: &pieces,
             k,
             tol: REL_SLACK * scale,
+            reach: 0.5 * scale,
         };
         let (sums, errs, n) = integrate::adaptive(&sweeper, &acc.lengths, max_error, progress)?;
         let (f, err) = per_surface(k, &acc.lengths, &sums, &errs, acc.unions);
@@ -206,10 +212,14 @@ fn check_inputs(
     Ok(())
 }
 
-/// Surfaces and the occluders that absorb, as `(segment, owner, t)` in local
-/// coordinates around the scene's centre (they keep the sweep's numbers small), and
-/// the scene's size.
-fn local_segments(
+/// Surfaces and the occluders that absorb, as `(segment, owner, t)`, in the scene's own
+/// coordinates, and the scene's size.
+///
+/// The exact sweep takes every length it integrates as a difference of two nearby
+/// points, so it needs no frame of its own; moving the scene to its centre would round
+/// every coordinate to the centre's scale (a surface 1e-17 long at the origin of a unit
+/// scene lost its length to that).
+fn scene_segments(
     surfaces: &[(String, Segment)],
     occluders: &[SceneSegment],
     owner: &[u32],
@@ -225,16 +235,132 @@ fn local_segments(
             .filter(|o| o.t < 1.0)
             .map(|o| (o.seg, OCCLUDER, o.t)),
     );
-    let (lo, hi) = raw.iter().fold(
-        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-        |(lo, hi), (s, _, _)| (lo.min(s.a).min(s.b), hi.max(s.a).max(s.b)),
-    );
-    let centre = (lo + hi) * 0.5;
+    let (lo, hi) = bounds(raw.iter().map(|r| r.0));
     let scale = (hi - lo).max_element().max(f64::MIN_POSITIVE);
+    (raw, scale)
+}
+
+/// The box `(lo, hi)` of the segments' ends.
+fn bounds(segments: impl Iterator<Item = Segment>) -> (DVec2, DVec2) {
+    segments.fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), s| (lo.min(s.a).min(s.b), hi.max(s.a).max(s.b)),
+    )
+}
+
+/// Move the sampled path's segments to the scene's centre: it projects every end on
+/// the direction's normal, whose rounding then scales with the scene's size, not with
+/// its distance from the origin.
+fn centre(raw: &mut [(Segment, u32, f64)]) {
+    let (lo, hi) = bounds(raw.iter().map(|r| r.0));
+    let centre = (lo + hi) * 0.5;
     for r in raw.iter_mut() {
         r.0 = Segment::new(r.0.a - centre, r.0.b - centre);
     }
-    (raw, scale)
+}
+
+/// The shortest surface whose F the sampled path cannot give to `max_error`: its
+/// rounding alone (`integrate::rounding_in_f`, coordinates up to half the scene's size
+/// once centred) is more than a quarter of it. `None` when every surface can be sampled.
+fn shortest_for_sampling(
+    surfaces: &[(String, Segment)],
+    scale: f64,
+    max_error: f64,
+) -> Option<usize> {
+    let (i, a) = surfaces
+        .iter()
+        .enumerate()
+        .map(|(i, (_, s))| (i, s.length()))
+        .min_by(|x, y| x.1.total_cmp(&y.1))?;
+    (integrate::rounding_in_f(0.5 * scale, a) > 0.25 * max_error).then_some(i)
+}
+
+/// What the exact sweep of a scene costs, predicted from its geometry before it runs
+/// (every pair of ends swaps once in the half-turn).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExactCost {
+    /// Distinct end points `E`, after cutting crossing segments at their crossings.
+    pub endpoints: usize,
+    /// Swaps the sweep follows, `E (E − 1) / 2`.
+    pub swaps: u64,
+    /// Pieces a line through the scene crosses on average, `2 Σ L / P` (Crofton's
+    /// formula: the lines meeting a segment of length L have measure 2 L, those meeting
+    /// the scene's box of perimeter P measure P), which a swap's work grows with.
+    pub pieces_per_line: f64,
+    /// Predicted seconds of one core (the sweep's 16 stretches share the threads).
+    pub cpu_s: f64,
+}
+
+/// Nanoseconds of one swap, and per piece on a line, of one core (measured on 40 walls
+/// around 1000 occluders, 2.9 pieces a line, 142 ns a swap, and on a grid of 50 + 50
+/// crossing lines, 49 pieces a line, about twice that).
+const SWAP_NS: f64 = 150.0;
+const SWAP_NS_PER_PIECE: f64 = 6.0;
+
+/// The most one core's predicted seconds the exact sweep accepts (an hour): beyond it
+/// the sweep is refused up front, with its prediction, rather than run for hours.
+pub const MAX_EXACT_CPU_S: f64 = 3600.0;
+
+impl ExactCost {
+    fn of(geometry: &line_space::Geometry, raw: &[(Segment, u32, f64)]) -> ExactCost {
+        let e = geometry.points.len();
+        let swaps = (e as u64) * (e as u64).saturating_sub(1) / 2;
+        let (lo, hi) = bounds(raw.iter().map(|r| r.0));
+        let perimeter = 2.0 * ((hi - lo).x + (hi - lo).y);
+        let total: f64 = raw.iter().map(|r| r.0.length()).sum();
+        let pieces_per_line = if perimeter > 0.0 {
+            2.0 * total / perimeter
+        } else {
+            1.0
+        };
+        ExactCost {
+            endpoints: e,
+            swaps,
+            pieces_per_line,
+            cpu_s: swaps as f64 * (SWAP_NS + SWAP_NS_PER_PIECE * pieces_per_line) * 1e-9,
+        }
+    }
+}
+
+/// "about 1.31e10 swaps (161608 end points after cutting crossings, 378 pieces on a
+/// line), predicted 8.8 h of one core".
+impl std::fmt::Display for ExactCost {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "about {:.2e} swaps ({} end points after cutting crossings, {:.0} pieces on a \
+             line), predicted {} of one core",
+            self.swaps,
+            self.endpoints,
+            self.pieces_per_line,
+            limits::duration(self.cpu_s)
+        )
+    }
+}
+
+/// The predicted cost of `Method::Exact` on the scene's surfaces and occluders, without
+/// running it (`penumbra matrix --exact` warns with it before a long sweep).
+pub fn exact_cost(scene: &Scene) -> Result<ExactCost, MatrixError> {
+    let (surfaces, occluders) = scene_inputs(scene)?;
+    check_inputs(&surfaces, &occluders, &MatrixOptions::default())?;
+    let owner: Vec<u32> = (0..surfaces.len() as u32).collect();
+    let (raw, scale) = scene_segments(&surfaces, &occluders, &owner);
+    let pieces = split_at_crossings(&raw, scale);
+    let geometry = line_space::Geometry::new(&pieces, surfaces.len());
+    Ok(ExactCost::of(&geometry, &raw))
+}
+
+/// Refuse an exact sweep that would follow more than [`MAX_EXACT_SWAPS`] swaps or cost
+/// more than [`MAX_EXACT_CPU_S`] of one core.
+fn check_exact_size(
+    geometry: &line_space::Geometry,
+    raw: &[(Segment, u32, f64)],
+) -> Result<(), MatrixError> {
+    let cost = ExactCost::of(geometry, raw);
+    if cost.swaps > MAX_EXACT_SWAPS || cost.cpu_s > MAX_EXACT_CPU_S {
+        return Err(MatrixError::ExactTooLarge(cost));
+    }
+    Ok(())
 }
 
 /// `F_ij` and its estimate from the integrals per pair key `i * K + j` (i < j): the
@@ -286,10 +412,58 @@ pub fn compute_scene_with_progress(
     if scene.surfaces.is_empty() {
         return Err(MatrixError::NoSurfaces);
     }
-    if opts.enforce == Some(Enforce::Closure) && !scene.enclosure {
+    if let Some(e) = opts.enforce {
+        check_closure_applies(scene, e)?;
+    }
+    let (list, occluders) = scene_inputs(scene)?;
+    // Reciprocity and closure are imposed on the reported (combined) matrix.
+    let inner = MatrixOptions {
+        enforce: None,
+        ..opts.clone()
+    };
+    let groups = surface_groups(scene);
+    let raw = compute_grouped(&list, &occluders, &inner, Some(&groups), progress)?;
+    // The sampled path accumulated the unions already; the exact one reports surfaces.
+    let time_s = raw.time_s;
+    let mut m = if raw.exact {
+        combine(raw, &groups)
+    } else {
+        raw
+    };
+    if let Some(e) = opts.enforce {
+        enforce(&mut m, e)?;
+    }
+    m.time_s = time_s;
+    Ok(m)
+}
+
+/// Refuse closure on a scene not marked as a closed enclosure, or with occluders that
+/// absorb.
+fn check_closure_applies(scene: &Scene, e: Enforce) -> Result<(), MatrixError> {
+    if e != Enforce::Closure {
+        return Ok(());
+    }
+    if !scene.enclosure {
         return Err(MatrixError::ClosureNotApplicable(
             "the scene is not marked as a closed enclosure",
         ));
+    }
+    let (_, occluders) = scene_inputs(scene)?;
+    if occluders.iter().any(|o| o.t < 1.0) {
+        return Err(MatrixError::ClosureNotApplicable(
+            "the scene has occluders that absorb",
+        ));
+    }
+    Ok(())
+}
+
+/// A scene's surfaces, named, and its other segments, the occluders.
+type SceneInputs = (Vec<(String, Segment)>, Vec<SceneSegment>);
+
+/// The scene's surfaces, named, and its other segments, the occluders.
+fn scene_inputs(scene: &Scene) -> Result<SceneInputs, MatrixError> {
+    if scene.surfaces.is_empty() {
+        return Err(MatrixError::NoSurfaces);
     }
     let mut is_surface = vec![false; scene.segments.len()];
     let mut list = Vec::with_capacity(scene.surfaces.len());
@@ -312,30 +486,7 @@ pub fn compute_scene_with_progress(
         .filter(|(_, &s)| !s)
         .map(|(o, _)| *o)
         .collect();
-    if opts.enforce == Some(Enforce::Closure) && occluders.iter().any(|o| o.t < 1.0) {
-        return Err(MatrixError::ClosureNotApplicable(
-            "the scene has occluders that absorb",
-        ));
-    }
-    // Reciprocity and closure are imposed on the reported (combined) matrix.
-    let inner = MatrixOptions {
-        enforce: None,
-        ..opts.clone()
-    };
-    let groups = surface_groups(scene);
-    let raw = compute_grouped(&list, &occluders, &inner, Some(&groups), progress)?;
-    // The sampled path accumulated the unions already; the exact one reports surfaces.
-    let time_s = raw.time_s;
-    let mut m = if raw.exact {
-        combine(raw, &groups)
-    } else {
-        raw
-    };
-    if let Some(e) = opts.enforce {
-        enforce(&mut m, e)?;
-    }
-    m.time_s = time_s;
-    Ok(m)
+    Ok((list, occluders))
 }
 
 /// Time of one swap of the exact sweep over that of one end in one sampled direction

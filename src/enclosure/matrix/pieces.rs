@@ -37,8 +37,8 @@ const MIN_CELL: f64 = 1e-9;
 /// order along the lines does not change there. Candidates come from a uniform grid.
 /// Segments lying on one another are first cut into shared stretches (`coincide`),
 /// which are split once for all their members, so the members' pieces stay identical.
-pub(super) fn split_at_crossings(raw: &[(Segment, u32, f64)], tol: f64, scale: f64) -> Vec<Piece> {
-    let carriers: Vec<Carrier> = carriers(raw, tol, scale);
+pub(super) fn split_at_crossings(raw: &[(Segment, u32, f64)], scale: f64) -> Vec<Piece> {
+    let carriers: Vec<Carrier> = carriers(raw, scale);
     let lines: Vec<(Segment, u32, f64)> = carriers.iter().map(|c| (c.seg, 0, 0.0)).collect();
     let n = lines.len();
     let mut cuts: Vec<Vec<(f64, DVec2)>> = vec![Vec::new(); n];

@@ -75,6 +75,9 @@ pub(super) struct Sweeper<'a> {
     /// Positions along a line closer than this count as equal (shared endpoints,
     /// T-junctions); the order is then the one just after, by slope.
     pub(super) tol: f64,
+    /// The largest coordinate magnitude of the pieces: their projections round at
+    /// `ε reach` (`integrate::rounding`).
+    pub(super) reach: f64,
 }
 
 /// Reused buffers of one worker. `events` keeps the ρ-order of the previous direction:

@@ -19,8 +19,11 @@ pub(super) struct Stretch<'g> {
     /// Point at each position of the ρ-order, and position of each point.
     order: Vec<u32>,
     pos: Vec<u32>,
-    /// The point at each position in the stretch's frame (`LocalFrame::local`), kept
-    /// in the order's order: a swap's neighbours are adjacent in memory.
+    /// The point at each position, kept in the order's order (a swap's neighbours are
+    /// adjacent in memory), in the scene's coordinates: two ends' difference is taken
+    /// there and then turned into the stretch's frame, so that it keeps the digits of
+    /// their distance, not of their coordinates (a sky box 1e7 tall around a unit array,
+    /// a surface 1e-17 long).
     at: Vec<DVec2>,
     /// Slab k lies between positions k and k + 1.
     slabs: Vec<Slab>,
@@ -48,7 +51,21 @@ impl<'g> Stretch<'g> {
                 .then(ka.y.total_cmp(&kb.y))
                 .then(a.cmp(&b))
         });
-        let at = order.iter().map(|&p| local[p as usize]).collect();
+        drop(local);
+        // The projections round at the coordinates' scale: ends closer than that (the two
+        // ends of a very short surface) are put in order by their difference.
+        let before = |a: u32, b: u32| {
+            let d = frame.local(g.points[b as usize] - g.points[a as usize]);
+            d.x > 0.0 || (d.x == 0.0 && (d.y > 0.0 || (d.y == 0.0 && a < b)))
+        };
+        for i in 1..n {
+            let mut j = i;
+            while j > 0 && before(order[j], order[j - 1]) {
+                order.swap(j, j - 1);
+                j -= 1;
+            }
+        }
+        let at: Vec<DVec2> = order.iter().map(|&p| g.points[p as usize]).collect();
         let mut pos = vec![0u32; n];
         for (i, &p) in order.iter().enumerate() {
             pos[p as usize] = i as u32;
@@ -94,7 +111,7 @@ impl<'g> Stretch<'g> {
         if k + 1 >= self.order.len() {
             return;
         }
-        let d = self.at[k + 1] - self.at[k];
+        let d = self.frame.local(self.at[k + 1] - self.at[k]);
         if d.y < 0.0 {
             let kappa = d.x / -d.y;
             if kappa < self.kappa_end {
@@ -110,16 +127,23 @@ impl<'g> Stretch<'g> {
 
     /// Follow every swap to the end of the stretch, then give every slab its last
     /// life: the integrals of the stretch land in `sums`.
-    pub(super) fn run(mut self, sums: &mut [f64]) -> u64 {
+    /// `tick(n)` hears every few thousand swaps how many were followed since.
+    pub(super) fn run(mut self, sums: &mut [f64], tick: &dyn Fn(u64)) -> u64 {
+        let mut reported = 0;
         while let Some((bits, k)) = self.queue.pop() {
             self.swap(k as usize, f64::from_bits(bits), sums);
+            if self.swaps - reported == super::REPORT_EVERY {
+                tick(super::REPORT_EVERY);
+                reported = self.swaps;
+            }
         }
+        tick(self.swaps - reported);
         let end = KeyDir::new(self.kappa_end);
         for k in 0..self.slabs.len() {
             let (lo, hi) = (self.order[k], self.order[k + 1]);
             let slab = &mut self.slabs[k];
             if slab.dead == 0 {
-                slab.close_period(end, self.at[k + 1] - self.at[k], lo, hi);
+                slab.close_period(end, self.frame.local(self.at[k + 1] - self.at[k]), lo, hi);
                 flush(self.g, &self.frame, slab, &mut self.scratch, sums);
             }
         }
@@ -134,17 +158,20 @@ impl<'g> Stretch<'g> {
         let (ap, aq) = (self.at[k], self.at[k + 1]);
         // The neighbours keep their pieces; only the end that bounds them changes. A
         // life known to give nothing needs neither its width nor its flush.
+        let frame = self.frame;
         if k > 0 && self.slabs[k - 1].dead == 0 {
             let lo = self.order[k - 1];
-            self.slabs[k - 1].close_period(theta, ap - self.at[k - 1], lo, p);
+            let d = frame.local(ap - self.at[k - 1]);
+            self.slabs[k - 1].close_period(theta, d, lo, p);
         }
         if k + 2 < self.order.len() && self.slabs[k + 1].dead == 0 {
             let hi = self.order[k + 2];
-            self.slabs[k + 1].close_period(theta, self.at[k + 2] - aq, q, hi);
+            let d = frame.local(self.at[k + 2] - aq);
+            self.slabs[k + 1].close_period(theta, d, q, hi);
         }
         let slab = &mut self.slabs[k];
         let verdict = if slab.dead == 0 {
-            slab.close_period(theta, aq - ap, p, q);
+            slab.close_period(theta, frame.local(aq - ap), p, q);
             flush(g, &self.frame, slab, &mut self.scratch, sums)
         } else {
             slab.dead

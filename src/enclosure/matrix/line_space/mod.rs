@@ -44,23 +44,72 @@ const STRETCHES: usize = 16;
 /// integral good to a few ulps, and they are all positive.
 const ROUNDING: f64 = 64.0 * f64::EPSILON;
 
-/// The exact matrix: `F_ij` by rows, its rounding estimate, and the swaps followed.
-pub(super) fn exact(
+/// Swaps between two progress reports of a stretch.
+const REPORT_EVERY: u64 = 1 << 16;
+
+/// The sweep's directions are `FIRST_DIRECTION + t`, t in [0, π): the start of stretch
+/// c in t, and its start in θ.
+fn stretch_start_t(c: usize) -> f64 {
+    PI * c as f64 / STRETCHES as f64
+}
+fn stretch_start(c: usize) -> f64 {
+    FIRST_DIRECTION + PI * c as f64 / STRETCHES as f64
+}
+
+/// The sweep over the directions `FIRST_DIRECTION + t`, t in `[t_lo, t_hi)` (within
+/// [0, π]): every pair's raw sum `∫∫ χ V dρ dθ` over those directions, by
+/// [`pair_index`], and the swaps followed. The fixed stretches that the range covers
+/// whole are swept as the whole half-turn sweeps them; a stretch the range cuts is
+/// swept from the cut, so the sums of ranges that partition [0, π) add up to the whole
+/// (docs/design.md §5.3). The stretches' sums are added in θ order; `progress` hears
+/// the swaps done against those predicted (`E (E − 1) / 2` over the half-turn, in
+/// proportion to the range) as the work goes.
+pub(super) fn sweep_range(
     g: &Geometry,
-    lengths: &[f64],
+    t_lo: f64,
+    t_hi: f64,
     progress: Progress,
-) -> (Vec<f64>, Vec<f64>, u64) {
+) -> (Vec<f64>, u64) {
     let k = g.k;
     let tri = k * k.saturating_sub(1) / 2;
+    let mut parts: Vec<(f64, f64)> = Vec::new();
+    for c in 0..STRETCHES {
+        let (a, b) = (stretch_start_t(c), stretch_start_t(c + 1));
+        let (lo, hi) = (t_lo.max(a), t_hi.min(b));
+        if lo < hi {
+            let start = if lo == a {
+                stretch_start(c)
+            } else {
+                FIRST_DIRECTION + lo
+            };
+            let end = if hi == b {
+                stretch_start(c + 1)
+            } else {
+                FIRST_DIRECTION + hi
+            };
+            parts.push((start, end));
+        }
+    }
+    let e = g.points.len() as f64;
+    let total = ((0.5 * e * (e - 1.0) * (t_hi - t_lo) / PI) as u64).max(1);
     let swaps = AtomicU64::new(0);
-    let bound = |c: usize| FIRST_DIRECTION + PI * c as f64 / STRETCHES as f64;
-    let parts = sum_chunks(STRETCHES, tri, progress, |c| {
+    progress(0, total);
+    let tick = |n: u64| {
+        let done = swaps.fetch_add(n, Ordering::Relaxed) + n;
+        progress(done.min(total), total);
+    };
+    let sums = sum_chunks(parts.len(), tri, &|_, _| {}, |c| {
         let mut sums = vec![0.0; tri];
-        let n = Stretch::new(g, bound(c), bound(c + 1)).run(&mut sums);
-        swaps.fetch_add(n, Ordering::Relaxed);
+        Stretch::new(g, parts[c].0, parts[c].1).run(&mut sums, &tick);
         vec![sums]
     });
-    let sums = parts.into_iter().next().unwrap_or_default();
+    progress(total, total);
+    let sums = sums.into_iter().next().unwrap_or_else(|| vec![0.0; tri]);
+    (sums, swaps.into_inner())
+}
+
+/// `F_ij` by rows from the raw sums of the whole half-turn, and its rounding estimate.
+pub(super) fn normalise(k: usize, sums: &[f64], lengths: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let mut f = vec![0.0; k * k];
     for i in 0..k {
         for j in i + 1..k {
@@ -70,5 +119,16 @@ pub(super) fn exact(
         }
     }
     let err = f.iter().map(|x| ROUNDING * x.abs()).collect();
-    (f, err, swaps.into_inner())
+    (f, err)
+}
+
+/// The exact matrix: `F_ij` by rows, its rounding estimate, and the swaps followed.
+pub(super) fn exact(
+    g: &Geometry,
+    lengths: &[f64],
+    progress: Progress,
+) -> (Vec<f64>, Vec<f64>, u64) {
+    let (sums, swaps) = sweep_range(g, 0.0, PI, progress);
+    let (f, err) = normalise(g.k, &sums, lengths);
+    (f, err, swaps)
 }

@@ -2,8 +2,8 @@
 //! are one point, so that a closed polygon's walls meet at one end of the ρ-order), the
 //! pieces incident to each, and the classes of pieces that lie on one another.
 
-use super::super::pieces::{candidate_pairs, Piece, OCCLUDER};
-use crate::geometry::{cross, length, DVec2, Segment};
+use super::super::pieces::{Piece, OCCLUDER};
+use crate::geometry::DVec2;
 
 /// No coincident partner: the piece is alone on its stretch of line.
 pub(super) const ALONE: u32 = u32::MAX;
@@ -14,6 +14,7 @@ pub(super) const ALONE: u32 = u32::MAX;
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Crossed {
     pub(super) a: DVec2,
+    pub(super) b: DVec2,
     pub(super) d: DVec2,
     pub(super) t: f64,
     pub(super) owner: u32,
@@ -41,14 +42,8 @@ pub(in crate::enclosure::matrix) struct Geometry {
 }
 
 impl Geometry {
-    /// `tol`: distances below it (scene units) count as zero when deciding that two
-    /// pieces lie on one line.
-    pub(in crate::enclosure::matrix) fn new(
-        pieces: &[Piece],
-        k: usize,
-        scale: f64,
-        tol: f64,
-    ) -> Self {
+    /// The geometry of `pieces` (from `split_at_crossings`), `k` surfaces.
+    pub(in crate::enclosure::matrix) fn new(pieces: &[Piece], k: usize) -> Self {
         let mut corners: Vec<(DVec2, u32)> = Vec::with_capacity(2 * pieces.len());
         for (i, p) in pieces.iter().enumerate() {
             corners.push((p.a, 2 * i as u32));
@@ -83,12 +78,13 @@ impl Geometry {
                 fill[p as usize] += 1;
             }
         }
-        let class = coincidence_classes(pieces, scale, tol);
+        let class = coincidence_classes(pieces);
         let crossed = pieces
             .iter()
             .zip(&class)
             .map(|(p, &class)| Crossed {
                 a: p.a,
+                b: p.b,
                 d: p.b - p.a,
                 t: p.t,
                 owner: p.owner,
@@ -132,54 +128,26 @@ impl Geometry {
     }
 }
 
-/// Union of the pieces that overlap on one line (over more than a point), each class
-/// named by its smallest piece; [`ALONE`] for a piece with no such partner.
-fn coincidence_classes(pieces: &[Piece], scale: f64, tol: f64) -> Vec<u32> {
-    let raw: Vec<(Segment, u32, f64)> = pieces
+/// The class of each piece: its stack ([`Piece::stack`], the pieces lying on one
+/// another with the same two ends), or [`ALONE`] for a piece alone on its stretch.
+fn coincidence_classes(pieces: &[Piece]) -> Vec<u32> {
+    let stacks = pieces
         .iter()
-        .map(|p| (Segment::new(p.a, p.b), p.owner, p.t))
-        .collect();
-    let mut root: Vec<u32> = (0..pieces.len() as u32).collect();
-    fn find(root: &mut [u32], mut x: u32) -> u32 {
-        while root[x as usize] != x {
-            root[x as usize] = root[root[x as usize] as usize];
-            x = root[x as usize];
-        }
-        x
+        .map(|p| p.stack as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let mut members = vec![0u32; stacks];
+    for p in pieces {
+        members[p.stack as usize] += 1;
     }
-    let mut any = vec![false; pieces.len()];
-    for (i, j) in candidate_pairs(&raw, scale) {
-        if overlap_on_one_line(&pieces[i as usize], &pieces[j as usize], tol) {
-            any[i as usize] = true;
-            any[j as usize] = true;
-            let (a, b) = (find(&mut root, i), find(&mut root, j));
-            let (lo, hi) = (a.min(b), a.max(b));
-            root[hi as usize] = lo;
-        }
-    }
-    (0..pieces.len() as u32)
-        .map(|i| {
-            if any[i as usize] {
-                find(&mut root, i)
+    pieces
+        .iter()
+        .map(|p| {
+            if members[p.stack as usize] > 1 {
+                p.stack
             } else {
                 ALONE
             }
         })
         .collect()
-}
-
-/// Whether both ends of each piece are within `tol` of the other's line and their
-/// extents along it overlap by more than `tol`.
-fn overlap_on_one_line(p: &Piece, q: &Piece, tol: f64) -> bool {
-    let on = |s: &Piece, x: DVec2| {
-        let d = s.b - s.a;
-        cross(d, x - s.a).abs() <= tol * length(d)
-    };
-    if !(on(p, q.a) && on(p, q.b) && on(q, p.a) && on(q, p.b)) {
-        return false;
-    }
-    let d = (p.b - p.a) / length(p.b - p.a);
-    let (p0, p1) = (p.a.dot(d), p.b.dot(d));
-    let (q0, q1) = (q.a.dot(d), q.b.dot(d));
-    p0.max(p1).min(q0.max(q1)) - p0.min(p1).max(q0.min(q1)) > tol
 }

@@ -116,16 +116,38 @@ pub(super) struct FlushScratch {
     surfaces: Vec<f64>,
 }
 
-/// Where the line `x·uu = rho` meets piece `x` (along `vv`). The piece crosses every
-/// line of the slab, so `du` is not 0 there (the guard only keeps rounding from
+/// The line of a flush: direction `vv` (normal `uu`) through the point `lo + half` (the
+/// middle of the slab's two ends, `half` half their difference).
+#[derive(Clone, Copy)]
+struct Line {
+    uu: DVec2,
+    vv: DVec2,
+    lo: DVec2,
+    half: DVec2,
+}
+
+/// Where `line` meets piece `x`, along it from its middle point. The piece crosses
+/// every line of the slab, so `du` is not 0 there (the guard only keeps rounding from
 /// dividing by it).
+///
+/// Taken from the piece's end nearer that point, as differences of nearby points: two
+/// pieces meeting at an end of the slab (a sliver next to its neighbour, at any
+/// coordinates) are then told apart by their slopes, with nothing rounded at the
+/// coordinates' scale.
 #[inline]
-fn meet(x: &Crossed, uu: DVec2, vv: DVec2, rho: f64, mid: DVec2) -> f64 {
-    let du = x.d.dot(uu);
-    if du != 0.0 {
-        x.a.dot(vv) + (rho - x.a.dot(uu)) / du * x.d.dot(vv)
+fn meet(x: &Crossed, line: &Line) -> f64 {
+    let ra = (x.a - line.lo) - line.half;
+    let rb = (x.b - line.lo) - line.half;
+    let r = if ra.length_squared() <= rb.length_squared() {
+        ra
     } else {
-        mid.dot(vv)
+        rb
+    };
+    let du = x.d.dot(line.uu);
+    if du != 0.0 {
+        r.dot(line.vv) - r.dot(line.uu) / du * x.d.dot(line.vv)
+    } else {
+        0.0
     }
 }
 
@@ -139,7 +161,7 @@ fn meet(x: &Crossed, uu: DVec2, vv: DVec2, rho: f64, mid: DVec2) -> f64 {
 fn gives_nothing(
     g: &Geometry,
     content: &[u32],
-    (uu, vv, rho, mid): (DVec2, DVec2, f64, DVec2),
+    line: &Line,
     surfaces: &mut Vec<f64>,
 ) -> Option<Verdict> {
     surfaces.clear();
@@ -149,7 +171,7 @@ fn gives_nothing(
             if x.class != ALONE {
                 return None;
             }
-            surfaces.push(meet(x, uu, vv, rho, mid));
+            surfaces.push(meet(x, line));
         }
     }
     let m = surfaces.len();
@@ -168,7 +190,7 @@ fn gives_nothing(
         if x.owner != OCCLUDER || x.t > 0.0 || x.class != ALONE {
             continue;
         }
-        let p = meet(x, uu, vv, rho, mid);
+        let p = meet(x, line);
         if !(p > surfaces[0] && p < surfaces[m - 1]) {
             continue;
         }
@@ -202,14 +224,14 @@ pub(super) fn flush(
     }
     let uu = frame.global(slab.best_u);
     let vv = perp(uu);
-    let mid = 0.5 * (g.points[slab.best_lo as usize] + g.points[slab.best_hi as usize]);
-    let rho = mid.dot(uu);
-    if let Some(verdict) = gives_nothing(
-        g,
-        slab.content.as_slice(),
-        (uu, vv, rho, mid),
-        &mut sc.surfaces,
-    ) {
+    let lo = g.points[slab.best_lo as usize];
+    let line = Line {
+        uu,
+        vv,
+        lo,
+        half: 0.5 * (g.points[slab.best_hi as usize] - lo),
+    };
+    if let Some(verdict) = gives_nothing(g, slab.content.as_slice(), &line, &mut sc.surfaces) {
         return verdict;
     }
     sc.line.clear();
@@ -217,7 +239,7 @@ pub(super) fn flush(
     let mut surfaces = 0;
     for &c in slab.content.as_slice() {
         let x = &g.crossed[c as usize];
-        let pos = meet(x, uu, vv, rho, mid);
+        let pos = meet(x, &line);
         let faces_up = perp(x.d).dot(vv) > 0.0;
         // From each side the face turned to it comes first: down-facing surfaces, then
         // occluders, then up-facing surfaces (docs/design.md §5.3, zero thickness).
