@@ -3,13 +3,13 @@
 //! 1e-3 and 1e-4, on band clouds of optical depth about 1 (1000 and 4000 occluders), a
 //! long strip (1000 occluders between two 1000-long segments 1 apart: `penumbra scene
 //! strip --n 1000`) a regular grating (`penumbra scene louvres --n 1000`) and a regular lattice
-//! (`penumbra scene lattice --rows 20 --cols 200`). `examples/bench_targets.rs` prints the full table (with the true errors and
+//! (`penumbra scene lattice --rows 20 --cols 200`). `studies/bench_targets.rs` prints the full table (with the true errors and
 //! the enclosure job); this bench keeps the per-query times under criterion.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
-use penumbra::query::{query, query_exact, QueryOptions, Target};
+use penumbra::bake::BakeParams;
+use penumbra::cache::{AlignedBytes, Cache};
+use penumbra::query::{QueryOptions, Target};
 use penumbra::scene::generate;
 use penumbra::scene::Scene;
 use penumbra::Segment;
@@ -17,9 +17,9 @@ use std::hint::black_box;
 
 fn setup(b: generate::Bundled) -> (Cache<AlignedBytes>, Segment, Segment) {
     let scene = Scene::from_segments(b.segments.clone());
-    let baked = bake(&scene, &BakeParams::default()).expect("bake");
+    let baked = scene.bake(&BakeParams::default()).expect("bake");
     (
-        Cache::from_bytes(to_aligned_bytes(&baked)).expect("open"),
+        Cache::from_bytes(baked.to_aligned_bytes()).expect("open"),
         b.s1.expect("s1"),
         b.s2.expect("s2"),
     )
@@ -33,19 +33,19 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("target_query");
     g.sample_size(10);
     let cases = [
-        ("band1000", generate::band_bundled(1000, 1).expect("band")),
-        ("band4000", generate::band_bundled(4000, 1).expect("band")),
+        ("band1000", generate::Bundled::band(1000, 1).expect("band")),
+        ("band4000", generate::Bundled::band(4000, 1).expect("band")),
         (
             "strip1000",
-            generate::strip_bundled(1000, 1).expect("strip"),
+            generate::Bundled::strip(1000, 1).expect("strip"),
         ),
         (
             "louvres1000",
-            generate::louvres_bundled(1000).expect("louvres"),
+            generate::Bundled::louvres(1000).expect("louvres"),
         ),
         (
             "lattice20x200",
-            generate::lattice_bundled(20, 200).expect("lattice"),
+            generate::Bundled::lattice(20, 200).expect("lattice"),
         ),
     ];
     for (name, b) in cases {
@@ -71,14 +71,20 @@ fn bench(c: &mut Criterion) {
             g.bench_function(format!("{name}_{label}"), |b| {
                 b.iter(|| {
                     pool.install(|| {
-                        query(&cache, black_box(&s1), black_box(&s2), o).expect("query")
+                        cache
+                            .query(black_box(&s1), black_box(&s2), o)
+                            .expect("query")
                     })
                 })
             });
         }
         g.bench_function(format!("{name}_exact"), |b| {
             b.iter(|| {
-                pool.install(|| query_exact(&cache, black_box(&s1), black_box(&s2)).expect("exact"))
+                pool.install(|| {
+                    cache
+                        .query_exact(black_box(&s1), black_box(&s2))
+                        .expect("exact")
+                })
             })
         });
     }

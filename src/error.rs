@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-/// Non-exhaustive: the `plots` feature adds a variant, and a dependency elsewhere in a
+/// Non-exhaustive: the `plots` feature adds variants, and a dependency elsewhere in a
 /// build may turn it on, so a `match` must not rely on the list being complete.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -16,6 +16,11 @@ pub enum Error {
     /// A View2D file cannot be converted; the message carries `FILE:LINE:COLUMN`.
     #[error(transparent)]
     Import(#[from] crate::scene::vs2::ImportError),
+
+    /// A scene file could not be loaded (unreadable, malformed, or a View2D file that
+    /// does not convert); the message names the file.
+    #[error(transparent)]
+    Load(#[from] crate::scene::LoadError),
 
     /// A cache file is unreadable, damaged or stale; the message says where and how to
     /// fix it (usually: bake the scene again).
@@ -48,25 +53,39 @@ pub enum Error {
     #[error(transparent)]
     Exact(#[from] crate::visibility::ExactError),
 
-    /// Reading or writing a file failed. Check that the path exists and is readable
-    /// (or that its folder is writable).
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file that could not be read or written.
-        path: PathBuf,
-        /// What the operating system said.
-        #[source]
-        source: std::io::Error,
-    },
+    /// The matrix of an enclosure refused its options or its scene (the message names
+    /// the option, the surface or the cap).
+    #[error(transparent)]
+    Matrix(#[from] crate::enclosure::matrix::MatrixError),
+
+    /// The radiosity solve refused its inputs or did not converge.
+    #[error(transparent)]
+    Solve(#[from] crate::enclosure::radiosity::SolveError),
+
+    /// The hierarchical radiosity solve refused its inputs, ran out of its memory cap
+    /// or did not converge.
+    #[error(transparent)]
+    Hierarchical(#[from] crate::enclosure::hierarchical::HierarchicalError),
+
+    /// A scene could not be drawn (the message names the option).
+    #[cfg(feature = "plots")]
+    #[error(transparent)]
+    Render(#[from] crate::figures::render::RenderError),
+
+    /// A batch file is malformed; the message carries `FILE:LINE:COLUMN`.
+    #[error(transparent)]
+    Batch(#[from] crate::query::BatchError),
+
+    /// Reading or writing a file failed; the message names the file. Check that the
+    /// path exists and is readable (or that its folder is writable).
+    #[error(transparent)]
+    Io(#[from] crate::fs::Error),
 }
 
 impl Error {
     /// An [`Error::Io`] naming `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        Error::Io(crate::fs::Error::io(path, source))
     }
 }
 

@@ -108,7 +108,7 @@ pub fn run(args: Args) -> super::Result<()> {
         .collect();
     check_output_paths(&kinds)?;
     let mut pending = open_outputs(&outputs, &[&args.scene])?.into_iter();
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::Scene::load(&args.scene)?;
     let opts = MatrixOptions {
         max_error: Some(args.max_error),
         method: method(args.exact, args.sampled),
@@ -116,13 +116,22 @@ pub fn run(args: Args) -> super::Result<()> {
             EnforceArg::Reciprocity => Enforce::Reciprocity,
             EnforceArg::Closure => Enforce::Closure,
         }),
+        ..Default::default()
     };
     if opts.method == Method::Exact {
         warn_if_long(&args.scene, &scene);
     }
     let m = if args.from_partials.is_empty() {
-        with_bar(|progress| matrix::compute_scene_with_progress(&scene, &opts, progress))
-            .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?
+        with_bar(|progress| {
+            matrix::compute_scene(
+                &scene,
+                &MatrixOptions {
+                    progress,
+                    ..opts.clone()
+                },
+            )
+        })
+        .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?
     } else {
         let partials = args
             .from_partials
@@ -190,10 +199,20 @@ pub fn run(args: Args) -> super::Result<()> {
 fn run_partial(args: &Args, (lo, hi): (f64, f64), out: &Path) -> super::Result<()> {
     check_output_paths(&[(out, "part")])?;
     let mut pending = open_outputs(&[out], &[&args.scene])?.into_iter();
-    let scene = penumbra::scene::load_any(&args.scene)?;
+    let scene = penumbra::Scene::load(&args.scene)?;
     warn_if_long(&args.scene, &scene);
-    let p = with_bar(|progress| matrix::compute_partial_with_progress(&scene, lo, hi, progress))
-        .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
+    let p = with_bar(|progress| {
+        matrix::matrix_partial(
+            &scene,
+            lo,
+            hi,
+            &MatrixOptions {
+                progress,
+                ..Default::default()
+            },
+        )
+    })
+    .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?;
     let bytes = p.to_bytes();
     commit_all(
         pending
@@ -326,9 +345,9 @@ pub fn warn_if_not_closed(
 
 /// Run a matrix computation with the progress bar drawn from its callback (`solve`
 /// computes its matrix with the same bar).
-pub fn with_bar<T>(compute: impl FnOnce(matrix::Progress) -> T) -> T {
+pub fn with_bar<T>(compute: impl FnOnce(penumbra::Progress) -> T) -> T {
     let bar = Bar::new("view factors {bar:40} {percent:>3}% {elapsed} (eta {eta})");
-    let result = compute(&|done, total| bar.set(done, total));
+    let result = compute(penumbra::Progress::new(&|done, total| bar.set(done, total)));
     bar.finish();
     result
 }

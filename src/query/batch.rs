@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use super::{query, query_exact, Answer, Criterion, QueryError, QueryOptions, Target};
 use crate::cache::Cache;
 use crate::geometry::Segment;
+use crate::progress::Progress;
 use crate::scene::{LineError, Lines, TextLine, MAX_ABS_COORDINATE};
 
 /// One line of a batch: S1, S2, and ε or an error target.
@@ -24,35 +25,44 @@ pub struct Request {
     pub line: usize,
 }
 
-/// Answer requests in parallel; answers come in the order of the requests, and each is
-/// the same whatever the number of threads (every request is computed on its own).
-pub fn query_batch<D: AsRef<[u8]> + Sync>(
-    cache: &Cache<D>,
-    requests: &[Request],
-    criterion: Criterion,
-    exact: bool,
-) -> Vec<Result<Answer, QueryError>> {
-    query_batch_with_progress(cache, requests, criterion, exact, &|_, _| {})
+/// How a batch is answered: every request by the tables at its own ε or target
+/// ([`BatchMethod::Tables`], by `criterion`), or exactly; and who hears the progress.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BatchOptions<'a> {
+    /// The criterion the requests' ε threshold.
+    pub criterion: Criterion,
+    /// The tables, or the exact form factor ignoring them.
+    pub method: BatchMethod,
+    /// Told `(answers done, requests)` from worker threads, in no particular order.
+    pub progress: Progress<'a>,
 }
 
-/// [`query_batch`], calling `progress(done, total)` from worker threads as requests are
-/// answered (`done` counts answers, in no particular order): the command line draws its
-/// bar from it, as it does from the matrix's.
-pub fn query_batch_with_progress<D: AsRef<[u8]> + Sync>(
+/// How the requests of a batch are answered.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BatchMethod {
+    /// From the tables, at each request's ε or target ([`Cache::query`]).
+    #[default]
+    Tables,
+    /// The exact form factor, ignoring the tables and the requests' ε and targets
+    /// ([`Cache::query_exact`]).
+    Exact,
+}
+
+/// [`Cache::query_batch`].
+pub(crate) fn query_batch<D: AsRef<[u8]> + Sync>(
     cache: &Cache<D>,
     requests: &[Request],
-    criterion: Criterion,
-    exact: bool,
-    progress: &(dyn Fn(u64, u64) + Sync),
+    opts: &BatchOptions,
 ) -> Vec<Result<Answer, QueryError>> {
     let total = requests.len() as u64;
     let done = AtomicU64::new(0);
-    progress(0, total);
+    opts.progress.report(0, total);
     requests
         .par_iter()
         .map(|r| {
-            let a = answer(cache, r, criterion, exact);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            let a = answer(cache, r, opts.criterion, opts.method == BatchMethod::Exact);
+            opts.progress
+                .report(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             a
         })
         .collect()
@@ -128,6 +138,24 @@ pub fn parse_batch(bytes: &[u8], file: &str) -> Result<Vec<Request>, BatchError>
     Ok(out)
 }
 
+/// The lines of a batch file asking `requests` (formats/batch.md), one request a line
+/// in the syntax [`parse_batch`] reads back to the same requests: S1, S2, then ε or
+/// `max-error=E` / `max-rel-error=R`, every number the shortest decimal that parses back
+/// to it. The caller adds any `#` header.
+pub fn to_batch_text(requests: &[Request]) -> String {
+    let fields = |s: &Segment| format!("{:?} {:?} {:?} {:?}", s.a.x, s.a.y, s.b.x, s.b.y);
+    let mut out = String::new();
+    for r in requests {
+        let nine = match r.target {
+            None => format!("{:?}", r.eps),
+            Some(Target::Abs(e)) => format!("max-error={e:?}"),
+            Some(Target::Rel(e)) => format!("max-rel-error={e:?}"),
+        };
+        out.push_str(&format!("{} {} {nine}\n", fields(&r.s1), fields(&r.s2)));
+    }
+    out
+}
+
 /// The batch error of a line that breaks a rule of the line layer. The message keeps
 /// batch's wording; an invalid byte is now reported at its own column with its value
 /// (it was column 1 without the byte), and where it is reached (a bad line before it
@@ -188,10 +216,12 @@ fn parse_line(line: &TextLine) -> Result<Option<Request>, BatchError> {
     }
     let s1 = Segment::from_coords(v[0], v[1], v[2], v[3]);
     let s2 = Segment::from_coords(v[4], v[5], v[6], v[7]);
-    if s1.a == s1.b {
+    // The fields are finite and within the cap: what is left of the scene format's
+    // rule for a segment is its length.
+    if crate::scene::check_segment(&s1).is_err() {
         return Err(error_at(line, fields[0].0, "S1 has zero length".into()));
     }
-    if s2.a == s2.b {
+    if crate::scene::check_segment(&s2).is_err() {
         return Err(error_at(line, fields[4].0, "S2 has zero length".into()));
     }
     let (eps, target) = field_nine(line, fields[8])?;

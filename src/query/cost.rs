@@ -7,9 +7,10 @@
 
 use crate::geometry::{u, DVec2};
 use crate::rng::Rng;
+use crate::visibility::kinetic::STRETCHES;
 use crate::visibility::{stretches_of, RequestPieces};
 
-/// Nanoseconds per swap of the kinetic sweep (`examples/cost_calibration`, one
+/// Nanoseconds per swap of the kinetic sweep (`studies/cost_calibration`, one
 /// thread, 2-core machine at load 4.7, after the sweep lost its trigonometry: band
 /// 1000 147, band 4000 105, band 16000 123, lattice 20 × 200 110).
 pub(super) const NS_PER_SWAP: f64 = 120.0;
@@ -22,8 +23,6 @@ pub(super) const NS_PER_SWAP: f64 = 120.0;
 /// small beams pay fixed costs; `cost_calibration`, one run), so the form and the
 /// constant stay: only their ratio to the swap's decides.
 pub(super) const NS_PER_END_LOG: f64 = 2.0;
-/// Stretches per beam panel of the prediction: the sweep's own subdivision.
-const STRETCHES: usize = 16;
 /// Most ends per stretch whose inversions are counted (a deterministic stride sample
 /// above it, scaled by the square of the stride).
 const SAMPLED_ENDS: usize = 256;
@@ -269,7 +268,7 @@ pub(super) fn cut_sweep_ns(hull: &[DVec2; 4], panels: &[(f64, f64)], ends: &[DVe
 }
 
 /// What answering one request is predicted to cost, before any of it is paid: the
-/// numbers a target query decides by (see [`crate::query::predict_cost`]).
+/// numbers a target query decides by (see [`Cache::predict_cost`](crate::Cache::predict_cost)).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct CostPrediction {
     /// Predicted swaps of the exact kinetic sweep over every piece in the hull.

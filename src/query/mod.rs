@@ -9,7 +9,7 @@
 //! query starts from the coarsest cut, estimates its error by sampling the exact
 //! integrand against the cut's (`estimate.rs`), and opens the clusters that
 //! carry most of it until the estimate meets the target. The cut is then integrated
-//! exactly by the panel-free kinetic sweep (`crate::visibility::RequestPieces::integrate_kinetic`):
+//! exactly by the panel-free kinetic sweep (`crate::visibility::RequestPieces::integrate`):
 //! at ε = 0 nothing is approximated and the answer is the exact form factor of
 //! docs/design.md §2.
 
@@ -23,14 +23,14 @@ mod walk;
 
 pub use answer::{Answer, CutCriterion, StopReason};
 pub use batch::{
-    parse_batch, query_batch, query_batch_with_progress, BatchError, Request, MAX_BATCH,
+    parse_batch, to_batch_text, BatchError, BatchMethod, BatchOptions, Request, MAX_BATCH,
 };
 pub use cost::CostPrediction;
 pub use target::SAMPLE_DIRECTIONS;
 
 use crate::cache::{Cache, CacheError};
 use crate::geometry::Segment;
-use crate::visibility::{self, Prepared, RequestPieces};
+use crate::visibility::{self, CutRef, Prepared, RequestPieces, Sweep};
 use estimate::Sampling;
 use request::RequestGeometry;
 use std::f64::consts::PI;
@@ -63,22 +63,15 @@ impl std::fmt::Display for Criterion {
     }
 }
 
-// The CLI's `--criterion` takes this type itself; the help of each value is the CLI's
-// (shorter than the documentation above).
-#[cfg(feature = "cli")]
-impl clap::ValueEnum for Criterion {
-    fn value_variants<'a>() -> &'a [Self] {
-        &[Criterion::Paper, Criterion::Bound]
-    }
+impl std::str::FromStr for Criterion {
+    type Err = String;
 
-    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
-        let value = clap::builder::PossibleValue::new(self.name());
-        Some(match self {
-            Criterion::Paper => {
-                value.help("The paper's Γ = 2 δθ √δρ / rmin · T(α, β, θ12) · (R1 + R2)")
-            }
-            Criterion::Bound => value.help("The line-space bound δθ √δρ (R1 + R2) / |S1|"),
-        })
+    /// `"paper"` or `"bound"` ([`Criterion::name`]).
+    fn from_str(s: &str) -> Result<Self, String> {
+        [Criterion::Paper, Criterion::Bound]
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| format!("{s:?} is not a criterion (paper or bound)"))
     }
 }
 
@@ -163,13 +156,6 @@ pub enum QueryError {
     /// so that lengths and products stay finite) and distinct ends.
     #[error("{0} is not a valid segment (ends must be distinct, coordinates finite and at most {cap:e} in magnitude)", cap = crate::scene::MAX_ABS_COORDINATE)]
     BadSegment(&'static str),
-    /// A stored segment has non-finite or out-of-range coordinates, or a transmittance
-    /// outside [0, 1]: the cache is damaged. Run `penumbra verify CACHE` and bake again.
-    #[error("cache segment {index} is damaged (coordinates or transmittance out of range); bake the scene again")]
-    DamagedSegment {
-        /// The segment's index in the cache.
-        index: u64,
-    },
     /// A node is reached twice from the root: the stored tree is not a tree. Run
     /// `penumbra verify CACHE` and bake again.
     #[error("cache node {index} is reached twice from the root: the hierarchy is damaged; bake the scene again")]
@@ -179,22 +165,61 @@ pub enum QueryError {
     },
 }
 
+/// The scene format's rule for a segment ([`crate::scene::check_segment`]).
 fn check_segment(s: &Segment, name: &'static str) -> Result<(), QueryError> {
-    let cap = crate::scene::MAX_ABS_COORDINATE;
-    let ok = [s.a.x, s.a.y, s.b.x, s.b.y]
-        .iter()
-        .all(|v| v.is_finite() && v.abs() <= cap)
-        && s.a != s.b;
-    if ok {
-        Ok(())
-    } else {
-        Err(QueryError::BadSegment(name))
+    crate::scene::check_segment(s).map_err(|_| QueryError::BadSegment(name))
+}
+
+// The front door of a query: verbs on the cache it reads.
+impl<D: AsRef<[u8]>> Cache<D> {
+    /// The form factor F(S1 → S2) from this cache alone: at the paper's threshold
+    /// `opts.eps` on its criterion (0: nothing approximated, the exact value), or
+    /// refined until the estimated error meets `opts.target` (docs/design.md §5.1).
+    pub fn query(
+        &self,
+        s1: &Segment,
+        s2: &Segment,
+        opts: &QueryOptions,
+    ) -> Result<Answer, QueryError> {
+        query(self, s1, s2, opts)
+    }
+
+    /// The exact form factor F(S1 → S2) (docs/design.md §2) with every segment stored in
+    /// the cache as an occluder, ignoring the tables.
+    pub fn query_exact(&self, s1: &Segment, s2: &Segment) -> Result<Answer, QueryError> {
+        query_exact(self, s1, s2)
+    }
+
+    /// Answer `requests` in parallel (each at its own ε or target, by `opts`' criterion
+    /// and method); the answers come in the order of the requests, and each is the same
+    /// whatever the number of threads (every request is computed on its own).
+    pub fn query_batch(
+        &self,
+        requests: &[Request],
+        opts: &BatchOptions,
+    ) -> Vec<Result<Answer, QueryError>>
+    where
+        D: Sync,
+    {
+        batch::query_batch(self, requests, opts)
+    }
+
+    /// What answering S1 → S2 is predicted to cost (docs/design.md §5.1): the swaps of
+    /// the exact sweep and the cost of sampling one direction, in the model's
+    /// nanoseconds, as a target query prices them. For calibrating the model against
+    /// measured times; `None` when the request has no beam or nothing of the scene is
+    /// in its hull.
+    pub fn predict_cost(
+        &self,
+        s1: &Segment,
+        s2: &Segment,
+    ) -> Result<Option<CostPrediction>, QueryError> {
+        predict_cost(self, s1, s2)
     }
 }
 
-/// The form factor from S1 to S2, from the cache alone: at threshold `opts.eps` (the
-/// paper's criterion), or refined until the estimated error meets `opts.target`.
-pub fn query<D: AsRef<[u8]>>(
+/// [`Cache::query`].
+pub(crate) fn query<D: AsRef<[u8]>>(
     cache: &Cache<D>,
     s1: &Segment,
     s2: &Segment,
@@ -238,7 +263,8 @@ pub fn query<D: AsRef<[u8]>>(
     let walk = Walk::new(cache, &geo.prep)?;
     if walk.nodes.is_empty() {
         // Nothing of the scene is in the way: the unoccluded (crossed strings) value.
-        let (total, _) = RequestPieces::new(&geo.prep, &[]).integrate_kinetic(None, &[]);
+        let (total, _) =
+            RequestPieces::new(&geo.prep, &[]).integrate(CutRef::EXACT, Sweep::Plain, None);
         ans.form_factor = (total / (2.0 * geo.prep.len1)).clamp(0.0, 1.0);
         ans.time_s = start.elapsed().as_secs_f64();
         return Ok(ans);
@@ -255,12 +281,8 @@ pub fn query<D: AsRef<[u8]>>(
     Ok(ans)
 }
 
-/// What answering S1 → S2 is predicted to cost (docs/design.md §5.1): the swaps of the
-/// exact sweep and the cost of sampling one direction, in the model's nanoseconds, as
-/// a target query prices them. For calibrating the model against measured times
-/// (`cargo run --release --example cost_calibration`); `None` when the request has no
-/// beam or nothing of the scene is in its hull.
-pub fn predict_cost<D: AsRef<[u8]>>(
+/// [`Cache::predict_cost`].
+fn predict_cost<D: AsRef<[u8]>>(
     cache: &Cache<D>,
     s1: &Segment,
     s2: &Segment,
@@ -279,9 +301,8 @@ pub fn predict_cost<D: AsRef<[u8]>>(
     Ok(Some(cost::predict(&scene, walk.blockers.len())))
 }
 
-/// The exact form factor (docs/design.md §2) with every segment stored in the cache as an
-/// occluder, ignoring the tables.
-pub fn query_exact<D: AsRef<[u8]>>(
+/// [`Cache::query_exact`].
+pub(crate) fn query_exact<D: AsRef<[u8]>>(
     cache: &Cache<D>,
     s1: &Segment,
     s2: &Segment,
@@ -290,11 +311,9 @@ pub fn query_exact<D: AsRef<[u8]>>(
     check_segment(s1, "S1")?;
     check_segment(s2, "S2")?;
     visibility::check_request(s1, s2)?;
-    let n = cache.segment_count() as usize;
-    let mut segs = Vec::with_capacity(n);
-    for i in 0..n {
-        segs.push(walk::record_segment(cache.segment(i)?, i as u64)?);
-    }
+    let segs = cache
+        .scene_segments()
+        .collect::<Result<Vec<crate::scene::SceneSegment>, CacheError>>()?;
     let (f, stats) = visibility::form_factor_with_stats(s1, s2, &segs)?;
     Ok(Answer {
         form_factor: f,

@@ -1,6 +1,7 @@
 //! The scene model: segments with their transmittance, the surfaces among them, and
 //! the bounds every scene segment keeps.
 
+use super::thermal::Thermal;
 use crate::geometry::Segment;
 use std::fmt;
 
@@ -12,7 +13,7 @@ pub const MAX_ABS_COORDINATE: f64 = 1e150;
 /// Longest surface name, in bytes (S-NAME).
 pub const MAX_NAME_BYTES: usize = 256;
 /// The file name that errors of [`Scene::from_parts`] carry.
-pub const IN_MEMORY: &str = "<in-memory scene>";
+pub(crate) const IN_MEMORY: &str = "<in-memory scene>";
 
 /// One segment of a scene with its transmittance `t` in [0, 1] (0 = opaque).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -125,6 +126,9 @@ pub struct Scene {
     pub surfaces: Vec<Surface>,
     /// The surfaces form a closed enclosure (row sums of F are 1 in exact arithmetic).
     pub enclosure: bool,
+    /// The surfaces' thermal conditions and the surroundings' temperature, as the file
+    /// gave them (formats/scene.md §11; empty for a file without them).
+    pub thermal: Thermal,
     /// blake3 of the scene file's bytes, exactly as read.
     pub hash: [u8; 32],
 }

@@ -5,10 +5,9 @@
 //! the exact pair integral (`ff`, `visibility::form_factor`) and `query --exact`, which
 //! keep their digits there (docs/design.md §2.3, §5.3; formats/scene.md §10).
 
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, Cache};
+use penumbra::bake::BakeParams;
+use penumbra::cache::Cache;
 use penumbra::enclosure::matrix::{self, Matrix, MatrixError, MatrixOptions, Method};
-use penumbra::query::query_exact;
 use penumbra::scene::{parse, Scene};
 use penumbra::visibility::form_factor;
 use proptest::prelude::*;
@@ -19,7 +18,7 @@ fn scene(text: &str) -> Scene {
     parse(text.as_bytes(), "test.scene").unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
-fn opts(method: Method, max_error: f64) -> MatrixOptions {
+fn opts(method: Method, max_error: f64) -> MatrixOptions<'static> {
     MatrixOptions {
         method,
         max_error: Some(max_error),
@@ -146,13 +145,13 @@ fn near_coincident_plate_faces_are_one_plate_on_every_path() {
             assert!(up_down > 0.99, "gap {gap:e}: facing faces, F {up_down}");
         }
         // The cache's exact query follows the same rule.
-        let baked = bake(&s, &BakeParams::default()).unwrap();
-        let cache = Cache::from_bytes(to_aligned_bytes(&baked)).unwrap();
+        let baked = s.bake(&BakeParams::default()).unwrap();
+        let cache = Cache::from_bytes(baked.to_aligned_bytes()).unwrap();
         let seg = |k: usize| s.segments[s.surfaces[k].segment].seg;
         for i in 0..m.k() {
             for j in 0..m.k() {
                 if i != j {
-                    let q = query_exact(&cache, &seg(i), &seg(j)).unwrap().form_factor;
+                    let q = cache.query_exact(&seg(i), &seg(j)).unwrap().form_factor;
                     assert!(
                         (q - m.get(i, j)).abs() <= 1e-12,
                         "gap {gap:e}: {} -> {}: query {q}, matrix {}",
@@ -270,7 +269,7 @@ fn crossing_occluders_make_the_exact_sweep_refuse_up_front() {
     assert!(text.contains("use --max-error"), "{text}");
     // Refused before the sweep: the cutting alone (well under a minute even in debug).
     assert!(start.elapsed().as_secs() < 60);
-    let partial = matrix::compute_partial(&s, 0.0, 0.1).unwrap_err();
+    let partial = matrix::matrix_partial(&s, 0.0, 0.1, &MatrixOptions::default()).unwrap_err();
     assert!(
         matches!(partial, MatrixError::ExactTooLarge(_)),
         "{partial}"
@@ -283,13 +282,17 @@ fn crossing_occluders_make_the_exact_sweep_refuse_up_front() {
 /// the total.
 #[test]
 fn matrix_progress_is_reported_as_the_work_goes() {
-    let b = penumbra::scene::generate::enclosure_bundled(20, 300, 1).unwrap();
+    let b = penumbra::scene::generate::Bundled::enclosure(20, 300, 1).unwrap();
     let mut s = Scene::from_segments(b.segments);
     s.surfaces = b.surfaces;
     for method in [Method::Exact, Method::Sampled] {
         let seen: Mutex<Vec<(u64, u64)>> = Mutex::new(Vec::new());
         let record = |done: u64, total: u64| seen.lock().unwrap().push((done, total));
-        matrix::compute_scene_with_progress(&s, &opts(method, 1e-4), &record).unwrap();
+        let o = MatrixOptions {
+            progress: penumbra::Progress::new(&record),
+            ..opts(method, 1e-4)
+        };
+        matrix::compute_scene(&s, &o).unwrap();
         let seen = seen.into_inner().unwrap();
         assert!(seen.iter().all(|&(d, t)| d <= t), "{method:?}: {seen:?}");
         let between = seen.iter().filter(|&&(d, t)| d > 0 && d < t).count();
@@ -317,7 +320,7 @@ fn matrix_messages_number_surfaces_from_one() {
         ),
     ];
     let e = matrix::compute(&walls, &[], &MatrixOptions::default()).unwrap_err();
-    assert_eq!(e.to_string(), "surface 2 (b): zero length");
+    assert_eq!(e.to_string(), "surface 2 (b): zero-length segment");
     let occ = [penumbra::scene::SceneSegment {
         seg: penumbra::Segment::from_coords(0.2, 0.2, 0.3, 0.3),
         t: 2.0,
@@ -424,8 +427,8 @@ proptest! {
     ) {
         let s = random_scene(&plates, &slivers, tiny, &occluders);
         let m = matrix::compute_scene(&s, &opts(Method::Exact, 1e-5)).unwrap();
-        let baked = bake(&s, &BakeParams::default()).unwrap();
-        let cache = Cache::from_bytes(to_aligned_bytes(&baked)).unwrap();
+        let baked = s.bake(&BakeParams::default()).unwrap();
+        let cache = Cache::from_bytes(baked.to_aligned_bytes()).unwrap();
         let seg = |k: usize| s.segments[s.surfaces[k].segment].seg;
         for i in 0..m.k() {
             for j in 0..m.k() {
@@ -433,7 +436,7 @@ proptest! {
                     continue;
                 }
                 let f = ff(&s, i, j);
-                let q = query_exact(&cache, &seg(i), &seg(j)).unwrap().form_factor;
+                let q = cache.query_exact(&seg(i), &seg(j)).unwrap().form_factor;
                 let e = m.get(i, j);
                 prop_assert!(
                     (f - e).abs() <= 1e-12 && (q - e).abs() <= 1e-12,

@@ -11,7 +11,7 @@ use penumbra::scene::Scene;
 use std::f64::consts::PI;
 use std::fmt::Write;
 
-fn exact() -> MatrixOptions {
+fn exact() -> MatrixOptions<'static> {
     MatrixOptions {
         method: Method::Exact,
         ..Default::default()
@@ -89,7 +89,9 @@ fn partials_over_any_partition_sum_to_the_exact_matrix() {
             let ranges = partition(&mut rng, parts);
             let mut partials: Vec<PartialMatrix> = ranges
                 .iter()
-                .map(|&(lo, hi)| matrix::compute_partial(&sc, lo, hi).unwrap())
+                .map(|&(lo, hi)| {
+                    matrix::matrix_partial(&sc, lo, hi, &MatrixOptions::default()).unwrap()
+                })
                 .collect();
             partials.reverse();
             let m = matrix::finish(&sc, &partials, &exact()).unwrap();
@@ -114,7 +116,7 @@ fn merged_partials_and_enforcement_match_the_one_shot_matrix() {
     let ranges = [(0.0, 0.5), (0.5, 2.0), (2.0, 2.5), (2.5, THETA_SPAN)];
     let p: Vec<PartialMatrix> = ranges
         .iter()
-        .map(|&(lo, hi)| matrix::compute_partial(&sc, lo, hi).unwrap())
+        .map(|&(lo, hi)| matrix::matrix_partial(&sc, lo, hi, &MatrixOptions::default()).unwrap())
         .collect();
     let left = p[0].merge(&p[1]).unwrap();
     let right = p[2].merge(&p[3]).unwrap();
@@ -144,7 +146,13 @@ fn merged_partials_and_enforcement_match_the_one_shot_matrix() {
         p[0].merge(&p[2]),
         Err(MatrixError::PartialsNotAdjacent { .. })
     ));
-    let other = matrix::compute_partial(&scene(6, 0, true, false), 0.5, 2.0).unwrap();
+    let other = matrix::matrix_partial(
+        &scene(6, 0, true, false),
+        0.5,
+        2.0,
+        &MatrixOptions::default(),
+    )
+    .unwrap();
     assert_eq!(
         p[0].merge(&other).unwrap_err(),
         MatrixError::PartialOfAnotherScene
@@ -157,7 +165,7 @@ fn merged_partials_and_enforcement_match_the_one_shot_matrix() {
 #[test]
 fn partials_that_do_not_partition_the_half_turn_are_refused() {
     let sc = scene(7, 20, false, true);
-    let part = |lo, hi| matrix::compute_partial(&sc, lo, hi).unwrap();
+    let part = |lo, hi| matrix::matrix_partial(&sc, lo, hi, &MatrixOptions::default()).unwrap();
     let (a, b, c) = (part(0.0, 1.0), part(1.0, 2.0), part(2.0, THETA_SPAN));
     let gap = matrix::finish(&sc, &[a.clone(), c.clone()], &exact()).unwrap_err();
     assert_eq!(
@@ -196,7 +204,7 @@ fn partials_that_do_not_partition_the_half_turn_are_refused() {
         (f64::NAN, 1.0),
         (0.0, f64::INFINITY),
     ] {
-        let e = matrix::compute_partial(&sc, lo, hi).unwrap_err();
+        let e = matrix::matrix_partial(&sc, lo, hi, &MatrixOptions::default()).unwrap_err();
         assert!(
             matches!(e, MatrixError::BadThetaRange { .. }),
             "{lo} {hi}: {e}"
@@ -227,7 +235,7 @@ fn refused_at(bytes: &[u8], offset: usize, words: &str) {
 #[test]
 fn partial_files_round_trip_and_every_rule_refuses_at_its_offset() {
     let sc = scene(9, 10, true, true);
-    let p = matrix::compute_partial(&sc, 0.25, 1.75).unwrap();
+    let p = matrix::matrix_partial(&sc, 0.25, 1.75, &MatrixOptions::default()).unwrap();
     let bytes = p.to_bytes();
     let k = sc.surfaces.len();
     assert_eq!(bytes.len(), 88 + 8 * k * (k - 1) / 2 + 32, "P-LAYOUT");

@@ -4,10 +4,10 @@
 
 use crate::support;
 
-use penumbra::bake::{bake, BakeParams};
-use penumbra::cache::{to_aligned_bytes, AlignedBytes, Cache};
+use penumbra::bake::BakeParams;
+use penumbra::cache::{AlignedBytes, Cache};
 use penumbra::geometry::Segment;
-use penumbra::query::{query, query_exact, Criterion, QueryOptions};
+use penumbra::query::{Criterion, QueryOptions};
 use penumbra::scene::Scene;
 use proptest::prelude::*;
 
@@ -18,9 +18,7 @@ fn bytes() -> Vec<u8> {
         r1_scales: 4,
         ..BakeParams::default()
     };
-    to_aligned_bytes(&bake(&scene, &p).unwrap())
-        .as_ref()
-        .to_vec()
+    scene.bake(&p).unwrap().to_aligned_bytes().as_ref().to_vec()
 }
 
 proptest! {
@@ -37,18 +35,28 @@ proptest! {
             let (s1, s2) = (Segment::from_coords(0.0, 0.0, 1.0, 0.0), Segment::from_coords(1.3, 2.0, -0.2, 2.2));
             for eps in [0.0, 0.01, 1.0] {
                 for criterion in [Criterion::Paper, Criterion::Bound] {
-                    if let Ok(a) = query(&cache, &s1, &s2, &QueryOptions { eps, criterion, target: None }) {
+                    if let Ok(a) = cache.query(&s1, &s2, &QueryOptions { eps, criterion, target: None }) {
                         prop_assert!((0.0..=1.0).contains(&a.form_factor));
                     }
                 }
             }
-            let _ = query_exact(&cache, &s1, &s2);
+            let _ = cache.query_exact(&s1, &s2);
         }
     }
 }
 
 fn open_bytes(b: &[u8]) -> Cache<AlignedBytes> {
     Cache::from_bytes(AlignedBytes::from_slice(b)).expect("open checks structure only")
+}
+
+/// The byte offset of section `name` of `cache`.
+fn section(cache: &Cache<AlignedBytes>, name: &str) -> usize {
+    let s = cache
+        .sections()
+        .into_iter()
+        .find(|s| s.name == name)
+        .unwrap();
+    s.offset as usize
 }
 
 /// A request whose hull covers every occluder of `bytes()`.
@@ -67,24 +75,24 @@ fn a_node_reached_twice_is_a_damaged_tree_not_a_hang() {
     let cache = open_bytes(&b);
     // Two internal nodes at the same depth: give the second the first one's children.
     let internal: Vec<usize> = (0..cache.node_count() as usize)
-        .filter(|&i| !cache.node(i).unwrap().is_leaf())
+        .filter(|&i| !cache.cluster(i).unwrap().is_leaf())
         .collect();
+    let depth = |i: usize| cache.cluster(i).unwrap().depth();
     let (a, z) = internal
         .iter()
         .flat_map(|&a| internal.iter().map(move |&z| (a, z)))
-        .find(|&(a, z)| a < z && cache.node(a).unwrap().depth == cache.node(z).unwrap().depth)
+        .find(|&(a, z)| a < z && depth(a) == depth(z))
         .expect("two internal nodes at one depth");
-    let (fa, ca) = (
-        cache.node(a).unwrap().first_child,
-        cache.node(a).unwrap().child_count,
-    );
-    let at = cache.node_offset(z as u64) as usize + 32;
+    let children = cache.cluster(a).unwrap().children();
+    let (fa, ca) = (children.start as u32, children.len() as u32);
+    // formats/cache.md: node records of 56 bytes, first_child and child_count at 32.
+    let at = section(&cache, "nodes") + z * 56 + 32;
     drop(cache);
     b[at..at + 4].copy_from_slice(&fa.to_le_bytes());
     b[at + 4..at + 8].copy_from_slice(&ca.to_le_bytes());
     let cache = open_bytes(&b);
     let (s1, s2) = covering();
-    let e = query(&cache, &s1, &s2, &QueryOptions::default()).unwrap_err();
+    let e = cache.query(&s1, &s2, &QueryOptions::default()).unwrap_err();
     assert!(e.to_string().contains("reached twice"), "{e}");
 }
 
@@ -94,16 +102,18 @@ fn a_node_reached_twice_is_a_damaged_tree_not_a_hang() {
 fn a_damaged_segment_record_is_refused() {
     let mut b = bytes();
     let cache = open_bytes(&b);
-    let at = cache.segment_offset(3) as usize + 32; // t follows a and b (4 × f64)
+    // formats/cache.md: segment records of 48 bytes, t after a and b (4 × f64).
+    let at = section(&cache, "segments") + 3 * 48 + 32;
     drop(cache);
     b[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
     let cache = open_bytes(&b);
     let (s1, s2) = covering();
-    assert!(query_exact(&cache, &s1, &s2)
+    assert!(cache
+        .query_exact(&s1, &s2)
         .unwrap_err()
         .to_string()
         .contains("segment 3"));
-    assert!(query(&cache, &s1, &s2, &QueryOptions::default()).is_err());
+    assert!(cache.query(&s1, &s2, &QueryOptions::default()).is_err());
 }
 
 /// Regression (review): request coordinates near f64::MAX overflowed the midpoint to
@@ -114,13 +124,14 @@ fn huge_request_coordinates_are_refused() {
     let (x, l) = (1e308, 1e300);
     let s1 = Segment::from_coords(x, 0.0, x, l);
     let s2 = Segment::from_coords(x - l, l, x - l, 0.0);
-    assert!(query(&cache, &s1, &s2, &QueryOptions::default()).is_err());
-    assert!(query_exact(&cache, &s1, &s2).is_err());
+    assert!(cache.query(&s1, &s2, &QueryOptions::default()).is_err());
+    assert!(cache.query_exact(&s1, &s2).is_err());
     // At the cap itself the request is still answered (translation keeps it exact).
     let (x, l) = (1e150, 1.0);
     let s1 = Segment::from_coords(x, 0.0, x, -l);
     let s2 = Segment::from_coords(x - l, -l, x - l, 0.0);
-    let f = query(&cache, &s1, &s2, &QueryOptions::default())
+    let f = cache
+        .query(&s1, &s2, &QueryOptions::default())
         .unwrap()
         .form_factor;
     assert!(f.is_finite() && (0.0..=1.0).contains(&f));
@@ -190,12 +201,13 @@ fn batch_progress_callback_counts_every_answer() {
         })
         .collect();
     let seen = std::sync::Mutex::new(Vec::new());
-    let answers = penumbra::query::query_batch_with_progress(
-        &cache,
+    let answers = cache.query_batch(
         &reqs,
-        Criterion::Paper,
-        false,
-        &|d, t| seen.lock().unwrap().push((d, t)),
+        &penumbra::query::BatchOptions {
+            criterion: Criterion::Paper,
+            method: penumbra::query::BatchMethod::Tables,
+            progress: penumbra::Progress::new(&|d, t| seen.lock().unwrap().push((d, t))),
+        },
     );
     assert_eq!(answers.len(), 50);
     let mut seen = seen.into_inner().unwrap();

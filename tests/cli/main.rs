@@ -14,3 +14,4 @@ mod cli_vs2;
 mod hierarchical_cli;
 mod matrix_partial;
 mod scenes_pipeline;
+mod thermal_cli;

@@ -50,13 +50,9 @@ mod tests;
 pub use closure::{enclosure_defects, RowDefect, ROW_SUM_SLACK};
 pub use error::MatrixError;
 pub use limits::{MAX_SURFACES, WORKING_BYTES_PER_ENTRY};
-pub use model::{
-    Enforce, Matrix, MatrixOptions, Method, DEFAULT_MAX_ERROR, MAX_DIRECTIONS, MAX_EXACT_SWAPS,
-    START_DIRECTIONS,
-};
-pub use partial::{
-    compute_partial, compute_partial_with_progress, finish, PartialMatrix, THETA_SPAN,
-};
+pub use model::{Enforce, Matrix, MatrixOptions, Method, DEFAULT_MAX_ERROR};
+pub(crate) use model::{MAX_DIRECTIONS, MAX_EXACT_SWAPS, START_DIRECTIONS};
+pub use partial::{finish, matrix_partial, PartialMatrix, THETA_SPAN};
 
 pub(crate) use enforce::enforce;
 pub(crate) use groups::{combine, surface_groups};
@@ -68,9 +64,10 @@ use pieces::{split_at_crossings, OCCLUDER};
 use std::time::Instant;
 use sweeper::Sweeper;
 
-/// What a caller hears while a matrix is computed: `progress(done, total)`, now and then,
-/// from worker threads. Each pass of the fast path counts again from 0 to its total.
-pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
+/// What the computation tells as it goes: `progress(done, total)`, now and then, from
+/// worker threads ([`MatrixOptions::progress`]). Each pass of the fast path counts again
+/// from 0 to its total.
+pub(crate) type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
 
 /// Bytes the fast path holds for `k` surfaces on `threads` threads, at least: the
 /// matrix and its error estimate, the sums of the chunks of directions, and three
@@ -90,21 +87,12 @@ pub fn compute(
     occluders: &[SceneSegment],
     opts: &MatrixOptions,
 ) -> Result<Matrix, MatrixError> {
-    compute_with_progress(surfaces, occluders, opts, &|_, _| {})
+    compute_grouped(surfaces, occluders, opts, None, &|done, total| {
+        opts.progress.report(done, total)
+    })
 }
 
-/// [`compute`], calling `progress(done, total)` as chunks of directions are done (see
-/// [`Progress`]): the command line draws its bar from it.
-pub fn compute_with_progress(
-    surfaces: &[(String, Segment)],
-    occluders: &[SceneSegment],
-    opts: &MatrixOptions,
-    progress: Progress,
-) -> Result<Matrix, MatrixError> {
-    compute_grouped(surfaces, occluders, opts, None, progress)
-}
-
-/// [`compute_with_progress`]; with `groups` (surfaces combined into unions, see
+/// [`compute`]; with `groups` (surfaces combined into unions, see
 /// [`combine`]), the fast path accumulates the unions' entries directly (its arrays are
 /// G × G for G unions, never K × K) and reports the unions' matrix; the exact path
 /// reports the surfaces' matrix, for the caller to combine.
@@ -397,16 +385,7 @@ fn per_surface(
 /// once, under the name of the first: F from a union is the length-weighted mean of
 /// its members' rows, F to a union the sum of the columns.
 pub fn compute_scene(scene: &Scene, opts: &MatrixOptions) -> Result<Matrix, MatrixError> {
-    compute_scene_with_progress(scene, opts, &|_, _| {})
-}
-
-/// [`compute_scene`], calling `progress(done, total)` as chunks of directions are done
-/// (see [`Progress`]).
-pub fn compute_scene_with_progress(
-    scene: &Scene,
-    opts: &MatrixOptions,
-    progress: Progress,
-) -> Result<Matrix, MatrixError> {
+    let progress = &|done, total| opts.progress.report(done, total);
     // Parameters first: they are wrong whatever the scene holds.
     checked_max_error(opts)?;
     if scene.surfaces.is_empty() {
@@ -502,7 +481,7 @@ const SAMPLED_ARRAYS_IN_ENDS: f64 = 15.0;
 
 /// The cost rule of [`Method::Auto`] for `E` end points and K surfaces: the exact sweep
 /// costs about `E²/2` swaps; the sampled path about `E` ends for each of
-/// [`sampled_directions`] plus its K × K arrays. The exact sweep is taken when it costs
+/// `sampled_directions` plus its K × K arrays. The exact sweep is taken when it costs
 /// less.
 pub fn exact_is_cheaper_for(endpoints: usize, surfaces: usize, max_error: f64) -> bool {
     let (e, k) = (endpoints as f64, surfaces as f64);
@@ -516,7 +495,7 @@ pub fn exact_is_cheaper_for(endpoints: usize, surfaces: usize, max_error: f64) -
 /// 1e-5 with 40 walls (four times as many per decade, since the estimate follows the
 /// error, which falls like h²), and, before the estimate was fitted, 4096 at 1e-3 with
 /// 4000 walls (shorter walls need finer directions, about `K^0.45`).
-pub fn sampled_directions(max_error: f64, surfaces: usize) -> f64 {
+pub(crate) fn sampled_directions(max_error: f64, surfaces: usize) -> f64 {
     let k = surfaces.max(1) as f64;
     (512.0 * (1e-3 / max_error).powf(0.6) * (k / 40.0).max(1.0).powf(0.45))
         .max(START_DIRECTIONS as f64)
@@ -530,26 +509,17 @@ fn checked_max_error(opts: &MatrixOptions) -> Result<f64, MatrixError> {
     Ok(max_error)
 }
 
+/// The scene format's rule for a segment ([`crate::scene::check_segment`]).
 fn check_segment(
     s: &Segment,
     what: &'static str,
     index: usize,
     name: &str,
 ) -> Result<(), MatrixError> {
-    let bad = |problem| MatrixError::BadSegment {
+    crate::scene::check_segment(s).map_err(|fault| MatrixError::InvalidSegment {
         what,
         index,
         name: name.to_string(),
-        problem,
-    };
-    if !(s.a.is_finite() && s.b.is_finite()) {
-        return Err(bad("a coordinate is not a finite number"));
-    }
-    if s.a.abs().max_element().max(s.b.abs().max_element()) > crate::scene::MAX_ABS_COORDINATE {
-        return Err(bad("a coordinate is beyond the limit of ±1e150"));
-    }
-    if s.a == s.b {
-        return Err(bad("zero length"));
-    }
-    Ok(())
+        fault,
+    })
 }

@@ -3,7 +3,7 @@
 //! processes, other machines) and be added once at the end.
 //!
 //! The sweep's directions are `θ0 + t` for t in [0, π) (θ0 a fixed offset off every axis,
-//! see [`compute_partial`]). A [`PartialMatrix`] holds, for every pair of surfaces, the
+//! see [`matrix_partial`]). A [`PartialMatrix`] holds, for every pair of surfaces, the
 //! integral `∫∫ χ V dρ dθ` over the lines of one t-range, not divided by any length:
 //! partials whose ranges partition [0, π) add, in θ order, to the sums of the whole
 //! half-turn, and [`finish`] then divides them by the lengths, combines unions and
@@ -238,28 +238,32 @@ fn check_range(lo: f64, hi: f64) -> Result<(), MatrixError> {
 }
 
 /// The exact sweep of the scene's surfaces over the directions `θ0 + t`, t in
-/// `[theta_lo, theta_hi)` with `0 ≤ theta_lo < theta_hi ≤ π` (θ0 is the sweep's fixed
-/// first direction, about 3.2e-4, off every axis; only the t-ranges matter to a caller:
-/// ranges that partition [0, π) give the whole matrix through [`finish`]).
-pub fn compute_partial(
+/// `[theta_lo, theta_hi)` with `0 ≤ theta_lo < theta_hi ≤ π` ([`THETA_SPAN`]); θ0 is the
+/// sweep's fixed first direction, about 3.2e-4, off every axis, and only the t-ranges
+/// matter to a caller: partials over ranges that partition [0, π), computed anywhere (other
+/// processes, other machines) on the same scene, give the exact matrix through [`finish`],
+/// the same bits for any cut into ranges and any order of computing them.
+///
+/// Of `opts` only `progress` is read here: it hears `(swaps followed, swaps predicted)`
+/// as the work goes (the prediction is the half-turn's `E (E − 1) / 2` swaps for `E`
+/// end points, in proportion to the range). `enforce` applies in [`finish`]; `method`
+/// and `max_error` do not apply (a partial is always the exact sweep).
+///
+/// Errors: [`MatrixError::BadThetaRange`] for a range outside [0, π] or empty, and every
+/// refusal of [`compute_scene`](super::compute_scene) with [`Method::Exact`](super::Method::Exact)
+/// (a bad segment, too many surfaces, [`MatrixError::ExactTooLarge`] for the whole
+/// half-turn's predicted cost). The file form of the result is formats/partial.md
+/// ([`PartialMatrix::to_bytes`]).
+pub fn matrix_partial(
     scene: &Scene,
     theta_lo: f64,
     theta_hi: f64,
-) -> Result<PartialMatrix, MatrixError> {
-    compute_partial_with_progress(scene, theta_lo, theta_hi, &|_, _| {})
-}
-
-/// [`compute_partial`], calling `progress(done, total)` with the swaps followed against
-/// those predicted, as the work goes.
-pub fn compute_partial_with_progress(
-    scene: &Scene,
-    theta_lo: f64,
-    theta_hi: f64,
-    progress: Progress,
+    opts: &MatrixOptions,
 ) -> Result<PartialMatrix, MatrixError> {
     let start = Instant::now();
     check_range(theta_lo, theta_hi)?;
     let sweep = ExactInput::of(scene)?;
+    let progress: Progress = &|done, total| opts.progress.report(done, total);
     let (sums, swaps) = line_space::sweep_range(&sweep.geometry, theta_lo, theta_hi, progress);
     Ok(PartialMatrix {
         k: sweep.lengths.len(),
