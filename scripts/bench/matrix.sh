@@ -6,7 +6,7 @@
 #     alternated, with View2D's largest error against the exact matrix;
 #   - the exact matrix against the pair-by-pair exact cost (`visibility::form_factor` on
 #     every ordered pair of walls, as `penumbra ff` computes each) on 200 x 2000 (goal:
-#     200x), from `examples/matrix_vs_ff.rs` on every STRIDE-th pair.
+#     200x), from `studies/matrix_vs_ff.rs` on every STRIDE-th pair.
 #
 #   bash scripts/bench/matrix.sh [REPEATS] [STRIDE]
 #

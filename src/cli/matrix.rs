@@ -121,31 +121,7 @@ pub fn run(args: Args) -> super::Result<()> {
     if opts.method == Method::Exact {
         warn_if_long(&args.scene, &scene);
     }
-    let m = if args.from_partials.is_empty() {
-        with_bar(|progress| {
-            matrix::compute_scene(
-                &scene,
-                &MatrixOptions {
-                    progress,
-                    ..opts.clone()
-                },
-            )
-        })
-        .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))?
-    } else {
-        let partials = args
-            .from_partials
-            .iter()
-            .map(|p| read_partial(p))
-            .collect::<super::Result<Vec<_>>>()?;
-        matrix::finish(&scene, &partials, &opts).map_err(|e| {
-            super::Error::Request(format!(
-                "{} with {} partials: {e}",
-                args.scene.display(),
-                partials.len()
-            ))
-        })?
-    };
+    let m = compute(&args, &scene, &opts)?;
     warn_if_not_closed(&args.scene, &scene, &m);
     let csv = Csv.render(&m);
     let npy = args.npy.as_ref().map(|_| Npy.render(&m));
@@ -193,6 +169,39 @@ pub fn run(args: Args) -> super::Result<()> {
         eprintln!("{summary}");
     }
     Ok(())
+}
+
+/// The matrix of the scene: computed here, or finished from `--from-partials`.
+fn compute(
+    args: &Args,
+    scene: &penumbra::Scene,
+    opts: &MatrixOptions,
+) -> super::Result<matrix::Matrix> {
+    if args.from_partials.is_empty() {
+        with_bar(|progress| {
+            matrix::compute_scene(
+                scene,
+                &MatrixOptions {
+                    progress,
+                    ..opts.clone()
+                },
+            )
+        })
+        .map_err(|e| super::Error::Request(format!("{}: {e}", args.scene.display())))
+    } else {
+        let partials = args
+            .from_partials
+            .iter()
+            .map(|p| read_partial(p))
+            .collect::<super::Result<Vec<_>>>()?;
+        matrix::finish(scene, &partials, opts).map_err(|e| {
+            super::Error::Request(format!(
+                "{} with {} partials: {e}",
+                args.scene.display(),
+                partials.len()
+            ))
+        })
+    }
 }
 
 /// `--theta-range` with `--partial`: one range's raw sums, written atomically.

@@ -205,3 +205,68 @@ fn bad_ranges_damaged_partials_and_unwritable_paths_are_refused() {
         &["is a file, not a folder"],
     );
 }
+
+/// A unit box around `n` + `n` crossing lines (every crossing an end of the sweep).
+fn crossing_grid(dir: &Path, n: usize) -> String {
+    use std::fmt::Write;
+    let mut t = String::from(
+        "#penumbra-scene 2\n0 0 1 0 name=floor\n1 0 1 1 name=right\n1 1 0 1 name=ceiling\n\
+         0 1 0 0 name=left\n",
+    );
+    for i in 0..n {
+        let s = 0.05 + 0.9 * (i as f64 + 0.5) / n as f64;
+        writeln!(t, "0.03 {s:?} 0.97 {:?}", s + 0.01).unwrap();
+        writeln!(t, "{s:?} 0.03 {:?} 0.97", s + 0.013).unwrap();
+    }
+    let path = dir.join(format!("grid{n}.scene"));
+    std::fs::write(&path, t).unwrap();
+    path.to_string_lossy().into_owned()
+}
+
+/// Crossing occluders (regression): `matrix --exact` on crossing clutter ran for hours
+/// without a word. A sweep predicted past an hour of one core is refused before it
+/// starts, with one `error:` line giving the prediction and the way out; one predicted
+/// past 30 s is announced with a `warning:` line before it runs (here over a sliver of
+/// directions, so that the test stays short).
+#[test]
+fn crossing_occluders_are_predicted_warned_and_refused_up_front() {
+    let dir = temp_dir("matrix_partial", "crossing");
+    let big = crossing_grid(&dir, 400);
+    let o = penumbra(&["matrix", &big, "--exact"]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(err.contains("grid400.scene"), "{err}");
+    assert!(
+        err.contains("swaps") && err.contains("of one core"),
+        "{err}"
+    );
+    assert!(err.contains("use --max-error"), "{err}");
+
+    let mid = crossing_grid(&dir, 120);
+    let out = dir.join("mid.part");
+    let o = penumbra(&[
+        "matrix",
+        &mid,
+        "--exact",
+        "--theta-range",
+        "0,0.0005",
+        "--partial",
+        &out.to_string_lossy(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let warning = err
+        .lines()
+        .find(|l| l.starts_with("warning: "))
+        .unwrap_or_else(|| panic!("no warning: {err}"));
+    assert!(warning.contains("grid120.scene"), "{warning}");
+    assert!(
+        warning.contains("swaps")
+            && warning.contains("predicted")
+            && warning.contains("of one core"),
+        "{warning}"
+    );
+    assert!(out.exists());
+}
