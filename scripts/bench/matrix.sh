@@ -47,6 +47,8 @@ timed() {
 }
 
 echo "penumbra $(git rev-parse --short HEAD) vs View2D 3.5; $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
+# View2D writes its View2D.log where it runs: there, not in the repository.
+cd "$tmp"
 for case in "40 1000" "20 4000"; do
     set -- $case
     name="e$1_$2"
