@@ -6,11 +6,11 @@
 //! PAIRS.f64 holds the pairs as little-endian f64, 8 a row (`numpy.ndarray.tofile`).
 //! Prints, for each of RUNS runs, the wall and CPU seconds of the exact batch from the
 //! scene (`visibility::form_factor` in parallel) and from the cache
-//! (`query::query_batch` with `exact`), then the per-call time of one small exact form
+//! (`Cache::query_batch`, exact), then the per-call time of one small exact form
 //! factor.
 
-use penumbra::query::{self, Criterion, Request};
-use penumbra::{Cache, Segment};
+use penumbra::query::{BatchMethod, BatchOptions, Request};
+use penumbra::{Cache, Scene, Segment};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -30,7 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if args.len() != 5 {
         return Err("usage: rust_batch SCENE CACHE PAIRS.f64 RUNS".into());
     }
-    let scene = penumbra::scene::load_any(args[1].as_ref())?;
+    let scene = Scene::load(&args[1])?;
     let cache = Cache::open(&args[2])?;
     let bytes = std::fs::read(&args[3])?;
     let runs: usize = args[4].parse()?;
@@ -61,7 +61,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let scene_cpu = cpu() - c;
         let c = cpu();
         let t = Instant::now();
-        let answers = query::query_batch(&cache, &requests, Criterion::Paper, true);
+        let opts = BatchOptions {
+            method: BatchMethod::Exact,
+            ..Default::default()
+        };
+        let answers = cache.query_batch(&requests, &opts);
         let cache_s = t.elapsed().as_secs_f64();
         let cache_cpu = cpu() - c;
         let sum: f64 = f.iter().sum();

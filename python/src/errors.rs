@@ -20,6 +20,10 @@ pub enum Kind {
     Query,
     Matrix,
     Solve,
+    /// Bifacial PV: an array or series file, or a value at a step.
+    Pv,
+    /// A thermal problem (temperatures and heat fluxes).
+    Heat,
     /// A Rust panic: a bug in penumbra, not in the input.
     Internal,
     /// The builtin `ValueError` (bad arguments and arrays).
@@ -36,6 +40,8 @@ pub struct Error {
     pub path: Option<String>,
     pub line: Option<usize>,
     pub column: Option<usize>,
+    /// The time step (0-based) of a PV run the error is at.
+    pub step: Option<usize>,
     /// Set when an operating-system error caused it: it is raised as the matching
     /// `OSError` subclass (`FileNotFoundError`, ...), with the same message.
     pub io: Option<std::io::ErrorKind>,
@@ -49,6 +55,7 @@ impl Error {
             path: None,
             line: None,
             column: None,
+            step: None,
             io: None,
         }
     }
@@ -82,6 +89,7 @@ use penumbra::cache::CacheError;
 use penumbra::enclosure::hierarchical::HierarchicalError;
 use penumbra::enclosure::matrix::MatrixError;
 use penumbra::enclosure::radiosity::SolveError;
+use penumbra::enclosure::thermal::ThermalError;
 use penumbra::query::QueryError;
 use penumbra::scene::SceneError;
 use penumbra::visibility::ExactError;
@@ -178,8 +186,18 @@ impl From<HierarchicalError> for Error {
     }
 }
 
+impl From<ThermalError> for Error {
+    fn from(e: ThermalError) -> Self {
+        match e {
+            // The view factors' own errors are the matrix's, as everywhere else.
+            ThermalError::Matrix(m) => m.into(),
+            other => Error::of(Kind::Heat, &other),
+        }
+    }
+}
+
 fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
-    static CLASSES: [PyOnceLock<Py<PyType>>; 8] = [const { PyOnceLock::new() }; 8];
+    static CLASSES: [PyOnceLock<Py<PyType>>; 10] = [const { PyOnceLock::new() }; 10];
     let (slot, name) = match kind {
         Kind::General => (0, "PenumbraError"),
         Kind::Scene => (1, "SceneError"),
@@ -188,6 +206,8 @@ fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
         Kind::Query => (4, "QueryError"),
         Kind::Matrix => (5, "MatrixError"),
         Kind::Solve => (6, "SolveError"),
+        Kind::Pv => (8, "PvError"),
+        Kind::Heat => (9, "HeatError"),
         _ => (7, "InternalError"),
     };
     CLASSES[slot]
@@ -213,7 +233,7 @@ impl From<Error> for PyErr {
             }
         }
         Python::attach(|py| match class(py, e.kind) {
-            Ok(cls) => match cls.call1((e.message, e.path, e.line, e.column)) {
+            Ok(cls) => match cls.call1((e.message, e.path, e.line, e.column, e.step)) {
                 Ok(exc) => PyErr::from_value(exc),
                 Err(err) => err,
             },

@@ -171,6 +171,8 @@ def public_objects():
         obj = getattr(penumbra, name)
         if name == "exceptions" or (isinstance(obj, type) and issubclass(obj, Warning)):
             continue
+        if isinstance(obj, (int, float)):  # constants: their comment documents them
+            continue
         yield f"penumbra.{name}", obj
     yield "penumbra.distributed.map_scenes", penumbra.distributed.map_scenes
 

@@ -52,13 +52,16 @@ from .exceptions import (
     BakeError,
     CacheError,
     InternalError,
+    HeatError,
     MatrixError,
     PenumbraError,
     PenumbraWarning,
+    PvError,
     QueryError,
     SceneError,
     SolveError,
 )
+from . import pv
 
 __all__ = [
     "Scene",
@@ -68,11 +71,15 @@ __all__ = [
     "FormFactors",
     "ViewFactors",
     "Radiosity",
+    "Heat",
     "ff",
     "ff_batch",
     "bake",
     "matrix",
     "solve",
+    "heat",
+    "pv",
+    "STEFAN_BOLTZMANN",
     "set_threads",
     "get_threads",
     "PenumbraError",
@@ -82,6 +89,8 @@ __all__ = [
     "QueryError",
     "MatrixError",
     "SolveError",
+    "PvError",
+    "HeatError",
     "InternalError",
     "PenumbraWarning",
     "exceptions",
@@ -90,6 +99,9 @@ __all__ = [
 __version__ = "0.1.0"
 
 _STOP_NAMES = np.array(_native.STOP_NAMES)
+
+#: The Stefan–Boltzmann constant σ, W m⁻² K⁻⁴ (CODATA 2018, exact in the SI).
+STEFAN_BOLTZMANN: float = _native.STEFAN_BOLTZMANN
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -374,3 +386,119 @@ def solve(
     fields = {f.name for f in dataclasses.fields(Radiosity)} - {"details"}
     main = {k: d.pop(k) for k in list(d) if k in fields}
     return Radiosity(**main, details=d)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Heat:
+    """Temperatures and net radiative heat fluxes on a scene's surfaces (``heat``), in
+    row order of ``names`` (combined surfaces once, under the first member's name).
+
+    Per surface, float64 arrays: ``areas`` (lengths, scene units), ``emissivity``
+    (ε = 1 − ρ), ``temperature`` (K: as given, or computed for a surface of given
+    flux), ``flux`` (q = J − G, W/m², the net flux leaving the front: positive, the
+    surface loses heat by radiation), ``radiosity`` J and ``irradiation`` G (W/m²),
+    and their estimated errors ``temperature_error``, ``flux_error``,
+    ``radiosity_error``, ``irradiation_error`` (the view factors' error estimates
+    propagated to first order with the worst signs; 0 where given);
+    ``temperature_given`` (bool: else the flux was given).
+
+    ``surroundings``: the black body at that temperature (K) that receives what
+    leaves through openings or is stopped by occluders, or ``None`` for a closed
+    enclosure. ``net`` = Σ A q and ``to_surroundings`` (per unit depth: W/m for a
+    scene in metres), ``imbalance`` the relative energy balance and
+    ``imbalance_allowed`` what the view factors' reciprocity and the solve allow it;
+    ``view_factors_exact``, ``view_factor_max_error``; ``notes``: what to know about
+    the model of this scene, one sentence each.
+
+    >>> import numpy as np, penumbra
+    >>> box = np.array([[0, 0, 1, 0], [1, 0, 1, 1], [1, 1, 0, 1], [0, 1, 0, 0]], dtype=float)
+    >>> s = penumbra.Scene.from_arrays(box, names=list("abcd"), enclosure=True)
+    >>> h = penumbra.heat(s, temperature={"a": 400.0}, rest_flux=0.0, exact=True)
+    >>> h.surroundings, h.temperature.round(6).tolist()     # adiabatic walls reach 400 K
+    (None, [400.0, 400.0, 400.0, 400.0])
+    """
+
+    names: list[str]
+    areas: np.ndarray
+    emissivity: np.ndarray
+    temperature_given: np.ndarray
+    temperature: np.ndarray
+    flux: np.ndarray
+    radiosity: np.ndarray
+    irradiation: np.ndarray
+    temperature_error: np.ndarray
+    flux_error: np.ndarray
+    radiosity_error: np.ndarray
+    irradiation_error: np.ndarray
+    surroundings: float | None
+    reference_temperature: float
+    net: float
+    to_surroundings: float
+    imbalance: float
+    imbalance_allowed: float
+    view_factors_exact: bool
+    view_factor_max_error: float
+    notes: list[str]
+
+
+def heat(
+    scene: Scene,
+    *,
+    temperature: dict[str, float] | None = None,
+    flux: dict[str, float] | None = None,
+    rest_temperature: float | None = None,
+    rest_flux: float | None = None,
+    surroundings: float | None = None,
+    exact: bool = False,
+    max_error: float | None = None,
+    sampled: bool = False,
+    memory_cap: int | None = None,
+    threads: int | None = None,
+) -> Heat:
+    """Temperatures and radiative heat fluxes by the net radiation method
+    (``penumbra heat``): grey, diffuse, opaque surfaces, each with an emissivity
+    ε = 1 − ρ (the scene's reflectance) and one condition, a temperature (K) or a
+    net flux (W/m²).
+
+    Per surface ``J = ε σ T⁴ + (1 − ε) G`` and
+    ``G = Σ_j F_ij J_j + (1 − Σ_j F_ij) σ T_sur⁴``, ``q = J − G``, with
+    σ = ``STEFAN_BOLTZMANN`` and F the view factors of ``matrix`` (``exact``,
+    ``sampled`` and ``max_error`` as there).
+
+    Conditions by surface name: ``temperature={"hot": 1000.0}`` (kelvin),
+    ``flux={"wall": 0.0}`` (W/m²; 0 is a re-radiating, adiabatic wall), replacing the
+    scene file's ``T=``/``q=``; ``rest_temperature=`` or ``rest_flux=`` for every
+    surface left without one. ``surroundings`` (K, default the scene's, else 0):
+    where what leaves through openings goes, unused for a closed enclosure. Units:
+    a 2D scene is a cross-section, so ``q · A`` is a power per unit depth;
+    temperatures and fluxes do not depend on the length unit. ``memory_cap`` (bytes,
+    default 16 GiB) refuses a problem too large before computing it.
+
+    Raises ``HeatError`` naming the surface and the fix (no condition, unknown
+    name, value out of range, a flux no temperature gives, temperatures left
+    undetermined), ``MatrixError`` for the view factors, ``KeyboardInterrupt`` on
+    Ctrl-C; errors start with the scene's source.
+
+    >>> import numpy as np, penumbra
+    >>> plates = np.array([[0, 0, 1000, 0], [1000, 1, 0, 1]], dtype=float)   # 1 apart, 1000 long
+    >>> s = penumbra.Scene.from_arrays(plates, names=["hot", "cold"], reflectance=[0.2, 0.5])
+    >>> h = penumbra.heat(s, temperature={"hot": 1000.0, "cold": 300.0}, exact=True)
+    >>> sigma = penumbra.STEFAN_BOLTZMANN
+    >>> q = sigma * (1000.0**4 - 300.0**4) / (1 / 0.8 + 1 / 0.5 - 1)   # infinite plates
+    >>> bool(abs(h.flux[0] - q) < 2e-3 * q)        # the plates' ends leak about 1/1000
+    True
+    """
+    d = _native._heat(
+        scene,
+        temperature=temperature,
+        flux=flux,
+        rest_temperature=rest_temperature,
+        rest_flux=rest_flux,
+        surroundings=surroundings,
+        exact=exact,
+        sampled=sampled,
+        max_error=max_error,
+        memory_cap=memory_cap,
+        threads=threads,
+    )
+    return Heat(**d)

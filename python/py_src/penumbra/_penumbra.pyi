@@ -11,11 +11,14 @@ _Column = float | npt.NDArray[np.float64] | None
 _Path = str | PathLike[str]
 
 __all__ = [
+    "Array",
     "Baked",
     "Cache",
     "FormFactor",
     "HIERARCHICAL_MAX_ERROR",
     "MATRIX_MAX_ERROR",
+    "PV_SERIES_COLUMNS",
+    "STEFAN_BOLTZMANN",
     "SOLVE_TOL",
     "STOP_NAMES",
     "Scene",
@@ -23,8 +26,14 @@ __all__ = [
     "_cache_reopen",
     "_ff_batch",
     "_form_factor_from_state",
+    "_heat",
     "_matrix",
     "_panic_for_tests",
+    "_pv_array_from_state",
+    "_pv_read_series",
+    "_pv_simulate",
+    "_pv_simulate_file",
+    "_pv_step",
     "_scene_from_state",
     "_solve",
     "_spin_for_tests",
@@ -38,6 +47,8 @@ MATRIX_MAX_ERROR: float
 HIERARCHICAL_MAX_ERROR: float
 SOLVE_TOL: float
 STOP_NAMES: list[str]
+PV_SERIES_COLUMNS: list[str]
+STEFAN_BOLTZMANN: float
 
 @final
 class Scene:
@@ -229,3 +240,60 @@ def _baked_from_bytes(bytes: bytes) -> Baked: ...
 def _cache_reopen(path: _Path, content_hash: bytes) -> Cache: ...
 def _panic_for_tests(pooled: bool) -> None: ...
 def _spin_for_tests(seconds: float) -> bool: ...
+
+@final
+class Array:
+    @staticmethod
+    def load(path: _Path) -> Array: ...
+    @staticmethod
+    def from_dict(d: dict[str, Any], source: str | None = None) -> Array: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    @property
+    def tracker(self) -> bool: ...
+    @property
+    def axis_azimuth(self) -> float: ...
+    @property
+    def source(self) -> str: ...
+    def __len__(self) -> int: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+def _pv_array_from_state(text: str, source: str) -> Array: ...
+def _pv_simulate(
+    array: Array,
+    columns: dict[str, npt.NDArray[np.float64]],
+    timestamps: list[str] | None = None,
+    *,
+    rows: list[int] | None = None,
+    cells: bool = False,
+    parts: bool = False,
+    threads: int | None = None,
+) -> dict[str, Any]: ...
+def _pv_simulate_file(
+    array: Array,
+    path: _Path,
+    *,
+    rows: list[int] | None = None,
+    cells: bool = False,
+    parts: bool = False,
+    threads: int | None = None,
+) -> dict[str, Any]: ...
+def _pv_read_series(array: Array, path: _Path) -> dict[str, Any]: ...
+def _pv_step(
+    array: Array,
+    columns: dict[str, npt.NDArray[np.float64]],
+    timestamps: list[str] | None = None,
+) -> dict[str, Any]: ...
+def _heat(
+    scene: Scene,
+    *,
+    temperature: dict[str, float] | None = None,
+    flux: dict[str, float] | None = None,
+    rest_temperature: float | None = None,
+    rest_flux: float | None = None,
+    surroundings: float | None = None,
+    exact: bool = False,
+    sampled: bool = False,
+    max_error: float | None = None,
+    memory_cap: int | None = None,
+    threads: int | None = None,
+) -> dict[str, Any]: ...

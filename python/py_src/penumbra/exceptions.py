@@ -3,7 +3,7 @@
 Every error of the library is a ``PenumbraError``; its subclass says which stage
 refused, its message is the one line the ``penumbra`` command prints after
 ``error:``, and ``path``, ``line`` and ``column`` say where when the error is about a
-file. Bad arguments and arrays raise the builtin ``ValueError`` and ``TypeError``,
+file (``step`` too, for a time step of a PV run). Bad arguments and arrays raise the builtin ``ValueError`` and ``TypeError``,
 and files that cannot be read ``FileNotFoundError`` and the other ``OSError``.
 """
 
@@ -17,6 +17,8 @@ __all__ = [
     "QueryError",
     "MatrixError",
     "SolveError",
+    "PvError",
+    "HeatError",
     "InternalError",
     "PenumbraWarning",
 ]
@@ -39,12 +41,14 @@ class PenumbraError(Exception):
         path: str | None = None,
         line: int | None = None,
         column: int | None = None,
+        step: int | None = None,
     ) -> None:
-        super().__init__(message, path, line, column)
+        super().__init__(message, path, line, column, step)
         self.message = message
         self.path = path
         self.line = line
         self.column = column
+        self.step = step
 
     def __str__(self) -> str:
         return self.message
@@ -77,6 +81,21 @@ class MatrixError(PenumbraError):
 class SolveError(PenumbraError):
     """The radiosity cannot be solved (reflectance >= 1, nothing emits, the energy
     balance does not close, a memory cap)."""
+
+
+class PvError(PenumbraError):
+    """Bifacial PV refused an input: an array (file or dict) or a series file breaks a
+    rule of its format (``path``, ``line`` and ``column`` say where; for a dict, the
+    message names the field), or a value at a time step cannot be used (``step`` is
+    the 0-based step, ``line`` its line when the series came from a file), or the
+    rows' geometry at a step cannot be modelled (rows that cross, a row that reaches
+    the ground)."""
+
+
+class HeatError(PenumbraError):
+    """A thermal problem cannot be solved: a surface without a condition, a name the
+    scene does not have, a value out of range, a flux no temperature gives, or
+    temperatures left undetermined; the message names the surface and the fix."""
 
 
 class InternalError(PenumbraError):

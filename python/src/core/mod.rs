@@ -3,6 +3,9 @@
 //! library's front door is renamed, this is what changes. Nothing here touches Python.
 
 use crate::errors::Error;
+
+pub mod heat;
+pub mod pv;
 use rayon::prelude::*;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -431,7 +434,7 @@ pub const HIERARCHICAL_MAX_ERROR: f64 = penumbra::enclosure::hierarchical::DEFAU
 /// The library's default tolerance of a solve.
 pub const SOLVE_TOL: f64 = penumbra::enclosure::radiosity::DEFAULT_TOL;
 
-fn matrix_options<'a>(
+pub(crate) fn matrix_options<'a>(
     spec: &MatrixSpec,
     progress: Progress<'a>,
 ) -> penumbra::enclosure::matrix::MatrixOptions<'a> {

@@ -1,0 +1,52 @@
+//! Every call from the binding into `penumbra::enclosure::thermal` (temperatures and
+//! heat fluxes by the net radiation method).
+
+use super::{matrix_options, MatrixSpec, Progress, Scene};
+use crate::errors::{Error, Kind};
+use penumbra::enclosure::matrix;
+use penumbra::enclosure::thermal::{self, ThermalOptions};
+
+pub use penumbra::enclosure::thermal::{Condition, ThermalSolution, STEFAN_BOLTZMANN};
+
+/// A thermal problem as the binding receives it: conditions by surface name, the
+/// condition of every other surface, the surroundings' temperature.
+pub struct HeatSpec {
+    pub matrix: MatrixSpec,
+    pub conditions: Vec<(String, Condition)>,
+    pub rest: Option<Condition>,
+    pub surroundings: Option<f64>,
+    /// Bytes the solve may hold.
+    pub memory_cap: u64,
+    pub threads: usize,
+}
+
+/// `penumbra heat`'s default memory cap, bytes.
+pub const HEAT_MEMORY_CAP: u64 = 16 << 30;
+
+/// Temperatures and fluxes on the scene's surfaces (`penumbra heat`): the options are
+/// checked before the (possibly long) matrix, and the memory the solve needs before
+/// either.
+pub fn heat(scene: &Scene, spec: &HeatSpec, progress: Progress) -> Result<ThermalSolution, Error> {
+    let k = scene.surfaces.len() as u64;
+    // The matrix's own need, then the factorisation and the error estimates: two more.
+    let need = matrix::memory_need(scene.surfaces.len(), spec.threads)
+        .saturating_add(k.saturating_mul(k).saturating_mul(16));
+    if need > spec.memory_cap {
+        return Err(Error::new(
+            Kind::Heat,
+            format!(
+                "the thermal solve of {k} surfaces needs at least {need} bytes, over the memory cap of {} bytes (raise memory_cap, or combine surfaces into fewer)",
+                spec.memory_cap
+            ),
+        ));
+    }
+    let opts = ThermalOptions {
+        matrix: matrix_options(&spec.matrix, progress),
+        conditions: spec.conditions.clone(),
+        rest: spec.rest,
+        surroundings: spec.surroundings,
+    };
+    thermal::check_options(scene, &opts)?;
+    let m = matrix::compute_scene(scene, &opts.matrix)?;
+    Ok(thermal::solve_scene(scene, &m, &opts)?)
+}
