@@ -201,7 +201,7 @@ fn _pv_simulate<'py>(
     let spec = report(rows, cells, parts);
     let a = &array.inner;
     let t = run::run(py, threads, |cancel| {
-        cpv::simulate(a, &inputs, &spec, &|d, t| cancel.checkpoint(d, t))
+        cpv::simulate(a, &inputs, &spec, &|| cancel.checkpoint(0, 0))
     })??;
     table_dict(py, t)
 }
@@ -223,7 +223,7 @@ fn _pv_simulate_file<'py>(
     let inputs = run::detached(py, || cpv::read_series(&path, &a.array))??;
     let spec = report(rows, cells, parts);
     let t = run::run(py, threads, |cancel| {
-        cpv::simulate(a, &inputs, &spec, &|d, t| cancel.checkpoint(d, t))
+        cpv::simulate(a, &inputs, &spec, &|| cancel.checkpoint(0, 0))
     })??;
     let d = table_dict(py, t)?;
     d.set_item("timestamps", inputs.timestamps)?;

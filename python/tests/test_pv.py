@@ -346,3 +346,25 @@ def test_a_row_that_does_not_exist_and_a_night_step_are_refused():
         pv.simulate(42, day(1))
     with pytest.raises(TypeError):
         pv.simulate(fixed(), 42)
+
+
+def test_a_long_series_gives_each_step_what_that_step_alone_gives():
+    # Longer than the slices the binding runs between its Ctrl-C checks.
+    rng = np.random.default_rng(11)
+    n = 2600
+    cols = day(n, solar_zenith=rng.uniform(0, 85, n), solar_azimuth=rng.uniform(0, 360, n),
+               dni=rng.uniform(0, 900, n), dhi=rng.uniform(0, 300, n),
+               tracker_theta=rng.uniform(-55, 55, n))
+    a = tracker(4)
+    r = pv.simulate(a, cols, rows=[1])
+    assert len(r["row1_back_incident"]) == n and r.stats["daylight"] == n
+    for t in (0, 1023, 1024, 2047, 2048, n - 1):
+        s = pv.step(a, **{k: float(v[t]) for k, v in cols.items()})
+        for face in ("front", "back"):
+            i = s.face(1, face)
+            mean = s.length[i] @ s.irradiance["incident"][i] / s.length[i].sum()
+            assert r[f"row1_{face}_incident"][t] == pytest.approx(mean, rel=1e-12, abs=1e-12)
+    cols["dni"][1900] = -3.0
+    with pytest.raises(penumbra.PvError, match="step 1900: dni = -3") as e:
+        pv.simulate(a, cols)
+    assert e.value.step == 1900

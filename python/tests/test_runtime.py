@@ -215,3 +215,27 @@ def test_a_forked_process_computes_with_its_own_threads():
 def _batch_in_child(pairs):
     scene = penumbra.Scene.from_arrays(np.array([[0.4, 0.5, 0.6, 0.5]]))
     return penumbra.ff_batch(scene, pairs, threads=2).form_factor
+
+
+def test_ctrl_c_stops_a_long_pv_run(tmp_path):
+    # 10^6 daylight steps of 31 trackers (one row reported, the table 48 MB): minutes
+    # of work, stopped within a second.
+    body = (
+        "import penumbra.pv\n"
+        '    a = penumbra.pv.Array.from_dict({"penumbra_pv": 1, "mounting": {"type": "tracker"},\n'
+        '        "rows": {"count": 31, "width": 2.0, "height": 1.5, "gcr": 0.4, "cells_back": 20}})\n'
+        "    n = 1000000\n"
+        '    s = {"solar_zenith": np.full(n, 40.0), "solar_azimuth": np.full(n, 120.0),\n'
+        '         "dni": np.full(n, 800.0), "dhi": np.full(n, 100.0), "tracker_theta": rng.uniform(-50, 50, n)}\n'
+        '    print("go", flush=True); penumbra.pv.simulate(a, s, rows=[15])'
+    )
+    assert interrupted(body, tmp_path) == "interrupted"
+
+
+def test_ctrl_c_stops_a_long_heat_solve(tmp_path):
+    body = (
+        "rows = rng.uniform(0, 10, (3000, 4))\n"
+        "    scene = penumbra.Scene.from_arrays(rows, names=[f's{i}' for i in range(3000)])\n"
+        '    print("go", flush=True); penumbra.heat(scene, rest_temperature=300.0, exact=True)'
+    )
+    assert interrupted(body, tmp_path) == "interrupted"

@@ -119,9 +119,9 @@ def _float_column(name: str, values: Any) -> np.ndarray:
 def _timestamps(values: Any) -> tuple[list[str], np.ndarray | None]:
     """The timestamps as text (for messages) and, for dates numpy or pandas know, the
     day of the year of each (1 on 1 January, the date as written)."""
-    day = getattr(values, "dayofyear", None)
+    day = getattr(values, "day_of_year", None)  # a pandas DatetimeIndex
     if day is None and hasattr(values, "dt"):  # a pandas Series of datetimes
-        day = getattr(values.dt, "dayofyear", None)
+        day = getattr(values.dt, "day_of_year", None)
     if day is not None:
         text = [str(t) for t in values]
         return text, np.ascontiguousarray(np.asarray(day, dtype=np.float64))
@@ -162,7 +162,7 @@ def _columns(series: Any) -> tuple[dict, list[str] | None]:
     cols = {n: _float_column(n, get[n]) for n in _NUMERIC if n in get and n != "ghi"}
     stamps: list[str] | None = None
     source = get.get("timestamp")
-    if source is None and frame and hasattr(series.index, "dayofyear"):
+    if source is None and frame and hasattr(series.index, "day_of_year"):
         source = series.index
     if source is not None:
         stamps, doy = _timestamps(source)

@@ -292,15 +292,72 @@ fn run_error(e: RunError, array: &Array, inputs: &Inputs) -> Error {
     }
 }
 
-/// The whole series (`penumbra pv`): one row of the table per step.
+/// Steps per call of the library's run: the binding checks for Ctrl-C between calls.
+/// The library's run computes every chunk it has started before it can unwind (a
+/// parallel iterator finishes its other half before it passes a panic on), so a stop
+/// waits for at most one slice of this many steps.
+const SLICE: usize = 1024;
+
+/// `e` of the slice starting at step `first`, as the step of the whole series.
+fn offset(e: RunError, first: usize) -> RunError {
+    match e {
+        RunError::Value {
+            step,
+            field,
+            value,
+            why,
+        } => RunError::Value {
+            step: step + first,
+            field,
+            value,
+            why,
+        },
+        RunError::Geometry { step, source } => RunError::Geometry {
+            step: step + first,
+            source,
+        },
+        other => other,
+    }
+}
+
+/// Steps `a..b` of `w`.
+fn sub<'a>(w: &Weather<'a>, a: usize, b: usize) -> Weather<'a> {
+    Weather {
+        zenith: &w.zenith[a..b],
+        azimuth: &w.azimuth[a..b],
+        dni: &w.dni[a..b],
+        dhi: &w.dhi[a..b],
+        dni_extra: w.dni_extra.map(|v| &v[a..b]),
+        tracker_theta: w.tracker_theta.map(|v| &v[a..b]),
+        albedo: w.albedo.map(|v| &v[a..b]),
+    }
+}
+
+/// Whether every array of `w` has one value per step.
+fn same_lengths(w: &Weather) -> bool {
+    let n = w.zenith.len();
+    [w.azimuth, w.dni, w.dhi].iter().all(|v| v.len() == n)
+        && [w.dni_extra, w.tracker_theta, w.albedo]
+            .iter()
+            .all(|v| v.is_none_or(|v| v.len() == n))
+}
+
+/// The whole series (`penumbra pv`): one row of the table per step. Steps are
+/// independent, so running it in slices gives the same bits as one run; `stop` is
+/// called between slices (it unwinds to stop the work).
 pub fn simulate(
     array: &Array,
     inputs: &Inputs,
     spec: &ReportSpec,
-    progress: crate::core::Progress,
+    stop: &dyn Fn(),
 ) -> Result<Table, Error> {
     let r = inputs.resolve(&array.array)?;
-    let weather = Weather {
+    let report = Report {
+        rows: spec.rows.clone(),
+        cells: spec.cells,
+        parts: spec.parts,
+    };
+    let whole = Weather {
         zenith: &inputs.zenith,
         azimuth: &inputs.azimuth,
         dni: &inputs.dni,
@@ -309,23 +366,61 @@ pub fn simulate(
         tracker_theta: r.theta.as_deref(),
         albedo: inputs.albedo.as_deref(),
     };
-    let report = Report {
-        rows: spec.rows.clone(),
-        cells: spec.cells,
-        parts: spec.parts,
+    let n = whole.zenith.len();
+    // Arrays of different lengths go whole to the library, which says which.
+    let step = if same_lengths(&whole) {
+        SLICE
+    } else {
+        n.max(1)
     };
-    let res = pv::simulate(&array.array, &weather, &report, progress)
-        .map_err(|e| run_error(e, array, inputs))?;
-    Ok(Table {
-        names: res.columns.iter().map(|c| c.name()).collect(),
-        steps: res.steps,
-        values: res.values,
-        night: res.night,
-        daylight: res.stats.daylight,
-        surfaces: res.stats.surfaces,
-        swaps: res.stats.swaps,
-        seconds: res.stats.seconds,
-    })
+    let mut table = Table {
+        names: Vec::new(),
+        steps: 0,
+        values: Vec::with_capacity(n),
+        night: Vec::with_capacity(n),
+        daylight: 0,
+        surfaces: 0,
+        swaps: 0,
+        seconds: 0.0,
+    };
+    if n > step {
+        // Every value first, as one run checks them before any geometry: a bad value
+        // late in the series is refused before a geometry that fails earlier, as the
+        // command line refuses it. A run with no column computes nothing.
+        let none = Report {
+            rows: Some(Vec::new()),
+            ..Report::default()
+        };
+        pv::simulate(&array.array, &whole, &none, &|_, _| {})
+            .map_err(|e| run_error(e, array, inputs))?;
+    }
+    let mut first = 0;
+    loop {
+        let last = (first + step).min(n);
+        let w = if step == SLICE {
+            sub(&whole, first, last)
+        } else {
+            whole
+        };
+        let res = pv::simulate(&array.array, &w, &report, &|_, _| {})
+            .map_err(|e| run_error(offset(e, first), array, inputs))?;
+        if first == 0 {
+            table.names = res.columns.iter().map(|c| c.name()).collect();
+            table.values.reserve(n * res.columns.len());
+        }
+        table.steps += res.steps;
+        table.values.extend_from_slice(&res.values);
+        table.night.extend_from_slice(&res.night);
+        table.daylight += res.stats.daylight;
+        table.surfaces += res.stats.surfaces;
+        table.swaps += res.stats.swaps;
+        table.seconds += res.stats.seconds;
+        first = last;
+        if first >= n {
+            return Ok(table);
+        }
+        stop();
+    }
 }
 
 /// One step (`inputs` of length 1), solved with every surface, its view factors and
@@ -342,7 +437,7 @@ pub fn step(array: &Array, inputs: &Inputs) -> Result<StepSolution, Error> {
         cells: false,
         parts: false,
     };
-    simulate(array, inputs, &none, &|_, _| {})?;
+    simulate(array, inputs, &none, &|| {})?;
     let r = inputs.resolve(&array.array)?;
     let input = StepInput {
         zenith: inputs.zenith[0],
