@@ -61,6 +61,26 @@ def test_map_scenes_with_caches_and_bakes(client, rng, tmp_path):
         assert np.array_equal(g.form_factor, local.form_factor)
 
 
+def test_map_scenes_runs_heat_and_pv_on_the_workers(client, rng):
+    import penumbra.pv
+
+    scenes = [room(n, rng) for n in (5, 7)]
+    remote = penumbra.distributed.map_scenes(client, penumbra.heat, scenes,
+                                             temperature={"w0": 900.0}, rest_temperature=300.0)
+    for scene, h in zip(scenes, remote):
+        assert np.array_equal(h.flux, penumbra.heat(scene, temperature={"w0": 900.0},
+                                                    rest_temperature=300.0).flux)
+    arrays = [penumbra.pv.Array.from_dict({"penumbra_pv": 1, "mounting": {"type": "tracker"},
+                                           "rows": {"count": 3, "width": 2.0, "height": h, "gcr": 0.4}})
+              for h in (1.5, 2.5)]
+    series = {"solar_zenith": np.array([30.0, 60.0]), "solar_azimuth": np.array([100.0, 250.0]),
+              "dni": np.array([800.0, 400.0]), "dhi": np.array([100.0, 80.0]),
+              "tracker_theta": np.array([-30.0, 45.0])}
+    got = penumbra.distributed.map_scenes(client, penumbra.pv.simulate, arrays, series=series)
+    for a, r in zip(arrays, got):
+        assert np.array_equal(r.table, penumbra.pv.simulate(a, series).table)
+
+
 def test_an_error_in_a_task_is_raised_as_itself(client, rng):
     dark = penumbra.Scene.from_arrays(polygon(4), names=list("abcd"))
     with pytest.raises(penumbra.SolveError, match="no surface emits"):

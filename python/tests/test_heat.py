@@ -119,6 +119,18 @@ def test_the_same_bits_for_any_thread_count():
     assert np.array_equal(one.flux, two.flux) and np.array_equal(one.radiosity, two.radiosity)
 
 
+def test_scenes_with_conditions_and_answers_pickle(tmp_path):
+    import pickle
+
+    p = tmp_path / "d.scene"
+    p.write_text("#penumbra-scene 2\nsurroundings=300\n0 0 4 0 name=floor T=600\n4 1 0 1 name=top q=0\n")
+    s = penumbra.Scene.load(p)
+    h = penumbra.heat(s, exact=True)
+    again = penumbra.heat(pickle.loads(pickle.dumps(s)), exact=True)
+    assert np.array_equal(h.temperature, again.temperature) and again.surroundings == 300.0
+    assert np.array_equal(pickle.loads(pickle.dumps(h)).flux, h.flux)
+
+
 def test_arrays_are_moved_out_of_rust():
     h = penumbra.heat(box(4.0), rest_temperature=300.0, exact=True)
     assert type(h.flux.base).__name__ == "PySliceContainer"
