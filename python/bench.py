@@ -10,6 +10,15 @@ same thread count), and reports the ratios of the best times. Then the overhead 
 small `penumbra.ff` call over the same computation in Rust, and whether the returned
 arrays are Rust's buffers (moved, not copied). Run it in the environment
 python/test.sh makes (`target/python-venv/bin/python python/bench.py`).
+
+    python python/bench.py --callgrind [--pairs 4000]
+
+counts instructions instead (valgrind's callgrind, immune to the load of a shared
+machine): the binding's process answering both batches (scene and cache, one thread)
+and the library's, each with `pairs` and with 2 × `pairs` requests; the difference is
+what the extra requests cost, so start-up (the interpreter, numpy, the bake) cancels
+out, and the ratio of the two differences is the binding's cost per request over the
+library's.
 """
 
 from __future__ import annotations
@@ -44,13 +53,58 @@ def scene_and_pairs(n_occluders: int, n_pairs: int, rng: np.random.Generator):
     return scene, np.ascontiguousarray(pairs)
 
 
+def instructions(cmd: list, env: dict | None = None) -> int:
+    """Instructions executed by `cmd` and all its threads, counted by callgrind."""
+    out = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *cmd],
+                         env=env, capture_output=True, text=True, check=True).stderr
+    return int(out.split("Collected :")[-1].split()[0])
+
+
+def child_batch(tmp: pathlib.Path, n: int) -> None:
+    """The binding's side of --callgrind: both exact batches of the first `n` pairs."""
+    scene = penumbra.Scene.load(tmp / "bench.scene")
+    cache = penumbra.Cache.open(tmp / "bench.pbc")
+    pairs = np.fromfile(tmp / f"pairs{n}.f64").reshape(-1, 8)
+    penumbra.ff_batch(scene, pairs, threads=1)
+    penumbra.ff_batch(cache, pairs, threads=1, exact=True)
+
+
+def callgrind(a: argparse.Namespace) -> None:
+    rng = np.random.default_rng(7)
+    scene, pairs = scene_and_pairs(a.occluders, 2 * a.pairs, rng)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix="penumbra-bench-"))
+    scene.write(tmp / "bench.scene")
+    penumbra.bake(penumbra.Scene.load(tmp / "bench.scene")).write(tmp / "bench.pbc")
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "penumbra-python", "--example", "rust_batch"],
+                   cwd=ROOT, check=True)
+    exe = ROOT / "target" / "release" / "examples" / "rust_batch"
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    count = {}
+    for n in (a.pairs, 2 * a.pairs):
+        pairs[:n].tofile(tmp / f"pairs{n}.f64")
+        count["py", n] = instructions([sys.executable, __file__, "--child-batch", str(tmp), str(n)])
+        count["rs", n] = instructions([exe, tmp / "bench.scene", tmp / "bench.pbc", tmp / f"pairs{n}.f64", "1"],
+                                      env)
+        print(f"{n} pairs: binding {count['py', n]:,} instructions, library {count['rs', n]:,}", flush=True)
+    py = count["py", 2 * a.pairs] - count["py", a.pairs]
+    rs = count["rs", 2 * a.pairs] - count["rs", a.pairs]
+    print(f"{a.pairs} more exact pairs (scene and cache batches, {a.occluders} occluders, one thread): "
+          f"binding {py:,} instructions, library {rs:,}; ratio {py / rs:.4f}")
+
+
 def main() -> None:
+    if sys.argv[1:2] == ["--child-batch"]:
+        return child_batch(pathlib.Path(sys.argv[2]), int(sys.argv[3]))
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=100_000)
     ap.add_argument("--occluders", type=int, default=1000)
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--callgrind", action="store_true",
+                    help="count instructions with valgrind instead of timing (use --pairs 4000)")
     a = ap.parse_args()
+    if a.callgrind:
+        return callgrind(a)
     rng = np.random.default_rng(7)
     scene, pairs = scene_and_pairs(a.occluders, a.pairs, rng)
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="penumbra-bench-"))

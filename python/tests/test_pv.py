@@ -340,6 +340,8 @@ def test_what_a_tracker_or_the_perez_sky_needs_is_asked_for():
 def test_a_row_that_does_not_exist_and_a_night_step_are_refused():
     with pytest.raises(penumbra.PvError, match="row 7 asked for, but the array has 3 rows"):
         pv.simulate(tracker(), day(1, tracker_theta=[0.0]), rows=[7])
+    with pytest.raises(ValueError, match="0-based"):
+        pv.simulate(tracker(), day(1, tracker_theta=[0.0]), rows=[-1])
     with pytest.raises(ValueError, match="the sun is down"):
         pv.step(fixed(), solar_zenith=95, solar_azimuth=90, dni=0, dhi=0)
     with pytest.raises(TypeError):

@@ -210,7 +210,10 @@ def simulate(
     (['row1_back_absorbed', 'row1_back_incident', 'row1_back_reflected', 'row1_front_absorbed', 'row1_front_incident', 'row1_front_reflected'], True)
     """
     a = _as_array(array)
-    rows = None if rows is None else [int(i) for i in rows]
+    if rows is not None:
+        rows = [int(i) for i in rows]
+        if any(i < 0 for i in rows):
+            raise ValueError(f"rows are 0-based row numbers, not {rows}")
     if isinstance(series, (str, os.PathLike)):
         d = _native._pv_simulate_file(a, series, rows=rows, cells=cells, parts=parts, threads=threads)
         if d["ignored"]:
