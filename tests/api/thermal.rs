@@ -73,13 +73,32 @@ fn assert_balanced(sol: &ThermalSolution) {
         .map(|(a, q)| (a * q).abs())
         .sum::<f64>()
         + sol.to_surroundings.abs();
+    // Where every flux is 0 in exact arithmetic (one surface held hot, the rest
+    // adiabatic in a closed box), they are rounding of the radiosities, whose power
+    // is then the scale the balance is measured against.
+    let leaving: f64 = sol
+        .lengths
+        .iter()
+        .zip(&sol.radiosity)
+        .map(|(a, j)| (a * j).abs())
+        .sum();
     assert!(
-        (sum - sol.to_surroundings).abs() <= 1e-10 * scale,
+        (sum - sol.to_surroundings).abs() <= 1e-10 * scale + 1e-15 * leaving,
         "Σ A q = {sum}, to surroundings {}",
         sol.to_surroundings
     );
-    assert!(sol.imbalance.abs() <= 1e-10, "imbalance {}", sol.imbalance);
-    assert!(rel(sol.net, sum) <= 1e-12 || (sol.net - sum).abs() <= 1e-12 * scale);
+    // The reported imbalance is relative to the fluxes: when they are only rounding
+    // (Σ |A q| below 1e-12 of the power leaving), it is held to what the library
+    // allows instead.
+    let only_rounding = scale <= 1e-12 * leaving;
+    assert!(
+        sol.imbalance.abs() <= 1e-10
+            || (only_rounding && sol.imbalance.abs() <= sol.imbalance_allowed),
+        "imbalance {} (allowed {})",
+        sol.imbalance,
+        sol.imbalance_allowed
+    );
+    assert!(rel(sol.net, sum) <= 1e-12 || (sol.net - sum).abs() <= 1e-12 * scale + 1e-15 * leaving);
 }
 
 /// The net radiation equations solved independently, in absolute radiosities (the

@@ -151,20 +151,38 @@ pub(crate) fn irradiance(
     h
 }
 
+/// The links' estimated error of the total flux they deliver, both ways: each link's
+/// systematic error plus [`RANDOM_SIGMAS`] of its random one, times the radiosity it
+/// carries from each end. (What the energy balance may be off by because of them;
+/// no division by a receiver's size, so a receiver of no reflectance, whose own error
+/// the refinement ignores, still counts.)
+pub(crate) fn flux_error(t: &Tree, links: &[Link], b: &[f64], bt: &[f64]) -> f64 {
+    links
+        .iter()
+        .map(|l| {
+            let (bq, bp) = (
+                source(t, b, bt, l.q, l.kq as usize),
+                source(t, b, bt, l.p, l.kp as usize),
+            );
+            (l.dg as f64 + RANDOM_SIGMAS * l.dr as f64) * (bq + bp)
+        })
+        .sum()
+}
+
 /// The random part of an error estimate is counted at this many standard errors
 /// (about a 95% interval): at one, the largest error over a building's elements
 /// passed the estimate (2.1% against 2.0% on a 2 × 2 building at `max_error` 0.05, once
 /// the pairs proved blocked no longer padded it with their sampling floor).
-const RANDOM_SIGMAS: f64 = 2.0;
+const RANDOM_SIGMAS: f64 = 3.0;
 
-/// Jacobi iteration of `B = E + ρ H(B)` from `start` until the largest change is at
-/// most `tol` times the largest radiosity (or `max_iter` sweeps). Returns (B, H,
-/// sweeps, last change).
+/// Jacobi iteration of `B = update(H(B))` from `start` until the largest change is at
+/// most `tol` times the largest radiosity (or `max_iter` sweeps). `update` is
+/// `E + ρ H` per unknown (a union's members share one). Returns (B, H, sweeps, last
+/// change).
 pub(crate) fn solve(
     t: &Tree,
     links: &[Link],
-    e: &[f64],
-    rho: &[f64],
+    update: &dyn Fn(&[f64]) -> Vec<f64>,
     start: &[f64],
     tol: f64,
     max_iter: usize,
@@ -174,7 +192,7 @@ pub(crate) fn solve(
     loop {
         let bt = directional(t, &b);
         let h = irradiance(t, links, &b, &bt, None);
-        let nb: Vec<f64> = (0..b.len()).map(|i| e[i] + rho[i] * h[i]).collect();
+        let nb = update(&h);
         let change = nb
             .iter()
             .zip(&b)
@@ -189,4 +207,13 @@ pub(crate) fn solve(
             return (b, h, iter, change);
         }
     }
+}
+
+/// Per element, the sum of its row of the links' view factors `Σ_j F_ij`: the
+/// irradiance when every radiosity is 1 (a cluster's directional radiosity is then 1
+/// toward every direction it faces).
+pub(crate) fn row_sums(t: &Tree, links: &[Link]) -> Vec<f64> {
+    let ones = vec![1.0; t.elements()];
+    let bt = directional(t, &ones);
+    irradiance(t, links, &ones, &bt, None)
 }

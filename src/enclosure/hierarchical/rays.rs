@@ -17,6 +17,7 @@ use super::tree::Tree;
 use crate::bake::table::{TableLayout, TableView, NO_ROW, R2_EXACT, TAU_BAR};
 use crate::bake::Baked;
 use crate::geometry::{Aabb, DVec2, Segment};
+use crate::scene::SceneSegment;
 
 /// What the rays read: the hierarchy, its tables and the surfaces among its segments.
 pub(crate) struct Rays<'a> {
@@ -41,6 +42,105 @@ fn crossing(a: DVec2, d: DVec2, s: &Segment) -> Option<f64> {
     let t = w.perp_dot(e) / den;
     let u = w.perp_dot(d) / den;
     (t > 0.0 && t < 1.0 && (0.0..=1.0).contains(&u)).then_some(t)
+}
+
+/// Transmittance of the segment `a → b` through exactly the segments of `list`
+/// (surfaces in it as opaque).
+pub(crate) fn through_list(a: DVec2, b: DVec2, list: &[SceneSegment]) -> f64 {
+    let d = b - a;
+    let mut tr = 1.0;
+    for s in list {
+        if crossing(a, d, &s.seg).is_some() {
+            tr *= s.t;
+            if tr == 0.0 {
+                return 0.0;
+            }
+        }
+    }
+    tr
+}
+
+/// The segment `a + t d`, `t` in [0, 1], against boxes: the slab test with the
+/// direction's inverse computed once (a ray meets thousands of boxes).
+struct Slab {
+    a: DVec2,
+    inv: DVec2,
+    flat: [bool; 2],
+}
+
+impl Slab {
+    fn new(a: DVec2, d: DVec2) -> Slab {
+        Slab {
+            a,
+            inv: DVec2::new(1.0 / d.x, 1.0 / d.y),
+            flat: [d.x == 0.0, d.y == 0.0],
+        }
+    }
+
+    /// Does the segment touch the closed box? (As `Aabb::clip_segment(..).is_some()`.)
+    #[inline]
+    fn meets(&self, b: &Aabb) -> bool {
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for (k, (lo, hi, a, inv)) in [
+            (b.min.x, b.max.x, self.a.x, self.inv.x),
+            (b.min.y, b.max.y, self.a.y, self.inv.y),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if self.flat[k] {
+                if a < lo || a > hi {
+                    return false;
+                }
+            } else {
+                let (p, q) = ((lo - a) * inv, (hi - a) * inv);
+                t0 = t0.max(p.min(q));
+                t1 = t1.min(p.max(q));
+            }
+        }
+        t0 <= t1
+    }
+}
+
+/// A depth-first stack of hierarchy nodes without allocating for the depths a
+/// hierarchy has (at most 24 levels of at most 4 children), spilling to the heap
+/// beyond.
+struct NodeStack {
+    fixed: [u32; 128],
+    len: usize,
+    spill: Vec<u32>,
+}
+
+impl NodeStack {
+    fn new() -> NodeStack {
+        NodeStack {
+            fixed: [0; 128],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, n: u32) {
+        if self.len < self.fixed.len() {
+            self.fixed[self.len] = n;
+            self.len += 1;
+        } else {
+            self.spill.push(n);
+        }
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<u32> {
+        if let Some(n) = self.spill.pop() {
+            return Some(n);
+        }
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        Some(self.fixed[self.len])
+    }
 }
 
 /// The beam of a link: its width at the two ends.
@@ -93,7 +193,7 @@ impl<'a> Rays<'a> {
     }
 
     /// Transmittance of the segment `a → b` (not counting the hierarchy segments
-    /// `skip_a`, `skip_b`, its ends' own surfaces), with clusters replaced by τ̄ where
+    /// `skip`, its ends' own surfaces, nor what lies on them), with clusters replaced by τ̄ where
     /// `beam` allows (`None`: never). Returns (transmittance, error estimate, whether
     /// a table was used).
     pub fn transmittance(
@@ -106,14 +206,14 @@ impl<'a> Rays<'a> {
         let h = &self.baked.hierarchy;
         let d = b - a;
         let len2 = d.length_squared();
-        let ray = Segment::new(a, b);
+        let slab = Slab::new(a, d);
         let (mut tr, mut err, mut used) = (1.0f64, 0.0f64, false);
         let mut line = None;
-        let mut stack: Vec<u32> = Vec::with_capacity(64);
+        let mut stack = NodeStack::new();
         stack.push(0);
         while let Some(n) = stack.pop() {
             let node = &h.nodes[n as usize];
-            if node.bbox.clip_segment(&ray).is_none() {
+            if !slab.meets(&node.bbox) {
                 continue;
             }
             if !node.is_leaf() {
@@ -145,11 +245,13 @@ impl<'a> Rays<'a> {
                         continue;
                     }
                 }
-                stack.extend(node.children().map(|c| c as u32));
+                for c in node.children() {
+                    stack.push(c as u32);
+                }
                 continue;
             }
             for j in node.seg_range() {
-                if j as u32 == skip[0] || j as u32 == skip[1] {
+                if self.tree.passes(j, skip) {
                     continue;
                 }
                 let s = &h.segments[j];
@@ -169,35 +271,44 @@ impl<'a> Rays<'a> {
         (tr, err.min(1.0), used)
     }
 
-    /// Every crossing of `a → b` except with `skip`, as (t, transmittance, is surface),
-    /// sorted by t (ties by segment order).
-    pub fn hits(&self, a: DVec2, b: DVec2, skip: u32) -> Vec<(f64, f64, bool)> {
+    /// The crossings of `a → b` up to and including the first surface it meets (which
+    /// stops any ray), except with the hierarchy segment `skip` and what lies on it,
+    /// as (t, hierarchy segment), sorted by t (ties by segment order). Segments lying
+    /// on one another are crossed at one t up to rounding: all of those at the first
+    /// surface's t are kept, for the caller to apply S-COINCIDE.
+    pub fn hits(&self, a: DVec2, b: DVec2, skip: u32) -> Vec<(f64, u32)> {
         let h = &self.baked.hierarchy;
         let d = b - a;
         let ray = Segment::new(a, b);
+        // What lies on the first surface is within the rule's tolerance of it.
+        let slack = 4.0 * self.tree.coincide.tol / d.length().max(f64::MIN_POSITIVE);
+        let mut stop = f64::INFINITY;
         let mut out = Vec::new();
         let mut stack: Vec<u32> = vec![0];
         while let Some(n) = stack.pop() {
             let node = &h.nodes[n as usize];
-            if node.bbox.clip_segment(&ray).is_none() {
-                continue;
+            match node.bbox.clip_segment(&ray) {
+                Some((t0, _)) if t0 <= stop + slack => {}
+                _ => continue,
             }
             if !node.is_leaf() {
                 stack.extend(node.children().map(|c| c as u32));
                 continue;
             }
             for j in node.seg_range() {
-                if j as u32 == skip {
+                if self.tree.passes(j, [skip, skip]) {
                     continue;
                 }
-                let s = &h.segments[j];
-                if let Some(t) = crossing(a, d, &s.seg) {
-                    let surf = self.tree.surface_of[j].is_some();
-                    out.push((t, if surf { 0.0 } else { s.t }, surf, j));
+                if let Some(t) = crossing(a, d, &h.segments[j].seg) {
+                    out.push((t, j as u32));
+                    if self.tree.surface_of[j].is_some() {
+                        stop = stop.min(t);
+                    }
                 }
             }
         }
-        out.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.3.cmp(&y.3)));
-        out.into_iter().map(|(t, tr, s, _)| (t, tr, s)).collect()
+        out.retain(|&(t, _)| t <= stop + slack);
+        out.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        out
     }
 }

@@ -123,7 +123,12 @@ fn hierarchical_furnace_gives_b_equals_two() {
     for (i, b) in h.solution.radiosity.iter().enumerate() {
         assert!((b - 2.0).abs() <= 2e-3, "{}: B = {b}", h.solution.names[i]);
     }
-    assert_eq!(h.balance.escaped, 0.0);
+    // Sealed: what escapes is the rounding of the exact account's form factors.
+    assert!(
+        h.balance.escaped <= 1e-12 * h.balance.emitted,
+        "{:?}",
+        h.balance
+    );
     assert!(h.balance.imbalance().abs() <= 1e-3, "{:?}", h.balance);
 }
 
@@ -286,4 +291,36 @@ fn cross_room_pairs_refining_while_blocked() {
     );
     // Dropping the blocked pairs keeps the answer.
     assert_agrees_with_dense(&h, &scene, "2x3");
+}
+
+#[test]
+fn hierarchical_balance_that_does_not_close_is_refused() {
+    // The plate that saw itself: 1.64 times the emitted flux absorbed, exit 0.
+    let created = Balance {
+        emitted: 1.0,
+        absorbed_surfaces: 1.64,
+        allowance: 0.05,
+        ..Default::default()
+    };
+    assert!(matches!(
+        check_balance(&created),
+        Err(HierarchicalError::Unbalanced { .. })
+    ));
+    let nan = Balance {
+        emitted: 1.0,
+        absorbed_surfaces: f64::NAN,
+        allowance: 0.05,
+        ..Default::default()
+    };
+    assert!(check_balance(&nan).is_err());
+    let closed = Balance {
+        emitted: 1.0,
+        absorbed_surfaces: 0.6,
+        absorbed_occluders: 0.2,
+        backs: 0.1,
+        escaped: 0.15,
+        counted_twice: 0.05,
+        allowance: 1e-9,
+    };
+    assert!(check_balance(&closed).is_ok(), "{}", closed.imbalance());
 }
