@@ -8,7 +8,7 @@ use crate::scene::PyScene;
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 
 pub(crate) fn matrix_spec(
     exact: bool,
@@ -65,6 +65,16 @@ fn _matrix<'py>(
         core::matrix(s, &spec, &|d, t| cancel.checkpoint(d, t))
     })?
     .map_err(|e| e.at(&scene.source))?;
+    matrix_dict(py, s, m)
+}
+
+/// A matrix as the dict `penumbra.ViewFactors` is made of (with the rows that
+/// contradict `enclosure=1`, for the warning).
+fn matrix_dict<'py>(
+    py: Python<'py>,
+    s: &core::Scene,
+    m: core::Matrix,
+) -> PyResult<Bound<'py, PyDict>> {
     let defects = core::enclosure_defects(s, &m);
     let k = m.names.len();
     let d = PyDict::new(py);
@@ -167,8 +177,128 @@ fn _solve<'py>(
     Ok(d)
 }
 
+// ---------------------------------------------------------------- partial matrices
+
+/// The exact sweep's sums over one range of directions, for every pair of surfaces of
+/// one scene (``matrix_partial``). Partials whose ranges partition [0, π) give the exact
+/// matrix through ``matrix_from_partials``, bit for bit whatever the ranges. It pickles
+/// as its bytes (checked again when unpickled), so it travels back from a Dask worker.
+///
+/// >>> import numpy as np, penumbra
+/// >>> two = penumbra.Scene.from_arrays(np.array([[0, 0, 1, 0], [1, 1, 0, 1]], dtype=float), names=["a", "b"])
+/// >>> p = penumbra.matrix_partial(two, 0.0, 1.0)
+/// >>> p.theta_range, len(p)
+/// ((0.0, 1.0), 2)
+#[pyclass(module = "penumbra", name = "PartialMatrix", frozen)]
+pub struct PyPartial {
+    inner: core::PartialMatrix,
+}
+
+#[pymethods]
+impl PyPartial {
+    /// The range ``(lo, hi)`` of directions it sums, within [0, π).
+    #[getter]
+    fn theta_range(&self) -> (f64, f64) {
+        self.inner.theta_range()
+    }
+
+    /// Swaps the sweep followed over the range.
+    #[getter]
+    fn swaps(&self) -> u64 {
+        self.inner.swaps()
+    }
+
+    /// Wall-clock seconds of the range's sweep.
+    #[getter]
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+
+    /// Number of surfaces.
+    fn __len__(&self) -> usize {
+        self.inner.k()
+    }
+
+    fn __repr__(&self) -> String {
+        let (lo, hi) = self.inner.theta_range();
+        format!(
+            "PartialMatrix({} surfaces, θ in [{lo}, {hi}))",
+            self.inner.k()
+        )
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let f = py
+            .import("penumbra._penumbra")?
+            .getattr("_partial_from_bytes")?;
+        let args = (PyBytes::new(py, &self.inner.to_bytes()),);
+        PyTuple::new(py, [f, args.into_pyobject(py)?.into_any()])
+    }
+}
+
+#[pyfunction]
+fn _partial_from_bytes(py: Python<'_>, bytes: &[u8]) -> PyResult<PyPartial> {
+    let inner = run::detached(py, || core::partial_from_bytes(bytes))??;
+    Ok(PyPartial { inner })
+}
+
+/// The exact sweep of line space over the directions θ in ``[theta_lo, theta_hi)``
+/// (radians, ``0 <= theta_lo < theta_hi <= π``) for every pair of the scene's surfaces:
+/// a ``PartialMatrix``. The sweep over [0, π) is additive, so partials of ranges that
+/// partition [0, π) give the exact matrix (``matrix_from_partials``), which is how
+/// ``penumbra.distributed.matrix`` spreads one matrix over many machines. Releases the
+/// GIL; ``threads`` as elsewhere; Ctrl-C stops it.
+///
+/// Raises ``MatrixError`` for a range outside [0, π) or empty, or a scene the exact
+/// sweep refuses.
+///
+/// >>> import math, numpy as np, penumbra
+/// >>> two = penumbra.Scene.from_arrays(np.array([[0, 0, 1, 0], [1, 1, 0, 1]], dtype=float), names=["a", "b"])
+/// >>> parts = [penumbra.matrix_partial(two, lo, hi) for lo, hi in ((0.0, 1.0), (1.0, math.pi))]
+/// >>> m = penumbra.matrix_from_partials(two, parts)
+/// >>> bool((m.F == penumbra.matrix(two, exact=True).F).all())
+/// True
+#[pyfunction]
+#[pyo3(signature = (scene, theta_lo, theta_hi, *, threads=None))]
+fn matrix_partial(
+    py: Python<'_>,
+    scene: PyRef<'_, PyScene>,
+    theta_lo: f64,
+    theta_hi: f64,
+    threads: Option<usize>,
+) -> PyResult<PyPartial> {
+    let s = &scene.scene;
+    let inner = run::run(py, threads, |cancel| {
+        core::matrix_partial(s, theta_lo, theta_hi, &|d, t| cancel.checkpoint(d, t))
+    })?
+    .map_err(|e| e.at(&scene.source))?;
+    Ok(PyPartial { inner })
+}
+
+/// The matrix behind `penumbra.matrix_from_partials` (which documents it): a dict.
+#[pyfunction]
+#[pyo3(signature = (scene, partials, *, enforce=None))]
+fn _matrix_finish<'py>(
+    py: Python<'py>,
+    scene: PyRef<'py, PyScene>,
+    partials: Vec<PyRef<'py, PyPartial>>,
+    enforce: Option<&str>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = matrix_spec(true, false, None, enforce)?;
+    let parts: Vec<core::PartialMatrix> = partials.iter().map(|p| p.inner.clone()).collect();
+    let s = &scene.scene;
+    let m =
+        run::detached(py, || core::finish(s, &parts, &spec))?.map_err(|e| e.at(&scene.source))?;
+    matrix_dict(py, s, m)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(_solve, m)?)?;
+    m.add_class::<PyPartial>()?;
+    m.add_function(wrap_pyfunction!(matrix_partial, m)?)?;
+    m.add_function(wrap_pyfunction!(_matrix_finish, m)?)?;
+    m.add_function(wrap_pyfunction!(_partial_from_bytes, m)?)?;
+    m.add("THETA_SPAN", core::THETA_SPAN)?;
     Ok(())
 }

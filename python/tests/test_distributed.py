@@ -87,12 +87,47 @@ def test_an_error_in_a_task_is_raised_as_itself(client, rng):
         penumbra.distributed.map_scenes(client, penumbra.solve, [dark])
 
 
-@pytest.mark.skipif(
-    not hasattr(penumbra._penumbra, "_matrix_partial"),
-    reason="the library's partial matrix over θ-ranges is not in this build",
-)
 def test_distributed_matrix_equals_the_exact_matrix(client, rng):
     scene = room(12, rng, n_occluders=100)
     local = penumbra.matrix(scene, exact=True)
-    remote = penumbra.distributed.matrix(scene, client, chunks=4)
-    assert np.abs(remote.F - local.F).max() <= 1e-12
+    for chunks in (1, 4, 7):
+        remote = penumbra.distributed.matrix(scene, client, chunks=chunks)
+        assert np.abs(remote.F - local.F).max() <= 1e-12
+        # The sums are added in θ order from the same stretches: the same bits.
+        assert np.array_equal(remote.F, local.F)
+        assert remote.names == local.names and np.array_equal(remote.areas, local.areas)
+        assert remote.exact and remote.directions == local.directions
+    closed = penumbra.distributed.matrix(scene, client, chunks=3, enforce="reciprocity")
+    assert np.array_equal(closed.F, penumbra.matrix(scene, exact=True, enforce="reciprocity").F)
+
+
+def test_partials_pickle_and_their_misuse_is_refused(rng):
+    import math
+    import pickle
+
+    scene = room(6, rng, n_occluders=20)
+    other = room(6, rng, n_occluders=21)
+    a, b = penumbra.matrix_partial(scene, 0.0, 1.0), penumbra.matrix_partial(scene, 1.0, math.pi)
+    again = pickle.loads(pickle.dumps(a))
+    assert again.theta_range == (0.0, 1.0) and len(again) == 6 and again.swaps == a.swaps
+    whole = penumbra.matrix_from_partials(scene, [again, b])
+    assert np.array_equal(whole.F, penumbra.matrix(scene, exact=True).F)
+    with pytest.raises(penumbra.MatrixError, match="another scene"):
+        penumbra.matrix_from_partials(other, [a, b])
+    with pytest.raises(penumbra.MatrixError):
+        penumbra.matrix_from_partials(scene, [a])  # [1, π) missing
+    with pytest.raises(penumbra.MatrixError):
+        penumbra.matrix_from_partials(scene, [a, a, b])  # [0, 1) twice
+    with pytest.raises(penumbra.MatrixError):
+        penumbra.matrix_partial(scene, 1.0, 0.5)
+    with pytest.raises(penumbra.MatrixError):
+        penumbra.matrix_partial(scene, 0.0, 4.0)
+    with pytest.raises(penumbra.MatrixError):
+        penumbra._penumbra._partial_from_bytes(b"not a partial")
+    with pytest.raises(TypeError):
+        penumbra.matrix_from_partials(scene, [a, "b"])
+
+
+def test_distributed_matrix_refuses_bad_chunks(client, rng):
+    with pytest.raises(ValueError, match="chunks"):
+        penumbra.distributed.matrix(room(4, rng), client, chunks=0)

@@ -175,6 +175,7 @@ def public_objects():
             continue
         yield f"penumbra.{name}", obj
     yield "penumbra.distributed.map_scenes", penumbra.distributed.map_scenes
+    yield "penumbra.distributed.matrix", penumbra.distributed.matrix
 
 
 @pytest.mark.parametrize("name, obj", list(public_objects()), ids=lambda x: x if isinstance(x, str) else "")

@@ -41,10 +41,12 @@ from ._penumbra import (
     Baked,
     Cache,
     FormFactor,
+    PartialMatrix,
     Scene,
     bake,
     ff,
     get_threads,
+    matrix_partial,
     set_threads,
 )
 from . import _penumbra as _native
@@ -76,6 +78,9 @@ __all__ = [
     "ff_batch",
     "bake",
     "matrix",
+    "matrix_partial",
+    "matrix_from_partials",
+    "PartialMatrix",
     "solve",
     "heat",
     "pv",
@@ -300,6 +305,32 @@ def matrix(
                 "matrix(..., sparse=True) needs scipy: pip install scipy"
             ) from e
         d["F"] = scipy.sparse.csr_array(d["F"])
+    return ViewFactors(**d)
+
+
+def matrix_from_partials(
+    scene: Scene, partials: Sequence[PartialMatrix], *, enforce: str | None = None
+) -> ViewFactors:
+    """The exact matrix from ``PartialMatrix`` objects of ``scene`` (``matrix_partial``)
+    whose θ-ranges partition [0, π), in any order: their sums added in θ order, as
+    ``matrix(scene, exact=True)`` computes it in one process (the same bits);
+    ``enforce`` as in ``matrix``. ``directions`` is the swaps of all the ranges,
+    ``time_s`` the time of the sum.
+
+    Raises ``MatrixError`` for partials of another scene, or ranges that leave a gap
+    or overlap.
+
+    >>> import math, numpy as np, penumbra
+    >>> box = np.array([[0, 0, 1, 0], [1, 0, 1, 1], [1, 1, 0, 1], [0, 1, 0, 0]], dtype=float)
+    >>> s = penumbra.Scene.from_arrays(box, names=list("abcd"))
+    >>> edges = [0.0, 0.5, 2.0, math.pi]
+    >>> parts = [penumbra.matrix_partial(s, lo, hi) for lo, hi in zip(edges, edges[1:])]
+    >>> m = penumbra.matrix_from_partials(s, parts[::-1])
+    >>> bool((m.F == penumbra.matrix(s, exact=True).F).all()), m.row_sums().round(12).tolist()
+    (True, [1.0, 1.0, 1.0, 1.0])
+    """
+    d = _native._matrix_finish(scene, list(partials), enforce=enforce)
+    d.pop("defects")
     return ViewFactors(**d)
 
 

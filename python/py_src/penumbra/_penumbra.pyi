@@ -17,6 +17,8 @@ __all__ = [
     "FormFactor",
     "HIERARCHICAL_MAX_ERROR",
     "MATRIX_MAX_ERROR",
+    "PartialMatrix",
+    "THETA_SPAN",
     "PV_SERIES_COLUMNS",
     "STEFAN_BOLTZMANN",
     "SOLVE_TOL",
@@ -28,6 +30,9 @@ __all__ = [
     "_form_factor_from_state",
     "_heat",
     "_matrix",
+    "_matrix_finish",
+    "_partial_from_bytes",
+    "matrix_partial",
     "_panic_for_tests",
     "_pv_array_from_state",
     "_pv_read_series",
@@ -49,6 +54,7 @@ SOLVE_TOL: float
 STOP_NAMES: list[str]
 PV_SERIES_COLUMNS: list[str]
 STEFAN_BOLTZMANN: float
+THETA_SPAN: float
 
 @final
 class Scene:
@@ -297,3 +303,22 @@ def _heat(
     memory_cap: int | None = None,
     threads: int | None = None,
 ) -> dict[str, Any]: ...
+
+@final
+class PartialMatrix:
+    @property
+    def theta_range(self) -> tuple[float, float]: ...
+    @property
+    def swaps(self) -> int: ...
+    @property
+    def time_s(self) -> float: ...
+    def __len__(self) -> int: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+def matrix_partial(
+    scene: Scene, theta_lo: float, theta_hi: float, *, threads: int | None = None
+) -> PartialMatrix: ...
+def _matrix_finish(
+    scene: Scene, partials: list[PartialMatrix], *, enforce: str | None = None
+) -> dict[str, Any]: ...
+def _partial_from_bytes(bytes: bytes) -> PartialMatrix: ...

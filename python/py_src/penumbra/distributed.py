@@ -8,6 +8,10 @@ function per scene and gathers the results in order; each task uses
 tasks side by side, and more threads than cores only slow every task down); it is
 passed as ``threads=`` to functions that take it.
 
+``matrix`` computes the exact view-factor matrix of one enclosure too large for one
+machine: its sweep over the directions θ ∈ [0, π) is cut into ranges, one task each,
+whose partial sums the client adds.
+
 The same code runs on a laptop (``distributed.LocalCluster``) and on a Slurm cluster
 through dask-jobqueue; only the cluster object changes::
 
@@ -30,6 +34,7 @@ file system); a ``Baked`` travels with its bytes instead.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 from typing import Any, Callable, Iterable
 
@@ -89,47 +94,45 @@ def map_scenes(
     return client.gather(futures)
 
 
-def matrix(scene: Any, client: Any, *, chunks: int = 16, **kwargs: Any) -> Any:
-    """The exact view-factor matrix of one large enclosure, split over θ.
+def matrix(scene: Any, client: Any, *, chunks: int = 16, enforce: str | None = None,
+           threads_per_task: int = 1) -> Any:
+    """The exact view-factor matrix of one large enclosure, its sweep split over θ.
 
-    The exact sweep of line space runs over the directions θ ∈ [0, π); the matrix
-    of a θ-range is additive, so ``chunks`` ranges run as ``chunks`` Dask tasks and
-    their partial matrices are summed in range order (the same sum for any number of
-    workers).
+    The exact sweep of line space runs over the directions θ ∈ [0, π); its sums over
+    ranges that partition [0, π) add up to the whole. ``chunks`` equal ranges run as
+    ``chunks`` Dask tasks (``penumbra.matrix_partial``, ``threads_per_task`` threads
+    each); their partials come back to the client (pickled as their bytes, checked
+    again there), which adds them in θ order (``penumbra.matrix_from_partials``,
+    ``enforce`` as in ``penumbra.matrix``). The result is ``penumbra.matrix(scene,
+    exact=True)``, bit for bit, for any number of chunks and workers; its ``time_s``
+    is the wall time of the whole, its ``directions`` the swaps of all the ranges.
 
-    This needs the library's partial matrix over a θ-range, which this build of
-    penumbra does not have yet: until then it raises ``NotImplementedError``, and
-    ``penumbra.matrix(scene, exact=True)`` computes the same matrix on one machine.
+    Use more chunks than workers (a few per worker) so that the ranges, whose costs
+    differ, even out.
+
+    >>> import numpy as np, penumbra, penumbra.distributed
+    >>> from distributed import Client
+    >>> client = Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None)
+    >>> box = np.array([[0, 0, 1, 0], [1, 0, 1, 1], [1, 1, 0, 1], [0, 1, 0, 0]], dtype=float)
+    >>> scene = penumbra.Scene.from_arrays(box, names=list("abcd"))
+    >>> m = penumbra.distributed.matrix(scene, client, chunks=3)
+    >>> bool((m.F == penumbra.matrix(scene, exact=True).F).all())
+    True
+    >>> client.close()
     """
-    partial = getattr(_native, "_matrix_partial", None)
-    if partial is None:
-        raise NotImplementedError(
-            "penumbra.distributed.matrix needs the library's partial matrix over a "
-            "θ-range, which this build does not have; use penumbra.matrix(scene, "
-            "exact=True) on one machine"
-        )
     if chunks < 1:
         raise ValueError("chunks must be at least 1")
-    import math
+    if threads_per_task < 1:
+        raise ValueError("threads_per_task must be at least 1")
+    import time
 
-    import numpy as np
-
-    edges = [math.pi * i / chunks for i in range(chunks + 1)]
+    start = time.perf_counter()
+    span = _native.THETA_SPAN
+    edges = [span * i / chunks for i in range(chunks)] + [span]
     futures = [
-        client.submit(partial, scene, lo, hi, pure=False, **kwargs)
+        client.submit(penumbra.matrix_partial, scene, lo, hi, threads=threads_per_task, pure=False)
         for lo, hi in zip(edges[:-1], edges[1:])
     ]
     parts = client.gather(futures)
-    total = np.zeros_like(parts[0]["F"])
-    for p in parts:
-        total += p["F"]
-    first = parts[0]
-    return penumbra.ViewFactors(
-        F=total,
-        names=first["names"],
-        areas=first["areas"],
-        error_estimate=sum(p["error_estimate"] for p in parts),
-        exact=True,
-        directions=sum(p["directions"] for p in parts),
-        time_s=sum(p["time_s"] for p in parts),
-    )
+    m = penumbra.matrix_from_partials(scene, parts, enforce=enforce)
+    return dataclasses.replace(m, time_s=time.perf_counter() - start)

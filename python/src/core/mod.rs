@@ -463,6 +463,43 @@ pub fn matrix(scene: &Scene, spec: &MatrixSpec, progress: Progress) -> Result<Ma
     )?)
 }
 
+pub use penumbra::enclosure::matrix::{PartialMatrix, THETA_SPAN};
+
+/// The exact sweep's sums over the directions `t ∈ [lo, hi)` of `[0, π)`: partials of
+/// ranges that partition `[0, π)` give the exact matrix through [`finish`].
+pub fn matrix_partial(
+    scene: &Scene,
+    lo: f64,
+    hi: f64,
+    progress: Progress,
+) -> Result<PartialMatrix, Error> {
+    Ok(penumbra::enclosure::matrix::matrix_partial(
+        scene,
+        lo,
+        hi,
+        &matrix_options(&MatrixSpec::default(), progress),
+    )?)
+}
+
+/// A partial from its bytes (formats/partial.md), every rule checked.
+pub fn partial_from_bytes(bytes: &[u8]) -> Result<PartialMatrix, Error> {
+    Ok(PartialMatrix::from_bytes(bytes)?)
+}
+
+/// The exact matrix from partials that partition `[0, π)`, as `matrix` with `exact`
+/// gives it.
+pub fn finish(
+    scene: &Scene,
+    partials: &[PartialMatrix],
+    spec: &MatrixSpec,
+) -> Result<Matrix, Error> {
+    Ok(penumbra::enclosure::matrix::finish(
+        scene,
+        partials,
+        &matrix_options(spec, &|_, _| {}),
+    )?)
+}
+
 /// Surfaces whose rows contradict `enclosure=1`: `(name, row sum, allowed slack)`.
 pub fn enclosure_defects(scene: &Scene, m: &Matrix) -> Vec<(String, f64, f64)> {
     penumbra::enclosure::matrix::enclosure_defects(scene, m)
