@@ -93,12 +93,14 @@ def test_distributed_matrix_equals_the_exact_matrix(client, rng):
     for chunks in (1, 4, 7):
         remote = penumbra.distributed.matrix(scene, client, chunks=chunks)
         assert np.abs(remote.F - local.F).max() <= 1e-12
-        # The sums are added in θ order from the same stretches: the same bits.
-        assert np.array_equal(remote.F, local.F)
         assert remote.names == local.names and np.array_equal(remote.areas, local.areas)
         assert remote.exact and remote.directions == local.directions
     closed = penumbra.distributed.matrix(scene, client, chunks=3, enforce="reciprocity")
-    assert np.array_equal(closed.F, penumbra.matrix(scene, exact=True, enforce="reciprocity").F)
+    assert np.abs(closed.F - penumbra.matrix(scene, exact=True, enforce="reciprocity").F).max() <= 1e-12
+    # The same bits whoever computes the ranges, in whatever order they come back.
+    parts = [penumbra.matrix_partial(scene, lo, hi) for lo, hi in ((0, 1), (1, 2), (2, np.pi))]
+    assert np.array_equal(penumbra.matrix_from_partials(scene, parts[::-1]).F,
+                          penumbra.matrix_from_partials(scene, parts).F)
 
 
 def test_partials_pickle_and_their_misuse_is_refused(rng):
@@ -111,7 +113,7 @@ def test_partials_pickle_and_their_misuse_is_refused(rng):
     again = pickle.loads(pickle.dumps(a))
     assert again.theta_range == (0.0, 1.0) and len(again) == 6 and again.swaps == a.swaps
     whole = penumbra.matrix_from_partials(scene, [again, b])
-    assert np.array_equal(whole.F, penumbra.matrix(scene, exact=True).F)
+    assert np.abs(whole.F - penumbra.matrix(scene, exact=True).F).max() <= 1e-12
     with pytest.raises(penumbra.MatrixError, match="another scene"):
         penumbra.matrix_from_partials(other, [a, b])
     with pytest.raises(penumbra.MatrixError):

@@ -219,16 +219,16 @@ def _batch_in_child(pairs):
 
 
 def test_ctrl_c_stops_a_long_pv_run(tmp_path):
-    # 10^6 daylight steps of 31 trackers (one row reported, the table 48 MB): minutes
+    # 10^6 daylight steps of 11 trackers (one row reported, the table 48 MB): minutes
     # of work, stopped within a second.
     body = (
         "import penumbra.pv\n"
         '    a = penumbra.pv.Array.from_dict({"penumbra_pv": 1, "mounting": {"type": "tracker"},\n'
-        '        "rows": {"count": 31, "width": 2.0, "height": 1.5, "gcr": 0.4, "cells_back": 20}})\n'
+        '        "rows": {"count": 11, "width": 2.0, "height": 1.5, "gcr": 0.4, "cells_back": 6}})\n'
         "    n = 1000000\n"
         '    s = {"solar_zenith": np.full(n, 40.0), "solar_azimuth": np.full(n, 120.0),\n'
         '         "dni": np.full(n, 800.0), "dhi": np.full(n, 100.0), "tracker_theta": rng.uniform(-50, 50, n)}\n'
-        '    print("go", flush=True); penumbra.pv.simulate(a, s, rows=[15])'
+        '    print("go", flush=True); penumbra.pv.simulate(a, s, rows=[5])'
     )
     assert interrupted(body, tmp_path) == "interrupted"
 

@@ -312,8 +312,9 @@ def matrix_from_partials(
     scene: Scene, partials: Sequence[PartialMatrix], *, enforce: str | None = None
 ) -> ViewFactors:
     """The exact matrix from ``PartialMatrix`` objects of ``scene`` (``matrix_partial``)
-    whose θ-ranges partition [0, π), in any order: their sums added in θ order, as
-    ``matrix(scene, exact=True)`` computes it in one process (the same bits);
+    whose θ-ranges partition [0, π), in any order: their sums added in θ order, the
+    matrix ``matrix(scene, exact=True)`` computes in one process up to rounding (a
+    range that cuts one of the sweep's fixed stretches sums it in two parts);
     ``enforce`` as in ``matrix``. ``directions`` is the swaps of all the ranges,
     ``time_s`` the time of the sum.
 
@@ -326,7 +327,7 @@ def matrix_from_partials(
     >>> edges = [0.0, 0.5, 2.0, math.pi]
     >>> parts = [penumbra.matrix_partial(s, lo, hi) for lo, hi in zip(edges, edges[1:])]
     >>> m = penumbra.matrix_from_partials(s, parts[::-1])
-    >>> bool((m.F == penumbra.matrix(s, exact=True).F).all()), m.row_sums().round(12).tolist()
+    >>> bool(abs(m.F - penumbra.matrix(s, exact=True).F).max() < 1e-12), m.row_sums().round(12).tolist()
     (True, [1.0, 1.0, 1.0, 1.0])
     """
     d = _native._matrix_finish(scene, list(partials), enforce=enforce)

@@ -104,8 +104,9 @@ def matrix(scene: Any, client: Any, *, chunks: int = 16, enforce: str | None = N
     each); their partials come back to the client (pickled as their bytes, checked
     again there), which adds them in θ order (``penumbra.matrix_from_partials``,
     ``enforce`` as in ``penumbra.matrix``). The result is ``penumbra.matrix(scene,
-    exact=True)``, bit for bit, for any number of chunks and workers; its ``time_s``
-    is the wall time of the whole, its ``directions`` the swaps of all the ranges.
+    exact=True)`` up to rounding (the same bits for any number of workers and any
+    order of the tasks); its ``time_s`` is the wall time of the whole, its
+    ``directions`` the swaps of all the ranges.
 
     Use more chunks than workers (a few per worker) so that the ranges, whose costs
     differ, even out.
@@ -116,7 +117,7 @@ def matrix(scene: Any, client: Any, *, chunks: int = 16, enforce: str | None = N
     >>> box = np.array([[0, 0, 1, 0], [1, 0, 1, 1], [1, 1, 0, 1], [0, 1, 0, 0]], dtype=float)
     >>> scene = penumbra.Scene.from_arrays(box, names=list("abcd"))
     >>> m = penumbra.distributed.matrix(scene, client, chunks=3)
-    >>> bool((m.F == penumbra.matrix(scene, exact=True).F).all())
+    >>> bool(abs(m.F - penumbra.matrix(scene, exact=True).F).max() < 1e-12)
     True
     >>> client.close()
     """

@@ -296,7 +296,7 @@ fn run_error(e: RunError, array: &Array, inputs: &Inputs) -> Error {
 /// The library's run computes every chunk it has started before it can unwind (a
 /// parallel iterator finishes its other half before it passes a panic on), so a stop
 /// waits for at most one slice of this many steps.
-const SLICE: usize = 1024;
+const SLICE: usize = 256;
 
 /// `e` of the slice starting at step `first`, as the step of the whole series.
 fn offset(e: RunError, first: usize) -> RunError {
