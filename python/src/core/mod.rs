@@ -3,6 +3,9 @@
 //! library's front door is renamed, this is what changes. Nothing here touches Python.
 
 use crate::errors::Error;
+
+pub mod heat;
+pub mod pv;
 use rayon::prelude::*;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -431,7 +434,7 @@ pub const HIERARCHICAL_MAX_ERROR: f64 = penumbra::enclosure::hierarchical::DEFAU
 /// The library's default tolerance of a solve.
 pub const SOLVE_TOL: f64 = penumbra::enclosure::radiosity::DEFAULT_TOL;
 
-fn matrix_options<'a>(
+pub(crate) fn matrix_options<'a>(
     spec: &MatrixSpec,
     progress: Progress<'a>,
 ) -> penumbra::enclosure::matrix::MatrixOptions<'a> {
@@ -457,6 +460,43 @@ pub fn matrix(scene: &Scene, spec: &MatrixSpec, progress: Progress) -> Result<Ma
     Ok(penumbra::enclosure::matrix::compute_scene(
         scene,
         &matrix_options(spec, progress),
+    )?)
+}
+
+pub use penumbra::enclosure::matrix::{PartialMatrix, THETA_SPAN};
+
+/// The exact sweep's sums over the directions `t ∈ [lo, hi)` of `[0, π)`: partials of
+/// ranges that partition `[0, π)` give the exact matrix through [`finish`].
+pub fn matrix_partial(
+    scene: &Scene,
+    lo: f64,
+    hi: f64,
+    progress: Progress,
+) -> Result<PartialMatrix, Error> {
+    Ok(penumbra::enclosure::matrix::matrix_partial(
+        scene,
+        lo,
+        hi,
+        &matrix_options(&MatrixSpec::default(), progress),
+    )?)
+}
+
+/// A partial from its bytes (formats/partial.md), every rule checked.
+pub fn partial_from_bytes(bytes: &[u8]) -> Result<PartialMatrix, Error> {
+    Ok(PartialMatrix::from_bytes(bytes)?)
+}
+
+/// The exact matrix from partials that partition `[0, π)`, as `matrix` with `exact`
+/// gives it.
+pub fn finish(
+    scene: &Scene,
+    partials: &[PartialMatrix],
+    spec: &MatrixSpec,
+) -> Result<Matrix, Error> {
+    Ok(penumbra::enclosure::matrix::finish(
+        scene,
+        partials,
+        &matrix_options(spec, &|_, _| {}),
     )?)
 }
 
