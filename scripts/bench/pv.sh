@@ -4,7 +4,8 @@
 # reflectances 0.03 front and 0.05 back, horizon band 15°) at 3, 11 and 31 rows, with
 # solarfactors 1.6.1 (the maintained pvfactors) and with `penumbra pv`, isotropic and
 # Perez skies, pvfactors' ±100 m ground and the infinite one. Prints the middle row's
-# largest differences and the wall and CPU times of both, run alternately.
+# largest differences and the wall and CPU times and largest resident memory of both,
+# run alternately, each run in a process of its own.
 #
 # solarfactors and pvlib are installed from the registry into a virtual environment in
 # $PV_BENCH_DIR (default /tmp/penumbra-pv-bench), never into the project. The input file
@@ -12,9 +13,14 @@
 # and not copied into the repository.
 #
 # Usage: scripts/bench/pv.sh [ROWS...]        (default: 3 11 31)
-#   PV_BENCH_STEPS31=N  solarfactors steps timed at 31 rows (default 300; the whole year
-#                       would take hours and more memory than the machine has; the time
-#                       is extrapolated and said so)
+#   PV_BENCH_PENUMBRA=EXE  the penumbra binary to time (default: build this tree's)
+#   PV_BENCH_FULL_MAX=N  largest row count for which solarfactors computes the whole
+#                        year (default 11; at 31 rows the year takes hours and more
+#                        memory than the machine has)
+#   PV_BENCH_STRIDE=K    above that, solarfactors computes every K-th hour (default 29,
+#                        coprime with 24: every hour of the day and every season), in
+#   PV_BENCH_CHUNK=C     chunks of C steps (default 120), one process each; its year
+#                        time is extrapolated from them, and the table says so
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 ROOT=$PWD
@@ -38,9 +44,13 @@ if [ "${1:-}" = "--setup-only" ]; then
     echo "venv and input ready in $DIR"
     exit 0
 fi
-cargo build --release --quiet
+# The binary timed: this tree's, or PV_BENCH_PENUMBRA (e.g. a copy, so that a build
+# during a long run does not change what is measured).
+PENUMBRA=${PV_BENCH_PENUMBRA:-$ROOT/target/release/penumbra}
+[ -n "${PV_BENCH_PENUMBRA:-}" ] || cargo build --release --quiet
 ROWS=("$@")
 [ ${#ROWS[@]} -eq 0 ] && ROWS=(3 11 31)
 "$VENV/bin/python" "$ROOT/scripts/bench/pv_side_by_side.py" \
-    --penumbra "$ROOT/target/release/penumbra" --tucson "$TUCSON" --work "$DIR" \
-    --steps31 "${PV_BENCH_STEPS31:-300}" --rows "${ROWS[@]}"
+    --penumbra "$PENUMBRA" --tucson "$TUCSON" --work "$DIR" \
+    --full-max "${PV_BENCH_FULL_MAX:-11}" --stride "${PV_BENCH_STRIDE:-29}" \
+    --chunk "${PV_BENCH_CHUNK:-120}" --rows "${ROWS[@]}"

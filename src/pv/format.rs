@@ -469,7 +469,63 @@ fn build(ck: &Check, raw: RawFile) -> Result<PvArray, ArrayFileError> {
             ),
         ));
     }
-    let r = &raw.rows;
+    let (rows, axis_azimuth) = rows_of(ck, &raw.rows)?;
+    let mounting = mounting_of(ck, raw.mounting, axis_azimuth)?;
+    let g = raw.ground.unwrap_or_default();
+    let profile = profile_of(ck, g.profile)?;
+    let extent = extent_of(ck, g.extent)?;
+    let albedo = albedo_of(ck, g.albedo)?;
+    let far_cells = ck.count(
+        "ground.far_cells",
+        g.far_cells.unwrap_or(0),
+        0,
+        MAX_FAR_CELLS,
+    )?;
+    let far_first = ck.length("ground.far_first", g.far_first.unwrap_or(1.0))?;
+    let modules = modules_of(ck, raw.modules)?;
+    let tube = tube_of(ck, raw.torque_tube)?;
+    let sky = match raw.sky {
+        None | Some(RawSky::Isotropic {}) => Sky::Isotropic,
+        Some(RawSky::Perez {
+            horizon_band,
+            shade_front_horizon,
+        }) => Sky::Perez {
+            horizon_band: ck.angle("sky.horizon_band", horizon_band.unwrap_or(15.0), 0.0, 90.0)?,
+            shade_front_horizon: shade_front_horizon.unwrap_or(false),
+        },
+    };
+    let reflections = match raw.reflections {
+        None | Some(RawReflections::Multi) => Reflections::Multi,
+        Some(RawReflections::Single) => Reflections::Single,
+    };
+    let array = PvArray {
+        rows,
+        axis_azimuth,
+        mounting,
+        ground: Ground {
+            profile,
+            extent,
+            albedo,
+            far_cells,
+            far_first,
+        },
+        modules,
+        tube,
+        sky,
+        reflections,
+    };
+    // A fixed array's geometry does not change: check it once, here.
+    if let Some(phi) = array.fixed_rotation() {
+        let rot = vec![phi; array.rows.len()];
+        if let Err(e) = super::scene::StepScene::build(&array, &rot, None, None) {
+            return Err(ck.err("mounting", e.to_string()));
+        }
+    }
+    Ok(array)
+}
+
+/// The rows, overrides applied, and the axis azimuth.
+fn rows_of(ck: &Check, r: &RawRows) -> Result<(Vec<Row>, f64), ArrayFileError> {
     let count = ck.count("rows.count", r.count, 1, MAX_ROWS)? as usize;
     let width = ck.length("rows.width", r.width)?;
     let height = ck.length("rows.height", r.height)?;
@@ -515,6 +571,27 @@ fn build(ck: &Check, raw: RawFile) -> Result<PvArray, ArrayFileError> {
             cells_back,
         })
         .collect();
+    apply_overrides(ck, r, &mut rows)?;
+    for k in 1..rows.len() {
+        if !(rows[k].x > rows[k - 1].x) {
+            return Err(ck.err(
+                "rows.overrides",
+                format!(
+                    "rows must stand in order of x: row {} at x = {} is not after row {} at x = {}",
+                    k,
+                    rows[k].x,
+                    k - 1,
+                    rows[k - 1].x
+                ),
+            ));
+        }
+    }
+    Ok((rows, axis_azimuth))
+}
+
+/// `rows.overrides`, each on its row.
+fn apply_overrides(ck: &Check, r: &RawRows, rows: &mut [Row]) -> Result<(), ArrayFileError> {
+    let count = rows.len();
     let mut seen = HashMap::new();
     for (i, o) in r.overrides.iter().enumerate() {
         let p = format!("rows.overrides[{i}]");
@@ -550,21 +627,15 @@ fn build(ck: &Check, raw: RawFile) -> Result<PvArray, ArrayFileError> {
             row.cells_back = ck.count(&format!("{p}.cells_back"), c, 1, MAX_CELLS)?;
         }
     }
-    for k in 1..rows.len() {
-        if !(rows[k].x > rows[k - 1].x) {
-            return Err(ck.err(
-                "rows.overrides",
-                format!(
-                    "rows must stand in order of x: row {} at x = {} is not after row {} at x = {}",
-                    k,
-                    rows[k].x,
-                    k - 1,
-                    rows[k - 1].x
-                ),
-            ));
-        }
-    }
-    let mounting = match raw.mounting {
+    Ok(())
+}
+
+fn mounting_of(
+    ck: &Check,
+    raw: RawMounting,
+    axis_azimuth: f64,
+) -> Result<Mounting, ArrayFileError> {
+    Ok(match raw {
         RawMounting::Tracker {} => Mounting::Tracker,
         RawMounting::Fixed {
             tilt,
@@ -587,9 +658,11 @@ fn build(ck: &Check, raw: RawFile) -> Result<PvArray, ArrayFileError> {
                 surface_azimuth: az,
             }
         }
-    };
-    let g = raw.ground.unwrap_or_default();
-    let profile = match g.profile {
+    })
+}
+
+fn profile_of(ck: &Check, raw: Option<RawProfile>) -> Result<Profile, ArrayFileError> {
+    Ok(match raw {
         None | Some(RawProfile::Flat {}) => Profile::Flat,
         Some(RawProfile::Slope { degrees }) => {
             Profile::Slope(ck.angle("ground.profile.degrees", degrees, -45.0, 45.0)?)
@@ -627,8 +700,11 @@ fn build(ck: &Check, raw: RawFile) -> Result<PvArray, ArrayFileError> {
             }
             Profile::Polyline(pts)
         }
-    };
-    let extent = match g.extent {
+    })
+}
+
+fn extent_of(ck: &Check, raw: Option<RawExtent>) -> Result<Extent, ArrayFileError> {
+    Ok(match raw {
         None | Some(RawExtent::Infinite {}) => Extent::Infinite,
         Some(RawExtent::Truncated { from, to }) => {
             let from = ck.coord("ground.extent.from", from)?;
@@ -643,8 +719,11 @@ fn build(ck: &Check, raw: RawFile) -> Result<PvArray, ArrayFileError> {
             }
             Extent::Truncated { from, to }
         }
-    };
-    let albedo = match g.albedo {
+    })
+}
+
+fn albedo_of(ck: &Check, raw: Option<RawAlbedo>) -> Result<Albedo, ArrayFileError> {
+    Ok(match raw {
         None => Albedo::Uniform(0.2),
         Some(RawAlbedo::Uniform(a)) => Albedo::Uniform(ck.unit("ground.albedo", a, "an albedo")?),
         Some(RawAlbedo::Pieces(p)) => {
@@ -687,15 +766,11 @@ fn build(ck: &Check, raw: RawFile) -> Result<PvArray, ArrayFileError> {
             }
             Albedo::Pieces(out)
         }
-    };
-    let far_cells = ck.count(
-        "ground.far_cells",
-        g.far_cells.unwrap_or(0),
-        0,
-        MAX_FAR_CELLS,
-    )?;
-    let far_first = ck.length("ground.far_first", g.far_first.unwrap_or(1.0))?;
-    let m = raw.modules.unwrap_or(RawModules {
+    })
+}
+
+fn modules_of(ck: &Check, raw: Option<RawModules>) -> Result<Modules, ArrayFileError> {
+    let m = raw.unwrap_or(RawModules {
         reflectance_front: None,
         reflectance_back: None,
         transmittance: None,
@@ -725,7 +800,11 @@ fn build(ck: &Check, raw: RawFile) -> Result<PvArray, ArrayFileError> {
             "reflectance and transmittance of a face must leave something absorbed (their sum below 1)".into(),
         ));
     }
-    let tube = match raw.torque_tube {
+    Ok(modules)
+}
+
+fn tube_of(ck: &Check, raw: Option<RawTube>) -> Result<Option<TorqueTube>, ArrayFileError> {
+    Ok(match raw {
         None => None,
         Some(t) => {
             let radius = ck.length("torque_tube.radius", t.radius)?;
@@ -748,43 +827,5 @@ fn build(ck: &Check, raw: RawFile) -> Result<PvArray, ArrayFileError> {
                 sides,
             })
         }
-    };
-    let sky = match raw.sky {
-        None | Some(RawSky::Isotropic {}) => Sky::Isotropic,
-        Some(RawSky::Perez {
-            horizon_band,
-            shade_front_horizon,
-        }) => Sky::Perez {
-            horizon_band: ck.angle("sky.horizon_band", horizon_band.unwrap_or(15.0), 0.0, 90.0)?,
-            shade_front_horizon: shade_front_horizon.unwrap_or(false),
-        },
-    };
-    let reflections = match raw.reflections {
-        None | Some(RawReflections::Multi) => Reflections::Multi,
-        Some(RawReflections::Single) => Reflections::Single,
-    };
-    let array = PvArray {
-        rows,
-        axis_azimuth,
-        mounting,
-        ground: Ground {
-            profile,
-            extent,
-            albedo,
-            far_cells,
-            far_first,
-        },
-        modules,
-        tube,
-        sky,
-        reflections,
-    };
-    // A fixed array's geometry does not change: check it once, here.
-    if let Some(phi) = array.fixed_rotation() {
-        let rot = vec![phi; array.rows.len()];
-        if let Err(e) = super::scene::StepScene::build(&array, &rot, None, None) {
-            return Err(ck.err("mounting", e.to_string()));
-        }
-    }
-    Ok(array)
+    })
 }

@@ -13,7 +13,7 @@
 //! Cuts closer than a billionth of the scale to another are merged, so that no sliver
 //! piece stands for a rounding error.
 
-use super::model::{Albedo, Extent, Profile, PvArray, Side};
+use super::model::{Albedo, Extent, Profile, PvArray, Side, TorqueTube};
 use super::sweep::{Carrier, Piece, Points, NONE};
 use crate::geometry::{cross, perp, DVec2};
 
@@ -458,6 +458,75 @@ fn merge_cuts(v: &mut Vec<f64>, scale: impl Fn(f64) -> f64) {
     *v = out;
 }
 
+/// An interval `(from, to, fraction of the beam)`: of `σ ∈ [0, 1]` from a row's `b1`, or
+/// of `x` on the ground.
+type Interval = (f64, f64, f64);
+
+/// A piece of a row's face: `(σ0, σ1, cell, fraction of the beam)`.
+type FacePiece = (f64, f64, u32, f64);
+
+/// The beam of a step (see `StepScene::cast_beam`).
+#[derive(Default)]
+struct Beam {
+    /// Per row, where the light on its lit face changes.
+    rows: Vec<Vec<Interval>>,
+    /// Where the light on the ground changes.
+    ground: Vec<Interval>,
+    /// pvfactors' shadow ends on the ground.
+    shadow_cuts: Vec<f64>,
+}
+
+/// What a ground piece needs to know of the light and the terrain.
+struct GroundLight<'a> {
+    beam: &'a [Interval],
+    albedo: Option<f64>,
+    runs: &'a [DVec2],
+}
+
+impl GroundLight<'_> {
+    /// The straight run of the terrain that `x` lies on (0 before its first corner).
+    fn run_of(&self, x: f64) -> u32 {
+        self.runs.iter().filter(|c| c.x <= x).count() as u32
+    }
+}
+
+/// The scale of the ground's cut merging at `x`.
+fn ground_scale(x: f64) -> f64 {
+    x.abs().max(1.0)
+}
+
+/// The pieces of a face of `cells` cells, cut where the beam changes when the face is lit
+/// (`beam`), each with its cell and its fraction of the beam.
+fn face_pieces(cells: u32, beam: Option<&[Interval]>) -> Vec<FacePiece> {
+    let mut cuts: Vec<f64> = (0..=cells).map(|i| i as f64 / cells as f64).collect();
+    if let Some(beam) = beam {
+        for &(l, h, _) in beam {
+            cuts.push(l);
+            cuts.push(h);
+        }
+    }
+    merge_cuts(&mut cuts, |_| 1.0);
+    // Snap the ends.
+    if let Some(f) = cuts.first_mut() {
+        *f = 0.0;
+    }
+    if let Some(l) = cuts.last_mut() {
+        *l = 1.0;
+    }
+    cuts.windows(2)
+        .map(|p| {
+            let mid = 0.5 * (p[0] + p[1]);
+            let cell = ((mid * cells as f64) as u32).min(cells - 1);
+            let lit = beam.map_or(0.0, |b| {
+                b.iter()
+                    .find(|&&(l, h, _)| l <= mid && mid <= h)
+                    .map_or(1.0, |x| x.2)
+            });
+            (p[0], p[1], cell, lit)
+        })
+        .collect()
+}
+
 impl StepScene {
     /// The scene of a step: rows at `rotation` (rad, one per row), lit by the beam from
     /// the unit direction `sun` (in the cross-section) when given.
@@ -468,8 +537,6 @@ impl StepScene {
         albedo: Option<f64>,
     ) -> Result<StepScene, GeometryError> {
         let mut sc = StepScene::default();
-        let nrows = array.rows.len();
-        let tau = array.modules.transmittance;
         for (k, row) in array.rows.iter().enumerate() {
             let phi = rotation[k];
             let c = DVec2::new(row.x, array.ground_y(row.x) + row.height);
@@ -480,298 +547,344 @@ impl StepScene {
         let base = base_ground(array);
         check_geometry(array, &sc.rows, rotation, &base)?;
         if let Some(tube) = &array.tube {
-            for (k, r) in sc.rows.iter().enumerate() {
-                let phi = rotation[k];
-                let front = DVec2::new(-phi.sin(), phi.cos());
-                let centre = 0.5 * (r[0] + r[1]) - tube.offset * front;
-                let n = tube.sides as usize;
-                let corners: Vec<DVec2> = (0..n)
-                    .map(|j| {
-                        let a = phi + std::f64::consts::TAU * j as f64 / n as f64;
-                        centre + tube.radius * DVec2::new(a.cos(), a.sin())
-                    })
-                    .collect();
-                for v in &corners {
-                    let g = array.ground_y(v.x);
-                    if !(v.y > g) {
-                        return Err(GeometryError::TubeOverlap {
-                            row: k,
-                            what: "the ground".into(),
-                        });
-                    }
-                }
-                for (j, o) in sc.rows.iter().enumerate() {
-                    if point_segment_distance(centre, o[0], o[1]) <= tube.radius {
-                        return Err(GeometryError::TubeOverlap {
-                            row: k,
-                            what: if j == k {
-                                "its own row (offset ≤ radius)".into()
-                            } else {
-                                format!("row {j}")
-                            },
-                        });
-                    }
-                }
-                sc.tubes.push(corners);
-            }
-            for a in 0..sc.tubes.len() {
-                for b in a + 1..sc.tubes.len() {
-                    let ca = sc.tubes[a].iter().copied().sum::<DVec2>() / sc.tubes[a].len() as f64;
-                    let cb = sc.tubes[b].iter().copied().sum::<DVec2>() / sc.tubes[b].len() as f64;
-                    if (ca - cb).length() <= 2.0 * tube.radius {
-                        return Err(GeometryError::TubeOverlap {
-                            row: a,
-                            what: format!("the tube of row {b}"),
-                        });
-                    }
-                }
-            }
+            sc.place_tubes(array, tube, rotation)?;
         }
-
-        // The beam.
-        let mut row_beam: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); nrows];
-        let mut ground_beam: Vec<(f64, f64, f64)> = Vec::new();
-        let mut shadow_cuts: Vec<f64> = Vec::new();
-        if let Some(sun) = sun {
-            let mut items: Vec<BeamItem> = Vec::new();
-            for r in &sc.rows {
-                items.push(BeamItem {
-                    a: r[0],
-                    b: r[1],
-                    inf: false,
-                    t: tau,
-                    receiver: true,
-                });
-            }
-            for t in &sc.tubes {
-                for j in 0..t.len() {
-                    items.push(BeamItem {
-                        a: t[j],
-                        b: t[(j + 1) % t.len()],
-                        inf: false,
-                        t: 0.0,
-                        receiver: false,
-                    });
-                }
-            }
-            let first_ground_item = items.len();
-            for &(a, b, inf) in &base.pieces {
-                items.push(BeamItem {
-                    a,
-                    b,
-                    inf,
-                    t: 0.0,
-                    receiver: true,
-                });
-            }
-            let lit = beam_sweep(&items, sun);
-            let sp = perp(sun);
-            for (k, r) in sc.rows.iter().enumerate() {
-                let (u1, u2) = (r[0].dot(sp), r[1].dot(sp));
-                if u1 == u2 {
-                    continue;
-                }
-                let iv = lit[k]
-                    .iter()
-                    .map(|&(l, h, f)| {
-                        let (a, b) = ((l - u1) / (u2 - u1), (h - u1) / (u2 - u1));
-                        (a.min(b).max(0.0), a.max(b).min(1.0), f)
-                    })
-                    .collect();
-                row_beam[k] = changes(iv);
-            }
-            for (j, &(a, b, inf)) in base.pieces.iter().enumerate() {
-                let v = if inf { b } else { b - a };
-                let du = v.dot(sp);
-                if du == 0.0 {
-                    continue;
-                }
-                let ua = a.dot(sp);
-                for &(l, h, f) in &lit[first_ground_item + j] {
-                    let xl = a.x + (l - ua) / du * v.x;
-                    let xh = a.x + (h - ua) / du * v.x;
-                    ground_beam.push((xl.min(xh), xl.max(xh), f));
-                }
-            }
-            ground_beam = changes(ground_beam);
-            // pvfactors' shadow ends: each row's shadow, its far end dropped where the
-            // next shadow begins before it.
-            let mut shadows: Vec<(f64, f64)> = Vec::new();
-            for r in &sc.rows {
-                let h1 = ground_hit(&base, r[0], sun);
-                let h2 = ground_hit(&base, r[1], sun);
-                if let (Some(p), Some(q)) = (h1, h2) {
-                    shadows.push((p.x.min(q.x), p.x.max(q.x)));
-                }
-            }
-            shadows.sort_by(|a, b| a.0.total_cmp(&b.0));
-            for (i, s) in shadows.iter().enumerate() {
-                shadow_cuts.push(s.0);
-                let covered = shadows.get(i + 1).is_some_and(|n| s.1 > n.0);
-                if !covered {
-                    shadow_cuts.push(s.1);
-                }
-            }
-        }
-
-        // Rows' faces.
-        let front_lit: Vec<Option<bool>> = sc
-            .rows
-            .iter()
-            .map(|r| {
-                sun.map(|s| {
-                    let n = perp(r[1] - r[0]);
-                    n.dot(s) > 0.0
-                })
-            })
-            .collect();
-        for (k, row) in array.rows.iter().enumerate() {
+        let beam = match sun {
+            Some(sun) => sc.cast_beam(array, &base, sun),
+            None => Beam {
+                rows: vec![Vec::new(); array.rows.len()],
+                ..Beam::default()
+            },
+        };
+        for k in 0..array.rows.len() {
             let r = sc.rows[k];
-            let w = (r[1] - r[0]).length();
-            let nf = perp(r[1] - r[0]) / w;
-            // Cuts of each face in σ ∈ [0, 1] from b1, and their pieces.
-            let mut faces: [Vec<(f64, f64, u32, f64)>; 2] = [Vec::new(), Vec::new()];
-            for (fi, side) in [Side::Front, Side::Back].into_iter().enumerate() {
-                let cells = match side {
-                    Side::Front => row.cells_front,
-                    Side::Back => row.cells_back,
-                }
-                .max(1);
-                let lit_here = match front_lit[k] {
-                    Some(front) => front == (side == Side::Front),
-                    None => false,
-                };
-                let mut cuts: Vec<f64> = (0..=cells).map(|i| i as f64 / cells as f64).collect();
-                if lit_here {
-                    for &(l, h, _) in &row_beam[k] {
-                        cuts.push(l);
-                        cuts.push(h);
-                    }
-                }
-                merge_cuts(&mut cuts, |_| 1.0);
-                // Snap the ends.
-                if let Some(f) = cuts.first_mut() {
-                    *f = 0.0;
-                }
-                if let Some(l) = cuts.last_mut() {
-                    *l = 1.0;
-                }
-                for p in cuts.windows(2) {
-                    let mid = 0.5 * (p[0] + p[1]);
-                    let cell = ((mid * cells as f64) as u32).min(cells - 1);
-                    let beam = if lit_here {
-                        row_beam[k]
-                            .iter()
-                            .find(|&&(l, h, _)| l <= mid && mid <= h)
-                            .map_or(1.0, |x| x.2)
-                    } else {
-                        0.0
-                    };
-                    faces[fi].push((p[0], p[1], cell, beam));
-                }
-            }
-            let at = |s: f64| r[0] + s * (r[1] - r[0]);
-            let mut ids: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
-            for (fi, side) in [Side::Front, Side::Back].into_iter().enumerate() {
-                let (rho, normal) = match side {
-                    Side::Front => (array.modules.reflectance_front, nf),
-                    Side::Back => (array.modules.reflectance_back, -nf),
-                };
-                for &(s0, s1, cell, beam) in &faces[fi] {
-                    ids[fi].push(sc.surfaces.len() as u32);
-                    sc.surfaces.push(Surface {
-                        kind: SurfaceKind::Row {
-                            row: k as u32,
-                            side,
-                            cell,
-                        },
-                        a: at(s0),
-                        b: at(s1),
-                        infinite: false,
-                        length: (s1 - s0) * w,
-                        normal,
-                        beam,
-                        reflectance: rho,
-                        transmittance: tau,
+            let front_lit = sun.map(|s| perp(r[1] - r[0]).dot(s) > 0.0);
+            sc.add_row(array, k, front_lit, &beam.rows[k]);
+        }
+        sc.add_tube_pieces();
+        sc.first_ground = sc.surfaces.len();
+        let xs = sc.ground_cuts(array, &base, &beam);
+        let ground = GroundLight {
+            beam: &beam.ground,
+            albedo,
+            runs: &base.corners,
+        };
+        match array.ground.extent {
+            Extent::Truncated { from, to } => sc.add_truncated_ground(array, &ground, xs, from, to),
+            Extent::Infinite => sc.add_infinite_ground(array, &ground, &base, xs),
+        }
+        let tau = array.modules.transmittance;
+        sc.ground_swept = array.tube.is_some() || tau > 0.0 || !base.corners.is_empty();
+        if sc.ground_swept {
+            sc.add_ground_carriers();
+        }
+        Ok(sc)
+    }
+
+    /// Each row's torque tube as a polygon, refused where it meets the ground, a row or
+    /// another tube.
+    fn place_tubes(
+        &mut self,
+        array: &PvArray,
+        tube: &TorqueTube,
+        rotation: &[f64],
+    ) -> Result<(), GeometryError> {
+        for (k, r) in self.rows.iter().enumerate() {
+            let phi = rotation[k];
+            let front = DVec2::new(-phi.sin(), phi.cos());
+            let centre = 0.5 * (r[0] + r[1]) - tube.offset * front;
+            let n = tube.sides as usize;
+            let corners: Vec<DVec2> = (0..n)
+                .map(|j| {
+                    let a = phi + std::f64::consts::TAU * j as f64 / n as f64;
+                    centre + tube.radius * DVec2::new(a.cos(), a.sin())
+                })
+                .collect();
+            for v in &corners {
+                let g = array.ground_y(v.x);
+                if !(v.y > g) {
+                    return Err(GeometryError::TubeOverlap {
+                        row: k,
+                        what: "the ground".into(),
                     });
                 }
             }
-            // The plate: every cut of either face, each stretch with its two faces.
-            let mut cuts: Vec<f64> = faces
-                .iter()
-                .flat_map(|f| f.iter().flat_map(|p| [p.0, p.1]))
-                .collect();
-            cuts.sort_by(f64::total_cmp);
-            cuts.dedup();
-            let mut prev = sc.points.push(at(cuts[0]), false);
-            let face_at = |fi: usize, mid: f64| -> u32 {
-                let i = faces[fi]
-                    .iter()
-                    .position(|p| p.0 <= mid && mid <= p.1)
-                    .unwrap_or(0);
-                ids[fi][i]
-            };
-            for p in cuts.windows(2) {
-                let next = sc.points.push(at(p[1]), false);
-                let mid = 0.5 * (p[0] + p[1]);
-                sc.pieces.push(Piece {
-                    a: prev,
-                    b: next,
-                    t: tau,
-                    front: face_at(0, mid),
-                    back: face_at(1, mid),
-                    line: k as u32,
-                    normal: nf,
-                });
-                prev = next;
+            for (j, o) in self.rows.iter().enumerate() {
+                if point_segment_distance(centre, o[0], o[1]) <= tube.radius {
+                    return Err(GeometryError::TubeOverlap {
+                        row: k,
+                        what: if j == k {
+                            "its own row (offset ≤ radius)".into()
+                        } else {
+                            format!("row {j}")
+                        },
+                    });
+                }
             }
-            let dir = (r[1] - r[0]) / w;
-            let blockers: Vec<([DVec2; 2], u32)> = if tau == 0.0 {
-                [k.wrapping_sub(1), k + 1]
-                    .into_iter()
-                    .filter_map(|j| sc.rows.get(j).map(|r| (*r, j as u32)))
-                    .collect()
-            } else {
-                Vec::new()
-            };
-            sc.carriers.push(Carrier {
-                origin: r[0],
-                dir,
-                length: w,
-                line: k as u32,
-                pieces: faces[0]
-                    .iter()
-                    .zip(&ids[0])
-                    .map(|(p, &id)| (p.1 * w, id))
-                    .collect(),
-                blockers: blockers.clone(),
-            });
-            sc.carriers.push(Carrier {
-                origin: r[1],
-                dir: -dir,
-                length: w,
-                line: k as u32,
-                pieces: faces[1]
-                    .iter()
-                    .zip(&ids[1])
-                    .rev()
-                    .map(|(p, &id)| ((1.0 - p.0) * w, id))
-                    .collect(),
-                blockers,
+            self.tubes.push(corners);
+        }
+        let centre = |t: &[DVec2]| t.iter().copied().sum::<DVec2>() / t.len() as f64;
+        for a in 0..self.tubes.len() {
+            for b in a + 1..self.tubes.len() {
+                if (centre(&self.tubes[a]) - centre(&self.tubes[b])).length() <= 2.0 * tube.radius {
+                    return Err(GeometryError::TubeOverlap {
+                        row: a,
+                        what: format!("the tube of row {b}"),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The beam on every row and on the ground, and pvfactors' shadow ends.
+    fn cast_beam(&self, array: &PvArray, base: &BaseGround, sun: DVec2) -> Beam {
+        let tau = array.modules.transmittance;
+        let mut items: Vec<BeamItem> = Vec::new();
+        for r in &self.rows {
+            items.push(BeamItem {
+                a: r[0],
+                b: r[1],
+                inf: false,
+                t: tau,
+                receiver: true,
             });
         }
-
-        // Tubes: absorbing edges.
-        for (k, t) in sc.tubes.iter().enumerate() {
-            let first = sc.points.p.len() as u32;
-            for v in t {
-                sc.points.push(*v, false);
+        for t in &self.tubes {
+            for j in 0..t.len() {
+                items.push(BeamItem {
+                    a: t[j],
+                    b: t[(j + 1) % t.len()],
+                    inf: false,
+                    t: 0.0,
+                    receiver: false,
+                });
             }
+        }
+        let first_ground_item = items.len();
+        for &(a, b, inf) in &base.pieces {
+            items.push(BeamItem {
+                a,
+                b,
+                inf,
+                t: 0.0,
+                receiver: true,
+            });
+        }
+        let lit = beam_sweep(&items, sun);
+        let sp = perp(sun);
+        let mut beam = Beam {
+            rows: vec![Vec::new(); self.rows.len()],
+            ..Beam::default()
+        };
+        for (k, r) in self.rows.iter().enumerate() {
+            let (u1, u2) = (r[0].dot(sp), r[1].dot(sp));
+            if u1 == u2 {
+                continue;
+            }
+            let iv = lit[k]
+                .iter()
+                .map(|&(l, h, f)| {
+                    let (a, b) = ((l - u1) / (u2 - u1), (h - u1) / (u2 - u1));
+                    (a.min(b).max(0.0), a.max(b).min(1.0), f)
+                })
+                .collect();
+            beam.rows[k] = changes(iv);
+        }
+        for (j, &(a, b, inf)) in base.pieces.iter().enumerate() {
+            let v = if inf { b } else { b - a };
+            let du = v.dot(sp);
+            if du == 0.0 {
+                continue;
+            }
+            let ua = a.dot(sp);
+            for &(l, h, f) in &lit[first_ground_item + j] {
+                let xl = a.x + (l - ua) / du * v.x;
+                let xh = a.x + (h - ua) / du * v.x;
+                beam.ground.push((xl.min(xh), xl.max(xh), f));
+            }
+        }
+        beam.ground = changes(std::mem::take(&mut beam.ground));
+        // pvfactors' shadow ends: each row's shadow, its far end dropped where the
+        // next shadow begins before it.
+        let mut shadows: Vec<(f64, f64)> = Vec::new();
+        for r in &self.rows {
+            let h1 = ground_hit(base, r[0], sun);
+            let h2 = ground_hit(base, r[1], sun);
+            if let (Some(p), Some(q)) = (h1, h2) {
+                shadows.push((p.x.min(q.x), p.x.max(q.x)));
+            }
+        }
+        shadows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (i, s) in shadows.iter().enumerate() {
+            beam.shadow_cuts.push(s.0);
+            let covered = shadows.get(i + 1).is_some_and(|n| s.1 > n.0);
+            if !covered {
+                beam.shadow_cuts.push(s.1);
+            }
+        }
+        beam
+    }
+
+    /// Row `k`'s two faces (cut into cells and, on the lit face, where the beam
+    /// changes), its plate and the carriers of its two faces.
+    fn add_row(&mut self, array: &PvArray, k: usize, front_lit: Option<bool>, beam: &[Interval]) {
+        let row = &array.rows[k];
+        let mut faces: [Vec<FacePiece>; 2] = [Vec::new(), Vec::new()];
+        for (fi, side) in [Side::Front, Side::Back].into_iter().enumerate() {
+            let cells = match side {
+                Side::Front => row.cells_front,
+                Side::Back => row.cells_back,
+            };
+            let lit_here = front_lit.is_some_and(|front| front == (side == Side::Front));
+            faces[fi] = face_pieces(cells.max(1), if lit_here { Some(beam) } else { None });
+        }
+        let ids = self.push_faces(array, k, &faces);
+        self.push_plate(array, k, &faces, &ids);
+        self.push_carriers(array, k, &faces, &ids);
+    }
+
+    /// The surfaces of row `k`'s faces; their ids, face by face.
+    fn push_faces(
+        &mut self,
+        array: &PvArray,
+        k: usize,
+        faces: &[Vec<FacePiece>; 2],
+    ) -> [Vec<u32>; 2] {
+        let r = self.rows[k];
+        let w = (r[1] - r[0]).length();
+        let nf = perp(r[1] - r[0]) / w;
+        let at = |s: f64| r[0] + s * (r[1] - r[0]);
+        let mut ids: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+        for (fi, side) in [Side::Front, Side::Back].into_iter().enumerate() {
+            let (rho, normal) = match side {
+                Side::Front => (array.modules.reflectance_front, nf),
+                Side::Back => (array.modules.reflectance_back, -nf),
+            };
+            for &(s0, s1, cell, beam) in &faces[fi] {
+                ids[fi].push(self.surfaces.len() as u32);
+                self.surfaces.push(Surface {
+                    kind: SurfaceKind::Row {
+                        row: k as u32,
+                        side,
+                        cell,
+                    },
+                    a: at(s0),
+                    b: at(s1),
+                    infinite: false,
+                    length: (s1 - s0) * w,
+                    normal,
+                    beam,
+                    reflectance: rho,
+                    transmittance: array.modules.transmittance,
+                });
+            }
+        }
+        ids
+    }
+
+    /// Row `k`'s plate: every cut of either face, each stretch with its two faces.
+    fn push_plate(
+        &mut self,
+        array: &PvArray,
+        k: usize,
+        faces: &[Vec<FacePiece>; 2],
+        ids: &[Vec<u32>; 2],
+    ) {
+        let r = self.rows[k];
+        let nf = perp(r[1] - r[0]) / (r[1] - r[0]).length();
+        let at = |s: f64| r[0] + s * (r[1] - r[0]);
+        let mut cuts: Vec<f64> = faces
+            .iter()
+            .flat_map(|f| f.iter().flat_map(|p| [p.0, p.1]))
+            .collect();
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        let mut prev = self.points.push(at(cuts[0]), false);
+        let face_at = |fi: usize, mid: f64| -> u32 {
+            let i = faces[fi]
+                .iter()
+                .position(|p| p.0 <= mid && mid <= p.1)
+                .unwrap_or(0);
+            ids[fi][i]
+        };
+        for p in cuts.windows(2) {
+            let next = self.points.push(at(p[1]), false);
+            let mid = 0.5 * (p[0] + p[1]);
+            self.pieces.push(Piece {
+                a: prev,
+                b: next,
+                t: array.modules.transmittance,
+                front: face_at(0, mid),
+                back: face_at(1, mid),
+                line: k as u32,
+                normal: nf,
+            });
+            prev = next;
+        }
+    }
+
+    /// The carriers of row `k`'s front (from `b1`) and back (from `b2`), with the
+    /// neighbouring rows that may hide parts of the scene from them (opaque modules only).
+    fn push_carriers(
+        &mut self,
+        array: &PvArray,
+        k: usize,
+        faces: &[Vec<FacePiece>; 2],
+        ids: &[Vec<u32>; 2],
+    ) {
+        let r = self.rows[k];
+        let w = (r[1] - r[0]).length();
+        let dir = (r[1] - r[0]) / w;
+        let blockers: Vec<([DVec2; 2], u32)> = if array.modules.transmittance == 0.0 {
+            [k.wrapping_sub(1), k + 1]
+                .into_iter()
+                .filter_map(|j| self.rows.get(j).map(|r| (*r, j as u32)))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        self.carriers.push(Carrier {
+            origin: r[0],
+            dir,
+            length: w,
+            line: k as u32,
+            pieces: faces[0]
+                .iter()
+                .zip(&ids[0])
+                .map(|(p, &id)| (p.1 * w, id))
+                .collect(),
+            blockers: blockers.clone(),
+        });
+        self.carriers.push(Carrier {
+            origin: r[1],
+            dir: -dir,
+            length: w,
+            line: k as u32,
+            pieces: faces[1]
+                .iter()
+                .zip(&ids[1])
+                .rev()
+                .map(|(p, &id)| ((1.0 - p.0) * w, id))
+                .collect(),
+            blockers,
+        });
+    }
+
+    /// The tubes' edges: absorbing pieces, each on a line of its own.
+    fn add_tube_pieces(&mut self) {
+        for k in 0..self.tubes.len() {
+            let first = self.points.p.len() as u32;
+            for j in 0..self.tubes[k].len() {
+                let v = self.tubes[k][j];
+                self.points.push(v, false);
+            }
+            let t = &self.tubes[k];
             let n = t.len() as u32;
             for j in 0..n {
                 let (a, b) = (first + j, first + (j + 1) % n);
                 let d = t[((j + 1) % n) as usize] - t[j as usize];
-                sc.pieces.push(Piece {
+                self.pieces.push(Piece {
                     a,
                     b,
                     t: 0.0,
@@ -782,22 +895,24 @@ impl StepScene {
                 });
             }
         }
+    }
 
-        // The ground.
-        sc.first_ground = sc.surfaces.len();
+    /// Where the ground is cut: the terrain's corners, where the beam changes, the
+    /// shadows' ends, where each row's plane meets it, where the albedo changes, and the
+    /// far cells; sorted and merged.
+    fn ground_cuts(&self, array: &PvArray, base: &BaseGround, beam: &Beam) -> Vec<f64> {
         let mut xs: Vec<f64> = base.corners.iter().map(|c| c.x).collect();
-        xs.extend(ground_beam.iter().flat_map(|&(l, h, _)| [l, h]));
-        xs.extend_from_slice(&shadow_cuts);
-        for r in &sc.rows {
+        xs.extend(beam.ground.iter().flat_map(|&(l, h, _)| [l, h]));
+        xs.extend_from_slice(&beam.shadow_cuts);
+        for r in &self.rows {
             if r[0].y != r[1].y {
-                line_ground_hits(&base, r[0], r[1], &mut xs);
+                line_ground_hits(base, r[0], r[1], &mut xs);
             }
         }
         if let Albedo::Pieces(p) = &array.ground.albedo {
             xs.extend(p.iter().map(|q| q.0));
         }
-        let scale = |x: f64| x.abs().max(1.0);
-        merge_cuts(&mut xs, scale);
+        merge_cuts(&mut xs, ground_scale);
         if array.ground.far_cells > 0 && !xs.is_empty() {
             let (lo, hi) = (xs[0], xs[xs.len() - 1]);
             let mut d = 0.0;
@@ -808,140 +923,131 @@ impl StepScene {
                 xs.push(lo - d);
                 xs.push(hi + d);
             }
-            merge_cuts(&mut xs, scale);
+            merge_cuts(&mut xs, ground_scale);
+        }
+        xs
+    }
+
+    /// A finite piece of ground from the point `pa` at `xa` to the point `pb` at `xb`.
+    fn push_ground_piece(
+        &mut self,
+        array: &PvArray,
+        light: &GroundLight,
+        (pa, xa): (u32, f64),
+        (pb, xb): (u32, f64),
+    ) {
+        let y = |x: f64| array.ground_y(x);
+        let (a, b) = (DVec2::new(xa, y(xa)), DVec2::new(xb, y(xb)));
+        let id = self.surfaces.len() as u32;
+        let mid = 0.5 * (xa + xb);
+        let normal = perp(b - a).normalize();
+        self.surfaces.push(Surface {
+            kind: SurfaceKind::Ground,
+            a,
+            b,
+            infinite: false,
+            length: (b - a).length(),
+            normal,
+            beam: beam_at(light.beam, mid),
+            reflectance: albedo_at(array, light.albedo, mid),
+            transmittance: 0.0,
+        });
+        self.pieces.push(Piece {
+            a: pa,
+            b: pb,
+            t: 0.0,
+            front: id,
+            back: NONE,
+            line: GROUND_LINE_BASE + light.run_of(mid),
+            normal,
+        });
+    }
+
+    /// The ground from `from` to `to`, cut at `xs`.
+    fn add_truncated_ground(
+        &mut self,
+        array: &PvArray,
+        light: &GroundLight,
+        mut xs: Vec<f64>,
+        from: f64,
+        to: f64,
+    ) {
+        xs.retain(|&x| x > from && x < to);
+        xs.insert(0, from);
+        xs.push(to);
+        merge_cuts(&mut xs, ground_scale);
+        if xs.len() < 2 {
+            xs = vec![from, to];
         }
         let y = |x: f64| array.ground_y(x);
-        let run_of = |x: f64| -> u32 { base.corners.iter().filter(|c| c.x <= x).count() as u32 };
-        match array.ground.extent {
-            Extent::Truncated { from, to } => {
-                xs.retain(|&x| x > from && x < to);
-                xs.insert(0, from);
-                xs.push(to);
-                merge_cuts(&mut xs, scale);
-                if xs.len() < 2 {
-                    xs = vec![from, to];
-                }
-                let first_pt = sc.points.push(DVec2::new(xs[0], y(xs[0])), false);
-                let mut prev = first_pt;
-                for w in xs.windows(2) {
-                    let (a, b) = (DVec2::new(w[0], y(w[0])), DVec2::new(w[1], y(w[1])));
-                    let next = sc.points.push(b, false);
-                    let id = sc.surfaces.len() as u32;
-                    let mid = 0.5 * (w[0] + w[1]);
-                    let normal = perp(b - a).normalize();
-                    sc.surfaces.push(Surface {
-                        kind: SurfaceKind::Ground,
-                        a,
-                        b,
-                        infinite: false,
-                        length: (b - a).length(),
-                        normal,
-                        beam: beam_at(&ground_beam, mid),
-                        reflectance: albedo_at(array, albedo, mid),
-                        transmittance: 0.0,
-                    });
-                    sc.pieces.push(Piece {
-                        a: prev,
-                        b: next,
-                        t: 0.0,
-                        front: id,
-                        back: NONE,
-                        line: GROUND_LINE_BASE + run_of(mid),
-                        normal,
-                    });
-                    prev = next;
-                }
-            }
-            Extent::Infinite => {
-                if xs.is_empty() {
-                    xs.push(array.rows.first().map_or(0.0, |r| r.x));
-                }
-                let pts: Vec<u32> = xs
-                    .iter()
-                    .map(|&x| sc.points.push(DVec2::new(x, y(x)), false))
-                    .collect();
-                let left_dir = sc.points.push(base.left, true);
-                let right_dir = sc.points.push(base.right, true);
-                let nl = perp(-base.left);
-                let nr = perp(base.right);
-                let x0 = xs[0];
-                let xn = xs[xs.len() - 1];
-                let left = sc.surfaces.len() as u32;
-                sc.surfaces.push(Surface {
-                    kind: SurfaceKind::Ground,
-                    a: DVec2::new(x0, y(x0)),
-                    b: base.left,
-                    infinite: true,
-                    length: f64::INFINITY,
-                    normal: nl,
-                    beam: beam_at(&ground_beam, x0 - 1.0),
-                    reflectance: albedo_at(array, albedo, f64::NEG_INFINITY),
-                    transmittance: 0.0,
-                });
-                sc.pieces.push(Piece {
-                    a: left_dir,
-                    b: pts[0],
-                    t: 0.0,
-                    front: left,
-                    back: NONE,
-                    line: GROUND_LINE_BASE,
-                    normal: nl,
-                });
-                for (i, w) in xs.windows(2).enumerate() {
-                    let (a, b) = (DVec2::new(w[0], y(w[0])), DVec2::new(w[1], y(w[1])));
-                    let id = sc.surfaces.len() as u32;
-                    let mid = 0.5 * (w[0] + w[1]);
-                    let normal = perp(b - a).normalize();
-                    sc.surfaces.push(Surface {
-                        kind: SurfaceKind::Ground,
-                        a,
-                        b,
-                        infinite: false,
-                        length: (b - a).length(),
-                        normal,
-                        beam: beam_at(&ground_beam, mid),
-                        reflectance: albedo_at(array, albedo, mid),
-                        transmittance: 0.0,
-                    });
-                    sc.pieces.push(Piece {
-                        a: pts[i],
-                        b: pts[i + 1],
-                        t: 0.0,
-                        front: id,
-                        back: NONE,
-                        line: GROUND_LINE_BASE + run_of(mid),
-                        normal,
-                    });
-                }
-                let right = sc.surfaces.len() as u32;
-                sc.surfaces.push(Surface {
-                    kind: SurfaceKind::Ground,
-                    a: DVec2::new(xn, y(xn)),
-                    b: base.right,
-                    infinite: true,
-                    length: f64::INFINITY,
-                    normal: nr,
-                    beam: beam_at(&ground_beam, xn + 1.0),
-                    reflectance: albedo_at(array, albedo, f64::INFINITY),
-                    transmittance: 0.0,
-                });
-                sc.pieces.push(Piece {
-                    a: pts[pts.len() - 1],
-                    b: right_dir,
-                    t: 0.0,
-                    front: right,
-                    back: NONE,
-                    line: GROUND_LINE_BASE + base.corners.len() as u32,
-                    normal: nr,
-                });
-                sc.far = Some((left, right));
-            }
+        let mut prev = self.points.push(DVec2::new(xs[0], y(xs[0])), false);
+        for w in xs.windows(2) {
+            let next = self.points.push(DVec2::new(w[1], y(w[1])), false);
+            self.push_ground_piece(array, light, (prev, w[0]), (next, w[1]));
+            prev = next;
         }
-        sc.ground_swept = array.tube.is_some() || tau > 0.0 || !base.corners.is_empty();
-        if sc.ground_swept {
-            sc.add_ground_carriers();
+    }
+
+    /// The ground without end, cut at `xs`: a half-line, the finite pieces, a half-line.
+    fn add_infinite_ground(
+        &mut self,
+        array: &PvArray,
+        light: &GroundLight,
+        base: &BaseGround,
+        mut xs: Vec<f64>,
+    ) {
+        if xs.is_empty() {
+            xs.push(array.rows.first().map_or(0.0, |r| r.x));
         }
-        Ok(sc)
+        let y = |x: f64| array.ground_y(x);
+        let pts: Vec<u32> = xs
+            .iter()
+            .map(|&x| self.points.push(DVec2::new(x, y(x)), false))
+            .collect();
+        let left_dir = self.points.push(base.left, true);
+        let right_dir = self.points.push(base.right, true);
+        let (x0, xn) = (xs[0], xs[xs.len() - 1]);
+        let half_line = |at: f64, dir: DVec2, normal: DVec2, beam_x: f64, albedo_x: f64| Surface {
+            kind: SurfaceKind::Ground,
+            a: DVec2::new(at, y(at)),
+            b: dir,
+            infinite: true,
+            length: f64::INFINITY,
+            normal,
+            beam: beam_at(light.beam, beam_x),
+            reflectance: albedo_at(array, light.albedo, albedo_x),
+            transmittance: 0.0,
+        };
+        let nl = perp(-base.left);
+        let left = self.surfaces.len() as u32;
+        self.surfaces
+            .push(half_line(x0, base.left, nl, x0 - 1.0, f64::NEG_INFINITY));
+        self.pieces.push(Piece {
+            a: left_dir,
+            b: pts[0],
+            t: 0.0,
+            front: left,
+            back: NONE,
+            line: GROUND_LINE_BASE,
+            normal: nl,
+        });
+        for (i, w) in xs.windows(2).enumerate() {
+            self.push_ground_piece(array, light, (pts[i], w[0]), (pts[i + 1], w[1]));
+        }
+        let nr = perp(base.right);
+        let right = self.surfaces.len() as u32;
+        self.surfaces
+            .push(half_line(xn, base.right, nr, xn + 1.0, f64::INFINITY));
+        self.pieces.push(Piece {
+            a: pts[pts.len() - 1],
+            b: right_dir,
+            t: 0.0,
+            front: right,
+            back: NONE,
+            line: GROUND_LINE_BASE + base.corners.len() as u32,
+            normal: nr,
+        });
+        self.far = Some((left, right));
     }
 
     /// One carrier per straight run of finite ground pieces.
