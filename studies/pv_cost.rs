@@ -3,10 +3,11 @@
 //! reflectances 0.03 and 0.05, the ground without end, every reflection solved) at 3,
 //! 11, 31, 51 and 101 rows, isotropic and Perez skies, over a year of hourly steps.
 //!
-//! Two figures per row count and sky: the time of one daylight step on one thread
+//! Two figures per row count and sky: the CPU time of one daylight step on one thread
 //! (every `STRIDE`-th hour of the year, fastest of `REPEAT` runs: the per-step cost a
-//! user pays, less blurred by the other programs of a shared machine than a parallel
-//! run), and the wall time of the whole year on every core (once: what a user waits).
+//! user pays; CPU time, since on a shared machine the wall time of a thread also counts
+//! the other programs' turns), and the whole year on every core (once: its wall time,
+//! what a user waits, and its CPU time).
 //! Prints a Markdown table and draws `pv_cost.svg` (log-log, milliseconds per step
 //! against rows) into the folder given.
 //!
@@ -67,13 +68,32 @@ fn every(s: &Series, stride: usize) -> Series {
 struct Cost {
     rows: usize,
     perez: bool,
-    /// Seconds per daylight step, one thread.
+    /// CPU seconds per daylight step, one thread.
     step_s: f64,
     surfaces: f64,
     swaps: f64,
     /// Wall seconds of the whole year, every core.
     year_s: f64,
+    /// CPU seconds of the whole year.
+    year_cpu_s: f64,
     daylight: usize,
+}
+
+/// CPU seconds (user and system) of this process so far.
+#[cfg(unix)]
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage only writes the struct it is given.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(ru.ru_utime) + t(ru.ru_stime)
+}
+
+/// Elsewhere, wall seconds since the first call (the table's "CPU" is then wall time).
+#[cfg(not(unix))]
+fn cpu_seconds() -> f64 {
+    static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+    START.get_or_init(Instant::now).elapsed().as_secs_f64()
 }
 
 fn report(rows: usize) -> Report {
@@ -93,16 +113,20 @@ fn measure(rows: usize, perez: bool, year: &Series, subset: &Series) -> Cost {
     let mut best = f64::INFINITY;
     let mut stats = None;
     for _ in 0..REPEAT {
+        // The calling thread waits while the pool's one thread works: the process's CPU
+        // time is that thread's.
+        let c0 = cpu_seconds();
         let r = one
             .install(|| pv::simulate(&a, &subset.weather(), &report(rows), &|_, _| {}))
             .expect("the year runs");
-        best = best.min(r.stats.seconds / r.stats.daylight as f64);
+        best = best.min((cpu_seconds() - c0) / r.stats.daylight as f64);
         stats = Some(r.stats);
     }
     let st = stats.expect("REPEAT > 0");
-    let t0 = Instant::now();
+    let (t0, c0) = (Instant::now(), cpu_seconds());
     let r = pv::simulate(&a, &year.weather(), &report(rows), &|_, _| {}).expect("the year runs");
     let year_s = t0.elapsed().as_secs_f64();
+    let year_cpu_s = cpu_seconds() - c0;
     Cost {
         rows,
         perez,
@@ -110,6 +134,7 @@ fn measure(rows: usize, perez: bool, year: &Series, subset: &Series) -> Cost {
         surfaces: st.surfaces as f64 / st.daylight as f64,
         swaps: st.swaps as f64 / st.daylight as f64,
         year_s,
+        year_cpu_s,
         daylight: r.stats.daylight,
     }
 }
@@ -124,7 +149,7 @@ fn draw(costs: &[Cost], out: &std::path::Path) -> Result<(), Box<dyn std::error:
         let hi = ms.iter().cloned().fold(0.0, f64::max) * 1.6;
         let mut c = ChartBuilder::on(&root)
             .caption(
-                "penumbra pv: time of one daylight step (one thread) against rows",
+                "penumbra pv: CPU time of one daylight step (one thread) against rows",
                 (FONT, 18),
             )
             .margin(14)
@@ -133,7 +158,7 @@ fn draw(costs: &[Cost], out: &std::path::Path) -> Result<(), Box<dyn std::error:
             .build_cartesian_2d((2.5f64..130.0).log_scale(), (lo..hi).log_scale())?;
         c.configure_mesh()
             .x_desc("rows (log scale)")
-            .y_desc("ms per daylight step (log scale)")
+            .y_desc("CPU ms per daylight step (log scale)")
             .label_style((FONT, 13))
             .draw()?;
         for (perez, colour, name) in [
@@ -190,29 +215,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for &n in &counts {
             let c = measure(n, perez, &year, &subset);
             eprintln!(
-                "{n} rows, {}: {:.3} ms/step, year {:.2} s",
+                "{n} rows, {}: {:.3} CPU ms/step, year {:.2} s wall, {:.2} s CPU",
                 if perez { "Perez" } else { "isotropic" },
                 c.step_s * 1e3,
-                c.year_s
+                c.year_s,
+                c.year_cpu_s
             );
             costs.push(c);
         }
     }
     println!(
-        "| rows | sky | ms per daylight step (1 thread) | surfaces per step | swaps per step | year wall s ({} threads, {} daylight steps) |",
+        "| rows | sky | CPU ms per daylight step (1 thread) | surfaces per step | swaps per step | year: wall s ({} threads) | year: CPU s ({} daylight steps) |",
         rayon::current_num_threads(),
         costs.first().map_or(0, |c| c.daylight)
     );
-    println!("|---:|---|---:|---:|---:|---:|");
+    println!("|---:|---|---:|---:|---:|---:|---:|");
     for c in &costs {
         println!(
-            "| {} | {} | {:.3} | {:.0} | {:.0} | {:.2} |",
+            "| {} | {} | {:.3} | {:.0} | {:.0} | {:.2} | {:.2} |",
             c.rows,
             if c.perez { "Perez" } else { "isotropic" },
             c.step_s * 1e3,
             c.surfaces,
             c.swaps,
-            c.year_s
+            c.year_s,
+            c.year_cpu_s
         );
     }
     draw(&costs, &dir.join("pv_cost.svg"))?;

@@ -14,13 +14,15 @@
 #
 # Usage: scripts/bench/pv.sh [ROWS...]        (default: 3 11 31)
 #   PV_BENCH_PENUMBRA=EXE  the penumbra binary to time (default: build this tree's)
-#   PV_BENCH_FULL_MAX=N  largest row count for which solarfactors computes the whole
-#                        year (default 11; at 31 rows the year takes hours and more
-#                        memory than the machine has)
-#   PV_BENCH_STRIDE=K    above that, solarfactors computes every K-th hour (default 29,
-#                        coprime with 24: every hour of the day and every season), in
-#   PV_BENCH_CHUNK=C     chunks of C steps (default 120), one process each; its year
-#                        time is extrapolated from them, and the table says so
+#   PV_BENCH_FULL_MAX=N    largest row count for which solarfactors computes the year in
+#                          one process (default 3; an 11-row year holds about 4 GB at
+#                          once, more than a shared machine may have free)
+#   PV_BENCH_CHUNK=C       above that, solarfactors runs in chunks of C steps, one
+#                          process each (default 730)
+#   PV_BENCH_SUBSET_MIN=N  from N rows on (default 31: a 31-row year takes hours),
+#   PV_BENCH_STRIDE=K      solarfactors computes every K-th hour only (default 73, coprime
+#                          with 24: every hour of the day and every season); its year
+#                          time is extrapolated from them, and the table says so
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 ROOT=$PWD
@@ -52,5 +54,6 @@ ROWS=("$@")
 [ ${#ROWS[@]} -eq 0 ] && ROWS=(3 11 31)
 "$VENV/bin/python" "$ROOT/scripts/bench/pv_side_by_side.py" \
     --penumbra "$PENUMBRA" --tucson "$TUCSON" --work "$DIR" \
-    --full-max "${PV_BENCH_FULL_MAX:-11}" --stride "${PV_BENCH_STRIDE:-29}" \
-    --chunk "${PV_BENCH_CHUNK:-120}" --rows "${ROWS[@]}"
+    --full-max "${PV_BENCH_FULL_MAX:-3}" --chunk "${PV_BENCH_CHUNK:-730}" \
+    --subset-min "${PV_BENCH_SUBSET_MIN:-31}" --stride "${PV_BENCH_STRIDE:-73}" \
+    --rows "${ROWS[@]}"

@@ -11,11 +11,12 @@ run is kept).
 Every run is a child process of its own (solarfactors too: this script re-runs itself
 with --child), so that its largest resident set is its own (os.wait4), not the largest
 of everything run before it. penumbra always computes the whole year. solarfactors
-computes the whole year up to --full-max rows; above that (a 31-row year takes hours
-and does not fit in memory at once) it computes every --stride-th hour of the year
-(a stride coprime with 24 visits every hour of the day and every season, nights
-included in their share), in chunks of at most --chunk steps, one process per chunk;
-its year time is that subset's time times 8760 / subset size, and the table says so.
+computes the whole year in one process up to --full-max rows; above that in chunks of
+at most --chunk steps, one process per chunk (an 11-row year holds about 4 GB at once);
+from --subset-min rows on (a 31-row year takes hours) on every --stride-th hour of the
+year only (a stride coprime with 24 visits every hour of the day and every season,
+nights included in their share), its year time being that subset's time times
+8760 / subset size, and the table says so.
 """
 import argparse
 import json
@@ -154,11 +155,14 @@ def bench_rows(a, df, n, results):
     if n <= a.full_max:
         picks = np.arange(len(df))
         note = "whole year"
+    elif n < a.subset_min:
+        picks = np.arange(len(df))
+        note = f"whole year, solarfactors in chunks of {a.chunk} steps"
     else:
         picks = np.arange(0, len(df), a.stride)
         note = (f"solarfactors on every {a.stride}th hour ({len(picks)} steps, in chunks of "
                 f"{a.chunk}); its year time is extrapolated x{len(df) / len(picks):.1f}")
-    for sky in ["isotropic", "perez"]:
+    for sky in a.skies:
         arrays = {}
         for trunc in [True, False]:
             path = os.path.join(a.work, f"array{n}_{sky}_{'cut' if trunc else 'inf'}.json")
@@ -207,6 +211,21 @@ def table(results):
           " back sum: relative difference of the year's sums)")
 
 
+def markdown(results):
+    """The table as Markdown, as docs/design.md §13.7 and the README show it."""
+    print("| rows | sky | penumbra wall s | CPU s | MiB | solarfactors wall s | CPU s | MiB |"
+          " front rel. diff. (±100 m) | back | infinite ground: front | back | back, year |")
+    print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in results:
+        est = "~" if r["solarfactors_steps"] < r["steps"] else ""
+        print(f"| {r['rows']} | {r['sky']} | {r['penumbra_wall_s']:.2f} | {r['penumbra_cpu_s']:.2f} |"
+              f" {r['penumbra_rss_mib']:.0f} | {est}{r['solarfactors_wall_s']:.0f} |"
+              f" {est}{r['solarfactors_cpu_s']:.0f} | {r['solarfactors_rss_mib']:.0f} |"
+              f" {r['front_cut']['max_rel']:.1e} | {r['back_cut']['max_rel']:.1e} |"
+              f" {r['front_infinite']['max_rel']:.1e} | {r['back_infinite']['max_rel']:.1e} |"
+              f" {100 * r['back_infinite']['sum_rel']:+.2f}% |")
+
+
 def main():
     if len(sys.argv) > 1 and sys.argv[1] == "--child":
         _, _, tucson, n, sky, idx, out = sys.argv
@@ -218,11 +237,15 @@ def main():
     ap.add_argument("--work", required=True)
     ap.add_argument("--full-max", type=int, default=11,
                     help="largest row count for which solarfactors computes the whole year")
+    ap.add_argument("--subset-min", type=int, default=31,
+                    help="from this row count on, solarfactors computes a subset of the year")
     ap.add_argument("--stride", type=int, default=29,
-                    help="above --full-max, solarfactors computes every STRIDE-th hour")
+                    help="from --subset-min rows on, solarfactors computes every STRIDE-th hour")
     ap.add_argument("--chunk", type=int, default=120,
                     help="steps per solarfactors process above --full-max")
     ap.add_argument("--rows", type=int, nargs="+", default=[3, 11, 31])
+    ap.add_argument("--skies", nargs="+", default=["isotropic", "perez"],
+                    choices=["isotropic", "perez"])
     a = ap.parse_args()
     df = read_tucson(a.tucson)
     results = []
@@ -231,6 +254,7 @@ def main():
     with open(os.path.join(a.work, "b-pv1.json"), "w") as f:
         json.dump(results, f, indent=1)
     table(results)
+    markdown(results)
 
 
 if __name__ == "__main__":

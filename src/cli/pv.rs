@@ -20,7 +20,7 @@ needed by the Perez sky unless dni_extra is given), ghi, albedo, dni_extra. A st
 or below the horizon (zenith ≥ 90 or NaN) is a night: its values are NaN. Prints per step and per \
 row face the incident, absorbed and reflected irradiance (W/m²; --parts adds direct, circumsolar, \
 horizon, isotropic, ground- and row-reflected, --cells each cell of each face) as CSV.",
-    after_help = "Examples:\n  penumbra pv scenes/pv/tracker.json scenes/pv/tucson-3days.csv -o out.csv\n  \
+    after_help = "Examples:\n  penumbra pv scenes/pv/tracker.json scenes/pv/clear-day.csv -o out.csv\n  \
 penumbra pv array.json year.csv --rows 15 --parts --npy out.npy --summary out.json\n  \
 penumbra pv array.json year.csv --rows 1 --svg step.svg --svg-step 12 -o /dev/null"
 )]

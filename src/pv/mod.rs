@@ -6,7 +6,9 @@
 //! Rows long enough for their ends not to matter reduce to their cross-section, a
 //! flatland scene (docs/design.md §1, §2): each row is a two-sided plate, the ground a
 //! polyline without end (or cut at given `x`, as pvfactors cuts it at ±100 m), the sky
-//! whatever an open scene sees beyond its surfaces.
+//! whatever an open scene sees beyond its surfaces. docs/design.md §13 gives the model,
+//! its conventions (and where they follow pvfactors and pvlib), the peers' values it
+//! meets and its speed.
 //!
 //! - [`model`]: the array ([`PvArray`]) in its frame.
 //! - One step: [`solve_step`] gives every surface, its view factors and its irradiance
