@@ -16,6 +16,7 @@
 mod answer;
 mod batch;
 mod cost;
+mod eps;
 pub(crate) mod estimate;
 mod request;
 mod target;
@@ -274,7 +275,7 @@ pub(crate) fn query<D: AsRef<[u8]>>(
     ]);
     let sampling = Sampling::default();
     match opts.target {
-        None => walk::query_eps(&geo, scale, &walk, opts, &sampling, seed, &mut ans)?,
+        None => eps::query_eps(&geo, scale, &walk, opts, &sampling, seed, &mut ans)?,
         Some(t) => target::query_target(&geo, scale, &walk, t, &sampling, seed, &mut ans)?,
     }
     ans.time_s = start.elapsed().as_secs_f64();
