@@ -49,7 +49,8 @@ pub struct Args {
     /// The receiver S2 as X0,Y0,X1,Y1.
     #[arg(long, value_parser = super::parse_segment, allow_hyphen_values = true, required_unless_present = "batch", conflicts_with = "batch")]
     pub s2: Option<Segment>,
-    /// The paper's threshold ε >= 0 on its criterion Γ (0: exact).
+    /// The paper's threshold ε >= 0 on its criterion Γ (0: exact; -0 is 0, and the
+    /// answer says 0).
     #[arg(long, conflicts_with = "batch", allow_hyphen_values = true)]
     pub eps: Option<f64>,
     /// Absolute error target E > 0: refine until the estimated |F − F_exact| <= E.
@@ -71,8 +72,9 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// With --batch: stream answers as JSON lines (with the request's `line`), flushed
-    /// as they come, so that an interrupted batch keeps what was answered.
-    #[arg(long)]
+    /// as they come, so that an interrupted batch keeps what was answered. Already
+    /// JSON: refused with --json.
+    #[arg(long, conflicts_with = "json")]
     pub json_lines: bool,
 }
 

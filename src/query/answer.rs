@@ -155,7 +155,9 @@ impl Answer {
                 ..Answer::blank()
             },
             None => Answer {
-                eps: opts.eps,
+                // ε = -0 is ε = 0 (IEEE equal, and the same cut): said as 0, so that
+                // no answer echoes a sign its request could not mean.
+                eps: if opts.eps == 0.0 { 0.0 } else { opts.eps },
                 criterion: opts.criterion.into(),
                 ..Answer::blank()
             },

@@ -75,7 +75,12 @@ fn answer<D: AsRef<[u8]>>(
     exact: bool,
 ) -> Result<Answer, QueryError> {
     if exact {
-        query_exact(cache, &r.s1, &r.s2)
+        // The exact answer meets any target: it says the one its request asked for
+        // (a line with `max-error=` is answered as such, not with a null target).
+        query_exact(cache, &r.s1, &r.s2).map(|a| Answer {
+            target: r.target,
+            ..a
+        })
     } else {
         query(
             cache,

@@ -187,3 +187,125 @@ fn bad_inputs_give_one_error_line() {
         assert!(err.starts_with("error: "), "{args:?}: {err}");
     }
 }
+
+/// `query --eps -0.0` echoed `eps -0.0` (and a batch line `-0` wrote `"eps":-0.0`): ε
+/// = -0 is ε = 0, and the answer now says 0, in text, JSON and JSON lines.
+#[test]
+fn eps_minus_zero_is_echoed_as_zero_not_minus_zero() {
+    let (_, cache) = setup("eps-minus-zero");
+    let q = ["--s1", "0,0,1,0", "--s2", "1,2,0,2", "--eps", "-0.0"];
+    let text = bin().arg("query").arg(&cache).args(q).output().unwrap();
+    assert!(
+        text.status.success(),
+        "{}",
+        String::from_utf8_lossy(&text.stderr)
+    );
+    let line = String::from_utf8_lossy(&text.stdout);
+    assert!(line.contains(" eps 0.0 "), "{line}");
+    assert!(!line.contains("-0"), "{line}");
+    let json = bin()
+        .arg("query")
+        .arg(&cache)
+        .args(q)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(json.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let eps = v["eps"].as_f64().unwrap();
+    assert!(eps == 0.0 && eps.is_sign_positive(), "{v}");
+    let batch = tmp("eps-minus-zero").join("b.batch");
+    std::fs::write(&batch, "0 0 1 0 1 2 0 2 -0\n").unwrap();
+    let lines = bin()
+        .arg("query")
+        .arg(&cache)
+        .arg("--batch")
+        .arg(&batch)
+        .arg("--json-lines")
+        .output()
+        .unwrap();
+    assert!(
+        lines.status.success(),
+        "{}",
+        String::from_utf8_lossy(&lines.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&lines.stdout).unwrap();
+    let eps = v["eps"].as_f64().unwrap();
+    assert!(eps == 0.0 && eps.is_sign_positive(), "{v}");
+    assert!(!String::from_utf8_lossy(&lines.stdout).contains("-0.0"));
+}
+
+/// `query --batch --json-lines --json` was accepted with `--json` ignored: the two
+/// are refused together, by a message that names both.
+#[test]
+fn json_lines_with_json_is_refused_not_ignored() {
+    let (_, cache) = setup("json-lines-json");
+    let batch = tmp("json-lines-json").join("b.batch");
+    std::fs::write(&batch, "0 0 1 0 1 2 0 2 0\n").unwrap();
+    let out = bin()
+        .arg("query")
+        .arg(&cache)
+        .arg("--batch")
+        .arg(&batch)
+        .args(["--json-lines", "--json"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(out.stdout.is_empty(), "nothing answered");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(
+        err.contains("--json-lines") && err.contains("--json") && err.contains("cannot be used"),
+        "{err}"
+    );
+}
+
+/// A batch line asking `max-error=` answered by the exact path (`--exact`) said
+/// `"target": null`: every answer of a batch says the target its request met, in JSON
+/// lines and in JSON, from the tables or exact.
+#[test]
+fn batch_json_line_with_max_error_says_its_target_not_null() {
+    let (_, cache) = setup("batch-target");
+    let batch = tmp("batch-target").join("b.batch");
+    std::fs::write(
+        &batch,
+        "0 0 1 0 1 2 0 2 max-error=1e-3\n0 0 1 0 1 2 0 2 max-rel-error=0.01\n",
+    )
+    .unwrap();
+    for extra in [
+        &["--json-lines"][..],
+        &["--json-lines", "--exact"],
+        &["--json", "--exact"],
+    ] {
+        let out = bin()
+            .arg("query")
+            .arg(&cache)
+            .arg("--batch")
+            .arg(&batch)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout);
+        let v: Vec<serde_json::Value> = text
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(v.len(), 2, "{text}");
+        assert_eq!(
+            v[0]["target"],
+            serde_json::json!(["max_error", 1e-3]),
+            "{extra:?}: {text}"
+        );
+        assert_eq!(
+            v[1]["target"],
+            serde_json::json!(["max_rel_error", 0.01]),
+            "{extra:?}: {text}"
+        );
+        assert_eq!(v[0]["stopped_by"], "exact", "{extra:?}: {text}");
+    }
+}
