@@ -18,6 +18,10 @@ Examples:
   penumbra scene strip --n 8000 -o strip.scene
   penumbra scene louvres --n 1000 -o louvres.scene
   penumbra scene lattice --rows 20 --cols 200 -o lattice.scene
+  penumbra scene grating --n 600 -o grating.scene
+  penumbra scene fences --rows 3 --n 300 -o fences.scene
+  penumbra scene pinholes --n 200 -o pinholes.scene
+  penumbra scene rings --rings 4 --n 60 -o rings.scene
   penumbra scene enclosure --walls 40 --n 1000 -o box.scene --batch box.batch
   penumbra scene validation -o scenes/validation.scene
   penumbra scene building --rooms 3,3 --piece 0.1 -o building.scene"
@@ -87,6 +91,42 @@ enum Kind {
         /// Slats per row, at least 1.
         #[arg(long, value_name = "COLS", default_value_t = 200)]
         cols: usize,
+    },
+    /// A grating between the band's plates: N equal opaque vertical slats, every
+    /// d = 3/N over x in [-1, 2], each from y = 1 - d to 1 + d (lines within about 27
+    /// degrees of the vertical pass between two slats).
+    Grating {
+        /// Number of slats, at least 1.
+        #[arg(long, value_name = "N", default_value_t = 600)]
+        n: usize,
+    },
+    /// Picket fences between the band's plates: ROWS rows across [0.6, 1.4], each of N
+    /// horizontal pickets half a period long (period 3/N over x in [-1, 2]), row i
+    /// shifted by i/ROWS of a period.
+    Fences {
+        /// Rows of pickets, at least 1.
+        #[arg(long, value_name = "ROWS", default_value_t = 3)]
+        rows: usize,
+        /// Pickets per row, at least 1.
+        #[arg(long, value_name = "N", default_value_t = 300)]
+        n: usize,
+    },
+    /// An opaque wall on y = 1 over x in [-1, 2] between the band's plates, pierced by
+    /// N pinholes of width 3/(20 N), evenly spaced: light reaches S2 through the holes only.
+    Pinholes {
+        /// Number of pinholes, at least 1.
+        #[arg(long, value_name = "N", default_value_t = 200)]
+        n: usize,
+    },
+    /// Concentric rings around (0.5, 1) between the band's plates, radii
+    /// 0.15 + 0.5 (j + 1)/RINGS, each of N equal opaque chords with 10% gaps.
+    Rings {
+        /// Number of rings, at least 1.
+        #[arg(long, value_name = "RINGS", default_value_t = 4)]
+        rings: usize,
+        /// Chords per ring, at least 3.
+        #[arg(long, value_name = "N", default_value_t = 60)]
+        n: usize,
     },
     /// A closed box [-1.2, 2.2] x [0, 2] cut into K walls (segments 0 to K-1,
     /// counter-clockwise, fronts inward) around the band cloud of N occluders, and
@@ -287,6 +327,22 @@ pub fn run(args: Args) -> super::Result<()> {
         Kind::Lattice { rows, cols } => (
             generate::Bundled::lattice(rows, cols)?,
             format!("penumbra scene lattice --rows {rows} --cols {cols}"),
+        ),
+        Kind::Grating { n } => (
+            generate::Bundled::grating(n)?,
+            format!("penumbra scene grating --n {n}"),
+        ),
+        Kind::Fences { rows, n } => (
+            generate::Bundled::fences(rows, n)?,
+            format!("penumbra scene fences --rows {rows} --n {n}"),
+        ),
+        Kind::Pinholes { n } => (
+            generate::Bundled::pinholes(n)?,
+            format!("penumbra scene pinholes --n {n}"),
+        ),
+        Kind::Rings { rings, n } => (
+            generate::Bundled::rings(rings, n)?,
+            format!("penumbra scene rings --rings {rings} --n {n}"),
         ),
         Kind::Enclosure {
             walls,

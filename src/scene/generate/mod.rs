@@ -13,6 +13,7 @@
 //! that is also a scene segment is not its own occluder, so they can stay in the scene.
 
 mod building;
+mod families;
 
 #[cfg(test)]
 pub(crate) use building::building;
