@@ -1,21 +1,26 @@
-//! The benchmark table of target queries (docs/design.md §5.1): per-query time
-//! (one thread, in process) and the true error reached, for relative targets 1e-2,
-//! 1e-3, 1e-4 and the exact path, on band clouds of optical depth about 1, and the
-//! all-pairs job of a 40-wall enclosure around 1000 occluders (2 threads).
+//! The benchmark of target queries (docs/design.md §5.1) on every generated family:
+//! clouds, bands, strips, lattices, fences, louvres, gratings, rings and pinholes.
+//! For each, `PENUMBRA_REQUESTS` (5) requests jittered around the family's S1 and S2
+//! (the plates taken out of the scene, as the calibration tests do), each answered
+//! exactly (`query_exact`) and at relative targets 1e-2 and 1e-3; per family: the
+//! exact time and the target time (sums over its requests and targets, one thread, in
+//! process), their ratio and the worst per-request ratio, the share of targets met
+//! (true error within the target), and the median error estimate / true error over
+//! the answers that approximated something (and over the ε answers at .01, .03 and .1,
+//! which approximate where targets end exact).
 //!
-//! `cargo run --release --example bench_targets [N ...] [--no-strip] [--enclosure]`
-//! (band sizes, default 1000 4000; 16000 takes minutes for its exact reference; then
-//! the long strip of `penumbra scene strip`, `STRIP_N` occluders, default 8000, and
-//! `penumbra scene louvres --n 1000`, and `penumbra scene lattice --rows 20 --cols 200`).
-//! Each answer's time is printed with the share
-//! of it its error estimate took (`Answer::estimate_s`). The machine is shared: each time is the fastest of
-//! `PENUMBRA_RUNS` runs (3); read ratios measured in one run, and the absolute figures
-//! as a record.
+//! `cargo run --release --example bench_targets [--enclosure]`
+//! (`scripts/bench/targets.sh` runs it; `PENUMBRA_FAMILIES=band,lattice` keeps some
+//! families, `STRIP_N` sets the strip's occluders, default 4000). The machine is shared: each time is the
+//! fastest of `PENUMBRA_RUNS` runs (3); read ratios measured in one run, and the
+//! absolute figures as a record. With `--enclosure`, the all-pairs job of a 40-wall
+//! enclosure around 1000 occluders follows (2 threads).
 use penumbra::bake::BakeParams;
 use penumbra::cache::Cache;
 use penumbra::query::{self, QueryOptions, Request, Target};
 use penumbra::scene::generate;
 use penumbra::scene::Scene;
+use penumbra::{DVec2, Segment};
 use std::time::Instant;
 
 /// One scene of the table: its name, segments and query.
@@ -37,56 +42,124 @@ fn best_of(runs: usize, mut f: impl FnMut() -> query::Answer) -> query::Answer {
     best
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let runs: usize = std::env::var("PENUMBRA_RUNS")
+/// A request near `s`: each end moved by up to `a` in x and y.
+fn jitter(rng: &mut generate::Rng, s: Segment, a: f64) -> Segment {
+    let mut d = || DVec2::new(rng.range(-a, a), rng.range(-a, a));
+    Segment::new(s.a + d(), s.b + d())
+}
+
+/// The families of the table, with the jitter of their requests.
+fn families() -> Vec<(Case, f64)> {
+    let mut cloud = generate::Bundled::cloud(1000, 1).expect("cloud");
+    // The cloud has no query of its own: plates below and above the unit square.
+    cloud.s1 = Some(Segment::new(DVec2::new(0.0, -0.05), DVec2::new(1.0, -0.05)));
+    cloud.s2 = Some(Segment::new(DVec2::new(1.0, 1.05), DVec2::new(0.0, 1.05)));
+    cloud.segments.splice(
+        0..0,
+        [cloud.s1.unwrap(), cloud.s2.unwrap()].map(penumbra::scene::SceneSegment::opaque),
+    );
+    let strip_n: usize = std::env::var("STRIP_N")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(3);
-    let sizes: Vec<usize> = {
-        let v: Vec<usize> = args.iter().filter_map(|s| s.parse().ok()).collect();
-        if v.is_empty() {
-            vec![1000, 4000]
-        } else {
-            v
-        }
+        .unwrap_or(4000);
+    [
+        ("cloud 1000", cloud, 0.05),
+        (
+            "band 4000",
+            generate::Bundled::band(4000, 1).expect("band"),
+            0.1,
+        ),
+        (
+            "strip",
+            generate::Bundled::strip(strip_n, 1).expect("strip"),
+            0.05,
+        ),
+        (
+            "lattice 20x200",
+            generate::Bundled::lattice(20, 200).expect("lattice"),
+            0.1,
+        ),
+        (
+            "fences 3x300",
+            generate::Bundled::fences(3, 300).expect("fences"),
+            0.1,
+        ),
+        (
+            "louvres 1000",
+            generate::Bundled::louvres(1000).expect("louvres"),
+            0.1,
+        ),
+        (
+            "grating 600",
+            generate::Bundled::grating(600).expect("grating"),
+            0.1,
+        ),
+        (
+            "rings 4x60",
+            generate::Bundled::rings(4, 60).expect("rings"),
+            0.1,
+        ),
+        (
+            "pinholes 200",
+            generate::Bundled::pinholes(200).expect("pinholes"),
+            0.1,
+        ),
+    ]
+    .into_iter()
+    .map(|(name, b, jit)| {
+        (
+            Case {
+                name: if name == "strip" {
+                    format!("strip {strip_n}")
+                } else {
+                    name.into()
+                },
+                b,
+            },
+            jit,
+        )
+    })
+    .collect()
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v.get(v.len() / 2).copied()
+}
+
+fn show(m: Option<f64>, n: usize) -> String {
+    m.map_or("n/a".into(), |m| format!("{m:.2} ({n})"))
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let env = |k: &str, d: usize| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
     };
+    let runs = env("PENUMBRA_RUNS", 3);
+    let requests = env("PENUMBRA_REQUESTS", 5);
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .expect("pool");
-    let mut cases: Vec<Case> = sizes
-        .iter()
-        .map(|&n| Case {
-            name: format!("band {n}"),
-            b: generate::Bundled::band(n, 1).expect("band"),
-        })
-        .collect();
-    if !args.iter().any(|a| a == "--no-strip") {
-        let n: usize = std::env::var("STRIP_N")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(8000);
-        cases.push(Case {
-            name: format!("strip {n}"),
-            b: generate::Bundled::strip(n, 1).expect("strip"),
-        });
-    }
-    cases.push(Case {
-        name: "louvres 1000".into(),
-        b: generate::Bundled::louvres(1000).expect("louvres"),
-    });
-    cases.push(Case {
-        name: "lattice 20x200".into(),
-        b: generate::Bundled::lattice(20, 200).expect("lattice"),
-    });
-    println!("Per query: time (estimate's share of it), true relative error, stopped_by; one thread, in process.");
-    println!("| scene | exact (query_exact) | ε .01 | ε .03 | rel 1e-2 | rel 1e-3 | rel 1e-4 | worst target/exact |");
-    println!("|---|---|---|---|---|---|---|---|");
-    for c in &cases {
+    println!("{requests} jittered requests a family, relative targets 1e-2 and 1e-3; times: sums, fastest of {runs}, one thread, in process.");
+    println!("| family | exact | target | target/exact (worst) | met | median est/true, targets (n) | median est/true, ε (n) |");
+    println!("|---|---|---|---|---|---|---|");
+    // PENUMBRA_FAMILIES=band,lattice keeps the families whose name holds one of them.
+    let only: Vec<String> = std::env::var("PENUMBRA_FAMILIES")
+        .map(|v| v.split(',').map(str::to_owned).collect())
+        .unwrap_or_default();
+    for (c, jit) in families() {
+        if !only.is_empty() && !only.iter().any(|o| c.name.contains(o.as_str())) {
+            continue;
+        }
         let b = &c.b;
-        let (s1, s2) = (b.s1.expect("s1"), b.s2.expect("s2"));
-        let scene = Scene::from_segments(b.segments.clone());
+        // The plates out: the jittered requests replace them (left in, they would
+        // shade their jittered copies).
+        let scene = Scene::from_segments(b.segments[2..].to_vec());
         let cache = Cache::from_bytes(
             scene
                 .bake(&BakeParams::default())
@@ -94,42 +167,60 @@ fn main() {
                 .to_aligned_bytes(),
         )
         .expect("open");
-        let ex = best_of(runs, || {
-            one.install(|| cache.query_exact(&s1, &s2)).expect("exact")
-        });
-        let f = ex.form_factor;
-        let mut row = format!("| {} | {:.1} ms (F = {f:.8}) |", c.name, 1e3 * ex.time_s);
-        let mut worst: f64 = 0.0;
-        let opts = [
-            (0.01, None),
-            (0.03, None),
-            (0.0, Some(Target::Rel(1e-2))),
-            (0.0, Some(Target::Rel(1e-3))),
-            (0.0, Some(Target::Rel(1e-4))),
-        ];
-        for (eps, target) in opts {
-            let o = QueryOptions {
-                eps,
-                target,
-                ..QueryOptions::default()
-            };
-            let a = best_of(runs, || {
-                one.install(|| cache.query(&s1, &s2, &o)).expect("query")
+        let mut rng = generate::Rng::new(11);
+        let (mut t_exact, mut t_target, mut worst) = (0.0, 0.0, 0.0f64);
+        let (mut asked, mut met) = (0usize, 0usize);
+        let (mut ratios, mut eps_ratios) = (Vec::new(), Vec::new());
+        for _ in 0..requests {
+            let (s1, s2) = (
+                jitter(&mut rng, b.s1.expect("s1"), jit),
+                jitter(&mut rng, b.s2.expect("s2"), jit),
+            );
+            let ex = best_of(runs, || {
+                one.install(|| cache.query_exact(&s1, &s2)).expect("exact")
             });
-            if target.is_some() {
+            let f = ex.form_factor;
+            for r in [1e-2, 1e-3] {
+                let o = QueryOptions {
+                    target: Some(Target::Rel(r)),
+                    ..QueryOptions::default()
+                };
+                let a = best_of(runs, || {
+                    one.install(|| cache.query(&s1, &s2, &o)).expect("query")
+                });
+                t_exact += ex.time_s;
+                t_target += a.time_s;
                 worst = worst.max(a.time_s / ex.time_s);
+                let err = (a.form_factor - f).abs();
+                asked += 1;
+                met += usize::from(err <= r * f + 1e-15);
+                if a.clusters_approximated > 0 && err > 0.0 {
+                    ratios.push(a.error_estimate / err);
+                }
             }
-            row.push_str(&format!(
-                " {:.2} ms ({:.0}%), true {:.1e} (est {:.1e}, {}) |",
-                1e3 * a.time_s,
-                100.0 * a.estimate_s / a.time_s.max(1e-12),
-                (a.form_factor - f).abs() / f,
-                a.error_estimate / f,
-                a.stopped_by
-            ));
+            for eps in [0.01, 0.03, 0.1] {
+                let o = QueryOptions {
+                    eps,
+                    ..QueryOptions::default()
+                };
+                let a = one.install(|| cache.query(&s1, &s2, &o)).expect("query");
+                let err = (a.form_factor - f).abs();
+                if a.clusters_approximated > 0 && err > 0.0 {
+                    eps_ratios.push(a.error_estimate / err);
+                }
+            }
         }
-        row.push_str(&format!(" {worst:.2}x |"));
-        println!("{row}");
+        let (nt, ne) = (ratios.len(), eps_ratios.len());
+        println!(
+            "| {} | {:.1} ms | {:.1} ms | {:.2}x ({worst:.2}x) | {:.0}% | {} | {} |",
+            c.name,
+            1e3 * t_exact,
+            1e3 * t_target,
+            t_target / t_exact,
+            100.0 * met as f64 / asked as f64,
+            show(median(ratios), nt),
+            show(median(eps_ratios), ne),
+        );
     }
     if !args.iter().any(|a| a == "--enclosure") {
         return;
