@@ -16,6 +16,19 @@ use crate::visibility::{CutBox, CutRef, RequestPieces, Sweep};
 /// median estimate/true at 3.2 (`tests/api/target.rs`).
 const FIRST_DRAWS_NOISE: f64 = 1.0;
 
+/// A sampled estimate whose noise (z·SE) is at least this multiple of its sampled
+/// error |Ĉ| cannot tell the cut's error from zero: Ĉ is within the sample's own
+/// noise. On the picket fences (`penumbra scene fences`) such estimates were 1600
+/// times the true error (median; Ĉ 5e-3 for a true error of 1e-5): the integrand
+/// swings from one row's gaps lining up with the next's to not, many times a stratum,
+/// and the swings cancel in the integral but not in a sample of 64 directions.
+const UNRESOLVED_NOISE: f64 = 1.0;
+
+/// Such an unresolved estimate is replaced by the exact measurement where the exact
+/// sweep is predicted to cost at most this many times the sample (the fences: 4.5;
+/// band clouds of 4000 occluders and the lattice: far more, so they keep sampling).
+const UNRESOLVED_EXACT_SHARE: f64 = 10.0;
+
 /// The paper's query: the cut by Γ < ε, integrated exactly (kinetic sweep), with the
 /// error estimate when something was approximated: sampled, or measured against the
 /// exact answer where that is predicted cheaper.
@@ -123,6 +136,19 @@ fn eps_estimate<D: AsRef<[u8]>>(
         return;
     }
     let (est, samples) = sampled_estimate(scene, len1, judged, sampling, seed);
+    if est.noise >= UNRESOLVED_NOISE * est.correction.abs()
+        && exact_cost <= UNRESOLVED_EXACT_SHARE * sampled_cost
+    {
+        // The sample cannot resolve the cut's error (a periodic structure's
+        // integrand swings between its draws, and the swings cancel in the integral):
+        // where the exact sweep costs a few samples, the error is measured exactly.
+        let exact =
+            (scene.integrate(CutRef::EXACT, Sweep::Auto, None).0 / (2.0 * len1)).clamp(0.0, 1.0);
+        ans.samples = samples;
+        ans.correction = exact - ans.form_factor;
+        ans.error_estimate = ans.correction.abs() + estimate::EXACT_TOLERANCE;
+        return;
+    }
     ans.samples = samples;
     ans.correction = est.correction;
     ans.error_estimate = est.checked(judged.f_cut / (2.0 * len1));

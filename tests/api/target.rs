@@ -623,3 +623,43 @@ fn predicted_swaps_follow_the_exact_sweeps_count() {
     let far2 = Segment::from_coords(101.0, 102.0, 100.0, 102.0);
     assert_eq!(cache.predict_cost(&far, &far2).unwrap(), None);
 }
+
+/// The periodic families (picket fences, a grating of equal vertical slats, rings of
+/// chords, a wall of pinholes): targets met, the estimate covering the true error and
+/// a median estimate / true error of at most 3. On the fences the sampled estimate
+/// of ε answers was 1600 times the true error (median): the integrand swings between
+/// rows' gaps lining up and not, many times a stratum, and Ĉ stayed within its own
+/// noise; such an unresolved estimate is now measured exactly where the exact sweep
+/// costs a few samples.
+#[test]
+fn estimate_on_picket_fences_is_not_a_thousand_times_the_true_error() {
+    let eps = [0.01, 0.03, 0.1];
+    for (name, b) in [
+        ("fences", generate::Bundled::fences(3, 300).unwrap()),
+        ("grating", generate::Bundled::grating(600).unwrap()),
+        ("rings", generate::Bundled::rings(4, 60).unwrap()),
+        ("pinholes", generate::Bundled::pinholes(200).unwrap()),
+    ] {
+        let h = honesty(&b.segments[2..], b.s1.unwrap(), b.s2.unwrap(), 0.1, &eps);
+        eprintln!(
+            "{name}: met {} covered {} median {} approximated {}",
+            h.met, h.covered, h.median, h.approximated
+        );
+        assert!(
+            h.approximated >= 5,
+            "{name}: only {} approximated",
+            h.approximated
+        );
+        assert!(h.met >= 0.95, "{name}: within target on {}", h.met);
+        assert!(
+            h.covered >= 0.95 - 1.0 / h.approximated as f64,
+            "{name}: estimate covers the true error on {}",
+            h.covered
+        );
+        assert!(
+            h.median >= 1.0 && h.median <= 3.0,
+            "{name}: median estimate / true error {}",
+            h.median
+        );
+    }
+}
