@@ -26,12 +26,12 @@ const MAX_ROUNDS: usize = 64;
 
 /// A target query may spend this share of the predicted exact cost measuring cuts;
 /// past it, it answers exactly, so that it never costs much more than `--exact`
-/// (at most 1 + this share of it, as far as the prediction holds). It was a fifth:
-/// the lattice's targets then cost 1.22–1.24× its exact answers, measuring its whole
-/// share before answering exactly; at a tenth 0.82–1.00× (`bench_targets`, side by
-/// side), and band 4000's 1e-2 targets, which approximated within the fifth, end
-/// exact at 0.96–1.09× instead of 0.90–0.93×.
-const MEASURE_SHARE: f64 = 0.1;
+/// (at most 1 + this share of it, as far as the prediction holds). A tenth was
+/// measured on every family (`bench_targets`): the lattice's targets went from
+/// 1.22–1.24× the exact time to 0.82–1.00×, but band clouds of 4000 occluders lost
+/// their approximate answers (2 of 54 targets of 3e-3 to 3e-4 stopped by the target
+/// instead of a quarter or more), so it stays a fifth.
+const MEASURE_SHARE: f64 = 0.2;
 
 /// A refinement round opens the clusters that carry this share of the attributed error
 /// (at least one): measured on band 4000 against 50% and 95%, fewest sampling rounds for
