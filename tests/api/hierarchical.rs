@@ -479,3 +479,139 @@ fn hierarchical_progress_went_backwards_between_passes() {
     assert!(calls.windows(2).all(|w| w[0].0 <= w[1].0), "{calls:?}");
     assert_eq!(calls.last(), Some(&(PROGRESS_TOTAL, PROGRESS_TOTAL)));
 }
+
+/// A convex polygon of `n` equal sides (counter-clockwise, fronts inward) of
+/// reflectance 0.5, the first `lamps` of them emitting 1.
+fn polygon(n: usize, lamps: usize) -> Scene {
+    let mut text = String::from("#penumbra-scene 2\nenclosure=1\n");
+    let p = |i: usize| {
+        let a = std::f64::consts::TAU * i as f64 / n as f64;
+        (a.cos(), a.sin())
+    };
+    for i in 0..n {
+        let ((x0, y0), (x1, y1)) = (p(i), p(i + 1));
+        let lamp = if i < lamps { " emission=1" } else { "" };
+        text += &format!("{x0:?} {y0:?} {x1:?} {y1:?} name=s{i} reflectance=0.5{lamp}\n");
+    }
+    parse(&text)
+}
+
+#[test]
+fn hierarchical_links_grew_as_n_squared_on_a_convex_polygon() {
+    // Every pair of sides of a convex enclosure sees the other whole, and the links
+    // were refined as if anything could block them: 1523 links per element on a
+    // 4000-gon. Proved clear and bounded by the hulls' corners, they grow as N log N.
+    let scene = polygon(4000, 40);
+    let h = hier(&scene, 0.01);
+    let per = h.links as f64 / h.elements as f64;
+    assert!(per <= 64.0, "{per} links per element");
+    assert!(h.error_estimate <= 0.01, "estimate {}", h.error_estimate);
+    // Nothing blocks in a convex room: every link is proved clear, none sampled.
+    assert_eq!(
+        h.links_by_visibility[3], h.links,
+        "{:?}",
+        h.links_by_visibility
+    );
+    // And the answer is right: a smaller polygon against the dense solve.
+    let small = polygon(300, 3);
+    let (h, d) = (hier(&small, 0.01), dense(&small));
+    let e = error(&h.solution, &d);
+    assert!(
+        e <= h.error_estimate,
+        "error {e} above estimate {}",
+        h.error_estimate
+    );
+}
+
+/// A unit box of walls in pieces (some combined), a lamp, a two-sided plate in the
+/// lower half and a few occluders (opaque or half-transparent) in the upper half,
+/// all from `seed`.
+fn random_box(seed: u64) -> Scene {
+    let mut rng = penumbra::scene::generate::Rng::new(seed);
+    let mut text = String::from("#penumbra-scene 2\n");
+    let corners = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+    for w in 0..4 {
+        let ((x0, y0), (x1, y1)) = (corners[w], corners[(w + 1) % 4]);
+        let pieces = 2 + rng.below(3) as usize;
+        let rho = rng.range(0.1, 0.9);
+        for k in 0..pieces {
+            let (f0, f1) = (k as f64 / pieces as f64, (k + 1) as f64 / pieces as f64);
+            let (ax, ay) = (x0 + (x1 - x0) * f0, y0 + (y1 - y0) * f0);
+            let (bx, by) = (x0 + (x1 - x0) * f1, y0 + (y1 - y0) * f1);
+            let mut keys = format!("name=w{w}p{k} reflectance={rho}");
+            if w == 2 && k == 0 {
+                keys = format!("name=lamp emission={}", rng.range(0.5, 2.0));
+            } else if k > 0 && w != 2 && rng.below(2) == 0 {
+                keys += &format!(" combine=w{w}p0");
+            }
+            text += &format!("{ax:?} {ay:?} {bx:?} {by:?} {keys}\n");
+        }
+    }
+    // The plate: one segment, both faces surfaces.
+    let (cx, cy, a) = (
+        rng.range(0.3, 0.7),
+        rng.range(0.15, 0.45),
+        rng.range(0.0, std::f64::consts::PI),
+    );
+    let h = rng.range(0.05, 0.2);
+    let (dx, dy) = (h * a.cos(), h * a.sin());
+    let (ax, ay, bx, by) = (cx - dx, cy - dy, cx + dx, cy + dy);
+    let (ru, rd) = (rng.range(0.1, 0.9), rng.range(0.1, 0.9));
+    text += &format!("{ax:?} {ay:?} {bx:?} {by:?} name=up reflectance={ru}\n");
+    text += &format!("{bx:?} {by:?} {ax:?} {ay:?} name=down reflectance={rd}\n");
+    for _ in 0..rng.below(6) {
+        let (cx, cy, a) = (
+            rng.range(0.15, 0.85),
+            rng.range(0.55, 0.85),
+            rng.range(0.0, std::f64::consts::PI),
+        );
+        let h = rng.range(0.01, 0.08);
+        let t = if rng.below(2) == 0 { 0.0 } else { 0.5 };
+        let (dx, dy) = (h * a.cos(), h * a.sin());
+        text += &format!(
+            "{:?} {:?} {:?} {:?} {t}\n",
+            cx - dx,
+            cy - dy,
+            cx + dx,
+            cy + dy
+        );
+    }
+    parse(&text)
+}
+
+#[test]
+fn hierarchical_and_dense_agree_within_the_estimate_on_generated_and_bundled_scenes() {
+    // Plates, unions and occluders, 200 seeded scenes: the hierarchical answer is
+    // within its own estimate of the dense exact one on at least 95% of them, and
+    // never far outside it.
+    let (mut covered, mut worst) = (0, 0.0f64);
+    let scenes = 200;
+    for seed in 0..scenes {
+        let scene = random_box(seed);
+        let (h, d) = (hier(&scene, 0.01), dense(&scene));
+        let e = error(&h.solution, &d);
+        if e <= h.error_estimate {
+            covered += 1;
+        }
+        worst = worst.max(e / h.error_estimate);
+        assert!(
+            h.error_estimate <= 0.01,
+            "seed {seed}: estimate {}",
+            h.error_estimate
+        );
+    }
+    assert!(
+        covered * 100 >= 95 * scenes,
+        "covered {covered} of {scenes}"
+    );
+    assert!(worst <= 2.0, "worst error / estimate {worst}");
+    // Every bundled scene with surfaces.
+    let h = hier(&bundled("room.scene"), 0.01);
+    let d = dense(&bundled("room.scene"));
+    let e = error(&h.solution, &d);
+    assert!(
+        e <= h.error_estimate,
+        "room: error {e}, estimate {}",
+        h.error_estimate
+    );
+}
