@@ -46,7 +46,9 @@ pub const DEFAULT_MEMORY_CAP: u64 = 4 << 30;
 /// A link's share of the error budget, as a fraction of `max_error × reference ×
 /// (1 − max ρ)`: links add up at a receiver, most far below their share.
 const SHARE: f64 = 0.3;
-/// A later pass aims each element's estimate at this share of `max_error`.
+/// A later pass aims each element's estimate at this share of `max_error` (its error
+/// follows its share about linearly, not exactly: at 0.6 or 0.7 a 1 × 2 furnace at
+/// `max_error` 10⁻³ ended 1.05 × 10⁻³ off under an estimate of 0.92–0.95 × 10⁻³, §11).
 const TARGET: f64 = 0.5;
 /// Most refinement passes.
 pub(crate) const MAX_PASSES: usize = 4;
@@ -356,15 +358,14 @@ pub fn solve_scene(
         // Aim below the target: an element's error follows its share about
         // linearly, not exactly.
         let target = TARGET * opts.max_error;
-        for i in 0..n {
-            let u = unions.group[i];
+        for (share, &u) in tau_el.iter_mut().zip(&unions.group) {
             let own = if q < 1.0 {
                 (unions.rho[u] * err_u[u] + q * change) / (1.0 - q) / reference
             } else {
                 f64::INFINITY
             };
             if own > target {
-                tau_el[i] *= (target / own).clamp(0.05, 1.0);
+                *share *= (target / own).clamp(0.05, 1.0);
             }
         }
     }
