@@ -1,7 +1,7 @@
 //! The θ-tables' layout, owned by the bake that computes them (the cache stores them as
 //! they are): the table kinds stored for each internal node, each `n_theta` f32 values,
 //! the row of a leaf, which has none, and where a table's values are in the tables
-//! ([`TableLayout`], read through a [`TableView`]).
+//! (`TableLayout`, read through a `TableView`).
 
 /// `table_row` of a leaf: leaves get no table row (the query uses their segments).
 pub const NO_ROW: u32 = u32::MAX;

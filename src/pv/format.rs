@@ -26,7 +26,7 @@ pub const MAX_FAR_CELLS: u64 = 60;
 /// Most sides of a torque tube.
 pub const MAX_TUBE_SIDES: u64 = 64;
 /// The format version this reader reads.
-pub const FORMAT_VERSION: u64 = 1;
+pub(crate) const FORMAT_VERSION: u64 = 1;
 
 /// A refused array file: where, and why. Display is `FILE:LINE:COLUMN: message`.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

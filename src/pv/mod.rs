@@ -34,7 +34,7 @@ mod sweep;
 mod tests;
 
 #[cfg(feature = "json")]
-pub use format::{parse_array, ArrayFileError, FORMAT_VERSION, MAX_ARRAY_FILE_BYTES};
+pub use format::{parse_array, ArrayFileError, MAX_ARRAY_FILE_BYTES};
 pub use model::{
     Albedo, Extent, Ground, Modules, Mounting, Profile, PvArray, Reflections, Row, Side, Sky,
     TorqueTube,

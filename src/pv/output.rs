@@ -58,7 +58,7 @@ pub fn npy(r: &Results) -> Vec<u8> {
 }
 
 /// Per column: `(sum, mean, max)` over the daylight steps.
-pub fn column_stats(r: &Results) -> Vec<(f64, f64, f64)> {
+pub(crate) fn column_stats(r: &Results) -> Vec<(f64, f64, f64)> {
     (0..r.columns.len())
         .map(|c| {
             let mut sum = 0.0;

@@ -43,7 +43,7 @@ pub fn extra_radiation(day_of_year: f64) -> f64 {
 
 /// Relative air mass at zenith angle `zenith` (degrees), Kasten and Young (1989); NaN
 /// with the sun below the horizon.
-pub fn air_mass(zenith: f64) -> f64 {
+pub(crate) fn air_mass(zenith: f64) -> f64 {
     if !(zenith <= 90.0) {
         return f64::NAN;
     }
@@ -68,7 +68,7 @@ const EPSILON_BINS: [f64; 7] = [1.065, 1.23, 1.5, 1.95, 2.8, 4.5, 6.2];
 
 /// The Perez brightening coefficients `(F1, F2)` of a sky (see the module doc); `None`
 /// where they are undefined (no diffuse light, or the sun down).
-pub fn perez_f1_f2(zenith: f64, dni: f64, dhi: f64, dni_extra: f64) -> Option<(f64, f64)> {
+pub(crate) fn perez_f1_f2(zenith: f64, dni: f64, dhi: f64, dni_extra: f64) -> Option<(f64, f64)> {
     let am = air_mass(zenith);
     if !(dhi > 0.0) || am.is_nan() {
         return None;
@@ -86,7 +86,7 @@ pub fn perez_f1_f2(zenith: f64, dni: f64, dhi: f64, dni_extra: f64) -> Option<(f
 
 /// The diffuse light of one time step, split as the model says.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Diffuse {
+pub(crate) struct Diffuse {
     /// Radiance of the isotropic sky as an irradiance on a horizontal surface that sees
     /// all of it, W/m² (DHI for the isotropic model, `(1 − F1)·DHI` for Perez).
     pub isotropic: f64,

@@ -34,10 +34,8 @@ pub use error::SceneError;
 pub use lines::{LineError, Location, MAX_FILE_BYTES, MAX_LINE_BYTES};
 pub(crate) use lines::{Lines, TextLine};
 pub use load::LoadError;
-pub use model::{
-    check_segment, Scene, SceneSegment, SegmentFault, Surface, MAX_ABS_COORDINATE, MAX_NAME_BYTES,
-    MAX_SEGMENTS,
-};
+pub(crate) use model::{check_segment, MAX_NAME_BYTES};
+pub use model::{Scene, SceneSegment, SegmentFault, Surface, MAX_ABS_COORDINATE, MAX_SEGMENTS};
 pub(crate) use number::parse_number;
 pub use parse::{parse, parse_with_limits, Limits};
 pub use thermal::{Condition, Thermal, MAX_FLUX, MAX_TEMPERATURE};

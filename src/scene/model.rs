@@ -11,7 +11,7 @@ pub const MAX_SEGMENTS: usize = 1 << 26;
 /// products of coordinates then stay finite in f64 (2e150 squared is 4e300).
 pub const MAX_ABS_COORDINATE: f64 = 1e150;
 /// Longest surface name, in bytes (S-NAME).
-pub const MAX_NAME_BYTES: usize = 256;
+pub(crate) const MAX_NAME_BYTES: usize = 256;
 /// The file name that errors of [`Scene::from_parts`] carry.
 pub(crate) const IN_MEMORY: &str = "<in-memory scene>";
 
@@ -61,7 +61,7 @@ impl fmt::Display for SegmentFault {
 
 /// The geometric part of [`SceneSegment::check`]: finite coordinates within
 /// [`MAX_ABS_COORDINATE`], then a non-zero length.
-pub fn check_segment(seg: &Segment) -> Result<(), SegmentFault> {
+pub(crate) fn check_segment(seg: &Segment) -> Result<(), SegmentFault> {
     let coordinates = [seg.a.x, seg.a.y, seg.b.x, seg.b.y];
     if !coordinates.iter().all(|v| v.is_finite()) {
         return Err(SegmentFault::NotFinite);

@@ -67,7 +67,7 @@ pub const STEFAN_BOLTZMANN: f64 = 5.670374419e-8;
 /// problem (given, of the surroundings, or the `(|q|/σ)^¼` of a given flux) must be 0 or
 /// at least this, so that `σ T⁴` (at least 5.7e-288 W/m²) and every flux are normal
 /// binary64 numbers, with their full precision.
-pub const MIN_SCALE_TEMPERATURE: f64 = 1e-70;
+pub(crate) const MIN_SCALE_TEMPERATURE: f64 = 1e-70;
 
 /// The temperatures and fluxes on every (combined) surface, in the matrix's order.
 #[derive(Clone, Debug, PartialEq)]
