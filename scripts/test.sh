@@ -18,5 +18,8 @@ for example in bake_and_query enclosure_matrix view2d_import; do
     cargo run --release --quiet --example "$example" >/dev/null
 done
 
+step "README: every output it quotes is what its command prints (scripts/readme_figures.sh)"
+bash scripts/readme_figures.sh --check
+
 step "Python: the package built into a virtual environment, and its pytest suite"
 bash python/test.sh

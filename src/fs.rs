@@ -48,6 +48,19 @@ pub enum Error {
         /// What it names instead (a device, a FIFO, ...).
         what: String,
     },
+
+    /// The output path ends in a separator (`out/`) or in `.`/`..`: it names a folder,
+    /// whether or not one exists there, never a file, so nothing could be written at
+    /// it. Name the file to write inside the folder (`out/matrix.mtx`).
+    #[error("{}: names a folder (it ends in '{}'), not a file; give the path of the file to write in it, such as {}", path.display(), ends_in, suggestion.display())]
+    FolderPath {
+        /// The output path.
+        path: PathBuf,
+        /// How it ends (`/`, `.` or `..`).
+        ends_in: &'static str,
+        /// A file's path inside that folder, for the advice.
+        suggestion: PathBuf,
+    },
 }
 
 impl Error {
@@ -229,6 +242,16 @@ fn temp_name(name: &std::ffi::OsStr, pid: u32, n: u64) -> String {
 /// or does not exist, the file a symbolic link points to if it is a regular file; any
 /// other kind of node is refused.
 fn resolve_target(path: &Path) -> Result<PathBuf, Error> {
+    // Before the file system is asked: `out/` with no folder `out` is not found, so it
+    // would be taken for a new file and fail only at the rename, in the system's words
+    // ("Not a directory"), after the whole output was written.
+    if let Some(ends_in) = folder_ending(path) {
+        return Err(Error::FolderPath {
+            path: path.to_path_buf(),
+            ends_in,
+            suggestion: path.join("out"),
+        });
+    }
     let refuse = |what: String| Error::NotRegularFile {
         path: path.to_path_buf(),
         what,
@@ -249,6 +272,23 @@ fn resolve_target(path: &Path) -> Result<PathBuf, Error> {
         },
         Ok(m) if m.is_file() => Ok(path.to_path_buf()),
         Ok(m) => Err(refuse(kind_name(&m.file_type()).into())),
+    }
+}
+
+/// How `path` ends if it can only name a folder: a trailing separator, `.` or `..`
+/// (read from the text: `Path::components` drops a trailing `.`).
+fn folder_ending(path: &Path) -> Option<&'static str> {
+    let text = path.as_os_str().to_string_lossy();
+    if text.ends_with('/') {
+        return Some("/");
+    }
+    if text.ends_with(std::path::is_separator) {
+        return Some("\\");
+    }
+    match text.rsplit(std::path::is_separator).next() {
+        Some(".") => Some("."),
+        Some("..") => Some(".."),
+        _ => None,
     }
 }
 

@@ -178,9 +178,10 @@ pub enum BakeError {
         /// The allowed values.
         rule: String,
     },
-    /// A scene segment cannot be baked (its index is its 0-based position in the scene
-    /// file, comments and blank lines not counted): fix or remove it.
-    #[error("scene segment #{index} (0-based): {what}")]
+    /// A scene segment cannot be baked: fix or remove it. The message numbers it from 1
+    /// among the scene's segments (comments and blank lines not counted), as every
+    /// message numbers surfaces and segments.
+    #[error("scene segment {}: {what}", index + 1)]
     Segment {
         /// 0-based position of the segment in the scene.
         index: usize,

@@ -82,6 +82,18 @@ impl<E: Into<penumbra::Error>> From<E> for Error {
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// A number for a summary line: the shortest text that reads back as the same f64,
+/// in scientific notation outside [1e-5, 1e16) (`1e308`, not the 309 digits `{}`
+/// spells it with), so that a line stays a line for any input.
+pub fn number(x: f64) -> String {
+    let magnitude = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-5..1e16).contains(&magnitude) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Lower-case hexadecimal, as `info` and `verify` print hashes.
 pub fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()

@@ -142,8 +142,8 @@ pub fn run(args: Args) -> super::Result<()> {
         sol.names.len(),
         sol.residual,
         sol.error_bound,
-        sol.emitted(),
-        sol.absorbed(),
+        super::number(sol.emitted()),
+        super::number(sol.absorbed()),
         sol.imbalance
     );
     if args.json {
@@ -204,10 +204,10 @@ fn run_hierarchical(
         h.iterations,
         h.error_estimate,
         h.reference,
-        b.emitted,
-        b.absorbed_surfaces,
-        b.absorbed_occluders,
-        b.escaped,
+        super::number(b.emitted),
+        super::number(b.absorbed_surfaces),
+        super::number(b.absorbed_occluders),
+        super::number(b.escaped),
         b.imbalance()
     );
     if args.json {

@@ -606,7 +606,11 @@ fn bad_segments_are_rejected_with_their_index() {
         let mut segs = good.clone();
         segs.insert(7, bad);
         match scene(segs).bake(&BakeParams::default()) {
-            Err(e @ BakeError::Segment { index: 7, .. }) => assert!(!e.to_string().contains('\n')),
+            Err(e @ BakeError::Segment { index: 7, .. }) => {
+                assert!(!e.to_string().contains('\n'));
+                // The eighth segment, numbered from 1 as every message numbers them.
+                assert!(e.to_string().starts_with("scene segment 8: "), "{e}");
+            }
             other => panic!("{bad:?}: expected an error at segment 7, got {other:?}"),
         }
     }

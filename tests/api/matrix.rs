@@ -333,7 +333,7 @@ fn bad_inputs_are_refused() {
     let e = matrix::compute(&w, &[], &opts(1e-3)).unwrap_err();
     assert!(
         e.to_string()
-            .contains("surface 1 (wall1): zero-length segment"),
+            .contains("surface 2 (wall1): zero-length segment"),
         "{e}"
     );
     w[1].1 = Segment::from_coords(1.0, 0.0, f64::NAN, 0.0);
@@ -347,7 +347,7 @@ fn bad_inputs_are_refused() {
     assert_eq!(
         e.to_string(),
         format!(
-            "surface 1 (wall1): {}",
+            "surface 2 (wall1): {}",
             penumbra::scene::SegmentFault::CoordinateTooLarge
         )
     );

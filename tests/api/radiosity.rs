@@ -173,6 +173,26 @@ fn emitter_only_scene_has_b_equal_e() {
     }
 }
 
+/// Regression: the matrix numbered surfaces from 0 ("surface 1 (wall1)") where the solve
+/// numbered them from 1 ("surface 2 (wall1)"), so one surface had two numbers.
+#[test]
+fn surfaces_numbered_1_based_in_every_message() {
+    let mut walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), 4);
+    let m = matrix::compute(&walls, &[], &exact_opts()).unwrap();
+    let solve = radiosity::solve(&m, &[1.0; 4], &[0.5, 1.0, 0.5, 0.5], &SolveOptions::default());
+    assert!(solve.unwrap_err().to_string().starts_with("surface 2 (wall1): "));
+    walls[1].1 = Segment::from_coords(1.0, 0.0, 1.0, 0.0);
+    let e = matrix::compute(&walls, &[], &exact_opts()).unwrap_err();
+    assert!(e.to_string().starts_with("surface 2 (wall1): "), "{e}");
+    let occluder = SceneSegment {
+        seg: Segment::from_coords(0.2, 0.2, 0.3, 0.3),
+        t: 1.5,
+    };
+    let walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), 4);
+    let e = matrix::compute(&walls, &[occluder], &exact_opts()).unwrap_err();
+    assert!(e.to_string().starts_with("occluder 1: "), "{e}");
+}
+
 #[test]
 fn refuses_reflectance_one_no_emitter_and_bad_tolerance() {
     let walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), 4);

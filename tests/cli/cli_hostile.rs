@@ -846,8 +846,9 @@ fn output_error_names_the_temporary_file_not_the_users_path() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// Issue 16 item 13: SIGHUP (a closed terminal) during a bake left its temporary file,
-/// as large as the cache; it is handled like SIGTERM (exit 128 + 1).
+/// Regression: SIGHUP (a closed terminal) during a bake left its temporary file, as
+/// large as the cache; it is handled like SIGTERM (exit 128 + 1): the temporary file
+/// is removed and the target never appears.
 #[test]
 fn sighup_during_bake_leaves_a_temporary_file() {
     let d = temp_dir("sighup");
@@ -959,5 +960,61 @@ fn long_batch_is_all_or_nothing_and_silent() {
         .output()
         .unwrap();
     one_error_line(&out, 1);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Regression: `--mtx nosuch/` (a folder's path, no such folder) wrote the whole output
+/// and then failed at the rename with the system's "Not a directory". A path that can
+/// only name a folder is refused before any work, naming the folder and a file in it.
+#[test]
+fn output_path_ending_in_a_slash_says_not_a_directory() {
+    let d = temp_dir("folder-path");
+    let room = room_in(&d);
+    for (args, path) in [
+        (&["matrix", "--mtx"][..], "nosuch/"),
+        (&["solve", "-o"][..], "nosuch/"),
+        (&["bake", "-o"][..], "nosuch/."),
+    ] {
+        let out = bin()
+            .current_dir(&d)
+            .arg(args[0])
+            .arg(&room)
+            .args(&args[1..])
+            .arg(path)
+            .output()
+            .unwrap();
+        let err = one_error_line(&out, 1);
+        assert!(!err.contains("Not a directory"), "{args:?}: {err}");
+        assert!(
+            err.starts_with(&format!("error: {path}: names a folder (it ends in '")),
+            "{args:?}: {err}"
+        );
+        assert!(err.contains(&format!("such as {path}")), "{err}");
+        assert!(!d.join("nosuch").exists(), "{args:?}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Regression: a summary line printed the emitted power 1e308 as its 309 decimal
+/// digits. Summary numbers are the shortest round-trip text, in scientific notation
+/// when that is shorter (`1e308`).
+#[test]
+fn summary_lines_print_309_digit_decimals_for_1e308() {
+    let d = temp_dir("huge-summary");
+    let scene = d.join("huge.scene");
+    std::fs::write(
+        &scene,
+        "#penumbra-scene 2\n0 0 1 0 name=a emission=1e308\n1 0 1 1 name=b\n\
+         1 1 0 1 name=c\n0 1 0 0 name=d\n",
+    )
+    .unwrap();
+    for extra in [&[][..], &["--hierarchical"]] {
+        let out = bin().arg("solve").arg(&scene).args(extra).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{extra:?}: {err}");
+        let summary = err.lines().last().unwrap_or_default();
+        assert!(summary.contains("emitted 1e308"), "{extra:?}: {summary}");
+        assert!(!summary.contains("0000000000"), "{extra:?}: {summary}");
+    }
     std::fs::remove_dir_all(&d).unwrap();
 }

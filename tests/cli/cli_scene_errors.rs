@@ -311,3 +311,52 @@ fn endless_inputs_ff_and_import_of_dev_zero_fail_at_once_with_a_located_error() 
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `penumbra scene building ARGS` refused: one `error: ` line, no output file; the line.
+fn building_refused(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .args(["scene", "building"])
+        .args(args)
+        .output()
+        .expect("run penumbra");
+    assert!(!out.status.success(), "{args:?}");
+    assert!(out.stdout.is_empty(), "{args:?}");
+    let err = String::from_utf8(out.stderr).expect("stderr is UTF-8");
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    err.trim_end().to_string()
+}
+
+/// Regression: `--plants 1000` was blamed on `--furniture` ("--furniture 1003 ...; give
+/// --furniture 8 or less"), the sum of the two under the wrong flag.
+#[test]
+fn scene_building_plants_1000_blamed_on_furniture() {
+    assert_eq!(
+        building_refused(&["--plants", "1000"]),
+        "error: --plants 1000: furniture and plants share the 8 outer cells of a room, and \
+         --furniture 3 takes 3 of them; give --plants 5 or less"
+    );
+    assert_eq!(
+        building_refused(&["--furniture", "9", "--plants", "0"]),
+        "error: --furniture 9: furniture and plants share the 8 outer cells of a room; give \
+         --furniture 8 or less"
+    );
+}
+
+/// Regression: a building too large for a scene file said `--piece 3792600004` (a
+/// segment count, not a length) and advised a *smaller* piece, which makes more
+/// segments. Now the piece given is quoted, the advice is a longer piece, and too many
+/// leaves are blamed on `--leaves`.
+#[test]
+fn scene_building_piece_n_where_n_is_a_segment_count() {
+    let err = building_refused(&["--rooms", "300,300", "--piece", "0.001"]);
+    assert!(err.starts_with("error: --piece 0.001: the building would have about "), "{err}");
+    let advice = err
+        .rsplit_once("give --piece ")
+        .and_then(|(_, rest)| rest.strip_suffix(" or more"))
+        .unwrap_or_else(|| panic!("no advice of a longer piece: {err}"));
+    let longer: f64 = advice.parse().unwrap();
+    assert!(longer > 0.001 && longer < 1.0, "{err}");
+    let err = building_refused(&["--rooms", "10,10", "--plants", "5", "--leaves", "100000000"]);
+    assert!(err.starts_with("error: --leaves 100000000: the building would have about "), "{err}");
+    assert!(err.ends_with(" or less"), "{err}");
+}

@@ -10,11 +10,13 @@ pub enum MatrixError {
 
     /// A surface or occluder is not a segment a scene may hold (a coordinate not
     /// finite or beyond the scene format's cap, or zero length). Fix the segment.
-    #[error("{what} {index} ({name}): {fault}")]
+    // Numbered from 1 in the message, as every message of the crate numbers surfaces.
+    #[error("{what} {} ({name}): {fault}", index + 1)]
     InvalidSegment {
         /// `surface` or `occluder`.
         what: &'static str,
-        /// 0-based index in the list of surfaces, or of occluders.
+        /// 0-based index in the list of surfaces, or of occluders (the message counts
+        /// from 1).
         index: usize,
         /// The surface's name (empty for an occluder).
         name: String,
@@ -23,11 +25,12 @@ pub enum MatrixError {
     },
 
     /// A surface refers to a segment the scene does not hold. Fix the surface.
-    #[error("{what} {index} ({name}): {problem}")]
+    #[error("{what} {} ({name}): {problem}", index + 1)]
     BadSegment {
         /// `surface` or `occluder`.
         what: &'static str,
-        /// 0-based index in the list of surfaces, or of occluders.
+        /// 0-based index in the list of surfaces, or of occluders (the message counts
+        /// from 1).
         index: usize,
         /// The surface's name (empty for an occluder).
         name: String,
@@ -36,9 +39,9 @@ pub enum MatrixError {
     },
 
     /// A transmittance outside [0, 1] (or NaN). Use 0 for opaque, 1 for transparent.
-    #[error("occluder {index}: transmittance {t} is outside [0, 1]")]
+    #[error("occluder {}: transmittance {t} is outside [0, 1]", index + 1)]
     BadTransmittance {
-        /// 0-based index in the list of occluders.
+        /// 0-based index in the list of occluders (the message counts from 1).
         index: usize,
         /// The transmittance given.
         t: f64,

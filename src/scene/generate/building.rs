@@ -161,30 +161,172 @@ fn check(p: &BuildingParams) -> Result<(), GenerateError> {
             "a reflectance is in [0, 1)",
         );
     }
-    if p.furniture + p.plants > 8 {
+    const OUTER_CELLS: usize = 8;
+    let why_cells = "furniture and plants share the 8 outer cells of a room";
+    if p.furniture > OUTER_CELLS {
         return Err(GenerateError::TooMany {
             param: "furniture",
-            value: p.furniture + p.plants,
-            max: 8,
-            why: "furniture and plants share the 8 outer cells of a room".into(),
+            value: p.furniture,
+            max: OUTER_CELLS,
+            why: why_cells.into(),
         });
     }
-    // Rough count before allocating: walls, jambs, lamp, boxes, leaves.
-    let per_room_surfaces = (4.0 * p.room + 4.0 * p.wall) / p.piece
-        + 8.0
-        + 4.0 * (LAMP_SIDE / p.piece).ceil()
-        + p.furniture as f64 * (4.0 * p.room / 3.0 / p.piece + 4.0);
-    let total =
-        (p.rows * p.cols) as f64 * (per_room_surfaces + (p.plants as f64) * p.leaves as f64) + 4.0;
-    if total > super::MAX_GENERATED_SEGMENTS as f64 {
+    if p.furniture + p.plants > OUTER_CELLS {
         return Err(GenerateError::TooMany {
-            param: "piece",
-            value: total as usize,
-            max: super::MAX_GENERATED_SEGMENTS,
-            why: "the building would have more segments than a scene file holds".into(),
+            param: "plants",
+            value: p.plants,
+            max: OUTER_CELLS - p.furniture,
+            why: format!("{why_cells}, and --furniture {} takes {0} of them", p.furniture),
         });
     }
-    Ok(())
+    check_size(p)
+}
+
+/// About how many segments the building of `p` has with pieces of at most `piece` and
+/// `leaves` leaves a plant (walls, jambs, lamp, boxes, leaves and the outside), counted
+/// before anything is allocated; never below the true count.
+fn segment_estimate(p: &BuildingParams, piece: f64, leaves: usize) -> f64 {
+    let per_room = (4.0 * p.room + 4.0 * p.wall) / piece
+        + 8.0
+        + 4.0 * (LAMP_SIDE / piece).ceil()
+        + p.furniture as f64 * (4.0 * p.room / 3.0 / piece + 4.0)
+        + p.plants as f64 * leaves as f64;
+    (p.rows * p.cols) as f64 * per_room + 4.0
+}
+
+/// The building fits in a scene file, or the message names the option that makes it too
+/// large and the value that fits: `--leaves` when the leaves are most of it, else
+/// `--piece` (a shorter piece means more segments, so the advice is a longer one), and
+/// `--rooms` when neither can help.
+fn check_size(p: &BuildingParams) -> Result<(), GenerateError> {
+    let max = super::MAX_GENERATED_SEGMENTS;
+    let fits = |piece: f64, leaves: usize| segment_estimate(p, piece, leaves) <= max as f64;
+    let total = segment_estimate(p, p.piece, p.leaves);
+    if total <= max as f64 {
+        return Ok(());
+    }
+    let why = format!(
+        "the building would have about {} segments, more than the {max} a generated scene holds",
+        total.round()
+    );
+    let leaves_part = total - segment_estimate(p, p.piece, 0);
+    // The most leaves that fit with this piece length (the estimate is linear in them).
+    let room_for_leaves = max as f64 - segment_estimate(p, p.piece, 0);
+    if leaves_part >= 0.5 * total && room_for_leaves >= (p.rows * p.cols * p.plants) as f64 {
+        let max_leaves = (room_for_leaves / (p.rows * p.cols * p.plants) as f64).floor() as usize;
+        return Err(GenerateError::TooMany {
+            param: "leaves",
+            value: p.leaves,
+            max: max_leaves,
+            why,
+        });
+    }
+    // The shortest piece that fits, rounded up to two significant digits: the walls'
+    // share of the estimate falls as 1/piece, so it is found by doubling and bisection.
+    let mut hi = p.piece;
+    // Past a room's side the estimate no longer counts one piece a wall: stop there.
+    while !fits(hi, p.leaves) && hi < p.room {
+        hi = (2.0 * hi).min(p.room);
+    }
+    if fits(hi, p.leaves) {
+        let mut lo = p.piece;
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if fits(mid, p.leaves) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let step = 10f64.powi(hi.log10().floor() as i32 - 1);
+        let mut min = (hi / step).ceil();
+        let suggestion = loop {
+            // Through the decimal text, so that the advice prints as two digits.
+            let s: f64 = format!("{}e{}", min, step.log10().round())
+                .parse()
+                .unwrap_or(hi);
+            if fits(s, p.leaves) {
+                break s;
+            }
+            min += 1.0;
+        };
+        return Err(GenerateError::TooShort {
+            param: "piece",
+            value: p.piece,
+            min: suggestion,
+            why,
+        });
+    }
+    Err(GenerateError::TooMany {
+        param: "rooms",
+        value: p.rows.max(p.cols),
+        // The count grows as the product of the sides.
+        max: ((max as f64 / total).sqrt() * p.rows.max(p.cols) as f64).floor() as usize,
+        why,
+    })
+}
+
+/// What the surfaces of a room emit and reflect: the walls, the lamp and the furniture.
+struct Materials {
+    wall_e: f64,
+    wall_r: f64,
+    lamp_e: f64,
+    lamp_r: f64,
+    furniture_e: f64,
+    furniture_r: f64,
+}
+
+impl Materials {
+    /// The furnace variant makes every surface emit 1 and reflect the walls' reflectance.
+    fn of(p: &BuildingParams) -> Materials {
+        let wall_r = p.wall_reflectance;
+        if p.furnace {
+            Materials {
+                wall_e: 1.0,
+                wall_r,
+                lamp_e: 1.0,
+                lamp_r: wall_r,
+                furniture_e: 1.0,
+                furniture_r: wall_r,
+            }
+        } else {
+            Materials {
+                wall_e: 0.0,
+                wall_r,
+                lamp_e: p.lamp_emission,
+                lamp_r: 0.0,
+                furniture_e: 0.0,
+                furniture_r: p.furniture_reflectance,
+            }
+        }
+    }
+}
+
+/// The inner corners of room `(r, c)`, `[x0, x1] × [y0, y1]`, and the outer corner
+/// `(xw, yw)` of its wall, each coordinate from its own product, so that a door's jambs
+/// end exactly where the neighbour's side starts.
+struct RoomFrame {
+    xw: f64,
+    yw: f64,
+    x0: f64,
+    y0: f64,
+    x1: f64,
+    y1: f64,
+}
+
+impl RoomFrame {
+    fn of(p: &BuildingParams, r: usize, c: usize) -> RoomFrame {
+        let pitch = p.room + p.wall;
+        let (xw, yw) = (c as f64 * pitch, r as f64 * pitch);
+        RoomFrame {
+            xw,
+            yw,
+            x0: xw + p.wall,
+            y0: yw + p.wall,
+            x1: (c + 1) as f64 * pitch,
+            y1: (r + 1) as f64 * pitch,
+        }
+    }
 }
 
 /// The building of `p` (see the module docs): its segments and surfaces, deterministic
@@ -199,136 +341,17 @@ pub(crate) fn building(
         piece: p.piece,
     };
     let mut rng = Rng::new(p.seed);
-    let pitch = p.room + p.wall;
-    let (wall_e, lamp_e) = if p.furnace {
-        (1.0, 1.0)
-    } else {
-        (0.0, p.lamp_emission)
-    };
-    let wall_r = p.wall_reflectance;
-    let (furn_r, lamp_r) = if p.furnace {
-        (wall_r, wall_r)
-    } else {
-        (p.furniture_reflectance, 0.0)
-    };
+    let materials = Materials::of(p);
     for r in 0..p.rows {
         for c in 0..p.cols {
-            // Each coordinate from its own product, so that a door's jambs end exactly
-            // where the neighbour's side starts.
-            let (xw, yw) = (c as f64 * pitch, r as f64 * pitch);
-            let (x0, y0) = (xw + p.wall, yw + p.wall);
-            let (x1, y1) = ((c + 1) as f64 * pitch, (r + 1) as f64 * pitch);
-            let (xm, ym) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-            let (da, db) = (0.5 * p.door, 0.5 * p.door);
-            let v = DVec2::new;
-            let name = |what: &str| format!("r{r}c{c}-{what}");
-            let wall = |out: &mut Out, a: DVec2, b: DVec2, what: &str| {
-                out.surface(a, b, &name(what), wall_e, wall_r)
-            };
-            // Bottom side, with the door to the room below and its jambs.
-            if r > 0 {
-                wall(&mut out, v(x0, y0), v(xm - da, y0), "bottom-a");
-                wall(&mut out, v(xm - da, y0), v(xm - da, yw), "jamb-b1");
-                wall(&mut out, v(xm + db, yw), v(xm + db, y0), "jamb-b2");
-                wall(&mut out, v(xm + db, y0), v(x1, y0), "bottom-b");
-            } else {
-                wall(&mut out, v(x0, y0), v(x1, y0), "bottom");
-            }
-            // Right and top sides: the door of the neighbour there (whose jambs are its).
-            if c + 1 < p.cols {
-                wall(&mut out, v(x1, y0), v(x1, ym - da), "right-a");
-                wall(&mut out, v(x1, ym + db), v(x1, y1), "right-b");
-            } else {
-                wall(&mut out, v(x1, y0), v(x1, y1), "right");
-            }
-            if r + 1 < p.rows {
-                wall(&mut out, v(x1, y1), v(xm + db, y1), "top-a");
-                wall(&mut out, v(xm - da, y1), v(x0, y1), "top-b");
-            } else {
-                wall(&mut out, v(x1, y1), v(x0, y1), "top");
-            }
-            // Left side, with the door to the room on the left and its jambs.
-            if c > 0 {
-                wall(&mut out, v(x0, y1), v(x0, ym + db), "left-a");
-                wall(&mut out, v(x0, ym + db), v(xw, ym + db), "jamb-l1");
-                wall(&mut out, v(xw, ym - da), v(x0, ym - da), "jamb-l2");
-                wall(&mut out, v(x0, ym - da), v(x0, y0), "left-b");
-            } else {
-                wall(&mut out, v(x0, y1), v(x0, y0), "left");
-            }
-            let cell = p.room / 3.0;
-            let margin = 0.15 * cell;
-            let cell_box = |i: usize| {
-                let (ci, cj) = ((i % 3) as f64, (i / 3) as f64);
-                (
-                    v(x0 + ci * cell + margin, y0 + cj * cell + margin),
-                    v(
-                        x0 + (ci + 1.0) * cell - margin,
-                        y0 + (cj + 1.0) * cell - margin,
-                    ),
-                )
-            };
-            // The lamp: anywhere in the middle cell.
-            let (lo, hi) = cell_box(4);
-            let lc = v(
-                rng.range(lo.x + LAMP_SIDE, hi.x - LAMP_SIDE),
-                rng.range(lo.y + LAMP_SIDE, hi.y - LAMP_SIDE),
-            );
-            let h = 0.5 * LAMP_SIDE;
-            square_out(
-                &mut out,
-                lc - v(h, h),
-                lc + v(h, h),
-                &name("lamp"),
-                lamp_e,
-                lamp_r,
-            );
-            // The outer cells in a random order (Fisher–Yates).
-            let mut cells = [0usize, 1, 2, 3, 5, 6, 7, 8];
-            for i in (1..cells.len()).rev() {
-                let j = rng.below(i as u64 + 1) as usize;
-                cells.swap(i, j);
-            }
-            for (k, &cell_i) in cells.iter().take(p.furniture).enumerate() {
-                let (lo, hi) = cell_box(cell_i);
-                let (w, hgt) = (
-                    rng.range(0.3, 1.0) * (hi.x - lo.x),
-                    rng.range(0.3, 1.0) * (hi.y - lo.y),
-                );
-                let a = v(rng.range(lo.x, hi.x - w), rng.range(lo.y, hi.y - hgt));
-                let fe = if p.furnace { 1.0 } else { 0.0 };
-                square_out(
-                    &mut out,
-                    a,
-                    a + v(w, hgt),
-                    &name(&format!("box{k}")),
-                    fe,
-                    furn_r,
-                );
-            }
-            if !p.furnace {
-                for &cell_i in cells.iter().skip(p.furniture).take(p.plants) {
-                    let (lo, hi) = cell_box(cell_i);
-                    let centre = (lo + hi) * 0.5;
-                    let radius = 0.5 * (hi.x - lo.x).min(hi.y - lo.y) - LEAF_LENGTH;
-                    for _ in 0..p.leaves {
-                        let q = loop {
-                            let q = v(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
-                            if q.length_squared() <= 1.0 {
-                                break centre + q * radius;
-                            }
-                        };
-                        let d = unit_vector(&mut rng) * (0.5 * LEAF_LENGTH);
-                        out.segments.push(SceneSegment {
-                            seg: Segment::new(q - d, q + d),
-                            t: p.leaf_t,
-                        });
-                    }
-                }
-            }
+            let frame = RoomFrame::of(p, r, c);
+            let prefix = format!("r{r}c{c}");
+            room_walls(&mut out, p, (r, c), &frame, &prefix, &materials);
+            room_contents(&mut out, &mut rng, p, &frame, &prefix, &materials);
         }
     }
     // The outside of the building: opaque, not surfaces.
+    let pitch = p.room + p.wall;
     let (w, hgt) = (
         p.cols as f64 * pitch + p.wall,
         p.rows as f64 * pitch + p.wall,
@@ -344,6 +367,153 @@ pub(crate) fn building(
         )));
     }
     Ok((out.segments, out.surfaces))
+}
+
+/// The four sides of room `(r, c)`: a room owns the doors (with their jambs) to the
+/// rooms below and on its left, and leaves a gap where its right and top neighbours'
+/// doors are.
+fn room_walls(
+    out: &mut Out,
+    p: &BuildingParams,
+    (r, c): (usize, usize),
+    f: &RoomFrame,
+    prefix: &str,
+    m: &Materials,
+) {
+    let RoomFrame {
+        xw,
+        yw,
+        x0,
+        y0,
+        x1,
+        y1,
+    } = *f;
+    let (xm, ym) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (da, db) = (0.5 * p.door, 0.5 * p.door);
+    let v = DVec2::new;
+    let mut wall = |a: DVec2, b: DVec2, what: &str| {
+        out.surface(a, b, &format!("{prefix}-{what}"), m.wall_e, m.wall_r)
+    };
+    // Bottom side, with the door to the room below and its jambs.
+    if r > 0 {
+        wall(v(x0, y0), v(xm - da, y0), "bottom-a");
+        wall(v(xm - da, y0), v(xm - da, yw), "jamb-b1");
+        wall(v(xm + db, yw), v(xm + db, y0), "jamb-b2");
+        wall(v(xm + db, y0), v(x1, y0), "bottom-b");
+    } else {
+        wall(v(x0, y0), v(x1, y0), "bottom");
+    }
+    // Right and top sides: the door of the neighbour there (whose jambs are its).
+    if c + 1 < p.cols {
+        wall(v(x1, y0), v(x1, ym - da), "right-a");
+        wall(v(x1, ym + db), v(x1, y1), "right-b");
+    } else {
+        wall(v(x1, y0), v(x1, y1), "right");
+    }
+    if r + 1 < p.rows {
+        wall(v(x1, y1), v(xm + db, y1), "top-a");
+        wall(v(xm - da, y1), v(x0, y1), "top-b");
+    } else {
+        wall(v(x1, y1), v(x0, y1), "top");
+    }
+    // Left side, with the door to the room on the left and its jambs.
+    if c > 0 {
+        wall(v(x0, y1), v(x0, ym + db), "left-a");
+        wall(v(x0, ym + db), v(xw, ym + db), "jamb-l1");
+        wall(v(xw, ym - da), v(x0, ym - da), "jamb-l2");
+        wall(v(x0, ym - da), v(x0, y0), "left-b");
+    } else {
+        wall(v(x0, y1), v(x0, y0), "left");
+    }
+}
+
+/// What stands in a room, drawn from `rng` in a fixed order (the building is
+/// deterministic in its seed): the lamp in the middle of its 3 × 3 cells, then the
+/// outer cells shuffled, the first for furniture boxes and the next for plants.
+fn room_contents(
+    out: &mut Out,
+    rng: &mut Rng,
+    p: &BuildingParams,
+    f: &RoomFrame,
+    prefix: &str,
+    m: &Materials,
+) {
+    let v = DVec2::new;
+    let cell = p.room / 3.0;
+    let margin = 0.15 * cell;
+    let cell_box = |i: usize| {
+        let (ci, cj) = ((i % 3) as f64, (i / 3) as f64);
+        (
+            v(f.x0 + ci * cell + margin, f.y0 + cj * cell + margin),
+            v(
+                f.x0 + (ci + 1.0) * cell - margin,
+                f.y0 + (cj + 1.0) * cell - margin,
+            ),
+        )
+    };
+    // The lamp: anywhere in the middle cell.
+    let (lo, hi) = cell_box(4);
+    let lc = v(
+        rng.range(lo.x + LAMP_SIDE, hi.x - LAMP_SIDE),
+        rng.range(lo.y + LAMP_SIDE, hi.y - LAMP_SIDE),
+    );
+    let h = 0.5 * LAMP_SIDE;
+    square_out(
+        out,
+        lc - v(h, h),
+        lc + v(h, h),
+        &format!("{prefix}-lamp"),
+        m.lamp_e,
+        m.lamp_r,
+    );
+    // The outer cells in a random order (Fisher–Yates).
+    let mut cells = [0usize, 1, 2, 3, 5, 6, 7, 8];
+    for i in (1..cells.len()).rev() {
+        let j = rng.below(i as u64 + 1) as usize;
+        cells.swap(i, j);
+    }
+    for (k, &cell_i) in cells.iter().take(p.furniture).enumerate() {
+        let (lo, hi) = cell_box(cell_i);
+        let (w, hgt) = (
+            rng.range(0.3, 1.0) * (hi.x - lo.x),
+            rng.range(0.3, 1.0) * (hi.y - lo.y),
+        );
+        let a = v(rng.range(lo.x, hi.x - w), rng.range(lo.y, hi.y - hgt));
+        square_out(
+            out,
+            a,
+            a + v(w, hgt),
+            &format!("{prefix}-box{k}"),
+            m.furniture_e,
+            m.furniture_r,
+        );
+    }
+    if p.furnace {
+        return;
+    }
+    for &cell_i in cells.iter().skip(p.furniture).take(p.plants) {
+        let (lo, hi) = cell_box(cell_i);
+        plant(out, rng, p, (lo + hi) * 0.5, 0.5 * (hi.x - lo.x).min(hi.y - lo.y));
+    }
+}
+
+/// A plant: `p.leaves` leaves of transmittance `p.leaf_t` at uniform points of the disc
+/// whose leaves stay within `half_cell` of `centre`, each in a uniform direction.
+fn plant(out: &mut Out, rng: &mut Rng, p: &BuildingParams, centre: DVec2, half_cell: f64) {
+    let radius = half_cell - LEAF_LENGTH;
+    for _ in 0..p.leaves {
+        let q = loop {
+            let q = DVec2::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+            if q.length_squared() <= 1.0 {
+                break centre + q * radius;
+            }
+        };
+        let d = unit_vector(rng) * (0.5 * LEAF_LENGTH);
+        out.segments.push(SceneSegment {
+            seg: Segment::new(q - d, q + d),
+            t: p.leaf_t,
+        });
+    }
 }
 
 /// The four sides of the box `[lo, hi]` as surfaces whose fronts face outward
@@ -388,4 +558,51 @@ pub(super) fn building_bundled(p: &BuildingParams) -> Result<Bundled, GenerateEr
         surfaces,
         enclosure: false,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(rows: usize, cols: usize, piece: f64) -> BuildingParams {
+        BuildingParams {
+            rows,
+            cols,
+            piece,
+            ..BuildingParams::default()
+        }
+    }
+
+    /// The advice of a refusal is taken: the value it names passes the check (and the
+    /// check is the one the generator runs before allocating).
+    #[test]
+    fn building_size_advice_is_accepted() {
+        let p = params(300, 300, 0.001);
+        let min = match check(&p) {
+            Err(GenerateError::TooShort { param: "piece", min, .. }) => min,
+            other => panic!("{other:?}"),
+        };
+        assert!(check(&BuildingParams { piece: min, ..p }).is_ok());
+        assert!(check(&BuildingParams { piece: 0.98 * min, ..p }).is_err());
+        let p = BuildingParams {
+            plants: 5,
+            leaves: 100_000_000,
+            ..params(10, 10, 0.3)
+        };
+        let max = match check(&p) {
+            Err(GenerateError::TooMany { param: "leaves", max, .. }) => max,
+            other => panic!("{other:?}"),
+        };
+        assert!(check(&BuildingParams { leaves: max, ..p }).is_ok());
+        assert!(check(&BuildingParams { leaves: max + 1, ..p }).is_err());
+        let p = BuildingParams {
+            plants: 6,
+            ..params(4, 4, 0.3)
+        };
+        match check(&p) {
+            Err(GenerateError::TooMany { param: "plants", max: 5, .. }) => {}
+            other => panic!("{other:?}"),
+        }
+        assert!(check(&BuildingParams { plants: 5, ..p }).is_ok());
+    }
 }

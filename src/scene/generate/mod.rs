@@ -258,6 +258,19 @@ pub enum GenerateError {
         /// Which cap a larger count would exceed.
         why: String,
     },
+    /// A length so short that the scene would be larger than its reader accepts (a
+    /// shorter piece cuts the walls into more segments). Give at least `min`.
+    #[error("--{param} {value}: {why}; give --{param} {min} or more")]
+    TooShort {
+        /// The option, without its `--`.
+        param: &'static str,
+        /// The length given.
+        value: f64,
+        /// A length that fits.
+        min: f64,
+        /// Which cap a shorter length would exceed.
+        why: String,
+    },
     /// A length or a fraction outside its range (the message says which). Give one
     /// inside it.
     #[error("--{param} {value}: {why}")]
