@@ -416,13 +416,7 @@ fn fig6_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
         .map_err(plot_err(WHAT))?
         .label("time of one query (ms)")
         .legend(legend_line(TIME_COLOUR));
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(plot_err(WHAT))?;
+        legend(&mut c, SeriesLabelPosition::UpperRight, WHAT)?;
 
         let n_max = rows
             .iter()
@@ -457,13 +451,7 @@ fn fig6_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
         .map_err(plot_err(WHAT))?
         .label("clusters approximated (by their mean transmittance)")
         .legend(legend_line(APPROX_COLOUR));
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(plot_err(WHAT))?;
+        legend(&mut c, SeriesLabelPosition::UpperRight, WHAT)?;
         root.present().map_err(plot_err(WHAT))?;
     }
     let desc = format!(
@@ -483,106 +471,15 @@ fn fig6_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
 /// and the true error |F − exact| with the reported error estimate (bottom, log scale;
 /// zeros cannot be drawn on it and are left out).
 fn fig7_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
-    const WHAT: &str = "fig7";
-    let rows = &experiment.rows;
     let exact = experiment.exact.form_factor;
-    let lo = rows.iter().map(|r| r.form_factor).fold(exact, f64::min);
-    let hi = rows.iter().map(|r| r.form_factor).fold(exact, f64::max);
-    let x = 0.0..experiment.params.eps_max;
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (WIDTH, 2 * PANEL_HEIGHT)).into_drawing_area();
-        root.fill(&WHITE).map_err(plot_err(WHAT))?;
+        root.fill(&WHITE).map_err(plot_err(FIG7))?;
         let (top, bottom) = root.split_vertically(PANEL_HEIGHT);
-        let mut c = ChartBuilder::on(&top)
-            .caption("Form factor against eps (Fig. 7)", (FONT, 20))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(90)
-            .build_cartesian_2d(x.clone(), y_range(lo, hi))
-            .map_err(plot_err(WHAT))?;
-        c.configure_mesh()
-            .x_desc("eps")
-            .y_desc("form factor")
-            .label_style((FONT, 13))
-            .draw()
-            .map_err(plot_err(WHAT))?;
-        c.draw_series(LineSeries::new(
-            [(x.start, exact), (x.end, exact)],
-            EXACT_COLOUR.stroke_width(1),
-        ))
-        .map_err(plot_err(WHAT))?
-        .label(format!("exact {exact:.10}"))
-        .legend(legend_line(EXACT_COLOUR));
-        c.draw_series(LineSeries::new(
-            rows.iter().map(|r| (r.eps, r.form_factor)),
-            FF_COLOUR.stroke_width(2),
-        ))
-        .map_err(plot_err(WHAT))?
-        .label("form factor at eps")
-        .legend(legend_line(FF_COLOUR));
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(plot_err(WHAT))?;
-
-        let e = log_range(
-            rows.iter()
-                .flat_map(|r| [r.abs_error, r.error_estimate, r.error_bound]),
-        );
-        let mut c = ChartBuilder::on(&bottom)
-            .caption("Error against eps", (FONT, 20))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(90)
-            .build_cartesian_2d(x, e.log_scale())
-            .map_err(plot_err(WHAT))?;
-        c.configure_mesh()
-            .x_desc("eps")
-            .y_desc("error (log scale)")
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style((FONT, 13))
-            .draw()
-            .map_err(plot_err(WHAT))?;
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        c.draw_series(LineSeries::new(
-            rows.iter()
-                .filter(|r| positive(r.error_estimate))
-                .map(|r| (r.eps, r.error_estimate)),
-            ESTIMATE_COLOUR.stroke_width(2),
-        ))
-        .map_err(plot_err(WHAT))?
-        .label("error estimate (sampled)")
-        .legend(legend_line(ESTIMATE_COLOUR));
-        c.draw_series(LineSeries::new(
-            rows.iter()
-                .filter(|r| positive(r.error_bound))
-                .map(|r| (r.eps, r.error_bound)),
-            BOUND_COLOUR.stroke_width(1),
-        ))
-        .map_err(plot_err(WHAT))?
-        .label("worst-case bound (sum of line-space bounds)")
-        .legend(legend_line(BOUND_COLOUR));
-        c.draw_series(LineSeries::new(
-            rows.iter()
-                .filter(|r| positive(r.abs_error))
-                .map(|r| (r.eps, r.abs_error)),
-            TRUE_ERR_COLOUR.stroke_width(2),
-        ))
-        .map_err(plot_err(WHAT))?
-        .label("true error |F - exact|")
-        .legend(legend_line(TRUE_ERR_COLOUR));
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(plot_err(WHAT))?;
-        root.present().map_err(plot_err(WHAT))?;
+        fig7_form_factor(&top, experiment)?;
+        fig7_errors(&bottom, experiment)?;
+        root.present().map_err(plot_err(FIG7))?;
     }
     let desc = format!(
         "Top: the form factor from S1 to S2 (blue) against the threshold eps, and the exact form \
@@ -596,6 +493,116 @@ fn fig7_svg(experiment: &Experiment) -> Result<String, ExperimentError> {
         "penumbra: form factor against eps (the paper's Fig. 7)",
         &desc,
     ))
+}
+
+/// What a failure to draw Fig. 7 names.
+const FIG7: &str = "fig7";
+
+/// One panel of a figure, drawn into the figure's SVG text.
+type Panel<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// The legend box of every panel, at `at`.
+fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    c: &mut ChartContext<'a, DB, CT>,
+    at: SeriesLabelPosition,
+    what: &'static str,
+) -> Result<(), ExperimentError> {
+    c.configure_series_labels()
+        .position(at)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font((FONT, 13))
+        .draw()
+        .map_err(plot_err(what))
+}
+
+/// Fig. 7's top panel: the form factor at each ε and the exact one.
+fn fig7_form_factor(area: &Panel<'_>, experiment: &Experiment) -> Result<(), ExperimentError> {
+    let rows = &experiment.rows;
+    let exact = experiment.exact.form_factor;
+    let lo = rows.iter().map(|r| r.form_factor).fold(exact, f64::min);
+    let hi = rows.iter().map(|r| r.form_factor).fold(exact, f64::max);
+    let x = 0.0..experiment.params.eps_max;
+    let mut c = ChartBuilder::on(area)
+        .caption("Form factor against eps (Fig. 7)", (FONT, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x.clone(), y_range(lo, hi))
+        .map_err(plot_err(FIG7))?;
+    c.configure_mesh()
+        .x_desc("eps")
+        .y_desc("form factor")
+        .label_style((FONT, 13))
+        .draw()
+        .map_err(plot_err(FIG7))?;
+    c.draw_series(LineSeries::new(
+        [(x.start, exact), (x.end, exact)],
+        EXACT_COLOUR.stroke_width(1),
+    ))
+    .map_err(plot_err(FIG7))?
+    .label(format!("exact {exact:.10}"))
+    .legend(legend_line(EXACT_COLOUR));
+    c.draw_series(LineSeries::new(
+        rows.iter().map(|r| (r.eps, r.form_factor)),
+        FF_COLOUR.stroke_width(2),
+    ))
+    .map_err(plot_err(FIG7))?
+    .label("form factor at eps")
+    .legend(legend_line(FF_COLOUR));
+    legend(&mut c, SeriesLabelPosition::LowerRight, FIG7)
+}
+
+/// Fig. 7's bottom panel, log scale: the error estimate, the worst-case bound and the
+/// true error at each ε, drawn alike; a value that is not positive cannot be drawn on
+/// the log scale and is left out.
+fn fig7_errors(area: &Panel<'_>, experiment: &Experiment) -> Result<(), ExperimentError> {
+    let rows = &experiment.rows;
+    let e = log_range(
+        rows.iter()
+            .flat_map(|r| [r.abs_error, r.error_estimate, r.error_bound]),
+    );
+    let mut c = ChartBuilder::on(area)
+        .caption("Error against eps", (FONT, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(90)
+        .build_cartesian_2d(0.0..experiment.params.eps_max, e.log_scale())
+        .map_err(plot_err(FIG7))?;
+    c.configure_mesh()
+        .x_desc("eps")
+        .y_desc("error (log scale)")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style((FONT, 13))
+        .draw()
+        .map_err(plot_err(FIG7))?;
+    let curves: [(fn(&Row) -> f64, RGBColor, u32, &str); 3] = [
+        (
+            |r| r.error_estimate,
+            ESTIMATE_COLOUR,
+            2,
+            "error estimate (sampled)",
+        ),
+        (
+            |r| r.error_bound,
+            BOUND_COLOUR,
+            1,
+            "worst-case bound (sum of line-space bounds)",
+        ),
+        (|r| r.abs_error, TRUE_ERR_COLOUR, 2, "true error |F - exact|"),
+    ];
+    for (value, colour, width, label) in curves {
+        c.draw_series(LineSeries::new(
+            rows.iter()
+                .filter(|r| value(r).is_finite() && value(r) > 0.0)
+                .map(|r| (r.eps, value(r))),
+            colour.stroke_width(width),
+        ))
+        .map_err(plot_err(FIG7))?
+        .label(label)
+        .legend(legend_line(colour));
+    }
+    legend(&mut c, SeriesLabelPosition::LowerRight, FIG7)
 }
 
 /// The paths that [`Experiment::write_all`] wrote.
