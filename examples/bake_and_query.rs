@@ -9,7 +9,9 @@
 use penumbra::query::{BatchMethod, BatchOptions};
 use penumbra::{BakeParams, Cache, Criterion, QueryOptions, Request, Scene, Segment, Target};
 
-fn main() -> penumbra::Result<()> {
+// Any error of the library converts with `?` (each is a `std::error::Error`); a program
+// that keeps one type can use `penumbra::Result` and the umbrella `penumbra::Error`.
+fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scene_path = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "scenes/validation.scene".into());

@@ -12,7 +12,9 @@ use penumbra::enclosure::radiosity::{self, SolveOptions};
 use penumbra::Scene;
 use std::io::Write;
 
-fn main() -> penumbra::Result<()> {
+// Any error of the library converts with `?` (each is a `std::error::Error`); a program
+// that keeps one type can use `penumbra::Result` and the umbrella `penumbra::Error`.
+fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "scenes/room.scene".into());

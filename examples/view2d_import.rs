@@ -8,7 +8,9 @@
 use penumbra::enclosure::matrix::{self, MatrixOptions};
 use penumbra::Scene;
 
-fn main() -> penumbra::Result<()> {
+// Any error of the library converts with `?` (each is a `std::error::Error`); a program
+// that keeps one type can use `penumbra::Result` and the umbrella `penumbra::Error`.
+fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "scenes/vs2/box.vs2".into());

@@ -52,14 +52,10 @@ pub enum Error {
     /// The output path ends in a separator (`out/`) or in `.`/`..`: it names a folder,
     /// whether or not one exists there, never a file, so nothing could be written at
     /// it. Name the file to write inside the folder (`out/matrix.mtx`).
-    #[error("{}: names a folder (it ends in '{}'), not a file; give the path of the file to write in it, such as {}", path.display(), ends_in, suggestion.display())]
+    #[error("{}: names a folder (it ends in '{}'), not a file; give the path of the file to write in it, such as {}", path.display(), folder_ending(path).unwrap_or("/"), path.join("out").display())]
     FolderPath {
         /// The output path.
         path: PathBuf,
-        /// How it ends (`/`, `.` or `..`).
-        ends_in: &'static str,
-        /// A file's path inside that folder, for the advice.
-        suggestion: PathBuf,
     },
 }
 
@@ -245,11 +241,9 @@ fn resolve_target(path: &Path) -> Result<PathBuf, Error> {
     // Before the file system is asked: `out/` with no folder `out` is not found, so it
     // would be taken for a new file and fail only at the rename, in the system's words
     // ("Not a directory"), after the whole output was written.
-    if let Some(ends_in) = folder_ending(path) {
+    if folder_ending(path).is_some() {
         return Err(Error::FolderPath {
             path: path.to_path_buf(),
-            ends_in,
-            suggestion: path.join("out"),
         });
     }
     let refuse = |what: String| Error::NotRegularFile {

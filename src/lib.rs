@@ -22,9 +22,9 @@ pub mod visibility;
 pub use bake::{BakeParams, Baked};
 pub use cache::{Cache, CacheError};
 pub use error::{Error, Result};
-pub use geometry::{Aabb, Segment};
 #[doc(no_inline)]
 pub use geometry::DVec2;
+pub use geometry::{Aabb, Segment};
 pub use progress::Progress;
 pub use query::{Answer, Criterion, QueryError, QueryOptions, Request, StopReason, Target};
 pub use scene::{Scene, SceneSegment, Surface};

@@ -553,6 +553,9 @@ fn fig7_form_factor(area: &Panel<'_>, experiment: &Experiment) -> Result<(), Exp
     legend(&mut c, SeriesLabelPosition::LowerRight, FIG7)
 }
 
+/// A curve of a panel: the value of a row it draws, its colour, width and label.
+type Curve = (fn(&Row) -> f64, RGBColor, u32, &'static str);
+
 /// Fig. 7's bottom panel, log scale: the error estimate, the worst-case bound and the
 /// true error at each ε, drawn alike; a value that is not positive cannot be drawn on
 /// the log scale and is left out.
@@ -576,7 +579,7 @@ fn fig7_errors(area: &Panel<'_>, experiment: &Experiment) -> Result<(), Experime
         .label_style((FONT, 13))
         .draw()
         .map_err(plot_err(FIG7))?;
-    let curves: [(fn(&Row) -> f64, RGBColor, u32, &str); 3] = [
+    let curves: [Curve; 3] = [
         (
             |r| r.error_estimate,
             ESTIMATE_COLOUR,
@@ -589,7 +592,12 @@ fn fig7_errors(area: &Panel<'_>, experiment: &Experiment) -> Result<(), Experime
             1,
             "worst-case bound (sum of line-space bounds)",
         ),
-        (|r| r.abs_error, TRUE_ERR_COLOUR, 2, "true error |F - exact|"),
+        (
+            |r| r.abs_error,
+            TRUE_ERR_COLOUR,
+            2,
+            "true error |F - exact|",
+        ),
     ];
     for (value, colour, width, label) in curves {
         c.draw_series(LineSeries::new(

@@ -544,6 +544,13 @@ fn imports_run_one_way_in_the_order_of_where_is_what() {
         back.len() <= 2,
         "imports running back up the order of docs/design.md §10: {back:#?}"
     );
+    // The measure, for `cargo test design_doc -- --nocapture`.
+    println!(
+        "{} arrows between files, {} between rooms, {} back up: {back:?}",
+        files.len(),
+        rooms.len(),
+        back.len()
+    );
     let room_arrows: BTreeSet<(String, String)> = rooms.keys().cloned().collect();
     assert_eq!(find_circle(&room_arrows), None, "a circle of rooms");
     assert_eq!(find_circle(&files), None, "a circle of files");

@@ -179,8 +179,16 @@ fn emitter_only_scene_has_b_equal_e() {
 fn surfaces_numbered_1_based_in_every_message() {
     let mut walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), 4);
     let m = matrix::compute(&walls, &[], &exact_opts()).unwrap();
-    let solve = radiosity::solve(&m, &[1.0; 4], &[0.5, 1.0, 0.5, 0.5], &SolveOptions::default());
-    assert!(solve.unwrap_err().to_string().starts_with("surface 2 (wall1): "));
+    let solve = radiosity::solve(
+        &m,
+        &[1.0; 4],
+        &[0.5, 1.0, 0.5, 0.5],
+        &SolveOptions::default(),
+    );
+    assert!(solve
+        .unwrap_err()
+        .to_string()
+        .starts_with("surface 2 (wall1): "));
     walls[1].1 = Segment::from_coords(1.0, 0.0, 1.0, 0.0);
     let e = matrix::compute(&walls, &[], &exact_opts()).unwrap_err();
     assert!(e.to_string().starts_with("surface 2 (wall1): "), "{e}");

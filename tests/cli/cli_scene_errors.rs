@@ -349,7 +349,10 @@ fn scene_building_plants_1000_blamed_on_furniture() {
 #[test]
 fn scene_building_piece_n_where_n_is_a_segment_count() {
     let err = building_refused(&["--rooms", "300,300", "--piece", "0.001"]);
-    assert!(err.starts_with("error: --piece 0.001: the building would have about "), "{err}");
+    assert!(
+        err.starts_with("error: --piece 0.001: the building would have about "),
+        "{err}"
+    );
     let advice = err
         .rsplit_once("give --piece ")
         .and_then(|(_, rest)| rest.strip_suffix(" or more"))
@@ -357,6 +360,9 @@ fn scene_building_piece_n_where_n_is_a_segment_count() {
     let longer: f64 = advice.parse().unwrap();
     assert!(longer > 0.001 && longer < 1.0, "{err}");
     let err = building_refused(&["--rooms", "10,10", "--plants", "5", "--leaves", "100000000"]);
-    assert!(err.starts_with("error: --leaves 100000000: the building would have about "), "{err}");
+    assert!(
+        err.starts_with("error: --leaves 100000000: the building would have about "),
+        "{err}"
+    );
     assert!(err.ends_with(" or less"), "{err}");
 }

@@ -176,7 +176,10 @@ fn check(p: &BuildingParams) -> Result<(), GenerateError> {
             param: "plants",
             value: p.plants,
             max: OUTER_CELLS - p.furniture,
-            why: format!("{why_cells}, and --furniture {} takes {0} of them", p.furniture),
+            why: format!(
+                "{why_cells}, and --furniture {} takes {0} of them",
+                p.furniture
+            ),
         });
     }
     check_size(p)
@@ -493,7 +496,13 @@ fn room_contents(
     }
     for &cell_i in cells.iter().skip(p.furniture).take(p.plants) {
         let (lo, hi) = cell_box(cell_i);
-        plant(out, rng, p, (lo + hi) * 0.5, 0.5 * (hi.x - lo.x).min(hi.y - lo.y));
+        plant(
+            out,
+            rng,
+            p,
+            (lo + hi) * 0.5,
+            0.5 * (hi.x - lo.x).min(hi.y - lo.y),
+        );
     }
 }
 
@@ -579,28 +588,50 @@ mod tests {
     fn building_size_advice_is_accepted() {
         let p = params(300, 300, 0.001);
         let min = match check(&p) {
-            Err(GenerateError::TooShort { param: "piece", min, .. }) => min,
+            Err(GenerateError::TooShort {
+                param: "piece",
+                min,
+                ..
+            }) => min,
             other => panic!("{other:?}"),
         };
         assert!(check(&BuildingParams { piece: min, ..p }).is_ok());
-        assert!(check(&BuildingParams { piece: 0.98 * min, ..p }).is_err());
+        // Two significant digits, rounded up: one step of the last digit less is refused.
+        let step = 10f64.powi(min.log10().floor() as i32 - 1);
+        assert!(check(&BuildingParams {
+            piece: min - step,
+            ..p
+        })
+        .is_err());
         let p = BuildingParams {
             plants: 5,
             leaves: 100_000_000,
             ..params(10, 10, 0.3)
         };
         let max = match check(&p) {
-            Err(GenerateError::TooMany { param: "leaves", max, .. }) => max,
+            Err(GenerateError::TooMany {
+                param: "leaves",
+                max,
+                ..
+            }) => max,
             other => panic!("{other:?}"),
         };
         assert!(check(&BuildingParams { leaves: max, ..p }).is_ok());
-        assert!(check(&BuildingParams { leaves: max + 1, ..p }).is_err());
+        assert!(check(&BuildingParams {
+            leaves: max + 1,
+            ..p
+        })
+        .is_err());
         let p = BuildingParams {
             plants: 6,
             ..params(4, 4, 0.3)
         };
         match check(&p) {
-            Err(GenerateError::TooMany { param: "plants", max: 5, .. }) => {}
+            Err(GenerateError::TooMany {
+                param: "plants",
+                max: 5,
+                ..
+            }) => {}
             other => panic!("{other:?}"),
         }
         assert!(check(&BuildingParams { plants: 5, ..p }).is_ok());
