@@ -4,25 +4,26 @@
 //! `perp(b - a)`, `perp(x, y) = (-y, x)`. A line is `L(ρ, θ) = { x : x·u(θ) = ρ }` with
 //! `u(θ) = (cos θ, sin θ)` and `v(θ) = (-sin θ, cos θ)` running along it.
 
+#[doc(no_inline)]
 pub use glam::DVec2;
 
 /// The named tolerances of the whole crate, one place for each meaning (a bare `1e-12`
 /// in the code says nothing about which of them it is).
-pub mod tolerance {
+pub(crate) mod tolerance {
     /// Relative slack of a geometric predicate (do two hulls touch, is a point on a
     /// line, does a swap fall inside an interval): a multiple of the coordinates' scale
     /// that absorbs the rounding of one or two products, so that a touching case is
     /// taken on the safe side.
-    pub const REL_SLACK: f64 = 1e-12;
+    pub(crate) const REL_SLACK: f64 = 1e-12;
     /// A density `-ln t` below which a piece lets through all the light it meets: with
     /// `t = e^-1e-12` the difference from 1 is below f64's resolution near 1.
-    pub const MIN_DENSITY: f64 = 1e-12;
+    pub(crate) const MIN_DENSITY: f64 = 1e-12;
     /// Two segments *lie on one another* (formats/scene.md, S-COINCIDE) when every end of
     /// each is within this multiple of the longer one's length from the other's line, and
     /// they share a stretch longer than that ([`super::Segment::lies_on`]). One rule for
     /// every path (`ff`, `query`, the matrices), relative to the pair alone: a scene's size
     /// (a sky box around a small array) does not merge its small parts.
-    pub const COINCIDE_SLACK: f64 = 1e-12;
+    pub(crate) const COINCIDE_SLACK: f64 = 1e-12;
 }
 
 /// Direction of the normal of the lines of angle `theta`.

@@ -138,7 +138,7 @@ pub fn run(args: Args) -> super::Result<()> {
     let twice = if sol.counted_twice > 0.0 {
         format!(
             ", counted twice (surfaces lying on one another facing the same way) {}",
-            num(sol.counted_twice)
+            super::number(sol.counted_twice)
         )
     } else {
         String::new()
@@ -148,9 +148,9 @@ pub fn run(args: Args) -> super::Result<()> {
         sol.names.len(),
         sol.residual,
         sol.error_bound,
-        num(sol.emitted()),
-        num(sol.absorbed()),
-        num(sol.lost),
+        super::number(sol.emitted()),
+        super::number(sol.absorbed()),
+        super::number(sol.lost),
         sol.imbalance
     );
     if args.json {
@@ -211,13 +211,13 @@ fn run_hierarchical(
         h.iterations,
         h.error_estimate,
         h.reference,
-        num(b.emitted),
-        num(b.absorbed_surfaces),
-        num(b.absorbed_occluders),
-        num(b.backs),
-        num(b.escaped),
+        super::number(b.emitted),
+        super::number(b.absorbed_surfaces),
+        super::number(b.absorbed_occluders),
+        super::number(b.backs),
+        super::number(b.escaped),
         if b.counted_twice > 0.0 {
-            format!(", counted twice {}", num(b.counted_twice))
+            format!(", counted twice {}", super::number(b.counted_twice))
         } else {
             String::new()
         },
@@ -233,15 +233,4 @@ fn run_hierarchical(
         eprintln!("{summary}");
     }
     Ok(())
-}
-
-/// A flux for the summary line: plain decimals where they are short, scientific
-/// notation for the very small and very large (a rounding residue of 1e-33 or a flux
-/// of 1e308 would otherwise print dozens or hundreds of digits).
-fn num(x: f64) -> String {
-    if x == 0.0 || (x.abs() >= 1e-4 && x.abs() < 1e15) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
 }

@@ -34,9 +34,9 @@ pub use error::SceneError;
 pub use lines::{LineError, Location, MAX_FILE_BYTES, MAX_LINE_BYTES};
 pub(crate) use lines::{Lines, TextLine};
 pub use load::LoadError;
+pub(crate) use model::{check_segment, MAX_NAME_BYTES};
 pub use model::{
-    check_segment, Scene, SceneSegment, SegmentFault, Surface, SurfaceFault, MAX_ABS_COORDINATE,
-    MAX_NAME_BYTES, MAX_SEGMENTS,
+    Scene, SceneSegment, SegmentFault, Surface, SurfaceFault, MAX_ABS_COORDINATE, MAX_SEGMENTS,
 };
 pub(crate) use number::parse_number;
 pub use parse::{parse, parse_with_limits, Limits};

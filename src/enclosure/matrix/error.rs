@@ -16,7 +16,8 @@ pub enum MatrixError {
     InvalidSegment {
         /// `surface` or `occluder`.
         what: &'static str,
-        /// 0-based index in the list of surfaces, or of occluders.
+        /// 0-based index in the list of surfaces, or of occluders (the message counts
+        /// from 1).
         index: usize,
         /// The surface's name (empty for an occluder).
         name: String,
@@ -29,7 +30,8 @@ pub enum MatrixError {
     BadSegment {
         /// `surface` or `occluder`.
         what: &'static str,
-        /// 0-based index in the list of surfaces, or of occluders.
+        /// 0-based index in the list of surfaces, or of occluders (the message counts
+        /// from 1).
         index: usize,
         /// The surface's name (empty for an occluder).
         name: String,
@@ -40,7 +42,7 @@ pub enum MatrixError {
     /// A transmittance outside [0, 1] (or NaN). Use 0 for opaque, 1 for transparent.
     #[error("occluder {}: transmittance {t} is outside [0, 1]", .index + 1)]
     BadTransmittance {
-        /// 0-based index in the list of occluders.
+        /// 0-based index in the list of occluders (the message counts from 1).
         index: usize,
         /// The transmittance given.
         t: f64,
