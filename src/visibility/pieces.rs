@@ -45,15 +45,23 @@ impl Blocker {
         let p = s.seg.a - prep.origin;
         let q = s.seg.b - prep.origin;
         let seg = Segment::new(p, q);
+        // Against the lines of the whole S1 and S2, as given, not of S1' and S2': a
+        // clipped end is rounded, and on a short S1' (a sliver facing S2 near its
+        // line) that turns the line's direction by ε over |S1'|, enough to lift an
+        // occluder the request lies on (a module's plate behind one of its cells) by
+        // more than the slack, where it then covered S1' and blocked nearly
+        // everything.
+        let scale = seg
+            .length()
+            .max(prep.s1.length())
+            .max(prep.s2.length())
+            .max(p.abs().max_element())
+            .max(q.abs().max_element());
         let on_line = |l: &Segment| {
-            let scale = l
-                .length()
-                .max(seg.length())
-                .max(p.abs().max_element())
-                .max(q.abs().max_element());
-            l.side(p).abs() <= ON_LINE_SLACK * scale && l.side(q).abs() <= ON_LINE_SLACK * scale
+            l.side(s.seg.a).abs() <= ON_LINE_SLACK * scale
+                && l.side(s.seg.b).abs() <= ON_LINE_SLACK * scale
         };
-        if on_line(&prep.s1) || on_line(&prep.s2) {
+        if on_line(&prep.world_s1) || on_line(&prep.world_s2) {
             return None;
         }
         let density = if s.t <= 0.0 { f64::INFINITY } else { -s.t.ln() };

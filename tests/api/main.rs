@@ -13,6 +13,7 @@ mod cache_format;
 mod closure;
 mod design_doc;
 mod exact;
+mod exact_grazing;
 mod generate;
 mod hierarchy;
 mod import;

@@ -19,19 +19,6 @@ use penumbra::{DVec2, Segment};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 
-/// The exact form factor, from `visibility::form_factor`; where it and `got` disagree
-/// beyond 1e-12, from the adaptive Gauss–Kronrod integral of the point form factor
-/// (`tests/support`), a third computation (`form_factor` loses about 1e-7 on some
-/// near-grazing slivers, for example a row's back to one edge of a torque tube).
-fn truth(s1: &Segment, s2: &Segment, occ: &[SceneSegment], got: f64) -> f64 {
-    let ff = form_factor(s1, s2, occ).unwrap();
-    if (ff - got).abs() < 1e-12 {
-        ff
-    } else {
-        crate::support::reference_form_factor(s1, s2, occ, 1e-14)
-    }
-}
-
 /// A surface's segment, oriented so that its left normal is the surface's normal.
 fn oriented(s: &pv::Surface) -> Segment {
     let seg = Segment::new(s.a, s.b);
@@ -226,7 +213,7 @@ fn check_view_factors(c: &Case) -> Result<(), TestCaseError> {
                 continue;
             }
             let got = s.view_factors.get(i, j);
-            let want = truth(&s1, &oriented(sj), &occ, got);
+            let want = form_factor(&s1, &oriented(sj), &occ).unwrap();
             prop_assert!(
                 (got - want).abs() < 1e-12,
                 "F({i} -> {j}) = {got}, form_factor {want}: {si:?} -> {sj:?}"
@@ -238,15 +225,6 @@ fn check_view_factors(c: &Case) -> Result<(), TestCaseError> {
                 // The tubes' corners go counter-clockwise: outward is the reversed edge.
                 let e = Segment::new(t[(k + 1) % t.len()], t[k]);
                 tubes += form_factor(&s1, &e, &occ).unwrap();
-            }
-        }
-        if (s.view_factors.tubes[i] - tubes).abs() >= 1e-12 {
-            tubes = 0.0;
-            for t in &s.tubes {
-                for k in 0..t.len() {
-                    let e = Segment::new(t[(k + 1) % t.len()], t[k]);
-                    tubes += crate::support::reference_form_factor(&s1, &e, &occ, 1e-14);
-                }
             }
         }
         prop_assert!(
@@ -271,7 +249,7 @@ fn check_view_factors(c: &Case) -> Result<(), TestCaseError> {
                 continue;
             }
             let got = s.view_factors.get(i, j);
-            let want = truth(&oriented(si), &oriented(sj), &occ, got);
+            let want = form_factor(&oriented(si), &oriented(sj), &occ).unwrap();
             // Where the ground is not swept its view factors come by reciprocity,
             // `m / 2L` from the rows' measures `m` (exact to about 1e-16 of a row's
             // width): exact to 1e-12 in `L·F`, so a sliver of ground a few µm long has

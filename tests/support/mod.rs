@@ -186,6 +186,20 @@ pub fn gauss_kronrod(f: &mut dyn FnMut(f64) -> f64, a: f64, b: f64, tol: f64, de
 
 /// Independent form factor: (1/|S1|) ∫ over S1' of the point form factor.
 pub fn reference_form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment], tol: f64) -> f64 {
+    reference_form_factor_halvings(s1, s2, scene, tol, 23)
+}
+
+/// [`reference_form_factor`] with each panel halved at most `halvings` times: near
+/// grazing, the rounding of the point form factor (sines of nearly equal angles) can
+/// stay above the tolerance however fine the panels, and 23 halvings of every panel
+/// then take minutes where a dozen reach the rounding.
+pub fn reference_form_factor_halvings(
+    s1: &Segment,
+    s2: &Segment,
+    scene: &[SceneSegment],
+    tol: f64,
+    halvings: u32,
+) -> f64 {
     let (Some(c1), Some(c2)) = (clip(s1, s2), clip(s2, s1)) else {
         return 0.0;
     };
@@ -239,7 +253,13 @@ pub fn reference_form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment],
     cuts.dedup();
     let mut total = 0.0;
     for w in cuts.windows(2) {
-        total += gauss_kronrod(&mut f, w[0], w[1], tol * (w[1] - w[0]), 0);
+        total += gauss_kronrod(
+            &mut f,
+            w[0],
+            w[1],
+            tol * (w[1] - w[0]),
+            23 - halvings.min(23),
+        );
     }
     total * len / s1.length()
 }
