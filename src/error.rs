@@ -48,8 +48,8 @@ pub enum Error {
     #[error(transparent)]
     Generate(#[from] crate::scene::generate::GenerateError),
 
-    /// The exact form factor cannot compute the request in f64 (the message says why
-    /// and what to change).
+    /// The exact form factor refused its request or one of its occluders (the message
+    /// says which, why and what to change).
     #[error(transparent)]
     Exact(#[from] crate::visibility::ExactError),
 

@@ -48,7 +48,7 @@ mod tests;
 pub(crate) use direction::Scratch;
 pub(crate) use integrate::{stretches_of, CutRef, Sweep};
 pub(crate) use pieces::{Blocker, CutBox, RequestPieces};
-pub use request::{check_request, ExactError};
+pub use request::{check_occluders, check_request, ExactError, OccluderFault};
 pub(crate) use request::{normal_angle_of_line, Prepared, MIN_SWEPT_S1};
 
 use crate::geometry::{DVec2, Segment};
@@ -98,8 +98,10 @@ pub struct ExactStats {
 /// # Errors
 /// What [`check_request`] refuses: a NaN or infinite coordinate, a zero-length S1 or S2
 /// ([`ExactError::NotFinite`], [`ExactError::ZeroLength`]), or an S1 too short for any
-/// f64 frame to hold it with S2 ([`ExactError::OutOfRange`]). Never a NaN or a 0.0
-/// standing for "no answer".
+/// f64 frame to hold it with S2 ([`ExactError::OutOfRange`]); and what
+/// [`check_occluders`] refuses: an occluder with a NaN or infinite coordinate or a
+/// transmittance outside [0, 1] ([`ExactError::Occluder`]). Never a NaN or a 0.0
+/// standing for "no answer", never an occluder left out.
 pub fn form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> Result<f64, ExactError> {
     Ok(form_factor_with_stats(s1, s2, scene)?.0)
 }
@@ -114,13 +116,14 @@ pub fn form_factor(s1: &Segment, s2: &Segment, scene: &[SceneSegment]) -> Result
 /// # Errors
 /// As [`form_factor`]: [`check_request`]'s refusals, among them |S1| below about 2^-1297
 /// of the request's extent (for example |S1| = 5e-324 with S2 farther than 1e67), where
-/// no f64 frame holds both.
+/// no f64 frame holds both, and [`check_occluders`]'.
 pub fn form_factor_with_stats(
     s1: &Segment,
     s2: &Segment,
     scene: &[SceneSegment],
 ) -> Result<(f64, ExactStats), ExactError> {
     check_request(s1, s2)?;
+    check_occluders(scene)?;
     Ok(match Rescaling::of(s1, s2) {
         Rescaling::AsGiven => kinetic_form_factor(s1, s2, scene),
         Rescaling::OutOfRange => (f64::NAN, ExactStats::default()),

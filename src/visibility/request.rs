@@ -190,6 +190,60 @@ pub enum ExactError {
         /// `S1` or `S2`.
         which: &'static str,
     },
+    /// An occluder has a NaN or infinite coordinate, or a transmittance outside [0, 1]
+    /// (or NaN): what it blocks is not defined, and leaving it out would answer for
+    /// another scene.
+    #[error("occluder {index} (counted from 0): {field} {fault}")]
+    Occluder {
+        /// Its place in the occluders given.
+        index: usize,
+        /// The field at fault: `seg.a.x`, `seg.a.y`, `seg.b.x`, `seg.b.y` or `t`.
+        field: &'static str,
+        /// What is wrong with it.
+        fault: OccluderFault,
+    },
+}
+
+/// What is wrong with an occluder's field ([`ExactError::Occluder`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum OccluderFault {
+    /// A coordinate is NaN or infinite.
+    #[error("is not a finite number")]
+    NotFinite,
+    /// The transmittance is below 0, above 1 or NaN.
+    #[error("is outside [0, 1] (a transmittance: 0 opaque, 1 transparent)")]
+    Transmittance,
+}
+
+/// `Err` at the first occluder with a coordinate that is not finite or a transmittance
+/// outside [0, 1], naming its field. The scene format's rules for a segment
+/// (`SceneSegment::check`) without the two that cannot mislead the sweep: a point
+/// blocks nothing, and coordinates beyond the format's limit are still f64s whose
+/// products the request's local frame keeps in range.
+pub fn check_occluders(scene: &[crate::scene::SceneSegment]) -> Result<(), ExactError> {
+    for (index, o) in scene.iter().enumerate() {
+        let coordinates = [
+            ("seg.a.x", o.seg.a.x),
+            ("seg.a.y", o.seg.a.y),
+            ("seg.b.x", o.seg.b.x),
+            ("seg.b.y", o.seg.b.y),
+        ];
+        let fault = if let Some(&(field, _)) = coordinates.iter().find(|c| !c.1.is_finite()) {
+            Some((field, OccluderFault::NotFinite))
+        } else if !(0.0..=1.0).contains(&o.t) {
+            Some(("t", OccluderFault::Transmittance))
+        } else {
+            None
+        };
+        if let Some((field, fault)) = fault {
+            return Err(ExactError::Occluder {
+                index,
+                field,
+                fault,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// `Err` when [`form_factor`](super::form_factor) cannot compute the request: a NaN or

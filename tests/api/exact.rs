@@ -533,3 +533,88 @@ fn form_factor_gave_zero_for_a_nan_or_zero_length_s1() {
         assert_eq!(check_request(&a, &b).unwrap_err(), e);
     }
 }
+
+/// `form_factor` skipped an occluder with a NaN coordinate (it answered for the scene
+/// without it) and read a transmittance outside [0, 1] as opaque or transparent: each
+/// is refused, naming the occluder and its field.
+#[test]
+fn form_factor_skipped_a_nan_occluder_instead_of_refusing_it() {
+    let (s1, s2) = facing();
+    let good = opaque(seg(0.2, 0.5, 0.8, 0.5));
+    let nan = f64::NAN;
+    let inf = f64::INFINITY;
+    let bad = |x0, y0, x1, y1, t| SceneSegment {
+        seg: seg(x0, y0, x1, y1),
+        t,
+    };
+    let cases = [
+        (
+            bad(nan, 0.5, 0.8, 0.5, 0.0),
+            "seg.a.x",
+            "not a finite number",
+        ),
+        (
+            bad(0.2, nan, 0.8, 0.5, 0.0),
+            "seg.a.y",
+            "not a finite number",
+        ),
+        (
+            bad(0.2, 0.5, -inf, 0.5, 0.5),
+            "seg.b.x",
+            "not a finite number",
+        ),
+        (
+            bad(0.2, 0.5, 0.8, inf, 1.0),
+            "seg.b.y",
+            "not a finite number",
+        ),
+        (bad(0.2, 0.5, 0.8, 0.5, nan), "t", "outside [0, 1]"),
+        (bad(0.2, 0.5, 0.8, 0.5, -0.1), "t", "outside [0, 1]"),
+        (bad(0.2, 0.5, 0.8, 0.5, 1.5), "t", "outside [0, 1]"),
+        (bad(0.2, 0.5, 0.8, 0.5, -inf), "t", "outside [0, 1]"),
+        // A coordinate and the transmittance both wrong: the coordinate is named.
+        (
+            bad(0.2, 0.5, nan, 0.5, 2.0),
+            "seg.b.x",
+            "not a finite number",
+        ),
+    ];
+    for (o, field, what) in cases {
+        let scene = [good, o];
+        let e = form_factor(&s1, &s2, &scene).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("occluder 1 ") && msg.contains(field) && msg.contains(what),
+            "{msg}"
+        );
+        match e {
+            penumbra::visibility::ExactError::Occluder {
+                index, field: f, ..
+            } => {
+                assert_eq!((index, f), (1, field));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(form_factor_with_stats(&s1, &s2, &scene).unwrap_err(), e);
+        assert_eq!(
+            penumbra::visibility::check_occluders(&scene).unwrap_err(),
+            e
+        );
+        // The umbrella error says the same.
+        assert_eq!(penumbra::Error::from(e).to_string(), msg);
+    }
+    // The request itself is checked first.
+    let scene = [bad(nan, 0.5, 0.8, 0.5, 0.0)];
+    let e = form_factor(&seg(nan, 0.0, 1.0, 0.0), &s2, &scene).unwrap_err();
+    assert!(e.to_string().starts_with("S1"), "{e}");
+    // The ends of the range and a point (it blocks nothing) are accepted.
+    let edge = [
+        bad(0.2, 0.5, 0.8, 0.5, 1.0),
+        bad(0.4, 0.5, 0.4, 0.5, 0.0),
+        bad(-1e200, 0.5, -1e199, 0.5, 0.0),
+    ];
+    let f0 = form_factor(&s1, &s2, &[]).unwrap();
+    assert_eq!(form_factor(&s1, &s2, &edge).unwrap(), f0);
+    let half = [bad(0.2, 0.5, 0.8, 0.5, 0.0)];
+    assert!(form_factor(&s1, &s2, &half).unwrap() < f0);
+}
