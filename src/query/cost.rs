@@ -7,7 +7,7 @@
 
 use crate::geometry::{u, DVec2};
 use crate::rng::Rng;
-use crate::visibility::kinetic::STRETCHES;
+use crate::visibility::kinetic::STRETCHES_PER_PANEL;
 use crate::visibility::{stretches_of, RequestPieces};
 
 /// Nanoseconds per swap of the kinetic sweep (`studies/cost_calibration`, one
@@ -258,13 +258,13 @@ fn exact_ns(swaps: (f64, Option<f64>), panels: usize, ends: usize) -> f64 {
         Some(free) => (NS_PER_FREE_SWAP * free).min(NS_PER_SWAP * swaps.0),
         None => NS_PER_SWAP * swaps.0,
     };
-    sweep + sampling_ns(STRETCHES * panels.max(1), ends)
+    sweep + sampling_ns(STRETCHES_PER_PANEL * panels.max(1), ends)
 }
 
 /// The predicted cost of the plain kinetic sweep of a cut over `ends` points (ns).
 pub(super) fn cut_sweep_ns(hull: &[DVec2; 4], panels: &[(f64, f64)], ends: &[DVec2]) -> f64 {
     NS_PER_SWAP * predicted_swaps(hull, panels, ends)
-        + sampling_ns(STRETCHES * panels.len().max(1), ends.len())
+        + sampling_ns(STRETCHES_PER_PANEL * panels.len().max(1), ends.len())
 }
 
 /// What answering one request is predicted to cost, before any of it is paid: the

@@ -1,16 +1,16 @@
 //! `∫ m(θ) dθ` over [0, π] exactly: the one entry point, [`RequestPieces::integrate`],
 //! for a cut of a request (docs/design.md §2.3, §5).
 //!
-//! θ is cut into stretches where the beam exists ([`STRETCHES`] a beam panel, and at
-//! π/2, at the τ̄ cells of the boxes, at the edges of the windows asked for). Each
-//! stretch starts from a fresh sort of the ends that can meet the beam in it and is
-//! swept by the plain kinetic sweep (`kinetic`) or, on long thin beams, by the sweep
-//! that hides the ends inside opaque pieces (`burial`). The stretches' integrals are
-//! summed in θ-order.
+//! θ is cut into stretches where the beam exists ([`STRETCHES_PER_PANEL`] a beam
+//! panel, and at π/2, at the τ̄ cells of the boxes, at the edges of the windows asked
+//! for). Each stretch starts from a fresh sort of the ends that can meet the beam in
+//! it and is swept by the plain kinetic sweep (`kinetic`) or, on long thin beams, by
+//! the sweep that hides the ends inside opaque pieces (`burial`). The stretches'
+//! integrals are summed in θ-order.
 
 use super::burial::{Burial, LONG_BEAM};
 use super::coverage::EndOwner;
-use super::kinetic::{range_over, KineticEnd, KineticList, SweepStats, STRETCHES};
+use super::kinetic::{range_over, KineticEnd, KineticList, SweepStats, STRETCHES_PER_PANEL};
 use super::pieces::{CutBox, RequestPieces};
 use crate::geometry::{u, v, DVec2};
 use rayon::prelude::*;
@@ -126,11 +126,10 @@ impl RequestPieces {
         let cuts = box_cuts(boxes);
         let mut out = Vec::new();
         for (pa, pb) in self.beam_panels() {
-            let mut edges = vec![pa, pb];
+            let mut edges: Vec<f64> = (0..=STRETCHES_PER_PANEL)
+                .map(|k| split(pa, pb, k, STRETCHES_PER_PANEL))
+                .collect();
             edges.extend(cuts.iter().copied().filter(|&c| c > pa && c < pb));
-            for k in 1..STRETCHES {
-                edges.push(pa + (pb - pa) * k as f64 / STRETCHES as f64);
-            }
             for &(wa, wb) in windows.unwrap_or(&[]) {
                 edges.extend([wa, wb].into_iter().filter(|&c| c > pa && c < pb));
             }
@@ -317,28 +316,31 @@ fn in_windows(windows: &[(f64, f64)], theta: f64) -> bool {
 }
 
 /// The stretches of the sweeps, each cut into `parts` equal windows: each beam panel
-/// cut into [`STRETCHES`] × `parts` (the stretch edges as the sweeps compute them, so
-/// that a window made of whole stretches holds whole stretches of every sweep).
+/// cut into [`STRETCHES_PER_PANEL`] × `parts` (the stretch edges as the sweeps compute
+/// them, so that a window made of whole stretches holds whole stretches of every
+/// sweep).
 pub(crate) fn stretches_of(panels: &[(f64, f64)], parts: usize) -> Vec<(f64, f64)> {
     let parts = parts.max(1);
-    let mut out = Vec::with_capacity(panels.len() * STRETCHES * parts);
+    let n = STRETCHES_PER_PANEL;
+    let mut out = Vec::with_capacity(panels.len() * n * parts);
     for &(pa, pb) in panels {
-        let edge = |k: usize| match k {
-            0 => pa,
-            k if k == STRETCHES => pb,
-            k => pa + (pb - pa) * k as f64 / STRETCHES as f64,
-        };
-        for k in 0..STRETCHES {
-            let (a, b) = (edge(k), edge(k + 1));
-            let cut = |j: usize| match j {
-                0 => a,
-                j if j == parts => b,
-                j => a + (b - a) * j as f64 / parts as f64,
-            };
+        for k in 0..n {
+            let (a, b) = (split(pa, pb, k, n), split(pa, pb, k + 1, n));
             for j in 0..parts {
-                out.push((cut(j), cut(j + 1)));
+                out.push((split(a, b, j, parts), split(a, b, j + 1, parts)));
             }
         }
     }
     out
+}
+
+/// The `k`-th of the `n + 1` edges that cut [a, b] into `n` equal parts, the ends
+/// exactly `a` and `b`: the one rule for the stretch edges of a panel, so that the
+/// sweeps' stretches and the windows made of them meet bit for bit.
+fn split(a: f64, b: f64, k: usize, n: usize) -> f64 {
+    match k {
+        0 => a,
+        k if k == n => b,
+        k => a + (b - a) * k as f64 / n as f64,
+    }
 }

@@ -17,11 +17,12 @@ pub(super) use plain::{KineticEnd, KineticList};
 
 use crate::geometry::DVec2;
 
-/// Stretches each beam panel is cut into: each starts from a fresh sort and holds only
-/// the pieces that can meet the beam in it (a swap of two ends outside the beam changes
-/// nothing but costs as much). The cost model (`query::cost`) prices the sweep by the
-/// same stretches.
-pub(crate) const STRETCHES: usize = 16;
+/// Stretches each beam panel of one request is cut into (the pair sweep; the matrix
+/// sweep cuts all of [0, π] into its own, fixed number of stretches): each starts from
+/// a fresh sort and holds only the pieces that can meet the beam in it (a swap of two
+/// ends outside the beam changes nothing but costs as much). The cost model
+/// (`query::cost`) prices the sweep by the same stretches.
+pub(crate) const STRETCHES_PER_PANEL: usize = 16;
 
 /// Swaps applied as local updates of the running `(A, B)` before it is summed afresh
 /// (at least; the sweeps use the larger of this and the ends of the stretch): each
@@ -32,8 +33,8 @@ pub(super) const RECOMPUTE_EVERY: u32 = 512;
 /// Counters of one exact sweep (plain stretches and stretches with hidden ends).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct SweepStats {
-    /// Stretches of θ started with a fresh sort (beam panels cut in [`STRETCHES`], at
-    /// π/2, at τ̄ cells, at window edges).
+    /// Stretches of θ started with a fresh sort (beam panels cut in
+    /// [`STRETCHES_PER_PANEL`], at π/2, at τ̄ cells, at window edges).
     pub(crate) stretches: usize,
     /// Swaps of adjacent ends followed (of live ends, where ends are hidden).
     pub(crate) swaps: usize,
