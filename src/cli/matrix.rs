@@ -261,19 +261,12 @@ fn read_partial(path: &Path) -> super::Result<matrix::PartialMatrix> {
     matrix::PartialMatrix::from_bytes(&bytes).map_err(|e| fail(e.to_string()))
 }
 
-/// Refuse, with what is wrong and where, an output path that names a folder (it ends
-/// in `/`) or lies under a file (`afile/F.mtx`): the system's own word for both is "Not
-/// a directory", about a path it does not name.
+/// Refuse, with what is wrong and where, an output path that lies under a file
+/// (`afile/F.mtx`): the system's own word for it is "Not a directory", about a path it
+/// does not name. (A path that names a folder, ending in `/`, is the atomic writer's
+/// rule: `penumbra::fs`, `FolderPath`.)
 fn check_output_paths(outputs: &[(&Path, &str)]) -> super::Result<()> {
-    for &(out, ext) in outputs {
-        let text = out.as_os_str().to_string_lossy();
-        if text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR) {
-            return Err(super::Error::Request(format!(
-                "{}: the path ends in '/', so it names a folder, not a file: give a file's \
-                 path, such as {text}F.{ext}",
-                out.display(),
-            )));
-        }
+    for &(out, _) in outputs {
         for dir in out.ancestors().skip(1) {
             if dir.as_os_str().is_empty() {
                 break;

@@ -184,7 +184,7 @@ fn bad_ranges_damaged_partials_and_unwritable_paths_are_refused() {
     let folder = format!("{}/", p("nosuch"));
     refused(
         &["matrix", scene, "--mtx", &folder],
-        &[&folder, "names a folder", "F.mtx"],
+        &[&folder, "names a folder", "such as"],
     );
     let file = p("afile");
     std::fs::write(&file, b"x").unwrap();

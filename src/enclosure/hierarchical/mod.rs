@@ -550,9 +550,13 @@ fn balance(
         bal.backs += leaving * f.backs;
         bal.escaped += leaving * f.escaped;
         bal.counted_twice += leaving * f.twice;
-        var += leaving * leaving * f.variance;
+        // Relative to the emitted flux before squaring: an emission near f64::MAX
+        // would otherwise overflow the variance to ∞ and the allowance to NaN.
+        let share = leaving / bal.emitted;
+        var += share * share * f.variance;
     }
-    bal.allowance = (links_err + 3.0 * var.sqrt() + residual.abs()) / bal.emitted + tol.max(1e-12);
+    bal.allowance =
+        links_err / bal.emitted + 3.0 * var.sqrt() + residual.abs() / bal.emitted + tol.max(1e-12);
     bal
 }
 
