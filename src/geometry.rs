@@ -127,7 +127,7 @@ impl Segment {
     }
 
     /// The distance below which `self` and `other` count as lying on one line:
-    /// [`tolerance::COINCIDE_SLACK`] times the longer one's length.
+    /// `tolerance::COINCIDE_SLACK` (1e-12) times the longer one's length.
     pub fn coincide_tolerance(&self, other: &Segment) -> f64 {
         tolerance::COINCIDE_SLACK * self.length().max(other.length())
     }

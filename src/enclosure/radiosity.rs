@@ -729,7 +729,7 @@ impl Unions {
 }
 
 /// Solve on a scene's surfaces with `m = matrix::compute_scene(scene, ..)`. A combined
-/// surface is one unknown ([`Unions`]): its members' emission and reflectance are
+/// surface is one unknown (`Unions`): its members' emission and reflectance are
 /// length-weighted into one. Refuses what [`solve`] refuses, and a scene that does not
 /// pass the scene check (segments, surfaces, `combine`).
 pub fn solve_scene(scene: &Scene, m: &Matrix, opts: &SolveOptions) -> Result<Solution, SolveError> {

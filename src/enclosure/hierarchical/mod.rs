@@ -221,7 +221,7 @@ fn check(scene: &Scene, opts: &HierarchicalOptions) -> Result<(), HierarchicalEr
 /// Solve the scene's radiosity hierarchically (module docs). `progress(done, total)`
 /// reports the share of the whole solve done, `total` always [`PROGRESS_TOTAL`] and
 /// `done` never decreasing: the first refinement pass fills the first 70%, each
-/// further pass part of what is left ([`pass_span`]), the energy account the last 5%;
+/// further pass part of what is left (`pass_span`), the energy account the last 5%;
 /// inside a pass, work units count by the surfaces they hold. A solve that needs
 /// fewer passes jumps ahead, never back.
 pub fn solve_scene(
