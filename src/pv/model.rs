@@ -272,7 +272,7 @@ pub fn rotation_from_tilt(tilt: f64, surface_azimuth: f64, axis_azimuth: f64) ->
 
 /// How far (deg) `surface_azimuth` is from facing along `±x` (`axis_azimuth ± 90°`): a
 /// 2D cross-section holds only surfaces that do.
-pub(crate) fn azimuth_misalignment(surface_azimuth: f64, axis_azimuth: f64) -> f64 {
+pub fn azimuth_misalignment(surface_azimuth: f64, axis_azimuth: f64) -> f64 {
     let d = (surface_azimuth - axis_azimuth - 90.0).to_radians();
     d.sin().abs().asin().to_degrees()
 }
