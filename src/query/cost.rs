@@ -7,7 +7,7 @@
 
 use crate::geometry::{u, DVec2};
 use crate::rng::Rng;
-use crate::visibility::kinetic::STRETCHES_PER_PANEL;
+use crate::visibility::kinetic::{inversions, SAMPLED_ENDS, STRETCHES_PER_PANEL};
 use crate::visibility::{stretches_of, RequestPieces};
 
 /// Nanoseconds per swap of the kinetic sweep (`studies/cost_calibration`, one
@@ -23,9 +23,6 @@ pub(super) const NS_PER_SWAP: f64 = 120.0;
 /// small beams pay fixed costs; `cost_calibration`, one run), so the form and the
 /// constant stay: only their ratio to the swap's decides.
 pub(super) const NS_PER_END_LOG: f64 = 2.0;
-/// Most ends per stretch whose inversions are counted (a deterministic stride sample
-/// above it, scaled by the square of the stride).
-const SAMPLED_ENDS: usize = 256;
 
 /// The cost of sampling `directions` directions over `ends` ends (ns).
 pub(super) fn sampling_ns(directions: usize, ends: usize) -> f64 {
@@ -41,32 +38,6 @@ fn beam_range(hull: &[DVec2; 4], uu: DVec2) -> Option<(f64, f64)> {
     let lo = a0.min(a1).max(b0.min(b1));
     let hi = a0.max(a1).min(b0.max(b1));
     (hi > lo).then_some((lo, hi))
-}
-
-/// Inversions of `v` (merge sort, O(n log n)).
-fn inversions(v: &mut [f64], buf: &mut Vec<f64>) -> u64 {
-    let n = v.len();
-    if n < 2 {
-        return 0;
-    }
-    let mid = n / 2;
-    let mut c = inversions(&mut v[..mid], buf) + inversions(&mut v[mid..], buf);
-    buf.clear();
-    let (mut i, mut j) = (0, mid);
-    while i < mid && j < n {
-        if v[j] < v[i] {
-            c += (mid - i) as u64;
-            buf.push(v[j]);
-            j += 1;
-        } else {
-            buf.push(v[i]);
-            i += 1;
-        }
-    }
-    buf.extend_from_slice(&v[i..mid]);
-    buf.extend_from_slice(&v[j..n]);
-    v.copy_from_slice(buf);
-    c
 }
 
 /// Pairs of ends drawn per stretch to estimate the share of its swaps whose line is

@@ -13,6 +13,7 @@ mod plain;
 pub(crate) use calendar::CalendarQueue;
 pub(super) use local_frame::next_swap_key;
 pub(crate) use local_frame::{key_integral, KeyDir, LocalFrame};
+pub(crate) use plain::{inversions, SAMPLED_ENDS};
 pub(super) use plain::{KineticEnd, KineticList};
 
 use crate::geometry::DVec2;

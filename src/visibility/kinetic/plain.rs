@@ -36,11 +36,14 @@ impl KineticEnd {
     }
 }
 
-/// Ends sampled to size the calendar ([`KineticList::expected_swaps`]).
-const SAMPLED_ENDS: usize = 256;
+/// Most ends of a stretch whose inversions are counted to predict its swaps (a
+/// deterministic stride sample above it, scaled by the square of the stride): the
+/// calendar's size here ([`KineticList::expected_swaps`]), the query's price of the
+/// exact sweep in `query/cost.rs`.
+pub(crate) const SAMPLED_ENDS: usize = 256;
 
 /// Inversions of `v` (merge sort, O(n log n)).
-fn inversions(v: &mut [f64], buf: &mut Vec<f64>) -> u64 {
+pub(crate) fn inversions(v: &mut [f64], buf: &mut Vec<f64>) -> u64 {
     let n = v.len();
     if n < 2 {
         return 0;
