@@ -45,5 +45,5 @@ print("largest files:")
 for n, f in sorted(sizes, reverse=True)[:10]:
     print(f"  {n:5} {f}")
 print("longest functions:")
-for n, f in sorted(funcs, reverse=True)[:10]:
+for n, f in [x for x in sorted(funcs, reverse=True) if x[0] > 100] or sorted(funcs, reverse=True)[:1]:
     print(f"  {n:5} {f}")
