@@ -192,6 +192,7 @@ pub(super) fn sort_decreasing_stable(v: &mut [(u64, u32)]) {
 
 #[cfg(test)]
 mod tests {
+    use super::super::queue_check::pops_in_order;
     use super::*;
 
     /// Entries pushed (some replacing a slot's entry, some removed) while popping,
@@ -200,59 +201,8 @@ mod tests {
     #[test]
     fn calendar_pops_in_kappa_order_last_queued_first_among_equal() {
         let end = 0.05;
-        const SLOTS: usize = 97;
-        let mut q = CalendarQueue::new(end, 64, SLOTS);
-        let mut seed = 12345u64;
-        let mut rnd = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
-        // Reference: per slot (κ's bits, −sequence); the least is the next pop.
-        let mut live: Vec<Option<(u64, i64)>> = vec![None; SLOTS];
-        let mut seq = 0i64;
-        let mut now = 0.0f64;
-        let mut step = |q: &mut CalendarQueue, live: &mut Vec<Option<(u64, i64)>>, now: f64| {
-            let slot = (rnd() * SLOTS as f64) as usize;
-            if rnd() < 0.15 {
-                q.remove(slot as u32);
-                live[slot] = None;
-                return;
-            }
-            // Coarse κ so that ties happen; some exactly at now.
-            let k = if rnd() < 0.25 {
-                now
-            } else {
-                now + (rnd() * (end - now) * 1600.0).floor() / 1600.0
-            };
-            q.push(slot as u32, k.to_bits());
-            live[slot] = Some((k.to_bits(), -seq));
-            seq += 1;
-        };
-        for _ in 0..200 {
-            step(&mut q, &mut live, now);
-        }
-        let mut popped = 0;
-        while let Some((bits, s)) = q.pop() {
-            let want = live
-                .iter()
-                .enumerate()
-                .filter_map(|(i, x)| x.map(|x| (x, i)))
-                .min()
-                .expect("the reference has entries too");
-            assert_eq!((bits, s as usize), (want.0 .0, want.1));
-            live[s as usize] = None;
-            now = f64::from_bits(bits);
-            popped += 1;
-            if popped < 400 {
-                for _ in 0..2 {
-                    step(&mut q, &mut live, now);
-                }
-            }
-        }
-        assert!(live.iter().all(Option::is_none));
-        assert!(popped > 100);
+        let slots = 97;
+        pops_in_order(CalendarQueue::new(end, 64, slots), end, slots);
     }
 
     /// The bucket sort is the library's stable sort by decreasing key, short and long.

@@ -3,15 +3,10 @@
 //! the eager calendar (`calendar.rs`): this one made its 40 × 1000 sweep 1.2 times
 //! slower, its keys spreading differently over its one year.
 //!
-//! The sweep pops them in increasing key, every new swap comes at or after the last
-//! popped one (it is queued no earlier than now), and all lie in [0, κ_end). So the
-//! keys cut into equal buckets serve them (a calendar queue, Brown 1988): a push to a
-//! later bucket is an append to it, and a bucket is sorted once, when the sweep
-//! reaches it (a few entries). The indexed radix heap (`burial/queue.rs`, which the
-//! visible sweep still uses for its certificates) moved every entry through several
-//! buckets and scanned for the next non-empty one at each refill: measured 15% slower
-//! in the matrix sweep, and in the plain form-factor sweep band 4000 went from 73–104
-//! ms to 62 ms and band 16000 from 1.22–1.30 s to 1.02–1.04 s.
+//! Why a calendar queue (Brown 1988) serves the sweep, monotone keys in [0, κ_end)
+//! cut into equal buckets, each sorted once when the sweep reaches it, and what it
+//! replaced, is in `calendar.rs`; this one differs in how it drops replaced swaps and
+//! lays out its buckets.
 //!
 //! A position k (the swap of the ends at k and k + 1) has at most one pending swap: a
 //! swap of its neighbours replaces it. The replaced entry is not looked for: each slot
@@ -292,6 +287,7 @@ impl LazyCalendar {
 
 #[cfg(test)]
 mod tests {
+    use super::super::queue_check::pops_in_order;
     use super::*;
 
     /// Entries pushed (some replacing a slot's entry, some removed) while popping,
@@ -302,67 +298,11 @@ mod tests {
     #[test]
     fn lazy_calendar_pops_in_kappa_order_last_queued_first_among_equal() {
         let end = 0.05;
-        const SLOTS: usize = 97;
-        pops_in_order(LazyCalendar::new(end, 64, SLOTS), end, SLOTS);
-        pops_in_order(LazyCalendar::new(end, 1 << 12, SLOTS), end, SLOTS);
+        let slots = 97;
+        pops_in_order(LazyCalendar::new(end, 64, slots), end, slots);
+        pops_in_order(LazyCalendar::new(end, 1 << 12, slots), end, slots);
         let mut q = LazyCalendar::default();
-        q.reset_year(end / 4000.0, 64, SLOTS);
-        pops_in_order(q, end, SLOTS);
-    }
-
-    fn pops_in_order(mut q: LazyCalendar, end: f64, slots: usize) {
-        const SLOTS: usize = 97;
-        assert_eq!(slots, SLOTS);
-        let mut seed = 12345u64;
-        let mut rnd = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
-        // Reference: per slot (κ's bits, −sequence); the least is the next pop.
-        let mut live: Vec<Option<(u64, i64)>> = vec![None; SLOTS];
-        let mut seq = 0i64;
-        let mut now = 0.0f64;
-        let mut step = |q: &mut LazyCalendar, live: &mut Vec<Option<(u64, i64)>>, now: f64| {
-            let slot = (rnd() * SLOTS as f64) as usize;
-            if rnd() < 0.15 {
-                q.remove(slot as u32);
-                live[slot] = None;
-                return;
-            }
-            // Coarse κ so that ties happen; some exactly at now.
-            let k = if rnd() < 0.25 {
-                now
-            } else {
-                now + (rnd() * (end - now) * 1600.0).floor() / 1600.0
-            };
-            q.push(slot as u32, k.to_bits());
-            live[slot] = Some((k.to_bits(), -seq));
-            seq += 1;
-        };
-        for _ in 0..200 {
-            step(&mut q, &mut live, now);
-        }
-        let mut popped = 0;
-        while let Some((bits, s)) = q.pop() {
-            let want = live
-                .iter()
-                .enumerate()
-                .filter_map(|(i, x)| x.map(|x| (x, i)))
-                .min()
-                .expect("the reference has entries too");
-            assert_eq!((bits, s as usize), (want.0 .0, want.1));
-            live[s as usize] = None;
-            now = f64::from_bits(bits);
-            popped += 1;
-            if popped < 400 {
-                for _ in 0..2 {
-                    step(&mut q, &mut live, now);
-                }
-            }
-        }
-        assert!(live.iter().all(Option::is_none));
-        assert!(popped > 100);
+        q.reset_year(end / 4000.0, 64, slots);
+        pops_in_order(q, end, slots);
     }
 }

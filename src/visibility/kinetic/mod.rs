@@ -9,6 +9,8 @@ mod calendar;
 mod lazy_calendar;
 mod local_frame;
 mod plain;
+#[cfg(test)]
+mod queue_check;
 
 pub(crate) use calendar::CalendarQueue;
 pub(super) use local_frame::next_swap_key;
