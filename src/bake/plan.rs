@@ -249,7 +249,7 @@ impl BakePlan {
     /// hearing one unit per θ sample of the first pass, then one per table row of the
     /// second ([`Scene::bake`] without progress; [`BakePlan::write`] streams the cache
     /// to its file instead).
-    pub fn bake(self, progress: crate::Progress) -> Result<Baked, BakeError> {
+    pub fn bake(self, progress: crate::progress::Progress) -> Result<Baked, BakeError> {
         self.bake_in_memory(&|done, total| progress.report(done, total))
     }
 

@@ -88,7 +88,10 @@ fn streamed_file_equals_in_memory_bytes() {
                 let plan = BakePlan::new(&scene, &params)
                     .unwrap()
                     .with_block_bytes(block);
-                in_pool(threads, || plan.write(&p, crate::Progress::default())).unwrap();
+                in_pool(threads, || {
+                    plan.write(&p, crate::progress::Progress::default())
+                })
+                .unwrap();
                 let got = std::fs::read(&p).unwrap();
                 assert!(
                     got == want,
@@ -125,7 +128,9 @@ fn a_plan_beyond_the_coordinate_cap_is_refused_before_writing() {
     let h = Hierarchy::build(&segs, &params.hierarchy_params());
     h.assert_well_formed();
     let plan = BakePlan::from_hierarchy(h, [0; 32], &params, RowPath::Direct).unwrap();
-    let e = plan.write(&target, crate::Progress::default()).unwrap_err();
+    let e = plan
+        .write(&target, crate::progress::Progress::default())
+        .unwrap_err();
     assert!(
         matches!(e.root(), CacheError::BadSegment { .. }),
         "expected BadSegment, got {e}"
@@ -150,7 +155,9 @@ fn a_plan_with_a_bad_hierarchy_is_refused_before_writing() {
     let moved = h.segments.len() / 2;
     h.segments[moved].seg = Segment::from_coords(5.0, 5.0, 6.0, 6.0);
     let plan = BakePlan::from_hierarchy(h.clone(), [0; 32], &params, RowPath::Direct).unwrap();
-    let e = plan.write(&target, crate::Progress::default()).unwrap_err();
+    let e = plan
+        .write(&target, crate::progress::Progress::default())
+        .unwrap_err();
     assert!(matches!(e, CacheError::InvalidBaked(_)), "{e}");
     assert!(
         matches!(e.root(), CacheError::BadSegment { .. }),

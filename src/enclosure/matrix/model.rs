@@ -12,7 +12,7 @@ pub struct MatrixOptions<'a> {
     pub enforce: Option<Enforce>,
     /// Told `(chunks of directions done, chunks)` now and then from worker threads;
     /// each pass of the sampled path counts again from 0.
-    pub progress: crate::Progress<'a>,
+    pub progress: crate::progress::Progress<'a>,
 }
 
 /// Which computation gives the matrix.
