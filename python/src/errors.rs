@@ -97,16 +97,19 @@ use penumbra::visibility::ExactError;
 impl From<penumbra::Error> for Error {
     fn from(e: penumbra::Error) -> Self {
         match e {
-            penumbra::Error::Scene(s) => s.into(),
-            penumbra::Error::Load(l) => l.into(),
-            penumbra::Error::Cache(c) => c.into(),
-            penumbra::Error::Query(q) => q.into(),
-            penumbra::Error::Exact(x) => x.into(),
+            penumbra::Error::Scene(s) => (*s).into(),
+            penumbra::Error::Load(l) => (*l).into(),
+            penumbra::Error::Cache(c) => (*c).into(),
+            penumbra::Error::Query(q) => (*q).into(),
+            penumbra::Error::Exact(x) => (*x).into(),
+            penumbra::Error::Thermal(t) => (*t).into(),
             penumbra::Error::Bake(ref b) => Error::of(Kind::Bake, b),
             penumbra::Error::Import(ref i) => Error::of(Kind::Scene, i),
-            penumbra::Error::Io(penumbra::fs::Error::Io { ref path, .. }) => {
+            penumbra::Error::Io(ref f) if matches!(**f, penumbra::fs::Error::Io { .. }) => {
                 let mut err = Error::of(Kind::Scene, &e);
-                err.path = Some(path.display().to_string());
+                if let penumbra::fs::Error::Io { path, .. } = &**f {
+                    err.path = Some(path.display().to_string());
+                }
                 err
             }
             ref other => Error::of(Kind::General, other),
@@ -247,9 +250,9 @@ impl From<penumbra::scene::LoadError> for Error {
         use penumbra::scene::LoadError;
         // The umbrella's own variants, so that a file error names its path as any other.
         match e {
-            LoadError::Scene(s) => penumbra::Error::Scene(s).into(),
-            LoadError::Import(i) => penumbra::Error::Import(i).into(),
-            LoadError::Io(f) => penumbra::Error::Io(f).into(),
+            LoadError::Scene(s) => penumbra::Error::from(s).into(),
+            LoadError::Import(i) => penumbra::Error::from(i).into(),
+            LoadError::Io(f) => penumbra::Error::from(f).into(),
             other => Error::of(Kind::Scene, &other),
         }
     }
@@ -257,6 +260,6 @@ impl From<penumbra::scene::LoadError> for Error {
 
 impl From<penumbra::fs::Error> for Error {
     fn from(e: penumbra::fs::Error) -> Self {
-        penumbra::Error::Io(e).into()
+        penumbra::Error::from(e).into()
     }
 }
