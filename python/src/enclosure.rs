@@ -153,17 +153,14 @@ fn _solve<'py>(
     }
     let spec = matrix_spec(exact, sampled, max_error, None)?;
     let k = s.surfaces.len();
-    let cap = memory_cap.unwrap_or(16 << 30);
-    let need = core::dense_memory_need(k, threads.unwrap_or_else(run::default_threads));
-    if need > cap {
-        return Err(Error::new(
-            Kind::Solve,
-            format!(
-                "{place}: the dense solve of {k} surfaces needs at least {need} bytes, over the memory cap of {cap} bytes; use hierarchical=True (or raise memory_cap)"
-            ),
-        )
-        .into());
-    }
+    core::check_memory_cap(
+        "dense solve",
+        k,
+        core::dense_memory_need(k, threads.unwrap_or_else(run::default_threads)),
+        memory_cap,
+        "; use hierarchical=True (or raise memory_cap)",
+    )
+    .map_err(|e| Error::new(Kind::Solve, format!("{place}: {e}")))?;
     let start = std::time::Instant::now();
     let (m, sol) = run::run(py, threads, |cancel| {
         core::solve_dense(s, &spec, tol, &|d, t| cancel.checkpoint(d, t))

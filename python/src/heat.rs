@@ -92,7 +92,7 @@ fn _heat<'py>(
         conditions,
         rest: rest(rest_temperature, rest_flux)?,
         surroundings,
-        memory_cap: memory_cap.unwrap_or(cheat::HEAT_MEMORY_CAP),
+        memory_cap,
         threads: threads.unwrap_or_else(run::default_threads),
     };
     let s = &scene.scene;

@@ -129,9 +129,6 @@ fn finite(v: &str) -> Result<f64, String> {
     }
 }
 
-/// Default memory cap of the K x K matrices: 16 GiB.
-const MEMORY_CAP: u64 = 16 << 30;
-
 pub fn run(args: Args) -> super::Result<()> {
     let outputs: Vec<&Path> = args
         .output
@@ -156,26 +153,20 @@ pub fn run(args: Args) -> super::Result<()> {
         )
         .collect();
     let opts = ThermalOptions {
-        matrix: MatrixOptions {
-            max_error: Some(args.max_error.unwrap_or(matrix::DEFAULT_MAX_ERROR)),
-            method: super::matrix::method(args.exact, args.sampled),
-            enforce: None,
-            ..Default::default()
-        },
+        matrix: super::matrix::view_factor_options(args.max_error, args.exact, args.sampled),
         conditions,
         rest: args.rest,
         surroundings: args.surroundings,
     };
-    let cap = args.memory_cap.unwrap_or(MEMORY_CAP);
-    let k = scene.surfaces.len() as u64;
-    // The matrix's own need, then the factorisation and the error estimates: two more.
-    let need = matrix::memory_need(scene.surfaces.len(), rayon::current_num_threads())
-        .saturating_add(k.saturating_mul(k).saturating_mul(16));
-    if need > cap {
-        return Err(located(&format!(
-            "the thermal solve of {k} surfaces needs at least {need} bytes, over the memory cap of {cap} bytes (raise --memory-cap, or combine= surfaces into fewer)"
-        )));
-    }
+    let k = scene.surfaces.len();
+    super::matrix::check_memory_cap(
+        "thermal solve",
+        k,
+        thermal::memory_need(k, rayon::current_num_threads()),
+        args.memory_cap,
+        " (raise --memory-cap, or combine= surfaces into fewer)",
+    )
+    .map_err(|e| located(&e))?;
     // The options are checked before the (possibly long) matrix: a misspelt name fails
     // at once.
     let m = super::matrix::with_bar(|progress| {

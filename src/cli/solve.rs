@@ -66,9 +66,6 @@ pub struct Args {
     pub output: Option<PathBuf>,
 }
 
-/// Default memory cap of the dense solve: 16 GiB.
-const DENSE_MEMORY_CAP: u64 = 16 << 30;
-
 pub fn run(args: Args) -> super::Result<()> {
     let outputs: Vec<&Path> = args
         .output
@@ -90,19 +87,16 @@ pub fn run(args: Args) -> super::Result<()> {
     if args.hierarchical {
         return run_hierarchical(&args, &scene, pending);
     }
-    let cap = args.memory_cap.unwrap_or(DENSE_MEMORY_CAP);
     let k = scene.surfaces.len();
-    let need = matrix::memory_need(k, rayon::current_num_threads());
-    if need > cap {
-        return Err(located(&format!(
-            "the dense solve of {k} surfaces needs at least {need} bytes, over the memory cap of {cap} bytes; use --hierarchical (or raise --memory-cap)"
-        )));
-    }
-    let mopts = MatrixOptions {
-        max_error: Some(args.max_error.unwrap_or(matrix::DEFAULT_MAX_ERROR)),
-        method: super::matrix::method(args.exact, args.sampled),
-        ..Default::default()
-    };
+    super::matrix::check_memory_cap(
+        "dense solve",
+        k,
+        matrix::memory_need(k, rayon::current_num_threads()),
+        args.memory_cap,
+        "; use --hierarchical (or raise --memory-cap)",
+    )
+    .map_err(|e| located(&e))?;
+    let mopts = super::matrix::view_factor_options(args.max_error, args.exact, args.sampled);
     let m = super::matrix::with_bar(|progress| {
         matrix::compute_scene(
             &scene,

@@ -15,31 +15,24 @@ pub struct HeatSpec {
     pub conditions: Vec<(String, Condition)>,
     pub rest: Option<Condition>,
     pub surroundings: Option<f64>,
-    /// Bytes the solve may hold.
-    pub memory_cap: u64,
+    /// Bytes the solve may hold (None: `penumbra::enclosure::DENSE_MEMORY_CAP`).
+    pub memory_cap: Option<u64>,
     pub threads: usize,
 }
-
-/// `penumbra heat`'s default memory cap, bytes.
-pub const HEAT_MEMORY_CAP: u64 = 16 << 30;
 
 /// Temperatures and fluxes on the scene's surfaces (`penumbra heat`): the options are
 /// checked before the (possibly long) matrix, and the memory the solve needs before
 /// either.
 pub fn heat(scene: &Scene, spec: &HeatSpec, progress: Progress) -> Result<ThermalSolution, Error> {
-    let k = scene.surfaces.len() as u64;
-    // The matrix's own need, then the factorisation and the error estimates: two more.
-    let need = matrix::memory_need(scene.surfaces.len(), spec.threads)
-        .saturating_add(k.saturating_mul(k).saturating_mul(16));
-    if need > spec.memory_cap {
-        return Err(Error::new(
-            Kind::Heat,
-            format!(
-                "the thermal solve of {k} surfaces needs at least {need} bytes, over the memory cap of {} bytes (raise memory_cap, or combine surfaces into fewer)",
-                spec.memory_cap
-            ),
-        ));
-    }
+    let k = scene.surfaces.len();
+    super::check_memory_cap(
+        "thermal solve",
+        k,
+        thermal::memory_need(k, spec.threads),
+        spec.memory_cap,
+        " (raise memory_cap, or combine surfaces into fewer)",
+    )
+    .map_err(|e| Error::new(Kind::Heat, e))?;
     let opts = ThermalOptions {
         matrix: matrix_options(&spec.matrix, progress),
         conditions: spec.conditions.clone(),

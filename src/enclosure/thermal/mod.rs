@@ -63,6 +63,14 @@ use crate::enclosure::matrix::MatrixError;
 /// 2019, from the exact values of h, c and k).
 pub const STEFAN_BOLTZMANN: f64 = 5.670374419e-8;
 
+/// Bytes a thermal solve of `k` surfaces holds at least on `threads` threads: the view
+/// factor matrix's own need (`matrix::memory_need`), then two more K x K matrices of
+/// f64 (the factorisation and the error estimates).
+pub fn memory_need(k: usize, threads: usize) -> u64 {
+    let kk = (k as u64).saturating_mul(k as u64);
+    crate::enclosure::matrix::memory_need(k, threads).saturating_add(kk.saturating_mul(16))
+}
+
 /// The smallest scale temperature accepted, in kelvin: the hottest temperature of the
 /// problem (given, of the surroundings, or the `(|q|/σ)^¼` of a given flux) must be 0 or
 /// at least this, so that `σ T⁴` (at least 5.7e-288 W/m²) and every flux are normal
