@@ -6,8 +6,8 @@
 //! SCENE defaults to the bundled `scenes/validation.scene` (a light S1 and a screen S2
 //! with 1100 small occluders between them); its S1 and S2 are the requests.
 
-use penumbra::query::{BatchMethod, BatchOptions};
 use penumbra::{BakeParams, Cache, Criterion, QueryOptions, Request, Scene, Segment, Target};
+use penumbra::{BatchMethod, BatchOptions};
 
 // Any error of the library converts with `?` (each is a `std::error::Error`); a program
 // that keeps one type can use `penumbra::Result` and the umbrella `penumbra::Error`.

@@ -36,10 +36,15 @@ for f in files:
                     break
 lib = open(os.path.join(src, "lib.rs"), encoding="utf-8").read()
 root_pub_mods = re.findall(r"^pub mod (\w+)", lib, re.M)
+# A `#[doc(hidden)]` module is reachable by path but not part of the documented surface.
+hidden_mods = set(re.findall(r"^#\[doc\(hidden\)\]\n(?:#\[[^\n]*\]\n)*pub mod (\w+)", lib, re.M))
+hidden_mods |= set(re.findall(r"^#\[cfg\([^\n]*\)\]\n#\[doc\(hidden\)\]\npub mod (\w+)", lib, re.M))
 total = sum(n for n, _ in sizes)
 print(f"files {len(files)}, lines {total}, over 1000 lines: {sum(1 for n, _ in sizes if n > 1000)}")
 print(f"pub lines {pub}, pub(crate)/pub(super) lines {pubcrate}")
-print(f"public modules at the root {len(root_pub_mods)}: {' '.join(root_pub_mods)}")
+shown = [m for m in root_pub_mods if m not in hidden_mods]
+print(f"public modules at the root {len(root_pub_mods)}, documented {len(shown)}: {' '.join(shown)}"
+      f" (hidden: {' '.join(m for m in root_pub_mods if m in hidden_mods) or '-'})")
 print(f"functions over 100 lines: {sum(1 for n, _ in funcs if n > 100)}")
 print("largest files:")
 for n, f in sorted(sizes, reverse=True)[:10]:

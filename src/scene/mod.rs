@@ -16,6 +16,9 @@
 //! Every line format shares one line-reading layer (byte order mark, UTF-8, the CR
 //! rule, the line cap, and their errors, [`LineError`]).
 
+// Scenes for tests, benchmarks and calibration studies (`penumbra scene`), not a user's
+// door: hidden from the documentation.
+#[doc(hidden)]
 pub mod generate;
 pub mod vs2;
 
@@ -31,14 +34,21 @@ mod write;
 
 pub(crate) use error::quote;
 pub use error::SceneError;
-pub use lines::{LineError, Location, MAX_FILE_BYTES, MAX_LINE_BYTES};
+pub use lines::{LineError, Location};
+// The limits are stated in formats/scene.md; the names are for the tests that pin them.
 pub(crate) use lines::{Lines, TextLine};
+#[doc(hidden)]
+pub use lines::{MAX_FILE_BYTES, MAX_LINE_BYTES};
 pub use load::LoadError;
 pub(crate) use model::{check_segment, MAX_NAME_BYTES};
 pub use model::{
     Scene, SceneSegment, SegmentFault, Surface, SurfaceFault, MAX_ABS_COORDINATE, MAX_SEGMENTS,
 };
 pub(crate) use number::parse_number;
-pub use parse::{parse, parse_with_limits, Limits};
-pub use thermal::{Condition, Thermal, MAX_FLUX, MAX_TEMPERATURE};
+pub use parse::parse;
+#[doc(hidden)]
+pub use parse::{parse_with_limits, Limits};
+pub use thermal::{Condition, Thermal};
+#[doc(hidden)]
+pub use thermal::{MAX_FLUX, MAX_TEMPERATURE};
 pub use write::to_text;

@@ -53,8 +53,16 @@ mod system;
 #[cfg(test)]
 mod tests;
 
-pub use crate::scene::{Condition, MAX_FLUX, MAX_TEMPERATURE};
-pub use input::{check_options, heat, solve_scene, ThermalOptions};
+pub use crate::scene::Condition;
+// The ranges of T and q, stated in the messages of [`ThermalError`] and in
+// formats/scene.md; the names are for the checks and the tests.
+#[doc(hidden)]
+pub use crate::scene::{MAX_FLUX, MAX_TEMPERATURE};
+pub use input::{heat, solve_scene, ThermalOptions};
+// The check `heat` makes first, for the front ends that compute the matrix themselves
+// (with a progress bar) and want a misspelt name refused before it.
+#[doc(hidden)]
+pub use input::check_options;
 pub use system::{solve, Surroundings, ThermalInput};
 
 use crate::enclosure::matrix::MatrixError;

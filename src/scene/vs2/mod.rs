@@ -41,7 +41,12 @@ mod record;
 mod tests;
 
 pub(crate) use convert::read_input;
-pub use convert::{convert, convert_file, looks_like_vs2, to_scene_text};
+pub use convert::{convert, convert_file};
 pub use error::ImportError;
+// The parsed file and its pieces, for the tests and the command line; a user converts.
+#[doc(hidden)]
+pub use convert::{looks_like_vs2, to_scene_text};
+#[doc(hidden)]
 pub use model::{Vs2, Vs2Surface};
+#[doc(hidden)]
 pub use parse::parse_vs2;
