@@ -149,7 +149,7 @@ impl NodeRecord {
     }
 
     /// The little-endian bytes of the record, whatever the host.
-    pub fn to_le_bytes(&self) -> [u8; NODE_RECORD_LEN as usize] {
+    pub fn to_le_bytes(self) -> [u8; NODE_RECORD_LEN as usize] {
         let mut out = [0u8; NODE_RECORD_LEN as usize];
         let mut w = Put::new(&mut out);
         w.f64s(&self.min);
@@ -170,7 +170,7 @@ impl NodeRecord {
 
 impl SegmentRecord {
     /// The little-endian bytes of the record, whatever the host.
-    pub fn to_le_bytes(&self) -> [u8; SEGMENT_RECORD_LEN as usize] {
+    pub fn to_le_bytes(self) -> [u8; SEGMENT_RECORD_LEN as usize] {
         let mut out = [0u8; SEGMENT_RECORD_LEN as usize];
         let mut w = Put::new(&mut out);
         w.f64s(&self.a);
@@ -338,7 +338,7 @@ pub struct Prefix {
 
 impl Prefix {
     /// The prefix's bytes, magic first.
-    pub fn to_bytes(&self) -> [u8; PREFIX_LEN] {
+    pub fn to_bytes(self) -> [u8; PREFIX_LEN] {
         let mut out = [0u8; PREFIX_LEN];
         let mut w = Put::new(&mut out);
         w.bytes(&MAGIC);
