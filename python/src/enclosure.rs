@@ -153,7 +153,7 @@ fn _solve<'py>(
     }
     let spec = matrix_spec(exact, sampled, max_error, None)?;
     let k = s.surfaces.len();
-    core::check_memory_cap(
+    penumbra::enclosure::check_memory_cap(
         "dense solve",
         k,
         core::dense_memory_need(k, threads.unwrap_or_else(run::default_threads)),

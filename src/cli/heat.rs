@@ -159,7 +159,7 @@ pub fn run(args: Args) -> super::Result<()> {
         surroundings: args.surroundings,
     };
     let k = scene.surfaces.len();
-    super::matrix::check_memory_cap(
+    penumbra::enclosure::check_memory_cap(
         "thermal solve",
         k,
         thermal::memory_need(k, rayon::current_num_threads()),

@@ -319,25 +319,6 @@ pub fn view_factor_options(
     }
 }
 
-/// Refuses, before any work, a dense computation of `k` surfaces that needs `need` bytes
-/// over `--memory-cap` (default `DENSE_MEMORY_CAP`): `what` names the computation and
-/// `advice` ends the message.
-pub fn check_memory_cap(
-    what: &str,
-    k: usize,
-    need: u64,
-    cap: Option<u64>,
-    advice: &str,
-) -> Result<(), String> {
-    let cap = cap.unwrap_or(penumbra::enclosure::DENSE_MEMORY_CAP);
-    if need > cap {
-        return Err(format!(
-            "the {what} of {k} surfaces needs at least {need} bytes, over the memory cap of {cap} bytes{advice}"
-        ));
-    }
-    Ok(())
-}
-
 /// The method of `--exact` / `--sampled` (neither: the cheaper).
 pub fn method(exact: bool, sampled: bool) -> Method {
     match (exact, sampled) {

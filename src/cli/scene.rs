@@ -3,7 +3,7 @@
 use penumbra::query::Request;
 use penumbra::scene::generate::{self, Bundled};
 use penumbra::scene::SceneSegment;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 #[command(
@@ -305,9 +305,40 @@ fn validation() -> Bundled {
 }
 
 pub fn run(args: Args) -> super::Result<()> {
-    // The batch file of `enclosure`, written after the scene: (path, text).
-    let mut batch: Option<(PathBuf, String)> = None;
-    let (bundled, mut command): (Bundled, String) = match args.kind {
+    let (bundled, mut command, batch) = generate_scene(args.kind, args.output.as_deref())?;
+    if let Some(path) = &args.output {
+        command.push_str(&format!(" -o {}", path.display()));
+    }
+    let text = bundled.to_file_text(&command);
+    match &args.output {
+        // Atomic: a full disk must not leave half a scene in place of the old file.
+        // (The generators read no file, so there is no input to refuse as the output.)
+        Some(path) => super::paths::write_atomic(path, text.as_bytes())?,
+        None => {
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            // A closed pipe (`| head`) is not an error of ours worth a message.
+            match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                    return Err(super::paths::stdout_error(e));
+                }
+                _ => {}
+            }
+        }
+    }
+    if let Some((path, text)) = batch {
+        super::paths::write_atomic(&path, text.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// A generated scene, the command line that makes it again, and the batch file to write
+/// after it (path, text), if any.
+type Generated = (Bundled, String, Option<(PathBuf, String)>);
+
+/// The scene of `kind`, its command line, and its batch file (`enclosure --batch`).
+fn generate_scene(kind: Kind, output: Option<&Path>) -> super::Result<Generated> {
+    let (bundled, command) = match kind {
         Kind::Cloud { n, seed } => (
             generate::Bundled::cloud(n, seed)?,
             format!("penumbra scene cloud --n {n} --seed {seed}"),
@@ -344,42 +375,16 @@ pub fn run(args: Args) -> super::Result<()> {
             generate::Bundled::rings(rings, n)?,
             format!("penumbra scene rings --rings {rings} --n {n}"),
         ),
+        Kind::Validation => (validation(), "penumbra scene validation".into()),
+        Kind::Room => (generate::Bundled::room(), "penumbra scene room".into()),
+        Kind::Blinds => (generate::Bundled::blinds(), "penumbra scene blinds".into()),
         Kind::Enclosure {
             walls,
             n,
             seed,
-            batch: batch_path,
+            batch,
             batch_eps,
-        } => {
-            check_walls(walls)?;
-            let bundled = generate::Bundled::enclosure(walls, n, seed)?;
-            let mut command =
-                format!("penumbra scene enclosure --walls {walls} --n {n} --seed {seed}");
-            if let Some(path) = batch_path {
-                // The same rule as every output (symlinks, `./` spellings): the shared
-                // check, plus plain equality for paths whose folder does not exist yet.
-                if args
-                    .output
-                    .as_deref()
-                    .is_some_and(|o| o == path || penumbra::fs::same_file(o, &path))
-                {
-                    return Err(super::Error::Request(format!(
-                        "--batch {} is also the scene's -o FILE: give two different files",
-                        path.display()
-                    )));
-                }
-                command.push_str(&format!(
-                    " --batch {} --batch-eps {batch_eps:?}",
-                    path.display()
-                ));
-                let text = wall_pair_batch(&bundled.segments[..walls], batch_eps, &command)?;
-                batch = Some((path, text));
-            }
-            (bundled, command)
-        }
-        Kind::Validation => (validation(), "penumbra scene validation".into()),
-        Kind::Room => (generate::Bundled::room(), "penumbra scene room".into()),
-        Kind::Blinds => (generate::Bundled::blinds(), "penumbra scene blinds".into()),
+        } => return enclosure_scene(walls, n, seed, batch, batch_eps, output),
         Kind::Building {
             rooms,
             piece,
@@ -389,53 +394,64 @@ pub fn run(args: Args) -> super::Result<()> {
             leaves,
             furnace,
             seed,
-        } => {
-            let p = generate::BuildingParams {
-                rows: rooms.0,
-                cols: rooms.1,
-                piece,
-                room,
-                furniture,
-                plants,
-                leaves,
-                furnace,
-                wall_reflectance: if furnace { 0.5 } else { 0.6 },
-                seed,
-                ..Default::default()
-            };
-            let mut command = format!(
-                "penumbra scene building --rooms {},{} --piece {piece:?} --room {room:?} \
-                 --furniture {furniture} --plants {plants} --leaves {leaves} --seed {seed}",
-                rooms.0, rooms.1
-            );
-            if furnace {
-                command.push_str(" --furnace");
-            }
-            (generate::Bundled::building(&p)?, command)
-        }
+        } => building_scene(generate::BuildingParams {
+            rows: rooms.0,
+            cols: rooms.1,
+            piece,
+            room,
+            furniture,
+            plants,
+            leaves,
+            furnace,
+            wall_reflectance: if furnace { 0.5 } else { 0.6 },
+            seed,
+            ..Default::default()
+        })?,
     };
-    if let Some(path) = &args.output {
-        command.push_str(&format!(" -o {}", path.display()));
-    }
-    let text = bundled.to_file_text(&command);
-    match &args.output {
-        // Atomic: a full disk must not leave half a scene in place of the old file.
-        // (The generators read no file, so there is no input to refuse as the output.)
-        Some(path) => super::paths::write_atomic(path, text.as_bytes())?,
-        None => {
-            use std::io::Write;
-            let mut out = std::io::stdout().lock();
-            // A closed pipe (`| head`) is not an error of ours worth a message.
-            match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-                    return Err(super::paths::stdout_error(e));
-                }
-                _ => {}
-            }
+    Ok((bundled, command, None))
+}
+
+/// `penumbra scene enclosure`: the scene, its command line, and the batch of every
+/// ordered wall pair when `--batch` asks for it (refused if it is also the scene's `-o`).
+fn enclosure_scene(
+    walls: usize,
+    n: usize,
+    seed: u64,
+    batch_path: Option<PathBuf>,
+    batch_eps: f64,
+    output: Option<&Path>,
+) -> super::Result<Generated> {
+    check_walls(walls)?;
+    let bundled = generate::Bundled::enclosure(walls, n, seed)?;
+    let mut command = format!("penumbra scene enclosure --walls {walls} --n {n} --seed {seed}");
+    if let Some(path) = batch_path {
+        // The same rule as every output (symlinks, `./` spellings): the shared
+        // check, plus plain equality for paths whose folder does not exist yet.
+        if output.is_some_and(|o| o == path || penumbra::fs::same_file(o, &path)) {
+            return Err(super::Error::Request(format!(
+                "--batch {} is also the scene's -o FILE: give two different files",
+                path.display()
+            )));
         }
+        command.push_str(&format!(
+            " --batch {} --batch-eps {batch_eps:?}",
+            path.display()
+        ));
+        let text = wall_pair_batch(&bundled.segments[..walls], batch_eps, &command)?;
+        return Ok((bundled, command, Some((path, text))));
     }
-    if let Some((path, text)) = batch {
-        super::paths::write_atomic(&path, text.as_bytes())?;
+    Ok((bundled, command, None))
+}
+
+/// `penumbra scene building`: the scene and its command line.
+fn building_scene(p: generate::BuildingParams) -> super::Result<(Bundled, String)> {
+    let mut command = format!(
+        "penumbra scene building --rooms {},{} --piece {:?} --room {:?} \
+         --furniture {} --plants {} --leaves {} --seed {}",
+        p.rows, p.cols, p.piece, p.room, p.furniture, p.plants, p.leaves, p.seed
+    );
+    if p.furnace {
+        command.push_str(" --furnace");
     }
-    Ok(())
+    Ok((generate::Bundled::building(&p)?, command))
 }

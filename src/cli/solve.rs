@@ -88,7 +88,7 @@ pub fn run(args: Args) -> super::Result<()> {
         return run_hierarchical(&args, &scene, pending);
     }
     let k = scene.surfaces.len();
-    super::matrix::check_memory_cap(
+    penumbra::enclosure::check_memory_cap(
         "dense solve",
         k,
         matrix::memory_need(k, rayon::current_num_threads()),

@@ -89,21 +89,7 @@ pub fn run(args: Args) -> super::Result<()> {
             .map_err(|e| e.in_file(&args.cache))?;
     }
     if args.check_only {
-        // The script that asks bakes with the defaults: a cache baked otherwise is not
-        // the one it would make, whatever its scene.
-        check_default_params(&args.cache, &cache.params())?;
-        match &args.scene {
-            Some(scene) => outln!(
-                "ok: {} is a bake of {}",
-                args.cache.display(),
-                scene.display()
-            ),
-            None => outln!(
-                "ok: {} opens (no --scene to compare with)",
-                args.cache.display()
-            ),
-        }
-        return Ok(());
+        return report_check_only(&args, &cache);
     }
     let bar = Bar::new("sweeping ε {bar:40} {pos}/{len} {elapsed} (eta {eta})");
     let result = experiment::Experiment::run(&cache, &params, &|done, total| bar.set(done, total));
@@ -111,6 +97,36 @@ pub fn run(args: Args) -> super::Result<()> {
     let s = result?;
     let written = s.write_all(&args.out_dir)?;
 
+    print_summary(&s, &params, &written)
+}
+
+/// `--check-only`: the cache opened (and matched its scene); it must also be a bake with
+/// the defaults, then one `ok:` line.
+fn report_check_only<D: AsRef<[u8]>>(args: &Args, cache: &Cache<D>) -> super::Result<()> {
+    // The script that asks bakes with the defaults: a cache baked otherwise is not
+    // the one it would make, whatever its scene.
+    check_default_params(&args.cache, &cache.params())?;
+    match &args.scene {
+        Some(scene) => outln!(
+            "ok: {} is a bake of {}",
+            args.cache.display(),
+            scene.display()
+        ),
+        None => outln!(
+            "ok: {} opens (no --scene to compare with)",
+            args.cache.display()
+        ),
+    }
+    Ok(())
+}
+
+/// The sweep's summary: the exact reference, the largest ε's error and speed-up, the ε
+/// that keeps the true error under 1%, and the files written.
+fn print_summary(
+    s: &experiment::Experiment,
+    params: &ExperimentParams,
+    written: &experiment::Written,
+) -> super::Result<()> {
     let (first, last) = match (s.rows.first(), s.rows.last()) {
         (Some(f), Some(l)) => (f, l),
         // `validate` guarantees at least two rows.

@@ -25,7 +25,7 @@ pub struct HeatSpec {
 /// either.
 pub fn heat(scene: &Scene, spec: &HeatSpec, progress: Progress) -> Result<ThermalSolution, Error> {
     let k = scene.surfaces.len();
-    super::check_memory_cap(
+    penumbra::enclosure::check_memory_cap(
         "thermal solve",
         k,
         thermal::memory_need(k, spec.threads),

@@ -508,25 +508,6 @@ pub fn enclosure_defects(scene: &Scene, m: &Matrix) -> Vec<(String, f64, f64)> {
         .collect()
 }
 
-/// Refuses, before any work, a dense computation of `k` surfaces that needs `need` bytes
-/// over `memory_cap=` (default `penumbra::enclosure::DENSE_MEMORY_CAP`): `what` names
-/// the computation and `advice` ends the message.
-pub fn check_memory_cap(
-    what: &str,
-    k: usize,
-    need: u64,
-    cap: Option<u64>,
-    advice: &str,
-) -> Result<(), String> {
-    let cap = cap.unwrap_or(penumbra::enclosure::DENSE_MEMORY_CAP);
-    if need > cap {
-        return Err(format!(
-            "the {what} of {k} surfaces needs at least {need} bytes, over the memory cap of {cap} bytes{advice}"
-        ));
-    }
-    Ok(())
-}
-
 /// Bytes a dense solve of `k` surfaces holds at least on `threads` threads.
 pub fn dense_memory_need(k: usize, threads: usize) -> u64 {
     penumbra::enclosure::matrix::memory_need(k, threads)

@@ -108,8 +108,9 @@ proptest! {
     }
 }
 
-#[test]
-fn degenerate_inputs_do_not_panic_and_are_well_formed() {
+/// Degenerate scenes, by name: identical, collinear, coincident boxes, zero-width and
+/// zero-height boxes, huge, tiny and subnormal coordinates, one segment, none.
+fn degenerate_scenes() -> Vec<(&'static str, Vec<SceneSegment>)> {
     let n = 300;
     let identical: Vec<_> = (0..n).map(|_| s(0.25, 0.5, 0.75, 0.5)).collect();
     let collinear: Vec<_> = (0..n)
@@ -171,22 +172,27 @@ fn degenerate_inputs_do_not_panic_and_are_well_formed() {
         .copied()
         .collect();
 
-    let cases: Vec<(&str, &[SceneSegment])> = vec![
-        ("identical", &identical),
-        ("collinear", &collinear),
-        ("on one line", &on_one_line),
-        ("same box", &same_box),
-        ("zero-width boxes", &vertical),
-        ("zero-height boxes", &horizontal),
-        ("huge 1e300", &huge),
-        ("extreme 1.7e308", &extreme),
-        ("tiny 1e-300", &tiny),
-        ("subnormal", &subnormal),
-        ("one segment", &one),
-        ("two identical and one", &two_identical_and_one),
-        ("mixed", &mixed),
-        ("empty", &[]),
-    ];
+    vec![
+        ("identical", identical),
+        ("collinear", collinear),
+        ("on one line", on_one_line),
+        ("same box", same_box),
+        ("zero-width boxes", vertical),
+        ("zero-height boxes", horizontal),
+        ("huge 1e300", huge),
+        ("extreme 1.7e308", extreme),
+        ("tiny 1e-300", tiny),
+        ("subnormal", subnormal),
+        ("one segment", one),
+        ("two identical and one", two_identical_and_one),
+        ("mixed", mixed),
+        ("empty", Vec::new()),
+    ]
+}
+
+#[test]
+fn degenerate_inputs_do_not_panic_and_are_well_formed() {
+    let cases = degenerate_scenes();
     for p in [
         HierarchyParams::default(),
         HierarchyParams {

@@ -11,8 +11,8 @@
 //! cells) with the mean |R2_FILTERED - ideal|: how well exp(-mean capped density)
 //! stands for the mean transmittance at the cluster's scale.
 
+use crate::bake::table::NO_ROW;
 use crate::bake::{density, table, tables, BakeParams, Baked};
-use crate::cache::format::NO_ROW;
 use crate::scene::Scene;
 use std::time::Instant;
 
@@ -73,43 +73,16 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
             acc.r2f += v(table::R2_FILTERED);
             acc.r1_0 += v(table::R1_FIRST);
             acc.r1_5 += v(table::R1_FIRST + (p.r1_scales as usize - 1).min(5));
-            // Mean of τ_f over |r| <= w/2 (cells weighted by overlap).
             let big_r = 0.5 * nd.bbox.size().length();
             let tau_f = &out.rows[row * cells..(row + 1) * cells];
-            let (mut len, mut sum) = (0.0, 0.0);
-            for (j, &t) in tau_f.iter().enumerate() {
-                let a = density::cell_edge(big_r, j, cells).max(-0.5 * w);
-                let z = density::cell_edge(big_r, j + 1, cells).min(0.5 * w);
-                if z > a {
-                    len += z - a;
-                    sum += (z - a) * t as f64;
-                }
-            }
-            acc.dmean +=
-                (sum / len - b.tables[(row * kinds + table::TAU_BAR) * n + i] as f64).abs();
+            acc.dmean += (filtered_mean(tau_f, big_r, w)
+                - b.tables[(row * kinds + table::TAU_BAR) * n + i] as f64)
+                .abs();
             // The ideal filtered row: cell means of the exact τ (not exp of the mean
             // capped density), and its R2.
             let segs = &h.segments[nd.seg_range()];
-            ev.clear();
-            density::leaf_events(
-                segs,
-                nd.bbox.center(),
-                crate::geometry::u(th),
-                &pass.fixed,
-                &mut ev,
-            );
-            let mut cell_tau = vec![0.0f64; cells];
-            let hcell = 2.0 * big_r / cells as f64;
-            density::for_each_piece(&ev, -big_r, big_r, pass.fixed.qcap, |a, z, c| {
-                let t = c.tau(&pass.fixed);
-                for (j, ct) in cell_tau.iter_mut().enumerate() {
-                    let lo = density::cell_edge(big_r, j, cells).max(a);
-                    let hi = density::cell_edge(big_r, j + 1, cells).min(z);
-                    if hi > lo {
-                        *ct += t * (hi - lo) / hcell;
-                    }
-                }
-            });
+            let centre = nd.bbox.center();
+            let cell_tau = ideal_row(segs, centre, th, &pass.fixed, big_r, cells, &mut ev);
             let ideal = density::row_r2(&cell_tau, big_r, 0.5 * w) / w.sqrt();
             acc.r2_ideal += ideal;
             acc.dr2 += (v(table::R2_FILTERED) - ideal).abs();
@@ -128,6 +101,50 @@ fn measure(scene: &Scene, p: &BakeParams) -> (Row, f64) {
         *x /= count;
     }
     (acc, secs)
+}
+
+/// Mean of the filtered transmittance τ_f over |r| <= w/2 (its cells over
+/// `[-big_r, big_r]` weighted by their overlap).
+fn filtered_mean(tau_f: &[f32], big_r: f64, w: f64) -> f64 {
+    let cells = tau_f.len();
+    let (mut len, mut sum) = (0.0, 0.0);
+    for (j, &t) in tau_f.iter().enumerate() {
+        let a = density::cell_edge(big_r, j, cells).max(-0.5 * w);
+        let z = density::cell_edge(big_r, j + 1, cells).min(0.5 * w);
+        if z > a {
+            len += z - a;
+            sum += (z - a) * t as f64;
+        }
+    }
+    sum / len
+}
+
+/// The cell means of the exact transmittance of `segs` at θ `th` (the ideal filtered
+/// row), over `cells` cells of `[-big_r, big_r]` around `centre`; `ev` is scratch.
+fn ideal_row(
+    segs: &[crate::scene::SceneSegment],
+    centre: crate::geometry::DVec2,
+    th: f64,
+    fixed: &density::Fixed,
+    big_r: f64,
+    cells: usize,
+    ev: &mut Vec<density::Event>,
+) -> Vec<f64> {
+    ev.clear();
+    density::leaf_events(segs, centre, crate::geometry::u(th), fixed, ev);
+    let mut cell_tau = vec![0.0f64; cells];
+    let hcell = 2.0 * big_r / cells as f64;
+    density::for_each_piece(ev, -big_r, big_r, fixed.qcap, |a, z, c| {
+        let t = c.tau(fixed);
+        for (j, ct) in cell_tau.iter_mut().enumerate() {
+            let lo = density::cell_edge(big_r, j, cells).max(a);
+            let hi = density::cell_edge(big_r, j + 1, cells).min(z);
+            if hi > lo {
+                *ct += t * (hi - lo) / hcell;
+            }
+        }
+    });
+    cell_tau
 }
 
 fn report(which: &str) {

@@ -388,44 +388,11 @@ fn finish(
     t_r: f64,
 ) -> Result<ThermalSolution, ThermalError> {
     let k = m.k();
-    let f = |i: usize| &m.f[i * k..(i + 1) * k];
-    let e = |i: usize| &m.error_estimate[i * k..(i + 1) * k];
     // Radiosities measured from the surroundings' emissive power (from the reference's
     // for a closed enclosure): what a change of F_ij moves, `δF_ij (x_j − de_sur)`.
     let y: Vec<f64> = x.iter().map(|v| v - s.de_sur).collect();
-    let g: Vec<f64> = (0..k)
-        .map(|i| {
-            let mut d = Dot2::default();
-            for (fij, xj) in f(i).iter().zip(x) {
-                d.add(*fij, *xj);
-            }
-            d.add(s.leak[i], s.de_sur);
-            d.value()
-        })
-        .collect();
-    // First-order propagation: A δx = D δF y, and A⁻¹ >= 0 (A = I − D F with D F >= 0
-    // of spectral radius below 1: an M-matrix), so |δx| <= A⁻¹ w with w the worst case
-    // of the right side, the residual and the rounding of the rows.
-    let spread: Vec<f64> = (0..k)
-        .map(|i| e(i).iter().zip(&y).map(|(eij, yj)| eij * yj.abs()).sum())
-        .collect();
-    let row_size: Vec<f64> = (0..k)
-        .map(|i| f(i).iter().zip(x).map(|(fij, xj)| fij * xj.abs()).sum())
-        .collect();
-    let w: Vec<f64> = (0..k)
-        .map(|i| {
-            s.d[i] * spread[i]
-                + res[i].abs()
-                + 4.0 * U * (s.rhs[i].abs() + x[i].abs() + s.d[i] * row_size[i])
-        })
-        .collect();
-    let dx: Vec<f64> = lu.solve(&w).iter().map(|v| v.abs()).collect();
-    let dg: Vec<f64> = (0..k)
-        .map(|i| {
-            let through: f64 = f(i).iter().zip(&dx).map(|(fij, d)| fij * d).sum();
-            spread[i] + through + 4.0 * U * (row_size[i] + g[i].abs())
-        })
-        .collect();
+    let g = irradiation(m, s, x);
+    let (dx, dg) = propagated_errors(m, s, lu, x, &y, &g, res);
     let u4 = t_s.powi(4);
     let unit = STEFAN_BOLTZMANN * u4;
     let e_r = (t_r / t_s).powi(4);
@@ -468,6 +435,70 @@ fn finish(
             }
         }
     }
+    refuse_non_finite(m, &sol)?;
+    balance(m, s, x, &g, &y, &qs, res, &mut sol, unit)?;
+    Ok(sol)
+}
+
+/// The irradiations `G = F x + leak · de_sur` (scaled), each row summed compensated.
+fn irradiation(m: &Matrix, s: &Scaled, x: &[f64]) -> Vec<f64> {
+    let k = m.k();
+    let f = |i: usize| &m.f[i * k..(i + 1) * k];
+    (0..k)
+        .map(|i| {
+            let mut d = Dot2::default();
+            for (fij, xj) in f(i).iter().zip(x) {
+                d.add(*fij, *xj);
+            }
+            d.add(s.leak[i], s.de_sur);
+            d.value()
+        })
+        .collect()
+}
+
+/// The error estimates `(δx, δG)` of the radiosities and irradiations: what the view
+/// factors' error estimates, the residuals `res` and the rounding move them by.
+fn propagated_errors(
+    m: &Matrix,
+    s: &Scaled,
+    lu: &Lu,
+    x: &[f64],
+    y: &[f64],
+    g: &[f64],
+    res: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let k = m.k();
+    let f = |i: usize| &m.f[i * k..(i + 1) * k];
+    let e = |i: usize| &m.error_estimate[i * k..(i + 1) * k];
+    // First-order propagation: A δx = D δF y, and A⁻¹ >= 0 (A = I − D F with D F >= 0
+    // of spectral radius below 1: an M-matrix), so |δx| <= A⁻¹ w with w the worst case
+    // of the right side, the residual and the rounding of the rows.
+    let spread: Vec<f64> = (0..k)
+        .map(|i| e(i).iter().zip(y).map(|(eij, yj)| eij * yj.abs()).sum())
+        .collect();
+    let row_size: Vec<f64> = (0..k)
+        .map(|i| f(i).iter().zip(x).map(|(fij, xj)| fij * xj.abs()).sum())
+        .collect();
+    let w: Vec<f64> = (0..k)
+        .map(|i| {
+            s.d[i] * spread[i]
+                + res[i].abs()
+                + 4.0 * U * (s.rhs[i].abs() + x[i].abs() + s.d[i] * row_size[i])
+        })
+        .collect();
+    let dx: Vec<f64> = lu.solve(&w).iter().map(|v| v.abs()).collect();
+    let dg: Vec<f64> = (0..k)
+        .map(|i| {
+            let through: f64 = f(i).iter().zip(&dx).map(|(fij, d)| fij * d).sum();
+            spread[i] + through + 4.0 * U * (row_size[i] + g[i].abs())
+        })
+        .collect();
+    (dx, dg)
+}
+
+/// Refuses a solution that holds a NaN or an infinity.
+fn refuse_non_finite(m: &Matrix, sol: &ThermalSolution) -> Result<(), ThermalError> {
+    let k = m.k();
     // `Ok` never holds a NaN or an infinity: a system so ill-conditioned that a value
     // overflows is refused like a singular one.
     let broken = (0..k).find(|&i| {
@@ -486,8 +517,7 @@ fn finish(
             name: m.names[i].clone(),
         });
     }
-    balance(m, s, x, &g, &y, &qs, res, &mut sol, unit)?;
-    Ok(sol)
+    Ok(())
 }
 
 /// The energy balance (docs/design.md §12): `Σ a q − Σ a ℓ y` equals, in exact

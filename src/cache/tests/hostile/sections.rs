@@ -54,8 +54,20 @@ fn lengths_not_matching_counts() {
     );
 }
 
-/// C-SECTION-COUNT, C-SECTION-ORDER, C-SECTION-UNKNOWN: fixed order, each required section present once, unknown kinds refused in a
-/// 1.0 file.
+/// Places the sections of `h` one after the other, each on a 64-byte boundary after the
+/// prefix and the header; returns the file's length.
+fn place_sections(h: &mut Header) -> u64 {
+    let mut at = 56 + format::encode_header(h).len() as u64;
+    for s in &mut h.sections {
+        at = at.div_ceil(64) * 64;
+        s.offset = at;
+        at += s.length;
+    }
+    at
+}
+
+/// C-SECTION-ORDER, C-SECTION-UNKNOWN: fixed order, unknown kinds refused in a 1.0 file,
+/// a repeated kind always.
 #[test]
 fn section_table_shape() {
     let b = small();
@@ -87,28 +99,6 @@ fn section_table_shape() {
 
     let (_, h) = header_of(&b);
     let bodies = bodies(&b);
-    // Only two sections (the header gets shorter: re-place everything).
-    let mut h2 = h.clone();
-    h2.sections.pop();
-    let mut at = 56 + format::encode_header(&h2).len() as u64;
-    for s in &mut h2.sections {
-        at = at.div_ceil(64) * 64;
-        s.offset = at;
-        at += s.length;
-    }
-    let e = open_err(&assemble(0, &h2, &bodies, at));
-    assert!(
-        matches!(
-            e,
-            CacheError::MissingSection {
-                missing: "tables",
-                kind: 3,
-                ..
-            }
-        ),
-        "{e}"
-    );
-
     // A fourth section: unknown kind (refused in 1.0), or a repeated kind (always).
     for (kind, minor) in [(9u32, 0u16), (2, 0), (2, 1)] {
         let mut h3 = h.clone();
@@ -117,12 +107,7 @@ fn section_table_shape() {
             offset: 0,
             length: 8,
         });
-        let mut at = 56 + format::encode_header(&h3).len() as u64;
-        for s in &mut h3.sections {
-            at = at.div_ceil(64) * 64;
-            s.offset = at;
-            at += s.length;
-        }
+        let at = place_sections(&mut h3);
         let mut bs = bodies.clone();
         bs.push(vec![1; 8]);
         let e = open_err(&assemble(minor, &h3, &bs, at));
@@ -145,6 +130,31 @@ fn section_table_shape() {
             );
         }
     }
+}
+
+/// C-SECTION-COUNT: each required section present, and no more entries than the cap.
+#[test]
+fn section_count() {
+    let b = small();
+    let (_, h) = header_of(&b);
+    let bodies = bodies(&b);
+    // Only two sections (the header gets shorter: re-place everything).
+    let mut h2 = h.clone();
+    h2.sections.pop();
+    let at = place_sections(&mut h2);
+    let e = open_err(&assemble(0, &h2, &bodies, at));
+    assert!(
+        matches!(
+            e,
+            CacheError::MissingSection {
+                missing: "tables",
+                kind: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
+
     // Too many entries.
     let mut h4 = h.clone();
     h4.sections.extend((0..MAX_SECTIONS).map(|_| SectionEntry {
