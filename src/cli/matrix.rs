@@ -305,6 +305,20 @@ fn warn_if_long(path: &Path, scene: &penumbra::Scene) {
     }
 }
 
+/// The view factor options of a command that computes the matrix on its way (`heat`,
+/// `solve`): `--max-error` (default the matrix's), `--exact` / `--sampled`.
+pub fn view_factor_options(
+    max_error: Option<f64>,
+    exact: bool,
+    sampled: bool,
+) -> MatrixOptions<'static> {
+    MatrixOptions {
+        max_error: Some(max_error.unwrap_or(matrix::DEFAULT_MAX_ERROR)),
+        method: method(exact, sampled),
+        ..Default::default()
+    }
+}
+
 /// The method of `--exact` / `--sampled` (neither: the cheaper).
 pub fn method(exact: bool, sampled: bool) -> Method {
     match (exact, sampled) {

@@ -53,8 +53,16 @@ mod system;
 #[cfg(test)]
 mod tests;
 
-pub use crate::scene::{Condition, MAX_FLUX, MAX_TEMPERATURE};
-pub use input::{check_options, heat, solve_scene, ThermalOptions};
+pub use crate::scene::Condition;
+// The ranges of T and q, stated in the messages of [`ThermalError`] and in
+// formats/scene.md; the names are for the checks and the tests.
+#[doc(hidden)]
+pub use crate::scene::{MAX_FLUX, MAX_TEMPERATURE};
+pub use input::{heat, solve_scene, ThermalOptions};
+// The check `heat` makes first, for the front ends that compute the matrix themselves
+// (with a progress bar) and want a misspelt name refused before it.
+#[doc(hidden)]
+pub use input::check_options;
 pub use system::{solve, Surroundings, ThermalInput};
 
 use crate::enclosure::matrix::MatrixError;
@@ -62,6 +70,14 @@ use crate::enclosure::matrix::MatrixError;
 /// The Stefan–Boltzmann constant σ in W m⁻² K⁻⁴ (CODATA 2018; exact in the SI since
 /// 2019, from the exact values of h, c and k).
 pub const STEFAN_BOLTZMANN: f64 = 5.670374419e-8;
+
+/// Bytes a thermal solve of `k` surfaces holds at least on `threads` threads: the view
+/// factor matrix's own need (`matrix::memory_need`), then two more K x K matrices of
+/// f64 (the factorisation and the error estimates).
+pub fn memory_need(k: usize, threads: usize) -> u64 {
+    let kk = (k as u64).saturating_mul(k as u64);
+    crate::enclosure::matrix::memory_need(k, threads).saturating_add(kk.saturating_mul(16))
+}
 
 /// The smallest scale temperature accepted, in kelvin: the hottest temperature of the
 /// problem (given, of the surroundings, or the `(|q|/σ)^¼` of a given flux) must be 0 or
