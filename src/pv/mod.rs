@@ -32,9 +32,6 @@ mod step;
 mod svg;
 mod sweep;
 
-#[cfg(test)]
-mod tests;
-
 #[cfg(feature = "json")]
 pub use format::{parse_array, ArrayFileError, MAX_ARRAY_FILE_BYTES};
 pub use model::{

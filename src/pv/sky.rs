@@ -19,6 +19,7 @@
 //! year by J. W. Spencer's Fourier series (Search 2(5), 172, 1971) with a solar
 //! constant of 1366.1 W/m² (the conventions pvlib uses, so that its numbers can be met).
 
+use super::model::Sky;
 use crate::geometry::DVec2;
 
 /// The sun's unit vector projected on the cross-section of rows along `axis_azimuth`
@@ -94,6 +95,44 @@ pub(crate) struct Diffuse {
     pub circumsolar: f64,
     /// `F2·DHI`: the horizon band (0 for the isotropic model).
     pub horizon: f64,
+}
+
+/// The diffuse light of a step split as `sky` says (all isotropic, or Perez's three
+/// parts), and for Perez its horizon band (deg) and whether the fronts' band is shaded.
+pub(crate) fn split_diffuse(
+    sky: &Sky,
+    zenith: f64,
+    dni: f64,
+    dhi: f64,
+    dni_extra: f64,
+) -> (Diffuse, Option<(f64, bool)>) {
+    match *sky {
+        Sky::Isotropic => (
+            Diffuse {
+                isotropic: dhi,
+                circumsolar: 0.0,
+                horizon: 0.0,
+            },
+            None,
+        ),
+        Sky::Perez {
+            horizon_band,
+            shade_front_horizon,
+        } => match perez_f1_f2(zenith, dni, dhi, dni_extra) {
+            Some((f1, f2)) => (
+                Diffuse {
+                    isotropic: dhi * (1.0 - f1),
+                    circumsolar: dhi * f1,
+                    horizon: dhi * f2,
+                },
+                Some((horizon_band, shade_front_horizon)),
+            ),
+            None => (
+                Diffuse::default(),
+                Some((horizon_band, shade_front_horizon)),
+            ),
+        },
+    }
 }
 
 /// Perez's plane-of-array diffuse for a plane tilted `tilt` (deg) whose cosine of

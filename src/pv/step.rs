@@ -2,9 +2,9 @@
 //! scene (`scene.rs`), its view factors (`sweep.rs`, plus reciprocity and the far
 //! ground's limits), the sources, and the reflections.
 
-use super::model::{PvArray, Reflections, Side, Sky};
+use super::model::{PvArray, Reflections, Side};
 use super::scene::{GeometryError, StepScene, Surface, SurfaceKind};
-use super::sky::{perez_f1_f2, perez_poa_diffuse, sun_in_section, Diffuse};
+use super::sky::{perez_poa_diffuse, split_diffuse, sun_in_section};
 use super::sweep::{Found, Sweep, SweepStats};
 use crate::geometry::DVec2;
 
@@ -288,33 +288,7 @@ impl Worker {
         let dhi = input.dhi;
         let z = input.zenith;
         let cos_z = z.to_radians().cos();
-        let (diffuse, perez) = match array.sky {
-            Sky::Isotropic => (
-                Diffuse {
-                    isotropic: dhi,
-                    circumsolar: 0.0,
-                    horizon: 0.0,
-                },
-                None,
-            ),
-            Sky::Perez {
-                horizon_band,
-                shade_front_horizon,
-            } => match perez_f1_f2(z, input.dni, dhi, input.dni_extra) {
-                Some((f1, f2)) => (
-                    Diffuse {
-                        isotropic: dhi * (1.0 - f1),
-                        circumsolar: dhi * f1,
-                        horizon: dhi * f2,
-                    },
-                    Some((horizon_band, shade_front_horizon)),
-                ),
-                None => (
-                    Diffuse::default(),
-                    Some((horizon_band, shade_front_horizon)),
-                ),
-            },
-        };
+        let (diffuse, perez) = split_diffuse(&array.sky, z, input.dni, dhi, input.dni_extra);
         // pvfactors drops the diffuse parts on a plane whose Perez diffuse is 0.
         let plane_ok = |tilt: f64, cos_aoi: f64| {
             perez.is_none() || perez_poa_diffuse(&diffuse, dhi, tilt, cos_aoi, z) > 0.0

@@ -338,16 +338,7 @@ impl Sweep {
             self.local.resize(points.p.len(), NONE);
         }
         let n = DVec2::new(-c.dir.y, c.dir.x);
-        self.x.clear();
-        self.y.clear();
-        self.w.clear();
-        self.sa.clear();
-        self.sb.clear();
-        self.sg.clear();
-        self.sn.clear();
-        self.st.clear();
-        self.sfront.clear();
-        self.sback.clear();
+        self.clear_frame();
         // E0 and Eπ.
         self.push_point(1.0, 0.0, 0.0);
         self.push_point(-1.0, 0.0, 0.0);
@@ -418,7 +409,25 @@ impl Sweep {
             self.sfront.push(pc.front);
             self.sback.push(pc.back);
         }
-        // Incident segments of every point.
+        self.incidence();
+    }
+
+    /// Forget the previous carrier's points and segments (keeping their storage).
+    fn clear_frame(&mut self) {
+        self.x.clear();
+        self.y.clear();
+        self.w.clear();
+        self.sa.clear();
+        self.sb.clear();
+        self.sg.clear();
+        self.sn.clear();
+        self.st.clear();
+        self.sfront.clear();
+        self.sback.clear();
+    }
+
+    /// The segments incident to every point, as one array sliced by `adj_start`.
+    fn incidence(&mut self) {
         let m = self.x.len();
         self.adj_start.clear();
         self.adj_start.resize(m + 1, 0);

@@ -147,6 +147,31 @@ fn pvfactors_test_ts_view_factors() {
     }
 }
 
+#[test]
+fn closure_of_every_row_face_of_the_ts_view_factors_array() {
+    // The array of `test_ts_view_factors`, the sun on either side and overhead: every
+    // finite surface's view factors and its sky add up to one.
+    let a = pvfactors_array(3, 1.5, 2.0, 0.7, false);
+    for (z, az, t, saz) in [
+        (45.0, 90.0, 40.0, 90.0),
+        (60.0, 270.0, 40.0, 270.0),
+        (0.0, 90.0, 0.0, 90.0),
+    ] {
+        let s = pv::solve_step(&a, &input(z, az, t, saz, 0.0)).unwrap();
+        for i in 0..s.surfaces.len() {
+            if s.surfaces[i].infinite {
+                continue;
+            }
+            let sum: f64 = s.view_factors.row(i).map(|x| x.1).sum::<f64>() + s.view_factors.sky[i];
+            assert!(
+                (sum - 1.0).abs() < 1e-12,
+                "surface {i}: {sum} {:?}",
+                s.surfaces[i]
+            );
+        }
+    }
+}
+
 /// pvfactors' test array (`conftest.py::params`): 3 rows, height 2.5, width 2, tilt 20
 /// facing east, gcr 0.4, sun at zenith 20 in the east, albedo 0.2; the irradiance
 /// models' default reflectances 0.01 (front) and 0.03 (back).
