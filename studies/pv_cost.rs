@@ -41,7 +41,7 @@ fn array(rows: usize, perez: bool) -> pv::PvArray {
         "modules": {{"reflectance_front": 0.03, "reflectance_back": 0.05}},
         "sky": {sky}}}"#
     );
-    pv::parse_array(json.as_bytes(), "pv_cost array").expect("the study's array is valid")
+    pv::PvArray::parse(json.as_bytes(), "pv_cost array").expect("the study's array is valid")
 }
 
 /// Every `stride`-th step of `s`.
@@ -117,14 +117,16 @@ fn measure(rows: usize, perez: bool, year: &Series, subset: &Series) -> Cost {
         // time is that thread's.
         let c0 = cpu_seconds();
         let r = one
-            .install(|| pv::simulate(&a, &subset.weather(), &report(rows), &|_, _| {}))
+            .install(|| a.simulate(&subset.weather(), &report(rows), &|_, _| {}))
             .expect("the year runs");
         best = best.min((cpu_seconds() - c0) / r.stats.daylight as f64);
         stats = Some(r.stats);
     }
     let st = stats.expect("REPEAT > 0");
     let (t0, c0) = (Instant::now(), cpu_seconds());
-    let r = pv::simulate(&a, &year.weather(), &report(rows), &|_, _| {}).expect("the year runs");
+    let r = a
+        .simulate(&year.weather(), &report(rows), &|_, _| {})
+        .expect("the year runs");
     let year_s = t0.elapsed().as_secs_f64();
     let year_cpu_s = cpu_seconds() - c0;
     Cost {
@@ -205,12 +207,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let bytes = std::fs::read(path)?;
     let mut costs = Vec::new();
     for perez in [false, true] {
-        let needs = pv::Needs {
-            tracker: true,
-            dni_extra: perez,
-            axis_azimuth: 0.0,
-        };
-        let year = pv::parse_series(&bytes, path, &needs)?;
+        // The series as the study's arrays read it (trackers along x = 0).
+        let year = Series::parse(&bytes, path, &array(3, perez))?;
         let subset = every(&year, STRIDE);
         for &n in &counts {
             let c = measure(n, perez, &year, &subset);

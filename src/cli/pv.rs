@@ -98,25 +98,23 @@ pub fn run(args: Args) -> super::Result<()> {
         )));
     }
     let array_name = args.array.display().to_string();
-    let array = pv::parse_array(&read(&args.array, pv::MAX_ARRAY_FILE_BYTES)?, &array_name)
-        .map_err(|e| req(e.to_string()))?;
+    let array = pv::PvArray::parse(
+        &read(&args.array, pv::PvArray::MAX_FILE_BYTES)?,
+        &array_name,
+    )
+    .map_err(|e| req(e.to_string()))?;
     let series_name = args.series.display().to_string();
-    let needs = pv::Needs {
-        tracker: array.mounting == pv::Mounting::Tracker,
-        dni_extra: matches!(array.sky, pv::Sky::Perez { .. }),
-        axis_azimuth: array.axis_azimuth,
-    };
-    let series = pv::parse_series(
-        &read(&args.series, pv::MAX_SERIES_BYTES)?,
+    let series = pv::Series::parse(
+        &read(&args.series, pv::Series::MAX_FILE_BYTES)?,
         &series_name,
-        &needs,
+        &array,
     )
     .map_err(|e| req(e.to_string()))?;
     if !series.ignored.is_empty() {
         eprintln!(
             "note: {series_name}: ignoring columns {} (known: {})",
             series.ignored.join(", "),
-            pv::series_columns().join(", ")
+            pv::Series::COLUMNS.join(", ")
         );
     }
     let report = Report {
@@ -136,19 +134,16 @@ pub fn run(args: Args) -> super::Result<()> {
         }
     };
     let bar = Bar::new("pv {bar:40} {pos}/{len} steps {elapsed}");
-    let results = pv::simulate(&array, &series.weather(), &report, &|d, t| bar.set(d, t));
+    let results = array.simulate(&series.weather(), &report, &|d, t| bar.set(d, t));
     bar.finish();
     let results = results.map_err(locate)?;
-    let csv = pv::output::csv(&results, &series.timestamps);
-    let npy = args.npy.as_ref().map(|_| pv::output::npy(&results));
+    let csv = results.csv(&series.timestamps);
+    let npy = args.npy.as_ref().map(|_| results.npy());
     let summary = args.summary.as_ref().map(|_| {
-        pv::output::summary_json(
-            &results,
-            &[
-                ("array", array_name.clone()),
-                ("series", series_name.clone()),
-            ],
-        )
+        results.summary_json(&[
+            ("array", array_name.clone()),
+            ("series", series_name.clone()),
+        ])
     });
     let picture = match &args.svg {
         None => None,
@@ -214,8 +209,9 @@ fn picture(
         rotation: w.tracker_theta.map(|x| -x[step].to_radians()),
         albedo: w.albedo.map(|x| x[step]),
     };
-    let sol =
-        pv::solve_step(array, &input).map_err(|source| pv::RunError::Geometry { step, source })?;
+    let sol = array
+        .step(&input)
+        .map_err(|source| pv::RunError::Geometry { step, source })?;
     let observed = args
         .rows
         .as_ref()
@@ -226,7 +222,7 @@ fn picture(
         observed_row: observed,
         bar_scale: args.svg_bar_scale,
     };
-    pv::svg(&sol, &opts)
+    sol.svg(&opts)
         .map(String::into_bytes)
         .map_err(|_| bad("could not be drawn"))
 }

@@ -14,7 +14,7 @@ use serde::Deserialize;
 use std::collections::HashMap;
 
 /// Largest array file accepted, bytes.
-pub const MAX_ARRAY_FILE_BYTES: u64 = 1 << 20;
+pub(crate) const MAX_ARRAY_FILE_BYTES: u64 = 1 << 20;
 /// Most rows an array may have.
 pub const MAX_ROWS: u64 = 10_000;
 /// Largest length or coordinate, m.
@@ -410,7 +410,7 @@ impl Check<'_> {
 ///
 /// # Errors
 /// The first rule of `formats/pv.md` the text breaks.
-pub fn parse_array(text: &[u8], file: &str) -> Result<PvArray, ArrayFileError> {
+pub(crate) fn parse_array(text: &[u8], file: &str) -> Result<PvArray, ArrayFileError> {
     let loc = |line, column| Location {
         file: file.to_string(),
         line,

@@ -261,7 +261,7 @@ pub(crate) fn polyline_y(p: &[DVec2], x: f64) -> f64 {
 
 /// The rotation (rad) of a surface tilted `tilt` degrees facing `surface_azimuth`, for
 /// rows along `axis_azimuth`: `−tilt` when it faces `+x`.
-pub fn rotation_from_tilt(tilt: f64, surface_azimuth: f64, axis_azimuth: f64) -> f64 {
+pub(crate) fn rotation_from_tilt(tilt: f64, surface_azimuth: f64, axis_azimuth: f64) -> f64 {
     let towards_x = (surface_azimuth - axis_azimuth - 90.0).to_radians().cos();
     if towards_x >= 0.0 {
         -tilt.to_radians()
@@ -272,7 +272,7 @@ pub fn rotation_from_tilt(tilt: f64, surface_azimuth: f64, axis_azimuth: f64) ->
 
 /// How far (deg) `surface_azimuth` is from facing along `±x` (`axis_azimuth ± 90°`): a
 /// 2D cross-section holds only surfaces that do.
-pub fn azimuth_misalignment(surface_azimuth: f64, axis_azimuth: f64) -> f64 {
+pub(crate) fn azimuth_misalignment(surface_azimuth: f64, axis_azimuth: f64) -> f64 {
     let d = (surface_azimuth - axis_azimuth - 90.0).to_radians();
     d.sin().abs().asin().to_degrees()
 }

@@ -7,7 +7,7 @@ use super::run::Results;
 
 /// The CSV: `timestamp,night,` then the columns; one line per step. `timestamps` are
 /// written as given (the step's index where there are none).
-pub fn csv(r: &Results, timestamps: &[String]) -> Vec<u8> {
+pub(crate) fn csv(r: &Results, timestamps: &[String]) -> Vec<u8> {
     use std::fmt::Write;
     let mut s = String::with_capacity(64 + r.values.len() * 12);
     s.push_str("timestamp,night");
@@ -38,7 +38,7 @@ pub fn csv(r: &Results, timestamps: &[String]) -> Vec<u8> {
 }
 
 /// The table as `.npy` (format 1.0, `<f8`, C order, shape `(steps, columns)`).
-pub fn npy(r: &Results) -> Vec<u8> {
+pub(crate) fn npy(r: &Results) -> Vec<u8> {
     let mut header = format!(
         "{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, {}), }}",
         r.steps,
@@ -79,7 +79,7 @@ pub(crate) fn column_stats(r: &Results) -> Vec<(f64, f64, f64)> {
 
 /// The JSON summary.
 #[cfg(feature = "json")]
-pub fn summary_json(r: &Results, inputs: &[(&str, String)]) -> Vec<u8> {
+pub(crate) fn summary_json(r: &Results, inputs: &[(&str, String)]) -> Vec<u8> {
     let stats = column_stats(r);
     let num = |x: f64| {
         if x.is_finite() {

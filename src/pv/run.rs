@@ -245,7 +245,7 @@ impl Results {
 }
 
 /// The columns `report` asks for.
-pub fn columns(array: &PvArray, report: &Report) -> Result<Vec<Column>, RunError> {
+pub(crate) fn columns(array: &PvArray, report: &Report) -> Result<Vec<Column>, RunError> {
     let rows: Vec<usize> = match &report.rows {
         Some(r) => r.clone(),
         None => (0..array.rows.len()).collect(),
@@ -295,7 +295,7 @@ const CHUNK: usize = 32;
 /// [`RunError`] for inputs of the wrong length, a missing input the array needs, an
 /// unusable value at a step where the sun is up (the first such step), or a geometry
 /// that cannot be modelled (the first such step).
-pub fn simulate(
+pub(crate) fn simulate(
     array: &PvArray,
     weather: &Weather,
     report: &Report,

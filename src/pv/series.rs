@@ -9,7 +9,7 @@ use super::sky::extra_radiation;
 use crate::scene::{quote, Lines, Location, TextLine};
 
 /// Largest time-series file accepted, bytes (2^32).
-pub const MAX_SERIES_BYTES: u64 = 1 << 32;
+pub(crate) const MAX_SERIES_BYTES: u64 = 1 << 32;
 /// Longest line, bytes.
 pub const MAX_SERIES_LINE: usize = 4096;
 
@@ -83,7 +83,7 @@ impl Series {
 
 /// What the array needs from the series.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Needs {
+pub(crate) struct Needs {
     /// The rows track: a rotation per daylight step.
     pub tracker: bool,
     /// The Perez sky: the extraterrestrial irradiance (from `dni_extra` or the dates).
@@ -142,7 +142,7 @@ pub fn day_of_year(ts: &str) -> Result<u32, &'static str> {
 ///
 /// # Errors
 /// The first rule of `formats/pv.md` the file breaks, at its line and column.
-pub fn parse_series(bytes: &[u8], file: &str, needs: &Needs) -> Result<Series, SeriesError> {
+pub(crate) fn parse_series(bytes: &[u8], file: &str, needs: &Needs) -> Result<Series, SeriesError> {
     let at = |line, column| Location {
         file: file.to_string(),
         line,
@@ -492,9 +492,4 @@ fn split(text: &str) -> Vec<(&str, usize)> {
     }
     out.push((&text[start..], start));
     out
-}
-
-/// The columns a series file may have (for messages).
-pub fn series_columns() -> &'static [&'static str] {
-    &COLUMNS
 }

@@ -24,7 +24,7 @@ use crate::geometry::DVec2;
 
 /// The sun's unit vector projected on the cross-section of rows along `axis_azimuth`
 /// (degrees): see the module doc.
-pub fn sun_in_section(zenith: f64, azimuth: f64, axis_azimuth: f64) -> DVec2 {
+pub(crate) fn sun_in_section(zenith: f64, azimuth: f64, axis_azimuth: f64) -> DVec2 {
     let z = zenith.to_radians();
     let d = (azimuth - axis_azimuth - 90.0).to_radians();
     DVec2::new(z.sin() * d.cos(), z.cos())

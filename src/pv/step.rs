@@ -21,7 +21,7 @@ pub struct StepInput {
     pub dhi: f64,
     /// Extraterrestrial normal irradiance, W/m² (used by the Perez sky only).
     pub dni_extra: f64,
-    /// Rotation of every row, rad (see [`model`](super::model)); `None`: the array's
+    /// Rotation of every row, rad (see [`PvArray::rotation_from_tilt`](super::PvArray::rotation_from_tilt)); `None`: the array's
     /// fixed tilt.
     pub rotation: Option<f64>,
     /// The ground's albedo at this step, replacing a uniform albedo.

@@ -15,7 +15,7 @@ use super::step::StepSolution;
 use crate::geometry::DVec2;
 use plotters::prelude::*;
 
-/// What [`svg`] draws.
+/// What [`StepSolution::svg`] draws.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PictureOptions {
     /// Width in pixels.
@@ -107,7 +107,7 @@ fn e<E: std::error::Error + Send + Sync>(x: DrawingAreaErrorKind<E>) -> String {
 }
 
 /// Draw `s` (see the module doc).
-pub fn svg(s: &StepSolution, opts: &PictureOptions) -> Result<String, String> {
+pub(crate) fn svg(s: &StepSolution, opts: &PictureOptions) -> Result<String, String> {
     let f = Frame::of(s, opts.width);
     let mut out = String::new();
     {

@@ -6,7 +6,6 @@
 //! per-element view factors (`test_ts_view_factors`, the fast mode) see the ground
 //! without end, so each test uses the matching convention.
 
-use penumbra::pv::model::rotation_from_tilt;
 use penumbra::pv::{
     self, Extent, Mounting, PvArray, Side, Sky, StepInput, StepSolution, SurfaceKind,
 };
@@ -23,14 +22,16 @@ fn pvfactors_array(n: usize, height: f64, width: f64, gcr: f64, truncated: bool)
     a
 }
 
-fn input(zenith: f64, azimuth: f64, tilt: f64, surface_azimuth: f64, axis: f64) -> StepInput {
+/// A step of pvfactors' tests: the sun, DNI 1000 and DHI 100, and the rows tilted `tilt`
+/// facing `surface_azimuth` (pvlib's convention) across the axis of `a`.
+fn input(a: &PvArray, zenith: f64, azimuth: f64, tilt: f64, surface_azimuth: f64) -> StepInput {
     StepInput {
         zenith,
         azimuth,
         dni: 1000.0,
         dhi: 100.0,
         dni_extra: f64::NAN,
-        rotation: Some(rotation_from_tilt(tilt, surface_azimuth, axis)),
+        rotation: Some(a.rotation_from_tilt(tilt, surface_azimuth)),
         albedo: None,
     }
 }
@@ -96,7 +97,7 @@ fn pvfactors_test_ts_view_factors() {
     let want_rows_shaded = [0., 0., 0., 0.068506, 0.];
     let want_sky = [0.070879, 0.070879, 0.070879, 0.070879, -0.];
     for t in 0..5 {
-        let s = pv::solve_step(&a, &input(zen[t], az[t], tilt[t], saz[t], 0.0)).unwrap();
+        let s = a.step(&input(&a, zen[t], az[t], tilt[t], saz[t])).unwrap();
         let sun = s.sun.unwrap();
         // The rows' shadows, projected here from their ends along the sun; each cut
         // where the next begins (pvfactors' convention when they overlap).
@@ -157,7 +158,7 @@ fn closure_of_every_row_face_of_the_ts_view_factors_array() {
         (60.0, 270.0, 40.0, 270.0),
         (0.0, 90.0, 0.0, 90.0),
     ] {
-        let s = pv::solve_step(&a, &input(z, az, t, saz, 0.0)).unwrap();
+        let s = a.step(&input(&a, z, az, t, saz)).unwrap();
         for i in 0..s.surfaces.len() {
             if s.surfaces[i].infinite {
                 continue;
@@ -179,7 +180,8 @@ fn pvfactors_params(truncated: bool) -> (PvArray, StepInput) {
     let mut a = pvfactors_array(3, 2.5, 2.0, 0.4, truncated);
     a.modules.reflectance_front = 0.01;
     a.modules.reflectance_back = 0.03;
-    (a, input(20.0, 90.0, 20.0, 90.0, 0.0))
+    let inp = input(&a, 20.0, 90.0, 20.0, 90.0);
+    (a, inp)
 }
 
 #[test]
@@ -187,7 +189,7 @@ fn pvfactors_test_pvengine_float_inputs_iso() {
     // pvfactors/tests/test_engine.py::test_pvengine_float_inputs_iso: full mode
     // (every reflection, ground cut at ±100 m), isotropic sky, DNI 1000, DHI 100.
     let (a, inp) = pvfactors_params(true);
-    let s = pv::solve_step(&a, &inp).unwrap();
+    let s = a.step(&inp).unwrap();
     let want = [1099.22245374, 1099.6948573, 1102.76149246];
     for (k, w) in want.iter().enumerate() {
         let f = s.face_mean(k, Side::Front, None, |h| h.incident);
@@ -205,7 +207,7 @@ fn pvfactors_test_run_fast_mode_isotropic() {
     // (pvlib's get_total_irradiance), and reflects them once; the view factors are ours,
     // with the ground without end as the fast mode sees it.
     let (a, inp) = pvfactors_params(false);
-    let s = pv::solve_step(&a, &inp).unwrap();
+    let s = a.step(&inp).unwrap();
     let (dni, dhi, albedo, rho_front) = (1000.0, 100.0, 0.2, 0.01);
     let cos_z = 20f64.to_radians().cos();
     let ghi = dni * cos_z + dhi;
@@ -239,8 +241,8 @@ fn pvfactors_test_pvengine_float_inputs_perez() {
         horizon_band: 6.5,
         shade_front_horizon: false,
     };
-    inp.dni_extra = pv::sky::extra_radiation(pv::day_of_year("2019-06-11 11:00").unwrap() as f64);
-    let s = pv::solve_step(&a, &inp).unwrap();
+    inp.dni_extra = pv::extra_radiation(pv::day_of_year("2019-06-11 11:00").unwrap() as f64);
+    let s = a.step(&inp).unwrap();
     let want = [1110.1164773159298, 1110.595903991, 1112.37717553];
     for (k, w) in want.iter().enumerate() {
         let f = s.face_mean(k, Side::Front, None, |h| h.incident);
@@ -269,7 +271,7 @@ fn ants2d_regression_sky_view_factors() {
         rotation: Some(-30f64.to_radians()),
         albedo: None,
     };
-    let s = pv::solve_step(&a, &inp).unwrap();
+    let s = a.step(&inp).unwrap();
     let front = face_sky(&s, 1, Side::Front);
     let back = face_sky(&s, 1, Side::Back);
     assert!(

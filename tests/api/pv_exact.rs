@@ -191,7 +191,7 @@ fn cases() -> impl Strategy<Value = Case> {
 
 fn check_view_factors(c: &Case) -> Result<(), TestCaseError> {
     let a = array_of(c);
-    let Ok(s) = pv::solve_step(&a, &input_of(c)) else {
+    let Ok(s) = a.step(&input_of(c)) else {
         // Rows or tubes that overlap or reach the ground: refused, nothing to compare.
         return Ok(());
     };
@@ -266,7 +266,7 @@ fn check_view_factors(c: &Case) -> Result<(), TestCaseError> {
 
 fn check_beam(c: &Case) -> Result<(), TestCaseError> {
     let a = array_of(c);
-    let Ok(s) = pv::solve_step(&a, &input_of(c)) else {
+    let Ok(s) = a.step(&input_of(c)) else {
         return Ok(());
     };
     let sun = s.sun.unwrap();
@@ -308,7 +308,7 @@ proptest! {
     fn multi_bounce_conserves_energy(mut c in cases()) {
         c.tau = 0.0;
         let a = array_of(&c);
-        if let Ok(s) = pv::solve_step(&a, &input_of(&c)) {
+        if let Ok(s) = a.step(&input_of(&c)) {
             let (input, absorbed, escaped) = s.energy();
             prop_assert!(((absorbed + escaped) - input).abs() <= 1e-9 * input,
                 "in {input}, absorbed {absorbed}, escaped {escaped}");
@@ -335,10 +335,13 @@ fn single_bounce_under_non_uniform_albedo_is_the_form_factors_sum() {
     a.ground.albedo = Albedo::Pieces(vec![(4.0, 0.1), (f64::INFINITY, 0.5)]);
     a.reflections = Reflections::Single;
     let inp = input_of(&c);
-    let s = pv::solve_step(&a, &inp).unwrap();
+    let s = a.step(&inp).unwrap();
     let occ = occluders(&s, 0.0);
     let sun = s.sun.unwrap();
-    let s2 = pv::sky::sun_in_section(inp.zenith, inp.azimuth, a.axis_azimuth);
+    // The sun's direction projected on the cross-section (not normalised: DNI·cos θ
+    // on a surface of normal n is DNI·(s2·n)), with the rows along y.
+    let (z, d) = (inp.zenith.to_radians(), (inp.azimuth - 90.0).to_radians());
+    let s2 = DVec2::new(z.sin() * d.cos(), z.cos());
     let e: Vec<f64> = s
         .surfaces
         .iter()
@@ -401,12 +404,12 @@ fn infinite_ground_against_a_ground_of_ten_kilometres() {
         rotation: Some(-25f64.to_radians()),
         albedo: None,
     };
-    let inf = pv::solve_step(&a, &inp).unwrap();
+    let inf = a.step(&inp).unwrap();
     a.ground.extent = Extent::Truncated {
         from: -1e4,
         to: 1e4,
     };
-    let cut = pv::solve_step(&a, &inp).unwrap();
+    let cut = a.step(&inp).unwrap();
     let ground = |s: &StepSolution, side: Side| -> f64 {
         let mut sum = 0.0;
         let mut len = 0.0;

@@ -1,7 +1,7 @@
 //! Bad PV input (formats/pv.md): every malformed array file and series line gives one
 //! located error, and `penumbra pv` then writes nothing.
 
-use penumbra::pv::{self, Needs};
+use penumbra::pv::{self, Mounting, PvArray, Series, Sky};
 
 const GOOD: &str = r#"{
   "penumbra_pv": 1,
@@ -10,7 +10,7 @@ const GOOD: &str = r#"{
 }"#;
 
 fn array_err(text: &str) -> String {
-    pv::parse_array(text.as_bytes(), "a.json")
+    PvArray::parse(text.as_bytes(), "a.json")
         .expect_err("refused")
         .to_string()
 }
@@ -23,7 +23,7 @@ fn with(from: &str, to: &str) -> String {
 
 #[test]
 fn the_good_file_reads() {
-    let a = pv::parse_array(GOOD.as_bytes(), "a.json").unwrap();
+    let a = PvArray::parse(GOOD.as_bytes(), "a.json").unwrap();
     assert_eq!(a.rows.len(), 3);
     assert!((a.rows[1].x - 2.0 / 0.3).abs() < 1e-12);
 }
@@ -32,7 +32,7 @@ fn the_good_file_reads() {
 fn p_size_p_utf8_p_json() {
     let big = format!("{}{}", GOOD, " ".repeat(1 << 20));
     assert!(array_err(&big).starts_with("a.json:1:1: file is"));
-    let e = pv::parse_array(b"{\n  \"penumbra_pv\": \xff}", "a.json").unwrap_err();
+    let e = PvArray::parse(b"{\n  \"penumbra_pv\": \xff}", "a.json").unwrap_err();
     assert_eq!(e.at.line, 2);
     assert!(
         e.to_string().contains("invalid UTF-8 at byte offset 19"),
@@ -201,14 +201,14 @@ fn p_ground_p_modules_p_tube_p_sky() {
     assert!(e.contains("unknown variant `hay`"), "{e}");
 }
 
-const NEEDS: Needs = Needs {
-    tracker: true,
-    dni_extra: false,
-    axis_azimuth: 0.0,
-};
+/// Trackers along the y axis under an isotropic sky: the series needs a rotation per
+/// daylight step and no extraterrestrial irradiance.
+fn trackers() -> PvArray {
+    PvArray::uniform(3, 5.0, 1.5, 2.0, Mounting::Tracker)
+}
 
-fn series_err(text: &str, needs: &Needs) -> String {
-    pv::parse_series(text.as_bytes(), "s.csv", needs)
+fn series_err(text: &str, array: &PvArray) -> String {
+    Series::parse(text.as_bytes(), "s.csv", array)
         .expect_err("refused")
         .to_string()
 }
@@ -220,7 +220,7 @@ fn a_good_series_with_nights() {
     let text = format!(
         "{HEADER}2019-01-01 07:00:00-07:00,0.0,0.0,95.6,113.7,,\n2019-01-01 08:00:00-07:00,422.4,7.4,84.2,121.7,16.3,90.0\n2019-01-01 13:00:00-07:00,974.3,50.7,55.7,189.0,12.9,270.0\n"
     );
-    let s = pv::parse_series(text.as_bytes(), "s.csv", &NEEDS).unwrap();
+    let s = Series::parse(text.as_bytes(), "s.csv", &trackers()).unwrap();
     assert_eq!(s.lines, vec![2, 3, 4]);
     let th = s.tracker_theta.unwrap();
     assert!(th[0].is_nan() && th[1] == 16.3 && th[2] == -12.9, "{th:?}");
@@ -230,23 +230,23 @@ fn a_good_series_with_nights() {
 
 #[test]
 fn t_header_t_fields_t_num() {
-    let e = series_err("dni,dhi,solar_zenith\n1,2,3\n", &NEEDS);
+    let e = series_err("dni,dhi,solar_zenith\n1,2,3\n", &trackers());
     assert_eq!(e, "s.csv:1:1: the header has no column solar_azimuth (it needs solar_zenith, solar_azimuth, dni and dhi)");
     let e = series_err(
         "dni,dni,dhi,solar_zenith,solar_azimuth,tracker_theta\n",
-        &NEEDS,
+        &trackers(),
     );
     assert!(
         e.starts_with("s.csv:1:5: column 2 (dni) appears twice"),
         "{e}"
     );
-    let e = series_err("dni,dhi,solar_zenith,solar_azimuth\n", &NEEDS);
+    let e = series_err("dni,dhi,solar_zenith,solar_azimuth\n", &trackers());
     assert!(e.contains("the rows are trackers"), "{e}");
-    let e = series_err(&format!("{HEADER}2019-01-01 08:00,1,2,3\n"), &NEEDS);
+    let e = series_err(&format!("{HEADER}2019-01-01 08:00,1,2,3\n"), &trackers());
     assert_eq!(e, "s.csv:2:23: expected 7 fields as in the header, found 4");
     let e = series_err(
         &format!("{HEADER}2019-01-01 08:00,1x,2,30,100,10,90\n"),
-        &NEEDS,
+        &trackers(),
     );
     assert!(
         e.starts_with("s.csv:2:18: column 2 (dni): '1x' is not a number"),
@@ -254,17 +254,17 @@ fn t_header_t_fields_t_num() {
     );
     let e = series_err(
         &format!("{HEADER}2019-01-01 08:00,1e999,2,30,100,10,90\n"),
-        &NEEDS,
+        &trackers(),
     );
     assert!(e.contains("overflows a 64-bit float"), "{e}");
-    let e = series_err(HEADER, &NEEDS);
+    let e = series_err(HEADER, &trackers());
     assert_eq!(
         e,
         "s.csv:1:1: no step: the header is not followed by any line of values"
     );
     let e = series_err(
         &format!("{HEADER}2019-01-01 08:00,1,2,30,100,10,90\r\r\n"),
-        &NEEDS,
+        &trackers(),
     );
     assert!(
         e.contains("carriage return not followed by a line feed"),
@@ -276,7 +276,7 @@ fn t_header_t_fields_t_num() {
 fn t_day_a_missing_dni_in_daylight_is_an_error_with_its_line() {
     let e = series_err(
         &format!("{HEADER}2019-01-01 07:00,,,95.6,113.7,,\n2019-01-01 08:00,NaN,7.4,84.2,121.7,16.3,90\n"),
-        &NEEDS,
+        &trackers(),
     );
     assert_eq!(
         e,
@@ -284,7 +284,7 @@ fn t_day_a_missing_dni_in_daylight_is_an_error_with_its_line() {
     );
     let e = series_err(
         &format!("{HEADER}2019-01-01 08:00,5,-1,84.2,121.7,16.3,90\n"),
-        &NEEDS,
+        &trackers(),
     );
     assert!(
         e.contains("column 3 (dhi): -1 is a negative irradiance"),
@@ -292,7 +292,7 @@ fn t_day_a_missing_dni_in_daylight_is_an_error_with_its_line() {
     );
     let e = series_err(
         &format!("{HEADER}2019-01-01 08:00,5,1,84.2,121.7,,90\n"),
-        &NEEDS,
+        &trackers(),
     );
     assert!(
         e.contains("column 6 (surface_tilt): NaN is not a tracker's tilt"),
@@ -300,7 +300,7 @@ fn t_day_a_missing_dni_in_daylight_is_an_error_with_its_line() {
     );
     let e = series_err(
         &format!("{HEADER}2019-01-01 08:00,5,1,84.2,121.7,16,45\n"),
-        &NEEDS,
+        &trackers(),
     );
     assert!(
         e.contains("column 7 (surface_azimuth): 45 does not face across the rows"),
@@ -308,17 +308,27 @@ fn t_day_a_missing_dni_in_daylight_is_an_error_with_its_line() {
     );
     let e = series_err(
         &format!("{HEADER}2019-01-01 08:00,5,1,184.2,121.7,16,90\n"),
-        &NEEDS,
+        &trackers(),
     );
     assert!(e.contains("is not a zenith angle"), "{e}");
 }
 
 #[test]
 fn t_time_for_the_perez_sky() {
-    let perez = Needs {
-        tracker: false,
-        dni_extra: true,
-        axis_azimuth: 0.0,
+    // Fixed rows under the Perez sky: no rotation, but the date of each step.
+    let mut perez = PvArray::uniform(
+        3,
+        5.0,
+        1.5,
+        2.0,
+        Mounting::Fixed {
+            tilt: 20.0,
+            surface_azimuth: 180.0,
+        },
+    );
+    perez.sky = Sky::Perez {
+        horizon_band: 15.0,
+        shade_front_horizon: false,
     };
     let e = series_err("dni,dhi,solar_zenith,solar_azimuth\n1,2,3,4\n", &perez);
     assert!(

@@ -5,7 +5,7 @@
 use crate::errors::{Error, Kind};
 use std::path::Path;
 
-use penumbra::pv::{self, Mounting, Report, RunError, Sky, StepInput, Weather};
+use penumbra::pv::{self, Mounting, Report, RunError, Series, Sky, StepInput, Weather};
 pub use penumbra::pv::{PvArray, Side, StepSolution, SurfaceKind};
 
 /// The name errors give an array or a series that is not a file.
@@ -57,7 +57,7 @@ fn read_capped(path: &Path, cap: u64) -> Result<Vec<u8>, Error> {
 
 /// An array from the JSON text of formats/pv.md; `source` names it in errors.
 pub fn parse_array(text: &[u8], source: &str) -> Result<Array, Error> {
-    let array = pv::parse_array(text, source).map_err(|e| pv_error(e.to_string(), &e.at))?;
+    let array = PvArray::parse(text, source).map_err(|e| pv_error(e.to_string(), &e.at))?;
     Ok(Array {
         array,
         text: String::from_utf8_lossy(text).into_owned(),
@@ -67,7 +67,7 @@ pub fn parse_array(text: &[u8], source: &str) -> Result<Array, Error> {
 
 /// An array file (formats/pv.md, at most `MAX_ARRAY_FILE_BYTES`).
 pub fn load_array(path: &Path) -> Result<Array, Error> {
-    let bytes = read_capped(path, pv::MAX_ARRAY_FILE_BYTES)?;
+    let bytes = read_capped(path, PvArray::MAX_FILE_BYTES)?;
     parse_array(&bytes, &path.display().to_string())
 }
 
@@ -99,14 +99,9 @@ pub struct Inputs {
 
 /// A series file (formats/pv.md §3), read for `array`.
 pub fn read_series(path: &Path, array: &PvArray) -> Result<Inputs, Error> {
-    let bytes = read_capped(path, pv::MAX_SERIES_BYTES)?;
+    let bytes = read_capped(path, Series::MAX_FILE_BYTES)?;
     let name = path.display().to_string();
-    let needs = pv::Needs {
-        tracker: array.mounting == Mounting::Tracker,
-        dni_extra: matches!(array.sky, Sky::Perez { .. }),
-        axis_azimuth: array.axis_azimuth,
-    };
-    let s = pv::parse_series(&bytes, &name, &needs).map_err(|e| pv_error(e.to_string(), &e.at))?;
+    let s = Series::parse(&bytes, &name, array).map_err(|e| pv_error(e.to_string(), &e.at))?;
     Ok(Inputs {
         zenith: s.zenith,
         azimuth: s.azimuth,
@@ -125,7 +120,7 @@ pub fn read_series(path: &Path, array: &PvArray) -> Result<Inputs, Error> {
 
 /// The columns a series may have (formats/pv.md T-HEADER).
 pub fn series_columns() -> &'static [&'static str] {
-    pv::series_columns()
+    Series::COLUMNS
 }
 
 impl Inputs {
@@ -171,7 +166,8 @@ impl Inputs {
     /// pvlib's `tracker_theta` from a tracker's tilt and the azimuth its front faces,
     /// with the series file's rules (formats/pv.md T-DAY): positive when the front
     /// faces `axis_azimuth + 90°`.
-    fn theta_from_tilt(&self, axis_azimuth: f64) -> Result<Option<Vec<f64>>, Error> {
+    fn theta_from_tilt(&self, array: &PvArray) -> Result<Option<Vec<f64>>, Error> {
+        let axis_azimuth = array.axis_azimuth;
         let (tilt, saz) = match (&self.surface_tilt, &self.surface_azimuth) {
             (None, None) => return Ok(None),
             (Some(t), Some(a)) => (t, a),
@@ -196,7 +192,7 @@ impl Inputs {
                         &format!("step {t}: surface_azimuth is missing while the sun is up"),
                     ));
                 }
-                if b > 0.0 && pv::model::azimuth_misalignment(a, axis_azimuth) > 1e-6 {
+                if b > 0.0 && array.azimuth_misalignment(a) > 1e-6 {
                     return Err(self.at_step(t, &format!("step {t}: surface_azimuth = {a} does not face across the rows (it must be axis_azimuth ± 90 degrees)")));
                 }
             }
@@ -217,9 +213,7 @@ impl Inputs {
         }
         if let Some(d) = &self.day_of_year {
             self.length("day_of_year", d.len())?;
-            return Ok(Some(
-                d.iter().map(|&d| pv::sky::extra_radiation(d)).collect(),
-            ));
+            return Ok(Some(d.iter().map(|&d| pv::extra_radiation(d)).collect()));
         }
         if self.timestamps.is_empty() {
             return Ok(None);
@@ -228,7 +222,7 @@ impl Inputs {
         let mut out = Vec::with_capacity(self.timestamps.len());
         for (t, ts) in self.timestamps.iter().enumerate() {
             match pv::day_of_year(ts) {
-                Ok(d) => out.push(pv::sky::extra_radiation(d as f64)),
+                Ok(d) => out.push(pv::extra_radiation(d as f64)),
                 Err(why) => {
                     return Err(self.at_step(t, &format!("step {t}: timestamp '{ts}' {why}")))
                 }
@@ -242,7 +236,7 @@ impl Inputs {
         let tracker = array.mounting == Mounting::Tracker;
         let perez = matches!(array.sky, Sky::Perez { .. });
         let from_tilt = if tracker {
-            self.theta_from_tilt(array.axis_azimuth)?
+            self.theta_from_tilt(array)?
         } else {
             None
         };
@@ -391,7 +385,9 @@ pub fn simulate(
             rows: Some(Vec::new()),
             ..Report::default()
         };
-        pv::simulate(&array.array, &whole, &none, &|_, _| {})
+        array
+            .array
+            .simulate(&whole, &none, &|_, _| {})
             .map_err(|e| run_error(e, array, inputs))?;
     }
     let mut first = 0;
@@ -402,7 +398,9 @@ pub fn simulate(
         } else {
             whole
         };
-        let res = pv::simulate(&array.array, &w, &report, &|_, _| {})
+        let res = array
+            .array
+            .simulate(&w, &report, &|_, _| {})
             .map_err(|e| run_error(offset(e, first), array, inputs))?;
         if first == 0 {
             table.names = res.columns.iter().map(|c| c.name()).collect();
@@ -448,7 +446,9 @@ pub fn step(array: &Array, inputs: &Inputs) -> Result<StepSolution, Error> {
         rotation: r.theta.as_ref().map(|x| -x[0].to_radians()),
         albedo: inputs.albedo.as_ref().map(|x| x[0]),
     };
-    pv::solve_step(&array.array, &input)
+    array
+        .array
+        .step(&input)
         .map_err(|source| run_error(RunError::Geometry { step: 0, source }, array, inputs))
 }
 
