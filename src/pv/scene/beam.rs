@@ -2,7 +2,7 @@
 //! rows and the ground, through semi-transparent modules, and pvfactors' shadow ends.
 
 use super::ground::{ground_hit, BaseGround};
-use super::{Interval, StepScene};
+use super::{Beam, StepScene};
 use crate::geometry::{perp, DVec2};
 use crate::pv::model::PvArray;
 
@@ -129,17 +129,6 @@ fn changes(mut iv: Vec<(f64, f64, f64)>) -> Vec<(f64, f64, f64)> {
     out
 }
 
-/// The beam of a step (see `StepScene::cast_beam`).
-#[derive(Default)]
-pub(super) struct Beam {
-    /// Per row, where the light on its lit face changes.
-    pub(super) rows: Vec<Vec<Interval>>,
-    /// Where the light on the ground changes.
-    pub(super) ground: Vec<Interval>,
-    /// pvfactors' shadow ends on the ground.
-    pub(super) shadow_cuts: Vec<f64>,
-}
-
 impl StepScene {
     /// The beam on every row and on the ground, and pvfactors' shadow ends.
     pub(super) fn cast_beam(&self, array: &PvArray, base: &BaseGround, sun: DVec2) -> Beam {
@@ -229,10 +218,4 @@ impl StepScene {
         }
         beam
     }
-}
-
-pub(super) fn beam_at(iv: &[(f64, f64, f64)], x: f64) -> f64 {
-    iv.iter()
-        .find(|&&(l, h, _)| l <= x && x <= h)
-        .map_or(0.0, |p| p.2)
 }

@@ -2,8 +2,7 @@
 //! terrain polyline; infinite or cut at given `x`), where it is cut, and its pieces,
 //! half-lines and carriers.
 
-use super::beam::{beam_at, Beam};
-use super::{merge_cuts, Interval, StepScene, Surface, SurfaceKind, GROUND_LINE_BASE};
+use super::{merge_cuts, Beam, Interval, StepScene, Surface, SurfaceKind, GROUND_LINE_BASE};
 use crate::geometry::{cross, perp, DVec2};
 use crate::pv::model::{Albedo, Extent, Profile, PvArray};
 use crate::pv::sweep::{Carrier, Piece, NONE};
@@ -341,4 +340,11 @@ fn albedo_at(array: &PvArray, series: Option<f64>, x: f64) -> f64 {
         Albedo::Uniform(a) => series.unwrap_or(*a),
         Albedo::Pieces(p) => p.iter().find(|q| x < q.0).or(p.last()).map_or(0.0, |q| q.1),
     }
+}
+
+/// The fraction of the beam at `x` of the intervals `iv` (0 outside them).
+fn beam_at(iv: &[(f64, f64, f64)], x: f64) -> f64 {
+    iv.iter()
+        .find(|&&(l, h, _)| l <= x && x <= h)
+        .map_or(0.0, |p| p.2)
 }

@@ -30,7 +30,6 @@ pub use checks::GeometryError;
 use super::model::{Extent, PvArray, Side};
 use super::sweep::{Carrier, Piece, Points};
 use crate::geometry::{perp, DVec2};
-use beam::Beam;
 use checks::check_geometry;
 use ground::{base_ground, GroundLight};
 
@@ -135,6 +134,17 @@ type Interval = (f64, f64, f64);
 
 /// A piece of a row's face: `(σ0, σ1, cell, fraction of the beam)`.
 type FacePiece = (f64, f64, u32, f64);
+
+/// The beam of a step (see `StepScene::cast_beam`).
+#[derive(Default)]
+struct Beam {
+    /// Per row, where the light on its lit face changes.
+    rows: Vec<Vec<Interval>>,
+    /// Where the light on the ground changes.
+    ground: Vec<Interval>,
+    /// pvfactors' shadow ends on the ground.
+    shadow_cuts: Vec<f64>,
+}
 
 impl StepScene {
     /// The scene of a step: rows at `rotation` (rad, one per row), lit by the beam from
