@@ -1,7 +1,7 @@
 //! `penumbra query`: form factors from a baked cache.
 
 use super::progress::Bar;
-use penumbra::query::{self, Answer, Criterion, QueryError, QueryOptions, Target};
+use penumbra::query::{self, Answer, QueryError, QueryOptions, Target};
 use penumbra::Segment;
 use std::io::Write;
 use std::path::PathBuf;
@@ -78,6 +78,9 @@ pub struct Args {
     pub json_lines: bool,
 }
 
+/// The cache as `penumbra query` opens it: mapped.
+type MappedCache = penumbra::cache::Cache<memmap2::Mmap>;
+
 /// Requests answered between two flushes of --json-lines.
 const STREAM_CHUNK: usize = 256;
 
@@ -123,7 +126,7 @@ fn check_positive(name: &str, v: Option<f64>) -> super::Result<()> {
     }
 }
 
-pub fn run(args: Args) -> super::Result<()> {
+fn check_args(args: &Args) -> super::Result<()> {
     if let Some(e) = args.eps {
         if !(e.is_finite() && e >= 0.0) {
             return Err(super::Error::Request(format!(
@@ -137,116 +140,146 @@ pub fn run(args: Args) -> super::Result<()> {
         ));
     }
     check_positive("max-error", args.max_error)?;
-    check_positive("max-rel-error", args.max_rel_error)?;
+    check_positive("max-rel-error", args.max_rel_error)
+}
+
+/// A failed request as the CLI reports it, `at` its place in a batch file. A damaged
+/// cache is the cache's fault, not the request's: name the cache.
+fn blame(cache_name: &str, e: QueryError, at: Option<(&str, usize)>) -> super::Error {
+    let place = at.map_or(String::new(), |(f, l)| format!(" (request at {f}:{l})"));
+    match e {
+        QueryError::Cache(_) | QueryError::DamagedTree { .. } => {
+            super::Error::Request(format!("{cache_name}: {e}{place}"))
+        }
+        _ => super::Error::Request(format!(
+            "{}{e}",
+            at.map_or(String::new(), |(f, l)| format!("{f}:{l}: "))
+        )),
+    }
+}
+
+pub fn run(args: Args) -> super::Result<()> {
+    check_args(&args)?;
     let cache = penumbra::cache::Cache::open(&args.cache)?;
-    let criterion: Criterion = args.criterion.into();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
+    match &args.batch {
+        Some(path) => run_batch(&args, &cache, path, &mut out)?,
+        None => run_single(&args, &cache, &mut out)?,
+    }
+    out.flush().map_err(super::paths::stdout_error)
+}
+
+fn batch_options<'a>(args: &Args, progress: penumbra::Progress<'a>) -> query::BatchOptions<'a> {
+    query::BatchOptions {
+        criterion: args.criterion.into(),
+        method: if args.exact {
+            query::BatchMethod::Exact
+        } else {
+            query::BatchMethod::Tables
+        },
+        progress,
+    }
+}
+
+fn run_batch(
+    args: &Args,
+    cache: &MappedCache,
+    path: &std::path::Path,
+    out: &mut impl Write,
+) -> super::Result<()> {
     let io_err = super::paths::stdout_error;
     let cache_name = args.cache.display().to_string();
-    // A damaged cache is the cache's fault, not the request's: name the cache.
-    let blame = |e: QueryError, at: Option<(&str, usize)>| -> super::Error {
-        let place = at.map_or(String::new(), |(f, l)| format!(" (request at {f}:{l})"));
-        match e {
-            QueryError::Cache(_) | QueryError::DamagedTree { .. } => {
-                super::Error::Request(format!("{cache_name}: {e}{place}"))
-            }
-            _ => super::Error::Request(format!(
-                "{}{e}",
-                at.map_or(String::new(), |(f, l)| format!("{f}:{l}: "))
-            )),
-        }
-    };
-    if let Some(path) = &args.batch {
-        let bytes = std::fs::read(path).map_err(|e| penumbra::Error::io(path, e))?;
-        let name = path.display().to_string();
-        let requests =
-            query::parse_batch(&bytes, &name).map_err(|e| super::Error::Request(e.to_string()))?;
-        let bar = Bar::new("queries {bar:40} {pos}/{len} {elapsed} (eta {eta})");
-        let total = requests.len() as u64;
-        if args.json_lines {
-            // Streaming: each chunk printed and flushed once answered, in input order.
-            let mut result = Ok(());
-            for (c, chunk) in requests.chunks(STREAM_CHUNK).enumerate() {
-                let before = (c * STREAM_CHUNK) as u64;
-                let answers = cache.query_batch(
-                    chunk,
-                    &penumbra::query::BatchOptions {
-                        criterion,
-                        method: if args.exact {
-                            penumbra::query::BatchMethod::Exact
-                        } else {
-                            penumbra::query::BatchMethod::Tables
-                        },
-                        progress: penumbra::Progress::new(&|d, _| bar.set(before + d, total)),
-                    },
-                );
-                for (r, a) in chunk.iter().zip(answers) {
-                    match a {
-                        Ok(a) => print_json_line(&mut out, r.line, &a).map_err(io_err)?,
-                        Err(e) => {
-                            result = Err(blame(e, Some((&name, r.line))));
-                            break;
-                        }
-                    }
-                }
-                out.flush().map_err(io_err)?;
-                if result.is_err() {
+    let bytes = std::fs::read(path).map_err(|e| penumbra::Error::io(path, e))?;
+    let name = path.display().to_string();
+    let requests =
+        query::parse_batch(&bytes, &name).map_err(|e| super::Error::Request(e.to_string()))?;
+    let bar = Bar::new("queries {bar:40} {pos}/{len} {elapsed} (eta {eta})");
+    if args.json_lines {
+        let result = stream_batch(args, cache, &requests, &name, &bar, out);
+        bar.finish();
+        return result;
+    }
+    let answers = cache.query_batch(
+        &requests,
+        &batch_options(args, penumbra::Progress::new(&|d, t| bar.set(d, t))),
+    );
+    bar.finish();
+    // Answer everything before printing anything: a failure prints nothing.
+    let mut done = Vec::with_capacity(answers.len());
+    for (r, a) in requests.iter().zip(answers) {
+        done.push(a.map_err(|e| blame(&cache_name, e, Some((&name, r.line))))?);
+    }
+    for a in &done {
+        print(out, a, args.json).map_err(io_err)?;
+    }
+    Ok(())
+}
+
+/// --json-lines: each chunk printed and flushed once answered, in input order.
+fn stream_batch(
+    args: &Args,
+    cache: &MappedCache,
+    requests: &[query::Request],
+    name: &str,
+    bar: &Bar,
+    out: &mut impl Write,
+) -> super::Result<()> {
+    let io_err = super::paths::stdout_error;
+    let cache_name = args.cache.display().to_string();
+    let total = requests.len() as u64;
+    for (c, chunk) in requests.chunks(STREAM_CHUNK).enumerate() {
+        let before = (c * STREAM_CHUNK) as u64;
+        let answers = cache.query_batch(
+            chunk,
+            &batch_options(
+                args,
+                penumbra::Progress::new(&|d, _| bar.set(before + d, total)),
+            ),
+        );
+        let mut failed = None;
+        for (r, a) in chunk.iter().zip(answers) {
+            match a {
+                Ok(a) => print_json_line(out, r.line, &a).map_err(io_err)?,
+                Err(e) => {
+                    failed = Some(blame(&cache_name, e, Some((name, r.line))));
                     break;
                 }
             }
-            bar.finish();
-            result?;
-        } else {
-            let answers = cache.query_batch(
-                &requests,
-                &penumbra::query::BatchOptions {
-                    criterion,
-                    method: if args.exact {
-                        penumbra::query::BatchMethod::Exact
-                    } else {
-                        penumbra::query::BatchMethod::Tables
-                    },
-                    progress: penumbra::Progress::new(&|d, t| bar.set(d, t)),
-                },
-            );
-            bar.finish();
-            // Answer everything before printing anything: a failure prints nothing.
-            let mut done = Vec::with_capacity(answers.len());
-            for (r, a) in requests.iter().zip(answers) {
-                done.push(a.map_err(|e| blame(e, Some((&name, r.line))))?);
-            }
-            for a in &done {
-                print(&mut out, a, args.json).map_err(io_err)?;
-            }
         }
-    } else {
-        let (Some(s1), Some(s2)) = (args.s1, args.s2) else {
-            return Err(super::Error::Request(
-                "give --s1 and --s2, or --batch FILE".into(),
-            ));
-        };
-        let target = match (args.max_error, args.max_rel_error) {
-            (Some(e), _) => Some(Target::Abs(e)),
-            (None, Some(r)) => Some(Target::Rel(r)),
-            (None, None) => None,
-        };
-        let a = if args.exact {
-            cache.query_exact(&s1, &s2).map_err(|e| blame(e, None))?
-        } else {
-            cache
-                .query(
-                    &s1,
-                    &s2,
-                    &QueryOptions {
-                        eps: args.eps.unwrap_or(0.0),
-                        criterion,
-                        target,
-                    },
-                )
-                .map_err(|e| blame(e, None))?
-        };
-        print(&mut out, &a, args.json).map_err(io_err)?;
+        out.flush().map_err(io_err)?;
+        if let Some(e) = failed {
+            return Err(e);
+        }
     }
-    out.flush().map_err(io_err)
+    Ok(())
+}
+
+fn run_single(args: &Args, cache: &MappedCache, out: &mut impl Write) -> super::Result<()> {
+    let cache_name = args.cache.display().to_string();
+    let (Some(s1), Some(s2)) = (args.s1, args.s2) else {
+        return Err(super::Error::Request(
+            "give --s1 and --s2, or --batch FILE".into(),
+        ));
+    };
+    let target = match (args.max_error, args.max_rel_error) {
+        (Some(e), _) => Some(Target::Abs(e)),
+        (None, Some(r)) => Some(Target::Rel(r)),
+        (None, None) => None,
+    };
+    let a = if args.exact {
+        cache.query_exact(&s1, &s2)
+    } else {
+        cache.query(
+            &s1,
+            &s2,
+            &QueryOptions {
+                eps: args.eps.unwrap_or(0.0),
+                criterion: args.criterion.into(),
+                target,
+            },
+        )
+    }
+    .map_err(|e| blame(&cache_name, e, None))?;
+    print(out, &a, args.json).map_err(super::paths::stdout_error)
 }
