@@ -140,6 +140,9 @@ fn main() {
             .unwrap_or(d)
     };
     let runs = env("PENUMBRA_RUNS", 3);
+    // PENUMBRA_EPS=0 leaves out the ε answers, so that a profile of the run (callgrind's
+    // inclusive counts of `query` and `query_exact`) holds the target and exact answers only.
+    let eps_answers = env("PENUMBRA_EPS", 1) != 0;
     let requests = env("PENUMBRA_REQUESTS", 5);
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -198,7 +201,7 @@ fn main() {
                     ratios.push(a.error_estimate / err);
                 }
             }
-            for eps in [0.01, 0.03, 0.1] {
+            for eps in [0.01, 0.03, 0.1].into_iter().filter(|_| eps_answers) {
                 let o = QueryOptions {
                     eps,
                     ..QueryOptions::default()

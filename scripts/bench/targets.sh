@@ -9,6 +9,7 @@
 #   PENUMBRA_REQUESTS=N  jittered requests a family (default 5)
 #   STRIP_N=N            occluders of the long strip (default 4000)
 #   PENUMBRA_FAMILIES=a,b   only the families whose name holds a or b
+#   PENUMBRA_EPS=0       no ε answers (for profiling the target and exact answers alone)
 # The goals: target/exact <= 1.1, met >= 95%, median estimate/true <= 3.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."

@@ -255,6 +255,50 @@ pub struct CostPrediction {
     pub direction_ns: f64,
 }
 
+/// Ends the quick prediction keeps (a stride sample of every end of the hull).
+const QUICK_ENDS: usize = 128;
+
+/// Windows a beam panel is cut into by the quick prediction (the sweep: 16 stretches).
+const QUICK_WINDOWS: usize = 4;
+
+/// A quick prediction of the exact path's cost (ns), for deciding early that measuring
+/// cannot pay: the swaps counted as [`predict`] counts them, but on a stride sample of
+/// at most [`QUICK_ENDS`] of the hull's ends taken once (scaled by the stride squared)
+/// instead of up to [`SAMPLED_ENDS`] near ends drawn afresh for each stretch, and over
+/// [`QUICK_WINDOWS`] windows a panel instead of the sweep's 16 stretches (a pair swaps
+/// at most once, so a wider window counts the same swaps, plus those of ends near the
+/// beam at one edge only: it leans high, towards measuring). It costs a pass over 128
+/// points a window instead of a pass over every end and a sort of 256 a stretch. `None` on long thin beams, whose exact path buries hidden ends and
+/// needs the full prediction's sample of free swaps.
+pub(super) fn quick_exact_ns(scene: &RequestPieces, blockers: usize) -> Option<f64> {
+    if scene.is_long_beam() {
+        return None;
+    }
+    let panels = scene.beam_panels();
+    let all = scene.end_points(None, &[]);
+    // Odd, so that the sample holds both ends of pieces.
+    let stride = all.len().div_ceil(QUICK_ENDS).max(1) | 1;
+    let sample: Vec<DVec2> = all.iter().step_by(stride).copied().collect();
+    let hull = scene.hull_points();
+    let (mut swaps, mut buf, mut pairs) = (0.0, Vec::new(), Vec::new());
+    let windows: Vec<(f64, f64)> = panels
+        .iter()
+        .flat_map(|&(a, b)| {
+            let edge = move |k: usize| match k {
+                0 => a,
+                QUICK_WINDOWS => b,
+                k => a + (b - a) * k as f64 / QUICK_WINDOWS as f64,
+            };
+            (0..QUICK_WINDOWS).map(move |k| (edge(k), edge(k + 1)))
+        })
+        .collect();
+    for_each_stretch(&hull, &windows, &sample, |_, rho, _| {
+        swaps += stretch_inversions(rho, &mut pairs, &mut buf);
+    });
+    let scaled = swaps * (stride * stride) as f64;
+    Some(exact_ns((scaled, None), panels.len(), 2 * blockers + 4))
+}
+
 /// The prediction for the pieces of one request.
 pub(super) fn predict(scene: &RequestPieces, blockers: usize) -> CostPrediction {
     let panels = scene.beam_panels();

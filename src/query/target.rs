@@ -33,6 +33,14 @@ const MAX_ROUNDS: usize = 64;
 /// instead of a quarter or more), so it stays a fifth.
 const MEASURE_SHARE: f64 = 0.2;
 
+/// How far the quick prediction of the exact cost must clear the first measurement's
+/// budget for the query to answer exactly without the full prediction: the two were
+/// within 0.96–1.26 of each other on every family of `bench_targets` (the quick one
+/// leaning high), and where it decided the first measurement cost at least 1.7 times
+/// its share of the full prediction, so a quarter is
+/// margin enough, and the decision is the full prediction's.
+const QUICK_MARGIN: f64 = 1.25;
+
 /// A refinement round opens the clusters that carry this share of the attributed error
 /// (at least one): measured on band 4000 against 50% and 95%, fewest sampling rounds for
 /// the least over-refinement (1e-3: 322 ms against 519 ms and 292 ms; 1e-2: 52 ms
@@ -181,10 +189,24 @@ fn measure<'a, D: AsRef<[u8]>>(
     seed: u64,
     ans: &mut Answer,
 ) -> Result<Outcome<'a>, QueryError> {
+    // The first measurement samples the exact integrand and the coarsest cut.
+    let first = 2.0
+        * cost::sampling_ns(
+            sampling.strata * sampling.per_stratum,
+            2 * walk.blockers.len() + 4,
+        );
+    // Decided early where the quick prediction says by a margin that measuring cannot
+    // pay: the full prediction (a pass over every end and a sort of 256 a stretch) was
+    // 11–35% of the exact answer's instructions on the cheap families, which then
+    // answer exactly anyway.
+    let quick = cost::quick_exact_ns(scene, walk.blockers.len());
+    if quick.is_some_and(|q| QUICK_MARGIN * MEASURE_SHARE * q < first) {
+        let mut cut = Cut::default();
+        cut.add(walk, 0, &mut |_| Ok(false))?;
+        return Ok(Outcome::Exact(cut));
+    }
     let predicted = cost::predict(scene, walk.blockers.len());
     let mut budget = Budget::new(predicted.exact_ns);
-    // The first measurement samples the exact integrand and the coarsest cut.
-    let first = 2.0 * cost::sampling_ns(sampling.strata * sampling.per_stratum, predicted.ends);
     let approximate = first <= budget.measure_ns;
     let mut cut = Cut::default();
     cut.add(walk, 0, &mut |_| Ok(approximate))?;
