@@ -41,6 +41,13 @@ const MEASURE_SHARE: f64 = 0.2;
 /// margin enough, and the decision is the full prediction's.
 const QUICK_MARGIN: f64 = 1.25;
 
+/// The coarsest cut's estimate past which a target query gives up measuring at once
+/// (in units of the target), and the estimate past which it gives up once the cut's
+/// sweep costs [`LATE_SWEEP`] of the exact answer.
+const HOPELESS_FIRST: f64 = 30.0;
+const HOPELESS_LATE: f64 = 3.0;
+const LATE_SWEEP: f64 = 0.25;
+
 /// A refinement round opens the clusters that carry this share of the attributed error
 /// (at least one): measured on band 4000 against 50% and 95%, fewest sampling rounds for
 /// the least over-refinement (1e-3: 322 ms against 519 ms and 292 ms; 1e-2: 52 ms
@@ -308,7 +315,7 @@ impl<'a, D: AsRef<[u8]>> Measure<'_, '_, 'a, D> {
                 return Ok(Step::Met(est, total));
             }
         }
-        if self.rounds == MAX_ROUNDS || self.budget.measuring_done() {
+        if self.rounds == MAX_ROUNDS || self.budget.measuring_done() || self.hopeless(r, &est) {
             return Ok(Step::GiveUp);
         }
         self.rounds += 1;
@@ -322,6 +329,17 @@ impl<'a, D: AsRef<[u8]>> Measure<'_, '_, 'a, D> {
             return Ok(self.resample(r));
         }
         Ok(Step::Refine(est.per_box))
+    }
+
+    /// Whether this cut's estimate says measuring will not pay (docs/design.md §5.1):
+    /// the coarsest cut errs by more than [`HOPELESS_FIRST`] times the target, or a cut
+    /// whose sweep already costs [`LATE_SWEEP`] of the exact answer still errs by more
+    /// than [`HOPELESS_LATE`] times it. Answering exactly then costs what the rounds
+    /// it saves would have.
+    fn hopeless(&self, r: &Round<'a>, est: &Estimate) -> bool {
+        let ratio = est.error / self.allowed();
+        (self.rounds == 0 && ratio > HOPELESS_FIRST)
+            || (r.sweep_ns > LATE_SWEEP * self.budget.exact_ns && ratio > HOPELESS_LATE)
     }
 
     /// The cut's exact integral (unnormalised), swept once; `None` where the sweep
