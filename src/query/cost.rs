@@ -370,6 +370,36 @@ mod tests {
         assert!(a > 1000.0 && (a - b).abs() <= 0.25 * a, "{a} vs {b}");
     }
 
+    /// The quick prediction that lets a target query answer exactly without the full
+    /// one leans high but stays near it (the margin of the decision is a quarter), and
+    /// it declines long thin beams, whose exact path the full prediction prices by its
+    /// free swaps.
+    #[test]
+    fn quick_prediction_is_near_the_full_one_and_declines_long_beams() {
+        let seg = crate::geometry::Segment::from_coords;
+        for seed in [3, 4, 5] {
+            let (_, scene) = crate::visibility::request_for_tests(
+                seg(0.0, 0.0, 1.0, 0.0),
+                seg(1.2, 2.0, -0.2, 2.0),
+                &crate::scene::generate::band_cloud(800, seed),
+            );
+            let n = scene.piece_count();
+            let full = predict(&scene, n).exact_ns;
+            let quick = quick_exact_ns(&scene, n).expect("a short beam");
+            assert!(
+                full > 0.0 && (0.8..=1.6).contains(&(quick / full)),
+                "{quick} vs {full}"
+            );
+        }
+        let (_, strip) = crate::visibility::request_for_tests(
+            seg(0.0, 0.0, 1000.0, 0.0),
+            seg(1000.0, 1.0, 0.0, 1.0),
+            &[],
+        );
+        assert!(strip.is_long_beam());
+        assert_eq!(quick_exact_ns(&strip, 0), None);
+    }
+
     #[test]
     fn inversions_count_every_out_of_order_pair() {
         let mut buf = Vec::new();
