@@ -255,6 +255,50 @@ pub struct CostPrediction {
     pub direction_ns: f64,
 }
 
+/// Ends the quick prediction keeps (a stride sample of every end of the hull).
+const QUICK_ENDS: usize = 128;
+
+/// Windows a beam panel is cut into by the quick prediction (the sweep: 16 stretches).
+const QUICK_WINDOWS: usize = 4;
+
+/// A quick prediction of the exact path's cost (ns), for deciding early that measuring
+/// cannot pay: the swaps counted as [`predict`] counts them, but on a stride sample of
+/// at most [`QUICK_ENDS`] of the hull's ends taken once (scaled by the stride squared)
+/// instead of up to [`SAMPLED_ENDS`] near ends drawn afresh for each stretch, and over
+/// [`QUICK_WINDOWS`] windows a panel instead of the sweep's 16 stretches (a pair swaps
+/// at most once, so a wider window counts the same swaps, plus those of ends near the
+/// beam at one edge only: it leans high, towards measuring). It costs a pass over 128
+/// points a window instead of a pass over every end and a sort of 256 a stretch. `None` on long thin beams, whose exact path buries hidden ends and
+/// needs the full prediction's sample of free swaps.
+pub(super) fn quick_exact_ns(scene: &RequestPieces, blockers: usize) -> Option<f64> {
+    if scene.is_long_beam() {
+        return None;
+    }
+    let panels = scene.beam_panels();
+    let all = scene.end_points(None, &[]);
+    // Odd, so that the sample holds both ends of pieces.
+    let stride = all.len().div_ceil(QUICK_ENDS).max(1) | 1;
+    let sample: Vec<DVec2> = all.iter().step_by(stride).copied().collect();
+    let hull = scene.hull_points();
+    let (mut swaps, mut buf, mut pairs) = (0.0, Vec::new(), Vec::new());
+    let windows: Vec<(f64, f64)> = panels
+        .iter()
+        .flat_map(|&(a, b)| {
+            let edge = move |k: usize| match k {
+                0 => a,
+                QUICK_WINDOWS => b,
+                k => a + (b - a) * k as f64 / QUICK_WINDOWS as f64,
+            };
+            (0..QUICK_WINDOWS).map(move |k| (edge(k), edge(k + 1)))
+        })
+        .collect();
+    for_each_stretch(&hull, &windows, &sample, |_, rho, _| {
+        swaps += stretch_inversions(rho, &mut pairs, &mut buf);
+    });
+    let scaled = swaps * (stride * stride) as f64;
+    Some(exact_ns((scaled, None), panels.len(), 2 * blockers + 4))
+}
+
 /// The prediction for the pieces of one request.
 pub(super) fn predict(scene: &RequestPieces, blockers: usize) -> CostPrediction {
     let panels = scene.beam_panels();
@@ -324,6 +368,36 @@ mod tests {
             parts.iter().map(|r| r.swaps).sum(),
         );
         assert!(a > 1000.0 && (a - b).abs() <= 0.25 * a, "{a} vs {b}");
+    }
+
+    /// The quick prediction that lets a target query answer exactly without the full
+    /// one leans high but stays near it (the margin of the decision is a quarter), and
+    /// it declines long thin beams, whose exact path the full prediction prices by its
+    /// free swaps.
+    #[test]
+    fn quick_prediction_is_near_the_full_one_and_declines_long_beams() {
+        let seg = crate::geometry::Segment::from_coords;
+        for seed in [3, 4, 5] {
+            let (_, scene) = crate::visibility::request_for_tests(
+                seg(0.0, 0.0, 1.0, 0.0),
+                seg(1.2, 2.0, -0.2, 2.0),
+                &crate::scene::generate::band_cloud(800, seed),
+            );
+            let n = scene.piece_count();
+            let full = predict(&scene, n).exact_ns;
+            let quick = quick_exact_ns(&scene, n).expect("a short beam");
+            assert!(
+                full > 0.0 && (0.8..=1.6).contains(&(quick / full)),
+                "{quick} vs {full}"
+            );
+        }
+        let (_, strip) = crate::visibility::request_for_tests(
+            seg(0.0, 0.0, 1000.0, 0.0),
+            seg(1000.0, 1.0, 0.0, 1.0),
+            &[],
+        );
+        assert!(strip.is_long_beam());
+        assert_eq!(quick_exact_ns(&strip, 0), None);
     }
 
     #[test]
