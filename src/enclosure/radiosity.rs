@@ -341,18 +341,15 @@ pub enum SolveError {
     },
 }
 
-/// Solve `B = E + ρ F B` on the surfaces of `m`.
-///
-/// Refuses (with an error naming the surface or the entry) a non-finite view factor, a
-/// radiosity or irradiance that overflows, and a solution whose error bound exceeds
-/// `tol · max B` or whose energy balance does not close within `tol` of the emitted flux:
-/// `Ok` is never a NaN, an infinity or an unbalanced answer.
-pub fn solve(
+/// Refuses inputs `solve` cannot answer: shapes that differ from the matrix's, a bad
+/// tolerance, length, emission or reflectance, no emitter, and a view factor that is
+/// not finite or strays from [0, 1] by more than its own error estimate.
+fn check_inputs(
     m: &Matrix,
     emission: &[f64],
     reflectance: &[f64],
     opts: &SolveOptions,
-) -> Result<Solution, SolveError> {
+) -> Result<(), SolveError> {
     let k = m.k();
     for (what, got) in [
         ("emission", emission.len()),
@@ -418,6 +415,66 @@ pub fn solve(
             value: m.f[x],
         });
     }
+    Ok(())
+}
+
+/// What the balance leaves unaccounted for, relative to the emitted flux: the
+/// length-weighted residuals, each sum compensated. `Err(i)` names the surface with
+/// the largest emitted flux when their sum overflows.
+fn imbalance_of(m: &Matrix, emission: &[f64], res: &[f64]) -> Result<f64, usize> {
+    let k = m.k();
+    let (mut unaccounted, mut emitted) = (Dot2::default(), Dot2::default());
+    for i in 0..k {
+        unaccounted.add(m.lengths[i], -res[i]);
+        emitted.add(m.lengths[i], emission[i]);
+    }
+    if !emitted.value().is_finite() {
+        // Each A_i E_i is finite (solve_scene checks), their sum is not: name the largest.
+        let i = (0..k)
+            .max_by(|&x, &y| (m.lengths[x] * emission[x]).total_cmp(&(m.lengths[y] * emission[y])))
+            .unwrap_or(0);
+        return Err(i);
+    }
+    Ok(unaccounted.value() / emitted.value())
+}
+
+/// The flux that rows summing below 1 lose (occluders, escape) and that rows summing
+/// above 1 count twice (surfaces lying on one another).
+fn lost_and_counted_twice(m: &Matrix, b: &[f64]) -> (f64, f64) {
+    let k = m.k();
+    let (mut lost, mut counted_twice) = (0.0, 0.0);
+    for (i, bi) in b.iter().enumerate() {
+        let row: f64 = m.f[i * k..(i + 1) * k].iter().sum();
+        let leaving = m.lengths[i] * bi;
+        // Within rounding and the entries' errors of 1, a row closes: what it lacks
+        // or has over is lost, not counted twice.
+        let slack = 1e-9
+            + m.error_estimate
+                .get(i * k..(i + 1) * k)
+                .map_or(0.0, |e| e.iter().filter(|x| x.is_finite()).sum::<f64>());
+        if row <= 1.0 + slack {
+            lost += leaving * (1.0 - row);
+        } else {
+            counted_twice += leaving * (row - 1.0);
+        }
+    }
+    (lost, counted_twice)
+}
+
+/// Solve `B = E + ρ F B` on the surfaces of `m`.
+///
+/// Refuses (with an error naming the surface or the entry) a non-finite view factor, a
+/// radiosity or irradiance that overflows, and a solution whose error bound exceeds
+/// `tol · max B` or whose energy balance does not close within `tol` of the emitted flux:
+/// `Ok` is never a NaN, an infinity or an unbalanced answer.
+pub fn solve(
+    m: &Matrix,
+    emission: &[f64],
+    reflectance: &[f64],
+    opts: &SolveOptions,
+) -> Result<Solution, SolveError> {
+    check_inputs(m, emission, reflectance, opts)?;
+    let k = m.k();
     // The contraction rate of B -> E + ρ F B in the max norm.
     let q = (0..k)
         .map(|i| reflectance[i] * (0..k).map(|j| m.f[i * k + j].abs()).sum::<f64>())
@@ -453,35 +510,9 @@ pub fn solve(
     }
     let res = residuals(m, emission, reflectance, &b);
     let residual = res.iter().fold(0.0f64, |r, x| r.max(x.abs()));
-    let (mut unaccounted, mut emitted) = (Dot2::default(), Dot2::default());
-    for i in 0..k {
-        unaccounted.add(m.lengths[i], -res[i]);
-        emitted.add(m.lengths[i], emission[i]);
-    }
-    if !emitted.value().is_finite() {
-        // Each A_i E_i is finite (solve_scene checks), their sum is not: name the largest.
-        let i = (0..k)
-            .max_by(|&x, &y| (m.lengths[x] * emission[x]).total_cmp(&(m.lengths[y] * emission[y])))
-            .unwrap_or(0);
-        return Err(overflow(i, "total emitted flux"));
-    }
-    let imbalance = unaccounted.value() / emitted.value();
-    let (mut lost, mut counted_twice) = (0.0, 0.0);
-    for (i, bi) in b.iter().enumerate() {
-        let row: f64 = m.f[i * k..(i + 1) * k].iter().sum();
-        let leaving = m.lengths[i] * bi;
-        // Within rounding and the entries' errors of 1, a row closes: what it lacks
-        // or has over is lost, not counted twice.
-        let slack = 1e-9
-            + m.error_estimate
-                .get(i * k..(i + 1) * k)
-                .map_or(0.0, |e| e.iter().filter(|x| x.is_finite()).sum::<f64>());
-        if row <= 1.0 + slack {
-            lost += leaving * (1.0 - row);
-        } else {
-            counted_twice += leaving * (row - 1.0);
-        }
-    }
+    let imbalance =
+        imbalance_of(m, emission, &res).map_err(|i| overflow(i, "total emitted flux"))?;
+    let (lost, counted_twice) = lost_and_counted_twice(m, &b);
     let sol = Solution {
         names: m.names.clone(),
         lengths: m.lengths.clone(),

@@ -101,6 +101,37 @@ enum Through<'a> {
     List(&'a [SceneSegment]),
 }
 
+/// A far pair's kernel: its ends, their directions' bins and half-width `m`, the
+/// coupling's bounds over the two ends, and their size over their distance.
+struct Far {
+    p: u32,
+    q: u32,
+    kp: usize,
+    kq: usize,
+    m: usize,
+    g_hi: f64,
+    g_lo: f64,
+    s_over_r: f64,
+}
+
+impl Far {
+    /// The centroid kernel's own error at visibility `v`: the bounds' spread, first
+    /// order, times s / r.
+    fn spread(&self, v: f64) -> f64 {
+        0.5 * (self.g_hi - self.g_lo) * v * self.s_over_r
+    }
+
+    /// The coupling's error at visibility `v` known to `dv`.
+    fn kernel(&self, v: f64, dv: f64) -> f64 {
+        self.spread(v) + self.g_hi * dv
+    }
+
+    /// [`Oracle::over`] of a coupling error `dg` on this pair.
+    fn over(&self, o: &Oracle, dg: f64) -> f64 {
+        o.over(self.p, self.q, self.kp, self.kq, self.m, dg)
+    }
+}
+
 /// The outcome of looking at one pair.
 enum Verdict {
     /// Keep this link (its G may be 0 if it is kept only to be revisited).
@@ -333,129 +364,162 @@ impl Oracle<'_> {
         // after them; the links are the same either way.
         let d = nq.centre - np.centre;
         let r = d.length();
-        let larger = if np.surface.is_some() {
-            q
-        } else if nq.surface.is_some() || np.radius >= nq.radius {
-            p
-        } else {
-            q
-        };
-        let (Some(sp), Some(sq)) = (np.surface, nq.surface) else {
-            // A cluster end: the far-field kernel, unless they are too close for it.
-            let s = np.radius + nq.radius;
-            if r <= 1.5 * s {
-                if self.certainly_blocked(p, q) {
-                    return Verdict::Drop;
-                }
-                return Verdict::Split(larger);
+        match (np.surface, nq.surface) {
+            (Some(sp), Some(sq)) => self.judge_elements(p, q, sp as usize, sq as usize, d, r),
+            _ => {
+                let larger = if np.surface.is_some() {
+                    q
+                } else if nq.surface.is_some() || np.radius >= nq.radius {
+                    p
+                } else {
+                    q
+                };
+                self.judge_far(p, q, d, r, larger)
             }
-            let u = d / r;
-            let (kp, kq) = (bin_of(u), bin_of(-u));
-            let alpha = (s / r).asin();
-            let m = (alpha / (std::f64::consts::TAU / K as f64)).ceil() as usize + 1;
-            let m = m.min(K / 2 - 1);
-            // The directions and distances between the two nodes: from the corners
-            // of their hulls where those are apart (the extremes of both are at
-            // corners), else from the bounding circles.
-            let ((cone, half), (r_lo, r_hi)) =
-                self.spread(p, q, u).unwrap_or(((u, alpha), (r - s, r + s)));
-            let rot =
-                |v: DVec2| DVec2::new(v.x * cone.x - v.y * cone.y, v.x * cone.y + v.y * cone.x);
-            let dc = rot(u);
-            let (pp, pp_lo, pp_hi) = self.p_cone(p, u, kp, m, (dc, half));
-            let (pq, pq_lo, pq_hi) = self.p_cone(q, -u, kq, m, (-dc, half));
-            let g_hi = pp_hi * pq_hi / (2.0 * r_lo);
-            if g_hi == 0.0 {
-                return Verdict::Drop;
-            }
+        }
+    }
+
+    /// A pair with a cluster end (centres `d` apart, `r = |d|`): the far-field kernel,
+    /// unless they are too close for it; `larger` is the end to split.
+    fn judge_far(&self, p: u32, q: u32, d: DVec2, r: f64, larger: u32) -> Verdict {
+        let t = self.tree;
+        let (np, nq) = (&t.nodes[p as usize], &t.nodes[q as usize]);
+        let s = np.radius + nq.radius;
+        if r <= 1.5 * s {
             if self.certainly_blocked(p, q) {
                 return Verdict::Drop;
             }
-            let g0 = pp * pq / (2.0 * r);
-            let g_lo = pp_lo * pq_lo / (2.0 * r_hi);
-            // The kernel's own error at full visibility above the share: split without
-            // casting rays. Rays could only save the pair by finding it (partly)
-            // hidden; a pair proved hidden was dropped above, and splitting one the
-            // rays would have found all blocked costs links, not accuracy (3x3
-            // building: rays 4.4M -> 2.6M, links 169k -> 168k).
-            let over = self.over(p, q, kp, kq, m, 0.5 * (g_hi - g_lo) * (s / r));
-            if over > 1.0 {
-                return Verdict::Split(larger);
-            }
-            let clear = match (np.flat, nq.flat) {
-                (Some(a), Some(b)) => super::shaft::clear(self.rays, &a, &b),
-                _ => self.convex.clear(t, self.rays, p, q),
-            };
-            let (mut v, mut dv, mut used) = (1.0, Dv::ZERO, false);
-            if !clear {
-                // Rays never say less than `1 / (n + 1)` of the coupling: if even that
-                // floor at the most rays cast errs above the share, the pair is split
-                // whatever they find (the same links, without the rays).
-                let floor = g_hi / (RAYS_CLUSTER_MORE as f64 + 1.0);
-                let over = self.over(p, q, kp, kq, m, floor);
-                if over > 1.0 {
-                    return Verdict::Split(larger);
-                }
-                let beam = self.beam(p, q);
-                (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, Through::Tree(Some(&beam)));
-                let kernel = |v: f64, dv: f64| 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv;
-                let over = self.over(p, q, kp, kq, m, kernel(v, dv.total()));
-                if over > 1.0 && used {
-                    // The tables erred too much for this link's share: cross exactly.
-                    (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, Through::Tree(None));
-                }
-                let over = self.over(p, q, kp, kq, m, kernel(v, dv.total()));
-                if over > 1.0 && g_hi * dv.random > 0.5 * (g_hi - g_lo) * v * (s / r) {
-                    // Sampling is what errs: more rays before splitting (a wall with a
-                    // door between two clusters is mostly a question of rays, not of
-                    // kernel), unless the spread the first rays found, at the more
-                    // rays' count, would still err too much.
-                    let (n0, n1) = (RAYS_CLUSTER as f64, RAYS_CLUSTER_MORE as f64);
-                    let spread = if dv.random > 1.0 / (n0 + 1.0) {
-                        dv.random * (n0 / n1).sqrt()
-                    } else {
-                        0.0
-                    };
-                    let predicted = spread.max(1.0 / (n1 + 1.0));
-                    if self.over(p, q, kp, kq, m, kernel(v, dv.tables + predicted)) > 1.0 {
-                        return Verdict::Split(larger);
-                    }
-                    (v, dv, used) =
-                        self.visibility(p, q, RAYS_CLUSTER_MORE, Through::Tree(Some(&beam)));
-                }
-            }
-            // The centroid kernel errs to second order in s / r (the first-order terms
-            // of the offsets cancel about the length-weighted centroids): the bounds'
-            // spread, first order, times s / r.
-            let dg = 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv.tables;
-            let dr = g_hi * dv.random;
-            let over = self.over(p, q, kp, kq, m, dg + dr);
-            if over > 1.0 {
-                return Verdict::Split(larger);
-            }
-            let g = g0 * v;
-            if g == 0.0 && over < 1.0 / 16.0 {
-                return Verdict::Drop;
-            }
-            return Verdict::Accept(Link {
-                p,
-                q,
-                g,
-                dg: dg as f32,
-                dr: dr as f32,
-                kp: kp as u8,
-                kq: kq as u8,
-                vis: if clear {
-                    VIS_CLEAR
-                } else if used {
-                    VIS_TABLE
-                } else {
-                    VIS_RAYS
-                },
-            });
+            return Verdict::Split(larger);
+        }
+        let u = d / r;
+        let (kp, kq) = (bin_of(u), bin_of(-u));
+        let alpha = (s / r).asin();
+        let m = (alpha / (std::f64::consts::TAU / K as f64)).ceil() as usize + 1;
+        let m = m.min(K / 2 - 1);
+        // The directions and distances between the two nodes: from the corners
+        // of their hulls where those are apart (the extremes of both are at
+        // corners), else from the bounding circles.
+        let ((cone, half), (r_lo, r_hi)) =
+            self.spread(p, q, u).unwrap_or(((u, alpha), (r - s, r + s)));
+        let rot = |v: DVec2| DVec2::new(v.x * cone.x - v.y * cone.y, v.x * cone.y + v.y * cone.x);
+        let dc = rot(u);
+        let (pp, pp_lo, pp_hi) = self.p_cone(p, u, kp, m, (dc, half));
+        let (pq, pq_lo, pq_hi) = self.p_cone(q, -u, kq, m, (-dc, half));
+        let g_hi = pp_hi * pq_hi / (2.0 * r_lo);
+        if g_hi == 0.0 {
+            return Verdict::Drop;
+        }
+        if self.certainly_blocked(p, q) {
+            return Verdict::Drop;
+        }
+        let g0 = pp * pq / (2.0 * r);
+        let g_lo = pp_lo * pq_lo / (2.0 * r_hi);
+        let far = Far {
+            p,
+            q,
+            kp,
+            kq,
+            m,
+            g_hi,
+            g_lo,
+            s_over_r: s / r,
         };
-        // Two elements: exact unoccluded coupling, visibility from rays or exact.
-        let (sp, sq) = (sp as usize, sq as usize);
+        // The kernel's own error at full visibility above the share: split without
+        // casting rays. Rays could only save the pair by finding it (partly)
+        // hidden; a pair proved hidden was dropped above, and splitting one the
+        // rays would have found all blocked costs links, not accuracy (3x3
+        // building: rays 4.4M -> 2.6M, links 169k -> 168k).
+        if far.over(self, far.spread(1.0)) > 1.0 {
+            return Verdict::Split(larger);
+        }
+        let clear = match (np.flat, nq.flat) {
+            (Some(a), Some(b)) => super::shaft::clear(self.rays, &a, &b),
+            _ => self.convex.clear(t, self.rays, p, q),
+        };
+        let (v, dv, used) = if clear {
+            (1.0, Dv::ZERO, false)
+        } else {
+            match self.far_visibility(&far) {
+                Some(seen) => seen,
+                None => return Verdict::Split(larger),
+            }
+        };
+        // The centroid kernel errs to second order in s / r (the first-order terms
+        // of the offsets cancel about the length-weighted centroids): the bounds'
+        // spread, first order, times s / r.
+        let dg = 0.5 * (g_hi - g_lo) * v * (s / r) + g_hi * dv.tables;
+        let dr = g_hi * dv.random;
+        let over = far.over(self, dg + dr);
+        if over > 1.0 {
+            return Verdict::Split(larger);
+        }
+        let g = g0 * v;
+        if g == 0.0 && over < 1.0 / 16.0 {
+            return Verdict::Drop;
+        }
+        Verdict::Accept(Link {
+            p,
+            q,
+            g,
+            dg: dg as f32,
+            dr: dr as f32,
+            kp: kp as u8,
+            kq: kq as u8,
+            vis: if clear {
+                VIS_CLEAR
+            } else if used {
+                VIS_TABLE
+            } else {
+                VIS_RAYS
+            },
+        })
+    }
+
+    /// The visibility of a far pair that is not clear, from rays through the tree
+    /// (reading tables where they are fine enough), crossing exactly where the tables
+    /// err too much and casting more rays where sampling does: `None` where the pair
+    /// must be split whatever the rays would find.
+    fn far_visibility(&self, far: &Far) -> Option<(f64, Dv, bool)> {
+        let (p, q) = (far.p, far.q);
+        // Rays never say less than `1 / (n + 1)` of the coupling: if even that
+        // floor at the most rays cast errs above the share, the pair is split
+        // whatever they find (the same links, without the rays).
+        let floor = far.g_hi / (RAYS_CLUSTER_MORE as f64 + 1.0);
+        if far.over(self, floor) > 1.0 {
+            return None;
+        }
+        let beam = self.beam(p, q);
+        let (mut v, mut dv, mut used) =
+            self.visibility(p, q, RAYS_CLUSTER, Through::Tree(Some(&beam)));
+        if far.over(self, far.kernel(v, dv.total())) > 1.0 && used {
+            // The tables erred too much for this link's share: cross exactly.
+            (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER, Through::Tree(None));
+        }
+        let over = far.over(self, far.kernel(v, dv.total()));
+        if over > 1.0 && far.g_hi * dv.random > far.spread(v) {
+            // Sampling is what errs: more rays before splitting (a wall with a
+            // door between two clusters is mostly a question of rays, not of
+            // kernel), unless the spread the first rays found, at the more
+            // rays' count, would still err too much.
+            let (n0, n1) = (RAYS_CLUSTER as f64, RAYS_CLUSTER_MORE as f64);
+            let spread = if dv.random > 1.0 / (n0 + 1.0) {
+                dv.random * (n0 / n1).sqrt()
+            } else {
+                0.0
+            };
+            let predicted = spread.max(1.0 / (n1 + 1.0));
+            if far.over(self, far.kernel(v, dv.tables + predicted)) > 1.0 {
+                return None;
+            }
+            (v, dv, used) = self.visibility(p, q, RAYS_CLUSTER_MORE, Through::Tree(Some(&beam)));
+        }
+        Some((v, dv, used))
+    }
+
+    /// Two elements: exact unoccluded coupling, visibility from rays or exact.
+    fn judge_elements(&self, p: u32, q: u32, sp: usize, sq: usize, d: DVec2, r: f64) -> Verdict {
+        let t = self.tree;
+        let np = &t.nodes[p as usize];
         if t.lie_on_one_another(sp, sq) {
             return Verdict::Drop;
         }

@@ -241,18 +241,7 @@ pub fn solve_scene(
     let e: Vec<f64> = unions.group.iter().map(|&u| unions.e[u]).collect();
     let rho: Vec<f64> = unions.group.iter().map(|&u| unions.rho[u]).collect();
     let cap = opts.memory_cap;
-    let params = bake_params();
-    // The tables before baking them: at most one row per segment.
-    let rows_bound = scene.segments.len() as u64 / 2 + 1;
-    let table_need = rows_bound * params.table_bytes_per_cluster();
-    if table_need > cap {
-        return Err(HierarchicalError::MemoryCap {
-            need: table_need,
-            cap,
-            what: "visibility tables",
-        });
-    }
-    let mut baked = bake::bake(scene, &params)?;
+    let mut baked = bake_tables(scene, cap)?;
     tree::order_leaves(&mut baked.hierarchy);
     let bake_s = start.elapsed().as_secs_f64();
     let t = tree::build(scene, &baked, &rho);
@@ -268,27 +257,126 @@ pub fn solve_scene(
             what: "tables and tree",
         });
     }
-    let link_cap = ((cap - fixed) / std::mem::size_of::<Link>() as u64) as usize;
-    let n = t.elements();
-    let lengths: Vec<f64> = t.seg.iter().map(|s| s.length()).collect();
-    let rho_max = rho.iter().cloned().fold(0.0, f64::max);
-    // B = E + ρ H per union: its members' irradiances length-weighted into one.
-    let update = |h: &[f64]| -> Vec<f64> {
-        let hu = union_means(&unions, &lengths, h);
-        (0..n)
-            .map(|i| e[i] + rho[i] * hu[unions.group[i]])
-            .collect()
+    let model = Model {
+        unions: &unions,
+        lengths: t.seg.iter().map(|s| s.length()).collect(),
+        e,
+        rho,
     };
-    // First guess: emission plus an ambient term (the flux emitted, spread over all
-    // surfaces and reflected at the mean reflectance).
-    let total_len: f64 = lengths.iter().sum();
-    let emitted: f64 = lengths.iter().zip(&e).map(|(a, x)| a * x).sum();
-    let rho_mean = lengths.iter().zip(&rho).map(|(a, r)| a * r).sum::<f64>() / total_len;
-    let ambient = emitted / total_len / (1.0 - rho_mean);
-    let mut b: Vec<f64> = (0..n).map(|i| e[i] + rho[i] * ambient).collect();
-    let reference_of = |b: &[f64]| {
-        let r = (0..n)
-            .filter(|&i| e[i] == 0.0)
+    let budget = Budget { fixed, cap };
+    let sight = Sight {
+        rays: &rays,
+        walls: &walls,
+        convex: &convex,
+    };
+    let r = refine_and_solve(&sight, &model, opts, budget, progress)?;
+    check_finite(scene, &r.b, &r.h)?;
+    progress.report(ACCOUNT_AT);
+    let bal = account(&rays, &model, &r, opts.tol);
+    check_balance(&bal)?;
+    progress.report(1.0);
+    let solution = model.solution(scene, &r, &bal);
+    Ok(HierarchicalSolution {
+        solution,
+        elements: t.elements(),
+        clusters: t.pp.len() / tree::K,
+        links: r.links.len(),
+        links_by_visibility: by_visibility(&r.links),
+        memory_bytes: fixed + (r.links.len() * std::mem::size_of::<Link>()) as u64,
+        bake_s,
+        time_s: start.elapsed().as_secs_f64(),
+        error_estimate: r.estimate,
+        reference: r.reference,
+        passes: r.passes,
+        iterations: r.iterations,
+        balance: bal,
+    })
+}
+
+/// Bakes the solve's visibility tables, refusing before the work when even their
+/// bound (at most one row per segment) is over the memory cap.
+fn bake_tables(scene: &Scene, cap: u64) -> Result<bake::Baked, HierarchicalError> {
+    let params = bake_params();
+    let rows_bound = scene.segments.len() as u64 / 2 + 1;
+    let table_need = rows_bound * params.table_bytes_per_cluster();
+    if table_need > cap {
+        return Err(HierarchicalError::MemoryCap {
+            need: table_need,
+            cap,
+            what: "visibility tables",
+        });
+    }
+    Ok(bake::bake(scene, &params)?)
+}
+
+/// The memory the solve may hold: `fixed` bytes of tables and tree are held, the rest
+/// of `cap` is for links.
+#[derive(Clone, Copy)]
+struct Budget {
+    fixed: u64,
+    cap: u64,
+}
+
+impl Budget {
+    /// Links that fit under the cap.
+    fn link_cap(&self) -> usize {
+        ((self.cap - self.fixed) / std::mem::size_of::<Link>() as u64) as usize
+    }
+
+    /// The refusal when the links needed `need` of them.
+    fn links_over(&self, need: u64) -> HierarchicalError {
+        HierarchicalError::MemoryCap {
+            need: self.fixed + need * std::mem::size_of::<Link>() as u64,
+            cap: self.cap,
+            what: "links",
+        }
+    }
+}
+
+/// What answers a link's visibility: the rays through the hierarchy (which hold the
+/// tree), the walls that prove pairs blocked, and the convex enclosures.
+struct Sight<'a> {
+    rays: &'a rays::Rays<'a>,
+    walls: &'a blocked::Walls,
+    convex: &'a convex::Convex,
+}
+
+/// The equations' coefficients per element: its union's emission and reflectance, and
+/// its length; the unions make one unknown of their members.
+struct Model<'a> {
+    unions: &'a Unions,
+    lengths: Vec<f64>,
+    e: Vec<f64>,
+    rho: Vec<f64>,
+}
+
+impl Model<'_> {
+    /// B = E + ρ H per union: its members' irradiances length-weighted into one.
+    fn update(&self, h: &[f64]) -> Vec<f64> {
+        let hu = union_means(self.unions, &self.lengths, h);
+        (0..self.lengths.len())
+            .map(|i| self.e[i] + self.rho[i] * hu[self.unions.group[i]])
+            .collect()
+    }
+
+    /// First guess: emission plus an ambient term (the flux emitted, spread over all
+    /// surfaces and reflected at the mean reflectance).
+    fn first_guess(&self) -> Vec<f64> {
+        let (lengths, e, rho) = (&self.lengths, &self.e, &self.rho);
+        let total_len: f64 = lengths.iter().sum();
+        let emitted: f64 = lengths.iter().zip(e).map(|(a, x)| a * x).sum();
+        let rho_mean = lengths.iter().zip(rho).map(|(a, r)| a * r).sum::<f64>() / total_len;
+        let ambient = emitted / total_len / (1.0 - rho_mean);
+        (0..lengths.len())
+            .map(|i| e[i] + rho[i] * ambient)
+            .collect()
+    }
+
+    /// The brightest radiosity of an element that does not emit (of any, if none is
+    /// lit): what errors are relative to.
+    fn reference_of(&self, b: &[f64]) -> f64 {
+        let r = (0..b.len())
+            .filter(|&i| self.e[i] == 0.0)
             .map(|i| b[i])
             .fold(0.0, f64::max);
         if r > 0.0 {
@@ -296,24 +384,136 @@ pub fn solve_scene(
         } else {
             b.iter().cloned().fold(0.0, f64::max)
         }
-    };
-    // Per element: its links' error share. The first pass gives every element the
-    // same; each later pass lowers the share of the elements whose own estimate is
-    // above the target, in proportion, and leaves the others (where the estimate is
-    // already met, refining would add links and no accuracy the answer reports).
-    let mut tau_el = vec![SHARE * opts.max_error * reference_of(&b) * (1.0 - rho_max); n];
+    }
+
+    /// Per union, the value of its first member (all members hold the same).
+    fn per_union<T: Clone + Default>(&self, v: &[T]) -> Vec<T> {
+        let mut out = vec![T::default(); self.unions.count()];
+        for i in (0..v.len()).rev() {
+            out[self.unions.group[i]] = v[i].clone();
+        }
+        out
+    }
+
+    /// The answer per (combined) surface.
+    fn solution(&self, scene: &Scene, r: &Refined, bal: &Balance) -> Solution {
+        let unions = self.unions;
+        let h_u = union_means(unions, &self.lengths, &r.h);
+        let b_u = self.per_union(&r.b);
+        let residual = (0..unions.count())
+            .map(|u| (b_u[u] - unions.e[u] - unions.rho[u] * h_u[u]).abs())
+            .fold(0.0, f64::max);
+        let names: Vec<String> = scene.surfaces.iter().map(|s| s.name.clone()).collect();
+        Solution {
+            names: self.per_union(&names),
+            lengths: unions.len.clone(),
+            emission: unions.e.clone(),
+            reflectance: unions.rho.clone(),
+            radiosity: b_u,
+            irradiance: h_u,
+            residual,
+            error_bound: r.estimate * r.reference,
+            imbalance: bal.imbalance(),
+            lost: bal.absorbed_occluders + bal.backs + bal.escaped,
+            counted_twice: bal.counted_twice,
+            iterations: r.iterations,
+        }
+    }
+}
+
+/// The last pass's links and answer, and its estimated error.
+struct Refined {
+    links: Vec<Link>,
+    b: Vec<f64>,
+    h: Vec<f64>,
+    iterations: usize,
+    estimate: f64,
+    reference: f64,
+    passes: usize,
+}
+
+/// What a pass's error estimate is made of: the contraction rate `q` of the links'
+/// model, from its row sums (the links' errors are amplified by the interreflections,
+/// 1 / (1 − q), and the iteration's own error after a last change of `change` is
+/// q change / (1 − q)), and each union's irradiance error from its links.
+struct PassError {
+    q: f64,
+    change: f64,
+    err_u: Vec<f64>,
+    reference: f64,
+}
+
+impl PassError {
+    fn of(t: &tree::Tree, m: &Model, links: &[Link], b: &[f64], change: f64) -> PassError {
+        let reference = m.reference_of(b);
+        let bt = gather::directional(t, b);
+        let mut err = Vec::new();
+        gather::irradiance(t, links, b, &bt, Some(&mut err));
+        let err_u = union_means(m.unions, &m.lengths, &err);
+        let rows = union_means(m.unions, &m.lengths, &gather::row_sums(t, links));
+        let q = (0..m.unions.count())
+            .map(|u| m.unions.rho[u] * rows[u])
+            .fold(0.0, f64::max);
+        PassError {
+            q,
+            change,
+            err_u,
+            reference,
+        }
+    }
+
+    /// The estimate of the largest error, relative to the reference.
+    fn worst(&self, unions: &Unions) -> f64 {
+        let worst = (0..unions.count())
+            .map(|u| unions.rho[u] * self.err_u[u])
+            .fold(0.0, f64::max);
+        self.amplified(worst)
+    }
+
+    /// The estimate of union `u`'s error, relative to the reference.
+    fn own(&self, unions: &Unions, u: usize) -> f64 {
+        self.amplified(unions.rho[u] * self.err_u[u])
+    }
+
+    fn amplified(&self, local: f64) -> f64 {
+        if self.q < 1.0 {
+            (local + self.q * self.change) / (1.0 - self.q) / self.reference
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// Refines the links and solves, pass after pass, until the estimate meets
+/// `max_error` (or `MAX_PASSES`, or an estimate that is not finite).
+///
+/// Per element: its links' error share. The first pass gives every element the same;
+/// each later pass lowers the share of the elements whose own estimate is above the
+/// target, in proportion, and leaves the others (where the estimate is already met,
+/// refining would add links and no accuracy the answer reports).
+fn refine_and_solve(
+    sight: &Sight,
+    m: &Model,
+    opts: &HierarchicalOptions,
+    budget: Budget,
+    progress: &Reporter,
+) -> Result<Refined, HierarchicalError> {
+    let t = sight.rays.tree;
+    let link_cap = budget.link_cap();
+    let rho_max = m.rho.iter().cloned().fold(0.0, f64::max);
+    let mut b = m.first_guess();
+    let mut tau_el = vec![SHARE * opts.max_error * m.reference_of(&b) * (1.0 - rho_max); b.len()];
     let mut links: Vec<Link> = Vec::new();
     let mut passes = 0;
-    let (mut h, mut iterations, mut estimate, mut reference, mut err_u);
     loop {
         passes += 1;
-        let bt = gather::directional(&t, &b);
-        let tau = node_shares(&t, &tau_el);
+        let bt = gather::directional(t, &b);
+        let tau = node_shares(t, &tau_el);
         let oracle = Oracle {
-            tree: &t,
-            rays: &rays,
-            walls: &walls,
-            convex: &convex,
+            tree: t,
+            rays: sight.rays,
+            walls: sight.walls,
+            convex: sight.convex,
             bt: &bt,
             b: &b,
             tau: &tau,
@@ -323,56 +523,42 @@ pub fn solve_scene(
         } else {
             refine_again(&oracle, &links, link_cap, progress, pass_span(passes))
         }
-        .map_err(|need| HierarchicalError::MemoryCap {
-            need: fixed + need * std::mem::size_of::<Link>() as u64,
-            cap,
-            what: "links",
-        })?;
-        let (nb, nh, it, change) = gather::solve(&t, &links, &update, &b, opts.tol, 10_000);
+        .map_err(|need| budget.links_over(need))?;
+        let update = |h: &[f64]| m.update(h);
+        let (nb, h, iterations, change) = gather::solve(t, &links, &update, &b, opts.tol, 10_000);
         b = nb;
-        h = nh;
-        iterations = it;
-        reference = reference_of(&b);
-        let bt = gather::directional(&t, &b);
-        let mut err = Vec::new();
-        gather::irradiance(&t, &links, &b, &bt, Some(&mut err));
-        err_u = union_means(&unions, &lengths, &err);
-        // The contraction rate of the links' model, from its row sums: the links'
-        // errors are amplified by the interreflections, 1 / (1 − q), and the
-        // iteration's own error after a last change of `change` is q change / (1 − q).
-        let rows = union_means(&unions, &lengths, &gather::row_sums(&t, &links));
-        let q = (0..unions.count())
-            .map(|u| unions.rho[u] * rows[u])
-            .fold(0.0, f64::max);
-        let worst = (0..unions.count())
-            .map(|u| unions.rho[u] * err_u[u])
-            .fold(0.0, f64::max);
-        estimate = if q < 1.0 {
-            (worst + q * change) / (1.0 - q) / reference
-        } else {
-            f64::INFINITY
-        };
+        let err = PassError::of(t, m, &links, &b, change);
+        let estimate = err.worst(m.unions);
         if estimate <= opts.max_error || passes >= MAX_PASSES || !estimate.is_finite() {
-            break;
+            return Ok(Refined {
+                links,
+                b,
+                h,
+                iterations,
+                estimate,
+                reference: err.reference,
+                passes,
+            });
         }
         // Aim below the target: an element's error follows its share about
         // linearly, not exactly.
         let target = TARGET * opts.max_error;
-        for (share, &u) in tau_el.iter_mut().zip(&unions.group) {
-            let own = if q < 1.0 {
-                (unions.rho[u] * err_u[u] + q * change) / (1.0 - q) / reference
-            } else {
-                f64::INFINITY
-            };
+        for (share, &u) in tau_el.iter_mut().zip(&m.unions.group) {
+            let own = err.own(m.unions, u);
             if own > target {
                 *share *= (target / own).clamp(0.05, 1.0);
             }
         }
     }
-    for i in 0..n {
-        if !b[i].is_finite() || !h[i].is_finite() {
+}
+
+/// Refuses a radiosity or irradiance that overflowed, naming the surface.
+fn check_finite(scene: &Scene, b: &[f64], h: &[f64]) -> Result<(), HierarchicalError> {
+    match (0..b.len()).find(|&i| !b[i].is_finite() || !h[i].is_finite()) {
+        None => Ok(()),
+        Some(i) => {
             let s = &scene.surfaces[i];
-            return Err(SolveError::Overflow {
+            Err(SolveError::Overflow {
                 index: i,
                 name: s.name.clone(),
                 what: if b[i].is_finite() {
@@ -383,9 +569,15 @@ pub fn solve_scene(
                 emission: s.emission,
                 reflectance: s.reflectance,
             }
-            .into());
+            .into())
         }
     }
+}
+
+/// The energy account of the answer: where the light leaving each element ends up
+/// (exactly where affordable, from rays elsewhere), against what the links deliver.
+fn account(rays: &rays::Rays, m: &Model, r: &Refined, tol: f64) -> Balance {
+    let (t, baked) = (rays.tree, rays.baked);
     let bbox = baked.hierarchy.nodes[0].bbox;
     let absorbing = baked
         .hierarchy
@@ -394,31 +586,27 @@ pub fn solve_scene(
         .zip(&t.surface_of)
         .filter(|(s, surf)| surf.is_none() && s.t < 1.0)
         .count();
-    progress.report(ACCOUNT_AT);
-    let fates = if energy::exact_is_affordable(&t, absorbing) {
-        energy::exact_fates(&t, &rays, &bbox)
+    let fates = if energy::exact_is_affordable(t, absorbing) {
+        energy::exact_fates(t, rays, &bbox)
     } else {
-        energy::fates(&t, &rays, 2.0 * bbox.size().length() + 1.0)
+        energy::fates(t, rays, 2.0 * bbox.size().length() + 1.0)
     };
-    let h_u = union_means(&unions, &lengths, &h);
-    let b_u: Vec<f64> = {
-        let mut v = vec![0.0; unions.count()];
-        for i in (0..n).rev() {
-            v[unions.group[i]] = b[i];
-        }
-        v
-    };
+    let h_u = union_means(m.unions, &m.lengths, &r.h);
+    let b_u = m.per_union(&r.b);
     let links_err = {
-        let bt = gather::directional(&t, &b);
-        gather::flux_error(&t, &links, &b, &bt)
+        let bt = gather::directional(t, &r.b);
+        gather::flux_error(t, &r.links, &r.b, &bt)
     };
-    let bal = balance(
-        &unions, &lengths, &b, &b_u, &h_u, links_err, &fates, opts.tol,
-    );
-    check_balance(&bal)?;
-    progress.report(1.0);
+    balance(
+        m.unions, &m.lengths, &r.b, &b_u, &h_u, links_err, &fates, tol,
+    )
+}
+
+/// How many links read their visibility from each source, in the order of
+/// [`HierarchicalSolution::links_by_visibility`].
+fn by_visibility(links: &[Link]) -> [usize; 4] {
     let mut by_vis = [0usize; 4];
-    for l in &links {
+    for l in links {
         match l.vis {
             VIS_TABLE => by_vis[0] += 1,
             VIS_RAYS => by_vis[1] += 1,
@@ -427,45 +615,7 @@ pub fn solve_scene(
             _ => {}
         }
     }
-    let residual = (0..unions.count())
-        .map(|u| (b_u[u] - unions.e[u] - unions.rho[u] * h_u[u]).abs())
-        .fold(0.0, f64::max);
-    let names = {
-        let mut v = vec![String::new(); unions.count()];
-        for i in (0..n).rev() {
-            v[unions.group[i]] = scene.surfaces[i].name.clone();
-        }
-        v
-    };
-    let solution = Solution {
-        names,
-        lengths: unions.len.clone(),
-        emission: unions.e.clone(),
-        reflectance: unions.rho.clone(),
-        radiosity: b_u,
-        irradiance: h_u,
-        residual,
-        error_bound: estimate * reference,
-        imbalance: bal.imbalance(),
-        lost: bal.absorbed_occluders + bal.backs + bal.escaped,
-        counted_twice: bal.counted_twice,
-        iterations,
-    };
-    Ok(HierarchicalSolution {
-        solution,
-        elements: n,
-        clusters: t.pp.len() / tree::K,
-        links: links.len(),
-        links_by_visibility: by_vis,
-        memory_bytes: fixed + (links.len() * std::mem::size_of::<Link>()) as u64,
-        bake_s,
-        time_s: start.elapsed().as_secs_f64(),
-        error_estimate: estimate,
-        reference,
-        passes,
-        iterations,
-        balance: bal,
-    })
+    by_vis
 }
 
 /// Refuses a balance whose two accounts differ by more than its allowance (NaN
