@@ -53,6 +53,11 @@ scene() { local out="$work/$1.scene"; shift; [ -s "$out" ] || "$bin" scene "$@" 
 scene b3 building --rooms 3,3
 scene b6 building --rooms 6,6
 scene furnace building --rooms 3,3 --furnace
+# The same building claimed closed (enclosure=1, formats/scene.md S-CLOSED): its four
+# outside faces, which no line from a surface's front reaches, left out so that nothing
+# absorbs; the solve then scales each row of the links to 1 (docs/design.md §11).
+[ -s "$work/furnace-closed.scene" ] || awk 'NR == 1 {print; print "enclosure=1"; next} /^#/ || /=/ {print}' \
+  "$work/furnace.scene" >"$work/furnace-closed.scene"
 [ -n "${SKIP_BIG:-}" ] || scene b10 building --rooms 10,10 --piece 0.04 --leaves 500
 [ -s "$work/gon4000.scene" ] || python3 - "$work/gon4000.scene" <<'PY'
 import math, sys
@@ -77,15 +82,18 @@ for b in b3 b6; do
     echo "$b L2, max vs dense (<= 1%)  | $(compare "$b-h.csv" "$b-d.csv")"
   fi
 done
-timed furnace-h solve "$work/furnace.scene" --hierarchical -o "$work/furnace-h.csv"
-furn=$(python3 - "$work/furnace-h.csv" <<'PY'
+furnace() {
+  python3 - "$work/$1.csv" <<'PY'
 import csv, sys
 with open(sys.argv[1]) as f:
     b = [float(r['radiosity']) for r in csv.DictReader(l for l in f if not l.startswith('#'))]
 print(f"{max(abs(x - 2) for x in b) / 2:.3e}")
 PY
-)
-echo "furnace max |B-2|/2 (<= 1e-9)| $furn ($(wall furnace-h) s, estimate $(estimate furnace-h))"
+}
+for f in furnace furnace-closed; do
+  timed "$f-h" solve "$work/$f.scene" --hierarchical -o "$work/$f-h.csv"
+done
+echo "furnace max |B-2|/2 (<= 1e-9)| closed claim: $(furnace furnace-closed-h) ($(wall furnace-closed-h) s, estimate $(estimate furnace-closed-h)); without: $(furnace furnace-h) ($(wall furnace-h) s)"
 # The 4000-gon: hierarchical and dense alternated, twice.
 for i in 1 2; do
   timed gon-h$i solve "$work/gon4000.scene" --hierarchical -o "$work/gon-h.csv"

@@ -615,3 +615,91 @@ fn hierarchical_and_dense_agree_within_the_estimate_on_generated_and_bundled_sce
         h.error_estimate
     );
 }
+
+/// A closed room (`enclosure=1` where `claimed`, nothing that absorbs) of `n` × `n` pieces a side
+/// around a box facing out, every piece emitting 1 and reflecting 0.5: B = 2 exactly.
+fn furnace_room(n: usize, claimed: bool) -> Scene {
+    let mut text = String::from("#penumbra-scene 2\n");
+    if claimed {
+        text += "enclosure=1\n";
+    }
+    let mut square = |lo: f64, hi: f64, outward: bool, tag: &str| {
+        let c = [(lo, lo), (hi, lo), (hi, hi), (lo, hi)];
+        for w in 0..4 {
+            let (a, b) = (c[w], c[(w + 1) % 4]);
+            for k in 0..n {
+                let (f0, f1) = (k as f64 / n as f64, (k + 1) as f64 / n as f64);
+                let p0 = (a.0 + (b.0 - a.0) * f0, a.1 + (b.1 - a.1) * f0);
+                let p1 = (a.0 + (b.0 - a.0) * f1, a.1 + (b.1 - a.1) * f1);
+                // The room's walls run counter-clockwise (front inward), the box's
+                // clockwise (front outward).
+                let (p, q) = if outward { (p1, p0) } else { (p0, p1) };
+                text += &format!(
+                    "{:?} {:?} {:?} {:?} name={tag}{w}p{k} emission=1 reflectance=0.5\n",
+                    p.0, p.1, q.0, q.1
+                );
+            }
+        }
+    };
+    square(0.0, 4.0, false, "wall");
+    square(1.5, 2.5, true, "box");
+    parse(&text)
+}
+
+#[test]
+fn hierarchical_furnace_was_off_by_the_cluster_kernels_error() {
+    // A closed room around a box, uniform emission and reflectance: the far-field
+    // kernel's row sums missed 1 by up to the links' share, and B = E / (1 − ρ) = 2
+    // came out 6.4e-3 off on a furnace building. The rows of a scene claimed closed,
+    // the claim checked by the energy account, are scaled to sum to 1.
+    for scene in [furnace_room(40, true), polygon(2000, 2000)] {
+        let h = hier(&scene, 0.01);
+        assert!(h.clusters > 0 && h.links < h.elements * h.elements / 4);
+        let worst = h
+            .solution
+            .radiosity
+            .iter()
+            .map(|b| (b - 2.0).abs() / 2.0)
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-9, "max |B - 2| / 2 = {worst}");
+        assert!(h.balance.imbalance().abs() <= 1e-9, "{:?}", h.balance);
+    }
+    // The same room without the claim is solved as the links make it, within its
+    // estimate of the exact B = 2 (every surface emits: the estimate is relative to
+    // the brightest).
+    let h = hier(&furnace_room(10, false), 0.01);
+    let e = h
+        .solution
+        .radiosity
+        .iter()
+        .map(|b| (b - 2.0).abs() / 2.0)
+        .fold(0.0, f64::max);
+    assert!(
+        e <= h.error_estimate,
+        "error {e}, estimate {}",
+        h.error_estimate
+    );
+}
+
+#[test]
+fn hierarchical_closure_claim_is_checked_against_the_energy_account() {
+    // Two plates claimed closed, open to the void: the account's rays see the light
+    // escape, the rows are not scaled to 1, and the answer stays the dense one's.
+    let scene = parse(
+        "#penumbra-scene 2\nenclosure=1\n0 0 1 0 emission=1 reflectance=0.5\n\
+         1 1 0 1 reflectance=0.5\n",
+    );
+    let h = hier(&scene, 0.01);
+    assert!(
+        h.balance.escaped > 0.5 * h.balance.emitted,
+        "{:?}",
+        h.balance
+    );
+    let d = dense(&scene);
+    let e = error(&h.solution, &d);
+    assert!(
+        e <= h.error_estimate.max(1e-12),
+        "error {e}, estimate {}",
+        h.error_estimate
+    );
+}

@@ -257,11 +257,13 @@ pub fn solve_scene(
             what: "tables and tree",
         });
     }
+    let fates = fates_of(&rays);
     let model = Model {
         unions: &unions,
         lengths: t.seg.iter().map(|s| s.length()).collect(),
         e,
         rho,
+        closed: closed_rows(scene, &fates),
     };
     let budget = Budget { fixed, cap };
     let sight = Sight {
@@ -272,7 +274,7 @@ pub fn solve_scene(
     let r = refine_and_solve(&sight, &model, opts, budget, progress)?;
     check_finite(scene, &r.b, &r.h)?;
     progress.report(ACCOUNT_AT);
-    let bal = account(&rays, &model, &r, opts.tol);
+    let bal = account(&rays, &model, &r, &fates.fates, opts.tol);
     check_balance(&bal)?;
     progress.report(1.0);
     let solution = model.solution(scene, &r, &bal);
@@ -348,11 +350,23 @@ struct Model<'a> {
     lengths: Vec<f64>,
     e: Vec<f64>,
     rho: Vec<f64>,
+    /// Per element, where it is known, the share of its leaving light that reaches
+    /// the fronts of surfaces ([`closed_rows`]): what its row of view factors sums to.
+    closed: Option<Vec<f64>>,
 }
 
 impl Model<'_> {
-    /// B = E + ρ H per union: its members' irradiances length-weighted into one.
-    fn update(&self, h: &[f64]) -> Vec<f64> {
+    /// B = E + ρ H per union: its members' irradiances (each scaled by its row's
+    /// `scale`, [`Model::row_scales`]) length-weighted into one.
+    fn update(&self, h: &[f64], scale: Option<&[f64]>) -> Vec<f64> {
+        let scaled;
+        let h = match scale {
+            Some(c) => {
+                scaled = h.iter().zip(c).map(|(x, c)| x * c).collect::<Vec<f64>>();
+                &scaled
+            }
+            None => h,
+        };
         let hu = union_means(self.unions, &self.lengths, h);
         (0..self.lengths.len())
             .map(|i| self.e[i] + self.rho[i] * hu[self.unions.group[i]])
@@ -393,6 +407,24 @@ impl Model<'_> {
             out[self.unions.group[i]] = v[i].clone();
         }
         out
+    }
+
+    /// Per element where its row's true sum is known ([`closed_rows`]): the factor
+    /// that makes the links' row sum `rows` (their irradiance under a uniform
+    /// radiosity of 1) equal to it. The far-field kernel of a cluster link errs by
+    /// up to its share and those errors do not cancel: without the factor, a closed
+    /// enclosure emitting uniformly ends up to its error estimate off `E / (1 − ρ)`.
+    /// With it, a uniform radiosity is carried exactly and the links' error acts on
+    /// the radiosity's departures from uniform only (the normalisation of the rows of
+    /// a form-factor matrix known to close, as `matrix --enforce closure` does).
+    fn row_scales(&self, rows: &[f64]) -> Option<Vec<f64>> {
+        let closed = self.closed.as_ref()?;
+        Some(
+            rows.iter()
+                .zip(closed)
+                .map(|(&r, &c)| if r > 0.0 && c > 0.0 { c / r } else { 1.0 })
+                .collect(),
+        )
     }
 
     /// The answer per (combined) surface.
@@ -444,13 +476,29 @@ struct PassError {
 }
 
 impl PassError {
-    fn of(t: &tree::Tree, m: &Model, links: &[Link], b: &[f64], change: f64) -> PassError {
+    /// From the links, the answer `b`, the last change, and the links' row sums with
+    /// the rows' scales where the rows are normalised ([`Model::row_scales`]).
+    fn of(
+        t: &tree::Tree,
+        m: &Model,
+        links: &[Link],
+        b: &[f64],
+        change: f64,
+        (rows, scale): (&[f64], Option<&[f64]>),
+    ) -> PassError {
         let reference = m.reference_of(b);
         let bt = gather::directional(t, b);
         let mut err = Vec::new();
         gather::irradiance(t, links, b, &bt, Some(&mut err));
+        let rows = match scale {
+            Some(c) => {
+                err.iter_mut().zip(c).for_each(|(x, c)| *x *= c);
+                rows.iter().zip(c).map(|(x, c)| x * c).collect()
+            }
+            None => rows.to_vec(),
+        };
         let err_u = union_means(m.unions, &m.lengths, &err);
-        let rows = union_means(m.unions, &m.lengths, &gather::row_sums(t, links));
+        let rows = union_means(m.unions, &m.lengths, &rows);
         let q = (0..m.unions.count())
             .map(|u| m.unions.rho[u] * rows[u])
             .fold(0.0, f64::max);
@@ -524,10 +572,16 @@ fn refine_and_solve(
             refine_again(&oracle, &links, link_cap, progress, pass_span(passes))
         }
         .map_err(|need| budget.links_over(need))?;
-        let update = |h: &[f64]| m.update(h);
-        let (nb, h, iterations, change) = gather::solve(t, &links, &update, &b, opts.tol, 10_000);
+        let rows = gather::row_sums(t, &links);
+        let scale = m.row_scales(&rows);
+        let update = |h: &[f64]| m.update(h, scale.as_deref());
+        let (nb, mut h, iterations, change) =
+            gather::solve(t, &links, &update, &b, opts.tol, 10_000);
         b = nb;
-        let err = PassError::of(t, m, &links, &b, change);
+        if let Some(c) = &scale {
+            h.iter_mut().zip(c).for_each(|(x, c)| *x *= c);
+        }
+        let err = PassError::of(t, m, &links, &b, change, (&rows, scale.as_deref()));
         let estimate = err.worst(m.unions);
         if estimate <= opts.max_error || passes >= MAX_PASSES || !estimate.is_finite() {
             return Ok(Refined {
@@ -574,9 +628,15 @@ fn check_finite(scene: &Scene, b: &[f64], h: &[f64]) -> Result<(), HierarchicalE
     }
 }
 
-/// The energy account of the answer: where the light leaving each element ends up
-/// (exactly where affordable, from rays elsewhere), against what the links deliver.
-fn account(rays: &rays::Rays, m: &Model, r: &Refined, tol: f64) -> Balance {
+/// Where the light leaving each element ends up ([`energy`]): exactly where
+/// affordable, from rays elsewhere.
+struct Fates {
+    fates: Vec<energy::Fate>,
+    /// Occluders that absorb (transmittance below 1).
+    absorbing: usize,
+}
+
+fn fates_of(rays: &rays::Rays) -> Fates {
     let (t, baked) = (rays.tree, rays.baked);
     let bbox = baked.hierarchy.nodes[0].bbox;
     let absorbing = baked
@@ -591,6 +651,36 @@ fn account(rays: &rays::Rays, m: &Model, r: &Refined, tol: f64) -> Balance {
     } else {
         energy::fates(t, rays, 2.0 * bbox.size().length() + 1.0)
     };
+    Fates { fates, absorbing }
+}
+
+/// Below this, a share of an element's light lost or counted twice is rounding.
+const CLOSED_ROUNDING: f64 = 1e-12;
+
+/// Per element, what its row of view factors sums to, where the scene claims it: in a
+/// scene marked as a closed enclosure (`enclosure=1`) whose occluders all let light
+/// through (`t = 1`), every row sums to 1 (formats/scene.md S-CLOSED). The claim is
+/// checked against the energy account: if any element's light was found lost (on an
+/// occluder, a back, the outside) or counted twice, the rows are left as the links
+/// make them (and the balance shows it). `None` elsewhere: there the true row sums are
+/// known only from the account, whose rays would put their sampling noise into every
+/// row, and on an open scene scaling each row to its exact sum moved the answer away
+/// from the dense one (two facing walls: 2.8% off under an estimate of 0.95%), since
+/// the links' errors are not spread evenly over a row.
+fn closed_rows(scene: &Scene, f: &Fates) -> Option<Vec<f64>> {
+    // The exact account's form factors to the outside round to about 1e-17; a ray
+    // that meets anything but a front counts at least 1/32 of its element.
+    let agrees = f
+        .fates
+        .iter()
+        .all(|x| x.occluders + x.backs + x.escaped + x.twice <= CLOSED_ROUNDING);
+    (scene.enclosure && f.absorbing == 0 && agrees).then(|| vec![1.0; f.fates.len()])
+}
+
+/// The energy account of the answer: where the light leaving each element ends up,
+/// against what the links deliver.
+fn account(rays: &rays::Rays, m: &Model, r: &Refined, fates: &[energy::Fate], tol: f64) -> Balance {
+    let t = rays.tree;
     let h_u = union_means(m.unions, &m.lengths, &r.h);
     let b_u = m.per_union(&r.b);
     let links_err = {
@@ -598,7 +688,7 @@ fn account(rays: &rays::Rays, m: &Model, r: &Refined, tol: f64) -> Balance {
         gather::flux_error(t, &r.links, &r.b, &bt)
     };
     balance(
-        m.unions, &m.lengths, &r.b, &b_u, &h_u, links_err, &fates, tol,
+        m.unions, &m.lengths, &r.b, &b_u, &h_u, links_err, fates, tol,
     )
 }
 
