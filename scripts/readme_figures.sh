@@ -15,6 +15,10 @@
 # A command that fails and quotes no output (its input is the reader's own file, as
 # `penumbra matrix model.vs2`) is reported and skipped.
 #
+# The pictures the README shows that the tool draws (scenes/pv/step.svg, from the PV
+# section's command) are redrawn the same way and compared byte for byte; --write
+# replaces a drifted one.
+#
 # Environment: PENUMBRA (the binary; default target/release/penumbra, built if missing).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -32,7 +36,8 @@ work="$(mktemp -d "${TMPDIR:-/tmp}/penumbra-readme.XXXXXX")"
 trap 'rm -rf "$work"' EXIT
 ln -s "$root/scenes" "$work/scenes"
 
-python3 - "$root/README.md" "$bin" "$work" "$mode" <<'PY'
+status=0
+python3 - "$root/README.md" "$bin" "$work" "$mode" <<'PY' || status=$?
 import re, subprocess, sys
 
 readme, binary, work, mode = sys.argv[1:5]
@@ -108,3 +113,25 @@ elif drift:
 else:
     print(f"README.md: {len(commands)} commands, every quoted line as printed")
 PY
+
+# The pictures: the README's PV command draws scenes/pv/step.svg (its sh block, run here
+# with the same arguments).
+(
+    cd "$work"
+    "$bin" pv scenes/pv/tracker.json scenes/pv/clear-day.csv --rows 2 --parts -o out.csv \
+        --svg step.svg --svg-step 5 >/dev/null 2>&1
+)
+if ! grep -q -- '--svg step.svg --svg-step 5' README.md; then
+    echo "README.md: the PV command that draws scenes/pv/step.svg is no longer quoted; update scripts/readme_figures.sh"
+    status=1
+fi
+if cmp -s "$work/step.svg" scenes/pv/step.svg; then
+    echo "scenes/pv/step.svg: as the README's PV command draws it"
+elif [ "$mode" = --write ]; then
+    cp "$work/step.svg" scenes/pv/step.svg
+    echo "scenes/pv/step.svg: redrawn"
+else
+    echo "scenes/pv/step.svg differs from what the README's PV command draws; scripts/readme_figures.sh --write redraws it"
+    status=1
+fi
+exit "$status"

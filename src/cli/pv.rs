@@ -22,7 +22,7 @@ row face the incident, absorbed and reflected irradiance (W/m²; --parts adds di
 horizon, isotropic, ground- and row-reflected, --cells each cell of each face) as CSV.",
     after_help = "Examples:\n  penumbra pv scenes/pv/tracker.json scenes/pv/clear-day.csv -o out.csv\n  \
 penumbra pv array.json year.csv --rows 15 --parts --npy out.npy --summary out.json\n  \
-penumbra pv array.json year.csv --rows 1 --svg step.svg --svg-step 12 -o /dev/null"
+penumbra pv array.json year.csv --rows 1 --svg step.svg --svg-step 12 -o out.csv"
 )]
 pub struct Args {
     /// The array (JSON, formats/pv.md).
