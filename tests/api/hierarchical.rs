@@ -504,7 +504,7 @@ fn hierarchical_links_grew_as_n_squared_on_a_convex_polygon() {
     let scene = polygon(4000, 40);
     let h = hier(&scene, 0.01);
     let per = h.links as f64 / h.elements as f64;
-    assert!(per <= 64.0, "{per} links per element");
+    assert!(per <= 60.0, "{per} links per element");
     assert!(h.error_estimate <= 0.01, "estimate {}", h.error_estimate);
     // Nothing blocks in a convex room: every link is proved clear, none sampled.
     assert_eq!(

@@ -46,6 +46,13 @@ pub const DEFAULT_MEMORY_CAP: u64 = 4 << 30;
 /// A link's share of the error budget, as a fraction of `max_error × reference ×
 /// (1 − max ρ)`: links add up at a receiver, most far below their share.
 const SHARE: f64 = 0.3;
+/// The first pass's share where the rows are scaled to 1 ([`Model::row_scales`]):
+/// there the part of a row's coupling errors that does not cancel (their sum) is
+/// taken out, and the later passes, aimed at [`TARGET`], place the links where the
+/// estimate is still high. Where the rows are not scaled a larger first share let the
+/// energy account of a 1 × 2 furnace room miss by more than its links' estimate
+/// allows (at 0.5 and 0.7, §11), so 0.3 is kept there.
+const SHARE_CLOSED: f64 = 0.7;
 /// A later pass aims each element's estimate at this share of `max_error` (its error
 /// follows its share about linearly, not exactly: at 0.6 or 0.7 a 1 × 2 furnace at
 /// `max_error` 10⁻³ ended 1.05 × 10⁻³ off under an estimate of 0.92–0.95 × 10⁻³, §11).
@@ -550,7 +557,12 @@ fn refine_and_solve(
     let link_cap = budget.link_cap();
     let rho_max = m.rho.iter().cloned().fold(0.0, f64::max);
     let mut b = m.first_guess();
-    let mut tau_el = vec![SHARE * opts.max_error * m.reference_of(&b) * (1.0 - rho_max); b.len()];
+    let share = if m.closed.is_some() {
+        SHARE_CLOSED
+    } else {
+        SHARE
+    };
+    let mut tau_el = vec![share * opts.max_error * m.reference_of(&b) * (1.0 - rho_max); b.len()];
     let mut links: Vec<Link> = Vec::new();
     let mut passes = 0;
     loop {
