@@ -467,7 +467,7 @@ fn a_short_emitter_behind_long_occluders_matches_the_point_form_factor() {
     }
 }
 
-/// Issue 16, item 1: `printf '0.2 1 0.215 1.01 0.3\n' > o.scene; penumbra ff o.scene
+/// `printf '0.2 1 0.215 1.01 0.3\n' > o.scene; penumbra ff o.scene
 /// --s1 0,0,1e-300,0 --s2 1,2,0,2` gave F = 1.0 (1e-17 was 2% off; from 1e-30 on, 1.0):
 /// the kinetic sweep's local updates moved pieces of the distance in and out of a sum of
 /// |S1|, and a semi-transparent piece's rounding did not cancel. Against the independent
@@ -501,7 +501,7 @@ fn short_emitter_behind_a_semi_transparent_occluder_gave_one() {
     }
 }
 
-/// Issue 16, item 13: the library's form factor returned 0.0 for a NaN or zero-length S1
+/// The library's form factor returned 0.0 for a NaN or zero-length S1
 /// (and for the other degenerate requests below) instead of an error.
 #[test]
 fn form_factor_gave_zero_for_a_nan_or_zero_length_s1() {

@@ -1023,7 +1023,7 @@ fn an_obstruction_on_a_surface_segment_is_dropped_so_the_face_still_sees() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-// ---- issue 16: truncated files, endless inputs, nested subsurfaces --------------------------
+// ---- truncated files, endless inputs, nested subsurfaces --------------------------
 
 #[test]
 fn truncated_vs2_cut_mid_record_is_refused_where_it_ends() {

@@ -682,7 +682,7 @@ fn scale_and_translation_invariance_at_extreme_coordinates() {
     }
 }
 
-/// Issue 16 item 11: on combined surfaces the reported estimate exceeded --max-error
+/// On combined surfaces the reported estimate exceeded --max-error
 /// (the bundled room at 1e-3: lamp → floor 1.6e-3): a union's estimate is the sum of
 /// its members', and the refinement checked only the members. Now the reported
 /// (combined) estimates meet the target, and the entries stay within them of the exact

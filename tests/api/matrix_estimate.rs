@@ -1,7 +1,7 @@
 //! The sampled matrix's error estimate against the exact matrix (the kinetic sweep of
 //! line space, which equals the pair-by-pair `ff` to 1e-12: tests/api/matrix_exact.rs).
 //!
-//! Issue 14: the estimate was 10 to 100 times the true error (asked 1e-4, the worst
+//! The estimate was 10 to 100 times the true error (asked 1e-4, the worst
 //! entry erred by 7e-6), so the refinement took 2 to 4 times the directions it needed.
 //! The thresholds are those measured on these scenes and others (docs/design.md §5.2,
 //! `studies/matrix_estimate_study.rs`), with some room: coverage at least 98.3%

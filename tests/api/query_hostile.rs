@@ -137,7 +137,7 @@ fn huge_request_coordinates_are_refused() {
     assert!(f.is_finite() && (0.0..=1.0).contains(&f));
 }
 
-/// Issue 16 item 13: a 10th field was reported at column 1, not at that field.
+/// A 10th field was reported at column 1, not at that field.
 #[test]
 fn batch_tenth_field_is_reported_at_column_1() {
     let e = penumbra::query::parse_batch(b"0 0 1 0 1 1 0 1 0 extra\n", "b").unwrap_err();
@@ -151,7 +151,7 @@ fn batch_tenth_field_is_reported_at_column_1() {
     assert_eq!((e.line, e.column), (1, 1), "{e}");
 }
 
-/// Issue 16 item 13: `eps=0.1` was refused with a message that listed `eps` among the
+/// `eps=0.1` was refused with a message that listed `eps` among the
 /// expected keys.
 #[test]
 fn batch_eps_key_refused_with_a_message_that_lists_eps_as_expected() {
@@ -186,7 +186,7 @@ fn batch_lines_through_the_shared_line_layer() {
     );
 }
 
-/// Issue 16 item 12: the batch's progress callback counts every answer once.
+/// The batch's progress callback counts every answer once.
 #[test]
 fn batch_progress_callback_counts_every_answer() {
     let cache = open_bytes(&bytes());

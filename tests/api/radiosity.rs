@@ -209,7 +209,7 @@ fn refuses_reflectance_one_no_emitter_and_bad_tolerance() {
     let e = radiosity::solve(&m, &[1.0; 4], &[0.5, 1.0, 0.5, 0.5], &ok).unwrap_err();
     assert_eq!(
         e.to_string(),
-        // Numbered from 1, as the file's default names `surfaceN` are (issue 16, item 6).
+        // Numbered from 1, as the file's default names `surfaceN` are.
         "surface 2 (wall1): reflectance 1 must be in [0, 1)"
     );
     assert!(matches!(
@@ -289,7 +289,7 @@ fn unit_box_by_hand(rho: f64) -> [f64; 4] {
     [b0, b1, b2, b1]
 }
 
-/// Issue 16, item 2: a closed unit box with ρ = 0.999999 on every wall, `solve --exact
+/// A closed unit box with ρ = 0.999999 on every wall, `solve --exact
 /// --tol 1e-4` exited 0 with B ≈ 4902 where the answer is ≈ 250 000 (2% of the emitted
 /// flux absorbed), and the default tolerance gave up after 100 000 sweeps.
 #[test]
@@ -340,7 +340,7 @@ fn solve_reported_success_far_from_the_answer_when_rho_near_one() {
     }
 }
 
-/// Issue 16, item 3: `emission=1e308` gave radiosity inf, irradiance NaN and "residual 0"
+/// `emission=1e308` gave radiosity inf, irradiance NaN and "residual 0"
 /// as a success; `emission=1e300` on a 1e150-long surface was reported as `emission inf`,
 /// a value the file does not have.
 #[test]
@@ -394,7 +394,7 @@ fn overflow_was_reported_as_success() {
     );
 }
 
-/// Issue 16, item 13: `solve_scene` returned `Ok([NaN, ..])` for a NaN in F.
+/// `solve_scene` returned `Ok([NaN, ..])` for a NaN in F.
 #[test]
 fn solve_scene_returned_nan_for_a_nan_in_f() {
     let walls = box_walls(DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), 4);
@@ -420,7 +420,7 @@ fn solve_scene_returned_nan_for_a_nan_in_f() {
     }
 }
 
-/// Issue 16, item 13: `solve` printed reflectances like 0.8000000000000002, the
+/// `solve` printed reflectances like 0.8000000000000002, the
 /// length-weighted mean of two pieces of reflectance 0.8.
 #[test]
 fn solve_printed_reflectances_like_0_8000000000000002() {

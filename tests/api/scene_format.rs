@@ -1582,7 +1582,7 @@ fn bundled_room_scene_has_its_surfaces_facing_into_the_room() {
     assert_eq!(floor, 6.0);
 }
 
-// ---- issue 16 item 6: an emissivity whose reflectance rounds to 1 ---------------------------
+// ---- an emissivity whose reflectance rounds to 1 ---------------------------
 
 #[test]
 fn s_surface_emissivity_whose_reflectance_rounds_to_1_is_refused_at_its_field() {
@@ -1697,7 +1697,7 @@ proptest! {
     }
 }
 
-/// S-FLUX, issue 16 item 3: `emission=1e300` on a 1e150-long surface was accepted, and
+/// S-FLUX: `emission=1e300` on a 1e150-long surface was accepted, and
 /// `solve` then said `emission inf`, which the file does not contain, with no line or
 /// column. The reader refuses it at the `emission=` field, with the value as written.
 #[test]

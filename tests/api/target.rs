@@ -425,7 +425,7 @@ fn honesty(segs: &[SceneSegment], s1: Segment, s2: Segment, jit: f64, eps: &[f64
             } else {
                 assert!(err < 1e-9, "{ans:?} vs {f}");
             }
-            // The bound is a number: never null in the JSON (issue 16, item 10).
+            // The bound is a number: never null in the JSON.
             assert!(ans.error_bound.is_finite() && ans.error_bound <= 1.0);
         }
     }
@@ -496,7 +496,7 @@ fn target_and_estimate_hold_on_the_long_strip_the_louvres_and_the_lattice() {
     }
 }
 
-/// Issue 16, item 10: on long, thin requests the tables have no angular scale wide
+/// On long, thin requests the tables have no angular scale wide
 /// enough, the bound was infinite and the JSON wrote `null` where a number is
 /// documented.
 #[test]

@@ -689,7 +689,7 @@ fn matrix_and_solve_refuse_outputs_that_are_their_scene() {
     }
 }
 
-/// Issue 16 item 4: `matrix -o X --npy X` and `solve -o X --svg X` silently lost the
+/// `matrix -o X --npy X` and `solve -o X --svg X` silently lost the
 /// CSV (the second output replaced the first). Both are refused before any work.
 #[test]
 fn two_outputs_on_one_path_silently_lose_the_csv() {
@@ -713,7 +713,7 @@ fn two_outputs_on_one_path_silently_lose_the_csv() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// Issue 16 item 5: a directory as `-o` failed only after the work, and one output
+/// A directory as `-o` failed only after the work, and one output
 /// could be written while the other failed. Every output is checked first, and a
 /// failing one leaves every other unwritten.
 #[test]
@@ -764,7 +764,7 @@ fn outputs_checked_only_after_the_work_half_written() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// Issue 16 item 13: `matrix --exact --max-error` ignored --max-error, and
+/// `matrix --exact --max-error` ignored --max-error, and
 /// `query --max-error --criterion bound` ignored --criterion. Both are usage errors.
 #[test]
 fn exact_silently_ignores_max_error_and_target_ignores_criterion() {
@@ -798,7 +798,7 @@ fn exact_silently_ignores_max_error_and_target_ignores_criterion() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// Issue 16 item 13: with standard output closed (`>&-`) the answer was lost and the
+/// With standard output closed (`>&-`) the answer was lost and the
 /// exit status was 0.
 #[test]
 fn closed_stdout_exits_0_and_the_output_is_lost() {
@@ -825,7 +825,7 @@ fn closed_stdout_exits_0_and_the_output_is_lost() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// Issue 16 item 13: an output whose temporary file cannot be created was reported
+/// An output whose temporary file cannot be created was reported
 /// under the temporary file's name, which the user never gave.
 #[test]
 fn output_error_names_the_temporary_file_not_the_users_path() {
@@ -909,7 +909,7 @@ fn sighup_during_bake_leaves_a_temporary_file() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// Issue 16 item 12: a batch was all or nothing. `--json-lines` streams one object per
+/// A batch was all or nothing. `--json-lines` streams one object per
 /// answer with its request's line, in input order; the default output is unchanged.
 #[test]
 fn long_batch_is_all_or_nothing_and_silent() {
