@@ -19,6 +19,7 @@
 //! pair's shaft holds, and it needs no order of the segments along a line, which is
 //! what makes the general sweep's events dear.
 
+use super::shaft::{hull, Shaft};
 use crate::geometry::{DVec2, Segment};
 use crate::scene::SceneSegment;
 
@@ -36,7 +37,7 @@ pub(crate) fn visible_fraction(a: &Segment, b: &Segment, blockers: &[SceneSegmen
     // A local frame keeps the projections small.
     let o = (a.a + a.b + b.a + b.b) * 0.25;
     let (a, b) = (shift(a, o), shift(b, o));
-    let hull = Hull::of(&[a.a, a.b, b.a, b.b])?;
+    let hull = Shaft::new(&hull(vec![a.a, a.b, b.a, b.b]), 0.0)?;
     // Points: a's two ends, b's two ends, then each clipped blocker's two ends; the
     // owner of point i is i / 2 (0: a, 1: b, 2..: blockers).
     let mut pts: Vec<DVec2> = vec![a.a, a.b, b.a, b.b];
@@ -145,60 +146,6 @@ fn insertion_sort(order: &mut [usize], key: &[f64]) {
             j -= 1;
         }
         order[j] = x;
-    }
-}
-
-/// A convex polygon as inward half-planes `n · x >= c` (not shrunk: a blocker on its
-/// boundary blocks nothing inside).
-struct Hull {
-    planes: Vec<(DVec2, f64)>,
-}
-
-impl Hull {
-    /// The hull of 3 or 4 points, `None` without an interior.
-    fn of(points: &[DVec2]) -> Option<Hull> {
-        let poly = super::shaft::hull(points.to_vec());
-        if poly.len() < 3 {
-            return None;
-        }
-        let planes = (0..poly.len())
-            .filter_map(|i| {
-                let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
-                let e = q - p;
-                let len = e.length();
-                (len > 0.0).then(|| {
-                    let n = DVec2::new(-e.y, e.x) / len;
-                    (n, n.dot(p))
-                })
-            })
-            .collect();
-        Some(Hull { planes })
-    }
-
-    /// The part of `s` inside the hull (Cyrus–Beck), if it has a length.
-    fn clip(&self, s: &Segment) -> Option<Segment> {
-        let d = s.b - s.a;
-        let (mut t0, mut t1) = (0.0f64, 1.0f64);
-        for (n, c) in &self.planes {
-            let f0 = n.dot(s.a) - c;
-            let fd = n.dot(d);
-            if fd == 0.0 {
-                if f0 <= 0.0 {
-                    return None;
-                }
-                continue;
-            }
-            let t = -f0 / fd;
-            if fd > 0.0 {
-                t0 = t0.max(t);
-            } else {
-                t1 = t1.min(t);
-            }
-            if t0 >= t1 {
-                return None;
-            }
-        }
-        Some(Segment::new(s.a + d * t0, s.a + d * t1))
     }
 }
 

@@ -34,14 +34,15 @@ pub(crate) fn hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
     h
 }
 
-/// A convex polygon as inward half-planes `n · x >= c`, shrunk by `eps`.
-struct Shaft {
+/// A convex polygon as inward half-planes `n · x >= c`, shrunk by `eps` (0: the polygon
+/// itself, as the exact pair's hull wants: a blocker on its boundary blocks nothing inside).
+pub(super) struct Shaft {
     planes: Vec<(DVec2, f64)>,
     bbox: Aabb,
 }
 
 impl Shaft {
-    fn new(poly: &[DVec2], eps: f64) -> Option<Shaft> {
+    pub(super) fn new(poly: &[DVec2], eps: f64) -> Option<Shaft> {
         if poly.len() < 3 {
             return None;
         }
@@ -72,8 +73,20 @@ impl Shaft {
             .all(|(n, c)| corners.iter().any(|p| n.dot(*p) > *c))
     }
 
-    /// Does the segment meet the (shrunk) shaft's interior? Cyrus–Beck clipping.
+    /// Does the segment meet the (shrunk) shaft's interior?
     fn meets_segment(&self, s: &Segment) -> bool {
+        self.inside(s).is_some()
+    }
+
+    /// The part of `s` inside the (shrunk) shaft, if it has a length.
+    pub(super) fn clip(&self, s: &Segment) -> Option<Segment> {
+        let (t0, t1) = self.inside(s)?;
+        let d = s.b - s.a;
+        Some(Segment::new(s.a + d * t0, s.a + d * t1))
+    }
+
+    /// Cyrus–Beck clipping: the parameters `t0 < t1` of the part of `s` inside.
+    fn inside(&self, s: &Segment) -> Option<(f64, f64)> {
         let d = s.b - s.a;
         let (mut t0, mut t1) = (0.0f64, 1.0f64);
         for (n, c) in &self.planes {
@@ -81,7 +94,7 @@ impl Shaft {
             let fd = n.dot(d);
             if fd == 0.0 {
                 if f0 <= 0.0 {
-                    return false;
+                    return None;
                 }
                 continue;
             }
@@ -92,10 +105,10 @@ impl Shaft {
                 t1 = t1.min(t);
             }
             if t0 >= t1 {
-                return false;
+                return None;
             }
         }
-        true
+        Some((t0, t1))
     }
 }
 
