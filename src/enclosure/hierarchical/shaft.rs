@@ -120,12 +120,20 @@ fn for_each_in_shaft(
     rays: &Rays,
     s1: &Segment,
     s2: &Segment,
-    mut f: impl FnMut(usize, SceneSegment) -> bool,
+    f: impl FnMut(usize, SceneSegment) -> bool,
 ) -> Option<()> {
     let (a, b) = (s1.clip_front(s2)?, s2.clip_front(s1)?);
     let poly = hull(vec![a.a, a.b, b.a, b.b]);
     let scale = (s1.length() + s2.length()).max(a.a.distance(b.a));
     let shaft = Shaft::new(&poly, 1e-9 * scale)?;
+    walk(rays, &shaft, f);
+    Some(())
+}
+
+/// Give `f` each hierarchy segment that can block (an occluder with transmittance below
+/// 1, a surface as opaque) and meets `shaft`, with its index, until `f` returns false;
+/// false if it did.
+fn walk(rays: &Rays, shaft: &Shaft, mut f: impl FnMut(usize, SceneSegment) -> bool) -> bool {
     let h = &rays.baked.hierarchy;
     let mut stack = vec![0u32];
     while let Some(n) = stack.pop() {
@@ -143,12 +151,12 @@ fn for_each_in_shaft(
             if (s.t < 1.0 || surface) && shaft.meets_segment(&s.seg) {
                 let t = if surface { 0.0 } else { s.t };
                 if !f(j, SceneSegment { seg: s.seg, t }) {
-                    return Some(());
+                    return false;
                 }
             }
         }
     }
-    Some(())
+    true
 }
 
 /// Proved: no segment that can block (an occluder with transmittance below 1, a
@@ -161,26 +169,7 @@ pub(crate) fn polygon_clear(rays: &Rays, poly: &[DVec2], member: impl Fn(usize) 
     let Some(shaft) = Shaft::new(poly, 1e-9 * scale) else {
         return false;
     };
-    let h = &rays.baked.hierarchy;
-    let mut stack = vec![0u32];
-    while let Some(n) = stack.pop() {
-        let node = &h.nodes[n as usize];
-        if !shaft.meets_box(&node.bbox) {
-            continue;
-        }
-        if !node.is_leaf() {
-            stack.extend(node.children().map(|c| c as u32));
-            continue;
-        }
-        for j in node.seg_range() {
-            let s = h.segments[j];
-            let surface = rays.tree.surface_of[j].is_some();
-            if (s.t < 1.0 || surface) && !member(j) && shaft.meets_segment(&s.seg) {
-                return false;
-            }
-        }
-    }
-    true
+    walk(rays, &shaft, |j, _| member(j))
 }
 
 /// The segments that can block the lines between `s1` and `s2` (except the hierarchy
